@@ -1,0 +1,262 @@
+"""The quadratic program every formulation produces and every backend consumes.
+
+Conventions are those of qpsolvers::
+
+    minimise    1/2 x' P x + q' x
+    subject to  G x <= h,   A x = b,   lb <= x <= ub
+
+Matrices may be dense ``numpy`` arrays or ``scipy.sparse`` matrices; any of the constraint
+blocks may be ``None``. ``lb``/``ub`` may hold ``-inf``/``+inf``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+Matrix = Any  # np.ndarray | scipy.sparse matrix
+
+
+def _as_vec(name: str, v: Any, n: int | None) -> np.ndarray | None:
+    if v is None:
+        return None
+    a = np.asarray(v, dtype=float).reshape(-1) if np.ndim(v) <= 1 else None
+    if a is None:
+        raise ValueError(f"{name} must be a vector, got an array of shape {np.shape(v)}")
+    if n is not None and a.shape[0] != n:
+        raise ValueError(f"{name} must have length {n}, got {a.shape[0]}")
+    return a
+
+
+def _as_mat(name: str, M: Any) -> Matrix | None:
+    if M is None:
+        return None
+    if sp.issparse(M):
+        return sp.csc_matrix(M, dtype=float)
+    a = np.asarray(M, dtype=float)
+    if a.ndim == 1:
+        a = a.reshape(1, -1)
+    if a.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D matrix, got shape {a.shape}")
+    return a
+
+
+def _finite(name: str, M: Matrix | None, allow_inf: int = 0) -> None:
+    """allow_inf: 0 none, +1 +inf allowed, -1 -inf allowed."""
+    if M is None:
+        return
+    data = M.data if sp.issparse(M) else np.asarray(M)
+    if np.any(np.isnan(data)):
+        raise ValueError(f"{name} contains NaN")
+    if allow_inf == 0 and not np.all(np.isfinite(data)):
+        raise ValueError(f"{name} contains inf")
+    if allow_inf == 1 and np.any(data == -np.inf):
+        raise ValueError(f"{name} contains -inf (only +inf means 'no bound')")
+    if allow_inf == -1 and np.any(data == np.inf):
+        raise ValueError(f"{name} contains +inf (only -inf means 'no bound')")
+
+
+@dataclass
+class Problem:
+    """A convex QP ``min 1/2 x'Px + q'x  s.t. Gx <= h, Ax = b, lb <= x <= ub``.
+
+    Attributes:
+        P: (n, n) symmetric positive semidefinite cost matrix (dense or sparse).
+        q: (n,) linear cost.
+        G, h: inequality constraints (m_in, n), (m_in,), or both None.
+        A, b: equality constraints (m_eq, n), (m_eq,), or both None.
+        lb, ub: (n,) box bounds or None; entries may be -inf / +inf.
+        name: free label (formulation, sample, ...), stored with the problem.
+        meta: free numeric metadata (kept in memory; scalars are saved by ``to_npz``).
+
+    Construction validates shapes, NaN/inf and the symmetry of P, raising ``ValueError``
+    naming the offending argument.
+    """
+
+    P: Matrix
+    q: np.ndarray
+    G: Matrix | None = None
+    h: np.ndarray | None = None
+    A: Matrix | None = None
+    b: np.ndarray | None = None
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+    name: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.P = _as_mat("P", self.P)
+        if self.P is None or self.P.shape[0] != self.P.shape[1]:
+            raise ValueError(f"P must be a square matrix, got shape {None if self.P is None else self.P.shape}")
+        n = self.P.shape[0]
+        if n == 0:
+            raise ValueError("P must have at least one row (n >= 1 variables)")
+        self.q = _as_vec("q", self.q, n)
+        for Mn, vn in (("G", "h"), ("A", "b")):
+            M, v = getattr(self, Mn), getattr(self, vn)
+            if (M is None) != (v is None):
+                raise ValueError(f"{Mn} and {vn} must be given together (got {Mn}={'None' if M is None else 'matrix'}, {vn}={'None' if v is None else 'vector'})")
+            if M is None:
+                continue
+            M = _as_mat(Mn, M)
+            if M.shape[1] != n:
+                raise ValueError(f"{Mn} must have {n} columns (the number of variables), got {M.shape[1]}")
+            v = _as_vec(vn, v, M.shape[0])
+            if M.shape[0] == 0:
+                M, v = None, None
+            setattr(self, Mn, M)
+            setattr(self, vn, v)
+        self.lb = _as_vec("lb", self.lb, n)
+        self.ub = _as_vec("ub", self.ub, n)
+        _finite("P", self.P)
+        _finite("q", self.q)
+        _finite("G", self.G)
+        _finite("A", self.A)
+        _finite("h", self.h, allow_inf=1)
+        _finite("b", self.b)
+        _finite("lb", self.lb, allow_inf=-1)
+        _finite("ub", self.ub, allow_inf=1)
+        D = self.P - self.P.T
+        if sp.issparse(D):
+            asym = float(abs(D).max()) if D.nnz else 0.0
+            scale = max(1.0, float(abs(self.P).max()) if self.P.nnz else 0.0)
+        else:
+            asym = float(np.max(np.abs(D)))
+            scale = max(1.0, float(np.max(np.abs(self.P))))
+        if asym > 1e-9 * scale:
+            raise ValueError(f"P must be symmetric (max |P - P'| = {asym:.3g})")
+        if self.lb is not None and self.ub is not None and np.any(self.lb > self.ub):
+            i = int(np.argmax(self.lb > self.ub))
+            raise ValueError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
+
+    # ---------------------------------------------------------------- sizes
+    @property
+    def n(self) -> int:
+        """Number of variables."""
+        return int(self.P.shape[0])
+
+    @property
+    def m_in(self) -> int:
+        return 0 if self.G is None else int(self.G.shape[0])
+
+    @property
+    def m_eq(self) -> int:
+        return 0 if self.A is None else int(self.A.shape[0])
+
+    @property
+    def has_box(self) -> bool:
+        return self.lb is not None or self.ub is not None
+
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lb, ub) with missing sides filled by -inf/+inf."""
+        lb = np.full(self.n, -np.inf) if self.lb is None else self.lb
+        ub = np.full(self.n, np.inf) if self.ub is None else self.ub
+        return lb, ub
+
+    # ---------------------------------------------------------------- conversions
+    @staticmethod
+    def dense_of(M: Matrix | None) -> np.ndarray | None:
+        if M is None:
+            return None
+        return M.toarray() if sp.issparse(M) else np.asarray(M)
+
+    @staticmethod
+    def sparse_of(M: Matrix | None) -> sp.csc_matrix | None:
+        if M is None:
+            return None
+        return sp.csc_matrix(M)
+
+    def objective(self, x: np.ndarray) -> float:
+        """1/2 x'Px + q'x."""
+        x = np.asarray(x, float)
+        return float(0.5 * x @ (self.P @ x) + self.q @ x)
+
+    def primal_residual(self, x: np.ndarray) -> float:
+        """Largest constraint violation max(Gx - h, |Ax - b|, lb - x, x - ub, 0) (inf norm)."""
+        x = np.asarray(x, float)
+        r = 0.0
+        if self.G is not None:
+            r = max(r, float(np.max(self.G @ x - self.h, initial=0.0)))
+        if self.A is not None:
+            r = max(r, float(np.max(np.abs(self.A @ x - self.b), initial=0.0)))
+        if self.lb is not None:
+            r = max(r, float(np.max(self.lb - x, initial=0.0)))
+        if self.ub is not None:
+            r = max(r, float(np.max(x - self.ub, initial=0.0)))
+        return r
+
+    def dual_residual(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None,
+                      z_box: np.ndarray | None) -> float:
+        """Stationarity residual ||Px + q + G'z + A'y + z_box||_inf (qpsolvers sign convention)."""
+        r = self.P @ x + self.q
+        if self.G is not None and z is not None:
+            r = r + self.G.T @ z
+        if self.A is not None and y is not None:
+            r = r + self.A.T @ y
+        if z_box is not None and self.has_box:
+            r = r + z_box
+        return float(np.max(np.abs(r)))
+
+    def duality_gap(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None,
+                    z_box: np.ndarray | None) -> float:
+        """|x'Px + q'x + h'z + b'y + lb'z_box^- + ub'z_box^+| (qpsolvers' definition)."""
+        gap = float(x @ (self.P @ x) + self.q @ x)
+        if self.G is not None and z is not None:
+            gap += float(self.h[np.isfinite(self.h)] @ z[np.isfinite(self.h)])
+        if self.A is not None and y is not None:
+            gap += float(self.b @ y)
+        if z_box is not None and self.has_box:
+            lb, ub = self.box()
+            zn, zp = np.minimum(z_box, 0.0), np.maximum(z_box, 0.0)
+            fl, fu = np.isfinite(lb), np.isfinite(ub)
+            gap += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
+        return abs(gap)
+
+    # ---------------------------------------------------------------- persistence
+    def to_npz(self, path: str | Path) -> Path:
+        """Save as an ``.npz`` with keys P, q, G, h, A, b, lb, ub (dense arrays; absent
+        blocks stored as empty arrays of the right width) plus ``name`` and scalar ``meta_*``."""
+        path = Path(path)
+        n = self.n
+        arrays: dict[str, Any] = {
+            "P": self.dense_of(self.P),
+            "q": self.q,
+            "G": self.dense_of(self.G) if self.G is not None else np.zeros((0, n)),
+            "h": self.h if self.h is not None else np.zeros(0),
+            "A": self.dense_of(self.A) if self.A is not None else np.zeros((0, n)),
+            "b": self.b if self.b is not None else np.zeros(0),
+            "lb": self.lb if self.lb is not None else np.full(n, -np.inf),
+            "ub": self.ub if self.ub is not None else np.full(n, np.inf),
+            "name": np.array(self.name),
+        }
+        for k, v in self.meta.items():
+            if np.isscalar(v) or (isinstance(v, np.ndarray) and v.size < 10000):
+                arrays[f"meta_{k}"] = np.asarray(v)
+        np.savez_compressed(path, **arrays)
+        return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
+
+    @classmethod
+    def from_npz(cls, path: str | Path) -> "Problem":
+        """Load what :meth:`to_npz` wrote (or any npz with at least P and q)."""
+        with np.load(path, allow_pickle=False) as d:
+            keys = set(d.files)
+            if not {"P", "q"} <= keys:
+                raise ValueError(f"{path}: an npz problem needs at least keys P and q, has {sorted(keys)}")
+            get = lambda k: d[k] if k in keys else None  # noqa: E731
+            G, h, A, b = get("G"), get("h"), get("A"), get("b")
+            lb, ub = get("lb"), get("ub")
+            if G is not None and G.shape[0] == 0:
+                G, h = None, None
+            if A is not None and A.shape[0] == 0:
+                A, b = None, None
+            if lb is not None and np.all(np.isneginf(lb)):
+                lb = None
+            if ub is not None and np.all(np.isposinf(ub)):
+                ub = None
+            meta = {k[5:]: (d[k].item() if d[k].ndim == 0 else d[k]) for k in keys if k.startswith("meta_")}
+            name = str(d["name"]) if "name" in keys else ""
+            return cls(P=d["P"], q=d["q"], G=G, h=h, A=A, b=b, lb=lb, ub=ub, name=name, meta=meta)

@@ -1,0 +1,147 @@
+"""One solve interface over every backend, with a residual check on every answer.
+
+>>> from zmpmpc.qp import Problem, solve_problem
+>>> sol = solve_problem(Problem(P=[[2.0]], q=[-2.0], ub=[0.5]), "qpsolvers:daqp")
+>>> sol.found, round(float(sol.x[0]), 6)
+(True, 0.5)
+
+Solver names (see :func:`available_solvers`):
+
+* ``"osqp"``: OSQP native (:mod:`~zmpmpc.qp.backends.osqp_backend`),
+* ``"proxqp_dense"``, ``"proxqp_sparse"``: ProxSuite native,
+* ``"qpsolvers:<name>"``: each solver qpsolvers finds (daqp, quadprog, clarabel, piqp, highs,
+  osqp, proxqp, ...); a bare ``"<name>"`` is accepted when it is not a native name,
+* ``"casadi:<plugin>"``: CasADi conic plugins that load, and ``"casadi:ipopt"`` (nlpsol).
+
+The residual check (applied to all backends alike): a solve is ``found`` only if the solver
+reports success, the primal residual (max violation, in the problem's units) is at most
+``primal_tol`` and, when multipliers are returned, the relative dual residual
+``||Px + q + G'z + A'y + z_box||_inf / max(1, ||Px||_inf, ||q||_inf, ||G'z||_inf, ||A'y||_inf)``
+is at most ``dual_tol``. Otherwise ``status`` is the solver's failure or ``"inaccurate"``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from zmpmpc.qp.backends import BackendResult, WarmStart
+from zmpmpc.qp.problem import Problem
+from zmpmpc.qp.solution import Solution
+
+#: Default tolerances of the residual check (ZMP formulations are in metres: 1e-6 m = 1 um).
+PRIMAL_TOL = 1e-6
+DUAL_TOL = 1e-5
+
+def available_solvers() -> list[str]:
+    """Every solver name :func:`solve_problem` accepts on this machine."""
+    from zmpmpc.qp.backends import casadi_backend, osqp_backend, proxsuite_backend, qpsolvers_backend
+
+    return (osqp_backend.available() + proxsuite_backend.available() + qpsolvers_backend.available()
+            + casadi_backend.available())
+
+
+def resolve_solver(solver: str) -> str:
+    """Canonical name of ``solver``; ValueError naming the installed solvers if unknown."""
+    if not isinstance(solver, str) or not solver:
+        raise ValueError(f"solver must be a non-empty string, got {solver!r}")
+    if solver == "proxsuite":
+        solver = "proxqp_dense"
+    names = available_solvers()
+    if solver in names:
+        return solver
+    if ":" not in solver and f"qpsolvers:{solver}" in names:
+        return f"qpsolvers:{solver}"
+    raise ValueError(f"solver {solver!r} is not installed or unknown; installed solvers: {', '.join(names)}")
+
+
+def as_warm_start(warm_start: Any) -> WarmStart | None:
+    """None, an x vector, a :class:`Solution` or a :class:`WarmStart` -> WarmStart."""
+    if warm_start is None:
+        return None
+    if isinstance(warm_start, WarmStart):
+        return warm_start
+    if isinstance(warm_start, Solution):
+        if warm_start.x is None:
+            return None
+        return WarmStart(warm_start.x, warm_start.y, warm_start.z, warm_start.z_box)
+    return WarmStart(x=np.asarray(warm_start, float).ravel())
+
+
+def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float = PRIMAL_TOL,
+          dual_tol: float = DUAL_TOL) -> Solution:
+    """Turn a backend answer into a :class:`Solution`, recomputing residuals from the data."""
+    x = raw.x
+    sol = Solution(solver=solver, status=raw.status, found=False, x=x, y=raw.y, z=raw.z, z_box=raw.z_box,
+                   solve_time_s=raw.solve_time_s, setup_time_s=raw.setup_time_s, iterations=raw.iterations,
+                   solver_status=raw.solver_status, info=dict(raw.info))
+    if x is None or x.shape != (problem.n,):
+        sol.x = None
+        if sol.status == "solved":
+            sol.status = "failed"
+        return sol
+    sol.obj = problem.objective(x)
+    sol.primal_residual = problem.primal_residual(x)
+    has_duals = (raw.z is not None or problem.m_in == 0) and (raw.y is not None or problem.m_eq == 0) \
+        and (raw.z_box is not None or not problem.has_box)
+    rel_dual = 0.0
+    if has_duals:
+        sol.dual_residual = problem.dual_residual(x, raw.y, raw.z, raw.z_box)
+        sol.duality_gap = problem.duality_gap(x, raw.y, raw.z, raw.z_box)
+        scale = max(1.0, float(np.max(np.abs(problem.P @ x))), float(np.max(np.abs(problem.q))))
+        if problem.G is not None:
+            scale = max(scale, float(np.max(np.abs(problem.G.T @ raw.z))))
+        if problem.A is not None:
+            scale = max(scale, float(np.max(np.abs(problem.A.T @ raw.y))))
+        rel_dual = sol.dual_residual / scale
+        sol.info["relative_dual_residual"] = rel_dual
+    ok = raw.status in ("solved", "inaccurate")
+    accurate = sol.primal_residual <= primal_tol and rel_dual <= dual_tol
+    sol.found = bool(ok and accurate)
+    sol.status = "solved" if sol.found else ("inaccurate" if ok else raw.status)
+    return sol
+
+
+def solve_problem(problem: Problem, solver: str, warm_start: Any = None, *,
+                  primal_tol: float = PRIMAL_TOL, dual_tol: float = DUAL_TOL, **settings: Any) -> Solution:
+    """Solve ``problem`` with ``solver`` and check the answer.
+
+    Args:
+        problem: the QP.
+        solver: a name from :func:`available_solvers` (ValueError otherwise, listing them).
+        warm_start: None, an initial x, or a previous :class:`Solution` (x and multipliers).
+        primal_tol: max constraint violation accepted (problem units).
+        dual_tol: max relative stationarity residual accepted.
+        **settings: passed to the solver (its own option names).
+
+    Returns:
+        a :class:`Solution`; ``found`` is False (with status and residuals) on any failure.
+    """
+    if not isinstance(problem, Problem):
+        raise ValueError(f"problem must be a zmpmpc.qp.Problem, got {type(problem).__name__}")
+    if not (primal_tol > 0 and dual_tol > 0):
+        raise ValueError(f"primal_tol and dual_tol must be > 0, got {primal_tol}, {dual_tol}")
+    name = resolve_solver(solver)
+    ws = as_warm_start(warm_start)
+    if ws is not None and ws.x is not None and ws.x.shape != (problem.n,):
+        raise ValueError(f"warm_start x must have length {problem.n}, got {ws.x.shape}")
+    if name == "osqp":
+        from zmpmpc.qp.backends import osqp_backend
+
+        raw = osqp_backend.solve(problem, ws, **settings)
+    elif name.startswith("proxqp_"):
+        from zmpmpc.qp.backends import proxsuite_backend
+
+        raw = proxsuite_backend.solve(problem, name.split("_", 1)[1], ws, **settings)
+    elif name.startswith("qpsolvers:"):
+        from zmpmpc.qp.backends import qpsolvers_backend
+
+        raw = qpsolvers_backend.solve(problem, name.split(":", 1)[1], ws, **settings)
+    elif name.startswith("casadi:"):
+        from zmpmpc.qp.backends import casadi_backend
+
+        raw = casadi_backend.solve(problem, name.split(":", 1)[1], ws, **settings)
+    else:  # pragma: no cover - resolve_solver guarantees one of the above
+        raise ValueError(f"unhandled solver {name!r}")
+    return check(problem, raw, name, primal_tol, dual_tol)
