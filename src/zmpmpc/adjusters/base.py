@@ -1,0 +1,89 @@
+"""The one adjuster interface shared by the analytic, QP and "none" adjusters.
+
+Every 20 ms the online loop (Section IV) builds an :class:`AdjustmentContext` from the
+*estimated actual* state and the current plan (which already contains the changes made by
+earlier generations), asks the adjuster for an :class:`Adjustment`, applies it to the plan
+and regenerates. An adjuster never mutates the plan itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from zmpmpc.footsteps import FootstepPlan, Sole
+from zmpmpc.generator import CoMState, PreviewGenerator
+from zmpmpc.preview import PreviewGains
+
+
+@dataclass
+class AdjustmentContext:
+    """What an adjuster may look at in one generation cycle.
+
+    Attributes:
+        t: time of the generation start k_s T [s].
+        state: estimated actual CoM state at k_s.
+        plan: the current footstep plan (read only for the adjuster).
+        gains: preview gains in use.
+        generator: the preview generator (adjusters may regenerate to evaluate a change).
+        step: index n of the current step in ``plan``.
+        m: samples from k_s to the end of step n (the paper's m: the step ends m T after k_s).
+        single_support_phase: fraction in [0, 1] of the current single-support phase elapsed,
+            or None in a double-support step / dual-support phase.
+        p_gen_next: generated reference ZMP at k_s + 1 with the unchanged plan, world frame (2,).
+        sole: sole rectangle of the stance foot.
+    """
+
+    t: float
+    state: CoMState
+    plan: FootstepPlan
+    gains: PreviewGains
+    generator: PreviewGenerator
+    step: int
+    m: int
+    single_support_phase: float | None
+    p_gen_next: np.ndarray
+    sole: Sole
+
+
+@dataclass
+class Adjustment:
+    """An adjuster's decision for one cycle.
+
+    Attributes:
+        delta_next_step: change of the next footstep x_f^{n+1}, world frame [m], shape (2,).
+        extension_samples: nu >= 0, samples added to the current step duration T_n.
+        strategy: which strategy decided ('none', 'shift', 'duration', 'position', 'qp', ...).
+        predicted_p_gen_next: the adjuster's prediction of p_gen(k_s+1) after the change, or None.
+        info: free-form diagnostics for logs (solver status, timings, ...).
+    """
+
+    delta_next_step: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    extension_samples: int = 0
+    strategy: str = "none"
+    predicted_p_gen_next: np.ndarray | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def is_change(self) -> bool:
+        return bool(self.extension_samples != 0 or np.any(self.delta_next_step != 0.0))
+
+
+@runtime_checkable
+class Adjuster(Protocol):
+    """Anything with a ``name`` and ``adjust(context) -> Adjustment``."""
+
+    name: str
+
+    def adjust(self, context: AdjustmentContext) -> Adjustment: ...
+
+
+class NoAdjustment:
+    """Keep the plan: only strategy (a), the ZMP shift inside the sole that preview control does."""
+
+    name = "none"
+
+    def adjust(self, context: AdjustmentContext) -> Adjustment:
+        return Adjustment(strategy="shift", predicted_p_gen_next=context.p_gen_next.copy())

@@ -1,0 +1,372 @@
+"""Footstep plans and the designed reference ZMP, Eqs. (12)-(14).
+
+A plan is the sequence of stance feet x_f^n = (x, y) with heading theta_n (R_f^n = Rot(theta_n)),
+step start times t_n (each step starts in the *middle* of the dual support phase, Sec. V-A-2),
+durations T_n = t_{n+1} - t_n and the dual support duration T_dl. The designed reference ZMP is
+
+    p_ref(t) = x_f^n + R_f^n p_l^n(t),                       t_n + T_dl/2 <= t <= t_{n+1} - T_dl/2   (12)
+    p_ref(t) = (1 - r)(x_f^n + R_f^n p_l^n(t_{n+1} - T_dl/2))
+             +      r (x_f^{n+1} + R_f^{n+1} p_l^{n+1}(t_{n+1} + T_dl/2)),   |t - t_{n+1}| <= T_dl/2  (13)
+    r = (t - (t_{n+1} - T_dl/2)) / T_dl                                                              (14)
+
+with p_l^n the reference in the stance foot frame: constant (``zmp_local``) by default, or any
+function of (n, time since t_n) (``zmp_local_fn``). Before t_0 and after the last step the
+reference holds the first / last stance value.
+
+Walking semantics: during step n the stance foot is footsteps[n] and the swing foot travels from
+footsteps[n-1] (``initial_swing`` for n = 0) to footsteps[n+1]. A step whose swing foot starts and
+ends at the same pose is a double-support step (standing at the start or end of a plan; the plans
+built here put the ZMP between the feet during it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from zmpmpc._validate import finite_array, integer_in, nonnegative, positive
+
+ZmpLocalFn = Callable[[int, np.ndarray], np.ndarray]
+"""p_l^n(tau): (step index n, times since t_n of shape (k,)) -> (k, 2) local ZMP."""
+
+_TIME_EPS = 1e-9  # samples at k T that fall a rounding error before a boundary belong after it
+
+
+@dataclass(frozen=True)
+class Sole:
+    """Rectangular sole centred under the ankle (HRP-2: 0.2172 m x 0.138 m, PARAMETERS.md)."""
+
+    length: float = 0.2172
+    width: float = 0.138
+
+    def __post_init__(self) -> None:
+        positive("Sole.length", self.length)
+        positive("Sole.width", self.width)
+
+    def half_extents(self, margin: float = 0.0) -> np.ndarray:
+        """(a, b): half length and half width of the sole shrunk by ``margin`` on every side."""
+        a, b = self.length / 2.0 - margin, self.width / 2.0 - margin
+        if a < 0.0 or b < 0.0:
+            raise ValueError(f"margin must be in [0, {min(self.length, self.width) / 2}], got {margin}")
+        return np.array([a, b])
+
+    def contains(self, p_local: np.ndarray, margin: float = 0.0) -> bool:
+        """Whether the point ``p_local`` (stance foot frame) lies in the sole shrunk by ``margin``."""
+        return bool(np.all(np.abs(np.asarray(p_local, dtype=float)) <= self.half_extents(margin) + 1e-12))
+
+    def corners(self) -> np.ndarray:
+        """(4, 2) corners in the foot frame, counter-clockwise."""
+        a, b = self.half_extents()
+        return np.array([[a, b], [-a, b], [-a, -b], [a, -b]])
+
+
+def rotation(theta: float | np.ndarray) -> np.ndarray:
+    """R_f = [[cos, -sin], [sin, cos]]; for an array of angles, shape (k, 2, 2)."""
+    c, s = np.cos(theta), np.sin(theta)
+    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+
+
+def to_local(pose: np.ndarray, p_world: np.ndarray) -> np.ndarray:
+    """A world point in the frame of ``pose`` = (x, y, theta): R_f^T (p - x_f)."""
+    return rotation(pose[2]).T @ (np.asarray(p_world, dtype=float) - pose[:2])
+
+
+def to_world(pose: np.ndarray, p_local: np.ndarray) -> np.ndarray:
+    """x_f + R_f p_l for ``pose`` = (x, y, theta)."""
+    return pose[:2] + rotation(pose[2]) @ np.asarray(p_local, dtype=float)
+
+
+class FootstepPlan:
+    """Stance footsteps, timing and local ZMP: the designed reference ZMP of Eqs. (12)-(14).
+
+    Args:
+        footsteps: (n_steps, 3) stance foot pose (x, y, theta) of each step, world frame.
+        sides: 'left' or 'right' for each footstep.
+        durations: (n_steps,) T_n [s], each > 0 and >= T_dl.
+        T_dl: dual leg support duration [s], >= 0.
+        t0: start time t_0 of step 0 [s].
+        zmp_local: (n_steps, 2) constant p_l^n in the stance frame [m]; default zeros (ankle).
+        zmp_local_fn: optional time-varying p_l^n(tau), overrides ``zmp_local``.
+        initial_swing: (3,) pose of the other foot at t_0; default footsteps[1] (standing start).
+
+    The plan is edited in place by the online loop: :meth:`move_step`, :meth:`extend_step`.
+    """
+
+    def __init__(
+        self,
+        footsteps: np.ndarray,
+        sides: Sequence[str],
+        durations: np.ndarray,
+        T_dl: float,
+        t0: float = 0.0,
+        zmp_local: np.ndarray | None = None,
+        zmp_local_fn: ZmpLocalFn | None = None,
+        initial_swing: np.ndarray | None = None,
+    ) -> None:
+        self.footsteps = finite_array("footsteps", footsteps, (None, 3)).copy()
+        n = self.footsteps.shape[0]
+        if n < 1:
+            raise ValueError("footsteps must hold at least one stance foot")
+        self.sides = tuple(sides)
+        if len(self.sides) != n or any(s not in ("left", "right") for s in self.sides):
+            raise ValueError(f"sides must be {n} entries, each 'left' or 'right', got {self.sides!r}")
+        self.T_dl = nonnegative("T_dl", T_dl)
+        self.t0 = float(finite_array("t0", t0, ()))
+        self.durations = finite_array("durations", durations, (n,)).copy()
+        self._check_durations()
+        self.zmp_local = (
+            np.zeros((n, 2)) if zmp_local is None else finite_array("zmp_local", zmp_local, (n, 2)).copy()
+        )
+        self.zmp_local_fn = zmp_local_fn
+        if initial_swing is None:
+            initial_swing = self.footsteps[1] if n > 1 else self.footsteps[0]
+        self.initial_swing = finite_array("initial_swing", initial_swing, (3,)).copy()
+
+    @classmethod
+    def from_start_times(
+        cls, footsteps: np.ndarray, sides: Sequence[str], start_times: np.ndarray, T_dl: float, **kwargs
+    ) -> "FootstepPlan":
+        """Build from t_0 < t_1 < ... < t_{n_steps} (the last entry ends the last step)."""
+        t = finite_array("start_times", start_times, (None,))
+        if t.size != len(footsteps) + 1:
+            raise ValueError(f"start_times must have n_steps + 1 = {len(footsteps) + 1} entries, got {t.size}")
+        if np.any(np.diff(t) <= 0.0):
+            bad = int(np.argmax(np.diff(t) <= 0.0))
+            raise ValueError(f"start_times must increase strictly; t[{bad + 1}] = {t[bad + 1]} <= t[{bad}] = {t[bad]}")
+        return cls(footsteps, sides, np.diff(t), T_dl, t0=float(t[0]), **kwargs)
+
+    def _check_durations(self) -> None:
+        if np.any(self.durations <= 0.0):
+            i = int(np.argmax(self.durations <= 0.0))
+            raise ValueError(f"durations[{i}] must be > 0 (step times must increase), got {self.durations[i]}")
+        if np.any(self.durations < self.T_dl):
+            i = int(np.argmax(self.durations < self.T_dl))
+            raise ValueError(
+                f"T_dl must be <= every step duration; T_dl = {self.T_dl} > durations[{i}] = {self.durations[i]}"
+            )
+
+    # -- timing ---------------------------------------------------------------------------------
+    @property
+    def n_steps(self) -> int:
+        return self.footsteps.shape[0]
+
+    def step_start_times(self) -> np.ndarray:
+        """t_n for n = 0..n_steps; the last entry is the end of the last step."""
+        return self.t0 + np.concatenate(([0.0], np.cumsum(self.durations)))
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t0 + self.durations.sum())
+
+    def step_index(self, t: float) -> int:
+        """n with t_n <= t < t_{n+1}, clamped to [0, n_steps - 1]."""
+        idx = np.searchsorted(self.step_start_times(), float(t) + _TIME_EPS, side="right") - 1
+        return int(np.clip(idx, 0, self.n_steps - 1))
+
+    def single_support_interval(self, n: int) -> tuple[float, float]:
+        """[t_n + T_dl/2, t_{n+1} - T_dl/2]: the single-support phase of step n (Eq. 12)."""
+        t = self.step_start_times()
+        return float(t[n] + self.T_dl / 2.0), float(t[n + 1] - self.T_dl / 2.0)
+
+    # -- geometry -------------------------------------------------------------------------------
+    def stance_pose(self, n: int) -> np.ndarray:
+        return self.footsteps[n].copy()
+
+    def swing_foot(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(pose_from, pose_to) of the foot that swings during step n."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
+        start = self.initial_swing if n == 0 else self.footsteps[n - 1]
+        end = self.footsteps[n + 1] if n + 1 < self.n_steps else start
+        return start.copy(), end.copy()
+
+    def is_double_support_step(self, n: int) -> bool:
+        """True if the swing foot of step n does not move (standing steps at the ends of a plan)."""
+        a, b = self.swing_foot(n)
+        return bool(np.allclose(a, b, atol=1e-12))
+
+    def zmp_anchor(self, n: int, tau: np.ndarray) -> np.ndarray:
+        """x_f^n + R_f^n p_l^n(tau) for times ``tau`` since t_n, shape (len(tau), 2)."""
+        tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        if self.zmp_local_fn is None:
+            p_l = np.broadcast_to(self.zmp_local[n], (tau.size, 2))
+        else:
+            p_l = np.asarray(self.zmp_local_fn(n, tau), dtype=float).reshape(tau.size, 2)
+        return self.footsteps[n, :2] + p_l @ rotation(self.footsteps[n, 2]).T
+
+    # -- the designed reference ZMP ---------------------------------------------------------------
+    def reference_zmp(self, t: np.ndarray) -> np.ndarray:
+        """Designed reference ZMP at times ``t``, Eqs. (12)-(14); shape (len(t), 2)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        ts = self.step_start_times()
+        last = self.n_steps - 1
+        n = np.clip(np.searchsorted(ts, t + _TIME_EPS, side="right") - 1, 0, last)
+        half = self.T_dl / 2.0
+        out = np.empty((t.size, 2))
+        for step in np.unique(n):
+            sel = n == step
+            tau = np.clip(t[sel], ts[step], ts[step + 1]) - ts[step]
+            out[sel] = self.zmp_anchor(step, tau)
+        if self.T_dl > 0.0:
+            # Eq. (13): the ZMP moves at constant velocity across each boundary t_b = t_{b}, b = 1..last
+            for b in range(1, last + 1):
+                lo, hi = ts[b] - half, ts[b] + half
+                sel = (t + _TIME_EPS > lo) & (t + _TIME_EPS < hi + 2 * _TIME_EPS)
+                if not sel.any():
+                    continue
+                r = np.clip((t[sel] - lo) / self.T_dl, 0.0, 1.0)[:, None]
+                p_from = self.zmp_anchor(b - 1, np.array([lo - ts[b - 1]]))
+                p_to = self.zmp_anchor(b, np.array([hi - ts[b]]))
+                out[sel] = (1.0 - r) * p_from + r * p_to
+        return out
+
+    def sample(self, t_start: float, n_samples: int, T: float) -> np.ndarray:
+        """The designed reference at t_start + i T, i < n_samples; shape (n_samples, 2)."""
+        n_samples = integer_in("n_samples", n_samples, 1)
+        T = positive("T", T)
+        return self.reference_zmp(t_start + T * np.arange(n_samples))
+
+    # -- online edits (in place) ----------------------------------------------------------------
+    def move_step(self, n: int, delta_xy: np.ndarray, shift_following: bool = True) -> None:
+        """x_f^n += delta_xy (world frame). With ``shift_following`` every later footstep moves too,
+        so that only the transition into step n changes (the assumption of Eq. 15)."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
+        d = finite_array("delta_xy", delta_xy, (2,))
+        stop = self.n_steps if shift_following else n + 1
+        self.footsteps[n:stop, :2] += d
+
+    def extend_step(self, n: int, delta_t: float, shift_following: bool = True) -> None:
+        """T_n += delta_t. With ``shift_following`` all later steps are delayed; without, T_{n+1}
+        shrinks by delta_t so that t_{n+2} stays (the assumption of Eq. 21)."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
+        dt = float(finite_array("delta_t", delta_t, ()))
+        new = self.durations.copy()
+        new[n] += dt
+        if not shift_following and n + 1 < self.n_steps:
+            new[n + 1] -= dt
+        old, self.durations = self.durations, new
+        try:
+            self._check_durations()
+        except ValueError:
+            self.durations = old
+            raise
+
+    def copy(self) -> "FootstepPlan":
+        return FootstepPlan(
+            self.footsteps, self.sides, self.durations, self.T_dl, self.t0,
+            self.zmp_local, self.zmp_local_fn, self.initial_swing,
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"FootstepPlan(n_steps={self.n_steps}, t0={self.t0}, t_end={self.t_end:.3f}, "
+            f"T_dl={self.T_dl}, first={self.sides[0]})"
+        )
+
+
+# -- plans ------------------------------------------------------------------------------------------
+def _other(side: str) -> str:
+    return "left" if side == "right" else "right"
+
+
+def plan_from_body_path(
+    body_poses: np.ndarray,
+    first_swing: str = "right",
+    step_width: float = 0.21,
+    step_duration: float = 0.8,
+    T_dl: float = 0.1,
+    t_start: float = 1.0,
+    t_final: float = 1.0,
+    t0: float = 0.0,
+) -> FootstepPlan:
+    """A walking plan whose k-th swing lands at body_poses[k] offset by +-step_width/2 sideways.
+
+    body_poses: (n_moves + 1, 3) poses (x, y, theta) of the point between the feet; entry 0 is the
+    start. The swing feet alternate starting with ``first_swing``; a final step brings the
+    feet together. The first step (duration ``t_start``) and the last (``t_final``) are
+    double-support steps with the ZMP between the feet.
+    """
+    body = finite_array("body_poses", body_poses, (None, 3))
+    if first_swing not in ("left", "right"):
+        raise ValueError(f"first_swing must be 'left' or 'right', got {first_swing!r}")
+    w = positive("step_width", step_width) / 2.0
+    positive("step_duration", step_duration)
+
+    def foot(pose: np.ndarray, side: str) -> np.ndarray:
+        sign = 1.0 if side == "left" else -1.0
+        return np.array([*to_world(pose, np.array([0.0, sign * w])), pose[2]])
+
+    # Step 0 stands with its "swing" foot already at footsteps[1]; the first real swing is step 1's,
+    # which moves footsteps[0] to footsteps[2]. So footsteps[0] is the foot that swings first.
+    stance_side = _other(first_swing)
+    feet = [foot(body[0], first_swing), foot(body[0], stance_side)]
+    sides = [first_swing, stance_side]
+    side = first_swing
+    for k in range(1, body.shape[0]):
+        feet.append(foot(body[k], side))
+        sides.append(side)
+        side = _other(side)
+    # bring the feet together at the last body pose
+    feet.append(foot(body[-1], side))
+    sides.append(side)
+    feet_arr = np.array(feet)
+    n = feet_arr.shape[0]
+    durations = np.full(n, float(step_duration))
+    durations[0], durations[-1] = t_start, t_final
+    zmp_local = np.zeros((n, 2))
+    for i in (0, n - 1):  # standing steps: ZMP midway between the two feet
+        j = 1 if i == 0 else n - 2
+        mid = 0.5 * (feet_arr[i, :2] + feet_arr[j, :2])
+        zmp_local[i] = to_local(feet_arr[i], mid)
+    return FootstepPlan(feet_arr, sides, durations, T_dl, t0=t0, zmp_local=zmp_local, initial_swing=feet_arr[1])
+
+
+def walk_forward(
+    n_steps: int = 8, step_length: float = 0.25, step_width: float = 0.21, step_duration: float = 0.8,
+    T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
+) -> FootstepPlan:
+    """Forward walking, ``step_length`` [m/step] between consecutive footholds (Fig. 8: 0.25 m/step)."""
+    n_steps = integer_in("n_steps", n_steps, 1)
+    x = step_length * np.arange(n_steps + 1)
+    body = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+
+
+def walk_sideways(
+    n_steps: int = 8, step_length: float = 0.06, step_width: float = 0.21, step_duration: float = 0.8,
+    T_dl: float = 0.1, direction: str = "left", t_start: float = 1.0, t_final: float = 1.0,
+) -> FootstepPlan:
+    """Sideways walking (Sec. VII-A): the body moves ``step_length`` [m] sideways per step; the leading
+    foot (on the side of ``direction``) swings first."""
+    if direction not in ("left", "right"):
+        raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
+    n_steps = integer_in("n_steps", n_steps, 1)
+    sign = 1.0 if direction == "left" else -1.0
+    y = sign * step_length * np.arange(n_steps + 1)
+    body = np.column_stack([np.zeros_like(y), y, np.zeros_like(y)])
+    return plan_from_body_path(body, direction, step_width, step_duration, T_dl, t_start, t_final)
+
+
+def step_in_place(
+    n_steps: int = 8, step_width: float = 0.21, step_duration: float = 0.8, T_dl: float = 0.1,
+    first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
+) -> FootstepPlan:
+    """Stepping in place (Sec. VII-B)."""
+    n_steps = integer_in("n_steps", n_steps, 1)
+    body = np.zeros((n_steps + 1, 3))
+    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+
+
+def walk_turning(
+    n_steps: int = 8, step_length: float = 0.15, turn_per_step: float = np.deg2rad(10.0),
+    step_width: float = 0.21, step_duration: float = 0.8, T_dl: float = 0.1, first_swing: str = "right",
+    t_start: float = 1.0, t_final: float = 1.0,
+) -> FootstepPlan:
+    """Walking along an arc: each step advances ``step_length`` [m] and turns ``turn_per_step`` [rad]."""
+    n_steps = integer_in("n_steps", n_steps, 1)
+    body = np.zeros((n_steps + 1, 3))
+    for k in range(1, n_steps + 1):
+        th = body[k - 1, 2]
+        body[k] = body[k - 1] + [step_length * np.cos(th), step_length * np.sin(th), turn_per_step]
+    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)

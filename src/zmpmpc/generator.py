@@ -1,0 +1,177 @@
+"""The preview generator: CoM and generated reference ZMP from an initial state and the designed
+reference ZMP, by the preview law of Eq. (8), both axes at once.
+
+Per axis the law needs q*(k) = [p(k) - p_ref(k); q(k) - q(k-1)]. With the state
+z(k) = [q(k); u(k-1)] the previous state is q(k-1) = A^-1 (q(k) - B u(k-1)), so z carries
+everything and one generation sample is the affine recursion
+
+    du(k)   = -G_x q*(k) - f(k),            f(k) = sum_{j=1..N} G_p(j) dp_ref(k+j),
+    u(k)    = u(k-1) + du(k),
+    q(k+1)  = A q(k) + B u(k),              p_gen(k+1) = C q(k+1)   (Eqs. 4, 5, 9).
+
+The recursion is z(k+1) = F z(k) + g_r p_ref(k) - g_f f(k) with precomputed F, g_r, g_f. For the
+short horizons of the online cycle it is unrolled once into [z(1..n)] = Phi z(0) + Psi p_ref, so a
+20 ms cycle (n = 2) is two small matrix products; long horizons loop over samples.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import as_strided
+
+from zmpmpc._validate import finite_array, integer_in
+from zmpmpc.preview import PreviewGains
+
+
+@dataclass
+class CoMState:
+    """Cart-table state of both axes at one sample.
+
+    Attributes:
+        q: (3, 2) rows position [m], velocity [m/s], acceleration [m/s^2]; columns x, y.
+        u_prev: (2,) jerk u(k-1) [m/s^3] applied during the previous sample.
+    """
+
+    q: np.ndarray
+    u_prev: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.q = finite_array("state.q", self.q, (3, 2))
+        self.u_prev = finite_array("state.u_prev", self.u_prev, (2,))
+
+    @classmethod
+    def at_rest(cls, p_xy: np.ndarray | tuple[float, float]) -> "CoMState":
+        """CoM at rest above the ground point ``p_xy`` (ZMP = CoM projection)."""
+        q = np.zeros((3, 2))
+        q[0] = finite_array("p_xy", p_xy, (2,))
+        return cls(q=q, u_prev=np.zeros(2))
+
+    def copy(self) -> "CoMState":
+        return CoMState(q=self.q.copy(), u_prev=self.u_prev.copy())
+
+
+@dataclass
+class Trajectory:
+    """A generated pattern over ``n`` samples.
+
+    Attributes:
+        q: (n+1, 3, 2) CoM states, q[0] the initial state.
+        u: (n, 2) jerk inputs u(k_s + i).
+        p_gen: (n+1, 2) generated reference ZMP C q[i]; p_gen[1] is p_gen(k_s + 1) of Eq. (9).
+    """
+
+    q: np.ndarray
+    u: np.ndarray
+    p_gen: np.ndarray
+
+    def state(self, i: int) -> CoMState:
+        """The CoM state after ``i`` samples, ready to start another generation."""
+        u_prev = self.u[i - 1] if i > 0 else None
+        if u_prev is None:
+            raise ValueError("i must be in [1, n]: the state at i = 0 is the initial state")
+        return CoMState(q=self.q[i].copy(), u_prev=u_prev.copy())
+
+
+class PreviewGenerator:
+    """Generates CoM trajectories from a designed reference ZMP with the preview law of Eq. (8)."""
+
+    def __init__(self, gains: PreviewGains) -> None:
+        self.gains = gains
+        cart = gains.cart
+        A, B, C = cart.A, cart.B, cart.C
+        Ainv = np.linalg.inv(A)
+        gx_e = gains.Gx[0]
+        # q*(k) = M z(k) - [p_ref(k), 0, 0, 0];  z = [q; u_prev]
+        M = np.zeros((4, 4))
+        M[0, :3] = C
+        M[1:, :3] = np.eye(3) - Ainv
+        M[1:, 3] = Ainv @ B
+        k_z = -(gains.Gx @ M)  # du = k_z z + gx_e p_ref - f
+        k_z[3] += 1.0  # u = u_prev + du
+        F = np.zeros((4, 4))
+        F[:3, :3] = A
+        F[:3] += np.outer(B, k_z)
+        F[3] = k_z
+        self._F = F
+        self._g_ref = np.concatenate((B * gx_e, [gx_e]))
+        self._g_f = np.concatenate((B, [1.0]))
+        self._Gp = np.ascontiguousarray(gains.Gp)
+        self._C = C
+        self._maps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    #: Horizons up to this many samples use one precomputed affine map (the 20 ms cycle: 2 samples).
+    SHORT_HORIZON = 25
+
+    def preview_weights(self) -> np.ndarray:
+        """w (N+1,) with f(k) = sum_{j=0..N} w(j) p_ref(k+j): summation by parts of the preview sum,
+        w(0) = -G_p(1), w(j) = G_p(j) - G_p(j+1), w(N) = G_p(N)."""
+        Gp = np.concatenate(([0.0], self._Gp, [0.0]))
+        return Gp[:-1] - Gp[1:]
+
+    def preview_term(self, p_ref: np.ndarray, n_samples: int) -> np.ndarray:
+        """f(k_s + i) = sum_j G_p(j) dp_ref(k_s + i + j) for i < n_samples; shape (n_samples, 2)."""
+        N = self.gains.N
+        d = np.ascontiguousarray(p_ref[1 : n_samples + N] - p_ref[: n_samples + N - 1])
+        s0, s1 = d.strides
+        window = as_strided(d, shape=(n_samples, 2, N), strides=(s0, s1, s0), writeable=False)
+        return window @ self._Gp
+
+    def _short_horizon_map(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(Phi, Psi) with [z(1); ...; z(n)] = Phi z(0) + Psi p_ref[0 : n + N], for short n."""
+        maps = self._maps.get(n)
+        if maps is None:
+            N = self.gains.N
+            w = self.preview_weights()
+            Phi = np.zeros((4 * n, 4))
+            Psi = np.zeros((4 * n, n + N))
+            Fi = np.eye(4)
+            Gi = np.zeros((4, n + N))  # z(i) = Fi z0 + Gi p_ref
+            for i in range(n):
+                drive = np.zeros((4, n + N))
+                drive[:, i] += self._g_ref
+                drive[:, i : i + N + 1] -= np.outer(self._g_f, w)
+                Gi = self._F @ Gi + drive
+                Fi = self._F @ Fi
+                Phi[4 * i : 4 * i + 4] = Fi
+                Psi[4 * i : 4 * i + 4] = Gi
+            maps = (Phi, Psi)
+            self._maps[n] = maps
+        return maps
+
+    def generate(self, state: CoMState, p_ref: np.ndarray, n_samples: int) -> Trajectory:
+        """Run the preview law for ``n_samples`` samples from ``state``.
+
+        Args:
+            state: CoM state at k_s (the *estimated actual* state in the online loop).
+            p_ref: (n_samples + N, 2) designed reference ZMP; p_ref[i] is p_ref(k_s + i).
+            n_samples: number of samples to generate, >= 1.
+        """
+        N = self.gains.N
+        n = integer_in("n_samples", n_samples, 1)
+        p_ref = np.asarray(p_ref, dtype=float)
+        if p_ref.ndim != 2 or p_ref.shape[1] != 2 or p_ref.shape[0] < n + N:
+            raise ValueError(
+                f"p_ref must have shape (n_samples + N, 2) = ({n + N}, 2) or more rows, got {p_ref.shape}"
+            )
+        p_ref = p_ref[: n + N]
+        if not np.isfinite(p_ref).all():
+            raise ValueError("p_ref must be finite (no NaN or inf)")
+        z = np.empty((n + 1, 4, 2))
+        z[0, :3] = state.q
+        z[0, 3] = state.u_prev
+        if n <= self.SHORT_HORIZON:
+            Phi, Psi = self._short_horizon_map(n)
+            z[1:] = (Phi @ z[0] + Psi @ p_ref).reshape(n, 4, 2)
+        else:
+            f = self.preview_term(p_ref, n)
+            F, g_ref, g_f = self._F, self._g_ref, self._g_f
+            for i in range(n):
+                z[i + 1] = F @ z[i] + np.outer(g_ref, p_ref[i]) - np.outer(g_f, f[i])
+        q = z[:, :3]
+        return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
+
+    def next_zmp(self, state: CoMState, p_ref: np.ndarray) -> np.ndarray:
+        """p_gen(k_s + 1), Eq. (10), without building a trajectory; p_ref needs N + 1 rows."""
+        return self.generate(state, p_ref, 1).p_gen[1]
