@@ -1,0 +1,161 @@
+"""ZMP from 6-axis force/torque sensors and from contact forces.
+
+One foot, sensor frame at the sole (d = 0), wrench (f, tau) exerted by the ground on the foot,
+expressed in the sole frame (Kajita, Hirukawa, Harada, Yokoi, *Introduction to Humanoid
+Robotics*, Springer 2014, Sec. 3.2.2, ZMP measurement with a 6-axis F/T sensor)::
+
+    p_x = (-tau_y - f_x d) / f_z,    p_y = (tau_x - f_y d) / f_z,     here d = 0.
+
+Several wrenches (both feet, or every contact point) in the world frame, the j-th acting at
+point r_j with moment tau_j about r_j; the ZMP on the horizontal plane z = z0 is (same source,
+the two-foot formula)::
+
+    p_x = sum_j(-tau_jy - (r_jz - z0) f_jx + r_jx f_jz) / sum_j f_jz
+    p_y = sum_j( tau_jx - (r_jz - z0) f_jy + r_jy f_jz) / sum_j f_jz
+
+With both soles level at z0 this is the f_z-weighted mean of the per-foot ZMPs. This is the
+paper's third ZMP signal, the "measured ZMP".
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Iterable, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from zmpmpc.sim.env import Hrp2Sim
+
+#: Below this vertical force (N) a foot counts as unloaded and has no ZMP.
+MIN_FZ = 5.0
+
+
+def foot_zmp(force: Sequence[float], torque: Sequence[float], d: float = 0.0,
+             min_fz: float = MIN_FZ) -> np.ndarray | None:
+    """ZMP (x, y) in the sensor's sole frame from one F/T wrench; ``None`` if f_z < min_fz.
+
+    ``d`` is the height of the sensor origin above the sole (0 here: the sensor frame is the
+    sole frame)."""
+    f = np.asarray(force, dtype=float)
+    t = np.asarray(torque, dtype=float)
+    if f.shape != (3,) or t.shape != (3,):
+        raise ValueError("force and torque must be 3-vectors")
+    if f[2] < min_fz:
+        return None
+    return np.array([(-t[1] - f[0] * d) / f[2], (t[0] - f[1] * d) / f[2]])
+
+
+def zmp_from_wrenches(points: Iterable[Sequence[float]], forces: Iterable[Sequence[float]],
+                      torques: Iterable[Sequence[float]] | None = None, z0: float = 0.0,
+                      min_fz: float = MIN_FZ) -> np.ndarray | None:
+    """ZMP (x, y) on the plane z = z0 of wrenches (f_j, tau_j about r_j), world frame."""
+    r = np.asarray(list(points), dtype=float).reshape(-1, 3)
+    f = np.asarray(list(forces), dtype=float).reshape(-1, 3)
+    t = np.zeros_like(f) if torques is None else np.asarray(list(torques), dtype=float).reshape(-1, 3)
+    fz = f[:, 2].sum()
+    if len(f) == 0 or fz < min_fz:
+        return None
+    h = r[:, 2] - z0
+    px = np.sum(-t[:, 1] - h * f[:, 0] + r[:, 0] * f[:, 2]) / fz
+    py = np.sum(t[:, 0] - h * f[:, 1] + r[:, 1] * f[:, 2]) / fz
+    return np.array([px, py])
+
+
+@dataclass(frozen=True)
+class ZmpReading:
+    """Measured ZMPs, world frame (x, y); a foot's entry is ``None`` when it is unloaded."""
+
+    right: np.ndarray | None
+    left: np.ndarray | None
+    combined: np.ndarray | None
+    fz_right: float
+    fz_left: float
+    z0: float
+
+
+def _z0(sim: "Hrp2Sim", fz_r: float, fz_l: float) -> float:
+    zr = sim.foot_pose("right")[0][2]
+    zl = sim.foot_pose("left")[0][2]
+    wr, wl = max(fz_r, 0.0), max(fz_l, 0.0)
+    return float((wr * zr + wl * zl) / (wr + wl)) if wr + wl > 0 else float(min(zr, zl))
+
+
+def measured_zmp(sim: "Hrp2Sim", z0: float | None = None) -> ZmpReading:
+    """The measured ZMP from the two ankle F/T sensors: per foot (in world coordinates, on
+    that sole's plane) and combined on the plane z0 (default: the f_z-weighted sole height)."""
+    pts, fs, ts, per = [], [], [], {}
+    fz = {}
+    for foot in ("right", "left"):
+        f_s, t_s = sim.ft(foot)
+        pos, rot = sim.foot_pose(foot)
+        p_local = foot_zmp(f_s, t_s)
+        per[foot] = None if p_local is None else (pos + rot @ np.array([p_local[0], p_local[1], 0.0]))[:2]
+        pts.append(pos)
+        fs.append(rot @ f_s)
+        ts.append(rot @ t_s)
+        fz[foot] = float((rot @ f_s)[2])
+    z = _z0(sim, fz["right"], fz["left"]) if z0 is None else z0
+    comb = zmp_from_wrenches(pts, fs, ts, z0=z)
+    return ZmpReading(per["right"], per["left"], comb, fz["right"], fz["left"], z)
+
+
+def contact_zmp(sim: "Hrp2Sim", z0: float | None = None) -> ZmpReading:
+    """The same quantities from MuJoCo's contact forces on the sole geoms (validation)."""
+    pts: dict[str, list[np.ndarray]] = {"right": [], "left": []}
+    fs: dict[str, list[np.ndarray]] = {"right": [], "left": []}
+    for foot, pos, force in sim.sole_contacts():
+        pts[foot].append(pos)
+        fs[foot].append(force)
+    per: dict[str, np.ndarray | None] = {}
+    fz: dict[str, float] = {}
+    for foot in ("right", "left"):
+        fz[foot] = float(sum(f[2] for f in fs[foot])) if fs[foot] else 0.0
+        zf = sim.foot_pose(foot)[0][2]
+        per[foot] = zmp_from_wrenches(pts[foot], fs[foot], z0=zf) if fs[foot] else None
+    z = _z0(sim, fz["right"], fz["left"]) if z0 is None else z0
+    comb = zmp_from_wrenches(pts["right"] + pts["left"], fs["right"] + fs["left"], z0=z)
+    return ZmpReading(per["right"], per["left"], comb, fz["right"], fz["left"], z)
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float).reshape(-1, 2), 9))))
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+
+    def cross(o: tuple, a: tuple, b: tuple) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def inside_polygon(p: Sequence[float], hull: np.ndarray, margin: float = 0.0) -> bool:
+    """True when p is inside the CCW convex polygon ``hull`` by at least ``margin`` metres."""
+    h = np.asarray(hull, dtype=float)
+    if len(h) < 3:
+        return False
+    x, y = float(p[0]), float(p[1])
+    for i in range(len(h)):
+        a, b = h[i], h[(i + 1) % len(h)]
+        e = b - a
+        dist = (e[0] * (y - a[1]) - e[1] * (x - a[0])) / np.hypot(*e)
+        if dist < margin:
+            return False
+    return True
+
+
+def support_polygon(sim: "Hrp2Sim", min_force: float = 1.0) -> np.ndarray:
+    """Convex hull (x, y) of the sole contact points carrying at least ``min_force`` N."""
+    pts = [pos[:2] for _, pos, f in sim.sole_contacts() if f[2] >= min_force]
+    return convex_hull(np.array(pts)) if pts else np.zeros((0, 2))
