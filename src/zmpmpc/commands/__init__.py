@@ -1,0 +1,1 @@
+"""Subcommands of the ``zmpmpc`` command line, one module each (see :mod:`zmpmpc.cli`)."""

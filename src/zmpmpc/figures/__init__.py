@@ -1,0 +1,31 @@
+"""Reproduced figures of the paper: one module per figure, each with ``make(out_dir) -> dict``.
+
+``make`` writes ``<name>.png`` (and any extra plots) into ``out_dir`` and returns the key numbers,
+which ``zmpmpc reproduce`` writes beside it as ``<name>.json``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import pathlib
+from typing import Any
+
+#: figure name -> module path (imported only when the figure is asked for)
+FIGURES: dict[str, str] = {
+    "fig2": "zmpmpc.figures.fig2",
+    "fig5": "zmpmpc.figures.fig5",
+    "fig6": "zmpmpc.figures.fig6",
+    "fig7": "zmpmpc.figures.fig7",
+}
+
+
+def make_figure(name: str, out_dir: pathlib.Path) -> dict[str, Any]:
+    """Run figure ``name`` into ``out_dir`` and write ``out_dir/<name>.json``; returns the numbers."""
+    if name not in FIGURES:
+        raise ValueError(f"figure must be one of {', '.join(FIGURES)}; got {name!r}")
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    numbers = importlib.import_module(FIGURES[name]).make(out_dir)
+    (out_dir / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True) + "\n")
+    return numbers
