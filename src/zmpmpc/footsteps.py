@@ -123,6 +123,14 @@ class FootstepPlan:
         if initial_swing is None:
             initial_swing = self.footsteps[1] if n > 1 else self.footsteps[0]
         self.initial_swing = finite_array("initial_swing", initial_swing, (3,)).copy()
+        self._freeze()
+
+    def _freeze(self) -> None:
+        """Arrays are read-only outside the edit methods, so the cached timing/anchors stay valid."""
+        for a in (self.footsteps, self.durations, self.zmp_local, self.initial_swing):
+            a.setflags(write=False)
+        self._ts: np.ndarray | None = None
+        self._anchors: np.ndarray | None = None
 
     @classmethod
     def from_start_times(
@@ -153,8 +161,23 @@ class FootstepPlan:
         return self.footsteps.shape[0]
 
     def step_start_times(self) -> np.ndarray:
-        """t_n for n = 0..n_steps; the last entry is the end of the last step."""
-        return self.t0 + np.concatenate(([0.0], np.cumsum(self.durations)))
+        """t_n for n = 0..n_steps; the last entry is the end of the last step (read-only)."""
+        if self._ts is None:
+            ts = self.t0 + np.concatenate(([0.0], np.cumsum(self.durations)))
+            ts.setflags(write=False)
+            self._ts = ts
+        return self._ts
+
+    def anchors(self) -> np.ndarray:
+        """x_f^n + R_f^n p_l^n for the constant local ZMP, shape (n_steps, 2) (read-only)."""
+        if self._anchors is None:
+            th = self.footsteps[:, 2]
+            c, s = np.cos(th), np.sin(th)
+            pl = self.zmp_local
+            a = self.footsteps[:, :2] + np.column_stack([c * pl[:, 0] - s * pl[:, 1], s * pl[:, 0] + c * pl[:, 1]])
+            a.setflags(write=False)
+            self._anchors = a
+        return self._anchors
 
     @property
     def t_end(self) -> float:
@@ -201,24 +224,36 @@ class FootstepPlan:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         ts = self.step_start_times()
         last = self.n_steps - 1
-        n = np.clip(np.searchsorted(ts, t + _TIME_EPS, side="right") - 1, 0, last)
+        te = t + _TIME_EPS
+        n = np.clip(np.searchsorted(ts, te, side="right") - 1, 0, last)
+        tau = np.clip(t, ts[n], ts[n + 1]) - ts[n]
+        if self.zmp_local_fn is None:
+            anchors = self.anchors()
+            out = anchors[n]
+        else:
+            out = np.empty((t.size, 2))
+            for step in np.unique(n):
+                sel = n == step
+                out[sel] = self.zmp_anchor(step, tau[sel])
+        if self.T_dl == 0.0 or last == 0:
+            return out
+        # Eq. (13): constant velocity across the boundary t_b, from t_b - T_dl/2 to t_b + T_dl/2.
+        # A sample belongs to the transition into step n (b = n) or out of it (b = n + 1).
         half = self.T_dl / 2.0
-        out = np.empty((t.size, 2))
-        for step in np.unique(n):
-            sel = n == step
-            tau = np.clip(t[sel], ts[step], ts[step + 1]) - ts[step]
-            out[sel] = self.zmp_anchor(step, tau)
-        if self.T_dl > 0.0:
-            # Eq. (13): the ZMP moves at constant velocity across each boundary t_b = t_{b}, b = 1..last
-            for b in range(1, last + 1):
-                lo, hi = ts[b] - half, ts[b] + half
-                sel = (t + _TIME_EPS > lo) & (t + _TIME_EPS < hi + 2 * _TIME_EPS)
-                if not sel.any():
-                    continue
-                r = np.clip((t[sel] - lo) / self.T_dl, 0.0, 1.0)[:, None]
-                p_from = self.zmp_anchor(b - 1, np.array([lo - ts[b - 1]]))
-                p_to = self.zmp_anchor(b, np.array([hi - ts[b]]))
-                out[sel] = (1.0 - r) * p_from + r * p_to
+        into = (te - ts[n] < half) & (n > 0)
+        out_of = (ts[n + 1] - te <= half) & (n < last) & ~into
+        blend = into | out_of
+        if not blend.any():
+            return out
+        b = np.where(into, n, n + 1)[blend]
+        lo, hi = ts[b] - half, ts[b] + half
+        r = np.clip((t[blend] - lo) / self.T_dl, 0.0, 1.0)[:, None]
+        if self.zmp_local_fn is None:
+            p_from, p_to = anchors[b - 1], anchors[b]
+        else:
+            p_from = np.array([self.zmp_anchor(k - 1, np.array([l - ts[k - 1]]))[0] for k, l in zip(b, lo)])
+            p_to = np.array([self.zmp_anchor(k, np.array([h - ts[k]]))[0] for k, h in zip(b, hi)])
+        out[blend] = (1.0 - r) * p_from + r * p_to
         return out
 
     def sample(self, t_start: float, n_samples: int, T: float) -> np.ndarray:
@@ -234,7 +269,10 @@ class FootstepPlan:
         n = integer_in("n", n, 0, self.n_steps - 1)
         d = finite_array("delta_xy", delta_xy, (2,))
         stop = self.n_steps if shift_following else n + 1
-        self.footsteps[n:stop, :2] += d
+        feet = self.footsteps.copy()
+        feet[n:stop, :2] += d
+        self.footsteps = feet
+        self._freeze()
 
     def extend_step(self, n: int, delta_t: float, shift_following: bool = True) -> None:
         """T_n += delta_t. With ``shift_following`` all later steps are delayed; without, T_{n+1}
@@ -251,6 +289,7 @@ class FootstepPlan:
         except ValueError:
             self.durations = old
             raise
+        self._freeze()
 
     def copy(self) -> "FootstepPlan":
         return FootstepPlan(
