@@ -543,7 +543,16 @@ def links(p: Hrp2Params | None = None) -> tuple[Link, ...]:
                  (Shape("box", (0.03, 0.05, 0.08), (0.0, 0.0, -0.04), rgba=DARK),)),
         ]
 
-    out.append(Link(IMU_FRAME, "CHEST_LINK1", ub.imu_in_chest, None))
+    # pure frames (URDF fixed links, MJCF sites): the IMU [PUB position], and the frames PlaCo's
+    # HumanoidRobot measures (trunk -> left_hip_yaw; head_base, head_pitch, camera) [OURS]
+    out += [
+        Link(IMU_FRAME, "CHEST_LINK1", ub.imu_in_chest, None),
+        Link("right_hip_yaw", "RLEG_LINK0", (0.0, 0.0, 0.0), None),
+        Link("left_hip_yaw", "LLEG_LINK0", (0.0, 0.0, 0.0), None),
+        Link("head_base", "HEAD_LINK0", (0.0, 0.0, 0.0), None),
+        Link("head_pitch", "HEAD_LINK1", (0.0, 0.0, 0.0), None),
+        Link("camera", "HEAD_LINK1", (0.09, 0.0, 0.12), None),
+    ]
     return tuple(out)
 
 
