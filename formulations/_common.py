@@ -1,0 +1,331 @@
+"""Shared building blocks of the ZMP formulations (condensed cart-table maps, horizons, blocks).
+
+Notation (per axis, cart-table model of Eqs. (4)-(5), sample period T):
+    q(i+1) = A q(i) + B u(i),   p(i) = C q(i),   u(i) = u(i-1) + du(i)         (Eqs. 4-6)
+Condensed over a horizon of H samples from the generation start k_s (i = 0):
+    p(1..H) = p_free + D du(0..H-1),
+    p_free  = Pq q(0) + Pu 1 u(-1),      D = Pu L,
+with Pq[i] = C A^(i+1), Pu[i, j] = C A^(i-j) B (j <= i) and L the lower-triangular ones matrix
+(u = 1 u(-1) + L du). ``D`` is lower-triangular Toeplitz. Move blocking: du = E w with E (H, n_b)
+holding one column of ones per block of consecutive samples.
+
+All costs are those of Eq. (7) divided by R1 (the minimiser is unchanged; the numbers are O(1)
+in metres): sum_i (p(i) - p_ref(i))^2 + (R2/R1) du(i)^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from zmpmpc.cart_table import CartTable
+
+
+@lru_cache(maxsize=32)
+def _condensed(T: float, h: float, g: float, H: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    cart = CartTable(T=T, h=h, g=g)
+    A, B, C = cart.A, cart.B, cart.C
+    Pq = np.empty((H, 3))
+    cab = np.empty(H)  # C A^i B, i = 0..H-1
+    Ai = np.eye(3)
+    for i in range(H):
+        cab[i] = C @ Ai @ B
+        Ai = A @ Ai
+        Pq[i] = C @ Ai
+    idx = np.subtract.outer(np.arange(H), np.arange(H))
+    Pu = np.where(idx >= 0, cab[np.clip(idx, 0, None)], 0.0)
+    ones = Pu.sum(axis=1)  # Pu @ 1
+    D = np.cumsum(Pu[:, ::-1], axis=1)[:, ::-1]  # Pu @ L: D[i, j] = sum_{l >= j} Pu[i, l]
+    for a in (Pq, ones, D, Pu):
+        a.setflags(write=False)
+    return Pq, ones, D, Pu
+
+
+def condensed(cart: CartTable, H: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Pq (H,3), pu1 (H,), D (H,H)) with p(1..H) = Pq q0 + pu1 u_prev + D du (cached)."""
+    if int(H) != H or H < 1:
+        raise ValueError(f"H must be an integer >= 1, got {H!r}")
+    Pq, ones, D, _ = _condensed(float(cart.T), float(cart.h), float(cart.g), int(H))
+    return Pq, ones, D
+
+
+def blocking_matrix(H: int, blocks: tuple[int, ...] | None) -> np.ndarray:
+    """E (H, n_b): du = E w with du constant over each block. ``blocks`` are block lengths
+    summing to H (None: no blocking, E = I)."""
+    if blocks is None:
+        return np.eye(H)
+    b = [int(x) for x in blocks]
+    if any(x < 1 for x in b) or sum(b) != H:
+        raise ValueError(f"blocks must be positive lengths summing to H = {H}, got {blocks!r} (sum {sum(b)})")
+    E = np.zeros((H, len(b)))
+    start = 0
+    for j, L in enumerate(b):
+        E[start:start + L, j] = 1.0
+        start += L
+    return E
+
+
+def geometric_blocks(H: int, n_blocks: int, first: int = 1) -> tuple[int, ...]:
+    """Block lengths growing geometrically from ``first`` and summing to H (finer near k_s,
+    where the first inputs and p_gen(k_s+1) are decided)."""
+    if not 1 <= n_blocks <= H:
+        raise ValueError(f"n_blocks must be in [1, H = {H}], got {n_blocks}")
+    if n_blocks == H:
+        return (1,) * H
+    lo, hi = 1.0, 2.0
+    while sum(max(1, round(first * hi**k)) for k in range(n_blocks)) < H:
+        hi *= 2
+    for _ in range(60):
+        r = 0.5 * (lo + hi)
+        if sum(max(1, round(first * r**k)) for k in range(n_blocks)) < H:
+            lo = r
+        else:
+            hi = r
+    L = [max(1, round(first * hi**k)) for k in range(n_blocks)]
+    L[-1] += H - sum(L)
+    while L[-1] < 1:  # pragma: no cover - rounding corner
+        i = int(np.argmax(L[:-1]))
+        L[i] -= 1
+        L[-1] += 1
+    return tuple(L)
+
+
+def eq8_du(gains, q: np.ndarray, u_prev: float, p_ref: np.ndarray) -> float:
+    """Eq. (8) for one axis: du(k) = -G_x q*(k) - sum_j G_p(j) dp_ref(k+j), with
+    q*(k) = [p(k) - p_ref(k); q(k) - q(k-1)], q(k-1) = A^-1 (q(k) - B u(k-1)).
+    ``p_ref`` holds p_ref(k .. k+N) (N + 1 samples)."""
+    cart = gains.cart
+    q = np.asarray(q, float)
+    q_prev = np.linalg.solve(cart.A, q - cart.B * u_prev)
+    qs = np.concatenate(([cart.C @ q - p_ref[0]], q - q_prev))
+    return float(-gains.Gx @ qs - gains.Gp @ np.diff(p_ref[: gains.N + 1]))
+
+
+@dataclass
+class SupportRow:
+    """ZMP at horizon sample i (1-based: p(k_s + i)) must lie in the rectangle of half extents
+    ``half`` centred at ``center`` with orientation ``theta``; if ``moves_with_step`` the
+    rectangle is that of footstep n+1 or later and moves with the footstep offset d."""
+
+    i: int
+    center: np.ndarray
+    theta: float
+    half: np.ndarray
+    moves_with_step: bool
+
+
+@dataclass
+class MPCInput:
+    """Everything an MPC formulation (f2-f4) needs about one generation cycle.
+
+    Attributes:
+        q0: (3, 2) CoM state at k_s; u_prev: (2,) jerk u(k_s - 1).
+        p_ref: (H + 1, 2) designed reference p_ref(k_s + i), i = 0..H.
+        s_step: (H + 1,) d p_ref(k_s+i) / d x_f^{n+1} (0 before the transition, the ramp of Eq. 13,
+            then 1: the later footsteps move with it as Eq. 15 assumes).
+        g_time: (H + 1, 2) p_ref(i; nu = 1) - p_ref(i; nu = 0): the exact effect of a one-sample
+            extension of step n with t_{n+2} kept (Eq. 21); the linearisation used in f4 (a).
+        supports: constrained samples.
+        stance: (3,) pose of foot n; next_pose: (3,) planned pose of foot n+1.
+        next_side: side of foot n+1 ('left' / 'right').
+        m: samples from k_s to the end of step n (t_{n+1} = (k_s + m) T).
+        delta_x_next: (2,) Delta x_f^{n+1} = x_f^{n+1} - x_f^n (Eq. 22), world frame.
+        nu_max: largest admissible extension [samples].
+        meta: provenance.
+    """
+
+    q0: np.ndarray
+    u_prev: np.ndarray
+    p_ref: np.ndarray
+    s_step: np.ndarray
+    g_time: np.ndarray
+    supports: list[SupportRow]
+    stance: np.ndarray
+    next_pose: np.ndarray
+    next_side: str
+    m: int
+    delta_x_next: np.ndarray
+    nu_max: int
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def H(self) -> int:
+        return int(self.p_ref.shape[0]) - 1
+
+
+def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1, margin: float = 0.03,
+                        sole=None, nu_max: int = 40, constrain_dual_support: bool = False) -> MPCInput:
+    """Build an :class:`MPCInput` from a core ``FootstepPlan`` and ``CoMState`` at time t.
+
+    Constrained samples: every ``stride``-th sample i = stride, 2 stride, ... <= H that lies in a
+    single-support phase, except, for footstep n+1, those closer than ``nu_max`` samples after the
+    nominal transition (so the assignment stays right for any extension in [0, nu_max]).
+    The support rectangle is the sole shrunk by ``margin`` (0.03 m: Sec. VI's permissible area).
+    """
+    from zmpmpc.footsteps import Sole
+
+    sole = sole or Sole()
+    T = gains.T
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
+    n = plan.step_index(t)
+    if n + 1 >= plan.n_steps:
+        raise ValueError(f"no next footstep after step {n} (plan has {plan.n_steps} steps)")
+    ts = plan.step_start_times()
+    m = int(round((ts[n + 1] - t) / T))
+    times = t + T * np.arange(0, H + 1)
+    p_ref = plan.reference_zmp(times)
+    moved = plan.copy()
+    moved.move_step(n + 1, np.array([1.0, 0.0]), shift_following=True)
+    s_step = moved.reference_zmp(times)[:, 0] - p_ref[:, 0]
+    # longest extension the plan admits with t_{n+2} kept
+    if n + 2 < plan.n_steps + 1 and n + 1 < plan.n_steps:
+        room = int(np.floor((plan.durations[n + 1] - plan.T_dl) / T + 1e-9))
+        nu_max = max(0, min(int(nu_max), room, gains.N))
+    ext = plan.copy()
+    if nu_max >= 1:
+        ext.extend_step(n, T, shift_following=False)
+        g_time = ext.reference_zmp(times) - p_ref
+    else:
+        g_time = np.zeros_like(p_ref)
+    half = sole.half_extents(margin)
+    supports: list[SupportRow] = []
+    for i in range(stride, H + 1, stride):
+        ti = times[i]
+        k = plan.step_index(ti)
+        lo, hi = plan.single_support_interval(k)
+        in_ss = lo - 1e-9 <= ti <= hi + 1e-9
+        if not in_ss and not constrain_dual_support:
+            continue
+        if k == n + 1 and ti < ts[n + 1] + plan.T_dl / 2 + nu_max * T + 1e-9:
+            continue
+        if k < n:
+            continue
+        pose = plan.footsteps[k]
+        supports.append(SupportRow(i=i, center=pose[:2].copy(), theta=float(pose[2]), half=half.copy(),
+                                   moves_with_step=k >= n + 1))
+    return MPCInput(q0=np.array(state.q, float), u_prev=np.array(state.u_prev, float), p_ref=p_ref,
+                    s_step=s_step, g_time=g_time, supports=supports, stance=plan.footsteps[n].copy(),
+                    next_pose=plan.footsteps[n + 1].copy(), next_side=plan.sides[n + 1], m=m,
+                    delta_x_next=plan.footsteps[n + 1, :2] - plan.footsteps[n, :2], nu_max=int(nu_max),
+                    meta=dict(t=t, step=n, H=H, stride=stride))
+
+
+def rot(theta: float) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    return np.array([[c, -s], [s, c]])
+
+
+@dataclass(frozen=True)
+class LandingArea:
+    """Admissible offset of the next footstep, in the stance-foot frame, relative to the plan:
+    local x in [-back, forward], local y (positive = away from the stance foot) in
+    [-inward, outward]. Default inward = 0: "the swing foot cannot step inside the neutral
+    position" (Sec. VI, Fig. 10 right). Always hard constraints (kinematic limits)."""
+
+    forward: float = 0.15
+    back: float = 0.10
+    outward: float = 0.10
+    inward: float = 0.0
+
+    def rows(self, stance_theta: float, next_side: str) -> tuple[np.ndarray, np.ndarray]:
+        """(G_d (4, 2), h_d (4,)) with G_d d <= h_d."""
+        R = rot(stance_theta)
+        sgn = 1.0 if next_side == "left" else -1.0
+        ex, ey = R[:, 0], sgn * R[:, 1]
+        G = np.array([ex, -ex, ey, -ey])
+        h = np.array([self.forward, self.back, self.outward, self.inward])
+        return G, h
+
+
+def nominal_state(plan, gains, t: float, push_velocity: tuple[float, float] = (0.0, 0.0)):
+    """CoM state at time ``t`` when the preview generator tracks ``plan`` from rest at t = plan.t0,
+    with ``push_velocity`` [m/s] added to the CoM velocity (an impulsive push)."""
+    from zmpmpc.generator import CoMState, PreviewGenerator
+
+    T = gains.T
+    n = int(round((t - plan.t0) / T))
+    if n < 1:
+        raise ValueError(f"t must be at least one sample after plan.t0 = {plan.t0}, got {t}")
+    gen = PreviewGenerator(gains)
+    p_ref = plan.sample(plan.t0, n + gains.N, T)
+    traj = gen.generate(CoMState.at_rest(p_ref[0]), p_ref, n)
+    st = traj.state(n)
+    st.q[1] += np.asarray(push_velocity, float)
+    return st
+
+
+@lru_cache(maxsize=16)
+def _closed_loop(T: float, h: float, g: float, R1: float, R2: float, N: int, H: int):
+    from zmpmpc.preview import preview_gains
+
+    gains = preview_gains(T=T, h=h, R1=R1, R2=R2, N=N, g=g)
+    cart = gains.cart
+    A, B, C = cart.A, cart.B, cart.C
+    Ainv = np.linalg.inv(A)
+    M = np.zeros((4, 4))
+    M[0, :3] = C
+    M[1:, :3] = np.eye(3) - Ainv
+    M[1:, 3] = Ainv @ B
+    kdu = -(gains.Gx @ M)
+    gx_e = gains.Gx[0]
+    Gp = gains.Gp
+    # f(i) = sum_{j=1}^{min(N, H-i)} G_p(j) (p_ref(i+j) - p_ref(i+j-1)), linear in p_ref(0..H)
+    Fref = np.zeros((H, H + 1))
+    for i in range(H):
+        J = min(N, H - i)
+        j = np.arange(1, J + 1)
+        Fref[i, i + j] += Gp[j - 1]
+        Fref[i, i + j - 1] -= Gp[j - 1]
+    Zz = np.eye(4)
+    Zr = np.zeros((4, H + 1))
+    Zv = np.zeros((4, H))
+    Pz, Pr, Pv = np.zeros((H, 4)), np.zeros((H, H + 1)), np.zeros((H, H))
+    Uz, Ur, Uv = np.zeros((H, 4)), np.zeros((H, H + 1)), np.zeros((H, H))
+    for i in range(H):
+        # du(i) = kdu z(i) + gx_e p_ref(i) - f(i) + v(i)
+        uz, ur, uv = kdu @ Zz, kdu @ Zr, kdu @ Zv
+        ur = ur.copy()
+        ur[i] += gx_e
+        ur -= Fref[i]
+        uv = uv.copy()
+        uv[i] += 1.0
+        Uz[i], Ur[i], Uv[i] = uz, ur, uv
+        # u(i) = u(i-1) + du(i);  q(i+1) = A q(i) + B u(i)
+        u_z, u_r, u_v = Zz[3] + uz, Zr[3] + ur, Zv[3] + uv
+        Zz = np.vstack([A @ Zz[:3] + np.outer(B, u_z), u_z])
+        Zr = np.vstack([A @ Zr[:3] + np.outer(B, u_r), u_r])
+        Zv = np.vstack([A @ Zv[:3] + np.outer(B, u_v), u_v])
+        Pz[i], Pr[i], Pv[i] = C @ Zz[:3], C @ Zr[:3], C @ Zv[:3]
+    # terminal error state q*(H) = M z(H) - [p_ref(H), 0, 0, 0] and the DARE cost-to-go
+    # V = q*' (P / R1) q* of the tail problem (reference constant after the horizon)
+    Tz, Tr, Tv = M @ Zz, M @ Zr, M @ Zv
+    Tr = Tr.copy()
+    Tr[0, H] -= 1.0
+    lam, V = np.linalg.eigh(0.5 * (gains.P + gains.P.T) / gains.R1)
+    Lt = (V * np.sqrt(np.clip(lam, 0.0, None))).T  # Lt' Lt = P / R1
+    out = (Pz, Pr, Pv, Uz, Ur, Uv, Lt @ Tz, Lt @ Tr, Lt @ Tv)
+    for a in out:
+        a.setflags(write=False)
+    return out
+
+
+def closed_loop(gains, H: int):
+    """Pre-stabilised condensing around the preview law of Eq. (8) (exact reparametrisation).
+
+    With du(i) = -G_x q*(i) - sum_j G_p(j) dp_ref(i+j) + v(i) (the reference held constant after
+    the horizon, so the preview sum is truncated at H), the stacked z = [q; u_prev] gives
+        p(1..H)  = Pz z0 + Pr p_ref(0..H) + Pv v,
+        du(0..H-1) = Uz z0 + Ur p_ref(0..H) + Uv v,
+    with Uv lower-triangular with a unit diagonal (so v <-> du is one-to-one: the QP over v is the
+    QP over du, better conditioned because v = 0 is the preview law's answer).
+    and the terminal cost-to-go of Eq. (7)'s tail, V(q*(H)) = ||Tz z0 + Tr p_ref + Tv v||^2 (the
+    DARE solution P / R1, exact for a reference held constant after the horizon).
+    Returns (Pz, Pr, Pv, Uz, Ur, Uv, Tz, Tr, Tv), cached per (gains, H).
+    """
+    if int(H) != H or H < 1:
+        raise ValueError(f"H must be an integer >= 1, got {H!r}")
+    return _closed_loop(float(gains.T), float(gains.h), float(gains.g), float(gains.R1), float(gains.R2),
+                        int(gains.N), int(H))

@@ -1,0 +1,275 @@
+"""The ZMP MPC family f2/f3/f4 (one builder with switches; each fN module documents its case).
+
+Decision vector (in this order, absent parts dropped):
+    x = [w_x (n_b), w_y (n_b), d (2) if footstep, nu (1) if duration, s (1) if soft]
+with du_axis = E w_axis (move blocking, E = I without it), d the offset of footstep n+1 [m]
+(world frame), nu the extension of step n [samples, continuous], s >= 0 the slack of the
+soft ZMP constraints.
+
+Cost (Eq. 7 divided by 2 R1, constants dropped):
+    1/2 ||p_free + D E w - p_ref - s_step d - g_time nu||^2 + 1/2 (R2/R1) ||E w||^2
+        + 1/2 w_step ||d||^2 + 1/2 w_nu nu^2 + 1/2 w_slack s^2 + w_slack_l1 s
+Constraints:
+    support: -half <= R_f^T (p(i) - c_f - [f moves with d] d) <= half + s   (constrained i)
+    landing: G_d d <= h_d                                                   (LandingArea)
+    0 <= nu <= nu_max,  s >= 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import numpy as np
+
+from formulations._common import LandingArea, MPCInput, blocking_matrix, closed_loop, rot
+from zmpmpc.qp.problem import Problem
+
+
+@dataclass(frozen=True)
+class MPCWeights:
+    """Named cost weights (Eq. 7 divided by R1; so the ZMP tracking weight is 1).
+
+    w_du: R2 / R1 of Eq. (7) (paper: 1e-6). w_step: per m^2 of footstep offset. w_nu: per
+    sample^2 of extension. w_slack / w_slack_l1: soft-constraint penalty (None -> hard).
+    """
+
+    w_du: float = 1e-6
+    w_step: float = 1.0
+    w_nu: float = 1e-4
+    w_slack: float | None = None
+    w_slack_l1: float = 1e3
+
+    def __post_init__(self) -> None:
+        for k in ("w_du", "w_step", "w_nu"):
+            if not getattr(self, k) > 0:
+                raise ValueError(f"{k} must be > 0, got {getattr(self, k)}")
+        if self.w_slack is not None and not self.w_slack > 0:
+            raise ValueError(f"w_slack must be > 0 or None (hard constraints), got {self.w_slack}")
+
+
+@dataclass
+class Layout:
+    nb: int
+    footstep: bool
+    duration: bool
+    soft: bool
+
+    @property
+    def n(self) -> int:
+        return 2 * self.nb + 2 * self.footstep + self.duration + self.soft
+
+    @property
+    def i_d(self) -> int:
+        return 2 * self.nb
+
+    @property
+    def i_nu(self) -> int:
+        return 2 * self.nb + 2 * self.footstep
+
+    @property
+    def i_s(self) -> int:
+        return self.i_nu + self.duration
+
+
+def _maps(gains, H: int, blocks):
+    Pz, Pr, Pv, Uz, Ur, Uv, Tz, Tr, Tv = closed_loop(gains, H)
+    E = blocking_matrix(H, None if blocks is None else tuple(blocks))
+    return Pz, Pr, Pv @ E, Uz, Ur, Uv @ E, E, Tz, Tr, Tv @ E
+
+
+def _z0(inp: MPCInput) -> np.ndarray:
+    """(4, 2): z = [q; u_prev] per axis."""
+    return np.vstack([inp.q0, inp.u_prev[None, :]])
+
+
+def build_problem(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
+                  blocks: tuple[int, ...] | None = None, landing: LandingArea = LandingArea(),
+                  p_ref_override: np.ndarray | None = None) -> Problem:
+    """Dense condensed QP of the MPC, pre-stabilised around the preview law (module docstring).
+    ``p_ref_override`` (H+1, 2) replaces ``inp.p_ref`` (exact-timing enumeration of f4 (b))."""
+    H = inp.H
+    Pz, Pr, PvE, Uz, Ur, UvE, E, Tz, Tr, TvE = _maps(gains, H, blocks)
+    nb = PvE.shape[1]
+    soft = weights.w_slack is not None
+    L = Layout(nb, footstep, duration, soft)
+    n = L.n
+    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    z0 = _z0(inp)
+    p0 = Pz @ z0 + Pr @ p_ref                         # (H, 2) preview-law ZMP p(1..H)
+    du0 = Uz @ z0 + Ur @ p_ref                        # (H, 2) preview-law du(0..H-1)
+    sq = np.sqrt(weights.w_du)
+    # residual r = M x + r0, per axis a: [p(1..H-1) - p_ref_mod; sqrt(w_du) du(0..H-1); terminal (4)]
+    Prm = Pr.copy()
+    Prm[:, 1:] -= np.eye(H)                            # p - p_ref(1..H) as a map of p_ref(0..H)
+    Prm, PvT = Prm[:H - 1], PvE[:H - 1]
+    nr = (H - 1) + H + 4
+    M = np.zeros((2 * nr, n))
+    r0 = np.zeros(2 * nr)
+    t0 = Tz @ _z0(inp) + Tr @ p_ref                    # (4, 2)
+    for a in range(2):
+        o = a * nr
+        cols = slice(a * nb, (a + 1) * nb)
+        M[o:o + H - 1, cols] = PvT
+        M[o + H - 1:o + 2 * H - 1, cols] = sq * UvE
+        M[o + 2 * H - 1:o + nr, cols] = TvE
+        r0[o:o + H - 1] = p0[:H - 1, a] - p_ref[1:H, a]
+        r0[o + H - 1:o + 2 * H - 1] = sq * du0[:, a]
+        r0[o + 2 * H - 1:o + nr] = t0[:, a]
+        for flag, col, vec in ((footstep, L.i_d + a, inp.s_step), (duration, L.i_nu, None)):
+            if not flag:
+                continue
+            vv = vec if vec is not None else inp.g_time[:, a]
+            M[o:o + H - 1, col] = Prm @ vv
+            M[o + H - 1:o + 2 * H - 1, col] = sq * (Ur @ vv)
+            M[o + 2 * H - 1:o + nr, col] = Tr @ vv
+    P = M.T @ M
+    if footstep:
+        P[L.i_d:L.i_d + 2, L.i_d:L.i_d + 2] += weights.w_step * np.eye(2)
+    if duration:
+        P[L.i_nu, L.i_nu] += weights.w_nu
+    q = M.T @ r0
+    if soft:
+        P[L.i_s, L.i_s] += weights.w_slack
+        q[L.i_s] += weights.w_slack_l1
+    P = 0.5 * (P + P.T)
+    # ZMP rows: p(i) = p0[i] + PvE[i] w + (Pr s)[i] d + (Pr g)[i] nu
+    ps = Pr @ inp.s_step if footstep else None
+    pg = Pr @ inp.g_time if duration else None
+    rows, rhs = [], []
+    for sr in inp.supports:
+        R = rot(sr.theta)
+        i = sr.i - 1
+        for r in range(2):
+            e = R[:, r]
+            for sgn in (1.0, -1.0):
+                g = np.zeros(n)
+                g[:nb] = sgn * e[0] * PvE[i]
+                g[nb:2 * nb] = sgn * e[1] * PvE[i]
+                if footstep:
+                    g[L.i_d:L.i_d + 2] = sgn * e * (ps[i] - (1.0 if sr.moves_with_step else 0.0))
+                if duration:
+                    g[L.i_nu] = sgn * e @ pg[i]
+                if soft:
+                    g[L.i_s] = -1.0
+                rows.append(g)
+                rhs.append(sr.half[r] - sgn * e @ (p0[i] - sr.center))
+    if footstep:
+        Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+        for k in range(4):
+            g = np.zeros(n)
+            g[L.i_d:L.i_d + 2] = Gd[k]
+            rows.append(g)
+            rhs.append(hd[k])
+    G = np.array(rows) if rows else None
+    h = np.array(rhs) if rows else None
+    lb = np.full(n, -np.inf)
+    ub = np.full(n, np.inf)
+    if duration:
+        lb[L.i_nu], ub[L.i_nu] = 0.0, float(inp.nu_max)
+    if soft:
+        lb[L.i_s] = 0.0
+    has_box = duration or soft
+    return Problem(P=P, q=q, G=G, h=h, lb=lb if has_box else None, ub=ub if has_box else None,
+                   name=f"mpc(footstep={footstep}, duration={duration})",
+                   meta=dict(H=H, nb=nb, const=0.5 * float(r0 @ r0), footstep=footstep, duration=duration,
+                             soft=soft))
+
+
+def unpack(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights,
+           blocks: tuple[int, ...] | None = None, p_ref_override: np.ndarray | None = None) -> dict:
+    """Split x into d (2,), nu, s, the correction v (H, 2) and the predicted p(1..H), du (H, 2)."""
+    H = inp.H
+    Pz, Pr, PvE, Uz, Ur, UvE, E, Tz, Tr, TvE = _maps(gains, H, blocks)
+    nb = PvE.shape[1]
+    L = Layout(nb, footstep, duration, weights.w_slack is not None)
+    d = x[L.i_d:L.i_d + 2].copy() if footstep else np.zeros(2)
+    nu = float(x[L.i_nu]) if duration else 0.0
+    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    ref = p_ref + np.outer(inp.s_step, d) + nu * inp.g_time
+    z0 = _z0(inp)
+    W = np.stack([x[:nb], x[nb:2 * nb]], axis=1)
+    p = Pz @ z0 + Pr @ ref + PvE @ W
+    du = Uz @ z0 + Ur @ ref + UvE @ W
+    return dict(p=p, du=du, v=E @ W, d=d, nu=nu, s=float(x[L.i_s]) if L.soft else 0.0, p_ref=ref)
+def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
+               blocks: tuple[int, ...] | None = None, landing: LandingArea = LandingArea(),
+               p_ref_override: np.ndarray | None = None, tol: float = 1e-12) -> dict:
+    """The same MPC written readably with CasADi ``Opti``: states and inputs as variables, the
+    dynamics (Eq. 4), ZMP (Eq. 5) and the preview law of Eq. (8) plus the correction v = E w as
+    equality constraints; solved by ipopt. The test oracle. Returns :func:`unpack`'s dict + x."""
+    import casadi as ca
+
+    cart = gains.cart
+    A, B, C = ca.DM(cart.A), ca.DM(cart.B), ca.DM(cart.C).T
+    Ainv = ca.DM(np.linalg.inv(cart.A))
+    Gx, Gp, N = ca.DM(gains.Gx).T, gains.Gp, gains.N
+    H = inp.H
+    E = blocking_matrix(H, blocks)
+    nb = E.shape[1]
+    soft = weights.w_slack is not None
+    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    opti = ca.Opti()
+    w = [opti.variable(nb), opti.variable(nb)]
+    d = opti.variable(2) if footstep else ca.DM.zeros(2)
+    nu = opti.variable() if duration else 0.0
+    s = opti.variable() if soft else 0.0
+    J = 0
+    p = []
+    for a in range(2):
+        v = ca.mtimes(ca.DM(E), w[a])
+        ref = [p_ref[i, a] + (inp.s_step[i] * d[a] if footstep else 0) + (inp.g_time[i, a] * nu if duration else 0)
+               for i in range(H + 1)]                      # designed reference, Eqs. (12)-(15), (21)
+        q = opti.variable(3, H + 1)
+        du = opti.variable(H)
+        opti.subject_to(q[:, 0] == inp.q0[:, a])
+        q_prev = ca.mtimes(Ainv, ca.DM(inp.q0[:, a]) - B * float(inp.u_prev[a]))
+        u = float(inp.u_prev[a])
+        pa = []
+        for i in range(H):
+            qstar = ca.vertcat(ca.mtimes(C, q[:, i]) - ref[i], q[:, i] - q_prev)      # Eq. (6)
+            f = sum(Gp[j - 1] * (ref[i + j] - ref[i + j - 1]) for j in range(1, min(N, H - i) + 1))
+            opti.subject_to(du[i] == -ca.mtimes(Gx, qstar) - f + v[i])                # Eq. (8) + v
+            u = u + du[i]
+            opti.subject_to(q[:, i + 1] == ca.mtimes(A, q[:, i]) + B * u)              # Eq. (4)
+            pa.append(ca.mtimes(C, q[:, i + 1]))                                       # Eq. (5)
+            q_prev = q[:, i]
+            J += 0.5 * weights.w_du * du[i] ** 2                                       # Eq. (7) / R1
+            if i < H - 1:
+                J += 0.5 * (pa[i] - ref[i + 1]) ** 2
+        # tail of Eq. (7) after the horizon (reference held): the DARE cost-to-go q*' (P/R1) q*
+        qstar_H = ca.vertcat(ca.mtimes(C, q[:, H]) - ref[H], q[:, H] - q_prev)
+        J += 0.5 * ca.mtimes([qstar_H.T, ca.DM(gains.P / gains.R1), qstar_H])
+        p.append(pa)
+    if footstep:
+        J += 0.5 * weights.w_step * ca.sumsqr(d)
+        Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+        opti.subject_to(ca.mtimes(ca.DM(Gd), d) <= hd)
+    if duration:
+        J += 0.5 * weights.w_nu * nu ** 2
+        opti.subject_to(opti.bounded(0, nu, inp.nu_max))
+    if soft:
+        J += 0.5 * weights.w_slack * s ** 2 + weights.w_slack_l1 * s
+        opti.subject_to(s >= 0)
+    for sr in inp.supports:
+        R = rot(sr.theta)
+        pi = ca.vertcat(p[0][sr.i - 1], p[1][sr.i - 1])
+        c = sr.center + (d if (footstep and sr.moves_with_step) else 0)
+        loc = ca.mtimes(ca.DM(R.T), pi - c)
+        opti.subject_to(opti.bounded(-sr.half - s, loc, sr.half + s))
+    opti.minimize(J)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": tol, "sb": "yes", "max_iter": 3000})
+    sol = opti.solve()
+    parts = [np.atleast_1d(sol.value(w[0])).reshape(-1), np.atleast_1d(sol.value(w[1])).reshape(-1)]
+    if footstep:
+        parts.append(np.atleast_1d(sol.value(d)).reshape(-1))
+    if duration:
+        parts.append(np.atleast_1d(sol.value(nu)))
+    if soft:
+        parts.append(np.atleast_1d(sol.value(s)))
+    x = np.concatenate(parts)
+    out = unpack(x, inp, gains, footstep=footstep, duration=duration, weights=weights, blocks=blocks,
+                 p_ref_override=p_ref_override)
+    out["x"] = x
+    out["p_opti"] = np.stack([np.array([float(sol.value(pp)) for pp in p[0]]),
+                              np.array([float(sol.value(pp)) for pp in p[1]])], axis=1)
+    out["cost"] = float(sol.value(J))
+    return out

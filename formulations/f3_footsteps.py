@@ -1,0 +1,49 @@
+"""f3: f2 plus the next footstep offset (x, y) as decision variables (Herdt et al. 2010 style).
+
+A. Herdt, H. Diedam, P.-B. Wieber, D. Dimitrov, K. Mombaur, M. Diehl, "Online walking motion
+generation with automatic foot step placement", Advanced Robotics 24(5-6), 2010: the foot
+positions enter the ZMP MPC as variables, the ZMP constraints of the later steps move with them.
+
+Variables: w_x, w_y (blocked du), d = delta x_f^{n+1} (2,) in the world frame.
+Reference: p_ref(i; d) = p_ref(i) + s(i) d with s(i) = d p_ref(i)/d x_f^{n+1}: 0 before the
+transition, the ramp r of Eqs. (13)-(14), then 1 (footsteps n+2, ... move with n+1, as Eq. 15
+assumes). Cost: f2's + 1/2 w_step ||d||^2.
+Constraints: f2's, with the support rectangles of footsteps n+1, ... moved by d; and the
+landing area (Fig. 10 right) as 4 hard linear inequalities on R_n^T d (LandingArea: local x in
+[-back, forward], local y in [-inward, outward] away from the stance foot, inward = 0: no
+stepping inside the neutral position). Soft/hard: the landing area is always hard (a kinematic
+limit); the ZMP constraints are hard unless MPCWeights.w_slack is set (see f2). The QP adjuster
+uses the soft version so that a push never makes it infeasible.
+
+Relation to alpha: the first generated ZMP p(k_s+1) = C A q(k_s) + C B u(k_s) (Eq. 9) depends on
+d through the preview law by alpha(m) (Eq. 18/19) only when u follows Eq. (8); here u(k_s) is
+optimised over the horizon, so the MPC's d is not dp/alpha in general (see f5 for the
+apples-to-apples comparison and docs/qp.md).
+"""
+
+from __future__ import annotations
+
+from formulations import _mpc
+from formulations._common import LandingArea, MPCInput
+from formulations._mpc import MPCWeights
+from zmpmpc.qp.problem import Problem
+
+FLAGS = dict(footstep=True, duration=False)
+
+
+def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
+                  landing: LandingArea = LandingArea(), p_ref_override=None) -> Problem:
+    """Dense condensed QP of f3."""
+    return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing,
+                              p_ref_override=p_ref_override, **FLAGS)
+
+
+def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
+               landing: LandingArea = LandingArea(), p_ref_override=None) -> dict:
+    """CasADi Opti oracle of f3."""
+    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
+                           p_ref_override=p_ref_override, **FLAGS)
+
+
+def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
+    return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
