@@ -220,6 +220,11 @@ class Hrp2Sim:
             raise ValueError(f"foot={foot!r}: must be 'right' or 'left'")
         return self._foot[foot]
 
+    def sole_plate(self, foot: str) -> tuple[float, np.ndarray]:
+        """Mass (kg) and CoM (sole frame) of the sole plate below the foot's F/T sensor."""
+        b = self._foot_id(foot)
+        return float(self.model.body_mass[b]), self.model.body_ipos[b].copy()
+
     def sensor(self, name: str) -> np.ndarray:
         """Raw sensor reading by name (see the MJCF ``<sensor>`` block)."""
         try:

@@ -81,14 +81,23 @@ def _z0(sim: "Hrp2Sim", fz_r: float, fz_l: float) -> float:
     return float((wr * zr + wl * zl) / (wr + wl)) if wr + wl > 0 else float(min(zr, zl))
 
 
-def measured_zmp(sim: "Hrp2Sim", z0: float | None = None) -> ZmpReading:
+def measured_zmp(sim: "Hrp2Sim", z0: float | None = None, compensate_sole: bool = True) -> ZmpReading:
     """The measured ZMP from the two ankle F/T sensors: per foot (in world coordinates, on
-    that sole's plane) and combined on the plane z0 (default: the f_z-weighted sole height)."""
+    that sole's plane) and combined on the plane z0 (default: the f_z-weighted sole height).
+
+    ``compensate_sole`` adds back the static weight of the sole plate below each sensor
+    (m_s = 0.2 kg at c_s): f += m_s g e_z, tau += c_s x (m_s g e_z), the usual calibration of
+    the mass below an F/T sensor; its inertial forces are not compensated."""
     pts, fs, ts, per = [], [], [], {}
     fz = {}
     for foot in ("right", "left"):
         f_s, t_s = sim.ft(foot)
         pos, rot = sim.foot_pose(foot)
+        if compensate_sole:
+            m_s, c_s = sim.sole_plate(foot)
+            w = rot.T @ np.array([0.0, 0.0, m_s * 9.81])  # plate weight (reversed), sole frame
+            f_s = f_s + w
+            t_s = t_s + np.cross(c_s, w)
         p_local = foot_zmp(f_s, t_s)
         per[foot] = None if p_local is None else (pos + rot @ np.array([p_local[0], p_local[1], 0.0]))[:2]
         pts.append(pos)
