@@ -192,8 +192,11 @@ def unpack(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: boo
     return dict(p=p, du=du, v=E @ W, d=d, nu=nu, s=float(x[L.i_s]) if L.soft else 0.0, p_ref=ref)
 def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
                blocks: tuple[int, ...] | None = None, landing: LandingArea = LandingArea(),
-               p_ref_override: np.ndarray | None = None, tol: float = 1e-12) -> dict:
-    """The same MPC written readably with CasADi ``Opti``: states and inputs as variables, the
+               p_ref_override: np.ndarray | None = None, tol: float = 1e-12, ref_builder=None) -> dict:
+    """``ref_builder(d, nu, axis) -> list of H+1 expressions`` replaces the linear reference
+    model (f4 (c): the exact, nonlinear dependence on the timing).
+
+    The same MPC written readably with CasADi ``Opti``: states and inputs as variables, the
     dynamics (Eq. 4), ZMP (Eq. 5) and the preview law of Eq. (8) plus the correction v = E w as
     equality constraints; solved by ipopt. The test oracle. Returns :func:`unpack`'s dict + x."""
     import casadi as ca
@@ -216,8 +219,11 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     p = []
     for a in range(2):
         v = ca.mtimes(ca.DM(E), w[a])
-        ref = [p_ref[i, a] + (inp.s_step[i] * d[a] if footstep else 0) + (inp.g_time[i, a] * nu if duration else 0)
-               for i in range(H + 1)]                      # designed reference, Eqs. (12)-(15), (21)
+        if ref_builder is not None:
+            ref = ref_builder(d, nu, a)
+        else:
+            ref = [p_ref[i, a] + (inp.s_step[i] * d[a] if footstep else 0) + (inp.g_time[i, a] * nu if duration else 0)
+                   for i in range(H + 1)]                  # designed reference, Eqs. (12)-(15), (21)
         q = opti.variable(3, H + 1)
         du = opti.variable(H)
         opti.subject_to(q[:, 0] == inp.q0[:, a])
@@ -269,6 +275,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     out = unpack(x, inp, gains, footstep=footstep, duration=duration, weights=weights, blocks=blocks,
                  p_ref_override=p_ref_override)
     out["x"] = x
+    out["stats"] = opti.stats()
     out["p_opti"] = np.stack([np.array([float(sol.value(pp)) for pp in p[0]]),
                               np.array([float(sol.value(pp)) for pp in p[1]])], axis=1)
     out["cost"] = float(sol.value(J))

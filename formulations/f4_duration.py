@@ -1,0 +1,143 @@
+"""f4: f3 plus the extension of the current step's duration (nu samples).
+
+The duration enters the designed reference nonlinearly: extending step n by tau = nu T moves the
+ZMP transition of Eqs. (13)-(14) from t_{n+1} to t_{n+1} + tau (t_{n+2} kept, as Eq. (21)
+assumes). Three treatments:
+
+(a) linearised, inside the QP (``build_problem``): p_ref(i; nu) ~ p_ref(i; 0) + nu g(i) with
+    g(i) = p_ref(i; nu=1) - p_ref(i; 0), the exact one-sample shift. Through the preview law this
+    moves p_gen(k_s+1) by nu beta(m, 1) Delta x_f^{n+1} (Eq. 25 with nu = 1: exact at nu = 1, the
+    tangent-like chord of beta(m, .) otherwise), i.e. the linearisation consistent with beta.
+    Variables: w_x, w_y, d (2), nu in [0, nu_max]; cost f3's + 1/2 w_nu nu^2. ZMP constraints are
+    placed only where the support foot does not depend on nu (samples of step n before its
+    nominal end, samples of step n+1 later than nu_max samples after the transition), so they are
+    exact for every nu in [0, nu_max].
+(b) exact discrete answer (``solve_enumerated``): for every integer nu in [0, nu_max] the
+    reference of the extended plan is computed exactly and f3 is solved with it (same matrices
+    P, G; only q and h change), in one batch through one persistent OSQP workspace (or any
+    solver, warm-started from the previous nu); the nu with the least total cost
+    (QP objective + its constant + 1/2 w_nu nu^2) wins.
+(c) reference answer (``solve_nlp``): a CasADi NLP (ipopt) with continuous tau, the ramp of Eq.
+    (13) written with the clipped ratio r of Eq. (14) as a function of tau (needs T_dl > 0;
+    the reference is piecewise linear in tau, which ipopt handles away from the kinks).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from formulations import _mpc
+from formulations._common import LandingArea, MPCInput
+from formulations._mpc import MPCWeights
+from zmpmpc.qp.problem import Problem
+
+FLAGS = dict(footstep=True, duration=True)
+
+
+def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
+                  landing: LandingArea = LandingArea()) -> Problem:
+    """(a): the linearised QP (dense condensed)."""
+    return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
+
+
+def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
+               landing: LandingArea = LandingArea()) -> dict:
+    """CasADi Opti oracle of (a)."""
+    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
+
+
+def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
+    return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+
+
+def timing_table(plan, t: float, gains, H: int, nu_max: int) -> np.ndarray:
+    """(nu_max + 1, H + 1, 2): the exact designed reference p_ref(k_s + i) for each extension nu
+    (``FootstepPlan.extend_step(n, nu T, shift_following=False)``, Eq. 21)."""
+    n = plan.step_index(t)
+    times = t + gains.T * np.arange(H + 1)
+    out = np.empty((nu_max + 1, H + 1, 2))
+    for nu in range(nu_max + 1):
+        p = plan.copy()
+        if nu:
+            p.extend_step(n, nu * gains.T, shift_following=False)
+        out[nu] = p.reference_zmp(times)
+    return out
+
+
+@dataclass
+class EnumeratedResult:
+    nu: int
+    d: np.ndarray
+    total_costs: np.ndarray   # (nu_max + 1,), inf where the QP failed
+    solutions: list           # Solution per nu
+    x: np.ndarray
+    solve_time_s: float       # sum of the backend times of the batch
+
+
+def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp",
+                     weights: MPCWeights = MPCWeights(), blocks=None,
+                     landing: LandingArea = LandingArea()) -> EnumeratedResult:
+    """(b): solve f3 with the exact reference for each integer nu (warm-started batch)."""
+    from zmpmpc.qp import solve_problem
+    from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
+    from zmpmpc.qp.solve import check
+
+    sols, costs, total_t = [], [], 0.0
+    ws = None
+    prev = None
+    for nu in range(table.shape[0]):
+        pr = _mpc.build_problem(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
+                                landing=landing, p_ref_override=table[nu])
+        if solver == "osqp":
+            if ws is None:
+                ws = OSQPWorkspace(pr)
+            else:
+                ws.update(pr)
+            sol = check(pr, ws.solve(), "osqp")
+        else:
+            sol = solve_problem(pr, solver, warm_start=prev)
+        total_t += sol.solve_time_s
+        sols.append(sol)
+        costs.append(sol.obj + pr.meta["const"] + 0.5 * weights.w_nu * nu ** 2 if sol.found else np.inf)
+        prev = sol if sol.found else None
+    costs = np.array(costs)
+    best = int(np.argmin(costs))
+    if not np.isfinite(costs[best]):
+        raise RuntimeError(f"f4 (b): every nu failed; first: {sols[0].summary()}")
+    x = sols[best].x
+    nb = (len(x) - 2 - (weights.w_slack is not None)) // 2
+    d = x[2 * nb:2 * nb + 2].copy()
+    return EnumeratedResult(nu=best, d=d, total_costs=costs, solutions=sols, x=x, solve_time_s=total_t)
+
+
+def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWeights(), blocks=None,
+              landing: LandingArea = LandingArea()) -> dict:
+    """(c): continuous-timing NLP (ipopt). Returns the oracle dict with 'nu' continuous."""
+    import casadi as ca
+
+    if plan.T_dl <= 0:
+        raise ValueError("solve_nlp needs plan.T_dl > 0 (the reference must be continuous in tau)")
+    n = plan.step_index(t)
+    ts = plan.step_start_times()
+    T, H, Tdl = gains.T, inp.H, plan.T_dl
+    times = t + T * np.arange(H + 1)
+    half = Tdl / 2
+    a_anchor = plan.zmp_anchor(n, np.array([0.0]))[0]
+    b_anchor = plan.zmp_anchor(n + 1, np.array([0.0]))[0]
+    t_next_ramp = ts[n + 2] - half if n + 2 < len(ts) else np.inf
+    affected = times < t_next_ramp - 1e-9
+
+    def ref_builder(d, nu, axis):
+        out = []
+        for i in range(H + 1):
+            if affected[i]:
+                r = ca.fmin(ca.fmax((times[i] - (ts[n + 1] + nu * T - half)) / Tdl, 0.0), 1.0)  # Eq. (14)
+                out.append((1 - r) * a_anchor[axis] + r * (b_anchor[axis] + d[axis]))        # Eq. (13)
+            else:
+                out.append(inp.p_ref[i, axis] + inp.s_step[i] * d[axis])
+        return out
+
+    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, ref_builder=ref_builder,
+                           tol=1e-9, **FLAGS)

@@ -1,0 +1,158 @@
+"""f5: the small adjustment QP: the decision flow of Fig. 9 as one optimisation.
+
+Only the adjustment variables, with their linear effect on the next generated ZMP
+p_gen(k_s+1) through the sensitivities of Section V (``zmpmpc.sensitivity``):
+
+    variables  d = delta x_f^{n+1} (2,) [m, world],  nu in [0, nu_max] [samples, continuous],
+               b = beta realised by nu (scalar)
+    predicted  p' = p0 + alpha(m) d + b Delta x_f^{n+1}                            (Eqs. 18/19, 25)
+    timing     b <= beta_k + (beta_{k+1} - beta_k)(nu - k), k = 0..nu_max-1, b >= 0
+               (``timing="pwl"``: the hypograph of the piecewise-linear interpolation of the exact
+               beta(m, k), Eq. (25); beta(m, .) is concave where G_p decays monotonically, so this is
+               exact at integer nu and convex) or b = nu beta(m, 1) (``timing="linear"``).
+    cost       1/2 w_step ||d||^2 + 1/2 w_nu nu^2 + 1/2 eps b^2
+    s.t.       -half <= R_n^T (p' - x_f^n) <= half    (the permissible area of Sec. VI: the sole
+                                                       shrunk by 0.03 m; strategy (a) is the
+                                                       freedom of p' inside it, at no cost)
+               G_d d <= h_d                           (landing area, Fig. 10 right)
+
+p0 = p_gen(k_s+1) with the unchanged plan (Eq. 10). With nu fixed to 0 (nu_max = 0) the
+minimiser is d = (proj(p0) - p0) / alpha(m), which is Eq. (26) with the paper's "vector to the
+nearest point of the permissible area" (alpha is a scalar times the identity, so the least-norm
+d moves p' to the nearest point): the QP and the analytic rule coincide to solver accuracy. With
+d fixed to 0, b lands p' on the boundary, and ceil(nu) is the linear search of Sec. V-B.
+The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from formulations._common import LandingArea, rot
+from zmpmpc.qp.problem import Problem
+
+
+@dataclass(frozen=True)
+class F5Weights:
+    """Named cost weights of f5: w_step per m^2 of footstep offset, w_nu per sample^2."""
+
+    w_step: float = 1.0
+    w_nu: float = 1e-4
+    eps_beta: float = 1e-9
+
+
+@dataclass
+class F5Input:
+    """One decision: p0 (2,) = p_gen(k_s+1), stance pose (3,), half extents (2,), alpha(m),
+    beta table beta(m, 0..nu_max), Delta x_f^{n+1} (2,), next side, m."""
+
+    p0: np.ndarray
+    stance: np.ndarray
+    half: np.ndarray
+    alpha: float
+    betas: np.ndarray
+    delta_x_next: np.ndarray
+    next_side: str
+    m: int
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def nu_max(self) -> int:
+        return int(len(self.betas) - 1)
+
+
+def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, margin: float = 0.03, sole=None,
+             nu_max: int = 40) -> F5Input:
+    """Build an F5Input with the core's alpha(m) (Eq. 19) and beta(m, nu) (Eq. 25)."""
+    from zmpmpc.footsteps import Sole
+    from zmpmpc.sensitivity import alpha, beta
+
+    sole = sole or Sole()
+    if not 1 <= int(m) <= gains.N:
+        raise ValueError(f"m must be in [1, N = {gains.N}] for alpha(m), got {m}")
+    nu_max = int(max(0, min(nu_max, gains.N - m)))
+    betas = np.atleast_1d(beta(gains, int(m), np.arange(nu_max + 1)))
+    return F5Input(p0=np.asarray(p0, float), stance=np.asarray(stance, float), half=sole.half_extents(margin),
+                   alpha=alpha(gains, int(m)), betas=np.asarray(betas, float),
+                   delta_x_next=np.asarray(next_pose, float)[:2] - np.asarray(stance, float)[:2],
+                   next_side=next_side, m=int(m))
+
+
+def build_problem(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
+                  timing: str = "pwl") -> Problem:
+    """x = [d_x, d_y, nu, b]; see the module docstring."""
+    if timing not in ("pwl", "linear"):
+        raise ValueError(f"timing must be 'pwl' or 'linear', got {timing!r}")
+    R = rot(float(inp.stance[2]))
+    J = np.zeros((2, 4))  # p' = p0 + J x
+    J[:, 0:2] = inp.alpha * np.eye(2)
+    J[:, 3] = inp.delta_x_next
+    rows, rhs = [], []
+    for r in range(2):
+        e = R[:, r]
+        for sgn in (1.0, -1.0):
+            rows.append(sgn * e @ J)
+            rhs.append(inp.half[r] - sgn * e @ (inp.p0 - inp.stance[:2]))
+    Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+    for k in range(4):
+        g = np.zeros(4)
+        g[:2] = Gd[k]
+        rows.append(g)
+        rhs.append(hd[k])
+    A = b = None
+    K = inp.nu_max
+    if timing == "pwl":
+        for k in range(K):  # b - slope_k nu <= beta_k - slope_k k
+            sl = inp.betas[k + 1] - inp.betas[k]
+            rows.append(np.array([0.0, 0.0, -sl, 1.0]))
+            rhs.append(inp.betas[k] - sl * k)
+        if K == 0:
+            rows.append(np.array([0.0, 0.0, 0.0, 1.0]))
+            rhs.append(0.0)
+    else:
+        b1 = inp.betas[1] if K >= 1 else 0.0
+        A = np.array([[0.0, 0.0, -b1, 1.0]])
+        b = np.array([0.0])
+    P = np.diag([weights.w_step, weights.w_step, weights.w_nu, weights.eps_beta])
+    lb = np.array([-np.inf, -np.inf, 0.0, 0.0])
+    ub = np.array([np.inf, np.inf, float(K), np.inf])
+    return Problem(P=P, q=np.zeros(4), G=np.array(rows), h=np.array(rhs), A=A, b=b, lb=lb, ub=ub,
+                   name=f"f5({timing})", meta=dict(m=inp.m, nu_max=K))
+
+
+def predicted(inp: F5Input, x: np.ndarray) -> np.ndarray:
+    """p' = p0 + alpha d + b Delta x_f^{n+1}."""
+    return inp.p0 + inp.alpha * x[:2] + x[3] * inp.delta_x_next
+
+
+def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
+               timing: str = "pwl") -> np.ndarray:
+    """Readable CasADi Opti version of the same QP (oracle); returns x = [d, nu, b]."""
+    import casadi as ca
+
+    opti = ca.Opti()
+    d = opti.variable(2)
+    nu = opti.variable()
+    bb = opti.variable()
+    p_new = inp.p0 + inp.alpha * d + bb * inp.delta_x_next           # Eqs. (18), (25)
+    R = rot(float(inp.stance[2]))
+    loc = ca.mtimes(ca.DM(R.T), p_new - inp.stance[:2])
+    opti.subject_to(opti.bounded(-inp.half, loc, inp.half))           # permissible area
+    Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+    opti.subject_to(ca.mtimes(ca.DM(Gd), d) <= hd)                    # landing area
+    opti.subject_to(opti.bounded(0, nu, inp.nu_max))
+    opti.subject_to(bb >= 0)
+    if timing == "pwl":
+        for k in range(inp.nu_max):
+            opti.subject_to(bb <= inp.betas[k] + (inp.betas[k + 1] - inp.betas[k]) * (nu - k))
+        if inp.nu_max == 0:
+            opti.subject_to(bb <= 0)
+    else:
+        opti.subject_to(bb == nu * (inp.betas[1] if inp.nu_max >= 1 else 0.0))
+    opti.minimize(0.5 * weights.w_step * ca.sumsqr(d) + 0.5 * weights.w_nu * nu ** 2
+                  + 0.5 * weights.eps_beta * bb ** 2)
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-12, "sb": "yes"})
+    sol = opti.solve()
+    return np.concatenate([np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]])

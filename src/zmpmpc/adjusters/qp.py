@@ -1,0 +1,171 @@
+"""The QP adjuster: formulation f5 (default), f3 or f4 through the same adjuster interface as
+the analytic one, with a fallback to :class:`zmpmpc.adjusters.analytic.AnalyticAdjuster`.
+
+Per cycle (Section IV/VI): outside the single-support window of the analytic flow (0-80 %) or
+without a next step in the preview, keep the plan. Otherwise build the formulation from the
+:class:`AdjustmentContext` and solve it with ``solver``:
+
+* ``"f5"``: the small adjustment QP (footstep offset, duration extension, the freedom of the
+  ZMP inside the permissible area), with alpha(m) and beta(m, nu) of the core.
+* ``"f3"`` / ``"f4"``: the MPC with footsteps (and timing, linearised) over ``horizon`` samples,
+  move-blocked and with every ``stride``-th sample constrained, soft ZMP constraints.
+
+The continuous extension nu is rounded up (ceil) to samples, as the linear search of Sec. V-B
+does. Fallback: when the solve is not ``found`` (infeasible, failed, inaccurate) or the
+wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides and
+``Adjustment.info`` records ``fallback`` = the reason and the solver summary.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+
+FORMULATIONS = ("f5", "f3", "f4")
+
+
+class _PlanLanding:
+    """The analytic adjuster's landing area (absolute, stance frame) as rows on the offset d of
+    the planned next footstep: the duck type of ``formulations._common.LandingArea``."""
+
+    def __init__(self, area: Any, stance: np.ndarray, next_xy: np.ndarray) -> None:
+        self.area, self.stance, self.next_xy = area, np.asarray(stance, float), np.asarray(next_xy, float)
+
+    def rows(self, stance_theta: float, next_side: str) -> tuple[np.ndarray, np.ndarray]:
+        c, s = math.cos(stance_theta), math.sin(stance_theta)
+        sgn = 1.0 if next_side == "left" else -1.0
+        ex, ey = np.array([c, s]), sgn * np.array([-s, c])
+        x0 = ex @ (self.next_xy - self.stance[:2])
+        l0 = ey @ (self.next_xy - self.stance[:2])
+        a = self.area
+        G = np.array([ex, -ex, ey, -ey])
+        h = np.array([a.x_max - x0, x0 - a.x_min, a.lateral_max - l0, l0 - a.lateral_min])
+        return G, h
+
+
+class QPAdjuster:
+    """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
+
+    Args:
+        formulation: "f5" (default), "f3" or "f4".
+        solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError).
+        time_budget_s: wall-time budget of one solve [s], > 0 (default 2 ms, a tenth of the
+            20 ms cycle); an overrun falls back.
+        horizon, n_blocks, stride: MPC size for f3/f4 (samples, move-blocking blocks, constrained
+            sample stride).
+        nu_max: largest extension per cycle [samples].
+        weights: f5: :class:`formulations.f5_adjustment.F5Weights`; f3/f4:
+            :class:`formulations._mpc.MPCWeights` (default soft ZMP constraints).
+        analytic_settings: settings of the fallback (and the shared window, margin, landing area).
+    """
+
+    name = "qp"
+
+    def __init__(self, formulation: str = "f5", solver: str = "qpsolvers:daqp", time_budget_s: float = 2e-3,
+                 horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
+                 weights: Any = None, analytic_settings: Any = None, **solver_settings: Any) -> None:
+        from zmpmpc.qp import resolve_solver
+
+        if formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+        if not time_budget_s > 0:
+            raise ValueError(f"time_budget_s must be > 0, got {time_budget_s}")
+        self.formulation = formulation
+        self.solver = resolve_solver(solver)
+        self.time_budget_s = float(time_budget_s)
+        self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
+        self.weights = weights
+        self.solver_settings = solver_settings
+        from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
+
+        self.settings = analytic_settings if analytic_settings is not None else AnalyticSettings()
+        self.fallback = AnalyticAdjuster(settings=self.settings)
+        self.stats = dict(solves=0, fallbacks=0)
+
+    # ------------------------------------------------------------------ helpers
+    def _fallback(self, ctx: AdjustmentContext, reason: str, sol: Any = None) -> Adjustment:
+        self.stats["fallbacks"] += 1
+        adj = self.fallback.adjust(ctx)
+        adj.info["fallback"] = reason
+        adj.info["qp_formulation"] = self.formulation
+        if sol is not None:
+            adj.info["qp_solution"] = sol.summary()
+        adj.strategy = f"qp-fallback:{adj.strategy}"
+        return adj
+
+    def _build(self, ctx: AdjustmentContext):
+        n = ctx.step
+        plan = ctx.plan
+        stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
+        landing = _PlanLanding(self.settings.landing_area, stance, nxt[:2])
+        if self.formulation == "f5":
+            from formulations import f5_adjustment as f5
+
+            inp = f5.f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m,
+                              margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max)
+            w = self.weights if self.weights is not None else f5.F5Weights()
+            pr = f5.build_problem(inp, w, landing)
+
+            def decode(x):
+                return x[:2].copy(), float(x[2]), f5.predicted(inp, x)
+            return pr, decode
+        from formulations import _mpc
+        from formulations._common import geometric_blocks, mpc_input_from_plan
+
+        H = self.horizon
+        inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=self.stride,
+                                  margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max)
+        w = self.weights if self.weights is not None else _mpc.MPCWeights(w_slack=1e4)
+        blocks = geometric_blocks(H, min(self.n_blocks, H))
+        flags = dict(footstep=True, duration=self.formulation == "f4")
+        pr = _mpc.build_problem(inp, ctx.gains, weights=w, blocks=blocks, landing=landing, **flags)
+
+        def decode(x):
+            u = _mpc.unpack(x, inp, ctx.gains, weights=w, blocks=blocks, **flags)
+            return u["d"], u["nu"], u["p"][0]
+        return pr, decode
+
+    # ------------------------------------------------------------------ the interface
+    def adjust(self, ctx: AdjustmentContext) -> Adjustment:
+        """One cycle's decision (see the module docstring)."""
+        from zmpmpc.qp import solve_problem
+
+        s = self.settings
+        p = np.asarray(ctx.p_gen_next, float)
+        phase = ctx.single_support_phase
+        keep = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
+        if phase is None or not (s.window_start <= phase <= s.window_end):
+            keep.info["reason"] = "outside the single-support window"
+            return keep
+        if ctx.step + 1 >= ctx.plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
+            keep.info["reason"] = "no next step within the preview"
+            return keep
+        t0 = time.perf_counter()
+        try:
+            pr, decode = self._build(ctx)
+        except ValueError as exc:
+            return self._fallback(ctx, f"formulation could not be built: {exc}")
+        t_build = time.perf_counter() - t0
+        sol = solve_problem(pr, self.solver, **self.solver_settings)
+        self.stats["solves"] += 1
+        if not sol.found:
+            return self._fallback(ctx, f"QP {sol.status}", sol)
+        if sol.solve_time_s > self.time_budget_s:
+            return self._fallback(ctx, f"solve overran the budget ({1e6 * sol.solve_time_s:.0f} us > "
+                                       f"{1e6 * self.time_budget_s:.0f} us)", sol)
+        d, nu, p_pred = decode(sol.x)
+        d = np.where(np.abs(d) < 1e-7, 0.0, d)
+        nu_i = int(math.ceil(nu - 1e-6)) if nu > 1e-6 else 0
+        nu_i = min(nu_i, max(0, ctx.gains.N - ctx.m))
+        adj = Adjustment(delta_next_step=d, extension_samples=nu_i,
+                         strategy="qp" if (nu_i or np.any(d != 0)) else "shift",
+                         predicted_p_gen_next=np.asarray(p_pred, float))
+        adj.info.update(qp_formulation=self.formulation, solver=self.solver, status=sol.status,
+                        solve_time_s=sol.solve_time_s, build_time_s=t_build, nu_continuous=nu,
+                        primal_residual=sol.primal_residual)
+        return adj
