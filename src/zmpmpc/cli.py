@@ -15,6 +15,7 @@ from typing import Sequence
 #: Subcommand modules, in the order ``zmpmpc --help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
     "zmpmpc.commands.reproduce",
+    "zmpmpc.commands.push_table",
 )
 
 

@@ -128,8 +128,13 @@ class LoopConfig:
     min_single_support: float = 0.3
     max_step_duration: float = 2.5
     log_cycles: bool = True
+    acceleration_estimate: str = "zmp"
 
     def __post_init__(self) -> None:
+        if self.acceleration_estimate not in ("zmp", "generated"):
+            raise ValueError(
+                f"acceleration_estimate must be 'zmp' or 'generated', got {self.acceleration_estimate!r}"
+            )
         positive("T", self.T)
         positive("gen_period", self.gen_period)
         r = self.gen_period / self.T
@@ -441,7 +446,11 @@ def run(
         # -- generation cycle -------------------------------------------------------------------
         if cfg.regenerate and k % gen_every == 0:
             c_start = time.perf_counter()
-            q = np.array([est_c, est_v, (est_c - est_p) / h_g])
+            if cfg.acceleration_estimate == "zmp" or traj is None:
+                acc = (est_c - est_p) / h_g
+            else:  # the acceleration the previous generation planned for this instant
+                acc = traj.q[-1, 2] if traj_t0 + n_gen * cfg.T <= t + 1e-9 else traj.q[0, 2]
+            q = np.array([est_c, est_v, acc])
             state = CoMState(q=q, u_prev=u_prev.copy())
             rec = _generation_cycle(
                 plan, ts, t, n, state, gains, gen, adjuster, fallback, cfg, swings, faults, reductions, n_gen

@@ -1,0 +1,50 @@
+"""``zmpmpc push-table --plant lipm --out DIR``: the largest push survived per direction, phase and
+adjuster configuration (bisection), written as DIR/push_table.csv, .md, .png and .json."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "push-table",
+        help="push-recovery table: largest push survived per direction / phase / adjuster",
+        description=(
+            "Push the walking robot at a phase of single support (10 %% of it long, a fraction of body "
+            "weight) forward, backward, outward and inward, and find the largest push survived by "
+            "bisection, for the configurations offline, shift, shift+duration, shift+position, all. "
+            "Cells run in a local process pool, or on a Dask cluster with --scheduler."
+        ),
+    )
+    p.add_argument("--plant", choices=("lipm",), default="lipm", help="plant model (default: %(default)s)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/push_table"), help="output folder (default: %(default)s)")
+    p.add_argument("--quick", action="store_true", help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
+    p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005, quick 0.05)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from zmpmpc.online.push_table import PHASES, push_table
+    from zmpmpc.online.scenarios import DIRECTIONS
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.tol is not None and not args.tol > 0:
+        raise ValueError(f"--tol must be > 0, got {args.tol}")
+    total = 2 * 5 if args.quick else len(DIRECTIONS) * len(PHASES) * 5
+    with tqdm(total=total, desc="push table", unit="cell") as bar:
+        def progress(r):
+            bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
+            bar.update(1)
+
+        results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
+                                    scheduler=args.scheduler, progress=progress, tol=args.tol)
+    print(open(paths["md"]).read())
+    print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
+    return 0

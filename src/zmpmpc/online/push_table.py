@@ -1,0 +1,281 @@
+"""Push tables: the largest push survived, by bisection, per direction, phase and adjuster.
+
+Protocol (used for step adjustment on large humanoids): during the walk of
+:func:`zmpmpc.online.scenarios.push_plan`, a push starts at a given phase of the single support
+of one step and lasts 10 % of the single-support duration; its magnitude is a fraction of the
+body weight; directions forward, backward, outward, inward (relative to the stance foot). For
+each cell the largest surviving magnitude is found by bisection on [0, ``upper``] to ``tol``
+(survival = the run ends standing, see :func:`zmpmpc.online.loop.run`). Bisection assumes that
+survival is monotone in the magnitude; the table reports the bracket's lower end.
+
+Configurations (rows): ``offline`` (the pattern generated once and tracked with ZMP feedback),
+``shift`` (regeneration from the actual state, strategy a alone), ``shift+duration``,
+``shift+position``, ``all``.
+
+Cells are independent: they run in a local process pool by default, or on a Dask distributed
+cluster when a scheduler address is given (same code, ``scheduler="tcp://host:8786"``).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import pathlib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Iterable, Sequence
+
+from zmpmpc._validate import positive
+from zmpmpc.online.scenarios import DIRECTIONS, PushSpec
+
+CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "shift+duration", "shift+position", "all")
+PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One push-table cell: a direction, a phase and a configuration."""
+
+    direction: str
+    phase: float
+    adjuster: str
+    step: int = 3
+    upper: float = 1.5
+    tol: float = 0.005
+    duration_fraction: float = 0.1
+    plant: str = "lipm"
+
+
+@dataclass
+class CellResult:
+    direction: str
+    phase: float
+    adjuster: str
+    max_push_bw: float
+    upper_failed_bw: float
+    rollouts: int
+    strategies_at_max: dict[str, int] = field(default_factory=dict)
+
+
+def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
+    """Run one push of ``fraction_bw`` for ``cell``; (survived, strategy counts)."""
+    from zmpmpc.online.loop import LoopConfig, run
+    from zmpmpc.online.scenarios import push_plan
+
+    if cell.plant != "lipm":
+        raise ValueError(f"plant must be 'lipm' (the only plant of this module), got {cell.plant!r}")
+    plan = push_plan()
+    spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                    fraction_bw=fraction_bw, direction=cell.direction)
+    offline = cell.adjuster == "offline"
+    res = run(
+        plan,
+        "none" if offline else cell.adjuster,
+        disturbances=[spec.force(plan)] if fraction_bw > 0 else [],
+        loop=LoopConfig(regenerate=not offline, log_cycles=True),
+    )
+    return res.survived, res.strategies_used()
+
+
+def bisect_cell(cell: Cell) -> CellResult:
+    """Largest surviving push of ``cell`` (fraction of body weight) by bisection."""
+    lo, hi = 0.0, float(cell.upper)
+    n = 0
+    ok, strat = survives(cell, hi)
+    n += 1
+    if ok:
+        return CellResult(cell.direction, cell.phase, cell.adjuster, hi, math.inf, n, strat)
+    ok0, strat_lo = survives(cell, 0.0)
+    n += 1
+    if not ok0:
+        return CellResult(cell.direction, cell.phase, cell.adjuster, 0.0, 0.0, n, strat_lo)
+    while hi - lo > cell.tol:
+        mid = 0.5 * (lo + hi)
+        ok, strat = survives(cell, mid)
+        n += 1
+        if ok:
+            lo, strat_lo = mid, strat
+        else:
+            hi = mid
+    return CellResult(cell.direction, cell.phase, cell.adjuster, lo, hi, n, strat_lo)
+
+
+def grid(
+    directions: Sequence[str] = DIRECTIONS,
+    phases: Sequence[float] = PHASES,
+    adjusters: Sequence[str] = CONFIGURATIONS,
+    tol: float = 0.005,
+    upper: float = 1.5,
+) -> list[Cell]:
+    """All cells of a table (directions x phases x configurations)."""
+    positive("tol", tol)
+    positive("upper", upper)
+    for d in directions:
+        if d not in DIRECTIONS:
+            raise ValueError(f"direction must be among {', '.join(DIRECTIONS)}, got {d!r}")
+    for p in phases:
+        if not 0.0 <= float(p) < 1.0:
+            raise ValueError(f"phases must be in [0, 1), got {p!r}")
+    from zmpmpc.adjusters import ADJUSTER_NAMES
+
+    for a in adjusters:
+        if a != "offline" and a not in ADJUSTER_NAMES:
+            raise ValueError(f"adjuster must be 'offline' or one of {', '.join(ADJUSTER_NAMES)}, got {a!r}")
+    return [Cell(d, float(p), a, tol=tol, upper=upper) for d in directions for p in phases for a in adjusters]
+
+
+def run_cells(
+    cells: Sequence[Cell],
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Callable[[CellResult], None] | None = None,
+) -> list[CellResult]:
+    """Bisect every cell in parallel: a process pool of ``workers`` (default: CPU count), or the
+    Dask cluster at ``scheduler`` (an address such as ``tcp://host:8786``, or a
+    ``distributed.Client``). ``workers=1`` without a scheduler runs in this process."""
+    out: list[CellResult] = []
+    if scheduler is not None:
+        try:
+            from distributed import Client, as_completed as dask_completed
+        except ImportError as exc:  # pragma: no cover - dist extra missing
+            raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
+        own = not hasattr(scheduler, "submit")
+        client = Client(scheduler) if own else scheduler
+        try:
+            futures = client.map(bisect_cell, list(cells), pure=False)
+            for fut in dask_completed(futures):
+                r = fut.result()
+                out.append(r)
+                if progress:
+                    progress(r)
+        finally:
+            if own:
+                client.close()
+    else:
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n < 1:
+            raise ValueError(f"workers must be >= 1, got {n}")
+        if n == 1:
+            for c in cells:
+                r = bisect_cell(c)
+                out.append(r)
+                if progress:
+                    progress(r)
+        else:
+            with ProcessPoolExecutor(max_workers=n) as ex:
+                futs = [ex.submit(bisect_cell, c) for c in cells]
+                for f in as_completed(futs):
+                    r = f.result()
+                    out.append(r)
+                    if progress:
+                        progress(r)
+    order = {(c.direction, c.phase, c.adjuster): i for i, c in enumerate(cells)}
+    out.sort(key=lambda r: order[(r.direction, r.phase, r.adjuster)])
+    return out
+
+
+def write_outputs(results: Sequence[CellResult], out_dir: pathlib.Path, meta: dict[str, Any]) -> dict[str, str]:
+    """Write push_table.csv, push_table.md, push_table.png and push_table.json into ``out_dir``."""
+    import json
+
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "push_table.csv"
+    with csv_path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["direction", "phase", "adjuster", "max_push_bw"])
+        for r in results:
+            w.writerow([r.direction, f"{r.phase:g}", r.adjuster, f"{r.max_push_bw:.4f}"])
+    md = markdown_table(results, meta)
+    (out_dir / "push_table.md").write_text(md)
+    (out_dir / "push_table.json").write_text(
+        json.dumps({"meta": meta, "cells": [asdict(r) | {"upper_failed_bw": (None if math.isinf(r.upper_failed_bw) else r.upper_failed_bw)} for r in results]}, indent=2)
+        + "\n"
+    )
+    plot(results, out_dir / "push_table.png")
+    return {"csv": str(csv_path), "md": str(out_dir / "push_table.md"), "png": str(out_dir / "push_table.png")}
+
+
+def markdown_table(results: Sequence[CellResult], meta: dict[str, Any] | None = None) -> str:
+    """One row per configuration, one column per (direction, phase); largest push survived [bw]."""
+    cols = sorted({(r.direction, r.phase) for r in results}, key=lambda c: (DIRECTIONS.index(c[0]), c[1]))
+    rows = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    rows += sorted({r.adjuster for r in results} - set(rows))
+    val = {(r.adjuster, r.direction, r.phase): r for r in results}
+    head = "| configuration | " + " | ".join(f"{d} @{p:g}" for d, p in cols) + " |"
+    sep = "|---|" + "---:|" * len(cols)
+    lines = [head, sep]
+    for a in rows:
+        cells = []
+        for d, p in cols:
+            r = val.get((a, d, p))
+            if r is None:
+                cells.append("")
+            else:
+                s = f"{r.max_push_bw:.3f}"
+                cells.append(("≥" + s) if math.isinf(r.upper_failed_bw) else s)
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    text = "\n".join(lines) + "\n"
+    if meta:
+        text += (
+            f"\nLargest push survived, as a fraction of body weight, by bisection to {meta.get('tol')} bw "
+            f"on [0, {meta.get('upper')}]; push at the given phase of the single support of step "
+            f"{meta.get('step')}, lasting {meta.get('duration_fraction')} of it. Plant: {meta.get('plant')}.\n"
+        )
+    return text
+
+
+def plot(results: Sequence[CellResult], path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    phases = sorted({r.phase for r in results})
+    adjs = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)] + sorted(
+        {r.adjuster for r in results} - set(CONFIGURATIONS)
+    )
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    fig, axes = plt.subplots(1, len(phases), figsize=(3.6 * len(phases), 3.2), squeeze=False, sharey=True)
+    x = np.arange(len(DIRECTIONS))
+    wdt = 0.8 / max(1, len(adjs))
+    for ax, ph in zip(axes[0], phases):
+        for i, a in enumerate(adjs):
+            ys = [val.get((a, d, ph), np.nan) for d in DIRECTIONS]
+            ax.bar(x + (i - (len(adjs) - 1) / 2) * wdt, ys, wdt, label=a)
+        ax.set_xticks(x, DIRECTIONS)
+        ax.set_title(f"push at {ph:g} of single support")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("largest push survived [body weight]")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def push_table(
+    out_dir: pathlib.Path,
+    quick: bool = False,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Callable[[CellResult], None] | None = None,
+    tol: float | None = None,
+) -> tuple[list[CellResult], dict[str, str]]:
+    """The full default table (or a quick 2-direction, 1-phase, coarse one) written to ``out_dir``."""
+    if quick:
+        cells = grid(directions=("forward", "inward"), phases=(0.5,), tol=tol or 0.05)
+    else:
+        cells = grid(tol=tol or 0.005)
+    meta = {
+        "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
+        "duration_fraction": cells[0].duration_fraction, "plant": "lipm", "quick": quick,
+        "gait": "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)",
+    }
+    results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress)
+    return results, write_outputs(results, out_dir, meta)
+
+
+def iter_names(results: Iterable[CellResult]) -> list[str]:
+    return [f"{r.direction}@{r.phase:g}/{r.adjuster}" for r in results]
