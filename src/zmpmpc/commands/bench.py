@@ -1,0 +1,168 @@
+"""``zmpmpc bench solvers --out DIR [--quick]``: formulation x solver x horizon x warm/cold on
+QPs recorded from closed-loop rollouts with pushes (the online loop, analytic adjuster).
+
+Writes DIR/solvers.csv (formulation, horizon, solver, warm_start, problems, success_rate,
+median_us, p99_us, sgm_us, max_primal_res, median_dual_res) and DIR/problems/<formulation>_H<H>/
+NNNN.npz (the recorded test set, ``Problem.from_npz``). Shifted geometric mean (qpbenchmark
+convention): sgm = exp(mean(log(max(1, t + sh)))) - sh with t in microseconds and sh = 10 us
+(qpbenchmark uses a shift of 10 in its time unit); failures count at the time limit (the
+20 ms cycle).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+TIME_LIMIT_US = 20000.0
+SHIFT_US = 10.0
+
+
+def sgm(times_us: np.ndarray, found: np.ndarray) -> float:
+    t = np.where(found, times_us, TIME_LIMIT_US)
+    return float(np.exp(np.mean(np.log(np.maximum(1.0, t + SHIFT_US)))) - SHIFT_US)
+
+
+class _Recorder:
+    """Delegates to the analytic adjuster and records the QPs of every formulation per cycle."""
+
+    name = "recorder"
+
+    def __init__(self, horizons, quick: bool) -> None:
+        from zmpmpc.adjusters.analytic import AnalyticAdjuster
+
+        self.inner = AnalyticAdjuster()
+        self.horizons = horizons
+        self.problems: dict[str, list] = {}
+
+    def adjust(self, ctx):
+        from formulations import _mpc, f5_adjustment as f5
+        from formulations._common import geometric_blocks, mpc_input_from_plan
+
+        phase = ctx.single_support_phase
+        n = ctx.step
+        if phase is not None and phase <= 0.8 and n + 1 < ctx.plan.n_steps and 1 <= ctx.m <= ctx.gains.N:
+            plan = ctx.plan
+            fi = f5.f5_input(ctx.gains, ctx.p_gen_next, plan.footsteps[n], plan.footsteps[n + 1],
+                             plan.sides[n + 1], ctx.m, nu_max=40)
+            self.problems.setdefault("f5", []).append(f5.build_problem(fi))
+            w = _mpc.MPCWeights(w_slack=1e4)
+            for H in self.horizons:
+                inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=5, nu_max=40)
+                bl = geometric_blocks(H, 16)
+                for key, fl in (("f2", (False, False)), ("f3", (True, False)), ("f4", (True, True))):
+                    self.problems.setdefault(f"{key}_H{H}", []).append(
+                        _mpc.build_problem(inp, ctx.gains, footstep=fl[0], duration=fl[1], weights=w, blocks=bl))
+                if H == 160:
+                    inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=1, nu_max=40)
+                    self.problems.setdefault("f4_H160_full", []).append(
+                        _mpc.build_problem(inpf, ctx.gains, footstep=True, duration=True, weights=w))
+        return self.inner.adjust(ctx)
+
+
+def record(quick: bool) -> dict[str, list]:
+    from zmpmpc.footsteps import walk_forward
+    from zmpmpc.online.loop import run
+    from zmpmpc.online.plant import push
+
+    plan = walk_forward(4 if quick else 6)
+    ts = plan.step_start_times()
+    rec = _Recorder((160,) if quick else (80, 160), quick)
+    pushes = [push(ts[2] + 0.15, 0.1, 0.2, (0, -1)), push(ts[3] + 0.3, 0.1, 0.25, (1, 0))]
+    run(plan, rec, disturbances=pushes)
+    return rec.problems
+
+
+def bench(problems: dict[str, list], solvers: list[str], max_problems: int, progress=None) -> list[dict[str, Any]]:
+    from zmpmpc.qp import solve_problem
+    from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
+    from zmpmpc.qp.backends.proxsuite_backend import ProxQPWorkspace
+    from zmpmpc.qp.solve import check
+
+    rows = []
+    for key, probs in problems.items():
+        probs = probs[:max_problems]
+        for solver in solvers:
+            if key == "f4_H160_full" and solver.startswith("casadi:ipopt"):
+                continue
+            for warm in (False, True):
+                times, found, pres, dres = [], [], [], []
+                prev, ws = None, None
+                for pr in probs:
+                    if warm and solver in ("osqp", "proxqp_dense"):
+                        if ws is None:
+                            ws = OSQPWorkspace(pr) if solver == "osqp" else ProxQPWorkspace(pr, "dense")
+                        else:
+                            ws.update(pr)
+                        sol = check(pr, ws.solve(), solver)
+                    else:
+                        sol = solve_problem(pr, solver, warm_start=prev if warm else None)
+                    prev = sol if sol.found else None
+                    times.append(1e6 * sol.solve_time_s)
+                    found.append(sol.found)
+                    pres.append(sol.primal_residual)
+                    dres.append(sol.dual_residual)
+                    if progress is not None:
+                        progress.update(1)
+                t, f = np.array(times), np.array(found)
+                rows.append(dict(formulation=key.split("_H")[0] + ("_full" if key.endswith("full") else ""),
+                                 horizon=probs[0].meta.get("H", 0) if probs else 0,
+                                 n_vars=probs[0].n, n_ineq=probs[0].m_in, solver=solver, warm_start=warm,
+                                 problems=len(probs), success_rate=float(f.mean()),
+                                 median_us=float(np.median(t)), p99_us=float(np.percentile(t, 99)),
+                                 sgm_us=sgm(t, f), max_primal_res=float(np.nanmax(pres)),
+                                 median_dual_res=float(np.nanmedian(dres))))
+    return rows
+
+
+def _run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from zmpmpc.qp import available_solvers
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    problems = record(args.quick)
+    for key, probs in problems.items():
+        d = out / "problems" / key
+        d.mkdir(parents=True, exist_ok=True)
+        for i, pr in enumerate(probs[: args.export]):
+            pr.to_npz(d / f"{i:04d}.npz")
+    solvers = args.solvers.split(",") if args.solvers else [
+        s for s in available_solvers() if s not in ("casadi:ipopt", "qpsolvers:osqp", "casadi:osqp", "casadi:proxqp",
+                                                    "proxqp_sparse", "casadi:highs", "casadi:daqp")]
+    maxp = 30 if args.quick else 120
+    total = sum(min(len(p), maxp) for p in problems.values()) * len(solvers) * 2
+    with tqdm(total=total, desc="bench solvers", disable=args.no_progress) as bar:
+        rows = bench(problems, solvers, maxp, bar)
+    with open(out / "solvers.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    best = {}
+    for r in rows:
+        k = (r["formulation"], r["horizon"], r["warm_start"])
+        if r["success_rate"] == 1.0 and (k not in best or r["median_us"] < best[k]["median_us"]):
+            best[k] = r
+    for k, r in sorted(best.items(), key=lambda kv: str(kv[0])):
+        print(f"{k}: best {r['solver']} median {r['median_us']:.0f} us p99 {r['p99_us']:.0f} us "
+              f"({r['n_vars']} vars, {r['n_ineq']} ineq)")
+    print(f"wrote {out}/solvers.csv and {out}/problems/")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("bench", help="benchmarks (QP solvers on recorded closed-loop problems)")
+    sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
+    s = sub.add_parser("solvers", help="formulation x solver x horizon x warm/cold on recorded problems")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--quick", action="store_true", help="one horizon, 30 problems per formulation")
+    s.add_argument("--solvers", default="", help="comma-separated solver names (default: all but slow duplicates)")
+    s.add_argument("--export", type=int, default=20, help="problems exported per formulation as npz")
+    s.add_argument("--no-progress", action="store_true")
+    s.set_defaults(run=_run)

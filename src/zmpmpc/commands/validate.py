@@ -1,0 +1,25 @@
+"""``zmpmpc validate sensitivities --out DIR``: alpha/beta by FD and QP vs analytic."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+
+def _run(args: argparse.Namespace) -> int:
+    from zmpmpc.validation.sensitivities import run
+
+    res = run(args.out, solver=args.solver, quick=args.quick)
+    print(json.dumps({k: v for k, v in res.items() if isinstance(v, (int, float))}, indent=2))
+    print(f"wrote {args.out}/sensitivities.json and {args.out}/sensitivities.png")
+    return 0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("validate", help="validation sweeps (alpha/beta sensitivities)")
+    sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
+    s = sub.add_parser("sensitivities", help="alpha/beta: finite differences and QP (f5) vs analytic")
+    s.add_argument("--out", required=True, help="output directory")
+    s.add_argument("--solver", default="qpsolvers:daqp", help="QP solver (zmpmpc.qp.available_solvers())")
+    s.add_argument("--quick", action="store_true", help="fewer sweep points")
+    s.set_defaults(run=_run)

@@ -1,0 +1,1 @@
+"""Validation sweeps (alpha/beta by finite differences and against the QP formulations)."""
