@@ -135,9 +135,9 @@ def test_edge_across_shrinks_support(sim):
     assert hull[:, 0].min() == pytest.approx(-L / 2, abs=2e-3)
     z = measured_zmp(s).combined
     assert inside_polygon(z, hull, margin=0.01)
-    # the full sole would reach x = +0.1086
-    flat_hull = support_polygon(sim if sim.time > 0 else s)
-    assert flat_hull[:, 0].max() > 0.1
+    # on flat ground the full sole reaches x = +0.1086
+    sim.reset()
+    assert support_polygon(sim)[:, 0].max() == pytest.approx(L / 2, abs=1e-3)
 
 
 def test_edge_along_shrinks_one_foot(sim):

@@ -15,7 +15,10 @@ from typing import Sequence
 #: Subcommand modules, in the order ``zmpmpc --help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
     "zmpmpc.commands.reproduce",
+    "zmpmpc.commands.sim",
     "zmpmpc.commands.push_table",
+    "zmpmpc.commands.validate",
+    "zmpmpc.commands.bench",
 )
 
 

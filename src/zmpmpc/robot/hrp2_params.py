@@ -196,10 +196,10 @@ class ServoGroup:
 class Servos:
     """Servo gains and armature per joint group [OURS].
 
-    Armature: HRP-2 drives every joint through a harmonic drive after a belt stage, total
-    reductions of order 1:100-1:300 for the legs (Kaneko et al. 2004). A rotor inertia of order
-    1e-5 kg m^2 reflected through N^2 gives J_r N^2 ~ 0.1-1 kg m^2; we take 0.5 for hip
-    roll/pitch and knee, 0.3 for hip yaw and ankles, less for the lighter, lower-ratio upper body.
+    Armature: HRP-2's joints are DC servo motors driving harmonic drive gears (Kaneko et al.
+    2004). Our estimate (not published): leg reductions of order 1:100-1:300 and rotor inertias
+    of order 1e-5 kg m^2, so J_r N^2 ~ 0.1-1 kg m^2; we take 0.5 for hip roll/pitch and knee,
+    0.3 for hip yaw and ankles, less for the lighter, lower-ratio upper body.
     Gains: stiff position servos. With the leg armature plus link inertia (~1 kg m^2 for a swing
     leg) kp = 5000 N m/rad gives ~11 Hz, and kv = 120 damps it (zeta ~ 0.8); the sag under the
     half-sitting knee load (~40 N m) is < 0.5 deg. kv is integrated implicitly (implicitfast) and

@@ -95,11 +95,16 @@ class Hrp2Sim:
 
     # ------------------------------------------------------------------ set-up
     def reset(self, q: Sequence[float] | None = None, base_xy: Sequence[float] = (0.0, 0.0),
-              foot_heights: Sequence[float] | None = None) -> None:
+              foot_heights: Sequence[float] | None = None, settle: float = 2.0) -> None:
         """Half-sitting (or joint angles ``q``) with the soles' midpoint at ``base_xy`` on the
         terrain. ``foot_heights`` (right, left) default to the terrain height under each sole;
         the higher leg is shortened by sagittal IK so both soles rest flat. Servo targets are set
-        to the pose, velocities to zero, pushes cleared."""
+        to the pose, velocities to zero, pushes cleared. ``settle`` s are then simulated with
+        those targets (servos sag under the load, contacts take the weight) and the clock is
+        set back to 0, so a run starts from the standing equilibrium instead of a drop onto the
+        floor; ``settle=0`` starts from the exact kinematic pose."""
+        if not (0.0 <= settle <= 10.0):
+            raise ValueError(f"settle={settle!r}: must be in [0, 10] s")
         mujoco.mj_resetData(self.model, self.data)
         p = hp.default_params()
         qj = hp.half_sitting_q(p) if q is None else np.asarray(q, dtype=float)
@@ -129,6 +134,11 @@ class Hrp2Sim:
         self.data.ctrl[self._act] = qj
         self.pushes = []
         mujoco.mj_forward(self.model, self.data)
+        if settle > 0:
+            for _ in range(int(round(settle / self.dt))):
+                mujoco.mj_step(self.model, self.data)
+            self.data.time = 0.0
+            mujoco.mj_forward(self.model, self.data)
 
     def set_targets(self, q: Sequence[float]) -> None:
         """Servo angle targets, rad (clipped to the joint ranges)."""

@@ -19,6 +19,7 @@ paper's third ZMP signal, the "measured ZMP".
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Iterable, Sequence
 
@@ -149,19 +150,21 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1], dtype=float)
 
 
-def inside_polygon(p: Sequence[float], hull: np.ndarray, margin: float = 0.0) -> bool:
-    """True when p is inside the CCW convex polygon ``hull`` by at least ``margin`` metres."""
+def polygon_margin(p: Sequence[float], hull: np.ndarray) -> float:
+    """Signed distance (m) from p to the boundary of the CCW convex polygon ``hull``:
+    positive inside, negative outside (min over edges of the inward edge distance)."""
     h = np.asarray(hull, dtype=float)
     if len(h) < 3:
-        return False
+        return -math.inf
     x, y = float(p[0]), float(p[1])
-    for i in range(len(h)):
-        a, b = h[i], h[(i + 1) % len(h)]
-        e = b - a
-        dist = (e[0] * (y - a[1]) - e[1] * (x - a[0])) / np.hypot(*e)
-        if dist < margin:
-            return False
-    return True
+    e = np.roll(h, -1, axis=0) - h
+    d = (e[:, 0] * (y - h[:, 1]) - e[:, 1] * (x - h[:, 0])) / np.hypot(e[:, 0], e[:, 1])
+    return float(d.min())
+
+
+def inside_polygon(p: Sequence[float], hull: np.ndarray, margin: float = 0.0) -> bool:
+    """True when p is inside the CCW convex polygon ``hull`` by at least ``margin`` metres."""
+    return polygon_margin(p, hull) >= margin
 
 
 def support_polygon(sim: "Hrp2Sim", min_force: float = 1.0) -> np.ndarray:
