@@ -1,0 +1,98 @@
+"""Formulations: f1 -> Eq. (8); oracle (CasADi Opti) vs fast matrices for f2-f5; f4 variants."""
+
+import numpy as np
+import pytest
+
+from formulations import f1_preview_qp as f1, f2_zmp_mpc as f2, f3_footsteps as f3, f4_duration as f4
+from formulations import f5_adjustment as f5
+from formulations._common import eq8_du, mpc_input_from_plan, nominal_state
+from zmpmpc.footsteps import walk_forward
+from zmpmpc.preview import preview_gains
+from zmpmpc.qp import solve_problem
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return preview_gains()
+
+
+def test_f1_first_input_tends_to_eq8(gains):
+    q0, up = np.array([0.02, 0.1, -0.3]), 0.5
+    p_ref = np.where(np.arange(161) > 40, 0.1, 0.0) + 0.01
+    ref = eq8_du(gains, q0, up, p_ref)
+    errs = [abs(f1.first_input(gains, q0, up, p_ref, H) - ref) for H in (160, 240, 320, 480)]
+    assert all(b < a for a, b in zip(errs, errs[1:])), errs
+    assert errs[-1] < 1e-5 * max(1.0, abs(ref))
+
+
+def test_f1_oracle_matches_condensed(gains):
+    q0, up = np.array([0.0, 0.05, 0.1]), -0.2
+    p_ref = np.where(np.arange(161) > 10, 0.05, 0.0)
+    pr = f1.build_problem(gains, q0, up, p_ref, 25)
+    du = np.linalg.solve(pr.P, -pr.q)
+    np.testing.assert_allclose(f1.solve_opti(gains, q0, up, p_ref, 25), du, atol=1e-8 * max(1, np.abs(du).max()))
+
+
+def _case(gains, push=(0.15, 0.0), H=30, nu_max=10):
+    plan = walk_forward(4)
+    t = plan.step_start_times()[2] + 0.3
+    st = nominal_state(plan, gains, t, push)
+    return plan, t, mpc_input_from_plan(plan, st, t, gains, H, stride=2, nu_max=nu_max)
+
+
+# Tolerance: ipopt at tol 1e-12 vs an active-set solver on a strictly convex QP: the ZMP (metres)
+# agrees to ~1e-8; footstep offsets / extensions are held to 1e-5 (interior-point bounds).
+@pytest.mark.parametrize("mod", [f2, f3, f4])
+def test_mpc_oracle_matches_fast(gains, mod):
+    _, _, inp = _case(gains)
+    pr = mod.build_problem(inp, gains)
+    sol = solve_problem(pr, "qpsolvers:daqp").raise_if_failed()
+    fast = mod.unpack(sol.x, inp, gains)
+    orc = mod.solve_opti(inp, gains)
+    np.testing.assert_allclose(orc["p"], fast["p"], atol=1e-6)
+    np.testing.assert_allclose(orc["p_opti"], orc["p"], atol=1e-10)  # the condensed maps equal the dynamics
+    np.testing.assert_allclose(orc["d"], fast["d"], atol=1e-5)
+    assert abs(orc["nu"] - fast["nu"]) < 1e-3  # samples (10 us); ipopt keeps ~1e-4 off an active bound
+
+
+def test_mpc_solvers_agree(gains):
+    _, _, inp = _case(gains)
+    pr = f3.build_problem(inp, gains)
+    xs = [solve_problem(pr, s).raise_if_failed().x for s in ("qpsolvers:daqp", "osqp", "proxqp_dense", "qpsolvers:clarabel")]
+    for x in xs[1:]:
+        np.testing.assert_allclose(f3.unpack(x, inp, gains)["p"], f3.unpack(xs[0], inp, gains)["p"], atol=1e-5)
+
+
+def test_f4_enumeration_and_nlp(gains):
+    plan, t, inp = _case(gains, push=(0.0, -0.12))
+    tab = f4.timing_table(plan, t, gains, inp.H, inp.nu_max)
+    np.testing.assert_allclose(tab[0], inp.p_ref)
+    np.testing.assert_allclose(tab[1] - tab[0], inp.g_time, atol=1e-12)
+    er = f4.solve_enumerated(inp, gains, tab)
+    assert 0 <= er.nu <= inp.nu_max and np.all(np.isfinite(er.total_costs))
+    nl = f4.solve_nlp(inp, gains, plan, t)
+    lin = f4.unpack(solve_problem(f4.build_problem(inp, gains), "qpsolvers:daqp").raise_if_failed().x, inp, gains)
+    # the three timing treatments agree on this small case (nu rounds to the same sample)
+    assert abs(nl["nu"] - lin["nu"]) < 1.0 and abs(round(nl["nu"]) - er.nu) <= 1
+
+
+def test_f5_oracle_and_alpha_beta(gains):
+    from zmpmpc.sensitivity import extension_for, footstep_change
+
+    stance, nxt = np.array([0.0, -0.105, 0.0]), np.array([0.25, 0.105, 0.0])
+    # alpha: 1 cm beyond the front edge, duration off -> Eq. (26)
+    p0 = np.array([0.0786 + 0.01, -0.105])
+    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=0)
+    x = solve_problem(f5.build_problem(ia), "qpsolvers:daqp").raise_if_failed().x
+    d_an = footstep_change(gains, 50, np.array([-0.01, 0.0]))
+    assert abs(x[0] - d_an[0]) <= 1e-6 * abs(d_an[0]) + 1e-9
+    np.testing.assert_allclose(f5.solve_opti(ia), x, atol=1e-6)
+    # beta: 5 mm beyond l_o, footstep frozen -> the linear search's nu
+    from formulations._common import LandingArea
+
+    p0 = np.array([0.0, -0.105 - 0.039 - 0.005])
+    ib = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=gains.N - 50)
+    xb = solve_problem(f5.build_problem(ib, landing=LandingArea(0, 0, 0, 0)), "qpsolvers:daqp").raise_if_failed().x
+    b_des = 0.005 / 0.21
+    assert abs(xb[3] - b_des) < 1e-6
+    assert int(np.ceil(xb[2] - 1e-6)) == extension_for(gains, 50, b_des)

@@ -1,0 +1,66 @@
+"""QPAdjuster: decisions through the adjuster interface and the analytic fallback."""
+
+import numpy as np
+import pytest
+
+from zmpmpc.adjusters.base import AdjustmentContext
+from zmpmpc.adjusters.qp import QPAdjuster
+from zmpmpc.footsteps import Sole, walk_forward
+from zmpmpc.generator import PreviewGenerator
+from zmpmpc.preview import preview_gains
+from formulations._common import nominal_state
+
+
+def _ctx(push=(0.0, 0.0), shift=(0.0, 0.0)):
+    g = preview_gains()
+    plan = walk_forward(4)
+    ts = plan.step_start_times()
+    t = ts[2] + 0.3
+    st = nominal_state(plan, g, t, push)
+    gen = PreviewGenerator(g)
+    p1 = gen.next_zmp(st, plan.sample(t, g.N + 1, g.T)) + np.asarray(shift)
+    lo, hi = plan.single_support_interval(2)
+    return AdjustmentContext(t=t, state=st, plan=plan, gains=g, generator=gen, step=2,
+                             m=int(round((ts[3] - t) / g.T)), single_support_phase=(t - lo) / (hi - lo),
+                             p_gen_next=p1, sole=Sole())
+
+
+def test_qp_adjuster_moves_the_step_like_eq26():
+    ctx = _ctx(shift=(0.09, 0.0))  # p_gen pushed beyond the front of the permissible area
+    adj = QPAdjuster("f5", nu_max=0).adjust(ctx)
+    assert "fallback" not in adj.info and adj.strategy == "qp"
+    assert adj.delta_next_step[0] < 0 or adj.delta_next_step[0] > 0
+    # the prediction lies on the permissible area
+    assert abs(adj.predicted_p_gen_next[0] - ctx.plan.footsteps[2, 0]) <= Sole().half_extents(0.03)[0] + 1e-6
+
+
+def test_fallback_on_infeasible():
+    ctx = _ctx(shift=(0.0, -2.0))  # 2 m outside: nothing in the landing/timing ranges fixes it
+    adj = QPAdjuster("f5").adjust(ctx)
+    assert adj.info["fallback"].startswith("QP") and adj.strategy.startswith("qp-fallback")
+
+
+def test_fallback_on_overrun():
+    ctx = _ctx(shift=(0.09, 0.0))
+    adj = QPAdjuster("f5", time_budget_s=1e-9).adjust(ctx)
+    assert "overran" in adj.info["fallback"]
+
+
+def test_fallback_on_failed_solver():
+    ctx = _ctx(shift=(0.09, 0.0))
+    adj = QPAdjuster("f5", solver="osqp", max_iter=1, polishing=False).adjust(ctx)
+    assert "fallback" in adj.info
+
+
+@pytest.mark.parametrize("form", ["f3", "f4"])
+def test_mpc_adjusters_answer(form):
+    adj = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(push=(0.2, 0.0)))
+    assert "fallback" not in adj.info, adj.info
+    assert adj.extension_samples >= 0
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="formulation"):
+        QPAdjuster("f9")
+    with pytest.raises(ValueError, match="installed solvers"):
+        QPAdjuster(solver="nope")
