@@ -17,6 +17,8 @@ FIGURES: dict[str, str] = {
     "fig5": "zmpmpc.figures.fig5",
     "fig6": "zmpmpc.figures.fig6",
     "fig7": "zmpmpc.figures.fig7",
+    "fig8": "zmpmpc.figures.fig8",
+    "gaits": "zmpmpc.figures.gaits",  # Figs. 11 and 13: fig11.png, fig13.png
 }
 
 

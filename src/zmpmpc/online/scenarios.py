@@ -114,7 +114,9 @@ class PushSpec:
             raise ValueError(f"direction must be one of {', '.join(DIRECTIONS)}, got {self.direction!r}")
 
     def force(self, plan: FootstepPlan, mass: float = 58.0, g: float = 9.81) -> Force:
-        if plan.is_double_support_step(self.step):
+        from zmpmpc.online.loop import is_standing_step
+
+        if is_standing_step(plan, self.step):
             raise ValueError(f"step must be a single-support step of the plan, step {self.step} is standing")
         a, b = plan.single_support_interval(self.step)
         t = a + self.phase * (b - a)
