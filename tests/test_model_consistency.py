@@ -169,7 +169,15 @@ def test_feet_frames_and_sole(mj):
         assert d.xpos[b][1] == pytest.approx(y)
         sole = [g for g in range(m.ngeom) if m.geom_bodyid[g] == b and m.geom_contype[g]]
         assert len(sole) == 1
-        assert 2 * m.geom_size[sole[0]][:2] == pytest.approx([0.2172, 0.138])
+        g = sole[0]
+        assert m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+        mid = m.geom_dataid[g]
+        v = m.mesh_vert[m.mesh_vertadr[mid]:m.mesh_vertadr[mid] + m.mesh_vertnum[mid]].astype(float)
+        # at q = 0 the foot frame is parallel to the world: the sole's extents and bottom face
+        world = d.geom_xpos[g] + v @ d.geom_xmat[g].reshape(3, 3).T
+        assert np.ptp(world, axis=0) == pytest.approx([0.2172, 0.138, 0.02], abs=1e-6)
+        assert world[:, 2].min() == pytest.approx(d.xpos[b][2], abs=1e-6)
+        assert world[:, :2].mean(axis=0) == pytest.approx(d.xpos[b][:2], abs=1e-6)
         assert m.site(f"{f[0]}f_ft").bodyid == b
         assert np.allclose(m.site(f"{f[0]}f_ft").pos, 0)
     assert np.allclose(m.site("imu").pos, (-0.13, 0, 0.118))

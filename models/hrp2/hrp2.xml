@@ -30,6 +30,7 @@
     <texture name="grid" type="2d" builtin="checker" rgb1="0.62 0.60 0.56" rgb2="0.52 0.50 0.47" width="512" height="512" mark="edge" markrgb="0.4 0.4 0.4" />
     <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05" />
     <material name="tile" rgba="0.55 0.35 0.30 1" />
+    <mesh name="sole" vertex="-0.1086 -0.069 -0.01 -0.1086 -0.069 0.01 -0.1086 0.069 -0.01 -0.1086 0.069 0.01 0.1086 -0.069 -0.01 0.1086 -0.069 0.01 0.1086 0.069 -0.01 0.1086 0.069 0.01" />
   </asset>
   <worldbody>
     <light name="sun" pos="1.5 -1.5 4" dir="-0.3 0.3 -1" directional="true" castshadow="true" diffuse="0.6 0.6 0.6" />
@@ -67,7 +68,7 @@
                   <geom name="RLEG_LINK5_visual1" type="box" size="0.1086 0.069 0.01" class="visual" pos="0 0 -0.075" rgba="0.2 0.35 0.7 1" />
                   <body name="right_foot" pos="0 0 -0.105">
                     <inertial pos="0 0 0.005" mass="0.2" diaginertia="0.000319066667 0.000787930667 0.001103664" />
-                    <geom name="right_foot_sole0" type="box" size="0.1086 0.069 0.01" class="sole" pos="0 0 0.01" rgba="0.25 0.25 0.28 1" />
+                    <geom name="right_foot_sole0" type="mesh" mesh="sole" class="sole" pos="0 0 0.01" rgba="0.25 0.25 0.28 1" />
                     <site name="rf_ft" pos="0 0 0" size="0.01" rgba="1 0.6 0 1" group="3" />
                   </body>
                 </body>
@@ -104,7 +105,7 @@
                   <geom name="LLEG_LINK5_visual1" type="box" size="0.1086 0.069 0.01" class="visual" pos="0 0 -0.075" rgba="0.2 0.35 0.7 1" />
                   <body name="left_foot" pos="0 0 -0.105">
                     <inertial pos="0 0 0.005" mass="0.2" diaginertia="0.000319066667 0.000787930667 0.001103664" />
-                    <geom name="left_foot_sole0" type="box" size="0.1086 0.069 0.01" class="sole" pos="0 0 0.01" rgba="0.25 0.25 0.28 1" />
+                    <geom name="left_foot_sole0" type="mesh" mesh="sole" class="sole" pos="0 0 0.01" rgba="0.25 0.25 0.28 1" />
                     <site name="lf_ft" pos="0 0 0" size="0.01" rgba="1 0.6 0 1" group="3" />
                   </body>
                 </body>

@@ -61,9 +61,18 @@ def _finish(root: ET.Element) -> str:
 
 
 # ----------------------------------------------------------------------------- MJCF
+SOLE_MESH = "sole"
+
+
 def _mj_geom(parent: ET.Element, s: Shape, name: str) -> None:
-    size = tuple(x / 2 for x in s.size) if s.kind == "box" else s.size  # MJCF: half-sizes
-    g = ET.SubElement(parent, "geom", name=name, type=s.kind, size=_v(size))
+    if s.role == "sole":
+        # the sole collision box as a convex mesh: MuJoCo's convex collider with multiccd gives
+        # the four corners of the sole-tile overlap robustly, where its box-box collider often
+        # returns a single contact for a sole resting partly on a tile (contact chatter).
+        g = ET.SubElement(parent, "geom", name=name, type="mesh", mesh=SOLE_MESH)
+    else:
+        size = tuple(x / 2 for x in s.size) if s.kind == "box" else s.size  # MJCF: half-sizes
+        g = ET.SubElement(parent, "geom", name=name, type=s.kind, size=_v(size))
     g.set("class", s.role)
     if any(s.pos):
         g.set("pos", _v(s.pos))
@@ -122,6 +131,9 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
                   rgb2="0.52 0.50 0.47", width="512", height="512", mark="edge", markrgb="0.4 0.4 0.4")
     ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="8 8", reflectance="0.05")
     ET.SubElement(asset, "material", name="tile", rgba="0.55 0.35 0.30 1")
+    hx, hy, hz = p.leg.sole_length / 2, p.leg.sole_width / 2, c.sole_thickness / 2
+    verts = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+    ET.SubElement(asset, "mesh", name=SOLE_MESH, vertex=" ".join(_v(vv) for vv in verts))
 
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", name="sun", pos="1.5 -1.5 4", dir="-0.3 0.3 -1", directional="true",
