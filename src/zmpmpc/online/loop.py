@@ -120,6 +120,11 @@ class LoopConfig:
             plant has sensor noise (without noise the estimate is the measurement).
         min_single_support, max_step_duration: allowed range of swing steps [s].
         log_cycles: keep a per-cycle log (strategy, p_gen(k_s+1), ...).
+        acceleration_estimate: the CoM acceleration of the estimated state: 'zmp' = from the
+            measured ZMP by Eq. (1), qdd = (g/h)(q - p) (default, what the plant really does), or
+            'generated' = the acceleration the previous generation planned for this instant.
+        lag_feedforward: with a ZMP lag tau, demand p_gen + tau dp_gen/dt so that the lagged ZMP
+            follows the generated one (the feedback gains only place the error poles).
     """
 
     T: float = 0.01
@@ -140,6 +145,7 @@ class LoopConfig:
     max_step_duration: float = 2.5
     log_cycles: bool = True
     acceleration_estimate: str = "zmp"
+    lag_feedforward: bool = True
 
     def __post_init__(self) -> None:
         if self.acceleration_estimate not in ("zmp", "generated"):
@@ -416,6 +422,7 @@ def run(
     h_g = pc.h / pc.g
     w = pc.omega
     k1, k2, k3 = feedback_gains(w, pc.zmp_lag, cfg.feedback_poles) if cfg.feedback else (0.0, 0.0, 0.0)
+    lag_ff = pc.zmp_lag if cfg.lag_feedforward else 0.0
 
     p0 = plan.reference_zmp(np.array([plan.t0]))[0]
     c0 = p0.copy() if initial_com is None else finite_array("initial_com", initial_com, (2,))
@@ -481,12 +488,19 @@ def run(
         i = min(i, traj.u.shape[0] - 1)
         tau = tau_all - i * cfg.T
         cx, cy, vx, vy, pgx, pgy = _interp(traj.q[i], traj.u[i], tau, h_g)
+        if lag_ff:
+            # feedforward tau dp_gen/dt (p' = q' - (h/g) q''') so that the lagged ZMP follows p_gen
+            qi, ui = traj.q[i], traj.u[i]
+            fx = lag_ff * (qi[1, 0] + tau * (qi[2, 0] + tau * ui[0] / 2.0) - h_g * ui[0])
+            fy = lag_ff * (qi[1, 1] + tau * (qi[2, 1] + tau * ui[1] / 2.0) - h_g * ui[1])
+        else:
+            fx = fy = 0.0
         # designed reference at t (linear between samples; exact on the 10 ms grid)
         f = tau / cfg.T
         pdes = (1 - f) * des_block[i] + f * des_block[i + 1]
         mx, my = est_c
-        pdx = pgx + k1 * (cx - mx) + k2 * (vx - est_v[0]) + k3 * (pgx - est_p[0])
-        pdy = pgy + k1 * (cy - my) + k2 * (vy - est_v[1]) + k3 * (pgy - est_p[1])
+        pdx = pgx + fx + k1 * (cx - mx) + k2 * (vx - est_v[0]) + k3 * (pgx - est_p[0])
+        pdy = pgy + fy + k1 * (cy - my) + k2 * (vy - est_v[1]) + k3 * (pgy - est_p[1])
         sup, region, _phase = support.at(plan, ts, t, n)
         log_t[k] = t
         xs, vs = plant._xs, plant._vs

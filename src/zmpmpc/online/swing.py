@@ -32,7 +32,7 @@ import numpy as np
 from zmpmpc._validate import finite_array, positive
 
 #: Grid on which the limits are checked (normalised time s in [0, 1]).
-_S = np.linspace(0.0, 1.0, 41)
+_S = np.linspace(0.0, 1.0, 101)  # peaks between grid points exceed the limit by < 0.05 %
 _SHAPE_V = 30 * _S**2 - 60 * _S**3 + 30 * _S**4  # d/ds of 10 s^3 - 15 s^4 + 6 s^5
 _SHAPE_A = 60 * _S - 180 * _S**2 + 120 * _S**3
 
