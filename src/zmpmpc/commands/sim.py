@@ -72,7 +72,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def _sim(args: argparse.Namespace) -> Any:
     from zmpmpc.sim import Hrp2Sim, preset
 
-    return Hrp2Sim(args.model, terrain=preset(args.terrain))
+    try:
+        return Hrp2Sim(args.model, terrain=preset(args.terrain))
+    except FileNotFoundError as exc:  # the CLI reports ValueErrors as one clear line
+        raise ValueError(str(exc)) from exc
 
 
 def stand_stats(sim: Any, seconds: float, every: int = 10) -> dict[str, Any]:
