@@ -1,0 +1,110 @@
+"""Benchmark of the online loop: cost of one 20 ms generation cycle with the analytic adjuster vs
+'none' (median and p99 in microseconds, measured side by side on the same states), and the
+plant's simulated-time to wall-time ratio of a whole closed-loop run.
+
+    .venv/bin/python bench/bench_online.py --out bench/online.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import time
+
+import numpy as np
+
+
+def cycle_costs(repeats: int = 3) -> dict:
+    """Time the generation cycle (context, adjuster, plan edit, generation) on the states of a
+    pushed forward walk, for 'none' and 'analytic', interleaved so both see the same machine load."""
+    from zmpmpc.adjusters import get_adjuster
+    from zmpmpc.generator import CoMState, PreviewGenerator
+    from zmpmpc.online.loop import LoopConfig, _generation_cycle, run
+    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.preview import preview_gains
+
+    plan = push_plan()
+    spec = PushSpec(step=3, phase=0.5, fraction_bw=0.5, direction="inward")
+    ref = run(plan, "all", disturbances=[spec.force(plan)])
+    gains = preview_gains()
+    gen = PreviewGenerator(gains)
+    cfg = LoopConfig()
+    # states at each 20 ms cycle of the reference run
+    k_idx = np.arange(0, len(ref.t), 20)
+    hg = gains.h / gains.g
+    states = []
+    for k in k_idx:
+        q = np.array([ref.com[k], ref.vel[k], (ref.com[k] - ref.zmp_measured[max(k - 1, 0)]) / hg])
+        states.append((float(ref.t[k]), CoMState(q=q, u_prev=np.zeros(2))))
+    out: dict = {}
+    times = {"none": [], "analytic": []}
+    adjs = {"none": get_adjuster("none"), "analytic": get_adjuster("analytic")}
+    for _ in range(repeats):
+        for t, st in states:
+            for name in ("none", "analytic"):
+                p = plan.copy()
+                n = p.step_index(t)
+                t0 = time.perf_counter()
+                _generation_cycle(p, p.step_start_times(), t, n, st, gains, gen, adjs[name],
+                                  adjs["none"], cfg, {}, [], [], 2)
+                p_ref = p.sample(t, 2 + gains.N, gains.T)
+                gen.generate(st, p_ref, 2)
+                times[name].append(time.perf_counter() - t0)
+    for name, ts in times.items():
+        a = np.array(ts) * 1e6
+        out[name] = {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": int(a.size)}
+    out["analytic_extra_median_us"] = out["analytic"]["median_us"] - out["none"]["median_us"]
+    # the adjuster call alone (the part the analytic strategy adds)
+    from zmpmpc.adjusters.base import AdjustmentContext
+    from zmpmpc.online.loop import single_support_phase
+
+    adj_t = {"none": [], "analytic": []}
+    for t, st in states:
+        n = plan.step_index(t)
+        ts_ = plan.step_start_times()
+        m = int(round((ts_[n + 1] - t) / gains.T))
+        ctx = AdjustmentContext(t=t, state=st, plan=plan, gains=gains, generator=gen, step=n, m=m,
+                                single_support_phase=single_support_phase(plan, n, t),
+                                p_gen_next=gen.next_zmp(st, plan.sample(t, gains.N + 1, gains.T)), sole=cfg.sole)
+        for name in ("none", "analytic"):
+            t0 = time.perf_counter()
+            adjs[name].adjust(ctx)
+            adj_t[name].append(time.perf_counter() - t0)
+    for name, ts in adj_t.items():
+        a = np.array(ts) * 1e6
+        out[f"adjust_call_{name}"] = {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99))}
+    return out
+
+
+def realtime_ratio() -> dict:
+    from zmpmpc.online.loop import LoopConfig, run
+    from zmpmpc.online.scenarios import forward_walk
+
+    plan = forward_walk(6)
+    out = {}
+    for name, kw in (("analytic", {}), ("none", {}), ("offline", {"loop": LoopConfig(regenerate=False)})):
+        adj = "none" if name == "offline" else name
+        t0 = time.perf_counter()
+        res = run(plan, adj, **kw)
+        wall = time.perf_counter() - t0
+        sim = res.t_end - res.t[0]
+        out[name] = {"sim_s": sim, "wall_s": wall, "sim_over_wall": sim / wall}
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=pathlib.Path, default=None, help="write the numbers as JSON here")
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args(argv)
+    res = {"cycle": cycle_costs(args.repeats), "realtime": realtime_ratio()}
+    print(json.dumps(res, indent=2))
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
