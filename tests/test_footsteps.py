@@ -86,11 +86,18 @@ def test_online_edits():
 
 
 def test_other_gaits():
-    side = walk_sideways(n_steps=4, step_length=0.06)
-    assert side.sides[0] == "left"  # the leading foot swings first
-    assert np.all(np.diff(side.footsteps[2:-1, 1][::2]) > 0)
+    side = walk_sideways(n_cycles=3, step_length=0.1)
+    assert side.sides[0] == "left" and side.swing_foot(1)[0][1] > 0  # the leading foot swings first
+    left = side.footsteps[np.array(side.sides) == "left", 1]
+    right = side.footsteps[np.array(side.sides) == "right", 1]
+    assert np.all(np.diff(left[1:-1]) == pytest.approx(0.1))
+    widths = [abs(side.footsteps[n, 1] - side.footsteps[n + 1, 1]) for n in range(side.n_steps - 1)]
+    assert min(widths) == pytest.approx(0.21) and max(widths) == pytest.approx(0.31)  # open/close
+    assert right[-1] == pytest.approx(0.3 - 0.105)
     inplace = step_in_place(n_steps=4)
     assert np.allclose(np.unique(inplace.footsteps[:, 1]), [-0.105, 0.105])
+    # in-place steps swing (the foot lifts and lands where it was); only the ends stand
+    assert [inplace.is_double_support_step(n) for n in range(inplace.n_steps)] == [True] + [False] * (inplace.n_steps - 2) + [True]
     turn = walk_turning(n_steps=6, turn_per_step=np.deg2rad(10))
     assert turn.footsteps[-1, 2] == pytest.approx(np.deg2rad(60))
 

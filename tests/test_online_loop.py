@@ -119,9 +119,10 @@ def test_bad_input_is_rejected_clearly():
         LoopConfig(gen_period=0.015)
     with pytest.raises(ValueError, match="unknown adjuster"):
         get_adjuster("magic")
-    # the core's sideways walk closes the feet to 0.15 m, inside the neutral position
+    # feet closer than the neutral position violate the landing area
     with pytest.raises(ValueError, match="lateral"):
-        run(walk_sideways(2), "none")
+        run(walk_forward(2, step_width=0.15), "none")
+    run(walk_sideways(1, step_length=0.1), "none")  # open/close keeps the neutral width: accepted
     from zmpmpc.generator import CoMState
 
     with pytest.raises(ValueError, match="finite"):

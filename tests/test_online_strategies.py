@@ -40,7 +40,6 @@ def test_position_strategy_saves_forward_and_inward_pushes():
 
 def test_landing_area_and_window_respected():
     from zmpmpc.adjusters.analytic import LandingArea
-    from zmpmpc.online.loop import single_support_phase
 
     res = _push("all", "forward", 1.2)  # huge: clipped at the landing area
     la = LandingArea()

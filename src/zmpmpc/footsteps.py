@@ -90,6 +90,9 @@ class FootstepPlan:
         zmp_local: (n_steps, 2) constant p_l^n in the stance frame [m]; default zeros (ankle).
         zmp_local_fn: optional time-varying p_l^n(tau), overrides ``zmp_local``.
         initial_swing: (3,) pose of the other foot at t_0; default footsteps[1] (standing start).
+        standing: (n_steps,) bools, True for double-support steps in which no foot swings. Default:
+            the first and the last step, if their swing foot does not move (a plan starts and ends
+            standing); every other step swings, stepping in place included.
 
     The plan is edited in place by the online loop: :meth:`move_step`, :meth:`extend_step`.
     """
@@ -104,6 +107,7 @@ class FootstepPlan:
         zmp_local: np.ndarray | None = None,
         zmp_local_fn: ZmpLocalFn | None = None,
         initial_swing: np.ndarray | None = None,
+        standing: Sequence[bool] | None = None,
     ) -> None:
         self.footsteps = finite_array("footsteps", footsteps, (None, 3)).copy()
         n = self.footsteps.shape[0]
@@ -123,11 +127,17 @@ class FootstepPlan:
         if initial_swing is None:
             initial_swing = self.footsteps[1] if n > 1 else self.footsteps[0]
         self.initial_swing = finite_array("initial_swing", initial_swing, (3,)).copy()
+        if standing is None:
+            ends = {0, n - 1} if n > 1 else set()
+            standing = [i in ends and self._swing_is_still(i) for i in range(n)]
+        self.standing = np.array(standing, dtype=bool)
+        if self.standing.shape != (n,):
+            raise ValueError(f"standing must have n_steps = {n} entries, got {self.standing.shape}")
         self._freeze()
 
     def _freeze(self) -> None:
         """Arrays are read-only outside the edit methods, so the cached timing/anchors stay valid."""
-        for a in (self.footsteps, self.durations, self.zmp_local, self.initial_swing):
+        for a in (self.footsteps, self.durations, self.zmp_local, self.initial_swing, self.standing):
             a.setflags(write=False)
         self._ts: np.ndarray | None = None
         self._anchors: np.ndarray | None = None
@@ -204,10 +214,15 @@ class FootstepPlan:
         end = self.footsteps[n + 1] if n + 1 < self.n_steps else start
         return start.copy(), end.copy()
 
+    def _swing_is_still(self, n: int) -> bool:
+        start = self.initial_swing if n == 0 else self.footsteps[n - 1]
+        end = self.footsteps[n + 1] if n + 1 < self.n_steps else start
+        return bool(np.allclose(start, end, atol=1e-12))
+
     def is_double_support_step(self, n: int) -> bool:
-        """True if the swing foot of step n does not move (standing steps at the ends of a plan)."""
-        a, b = self.swing_foot(n)
-        return bool(np.allclose(a, b, atol=1e-12))
+        """True if step n is a standing step (both feet down throughout; see ``standing``)."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
+        return bool(self.standing[n])
 
     def zmp_anchor(self, n: int, tau: np.ndarray) -> np.ndarray:
         """x_f^n + R_f^n p_l^n(tau) for times ``tau`` since t_n, shape (len(tau), 2)."""
@@ -294,7 +309,7 @@ class FootstepPlan:
     def copy(self) -> "FootstepPlan":
         return FootstepPlan(
             self.footsteps, self.sides, self.durations, self.T_dl, self.t0,
-            self.zmp_local, self.zmp_local_fn, self.initial_swing,
+            self.zmp_local, self.zmp_local_fn, self.initial_swing, self.standing,
         )
 
     def __repr__(self) -> str:
@@ -373,18 +388,38 @@ def walk_forward(
 
 
 def walk_sideways(
-    n_steps: int = 8, step_length: float = 0.06, step_width: float = 0.21, step_duration: float = 0.8,
+    n_cycles: int = 4, step_length: float = 0.10, step_width: float = 0.21, step_duration: float = 0.8,
     T_dl: float = 0.1, direction: str = "left", t_start: float = 1.0, t_final: float = 1.0,
 ) -> FootstepPlan:
-    """Sideways walking (Sec. VII-A): the body moves ``step_length`` [m] sideways per step; the leading
-    foot (on the side of ``direction``) swings first."""
+    """Sideways walking (Sec. VII-A), open/close: in each cycle the leading foot (on the side of
+    ``direction``) opens by ``step_length`` [m], then the other foot closes to ``step_width``, so the
+    feet never come closer than the neutral width. 2 ``n_cycles`` swings plus a standing step at
+    each end."""
     if direction not in ("left", "right"):
         raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
-    n_steps = integer_in("n_steps", n_steps, 1)
-    sign = 1.0 if direction == "left" else -1.0
-    y = sign * step_length * np.arange(n_steps + 1)
-    body = np.column_stack([np.zeros_like(y), y, np.zeros_like(y)])
-    return plan_from_body_path(body, direction, step_width, step_duration, T_dl, t_start, t_final)
+    n_cycles = integer_in("n_cycles", n_cycles, 1)
+    step_length = positive("step_length", step_length)
+    w = positive("step_width", step_width) / 2.0
+    positive("step_duration", step_duration)
+    s = 1.0 if direction == "left" else -1.0
+    lead, trail = direction, _other(direction)
+    feet = [[0.0, s * w, 0.0], [0.0, -s * w, 0.0]]  # step 0 stands; the lead foot swings first
+    sides = [lead, trail]
+    y = 0.0
+    for _ in range(n_cycles):
+        y += s * step_length
+        feet += [[0.0, y + s * w, 0.0], [0.0, y - s * w, 0.0]]
+        sides += [lead, trail]
+    feet.append(feet[-2])  # the final standing step, on the lead foot
+    sides.append(lead)
+    F = np.array(feet)
+    n = F.shape[0]
+    durations = np.full(n, float(step_duration))
+    durations[0], durations[-1] = t_start, t_final
+    zmp_local = np.zeros((n, 2))
+    zmp_local[0] = to_local(F[0], 0.5 * (F[0, :2] + F[1, :2]))
+    zmp_local[-1] = to_local(F[-1], 0.5 * (F[-1, :2] + F[-2, :2]))
+    return FootstepPlan(F, sides, durations, T_dl, zmp_local=zmp_local, initial_swing=F[1])
 
 
 def step_in_place(

@@ -45,11 +45,9 @@ def in_place_case(adjuster: str = "all"):
 
 
 def _shade(ax, res, axis: int, sole_half: float) -> None:
-    from zmpmpc.online.loop import is_standing_step
-
     plan = res.plan_final
     for n in range(plan.n_steps):
-        if is_standing_step(plan, n):
+        if plan.is_double_support_step(n):
             continue
         a, b = plan.single_support_interval(n)
         c = plan.footsteps[n, axis]

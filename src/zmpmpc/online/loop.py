@@ -54,17 +54,6 @@ from zmpmpc.preview import PreviewGains, preview_gains
 MAX_DELTA_PER_CYCLE = 0.5
 
 
-def is_standing_step(plan: FootstepPlan, n: int) -> bool:
-    """True for a standing (double-support) step: the first or last step of the plan whose swing
-    foot does not move.
-
-    Works around :meth:`FootstepPlan.is_double_support_step`, which is also True for every step
-    of stepping in place (the swing foot lifts and lands on the same pose); here only the plan's
-    ends count as standing, an in-place step in the middle is a real swing.
-    """
-    return (n == 0 or n == plan.n_steps - 1) and plan.is_double_support_step(n)
-
-
 def feedback_gains(omega: float, zmp_lag: float, poles: Sequence[float] | None = None) -> tuple[float, float, float]:
     """Gains (k1, k2, k3) of p_d = p_ref + k1 (x_ref - x) + k2 (v_ref - v) + k3 (p_ref - p).
 
@@ -265,7 +254,7 @@ def validate_plan(plan: FootstepPlan, cfg: LoopConfig) -> None:
         d = float(plan.durations[n])
         if abs(d / T - round(d / T)) > 1e-6:
             raise ValueError(f"plan.durations[{n}] must be a multiple of T = {T} s, got {d}")
-        if is_standing_step(plan, n):
+        if plan.is_double_support_step(n):
             continue
         ss = d - plan.T_dl
         if ss < cfg.min_single_support - 1e-9 or d > cfg.max_step_duration + 1e-9:
@@ -321,7 +310,7 @@ class _Support:
             support, phase = self._poly(F[n - 1], F[n]), "dual"
         elif n < last and t >= ts[n + 1] - half - eps:
             support, phase = self._poly(F[n], F[n + 1]), "dual"
-        elif is_standing_step(plan, n):
+        elif plan.is_double_support_step(n):
             start, _ = plan.swing_foot(n)
             support, phase = self._poly(start, F[n]), "standing"
         else:
@@ -578,7 +567,7 @@ def run(
 
 def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
     """Fraction of step n's single-support phase elapsed at t, or None outside it / standing."""
-    if is_standing_step(plan, n):
+    if plan.is_double_support_step(n):
         return None
     a, b = plan.single_support_interval(n)
     if t < a - 1e-9 or t > b + 1e-9:
@@ -587,7 +576,7 @@ def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
 
 
 def _swing_for(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory], limits: SwingLimits) -> SwingTrajectory | None:
-    if is_standing_step(plan, n) or n + 1 >= plan.n_steps:
+    if plan.is_double_support_step(n) or n + 1 >= plan.n_steps:
         return None
     sw = swings.get(n)
     if sw is None:
@@ -637,7 +626,7 @@ def _generation_cycle(
     nu = int(round(float(adj.extension_samples)))
     sw = _swing_for(plan, n, swings, cfg.swing_limits)
     if nu > 0:
-        if not is_standing_step(plan, n):
+        if not plan.is_double_support_step(n):
             nu = int(min(nu, max(0, round((cfg.max_step_duration - plan.durations[n]) / T))))
         if nu > 0:
             plan.extend_step(n, nu * T)

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from zmpmpc._validate import integer_in, nonnegative, positive
-from zmpmpc.footsteps import FootstepPlan, step_in_place, to_local, walk_forward
+from zmpmpc._validate import nonnegative, positive
+from zmpmpc.footsteps import FootstepPlan, step_in_place, walk_forward, walk_sideways
 from zmpmpc.online.plant import Force, push
 
 STEP_DURATION = 0.8
@@ -38,35 +38,9 @@ def forward_walk(n_steps: int = 6, step_length: float = 0.25, step_duration: flo
 
 
 def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left", step_duration: float = STEP_DURATION) -> FootstepPlan:
-    """Sideways walking: per cycle the leading foot opens by ``step`` [m], the other closes to the
-    neutral width; 2 ``n_cycles`` walking steps plus a standing step at each end."""
-    n_cycles = integer_in("n_cycles", n_cycles, 1)
-    step = positive("step", step)
-    if direction not in ("left", "right"):
-        raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
-    s = 1.0 if direction == "left" else -1.0
-    lead, trail = direction, ("right" if direction == "left" else "left")
-    w = STEP_WIDTH / 2.0
-    feet = [np.array([0.0, s * w, 0.0]), np.array([0.0, -s * w, 0.0])]
-    sides = [lead, trail]
-    y = 0.0
-    for _ in range(n_cycles):
-        y += s * step
-        feet.append(np.array([0.0, y + s * w, 0.0]))
-        sides.append(lead)
-        feet.append(np.array([0.0, y - s * w, 0.0]))
-        sides.append(trail)
-    # final standing step on the lead foot again (feet already together at neutral width)
-    feet.append(feet[-2].copy())
-    sides.append(lead)
-    F = np.array(feet)
-    n = len(F)
-    durations = np.full(n, float(step_duration))
-    durations[0] = durations[-1] = 1.0
-    zmp_local = np.zeros((n, 2))
-    zmp_local[0] = to_local(F[0], 0.5 * (F[0, :2] + F[1, :2]))
-    zmp_local[-1] = to_local(F[-1], 0.5 * (F[-1, :2] + F[-2, :2]))
-    return FootstepPlan(F, sides, durations, T_DL, t0=0.0, zmp_local=zmp_local, initial_swing=F[1])
+    """Sideways walking, open/close (Sec. VII-A): :func:`zmpmpc.footsteps.walk_sideways`."""
+    return walk_sideways(n_cycles, step_length=step, step_width=STEP_WIDTH, step_duration=step_duration,
+                         T_dl=T_DL, direction=direction)
 
 
 def stepping_in_place(n_steps: int = 8, step_duration: float = STEP_DURATION) -> FootstepPlan:
@@ -114,9 +88,7 @@ class PushSpec:
             raise ValueError(f"direction must be one of {', '.join(DIRECTIONS)}, got {self.direction!r}")
 
     def force(self, plan: FootstepPlan, mass: float = 58.0, g: float = 9.81) -> Force:
-        from zmpmpc.online.loop import is_standing_step
-
-        if is_standing_step(plan, self.step):
+        if plan.is_double_support_step(self.step):
             raise ValueError(f"step must be a single-support step of the plan, step {self.step} is standing")
         a, b = plan.single_support_interval(self.step)
         t = a + self.phase * (b - a)

@@ -24,7 +24,7 @@ from typing import Sequence
 import numpy as np
 
 from zmpmpc.robot import hrp2_params as hp
-from zmpmpc.robot.hrp2_params import Hrp2Params, Link, Shape
+from zmpmpc.robot.hrp2_params import Hrp2Params, Shape
 
 MJCF_NAME = "hrp2.xml"
 URDF_NAME = "hrp2.urdf"
