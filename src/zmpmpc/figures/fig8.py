@@ -6,6 +6,10 @@ only, the preview control from the actual state). Reported: the largest divergen
 from the designed reference ZMP (paper: 0.075 m), the step timing used, the divergence for other
 step durations and for the other acceleration estimate, and the open-loop prediction of the preview
 law (the generated ZMP's response to a 0.05 m initial-state error, from the generator alone).
+
+The paper shifts the *torso*, not the CoM. With the feet on the ground only part of the mass moves
+with the torso: whole-body IK of the HRP-2-class model (PlaCo) gives the CoM shift of a 0.05 m torso
+shift, and the run is repeated with it (``torso_shift`` in the numbers).
 """
 
 from __future__ import annotations
@@ -58,8 +62,29 @@ def open_loop_prediction(shift: float = SHIFT, acceleration_estimate: str = "zmp
     return float(np.abs(tr.p_gen[:, 0]).max())
 
 
+def torso_to_com_shift(shift: float = SHIFT) -> float | None:
+    """The CoM shift [m] of the HRP-2-class model when its torso moves ``shift`` forward with the feet
+    fixed (whole-body IK in PlaCo, :mod:`zmpmpc.wholebody`); None without PlaCo installed."""
+    try:
+        from zmpmpc.wholebody import com_shift_for_torso_shift
+
+        return float(com_shift_for_torso_shift(np.array([shift, 0.0, 0.0]))[0])
+    except ImportError:
+        return None
+
+
 def make(out_dir: pathlib.Path) -> dict:
     res, t_s, div, t_div = divergence_run()
+    com_shift = torso_to_com_shift()
+    torso = None
+    if com_shift is not None:
+        torso = {
+            "com_shift_m": com_shift,
+            "max_divergence_m": divergence_run(shift=com_shift)[2],
+            "max_divergence_generated_acceleration_m": divergence_run(
+                acceleration_estimate="generated", shift=com_shift)[2],
+        }
+        res_torso = divergence_run(shift=com_shift)[0]
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.0), sharex=True)
     ax = axes[0]
@@ -71,7 +96,10 @@ def make(out_dir: pathlib.Path) -> dict:
     ax.set_title(f"Fig. 8: CoM shifted by {SHIFT} m at t = {t_s:.2f} s (0.25 m/step, 0.8 s steps)")
     ax.legend(fontsize=7, loc="upper left")
     ax = axes[1]
-    ax.plot(res.t, res.zmp_generated[:, 0] - res.zmp_designed[:, 0], color="tab:red")
+    ax.plot(res.t, res.zmp_generated[:, 0] - res.zmp_designed[:, 0], color="tab:red", label="CoM shifted 0.05 m")
+    if torso is not None:
+        ax.plot(res_torso.t, res_torso.zmp_generated[:, 0] - res_torso.zmp_designed[:, 0], color="tab:orange",
+                label=f"torso shifted 0.05 m (CoM {torso['com_shift_m']:.3f} m, PlaCo IK)")
     ax.axhline(PAPER_DIVERGENCE, color="k", ls="--", lw=0.8, label=f"paper: {PAPER_DIVERGENCE} m")
     ax.axvline(t_s, color="tab:purple", ls=":", lw=1)
     ax.set_ylabel("generated - designed [m]")
@@ -98,6 +126,7 @@ def make(out_dir: pathlib.Path) -> dict:
         "max_divergence_generated_acceleration_m": alt,
         "open_loop_prediction_m": open_loop_prediction(),
         "open_loop_prediction_generated_acceleration_m": open_loop_prediction(acceleration_estimate="generated"),
+        "torso_shift": torso if torso is not None else "PlaCo not installed: torso-to-CoM mapping skipped",
         "step_timing_reason": (
             "0.8 s steps with 0.1 s dual support: the core's default, a usual HRP-2 rhythm; the "
             "divergence is a linear response of the preview law to the state error and barely "
