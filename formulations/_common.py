@@ -156,8 +156,14 @@ class MPCInput:
 
 
 def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1, margin: float = 0.03,
-                        sole=None, nu_max: int = 40, constrain_dual_support: bool = False) -> MPCInput:
+                        sole=None, nu_max: int = 40, constrain_dual_support: bool = False,
+                        shift_following: bool = True, delay_following: bool = False) -> MPCInput:
     """Build an :class:`MPCInput` from a core ``FootstepPlan`` and ``CoMState`` at time t.
+
+    ``shift_following`` (default True, Eq. 15's assumption): s_step moves footsteps n+2, ... with
+    x_f^{n+1}; False moves x_f^{n+1} alone (the transfer into step n+2 then changes too).
+    ``delay_following`` (default False, Eq. 21's assumption): g_time keeps t_{n+2}; True delays
+    every later step by the extension (what extending a step on a robot does).
 
     Constrained samples: every ``stride``-th sample i = stride, 2 stride, ... <= H that lies in a
     single-support phase, except, for footstep n+1, those closer than ``nu_max`` samples after the
@@ -178,7 +184,7 @@ def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1
     times = t + T * np.arange(0, H + 1)
     p_ref = plan.reference_zmp(times)
     moved = plan.copy()
-    moved.move_step(n + 1, np.array([1.0, 0.0]), shift_following=True)
+    moved.move_step(n + 1, np.array([1.0, 0.0]), shift_following=bool(shift_following))
     s_step = moved.reference_zmp(times)[:, 0] - p_ref[:, 0]
     # longest extension the plan admits with t_{n+2} kept
     if n + 2 < plan.n_steps + 1 and n + 1 < plan.n_steps:
@@ -186,7 +192,7 @@ def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1
         nu_max = max(0, min(int(nu_max), room, gains.N))
     ext = plan.copy()
     if nu_max >= 1:
-        ext.extend_step(n, T, shift_following=False)
+        ext.extend_step(n, T, shift_following=bool(delay_following))
         g_time = ext.reference_zmp(times) - p_ref
     else:
         g_time = np.zeros_like(p_ref)

@@ -52,16 +52,17 @@ def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=N
     return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
-def timing_table(plan, t: float, gains, H: int, nu_max: int) -> np.ndarray:
+def timing_table(plan, t: float, gains, H: int, nu_max: int, shift_following: bool = False) -> np.ndarray:
     """(nu_max + 1, H + 1, 2): the exact designed reference p_ref(k_s + i) for each extension nu
-    (``FootstepPlan.extend_step(n, nu T, shift_following=False)``, Eq. 21)."""
+    (``FootstepPlan.extend_step(n, nu T, shift_following)``; False keeps t_{n+2} as Eq. 21
+    assumes, True delays every later step)."""
     n = plan.step_index(t)
     times = t + gains.T * np.arange(H + 1)
     out = np.empty((nu_max + 1, H + 1, 2))
     for nu in range(nu_max + 1):
         p = plan.copy()
         if nu:
-            p.extend_step(n, nu * gains.T, shift_following=False)
+            p.extend_step(n, nu * gains.T, shift_following=bool(shift_following))
         out[nu] = p.reference_zmp(times)
     return out
 

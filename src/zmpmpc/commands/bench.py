@@ -39,6 +39,8 @@ class _Recorder:
         self.inner = AnalyticAdjuster()
         self.horizons = horizons
         self.problems: dict[str, list] = {}
+        #: (reduced input, blocks, full input) per recorded cycle at H = 160 (accuracy of the reduced f4)
+        self.f4_pairs: list[tuple] = []
 
     def adjust(self, ctx):
         from formulations import _mpc, f5_adjustment as f5
@@ -62,10 +64,11 @@ class _Recorder:
                     inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=1, nu_max=40)
                     self.problems.setdefault("f4_H160_full", []).append(
                         _mpc.build_problem(inpf, ctx.gains, footstep=True, duration=True, weights=w))
+                    self.f4_pairs.append((inp, bl, inpf, ctx.gains))
         return self.inner.adjust(ctx)
 
 
-def record(quick: bool) -> dict[str, list]:
+def record(quick: bool, recorder: bool = False):
     from zmpmpc.footsteps import walk_forward
     from zmpmpc.online.loop import run
     from zmpmpc.online.plant import push
@@ -75,7 +78,54 @@ def record(quick: bool) -> dict[str, list]:
     rec = _Recorder((160,) if quick else (80, 160), quick)
     pushes = [push(ts[2] + 0.15, 0.1, 0.2, (0, -1)), push(ts[3] + 0.3, 0.1, 0.25, (1, 0))]
     run(plan, rec, disturbances=pushes)
-    return rec.problems
+    return rec if recorder else rec.problems
+
+
+def reduced_vs_full(pairs, solver: str = "qpsolvers:quadprog") -> dict[str, Any]:
+    """Accuracy cost of the fast reduced f4 (16 geometric blocks of v, every 5th single-support
+    sample constrained) against the full f4 (no blocking, every sample) on the same recorded cycles.
+
+    Both are f4 (a) (linearised timing, soft ZMP constraints, w_slack = 1e4), solved by ``solver``.
+    Per cycle: |p(k_s+1) difference| (the generated ZMP that the cycle adopts, Eq. 9/10 with the
+    optimised u(k_s)), |d difference| (next-footstep offset), |nu difference| (continuous
+    extension) and whether the *decision* changes: the integer extension ceil(nu) (as the QP
+    adjuster applies it) differs, or d differs by more than 1 mm, or one moves the footstep
+    (|d| > 1e-7 m) and the other does not.
+    """
+    from formulations import _mpc
+    from zmpmpc.qp import solve_problem
+
+    w = _mpc.MPCWeights(w_slack=1e4)
+    dp, dd, dn, changed, failed = [], [], [], 0, 0
+    ext_full = move_full = 0
+    for inp, bl, inpf, gains in pairs:
+        out = []
+        for ii, blocks in ((inp, bl), (inpf, None)):
+            pr = _mpc.build_problem(ii, gains, footstep=True, duration=True, weights=w, blocks=blocks)
+            sol = solve_problem(pr, solver)
+            if not sol.found:
+                out = None
+                break
+            out.append(_mpc.unpack(sol.x, ii, gains, footstep=True, duration=True, weights=w, blocks=blocks))
+        if out is None:
+            failed += 1
+            continue
+        r, f = out
+        dp.append(float(np.linalg.norm(r["p"][0] - f["p"][0])))
+        dd.append(float(np.linalg.norm(r["d"] - f["d"])))
+        dn.append(abs(r["nu"] - f["nu"]))
+        ceil = [int(math.ceil(x["nu"] - 1e-6)) if x["nu"] > 1e-6 else 0 for x in (r, f)]
+        moves = [bool(np.any(np.abs(x["d"]) > 1e-7)) for x in (r, f)]
+        ext_full += int(ceil[1] > 0)
+        move_full += int(moves[1])
+        changed += int(ceil[0] != ceil[1] or dd[-1] > 1e-3 or moves[0] != moves[1])
+    a = lambda v, fn: float(fn(v)) if v else float("nan")  # noqa: E731
+    return dict(cycles=len(pairs), failed=failed, solver=solver,
+                p_next_diff_median_m=a(dp, np.median), p_next_diff_max_m=a(dp, np.max),
+                d_diff_median_m=a(dd, np.median), d_diff_max_m=a(dd, np.max),
+                nu_diff_median=a(dn, np.median), nu_diff_max=a(dn, np.max),
+                decision_changed=int(changed),
+                cycles_full_extends=ext_full, cycles_full_moves_step=move_full, notes="reduced = 16 blocks, stride 5; full = no blocking, stride 1; H = 160")
 
 
 def bench(problems: dict[str, list], solvers: list[str], max_problems: int, progress=None) -> list[dict[str, Any]]:
@@ -127,7 +177,12 @@ def _run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    problems = record(args.quick)
+    import json
+    import time
+
+    t_start = time.perf_counter()
+    rec = record(args.quick, recorder=True)
+    problems = rec.problems
     for key, probs in problems.items():
         d = out / "problems" / key
         d.mkdir(parents=True, exist_ok=True)
@@ -152,7 +207,12 @@ def _run(args: argparse.Namespace) -> int:
     for k, r in sorted(best.items(), key=lambda kv: str(kv[0])):
         print(f"{k}: best {r['solver']} median {r['median_us']:.0f} us p99 {r['p99_us']:.0f} us "
               f"({r['n_vars']} vars, {r['n_ineq']} ineq)")
-    print(f"wrote {out}/solvers.csv and {out}/problems/")
+    acc = reduced_vs_full(rec.f4_pairs)
+    acc["bench_wall_time_s"] = time.perf_counter() - t_start
+    acc["problems_per_formulation"] = {k: min(len(p), maxp) for k, p in problems.items()}
+    (out / "reduced_vs_full.json").write_text(json.dumps(acc, indent=2) + "\n")
+    print("reduced vs full f4:", json.dumps(acc, indent=2))
+    print(f"wrote {out}/solvers.csv, {out}/reduced_vs_full.json and {out}/problems/")
     return 0
 
 

@@ -126,17 +126,21 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
                   deltas=np.geomspace(1e-4, 0.1, 10 if quick else 25))
     small_a = [r for r in sw["alpha_rows"] if r["found"] and not r["landing_active"]]
     small_b = [r for r in sw["beta_rows"] if r["feasible_analytic"] and r["found_pwl"]]
-    res = dict(
-        alpha_fd_max_abs_err=fd["alpha_fd_max_abs_err"], beta_fd_max_abs_err=fd["beta_fd_max_abs_err"],
-        alpha_qp_max_rel_err=float(max(r["rel_err"] for r in small_a)) if small_a else float("nan"),
-        beta_qp_max_rel_err=float(max(r["rel_err"] for r in small_b)) if small_b else float("nan"),
-        beta_qp_nu_matches_linear_search=float(np.mean([r["nu_ceil_matches"] for r in small_b])) if small_b else float("nan"),
-        n_alpha_small=len(small_a), n_beta_small=len(small_b), solver=solver,
-        alpha_tolerance_rel="1e-6 m / delta (solver primal tolerance over the disturbance)",
-        notes="alpha: f5 with the duration off vs Eq. 26; beta: f5 with the footstep frozen vs beta_des = p_y,e/Delta y_f;"
-              " 'small' = no landing constraint active (alpha) / beta_des within beta(m, N-m) (beta).",
+    ms = mpc_sweep(gains, solver, ms=(30, 60) if quick else WINDOW_MS,
+                   deltas=np.geomspace(1e-4, 0.1, 7 if quick else 13))
+    res = dict(alpha_fd_max_abs_err=fd["alpha_fd_max_abs_err"], beta_fd_max_abs_err=fd["beta_fd_max_abs_err"])
+    res.update(mpc_summary(ms))
+    res.update(
+        f5_alpha_rel_err=float(max(r["rel_err"] for r in small_a)) if small_a else float("nan"),
+        f5_beta_rel_err=float(max(r["rel_err"] for r in small_b)) if small_b else float("nan"),
+        f5_beta_nu_matches_linear_search=float(np.mean([r["nu_ceil_matches"] for r in small_b])) if small_b else float("nan"),
+        f5_n_alpha_small=len(small_a), f5_n_beta_small=len(small_b), solver=solver,
+        f5_notes="f5 is built from alpha and beta, so f5 vs Eq. 26 / the linear search only checks the solver:"
+                 " alpha: f5 with the duration off; beta: f5 with the footstep frozen vs beta_des = p_y,e/Delta y_f.",
     )
     (out / "sensitivities.json").write_text(json.dumps(res, indent=2))
+    (out / "mpc_sweep.json").write_text(json.dumps(ms, indent=1))
+    plot_mpc(ms, out / "qp_vs_analytic.png")
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
     for m in sw["ms"]:
         ra = [r for r in sw["alpha_rows"] if r["m"] == m]
@@ -146,7 +150,7 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
         ax[1].semilogx([r["delta"] for r in rb], [r["nu_linear"] for r in rb], "x--", ms=3, label=f"m={m} QP (chord)")
         ax[1].semilogx([r["delta"] for r in rb], [r["nu_analytic"] for r in rb], "k:", lw=1)
     ax[0].set(xlabel="disturbance: distance of p_gen outside the area [m]", ylabel="|d_QP - d_Eq26| / |d_Eq26|",
-              title="alpha: f5 vs Eq. (26) (error rises where the landing area clips)")
+              title="f5 (built from alpha) vs Eq. (26): a solver check")
     ax[1].set(xlabel="disturbance beyond l_o [m]", ylabel="extension nu [samples]",
               title="beta: QP nu vs linear search (dotted); chord parts as nu grows")
     ax[0].legend(fontsize=7)
@@ -161,3 +165,319 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
     fig.savefig(out / "sensitivities.png", dpi=110)
     plt.close(fig)
     return res
+
+
+# ---------------------------------------------------------------------------------------------
+# QP (MPC f3/f4 model) vs analytic: the non-tautological check
+# ---------------------------------------------------------------------------------------------
+#: settings of the MPC-based check. "paper": every assumption of Sec. V holds (T_dl = 0, the later
+#: footsteps move with x_f^{n+1} (Eq. 15), t_{n+2} kept (Eq. 21)); "paper_tdl": the same with the
+#: dual support T_dl = 0.1 s (Eqs. 18/24 exact, Eqs. 19/25 the paper's T_dl = 0 simplification);
+#: "realistic": T_dl = 0.1 s, only x_f^{n+1} moves, an extension delays every later step.
+MPC_SETTINGS: dict[str, dict[str, Any]] = {
+    "paper": dict(T_dl=0.0, shift_following=True, delay_following=False),
+    "paper_tdl": dict(T_dl=0.1, shift_following=True, delay_following=False),
+    "realistic": dict(T_dl=0.1, shift_following=False, delay_following=True),
+}
+STEP_DURATION = 0.8
+#: the Sec. VI adjustment window for 0.8 s steps, T_dl = 0.1 s: 0-80 % of single support = mT in
+#: [0.19, 0.75] s
+WINDOW_MS = (20, 30, 40, 50, 60, 75)
+
+
+def _mpc_case(gains, m: int, setting: str, H: int = 160, nu_max: int = 40):
+    """(plan, n, t_s, MPCInput, maps) for a generation m samples before the end of the probe
+    step (``zmpmpc.finite_differences.probe_plan`` with 0.8 s steps), CoM at rest over the stance
+    foot (the problem is linear: the state only places p0)."""
+    from formulations._common import closed_loop, mpc_input_from_plan
+    from zmpmpc.finite_differences import PROBE_STEP, probe_plan
+    from zmpmpc.generator import CoMState
+
+    if setting not in MPC_SETTINGS:
+        raise ValueError(f"setting must be one of {sorted(MPC_SETTINGS)}, got {setting!r}")
+    cfg = MPC_SETTINGS[setting]
+    if not 1 <= int(m) < round(STEP_DURATION / gains.T):
+        raise ValueError(f"m must be in [1, {round(STEP_DURATION / gains.T) - 1}] (inside the 0.8 s probe step), got {m}")
+    plan = probe_plan(gains, cfg["T_dl"], step_duration=STEP_DURATION)
+    n = PROBE_STEP
+    t = float(plan.step_start_times()[n + 1] - int(m) * gains.T)
+    st = CoMState.at_rest(plan.footsteps[n, :2])
+    inp = mpc_input_from_plan(plan, st, t, gains, H, stride=5, nu_max=nu_max,
+                              shift_following=cfg["shift_following"], delay_following=cfg["delay_following"])
+    return plan, n, t, inp, closed_loop(gains, H)
+
+
+def _place_p0(inp, maps, target: np.ndarray) -> np.ndarray:
+    """Give the CoM the velocity (a push) that puts the preview law's p(k_s+1) at ``target``.
+
+    In the pre-stabilised condensing of f2-f4 (v = 0: du follows Eq. 8),
+    p(1) = Pz[0] z0 + Pr[0] p_ref (Eq. 10); it is affine in the CoM velocity with slope Pz[0][1].
+    Mutates inp.q0 and returns p(1)."""
+    Pz, Pr = maps[0], maps[1]
+    z0 = np.vstack([inp.q0, inp.u_prev[None, :]])
+    p1 = Pz[0] @ z0 + Pr[0] @ inp.p_ref
+    inp.q0[1] += (np.asarray(target, float) - p1) / Pz[0][1]
+    z0 = np.vstack([inp.q0, inp.u_prev[None, :]])
+    return Pz[0] @ z0 + Pr[0] @ inp.p_ref
+
+
+def alpha_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", solver: str = "qpsolvers:daqp",
+                       landing=None, H: int = 160) -> dict[str, Any]:
+    """The analytic adjuster's footstep decision posed in f3's own model, solved as a QP.
+
+    f3's condensed prediction with the correction v fixed at 0 (du follows Eq. 8) gives the next
+    generated ZMP as an affine function of the footstep offset d:
+        p(k_s+1; d) = p0 + alpha_MPC(m) d,   alpha_MPC(m) = Pr[0] s,                 (cf. Eq. 17/18)
+    with s(i) = d p_ref(k_s+i) / d x_f^{n+1} the re-planned reference of the plan (Eqs. 12-14,
+    the later footsteps moved or not as the setting says) and Pr the preview-law closed loop
+    (formulations._common.closed_loop, built from Eqs. 4-8, not from Eq. 19). p0 is put a
+    distance ``delta`` beyond the front edge of the permissible area (the sole shrunk by 0.03 m).
+    QP: min 1/2 ||d||^2 s.t. p(k_s+1; d) in the permissible area (Sec. VI), d in the landing area
+    (f3's LandingArea, Fig. 10 right). Unclipped, its answer is d_x = -delta / alpha_MPC(m); the
+    analytic rule is d = p_e / alpha(m) (Eq. 26 with Eq. 19).
+    """
+    from formulations._common import LandingArea
+    from zmpmpc.footsteps import Sole
+    from zmpmpc.qp import solve_problem
+    from zmpmpc.qp.problem import Problem
+    from zmpmpc.sensitivity import alpha, footstep_change
+
+    delta = float(delta)
+    if not delta > 0:
+        raise ValueError(f"delta must be > 0 [m], got {delta}")
+    landing = landing or LandingArea()
+    plan, n, t, inp, maps = _mpc_case(gains, m, setting, H)
+    half = Sole().half_extents(0.03)
+    c = plan.footsteps[n, :2]
+    p0 = _place_p0(inp, maps, c + np.array([half[0] + delta, 0.0]))
+    a_mpc = float(maps[1][0] @ inp.s_step)
+    # x = [d (2), s]: the permissible area is softened by s >= 0 with an exact L1 penalty (1e3), so
+    # that beyond the landing area the QP returns the clipped step instead of "infeasible"
+    G, h = [], []
+    for r in range(2):
+        for sg in (1.0, -1.0):
+            g = np.zeros(3)
+            g[r], g[2] = sg * a_mpc, -1.0
+            G.append(g)
+            h.append(half[r] - sg * (p0[r] - c[r]))
+    Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+    G = np.vstack([np.array(G), np.hstack([Gd, np.zeros((4, 1))]), [[0.0, 0.0, -1.0]]])
+    pr = Problem(P=np.diag([1.0, 1.0, 1.0]), q=np.array([0.0, 0.0, 1e3]), G=G, h=np.concatenate([h, hd, [0.0]]),
+                 name="alpha decision in f3's model")
+    sol = solve_problem(pr, solver)
+    d = sol.x[:2] if sol.found else np.full(2, np.nan)
+    d_an = footstep_change(gains, m, np.array([-delta, 0.0]))
+    active = bool(sol.found and np.any(np.abs(Gd[:2] @ d - hd[:2]) < 1e-7))  # forward / back edge
+    return dict(setting=setting, m=int(m), delta=delta, found=bool(sol.found), d_qp=float(d[0]), d_qp_y=float(d[1]),
+                d_an=float(d_an[0]), d_model=float(-delta / a_mpc), alpha_mpc=a_mpc, alpha_19=alpha(gains, m),
+                landing_active=active, p_next=(p0 + a_mpc * d).tolist())
+
+
+def beta_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", H: int = 160) -> dict[str, Any]:
+    """The analytic adjuster's extension decision posed in f4's own model, answered exactly.
+
+    p0 = p(k_s+1) is put a distance ``delta`` beyond l_o (the edge of the permissible area
+    opposite the next step, local y). With the footstep frozen and v = 0 (Eq. 8), f4 (b)'s exact
+    reference per integer extension nu (``f4_duration.timing_table``, t_{n+2} kept or delayed as
+    the setting says) gives p(k_s+1; nu) = Pz[0] z0 + Pr[0] p_ref(.; nu) and
+        beta_MPC(m, nu) = (p_y(k_s+1; nu) - p_y(k_s+1; 0)) / Delta y_f        (cf. Eqs. 23-24)
+    The exact decision nu_exact is the smallest integer nu putting p back on l_o (or beyond); the
+    analytic rule is the linear search of Sec. V-B on Eq. (25) with beta_des = p_{y,e} / Delta y_f
+    (:func:`zmpmpc.sensitivity.extension_for`). Also:
+    * f4 (a), the linearised timing: nu_a = beta_des / beta_chord with beta_chord = Pr[0] g / Delta y_f
+      (g = the exact one-sample shift), i.e. the chord nu beta(m, 1);
+    * (c) continuous timing: the root tau of p_y(k_s+1; tau) = l_o with the ramp of Eqs. (13)-(14)
+      at a real extension tau (``extend_step`` with any tau), by Brent's method; ceil(tau / T)
+      must equal nu_exact.
+    nu is searched up to the room of the plan (T_{n+1} - T_dl with t_{n+2} kept) and N - m;
+    ``reachable`` is False when no such nu gets p back (the analytic rule then saturates).
+    """
+    from scipy.optimize import brentq
+
+    from formulations.f4_duration import timing_table
+    from zmpmpc.footsteps import Sole
+    from zmpmpc.sensitivity import beta, extension_for
+
+    delta = float(delta)
+    if not delta > 0:
+        raise ValueError(f"delta must be > 0 [m], got {delta}")
+    cfg = MPC_SETTINGS[setting]
+    plan, n, t, inp, maps = _mpc_case(gains, m, setting, H)
+    Pz, Pr = maps[0], maps[1]
+    half = Sole().half_extents(0.03)
+    c = plan.footsteps[n, :2]
+    dy = float(plan.footsteps[n + 1, 1] - plan.footsteps[n, 1])
+    sg = np.sign(dy)
+    l_o = c[1] - sg * half[1]
+    p0 = _place_p0(inp, maps, np.array([c[0], l_o - sg * delta]))
+    room = int(math.ceil((plan.durations[n + 1] - plan.T_dl) / gains.T - 1e-6)) - 1  # T_{n+1} stays > T_dl
+    nu_top = int(gains.N - m if cfg["delay_following"] else min(room, gains.N - m))
+    table = timing_table(plan, t, gains, H, nu_top, shift_following=cfg["delay_following"])
+    z0 = np.vstack([inp.q0, inp.u_prev[None, :]])
+    p1 = Pz[0] @ z0[:, 1] + table[:, :, 1] @ Pr[0]          # (nu_top + 1,)
+    beta_mpc = (p1 - p1[0]) / dy
+    # the sagittal analogue (Delta x_f = the step length): what finite_differences.beta_fd measures
+    p1x = Pz[0] @ z0[:, 0] + table[:, :, 0] @ Pr[0]
+    beta_mpc_x = (p1x - p1x[0]) / float(plan.footsteps[n + 1, 0] - plan.footsteps[n, 0])
+    back = sg * (p1 - l_o) >= 0.0
+    reachable = bool(back.any())
+    nu_exact = int(np.argmax(back)) if reachable else None
+    beta_des = delta / abs(dy)
+    nu_ls = extension_for(gains, m, beta_des)
+    chord = float(Pr[0] @ inp.g_time[:, 1]) / dy
+    nu_a = beta_des / chord
+    tau = None
+    if reachable and plan.T_dl > 0 and nu_exact > 0:
+        def f(tt):
+            pl = plan.copy()
+            if tt > 0:
+                pl.extend_step(n, tt, shift_following=cfg["delay_following"])
+            ref = pl.reference_zmp(t + gains.T * np.arange(H + 1))
+            return float(sg * (Pz[0] @ z0[:, 1] + Pr[0] @ ref[:, 1] - l_o))
+        tau = brentq(f, 0.0, nu_exact * gains.T, xtol=1e-12)
+    nu_cont = None if tau is None else tau / gains.T
+    nb = nu_exact if reachable else None
+    return dict(setting=setting, m=int(m), delta=delta, beta_des=beta_des, reachable=reachable,
+                nu_exact=nb, nu_linear_search=int(nu_ls), nu_top=nu_top,
+                nu_f4a=float(nu_a), nu_f4a_ceil=int(math.ceil(nu_a - 1e-9)), nu_continuous=nu_cont,
+                beta_chord=chord, beta_25_1=float(beta(gains, m, 1)),
+                beta_mpc_at_exact=(float(beta_mpc[nb]) if reachable else None),
+                beta_25_at_exact=(float(beta(gains, m, nb)) if reachable and nb <= gains.N - m else None),
+                beta_mpc=beta_mpc.tolist(), beta_mpc_x=beta_mpc_x.tolist(), p0=p0.tolist())
+
+
+def alpha_expected_gap(gains, m: int, setting: str) -> dict[str, float]:
+    """The relative gap between Eq. (26) with Eq. (19) and the exact answer that the
+    linearisation predicts: d_an / d_exact - 1 = alpha_exact / alpha_19 - 1, so
+    gap = |alpha_exact - alpha_19| / |alpha_exact| (relative to d_an: |d_exact - d_an| / |d_an|
+    = |alpha_19 / alpha_exact - 1|) with alpha_exact = ``alpha_fd`` (central
+    difference through the core's preview generator, same plan options), and the T_dl part
+    |alpha_18 - alpha_19| / |alpha_19| (Eq. 18 vs 19)."""
+    from zmpmpc.finite_differences import alpha_fd
+    from zmpmpc.sensitivity import alpha
+
+    cfg = MPC_SETTINGS[setting]
+    a19 = alpha(gains, m)
+    afd = alpha_fd(gains, m, T_dl=cfg["T_dl"], shift_following=cfg["shift_following"], step_duration=STEP_DURATION)
+    a18 = alpha(gains, m, T_dl=cfg["T_dl"])
+    return dict(alpha_fd=float(afd), alpha_18=float(a18), alpha_19=float(a19),
+                gap=float(abs(afd - a19) / abs(afd)), gap_tdl=float(abs(a18 - a19) / abs(a18)))
+
+
+def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None) -> dict[str, Any]:
+    """alpha (f3 model) and beta (f4 model) decisions over disturbance size and phase, per setting."""
+    deltas = np.geomspace(1e-4, 0.1, 13) if deltas is None else np.asarray(deltas, float)
+    rows_a, rows_b, gaps = [], [], []
+    for setting in MPC_SETTINGS:
+        for m in ms:
+            g = alpha_expected_gap(gains, m, setting) | dict(setting=setting, m=int(m))
+            gaps.append(g)
+            for dl in deltas:
+                r = alpha_mpc_decision(gains, m, dl, setting, solver)
+                r["rel_err_vs_eq26"] = abs(r["d_qp"] - r["d_an"]) / abs(r["d_an"])
+                r["rel_err_vs_exact"] = abs(r["d_qp"] - (-dl / g["alpha_fd"])) / abs(dl / g["alpha_fd"])
+                r["expected_gap"] = g["gap"]
+                rows_a.append(r)
+                b = beta_mpc_decision(gains, m, dl, setting)
+                rows_b.append({k: v for k, v in b.items() if k not in ("beta_mpc", "beta_mpc_x", "p0")})
+    return dict(alpha_rows=rows_a, beta_rows=rows_b, gaps=gaps, deltas=deltas.tolist(), ms=list(ms))
+
+
+def mpc_summary(sw: dict[str, Any]) -> dict[str, Any]:
+    """The headline numbers of :func:`mpc_sweep` (see docs/qp.md for their meaning)."""
+    A, B = sw["alpha_rows"], sw["beta_rows"]
+    gaps = sw["gaps"]
+
+    def smallA(setting):
+        return [r for r in A if r["setting"] == setting and r["found"] and not r["landing_active"]]
+
+    def smallB(setting):
+        return [r for r in B if r["setting"] == setting and r["reachable"] and r["nu_linear_search"] < r["nu_top"]]
+
+    mx = lambda v: float(max(v)) if v else float("nan")  # noqa: E731
+    mean = lambda v: float(np.mean(v)) if v else float("nan")  # noqa: E731
+    out: dict[str, Any] = {}
+    pa, pb = smallA("paper"), smallB("paper")
+    out["alpha_qp_max_rel_err"] = mx([r["rel_err_vs_eq26"] for r in pa])
+    out["beta_qp_max_rel_err"] = mx([abs(r["beta_mpc_at_exact"] - r["beta_25_at_exact"]) / r["beta_25_at_exact"]
+                                     for r in pb if r["nu_exact"] > 0])
+    out["beta_qp_nu_matches_linear_search"] = mean([r["nu_exact"] == r["nu_linear_search"] for r in pb])
+    out["alpha_qp_vs_exact_max_rel_err"] = mx([r["rel_err_vs_exact"] for s in MPC_SETTINGS for r in smallA(s)])
+    out["alpha_qp_tolerance"] = ("paper setting: solver tolerance (DAQP, 1e-9 relative); other settings: "
+                                 "|alpha_fd - alpha_19| / |alpha_fd| (alpha_fd: finite_differences.alpha_fd, same plan)")
+    for s in ("paper_tdl", "realistic"):
+        sa, sb = smallA(s), smallB(s)
+        g = [x for x in gaps if x["setting"] == s]
+        out[f"alpha_{s}_rel_gap_max"] = mx([r["rel_err_vs_eq26"] for r in sa])
+        out[f"alpha_{s}_expected_gap_max"] = mx([x["gap"] for x in g])
+        out[f"alpha_{s}_gap_minus_expected_max"] = mx([abs(r["rel_err_vs_eq26"] - r["expected_gap"]) for r in sa])
+        mism = [r for r in sb if r["nu_exact"] != r["nu_linear_search"]]
+        out[f"beta_{s}_nu_mismatch_rate"] = len(mism) / len(sb) if sb else float("nan")
+        out[f"beta_{s}_nu_mismatch_max"] = int(max((abs(r["nu_exact"] - r["nu_linear_search"]) for r in mism), default=0))
+        cont = [r for r in sb if r["nu_continuous"] is not None]
+        out[f"beta_{s}_continuous_ceil_matches_exact"] = mean([math.ceil(r["nu_continuous"] - 1e-9) == r["nu_exact"]
+                                                               for r in cont])
+    out["beta_f4a_chord_vs_beta_m1_max_rel_err_paper"] = mx([abs(r["beta_chord"] - r["beta_25_1"]) / r["beta_25_1"]
+                                                             for r in B if r["setting"] == "paper"])
+    for s in MPC_SETTINGS:
+        sb = smallB(s)
+        out[f"beta_f4a_{s}_nu_matches_exact"] = mean([r["nu_f4a_ceil"] == r["nu_exact"] for r in sb])
+        out[f"beta_f4a_{s}_nu_shortfall_max"] = int(max((r["nu_exact"] - r["nu_f4a_ceil"] for r in sb), default=0))
+        out[f"n_alpha_small_{s}"] = len(smallA(s))
+        out[f"n_beta_small_{s}"] = len(sb)
+    out["mpc_notes"] = (
+        "alpha: min |d|^2 s.t. p(k_s+1) in the permissible area in f3's condensed model with v = 0 (Eq. 8), "
+        "p0 a distance delta beyond the front edge, vs Eq. 26 with Eq. 19. beta: smallest integer nu putting "
+        "p(k_s+1) back on l_o in f4 (b)'s exact-reference model (footstep frozen, v = 0) vs the linear search "
+        "of Sec. V-B. Settings: paper = T_dl 0, later steps move with x_f^{n+1}, t_{n+2} kept; paper_tdl = "
+        "same with T_dl 0.1 s; realistic = T_dl 0.1 s, x_f^{n+1} alone moves, an extension delays later steps. "
+        "0.8 s steps, m in the Sec. VI window. small = landing area inactive (alpha) / nu reachable and the "
+        "linear search not saturated (beta).")
+    return out
+
+
+def plot_mpc(sw: dict[str, Any], path: Path) -> None:
+    """Where the MPC (f3/f4 model) decisions and the analytic rules part."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    A, B, gaps = sw["alpha_rows"], sw["beta_rows"], sw["gaps"]
+    fig, ax = plt.subplots(2, 2, figsize=(13, 8.5))
+    cols = {"paper": "C0", "paper_tdl": "C1", "realistic": "C3"}
+    for s, c in cols.items():
+        for j, m in enumerate(sw["ms"]):
+            r = [x for x in A if x["setting"] == s and x["m"] == m]
+            ax[0, 0].loglog([x["delta"] for x in r], [max(x["rel_err_vs_eq26"], 1e-16) for x in r], "o-", ms=2.5,
+                            color=c, alpha=0.35 + 0.1 * j, label=s if j == 0 else None)
+        g = [x for x in gaps if x["setting"] == s]
+        ax[0, 0].axhline(max(x["gap"] for x in g), color=c, ls="--", lw=0.8)
+        ax[0, 1].plot([x["m"] for x in g], [x["gap"] for x in g], "o-", color=c, label=f"{s}: |a_fd - a19|/|a_fd|")
+        ax[0, 1].plot([x["m"] for x in g], [x["gap_tdl"] for x in g], "x:", color=c, label=f"{s}: T_dl part (Eq. 18 vs 19)")
+    ax[0, 0].set(xlabel="disturbance: p0 beyond the front edge [m]", ylabel="|d_QP(f3 model) - d_Eq26| / |d_Eq26|",
+                 title="alpha: QP in f3's model vs Eq. (26); dashed = derived gap;\nrise at large delta = landing area clips d")
+    ax[0, 0].legend(fontsize=8)
+    ax[0, 1].set(xlabel="m [samples]", ylabel="relative gap", title="alpha: where the gap comes from (Sec. VI window)")
+    ax[0, 1].legend(fontsize=7)
+    for s, c in cols.items():
+        r = [x for x in B if x["setting"] == s and x["m"] == 30]
+        dl = [x["delta"] for x in r]
+        ax[1, 0].semilogx(dl, [np.nan if x["nu_exact"] is None else x["nu_exact"] for x in r], "o-", ms=3, color=c,
+                          label=f"{s}: exact (f4 b)")
+        ax[1, 0].semilogx(dl, [x["nu_f4a"] for x in r], "x--", ms=3, color=c, label=f"{s}: f4 (a) chord")
+    r = [x for x in B if x["setting"] == "paper" and x["m"] == 30]
+    ax[1, 0].semilogx([x["delta"] for x in r], [x["nu_linear_search"] for x in r], "k:", lw=1.5, label="linear search (Eq. 25)")
+    ax[1, 0].set(xlabel="disturbance beyond l_o [m]", ylabel="extension nu [samples]", ylim=(0, 100),
+                 title="beta at m = 30: exact vs linear search vs chord (NaN = unreachable)")
+    ax[1, 0].legend(fontsize=7)
+    for s, c in cols.items():
+        r = [x for x in B if x["setting"] == s and x["reachable"] and x["nu_linear_search"] < x["nu_top"]]
+        ax[1, 1].semilogx([x["delta"] for x in r], [x["nu_exact"] - x["nu_linear_search"] for x in r], "o", ms=3,
+                          color=c, label=s)
+    ax[1, 1].set(xlabel="disturbance beyond l_o [m]", ylabel="nu_exact - nu_linear_search [samples]",
+                 title="beta: integer mismatch, all m in the window")
+    ax[1, 1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
