@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "zmpmpc.commands.push_table",
     "zmpmpc.commands.validate",
     "zmpmpc.commands.bench",
+    "zmpmpc.commands.walk",
 )
 
 

@@ -16,6 +16,10 @@ Pipeline, every 1 ms of simulated time (``Hrp2Sim`` at dt = 1 ms):
 3. **Whole-body IK** (:class:`~zmpmpc.wholebody.ik.WholeBodyIK`, PlaCo): CoM at (x, y, h),
    trunk upright, feet hard tasks, upper body at half-sitting -> 30 joint angles, one QP
    iteration per ms warm started from the previous one.
+   A ZMP feedback moves the CoM target, dc' = K (p_meas - p_gen) - dc / T_leak (K = 4 1/s,
+   T_leak = 0.1 s, |dc| <= 3 cm): a ZMP beyond the generated one (the body accelerating too much
+   towards the centre) moves the CoM command outward, which damps the ~1.8 Hz sway of the
+   stiff-servo body (without it the ZMP error was 0.11 m median).
 4. **MuJoCo position servos** track those angles; the *measured* ZMP, the paper's third ZMP
    signal, is computed from the two ankle F/T sensors (``zmpmpc.sim.measured_zmp``).
 
@@ -32,7 +36,11 @@ orientation. ``estimator="truth"`` takes MuJoCo's whole-body CoM (``Hrp2Sim.com`
 simulator's ground truth, servo sag included). Either estimate is calibrated once while the
 robot stands before the plan starts (its mean offset from c_cmd is removed, like an IMU / F/T
 offset calibration); without it a constant offset re-enters every regeneration and acts as a
-constant push. The velocity is v_gen + d/dt (c_est - c_cmd) low-passed with ``vel_tau``. The
+constant push. Only the share ``estimator_gain`` (kappa) of the low-passed deviation c_est - c_cmd enters the
+generation's state: c = c_cmd + kappa LPF(c_est - c_cmd), v = v_gen + kappa d/dt LPF(...). **The
+default kappa = 0 regenerates from the commanded state**: with kappa = 0.3 or 1 the loop went
+unstable (the deviation is dominated by the ~1.8 Hz servo-compliance sway that the regeneration
+itself excites), see docs/wholebody.md. The
 acceleration is Eq. (1) with the measured ZMP p_meas (low-passed with ``zmp_tau``, offset
 calibrated the same way): qdd = (g / h)(c_est - p_meas) (``acceleration_estimate="zmp"``), or
 the acceleration the previous generation planned (``"generated"``).
@@ -90,7 +98,14 @@ class WalkConfig:
         regenerate: online regeneration (True) or one offline generation (False).
         estimator: 'kinematic' (commanded joints + IMU attitude + foot odometry, Sec. IV) or
             'truth' (MuJoCo's CoM).
-        acceleration_estimate: 'zmp' (Eq. 1 with the measured ZMP) or 'generated'.
+        estimator_gain: kappa in [0, 1], the share of the measured deviation (c_est - c_cmd,
+            low-passed with ``vel_tau``) that enters the generation's initial state. Default 0:
+            regeneration from the *commanded* state (see docs/wholebody.md: kappa = 0.3 and 1
+            fell, the measured deviation is dominated by the servo-compliance sway).
+        acceleration_estimate: 'zmp' (Eq. 1 with the measured ZMP; fell at t = 5.2 s in the
+            4-step walk) or 'generated' (default).
+        zmp_feedback, zmp_feedback_leak, zmp_feedback_max: ZMP feedback on the CoM target,
+            d(dc)/dt = K (p_meas - p_gen) - dc / T_leak, |dc| <= max (K 1/s, T_leak s, max m).
         vel_tau, zmp_tau: low-pass time constants of the velocity correction and of the measured
             ZMP used by the estimate [s].
         calibration: standing time before the plan starts, used to calibrate the estimator [s].
@@ -111,7 +126,7 @@ class WalkConfig:
     gen_period: float = 0.02
     regenerate: bool = True
     estimator: str = "kinematic"
-    acceleration_estimate: str = "zmp"
+    acceleration_estimate: str = "generated"
     vel_tau: float = 0.02
     zmp_tau: float = 0.01
     calibration: float = 0.2
@@ -122,6 +137,7 @@ class WalkConfig:
     ik_iterations: int = 1
     swing_hard: bool = True
     log_every: int = 1
+    estimator_gain: float = 0.0
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
     zmp_feedback_max: float = 0.03
@@ -146,6 +162,8 @@ class WalkConfig:
         nonnegative("settle_time", self.settle_time)
         integer_in("ik_iterations", self.ik_iterations, 1, 20)
         integer_in("log_every", self.log_every, 1, 1000)
+        if not 0.0 <= self.estimator_gain <= 1.0:
+            raise ValueError(f"estimator_gain must be in [0, 1], got {self.estimator_gain!r}")
         nonnegative("zmp_feedback", self.zmp_feedback)
         positive("zmp_feedback_leak", self.zmp_feedback_leak)
         positive("zmp_feedback_max", self.zmp_feedback_max)
@@ -416,6 +434,7 @@ def walk(
     kp = min(1.0, dt / cfg.zmp_tau)
     u_prev = np.zeros(2)
     d_com = np.zeros(2)
+    dev_f = np.zeros(2)
 
     swings: dict[int, SwingTrajectory] = {}
     cycles: list[CycleRecord] = []
@@ -453,7 +472,11 @@ def walk(
         n = plan.step_index(t)
         # -- state estimate (every ms: filters) -------------------------------------------------
         c_raw, p_raw = raw_estimate()
-        c_now = c_raw - bias_c - d_com  # in the pattern's coordinates (the stabiliser's offset removed)
+        ik_com = ik.robot.com_world()[:2]
+        dev = c_raw - bias_c - ik_com  # measured deviation of the robot from the commanded CoM
+        dev_f += kv * (dev - dev_f)
+        # the estimate in the pattern's coordinates (the stabiliser's offset d_com removed)
+        c_now = ik_com - d_com + cfg.estimator_gain * dev_f
         if p_raw is not None:
             p_filt += kp * ((p_raw - bias_p) - p_filt)
         # -- generation cycle --------------------------------------------------------------------
@@ -496,10 +519,9 @@ def walk(
             np.clip(d_com, -cfg.zmp_feedback_max, cfg.zmp_feedback_max, out=d_com)
         c_t = np.array([cx + d_com[0], cy + d_com[1], cfg.h])
         # -- velocity estimate: v_gen + d/dt (c_est - c_cmd), low-passed --------------------------
-        dev = c_now + d_com - ik.robot.com_world()[:2]
         if k > 0:
-            est_dev_v += kv * ((dev - dev_prev) / dt - est_dev_v)
-        dev_prev = dev
+            est_dev_v += kv * (cfg.estimator_gain * (dev_f - dev_prev) / dt - est_dev_v)
+        dev_prev = dev_f.copy()
         est_c = c_now
         # -- IK and servos -----------------------------------------------------------------------
         t_ik = time.perf_counter()
