@@ -170,6 +170,19 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
     return rows
 
 
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The solvers.csv rows as a Markdown table (times in microseconds)."""
+    head = ("| formulation | H | vars/ineq | solver | warm | problems | success | median us | p99 us | sgm us |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n")
+    lines = []
+    for r in rows:
+        warm = str(r["warm_start"]) in ("True", "1", "true")
+        lines.append(f"| {r['formulation']} | {r['horizon']} | {r['n_vars']}/{r['n_ineq']} | {r['solver']} | "
+                     f"{'warm' if warm else 'cold'} | {r['problems']} | {float(r['success_rate']):.2f} | "
+                     f"{float(r['median_us']):.0f} | {float(r['p99_us']):.0f} | {float(r['sgm_us']):.0f} |")
+    return head + "\n".join(lines) + "\n"
+
+
 def _run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -199,6 +212,7 @@ def _run(args: argparse.Namespace) -> int:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+    (out / "solvers.md").write_text(markdown_table(rows))
     best = {}
     for r in rows:
         k = (r["formulation"], r["horizon"], r["warm_start"])

@@ -11,14 +11,15 @@ def _run(args: argparse.Namespace) -> int:
 
     res = run(args.out, solver=args.solver, quick=args.quick)
     print(json.dumps({k: v for k, v in res.items() if isinstance(v, (int, float))}, indent=2))
-    print(f"wrote {args.out}/sensitivities.json and {args.out}/sensitivities.png")
+    print(f"wrote {args.out}/sensitivities.json, mpc_sweep.json, qp_vs_analytic.png (QP in f3/f4's models vs "
+          f"analytic) and sensitivities.png (FD, f5)")
     return 0
 
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("validate", help="validation sweeps (alpha/beta sensitivities)")
     sub = p.add_subparsers(dest="what", metavar="WHAT", required=True)
-    s = sub.add_parser("sensitivities", help="alpha/beta: finite differences and QP (f5) vs analytic")
+    s = sub.add_parser("sensitivities", help="alpha/beta: finite differences, QP in f3/f4's models vs analytic, f5")
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--solver", default="qpsolvers:daqp", help="QP solver (zmpmpc.qp.available_solvers())")
     s.add_argument("--quick", action="store_true", help="fewer sweep points")
