@@ -17,8 +17,10 @@ uses the soft version so that a push never makes it infeasible.
 
 Relation to alpha: the first generated ZMP p(k_s+1) = C A q(k_s) + C B u(k_s) (Eq. 9) depends on
 d through the preview law by alpha(m) (Eq. 18/19) only when u follows Eq. (8); here u(k_s) is
-optimised over the horizon, so the MPC's d is not dp/alpha in general (see f5 for the
-apples-to-apples comparison and docs/qp.md).
+optimised over the horizon, so the MPC's d is not dp/alpha in general. With v fixed at 0
+(du = Eq. 8) the map is p(k_s+1; d) = p0 + (Pr[0] s) d, and Pr[0] s is alpha(m) computed by f3's own
+model; ``zmpmpc.validation.sensitivities.alpha_mpc_decision`` poses the analytic decision in it
+(docs/qp.md, Validation).
 """
 
 from __future__ import annotations

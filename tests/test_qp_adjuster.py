@@ -64,3 +64,17 @@ def test_bad_arguments():
         QPAdjuster("f9")
     with pytest.raises(ValueError, match="installed solvers"):
         QPAdjuster(solver="nope")
+
+
+def test_push_table_qp_rows_count_fallbacks():
+    from zmpmpc.online.push_table import CountingAdjuster, fallback_key, grid, make_adjuster
+
+    cells = grid(directions=("forward",), phases=(0.5,), adjusters=("none", "all", "qp", "qp-f3"))
+    assert [c.adjuster for c in cells] == ["none", "all", "qp", "qp-f3"]
+    with pytest.raises(ValueError, match="QP row"):
+        grid(adjusters=("qp-f9",))
+    ad = make_adjuster("qp")
+    assert isinstance(ad, CountingAdjuster) and make_adjuster("all") == "all"
+    ad.adjust(_ctx(shift=(0.0, -2.0)))          # infeasible: falls back, counted by reason
+    assert sum(ad.fallbacks.values()) == 1 and list(ad.fallbacks)[0] in ("QP failed", "QP infeasible")
+    assert fallback_key("solve overran the budget (3000 us > 2000 us)") == "time budget"

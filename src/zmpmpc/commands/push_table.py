@@ -23,6 +23,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true", help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
     p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005, quick 0.05)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
+    p.add_argument("--adjusters", default=None,
+                   help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all); "
+                        "QP rows: qp (= qp-f5), qp-f3, qp-f4; 'none' is an alias of shift")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.set_defaults(run=run)
 
@@ -37,14 +40,19 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.tol is not None and not args.tol > 0:
         raise ValueError(f"--tol must be > 0, got {args.tol}")
-    total = 2 * 5 if args.quick else len(DIRECTIONS) * len(PHASES) * 5
+    rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
+    if args.adjusters is not None and not rows:
+        raise ValueError(f"--adjusters must name at least one configuration, got {args.adjusters!r}")
+    n_rows = len(rows) if rows else 5
+    total = 2 * n_rows if args.quick else len(DIRECTIONS) * len(PHASES) * n_rows
     with tqdm(total=total, desc="push table", unit="cell") as bar:
         def progress(r):
             bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
             bar.update(1)
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
-                                    scheduler=args.scheduler, progress=progress, tol=args.tol)
+                                    scheduler=args.scheduler, progress=progress, tol=args.tol,
+                                    adjusters=rows)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

@@ -10,7 +10,10 @@ survival is monotone in the magnitude; the table reports the bracket's lower end
 
 Configurations (rows): ``offline`` (the pattern generated once and tracked with ZMP feedback),
 ``shift`` (regeneration from the actual state, strategy a alone), ``shift+duration``,
-``shift+position``, ``all``.
+``shift+position``, ``all``. Optional QP rows (not in the default set): ``qp`` (= ``qp-f5``, the
+small adjustment QP f5 with the analytic fallback), ``qp-f3`` / ``qp-f4`` (the MPC with footsteps /
+and timing as the adjuster, H = 160, move-blocked); their analytic fallbacks are counted per reason
+in ``strategies_at_max`` under ``fallback:<reason>``.
 
 Cells are independent: they run in a local process pool by default, or on a Dask distributed
 cluster when a scheduler address is given (same code, ``scheduler="tcp://host:8786"``).
@@ -30,6 +33,45 @@ from zmpmpc._validate import positive
 from zmpmpc.online.scenarios import DIRECTIONS, PushSpec
 
 CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "shift+duration", "shift+position", "all")
+#: optional QP rows: name -> QPAdjuster settings
+QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {"qp": {}, "qp-f5": {}, "qp-f3": {"formulation": "f3"},
+                                                "qp-f4": {"formulation": "f4"}}
+
+
+def fallback_key(reason: str) -> str:
+    """A short class of an ``Adjustment.info['fallback']`` reason (the solver status or the cause)."""
+    if reason.startswith("solve overran"):
+        return "time budget"
+    if reason.startswith("formulation could not be built"):
+        return "build error"
+    return reason.split(":")[0].strip()
+
+
+class CountingAdjuster:
+    """Delegates to ``inner`` and counts its analytic fallbacks by reason (``fallback_key``)."""
+
+    def __init__(self, inner: Any, name: str) -> None:
+        self.inner, self.name = inner, name
+        self.fallbacks: dict[str, int] = {}
+        self.examples: dict[str, str] = {}
+
+    def adjust(self, ctx: Any) -> Any:
+        adj = self.inner.adjust(ctx)
+        reason = adj.info.get("fallback")
+        if reason:
+            k = fallback_key(str(reason))
+            self.fallbacks[k] = self.fallbacks.get(k, 0) + 1
+            self.examples.setdefault(k, f"{reason} | {adj.info.get('qp_solution', '')}"[:300])
+        return adj
+
+
+def make_adjuster(name: str) -> Any:
+    """The adjuster of a push-table configuration (a name of ``get_adjuster`` or a QP row)."""
+    if name in QP_CONFIGURATIONS:
+        from zmpmpc.adjusters import get_adjuster
+
+        return CountingAdjuster(get_adjuster("qp", **QP_CONFIGURATIONS[name]), name)
+    return name
 PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
 
 
@@ -69,13 +111,17 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
     spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
                     fraction_bw=fraction_bw, direction=cell.direction)
     offline = cell.adjuster == "offline"
+    adjuster = "none" if offline else make_adjuster(cell.adjuster)
     res = run(
         plan,
-        "none" if offline else cell.adjuster,
+        adjuster,
         disturbances=[spec.force(plan)] if fraction_bw > 0 else [],
         loop=LoopConfig(regenerate=not offline, log_cycles=True),
     )
-    return res.survived, res.strategies_used()
+    strat = res.strategies_used()
+    if isinstance(adjuster, CountingAdjuster):
+        strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
+    return res.survived, strat
 
 
 def bisect_cell(cell: Cell) -> CellResult:
@@ -120,8 +166,9 @@ def grid(
     from zmpmpc.adjusters import ADJUSTER_NAMES
 
     for a in adjusters:
-        if a != "offline" and a not in ADJUSTER_NAMES:
-            raise ValueError(f"adjuster must be 'offline' or one of {', '.join(ADJUSTER_NAMES)}, got {a!r}")
+        if a != "offline" and a not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
+            raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
+                             f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
     return [Cell(d, float(p), a, tol=tol, upper=upper) for d in directions for p in phases for a in adjusters]
 
 
@@ -262,16 +309,22 @@ def push_table(
     scheduler: str | Any | None = None,
     progress: Callable[[CellResult], None] | None = None,
     tol: float | None = None,
+    adjusters: Sequence[str] | None = None,
 ) -> tuple[list[CellResult], dict[str, str]]:
-    """The full default table (or a quick 2-direction, 1-phase, coarse one) written to ``out_dir``."""
+    """The full default table (or a quick 2-direction, 1-phase, coarse one) written to ``out_dir``.
+    ``adjusters``: the rows (default :data:`CONFIGURATIONS`; QP rows from :data:`QP_CONFIGURATIONS`)."""
+    rows = tuple(adjusters) if adjusters else CONFIGURATIONS
+    if not rows:
+        raise ValueError("adjusters must name at least one configuration")
     if quick:
-        cells = grid(directions=("forward", "inward"), phases=(0.5,), tol=tol or 0.05)
+        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05)
     else:
-        cells = grid(tol=tol or 0.005)
+        cells = grid(adjusters=rows, tol=tol or 0.005)
     meta = {
         "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
         "duration_fraction": cells[0].duration_fraction, "plant": "lipm", "quick": quick,
         "gait": "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)",
+        "adjusters": list(rows),
     }
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress)
     return results, write_outputs(results, out_dir, meta)
