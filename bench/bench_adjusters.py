@@ -4,7 +4,7 @@ machine load), plus how often the QP adjusters fell back to the analytic one and
 
     .venv/bin/python bench/bench_adjusters.py --out docs/adjusters/bench.json
 
-The cycle is what the online loop does every 20 ms (``zmpmpc.online.loop._generation_cycle``:
+The cycle is what the online loop does every 20 ms (``zmpmpc.online.loop.generation_cycle``:
 context, p_gen(k_s+1), adjuster, plan edit) plus the generation of the next two samples. The
 states are those of a forward walk (``scenarios.push_plan``) pushed inward with 0.5 BW at 50 % of
 step 3 and recovered by the analytic adjuster. ``window`` restricts to the cycles inside the
@@ -34,7 +34,7 @@ def _adjusters():
 
 def cycle_costs(repeats: int = 3) -> dict:
     from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.online.loop import LoopConfig, _generation_cycle, run, single_support_phase
+    from zmpmpc.online.loop import LoopConfig, generation_cycle, run, single_support_phase
     from zmpmpc.online.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
@@ -62,8 +62,7 @@ def cycle_costs(repeats: int = 3) -> dict:
                 p = plan.copy()
                 n = p.step_index(t)
                 t0 = time.perf_counter()
-                _generation_cycle(p, p.step_start_times(), t, n, st, gains, gen, adjs[name], none, cfg, {}, [], [], 2)
-                gen.generate(st, p.sample(t, 2 + gains.N, gains.T), 2)
+                generation_cycle(p, t, n, st, gains, gen, adjs[name], none, cfg, {}, [], [], 2)
                 dt = time.perf_counter() - t0
                 times[name].append(dt)
                 if in_window:

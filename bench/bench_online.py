@@ -20,7 +20,7 @@ def cycle_costs(repeats: int = 3) -> dict:
     pushed forward walk, for 'none' and 'analytic', interleaved so both see the same machine load."""
     from zmpmpc.adjusters import get_adjuster
     from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.online.loop import LoopConfig, _generation_cycle, run
+    from zmpmpc.online.loop import LoopConfig, generation_cycle, run
     from zmpmpc.online.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
@@ -46,10 +46,7 @@ def cycle_costs(repeats: int = 3) -> dict:
                 p = plan.copy()
                 n = p.step_index(t)
                 t0 = time.perf_counter()
-                _generation_cycle(p, p.step_start_times(), t, n, st, gains, gen, adjs[name],
-                                  adjs["none"], cfg, {}, [], [], 2)
-                p_ref = p.sample(t, 2 + gains.N, gains.T)
-                gen.generate(st, p_ref, 2)
+                generation_cycle(p, t, n, st, gains, gen, adjs[name], adjs["none"], cfg, {}, [], [], 2)
                 times[name].append(time.perf_counter() - t0)
     for name, ts in times.items():
         a = np.array(ts) * 1e6

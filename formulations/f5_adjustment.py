@@ -10,11 +10,19 @@ p_gen(k_s+1) through the sensitivities of Section V (``zmpmpc.sensitivity``):
                (``timing="pwl"``: the hypograph of the piecewise-linear interpolation of the exact
                beta(m, k), Eq. (25); beta(m, .) is concave where G_p decays monotonically, so this is
                exact at integer nu and convex) or b = nu beta(m, 1) (``timing="linear"``).
-    cost       1/2 w_step ||d||^2 + 1/2 w_nu nu^2 + 1/2 eps b^2
-    s.t.       -half <= R_n^T (p' - x_f^n) <= half    (the permissible area of Sec. VI: the sole
-                                                       shrunk by 0.03 m; strategy (a) is the
+    cost       1/2 w_step ||d||^2 + 1/2 w_nu nu^2 + 1/2 eps b^2  [+ w_area s + 1/2 eps s^2]
+    s.t.       -half - s <= R_n^T (p' - x_f^n) <= half + s   (the permissible area of Sec. VI: the
+                                                       sole shrunk by 0.03 m; strategy (a) is the
                                                        freedom of p' inside it, at no cost)
                G_d d <= h_d                           (landing area, Fig. 10 right)
+
+Hard or soft permissible area: with ``F5Weights.w_area = None`` (default) s = 0 and the QP is
+infeasible when no footstep in the landing area and no extension can bring p' inside (a large
+push late in the step). With ``w_area`` set, one slack s >= 0 [m] enlarges the area at the
+linear cost w_area s: an exact penalty, so whenever the hard problem is feasible and w_area
+exceeds its largest multiplier the two have the same solution; otherwise the QP returns the
+change that brings p' *closest* to the area, as the analytic flow's clipping does. The QP adjuster
+uses the soft form (w_area = 100 per m, above the multipliers seen, which are below 1).
 
 p0 = p_gen(k_s+1) with the unchanged plan (Eq. 10). With nu fixed to 0 (nu_max = 0) the
 minimiser is d = (proj(p0) - p0) / alpha(m), which is Eq. (26) with the paper's "vector to the
@@ -36,11 +44,22 @@ from zmpmpc.qp.problem import Problem
 
 @dataclass(frozen=True)
 class F5Weights:
-    """Named cost weights of f5: w_step per m^2 of footstep offset, w_nu per sample^2."""
+    """Named cost weights of f5: w_step per m^2 of footstep offset, w_nu per sample^2, eps_beta
+    (regularises b), w_area per m of slack (None: hard permissible area), eps_area (regularises the
+    slack; 1e-9 there made DAQP fail on soft problems, 1e-6 does not change the answers)."""
 
     w_step: float = 1.0
     w_nu: float = 1e-4
     eps_beta: float = 1e-9
+    w_area: float | None = None
+    eps_area: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for name in ("w_step", "w_nu", "eps_beta", "eps_area"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"F5Weights.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.w_area is not None and not self.w_area > 0:
+            raise ValueError(f"F5Weights.w_area must be > 0 or None (hard area), got {self.w_area!r}")
 
 
 @dataclass
@@ -82,22 +101,27 @@ def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, margin: fl
 
 def build_problem(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
                   timing: str = "pwl") -> Problem:
-    """x = [d_x, d_y, nu, b]; see the module docstring."""
+    """x = [d_x, d_y, nu, b] (+ [s] with a soft area); see the module docstring."""
     if timing not in ("pwl", "linear"):
         raise ValueError(f"timing must be 'pwl' or 'linear', got {timing!r}")
+    soft = weights.w_area is not None
+    nx = 5 if soft else 4
     R = rot(float(inp.stance[2]))
-    J = np.zeros((2, 4))  # p' = p0 + J x
+    J = np.zeros((2, nx))  # p' = p0 + J x
     J[:, 0:2] = inp.alpha * np.eye(2)
     J[:, 3] = inp.delta_x_next
     rows, rhs = [], []
     for r in range(2):
         e = R[:, r]
         for sgn in (1.0, -1.0):
-            rows.append(sgn * e @ J)
+            row = sgn * e @ J
+            if soft:
+                row[4] = -1.0
+            rows.append(row)
             rhs.append(inp.half[r] - sgn * e @ (inp.p0 - inp.stance[:2]))
     Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
     for k in range(4):
-        g = np.zeros(4)
+        g = np.zeros(nx)
         g[:2] = Gd[k]
         rows.append(g)
         rhs.append(hd[k])
@@ -106,20 +130,28 @@ def build_problem(inp: F5Input, weights: F5Weights = F5Weights(), landing: Landi
     if timing == "pwl":
         for k in range(K):  # b - slope_k nu <= beta_k - slope_k k
             sl = inp.betas[k + 1] - inp.betas[k]
-            rows.append(np.array([0.0, 0.0, -sl, 1.0]))
+            row = np.zeros(nx)
+            row[2], row[3] = -sl, 1.0
+            rows.append(row)
             rhs.append(inp.betas[k] - sl * k)
         if K == 0:
-            rows.append(np.array([0.0, 0.0, 0.0, 1.0]))
+            row = np.zeros(nx)
+            row[3] = 1.0
+            rows.append(row)
             rhs.append(0.0)
     else:
         b1 = inp.betas[1] if K >= 1 else 0.0
-        A = np.array([[0.0, 0.0, -b1, 1.0]])
+        A = np.zeros((1, nx))
+        A[0, 2], A[0, 3] = -b1, 1.0
         b = np.array([0.0])
-    P = np.diag([weights.w_step, weights.w_step, weights.w_nu, weights.eps_beta])
-    lb = np.array([-np.inf, -np.inf, 0.0, 0.0])
-    ub = np.array([np.inf, np.inf, float(K), np.inf])
-    return Problem(P=P, q=np.zeros(4), G=np.array(rows), h=np.array(rhs), A=A, b=b, lb=lb, ub=ub,
-                   name=f"f5({timing})", meta=dict(m=inp.m, nu_max=K))
+    diag = [weights.w_step, weights.w_step, weights.w_nu, weights.eps_beta] + ([weights.eps_area] if soft else [])
+    q = np.zeros(nx)
+    lb = np.array([-np.inf, -np.inf, 0.0, 0.0] + ([0.0] if soft else []))
+    ub = np.array([np.inf, np.inf, float(K), np.inf] + ([np.inf] if soft else []))
+    if soft:
+        q[4] = weights.w_area
+    return Problem(P=np.diag(diag), q=q, G=np.array(rows), h=np.array(rhs), A=A, b=b, lb=lb, ub=ub,
+                   name=f"f5({timing}{', soft' if soft else ''})", meta=dict(m=inp.m, nu_max=K))
 
 
 def predicted(inp: F5Input, x: np.ndarray) -> np.ndarray:
@@ -129,17 +161,21 @@ def predicted(inp: F5Input, x: np.ndarray) -> np.ndarray:
 
 def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
                timing: str = "pwl") -> np.ndarray:
-    """Readable CasADi Opti version of the same QP (oracle); returns x = [d, nu, b]."""
+    """Readable CasADi Opti version of the same QP (oracle); returns x = [d, nu, b] (+ [s])."""
     import casadi as ca
 
     opti = ca.Opti()
     d = opti.variable(2)
     nu = opti.variable()
     bb = opti.variable()
+    soft = weights.w_area is not None
+    s = opti.variable() if soft else 0.0
     p_new = inp.p0 + inp.alpha * d + bb * inp.delta_x_next           # Eqs. (18), (25)
     R = rot(float(inp.stance[2]))
     loc = ca.mtimes(ca.DM(R.T), p_new - inp.stance[:2])
-    opti.subject_to(opti.bounded(-inp.half, loc, inp.half))           # permissible area
+    opti.subject_to(opti.bounded(-inp.half - s, loc, inp.half + s))   # permissible area (soft: + s)
+    if soft:
+        opti.subject_to(s >= 0)
     Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
     opti.subject_to(ca.mtimes(ca.DM(Gd), d) <= hd)                    # landing area
     opti.subject_to(opti.bounded(0, nu, inp.nu_max))
@@ -151,8 +187,13 @@ def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingA
             opti.subject_to(bb <= 0)
     else:
         opti.subject_to(bb == nu * (inp.betas[1] if inp.nu_max >= 1 else 0.0))
-    opti.minimize(0.5 * weights.w_step * ca.sumsqr(d) + 0.5 * weights.w_nu * nu ** 2
-                  + 0.5 * weights.eps_beta * bb ** 2)
+    cost = 0.5 * weights.w_step * ca.sumsqr(d) + 0.5 * weights.w_nu * nu ** 2 + 0.5 * weights.eps_beta * bb ** 2
+    if soft:
+        cost += weights.w_area * s + 0.5 * weights.eps_area * s ** 2
+    opti.minimize(cost)
     opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-12, "sb": "yes"})
     sol = opti.solve()
-    return np.concatenate([np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]])
+    x = [np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]]
+    if soft:
+        x.append([sol.value(s)])
+    return np.concatenate(x)

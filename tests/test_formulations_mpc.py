@@ -96,3 +96,30 @@ def test_f5_oracle_and_alpha_beta(gains):
     b_des = 0.005 / 0.21
     assert abs(xb[3] - b_des) < 1e-6
     assert int(np.ceil(xb[2] - 1e-6)) == extension_for(gains, 50, b_des)
+
+
+def test_f5_soft_area_is_an_exact_penalty(gains):
+    """Feasible: the soft f5 (exact L1 penalty) has the hard f5's solution and s = 0. Infeasible
+    (p0 far outside, footstep frozen, duration off): the hard QP is reported infeasible, the soft
+    one returns the closest correction with s = the remaining distance to the area."""
+    from formulations._common import LandingArea
+
+    stance, nxt = np.array([0.0, -0.105, 0.0]), np.array([0.25, 0.105, 0.0])
+    soft = f5.F5Weights(w_area=100.0)
+    p0 = np.array([0.0786 + 0.01, -0.105])
+    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=20)
+    hard_x = solve_problem(f5.build_problem(ia), "qpsolvers:daqp").raise_if_failed().x
+    soft_x = solve_problem(f5.build_problem(ia, soft), "qpsolvers:daqp").raise_if_failed().x
+    np.testing.assert_allclose(soft_x[:4], hard_x, atol=1e-7)
+    assert abs(soft_x[4]) < 1e-8
+    oracle = f5.solve_opti(ia, soft)  # ipopt stays ~1e-4 samples off the bound nu = 0
+    np.testing.assert_allclose(oracle[[0, 1, 3, 4]], soft_x[[0, 1, 3, 4]], atol=1e-5)
+    assert abs(oracle[2] - soft_x[2]) < 1e-3
+    p_far = np.array([0.0786 + 0.08, -0.105])
+    i_far = f5.f5_input(gains, p_far, stance, nxt, "left", 50, nu_max=0)
+    frozen = LandingArea(0.0, 0.0, 0.0, 0.0)
+    assert not solve_problem(f5.build_problem(i_far, landing=frozen), "qpsolvers:clarabel").found
+    x = solve_problem(f5.build_problem(i_far, soft, landing=frozen), "qpsolvers:daqp").raise_if_failed().x
+    assert x[4] == pytest.approx(0.08, abs=1e-7)  # nothing can move p': s is the whole excess
+    with pytest.raises(ValueError, match="w_area must be > 0"):
+        f5.F5Weights(w_area=0.0)

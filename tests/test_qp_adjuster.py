@@ -36,8 +36,11 @@ def test_qp_adjuster_moves_the_step_like_eq26():
 
 def test_fallback_on_infeasible():
     ctx = _ctx(shift=(0.0, -2.0))  # 2 m outside: nothing in the landing/timing ranges fixes it
-    adj = QPAdjuster("f5").adjust(ctx)
+    adj = QPAdjuster("f5", soft_area=False).adjust(ctx)
     assert adj.info["fallback"].startswith("QP") and adj.strategy.startswith("qp-fallback")
+    # the soft area (default) answers with the closest correction instead: the longest extension
+    soft = QPAdjuster("f5").adjust(ctx)
+    assert "fallback" not in soft.info and soft.extension_samples == 40
 
 
 def test_fallback_on_overrun():
@@ -73,7 +76,7 @@ def test_push_table_qp_rows_count_fallbacks():
     assert [c.adjuster for c in cells] == ["none", "all", "qp", "qp-f3"]
     with pytest.raises(ValueError, match="QP row"):
         grid(adjusters=("qp-f9",))
-    ad = make_adjuster("qp")
+    ad = make_adjuster("qp-f5-hard")
     assert isinstance(ad, CountingAdjuster) and make_adjuster("all") == "all"
     ad.adjust(_ctx(shift=(0.0, -2.0)))          # infeasible: falls back, counted by reason
     assert sum(ad.fallbacks.values()) == 1 and list(ad.fallbacks)[0] in ("QP failed", "QP infeasible")

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from zmpmpc.finite_differences import alpha_fd, beta_fd
+from zmpmpc.finite_differences import beta_fd
 from zmpmpc.preview import preview_gains
 from zmpmpc.sensitivity import alpha, beta, extension_for
 from zmpmpc.validation.sensitivities import (

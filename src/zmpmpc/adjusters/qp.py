@@ -6,7 +6,9 @@ without a next step in the preview, keep the plan. Otherwise build the formulati
 :class:`AdjustmentContext` and solve it with ``solver``:
 
 * ``"f5"``: the small adjustment QP (footstep offset, duration extension, the freedom of the
-  ZMP inside the permissible area), with alpha(m) and beta(m, nu) of the core.
+  ZMP inside the permissible area), with alpha(m) and beta(m, nu) of the core; the permissible
+  area is soft (exact L1 penalty, ``SOFT_AREA_WEIGHT``), so a push too large to be fully
+  corrected still gets the closest correction instead of an infeasible QP.
 * ``"f3"`` / ``"f4"``: the MPC with footsteps (and timing, linearised) over ``horizon`` samples,
   move-blocked and with every ``stride``-th sample constrained, soft ZMP constraints.
 
@@ -27,6 +29,10 @@ import numpy as np
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
 
 FORMULATIONS = ("f5", "f3", "f4")
+
+#: f5's exact-penalty weight on leaving the permissible area [1/m] (the multipliers seen are < 1):
+#: with it f5 is always feasible and answers with the change that gets p' closest to the area.
+SOFT_AREA_WEIGHT = 100.0
 
 
 class _PlanLanding:
@@ -62,13 +68,15 @@ class QPAdjuster:
         weights: f5: :class:`formulations.f5_adjustment.F5Weights`; f3/f4:
             :class:`formulations._mpc.MPCWeights` (default soft ZMP constraints).
         analytic_settings: settings of the fallback (and the shared window, margin, landing area).
+        soft_area: f5 only, when ``weights`` is None: soft permissible area (default) or hard.
     """
 
     name = "qp"
 
     def __init__(self, formulation: str = "f5", solver: str = "qpsolvers:daqp", time_budget_s: float = 2e-3,
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
-                 weights: Any = None, analytic_settings: Any = None, **solver_settings: Any) -> None:
+                 weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
+                 **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
         if formulation not in FORMULATIONS:
@@ -80,6 +88,7 @@ class QPAdjuster:
         self.time_budget_s = float(time_budget_s)
         self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
         self.weights = weights
+        self.soft_area = bool(soft_area)
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -108,7 +117,8 @@ class QPAdjuster:
 
             inp = f5.f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m,
                               margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max)
-            w = self.weights if self.weights is not None else f5.F5Weights()
+            w = self.weights if self.weights is not None else f5.F5Weights(
+                w_area=SOFT_AREA_WEIGHT if self.soft_area else None)
             pr = f5.build_problem(inp, w, landing)
 
             def decode(x):

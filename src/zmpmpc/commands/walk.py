@@ -31,7 +31,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import numpy as np
 
     from zmpmpc.sim import Push, preset
     from zmpmpc.wholebody.walk import MODEL_MASS, WalkConfig, walk, walk_plan

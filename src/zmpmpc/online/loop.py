@@ -326,8 +326,9 @@ class _Support:
         return support, region, phase
 
 
-def _interp(q0: np.ndarray, u: np.ndarray, tau: float, h_g: float) -> tuple[float, float, float, float, float, float]:
-    """CoM position, velocity and generated ZMP (x and y) tau seconds into a constant-jerk sample."""
+def interpolate_sample(q0: np.ndarray, u: np.ndarray, tau: float, h_g: float) -> tuple[float, float, float, float, float, float]:
+    """(c_x, c_y, v_x, v_y, p_x, p_y): CoM position, velocity and generated ZMP tau seconds into a
+    sample of constant jerk u from the state q0 (3, 2) (Eq. 4 in continuous time, p = c - (h/g) c'')."""
     out = []
     for i in range(2):
         x, v, a = q0[0, i], q0[1, i], q0[2, i]
@@ -459,13 +460,11 @@ def run(
                 acc = traj.q[-1, 2] if traj_t0 + n_gen * cfg.T <= t + 1e-9 else traj.q[0, 2]
             q = np.array([est_c, est_v, acc])
             state = CoMState(q=q, u_prev=u_prev.copy())
-            rec = _generation_cycle(
-                plan, ts, t, n, state, gains, gen, adjuster, fallback, cfg, swings, faults, reductions, n_gen
+            rec, traj, p_ref = generation_cycle(
+                plan, t, n, state, gains, gen, adjuster, fallback, cfg, swings, faults, reductions, n_gen
             )
             ts = plan.step_start_times()
             n = plan.step_index(t)
-            p_ref = plan.sample(t, n_gen + N, cfg.T)
-            traj = gen.generate(state, p_ref, n_gen)
             traj_t0 = t
             des_block = p_ref[: n_gen + 1]
             if cfg.log_cycles:
@@ -476,7 +475,7 @@ def run(
         i = int(math.floor(tau_all / cfg.T + 1e-9))
         i = min(i, traj.u.shape[0] - 1)
         tau = tau_all - i * cfg.T
-        cx, cy, vx, vy, pgx, pgy = _interp(traj.q[i], traj.u[i], tau, h_g)
+        cx, cy, vx, vy, pgx, pgy = interpolate_sample(traj.q[i], traj.u[i], tau, h_g)
         if lag_ff:
             # feedforward tau dp_gen/dt (p' = q' - (h/g) q''') so that the lagged ZMP follows p_gen
             qi, ui = traj.q[i], traj.u[i]
@@ -575,7 +574,9 @@ def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
     return float(min(max((t - a) / (b - a), 0.0), 1.0))
 
 
-def _swing_for(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory], limits: SwingLimits) -> SwingTrajectory | None:
+def swing_for_step(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory], limits: SwingLimits) -> SwingTrajectory | None:
+    """The swing trajectory of step n (created on first use and kept in ``swings``), None for a
+    standing step or the last one."""
     if plan.is_double_support_step(n) or n + 1 >= plan.n_steps:
         return None
     sw = swings.get(n)
@@ -586,9 +587,8 @@ def _swing_for(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory], l
     return sw
 
 
-def _generation_cycle(
+def generation_cycle(
     plan: FootstepPlan,
-    ts: np.ndarray,
     t: float,
     n: int,
     state: CoMState,
@@ -601,12 +601,22 @@ def _generation_cycle(
     faults: list[tuple[float, str]],
     reductions: list[tuple[float, int, float, float]],
     n_gen: int,
-) -> CycleRecord:
-    """Adjuster decision + application to the plan (the generation itself is done by the caller)."""
+) -> tuple[CycleRecord, Trajectory, np.ndarray]:
+    """One 20 ms generation cycle (Sec. IV): sample the designed reference once, generate
+    ``n_gen`` samples from ``state``, let the adjuster decide on p_gen(k_s + 1) (faults replaced by
+    ``fallback``), apply its change to ``plan`` (with the swing redesign), and regenerate only if
+    the plan changed.
+
+    Returns (record, trajectory, p_ref) with p_ref the designed reference the trajectory used
+    (``n_gen + N`` rows from t).
+    """
     T = cfg.T
+    ts = plan.step_start_times()
     m = int(round((ts[n + 1] - t) / T))
     phase = single_support_phase(plan, n, t)
-    p_next = gen.next_zmp(state, plan.sample(t, N_plus(gains), T))
+    p_ref = plan.sample(t, n_gen + gains.N, T)
+    traj = gen.generate(state, p_ref, n_gen)
+    p_next = traj.p_gen[1]
     ctx = AdjustmentContext(
         t=t, state=state, plan=plan, gains=gains, generator=gen, step=n, m=m,
         single_support_phase=phase, p_gen_next=p_next, sole=cfg.sole,
@@ -624,7 +634,7 @@ def _generation_cycle(
     applied = np.zeros(2)
     reduction = 0.0
     nu = int(round(float(adj.extension_samples)))
-    sw = _swing_for(plan, n, swings, cfg.swing_limits)
+    sw = swing_for_step(plan, n, swings, cfg.swing_limits)
     if nu > 0:
         if not plan.is_double_support_step(n):
             nu = int(min(nu, max(0, round((cfg.max_step_duration - plan.durations[n]) / T))))
@@ -642,13 +652,12 @@ def _generation_cycle(
             reductions.append((t, n, float(np.linalg.norm(requested)), float(np.linalg.norm(applied))))
         if np.any(applied != 0.0):
             plan.move_step(n + 1, applied)
-    return CycleRecord(
+    if nu > 0 or np.any(applied != 0.0):
+        p_ref = plan.sample(t, n_gen + gains.N, T)
+        traj = gen.generate(state, p_ref, n_gen)
+    record = CycleRecord(
         t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),
         strategy=("fault" if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
         reduction=reduction, extension_samples=nu, fault=fault,
     )
-
-
-def N_plus(gains: PreviewGains) -> int:
-    """Rows of designed reference one p_gen(k_s + 1) evaluation needs (N + 1)."""
-    return gains.N + 1
+    return record, traj, p_ref

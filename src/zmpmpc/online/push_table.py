@@ -34,8 +34,8 @@ from zmpmpc.online.scenarios import DIRECTIONS, PushSpec
 
 CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "shift+duration", "shift+position", "all")
 #: optional QP rows: name -> QPAdjuster settings
-QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {"qp": {}, "qp-f5": {}, "qp-f3": {"formulation": "f3"},
-                                                "qp-f4": {"formulation": "f4"}}
+QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {"qp": {}, "qp-f5": {}, "qp-f5-hard": {"soft_area": False},
+                                                "qp-f3": {"formulation": "f3"}, "qp-f4": {"formulation": "f4"}}
 
 
 def fallback_key(reason: str) -> str:

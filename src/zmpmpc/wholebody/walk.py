@@ -8,7 +8,7 @@ Pipeline, every 1 ms of simulated time (``Hrp2Sim`` at dt = 1 ms):
    ``gen_period`` = 20 ms a generation of 2 samples *from the estimated actual state* of the
    simulated robot, after the adjuster (``zmpmpc.adjusters.get_adjuster(name)``) has possibly
    changed the next footstep / the current step duration (the online loop's
-   ``_generation_cycle``: fault isolation, swing redesign under its limits, plan edits).
+   ``generation_cycle``: fault isolation, swing redesign under its limits, plan edits).
    Within a 10 ms sample the CoM is interpolated exactly (constant jerk).
 2. **Feet.** Stance feet at the plan's x_f^n (flat, heading theta_n); the swing foot follows the
    online loop's :class:`~zmpmpc.online.swing.SwingTrajectory` (quintic in x, y, redesigned when
@@ -60,11 +60,11 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc._validate import finite_array, integer_in, nonnegative, positive
+from zmpmpc._validate import integer_in, nonnegative, positive
 from zmpmpc.adjusters.analytic import LandingArea
 from zmpmpc.footsteps import FootstepPlan, Sole, plan_from_body_path
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
-from zmpmpc.online.loop import CycleRecord, LoopConfig, _generation_cycle, _interp, _swing_for
+from zmpmpc.online.loop import CycleRecord, LoopConfig, generation_cycle, interpolate_sample, swing_for_step
 from zmpmpc.online.swing import SwingLimits, SwingTrajectory
 from zmpmpc.preview import preview_gains
 
@@ -293,7 +293,7 @@ def _feet_at(plan: FootstepPlan, n: int, t: float, swings: dict[int, SwingTrajec
     pos = {stance_side: np.array([st[0], st[1], 0.0])}
     yaw = {stance_side: float(st[2])}
     start, end = plan.swing_foot(n)
-    sw = _swing_for(plan, n, swings, limits)
+    sw = swing_for_step(plan, n, swings, limits)
     if sw is None:
         pos[other] = np.array([start[0], start[1], 0.0])
         yaw[other] = float(start[2])
@@ -370,7 +370,6 @@ def walk(
     dt = sim.dt
     if abs(dt - 0.001) > 1e-12:
         raise ValueError(f"the simulation must run at dt = 1 ms, got {dt}")
-    per_T = int(round(cfg.T / dt))
     gen_every = int(round(cfg.gen_period / dt))
     n_gen = int(round(cfg.gen_period / cfg.T))
 
@@ -443,8 +442,8 @@ def walk(
     cycle_times: list[float] = []
     fallback = NoAdjustment()
     t_stop = plan.t_end + cfg.settle_time
-    ts = plan.step_start_times()
     traj: Trajectory | None = None
+    v_gen_now, a_gen_now = np.zeros(2), np.zeros(2)  # the pattern's velocity/acceleration now
     traj_t0 = plan.t0
     if not cfg.regenerate:
         n_total = int(math.ceil((t_stop - plan.t0) / cfg.T)) + 2
@@ -491,12 +490,9 @@ def walk(
                 else:
                     acc = a_gen_now
             state = CoMState(q=np.array([c_now, v_est, acc]), u_prev=u_prev.copy())
-            rec = _generation_cycle(plan, ts, t, n, state, gains, gen, adjuster, fallback, lcfg, swings,
-                                    faults, reductions, n_gen)
-            ts = plan.step_start_times()
+            rec, traj, p_ref = generation_cycle(plan, t, n, state, gains, gen, adjuster, fallback, lcfg, swings,
+                                                faults, reductions, n_gen)
             n = plan.step_index(t)
-            p_ref = plan.sample(t, n_gen + N, cfg.T)
-            traj = gen.generate(state, p_ref, n_gen)
             traj_t0 = t
             des_block = p_ref[: n_gen + 1]
             u_prev = traj.u[-1].copy()
@@ -506,7 +502,7 @@ def walk(
         tau_all = t - traj_t0
         i = min(int(math.floor(tau_all / cfg.T + 1e-9)), traj.u.shape[0] - 1)
         tau = tau_all - i * cfg.T
-        cx, cy, vx, vy, pgx, pgy = _interp(traj.q[i], traj.u[i], tau, h_g)
+        cx, cy, vx, vy, pgx, pgy = interpolate_sample(traj.q[i], traj.u[i], tau, h_g)
         v_gen_now = np.array([vx, vy])
         a_gen_now = traj.q[i, 2] + tau * traj.u[i]
         f = tau / cfg.T
