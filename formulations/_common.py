@@ -219,33 +219,6 @@ def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1
                     meta=dict(t=t, step=n, H=H, stride=stride))
 
 
-def rot(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-@dataclass(frozen=True)
-class LandingArea:
-    """Admissible offset of the next footstep, in the stance-foot frame, relative to the plan:
-    local x in [-back, forward], local y (positive = away from the stance foot) in
-    [-inward, outward]. Default inward = 0: "the swing foot cannot step inside the neutral
-    position" (Sec. VI, Fig. 10 right). Always hard constraints (kinematic limits)."""
-
-    forward: float = 0.15
-    back: float = 0.10
-    outward: float = 0.10
-    inward: float = 0.0
-
-    def rows(self, stance_theta: float, next_side: str) -> tuple[np.ndarray, np.ndarray]:
-        """(G_d (4, 2), h_d (4,)) with G_d d <= h_d."""
-        R = rot(stance_theta)
-        sgn = 1.0 if next_side == "left" else -1.0
-        ex, ey = R[:, 0], sgn * R[:, 1]
-        G = np.array([ex, -ex, ey, -ey])
-        h = np.array([self.forward, self.back, self.outward, self.inward])
-        return G, h
-
-
 def nominal_state(plan, gains, t: float, push_velocity: tuple[float, float] = (0.0, 0.0)):
     """CoM state at time ``t`` when the preview generator tracks ``plan`` from rest at t = plan.t0,
     with ``push_velocity`` [m/s] added to the CoM velocity (an impulsive push)."""
@@ -268,13 +241,11 @@ def _closed_loop(T: float, h: float, g: float, R1: float, R2: float, N: int, H: 
     from zmpmpc.preview import preview_gains
 
     gains = preview_gains(T=T, h=h, R1=R1, R2=R2, N=N, g=g)
+    from zmpmpc.generator import error_state_map
+
     cart = gains.cart
     A, B, C = cart.A, cart.B, cart.C
-    Ainv = np.linalg.inv(A)
-    M = np.zeros((4, 4))
-    M[0, :3] = C
-    M[1:, :3] = np.eye(3) - Ainv
-    M[1:, 3] = Ainv @ B
+    M = error_state_map(cart)
     kdu = -(gains.Gx @ M)
     gx_e = gains.Gx[0]
     Gp = gains.Gp

@@ -11,7 +11,7 @@ Cost (Eq. 7 divided by 2 R1, constants dropped):
         + 1/2 w_step ||d||^2 + 1/2 w_nu nu^2 + 1/2 w_slack s^2 + w_slack_l1 s
 Constraints:
     support: -half <= R_f^T (p(i) - c_f - [f moves with d] d) <= half + s   (constrained i)
-    landing: G_d d <= h_d                                                   (LandingArea)
+    landing: G_d d <= h_d                                                   (StepOffsetBox)
     0 <= nu <= nu_max,  s >= 0.
 """
 
@@ -20,7 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 import numpy as np
 
-from formulations._common import LandingArea, MPCInput, blocking_matrix, closed_loop, rot
+from formulations._common import MPCInput, blocking_matrix, closed_loop
+from zmpmpc.footsteps import rotation as rot
+from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
 
@@ -82,7 +84,7 @@ def _z0(inp: MPCInput) -> np.ndarray:
 
 
 def build_problem(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
-                  blocks: tuple[int, ...] | None = None, landing: LandingArea = LandingArea(),
+                  blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
                   p_ref_override: np.ndarray | None = None) -> Problem:
     """Dense condensed QP of the MPC, pre-stabilised around the preview law (module docstring).
     ``p_ref_override`` (H+1, 2) replaces ``inp.p_ref`` (exact-timing enumeration of f4 (b))."""
@@ -191,7 +193,7 @@ def unpack(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: boo
     du = Uz @ z0 + Ur @ ref + UvE @ W
     return dict(p=p, du=du, v=E @ W, d=d, nu=nu, s=float(x[L.i_s]) if L.soft else 0.0, p_ref=ref)
 def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
-               blocks: tuple[int, ...] | None = None, landing: LandingArea = LandingArea(),
+               blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
                p_ref_override: np.ndarray | None = None, tol: float = 1e-12, ref_builder=None) -> dict:
     """``ref_builder(d, nu, axis) -> list of H+1 expressions`` replaces the linear reference
     model (f4 (c): the exact, nonlinear dependence on the timing).

@@ -9,7 +9,7 @@ Reference: p_ref(i; d) = p_ref(i) + s(i) d with s(i) = d p_ref(i)/d x_f^{n+1}: 0
 transition, the ramp r of Eqs. (13)-(14), then 1 (footsteps n+2, ... move with n+1, as Eq. 15
 assumes). Cost: f2's + 1/2 w_step ||d||^2.
 Constraints: f2's, with the support rectangles of footsteps n+1, ... moved by d; and the
-landing area (Fig. 10 right) as 4 hard linear inequalities on R_n^T d (LandingArea: local x in
+landing area (Fig. 10 right) as 4 hard linear inequalities on R_n^T d (StepOffsetBox: local x in
 [-back, forward], local y in [-inward, outward] away from the stance foot, inward = 0: no
 stepping inside the neutral position). Soft/hard: the landing area is always hard (a kinematic
 limit); the ZMP constraints are hard unless MPCWeights.w_slack is set (see f2). The QP adjuster
@@ -26,7 +26,8 @@ model; ``zmpmpc.validation.sensitivities.alpha_mpc_decision`` poses the analytic
 from __future__ import annotations
 
 from formulations import _mpc
-from formulations._common import LandingArea, MPCInput
+from formulations._common import MPCInput
+from zmpmpc.landing import StepOffsetBox
 from formulations._mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
@@ -34,14 +35,14 @@ FLAGS = dict(footstep=True, duration=False)
 
 
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-                  landing: LandingArea = LandingArea(), p_ref_override=None) -> Problem:
+                  landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> Problem:
     """Dense condensed QP of f3."""
     return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing,
                               p_ref_override=p_ref_override, **FLAGS)
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-               landing: LandingArea = LandingArea(), p_ref_override=None) -> dict:
+               landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> dict:
     """CasADi Opti oracle of f3."""
     return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
                            p_ref_override=p_ref_override, **FLAGS)

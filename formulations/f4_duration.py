@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from formulations import _mpc
-from formulations._common import LandingArea, MPCInput
+from formulations._common import MPCInput
+from zmpmpc.landing import StepOffsetBox
 from formulations._mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
@@ -37,13 +38,13 @@ FLAGS = dict(footstep=True, duration=True)
 
 
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-                  landing: LandingArea = LandingArea()) -> Problem:
+                  landing: StepOffsetBox = StepOffsetBox()) -> Problem:
     """(a): the linearised QP (dense condensed)."""
     return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-               landing: LandingArea = LandingArea()) -> dict:
+               landing: StepOffsetBox = StepOffsetBox()) -> dict:
     """CasADi Opti oracle of (a)."""
     return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
@@ -79,7 +80,7 @@ class EnumeratedResult:
 
 def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp",
                      weights: MPCWeights = MPCWeights(), blocks=None,
-                     landing: LandingArea = LandingArea()) -> EnumeratedResult:
+                     landing: StepOffsetBox = StepOffsetBox()) -> EnumeratedResult:
     """(b): solve f3 with the exact reference for each integer nu (warm-started batch)."""
     from zmpmpc.qp import solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
@@ -114,7 +115,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
 
 
 def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWeights(), blocks=None,
-              landing: LandingArea = LandingArea()) -> dict:
+              landing: StepOffsetBox = StepOffsetBox()) -> dict:
     """(c): continuous-timing NLP (ipopt). Returns the oracle dict with 'nu' continuous."""
     import casadi as ca
 

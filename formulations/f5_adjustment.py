@@ -38,7 +38,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from formulations._common import LandingArea, rot
+from zmpmpc.footsteps import rotation as rot
+from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
 
@@ -99,7 +100,7 @@ def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, margin: fl
                    next_side=next_side, m=int(m))
 
 
-def build_problem(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
+def build_problem(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffsetBox = StepOffsetBox(),
                   timing: str = "pwl") -> Problem:
     """x = [d_x, d_y, nu, b] (+ [s] with a soft area); see the module docstring."""
     if timing not in ("pwl", "linear"):
@@ -159,7 +160,7 @@ def predicted(inp: F5Input, x: np.ndarray) -> np.ndarray:
     return inp.p0 + inp.alpha * x[:2] + x[3] * inp.delta_x_next
 
 
-def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: LandingArea = LandingArea(),
+def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffsetBox = StepOffsetBox(),
                timing: str = "pwl") -> np.ndarray:
     """Readable CasADi Opti version of the same QP (oracle); returns x = [d, nu, b] (+ [s])."""
     import casadi as ca

@@ -88,11 +88,11 @@ def test_f5_oracle_and_alpha_beta(gains):
     assert abs(x[0] - d_an[0]) <= 1e-6 * abs(d_an[0]) + 1e-9
     np.testing.assert_allclose(f5.solve_opti(ia), x, atol=1e-6)
     # beta: 5 mm beyond l_o, footstep frozen -> the linear search's nu
-    from formulations._common import LandingArea
+    from zmpmpc.landing import StepOffsetBox
 
     p0 = np.array([0.0, -0.105 - 0.039 - 0.005])
     ib = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=gains.N - 50)
-    xb = solve_problem(f5.build_problem(ib, landing=LandingArea(0, 0, 0, 0)), "qpsolvers:daqp").raise_if_failed().x
+    xb = solve_problem(f5.build_problem(ib, landing=StepOffsetBox(0, 0, 0, 0)), "qpsolvers:daqp").raise_if_failed().x
     b_des = 0.005 / 0.21
     assert abs(xb[3] - b_des) < 1e-6
     assert int(np.ceil(xb[2] - 1e-6)) == extension_for(gains, 50, b_des)
@@ -102,7 +102,7 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     """Feasible: the soft f5 (exact L1 penalty) has the hard f5's solution and s = 0. Infeasible
     (p0 far outside, footstep frozen, duration off): the hard QP is reported infeasible, the soft
     one returns the closest correction with s = the remaining distance to the area."""
-    from formulations._common import LandingArea
+    from zmpmpc.landing import StepOffsetBox
 
     stance, nxt = np.array([0.0, -0.105, 0.0]), np.array([0.25, 0.105, 0.0])
     soft = f5.F5Weights(w_area=100.0)
@@ -117,7 +117,7 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     assert abs(oracle[2] - soft_x[2]) < 1e-3
     p_far = np.array([0.0786 + 0.08, -0.105])
     i_far = f5.f5_input(gains, p_far, stance, nxt, "left", 50, nu_max=0)
-    frozen = LandingArea(0.0, 0.0, 0.0, 0.0)
+    frozen = StepOffsetBox(0.0, 0.0, 0.0, 0.0)
     assert not solve_problem(f5.build_problem(i_far, landing=frozen), "qpsolvers:clarabel").found
     x = solve_problem(f5.build_problem(i_far, soft, landing=frozen), "qpsolvers:daqp").raise_if_failed().x
     assert x[4] == pytest.approx(0.08, abs=1e-7)  # nothing can move p': s is the whole excess

@@ -39,7 +39,7 @@ def test_position_strategy_saves_forward_and_inward_pushes():
 
 
 def test_landing_area_and_window_respected():
-    from zmpmpc.adjusters.analytic import LandingArea
+    from zmpmpc.landing import LandingArea
 
     res = _push("all", "forward", 1.2)  # huge: clipped at the landing area
     la = LandingArea()

@@ -21,6 +21,7 @@ built here put the ZMP between the feet during it).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
@@ -64,6 +65,9 @@ class Sole:
 
 def rotation(theta: float | np.ndarray) -> np.ndarray:
     """R_f = [[cos, -sin], [sin, cos]]; for an array of angles, shape (k, 2, 2)."""
+    if np.ndim(theta) == 0:
+        c, s = math.cos(theta), math.sin(theta)
+        return np.array([[c, -s], [s, c]])
     c, s = np.cos(theta), np.sin(theta)
     return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
 
@@ -228,7 +232,7 @@ class FootstepPlan:
         """x_f^n + R_f^n p_l^n(tau) for times ``tau`` since t_n, shape (len(tau), 2)."""
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         if self.zmp_local_fn is None:
-            p_l = np.broadcast_to(self.zmp_local[n], (tau.size, 2))
+            return np.repeat(self.anchors()[n][None, :], tau.size, axis=0)
         else:
             p_l = np.asarray(self.zmp_local_fn(n, tau), dtype=float).reshape(tau.size, 2)
         return self.footsteps[n, :2] + p_l @ rotation(self.footsteps[n, 2]).T

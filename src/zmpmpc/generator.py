@@ -74,6 +74,18 @@ class Trajectory:
         return CoMState(q=self.q[i].copy(), u_prev=u_prev.copy())
 
 
+def error_state_map(cart) -> np.ndarray:
+    """M (4, 4) with q*(k) = M z(k) - [p_ref(k), 0, 0, 0] for z(k) = [q(k); u(k-1)] (Eq. 6):
+    e = C q - p_ref, dq = q - A^-1 (q - B u(k-1))."""
+    A, B, C = cart.A, cart.B, cart.C
+    Ainv = np.linalg.inv(A)
+    M = np.zeros((4, 4))
+    M[0, :3] = C
+    M[1:, :3] = np.eye(3) - Ainv
+    M[1:, 3] = Ainv @ B
+    return M
+
+
 class PreviewGenerator:
     """Generates CoM trajectories from a designed reference ZMP with the preview law of Eq. (8)."""
 
@@ -81,14 +93,8 @@ class PreviewGenerator:
         self.gains = gains
         cart = gains.cart
         A, B, C = cart.A, cart.B, cart.C
-        Ainv = np.linalg.inv(A)
         gx_e = gains.Gx[0]
-        # q*(k) = M z(k) - [p_ref(k), 0, 0, 0];  z = [q; u_prev]
-        M = np.zeros((4, 4))
-        M[0, :3] = C
-        M[1:, :3] = np.eye(3) - Ainv
-        M[1:, 3] = Ainv @ B
-        k_z = -(gains.Gx @ M)  # du = k_z z + gx_e p_ref - f
+        k_z = -(gains.Gx @ error_state_map(cart))  # du = k_z z + gx_e p_ref - f
         k_z[3] += 1.0  # u = u_prev + du
         F = np.zeros((4, 4))
         F[:3, :3] = A

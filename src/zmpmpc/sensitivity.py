@@ -67,6 +67,8 @@ def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
         T_dl: dual support duration for the full form of Eq. (18) [s]; a multiple of 2T.
     """
     m = integer_in("m", m, 1, gains.N)
+    if not T_dl:  # Eq. (19)
+        return float(-gains.CB * gains.Gp[m - 1])
     n_dl = _n_dl(gains, T_dl)
     return float(-gains.CB * _ramp_weight(gains, np.array([m]), n_dl)[0])
 
@@ -83,8 +85,11 @@ def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -
     nus = np.atleast_1d(np.asarray(nu))
     if nus.size == 0 or np.any(nus != np.round(nus)) or np.any(nus < 0) or np.any(nus > gains.N - m):
         raise ValueError(f"nu must be integers in [0, N - m] = [0, {gains.N - m}], got {nu!r}")
-    n_dl = _n_dl(gains, T_dl)
-    w = _ramp_weight(gains, m + nus.astype(int), n_dl) - _ramp_weight(gains, np.array([m]), n_dl)[0]
+    n_dl = _n_dl(gains, T_dl) if T_dl else 0
+    if n_dl == 0:  # Eq. (25): m + nu <= N, plain indexing
+        w = gains.Gp[m - 1 + nus.astype(int)] - gains.Gp[m - 1]
+    else:
+        w = _ramp_weight(gains, m + nus.astype(int), n_dl) - _ramp_weight(gains, np.array([m]), n_dl)[0]
     out = -gains.CB * w
     return float(out[0]) if np.ndim(nu) == 0 else out
 
@@ -110,6 +115,7 @@ def extension_for(gains: PreviewGains, m: int, beta_desired: float) -> int:
     b = float(finite_array("beta_desired", beta_desired, ()))
     if b <= 0.0:
         return 0
-    betas = beta(gains, m, np.arange(gains.N - m + 1))
-    reached = np.nonzero(betas >= b)[0]
-    return int(reached[0]) if reached.size else gains.N - m
+    betas = -gains.CB * (gains.Gp[m - 1 :] - gains.Gp[m - 1])  # beta(m, 0..N-m), Eq. (25)
+    reached = betas >= b
+    first = int(np.argmax(reached))
+    return first if reached[first] else gains.N - m

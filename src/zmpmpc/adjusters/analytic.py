@@ -34,64 +34,8 @@ import numpy as np
 
 from zmpmpc._validate import nonnegative, positive
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.landing import LandingArea
 from zmpmpc.sensitivity import alpha, beta, extension_for, footstep_change
-
-
-@dataclass(frozen=True)
-class LandingArea:
-    """Permissible landing area of the swing foot relative to the stance foot (Fig. 10, right).
-
-    Coordinates are in the stance foot frame; "lateral" is the local y distance measured towards
-    the side of the swing foot (positive = away from the stance foot).
-
-    Attributes:
-        x_min, x_max: range of the landing point along the stance foot's x [m]
-            (default -0.20 .. 0.40: a 0.25 m/step gait plus 0.15 m of adjustment forward).
-        lateral_min: the neutral position [m] (default 0.21, HRP-2 feet at +-0.105 m): the swing
-            foot cannot step inside it (leg collision), Sec. VI.
-        lateral_max: the widest step [m] (default 0.45, hip-roll limit of an HRP-2-class leg).
-    """
-
-    x_min: float = -0.20
-    x_max: float = 0.40
-    lateral_min: float = 0.21
-    lateral_max: float = 0.45
-
-    def __post_init__(self) -> None:
-        for n in ("x_min", "x_max", "lateral_min", "lateral_max"):
-            v = getattr(self, n)
-            if not math.isfinite(v):
-                raise ValueError(f"LandingArea.{n} must be finite, got {v!r}")
-        if not self.x_min < self.x_max:
-            raise ValueError(f"LandingArea.x_min must be < x_max, got {self.x_min} >= {self.x_max}")
-        if not 0.0 <= self.lateral_min < self.lateral_max:
-            raise ValueError(
-                f"LandingArea needs 0 <= lateral_min < lateral_max, got {self.lateral_min}, {self.lateral_max}"
-            )
-
-    def local(self, stance_pose: np.ndarray, point_xy: np.ndarray, swing_side: str) -> tuple[float, float]:
-        """(x, lateral) of a landing point in the stance foot frame."""
-        c, s = math.cos(stance_pose[2]), math.sin(stance_pose[2])
-        dx, dy = point_xy[0] - stance_pose[0], point_xy[1] - stance_pose[1]
-        sign = 1.0 if swing_side == "left" else -1.0
-        return c * dx + s * dy, sign * (-s * dx + c * dy)
-
-    def contains(self, stance_pose, point_xy, swing_side: str, tol: float = 1e-9) -> bool:
-        x, lat = self.local(np.asarray(stance_pose, float), np.asarray(point_xy, float), swing_side)
-        return (self.x_min - tol <= x <= self.x_max + tol) and (
-            self.lateral_min - tol <= lat <= self.lateral_max + tol
-        )
-
-    def clip(self, stance_pose, point_xy, swing_side: str) -> np.ndarray:
-        """The point of the landing area nearest (per local axis) to ``point_xy``, world frame."""
-        stance_pose = np.asarray(stance_pose, float)
-        x, lat = self.local(stance_pose, np.asarray(point_xy, float), swing_side)
-        x = min(max(x, self.x_min), self.x_max)
-        lat = min(max(lat, self.lateral_min), self.lateral_max)
-        sign = 1.0 if swing_side == "left" else -1.0
-        y = sign * lat
-        c, s = math.cos(stance_pose[2]), math.sin(stance_pose[2])
-        return np.array([stance_pose[0] + c * x - s * y, stance_pose[1] + s * x + c * y])
 
 
 @dataclass(frozen=True)

@@ -35,25 +35,6 @@ FORMULATIONS = ("f5", "f3", "f4")
 SOFT_AREA_WEIGHT = 100.0
 
 
-class _PlanLanding:
-    """The analytic adjuster's landing area (absolute, stance frame) as rows on the offset d of
-    the planned next footstep: the duck type of ``formulations._common.LandingArea``."""
-
-    def __init__(self, area: Any, stance: np.ndarray, next_xy: np.ndarray) -> None:
-        self.area, self.stance, self.next_xy = area, np.asarray(stance, float), np.asarray(next_xy, float)
-
-    def rows(self, stance_theta: float, next_side: str) -> tuple[np.ndarray, np.ndarray]:
-        c, s = math.cos(stance_theta), math.sin(stance_theta)
-        sgn = 1.0 if next_side == "left" else -1.0
-        ex, ey = np.array([c, s]), sgn * np.array([-s, c])
-        x0 = ex @ (self.next_xy - self.stance[:2])
-        l0 = ey @ (self.next_xy - self.stance[:2])
-        a = self.area
-        G = np.array([ex, -ex, ey, -ey])
-        h = np.array([a.x_max - x0, x0 - a.x_min, a.lateral_max - l0, l0 - a.lateral_min])
-        return G, h
-
-
 class QPAdjuster:
     """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
 
@@ -111,7 +92,7 @@ class QPAdjuster:
         n = ctx.step
         plan = ctx.plan
         stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
-        landing = _PlanLanding(self.settings.landing_area, stance, nxt[:2])
+        landing = self.settings.landing_area.offset_box(stance, nxt[:2], plan.sides[n + 1])
         if self.formulation == "f5":
             from formulations import f5_adjustment as f5
 

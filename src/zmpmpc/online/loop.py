@@ -41,7 +41,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from zmpmpc._validate import finite_array, positive
-from zmpmpc.adjusters.analytic import LandingArea
+from zmpmpc.landing import LandingArea
 from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment
 from zmpmpc.footsteps import FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory

@@ -34,8 +34,13 @@ from zmpmpc.online.scenarios import DIRECTIONS, PushSpec
 
 CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "shift+duration", "shift+position", "all")
 #: optional QP rows: name -> QPAdjuster settings
-QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {"qp": {}, "qp-f5": {}, "qp-f5-hard": {"soft_area": False},
-                                                "qp-f3": {"formulation": "f3"}, "qp-f4": {"formulation": "f4"}}
+#: QP rows (optional). No wall-time budget here: a budget makes the fallback depend on the machine's
+#: load and the table non-deterministic; the solve times are measured in bench/bench_adjusters.py.
+_NO_BUDGET = {"time_budget_s": math.inf}
+QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {
+    "qp": dict(_NO_BUDGET), "qp-f5": dict(_NO_BUDGET), "qp-f5-hard": {"soft_area": False, **_NO_BUDGET},
+    "qp-f3": {"formulation": "f3", **_NO_BUDGET}, "qp-f4": {"formulation": "f4", **_NO_BUDGET},
+}
 
 
 def fallback_key(reason: str) -> str:

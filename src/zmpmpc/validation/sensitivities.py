@@ -62,7 +62,7 @@ def fd_errors(gains, X: float = 0.1) -> dict[str, Any]:
 def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130),
              deltas=None) -> dict[str, Any]:
     """The f5-vs-analytic sweeps over disturbance size ``deltas`` [m] and phase m."""
-    from formulations._common import LandingArea
+    from zmpmpc.landing import StepOffsetBox
     from formulations import f5_adjustment as f5
     from zmpmpc.qp import solve_problem
     from zmpmpc.sensitivity import extension_for, footstep_change
@@ -70,8 +70,8 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
     deltas = np.geomspace(1e-4, 0.1, 25) if deltas is None else np.asarray(deltas)
     stance = np.array([0.0, -0.105, 0.0])
     nxt = np.array([0.25, 0.105, 0.0])
-    wide = LandingArea(forward=0.15, back=0.10, outward=0.10, inward=0.0)
-    frozen = LandingArea(0.0, 0.0, 0.0, 0.0)
+    wide = StepOffsetBox(forward=0.15, back=0.10, outward=0.10, inward=0.0)
+    frozen = StepOffsetBox(0.0, 0.0, 0.0, 0.0)
     half = None
     rows_a, rows_b = [], []
     for m in ms:
@@ -233,10 +233,10 @@ def alpha_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", 
     (formulations._common.closed_loop, built from Eqs. 4-8, not from Eq. 19). p0 is put a
     distance ``delta`` beyond the front edge of the permissible area (the sole shrunk by 0.03 m).
     QP: min 1/2 ||d||^2 s.t. p(k_s+1; d) in the permissible area (Sec. VI), d in the landing area
-    (f3's LandingArea, Fig. 10 right). Unclipped, its answer is d_x = -delta / alpha_MPC(m); the
+    (f3's StepOffsetBox, Fig. 10 right). Unclipped, its answer is d_x = -delta / alpha_MPC(m); the
     analytic rule is d = p_e / alpha(m) (Eq. 26 with Eq. 19).
     """
-    from formulations._common import LandingArea
+    from zmpmpc.landing import StepOffsetBox
     from zmpmpc.footsteps import Sole
     from zmpmpc.qp import solve_problem
     from zmpmpc.qp.problem import Problem
@@ -245,7 +245,7 @@ def alpha_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", 
     delta = float(delta)
     if not delta > 0:
         raise ValueError(f"delta must be > 0 [m], got {delta}")
-    landing = landing or LandingArea()
+    landing = landing or StepOffsetBox()
     plan, n, t, inp, maps = _mpc_case(gains, m, setting, H)
     half = Sole().half_extents(0.03)
     c = plan.footsteps[n, :2]

@@ -61,7 +61,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc._validate import integer_in, nonnegative, positive
-from zmpmpc.adjusters.analytic import LandingArea
+from zmpmpc.landing import LandingArea
 from zmpmpc.footsteps import FootstepPlan, Sole, plan_from_body_path
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.online.loop import CycleRecord, LoopConfig, generation_cycle, interpolate_sample, swing_for_step
