@@ -30,6 +30,11 @@ from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
 
 FORMULATIONS = ("f5", "f3", "f4")
 
+#: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
+#: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
+#: the same speed for 5 variables. For f3/f4 DAQP is the fastest and never failed there.
+DEFAULT_SOLVER = {"f5": "qpsolvers:quadprog", "f3": "qpsolvers:daqp", "f4": "qpsolvers:daqp"}
+
 #: f5's exact-penalty weight on leaving the permissible area [1/m] (the multipliers seen are < 1):
 #: with it f5 is always feasible and answers with the change that gets p' closest to the area.
 SOFT_AREA_WEIGHT = 100.0
@@ -40,7 +45,8 @@ class QPAdjuster:
 
     Args:
         formulation: "f5" (default), "f3" or "f4".
-        solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError).
+        solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError);
+            None: ``DEFAULT_SOLVER[formulation]``.
         time_budget_s: wall-time budget of one solve [s], > 0 (default 2 ms, a tenth of the
             20 ms cycle); an overrun falls back.
         horizon, n_blocks, stride: MPC size for f3/f4 (samples, move-blocking blocks, constrained
@@ -54,7 +60,7 @@ class QPAdjuster:
 
     name = "qp"
 
-    def __init__(self, formulation: str = "f5", solver: str = "qpsolvers:daqp", time_budget_s: float = 2e-3,
+    def __init__(self, formulation: str = "f5", solver: str | None = None, time_budget_s: float = 2e-3,
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
                  **solver_settings: Any) -> None:
@@ -65,7 +71,7 @@ class QPAdjuster:
         if not time_budget_s > 0:
             raise ValueError(f"time_budget_s must be > 0, got {time_budget_s}")
         self.formulation = formulation
-        self.solver = resolve_solver(solver)
+        self.solver = resolve_solver(solver if solver is not None else DEFAULT_SOLVER[formulation])
         self.time_budget_s = float(time_budget_s)
         self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
         self.weights = weights

@@ -15,6 +15,7 @@ same-structure problems do not pay the construction (code generation is not used
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from functools import lru_cache
 from typing import Any
 
@@ -154,14 +155,38 @@ def available() -> list[str]:
     test = Problem(P=np.eye(2), q=np.array([1.0, -1.0]), G=np.array([[1.0, 1.0]]), h=np.array([0.5]),
                    lb=np.array([-1.0, -1.0]), ub=np.array([1.0, 1.0]))
     names = []
-    for plugin in CANDIDATE_PLUGINS + ("ipopt",):
-        try:
-            r = solve(test, plugin)
-        except Exception:
-            continue
-        if r.x is not None and np.allclose(r.x, [-1.0, 1.0], atol=1e-4):
-            names.append(f"casadi:{plugin}")
+    with _quiet_stdout():  # qpOASES and OSQP print banners from C on the first solve
+        for plugin in CANDIDATE_PLUGINS + ("ipopt",):
+            try:
+                r = solve(test, plugin)
+            except Exception:
+                continue
+            if r.x is not None and np.allclose(r.x, [-1.0, 1.0], atol=1e-4):
+                names.append(f"casadi:{plugin}")
     return names
+
+
+@contextmanager
+def _quiet_stdout():
+    """Silence file descriptor 1 (C-level prints) for the duration of the block."""
+    import os
+    import sys
+
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no real stdout (e.g. some embedded interpreters): nothing to silence
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+        os.close(devnull)
 
 
 def solve_nlp(nlp: dict[str, Any], x0: np.ndarray, *, lbx: Any = -np.inf, ubx: Any = np.inf,
