@@ -170,6 +170,27 @@ class Problem:
             return None
         return sp.csc_matrix(M)
 
+    def two_sided(self, include_box: bool) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        """(M, l, u) with l <= M x <= u stacking A x = b, G x <= h and, if ``include_box``,
+        lb <= x <= ub (the form of OSQP and CasADi's conic interface)."""
+        blocks, lo, up = [], [], []
+        if self.A is not None:
+            blocks.append(sp.csc_matrix(self.A))
+            lo.append(self.b)
+            up.append(self.b)
+        if self.G is not None:
+            blocks.append(sp.csc_matrix(self.G))
+            lo.append(np.full(self.m_in, -np.inf))
+            up.append(self.h)
+        if include_box and self.has_box:
+            lb, ub = self.box()
+            blocks.append(sp.identity(self.n, format="csc"))
+            lo.append(lb)
+            up.append(ub)
+        M = sp.vstack(blocks, format="csc") if blocks else sp.csc_matrix((0, self.n))
+        M.sort_indices()
+        return M, (np.concatenate(lo) if lo else np.zeros(0)), (np.concatenate(up) if up else np.zeros(0))
+
     def objective(self, x: np.ndarray) -> float:
         """1/2 x'Px + q'x."""
         x = np.asarray(x, float)

@@ -55,20 +55,9 @@ def _pattern_key(M: sp.csc_matrix) -> tuple:
 
 
 def _stack(problem: Problem) -> tuple[sp.csc_matrix, sp.csc_matrix, np.ndarray, np.ndarray]:
-    n = problem.n
-    blocks, lo, up = [], [], []
-    if problem.A is not None:
-        blocks.append(sp.csc_matrix(problem.A))
-        lo.append(problem.b)
-        up.append(problem.b)
-    if problem.G is not None:
-        blocks.append(sp.csc_matrix(problem.G))
-        lo.append(np.full(problem.m_in, -np.inf))
-        up.append(problem.h)
-    M = sp.vstack(blocks, format="csc") if blocks else sp.csc_matrix((0, n))
-    H = sp.csc_matrix(problem.P)
-    # keep the full (symmetric) pattern; conic reads the whole H
-    return H, M, (np.concatenate(lo) if lo else np.zeros(0)), (np.concatenate(up) if up else np.zeros(0))
+    """(H, M, lo, up); the bounds go to lbx/ubx, and conic reads the whole (symmetric) H."""
+    M, lo, up = problem.two_sided(include_box=False)
+    return sp.csc_matrix(problem.P), M, lo, up
 
 
 def _opts_key(opts: dict[str, Any]) -> str:

@@ -27,28 +27,11 @@ DEFAULT_SETTINGS: dict[str, Any] = dict(verbose=False, eps_abs=1e-7, eps_rel=1e-
 
 
 def _stack(problem: Problem) -> tuple[sp.csc_matrix, sp.csc_matrix, np.ndarray, np.ndarray, tuple[int, int, int]]:
-    n = problem.n
-    blocks, lo, up = [], [], []
-    if problem.A is not None:
-        blocks.append(sp.csc_matrix(problem.A))
-        lo.append(problem.b)
-        up.append(problem.b)
-    if problem.G is not None:
-        blocks.append(sp.csc_matrix(problem.G))
-        lo.append(np.full(problem.m_in, -np.inf))
-        up.append(problem.h)
-    if problem.has_box:
-        lb, ub = problem.box()
-        blocks.append(sp.identity(n, format="csc"))
-        lo.append(lb)
-        up.append(ub)
-    M = sp.vstack(blocks, format="csc") if blocks else sp.csc_matrix((0, n))
-    M.sort_indices()
+    """(P upper triangle, M, l, u, (m_eq, m_in, n_box)) in OSQP's form l <= M x <= u."""
+    M, l, u = problem.two_sided(include_box=True)
     P = sp.triu(sp.csc_matrix(problem.P), format="csc")
     P.sort_indices()
-    l = np.concatenate(lo) if lo else np.zeros(0)
-    u = np.concatenate(up) if up else np.zeros(0)
-    return P, M, l, u, (problem.m_eq, problem.m_in, n if problem.has_box else 0)
+    return P, M, l, u, (problem.m_eq, problem.m_in, problem.n if problem.has_box else 0)
 
 
 def _same_pattern(a: sp.csc_matrix, b: sp.csc_matrix) -> bool:
