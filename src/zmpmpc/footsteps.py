@@ -98,7 +98,9 @@ class FootstepPlan:
             the first and the last step, if their swing foot does not move (a plan starts and ends
             standing); every other step swings, stepping in place included.
 
-    The plan is edited in place by the online loop: :meth:`move_step`, :meth:`extend_step`.
+    The plan is edited in place by the online loop through :meth:`move_step` and
+    :meth:`extend_step`; its arrays are read-only otherwise (so that the cached step times and
+    ZMP anchors cannot go stale), and a failed edit leaves the plan as it was.
     """
 
     def __init__(
