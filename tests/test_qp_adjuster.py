@@ -81,3 +81,21 @@ def test_push_table_qp_rows_count_fallbacks():
     ad.adjust(_ctx(shift=(0.0, -2.0)))          # infeasible: falls back, counted by reason
     assert sum(ad.fallbacks.values()) == 1 and list(ad.fallbacks)[0] in ("QP failed", "QP infeasible")
     assert fallback_key("solve overran the budget (3000 us > 2000 us)") == "time budget"
+
+
+@pytest.mark.parametrize("form", ["f3", "f4", "f5"])
+def test_deadband_keeps_the_plan_inside_the_permissible_area(form):
+    ctx = _ctx()  # undisturbed: p_gen(k_s+1) inside the permissible area
+    adj = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(ctx)
+    assert adj.strategy == "shift" and "deadband" in adj.info["reason"]
+    assert adj.extension_samples == 0 and not np.any(adj.delta_next_step)
+    np.testing.assert_allclose(adj.predicted_p_gen_next, ctx.p_gen_next)
+    # outside the area the QP decides as before
+    out = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(shift=(0.09, 0.0)))
+    assert "reason" not in out.info and "fallback" not in out.info
+
+
+def test_without_deadband_the_mpc_decides_on_an_undisturbed_walk():
+    ctx = _ctx()
+    adj = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0, deadband=False).adjust(ctx)
+    assert "reason" not in adj.info and "fallback" not in adj.info and "status" in adj.info

@@ -40,6 +40,15 @@ DEFAULT_SOLVER = {"f5": "qpsolvers:quadprog", "f3": "qpsolvers:daqp", "f4": "qps
 SOFT_AREA_WEIGHT = 100.0
 
 
+def inside_permissible_area(p: np.ndarray, stance: np.ndarray, sole: Any, margin: float) -> bool:
+    """True when the world point ``p`` lies in the sole rectangle of the ``stance`` pose
+    (x, y, theta) shrunk by ``margin`` (the grey region of Fig. 10; the analytic flow's test 1)."""
+    c, sn = math.cos(stance[2]), math.sin(stance[2])
+    dx, dy = p[0] - stance[0], p[1] - stance[1]
+    xl, yl = c * dx + sn * dy, -sn * dx + c * dy
+    return abs(xl) <= sole.length / 2.0 - margin and abs(yl) <= sole.width / 2.0 - margin
+
+
 class QPAdjuster:
     """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
 
@@ -56,6 +65,10 @@ class QPAdjuster:
             :class:`formulations._mpc.MPCWeights` (default soft ZMP constraints).
         analytic_settings: settings of the fallback (and the shared window, margin, landing area).
         soft_area: f5 only, when ``weights`` is None: soft permissible area (default) or hard.
+        deadband: keep the plan (no solve) while p_gen(k_s+1) of the unchanged plan lies inside
+            the permissible area (the sole shrunk by ``analytic_settings.margin``), as the first
+            test of Fig. 9 does (default True). Without it the MPC (f3/f4) re-decides the step
+            and the timing every window cycle, also on an undisturbed walk.
     """
 
     name = "qp"
@@ -63,7 +76,7 @@ class QPAdjuster:
     def __init__(self, formulation: str = "f5", solver: str | None = None, time_budget_s: float = 2e-3,
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
-                 **solver_settings: Any) -> None:
+                 deadband: bool = True, **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
         if formulation not in FORMULATIONS:
@@ -76,6 +89,7 @@ class QPAdjuster:
         self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
         self.weights = weights
         self.soft_area = bool(soft_area)
+        self.deadband = bool(deadband)
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -141,6 +155,9 @@ class QPAdjuster:
             return keep
         if ctx.step + 1 >= ctx.plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
             keep.info["reason"] = "no next step within the preview"
+            return keep
+        if self.deadband and inside_permissible_area(p, ctx.plan.footsteps[ctx.step], ctx.sole, s.margin):
+            keep.info["reason"] = "p_gen inside the permissible area (deadband)"
             return keep
         t0 = time.perf_counter()
         try:
