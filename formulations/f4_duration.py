@@ -53,18 +53,21 @@ def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=N
     return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
-def timing_table(plan, t: float, gains, H: int, nu_max: int, shift_following: bool = False) -> np.ndarray:
+def timing_table(plan, t: float, gains, H: int, nu_max: int, shift_following: bool = False,
+                 candidates=None) -> np.ndarray:
     """(nu_max + 1, H + 1, 2): the exact designed reference p_ref(k_s + i) for each extension nu
     (``FootstepPlan.extend_step(n, nu T, shift_following)``; False keeps t_{n+2} as Eq. 21
-    assumes, True delays every later step)."""
+    assumes, True delays every later step). ``candidates`` (integers): one row per candidate nu
+    instead of every nu in [0, nu_max]."""
     n = plan.step_index(t)
     times = t + gains.T * np.arange(H + 1)
-    out = np.empty((nu_max + 1, H + 1, 2))
-    for nu in range(nu_max + 1):
+    cand = range(nu_max + 1) if candidates is None else [int(c) for c in candidates]
+    out = np.empty((len(cand), H + 1, 2))
+    for j, nu in enumerate(cand):
         p = plan.copy()
         if nu:
             p.extend_step(n, nu * gains.T, shift_following=bool(shift_following))
-        out[nu] = p.reference_zmp(times)
+        out[j] = p.reference_zmp(times)
     return out
 
 
@@ -80,18 +83,22 @@ class EnumeratedResult:
 
 def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp",
                      weights: MPCWeights = MPCWeights(), blocks=None,
-                     landing: StepOffsetBox = StepOffsetBox()) -> EnumeratedResult:
-    """(b): solve f3 with the exact reference for each integer nu (warm-started batch)."""
+                     landing: StepOffsetBox = StepOffsetBox(), candidates=None) -> EnumeratedResult:
+    """(b): solve f3 with the exact reference for each integer nu (warm-started batch).
+    ``candidates``: the nu of each row of ``table`` (default 0, 1, ..., len(table) - 1)."""
     from zmpmpc.qp import solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.solve import check
 
+    cand = list(range(table.shape[0])) if candidates is None else [int(c) for c in candidates]
+    if len(cand) != table.shape[0]:
+        raise ValueError(f"{len(cand)} candidates for {table.shape[0]} table rows")
     sols, costs, total_t = [], [], 0.0
     ws = None
     prev = None
-    for nu in range(table.shape[0]):
+    for j, nu in enumerate(cand):
         pr = _mpc.build_problem(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
-                                landing=landing, p_ref_override=table[nu])
+                                landing=landing, p_ref_override=table[j])
         if solver == "osqp":
             if ws is None:
                 ws = OSQPWorkspace(pr)
@@ -111,7 +118,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     x = sols[best].x
     nb = (len(x) - 2 - (weights.w_slack is not None)) // 2
     d = x[2 * nb:2 * nb + 2].copy()
-    return EnumeratedResult(nu=best, d=d, total_costs=costs, solutions=sols, x=x, solve_time_s=total_t)
+    return EnumeratedResult(nu=cand[best], d=d, total_costs=costs, solutions=sols, x=x, solve_time_s=total_t)
 
 
 def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWeights(), blocks=None,

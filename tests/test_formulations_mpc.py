@@ -123,3 +123,24 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     assert x[4] == pytest.approx(0.08, abs=1e-7)  # nothing can move p': s is the whole excess
     with pytest.raises(ValueError, match="w_area must be > 0"):
         f5.F5Weights(w_area=0.0)
+
+
+def test_f4_enumerated_over_candidates_matches_the_full_batch():
+    from formulations import f4_duration as f4_
+    from formulations._common import mpc_input_from_plan, nominal_state
+    from zmpmpc.footsteps import walk_forward
+    from zmpmpc.preview import preview_gains
+
+    g = preview_gains()
+    plan = walk_forward(4)
+    t = plan.step_start_times()[2] + 0.3
+    inp = mpc_input_from_plan(plan, nominal_state(plan, g, t, (0.0, -0.3)), t, g, 60, stride=5, nu_max=12)
+    full = f4_.timing_table(plan, t, g, inp.H, inp.nu_max)
+    cand = [0, 3, 7, 12]
+    sub = f4_.timing_table(plan, t, g, inp.H, inp.nu_max, candidates=cand)
+    np.testing.assert_allclose(sub, full[cand])
+    er = f4_.solve_enumerated(inp, g, sub, candidates=cand)
+    assert er.nu in cand
+    np.testing.assert_allclose(er.total_costs, f4_.solve_enumerated(inp, g, full).total_costs[cand], rtol=1e-4, atol=1e-7)
+    with pytest.raises(ValueError, match="candidates"):
+        f4_.solve_enumerated(inp, g, sub, candidates=[0, 1])

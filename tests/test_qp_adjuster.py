@@ -99,3 +99,22 @@ def test_without_deadband_the_mpc_decides_on_an_undisturbed_walk():
     ctx = _ctx()
     adj = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0, deadband=False).adjust(ctx)
     assert "reason" not in adj.info and "fallback" not in adj.info and "status" in adj.info
+
+
+def test_enumeration_candidates():
+    from zmpmpc.adjusters.qp import enumeration_candidates
+
+    assert enumeration_candidates(3.2, 40) == [0, 4, 6, 8, 12]
+    assert enumeration_candidates(20.0, 40) == [0, 20, 30, 40]
+    with pytest.raises(ValueError, match="timing"):
+        QPAdjuster("f4", timing="exact")
+
+
+def test_f4_enumerated_timing_picks_a_candidate():
+    ctx = _ctx(push=(0.0, -0.25), shift=(0.0, -0.06))  # beyond l_o: the extension is the remedy
+    lin = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0).adjust(ctx)
+    enum = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0, timing="enumerated").adjust(ctx)
+    assert "fallback" not in enum.info, enum.info
+    assert lin.extension_samples > 0
+    assert enum.info["nu_linear"] == pytest.approx(lin.info["nu_continuous"])
+    assert enum.extension_samples in enum.info["nu_candidates"] and enum.extension_samples > 0

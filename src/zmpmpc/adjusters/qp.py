@@ -29,6 +29,18 @@ import numpy as np
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
 
 FORMULATIONS = ("f5", "f3", "f4")
+#: f4's treatment of the extension: "linear" (f4 (a), the chord of beta inside the QP) or
+#: "enumerated" (f4 (a) proposes nu; f3 is then re-solved with the exact extended reference for
+#: the candidates ``enumeration_candidates(nu)`` and the least total cost wins, f4 (b)).
+TIMINGS = ("linear", "enumerated")
+
+
+def enumeration_candidates(nu: float, nu_max: int) -> list[int]:
+    """The small batch of integer extensions tried around the linearised answer ``nu``:
+    0, ceil(nu), 1.5, 2 and 3 times it (the chord of beta underestimates large extensions),
+    inside [0, nu_max]."""
+    c = int(math.ceil(nu - 1e-6))
+    return sorted({min(int(nu_max), max(0, int(round(f * c)))) for f in (0.0, 1.0, 1.5, 2.0, 3.0)})
 
 #: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
 #: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
@@ -76,7 +88,8 @@ class QPAdjuster:
     def __init__(self, formulation: str = "f5", solver: str | None = None, time_budget_s: float = 2e-3,
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
-                 deadband: bool = True, **solver_settings: Any) -> None:
+                 deadband: bool = True, delay_following: bool = False, timing: str = "linear",
+                 **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
         if formulation not in FORMULATIONS:
@@ -90,6 +103,10 @@ class QPAdjuster:
         self.weights = weights
         self.soft_area = bool(soft_area)
         self.deadband = bool(deadband)
+        self.delay_following = bool(delay_following)
+        if timing not in TIMINGS:
+            raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
+        self.timing = timing
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -130,7 +147,8 @@ class QPAdjuster:
 
         H = self.horizon
         inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=self.stride,
-                                  margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max)
+                                  margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max,
+                                  delay_following=self.delay_following)
         w = self.weights if self.weights is not None else _mpc.MPCWeights(w_slack=1e4)
         blocks = geometric_blocks(H, min(self.n_blocks, H))
         flags = dict(footstep=True, duration=self.formulation == "f4")
@@ -139,7 +157,26 @@ class QPAdjuster:
         def decode(x):
             u = _mpc.unpack(x, inp, ctx.gains, weights=w, blocks=blocks, **flags)
             return u["d"], u["nu"], u["p"][0]
+        self._mpc_parts = (inp, w, blocks)
         return pr, decode
+
+    def _enumerate(self, ctx: AdjustmentContext, nu: float):
+        """f4 (b) over ``enumeration_candidates``: (d, nu, predicted p_gen, status, solve time)."""
+        from formulations import _mpc
+        from formulations import f4_duration as f4
+
+        inp, w, blocks = self._mpc_parts
+        cand = enumeration_candidates(nu, inp.nu_max)
+        table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max,
+                                shift_following=self.delay_following, candidates=cand)
+        landing = self.settings.landing_area.offset_box(ctx.plan.footsteps[ctx.step], inp.next_pose[:2],
+                                                        inp.next_side)
+        er = f4.solve_enumerated(inp, ctx.gains, table, solver=self.solver, weights=w, blocks=blocks,
+                                 landing=landing, candidates=cand)
+        j = cand.index(er.nu)
+        u = _mpc.unpack(er.x, inp, ctx.gains, footstep=True, duration=False, weights=w, blocks=blocks,
+                        p_ref_override=table[j])
+        return u["d"], er.nu, u["p"][0], er.solutions[j], er.solve_time_s, cand
 
     # ------------------------------------------------------------------ the interface
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
@@ -173,6 +210,14 @@ class QPAdjuster:
             return self._fallback(ctx, f"solve overran the budget ({1e6 * sol.solve_time_s:.0f} us > "
                                        f"{1e6 * self.time_budget_s:.0f} us)", sol)
         d, nu, p_pred = decode(sol.x)
+        extra: dict[str, Any] = {}
+        if self.formulation == "f4" and self.timing == "enumerated" and nu > 1e-6:
+            try:
+                d, nu_e, p_pred, sol_e, t_e, cand = self._enumerate(ctx, nu)
+            except RuntimeError as exc:  # every candidate failed
+                return self._fallback(ctx, f"QP failed (enumerated timing: {exc})", sol)
+            extra = dict(nu_linear=nu, nu_candidates=cand, enumeration_solve_time_s=t_e)
+            nu, sol = float(nu_e), sol_e
         d = np.where(np.abs(d) < 1e-7, 0.0, d)
         nu_i = int(math.ceil(nu - 1e-6)) if nu > 1e-6 else 0
         nu_i = min(nu_i, max(0, ctx.gains.N - ctx.m))
@@ -181,5 +226,5 @@ class QPAdjuster:
                          predicted_p_gen_next=np.asarray(p_pred, float))
         adj.info.update(qp_formulation=self.formulation, solver=self.solver, status=sol.status,
                         solve_time_s=sol.solve_time_s, build_time_s=t_build, nu_continuous=nu,
-                        primal_residual=sol.primal_residual)
+                        primal_residual=sol.primal_residual, **extra)
         return adj
