@@ -1,5 +1,5 @@
 """Cost of one 20 ms generation cycle with the adjusters side by side: none / analytic /
-qp (f5) / qp (f3), interleaved on the same states of one pushed rollout (so all see the same
+qp (f5) / qp (f3) / qp (f4, linearised and enumerated timing), interleaved on the same states of one pushed rollout (so all see the same
 machine load), plus how often the QP adjusters fell back to the analytic one and why.
 
     .venv/bin/python bench/bench_adjusters.py --out docs/adjusters/bench.json
@@ -8,7 +8,9 @@ The cycle is what the online loop does every 20 ms (``zmpmpc.online.loop.generat
 context, p_gen(k_s+1), adjuster, plan edit) plus the generation of the next two samples. The
 states are those of a forward walk (``scenarios.push_plan``) pushed inward with 0.5 BW at 50 % of
 step 3 and recovered by the analytic adjuster. ``window`` restricts to the cycles inside the
-Sec. VI adjustment window (0-80 % of single support), where the QP is actually solved.
+Sec. VI adjustment window (0-80 % of single support), where the QP may be solved; ``solved``
+restricts to the cycles in which the QP adjuster did solve (p_gen(k_s+1) outside the
+permissible area: the others are the deadband's).
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ import time
 
 import numpy as np
 
-NAMES = ("none", "analytic", "qp_f5", "qp_f3")
+NAMES = ("none", "analytic", "qp_f5", "qp_f3", "qp_f4", "qp_f4_enum")
 
 
 def _adjusters():
@@ -29,7 +31,9 @@ def _adjusters():
 
     return {"none": get_adjuster("none"), "analytic": get_adjuster("analytic"),
             "qp_f5": CountingAdjuster(get_adjuster("qp"), "qp_f5"),
-            "qp_f3": CountingAdjuster(get_adjuster("qp", formulation="f3"), "qp_f3")}
+            "qp_f3": CountingAdjuster(get_adjuster("qp", formulation="f3"), "qp_f3"),
+            "qp_f4": CountingAdjuster(get_adjuster("qp", formulation="f4"), "qp_f4"),
+            "qp_f4_enum": CountingAdjuster(get_adjuster("qp", formulation="f4", timing="enumerated"), "qp_f4_enum")}
 
 
 def cycle_costs(repeats: int = 3) -> dict:
@@ -56,15 +60,20 @@ def cycle_costs(repeats: int = 3) -> dict:
     none = adjs["none"]
     times = {k: [] for k in NAMES}
     win = {k: [] for k in NAMES}
+    solved = {k: [] for k in NAMES}
     for _ in range(repeats):
         for t, st, in_window in states:
             for name in NAMES:
                 p = plan.copy()
                 n = p.step_index(t)
+                inner = getattr(adjs[name], "inner", None)
+                k0 = inner.stats["solves"] if inner is not None else 0
                 t0 = time.perf_counter()
                 generation_cycle(p, t, n, st, gains, gen, adjs[name], none, cfg, {}, [], [], 2)
                 dt = time.perf_counter() - t0
                 times[name].append(dt)
+                if inner is not None and inner.stats["solves"] > k0:
+                    solved[name].append(dt)
                 if in_window:
                     win[name].append(dt)
     out: dict = {"states": len(states), "window_states": int(sum(s[2] for s in states)), "repeats": repeats}
@@ -78,6 +87,10 @@ def cycle_costs(repeats: int = 3) -> dict:
             out[name]["fallbacks"] = dict(ad.fallbacks)
             out[name]["fallback_examples"] = dict(ad.examples)
             out[name]["qp_solves"] = int(ad.inner.stats["solves"])
+            sv = np.array(solved[name]) * 1e6
+            if sv.size:
+                out[name].update(solved_median_us=float(np.median(sv)), solved_p99_us=float(np.percentile(sv, 99)),
+                                 solved_n=int(sv.size))
             out[name]["qp_fallbacks"] = int(ad.inner.stats["fallbacks"])
     return out
 
