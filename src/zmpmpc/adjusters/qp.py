@@ -12,6 +12,11 @@ without a next step in the preview, keep the plan. Otherwise build the formulati
 * ``"f3"`` / ``"f4"``: the MPC with footsteps (and timing, linearised) over ``horizon`` samples,
   move-blocked and with every ``stride``-th sample constrained, soft ZMP constraints.
 
+Deadband (``deadband``, default on): while p_gen(k_s+1) of the unchanged plan lies inside the
+permissible area, the plan is kept without a solve (the first test of Fig. 9). f4's extension is
+linearised (``timing="linear"``) or re-solved exactly over a few integer candidates
+(``timing="enumerated"``).
+
 The continuous extension nu is rounded up (ceil) to samples, as the linear search of Sec. V-B
 does. Fallback: when the solve is not ``found`` (infeasible, failed, inaccurate) or the
 wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides and
@@ -81,6 +86,11 @@ class QPAdjuster:
             the permissible area (the sole shrunk by ``analytic_settings.margin``), as the first
             test of Fig. 9 does (default True). Without it the MPC (f3/f4) re-decides the step
             and the timing every window cycle, also on an undisturbed walk.
+        delay_following: f4's model of the extension (``mpc_input_from_plan(delay_following)``
+            and the enumerated table): True (default) delays every later step by nu, which is
+            what the online loop's plan edit (``FootstepPlan.extend_step``) does; False keeps
+            t_{n+2} (Eq. 21's assumption, T_{n+1} shrinks).
+        timing: f4 only, ``TIMINGS``: "linear" (default) or "enumerated".
     """
 
     name = "qp"
@@ -88,7 +98,7 @@ class QPAdjuster:
     def __init__(self, formulation: str = "f5", solver: str | None = None, time_budget_s: float = 2e-3,
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
-                 deadband: bool = True, delay_following: bool = False, timing: str = "linear",
+                 deadband: bool = True, delay_following: bool = True, timing: str = "linear",
                  **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
