@@ -44,8 +44,8 @@ def enumeration_candidates(nu: float, nu_max: int) -> list[int]:
     """The small batch of integer extensions tried around the linearised answer ``nu``:
     0, ceil(nu), 1.5, 2 and 3 times it (the chord of beta underestimates large extensions),
     inside [0, nu_max]."""
-    c = int(math.ceil(nu - 1e-6))
-    return sorted({min(int(nu_max), max(0, int(round(f * c)))) for f in (0.0, 1.0, 1.5, 2.0, 3.0)})
+    c = math.ceil(nu - 1e-6)
+    return sorted({min(int(nu_max), max(0, round(f * c))) for f in (0.0, 1.0, 1.5, 2.0, 3.0)})
 
 #: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
 #: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
