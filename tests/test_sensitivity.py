@@ -33,6 +33,42 @@ def test_alpha_eq18_is_exact_with_dual_support(gains, T_dl):
         assert alpha(gains, m, T_dl) == pytest.approx(alpha_fd(gains, m, T_dl), abs=ROUNDOFF)
 
 
+@pytest.mark.parametrize("T_dl", [0.1, 0.2])
+def test_alpha_and_beta_are_exact_inside_the_dual_support_ramp(gains, T_dl):
+    """m < T_dl / (2T): the generation starts after the ramp of Eq. (13) began. Eq. (18') (the
+    sum clipped at j = 1 plus the G_x(1) term of the reference already moved) equals the finite
+    differences; the plain Eq. (18) misses that term (the issue's -0.393 for -0.556 at m = 1)."""
+    h = int(round(T_dl / gains.T / 2))
+    for m in range(1, h + 1):
+        assert alpha(gains, m, T_dl) == pytest.approx(alpha_fd(gains, m, T_dl), abs=ROUNDOFF)
+        for nu in (0, 1, h - m, h, 2 * h + 3):
+            assert beta(gains, m, nu, T_dl) == pytest.approx(beta_fd(gains, m, nu, T_dl), abs=ROUNDOFF)
+
+
+def test_alpha_in_the_ramp_matches_the_measured_values(gains):
+    # the numbers measured by finite differences in issue 12 (T_dl = 0.1 s), to their 3 printed digits
+    for m, expected in ((1, -0.556), (2, -0.585), (4, -0.635)):
+        assert alpha(gains, m, 0.1) == pytest.approx(expected, abs=5e-4)
+    # and the old sum without the G_x(1) term (Eq. 18 clipped at j = 1) is measurably different
+    clipped = -gains.CB * gains.Gp[:6].sum() / 10  # m = 1: j = 1..6
+    assert abs(clipped - alpha(gains, 1, 0.1)) > 0.1
+
+
+def test_inverses_with_dual_support_are_consistent_with_alpha_and_beta(gains):
+    T_dl = 0.1
+    for m in (2, 30):
+        dp = np.array([0.02, -0.01])
+        np.testing.assert_allclose(alpha(gains, m, T_dl) * footstep_change(gains, m, dp, T_dl=T_dl), dp, rtol=1e-12)
+    m, target = 30, 0.2
+    nu = extension_for(gains, m, target, T_dl=T_dl)
+    assert beta(gains, m, nu, T_dl) >= target > beta(gains, m, nu - 1, T_dl)
+    # near the ramp the T_dl = 0 search (Eq. 25) answers differently, so the argument is not ignored
+    m = 5
+    nu0, nu1 = extension_for(gains, m, 0.3), extension_for(gains, m, 0.3, T_dl=T_dl)
+    assert nu0 != nu1
+    assert beta(gains, m, nu1, T_dl) >= 0.3 > beta(gains, m, nu1 - 1, T_dl)
+
+
 def test_eq19_error_with_dual_support_is_small_inside_the_adjustment_window(gains):
     """The paper uses Eq. (19) for any T_dl. Inside the Sec. VI window (mT >= 0.19 s for 0.8 s steps)
     the relative error for T_dl = 0.1 s is about 1 %; closer to the step end (0.06 s <= mT < 0.19 s) it
@@ -93,6 +129,10 @@ def test_inverses(gains):
         (lambda g: beta(g, 30, -1), "nu must be integers"),
         (lambda g: footstep_change(g, 30, np.nan), "dp_desired must be finite"),
         (lambda g: extension_for(g, 30, np.inf), "beta_desired must be finite"),
+        (lambda g: footstep_change(g, 30, [0.01, 0, 0]), "dp_desired must be .* shape \\(2,\\), got shape \\(3,\\)"),
+        (lambda g: footstep_change(g, 30, 0.01, T_dl=0.05), "T_dl must be an integer multiple of 2T"),
+        (lambda g: extension_for(g, 30, 0.1, T_dl=np.nan), "T_dl must be a finite number"),
+        (lambda g: beta(g, 30, np.nan), "nu must be integers"),
     ],
 )
 def test_bad_input(gains, call, match):

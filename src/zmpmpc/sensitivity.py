@@ -27,6 +27,26 @@ pattern with a perturbed plan (tests/test_sensitivity.py).
 
 Eq. (24) in the paper labels beta as delta dp_ref(k_s) / Delta x_f^{n+1}; its right-hand side and the
 use in Sec. VI are those of delta p_gen(k_s + 1) / Delta x_f^{n+1}, which is what is computed here.
+
+The reference already moving (m < n_dl / 2). Eqs. (15)-(18) assume the ramp of Eq. (13) starts
+after k_s (m^- >= 0). When the generation starts inside it, two things change: the increments
+before k_s + 1 are in the past (the sum's lower limit is clipped at j = 1), and the part of the
+ramp already travelled has moved the current reference p_ref(k_s) by r_0 delta x_f^{n+1}, with
+r_0 = (n_dl/2 - m) / n_dl (Eq. 14 at k_s). That value enters du(k_s) through the tracking error of
+Eq. (8), e(k_s) = p(k_s) - p_ref(k_s), with gain -G_x(1) (the first entry of G_x). With the
+state at k_s given (the estimated actual state), Eq. (10) gives
+
+    alpha(m) = -C B ( sum_{j = max(1, m^- + 1)}^{m^+} G_p(j) / n_dl  -  G_x(1) r_0(m) ),
+    r_0(c)   = max(0, (n_dl/2 - c) / n_dl),                                                    (18')
+
+which is Eq. (18) for m >= n_dl/2, and in the same way
+
+    beta(m, nu) = -C B ( sum_{j=1}^{N} G_p(j) (g(m + nu, n_dl, j) - g(m, n_dl, j)) / n_dl
+                         - G_x(1) (r_0(m + nu) - r_0(m)) ).                                  (24')
+
+Both are exact derivatives (tests/test_sensitivity.py compares them with
+:mod:`zmpmpc.finite_differences` for every m of the ramp). Eqs. (19)/(25) (T_dl = 0) have no ramp,
+so no such term.
 """
 
 from __future__ import annotations
@@ -50,21 +70,26 @@ def _n_dl(gains: PreviewGains, T_dl: float) -> int:
 
 
 def _ramp_weight(gains: PreviewGains, center: np.ndarray, n_dl: int) -> np.ndarray:
-    """sum_j G_p(j) g(center, n_dl, j) / n_dl for each center, with g the window of Eq. (20)."""
-    if n_dl == 0:
-        return gains.Gp_at(center)
+    """The bracket of Eqs. (18')/(24') for each ``center`` c (the step end, samples after k_s):
+    sum_j G_p(j) g(c, n_dl, j) / n_dl over j in [1, N] (g the window of Eq. 20), minus
+    G_x(1) r_0(c) for the part of the ramp already travelled at k_s (c < n_dl / 2)."""
     c = np.atleast_1d(center)
+    if n_dl == 0:
+        return gains.Gp_at(c)
     offsets = np.arange(-n_dl // 2 + 1, n_dl // 2 + 1)  # j in (c - n_dl/2, c + n_dl/2]
-    return gains.Gp_at(c[:, None] + offsets[None, :]).sum(axis=1) / n_dl
+    window = gains.Gp_at(c[:, None] + offsets[None, :]).sum(axis=1) / n_dl  # Gp_at is 0 for j < 1
+    r0 = np.maximum(0.0, (n_dl / 2 - c) / n_dl)  # Eq. (14) at k_s: the reference already moved
+    return window - gains.Gx[0] * r0
 
 
 def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
-    """alpha(m) = d p_gen(k_s+1) / d x_f^{n+1}: Eq. (19), or Eq. (18) for ``T_dl`` > 0.
+    """alpha(m) = d p_gen(k_s+1) / d x_f^{n+1}: Eq. (19), or Eq. (18) for ``T_dl`` > 0 (Eq. (18')
+    of the module docstring when k_s is inside the dual-support ramp, m < T_dl / (2T)).
 
     Args:
         gains: preview gains (Eq. 8 convention).
         m: samples from the generation start k_s to the end of the current step, in [1, N].
-        T_dl: dual support duration for the full form of Eq. (18) [s]; a multiple of 2T.
+        T_dl: dual support duration for the full form of Eq. (18) [s]; 0 or a multiple of 2T.
     """
     m = integer_in("m", m, 1, gains.N)
     if not T_dl:  # Eq. (19)
@@ -75,15 +100,21 @@ def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
 
 def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -> float | np.ndarray:
     """beta(m, nu) = d p_gen(k_s+1) / Delta x_f^{n+1} for an extension of nu samples: Eq. (25),
-    or Eq. (24) for ``T_dl`` > 0. ``nu`` may be an array (vectorised over extensions).
+    or Eq. (24) for ``T_dl`` > 0 (Eq. (24') inside the dual-support ramp). ``nu`` may be an array
+    (vectorised over extensions).
 
     Args:
         m: samples to the end of the current step, in [1, N].
         nu: extension in samples, in [0, N - m] (beyond, the preview sees no change).
+        T_dl: dual support duration [s] for Eq. (24); 0 (Eq. 25) or a multiple of 2T.
     """
     m = integer_in("m", m, 1, gains.N)
-    nus = np.atleast_1d(np.asarray(nu))
-    if nus.size == 0 or np.any(nus != np.round(nus)) or np.any(nus < 0) or np.any(nus > gains.N - m):
+    try:
+        nus = np.atleast_1d(np.asarray(nu, dtype=float))
+    except (TypeError, ValueError):
+        raise ValueError(f"nu must be integers in [0, N - m] = [0, {gains.N - m}], got {nu!r}") from None
+    if (nus.ndim != 1 or nus.size == 0 or not np.all(np.isfinite(nus)) or np.any(nus != np.round(nus))
+            or np.any(nus < 0) or np.any(nus > gains.N - m)):
         raise ValueError(f"nu must be integers in [0, N - m] = [0, {gains.N - m}], got {nu!r}")
     n_dl = _n_dl(gains, T_dl) if T_dl else 0
     if n_dl == 0:  # Eq. (25): m + nu <= N, plain indexing
@@ -94,28 +125,41 @@ def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -
     return float(out[0]) if np.ndim(nu) == 0 else out
 
 
-def footstep_change(gains: PreviewGains, m: int, dp_desired: np.ndarray | float) -> np.ndarray | float:
-    """delta x_f^{n+1} = delta p_gen(k_s+1) / alpha(m), Eq. (26); scalar or per-axis vector."""
-    a = alpha(gains, m)
+def footstep_change(
+    gains: PreviewGains, m: int, dp_desired: np.ndarray | float, T_dl: float = 0.0
+) -> np.ndarray | float:
+    """delta x_f^{n+1} = delta p_gen(k_s+1) / alpha(m), Eq. (26); scalar or per-axis (2,) vector.
+
+    ``T_dl`` selects alpha as in :func:`alpha`: 0 is Eq. (19) (what the paper uses for any T_dl),
+    the plan's T_dl gives the exact Eq. (18)/(18'), consistent with ``alpha(gains, m, T_dl)``.
+    """
+    a = alpha(gains, m, T_dl)
     dp = finite_array("dp_desired", dp_desired)
+    if dp.ndim > 1 or (dp.ndim == 1 and dp.shape != (2,)):
+        raise ValueError(f"dp_desired must be a number or an (x, y) pair of shape (2,), got shape {dp.shape}")
     out = dp / a
     return float(out) if out.ndim == 0 else out
 
 
-def extension_for(gains: PreviewGains, m: int, beta_desired: float) -> int:
+def extension_for(gains: PreviewGains, m: int, beta_desired: float, T_dl: float = 0.0) -> int:
     """The extension nu (samples) that realises ``beta_desired``, by the linear search of Sec. V-B.
 
-    Searches nu = 0, 1, ..., N - m for the first nu with beta(m, nu) >= beta_desired, i.e. the
-    first G_p(m + nu) at or past G_p(m) - beta_desired / (C B). If no nu reaches it (the desired
-    G_p(m + nu) lies beyond G_p(N): the preview cannot see a longer step), nu = N - m.
-    beta_desired <= 0 needs no extension and gives 0 (an extension never moves the ZMP that way
-    once G_p is monotone).
+    Searches nu = 0, 1, ..., N - m for the first nu with beta(m, nu, T_dl) >= beta_desired; for
+    T_dl = 0 (Eq. 25, the paper's choice) that is the first G_p(m + nu) at or past
+    G_p(m) - beta_desired / (C B). If no nu reaches it (the preview cannot see a longer step),
+    nu = N - m. beta_desired <= 0 needs no extension and gives 0 (an extension never moves the
+    ZMP that way once G_p is monotone). ``T_dl`` as in :func:`beta` (Eq. 24/24').
     """
     m = integer_in("m", m, 1, gains.N)
     b = float(finite_array("beta_desired", beta_desired, ()))
+    n_dl = _n_dl(gains, T_dl) if T_dl else 0
     if b <= 0.0:
         return 0
-    betas = -gains.CB * (gains.Gp[m - 1 :] - gains.Gp[m - 1])  # beta(m, 0..N-m), Eq. (25)
+    if n_dl == 0:
+        betas = -gains.CB * (gains.Gp[m - 1 :] - gains.Gp[m - 1])  # beta(m, 0..N-m), Eq. (25)
+    else:
+        w = _ramp_weight(gains, np.arange(m, gains.N + 1), n_dl)  # Eq. (24/24')
+        betas = -gains.CB * (w - w[0])
     reached = betas >= b
     first = int(np.argmax(reached))
     return first if reached[first] else gains.N - m
