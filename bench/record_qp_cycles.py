@@ -1,0 +1,105 @@
+"""Record QP-adjuster decisions on closed-loop cycles (the regression set of the incremental QP path).
+
+    .venv/bin/python bench/record_qp_cycles.py --out tests/data/qp_cycles.npz
+
+For each configuration (f5 soft, f5 hard, f3, f4 linear, f4 enumerated) and each push of
+``PUSHES`` the LIPM loop (``zmpmpc.online.loop.run``, push-table gait ``push_plan``) is run with
+that QP adjuster; every cycle inside the Sec. VI window (0-80 % of single support) in which the
+adjuster was asked stores its context (plan arrays, CoM state, t, step, m, phase, p_gen(k_s+1))
+and the decision (delta x_f^{n+1}, nu, strategy, predicted p_gen(k_s+1), fallback reason).
+``tests/test_qp_incremental.py`` replays the contexts and requires the same decisions.
+The committed file was recorded from the rebuild-every-cycle code (commit 1b80f34) before the
+cached/updated path existed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+
+import numpy as np
+
+#: (name, QPAdjuster settings)
+CONFIGS = (
+    ("f5", dict(formulation="f5")),
+    ("f5_hard", dict(formulation="f5", soft_area=False)),
+    ("f3", dict(formulation="f3")),
+    ("f4", dict(formulation="f4")),
+    ("f4_enum", dict(formulation="f4", timing="enumerated")),
+)
+#: (direction, phase, fraction of body weight) of the pushed step 3
+PUSHES = (("inward", 0.5, 0.5), ("backward", 0.2, 0.9), ("forward", 0.5, 0.8), ("outward", 0.5, 0.5))
+
+
+class _Recorder:
+    name = "recorder"
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.rows: list[dict] = []
+
+    def adjust(self, ctx):
+        adj = self.inner.adjust(ctx)
+        ph = ctx.single_support_phase
+        if ph is not None and 0.0 <= ph <= 0.8:
+            p = ctx.plan
+            fb = adj.info.get("fallback")
+            self.rows.append(dict(
+                footsteps=np.array(p.footsteps), sides=list(p.sides), durations=np.array(p.durations),
+                T_dl=p.T_dl, t0=p.t0, zmp_local=np.array(p.zmp_local), initial_swing=np.array(p.initial_swing),
+                standing=np.array(p.standing), t=ctx.t, q=np.array(ctx.state.q), u_prev=np.array(ctx.state.u_prev),
+                step=ctx.step, m=ctx.m, phase=ph, p_gen_next=np.array(ctx.p_gen_next),
+                delta=np.array(adj.delta_next_step, float), nu=int(adj.extension_samples), strategy=adj.strategy,
+                predicted=np.array(adj.predicted_p_gen_next, float), fallback="" if fb is None else str(fb),
+                solved=adj.info.get("status", "") != "" or fb is not None))
+        return adj
+
+
+def record() -> dict[str, list[dict]]:
+    from zmpmpc.adjusters.qp import QPAdjuster
+    from zmpmpc.online.loop import run
+    from zmpmpc.online.scenarios import PushSpec, push_plan
+
+    out: dict[str, list[dict]] = {}
+    for name, kw in CONFIGS:
+        rows: list[dict] = []
+        for direction, phase, bw in PUSHES:
+            plan = push_plan()
+            rec = _Recorder(QPAdjuster(time_budget_s=np.inf, **kw))
+            run(plan, rec, disturbances=[PushSpec(step=3, phase=phase, fraction_bw=bw, direction=direction).force(plan)])
+            rows += rec.rows
+        out[name] = rows
+    return out
+
+
+def save(data: dict[str, list[dict]], path: pathlib.Path) -> None:
+    """One npz: per configuration ``<name>/<field>`` arrays stacked over cycles (plans padded to the
+    longest by repeating nothing: every plan of ``push_plan`` has the same number of steps)."""
+    arrays: dict[str, np.ndarray] = {}
+    for name, rows in data.items():
+        for k in rows[0]:
+            vals = [r[k] for r in rows]
+            if k in ("sides", "strategy", "fallback"):
+                arrays[f"{name}/{k}"] = np.array([json.dumps(v) if k == "sides" else v for v in vals])
+            else:
+                arrays[f"{name}/{k}"] = np.array(vals)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(path, **arrays)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=pathlib.Path, required=True)
+    args = ap.parse_args(argv)
+    data = record()
+    save(data, args.out)
+    for name, rows in data.items():
+        print(f"{name}: {len(rows)} window cycles, {sum(r['solved'] for r in rows)} solved, "
+              f"{sum(bool(r['fallback']) for r in rows)} fallbacks, "
+              f"{sum(r['nu'] > 0 or bool(np.any(r['delta'] != 0)) for r in rows)} changes")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
