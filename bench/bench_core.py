@@ -53,7 +53,7 @@ def main() -> None:
 
     gains = preview_gains()
     gen = PreviewGenerator(gains)
-    plan = walk_forward(n_steps=8)
+    plan = walk_forward(n_walking_steps=8)
     t_s = 3.03
     p_ref = plan.sample(t_s, gains.N + 2, gains.T)
     state = CoMState(q=np.array([[0.8, 0.01], [0.3, -0.05], [0.1, 0.2]]), u_prev=np.array([0.5, -0.2]))

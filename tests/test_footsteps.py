@@ -10,7 +10,7 @@ from zmpmpc.footsteps import rotation, to_local, to_world
 
 
 def test_forward_plan_layout():
-    plan = walk_forward(n_steps=4, step_length=0.25, step_width=0.21)
+    plan = walk_forward(n_walking_steps=4, step_length=0.25, step_width=0.21)
     x = plan.footsteps[:, 0]
     np.testing.assert_allclose(x, [0, 0, 0.25, 0.5, 0.75, 1.0, 1.0])
     assert plan.sides == ("right", "left", "right", "left", "right", "left", "right")
@@ -22,7 +22,7 @@ def test_forward_plan_layout():
 
 
 def test_reference_is_eq12_in_single_support_and_eq13_in_dual_support():
-    plan = walk_forward(n_steps=4, step_duration=0.8, T_dl=0.2)
+    plan = walk_forward(n_walking_steps=4, step_duration=0.8, T_dl=0.2)
     ts = plan.step_start_times()
     n = 2
     lo, hi = plan.single_support_interval(n)
@@ -51,7 +51,7 @@ def test_time_varying_local_zmp():
     def heel_to_toe(n, tau):
         return np.column_stack([-0.03 + 0.06 * np.clip(tau / 0.8, 0, 1), np.zeros_like(tau)])
 
-    plan = walk_forward(n_steps=3, T_dl=0.0)
+    plan = walk_forward(n_walking_steps=3, T_dl=0.0)
     plan.zmp_local_fn = heel_to_toe
     t0 = plan.step_start_times()[2]
     p = plan.reference_zmp(np.array([t0 + 0.2, t0 + 0.6]))
@@ -59,14 +59,14 @@ def test_time_varying_local_zmp():
 
 
 def test_reference_is_held_beyond_the_plan():
-    plan = walk_forward(n_steps=2)
+    plan = walk_forward(n_walking_steps=2)
     p = plan.reference_zmp(np.array([-5.0, plan.t_end + 10.0]))
     np.testing.assert_allclose(p[0], [0.0, 0.0], atol=1e-12)  # between the feet
     np.testing.assert_allclose(p[1], [0.5, 0.0], atol=1e-12)
 
 
 def test_online_edits():
-    plan = walk_forward(n_steps=4)
+    plan = walk_forward(n_walking_steps=4)
     before = plan.copy()
     plan.move_step(3, [0.05, -0.02])
     np.testing.assert_allclose(plan.footsteps[3:, :2] - before.footsteps[3:, :2], np.tile([0.05, -0.02], (4, 1)))
@@ -94,11 +94,11 @@ def test_other_gaits():
     widths = [abs(side.footsteps[n, 1] - side.footsteps[n + 1, 1]) for n in range(side.n_steps - 1)]
     assert min(widths) == pytest.approx(0.21) and max(widths) == pytest.approx(0.31)  # open/close
     assert right[-1] == pytest.approx(0.3 - 0.105)
-    inplace = step_in_place(n_steps=4)
+    inplace = step_in_place(n_walking_steps=4)
     assert np.allclose(np.unique(inplace.footsteps[:, 1]), [-0.105, 0.105])
     # in-place steps swing (the foot lifts and lands where it was); only the ends stand
     assert [inplace.is_double_support_step(n) for n in range(inplace.n_steps)] == [True] + [False] * (inplace.n_steps - 2) + [True]
-    turn = walk_turning(n_steps=6, turn_per_step=np.deg2rad(10))
+    turn = walk_turning(n_walking_steps=6, turn_per_step=np.deg2rad(10))
     assert turn.footsteps[-1, 2] == pytest.approx(np.deg2rad(60))
 
 

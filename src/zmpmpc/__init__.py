@@ -10,7 +10,7 @@ Example::
 
     import zmpmpc
     gains = zmpmpc.preview_gains(T=0.01, h=0.8, R1=1e6, R2=1.0, N=160)
-    plan = zmpmpc.walk_forward(n_steps=6, step_length=0.25)
+    plan = zmpmpc.walk_forward(n_walking_steps=6, step_length=0.25)
     gen = zmpmpc.PreviewGenerator(gains)
     p_ref = plan.sample(0.0, 600 + gains.N, gains.T)
     traj = gen.generate(zmpmpc.CoMState.at_rest(p_ref[0]), p_ref, 600)

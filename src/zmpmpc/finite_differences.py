@@ -26,7 +26,7 @@ def probe_plan(
     than the preview (N T + T_dl), so that only the transition into step n + 1 is seen; pass
     ``step_duration`` (e.g. 0.8 s) to see the later transitions too."""
     duration = gains.N * gains.T + 2 * T_dl + 0.1 if step_duration is None else positive("step_duration", step_duration)
-    return walk_forward(n_steps=8, step_length=step_length, step_duration=duration, T_dl=T_dl, t_start=duration)
+    return walk_forward(n_walking_steps=8, step_length=step_length, step_duration=duration, T_dl=T_dl, t_start=duration)
 
 
 def next_generated_zmp(gains: PreviewGains, plan: FootstepPlan, t_s: float) -> np.ndarray:

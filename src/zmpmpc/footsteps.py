@@ -22,12 +22,13 @@ built here put the ZMP between the feet during it).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
-from zmpmpc._validate import finite_array, integer_in, nonnegative, positive
+from zmpmpc._validate import finite, finite_array, integer_in, nonnegative, positive
 
 ZmpLocalFn = Callable[[int, np.ndarray], np.ndarray]
 """p_l^n(tau): (step index n, times since t_n of shape (k,)) -> (k, 2) local ZMP."""
@@ -174,6 +175,8 @@ class FootstepPlan:
     # -- timing ---------------------------------------------------------------------------------
     @property
     def n_steps(self) -> int:
+        """Number of steps of the plan (stance footsteps, standing steps included). The gait
+        builders count *walking* steps instead: ``walk_forward(n_walking_steps=4).n_steps == 7``."""
         return self.footsteps.shape[0]
 
     def step_start_times(self) -> np.ndarray:
@@ -200,17 +203,21 @@ class FootstepPlan:
         return float(self.t0 + self.durations.sum())
 
     def step_index(self, t: float) -> int:
-        """n with t_n <= t < t_{n+1}, clamped to [0, n_steps - 1]."""
-        idx = np.searchsorted(self.step_start_times(), float(t) + _TIME_EPS, side="right") - 1
+        """n with t_n <= t < t_{n+1}, clamped to [0, n_steps - 1]; ``t`` [s] must be finite."""
+        t = finite("t", t)
+        idx = np.searchsorted(self.step_start_times(), t + _TIME_EPS, side="right") - 1
         return int(np.clip(idx, 0, self.n_steps - 1))
 
     def single_support_interval(self, n: int) -> tuple[float, float]:
         """[t_n + T_dl/2, t_{n+1} - T_dl/2]: the single-support phase of step n (Eq. 12)."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
         t = self.step_start_times()
         return float(t[n] + self.T_dl / 2.0), float(t[n + 1] - self.T_dl / 2.0)
 
     # -- geometry -------------------------------------------------------------------------------
     def stance_pose(self, n: int) -> np.ndarray:
+        """(x, y, theta) of the stance foot of step n, n in [0, n_steps - 1] (no negative indexing)."""
+        n = integer_in("n", n, 0, self.n_steps - 1)
         return self.footsteps[n].copy()
 
     def swing_foot(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -231,8 +238,13 @@ class FootstepPlan:
         return bool(self.standing[n])
 
     def zmp_anchor(self, n: int, tau: np.ndarray) -> np.ndarray:
-        """x_f^n + R_f^n p_l^n(tau) for times ``tau`` since t_n, shape (len(tau), 2)."""
+        """x_f^n + R_f^n p_l^n(tau) for times ``tau`` since t_n, shape (len(tau), 2); n in
+        [0, n_steps - 1], ``tau`` finite."""
+        if not (type(n) is int and 0 <= n < self.footsteps.shape[0]):  # fast path for plain ints
+            n = integer_in("n", n, 0, self.n_steps - 1)
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        if tau.ndim != 1 or not np.isfinite(tau).all():
+            tau = finite_array("tau", tau, (None,))
         if self.zmp_local_fn is None:
             return np.repeat(self.anchors()[n][None, :], tau.size, axis=0)
         else:
@@ -241,8 +253,11 @@ class FootstepPlan:
 
     # -- the designed reference ZMP ---------------------------------------------------------------
     def reference_zmp(self, t: np.ndarray) -> np.ndarray:
-        """Designed reference ZMP at times ``t``, Eqs. (12)-(14); shape (len(t), 2)."""
+        """Designed reference ZMP at times ``t`` [s] (finite, scalar or 1-d), Eqs. (12)-(14);
+        shape (len(t), 2)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
+        if t.ndim != 1 or not np.isfinite(t).all():
+            t = finite_array("t", t, (None,))
         ts = self.step_start_times()
         last = self.n_steps - 1
         te = t + _TIME_EPS
@@ -279,6 +294,7 @@ class FootstepPlan:
 
     def sample(self, t_start: float, n_samples: int, T: float) -> np.ndarray:
         """The designed reference at t_start + i T, i < n_samples; shape (n_samples, 2)."""
+        t_start = finite("t_start", t_start)
         n_samples = integer_in("n_samples", n_samples, 1)
         T = positive("T", T)
         return self.reference_zmp(t_start + T * np.arange(n_samples))
@@ -320,8 +336,8 @@ class FootstepPlan:
 
     def __repr__(self) -> str:
         return (
-            f"FootstepPlan(n_steps={self.n_steps}, t0={self.t0}, t_end={self.t_end:.3f}, "
-            f"T_dl={self.T_dl}, first={self.sides[0]})"
+            f"FootstepPlan(n_steps={self.n_steps}, t0={self.t0:.3f}, t_end={self.t_end:.3f}, "
+            f"T_dl={self.T_dl:.3f}, first={self.sides[0]})"
         )
 
 
@@ -382,13 +398,36 @@ def plan_from_body_path(
     return FootstepPlan(feet_arr, sides, durations, T_dl, t0=t0, zmp_local=zmp_local, initial_swing=feet_arr[1])
 
 
+def _walking_steps(fn: str, n_walking_steps: int | None, n_steps: int | None, default: int) -> int:
+    """The count of walking steps, accepting the deprecated keyword ``n_steps`` with a warning."""
+    if n_steps is not None:
+        if n_walking_steps is not None:
+            raise ValueError(f"{fn}: give n_walking_steps only (n_steps is its deprecated name), got both "
+                             f"n_walking_steps={n_walking_steps!r} and n_steps={n_steps!r}")
+        warnings.warn(
+            f"{fn}(n_steps=...) is deprecated: it counts walking steps, not the plan's steps "
+            f"(plan.n_steps = n_walking_steps + 3: a standing step at each end and the step that closes "
+            f"the feet); use {fn}(n_walking_steps=...)", DeprecationWarning, stacklevel=3)
+        n_walking_steps = n_steps
+    return integer_in("n_walking_steps", default if n_walking_steps is None else n_walking_steps, 1)
+
+
 def walk_forward(
-    n_steps: int = 8, step_length: float = 0.25, step_width: float = 0.21, step_duration: float = 0.8,
-    T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
+    n_walking_steps: int | None = None, step_length: float = 0.25, step_width: float = 0.21,
+    step_duration: float = 0.8, T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0,
+    t_final: float = 1.0, *, n_steps: int | None = None,
 ) -> FootstepPlan:
-    """Forward walking, ``step_length`` [m/step] between consecutive footholds (Fig. 8: 0.25 m/step)."""
-    n_steps = integer_in("n_steps", n_steps, 1)
-    x = step_length * np.arange(n_steps + 1)
+    """Forward walking, ``step_length`` [m/step] between consecutive footholds (Fig. 8: 0.25 m/step).
+
+    ``n_walking_steps`` (default 8) counts the swings that advance the body (the first lands at
+    ``step_length``, the last at ``n_walking_steps * step_length``). The plan adds a standing step
+    at the start, the step that brings the feet together and a standing step at the end, so
+    ``plan.n_steps == n_walking_steps + 3``. ``n_steps=`` is the deprecated name of
+    ``n_walking_steps`` (a DeprecationWarning; it never meant the plan's step count).
+    """
+    n = _walking_steps("walk_forward", n_walking_steps, n_steps, 8)
+    step_length = finite("step_length", step_length)
+    x = step_length * np.arange(n + 1)
     body = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
     return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
 
@@ -429,24 +468,31 @@ def walk_sideways(
 
 
 def step_in_place(
-    n_steps: int = 8, step_width: float = 0.21, step_duration: float = 0.8, T_dl: float = 0.1,
-    first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
+    n_walking_steps: int | None = None, step_width: float = 0.21, step_duration: float = 0.8,
+    T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
+    *, n_steps: int | None = None,
 ) -> FootstepPlan:
-    """Stepping in place (Sec. VII-B)."""
-    n_steps = integer_in("n_steps", n_steps, 1)
-    body = np.zeros((n_steps + 1, 3))
+    """Stepping in place (Sec. VII-B): ``n_walking_steps`` (default 8) swings that land where they
+    started, plus the closing step and a standing step at each end (``plan.n_steps ==
+    n_walking_steps + 3``, as :func:`walk_forward`; ``n_steps=`` is deprecated)."""
+    n = _walking_steps("step_in_place", n_walking_steps, n_steps, 8)
+    body = np.zeros((n + 1, 3))
     return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
 
 
 def walk_turning(
-    n_steps: int = 8, step_length: float = 0.15, turn_per_step: float = np.deg2rad(10.0),
+    n_walking_steps: int | None = None, step_length: float = 0.15, turn_per_step: float = np.deg2rad(10.0),
     step_width: float = 0.21, step_duration: float = 0.8, T_dl: float = 0.1, first_swing: str = "right",
-    t_start: float = 1.0, t_final: float = 1.0,
+    t_start: float = 1.0, t_final: float = 1.0, *, n_steps: int | None = None,
 ) -> FootstepPlan:
-    """Walking along an arc: each step advances ``step_length`` [m] and turns ``turn_per_step`` [rad]."""
-    n_steps = integer_in("n_steps", n_steps, 1)
-    body = np.zeros((n_steps + 1, 3))
-    for k in range(1, n_steps + 1):
+    """Walking along an arc: each of ``n_walking_steps`` (default 8) walking steps advances
+    ``step_length`` [m] and turns ``turn_per_step`` [rad]; ``plan.n_steps == n_walking_steps + 3``
+    as :func:`walk_forward` (``n_steps=`` is deprecated)."""
+    n = _walking_steps("walk_turning", n_walking_steps, n_steps, 8)
+    step_length = finite("step_length", step_length)
+    turn_per_step = finite("turn_per_step", turn_per_step)
+    body = np.zeros((n + 1, 3))
+    for k in range(1, n + 1):
         th = body[k - 1, 2]
         body[k] = body[k - 1] + [step_length * np.cos(th), step_length * np.sin(th), turn_per_step]
     return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)

@@ -66,12 +66,23 @@ class Trajectory:
     u: np.ndarray
     p_gen: np.ndarray
 
+    @property
+    def n(self) -> int:
+        """Number of generated samples."""
+        return int(self.u.shape[0])
+
     def state(self, i: int) -> CoMState:
-        """The CoM state after ``i`` samples, ready to start another generation."""
-        u_prev = self.u[i - 1] if i > 0 else None
-        if u_prev is None:
-            raise ValueError("i must be in [1, n]: the state at i = 0 is the initial state")
-        return CoMState(q=self.q[i].copy(), u_prev=u_prev.copy())
+        """The CoM state after ``i`` samples (i in [1, n]), ready to start another generation.
+        (At i = 0 it is the initial state, whose u(k_s - 1) the trajectory does not hold.)"""
+        i = integer_in("i", i, 1, self.n)
+        return CoMState(q=self.q[i].copy(), u_prev=self.u[i - 1].copy())
+
+    def __repr__(self) -> str:
+        n = self.n
+        p0, p1 = self.p_gen[0], self.p_gen[-1]
+        return (f"Trajectory(n={n}, q{self.q.shape}, u{self.u.shape}, p_gen{self.p_gen.shape}, "
+                f"p_gen[0]=({p0[0]:.4f}, {p0[1]:.4f}), p_gen[{n}]=({p1[0]:.4f}, {p1[1]:.4f}), "
+                f"com[{n}]=({self.q[-1, 0, 0]:.4f}, {self.q[-1, 0, 1]:.4f}))")
 
 
 def error_state_map(cart) -> np.ndarray:
@@ -156,7 +167,12 @@ class PreviewGenerator:
         """
         N = self.gains.N
         n = integer_in("n_samples", n_samples, 1)
-        p_ref = np.asarray(p_ref, dtype=float)
+        if not isinstance(state, CoMState):
+            raise ValueError(f"state must be a CoMState (e.g. CoMState.at_rest((x, y))), got {type(state).__name__}")
+        try:
+            p_ref = np.asarray(p_ref, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"p_ref must be an array of real numbers of shape ({n + N}, 2), got {p_ref!r}") from None
         if p_ref.ndim != 2 or p_ref.shape[1] != 2 or p_ref.shape[0] < n + N:
             raise ValueError(
                 f"p_ref must have shape (n_samples + N, 2) = ({n + N}, 2) or more rows, got {p_ref.shape}"
@@ -165,8 +181,14 @@ class PreviewGenerator:
         if not np.isfinite(p_ref).all():
             raise ValueError("p_ref must be finite (no NaN or inf)")
         z = np.empty((n + 1, 4, 2))
-        z[0, :3] = state.q
-        z[0, 3] = state.u_prev
+        q0, u0 = state.q, state.u_prev
+        if np.shape(q0) != (3, 2) or np.shape(u0) != (2,):  # a CoMState edited after construction
+            raise ValueError(f"state.q must have shape (3, 2) and state.u_prev (2,), got {np.shape(q0)}, {np.shape(u0)}")
+        z[0, :3] = q0
+        z[0, 3] = u0
+        if not np.isfinite(z[0]).all():
+            raise ValueError(f"state must be finite (no NaN or inf), got q = {np.asarray(q0).tolist()}, "
+                             f"u_prev = {np.asarray(u0).tolist()}")
         if n <= self.SHORT_HORIZON:
             Phi, Psi = self._short_horizon_map(n)
             z[1:] = (Phi @ z[0] + Psi @ p_ref).reshape(n, 4, 2)

@@ -32,7 +32,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg
 
-from zmpmpc._validate import integer_in, positive
+from zmpmpc._validate import in_range, integer_in, positive
 from zmpmpc.cart_table import CartTable
 
 
@@ -106,15 +106,41 @@ def _solve_gains(T: float, h: float, g: float, R1: float, R2: float, N: int) -> 
 _cached = lru_cache(maxsize=64)(_solve_gains)
 
 
+#: Allowed ranges of :func:`preview_gains` (checked; a ValueError names the argument otherwise).
+T_MAX = 0.1  #: [s] longest sampling time: the law is a sampled-data controller of a ~1 Hz pendulum
+N_MAX = 5000  #: longest preview [samples] (the gains cost O(N), a generation O(N) per sample)
+
+
 def preview_gains(
     T: float = 0.01, h: float = 0.8, R1: float = 1e6, R2: float = 1.0, N: int = 160, g: float = 9.81
 ) -> PreviewGains:
     """Preview gains of Eq. (8) for sampling time T [s], CoM height h [m], weights R1, R2 of Eq. (7),
     preview length N samples and gravity g [m/s^2]. Defaults are the paper's (Sec. III, Fig. 2).
 
+    Allowed (ValueError naming the argument otherwise; numbers only, ``N="160"`` is refused):
+
+    - 0 < T <= T_MAX = 0.1 s, and T^2 / 6 < h / g so that C B = T^3/6 - h T / g < 0 (Eq. 9): the
+      sign convention of the sensitivities (Sec. V, docs/conventions.md) and a ZMP that responds
+      against the jerk, as a cart-table does. T = 1.0 s is refused (with h = 0.8 m, C B > 0).
+    - h > 0, g > 0, R1 > 0, R2 > 0, all finite.
+    - N an integer in [1, N_MAX = 5000].
+
     Results are cached: calling again with the same numbers is a dictionary look-up.
     """
-    T, h, g = positive("T", T), positive("h", h), positive("g", g)
+    T = in_range("T", T, 0.0, T_MAX, unit=" s")
+    h, g = positive("h", h), positive("g", g)
     R1, R2 = positive("R1", R1), positive("R2", R2)
-    N = integer_in("N", N, 1)
-    return _cached(T, h, g, R1, R2, N)
+    N = integer_in("N", N, 1, N_MAX)
+    if not T * T / 6.0 < h / g:
+        raise ValueError(
+            f"T must satisfy T^2/6 < h/g (C B < 0, Eq. 9), i.e. T < {(6.0 * h / g) ** 0.5:.4g} s for "
+            f"h = {h:g} m, g = {g:g} m/s^2, got T = {T:g}"
+        )
+    try:
+        gains = _cached(T, h, g, R1, R2, N)
+    except (np.linalg.LinAlgError, ValueError) as exc:  # the DARE has no stabilising solution
+        raise ValueError(f"R1/R2 must give a solvable Riccati equation (Eq. 7), got R1 = {R1:g}, R2 = {R2:g}: "
+                         f"{exc}") from None
+    if not (np.all(np.isfinite(gains.Gx)) and np.all(np.isfinite(gains.Gp))):
+        raise ValueError(f"R1/R2 must give finite gains, got R1 = {R1:g}, R2 = {R2:g}")
+    return gains

@@ -36,7 +36,7 @@ def divergence_run(step_duration: float = 0.8, acceleration_estimate: str = "zmp
     from zmpmpc.online.plant import CoMShift
     from zmpmpc.online.scenarios import forward_walk
 
-    plan = forward_walk(n_steps=6, step_duration=step_duration)
+    plan = forward_walk(n_walking_steps=6, step_duration=step_duration)
     t_s = shift_time(plan)
     res = run(plan, "none", disturbances=[CoMShift(t_s, (shift, 0.0))],
               loop=LoopConfig(acceleration_estimate=acceleration_estimate))

@@ -38,7 +38,7 @@ def in_place_case(adjuster: str = "all"):
     from zmpmpc.online.loop import run
     from zmpmpc.online.scenarios import PushSpec, stepping_in_place
 
-    plan = stepping_in_place(n_steps=8)
+    plan = stepping_in_place(n_walking_steps=8)
     pushes = [PushSpec(step=3, phase=0.4, fraction_bw=0.6, direction="forward"),
               PushSpec(step=6, phase=0.4, fraction_bw=0.5, direction="outward")]
     return plan, pushes, run(plan, adjuster, disturbances=[p.force(plan) for p in pushes])

@@ -16,11 +16,12 @@ large (Fig. 5). The Fig. 8 divergence depends little on it (see docs/online.md).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-from zmpmpc._validate import nonnegative, positive
+from zmpmpc._validate import integer_in, nonnegative, positive, real
 from zmpmpc.footsteps import FootstepPlan, step_in_place, walk_forward, walk_sideways
 from zmpmpc.online.plant import Force, push
 
@@ -32,9 +33,26 @@ STEP_WIDTH = 0.21
 DIRECTIONS = ("forward", "backward", "outward", "inward")
 
 
-def forward_walk(n_steps: int = 6, step_length: float = 0.25, step_duration: float = STEP_DURATION) -> FootstepPlan:
-    """Forward walking at ``step_length`` m/step (Fig. 8: 0.25)."""
-    return walk_forward(n_steps, step_length=step_length, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
+def _walking_steps(fn: str, n_walking_steps: int | None, n_steps: int | None, default: int) -> int:
+    """``n_walking_steps``, or the deprecated keyword ``n_steps`` (same meaning) with a warning."""
+    if n_steps is None:
+        return default if n_walking_steps is None else n_walking_steps
+    if n_walking_steps is not None:
+        raise ValueError(f"{fn}: give n_walking_steps only (n_steps is its deprecated name), got both "
+                         f"n_walking_steps={n_walking_steps!r} and n_steps={n_steps!r}")
+    warnings.warn(f"{fn}(n_steps=...) is deprecated: it counts walking steps (plan.n_steps = "
+                  f"n_walking_steps + 3); use {fn}(n_walking_steps=...)", DeprecationWarning, stacklevel=3)
+    return n_steps
+
+
+def forward_walk(
+    n_walking_steps: int | None = None, step_length: float = 0.25, step_duration: float = STEP_DURATION,
+    *, n_steps: int | None = None,
+) -> FootstepPlan:
+    """Forward walking at ``step_length`` m/step (Fig. 8: 0.25), ``n_walking_steps`` (default 6)
+    walking steps: :func:`zmpmpc.footsteps.walk_forward` (``plan.n_steps == n_walking_steps + 3``)."""
+    n = _walking_steps("forward_walk", n_walking_steps, n_steps, 6)
+    return walk_forward(n, step_length=step_length, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
 
 
 def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left", step_duration: float = STEP_DURATION) -> FootstepPlan:
@@ -43,9 +61,12 @@ def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left"
                          T_dl=T_DL, direction=direction)
 
 
-def stepping_in_place(n_steps: int = 8, step_duration: float = STEP_DURATION) -> FootstepPlan:
-    """Stepping in place (Sec. VII-B)."""
-    return step_in_place(n_steps, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
+def stepping_in_place(
+    n_walking_steps: int | None = None, step_duration: float = STEP_DURATION, *, n_steps: int | None = None
+) -> FootstepPlan:
+    """Stepping in place (Sec. VII-B), ``n_walking_steps`` (default 8) swings."""
+    n = _walking_steps("stepping_in_place", n_walking_steps, n_steps, 8)
+    return step_in_place(n, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
 
 
 def direction_vector(plan: FootstepPlan, step: int, direction: str) -> np.ndarray:
@@ -80,7 +101,8 @@ class PushSpec:
     direction: str = "forward"
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.phase < 1.0:
+        integer_in("step", self.step, 0)
+        if not 0.0 <= real("phase", self.phase) < 1.0:
             raise ValueError(f"phase must be in [0, 1), got {self.phase!r}")
         positive("duration_fraction", self.duration_fraction)
         nonnegative("fraction_bw", self.fraction_bw)
@@ -88,6 +110,7 @@ class PushSpec:
             raise ValueError(f"direction must be one of {', '.join(DIRECTIONS)}, got {self.direction!r}")
 
     def force(self, plan: FootstepPlan, mass: float = 58.0, g: float = 9.81) -> Force:
+        integer_in("step", self.step, 0, plan.n_steps - 1)
         if plan.is_double_support_step(self.step):
             raise ValueError(f"step must be a single-support step of the plan, step {self.step} is standing")
         a, b = plan.single_support_interval(self.step)
@@ -97,4 +120,4 @@ class PushSpec:
 
 def push_plan() -> FootstepPlan:
     """The gait of the push tables: forward walking, 0.25 m/step, 0.8 s steps, 4 walking steps."""
-    return forward_walk(n_steps=4)
+    return forward_walk(n_walking_steps=4)
