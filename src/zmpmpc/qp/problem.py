@@ -60,7 +60,12 @@ def _finite(name: str, M: Matrix | None, allow_inf: int = 0) -> None:
         raise ValueError(f"{name} contains +inf (only -inf means 'no bound')")
 
 
-@dataclass
+def _short(v: Any) -> str:
+    """A scalar for a repr: floats to 4 significant digits."""
+    return f"{v:.4g}" if isinstance(v, (float, np.floating)) else repr(v)
+
+
+@dataclass(repr=False)
 class Problem:
     """A convex QP ``min 1/2 x'Px + q'x  s.t. Gx <= h, Ax = b, lb <= x <= ub``.
 
@@ -134,6 +139,16 @@ class Problem:
             raise ValueError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
 
     # ---------------------------------------------------------------- sizes
+    def __repr__(self) -> str:
+        kind = "sparse" if sp.issparse(self.P) else "dense"
+        nnz = self.P.nnz if sp.issparse(self.P) else int(np.count_nonzero(self.P))
+        parts = [f"name={self.name!r}" if self.name else None, f"n={self.n}", f"m_in={self.m_in}",
+                 f"m_eq={self.m_eq}", "box" if self.has_box else None, f"P {kind} nnz={nnz}"]
+        keys = [k for k, v in self.meta.items() if np.isscalar(v)][:4]
+        if keys:
+            parts.append("meta={" + ", ".join(f"{k}: {_short(self.meta[k])}" for k in keys) + "}")
+        return "Problem(" + ", ".join(p for p in parts if p) + ")"
+
     @property
     def n(self) -> int:
         """Number of variables."""

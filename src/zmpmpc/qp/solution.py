@@ -21,7 +21,7 @@ class SolveError(RuntimeError):
         super().__init__(solution.summary())
 
 
-@dataclass
+@dataclass(repr=False)
 class Solution:
     """Result of :func:`zmpmpc.qp.solve.solve_problem`.
 
@@ -63,6 +63,12 @@ class Solution:
     iterations: int = -1
     solver_status: str = ""
     info: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        x = "None" if self.x is None else f"({np.shape(self.x)[0]},)"
+        return (f"Solution({self.solver!r}, status={self.status!r}, found={self.found}, x={x}, "
+                f"obj={self.obj:.6g}, primal_res={self.primal_residual:.2g}, dual_res={self.dual_residual:.2g}, "
+                f"time={1e6 * self.solve_time_s:.1f} us, iterations={self.iterations})")
 
     def summary(self) -> str:
         """One line: solver, status and residuals."""
