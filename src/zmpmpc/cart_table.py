@@ -60,10 +60,17 @@ class CartTable:
 
     def zmp(self, q: np.ndarray) -> np.ndarray:
         """ZMP p = C q, Eq. (5); ``q`` has the state on its first axis: (3,) or (3, ...)."""
-        return np.tensordot(self.C, np.asarray(q, dtype=float), axes=(0, 0))
+        q = np.asarray(q, dtype=float)
+        if q.ndim == 0 or q.shape[0] != 3:
+            raise ValueError(f"q must have the state (position, velocity, acceleration) on its first axis, "
+                             f"shape (3,) or (3, ...), got {q.shape}")
+        return np.tensordot(self.C, q, axes=(0, 0))
 
     def step(self, q: np.ndarray, u: np.ndarray | float) -> np.ndarray:
         """q(k+1) = A q(k) + B u(k), Eq. (4); ``q`` is (3,) or (3, n_axes), ``u`` scalar or (n_axes,)."""
         q = np.asarray(q, dtype=float)
         u = np.asarray(u, dtype=float)
+        if q.ndim not in (1, 2) or q.shape[0] != 3 or u.shape != q.shape[1:]:
+            raise ValueError(f"q must have shape (3,) or (3, n_axes) and u shape () or (n_axes,), "
+                             f"got q {q.shape}, u {u.shape}")
         return self.A @ q + np.multiply.outer(self.B, u) if q.ndim > 1 else self.A @ q + self.B * u

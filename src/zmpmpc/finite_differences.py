@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from zmpmpc._validate import integer_in, positive
+from zmpmpc._validate import finite, integer_in, positive
 from zmpmpc.footsteps import FootstepPlan, walk_forward
 from zmpmpc.generator import CoMState, PreviewGenerator
 from zmpmpc.preview import PreviewGains
@@ -25,6 +25,7 @@ def probe_plan(
     """Forward walking plan used to probe the sensitivities. By default every step lasts longer
     than the preview (N T + T_dl), so that only the transition into step n + 1 is seen; pass
     ``step_duration`` (e.g. 0.8 s) to see the later transitions too."""
+    step_length = finite("step_length", step_length)
     duration = gains.N * gains.T + 2 * T_dl + 0.1 if step_duration is None else positive("step_duration", step_duration)
     return walk_forward(n_walking_steps=8, step_length=step_length, step_duration=duration, T_dl=T_dl, t_start=duration)
 
@@ -45,6 +46,7 @@ def alpha_fd(
     False moves x_f^{n+1} alone, so the transition into step n + 2 changes as well.
     """
     m = integer_in("m", m, 1, gains.N)
+    delta = positive("delta", delta)
     base = probe_plan(gains, T_dl, step_duration=step_duration)
     n = PROBE_STEP
     t_s = base.step_start_times()[n + 1] - m * gains.T

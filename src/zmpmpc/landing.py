@@ -14,7 +14,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from zmpmpc._validate import finite_array, real
 from zmpmpc.footsteps import rotation
+
+SIDES = ("left", "right")
+
+
+def _side(name: str, side: str) -> float:
+    if side not in SIDES:
+        raise ValueError(f"{name} must be 'left' or 'right', got {side!r}")
+    return 1.0 if side == "left" else -1.0
 
 
 @dataclass(frozen=True)
@@ -39,7 +48,7 @@ class LandingArea:
 
     def __post_init__(self) -> None:
         for n in ("x_min", "x_max", "lateral_min", "lateral_max"):
-            v = getattr(self, n)
+            v = real(f"LandingArea.{n}", getattr(self, n))
             if not math.isfinite(v):
                 raise ValueError(f"LandingArea.{n} must be finite, got {v!r}")
         if not self.x_min < self.x_max:
@@ -50,22 +59,25 @@ class LandingArea:
             )
 
     def local(self, stance_pose: np.ndarray, point_xy: np.ndarray, swing_side: str) -> tuple[float, float]:
-        """(x, lateral) of a landing point in the stance foot frame."""
+        """(x, lateral) of a landing point in the stance foot frame; ``stance_pose`` (3,) and
+        ``point_xy`` (2,) finite, ``swing_side`` 'left' or 'right'."""
+        stance_pose = finite_array("stance_pose", stance_pose, (3,))
+        point_xy = finite_array("point_xy", point_xy, (2,))
+        sign = _side("swing_side", swing_side)
         c, s = math.cos(stance_pose[2]), math.sin(stance_pose[2])
         dx, dy = point_xy[0] - stance_pose[0], point_xy[1] - stance_pose[1]
-        sign = 1.0 if swing_side == "left" else -1.0
         return c * dx + s * dy, sign * (-s * dx + c * dy)
 
     def contains(self, stance_pose, point_xy, swing_side: str, tol: float = 1e-9) -> bool:
-        x, lat = self.local(np.asarray(stance_pose, float), np.asarray(point_xy, float), swing_side)
+        x, lat = self.local(stance_pose, point_xy, swing_side)
         return (self.x_min - tol <= x <= self.x_max + tol) and (
             self.lateral_min - tol <= lat <= self.lateral_max + tol
         )
 
     def clip(self, stance_pose, point_xy, swing_side: str) -> np.ndarray:
         """The point of the landing area nearest (per local axis) to ``point_xy``, world frame."""
-        stance_pose = np.asarray(stance_pose, float)
-        x, lat = self.local(stance_pose, np.asarray(point_xy, float), swing_side)
+        stance_pose = finite_array("stance_pose", stance_pose, (3,))
+        x, lat = self.local(stance_pose, point_xy, swing_side)
         x = min(max(x, self.x_min), self.x_max)
         lat = min(max(lat, self.lateral_min), self.lateral_max)
         sign = 1.0 if swing_side == "left" else -1.0
@@ -77,7 +89,7 @@ class LandingArea:
         """This area as bounds on the offset d of the planned next footstep (what the QP
         formulations constrain): forward = x_max - x0, back = x0 - x_min, outward = lateral_max - l0,
         inward = l0 - lateral_min with (x0, l0) the planned landing point in the stance frame."""
-        x0, l0 = self.local(np.asarray(stance_pose, float), np.asarray(planned_next_xy, float), swing_side)
+        x0, l0 = self.local(stance_pose, finite_array("planned_next_xy", planned_next_xy, (2,)), swing_side)
         return StepOffsetBox(forward=self.x_max - x0, back=x0 - self.x_min,
                              outward=self.lateral_max - l0, inward=l0 - self.lateral_min)
 
@@ -94,10 +106,21 @@ class StepOffsetBox:
     outward: float = 0.10
     inward: float = 0.0
 
+    def __post_init__(self) -> None:
+        for n in ("forward", "back", "outward", "inward"):
+            v = real(f"StepOffsetBox.{n}", getattr(self, n))
+            if not math.isfinite(v):
+                raise ValueError(f"StepOffsetBox.{n} must be finite, got {v!r}")
+        if self.forward < -self.back or self.outward < -self.inward:
+            raise ValueError(
+                f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got forward = "
+                f"{self.forward}, back = {self.back}, outward = {self.outward}, inward = {self.inward}"
+            )
+
     def rows(self, stance_theta: float, next_side: str) -> tuple[np.ndarray, np.ndarray]:
         """(G_d (4, 2), h_d (4,)) with G_d d <= h_d."""
-        R = rotation(stance_theta)
-        sgn = 1.0 if next_side == "left" else -1.0
+        R = rotation(float(finite_array("stance_theta", stance_theta, ())))
+        sgn = _side("next_side", next_side)
         ex, ey = R[:, 0], sgn * R[:, 1]
         G = np.array([ex, -ex, ey, -ey])
         h = np.array([self.forward, self.back, self.outward, self.inward])

@@ -57,6 +57,12 @@ from zmpmpc._validate import finite_array, integer_in, nonnegative
 from zmpmpc.preview import PreviewGains
 
 
+def _gains(gains: PreviewGains) -> PreviewGains:
+    if not isinstance(gains, PreviewGains):
+        raise ValueError(f"gains must be PreviewGains (zmpmpc.preview_gains(...)), got {type(gains).__name__}")
+    return gains
+
+
 def _n_dl(gains: PreviewGains, T_dl: float) -> int:
     """n_dl = T_dl / T, which Eqs. (18) and (24) need to be an even integer (T_dl a multiple of 2T)."""
     T_dl = nonnegative("T_dl", T_dl)
@@ -91,7 +97,7 @@ def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
         m: samples from the generation start k_s to the end of the current step, in [1, N].
         T_dl: dual support duration for the full form of Eq. (18) [s]; 0 or a multiple of 2T.
     """
-    m = integer_in("m", m, 1, gains.N)
+    m = integer_in("m", m, 1, _gains(gains).N)
     if not T_dl:  # Eq. (19)
         return float(-gains.CB * gains.Gp[m - 1])
     n_dl = _n_dl(gains, T_dl)
@@ -108,7 +114,7 @@ def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -
         nu: extension in samples, in [0, N - m] (beyond, the preview sees no change).
         T_dl: dual support duration [s] for Eq. (24); 0 (Eq. 25) or a multiple of 2T.
     """
-    m = integer_in("m", m, 1, gains.N)
+    m = integer_in("m", m, 1, _gains(gains).N)
     try:
         nus = np.atleast_1d(np.asarray(nu, dtype=float))
     except (TypeError, ValueError):
@@ -150,7 +156,7 @@ def extension_for(gains: PreviewGains, m: int, beta_desired: float, T_dl: float 
     nu = N - m. beta_desired <= 0 needs no extension and gives 0 (an extension never moves the
     ZMP that way once G_p is monotone). ``T_dl`` as in :func:`beta` (Eq. 24/24').
     """
-    m = integer_in("m", m, 1, gains.N)
+    m = integer_in("m", m, 1, _gains(gains).N)
     b = float(finite_array("beta_desired", beta_desired, ()))
     n_dl = _n_dl(gains, T_dl) if T_dl else 0
     if b <= 0.0:
