@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from formulations import f1_preview_qp as f1, f2_zmp_mpc as f2, f3_footsteps as f3, f4_duration as f4
-from formulations import f5_adjustment as f5
-from formulations._common import eq8_du, mpc_input_from_plan, nominal_state
+from zmpmpc.formulations import f1_preview_qp as f1, f2_zmp_mpc as f2, f3_footsteps as f3, f4_duration as f4
+from zmpmpc.formulations import f5_adjustment as f5
+from zmpmpc.formulations.common import eq8_du, mpc_input_from_plan, nominal_state
 from zmpmpc.footsteps import walk_forward
 from zmpmpc.preview import preview_gains
 from zmpmpc.qp import solve_problem
@@ -126,8 +126,8 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
 
 
 def test_f4_enumerated_over_candidates_matches_the_full_batch():
-    from formulations import f4_duration as f4_
-    from formulations._common import mpc_input_from_plan, nominal_state
+    from zmpmpc.formulations import f4_duration as f4_
+    from zmpmpc.formulations.common import mpc_input_from_plan, nominal_state
     from zmpmpc.footsteps import walk_forward
     from zmpmpc.preview import preview_gains
 

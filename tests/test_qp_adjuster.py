@@ -8,7 +8,7 @@ from zmpmpc.adjusters.qp import QPAdjuster
 from zmpmpc.footsteps import Sole, walk_forward
 from zmpmpc.generator import PreviewGenerator
 from zmpmpc.preview import preview_gains
-from formulations._common import nominal_state
+from zmpmpc.formulations.common import nominal_state
 
 
 def _ctx(push=(0.0, 0.0), shift=(0.0, 0.0)):

@@ -1,5 +1,5 @@
 """alpha/beta validated against the MPC formulations' own models (f3 for the footstep, f4 for the
-timing): an independent code path (the condensed preview-law closed loop of formulations._common
+timing): an independent code path (the condensed preview-law closed loop of zmpmpc.formulations.common
 and the re-planned reference of the core's FootstepPlan) instead of f5, which is built from
 alpha and beta. Tolerances are derived, not tuned: solver tolerance where the paper's
 assumptions hold, and the gap the linearisation predicts (finite differences through the core's

@@ -32,6 +32,8 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.formulations.base import Formulation
+from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 
 FORMULATIONS = ("f5", "f3", "f4")
 #: f4's treatment of the extension: "linear" (f4 (a), the chord of beta inside the QP) or
@@ -39,13 +41,6 @@ FORMULATIONS = ("f5", "f3", "f4")
 #: the candidates ``enumeration_candidates(nu)`` and the least total cost wins, f4 (b)).
 TIMINGS = ("linear", "enumerated")
 
-
-def enumeration_candidates(nu: float, nu_max: int) -> list[int]:
-    """The small batch of integer extensions tried around the linearised answer ``nu``:
-    0, ceil(nu), 1.5, 2 and 3 times it (the chord of beta underestimates large extensions),
-    inside [0, nu_max]."""
-    c = math.ceil(nu - 1e-6)
-    return sorted({min(int(nu_max), max(0, round(f * c))) for f in (0.0, 1.0, 1.5, 2.0, 3.0)})
 
 #: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
 #: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
@@ -78,8 +73,8 @@ class QPAdjuster:
         horizon, n_blocks, stride: MPC size for f3/f4 (samples, move-blocking blocks, constrained
             sample stride).
         nu_max: largest extension per cycle [samples].
-        weights: f5: :class:`formulations.f5_adjustment.F5Weights`; f3/f4:
-            :class:`formulations._mpc.MPCWeights` (default soft ZMP constraints).
+        weights: f5: :class:`zmpmpc.formulations.f5_adjustment.F5Weights`; f3/f4:
+            :class:`zmpmpc.formulations.mpc.MPCWeights` (default soft ZMP constraints).
         analytic_settings: settings of the fallback (and the shared window, margin, landing area).
         soft_area: f5 only, when ``weights`` is None: soft permissible area (default) or hard.
         deadband: keep the plan (no solve) while p_gen(k_s+1) of the unchanged plan lies inside
@@ -123,6 +118,8 @@ class QPAdjuster:
         self.settings = analytic_settings if analytic_settings is not None else AnalyticSettings()
         self.fallback = AnalyticAdjuster(settings=self.settings)
         self.stats = dict(solves=0, fallbacks=0)
+        #: the :class:`zmpmpc.formulations.base.Formulation` that poses and decodes the QP
+        self.formulation_impl = self._make_formulation()
 
     # ------------------------------------------------------------------ helpers
     def _fallback(self, ctx: AdjustmentContext, reason: str, sol: Any = None) -> Adjustment:
@@ -135,58 +132,23 @@ class QPAdjuster:
         adj.strategy = f"qp-fallback:{adj.strategy}"
         return adj
 
-    def _build(self, ctx: AdjustmentContext):
-        n = ctx.step
-        plan = ctx.plan
-        stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
-        landing = self.settings.landing_area.offset_box(stance, nxt[:2], plan.sides[n + 1])
+    def _make_formulation(self) -> Formulation:
+        s = self.settings
         if self.formulation == "f5":
-            from formulations import f5_adjustment as f5
+            from zmpmpc.formulations import f5_adjustment as f5
 
-            inp = f5.f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m,
-                              margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max)
             w = self.weights if self.weights is not None else f5.F5Weights(
                 w_area=SOFT_AREA_WEIGHT if self.soft_area else None)
-            pr = f5.build_problem(inp, w, landing)
+            return f5.F5Formulation(weights=w, landing_area=s.landing_area, margin=s.margin, nu_max=self.nu_max)
+        from zmpmpc.formulations import f3_footsteps as f3, f4_duration as f4
+        from zmpmpc.formulations.mpc import MPCWeights
 
-            def decode(x):
-                return x[:2].copy(), float(x[2]), f5.predicted(inp, x)
-            return pr, decode
-        from formulations import _mpc
-        from formulations._common import geometric_blocks, mpc_input_from_plan
-
-        H = self.horizon
-        inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=self.stride,
-                                  margin=self.settings.margin, sole=ctx.sole, nu_max=self.nu_max,
-                                  delay_following=self.delay_following)
-        w = self.weights if self.weights is not None else _mpc.MPCWeights(w_slack=1e4)
-        blocks = geometric_blocks(H, min(self.n_blocks, H))
-        flags = dict(footstep=True, duration=self.formulation == "f4")
-        pr = _mpc.build_problem(inp, ctx.gains, weights=w, blocks=blocks, landing=landing, **flags)
-
-        def decode(x):
-            u = _mpc.unpack(x, inp, ctx.gains, weights=w, blocks=blocks, **flags)
-            return u["d"], u["nu"], u["p"][0]
-        self._mpc_parts = (inp, w, blocks)
-        return pr, decode
-
-    def _enumerate(self, ctx: AdjustmentContext, nu: float):
-        """f4 (b) over ``enumeration_candidates``: (d, nu, predicted p_gen, status, solve time)."""
-        from formulations import _mpc
-        from formulations import f4_duration as f4
-
-        inp, w, blocks = self._mpc_parts
-        cand = enumeration_candidates(nu, inp.nu_max)
-        table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max,
-                                shift_following=self.delay_following, candidates=cand)
-        landing = self.settings.landing_area.offset_box(ctx.plan.footsteps[ctx.step], inp.next_pose[:2],
-                                                        inp.next_side)
-        er = f4.solve_enumerated(inp, ctx.gains, table, solver=self.solver, weights=w, blocks=blocks,
-                                 landing=landing, candidates=cand)
-        j = cand.index(er.nu)
-        u = _mpc.unpack(er.x, inp, ctx.gains, footstep=True, duration=False, weights=w, blocks=blocks,
-                        p_ref_override=table[j])
-        return u["d"], er.nu, u["p"][0], er.solutions[j], er.solve_time_s, cand
+        w = self.weights if self.weights is not None else MPCWeights(w_slack=1e4)
+        size = dict(horizon=self.horizon, n_blocks=self.n_blocks, stride=self.stride, nu_max=self.nu_max,
+                    margin=s.margin, delay_following=self.delay_following)
+        if self.formulation == "f3":
+            return f3.F3Formulation(w, s.landing_area, **size)
+        return f4.F4Formulation(w, s.landing_area, timing=self.timing, **size)
 
     # ------------------------------------------------------------------ the interface
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
@@ -208,33 +170,23 @@ class QPAdjuster:
             return keep
         t0 = time.perf_counter()
         try:
-            pr, decode = self._build(ctx)
+            posed = self.formulation_impl.build(ctx)
         except ValueError as exc:
             return self._fallback(ctx, f"formulation could not be built: {exc}")
         t_build = time.perf_counter() - t0
-        sol = solve_problem(pr, self.solver, **self.solver_settings)
+        sol = solve_problem(posed.problem, self.solver, **self.solver_settings)
         self.stats["solves"] += 1
         if not sol.found:
             return self._fallback(ctx, f"QP {sol.status}", sol)
         if sol.solve_time_s > self.time_budget_s:
             return self._fallback(ctx, f"solve overran the budget ({1e6 * sol.solve_time_s:.0f} us > "
                                        f"{1e6 * self.time_budget_s:.0f} us)", sol)
-        d, nu, p_pred = decode(sol.x)
-        extra: dict[str, Any] = {}
-        if self.formulation == "f4" and self.timing == "enumerated" and nu > 1e-6:
-            try:
-                d, nu_e, p_pred, sol_e, t_e, cand = self._enumerate(ctx, nu)
-            except RuntimeError as exc:  # every candidate failed
-                return self._fallback(ctx, f"QP failed (enumerated timing: {exc})", sol)
-            extra = dict(nu_linear=nu, nu_candidates=cand, enumeration_solve_time_s=t_e)
-            nu, sol = float(nu_e), sol_e
-        d = np.where(np.abs(d) < 1e-7, 0.0, d)
-        nu_i = int(math.ceil(nu - 1e-6)) if nu > 1e-6 else 0
-        nu_i = min(nu_i, max(0, ctx.gains.N - ctx.m))
-        adj = Adjustment(delta_next_step=d, extension_samples=nu_i,
-                         strategy="qp" if (nu_i or np.any(d != 0)) else "shift",
-                         predicted_p_gen_next=np.asarray(p_pred, float))
+        try:
+            adj = self.formulation_impl.decode(ctx, posed, sol, self.solver)
+        except RuntimeError as exc:  # the further solves of the decision (f4 enumerated) all failed
+            return self._fallback(ctx, f"QP failed (enumerated timing: {exc})", sol)
+        sol = posed.info.get("solution", sol)
         adj.info.update(qp_formulation=self.formulation, solver=self.solver, status=sol.status,
-                        solve_time_s=sol.solve_time_s, build_time_s=t_build, nu_continuous=nu,
-                        primal_residual=sol.primal_residual, **extra)
+                        solve_time_s=sol.solve_time_s, build_time_s=t_build,
+                        primal_residual=sol.primal_residual)
         return adj

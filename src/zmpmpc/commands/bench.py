@@ -43,8 +43,8 @@ class _Recorder:
         self.f4_pairs: list[tuple] = []
 
     def adjust(self, ctx):
-        from formulations import _mpc, f5_adjustment as f5
-        from formulations._common import geometric_blocks, mpc_input_from_plan
+        from zmpmpc.formulations import mpc, f5_adjustment as f5
+        from zmpmpc.formulations.common import geometric_blocks, mpc_input_from_plan
 
         phase = ctx.single_support_phase
         n = ctx.step
@@ -53,17 +53,17 @@ class _Recorder:
             fi = f5.f5_input(ctx.gains, ctx.p_gen_next, plan.footsteps[n], plan.footsteps[n + 1],
                              plan.sides[n + 1], ctx.m, nu_max=40)
             self.problems.setdefault("f5", []).append(f5.build_problem(fi))
-            w = _mpc.MPCWeights(w_slack=1e4)
+            w = mpc.MPCWeights(w_slack=1e4)
             for H in self.horizons:
                 inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=5, nu_max=40)
                 bl = geometric_blocks(H, 16)
                 for key, fl in (("f2", (False, False)), ("f3", (True, False)), ("f4", (True, True))):
                     self.problems.setdefault(f"{key}_H{H}", []).append(
-                        _mpc.build_problem(inp, ctx.gains, footstep=fl[0], duration=fl[1], weights=w, blocks=bl))
+                        mpc.build_problem(inp, ctx.gains, footstep=fl[0], duration=fl[1], weights=w, blocks=bl))
                 if H == 160:
                     inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=1, nu_max=40)
                     self.problems.setdefault("f4_H160_full", []).append(
-                        _mpc.build_problem(inpf, ctx.gains, footstep=True, duration=True, weights=w))
+                        mpc.build_problem(inpf, ctx.gains, footstep=True, duration=True, weights=w))
                     self.f4_pairs.append((inp, bl, inpf, ctx.gains))
         return self.inner.adjust(ctx)
 
@@ -92,21 +92,21 @@ def reduced_vs_full(pairs, solver: str = "qpsolvers:quadprog") -> dict[str, Any]
     adjuster applies it) differs, or d differs by more than 1 mm, or one moves the footstep
     (|d| > 1e-7 m) and the other does not.
     """
-    from formulations import _mpc
+    from zmpmpc.formulations import mpc
     from zmpmpc.qp import solve_problem
 
-    w = _mpc.MPCWeights(w_slack=1e4)
+    w = mpc.MPCWeights(w_slack=1e4)
     dp, dd, dn, changed, failed = [], [], [], 0, 0
     ext_full = move_full = 0
     for inp, bl, inpf, gains in pairs:
         out = []
         for ii, blocks in ((inp, bl), (inpf, None)):
-            pr = _mpc.build_problem(ii, gains, footstep=True, duration=True, weights=w, blocks=blocks)
+            pr = mpc.build_problem(ii, gains, footstep=True, duration=True, weights=w, blocks=blocks)
             sol = solve_problem(pr, solver)
             if not sol.found:
                 out = None
                 break
-            out.append(_mpc.unpack(sol.x, ii, gains, footstep=True, duration=True, weights=w, blocks=blocks))
+            out.append(mpc.unpack(sol.x, ii, gains, footstep=True, duration=True, weights=w, blocks=blocks))
         if out is None:
             failed += 1
             continue

@@ -14,7 +14,7 @@ problem when the reference is previewed N samples, i.e. treated as constant afte
 du(k) of this QP tends to Eq. (8)'s du(k) = -G_x q*(k) - sum_{j=1}^N G_p(j) dp_ref(k+j) as
 H -> infinity (tests/test_formulations_f1.py shows the error decreasing geometrically).
 
-Condensed form (formulations._common): p(1..H) = p_free + D du, so, divided by 2 R1,
+Condensed form (zmpmpc.formulations.common): p(1..H) = p_free + D du, so, divided by 2 R1,
     P = D'D + (R2/R1) I,   q = D'(p_free - p_ref).
 Both axes are independent; one QP per axis (the problem here is one axis).
 """
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from formulations._common import condensed
+from zmpmpc.formulations.common import condensed
 from zmpmpc.qp.problem import Problem
 
 

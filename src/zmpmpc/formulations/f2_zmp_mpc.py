@@ -16,15 +16,15 @@ reference ramps between the feet). Hard by default; ``MPCWeights(w_slack=...)`` 
 soft with one slack s >= 0 (cost 1/2 w_slack s^2 + w_slack_l1 s, an exact penalty for large
 w_slack_l1): a push can make the hard version infeasible, the soft one never is.
 
-Fast form: dense condensed QP (formulations._mpc.build_problem); oracle: CasADi Opti with the
-states as variables and the dynamics as equality constraints (formulations._mpc.solve_opti).
+Fast form: dense condensed QP (zmpmpc.formulations.mpc.build_problem); oracle: CasADi Opti with the
+states as variables and the dynamics as equality constraints (zmpmpc.formulations.mpc.solve_opti).
 """
 
 from __future__ import annotations
 
-from formulations import _mpc
-from formulations._common import MPCInput
-from formulations._mpc import MPCWeights
+from zmpmpc.formulations import mpc
+from zmpmpc.formulations.common import MPCInput
+from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
 FLAGS = dict(footstep=False, duration=False)
@@ -32,13 +32,13 @@ FLAGS = dict(footstep=False, duration=False)
 
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> Problem:
     """Dense condensed QP of f2."""
-    return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, **FLAGS)
+    return mpc.build_problem(inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
     """CasADi Opti oracle of f2."""
-    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, **FLAGS)
+    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
-    return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+    return mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)

@@ -25,10 +25,10 @@ model; ``zmpmpc.validation.sensitivities.alpha_mpc_decision`` poses the analytic
 
 from __future__ import annotations
 
-from formulations import _mpc
-from formulations._common import MPCInput
+from zmpmpc.formulations import mpc
+from zmpmpc.formulations.common import MPCInput
 from zmpmpc.landing import StepOffsetBox
-from formulations._mpc import MPCWeights
+from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
 FLAGS = dict(footstep=True, duration=False)
@@ -37,16 +37,22 @@ FLAGS = dict(footstep=True, duration=False)
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
                   landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> Problem:
     """Dense condensed QP of f3."""
-    return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing,
+    return mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing,
                               p_ref_override=p_ref_override, **FLAGS)
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
                landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> dict:
     """CasADi Opti oracle of f3."""
-    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
+    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
                            p_ref_override=p_ref_override, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
-    return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+    return mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+
+
+def F3Formulation(weights: MPCWeights, landing_area, **settings) -> mpc.MPCFormulation:
+    """f3 as an adjuster formulation: :class:`zmpmpc.formulations.mpc.MPCFormulation` without the
+    duration variable (``settings``: horizon, n_blocks, stride, nu_max, margin)."""
+    return mpc.MPCFormulation(duration=False, weights=weights, landing_area=landing_area, **settings)

@@ -24,33 +24,49 @@ assumes). Three treatments:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from formulations import _mpc
-from formulations._common import MPCInput
+from zmpmpc.formulations import mpc
+from zmpmpc.formulations.common import MPCInput
 from zmpmpc.landing import StepOffsetBox
-from formulations._mpc import MPCWeights
+from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
 FLAGS = dict(footstep=True, duration=True)
 
 
+def enumeration_candidates(nu: float, nu_max: int) -> list[int]:
+    """The small batch of integer extensions (b) tries around the linearised answer ``nu`` of (a):
+    0, ceil(nu), 1.5, 2 and 3 times it (the chord of beta underestimates large extensions, beta(m, .)
+    being concave), inside [0, nu_max]."""
+    c = math.ceil(nu - 1e-6)
+    return sorted({min(int(nu_max), max(0, round(f * c))) for f in (0.0, 1.0, 1.5, 2.0, 3.0)})
+
+
+def F4Formulation(weights: MPCWeights, landing_area, timing: str = "linear", **settings) -> mpc.MPCFormulation:
+    """f4 as an adjuster formulation: :class:`zmpmpc.formulations.mpc.MPCFormulation` with the
+    duration variable; ``timing`` "linear" (a) or "enumerated" ((a) proposes nu, (b) decides);
+    ``settings``: horizon, n_blocks, stride, nu_max, margin, delay_following."""
+    return mpc.MPCFormulation(duration=True, weights=weights, landing_area=landing_area, timing=timing, **settings)
+
+
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
                   landing: StepOffsetBox = StepOffsetBox()) -> Problem:
     """(a): the linearised QP (dense condensed)."""
-    return _mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
+    return mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
                landing: StepOffsetBox = StepOffsetBox()) -> dict:
     """CasADi Opti oracle of (a)."""
-    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
+    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
-    return _mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+    return mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
 def timing_table(plan, t: float, gains, H: int, nu_max: int, shift_following: bool = False,
@@ -97,7 +113,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     ws = None
     prev = None
     for j, nu in enumerate(cand):
-        pr = _mpc.build_problem(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
+        pr = mpc.build_problem(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
                                 landing=landing, p_ref_override=table[j])
         if solver == "osqp":
             if ws is None:
@@ -148,5 +164,5 @@ def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWei
                 out.append(inp.p_ref[i, axis] + inp.s_step[i] * d[axis])
         return out
 
-    return _mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, ref_builder=ref_builder,
+    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, ref_builder=ref_builder,
                            tol=1e-9, **FLAGS)

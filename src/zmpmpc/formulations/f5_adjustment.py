@@ -35,10 +35,12 @@ The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from zmpmpc.footsteps import rotation as rot
+from zmpmpc.formulations.base import Posed, decision_to_adjustment
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -198,3 +200,36 @@ def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffs
     if soft:
         x.append([sol.value(s)])
     return np.concatenate(x)
+
+
+@dataclass
+class F5Formulation:
+    """f5 as an adjuster formulation (:class:`zmpmpc.formulations.base.Formulation`).
+
+    ``build``: p0 = p_gen(k_s+1) of the context, the stance foot n and the planned x_f^{n+1},
+    alpha(m) and beta(m, 0..nu_max) of the core (Eqs. 19, 25), the landing area of
+    ``landing_area`` (a :class:`zmpmpc.landing.LandingArea`) as the offset box of footstep n+1,
+    the permissible area = the sole shrunk by ``margin``. ``decode``: d = x[0:2], nu = x[2],
+    p' = p0 + alpha d + b Delta x_f^{n+1} (:func:`predicted`).
+    """
+
+    weights: F5Weights
+    landing_area: Any
+    margin: float = 0.03
+    nu_max: int = 40
+    timing: str = "pwl"
+    name: str = "f5"
+
+    def build(self, ctx) -> Posed:
+        plan, n = ctx.plan, ctx.step
+        stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
+        landing = self.landing_area.offset_box(stance, nxt[:2], plan.sides[n + 1])
+        inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
+                       sole=ctx.sole, nu_max=self.nu_max)
+        return Posed(build_problem(inp, self.weights, landing, self.timing), inp)
+
+    def decode(self, ctx, posed: Posed, solution, solver: str):
+        x = solution.x
+        adj = decision_to_adjustment(ctx, x[:2].copy(), float(x[2]), predicted(posed.data, x))
+        adj.info["nu_continuous"] = float(x[2])
+        return adj

@@ -18,9 +18,12 @@ Constraints:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
-from formulations._common import MPCInput, blocking_matrix, closed_loop
+from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment
+from zmpmpc.formulations.common import MPCInput, blocking_matrix, closed_loop
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
@@ -282,3 +285,90 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
                               np.array([float(sol.value(pp)) for pp in p[1]])], axis=1)
     out["cost"] = float(sol.value(J))
     return out
+
+
+@dataclass
+class MPCFormulation:
+    """f3 (``duration=False``) or f4 (``duration=True``) as an adjuster formulation
+    (:class:`zmpmpc.formulations.base.Formulation`).
+
+    ``build``: the MPC input of the cycle (:func:`zmpmpc.formulations.common.mpc_input_from_plan`
+    over ``horizon`` samples, every ``stride``-th single-support sample constrained by the sole
+    shrunk by ``margin``, extensions up to ``nu_max``, ``delay_following`` as the loop's plan edit)
+    and the dense condensed QP (:func:`build_problem`, ``n_blocks`` geometric blocks of v, the
+    landing area of ``landing_area`` as the offset box of footstep n+1). ``decode``: d, nu and
+    the predicted p(k_s+1) from :func:`unpack`; with ``timing="enumerated"`` (f4 only) and nu > 0,
+    f4 (b) re-solves f3 with the exact extended reference for the candidates
+    ``f4_duration.enumeration_candidates(nu)`` and the least total cost wins.
+    """
+
+    duration: bool
+    weights: MPCWeights
+    landing_area: Any
+    horizon: int = 160
+    n_blocks: int = 16
+    stride: int = 5
+    nu_max: int = 40
+    margin: float = 0.03
+    delay_following: bool = True
+    timing: str = "linear"
+
+    def __post_init__(self) -> None:
+        from zmpmpc.formulations.common import geometric_blocks
+
+        if self.timing not in ("linear", "enumerated"):
+            raise ValueError(f"timing must be 'linear' or 'enumerated', got {self.timing!r}")
+        if self.timing == "enumerated" and not self.duration:
+            raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
+        self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
+
+    @property
+    def name(self) -> str:
+        return "f4" if self.duration else "f3"
+
+    def _input(self, ctx) -> MPCInput:
+        from zmpmpc.formulations.common import mpc_input_from_plan
+
+        return mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, stride=self.stride,
+                                   margin=self.margin, sole=ctx.sole, nu_max=self.nu_max,
+                                   delay_following=self.delay_following)
+
+    def _landing(self, ctx) -> StepOffsetBox:
+        plan, n = ctx.plan, ctx.step
+        return self.landing_area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
+
+    def build(self, ctx) -> Posed:
+        inp = self._input(ctx)
+        pr = build_problem(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
+                           blocks=self.blocks, landing=self._landing(ctx))
+        return Posed(pr, inp)
+
+    def decode(self, ctx, posed: Posed, solution, solver: str):
+        inp = posed.data
+        u = unpack(solution.x, inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
+                   blocks=self.blocks)
+        d, nu, p1 = u["d"], u["nu"], u["p"][0]
+        extra: dict[str, Any] = {}
+        if self.timing == "enumerated" and nu > ZERO_NU:
+            d, nu_e, p1, sol_e, t_e, cand = self._enumerate(ctx, inp, nu, solver)
+            extra = dict(nu_linear=nu, nu_candidates=cand, enumeration_solve_time_s=t_e)
+            posed.info["solution"] = sol_e
+            nu = float(nu_e)
+        adj = decision_to_adjustment(ctx, d, nu, p1)
+        adj.info.update(nu_continuous=nu, **extra)
+        return adj
+
+    def _enumerate(self, ctx, inp: MPCInput, nu: float, solver: str):
+        """f4 (b) over the candidates: (d, nu, predicted p_gen, solution, solve time, candidates)."""
+        from zmpmpc.formulations import f4_duration as f4
+
+        cand = f4.enumeration_candidates(nu, inp.nu_max)
+        table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max, shift_following=self.delay_following,
+                                candidates=cand)
+        landing = self.landing_area.offset_box(ctx.plan.footsteps[ctx.step], inp.next_pose[:2], inp.next_side)
+        er = f4.solve_enumerated(inp, ctx.gains, table, solver=solver, weights=self.weights, blocks=self.blocks,
+                                 landing=landing, candidates=cand)
+        j = cand.index(er.nu)
+        u = unpack(er.x, inp, ctx.gains, footstep=True, duration=False, weights=self.weights, blocks=self.blocks,
+                   p_ref_override=table[j])
+        return u["d"], er.nu, u["p"][0], er.solutions[j], er.solve_time_s, cand

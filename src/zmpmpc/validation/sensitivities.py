@@ -63,7 +63,7 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
              deltas=None) -> dict[str, Any]:
     """The f5-vs-analytic sweeps over disturbance size ``deltas`` [m] and phase m."""
     from zmpmpc.landing import StepOffsetBox
-    from formulations import f5_adjustment as f5
+    from zmpmpc.formulations import f5_adjustment as f5
     from zmpmpc.qp import solve_problem
     from zmpmpc.sensitivity import extension_for, footstep_change
 
@@ -189,7 +189,7 @@ def _mpc_case(gains, m: int, setting: str, H: int = 160, nu_max: int = 40):
     """(plan, n, t_s, MPCInput, maps) for a generation m samples before the end of the probe
     step (``zmpmpc.finite_differences.probe_plan`` with 0.8 s steps), CoM at rest over the stance
     foot (the problem is linear: the state only places p0)."""
-    from formulations._common import closed_loop, mpc_input_from_plan
+    from zmpmpc.formulations.common import closed_loop, mpc_input_from_plan
     from zmpmpc.finite_differences import PROBE_STEP, probe_plan
     from zmpmpc.generator import CoMState
 
@@ -230,7 +230,7 @@ def alpha_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", 
         p(k_s+1; d) = p0 + alpha_MPC(m) d,   alpha_MPC(m) = Pr[0] s,                 (cf. Eq. 17/18)
     with s(i) = d p_ref(k_s+i) / d x_f^{n+1} the re-planned reference of the plan (Eqs. 12-14,
     the later footsteps moved or not as the setting says) and Pr the preview-law closed loop
-    (formulations._common.closed_loop, built from Eqs. 4-8, not from Eq. 19). p0 is put a
+    (zmpmpc.formulations.common.closed_loop, built from Eqs. 4-8, not from Eq. 19). p0 is put a
     distance ``delta`` beyond the front edge of the permissible area (the sole shrunk by 0.03 m).
     QP: min 1/2 ||d||^2 s.t. p(k_s+1; d) in the permissible area (Sec. VI), d in the landing area
     (f3's StepOffsetBox, Fig. 10 right). Unclipped, its answer is d_x = -delta / alpha_MPC(m); the
@@ -294,7 +294,7 @@ def beta_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", H
     """
     from scipy.optimize import brentq
 
-    from formulations.f4_duration import timing_table
+    from zmpmpc.formulations.f4_duration import timing_table
     from zmpmpc.footsteps import Sole
     from zmpmpc.sensitivity import beta, extension_for
 
