@@ -20,7 +20,8 @@ def cycle_costs(repeats: int = 3) -> dict:
     pushed forward walk, for 'none' and 'analytic', interleaved so both see the same machine load."""
     from zmpmpc.adjusters import get_adjuster
     from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.online.loop import LoopConfig, generation_cycle, run
+    from zmpmpc.online.controller import PatternController
+    from zmpmpc.online.loop import LoopConfig, run
     from zmpmpc.online.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
@@ -40,14 +41,13 @@ def cycle_costs(repeats: int = 3) -> dict:
     out: dict = {}
     times = {"none": [], "analytic": []}
     adjs = {"none": get_adjuster("none"), "analytic": get_adjuster("analytic")}
+    ctls = {name: PatternController(plan, adj, cfg.controller) for name, adj in adjs.items()}
     for _ in range(repeats):
         for t, st in states:
             for name in ("none", "analytic"):
-                p = plan.copy()
-                n = p.step_index(t)
-                t0 = time.perf_counter()
-                generation_cycle(p, t, n, st, gains, gen, adjs[name], adjs["none"], cfg, {}, [], [], 2)
-                times[name].append(time.perf_counter() - t0)
+                ctls[name].reset(plan)
+                ctls[name].cycle(t, st)  # timed inside: context, adjuster, plan edit, generation
+                times[name].append(ctls[name].cycle_times[-1])
     for name, ts in times.items():
         a = np.array(ts) * 1e6
         out[name] = {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": int(a.size)}
@@ -63,7 +63,8 @@ def cycle_costs(repeats: int = 3) -> dict:
         m = int(round((ts_[n + 1] - t) / gains.T))
         ctx = AdjustmentContext(t=t, state=st, plan=plan, gains=gains, generator=gen, step=n, m=m,
                                 single_support_phase=single_support_phase(plan, n, t),
-                                p_gen_next=gen.next_zmp(st, plan.sample(t, gains.N + 1, gains.T)), sole=cfg.sole)
+                                p_gen_next=gen.next_zmp(st, plan.sample(t, gains.N + 1, gains.T)),
+                                sole=cfg.limits.sole, landing_area=cfg.limits.landing_area)
         for name in ("none", "analytic"):
             t0 = time.perf_counter()
             adjs[name].adjust(ctx)
@@ -80,7 +81,7 @@ def realtime_ratio() -> dict:
 
     plan = forward_walk(6)
     out = {}
-    for name, kw in (("analytic", {}), ("none", {}), ("offline", {"loop": LoopConfig(regenerate=False)})):
+    for name, kw in (("analytic", {}), ("none", {}), ("offline", {"loop": LoopConfig.of(regenerate=False)})):
         adj = "none" if name == "offline" else name
         t0 = time.perf_counter()
         res = run(plan, adj, **kw)

@@ -116,7 +116,7 @@ def test_bad_input_is_rejected_clearly():
     with pytest.raises(ValueError, match="multiple of T"):
         run(walk_forward(3, step_duration=0.805), "none")
     with pytest.raises(ValueError, match="gen_period"):
-        LoopConfig(gen_period=0.015)
+        LoopConfig.of(gen_period=0.015)
     with pytest.raises(ValueError, match="unknown adjuster"):
         get_adjuster("magic")
     # feet closer than the neutral position violate the landing area
@@ -130,7 +130,7 @@ def test_bad_input_is_rejected_clearly():
 
 
 def test_offline_mode_tracks_the_pattern():
-    res = run(forward_walk(3), "none", loop=LoopConfig(regenerate=False))
+    res = run(forward_walk(3), "none", loop=LoopConfig.of(regenerate=False))
     assert res.status == "ok" and res.adjuster == "offline" and not res.cycles
     assert np.max(np.abs(res.zmp_generated - res.zmp_designed)) < 0.02
 

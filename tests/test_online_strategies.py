@@ -12,7 +12,7 @@ from zmpmpc.online.scenarios import PushSpec, push_plan
 def _push(adjuster, direction, bw, offline=False):
     plan = push_plan()
     spec = PushSpec(step=3, phase=0.5, fraction_bw=bw, direction=direction)
-    return run(plan, adjuster, disturbances=[spec.force(plan)], loop=LoopConfig(regenerate=not offline))
+    return run(plan, adjuster, disturbances=[spec.force(plan)], loop=LoopConfig.of(regenerate=not offline))
 
 
 def test_duration_strategy_saves_an_outward_push():

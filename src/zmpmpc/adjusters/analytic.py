@@ -46,7 +46,8 @@ class AnalyticSettings:
         margin: the permissible ZMP region is the sole rectangle shrunk by this [m] (paper 0.03).
         window_start, window_end: fractions of the single-support phase between which the
             generation may change step position / duration (paper 0.0 and 0.8).
-        landing_area: permissible landing area of the next footstep (Fig. 10, right).
+        landing_area: permissible landing area of the next footstep (Fig. 10, right), used when the
+            context carries none (the controller passes its step limits' landing area).
         enable_duration: strategy (c), extending the current step (beyond l_o).
         enable_position: strategy (b), moving the next footstep.
         max_extension: cap on one cycle's extension [s], None = the paper's nu <= N - m.
@@ -166,7 +167,8 @@ class AnalyticAdjuster:
             dxf = pe_g / a
         else:
             dxf = np.asarray(footstep_change(ctx.gains, ctx.m, pe_g), dtype=float)
-        target = s.landing_area.clip(stance, next_xy + dxf, plan.sides[n + 1])
+        area = ctx.landing_area if ctx.landing_area is not None else s.landing_area
+        target = area.clip(stance, next_xy + dxf, plan.sides[n + 1])
         applied = target - next_xy
         if not np.any(np.abs(applied) > 1e-9):
             keep.info["reason"] = "landing area allows no change in the needed direction"

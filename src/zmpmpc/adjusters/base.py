@@ -15,6 +15,7 @@ import numpy as np
 
 from zmpmpc.footsteps import FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator
+from zmpmpc.landing import LandingArea
 from zmpmpc.preview import PreviewGains
 
 
@@ -34,6 +35,8 @@ class AdjustmentContext:
             or None in a double-support step / dual-support phase.
         p_gen_next: generated reference ZMP at k_s + 1 with the unchanged plan, world frame (2,).
         sole: sole rectangle of the stance foot.
+        landing_area: where the next footstep may land (Fig. 10, right), from the controller's
+            step limits; None = the adjuster's own default.
     """
 
     t: float
@@ -46,6 +49,7 @@ class AdjustmentContext:
     single_support_phase: float | None
     p_gen_next: np.ndarray
     sole: Sole
+    landing_area: LandingArea | None = None
 
 
 @dataclass

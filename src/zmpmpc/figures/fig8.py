@@ -39,7 +39,7 @@ def divergence_run(step_duration: float = 0.8, acceleration_estimate: str = "zmp
     plan = forward_walk(n_walking_steps=6, step_duration=step_duration)
     t_s = shift_time(plan)
     res = run(plan, "none", disturbances=[CoMShift(t_s, (shift, 0.0))],
-              loop=LoopConfig(acceleration_estimate=acceleration_estimate))
+              loop=LoopConfig.of(acceleration_estimate=acceleration_estimate))
     after = res.t >= t_s - 1e-9
     div = np.abs(res.zmp_generated[after, 0] - res.zmp_designed[after, 0])
     return res, t_s, float(div.max()), float(res.t[after][np.argmax(div)] - t_s)

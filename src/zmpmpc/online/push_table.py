@@ -121,7 +121,7 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
         plan,
         adjuster,
         disturbances=[spec.force(plan)] if fraction_bw > 0 else [],
-        loop=LoopConfig(regenerate=not offline, log_cycles=True),
+        loop=LoopConfig.of(regenerate=not offline, log_cycles=True),
     )
     strat = res.strategies_used()
     if isinstance(adjuster, CountingAdjuster):

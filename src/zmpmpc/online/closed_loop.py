@@ -1,0 +1,279 @@
+"""The closed loop of Fig. 3 for any plant: the pattern controller over a plant adapter.
+
+A plant adapter is the robot as the controller sees it, with one small interface
+(:class:`Plant`): ``start`` (reset, and the initial CoM state), ``estimate`` (the estimated actual
+state for the 20 ms generation), ``apply`` (the 1 ms reactive layer: the reference sample ->
+the actuation command: a demanded ZMP on the LIPM plant; stabiliser and whole-body IK on the MuJoCo
+HRP-2), ``step`` (advance the physics by dt, read the sensors, update the estimator), the fall
+checks and the plant's own logs. :func:`closed_loop` drives a :class:`PatternController` and a
+:class:`Plant` and returns one :class:`RunResult` with one status vocabulary (:class:`Status`).
+
+Adding a plant (a different robot model) means writing one adapter; see docs/ARCHITECTURE.md.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from zmpmpc.footsteps import FootstepPlan
+from zmpmpc.generator import CoMState
+from zmpmpc.online.controller import CycleRecord, PatternController, ReferenceSample, StateEstimate
+
+
+class Status(str, Enum):
+    """Outcome of a run: ``ok`` (walked the plan and ended standing), ``fallen`` (a fall criterion
+    fired, or it did not end standing), ``error`` (the plant itself failed: non-finite physics, an
+    exception in the 1 ms layer; the logs up to then are kept)."""
+
+    OK = "ok"
+    FALLEN = "fallen"
+    ERROR = "error"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@runtime_checkable
+class Plant(Protocol):
+    """What :func:`closed_loop` needs from a plant (see module docstring).
+
+    Attributes:
+        dt: the reactive layer's period [s] (1 ms); it divides the preview sample T.
+        fall_every: check the fall criteria every this many ticks.
+        time: the plant's clock [s], in the plan's time base.
+    """
+
+    dt: float
+    fall_every: int
+
+    @property
+    def time(self) -> float:
+        """The plant's clock [s] (the plan's time base)."""
+
+    def start(self, controller: PatternController, n_ticks: int) -> CoMState:
+        """Reset for a run of ``n_ticks`` ticks from the plan's t0; return the initial CoM state."""
+
+    def estimate(self) -> StateEstimate:
+        """The estimated actual state now (for :meth:`PatternController.cycle`)."""
+
+    def apply(self, k: int, ref: ReferenceSample) -> None:
+        """The 1 ms layer at tick k: turn the reference sample into the actuation command."""
+
+    def step(self, k: int) -> None:
+        """Advance the physics by dt, read the sensors, update the estimator, log tick k."""
+
+    def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
+        """Why the robot is falling now (a full sentence with the time), or None."""
+
+    def end_reason(self) -> str | None:
+        """At the end of the run: why it did not end standing, or None."""
+
+    def signals(self, n: int) -> dict[str, np.ndarray]:
+        """The plant's logs of the first ``n`` ticks: at least ``com``, ``vel``, ``zmp_measured``,
+        ``zmp_demanded``, ``capture_point`` ((n, 2) each); more under their own names."""
+
+
+#: the signals every plant logs (moved from ``signals`` into the :class:`RunResult` fields)
+COMMON_SIGNALS = ("com", "vel", "zmp_measured", "zmp_demanded", "capture_point")
+
+
+@dataclass(repr=False)
+class RunResult:
+    """Outcome and logs of one closed-loop run, for any plant.
+
+    Attributes:
+        status: :class:`Status` (compares equal to 'ok', 'fallen', 'error').
+        reason: why the status is not 'ok' ('' when it is).
+        t_end: time the run stopped [s].
+        t: (K,) plant times [s] (1 ms).
+        com, vel: (K, 2) CoM position / velocity of the plant (its physics, not the estimate).
+        zmp_designed, zmp_generated, zmp_measured, zmp_demanded: (K, 2) the paper's three ZMP
+            signals (Sec. IV) plus the 1 ms layer's demand.
+        capture_point: (K, 2) xi = c + c' / omega of the plant.
+        signals: plant-specific (K, ...) logs, e.g. ``saturated`` (LIPM), ``com_target``,
+            ``com_estimated``, ``com_true``, ``feet_target``, ``feet_actual``, ``support_margin``,
+            ``single_support`` (MuJoCo HRP-2).
+        cycles: per-generation records; faults: (t, message) of every adjuster fault.
+        plan_initial, plan_final: the designed plan and the plan after all changes.
+        swing_reductions: (t, step, requested |delta|, achieved |delta|) of every clipped redesign.
+        adjuster: adjuster name ('offline' without regeneration).
+        plant: the plant's name ('lipm', 'mujoco').
+        wall_time: wall-clock duration of the run [s]; cycle_times: per generation cycle [s].
+        timings: plant-specific wall time per component [s] (e.g. 'physics', 'ik').
+    """
+
+    status: Status
+    reason: str
+    t_end: float
+    t: np.ndarray
+    com: np.ndarray
+    vel: np.ndarray
+    zmp_designed: np.ndarray
+    zmp_generated: np.ndarray
+    zmp_measured: np.ndarray
+    zmp_demanded: np.ndarray
+    capture_point: np.ndarray
+    signals: dict[str, np.ndarray]
+    cycles: list[CycleRecord]
+    faults: list[tuple[float, str]]
+    plan_initial: FootstepPlan
+    plan_final: FootstepPlan
+    swing_reductions: list[tuple[float, int, float, float]]
+    adjuster: str
+    plant: str
+    wall_time: float
+    cycle_times: np.ndarray
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def survived(self) -> bool:
+        """True when the run ended with status 'ok'."""
+        return self.status == Status.OK
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated time covered by the logs [s]."""
+        return float(self.t[-1] - self.t[0]) if self.t.size > 1 else 0.0
+
+    def __repr__(self) -> str:
+        return (f"RunResult(plant={self.plant!r}, adjuster={self.adjuster!r}, status={str(self.status)!r}, "
+                f"t_end={self.t_end:.3f}, samples={self.t.size}, cycles={len(self.cycles)}, "
+                f"faults={len(self.faults)}, wall_time={self.wall_time:.2f})")
+
+    def strategies_used(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for c in self.cycles:
+            out[c.strategy] = out.get(c.strategy, 0) + 1
+        return out
+
+    def walking_mask(self) -> np.ndarray:
+        """Samples from the first lift-off to the last touchdown of the *final* plan."""
+        p = self.plan_final
+        swings = [n for n in range(p.n_steps) if not p.is_double_support_step(n)]
+        if not swings:
+            return np.zeros_like(self.t, dtype=bool)
+        a = p.single_support_interval(swings[0])[0]
+        b = p.single_support_interval(swings[-1])[1]
+        return (self.t >= a) & (self.t <= b)
+
+    def zmp_error(self, mask: np.ndarray | None = None) -> dict[str, float]:
+        """|measured - generated| ZMP [m] (median, p95, max, n) over ``mask`` (default: walking)."""
+        m = self.walking_mask() if mask is None else mask
+        e = np.linalg.norm(self.zmp_measured - self.zmp_generated, axis=1)[m]
+        e = e[np.isfinite(e)]
+        if e.size == 0:
+            return {"median": math.nan, "p95": math.nan, "max": math.nan, "n": 0}
+        return {"median": float(np.median(e)), "p95": float(np.percentile(e, 95)), "max": float(e.max()),
+                "n": int(e.size)}
+
+    def inside_fraction(self, margin: float = 0.0, mask: np.ndarray | None = None) -> float:
+        """Fraction of samples (default: walking) with the measured ZMP inside the contact support
+        polygon by at least ``margin`` [m] (needs the ``support_margin`` signal, else NaN)."""
+        s = self.signals.get("support_margin")
+        if s is None:
+            return math.nan
+        m = self.walking_mask() if mask is None else mask
+        s = s[m]
+        s = s[np.isfinite(s)]
+        return float(np.mean(s >= margin)) if s.size else math.nan
+
+    def summary(self) -> dict[str, Any]:
+        """Key numbers (JSON-serialisable)."""
+        fs = (self.plan_final.footsteps[:, :2] - self.plan_initial.footsteps[:, :2]
+              if self.plan_final.n_steps == self.plan_initial.n_steps else np.zeros((1, 2)))
+        out: dict[str, Any] = {
+            "status": str(self.status),
+            "reason": self.reason,
+            "t_end": round(self.t_end, 6),
+            "plant": self.plant,
+            "adjuster": self.adjuster,
+            "strategies": self.strategies_used(),
+            "faults": len(self.faults),
+            "total_extension_s": round(float(np.sum(self.plan_final.durations) - np.sum(self.plan_initial.durations)), 6),
+            "footstep_changes": int(sum(1 for c in self.cycles if np.any(c.applied_delta != 0))),
+            "max_footstep_change_m": float(np.max(np.linalg.norm(fs, axis=1))),
+            "swing_reduction_m": float(sum(r[2] - r[3] for r in self.swing_reductions)),
+            "sim_time_s": round(self.sim_time, 6),
+            "wall_time_s": self.wall_time,
+            "real_time_factor": self.sim_time / self.wall_time if self.wall_time > 0 else math.nan,
+            "zmp_error_measured_vs_generated_m": self.zmp_error(),
+            "cycle_time_median_ms": float(np.median(self.cycle_times) * 1e3) if self.cycle_times.size else math.nan,
+        }
+        if "support_margin" in self.signals:
+            out["zmp_inside_support_fraction"] = self.inside_fraction()
+            out["zmp_inside_support_fraction_10mm"] = self.inside_fraction(0.01)
+        if self.timings:
+            ticks = max(1, self.t.size)
+            out["timing_per_tick_ms"] = {k: v / ticks * 1e3 for k, v in self.timings.items()}
+        return out
+
+
+def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plant_name: str,
+                wall0: float | None = None) -> RunResult:
+    """Run ``controller`` on ``plant`` from the plan's t0 to ``t_stop`` (Fig. 3): every
+    ``gen_period`` a generation cycle from ``plant.estimate()``, every dt the reference sample into
+    ``plant.apply`` and ``plant.step``; the fall criteria every ``plant.fall_every`` ticks and the
+    end criterion after the last tick. An exception in the plant ends the run with status 'error'
+    and keeps the logs; an adjuster's exception never does (the controller isolates it)."""
+    wall0 = time.perf_counter() if wall0 is None else wall0
+    plan = controller.plan
+    dt = plant.dt
+    pc = controller.config.pattern
+    ms_per_T = pc.T / dt
+    if abs(ms_per_T - round(ms_per_T)) > 1e-9:
+        raise ValueError(f"plant dt = {dt} must divide the preview sample T = {pc.T}")
+    gen_every = int(round(pc.gen_period / dt))
+    t0 = plan.t0
+    K = int(math.floor((t_stop - t0) / dt + 1e-9)) + 1
+    state0 = plant.start(controller, K)
+    controller.start(state0, t_stop)
+    log_t = np.empty(K)
+    des = np.full((K, 2), np.nan)
+    gen = np.full((K, 2), np.nan)
+    status, reason = Status.OK, ""
+    regen = controller.regenerates
+    fall_every = int(plant.fall_every)
+    k_done = 0
+    for k in range(K):
+        t = t0 + k * dt
+        if regen and k % gen_every == 0:
+            controller.cycle(t, plant.estimate())
+        ref = controller.sample(t)
+        try:
+            plant.apply(k, ref)
+            log_t[k] = t
+            des[k] = ref.zmp_designed
+            gen[k] = ref.zmp_generated
+            plant.step(k)
+        except Exception as exc:  # noqa: BLE001 - the run reports it and keeps its logs
+            status, reason = Status.ERROR, f"t = {t:.3f} s: the plant failed: {type(exc).__name__}: {exc}"
+            k_done = k + 1
+            log_t[k] = t
+            break
+        k_done = k + 1
+        if k % fall_every == 0 or k == K - 1:
+            why = plant.fall_reason(k, ref)
+            if why is not None:
+                status, reason = Status.FALLEN, why
+                break
+    if status == Status.OK:
+        why = plant.end_reason()
+        if why is not None:
+            status, reason = Status.FALLEN, why
+    sig = plant.signals(k_done)
+    common = {name: sig.pop(name) for name in COMMON_SIGNALS}
+    timings = sig.pop("_timings", {})
+    return RunResult(
+        status=status, reason=reason, t_end=float(plant.time), t=log_t[:k_done].copy(),
+        zmp_designed=des[:k_done], zmp_generated=gen[:k_done], signals=sig,
+        cycles=controller.cycles, faults=controller.faults, plan_initial=controller.plan_initial,
+        plan_final=controller.plan, swing_reductions=controller.swing_reductions,
+        adjuster=controller.adjuster_name, plant=plant_name, wall_time=time.perf_counter() - wall0,
+        cycle_times=np.array(controller.cycle_times), timings=timings, **common,
+    )

@@ -1,0 +1,159 @@
+"""The configuration tree of the walking controller, composed once and shared by every plant.
+
+::
+
+    ControllerConfig
+    ├── pattern: PatternConfig   preview control (Eqs. 1-8) and the generation cycle (Sec. IV)
+    └── limits:  StepLimits      what a step may be: sole, landing area (Fig. 10), swing limits, durations
+
+Plant-specific settings (the LIPM plant's :class:`~zmpmpc.online.plant.PlantConfig` and its 1 ms
+feedback, the MuJoCo HRP-2's IK / stabiliser / estimator) live beside their plant adapters and
+*contain* a :class:`ControllerConfig` instead of repeating its fields. Robot constants (sole size,
+stance width, mass) come from the one parameter source :mod:`zmpmpc.robot.hrp2_params`
+(:func:`hrp2_limits`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from zmpmpc._validate import integer_in, positive
+from zmpmpc.footsteps import Sole
+from zmpmpc.landing import LandingArea
+from zmpmpc.online.swing import SwingLimits
+
+#: the CoM acceleration that enters the generation's initial state (Sec. IV)
+ACCELERATION_ESTIMATES = ("zmp", "generated")
+
+
+@dataclass(frozen=True)
+class PatternConfig:
+    """Preview control and the generation cycle.
+
+    Attributes:
+        T: preview sample time [s] (paper 0.01).
+        h: CoM height of the cart-table model [m] (paper 0.8); the LIPM plant uses the same by
+            default, the MuJoCo HRP-2 its half-sitting CoM height.
+        g: gravity [m/s^2].
+        R1, R2, N: weights and preview horizon of Eqs. (7)-(8) (paper 1e6, 1, 160).
+        gen_period: generation cycle [s] (paper 0.02), a multiple of T.
+        regenerate: True = generate every cycle from the *estimated actual* state (Sec. IV);
+            False = ``offline``: one generation from the initial state, then tracked.
+        acceleration_estimate: the CoM acceleration of the initial state: ``'zmp'`` = Eq. (1)
+            solved for it with the measured ZMP, qdd = (g/h)(q - p); ``'generated'`` = what the
+            previous generation planned for this instant.
+    """
+
+    T: float = 0.01
+    h: float = 0.8
+    g: float = 9.81
+    R1: float = 1e6
+    R2: float = 1.0
+    N: int = 160
+    gen_period: float = 0.02
+    regenerate: bool = True
+    acceleration_estimate: str = "zmp"
+
+    def __post_init__(self) -> None:
+        positive("T", self.T)
+        if self.T > 0.1:
+            raise ValueError(f"T must be in (0, 0.1] s, got {self.T!r}")
+        positive("h", self.h)
+        positive("g", self.g)
+        positive("R1", self.R1)
+        positive("R2", self.R2)
+        integer_in("N", self.N, 1, 10000)
+        positive("gen_period", self.gen_period)
+        r = self.gen_period / self.T
+        if abs(r - round(r)) > 1e-9 or round(r) < 1:
+            raise ValueError(f"gen_period must be a positive multiple of T = {self.T}, got {self.gen_period}")
+        if self.acceleration_estimate not in ACCELERATION_ESTIMATES:
+            raise ValueError(f"acceleration_estimate must be one of {ACCELERATION_ESTIMATES}, "
+                             f"got {self.acceleration_estimate!r}")
+
+    @property
+    def samples_per_cycle(self) -> int:
+        """Preview samples generated per cycle (paper: 2)."""
+        return int(round(self.gen_period / self.T))
+
+    @property
+    def omega(self) -> float:
+        """LIPM natural frequency sqrt(g / h) [1/s]."""
+        return math.sqrt(self.g / self.h)
+
+
+@dataclass(frozen=True)
+class StepLimits:
+    """What a step may be; every plan, and every change an adjuster makes, respects these.
+
+    Attributes:
+        sole: the sole rectangle of both feet (the permissible region of Fig. 10 is it shrunk
+            by the adjuster's margin).
+        landing_area: where the next footstep may land relative to the stance foot (Fig. 10, right).
+        swing_limits: swing-foot velocity / acceleration limits of the redesign (Sec. VI) and the
+            swing height.
+        min_single_support: the shortest single support of a swing step [s].
+        max_step_duration: the longest step the extensions may produce [s].
+    """
+
+    sole: Sole = field(default_factory=Sole)
+    landing_area: LandingArea = field(default_factory=LandingArea)
+    swing_limits: SwingLimits = field(default_factory=SwingLimits)
+    min_single_support: float = 0.3
+    max_step_duration: float = 2.5
+
+    def __post_init__(self) -> None:
+        for name, typ in (("sole", Sole), ("landing_area", LandingArea), ("swing_limits", SwingLimits)):
+            if not isinstance(getattr(self, name), typ):
+                raise ValueError(f"StepLimits.{name} must be a {typ.__name__}, got {getattr(self, name)!r}")
+        positive("min_single_support", self.min_single_support)
+        positive("max_step_duration", self.max_step_duration)
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Settings of :class:`~zmpmpc.online.controller.PatternController`.
+
+    Attributes:
+        pattern: preview control and the generation cycle.
+        limits: step limits.
+        log_cycles: keep one :class:`~zmpmpc.online.controller.CycleRecord` per generation cycle.
+    """
+
+    pattern: PatternConfig = field(default_factory=PatternConfig)
+    limits: StepLimits = field(default_factory=StepLimits)
+    log_cycles: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.pattern, PatternConfig):
+            raise ValueError(f"ControllerConfig.pattern must be a PatternConfig, got {self.pattern!r}")
+        if not isinstance(self.limits, StepLimits):
+            raise ValueError(f"ControllerConfig.limits must be a StepLimits, got {self.limits!r}")
+
+
+def hrp2_stance_width() -> float:
+    """Lateral distance of the soles of the half-sitting HRP-2-class model [m]:
+    2 (hip_y_from_waist + hip_y_offset) = 2 (0.060 + 0.035) = 0.19 (PARAMETERS.md)."""
+    from zmpmpc.robot.hrp2_params import default_params
+
+    leg = default_params().leg
+    return 2.0 * (leg.hip_y_from_waist + leg.hip_y_offset)
+
+
+def hrp2_mass() -> float:
+    """Total mass of the HRP-2-class model [kg] (58, PARAMETERS.md)."""
+    from zmpmpc.robot.hrp2_params import default_params
+
+    return float(default_params().mass.total())
+
+
+def hrp2_limits(swing_height: float = 0.04) -> StepLimits:
+    """Step limits of the MuJoCo HRP-2-class model: its sole, and a landing area whose neutral
+    lateral distance is the model's stance width (:func:`hrp2_stance_width`)."""
+    from zmpmpc.robot.hrp2_params import default_params
+
+    leg = default_params().leg
+    return StepLimits(sole=Sole(leg.sole_length, leg.sole_width),
+                      landing_area=LandingArea(lateral_min=round(hrp2_stance_width(), 12)),
+                      swing_limits=SwingLimits(height=swing_height))

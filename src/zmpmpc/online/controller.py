@@ -1,0 +1,498 @@
+"""The walking pattern controller of Section IV, one object for every plant.
+
+:class:`PatternController` owns the plan (and its initial copy), the preview gains and generator,
+the adjuster, the swing trajectories, the faults and the current generated trajectory. A plant
+adapter (:mod:`zmpmpc.online.closed_loop`) calls it at two rates (Fig. 3):
+
+* :meth:`PatternController.cycle`, every ``gen_period`` (20 ms): the *estimated actual* state in,
+  a :class:`CycleRecord` out. The designed reference ZMP is sampled from the plan (Eqs. 12-14), the
+  generated ZMP p_gen(k_s + 1) is computed by preview control (Eqs. 8-10), the adjuster decides a
+  change of the next footstep and / or the current step duration (Sec. VI), the swing foot is
+  redesigned under its limits (which may reduce the footstep change), the plan is edited and the
+  trajectory regenerated from the estimated state when the plan changed.
+* :meth:`PatternController.sample`, every 1 ms: the pattern at t (:class:`ReferenceSample`: CoM,
+  velocity, generated ZMP and its rate, designed ZMP), exact within a 10 ms sample (constant jerk).
+  :meth:`PatternController.feet` adds the sole targets and :meth:`PatternController.support` the
+  support polygon, for the plants that need them.
+
+``offline`` (``PatternConfig(regenerate=False)``): :meth:`PatternController.start` generates the
+whole pattern once from the initial state; :meth:`cycle` is then never called.
+
+Adjusters are isolated: an exception or a nonsensical :class:`Adjustment` (wrong type, NaN,
+negative or huge extension, huge step change) is logged as a fault and replaced by "no adjustment"
+for that cycle.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment
+from zmpmpc.footsteps import FootstepPlan, Sole
+from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
+from zmpmpc.online.config import ControllerConfig
+from zmpmpc.online.support import ConvexPolygon, sole_corners
+from zmpmpc.online.swing import SwingLimits, SwingTrajectory
+from zmpmpc.preview import PreviewGains, preview_gains
+
+#: Largest footstep change per cycle an adjuster may return before it is called nonsense [m].
+MAX_DELTA_PER_CYCLE = 0.5
+
+
+@dataclass
+class CycleRecord:
+    """One generation cycle: what the adjuster saw and did.
+
+    Attributes:
+        t: generation start k_s T [s]; step: index n of the current step; m: samples to its end.
+        phase: fraction of the single support elapsed (None outside it).
+        p_gen_next: p_gen(k_s + 1) with the plan before the change, world frame (2,).
+        strategy: the adjuster's strategy, or 'fault'.
+        requested_delta / applied_delta: the footstep change asked for / applied after the
+            landing-area clip and the swing redesign (2,).
+        reduction: |requested| - |applied| when the swing limits reduced the change [m].
+        extension_samples: nu applied to the current step.
+        fault: the reason an adjustment was rejected, or None.
+    """
+
+    t: float
+    step: int
+    m: int
+    phase: float | None
+    p_gen_next: np.ndarray
+    strategy: str
+    requested_delta: np.ndarray
+    applied_delta: np.ndarray
+    reduction: float
+    extension_samples: int
+    fault: str | None = None
+
+    def __repr__(self) -> str:
+        return (f"CycleRecord(t={self.t:.3f}, step={self.step}, m={self.m}, strategy={self.strategy!r}, "
+                f"applied_delta={np.round(self.applied_delta, 4).tolist()}, nu={self.extension_samples}"
+                + (f", fault={self.fault!r}" if self.fault else "") + ")")
+
+
+@dataclass(frozen=True)
+class StateEstimate:
+    """What a plant's estimator hands to the generation cycle (world frame).
+
+    Attributes:
+        com: (2,) horizontal CoM position [m].
+        vel: (2,) horizontal CoM velocity [m/s].
+        zmp: (2,) measured ZMP [m] (used by ``acceleration_estimate='zmp'``, Eq. 1).
+    """
+
+    com: np.ndarray
+    vel: np.ndarray
+    zmp: np.ndarray
+
+
+@dataclass(frozen=True)
+class ReferenceSample:
+    """The pattern at one instant (what the 1 ms layer tracks), world frame.
+
+    Attributes:
+        t: time [s]; step: index of the current step.
+        com, vel: (2,) CoM position [m] and velocity [m/s] of the generated trajectory.
+        zmp_generated: (2,) generated reference ZMP p = c - (h/g) c'' (Eq. 3).
+        zmp_generated_rate: (2,) its time derivative dp/dt = c' - (h/g) c''' [m/s].
+        zmp_designed: (2,) designed reference ZMP (Eqs. 12-14), linear between 10 ms samples.
+    """
+
+    t: float
+    step: int
+    com: tuple[float, float]
+    vel: tuple[float, float]
+    zmp_generated: tuple[float, float]
+    zmp_generated_rate: tuple[float, float]
+    zmp_designed: np.ndarray
+
+
+@dataclass(frozen=True)
+class FeetSample:
+    """Sole targets at one instant: positions (3,) and headings [rad] by side, and the stance side
+    (None while both feet support)."""
+
+    position: dict[str, np.ndarray]
+    yaw: dict[str, float]
+    stance: str | None
+
+
+def interpolate_sample(q0: np.ndarray, u: np.ndarray, tau: float, h_g: float) -> tuple[float, ...]:
+    """(c_x, c_y, v_x, v_y, p_x, p_y): CoM position, velocity and generated ZMP tau seconds into a
+    sample of constant jerk u from the state q0 (3, 2) (Eq. 4 in continuous time, p = c - (h/g) c'')."""
+    out = []
+    for i in range(2):
+        x, v, a = q0[0, i], q0[1, i], q0[2, i]
+        j = u[i]
+        xi = x + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
+        vi = v + tau * (a + tau * j / 2.0)
+        ai = a + tau * j
+        out.append((xi, vi, xi - h_g * ai))
+    return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
+
+
+def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
+    """Fraction of step n's single-support phase elapsed at t, or None outside it / standing."""
+    if plan.is_double_support_step(n):
+        return None
+    a, b = plan.single_support_interval(n)
+    if t < a - 1e-9 or t > b + 1e-9:
+        return None
+    return float(min(max((t - a) / (b - a), 0.0), 1.0))
+
+
+def swing_for_step(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory],
+                   limits: SwingLimits) -> SwingTrajectory | None:
+    """The swing trajectory of step n (created on first use and kept in ``swings``), None for a
+    standing step or the last one."""
+    if plan.is_double_support_step(n) or n + 1 >= plan.n_steps:
+        return None
+    sw = swings.get(n)
+    if sw is None:
+        start, end = plan.swing_foot(n)
+        sw = SwingTrajectory(start[:2], end[:2], *plan.single_support_interval(n), limits=limits)
+        swings[n] = sw
+    return sw
+
+
+def validate_plan(plan: FootstepPlan, config: ControllerConfig) -> None:
+    """Check a plan at the API boundary: timing on the sample grid, durations in range, every
+    swing landing inside the landing area and reachable under the swing limits."""
+    if not isinstance(plan, FootstepPlan):
+        raise ValueError(f"plan must be a FootstepPlan, got {type(plan).__name__}")
+    T = config.pattern.T
+    lim = config.limits
+    for name, v in (("t0", plan.t0), ("T_dl", plan.T_dl)):
+        if abs(v / T - round(v / T)) > 1e-6:
+            raise ValueError(f"plan.{name} must be a multiple of T = {T} s, got {v}")
+    for n in range(plan.n_steps):
+        d = float(plan.durations[n])
+        if abs(d / T - round(d / T)) > 1e-6:
+            raise ValueError(f"plan.durations[{n}] must be a multiple of T = {T} s, got {d}")
+        if plan.is_double_support_step(n):
+            continue
+        ss = d - plan.T_dl
+        if ss < lim.min_single_support - 1e-9 or d > lim.max_step_duration + 1e-9:
+            raise ValueError(
+                f"plan.durations[{n}] = {d} s is out of range: a swing step needs a single support of "
+                f">= {lim.min_single_support} s (duration >= {lim.min_single_support + plan.T_dl:.3f} s) "
+                f"and a duration <= {lim.max_step_duration} s"
+            )
+        start, end = plan.swing_foot(n)
+        side = plan.sides[n + 1] if n + 1 < plan.n_steps else plan.sides[n]
+        la = lim.landing_area
+        if not la.contains(plan.footsteps[n], end[:2], side):
+            x, lat = la.local(plan.footsteps[n], end[:2], plan.sides[n + 1])
+            raise ValueError(
+                f"footstep {n + 1} violates the landing area relative to stance footstep {n}: local "
+                f"x = {x:.3f} m (allowed [{la.x_min}, {la.x_max}]), lateral = {lat:.3f} m "
+                f"(allowed [{la.lateral_min}, {la.lateral_max}])"
+            )
+        sw = SwingTrajectory(start[:2], end[:2], *plan.single_support_interval(n), limits=lim.swing_limits)
+        v, a = sw.nominal_peaks()
+        sl = lim.swing_limits
+        if v > sl.v_max * (1 + 1e-9) or a > sl.a_max * (1 + 1e-9):
+            raise ValueError(
+                f"step {n}: the swing of {np.max(np.abs(end[:2] - start[:2])):.3f} m in {ss:.3f} s needs "
+                f"{v:.2f} m/s and {a:.2f} m/s^2, beyond the swing limits v_max = {sl.v_max}, a_max = {sl.a_max}"
+            )
+
+
+def check_adjustment(adj: Any, N: int) -> str | None:
+    """Why an adjuster's answer is unusable, or None when it is a well-formed :class:`Adjustment`."""
+    if not isinstance(adj, Adjustment):
+        return f"returned {type(adj).__name__}, not an Adjustment"
+    d = np.asarray(adj.delta_next_step, dtype=float) if adj.delta_next_step is not None else None
+    if d is None or d.shape != (2,):
+        return f"delta_next_step has shape {None if d is None else d.shape}, expected (2,)"
+    if not np.all(np.isfinite(d)):
+        return "delta_next_step is not finite"
+    if float(np.linalg.norm(d)) > MAX_DELTA_PER_CYCLE:
+        return f"|delta_next_step| = {np.linalg.norm(d):.3f} m > {MAX_DELTA_PER_CYCLE} m per cycle"
+    e = adj.extension_samples
+    try:
+        ef = float(e)
+    except (TypeError, ValueError):
+        return f"extension_samples {e!r} is not a number"
+    if not math.isfinite(ef) or ef != round(ef) or ef < 0 or ef > N:
+        return f"extension_samples must be an integer in [0, N = {N}], got {e!r}"
+    return None
+
+
+class SupportTracker:
+    """Which feet carry the robot at time t (from the plan), with cached polygons."""
+
+    def __init__(self, sole: Sole) -> None:
+        self.sole = sole
+        self._cache: dict[tuple, ConvexPolygon] = {}
+
+    def _poly(self, *poses: np.ndarray) -> ConvexPolygon:
+        key = tuple(round(float(v), 12) for p in poses for v in p)
+        poly = self._cache.get(key)
+        if poly is None:
+            pts = np.vstack([sole_corners(p, self.sole.length, self.sole.width) for p in poses])
+            poly = ConvexPolygon(pts)
+            if len(self._cache) > 256:
+                self._cache.clear()
+            self._cache[key] = poly
+        return poly
+
+    def at(self, plan: FootstepPlan, ts: np.ndarray, t: float, n: int) -> tuple[ConvexPolygon, ConvexPolygon, str]:
+        """(support polygon, fall region, phase) at time t in step n; phase is 'dual', 'single' or
+        'standing'; the fall region is where the ZMP can be now or right after the next touchdown."""
+        half = plan.T_dl / 2.0
+        F = plan.footsteps
+        last = plan.n_steps - 1
+        eps = 1e-9
+        if n >= 1 and t < ts[n] + half - eps:
+            support, phase = self._poly(F[n - 1], F[n]), "dual"
+        elif n < last and t >= ts[n + 1] - half - eps:
+            support, phase = self._poly(F[n], F[n + 1]), "dual"
+        elif plan.is_double_support_step(n):
+            start, _ = plan.swing_foot(n)
+            support, phase = self._poly(start, F[n]), "standing"
+        else:
+            support, phase = self._poly(F[n]), "single"
+        if n < last:
+            pts = [F[n], F[n + 1]] + ([F[n - 1]] if phase == "dual" and n >= 1 and t < ts[n] + half else [])
+            if phase == "standing":
+                pts.append(plan.swing_foot(n)[0])
+            region = self._poly(*pts)
+        else:
+            region = support
+        return support, region, phase
+
+
+def resolve_adjuster(adjuster: Adjuster | str | None) -> Adjuster:
+    """An adjuster object from a name of :func:`zmpmpc.adjusters.get_adjuster` (None = 'none')."""
+    if isinstance(adjuster, str) or adjuster is None:
+        from zmpmpc.adjusters import get_adjuster
+
+        adjuster = get_adjuster(adjuster or "none")
+    if not callable(getattr(adjuster, "adjust", None)):
+        raise ValueError(f"adjuster must have an adjust(context) method, got {adjuster!r}")
+    return adjuster
+
+
+class PatternController:
+    """Walking pattern generation of Section IV (module docstring).
+
+    Args:
+        plan: the designed footstep plan (copied; never modified; validated against the limits).
+        adjuster: an adjuster object or a name (None = 'none'); unused offline.
+        config: the controller's configuration tree.
+
+    Attributes (read them; the controller changes them):
+        plan: the current plan (with every change made so far); plan_initial: the designed one.
+        gains, generator: preview control; trajectory: the current generated pattern.
+        cycles, faults, swing_reductions, cycle_times: the logs of the generation cycles.
+    """
+
+    def __init__(self, plan: FootstepPlan, adjuster: Adjuster | str | None = None,
+                 config: ControllerConfig | None = None) -> None:
+        cfg = config if config is not None else ControllerConfig()
+        if not isinstance(cfg, ControllerConfig):
+            raise ValueError(f"config must be a ControllerConfig, got {type(cfg).__name__}")
+        self.config = cfg
+        pc = cfg.pattern
+        self.adjuster: Adjuster = resolve_adjuster(adjuster) if pc.regenerate else NoAdjustment()
+        self.gains: PreviewGains = preview_gains(T=pc.T, h=pc.h, R1=pc.R1, R2=pc.R2, N=pc.N, g=pc.g)
+        self.generator = PreviewGenerator(self.gains)
+        self.h_g = pc.h / pc.g
+        self.n_gen = pc.samples_per_cycle
+        self._fallback = NoAdjustment()
+        self._support = SupportTracker(cfg.limits.sole)
+        self.reset(plan)
+
+    def reset(self, plan: FootstepPlan) -> None:
+        """Start over with ``plan`` (validated, copied): the logs, swings and pattern are cleared,
+        the gains, generator and adjuster kept."""
+        validate_plan(plan, self.config)
+        self.plan_initial = plan.copy()
+        self.plan = plan.copy()
+        self.swings: dict[int, SwingTrajectory] = {}
+        self.cycles: list[CycleRecord] = []
+        self.faults: list[tuple[float, str]] = []
+        self.swing_reductions: list[tuple[float, int, float, float]] = []
+        self.cycle_times: list[float] = []
+        self.trajectory: Trajectory | None = None
+        self._ts = self.plan.step_start_times()
+        self._traj_t0 = plan.t0
+        self._des_block: np.ndarray | None = None
+        self._u_prev = np.zeros(2)
+
+    # ------------------------------------------------------------------------------ properties
+    @property
+    def regenerates(self) -> bool:
+        return self.config.pattern.regenerate
+
+    @property
+    def adjuster_name(self) -> str:
+        if not self.regenerates:
+            return "offline"
+        return str(getattr(self.adjuster, "name", type(self.adjuster).__name__))
+
+    def step_index(self, t: float) -> int:
+        return self.plan.step_index(t)
+
+    # ------------------------------------------------------------------------------ 20 ms
+    def start(self, state: CoMState, t_end: float) -> None:
+        """Begin at the plan's t0 from ``state``. Offline, generate the whole pattern up to
+        ``t_end`` now; online, the first :meth:`cycle` generates."""
+        if not self.regenerates:
+            T, N = self.config.pattern.T, self.gains.N
+            t0 = self.plan.t0
+            n_total = int(math.ceil((t_end - t0) / T)) + 2
+            full_ref = self.plan.sample(t0, n_total + N, T)
+            self.trajectory = self.generator.generate(state, full_ref, n_total)
+            self._des_block = full_ref[: n_total + 1]
+            self._traj_t0 = t0
+
+    def initial_state(self, t: float, estimate: StateEstimate) -> CoMState:
+        """The generation's initial state q(k_s) from an estimate (Sec. IV): position and velocity
+        as estimated; the acceleration from the measured ZMP by Eq. (1), qdd = (g/h)(q - p)
+        (``acceleration_estimate='zmp'``), or the one the previous generation planned for t
+        (``'generated'``); u(k_s - 1) of the pattern."""
+        traj = self.trajectory
+        if self.config.pattern.acceleration_estimate == "zmp" or traj is None:
+            acc = (estimate.com - estimate.zmp) / self.h_g
+        else:
+            T = self.config.pattern.T
+            acc = traj.q[-1, 2] if self._traj_t0 + self.n_gen * T <= t + 1e-9 else traj.q[0, 2]
+        return CoMState(q=np.array([estimate.com, estimate.vel, acc]), u_prev=self._u_prev.copy())
+
+    def cycle(self, t: float, estimate: StateEstimate | CoMState) -> CycleRecord:
+        """One generation cycle at k_s T = t from the estimated actual state (module docstring);
+        a :class:`~zmpmpc.generator.CoMState` is used as the initial state as it is."""
+        c_start = time.perf_counter()
+        state = estimate if isinstance(estimate, CoMState) else self.initial_state(t, estimate)
+        n = self.plan.step_index(t)
+        rec, traj, p_ref = self._generate(t, n, state)
+        self.trajectory = traj
+        self._traj_t0 = t
+        self._des_block = p_ref[: self.n_gen + 1]
+        self._u_prev = traj.u[-1].copy()
+        self._ts = self.plan.step_start_times()
+        if self.config.log_cycles:
+            self.cycles.append(rec)
+        self.cycle_times.append(time.perf_counter() - c_start)
+        return rec
+
+    def _generate(self, t: float, n: int, state: CoMState) -> tuple[CycleRecord, Trajectory, np.ndarray]:
+        """Sample the designed reference once, generate ``n_gen`` samples from ``state``, let the
+        adjuster decide on p_gen(k_s + 1), apply its change (with the swing redesign) and regenerate
+        only if the plan changed. Returns (record, trajectory, designed reference used)."""
+        cfg = self.config
+        T = cfg.pattern.T
+        lim = cfg.limits
+        plan, gains, gen, n_gen = self.plan, self.gains, self.generator, self.n_gen
+        ts = plan.step_start_times()
+        m = int(round((ts[n + 1] - t) / T))
+        phase = single_support_phase(plan, n, t)
+        p_ref = plan.sample(t, n_gen + gains.N, T)
+        traj = gen.generate(state, p_ref, n_gen)
+        p_next = traj.p_gen[1]
+        ctx = AdjustmentContext(
+            t=t, state=state, plan=plan, gains=gains, generator=gen, step=n, m=m,
+            single_support_phase=phase, p_gen_next=p_next, sole=lim.sole, landing_area=lim.landing_area,
+        )
+        fault = None
+        try:
+            adj = self.adjuster.adjust(ctx)
+            fault = check_adjustment(adj, gains.N)
+        except Exception as exc:  # noqa: BLE001 - fault isolation is the point
+            fault = f"{type(exc).__name__}: {exc}"
+        if fault is not None:
+            self.faults.append((t, f"adjuster {getattr(self.adjuster, 'name', '?')!r} at t = {t:.3f} s: {fault}"))
+            adj = self._fallback.adjust(ctx)
+        requested = np.asarray(adj.delta_next_step, dtype=float).copy()
+        applied = np.zeros(2)
+        reduction = 0.0
+        nu = int(round(float(adj.extension_samples)))
+        sw = swing_for_step(plan, n, self.swings, lim.swing_limits)
+        if nu > 0:
+            if not plan.is_double_support_step(n):
+                nu = int(min(nu, max(0, round((lim.max_step_duration - plan.durations[n]) / T))))
+            if nu > 0:
+                plan.extend_step(n, nu * T)
+                if sw is not None:
+                    sw.redesign(t, sw.target, plan.single_support_interval(n)[1])
+        if np.any(requested != 0.0) and sw is not None and n + 1 < plan.n_steps:
+            old = plan.footsteps[n + 1, :2].copy()
+            target = lim.landing_area.clip(plan.footsteps[n], old + requested, plan.sides[n + 1])
+            res = sw.redesign(t, target, plan.single_support_interval(n)[1])
+            applied = res.achieved - old
+            if res.limited:
+                reduction = float(np.linalg.norm(requested) - np.linalg.norm(applied))
+                self.swing_reductions.append((t, n, float(np.linalg.norm(requested)), float(np.linalg.norm(applied))))
+            if np.any(applied != 0.0):
+                plan.move_step(n + 1, applied)
+        if nu > 0 or np.any(applied != 0.0):
+            p_ref = plan.sample(t, n_gen + gains.N, T)
+            traj = gen.generate(state, p_ref, n_gen)
+        record = CycleRecord(
+            t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),
+            strategy=("fault" if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
+            reduction=reduction, extension_samples=nu, fault=fault,
+        )
+        return record, traj, p_ref
+
+    # ------------------------------------------------------------------------------ 1 ms
+    def sample(self, t: float) -> ReferenceSample:
+        """The pattern at t (constant jerk within a 10 ms sample, exact)."""
+        traj = self.trajectory
+        if traj is None:
+            raise RuntimeError("no pattern yet: call start() and, online, cycle() first")
+        T = self.config.pattern.T
+        h_g = self.h_g
+        tau_all = t - self._traj_t0
+        i = int(math.floor(tau_all / T + 1e-9))
+        i = min(i, traj.u.shape[0] - 1)
+        tau = tau_all - i * T
+        qi, ui = traj.q[i], traj.u[i]
+        cx, cy, vx, vy, pgx, pgy = interpolate_sample(qi, ui, tau, h_g)
+        # dp/dt = q' - (h/g) q''' of the constant-jerk sample
+        dpx = qi[1, 0] + tau * (qi[2, 0] + tau * ui[0] / 2.0) - h_g * ui[0]
+        dpy = qi[1, 1] + tau * (qi[2, 1] + tau * ui[1] / 2.0) - h_g * ui[1]
+        f = tau / T
+        des = self._des_block
+        pdes = (1 - f) * des[i] + f * des[i + 1]
+        return ReferenceSample(t=t, step=self.plan.step_index(t), com=(cx, cy), vel=(vx, vy),
+                               zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
+
+    def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:
+        """(support polygon, fall region, phase) of the plan at t (see :class:`SupportTracker`)."""
+        return self._support.at(self.plan, self._ts, t, self.plan.step_index(t) if n is None else n)
+
+    def feet(self, t: float, n: int | None = None) -> FeetSample:
+        """Sole targets at t: stance feet at the plan's footsteps (flat), the swing foot on its
+        :class:`~zmpmpc.online.swing.SwingTrajectory` (x, y) with the vertical bump
+        h_s (1 - cos 2 pi s) / 2 of apex ``swing_limits.height`` and a (1 - cos pi s) / 2 heading blend."""
+        plan = self.plan
+        n = plan.step_index(t) if n is None else n
+        stance_side = plan.sides[n]
+        other = "left" if stance_side == "right" else "right"
+        st = plan.footsteps[n]
+        pos = {stance_side: np.array([st[0], st[1], 0.0])}
+        yaw = {stance_side: float(st[2])}
+        start, end = plan.swing_foot(n)
+        lim = self.config.limits.swing_limits
+        sw = swing_for_step(plan, n, self.swings, lim)
+        if sw is None:
+            pos[other] = np.array([start[0], start[1], 0.0])
+            yaw[other] = float(start[2])
+            return FeetSample(pos, yaw, None)
+        xy, _, _ = sw.state(t)
+        a, b = sw.t_liftoff, sw.t_touchdown
+        s = 0.0 if t <= a else 1.0 if t >= b else (t - a) / (b - a)
+        z = lim.height * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+        pos[other] = np.array([xy[0], xy[1], z])
+        yaw[other] = float(start[2] + (end[2] - start[2]) * (0.5 - 0.5 * math.cos(math.pi * s)))
+        return FeetSample(pos, yaw, stance_side if 0.0 < s < 1.0 else None)
