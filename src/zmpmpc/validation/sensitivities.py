@@ -60,8 +60,9 @@ def fd_errors(gains, X: float = 0.1) -> dict[str, Any]:
 
 
 def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130),
-             deltas=None) -> dict[str, Any]:
-    """The f5-vs-analytic sweeps over disturbance size ``deltas`` [m] and phase m."""
+             deltas=None, progress=None) -> dict[str, Any]:
+    """The f5-vs-analytic sweeps over disturbance size ``deltas`` [m] and phase m; ``progress(k)``
+    (optional) is called after each (m, delta) cell."""
     from zmpmpc.landing import StepOffsetBox
     from zmpmpc.formulations import f5_adjustment as f5
     from zmpmpc.qp import solve_problem
@@ -106,11 +107,21 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
             out["rel_err"] = (abs(out["b_pwl"] - beta_des) / beta_des) if out["found_pwl"] else float("nan")
             # the chord's real effect: beta(m, ceil(nu_linear)) vs the desired
             rows_b.append(out)
+            if progress is not None:
+                progress(1)
     return dict(alpha_rows=rows_a, beta_rows=rows_b, deltas=deltas, ms=list(ms))
 
 
-def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False) -> dict[str, Any]:
-    """Write ``sensitivities.json`` and the plots into ``out_dir``; return the json dict."""
+def sweep_sizes(quick: bool = False) -> tuple[int, int]:
+    """(cells of the f5 sweep, cells of the f3/f4 sweep) that :func:`run` computes."""
+    f5_cells = (2 * 10) if quick else (6 * 25)
+    mpc_cells = len(MPC_SETTINGS) * ((2 * 7) if quick else (len(WINDOW_MS) * 13))
+    return f5_cells, mpc_cells
+
+
+def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False, progress=None) -> dict[str, Any]:
+    """Write ``sensitivities.json`` and the plots into ``out_dir``; return the json dict.
+    ``progress(k)`` (optional) is called after each sweep cell (:func:`sweep_sizes` in all)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,11 +134,11 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
     gains = preview_gains()
     fd = fd_errors(gains)
     sw = qp_sweep(gains, solver, ms=(30, 80) if quick else (20, 40, 60, 80, 100, 130),
-                  deltas=np.geomspace(1e-4, 0.1, 10 if quick else 25))
+                  deltas=np.geomspace(1e-4, 0.1, 10 if quick else 25), progress=progress)
     small_a = [r for r in sw["alpha_rows"] if r["found"] and not r["landing_active"]]
     small_b = [r for r in sw["beta_rows"] if r["feasible_analytic"] and r["found_pwl"]]
     ms = mpc_sweep(gains, solver, ms=(30, 60) if quick else WINDOW_MS,
-                   deltas=np.geomspace(1e-4, 0.1, 7 if quick else 13))
+                   deltas=np.geomspace(1e-4, 0.1, 7 if quick else 13), progress=progress)
     res = dict(alpha_fd_max_abs_err=fd["alpha_fd_max_abs_err"], beta_fd_max_abs_err=fd["beta_fd_max_abs_err"])
     res.update(mpc_summary(ms))
     res.update(
@@ -364,8 +375,9 @@ def alpha_expected_gap(gains, m: int, setting: str) -> dict[str, float]:
                 gap=float(abs(afd - a19) / abs(afd)), gap_tdl=float(abs(a18 - a19) / abs(a18)))
 
 
-def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None) -> dict[str, Any]:
-    """alpha (f3 model) and beta (f4 model) decisions over disturbance size and phase, per setting."""
+def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None, progress=None) -> dict[str, Any]:
+    """alpha (f3 model) and beta (f4 model) decisions over disturbance size and phase, per setting;
+    ``progress(k)`` (optional) is called after each (setting, m, delta) cell."""
     deltas = np.geomspace(1e-4, 0.1, 13) if deltas is None else np.asarray(deltas, float)
     rows_a, rows_b, gaps = [], [], []
     for setting in MPC_SETTINGS:
@@ -380,6 +392,8 @@ def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None) 
                 rows_a.append(r)
                 b = beta_mpc_decision(gains, m, dl, setting)
                 rows_b.append({k: v for k, v in b.items() if k not in ("beta_mpc", "beta_mpc_x", "p0")})
+                if progress is not None:
+                    progress(1)
     return dict(alpha_rows=rows_a, beta_rows=rows_b, gaps=gaps, deltas=deltas.tolist(), ms=list(ms))
 
 
