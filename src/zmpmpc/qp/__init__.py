@@ -4,8 +4,10 @@ Solver packages are imported only inside the backend modules, so importing this 
 costs nothing but numpy/scipy.
 """
 
+from zmpmpc.qp.exceptions import ParamError, ProblemError, QPError, SolveError, SolverNotFound
 from zmpmpc.qp.problem import Problem
-from zmpmpc.qp.solution import Solution, SolveError
+from zmpmpc.qp.solution import Solution
 from zmpmpc.qp.solve import available_solvers, resolve_solver, solve_problem
 
-__all__ = ["Problem", "Solution", "SolveError", "available_solvers", "resolve_solver", "solve_problem"]
+__all__ = ["ParamError", "Problem", "ProblemError", "QPError", "Solution", "SolveError", "SolverNotFound",
+           "available_solvers", "resolve_solver", "solve_problem"]

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from zmpmpc.qp.exceptions import ProblemError
+
 Matrix = Any  # np.ndarray | scipy.sparse matrix
 
 
@@ -26,9 +28,9 @@ def _as_vec(name: str, v: Any, n: int | None) -> np.ndarray | None:
         return None
     a = np.asarray(v, dtype=float).reshape(-1) if np.ndim(v) <= 1 else None
     if a is None:
-        raise ValueError(f"{name} must be a vector, got an array of shape {np.shape(v)}")
+        raise ProblemError(f"{name} must be a vector, got an array of shape {np.shape(v)}")
     if n is not None and a.shape[0] != n:
-        raise ValueError(f"{name} must have length {n}, got {a.shape[0]}")
+        raise ProblemError(f"{name} must have length {n}, got {a.shape[0]}")
     return a
 
 
@@ -41,7 +43,7 @@ def _as_mat(name: str, M: Any) -> Matrix | None:
     if a.ndim == 1:
         a = a.reshape(1, -1)
     if a.ndim != 2:
-        raise ValueError(f"{name} must be a 2-D matrix, got shape {a.shape}")
+        raise ProblemError(f"{name} must be a 2-D matrix, got shape {a.shape}")
     return a
 
 
@@ -51,13 +53,13 @@ def _finite(name: str, M: Matrix | None, allow_inf: int = 0) -> None:
         return
     data = M.data if sp.issparse(M) else np.asarray(M)
     if np.any(np.isnan(data)):
-        raise ValueError(f"{name} contains NaN")
+        raise ProblemError(f"{name} contains NaN")
     if allow_inf == 0 and not np.all(np.isfinite(data)):
-        raise ValueError(f"{name} contains inf")
+        raise ProblemError(f"{name} contains inf")
     if allow_inf == 1 and np.any(data == -np.inf):
-        raise ValueError(f"{name} contains -inf (only +inf means 'no bound')")
+        raise ProblemError(f"{name} contains -inf (only +inf means 'no bound')")
     if allow_inf == -1 and np.any(data == np.inf):
-        raise ValueError(f"{name} contains +inf (only -inf means 'no bound')")
+        raise ProblemError(f"{name} contains +inf (only -inf means 'no bound')")
 
 
 def _short(v: Any) -> str:
@@ -79,7 +81,7 @@ class Problem:
         meta: free numeric metadata (kept in memory; scalars are saved by ``to_npz``).
 
     Construction validates shapes, NaN/inf and the symmetry of P, raising ``ValueError``
-    naming the offending argument.
+    naming the offending argument (:class:`~zmpmpc.qp.exceptions.ProblemError`, a ValueError).
     """
 
     P: Matrix
@@ -96,20 +98,20 @@ class Problem:
     def __post_init__(self) -> None:
         self.P = _as_mat("P", self.P)
         if self.P is None or self.P.shape[0] != self.P.shape[1]:
-            raise ValueError(f"P must be a square matrix, got shape {None if self.P is None else self.P.shape}")
+            raise ProblemError(f"P must be a square matrix, got shape {None if self.P is None else self.P.shape}")
         n = self.P.shape[0]
         if n == 0:
-            raise ValueError("P must have at least one row (n >= 1 variables)")
+            raise ProblemError("P must have at least one row (n >= 1 variables)")
         self.q = _as_vec("q", self.q, n)
         for Mn, vn in (("G", "h"), ("A", "b")):
             M, v = getattr(self, Mn), getattr(self, vn)
             if (M is None) != (v is None):
-                raise ValueError(f"{Mn} and {vn} must be given together (got {Mn}={'None' if M is None else 'matrix'}, {vn}={'None' if v is None else 'vector'})")
+                raise ProblemError(f"{Mn} and {vn} must be given together (got {Mn}={'None' if M is None else 'matrix'}, {vn}={'None' if v is None else 'vector'})")
             if M is None:
                 continue
             M = _as_mat(Mn, M)
             if M.shape[1] != n:
-                raise ValueError(f"{Mn} must have {n} columns (the number of variables), got {M.shape[1]}")
+                raise ProblemError(f"{Mn} must have {n} columns (the number of variables), got {M.shape[1]}")
             v = _as_vec(vn, v, M.shape[0])
             if M.shape[0] == 0:
                 M, v = None, None
@@ -133,10 +135,10 @@ class Problem:
             asym = float(np.max(np.abs(D)))
             scale = max(1.0, float(np.max(np.abs(self.P))))
         if asym > 1e-9 * scale:
-            raise ValueError(f"P must be symmetric (max |P - P'| = {asym:.3g})")
+            raise ProblemError(f"P must be symmetric (max |P - P'| = {asym:.3g})")
         if self.lb is not None and self.ub is not None and np.any(self.lb > self.ub):
             i = int(np.argmax(self.lb > self.ub))
-            raise ValueError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
+            raise ProblemError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
 
     # ---------------------------------------------------------------- sizes
     def __repr__(self) -> str:
@@ -281,7 +283,7 @@ class Problem:
         with np.load(path, allow_pickle=False) as d:
             keys = set(d.files)
             if not {"P", "q"} <= keys:
-                raise ValueError(f"{path}: an npz problem needs at least keys P and q, has {sorted(keys)}")
+                raise ProblemError(f"{path}: an npz problem needs at least keys P and q, has {sorted(keys)}")
             get = lambda k: d[k] if k in keys else None  # noqa: E731
             G, h, A, b = get("G"), get("h"), get("A"), get("b")
             lb, ub = get("lb"), get("ub")

@@ -12,13 +12,7 @@ from typing import Any
 
 import numpy as np
 
-
-class SolveError(RuntimeError):
-    """A QP solve failed or was inaccurate; carries the :class:`Solution` for diagnosis."""
-
-    def __init__(self, solution: "Solution") -> None:
-        self.solution = solution
-        super().__init__(solution.summary())
+from zmpmpc.qp.exceptions import SolveError
 
 
 @dataclass(repr=False)

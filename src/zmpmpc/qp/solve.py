@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc.qp.backends import BackendResult, WarmStart
+from zmpmpc.qp.backends import FAMILIES, BackendResult, WarmStart, canonical_name, family_of
+from zmpmpc.qp.exceptions import ParamError, ProblemError, SolverNotFound
 from zmpmpc.qp.problem import Problem
 from zmpmpc.qp.solution import Solution
 
@@ -34,26 +35,33 @@ from zmpmpc.qp.solution import Solution
 PRIMAL_TOL = 1e-6
 DUAL_TOL = 1e-5
 
-def available_solvers() -> list[str]:
-    """Every solver name :func:`solve_problem` accepts on this machine."""
-    from zmpmpc.qp.backends import casadi_backend, osqp_backend, proxsuite_backend, qpsolvers_backend
+#: requested spelling -> canonical installed name (filled by resolve_solver)
+_RESOLVED: dict[str, str] = {}
 
-    return (osqp_backend.available() + proxsuite_backend.available() + qpsolvers_backend.available()
-            + casadi_backend.available())
+
+def available_solvers() -> list[str]:
+    """Every solver name :func:`solve_problem` accepts on this machine (probes every family once)."""
+    return [n for b in FAMILIES.values() for n in b.names()]
 
 
 def resolve_solver(solver: str) -> str:
-    """Canonical name of ``solver``; ValueError naming the installed solvers if unknown."""
+    """Canonical name of ``solver``, checked against the installed solvers of its family only
+    (the registry of :mod:`zmpmpc.qp.backends`; other families are not imported).
+    Raises :class:`SolverNotFound` (a ValueError) naming that family's installed solvers."""
+    hit = _RESOLVED.get(solver) if isinstance(solver, str) else None
+    if hit is not None:
+        return hit
     if not isinstance(solver, str) or not solver:
-        raise ValueError(f"solver must be a non-empty string, got {solver!r}")
-    if solver == "proxsuite":
-        solver = "proxqp_dense"
-    names = available_solvers()
-    if solver in names:
-        return solver
-    if ":" not in solver and f"qpsolvers:{solver}" in names:
-        return f"qpsolvers:{solver}"
-    raise ValueError(f"solver {solver!r} is not installed or unknown; installed solvers: {', '.join(names)}")
+        raise SolverNotFound(solver, [])
+    name = canonical_name(solver)
+    fam = family_of(name)
+    if fam is None:
+        raise SolverNotFound(solver, [f"{f}:..." if f in ("qpsolvers", "casadi") else f for f in FAMILIES])
+    installed = fam.names()
+    if name not in installed:
+        raise SolverNotFound(solver, list(installed))
+    _RESOLVED[solver] = name
+    return name
 
 
 def as_warm_start(warm_start: Any) -> WarmStart | None:
@@ -109,7 +117,7 @@ def solve_problem(problem: Problem, solver: str, warm_start: Any = None, *,
 
     Args:
         problem: the QP.
-        solver: a name from :func:`available_solvers` (ValueError otherwise, listing them).
+        solver: a name from :func:`available_solvers` (:class:`SolverNotFound` otherwise).
         warm_start: None, an initial x, or a previous :class:`Solution` (x and multipliers).
         primal_tol: max constraint violation accepted (problem units).
         dual_tol: max relative stationarity residual accepted.
@@ -119,29 +127,12 @@ def solve_problem(problem: Problem, solver: str, warm_start: Any = None, *,
         a :class:`Solution`; ``found`` is False (with status and residuals) on any failure.
     """
     if not isinstance(problem, Problem):
-        raise ValueError(f"problem must be a zmpmpc.qp.Problem, got {type(problem).__name__}")
+        raise ProblemError(f"problem must be a zmpmpc.qp.Problem, got {type(problem).__name__}")
     if not (primal_tol > 0 and dual_tol > 0):
-        raise ValueError(f"primal_tol and dual_tol must be > 0, got {primal_tol}, {dual_tol}")
+        raise ParamError(f"primal_tol and dual_tol must be > 0, got {primal_tol}, {dual_tol}")
     name = resolve_solver(solver)
     ws = as_warm_start(warm_start)
     if ws is not None and ws.x is not None and ws.x.shape != (problem.n,):
-        raise ValueError(f"warm_start x must have length {problem.n}, got {ws.x.shape}")
-    if name == "osqp":
-        from zmpmpc.qp.backends import osqp_backend
-
-        raw = osqp_backend.solve(problem, ws, **settings)
-    elif name.startswith("proxqp_"):
-        from zmpmpc.qp.backends import proxsuite_backend
-
-        raw = proxsuite_backend.solve(problem, name.split("_", 1)[1], ws, **settings)
-    elif name.startswith("qpsolvers:"):
-        from zmpmpc.qp.backends import qpsolvers_backend
-
-        raw = qpsolvers_backend.solve(problem, name.split(":", 1)[1], ws, **settings)
-    elif name.startswith("casadi:"):
-        from zmpmpc.qp.backends import casadi_backend
-
-        raw = casadi_backend.solve(problem, name.split(":", 1)[1], ws, **settings)
-    else:  # pragma: no cover - resolve_solver guarantees one of the above
-        raise ValueError(f"unhandled solver {name!r}")
+        raise ParamError(f"warm_start x must have length {problem.n}, got {ws.x.shape}")
+    raw = family_of(name).solve(problem, name, ws, **settings)
     return check(problem, raw, name, primal_tol, dual_tol)

@@ -1,13 +1,21 @@
-"""Solver backends. Each module imports its solver package lazily (inside functions).
+"""Solver backends and their registry. Each module imports its solver package lazily.
 
 Every backend returns a :class:`BackendResult`; :func:`zmpmpc.qp.solve.solve_problem` turns
 it into a checked :class:`zmpmpc.qp.solution.Solution`.
+
+Registry (filled once, here, as ``qpsolvers/solvers/__init__.py`` does): :data:`FAMILIES` maps a
+family name to a :class:`Backend` (its module, how to recognise its solver names, and an adapter
+``solve(problem, name, warm_start, **settings)``). A family's installed names are probed the first
+time that family is asked for and cached (:meth:`Backend.names`): asking for ``"qpsolvers:daqp"``
+imports qpsolvers only, never CasADi. Adding a backend = one module with ``available()`` and
+``solve(...)`` + one entry in :data:`FAMILIES`.
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -52,3 +60,64 @@ class WarmStart:
                 return None
             parts.append(np.asarray(v, float))
         return np.concatenate(parts) if parts else None
+
+
+@dataclass
+class Backend:
+    """One solver family: ``module`` (imported on first use), ``owns(name)`` (is ``name`` one of
+    this family's canonical names?) and ``call(module, problem, name, warm_start, **settings)``."""
+
+    family: str
+    module: str
+    owns: Callable[[str], bool]
+    call: Callable[..., BackendResult]
+    _names: tuple[str, ...] | None = field(default=None, repr=False)
+
+    def load(self) -> Any:
+        return importlib.import_module(self.module)
+
+    def names(self) -> tuple[str, ...]:
+        """The installed solver names of this family (probed once, then cached)."""
+        if self._names is None:
+            self._names = tuple(self.load().available())
+        return self._names
+
+    def solve(self, problem: Any, name: str, warm_start: WarmStart | None = None, **settings: Any) -> BackendResult:
+        return self.call(self.load(), problem, name, warm_start, **settings)
+
+
+_PKG = "zmpmpc.qp.backends"
+
+#: The registry: family -> Backend, in the order :func:`zmpmpc.qp.available_solvers` lists them.
+FAMILIES: dict[str, Backend] = {
+    "osqp": Backend("osqp", f"{_PKG}.osqp_backend", lambda n: n == "osqp",
+                    lambda mod, pr, name, ws, **kw: mod.solve(pr, ws, **kw)),
+    "proxsuite": Backend("proxsuite", f"{_PKG}.proxsuite_backend", lambda n: n in ("proxqp_dense", "proxqp_sparse"),
+                         lambda mod, pr, name, ws, **kw: mod.solve(pr, name.split("_", 1)[1], ws, **kw)),
+    "qpsolvers": Backend("qpsolvers", f"{_PKG}.qpsolvers_backend", lambda n: n.startswith("qpsolvers:"),
+                         lambda mod, pr, name, ws, **kw: mod.solve(pr, name.split(":", 1)[1], ws, **kw)),
+    "casadi": Backend("casadi", f"{_PKG}.casadi_backend", lambda n: n.startswith("casadi:"),
+                      lambda mod, pr, name, ws, **kw: mod.solve(pr, name.split(":", 1)[1], ws, **kw)),
+}
+
+#: Other spellings accepted by :func:`canonical_name` -> canonical name.
+ALIASES: dict[str, str] = {"proxsuite": "proxqp_dense"}
+
+
+def canonical_name(solver: str) -> str:
+    """The canonical spelling of ``solver`` without probing anything: an alias, a name one family
+    owns, or a bare ``"<name>"`` read as ``"qpsolvers:<name>"``."""
+    solver = ALIASES.get(solver, solver)
+    if any(b.owns(solver) for b in FAMILIES.values()):
+        return solver
+    if ":" not in solver:
+        return f"qpsolvers:{solver}"
+    return solver
+
+
+def family_of(name: str) -> Backend | None:
+    """The family that owns the canonical ``name``, or None."""
+    for b in FAMILIES.values():
+        if b.owns(name):
+            return b
+    return None
