@@ -26,7 +26,7 @@ def main() -> None:
         ik.solve(np.array([0.02 * s, 0.05 * s, 0.81]), foot_transform(np.array([0.1 * s, 0.095, 0.03 * s])), Tr)
     ik_ms = (time.perf_counter() - t0) / n * 1e3
     out = {"ik_solve_ms": ik_ms}
-    for name, cfg, adj in (("offline", WalkConfig(regenerate=False), "none"), ("online_all", WalkConfig(), "all")):
+    for name, cfg, adj in (("offline", WalkConfig.of(regenerate=False), "none"), ("online_all", WalkConfig(), "all")):
         r = walk(walk_plan(), adj, config=cfg)
         out[name] = {"status": r.status, "sim_time_s": r.sim_time, "wall_time_s": r.wall_time,
                      "real_time_factor": r.sim_time / r.wall_time,

@@ -29,15 +29,15 @@ def test_ik_reaches_com_and_feet_targets():
 
 @pytest.fixture(scope="module")
 def offline():
-    return walk(walk_plan(n_steps=4, step_length=0.2), config=WalkConfig(regenerate=False))
+    return walk(walk_plan(n_steps=4, step_length=0.2), config=WalkConfig.of(regenerate=False))
 
 
 def test_offline_walk_four_steps(offline):
     r = offline
     assert r.status == "ok", r.reason
     # the robot got there: the final soles within 3 cm of the plan's last footsteps
-    assert np.max(np.abs(r.feet_actual[-1, :, :2] - r.feet_target[-1, :, :2])) < 0.03
-    assert r.com_true[-1, 0] > 0.7
+    assert np.max(np.abs(r.signals['feet_actual'][-1, :, :2] - r.signals['feet_target'][-1, :, :2])) < 0.03
+    assert r.signals['com_true'][-1, 0] > 0.7
     # measured ZMP inside the contact support polygon by >= 10 mm in >= 95 % of walking samples
     assert r.inside_fraction(0.01) > 0.95
     # measured vs generated ZMP: median < 4 cm, p95 < 10 cm (the sole is 0.2172 x 0.138 m; see

@@ -15,7 +15,10 @@ from pathlib import Path
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("walk", help="walk the HRP-2-class model in MuJoCo (pattern -> PlaCo IK -> servos)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--terrain", default="flat", help="terrain preset of zmpmpc.sim.preset (default flat)")
+    from zmpmpc.commands import TERRAIN_CHOICES  # the names are listed (imported) only by walk --help / walk
+
+    p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
+                   help="terrain preset of zmpmpc.sim.preset: %(choices)s (default: %(default)s)")
     p.add_argument("--adjuster", default="all", help="adjuster name (online mode), default all")
     p.add_argument("--offline", action="store_true", help="generate the pattern once (no regeneration)")
     p.add_argument("--steps", type=int, default=4, help="walking steps (default 4)")
@@ -41,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     pushes = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
-    cfg = WalkConfig(regenerate=not args.offline)
+    cfg = WalkConfig.of(regenerate=not args.offline)
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -64,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
         ax.plot(res.t, res.zmp_measured[:, i], color="0.6", lw=0.6, label="measured ZMP (F/T)")
         ax.plot(res.t, res.zmp_designed[:, i], "k--", lw=1.2, label="designed reference ZMP")
         ax.plot(res.t, res.zmp_generated[:, i], "C3", lw=1.2, label="generated reference ZMP")
-        ax.plot(res.t, res.com_true[:, i], "C0", lw=1.0, label="CoM (MuJoCo)")
+        ax.plot(res.t, res.signals['com_true'][:, i], "C0", lw=1.0, label="CoM (MuJoCo)")
         ax.set_ylabel(f"{name} [m]")
         ax.grid(alpha=0.3)
     err = summary["zmp_error_measured_vs_generated_m"]
@@ -77,8 +80,8 @@ def run(args: argparse.Namespace) -> int:
     plt.close(fig)
     if args.mp4:
         _render(plan, args, cfg, pushes, stem.with_suffix(".mp4"))
-    print(json.dumps({k: summary[k] for k in ("status", "zmp_error_measured_vs_generated_m",
-                                              "zmp_inside_support_fraction", "real_time_factor")}, default=float))
+    print(json.dumps({k: summary.get(k) for k in ("status", "zmp_error_measured_vs_generated_m",
+                                                  "zmp_inside_support_fraction", "real_time_factor")}, default=float))
     print(f"wrote {stem}.png, {stem}.json")
     return 0 if res.status == "ok" else 1
 
