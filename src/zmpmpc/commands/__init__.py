@@ -1,1 +1,101 @@
-"""Subcommands of the ``zmpmpc`` command line, one module each (see :mod:`zmpmpc.cli`)."""
+"""Subcommands of the ``zmpmpc`` command line, one module each (see :mod:`zmpmpc.cli`).
+
+Shared helpers: :func:`check_out_dir` / :func:`check_out_file` (is ``--out`` writable, checked by
+:func:`zmpmpc.cli.main` before any command computes) and :class:`LazyChoices` (argparse choices
+whose list needs a heavy import, made only when the list is shown or checked).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Callable, Iterable, Iterator
+
+
+def _existing_ancestor(p: Path) -> Path:
+    """The nearest existing path among ``p`` and its parents."""
+    p = p.absolute()
+    for q in (p, *p.parents):
+        try:
+            if q.exists():
+                return q
+        except OSError:  # e.g. a permission error on stat: report it on that path
+            return q
+    return Path(p.anchor)
+
+
+def _probe_writable(option: str, path: Path | str, where: Path) -> None:
+    try:
+        with tempfile.TemporaryFile(dir=where):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option}={path}: cannot write in {where} ({exc.strerror or exc})") from None
+
+
+def check_out_dir(path: Path | str, option: str = "--out") -> Path:
+    """Check that ``path`` is, or can be created as, a writable directory; return it as a Path.
+
+    Nothing is created: the command makes the folder when it writes. ValueError (one line, naming
+    the option and the path) if ``path`` is an existing file, lies under a file, or the nearest
+    existing folder is not writable.
+    """
+    p = Path(path)
+    if str(path).strip() == "":
+        raise ValueError(f"{option} must name a directory, got an empty path")
+    base = _existing_ancestor(p)
+    if not base.is_dir():
+        what = "is an existing file" if base == p.absolute() else f"lies under the file {base}"
+        raise ValueError(f"{option}={path}: {what}, not a directory")
+    _probe_writable(option, path, base)
+    return p
+
+
+def check_out_file(path: Path | str, option: str = "--out") -> Path:
+    """Check that ``path`` can be written as a file (not a directory, its folder writable)."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{option}={path}: is a directory, a file name is expected")
+    check_out_dir(p.parent if str(p.parent) else Path("."), option=f"{option} folder")
+    return p
+
+
+class LazyChoices:
+    """argparse ``choices`` computed on first use (membership test or help), so that building the
+    parser (``zmpmpc --help``) does not import the package that knows them.
+
+    Args:
+        loader: returns the names; called once.
+        fallback: names to use if ``loader`` raises ImportError (an optional extra not installed).
+    """
+
+    def __init__(self, loader: Callable[[], Iterable[str]], fallback: Iterable[str] = ()) -> None:
+        self._loader = loader
+        self._fallback = tuple(fallback)
+        self._names: tuple[str, ...] | None = None
+
+    def names(self) -> tuple[str, ...]:
+        if self._names is None:
+            try:
+                self._names = tuple(self._loader())
+            except ImportError:
+                self._names = self._fallback
+        return self._names
+
+    def __contains__(self, item: object) -> bool:
+        return item in self.names()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names())
+
+    def __len__(self) -> int:
+        return len(self.names())
+
+
+def _terrain_presets() -> Iterable[str]:
+    from zmpmpc.sim.terrain import PRESETS  # imports zmpmpc.sim (MuJoCo): only when needed
+
+    return list(PRESETS)
+
+
+#: the names of :func:`zmpmpc.sim.preset`, for ``--terrain`` options
+TERRAIN_CHOICES = LazyChoices(_terrain_presets, fallback=("flat", "edge14", "edge28", "complex"))

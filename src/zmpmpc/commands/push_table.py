@@ -12,7 +12,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "push-table",
         help="push-recovery table: largest push survived per direction / phase / adjuster",
         description=(
-            "Push the walking robot at a phase of single support (10 %% of it long, a fraction of body "
+            "Push the walking robot at a phase of single support (10 % of it long, a fraction of body "
             "weight) forward, backward, outward and inward, and find the largest push survived by "
             "bisection, for the configurations offline, shift, shift+duration, shift+position, all. "
             "Cells run in a local process pool, or on a Dask cluster with --scheduler."

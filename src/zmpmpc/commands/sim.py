@@ -18,7 +18,10 @@ import pathlib
 import time
 from typing import Any
 
-TERRAINS = ("flat", "edge14", "edge28", "complex")
+from zmpmpc.commands import TERRAIN_CHOICES
+
+#: the terrain presets of zmpmpc.sim.preset (listed lazily: building the parser imports no MuJoCo)
+TERRAINS = TERRAIN_CHOICES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,7 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = p.add_subparsers(dest="sim_command", metavar="ACTION")
 
     def common(q: argparse.ArgumentParser) -> None:
-        q.add_argument("--terrain", choices=TERRAINS, default="flat", help="terrain (default: %(default)s)")
+        q.add_argument("--terrain", choices=TERRAINS, default="flat", metavar="TERRAIN",
+                       help="terrain preset: %(choices)s (default: %(default)s)")
         q.add_argument("--model", type=pathlib.Path, default=None, help="MJCF file (default: the committed model)")
 
     s = sub.add_parser("stand", help="stand in half-sitting with the servos alone; ZMP statistics")
@@ -59,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     r.add_argument("--seconds", type=float, default=2.0, help="MP4 length, s (default: %(default)s)")
     r.add_argument("--width", type=int, default=640)
     r.add_argument("--height", type=int, default=480)
-    r.set_defaults(run=run_render)
+    r.set_defaults(run=run_render, out_kind="file")
 
     v = sub.add_parser("view", help="interactive MuJoCo viewer (needs a display)")
     common(v)

@@ -7,9 +7,13 @@ import json
 
 
 def _run(args: argparse.Namespace) -> int:
-    from zmpmpc.validation.sensitivities import run
+    from tqdm import tqdm
 
-    res = run(args.out, solver=args.solver, quick=args.quick)
+    from zmpmpc.validation.sensitivities import run, sweep_sizes
+
+    with tqdm(total=sum(sweep_sizes(args.quick)), desc="validate sensitivities", unit="cell",
+              disable=args.no_progress) as bar:
+        res = run(args.out, solver=args.solver, quick=args.quick, progress=bar.update)
     print(json.dumps({k: v for k, v in res.items() if isinstance(v, (int, float))}, indent=2))
     print(f"wrote {args.out}/sensitivities.json, mpc_sweep.json, qp_vs_analytic.png (QP in f3/f4's models vs "
           f"analytic) and sensitivities.png (FD, f5)")
@@ -23,4 +27,5 @@ def register(subparsers) -> None:
     s.add_argument("--out", required=True, help="output directory")
     s.add_argument("--solver", default="qpsolvers:daqp", help="QP solver (zmpmpc.qp.available_solvers())")
     s.add_argument("--quick", action="store_true", help="fewer sweep points")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(run=_run)
