@@ -44,7 +44,8 @@ class _Recorder:
         ph = ctx.single_support_phase
         if ph is not None and 0.0 <= ph <= 0.8:
             p = ctx.plan
-            fb = adj.info.get("fallback")
+            fb = getattr(adj, "fallback", None)
+            fb = adj.info.get("fallback") if fb is None else fb.value  # typed since the fallback enum
             self.rows.append(dict(
                 footsteps=np.array(p.footsteps), sides=list(p.sides), durations=np.array(p.durations),
                 T_dl=p.T_dl, t0=p.t0, zmp_local=np.array(p.zmp_local), initial_swing=np.array(p.initial_swing),

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from zmpmpc.adjusters.base import AdjustmentContext
+from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.adjusters.qp import QPAdjuster
 from zmpmpc.footsteps import Sole, walk_forward
 from zmpmpc.generator import PreviewGenerator
@@ -28,7 +29,7 @@ def _ctx(push=(0.0, 0.0), shift=(0.0, 0.0)):
 def test_qp_adjuster_moves_the_step_like_eq26():
     ctx = _ctx(shift=(0.09, 0.0))  # p_gen pushed beyond the front of the permissible area
     adj = QPAdjuster("f5", nu_max=0).adjust(ctx)
-    assert "fallback" not in adj.info and adj.strategy == "qp"
+    assert adj.fallback is None and adj.strategy == "qp"
     assert adj.delta_next_step[0] < 0 or adj.delta_next_step[0] > 0
     # the prediction lies on the permissible area
     assert abs(adj.predicted_p_gen_next[0] - ctx.plan.footsteps[2, 0]) <= Sole().half_extents(0.03)[0] + 1e-6
@@ -37,28 +38,29 @@ def test_qp_adjuster_moves_the_step_like_eq26():
 def test_fallback_on_infeasible():
     ctx = _ctx(shift=(0.0, -2.0))  # 2 m outside: nothing in the landing/timing ranges fixes it
     adj = QPAdjuster("f5", soft_area=False).adjust(ctx)
-    assert adj.info["fallback"].startswith("QP") and adj.strategy.startswith("qp-fallback")
+    assert adj.fallback in (FallbackReason.INFEASIBLE, FallbackReason.FAILED)
+    assert adj.strategy.startswith("qp-fallback") and adj.info["fallback_detail"].startswith("QP")
     # the soft area (default) answers with the closest correction instead: the longest extension
     soft = QPAdjuster("f5").adjust(ctx)
-    assert "fallback" not in soft.info and soft.extension_samples == 40
+    assert soft.fallback is None and soft.extension_samples == 40
 
 
 def test_fallback_on_overrun():
     ctx = _ctx(shift=(0.09, 0.0))
     adj = QPAdjuster("f5", time_budget_s=1e-9).adjust(ctx)
-    assert "overran" in adj.info["fallback"]
+    assert adj.fallback is FallbackReason.TIME_BUDGET and "overran" in adj.info["fallback_detail"]
 
 
 def test_fallback_on_failed_solver():
     ctx = _ctx(shift=(0.09, 0.0))
     adj = QPAdjuster("f5", solver="osqp", max_iter=1, polishing=False).adjust(ctx)
-    assert "fallback" in adj.info
+    assert adj.fallback in (FallbackReason.MAX_ITER, FallbackReason.INACCURATE)
 
 
 @pytest.mark.parametrize("form", ["f3", "f4"])
 def test_mpc_adjusters_answer(form):
     adj = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(push=(0.2, 0.0)))
-    assert "fallback" not in adj.info, adj.info
+    assert adj.fallback is None, adj.info
     assert adj.extension_samples >= 0
 
 
@@ -80,7 +82,9 @@ def test_push_table_qp_rows_count_fallbacks():
     assert isinstance(ad, CountingAdjuster) and make_adjuster("all") == "all"
     ad.adjust(_ctx(shift=(0.0, -2.0)))          # infeasible: falls back, counted by reason
     assert sum(ad.fallbacks.values()) == 1 and list(ad.fallbacks)[0] in ("QP failed", "QP infeasible")
-    assert fallback_key("solve overran the budget (3000 us > 2000 us)") == "time budget"
+    assert fallback_key(FallbackReason.TIME_BUDGET) == "time budget"
+    with pytest.raises(ValueError):
+        fallback_key("solve overran the budget (3000 us > 2000 us)")  # free text is no longer parsed
 
 
 @pytest.mark.parametrize("form", ["f3", "f4", "f5"])
@@ -92,13 +96,13 @@ def test_deadband_keeps_the_plan_inside_the_permissible_area(form):
     np.testing.assert_allclose(adj.predicted_p_gen_next, ctx.p_gen_next)
     # outside the area the QP decides as before
     out = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(shift=(0.09, 0.0)))
-    assert "reason" not in out.info and "fallback" not in out.info
+    assert "reason" not in out.info and out.fallback is None
 
 
 def test_without_deadband_the_mpc_decides_on_an_undisturbed_walk():
     ctx = _ctx()
     adj = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0, deadband=False).adjust(ctx)
-    assert "reason" not in adj.info and "fallback" not in adj.info and "status" in adj.info
+    assert "reason" not in adj.info and adj.fallback is None and "status" in adj.info
 
 
 def test_enumeration_candidates():
@@ -114,7 +118,7 @@ def test_f4_enumerated_timing_picks_a_candidate():
     ctx = _ctx(push=(0.0, -0.25), shift=(0.0, -0.06))  # beyond l_o: the extension is the remedy
     lin = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0).adjust(ctx)
     enum = QPAdjuster("f4", horizon=60, n_blocks=8, time_budget_s=1.0, timing="enumerated").adjust(ctx)
-    assert "fallback" not in enum.info, enum.info
+    assert enum.fallback is None, enum.info
     assert lin.extension_samples > 0
     assert enum.info["nu_linear"] == pytest.approx(lin.info["nu_continuous"])
     assert enum.extension_samples in enum.info["nu_candidates"] and enum.extension_samples > 0

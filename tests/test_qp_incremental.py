@@ -4,7 +4,7 @@
 the cached/updated QP path (commit 1b80f34): pushed push-table walks, every cycle of the Sec. VI
 window, with the context and the decision. Each test replays one configuration's contexts through
 a fresh :class:`QPAdjuster` (default: the cached path) and requires the same decision: the same
-integer extension and strategy, the same fallback class, and the footstep change and predicted
+integer extension and strategy, the same fallback reason, and the footstep change and predicted
 p_gen(k_s+1) within 1e-7 m (the adjuster zeroes |d| < 1e-7 m; the solvers are active-set
 methods, exact for a given active set, so a difference above that means another active set).
 """
@@ -53,8 +53,16 @@ def _cycles(name: str):
     return out
 
 
-def _fallback_class(reason: str) -> str:
-    return "" if not reason else reason.split(":")[0].split("(")[0].strip()
+def _recorded_class(reason: str) -> str:
+    """The push-table label of a recorded reason text (what ``fallback_key`` parsed before the
+    typed ``Adjustment.fallback``): "QP <status>", "time budget" or "build error"."""
+    if not reason:
+        return ""
+    if reason.startswith("solve overran"):
+        return "time budget"
+    if reason.startswith("formulation could not be built"):
+        return "build error"
+    return reason.split(":")[0].strip()
 
 
 @pytest.mark.parametrize("name", list(CONFIGS))
@@ -71,8 +79,7 @@ def test_decisions_equal_the_recorded_ones(name):
         assert got.strategy == want["strategy"], where
         assert np.max(np.abs(got.delta_next_step - want["delta"])) <= TOL_M, where
         assert np.max(np.abs(got.predicted_p_gen_next - want["predicted"])) <= TOL_M, where
-        fb = got.info.get("fallback")
-        assert _fallback_class("" if fb is None else str(fb)) == _fallback_class(want["fallback"]), where
+        assert ("" if got.fallback is None else got.fallback.value) == _recorded_class(want["fallback"]), where
         n_solved += want["solved"]
     # the set exercises the solving path, not only the deadband
     assert n_solved >= 50, f"{name}: only {n_solved} recorded cycles solved a QP"

@@ -13,6 +13,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.footsteps import FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator
 from zmpmpc.landing import LandingArea
@@ -62,6 +63,8 @@ class Adjustment:
         strategy: which strategy decided ('none', 'shift', 'duration', 'position', 'qp', ...).
         predicted_p_gen_next: the adjuster's prediction of p_gen(k_s+1) after the change, or None.
         info: free-form diagnostics for logs (solver status, timings, ...).
+        fallback: why a QP adjuster handed this cycle to the analytic flow
+            (:class:`zmpmpc.adjusters.fallback.FallbackReason`), None when it decided itself.
     """
 
     delta_next_step: np.ndarray = field(default_factory=lambda: np.zeros(2))
@@ -69,6 +72,7 @@ class Adjustment:
     strategy: str = "none"
     predicted_p_gen_next: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
+    fallback: FallbackReason | None = None
 
     @property
     def is_change(self) -> bool:

@@ -19,8 +19,9 @@ linearised (``timing="linear"``) or re-solved exactly over a few integer candida
 
 The continuous extension nu is rounded up (ceil) to samples, as the linear search of Sec. V-B
 does. Fallback: when the solve is not ``found`` (infeasible, failed, inaccurate) or the
-wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides and
-``Adjustment.info`` records ``fallback`` = the reason and the solver summary.
+wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides;
+``Adjustment.fallback`` carries the typed reason (:class:`zmpmpc.adjusters.fallback.FallbackReason`),
+``Adjustment.info`` the detail text (``fallback_detail``) and the solver summary (``qp_solution``).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 
@@ -122,10 +124,11 @@ class QPAdjuster:
         self.formulation_impl = self._make_formulation()
 
     # ------------------------------------------------------------------ helpers
-    def _fallback(self, ctx: AdjustmentContext, reason: str, sol: Any = None) -> Adjustment:
+    def _fallback(self, ctx: AdjustmentContext, reason: FallbackReason, detail: str, sol: Any = None) -> Adjustment:
         self.stats["fallbacks"] += 1
         adj = self.fallback.adjust(ctx)
-        adj.info["fallback"] = reason
+        adj.fallback = reason
+        adj.info["fallback_detail"] = detail
         adj.info["qp_formulation"] = self.formulation
         if sol is not None:
             adj.info["qp_solution"] = sol.summary()
@@ -153,7 +156,7 @@ class QPAdjuster:
     # ------------------------------------------------------------------ the interface
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
         """One cycle's decision (see the module docstring)."""
-        from zmpmpc.qp import solve_problem
+        from zmpmpc.qp import SolveError, solve_problem
 
         s = self.settings
         p = np.asarray(ctx.p_gen_next, float)
@@ -172,19 +175,20 @@ class QPAdjuster:
         try:
             posed = self.formulation_impl.build(ctx)
         except ValueError as exc:
-            return self._fallback(ctx, f"formulation could not be built: {exc}")
+            return self._fallback(ctx, FallbackReason.BUILD_ERROR, f"formulation could not be built: {exc}")
         t_build = time.perf_counter() - t0
         sol = solve_problem(posed.problem, self.solver, **self.solver_settings)
         self.stats["solves"] += 1
         if not sol.found:
-            return self._fallback(ctx, f"QP {sol.status}", sol)
+            return self._fallback(ctx, FallbackReason.of_status(sol.status), f"QP {sol.status}", sol)
         if sol.solve_time_s > self.time_budget_s:
-            return self._fallback(ctx, f"solve overran the budget ({1e6 * sol.solve_time_s:.0f} us > "
-                                       f"{1e6 * self.time_budget_s:.0f} us)", sol)
+            return self._fallback(ctx, FallbackReason.TIME_BUDGET,
+                                  f"solve overran the budget ({1e6 * sol.solve_time_s:.0f} us > "
+                                  f"{1e6 * self.time_budget_s:.0f} us)", sol)
         try:
             adj = self.formulation_impl.decode(ctx, posed, sol, self.solver)
-        except RuntimeError as exc:  # the further solves of the decision (f4 enumerated) all failed
-            return self._fallback(ctx, f"QP failed (enumerated timing: {exc})", sol)
+        except SolveError as exc:  # the further solves of the decision (f4 enumerated) all failed
+            return self._fallback(ctx, FallbackReason.ENUMERATION_FAILED, f"enumerated timing: {exc}", sol)
         sol = posed.info.get("solution", sol)
         adj.info.update(qp_formulation=self.formulation, solver=self.solver, status=sol.status,
                         solve_time_s=sol.solve_time_s, build_time_s=t_build,

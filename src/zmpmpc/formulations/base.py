@@ -12,7 +12,7 @@ A :class:`Formulation` is configured once (weights, horizon, landing area, ...) 
 caches); ``decode`` maps the decision variables (footstep offset d, continuous extension nu) to
 the plan edit with :func:`decision_to_adjustment`. A formulation whose decision needs further
 solves (f4 with enumerated timing) does them in ``decode`` with the same solver and raises
-:class:`zmpmpc.qp.exceptions.SolveFailed` when they all fail.
+:class:`zmpmpc.qp.exceptions.SolveError` when they all fail.
 """
 
 from __future__ import annotations
@@ -70,3 +70,10 @@ def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p
     return Adjustment(delta_next_step=d, extension_samples=nu_i,
                       strategy="qp" if (nu_i or np.any(d != 0)) else "shift",
                       predicted_p_gen_next=np.asarray(p_pred, float))
+
+
+def landing_area_of(ctx: "AdjustmentContext", default: Any) -> Any:
+    """The landing area of the cycle: the context's (the controller's step limits) if it has one,
+    else the formulation's ``default`` (a :class:`zmpmpc.landing.LandingArea`)."""
+    area = getattr(ctx, "landing_area", None)
+    return default if area is None else area

@@ -102,7 +102,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
                      landing: StepOffsetBox = StepOffsetBox(), candidates=None) -> EnumeratedResult:
     """(b): solve f3 with the exact reference for each integer nu (warm-started batch).
     ``candidates``: the nu of each row of ``table`` (default 0, 1, ..., len(table) - 1)."""
-    from zmpmpc.qp import solve_problem
+    from zmpmpc.qp import SolveError, solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.solve import check
 
@@ -130,7 +130,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     costs = np.array(costs)
     best = int(np.argmin(costs))
     if not np.isfinite(costs[best]):
-        raise RuntimeError(f"f4 (b): every nu failed; first: {sols[0].summary()}")
+        raise SolveError(sols[0])  # every candidate failed; the first one's summary for diagnosis
     x = sols[best].x
     nb = (len(x) - 2 - (weights.w_slack is not None)) // 2
     d = x[2 * nb:2 * nb + 2].copy()

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.footsteps import rotation as rot
-from zmpmpc.formulations.base import Posed, decision_to_adjustment
+from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -223,7 +223,7 @@ class F5Formulation:
     def build(self, ctx) -> Posed:
         plan, n = ctx.plan, ctx.step
         stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
-        landing = self.landing_area.offset_box(stance, nxt[:2], plan.sides[n + 1])
+        landing = landing_area_of(ctx, self.landing_area).offset_box(stance, nxt[:2], plan.sides[n + 1])
         inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
                        sole=ctx.sole, nu_max=self.nu_max)
         return Posed(build_problem(inp, self.weights, landing, self.timing), inp)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment
+from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.formulations.common import MPCInput, blocking_matrix, closed_loop
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
@@ -335,7 +335,8 @@ class MPCFormulation:
 
     def _landing(self, ctx) -> StepOffsetBox:
         plan, n = ctx.plan, ctx.step
-        return self.landing_area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
+        area = landing_area_of(ctx, self.landing_area)
+        return area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
 
     def build(self, ctx) -> Posed:
         inp = self._input(ctx)
@@ -365,7 +366,7 @@ class MPCFormulation:
         cand = f4.enumeration_candidates(nu, inp.nu_max)
         table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max, shift_following=self.delay_following,
                                 candidates=cand)
-        landing = self.landing_area.offset_box(ctx.plan.footsteps[ctx.step], inp.next_pose[:2], inp.next_side)
+        landing = self._landing(ctx)
         er = f4.solve_enumerated(inp, ctx.gains, table, solver=solver, weights=self.weights, blocks=self.blocks,
                                  landing=landing, candidates=cand)
         j = cand.index(er.nu)

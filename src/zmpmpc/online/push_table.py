@@ -43,17 +43,16 @@ QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {
 }
 
 
-def fallback_key(reason: str) -> str:
-    """A short class of an ``Adjustment.info['fallback']`` reason (the solver status or the cause)."""
-    if reason.startswith("solve overran"):
-        return "time budget"
-    if reason.startswith("formulation could not be built"):
-        return "build error"
-    return reason.split(":")[0].strip()
+def fallback_key(reason: Any) -> str:
+    """The push-table label of a fallback reason: the value of its
+    :class:`zmpmpc.adjusters.fallback.FallbackReason` (a ValueError for anything else)."""
+    from zmpmpc.adjusters.fallback import FallbackReason
+
+    return FallbackReason(reason).value
 
 
 class CountingAdjuster:
-    """Delegates to ``inner`` and counts its analytic fallbacks by reason (``fallback_key``)."""
+    """Delegates to ``inner`` and counts its analytic fallbacks by reason (``Adjustment.fallback``)."""
 
     def __init__(self, inner: Any, name: str) -> None:
         self.inner, self.name = inner, name
@@ -62,11 +61,12 @@ class CountingAdjuster:
 
     def adjust(self, ctx: Any) -> Any:
         adj = self.inner.adjust(ctx)
-        reason = adj.info.get("fallback")
-        if reason:
-            k = fallback_key(str(reason))
+        reason = getattr(adj, "fallback", None)
+        if reason is not None:
+            k = fallback_key(reason)
             self.fallbacks[k] = self.fallbacks.get(k, 0) + 1
-            self.examples.setdefault(k, f"{reason} | {adj.info.get('qp_solution', '')}"[:300])
+            detail = f"{adj.info.get('fallback_detail', '')} | {adj.info.get('qp_solution', '')}"
+            self.examples.setdefault(k, detail[:300])
         return adj
 
 
