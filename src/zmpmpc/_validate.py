@@ -84,7 +84,8 @@ def finite_array(name: str, value, shape: tuple[int | None, ...] | None = None) 
         raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from None
     if shape is not None:
         if a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape)):
-            want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
+            dims = ", ".join("any" if s is None else str(s) for s in shape)
+            want = f"({dims},)" if len(shape) == 1 else f"({dims})"
             raise ValueError(f"{name} must have shape {want}, got {a.shape}")
     if not np.all(np.isfinite(a)):
         bad = float(a[~np.isfinite(a)].ravel()[0]) if a.ndim else float(a)

@@ -183,7 +183,8 @@ class PreviewGenerator:
         z = np.empty((n + 1, 4, 2))
         q0, u0 = state.q, state.u_prev
         if np.shape(q0) != (3, 2) or np.shape(u0) != (2,):  # a CoMState edited after construction
-            raise ValueError(f"state.q must have shape (3, 2) and state.u_prev (2,), got {np.shape(q0)}, {np.shape(u0)}")
+            raise ValueError(f"state.q must have shape (3, 2) and state.u_prev (2,), "
+                             f"got {np.shape(q0)}, {np.shape(u0)}")
         z[0, :3] = q0
         z[0, 3] = u0
         if not np.isfinite(z[0]).all():

@@ -64,13 +64,16 @@ def _gains(gains: PreviewGains) -> PreviewGains:
 
 
 def _n_dl(gains: PreviewGains, T_dl: float) -> int:
-    """n_dl = T_dl / T, which Eqs. (18) and (24) need to be an even integer (T_dl a multiple of 2T)."""
+    """n_dl = T_dl / T, which Eqs. (18) and (24) need to be an even integer (T_dl a multiple of 2T);
+    0 for T_dl = 0 (Eqs. 19/25)."""
+    if T_dl == 0 and type(T_dl) in (int, float):  # the common case, without the checks below
+        return 0
     T_dl = nonnegative("T_dl", T_dl)
     ratio = T_dl / gains.T
     n = int(round(ratio))
     if abs(ratio - n) > 1e-9 or n % 2:
         raise ValueError(
-            f"T_dl must be an integer multiple of 2T = {2 * gains.T} for Eqs. (18)/(24), got T_dl = {T_dl}"
+            f"T_dl must be 0 or an integer multiple of 2T = {2 * gains.T} for Eqs. (18)/(24), got T_dl = {T_dl}"
         )
     return n
 
@@ -98,9 +101,9 @@ def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
         T_dl: dual support duration for the full form of Eq. (18) [s]; 0 or a multiple of 2T.
     """
     m = integer_in("m", m, 1, _gains(gains).N)
-    if not T_dl:  # Eq. (19)
-        return float(-gains.CB * gains.Gp[m - 1])
     n_dl = _n_dl(gains, T_dl)
+    if n_dl == 0:  # Eq. (19)
+        return float(-gains.CB * gains.Gp[m - 1])
     return float(-gains.CB * _ramp_weight(gains, np.array([m]), n_dl)[0])
 
 
@@ -122,7 +125,7 @@ def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -
     if (nus.ndim != 1 or nus.size == 0 or not np.all(np.isfinite(nus)) or np.any(nus != np.round(nus))
             or np.any(nus < 0) or np.any(nus > gains.N - m)):
         raise ValueError(f"nu must be integers in [0, N - m] = [0, {gains.N - m}], got {nu!r}")
-    n_dl = _n_dl(gains, T_dl) if T_dl else 0
+    n_dl = _n_dl(gains, T_dl)
     if n_dl == 0:  # Eq. (25): m + nu <= N, plain indexing
         w = gains.Gp[m - 1 + nus.astype(int)] - gains.Gp[m - 1]
     else:
@@ -158,7 +161,7 @@ def extension_for(gains: PreviewGains, m: int, beta_desired: float, T_dl: float 
     """
     m = integer_in("m", m, 1, _gains(gains).N)
     b = float(finite_array("beta_desired", beta_desired, ()))
-    n_dl = _n_dl(gains, T_dl) if T_dl else 0
+    n_dl = _n_dl(gains, T_dl)
     if b <= 0.0:
         return 0
     if n_dl == 0:
