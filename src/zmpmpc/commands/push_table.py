@@ -26,6 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--adjusters", default=None,
                    help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all); "
                         "QP rows: qp (= qp-f5), qp-f3, qp-f4; 'none' is an alias of shift")
+    p.add_argument("--bound", action="store_true",
+                   help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.online.bound, LIPM only), "
+                        "their percentages and bound_fraction.png")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.set_defaults(run=run)
 
@@ -44,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     if args.adjusters is not None and not rows:
         raise ValueError(f"--adjusters must name at least one configuration, got {args.adjusters!r}")
     n_rows = len(rows) if rows else 5
-    total = 2 * n_rows if args.quick else len(DIRECTIONS) * len(PHASES) * n_rows
+    total = (2 if args.quick else len(DIRECTIONS) * len(PHASES)) * (n_rows + (2 if args.bound else 0))
     with tqdm(total=total, desc="push table", unit="cell") as bar:
         def progress(r):
             bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
@@ -52,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows)
+                                    adjusters=rows, bound=args.bound)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

@@ -315,9 +315,11 @@ def push_table(
     progress: Callable[[CellResult], None] | None = None,
     tol: float | None = None,
     adjusters: Sequence[str] | None = None,
+    bound: bool = False,
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) written to ``out_dir``.
-    ``adjusters``: the rows (default :data:`CONFIGURATIONS`; QP rows from :data:`QP_CONFIGURATIONS`)."""
+    ``adjusters``: the rows (default :data:`CONFIGURATIONS`; QP rows from :data:`QP_CONFIGURATIONS`).
+    ``bound``: add the recovery-bound rows (:func:`add_bound`)."""
     rows = tuple(adjusters) if adjusters else CONFIGURATIONS
     if not rows:
         raise ValueError("adjusters must name at least one configuration")
@@ -332,8 +334,100 @@ def push_table(
         "adjusters": list(rows),
     }
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress)
+    if bound:  # the recovery bound rows (add_bound)
+        return add_bound(results, out_dir, meta, quick=quick, workers=workers, progress=progress)
     return results, write_outputs(results, out_dir, meta)
 
 
 def iter_names(results: Iterable[CellResult]) -> list[str]:
     return [f"{r.direction}@{r.phase:g}/{r.adjuster}" for r in results]
+
+
+# -- the recovery bound rows (zmpmpc.online.bound) ---------------------------------------------------
+def bound_results(quick: bool = False, workers: int | None = None,
+                  progress: Callable[[CellResult], None] | None = None) -> tuple[list[CellResult], list[Any]]:
+    """The ``bound`` and ``bound-1step`` rows of the LIPM table (:mod:`zmpmpc.online.bound`), as
+    push-table results (``rollouts`` = LPs solved), and the bound's own results."""
+    from zmpmpc.online.bound import bound_table
+
+    def as_cell(b: Any) -> CellResult:
+        capped = b.max_push_bw >= b.upper - 1e-9
+        return CellResult(b.direction, b.phase, b.row, b.max_push_bw, math.inf if capped else b.max_push_bw,
+                          b.lp_solves, {"lp_solves": b.lp_solves, "replays": b.replays})
+
+    dirs, phases = (("forward", "inward"), (0.5,)) if quick else (DIRECTIONS, PHASES)
+    raw = bound_table(dirs, phases, workers=workers, progress=(lambda b: progress(as_cell(b))) if progress else None)
+    return [as_cell(b) for b in raw], raw
+
+
+def bound_markdown(results: Sequence[CellResult]) -> str:
+    """Each adjuster as a percentage of the ``bound`` row per cell ('≤' where the bound hit the cap)."""
+    bound = {(r.direction, r.phase): r for r in results if r.adjuster == "bound"}
+    cols = sorted(bound, key=lambda c: (DIRECTIONS.index(c[0]), c[1]))
+    rows = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    rows += sorted({r.adjuster for r in results} - set(rows) - {"bound"})
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    lines = ["| % of bound | " + " | ".join(f"{d} @{p:g}" for d, p in cols) + " |", "|---|" + "---:|" * len(cols)]
+    for a in rows:
+        cells = []
+        for c in cols:
+            v, b = val.get((a, *c)), bound[c]
+            cells.append("" if v is None or b.max_push_bw <= 0 else
+                         ("≤" if math.isinf(b.upper_failed_bw) else "") + f"{100.0 * v / b.max_push_bw:.1f}")
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_bound_fraction(results: Sequence[CellResult], path: pathlib.Path) -> None:
+    """Bar plot of each adjuster as a fraction of the ``bound`` row, per cell."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    bound = {(r.direction, r.phase): r.max_push_bw for r in results if r.adjuster == "bound"}
+    phases = sorted({p for _, p in bound})
+    adjs = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    adjs += sorted({r.adjuster for r in results} - set(adjs) - {"bound"})
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    fig, axes = plt.subplots(1, len(phases), figsize=(3.8 * len(phases), 3.2), squeeze=False, sharey=True)
+    x = np.arange(len(DIRECTIONS))
+    wdt = 0.8 / max(1, len(adjs))
+    for ax, ph in zip(axes[0], phases):
+        for i, a in enumerate(adjs):
+            ys = [val.get((a, d, ph), np.nan) / bound[(d, ph)] if bound.get((d, ph)) else np.nan for d in DIRECTIONS]
+            ax.bar(x + (i - (len(adjs) - 1) / 2) * wdt, ys, wdt, label=a)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xticks(x, DIRECTIONS)
+        ax.set_title(f"push at {ph:g} of single support")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("largest push / bound")
+    axes[0][-1].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def add_bound(results: list[CellResult], out_dir: pathlib.Path, meta: dict[str, Any], quick: bool = False,
+              workers: int | None = None, progress: Callable[[CellResult], None] | None = None,
+              ) -> tuple[list[CellResult], dict[str, str]]:
+    """Add the bound rows to ``results`` and write the table with them, the percentages
+    (appended to push_table.md), bound_fraction.png and bound.json (timing, footholds, replay)."""
+    import json
+
+    rows, raw = bound_results(quick=quick, workers=workers, progress=progress)
+    results = list(results) + rows
+    meta = dict(meta, bound="zmpmpc.online.bound: LP per timing, push known at its start (non-causal)")
+    paths = write_outputs(results, out_dir, meta)
+    out_dir = pathlib.Path(out_dir)
+    md = pathlib.Path(paths["md"])
+    md.write_text(md.read_text() + "\nEach configuration as a percentage of `bound`:\n\n" + bound_markdown(results))
+    plot_bound_fraction(results, out_dir / "bound_fraction.png")
+    (out_dir / "bound.json").write_text(json.dumps([
+        {"direction": b.direction, "phase": b.phase, "row": b.row, "max_push_bw": b.max_push_bw,
+         "extensions_s": list(b.extensions), "footholds": b.footholds.round(4).tolist(), "lp_solves": b.lp_solves,
+         "replay": b.replay_status, "max_saturation_m": b.max_saturation, "wall_time_s": round(b.wall_time, 2),
+         **{k: v for k, v in b.info.items()}} for b in raw], indent=1) + "\n")
+    paths["bound_png"] = str(out_dir / "bound_fraction.png")
+    return results, paths
