@@ -103,7 +103,7 @@ BLOCK_MS = 10
 #: per-axis end-speed limit used in the LP: the loop's |v| <= 0.05 m/s as a square inside the disk
 END_SPEED = 0.05 / math.sqrt(2.0) * 0.99
 #: coarse extension grid of the timing search [s] (refined around the best value at 10 ms)
-E_GRID: tuple[float, ...] = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
+E_GRID: tuple[float, ...] = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.3, 1.7)
 E_GRID_LATER: tuple[float, ...] = (0.0, 0.1, 0.2, 0.4, 0.6)
 
 
@@ -706,7 +706,7 @@ def replay(pr: _Problem, sol: _LPSolution) -> tuple[str, str, float]:
 
 
 def _polish(pr: _Problem, one_step: bool, upper: float, sol: _LPSolution, cuts: list[tuple],
-            rounds: int = 2) -> tuple[_LPSolution, int]:
+            rounds: int = 6) -> tuple[_LPSolution, int]:
     """Alternate: exact hulls with the footholds fixed, then footholds free with the ramps r_k (and
     the terminal r) read off that solution. Each LP contains the previous optimum."""
     n_lp = 0
@@ -756,7 +756,7 @@ def _ramp_of(p: np.ndarray, xa: np.ndarray, xb: np.ndarray, half: tuple[float, f
 
 def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fraction: float = 0.1,
                step: int = 3, upper: float = 1.5, grid: Sequence[float] = E_GRID,
-               grid_later: Sequence[float] = E_GRID_LATER,
+               grid_later: Sequence[float] = E_GRID_LATER, polish_top: int = 3,
                loop: Any = None, plant_config: PlantConfig | None = None) -> BoundResult:
     """The bound of one push-table cell (module docstring): timing search on ``grid`` (the pushed
     step's extension, then ``grid_later`` for the next two with ``row='bound'``, then a 10 ms
@@ -770,6 +770,7 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         duration_fraction: push duration as a fraction of the single support (push table: 0.1).
         step: the pushed step of :func:`~zmpmpc.online.scenarios.push_plan`.
         upper: cap of the magnitude [bw] (the push table's bisection interval).
+        grid, grid_later: extension grids [s]; polish_top: how many of the best timings are polished.
     """
     if row not in ROWS:
         raise ValueError(f"row must be one of {', '.join(ROWS)}, got {row!r}")
@@ -816,14 +817,18 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
     for pos in free:
         cands = [tuple(best[i] + (d if i == pos else 0.0) for i in range(3)) for d in (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)]
         best = max(cands + [best], key=value)
-    # candidates by value, polished, the first that survives the replay wins
+    # the best ``polish_top`` timings polished; the largest polished value that survives the replay wins
     ranked = sorted((k for k, v in cache.items() if v[1] is not None), key=lambda k: -cache[k][1].s)
-    n_rep = 0
-    result = None
-    for e in ranked[:4]:
+    polished = []
+    for e in ranked[:polish_top]:
         pr, sol, cuts = cache[e]
         pol, k = _polish(pr, one, upper, sol, cuts)
         n_lp += k
+        polished.append((pol.s, e, pr, pol, sol))
+    polished.sort(key=lambda c: -c[0])
+    n_rep = 0
+    result = None
+    for _, e, pr, pol, sol in polished:
         status, reason, sat = replay(pr, pol)
         n_rep += 1
         if status != "ok" and pol is not sol:
