@@ -288,3 +288,7 @@ def test_walking_steps_count_is_documented(n):
     assert zmpmpc.walk_forward(n_walking_steps=n).n_steps == n + 3
     with pytest.warns(DeprecationWarning, match="n_walking_steps"):
         assert zmpmpc.walk_forward(n_steps=n).n_steps == n + 3
+
+
+def test_generator_refuses_something_else_as_gains():
+    raises_naming("gains", lambda: PreviewGenerator({"N": 160}))

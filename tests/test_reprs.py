@@ -43,3 +43,12 @@ def test_problem_and_solution_reprs_are_short():
                    primal_residual=1e-9, solve_time_s=1.23456e-4)
     r = repr(sol)
     assert len(r) < 200 and "x=(400,)" in r and "obj=0.123457" in r and "time=123.5 us" in r
+
+
+def test_printed_numbers_are_rounded_to_significant_digits():
+    from zmpmpc.commands import rounded
+
+    out = rounded({"t_end_s": 7.50100000000084, "err": 2.518298070075531e-14, "n": np.int64(3),
+                   "xy": np.array([0.1 + 0.2, np.inf]), "ok": True, "name": "flat"})
+    assert out == {"t_end_s": 7.501, "err": 2.5183e-14, "n": 3, "xy": [0.3, np.inf], "ok": True, "name": "flat"}
+    assert type(out["n"]) is int and out["ok"] is True

@@ -101,6 +101,8 @@ class PreviewGenerator:
     """Generates CoM trajectories from a designed reference ZMP with the preview law of Eq. (8)."""
 
     def __init__(self, gains: PreviewGains) -> None:
+        if not isinstance(gains, PreviewGains):
+            raise ValueError(f"gains must be PreviewGains (zmpmpc.preview_gains(...)), got {type(gains).__name__}")
         self.gains = gains
         cart = gains.cart
         A, B, C = cart.A, cart.B, cart.C

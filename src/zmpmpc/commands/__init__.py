@@ -7,9 +7,31 @@ whose list needs a heavy import, made only when the list is shown or checked).
 
 from __future__ import annotations
 
+import math
 import tempfile
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator
+
+import numpy as np
+
+
+def rounded(obj: Any, digits: int = 6) -> Any:
+    """``obj`` with every float rounded to ``digits`` significant digits, for printing (times such
+    as 7.50100000000084 print as 7.501). The files a command writes keep full precision."""
+    if isinstance(obj, bool) or obj is None:
+        return obj
+    if isinstance(obj, (float, np.floating)):
+        v = float(obj)
+        return float(f"{v:.{digits}g}") if math.isfinite(v) else v
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, dict):
+        return {k: rounded(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [rounded(v, digits) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return rounded(obj.tolist(), digits)
+    return obj
 
 
 def _existing_ancestor(p: Path) -> Path:

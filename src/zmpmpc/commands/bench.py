@@ -186,6 +186,8 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
 def _run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from zmpmpc.commands import rounded
+
     from zmpmpc.qp import available_solvers
 
     out = Path(args.out)
@@ -225,7 +227,7 @@ def _run(args: argparse.Namespace) -> int:
     acc["bench_wall_time_s"] = time.perf_counter() - t_start
     acc["problems_per_formulation"] = {k: min(len(p), maxp) for k, p in problems.items()}
     (out / "reduced_vs_full.json").write_text(json.dumps(acc, indent=2) + "\n")
-    print("reduced vs full f4:", json.dumps(acc, indent=2))
+    print("reduced vs full f4:", json.dumps(rounded(acc), indent=2))
     print(f"wrote {out}/solvers.csv, {out}/reduced_vs_full.json and {out}/problems/")
     return 0
 

@@ -18,7 +18,7 @@ import pathlib
 import time
 from typing import Any
 
-from zmpmpc.commands import TERRAIN_CHOICES
+from zmpmpc.commands import TERRAIN_CHOICES, rounded
 
 #: the terrain presets of zmpmpc.sim.preset (listed lazily: building the parser imports no MuJoCo)
 TERRAINS = TERRAIN_CHOICES
@@ -134,7 +134,7 @@ def run_stand(args: argparse.Namespace) -> int:
     sim = _sim(args)
     stats = {"terrain": args.terrain, **stand_stats(sim, args.seconds)}
     f = _write(args.out, "stand.json", stats)
-    print(json.dumps(stats, indent=2))
+    print(json.dumps(rounded(stats), indent=2))
     print(f"wrote {f}")
     if not args.no_png:
         _png(sim, args.out / "stand.png")
@@ -192,7 +192,7 @@ def run_push(args: argparse.Namespace) -> int:
             sim.reset()
             sim.add_push(P(args.force, args.direction, args.duration, start=args.at))
             print(f"wrote {record_mp4(sim, args.out / 'push.mp4', args.at + args.seconds)}")
-    print(json.dumps(result, indent=2))
+    print(json.dumps(rounded(result), indent=2))
     print(f"wrote {f}")
     return 0
 

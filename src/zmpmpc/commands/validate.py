@@ -9,12 +9,13 @@ import json
 def _run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from zmpmpc.commands import rounded
     from zmpmpc.validation.sensitivities import run, sweep_sizes
 
     with tqdm(total=sum(sweep_sizes(args.quick)), desc="validate sensitivities", unit="cell",
               disable=args.no_progress) as bar:
         res = run(args.out, solver=args.solver, quick=args.quick, progress=bar.update)
-    print(json.dumps({k: v for k, v in res.items() if isinstance(v, (int, float))}, indent=2))
+    print(json.dumps(rounded({k: v for k, v in res.items() if isinstance(v, (int, float))}), indent=2))
     print(f"wrote {args.out}/sensitivities.json, mpc_sweep.json, qp_vs_analytic.png (QP in f3/f4's models vs "
           f"analytic) and sensitivities.png (FD, f5)")
     return 0
