@@ -1,5 +1,6 @@
 """Fig. 5: alpha(m), the effect of the next stepping position on p_gen(k_s+1), for several T_dl
-(Eq. 18; T_dl = 0 is Eq. 19), with finite differences through the preview law as dots."""
+(Eq. 18, with Eq. 18' of zmpmpc.sensitivity inside the dual-support ramp; T_dl = 0 is Eq. 19), with
+finite differences through the preview law as dots."""
 
 from __future__ import annotations
 
@@ -28,8 +29,9 @@ def make(out_dir: pathlib.Path) -> dict:
         a = np.array([alpha(g, m, T_dl) for m in ms])
         ax.plot(ms * g.T, a, label=f"$T_{{dl}}$ = {T_dl:.1f} s")
         n_half = int(round(T_dl / g.T / 2))
-        valid = ms[(ms > n_half) & (ms <= g.N - n_half)]
-        probe = valid[:: max(1, len(valid) // 16)]
+        # every m of the dual-support ramp (m <= n_dl/2, Eq. 18') and 16 more across the preview
+        valid = ms[ms <= g.N - n_half]
+        probe = np.union1d(ms[ms <= n_half], valid[:: max(1, len(valid) // 16)])
         fd = np.array([alpha_fd(g, int(m), T_dl) for m in probe])
         ax.plot(probe * g.T, fd, "k.", ms=3)
         key = f"T_dl_{T_dl:.1f}"
