@@ -16,6 +16,9 @@ import numpy as np
 def real(name: str, value) -> float:
     """``value`` as a float if it is a real number (not a string, not a bool), else ValueError.
     NaN and inf pass; the callers below decide whether they are allowed."""
+    t = type(value)
+    if t is float or t is int:  # the common case, without the ABC check below
+        return float(value)
     if isinstance(value, (bool, np.bool_)) or not (
         isinstance(value, numbers.Real) or (isinstance(value, np.ndarray) and value.ndim == 0
                                             and value.dtype.kind in "iuf")
@@ -87,7 +90,7 @@ def finite_array(name: str, value, shape: tuple[int | None, ...] | None = None) 
             dims = ", ".join("any" if s is None else str(s) for s in shape)
             want = f"({dims},)" if len(shape) == 1 else f"({dims})"
             raise ValueError(f"{name} must have shape {want}, got {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         bad = float(a[~np.isfinite(a)].ravel()[0]) if a.ndim else float(a)
         raise ValueError(f"{name} must be finite (no NaN or inf), got {bad} in it")
     return a
