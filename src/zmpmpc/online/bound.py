@@ -847,6 +847,7 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
     e, pr, sol, status, reason, sat = result
     value_bw = sol.s if status == "ok" else 0.0
     info["unpolished_bw"] = float(cache[e][1].s)
+    info["fall_cuts"] = len(cache[e][2])
     return BoundResult(direction, float(phase), row, float(value_bw), tuple(float(x) for x in e), sol.feet, n_lp,
                        n_rep, time.perf_counter() - wall0, status, reason, float(sat), sol.p, sol.xi_s, upper, info)
 

@@ -1,0 +1,160 @@
+"""The recovery bound (zmpmpc.online.bound): exact LP dynamics, certified optimum, limits, dominance."""
+
+from __future__ import annotations
+
+import csv
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+from zmpmpc.online import bound as B
+from zmpmpc.online.plant import PlantConfig, LIPMPlant
+from zmpmpc.online.support import ConvexPolygon
+from zmpmpc.online.swing import reachable_interval
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PC = PlantConfig()
+
+
+@pytest.fixture(scope="module")
+def forward():
+    """forward @0.5, no extension: the problem, the fall-checked LP optimum and its polish."""
+    lim = B.loop_limits()
+    pr = B._Problem("forward", 0.5, 0.1, 3, (0.0, 0.0, 0.0), lim, PC)
+    sol, _, cuts = B._solve_checked(pr, False, 1.5)
+    pol, _ = B._polish(pr, False, 1.5, sol, cuts)
+    return pr, sol, pol
+
+
+def test_lp_dynamics_match_the_plant(forward):
+    """The LP's capture point at the block edges is the plant's (same exact LIPM, Eq. (1)); rounding
+    amplified by exp(omega (t_s - t_p)) ~ 2e3 over 2160 steps stays below 1e-8 m."""
+    pr = forward[0]
+    rng = np.random.default_rng(1)
+    p = pr.xi0 + rng.uniform(-0.05, 0.05, (pr.nb, 2))
+    s = 0.5
+    xi = pr.xi_edges(p, s)
+    nom = B.nominal()
+    c0, v0 = nom.com[pr.Kp], nom.vel[pr.Kp]
+    f = pr.force
+    plant = LIPMPlant(PC, com=c0, vel=v0, zmp=p[0], t=f.t,
+                      disturbances=[B.Force(f.t, f.duration, (f.force[0] * s, f.force[1] * s))])
+    big = ConvexPolygon(np.array([[-50.0, -50.0], [50.0, -50.0], [50.0, 50.0], [-50.0, 50.0]]))
+    err = 0.0
+    for j in range(pr.nb):
+        for _ in range(pr.edges[j + 1] - pr.edges[j]):
+            plant.step((float(p[j, 0]), float(p[j, 1])), big)
+        err = max(err, float(np.max(np.abs(plant.capture_point - xi[j + 1]))))
+    assert err < 1e-8
+    for m in (1, pr.nb // 2, pr.nb):  # the row form used by the fall cuts is the same affine map
+        for ax in range(2):
+            coef, const, sc = pr.xi_row(m, ax)
+            assert coef @ p[:, ax] + const + sc * s == pytest.approx(xi[m, ax], abs=1e-9)
+
+
+def test_optimum_replays_on_the_plant_and_is_tight(forward):
+    """The polished optimum survives open loop on LIPMPlant without saturating the ZMP; the same
+    trajectory under a 1 % larger push falls (the LP optimum is on the edge: xi(t_s) moves by
+    ~ h exp(omega (t_s - t_p)) (1 - exp(-omega 0.07)) ~ 3e2 m per bw, i.e. ~3 m here)."""
+    pr, sol, pol = forward
+    assert pol.s >= sol.s - 1e-9  # the polish never loses
+    status, reason, sat = B.replay(pr, pol)
+    assert status == "ok", reason
+    assert sat < 1e-7
+    harder = B._LPSolution(pol.s * 1.01, pol.p, pol.feet, pol.xi_s)
+    status, reason, _ = B.replay(pr, harder)
+    assert status == "fallen"
+
+
+def test_fall_criterion_enters_as_cuts():
+    """With a plant whose fall margin is 0.1 m the LP optimum without the fall-check cuts lets the
+    capture point leave the fall region (the replay falls on the plant's criterion); with the cuts
+    (16-gon inside the 0.1 m disk, checked at every block edge) the optimum survives the replay."""
+    pc = PlantConfig(fall_margin=0.1)
+    pr = B._Problem("forward", 0.5, 0.1, 3, (0.0, 0.0, 0.0), B.loop_limits(), pc)
+    raw = B._solve_lp(pr, False, 1.5)
+    status, reason, _ = B.replay(pr, raw)
+    assert status == "fallen" and "capture point" in reason and "reachable support" in reason
+    sol, n_lp, cuts = B._solve_checked(pr, False, 1.5)
+    assert cuts and n_lp >= 2
+    assert sol.s <= raw.s + 1e-7
+    status, reason, _ = B.replay(pr, sol)
+    assert status == "ok", reason
+
+
+def test_optimum_respects_the_loops_limits(forward):
+    """Footholds inside the landing area relative to the moved stance and within the swing reach
+    (from the nominal swing state at the first cycle after the push, later feet from rest)."""
+    pr, _, pol = forward
+    lim, F, n = pr.lim, pr.plan.footsteps, pr.step
+    feet = {n: F[n, :2], n + 1: pol.feet[0], n + 2: pol.feet[1], n + 3: pol.feet[2]}
+    for f in (n + 1, n + 2, n + 3):
+        stance = np.array([*feet[f - 1], 0.0])
+        assert lim.landing_area.contains(stance, feet[f], pr.plan.sides[f], tol=1e-6)
+    lo, hi = pr.reach[0]
+    assert np.all(pol.feet[0] >= lo - 1e-6) and np.all(pol.feet[0] <= hi + 1e-6)
+    for f in (n + 2, n + 3):
+        a, b = pr.plan.single_support_interval(f - 1)
+        r_lo, r_hi = reachable_interval(0.0, 0.0, 0.0, b - a, lim.swing_limits)
+        d = feet[f] - (F[f - 2, :2] if f - 2 <= n else feet[f - 2])
+        assert np.all(d >= r_lo - 1e-6) and np.all(d <= r_hi + 1e-6)
+
+
+def test_one_step_is_a_restriction(forward):
+    """bound-1step's feasible set is inside bound's (same timing): its value is not larger, and its
+    later footholds move with the next one (FootstepPlan.move_step(shift_following=True))."""
+    pr, sol, _ = forward
+    one, _, _ = B._solve_checked(pr, True, 1.5)
+    assert one.s <= sol.s + 1e-7
+    F = pr.plan.footsteps
+    for i in (1, 2):
+        np.testing.assert_allclose(one.feet[i] - one.feet[0], F[pr.step + 1 + i, :2] - F[pr.step + 1, :2], atol=1e-7)
+
+
+def test_analytic_adjuster_does_not_beat_the_bound():
+    """Above the bound the paper's adjuster ('all') falls: the bound (even on a one-point timing grid)
+    is an upper limit of what the loop's adjusters survive (forward @0.5)."""
+    from zmpmpc.online.push_table import Cell, survives
+
+    b = B.cell_bound("forward", 0.5, "bound", grid=(0.0,), grid_later=(0.0,), polish_top=1)
+    assert b.replay_status == "ok"
+    ok, _ = survives(Cell("forward", 0.5, "all"), b.max_push_bw + 0.01)
+    assert not ok
+
+
+def _table(path: pathlib.Path) -> dict[tuple[str, str, float], float]:
+    with path.open() as fh:
+        return {(r["adjuster"], r["direction"], float(r["phase"])): float(r["max_push_bw"]) for r in csv.DictReader(fh)}
+
+
+def test_committed_bound_dominates_every_adjuster():
+    """Over the whole committed LIPM table (docs/bound, and the QP rows of docs/adjusters): every
+    push an adjuster survived is <= the bound of its cell, and bound-1step <= bound."""
+    path = ROOT / "docs" / "bound" / "push_table.csv"
+    if not path.exists():
+        pytest.skip("docs/bound/push_table.csv not generated")
+    t = _table(path)
+    extra = ROOT / "docs" / "adjusters" / "push_table.csv"
+    if extra.exists():
+        t.update({k: v for k, v in _table(extra).items() if k[0] not in t or k[0].startswith("qp")})
+    cells = {(d, p) for a, d, p in t if a == "bound"}
+    assert len(cells) == 12
+    for (a, d, p), v in t.items():
+        if a != "bound" and (d, p) in cells:
+            assert v <= t[("bound", d, p)] + 1e-9, f"{a} survives {v} bw at {d}@{p} > bound {t[('bound', d, p)]}"
+
+
+def test_bad_input_names_the_field():
+    with pytest.raises(ValueError, match="row must be one of"):
+        B.cell_bound("forward", 0.5, "bound-2")
+    with pytest.raises(ValueError, match="direction must be one of"):
+        B.cell_bound("up", 0.5)
+    with pytest.raises(ValueError, match=r"phase must be in \[0, 1\)"):
+        B.cell_bound("forward", 1.0)
+    with pytest.raises(ValueError, match=r"extension of step 3 must be in \[0, 1.700\]"):
+        B._Problem("forward", 0.5, 0.1, 3, (2.0, 0.0, 0.0), B.loop_limits(), PC)
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        B.bound_table(workers=0)
+    assert math.isfinite(B.END_SPEED) and B.END_SPEED < 0.05 / math.sqrt(2)
