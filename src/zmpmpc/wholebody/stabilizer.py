@@ -16,8 +16,11 @@ centre on the ground).
    the *demanded* ZMP p_d to the measured one p, which is where the lag sits in that model; it is
    measured on this model with the ankle damping control closing the torque loop, see
    docs/stabilizer.md). With the poles (-13, -4, -omega), k1 = omega k2, i.e. the DCM form
-   p_d = p_ref + K (xi - xi_ref) - k3 (p - p_ref), xi = c + v / omega, K = -k1 > 1: the demanded ZMP
-   goes beyond the DCM error, to the side the robot is falling to (k1, k2 < 0 here).
+   p_d = p_ref + K (xi - xi_ref) + k3 (p_ref - p), xi = c + v / omega, K = -k1 (k1, k2 < 0 here).
+   Once p has settled on p_d, p - p_ref = K / (1 + k3) (xi - xi_ref) with K / (1 + k3) > 1 for any
+   lag (1.73 with these poles): the ZMP goes beyond the DCM error, to the side the robot is
+   falling to. K = -k1 alone exceeds 1 for T_p > 0.028 s (1.31 at this model's 0.037 s, 1.41
+   at Kajita's 0.04 s).
 2. **ZMP distribution** (hrpsys-base ``ZMPDistributor``, Kajita 2010 Sec. III-C). Double support:
    alpha = the position of p_d projected on the segment from the right to the left sole centre
    (0 at the right sole, 1 at the left, clipped), vertical forces f_L = alpha m g,
@@ -253,8 +256,17 @@ class Stabilizer:
 
     @property
     def dcm_gain(self) -> float:
-        """K = -k1 of the DCM form (exact when k1 = omega k2, i.e. a pole at -omega)."""
+        """K = -k1 of the DCM form p_d = p_ref + K (xi - xi_ref) + k3 (p_ref - p) (exact when
+        k1 = omega k2, i.e. a pole at -omega)."""
         return -self.gains[0]
+
+    @property
+    def effective_dcm_gain(self) -> float:
+        """K_eff = -k1 / (1 + k3): the DCM gain of the ZMP once it has settled on p_d (p = p_d
+        solves (1 + k3)(p - p_ref) = K (xi - xi_ref)). With the poles (-13, -4, -omega) it is
+        1 + a0 / (omega^2 a2) for every T_p (a2, a0 the coefficients of the pole polynomial):
+        1.73 for this model, > 1, so the ZMP goes beyond the DCM error, to the falling side."""
+        return -self.gains[0] / (1.0 + self.gains[2])
 
     def reset(self) -> None:
         """Zero the ankle rotations and the force-difference offset."""

@@ -48,7 +48,9 @@ class StandingLog:
         c_ref: (K, 2). rotation_left, rotation_right: (K, 2) ankle damping states [rad].
         dz: (K,) force-difference offset [m]. contact: (K,) the estimator's contact string.
         fallen: the robot fell. com_commanded: (K, 3) the IK model's CoM at the *commanded* joint
-        angles (what the old kinematic estimator of ``walk.py`` starts from). est_time, stab_time, ik_time: wall time per call [s] (lists).
+        angles (what the old kinematic estimator of ``walk.py`` starts from). zmp_feet_true:
+        (K, 2, 2) each foot's own F/T ZMP (left, right), world. fz_true: (K, 2) f_z (left, right)
+        [N]. est_time, stab_time, ik_time: wall time per call [s] (lists).
     """
 
     t: np.ndarray
@@ -69,6 +71,8 @@ class StandingLog:
     contact: list
     fallen: bool
     com_commanded: np.ndarray
+    zmp_feet_true: np.ndarray
+    fz_true: np.ndarray
     est_time: list = field(default_factory=list)
     stab_time: list = field(default_factory=list)
     ik_time: list = field(default_factory=list)
@@ -139,7 +143,7 @@ def sole_pose(sim, foot: str) -> np.ndarray:
 def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, reference: ReferenceFactory | None = None,
                  pushes: tuple = (), warmup: float = 0.5, feedback_from: str = "estimate",
                  estimator_config: EstimatorConfig | None = None, sim=None, ik=None, timing: bool = False,
-                 ) -> StandingLog:
+                 support: str = "both") -> StandingLog:
     """Stand (or sway) for ``seconds`` with the stabiliser ``stabilizer`` (None = IK holds the CoM
     reference alone, the servos do the rest).
 
@@ -154,6 +158,8 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
             estimator and stabiliser effects).
         sim, ik: an ``Hrp2Sim`` / ``WholeBodyIK`` to reuse (the sim is reset).
         timing: record the wall time of every estimator / stabiliser / IK call.
+        support: the reference contact state given to the stabiliser (the robot stands on both
+            feet; 'left' / 'right' make the stabiliser control that foot alone, for sign tests).
     """
     from zmpmpc.sim import Hrp2Sim, Push, measured_zmp
     from zmpmpc.wholebody.ik import WholeBodyIK
@@ -191,6 +197,8 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
     L2 = {k: np.full((K, 2), np.nan) for k in ("dcm_true", "dcm_est", "zmp_true", "zmp_est", "p_ref",
                                                  "p_demanded", "c_ref", "rot_l", "rot_r")}
     dz = np.full(K, np.nan)
+    zfeet = np.full((K, 2, 2), np.nan)
+    fzs = np.full((K, 2), np.nan)
     contact: list = []
     tlog: dict[str, list] = {"est": [], "stab": [], "ik": []}
     fallen = False
@@ -219,7 +227,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         out = None
         t2 = time.perf_counter()
         if stab is not None:
-            out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support="both",
+            out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support=support,
                               T_world_left=Tl0, T_world_right=Tr0, wrench_left=sim.ft("left"),
                               wrench_right=sim.ft("right"))
             Tl, Tr = out.T_world_left, out.T_world_right
@@ -240,9 +248,14 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
             L["com_cmd"][k] = ik.p_world_com()
             L2["dcm_true"][k] = ct[:2] + vt[:2] / est.omega
             L2["dcm_est"][k] = e.dcm
-            z = measured_zmp(sim).combined
+            zr = measured_zmp(sim)
+            z = zr.combined
             if z is not None:
                 L2["zmp_true"][k] = z
+            for i, zf in enumerate((zr.left, zr.right)):
+                if zf is not None:
+                    zfeet[k, i] = zf
+            fzs[k] = (zr.fz_left, zr.fz_right)
             if e.zmp is not None:
                 L2["zmp_est"][k] = e.zmp
             L2["p_ref"][k] = p_ref
@@ -262,7 +275,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         vel_est=L["vel_est"], dcm_true=L2["dcm_true"], dcm_est=L2["dcm_est"], zmp_true=L2["zmp_true"],
         zmp_est=L2["zmp_est"], p_ref=L2["p_ref"], p_demanded=L2["p_demanded"], c_ref=L2["c_ref"],
         rotation_left=L2["rot_l"], rotation_right=L2["rot_r"], dz=dz, contact=contact, fallen=fallen,
-        com_commanded=L["com_cmd"],
+        com_commanded=L["com_cmd"], zmp_feet_true=zfeet, fz_true=fzs,
         est_time=tlog["est"], stab_time=tlog["stab"], ik_time=tlog["ik"])
 
 
@@ -275,7 +288,8 @@ def damping_ratio(signal: np.ndarray, dt: float, order: int = 6, decimate: int =
     and the amplitudes r_j of y_k = sum_j r_j z_j^k a second least-squares fit. The dominant mode is
     the pole pair with the largest energy |r_j|^2 sum_k |z_j|^(2k); it is reported as
     zeta = -Re(s) / |s| and f = |Im(s)| / 2 pi. A dominant *real* pole gives zeta = 1 (overdamped,
-    ``oscillatory`` 0).
+    ``oscillatory`` 0). ``zeta_least`` / ``frequency_least``: the least damped oscillatory pole
+    pair with at least 10 % of the dominant mode's energy (1 / 0 if there is none).
     """
     y = np.asarray(signal, dtype=float)[::decimate]
     y = y[np.isfinite(y)]
@@ -295,8 +309,16 @@ def damping_ratio(signal: np.ndarray, dt: float, order: int = 6, decimate: int =
     sj = s[j]
     osc = abs(sj.imag) > 1e-6 and abs(sj.imag) < math.pi / T * 0.95
     zeta = float(-sj.real / abs(sj)) if osc else 1.0
+    # the least damped oscillatory mode that carries >= 10 % of the dominant mode's energy
+    zl, fl = 1.0, 0.0
+    for i in range(len(z)):
+        si = s[i]
+        if energy[i] >= 0.1 * energy[j] and 1e-6 < abs(si.imag) < math.pi / T * 0.95:
+            zi = float(-si.real / abs(si))
+            if zi < zl:
+                zl, fl = zi, float(abs(si.imag) / (2 * math.pi))
     return {"zeta": zeta, "frequency": float(abs(sj.imag) / (2 * math.pi)) if osc else 0.0,
-            "oscillatory": float(osc), "decay_rate": float(-sj.real)}
+            "oscillatory": float(osc), "decay_rate": float(-sj.real), "zeta_least": zl, "frequency_least": fl}
 
 
 def log_decrement(signal: np.ndarray, dt: float, n_peaks: int = 4) -> dict[str, float]:

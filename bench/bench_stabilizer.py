@@ -1,0 +1,161 @@
+"""Bench of the 1 ms layer on the standing MuJoCo HRP-2-class model: ZMP lag, pole placement,
+damping of the sway after a push with the stabiliser off / on, estimator error, cost per update.
+
+    .venv/bin/python bench/bench_stabilizer.py [--out docs/stabilizer.json] [--quick]
+
+Everything runs in one process, side by side (same machine load for every row); the numbers go
+to docs/stabilizer.md. Harness: :func:`zmpmpc.wholebody.standing.run_standing` (feet fixed, IK
+holding the CoM reference, the stabiliser between the reference and the IK, servo targets into
+the sim at 1 ms).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+from zmpmpc.online.feedback import feedback_gains
+from zmpmpc.sim import Hrp2Sim, Push
+from zmpmpc.wholebody.ik import WholeBodyIK
+from zmpmpc.wholebody.stabilizer import StabilizerConfig
+from zmpmpc.wholebody.standing import (damping_ratio, fit_first_order_lag, log_decrement, run_standing, sway,
+                                       zmp_step)
+
+#: hrpsys-base rtc/Stabilizer defaults (eefm_k1..3 before the 0.9 k_ratio): Kajita et al.'s HRP-2 gains.
+KAJITA_GAINS = (-1.41429, -0.404082, -0.18)
+PUSH = dict(magnitude=50.0, duration=0.1, start=0.2)
+
+
+def lag(sim, ik, size: float = 0.02) -> dict:
+    """ZMP lag from steps of the demanded ZMP (gains 0, distribution + ankle damping on)."""
+    out = {}
+    for axis, name in ((0, "x"), (1, "y")):
+        rows = []
+        for s in (size, -size):
+            cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0))
+            log = run_standing(0.4, cfg, reference=zmp_step(axis, s), sim=sim, ik=ik)
+            rows.append(fit_first_order_lag(log.t, log.zmp_true[:, axis], 0.1, s))
+        out[name] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+        out[name]["T_p_each"] = [r["T_p"] for r in rows]
+    return out
+
+
+def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str = "estimate") -> dict:
+    axis = 0 if direction == 0.0 else 1
+    log = run_standing(seconds, cfg, pushes=(Push(direction=direction, **PUSH),), sim=sim, ik=ik,
+                       feedback_from=feedback_from)
+    m = log.t >= PUSH["start"] + PUSH["duration"]
+    c, z = log.com_true[m, axis], log.zmp_true[m, axis]
+    base = log.com_true[0, axis]
+    return {"fallen": log.fallen, "com": damping_ratio(c, 0.001), "zmp": damping_ratio(z, 0.001),
+            "logdec_com": log_decrement(c, 0.001),
+            "com_peak_mm": float(1e3 * np.max(np.abs(log.com_true[:, axis] - base))),
+            "com_final_offset_mm": float(1e3 * (log.com_true[-1, axis] - base)),
+            "zmp_peak_mm": float(1e3 * np.nanmax(np.abs(log.zmp_true[:, axis] - log.zmp_true[0, axis]))),
+            "estimation": log.estimation_error(), "max_rotation_deg": float(np.degrees(np.nanmax(np.abs(
+                np.r_[log.rotation_left.ravel(), log.rotation_right.ravel()]))) if cfg is not None else 0.0)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=None, help="write the numbers as JSON here")
+    ap.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the bench)")
+    args = ap.parse_args()
+    seconds = 1.5 if args.quick else 3.0
+    sim, ik = Hrp2Sim(), WholeBodyIK()
+    t_wall = time.perf_counter()
+    res: dict = {}
+
+    # -- 1. ZMP lag and pole placement ------------------------------------------------------------
+    res["lag"] = lag(sim, ik)
+    Tp = round(res["lag"]["x"]["T_p"], 3)
+    omega = math.sqrt(9.81 / 0.81)
+    res["T_p_used"] = Tp
+    res["gains"] = {"ours (T_p measured, poles -13, -4, -omega, h 0.81)": feedback_gains(omega, Tp, (-13, -4, -omega)),
+                    "same poles, Kajita's T_p 0.04, h 0.8": feedback_gains(math.sqrt(9.8 / 0.8), 0.04,
+                                                                          (-13, -4, -math.sqrt(9.8 / 0.8))),
+                    "published (hrpsys-base eefm_k1..3)": KAJITA_GAINS}
+    print("ZMP lag (fit to the first peak):", json.dumps(res["lag"], indent=1))
+    for k, g in res["gains"].items():
+        print(f"  gains {k}: k1 {g[0]:+.4f} k2 {g[1]:+.4f} k3 {g[2]:+.4f}")
+
+    # -- 2. damping after a 5 N s push ----------------------------------------------------------------
+    base = StabilizerConfig(zmp_lag=Tp)
+    cases = {"off (IK + servos only)": None,
+             "stabiliser (all parts)": base,
+             "stabiliser, truth feedback": base,
+             "stabiliser, no force difference": StabilizerConfig(zmp_lag=Tp, enable_force_difference=False),
+             "stabiliser, D = 50": StabilizerConfig(zmp_lag=Tp, ankle_damping=(50.0, 50.0)),
+             "Kajita's published gains": StabilizerConfig(zmp_lag=Tp, gains=KAJITA_GAINS),
+             "ankle damping only (no ZMP feedback)": StabilizerConfig(zmp_lag=Tp, enable_zmp_feedback=False)}
+    res["push"] = {}
+    for name, cfg in cases.items():
+        for d, dn in ((0.0, "forward"), (90.0, "lateral")):
+            fb = "truth" if "truth" in name else "estimate"
+            r = push_case(sim, ik, cfg, d, seconds, fb)
+            res["push"][f"{name} | {dn}"] = r
+            print(f"{name:40s} {dn:8s} fallen={r['fallen']!s:5s} zeta(com) {r['com']['zeta']:.3f} "
+                  f"f {r['com']['frequency']:.2f} Hz least {r['com']['zeta_least']:.3f} @ {r['com']['frequency_least']:.2f}"
+                  f" | zeta(zmp) {r['zmp']['zeta']:.3f} least {r['zmp']['zeta_least']:.3f} | logdec {r['logdec_com']['zeta']:.3f}"
+                  f" | CoM peak {r['com_peak_mm']:.1f} mm final {r['com_final_offset_mm']:+.1f} mm"
+                  f" ZMP peak {r['zmp_peak_mm']:.1f} mm rot {r['max_rotation_deg']:.2f} deg")
+
+    # -- 3. estimator error -------------------------------------------------------------------------------
+    res["estimator"] = {}
+    runs = {"standing (stabiliser on)": dict(cfg=base),
+            "standing (stabiliser off)": dict(cfg=None),
+            "push 50 N x 0.1 s forward (off)": dict(cfg=None, pushes=(Push(direction=0.0, **PUSH),)),
+            "push 50 N x 0.1 s forward (on)": dict(cfg=base, pushes=(Push(direction=0.0, **PUSH),)),
+            "push 50 N x 0.1 s lateral (off)": dict(cfg=None, pushes=(Push(direction=90.0, **PUSH),)),
+            "sway +-3 cm 0.5 Hz lateral (on)": dict(cfg=base, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1)),
+            "sway +-3 cm 0.5 Hz lateral (off)": dict(cfg=None, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1))}
+    timing = None
+    for name, kw in runs.items():
+        secs = seconds + (2.0 if "sway" in name and not args.quick else 0.0)
+        log = run_standing(secs, kw["cfg"], pushes=kw.get("pushes", ()), reference=kw.get("reference"), sim=sim, ik=ik,
+                           timing=(name == "sway +-3 cm 0.5 Hz lateral (on)"))
+        e = log.estimation_error()
+        e["fallen"] = log.fallen
+        e["zmp_vs_truth_rms"] = float(np.sqrt(np.nanmean(np.sum((log.zmp_est - log.zmp_true) ** 2, axis=1))))
+        if "sway" in name:
+            yerr = log.com_true[:, 1] - log.c_ref[:, 1]
+            e["tracking_rms_y"] = float(np.sqrt(np.mean(yerr[log.t > 1.0] ** 2)))
+        res["estimator"][name] = e
+        print(f"estimator {name:36s} CoM {1e3 * e['com']:.3f} mm  vel {1e3 * e['vel']:.2f} mm/s  DCM {1e3 * e['dcm']:.3f} mm"
+              f"  (sway std {1e3 * e['sway_std']:.2f} mm; commanded-joint CoM {1e3 * e['commanded']:.2f} mm)"
+              f"  ZMP {1e3 * e['zmp_vs_truth_rms']:.3f} mm" + (f"  tracking y {1e3 * e['tracking_rms_y']:.2f} mm"
+                                                              if "tracking_rms_y" in e else ""))
+        if log.est_time:
+            timing = log
+
+    # -- 4. cost per update (same run, side by side) ----------------------------------------------------
+    def stats(v: list) -> dict:
+        a = np.asarray(v) * 1e3
+        return {"median_ms": float(np.median(a)), "p10_ms": float(np.percentile(a, 10)), "p90_ms": float(np.percentile(a, 90))}
+
+    n = 3000
+    t0 = time.perf_counter()
+    for _ in range(n):
+        sim.step()
+    step_ms = (time.perf_counter() - t0) / n * 1e3
+    res["cost"] = {"estimator": stats(timing.est_time), "stabilizer": stats(timing.stab_time), "ik": stats(timing.ik_time),
+                   "sim_step_ms": step_ms}
+    ik_med = res["cost"]["ik"]["median_ms"]
+    for k in ("estimator", "stabilizer", "ik"):
+        c = res["cost"][k]
+        print(f"cost {k:10s} median {c['median_ms']:.4f} ms (p10 {c['p10_ms']:.4f}, p90 {c['p90_ms']:.4f}); "
+              f"ratio to the IK {c['median_ms'] / ik_med:.2f}")
+    print(f"cost sim step {step_ms:.4f} ms")
+    res["wall_s"] = time.perf_counter() - t_wall
+    print(f"wall {res['wall_s']:.0f} s")
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as f:
+            json.dump(res, f, indent=1, default=float)
+
+
+if __name__ == "__main__":
+    main()
