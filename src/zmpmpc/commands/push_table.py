@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Cells run in a local process pool, or on a Dask cluster with --scheduler."
         ),
     )
-    p.add_argument("--plant", choices=("lipm",), default="lipm", help="plant model (default: %(default)s)")
+    p.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm",
+                   help="plant: the LIPM plant or the MuJoCo HRP-2 (default: %(default)s)")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/push_table"), help="output folder (default: %(default)s)")
     p.add_argument("--quick", action="store_true", help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
     p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005, quick 0.05)")
@@ -46,7 +47,9 @@ def run(args: argparse.Namespace) -> int:
     rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
     if args.adjusters is not None and not rows:
         raise ValueError(f"--adjusters must name at least one configuration, got {args.adjusters!r}")
-    n_rows = len(rows) if rows else 5
+    from zmpmpc.online.push_table import CONFIGURATIONS, MUJOCO_CONFIGURATIONS
+
+    n_rows = len(rows) if rows else len(MUJOCO_CONFIGURATIONS if args.plant == "mujoco" else CONFIGURATIONS)
     total = (2 if args.quick else len(DIRECTIONS) * len(PHASES)) * (n_rows + (2 if args.bound else 0))
     with tqdm(total=total, desc="push table", unit="cell") as bar:
         def progress(r):
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows, bound=args.bound)
+                                    adjusters=rows, plant=args.plant, bound=args.bound)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

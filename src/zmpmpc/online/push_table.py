@@ -78,6 +78,11 @@ def make_adjuster(name: str) -> Any:
         return CountingAdjuster(get_adjuster("qp", **QP_CONFIGURATIONS[name]), name)
     return name
 PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
+#: plants of the table: the LIPM plant, and the MuJoCo HRP-2 (:mod:`zmpmpc.wholebody.push`)
+PLANTS: tuple[str, ...] = ("lipm", "mujoco")
+#: the robot table's default rows (the LIPM's plus the QP adjusters) and bisection
+MUJOCO_CONFIGURATIONS: tuple[str, ...] = CONFIGURATIONS + ("qp", "qp-f4")
+MUJOCO_TOL, MUJOCO_UPPER = 0.02, 1.0
 
 
 @dataclass(frozen=True)
@@ -110,13 +115,21 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
     from zmpmpc.online.loop import LoopConfig, run
     from zmpmpc.online.scenarios import push_plan
 
-    if cell.plant != "lipm":
-        raise ValueError(f"plant must be 'lipm' (the only plant of this module), got {cell.plant!r}")
+    if cell.plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {cell.plant!r}")
+    offline = cell.adjuster == "offline"
+    adjuster = "none" if offline else make_adjuster(cell.adjuster)
+    if cell.plant == "mujoco":
+        from zmpmpc.wholebody.push import survives_on_robot
+
+        res = survives_on_robot(cell, fraction_bw, adjuster)
+        strat = res.strategies_used()
+        if isinstance(adjuster, CountingAdjuster):
+            strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
+        return res.survived, strat
     plan = push_plan()
     spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
                     fraction_bw=fraction_bw, direction=cell.direction)
-    offline = cell.adjuster == "offline"
-    adjuster = "none" if offline else make_adjuster(cell.adjuster)
     res = run(
         plan,
         adjuster,
@@ -158,8 +171,11 @@ def grid(
     adjusters: Sequence[str] = CONFIGURATIONS,
     tol: float = 0.005,
     upper: float = 1.5,
+    plant: str = "lipm",
 ) -> list[Cell]:
-    """All cells of a table (directions x phases x configurations)."""
+    """All cells of a table (directions x phases x configurations) on ``plant``."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     positive("tol", tol)
     positive("upper", upper)
     for d in directions:
@@ -174,7 +190,8 @@ def grid(
         if a != "offline" and a not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper) for d in directions for p in phases for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
+            for a in adjusters]
 
 
 def run_cells(
@@ -315,26 +332,37 @@ def push_table(
     progress: Callable[[CellResult], None] | None = None,
     tol: float | None = None,
     adjusters: Sequence[str] | None = None,
+    plant: str = "lipm",
     bound: bool = False,
 ) -> tuple[list[CellResult], dict[str, str]]:
-    """The full default table (or a quick 2-direction, 1-phase, coarse one) written to ``out_dir``.
-    ``adjusters``: the rows (default :data:`CONFIGURATIONS`; QP rows from :data:`QP_CONFIGURATIONS`).
-    ``bound``: add the recovery-bound rows (:func:`add_bound`)."""
-    rows = tuple(adjusters) if adjusters else CONFIGURATIONS
+    """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
+    to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
+    :data:`MUJOCO_CONFIGURATIONS` on the robot; QP rows from :data:`QP_CONFIGURATIONS`). The robot's
+    bisection defaults to tol 0.02 bw on [0, 1] (a rollout costs seconds, not milliseconds).
+    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    robot = plant == "mujoco"
+    rows = tuple(adjusters) if adjusters else (MUJOCO_CONFIGURATIONS if robot else CONFIGURATIONS)
     if not rows:
         raise ValueError("adjusters must name at least one configuration")
+    upper = MUJOCO_UPPER if robot else 1.5
     if quick:
-        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05)
+        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
+                     upper=upper, plant=plant)
     else:
-        cells = grid(adjusters=rows, tol=tol or 0.005)
+        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant)
+    gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
+            else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
         "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
-        "duration_fraction": cells[0].duration_fraction, "plant": "lipm", "quick": quick,
-        "gait": "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)",
-        "adjusters": list(rows),
+        "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
+        "gait": gait, "adjusters": list(rows),
     }
+    if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
+        raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress)
-    if bound:  # the recovery bound rows (add_bound)
+    if bound:
         return add_bound(results, out_dir, meta, quick=quick, workers=workers, progress=progress)
     return results, write_outputs(results, out_dir, meta)
 

@@ -25,6 +25,7 @@ rather than the CoM.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,16 +61,19 @@ class IKWeights:
 
 def yaw_rotation(theta: float) -> np.ndarray:
     """R_z(theta), 3x3."""
-    c, s = np.cos(theta), np.sin(theta)
+    c, s = math.cos(theta), math.sin(theta)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def foot_transform(p_world: np.ndarray, yaw: float = 0.0) -> np.ndarray:
     """T_world_foot (4x4) of a flat foot at ``p_world`` (3,) with heading ``yaw`` [rad]."""
-    T = np.eye(4)
-    T[:3, :3] = yaw_rotation(float(yaw))
-    T[:3, 3] = finite_array("p_world", p_world, (3,))
-    return T
+    p = np.asarray(p_world, dtype=float)
+    if p.shape != (3,) or not math.isfinite(float(p.sum())) or not math.isfinite(yaw):
+        p = finite_array("p_world", p_world, (3,))
+        if not math.isfinite(yaw):
+            raise ValueError(f"yaw must be finite, got {yaw!r}")
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0, p[0]], [s, c, 0.0, p[1]], [0.0, 0.0, 1.0, p[2]], [0.0, 0.0, 0.0, 1.0]])
 
 
 class WholeBodyIK:
@@ -101,6 +105,7 @@ class WholeBodyIK:
         self.joint_names = JOINT_NAMES
         self.robot = placo.HumanoidRobot(str(urdf) if urdf is not None else str(model_path("urdf")))
         self.q_half_sitting = half_sitting_q()
+        self._qidx = np.array([self.robot.get_joint_offset(n) for n in JOINT_NAMES])
         self._set_joints(self.q_half_sitting)
         self.robot.update_kinematics()
         # soles' midpoint at the origin, waist upright
@@ -145,7 +150,7 @@ class WholeBodyIK:
 
     def joint_angles(self) -> np.ndarray:
         """Current joint angles of the IK model, JOINT_NAMES order."""
-        return np.array([self.robot.get_joint(n) for n in self.joint_names])
+        return self.robot.state.q[self._qidx]
 
     def p_world_com(self) -> np.ndarray:
         return self.robot.com_world().copy()
@@ -175,13 +180,19 @@ class WholeBodyIK:
         """Joint angles (JOINT_NAMES order, rad) that put the CoM at ``p_world_com`` (3,) and the
         sole frames at ``T_world_left`` / ``T_world_right`` (4x4), trunk upright with heading
         ``trunk_yaw`` (default: the mean heading of the feet)."""
-        c = finite_array("p_world_com", p_world_com, (3,))
-        Tl = finite_array("T_world_left", T_world_left, (4, 4))
-        Tr = finite_array("T_world_right", T_world_right, (4, 4))
+        c = np.asarray(p_world_com, dtype=float)
+        Tl = np.asarray(T_world_left, dtype=float)
+        Tr = np.asarray(T_world_right, dtype=float)
+        # one cheap finiteness test on the 1 ms path; the full check names the culprit
+        if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4) or not math.isfinite(
+                float(c.sum() + Tl.sum() + Tr.sum())):
+            finite_array("p_world_com", p_world_com, (3,))
+            finite_array("T_world_left", T_world_left, (4, 4))
+            finite_array("T_world_right", T_world_right, (4, 4))
         if trunk_yaw is None:
-            yl = np.arctan2(Tl[1, 0], Tl[0, 0])
-            yr = np.arctan2(Tr[1, 0], Tr[0, 0])
-            trunk_yaw = float(np.arctan2(np.sin(yl) + np.sin(yr), np.cos(yl) + np.cos(yr)))
+            yl = math.atan2(Tl[1, 0], Tl[0, 0])
+            yr = math.atan2(Tr[1, 0], Tr[0, 0])
+            trunk_yaw = math.atan2(math.sin(yl) + math.sin(yr), math.cos(yl) + math.cos(yr))
         self._com.target_world = c
         self._left.T_world_frame = Tl
         self._right.T_world_frame = Tr

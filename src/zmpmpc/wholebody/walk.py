@@ -100,6 +100,7 @@ class WalkConfig:
     zmp_tau: float = 0.01
     calibration: float = 0.2
     stabilizer: Any = None
+    stabilizer_feet: bool = True
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
     zmp_feedback_max: float = 0.03
@@ -332,17 +333,17 @@ class Hrp2Adapter:
                 c_ref=np.array(ref.com), v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
                 v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl, T_world_right=Tr,
-                wrench_left=sim.ft("left"), wrench_right=sim.ft("right"),
-                support_polygon=polygon)
-            Tl, Tr, p_dem = out.T_world_left, out.T_world_right, out.p_demanded
-            c_t = np.array([ref.com[0], ref.com[1], self.h])
+                wrench_left=sim.ft("left"), wrench_right=sim.ft("right"), support_polygon=polygon)
+            p_dem = out.p_demanded
+            if cfg.stabilizer_feet:
+                Tl, Tr = out.T_world_left, out.T_world_right
             self.timings["stabilizer"] += time.perf_counter() - t_s
-        else:
-            # ZMP feedback on the CoM target (damps the servo-compliance sway)
-            if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
-                self.d_com += self.dt * (cfg.zmp_feedback * (self.p_raw - p_gen) - self.d_com / cfg.zmp_feedback_leak)
-                np.clip(self.d_com, -cfg.zmp_feedback_max, cfg.zmp_feedback_max, out=self.d_com)
-            c_t = np.array([ref.com[0] + self.d_com[0], ref.com[1] + self.d_com[1], self.h])
+        # the demanded ZMP is realised through the CoM target (CoM admittance):
+        # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
+        if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
+            self.d_com += self.dt * (cfg.zmp_feedback * (self.p_raw - p_dem) - self.d_com / cfg.zmp_feedback_leak)
+            np.clip(self.d_com, -cfg.zmp_feedback_max, cfg.zmp_feedback_max, out=self.d_com)
+        c_t = np.array([ref.com[0] + self.d_com[0], ref.com[1] + self.d_com[1], self.h])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
