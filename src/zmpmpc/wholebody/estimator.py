@@ -66,8 +66,10 @@ class EstimatorConfig:
         sigma_meas: std of the kinematic CoM measurement [m] (model / encoder error; 0.5 mm ours).
         sigma_acc: intensity of the white CoM-acceleration noise of the LIPM model
             [m/s^2/sqrt(Hz)] (what c'' = omega^2 (c - p - b) does not explain: angular momentum
-            of the ~1.85 Hz sway; ours, tuned on the standing bench).
-        sigma_bias: intensity of the random walk of the ZMP bias b [m/sqrt(s)] (ours).
+            of the ~1.85 Hz sway). Ours: 1.0, the compromise of docs/stabilizer.md between the
+            noise-free error (larger for small values) and the noise gain (larger for large ones).
+        sigma_bias: intensity of the random walk of the ZMP bias b [m/sqrt(s)]; 0.1 (ours) gives
+            the bias error a time constant of 0.8 s.
         vz_tau: low-pass time constant of the vertical CoM velocity [s].
         sole_plate_mass: mass below each F/T sensor [kg] (0.2, ``hrp2_params.Masses.sole_plate``).
         sole_plate_com: its CoM in the sole frame [m] ((0, 0, 0.005), the model's sole plate).
@@ -78,8 +80,8 @@ class EstimatorConfig:
     contact_on: float = 50.0
     contact_off: float = 30.0
     sigma_meas: float = 5e-4
-    sigma_acc: float = 3.0
-    sigma_bias: float = 0.02
+    sigma_acc: float = 1.0
+    sigma_bias: float = 0.1
     vz_tau: float = 0.02
     sole_plate_mass: float = 0.2
     sole_plate_com: tuple[float, float, float] = (0.0, 0.0, 0.005)

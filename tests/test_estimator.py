@@ -1,0 +1,195 @@
+"""Tests of zmpmpc.wholebody.estimator: configuration errors, quaternion order, contact hysteresis,
+the anchor logic, the LIPM Kalman filter on a synthetic pendulum, and the error against MuJoCo's
+ground truth standing and after a push (the HRP-2-class model, servos holding half-sitting)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio")
+
+from zmpmpc.wholebody.estimator import (EstimatorConfig, StateEstimator, lipm_kalman,  # noqa: E402
+                                        quat_wxyz_to_rot)
+
+MG = 58.0 * 9.81
+
+
+@pytest.mark.parametrize("field, value", [
+    ("com_height", 0.1), ("dt", 0.0), ("contact_on", 0.0), ("contact_off", 60.0), ("sigma_meas", 0.0),
+    ("sigma_acc", -1.0), ("sigma_bias", float("nan")), ("vz_tau", 0.0), ("sole_plate_mass", -0.1),
+])
+def test_bad_config_is_a_clear_error_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=field):
+        EstimatorConfig(**{field: value})
+
+
+def test_quaternion_order_is_w_x_y_z():
+    """(cos 45, 0, 0, sin 45) is +90 deg about z in MuJoCo's (w, x, y, z) order: x -> y. Read as
+    PlaCo/Pinocchio's (x, y, z, w) it would be a 180 deg turn about an axis in the x-z plane."""
+    h = math.sqrt(0.5)
+    R = quat_wxyz_to_rot([h, 0.0, 0.0, h])
+    np.testing.assert_allclose(R @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)
+    with pytest.raises(ValueError, match="imu_quat"):
+        quat_wxyz_to_rot([0.0, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def half_sitting():
+    from zmpmpc.robot.hrp2_params import default_params, forward_kinematics, half_sitting_q
+    from zmpmpc.robot import LEFT_FOOT, RIGHT_FOOT
+
+    q = half_sitting_q()
+    poses = forward_kinematics(q, default_params())
+    feet = {}
+    for k, name in (("left", LEFT_FOOT), ("right", RIGHT_FOOT)):
+        T = np.eye(4)
+        T[:3, 3] = poses[name][0]
+        feet[k] = T
+    return q, feet
+
+
+def _wrench(fz: float, tx: float = 0.0, ty: float = 0.0):
+    return np.array([0.0, 0.0, fz]), np.array([tx, ty, 0.0])
+
+
+def test_update_before_reset_and_bad_q_are_errors(half_sitting):
+    q, feet = half_sitting
+    est = StateEstimator()
+    with pytest.raises(ValueError, match="reset"):
+        est.update(q_meas=q, imu_quat=[1, 0, 0, 0], gyro=np.zeros(3), wrench_left=_wrench(MG / 2),
+                   wrench_right=_wrench(MG / 2))
+    est.reset(q, feet["left"], feet["right"])
+    with pytest.raises(ValueError, match="q_meas"):
+        est.update(q_meas=q[:10], imu_quat=[1, 0, 0, 0], gyro=np.zeros(3), wrench_left=_wrench(MG / 2),
+                   wrench_right=_wrench(MG / 2))
+
+
+def test_contact_hysteresis_and_anchor(half_sitting):
+    """Contact leaves below contact_off (30 N) and returns only above contact_on (50 N). With the
+    joints unchanged, the base follows the remaining anchor (the CoM estimate does not move), and
+    the foot that touches down again is anchored where the kinematics put it."""
+    q, feet = half_sitting
+    est = StateEstimator()
+    est.reset(q, feet["left"], feet["right"], imu_quat=[1.0, 0.0, 0.0, 0.0])
+
+    def up(fl, fr):
+        return est.update(q_meas=q, imu_quat=[1.0, 0.0, 0.0, 0.0], gyro=np.zeros(3), wrench_left=_wrench(fl),
+                          wrench_right=_wrench(fr))
+
+    c0 = up(MG / 2, MG / 2).com_kinematic
+    seq = [(40.0, "both"), (20.0, "right"), (40.0, "right"), (60.0, "both")]
+    for fl, want in seq:
+        e = up(fl, MG - fl)
+        assert e.contact == want, (fl, e.contact)
+        np.testing.assert_allclose(e.com_kinematic, c0, atol=1e-12)
+    np.testing.assert_allclose(e.sole_pose("left")[:3, 3], feet["left"][:3, 3], atol=1e-12)
+    e = up(0.0, 0.0)
+    assert e.contact == "none" and e.zmp is None
+
+
+def test_zmp_from_the_wrenches_at_the_anchored_soles(half_sitting):
+    """Left foot 300 N with its CoP 2 cm forward (tau_y = -6 N m), right 200 N at its centre: the
+    combined ZMP is the f_z-weighted mean (soles level), after the 0.2 kg sole plates are added."""
+    q, feet = half_sitting
+    est = StateEstimator(EstimatorConfig(sole_plate_mass=0.0))
+    est.reset(q, feet["left"], feet["right"], imu_quat=[1.0, 0.0, 0.0, 0.0])
+    e = est.update(q_meas=q, imu_quat=[1.0, 0.0, 0.0, 0.0], gyro=np.zeros(3), wrench_left=_wrench(300.0, ty=-6.0),
+                   wrench_right=_wrench(200.0))
+    pl, pr = feet["left"][:2, 3] + [0.02, 0.0], feet["right"][:2, 3]
+    np.testing.assert_allclose(e.zmp, (300 * pl + 200 * pr) / 500, atol=1e-12)
+
+
+def test_lipm_kalman_filter_recovers_velocity_and_bias_of_a_pendulum():
+    """Synthetic LIPM: the CoM sways c(t) = 2 cm sin(2 pi 0.8 t), the ZMP that makes it is
+    p = c - c'' / omega^2 - b (Eq. (1) with a constant bias b = 3 mm); measured c only, 0.1 mm
+    white noise every ms (what ~1e-4 rad of encoder noise on the leg joints gives at a 0.8 m
+    lever). Over the last 2 s of 6 s the velocity error is < 10 % of the 0.1 m/s sway velocity (a
+    raw difference quotient would have 0.14 m/s of noise) and the bias error has decayed as the
+    filter's slowest error mode (eigenvalue of (I - L H) A_d) predicts, 3 mm exp(lambda 4 s),
+    plus 0.3 mm for the noise (the bias is observable only through c'')."""
+    omega, dt = math.sqrt(9.81 / 0.81), 0.001
+    cfg = EstimatorConfig()
+    Ad, Bd, L = lipm_kalman(omega, dt, cfg.sigma_meas, cfg.sigma_acc, cfg.sigma_bias)
+    rng = np.random.default_rng(1)
+    W, A, b = 2 * math.pi * 0.8, 0.02, 0.003
+    xe = np.zeros(3)
+    errs = []
+    for k in range(6000):
+        t = (k + 1) * dt
+        c, v, a = A * math.sin(W * t), A * W * math.cos(W * t), -A * W * W * math.sin(W * t)
+        p_prev = A * math.sin(W * (t - dt)) * (1 + W * W / omega**2) - b  # the input held over the step
+        xe = Ad @ xe + Bd * p_prev
+        xe = xe + L * (c + rng.normal(0, 1e-4) - xe[0])
+        if k >= 4000:
+            errs.append(xe - (c, v, b))
+    e = np.array(errs)
+    assert np.sqrt(np.mean(e[:, 1] ** 2)) < 0.1 * A * W
+    F = (np.eye(3) - np.outer(L, [1.0, 0.0, 0.0])) @ Ad
+    lam = float(np.max(np.log(np.abs(np.linalg.eigvals(F))))) / dt
+    assert lam < 0
+    assert abs(np.mean(e[:, 2])) < b * math.exp(lam * 4.0) + 3e-4
+
+
+@pytest.fixture(scope="module")
+def sim():
+    pytest.importorskip("mujoco")
+    from zmpmpc.sim import Hrp2Sim
+
+    return Hrp2Sim()
+
+
+def _run(sim, seconds, push=None, gyro_only=False):
+    from zmpmpc.sim import measured_zmp
+    from zmpmpc.wholebody.standing import sole_pose
+
+    sim.reset()
+    if push is not None:
+        sim.add_push(push)
+    est = StateEstimator()
+    est.reset(sim.q, sole_pose(sim, "left"), sole_pose(sim, "right"), sim.imu().quat)
+    rows = []
+    for k in range(int(round(seconds / sim.dt))):
+        sim.step()
+        imu = sim.imu()
+        e = est.update(q_meas=sim.q, imu_quat=None if gyro_only else imu.quat, gyro=imu.gyro,
+                       wrench_left=sim.ft("left"), wrench_right=sim.ft("right"))
+        c, v = sim.com(), sim.com_velocity()
+        rows.append(np.r_[e.com - c, e.com_velocity[:2] - v[:2], e.dcm - (c[:2] + v[:2] / est.omega),
+                          e.zmp - measured_zmp(sim).combined, v[:2]])
+    return np.array(rows)
+
+
+def test_standing_error_against_mujoco_is_below_1mm(sim):
+    """Standing 0.5 s on the servos: CoM, DCM and ZMP errors rms < 1 mm (measured 0.001 mm: the
+    model is the simulated one, the remaining error is the contacts' 0.02 mm sinking and servo
+    compliance the rigid kinematics do see through the measured angles)."""
+    r = _run(sim, 0.5)
+    rms = np.sqrt(np.mean(r ** 2, axis=0))
+    assert np.all(rms[0:3] < 1e-3)
+    assert np.all(rms[5:7] < 1e-3)
+    assert np.all(rms[7:9] < 1e-3)
+
+
+def test_push_error_against_mujoco_separates_the_sway(sim):
+    """50 N x 0.1 s forward on the chest (the ~1.85 Hz sway, peak CoM velocity several cm/s): the
+    CoM stays within 0.5 mm rms, the velocity error below 5 % of the peak sway velocity and the DCM
+    within 1 mm rms (bench: docs/stabilizer.md)."""
+    from zmpmpc.sim import Push
+
+    r = _run(sim, 1.5, push=Push(50.0, 0.0, 0.1, 0.1))
+    rms = np.sqrt(np.mean(r ** 2, axis=0))
+    vpeak = np.max(np.abs(r[:, 9]))
+    assert vpeak > 0.02
+    assert rms[0] < 5e-4
+    assert rms[3] < 0.05 * vpeak
+    assert rms[5] < 1e-3
+
+
+def test_gyro_propagation_keeps_the_estimate_without_the_quaternion(sim):
+    """Without the IMU quaternion the attitude is integrated from the gyro: standing, 0.3 s, the
+    CoM estimate stays within 1 mm of the truth."""
+    r = _run(sim, 0.3, gyro_only=True)
+    assert np.all(np.sqrt(np.mean(r[:, 0:3] ** 2, axis=0)) < 1e-3)
