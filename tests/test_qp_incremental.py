@@ -83,3 +83,66 @@ def test_decisions_equal_the_recorded_ones(name):
         n_solved += want["solved"]
     # the set exercises the solving path, not only the deadband
     assert n_solved >= 50, f"{name}: only {n_solved} recorded cycles solved a QP"
+
+
+def _window_cycles(name: str, k: int = 25):
+    return [c for c, w in _cycles(name) if w["solved"]][:k]
+
+
+def test_window_input_equals_the_plan_copies():
+    """mpc_input_window (one reference evaluation) against mpc_input_from_plan (plan copies):
+    the same constrained samples, p_ref bitwise, s_step and g_time to 1e-13 m (rounding of
+    coordinates ~1 m), and f4 (b)'s shifted table equal to the plan-copy timing_table."""
+    from zmpmpc.formulations import f4_duration as f4
+    from zmpmpc.formulations.common import mpc_input_from_plan, mpc_input_window
+
+    for ctx in _window_cycles("f4"):
+        a = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40, delay_following=True)
+        b = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40)
+        assert b is not None
+        assert [s.i for s in a.supports] == [s.i for s in b.supports]
+        assert [s.moves_with_step for s in a.supports] == [s.moves_with_step for s in b.supports]
+        assert (a.m, a.nu_max) == (b.m, b.nu_max)
+        np.testing.assert_array_equal(a.p_ref, b.p_ref)
+        np.testing.assert_allclose(b.s_step, a.s_step, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(b.g_time, a.g_time, rtol=0, atol=1e-13)
+        cand = [0, 3, 7, 12]
+        tab = f4.timing_table(ctx.plan, ctx.t, ctx.gains, 160, a.nu_max, shift_following=True, candidates=cand)
+        np.testing.assert_allclose(f4.shifted_table(b.p_ref, cand), tab, rtol=0, atol=1e-13)
+
+
+@pytest.mark.parametrize("duration", [False, True])
+def test_cached_problem_equals_the_rebuilt_one(duration):
+    """build_problem_cached against build_problem on the same input: P, q, G, h to 1e-12 relative
+    (the same rows in the same order; products associated differently), the constant too."""
+    from zmpmpc.formulations import mpc
+    from zmpmpc.formulations.common import geometric_blocks, mpc_input_from_plan
+    from zmpmpc.landing import StepOffsetBox
+
+    w, bl = mpc.MPCWeights(w_slack=1e4), geometric_blocks(160, 16)
+    for ctx in _window_cycles("f4", 10):
+        inp = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40)
+        kw = dict(footstep=True, duration=duration, weights=w, blocks=bl, landing=StepOffsetBox(0.1, 0.05, 0.08, 0.0))
+        A, B = mpc.build_problem(inp, ctx.gains, **kw), mpc.build_problem_cached(inp, ctx.gains, **kw)
+        for x, y in ((A.P, B.P), (A.q, B.q), (A.G, B.G), (A.h, B.h), (A.lb, B.lb), (A.ub, B.ub)):
+            if x is None:  # no box without the duration variable (soft constraints: lb on s only)
+                assert y is None
+                continue
+            assert x.shape == y.shape
+            fin = np.isfinite(x)
+            np.testing.assert_array_equal(fin, np.isfinite(y))
+            assert np.max(np.abs(x[fin] - y[fin]), initial=0.0) <= 1e-12 * max(1.0, np.max(np.abs(x[fin]), initial=0.0))
+        assert abs(A.meta["const"] - B.meta["const"]) <= 1e-12 * max(1.0, A.meta["const"])
+
+
+def test_cached_f5_problem_equals_the_rebuilt_one():
+    from zmpmpc.adjusters.qp import QPAdjuster
+
+    for soft in (True, False):
+        new, old = (QPAdjuster("f5", soft_area=soft, cached=c).formulation_impl for c in (True, False))
+        for ctx in _window_cycles("f5", 15):
+            A, B = old.build(ctx).problem, new.build(ctx).problem
+            for x, y in ((A.P, B.P), (A.q, B.q), (A.G, B.G), (A.h, B.h), (A.lb, B.lb), (A.ub, B.ub)):
+                np.testing.assert_array_equal(np.isfinite(x), np.isfinite(y))
+                fin = np.isfinite(x)
+                assert np.max(np.abs(x[fin] - y[fin]), initial=0.0) <= 1e-14

@@ -18,10 +18,37 @@ def _run(code: str) -> str:
 def test_asking_for_daqp_does_not_import_casadi():
     """(qpsolvers itself imports the osqp and proxsuite packages it wraps; CasADi is ours alone.)"""
     out = _run("import sys; from zmpmpc.qp import Problem, resolve_solver, solve_problem; "
-               "print(resolve_solver('daqp')); "
-               "s = solve_problem(Problem(P=[[2.0]], q=[-2.0], ub=[0.5]), 'daqp'); print(round(float(s.x[0]), 9)); "
+               "print(resolve_solver('qpsolvers:daqp')); "
+               "s = solve_problem(Problem(P=[[2.0]], q=[-2.0], ub=[0.5]), 'qpsolvers:daqp'); print(round(float(s.x[0]), 9)); "
                "print(sorted({'casadi'} & {m.split('.')[0] for m in sys.modules}))")
     assert out.splitlines() == ["qpsolvers:daqp", "0.5", "[]"]
+
+
+def test_native_daqp_and_quadprog_import_neither_qpsolvers_nor_casadi():
+    out = _run("import sys; from zmpmpc.qp import Problem, solve_problem; "
+               "pr = Problem(P=[[2.0, 0.0], [0.0, 2.0]], q=[-2.0, 0.0], G=[[1.0, 1.0]], h=[0.5], lb=[-1.0, 0.25]); "
+               "a, b = solve_problem(pr, 'daqp'), solve_problem(pr, 'quadprog'); "
+               "print(a.found, b.found, [round(float(v), 9) for v in a.x], [round(float(v), 9) for v in b.x]); "
+               "print(sorted({'casadi', 'qpsolvers'} & {m.split('.')[0] for m in sys.modules}))")
+    # min (x0 - 1)^2 + x1^2 s.t. x0 + x1 <= 0.5, x1 >= 0.25: x1 = 0.25 (bound active), x0 = 0.25 (row active)
+    assert out.splitlines() == ["True True [0.25, 0.25] [0.25, 0.25]", "[]"]
+
+
+def test_native_answers_equal_the_qpsolvers_wrappers_on_recorded_problems():
+    """Same library, same arrays: x equal to 1e-12 and the same found flag on the exported set."""
+    import pathlib
+
+    root = pathlib.Path(__file__).parents[1] / "docs" / "qp_bench" / "problems"
+    files = sorted(root.glob("*/000[0-2].npz"))
+    assert len(files) >= 10
+    for f in files:
+        pr = Problem.from_npz(f)
+        for native in ("daqp", "quadprog"):
+            a, b = solve_problem(pr, native), solve_problem(pr, f"qpsolvers:{native}")
+            assert a.found == b.found, (f, native)
+            if a.found:
+                np.testing.assert_allclose(a.x, b.x, atol=1e-12, err_msg=f"{f} {native}")
+                assert abs(a.primal_residual - b.primal_residual) <= 1e-12
 
 
 def test_asking_for_osqp_imports_no_qpsolvers_and_no_casadi():
@@ -38,7 +65,8 @@ def test_a_family_is_probed_once():
 
 
 @pytest.mark.parametrize("given, canonical, family", [
-    ("daqp", "qpsolvers:daqp", "qpsolvers"), ("osqp", "osqp", "osqp"), ("proxsuite", "proxqp_dense", "proxsuite"),
+    ("daqp", "daqp", "daqp"), ("quadprog", "quadprog", "quadprog"), ("clarabel", "qpsolvers:clarabel", "qpsolvers"),
+    ("qpsolvers:daqp", "qpsolvers:daqp", "qpsolvers"), ("osqp", "osqp", "osqp"), ("proxsuite", "proxqp_dense", "proxsuite"),
     ("proxqp_sparse", "proxqp_sparse", "proxsuite"), ("casadi:qpoases", "casadi:qpoases", "casadi"),
     ("qpsolvers:osqp", "qpsolvers:osqp", "qpsolvers")])
 def test_names_map_to_one_family(given, canonical, family):

@@ -47,7 +47,9 @@ TIMINGS = ("linear", "enumerated")
 #: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
 #: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
 #: the same speed for 5 variables. For f3/f4 DAQP is the fastest and never failed there.
-DEFAULT_SOLVER = {"f5": "qpsolvers:quadprog", "f3": "qpsolvers:daqp", "f4": "qpsolvers:daqp"}
+#: The native backends ("quadprog", "daqp") call the same libraries on the same arrays as the
+#: qpsolvers wrappers (same answers, tests/test_qp_registry.py) without qpsolvers' per-call conversions.
+DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp"}
 
 #: f5's exact-penalty weight on leaving the permissible area [1/m] (the multipliers seen are < 1):
 #: with it f5 is always feasible and answers with the change that gets p' closest to the area.
@@ -88,6 +90,10 @@ class QPAdjuster:
             what the online loop's plan edit (``FootstepPlan.extend_step``) does; False keeps
             t_{n+2} (Eq. 21's assumption, T_{n+1} shrinks).
         timing: f4 only, ``TIMINGS``: "linear" (default) or "enumerated".
+        cached: update instead of rebuild (default True): the formulation keeps what does not
+            change between cycles and updates the rest (``MPCFormulation.cached``,
+            ``F5Formulation.cached``); False rebuilds everything each cycle (the reference path;
+            the same decisions, a test compares them on recorded cycles).
     """
 
     name = "qp"
@@ -96,7 +102,7 @@ class QPAdjuster:
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
                  deadband: bool = True, delay_following: bool = True, timing: str = "linear",
-                 **solver_settings: Any) -> None:
+                 cached: bool = True, **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
         if formulation not in FORMULATIONS:
@@ -114,6 +120,7 @@ class QPAdjuster:
         if timing not in TIMINGS:
             raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
         self.timing = timing
+        self.cached = bool(cached)
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -142,13 +149,14 @@ class QPAdjuster:
 
             w = self.weights if self.weights is not None else f5.F5Weights(
                 w_area=SOFT_AREA_WEIGHT if self.soft_area else None)
-            return f5.F5Formulation(weights=w, landing_area=s.landing_area, margin=s.margin, nu_max=self.nu_max)
+            return f5.F5Formulation(weights=w, landing_area=s.landing_area, margin=s.margin, nu_max=self.nu_max,
+                                    cached=self.cached)
         from zmpmpc.formulations import f3_footsteps as f3, f4_duration as f4
         from zmpmpc.formulations.mpc import MPCWeights
 
         w = self.weights if self.weights is not None else MPCWeights(w_slack=1e4)
         size = dict(horizon=self.horizon, n_blocks=self.n_blocks, stride=self.stride, nu_max=self.nu_max,
-                    margin=s.margin, delay_following=self.delay_following)
+                    margin=s.margin, delay_following=self.delay_following, cached=self.cached)
         if self.formulation == "f3":
             return f3.F3Formulation(w, s.landing_area, **size)
         return f4.F4Formulation(w, s.landing_area, timing=self.timing, **size)
@@ -162,7 +170,8 @@ class QPAdjuster:
         p = np.asarray(ctx.p_gen_next, float)
         phase = ctx.single_support_phase
         keep = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
-        if phase is None or not (s.window_start <= phase <= s.window_end):
+        w0, w1 = ctx.adjust_window if ctx.adjust_window is not None else (s.window_start, s.window_end)
+        if phase is None or not (w0 <= phase <= w1):
             keep.info["reason"] = "outside the single-support window"
             return keep
         if ctx.step + 1 >= ctx.plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:

@@ -117,6 +117,41 @@ class SupportRow:
 
 
 @dataclass
+class SupportArrays:
+    """The constrained samples of :class:`SupportRow` as arrays (K entries), and a read-only
+    sequence of SupportRow (so code iterating ``MPCInput.supports`` takes either form).
+
+    Attributes: i (K,) 1-based sample indices, center (K, 2), theta (K,), half (K, 2),
+    moves (K,) bool (the rectangle moves with the footstep offset d)."""
+
+    i: np.ndarray
+    center: np.ndarray
+    theta: np.ndarray
+    half: np.ndarray
+    moves: np.ndarray
+
+    @classmethod
+    def of(cls, supports) -> "SupportArrays":
+        """``supports`` as arrays (itself if it already is)."""
+        if isinstance(supports, SupportArrays):
+            return supports
+        rows = list(supports)
+        return cls(i=np.array([r.i for r in rows], int), center=np.array([r.center for r in rows], float).reshape(-1, 2),
+                   theta=np.array([r.theta for r in rows], float), half=np.array([r.half for r in rows], float).reshape(-1, 2),
+                   moves=np.array([r.moves_with_step for r in rows], bool))
+
+    def __len__(self) -> int:
+        return int(self.i.shape[0])
+
+    def __getitem__(self, k: int) -> SupportRow:
+        return SupportRow(i=int(self.i[k]), center=self.center[k].copy(), theta=float(self.theta[k]),
+                          half=self.half[k].copy(), moves_with_step=bool(self.moves[k]))
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
+
+
+@dataclass
 class MPCInput:
     """Everything an MPC formulation (f2-f4) needs about one generation cycle.
 
@@ -127,7 +162,7 @@ class MPCInput:
             then 1: the later footsteps move with it as Eq. 15 assumes).
         g_time: (H + 1, 2) p_ref(i; nu = 1) - p_ref(i; nu = 0): the exact effect of a one-sample
             extension of step n with t_{n+2} kept (Eq. 21); the linearisation used in f4 (a).
-        supports: constrained samples.
+        supports: constrained samples (a list of :class:`SupportRow` or a :class:`SupportArrays`).
         stance: (3,) pose of foot n; next_pose: (3,) planned pose of foot n+1.
         next_side: side of foot n+1 ('left' / 'right').
         m: samples from k_s to the end of step n (t_{n+1} = (k_s + m) T).
@@ -141,7 +176,7 @@ class MPCInput:
     p_ref: np.ndarray
     s_step: np.ndarray
     g_time: np.ndarray
-    supports: list[SupportRow]
+    supports: list[SupportRow] | SupportArrays
     stance: np.ndarray
     next_pose: np.ndarray
     next_side: str
@@ -306,3 +341,63 @@ def closed_loop(gains, H: int):
         raise ValueError(f"H must be an integer >= 1, got {H!r}")
     return _closed_loop(float(gains.T), float(gains.h), float(gains.g), float(gains.R1), float(gains.R2),
                         int(gains.N), int(H))
+
+
+#: the sample-time tolerance of FootstepPlan.step_index (a sample a rounding error before a step
+#: boundary belongs after it)
+_STEP_EPS = 1e-9
+
+
+def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, margin: float = 0.03,
+                     sole=None, nu_max: int = 40) -> MPCInput | None:
+    """:func:`mpc_input_from_plan` with ``shift_following=True, delay_following=True`` from ONE
+    evaluation of the designed reference, for a cycle inside the single support of step n before
+    the transition ramp (the QP adjuster's window); None when that does not hold (or the plan has
+    a time-varying local ZMP, or T_dl = 0), and the caller uses :func:`mpc_input_from_plan`.
+
+    With t_i = t + i T and r_i the ramp ratio of Eq. (14) into step n+1:
+        s_step(i) = clip((t_i - (t_{n+1} - T_dl/2)) / T_dl, 0, 1)
+    (moving x_f^{n+1}, n+2, ... by a unit moves Eq. (13)'s target by one, the later anchors by one);
+        g_time(i) = p_ref(t_{i-1}) - p_ref(t_i), i >= 1,  g_time(0) = 0
+    (extending step n by T with the later steps delayed is the reference shifted by one sample
+    after t_{n+1} - T_dl/2, and the anchor of step n, = p_ref(t_0), before it). Equal to the plan
+    copies of :func:`mpc_input_from_plan` up to rounding (a test compares them)."""
+    from zmpmpc.footsteps import Sole
+
+    if plan.zmp_local_fn is not None or not plan.T_dl > 0:
+        return None
+    sole = sole or Sole()
+    T = gains.T
+    ts = plan.step_start_times()
+    n_steps = ts.shape[0] - 1
+    n = min(max(int(np.searchsorted(ts, t + _STEP_EPS, side="right")) - 1, 0), n_steps - 1)  # step_index
+    if n + 1 >= n_steps:
+        raise ValueError(f"no next footstep after step {n} (plan has {n_steps} steps)")
+    half_dl = plan.T_dl / 2
+    if not (ts[n] + half_dl - 1e-9 <= t and t + T < ts[n + 1] - half_dl):
+        return None
+    m = int(round((ts[n + 1] - t) / T))
+    times = t + T * np.arange(0, H + 1)
+    p_ref = plan.reference_zmp(times)
+    s_step = np.minimum(np.maximum((times - (ts[n + 1] - half_dl)) / plan.T_dl, 0.0), 1.0)
+    room = int(np.floor((plan.durations[n + 1] - plan.T_dl) / T + 1e-9))
+    nu_max = max(0, min(int(nu_max), room, gains.N))
+    g_time = np.zeros_like(p_ref)
+    if nu_max >= 1:
+        g_time[1:] = p_ref[:-1] - p_ref[1:]
+    half = sole.half_extents(margin)
+    i_all = np.arange(stride, H + 1, stride)
+    ti = times[i_all]
+    k = np.minimum(np.maximum(np.searchsorted(ts, ti + _STEP_EPS, side="right") - 1, 0), n_steps - 1)
+    lo, hi = ts[k] + half_dl, ts[k + 1] - half_dl
+    keep = (lo - 1e-9 <= ti) & (ti <= hi + 1e-9) & (k >= n)
+    keep &= ~((k == n + 1) & (ti < ts[n + 1] + half_dl + nu_max * T + 1e-9))
+    feet = plan.footsteps
+    kk = k[keep]
+    supports = SupportArrays(i=i_all[keep], center=feet[kk, :2], theta=feet[kk, 2].astype(float),
+                             half=np.broadcast_to(half, (kk.size, 2)), moves=kk >= n + 1)
+    return MPCInput(q0=np.array(state.q, float), u_prev=np.array(state.u_prev, float), p_ref=p_ref,
+                    s_step=s_step, g_time=g_time, supports=supports, stance=feet[n].copy(),
+                    next_pose=feet[n + 1].copy(), next_side=plan.sides[n + 1], m=m,
+                    delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=int(nu_max),
+                    meta=dict(t=t, step=n, H=H, stride=stride))

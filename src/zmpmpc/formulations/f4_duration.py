@@ -87,6 +87,17 @@ def timing_table(plan, t: float, gains, H: int, nu_max: int, shift_following: bo
     return out
 
 
+def shifted_table(p_ref: np.ndarray, candidates) -> np.ndarray:
+    """(len(candidates), H + 1, 2): :func:`timing_table` with ``shift_following=True`` for a cycle in
+    the single support of step n before its transition ramp (p_ref(k_s) = the anchor of step n):
+    extending step n by nu T and delaying every later step is the reference delayed by nu samples,
+    p_ref(i; nu) = p_ref(max(i - nu, 0)) (the samples before the delayed ramp hold step n's anchor).
+    Equal to the plan-copy table up to rounding (a test compares them)."""
+    H1 = p_ref.shape[0]
+    i = np.arange(H1)
+    return np.stack([p_ref[np.maximum(i - int(nu), 0)] for nu in candidates])
+
+
 @dataclass
 class EnumeratedResult:
     nu: int
@@ -99,9 +110,10 @@ class EnumeratedResult:
 
 def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp",
                      weights: MPCWeights = MPCWeights(), blocks=None,
-                     landing: StepOffsetBox = StepOffsetBox(), candidates=None) -> EnumeratedResult:
+                     landing: StepOffsetBox = StepOffsetBox(), candidates=None, build=None) -> EnumeratedResult:
     """(b): solve f3 with the exact reference for each integer nu (warm-started batch).
-    ``candidates``: the nu of each row of ``table`` (default 0, 1, ..., len(table) - 1)."""
+    ``candidates``: the nu of each row of ``table`` (default 0, 1, ..., len(table) - 1).
+    ``build``: the f3 builder (default ``mpc.build_problem``; the QP adjuster passes its cached one)."""
     from zmpmpc.qp import SolveError, solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.solve import check
@@ -113,8 +125,8 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     ws = None
     prev = None
     for j, nu in enumerate(cand):
-        pr = mpc.build_problem(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
-                                landing=landing, p_ref_override=table[j])
+        pr = (build or mpc.build_problem)(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
+                                          landing=landing, p_ref_override=table[j])
         if solver == "osqp":
             if ws is None:
                 ws = OSQPWorkspace(pr)

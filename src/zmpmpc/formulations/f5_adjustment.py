@@ -34,6 +34,7 @@ The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -202,6 +203,27 @@ def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffs
     return np.concatenate(x)
 
 
+def _timing_rows(betas: np.ndarray, nx: int, timing: str):
+    """(G_t, h_t, A, b): the timing rows of :func:`build_problem` (PWL hypograph of beta(m, .) or
+    the chord equality), which depend on m only through beta(m, 0..nu_max)."""
+    K = len(betas) - 1
+    A = b = None
+    if timing == "pwl":
+        if K == 0:
+            Gt = np.zeros((1, nx))
+            Gt[0, 3] = 1.0
+            return Gt, np.zeros(1), None, None
+        sl = np.diff(betas)
+        Gt = np.zeros((K, nx))
+        Gt[:, 2], Gt[:, 3] = -sl, 1.0
+        return Gt, betas[:-1] - sl * np.arange(K), None, None
+    b1 = betas[1] if K >= 1 else 0.0
+    A = np.zeros((1, nx))
+    A[0, 2], A[0, 3] = -b1, 1.0
+    b = np.array([0.0])
+    return np.zeros((0, nx)), np.zeros(0), A, b
+
+
 @dataclass
 class F5Formulation:
     """f5 as an adjuster formulation (:class:`zmpmpc.formulations.base.Formulation`).
@@ -211,6 +233,12 @@ class F5Formulation:
     ``landing_area`` (a :class:`zmpmpc.landing.LandingArea`) as the offset box of footstep n+1,
     the permissible area = the sole shrunk by ``margin``. ``decode``: d = x[0:2], nu = x[2],
     p' = p0 + alpha d + b Delta x_f^{n+1} (:func:`predicted`).
+
+    ``cached`` (default True): alpha(m), beta(m, 0..nu_max) and the timing rows are computed once
+    per (m, nu_max) and kept; a cycle computes the 4 permissible-area rows (they hold p0, the
+    stance pose and Delta x_f^{n+1}) and the 4 landing rows, and stacks them with the kept rows,
+    in :func:`build_problem`'s order (the same QP; a test compares them). False: :func:`f5_input`
+    and :func:`build_problem` every cycle.
     """
 
     weights: F5Weights
@@ -219,14 +247,77 @@ class F5Formulation:
     nu_max: int = 40
     timing: str = "pwl"
     name: str = "f5"
+    cached: bool = True
+
+    def __post_init__(self) -> None:
+        if self.timing not in ("pwl", "linear"):
+            raise ValueError(f"timing must be 'pwl' or 'linear', got {self.timing!r}")
+        self._per_m: dict[tuple, tuple] = {}
+
+    def _landing(self, ctx) -> StepOffsetBox:
+        plan, n = ctx.plan, ctx.step
+        return landing_area_of(ctx, self.landing_area).offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2],
+                                                                  plan.sides[n + 1])
 
     def build(self, ctx) -> Posed:
         plan, n = ctx.plan, ctx.step
         stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
-        landing = landing_area_of(ctx, self.landing_area).offset_box(stance, nxt[:2], plan.sides[n + 1])
-        inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
-                       sole=ctx.sole, nu_max=self.nu_max)
-        return Posed(build_problem(inp, self.weights, landing, self.timing), inp)
+        landing = self._landing(ctx)
+        if not self.cached:
+            inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
+                           sole=ctx.sole, nu_max=self.nu_max)
+            return Posed(build_problem(inp, self.weights, landing, self.timing), inp)
+        g = ctx.gains
+        m = int(ctx.m)
+        if not 1 <= m <= g.N:
+            raise ValueError(f"m must be in [1, N = {g.N}] for alpha(m), got {m}")
+        soft = self.weights.w_area is not None
+        nx = 5 if soft else 4
+        key = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, nx)
+        hit = self._per_m.get(key)
+        if hit is None:
+            from zmpmpc.sensitivity import alpha, beta
+
+            nu_max = int(max(0, min(self.nu_max, g.N - m)))
+            betas = np.asarray(np.atleast_1d(beta(g, m, np.arange(nu_max + 1))), float)
+            hit = (alpha(g, m), betas, *_timing_rows(betas, nx, self.timing))
+            if len(self._per_m) > 4 * g.N:
+                self._per_m.clear()
+            self._per_m[key] = hit
+        a, betas, Gt, ht, A, b = hit
+        w = self.weights
+        half = ctx.sole.half_extents(self.margin)
+        p0 = np.asarray(ctx.p_gen_next, float)
+        dxn = nxt[:2] - stance[:2]
+        inp = F5Input(p0=p0, stance=stance, half=half, alpha=a, betas=betas, delta_x_next=dxn,
+                      next_side=plan.sides[n + 1], m=m)
+        c, sn = math.cos(stance[2]), math.sin(stance[2])
+        e = np.array([[c, sn], [-sn, c]])                      # rows: R_n[:, r]
+        G = np.zeros((8 + Gt.shape[0], nx))
+        h = np.empty(G.shape[0])
+        loc = e @ (p0 - stance[:2])
+        for r in range(2):                                     # permissible area, rows (r, +), (r, -)
+            for j, sgn in ((2 * r, 1.0), (2 * r + 1, -1.0)):
+                G[j, 0:2] = sgn * a * e[r]
+                G[j, 3] = sgn * (e[r] @ dxn)
+                if soft:
+                    G[j, 4] = -1.0
+                h[j] = half[r] - sgn * loc[r]
+        Gd, hd = landing.rows(float(stance[2]), plan.sides[n + 1])
+        G[4:8, :2] = Gd
+        h[4:8] = hd
+        G[8:] = Gt
+        h[8:] = ht
+        K = len(betas) - 1
+        diag = [w.w_step, w.w_step, w.w_nu, w.eps_beta] + ([w.eps_area] if soft else [])
+        q = np.zeros(nx)
+        lb = np.array([-np.inf, -np.inf, 0.0, 0.0] + ([0.0] if soft else []))
+        ub = np.array([np.inf, np.inf, float(K), np.inf] + ([np.inf] if soft else []))
+        if soft:
+            q[4] = w.w_area
+        pr = Problem.unchecked(P=np.diag(diag), q=q, G=G, h=h, A=A, b=b, lb=lb, ub=ub,
+                               name=f"f5({self.timing}{', soft' if soft else ''})", meta=dict(m=m, nu_max=K))
+        return Posed(pr, inp)
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
         x = solution.x

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment, landing_area_of
-from zmpmpc.formulations.common import MPCInput, blocking_matrix, closed_loop
+from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix, closed_loop
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
@@ -300,6 +300,12 @@ class MPCFormulation:
     the predicted p(k_s+1) from :func:`unpack`; with ``timing="enumerated"`` (f4 only) and nu > 0,
     f4 (b) re-solves f3 with the exact extended reference for the candidates
     ``f4_duration.enumeration_candidates(nu)`` and the least total cost wins.
+
+    ``cached`` (default True): update instead of rebuild. The input comes from one evaluation of
+    the reference (:func:`zmpmpc.formulations.common.mpc_input_window`), the QP from the maps cached
+    per (gains, H, blocks, w_du) (:func:`build_problem_cached`), the decision from p(k_s+1) alone
+    (:func:`first_zmp`); False: the plan copies and the full rebuild (the reference path, same QP
+    up to rounding).
     """
 
     duration: bool
@@ -312,6 +318,7 @@ class MPCFormulation:
     margin: float = 0.03
     delay_following: bool = True
     timing: str = "linear"
+    cached: bool = True
 
     def __post_init__(self) -> None:
         from zmpmpc.formulations.common import geometric_blocks
@@ -327,11 +334,15 @@ class MPCFormulation:
         return "f4" if self.duration else "f3"
 
     def _input(self, ctx) -> MPCInput:
-        from zmpmpc.formulations.common import mpc_input_from_plan
+        from zmpmpc.formulations.common import mpc_input_from_plan, mpc_input_window
 
-        return mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, stride=self.stride,
-                                   margin=self.margin, sole=ctx.sole, nu_max=self.nu_max,
-                                   delay_following=self.delay_following)
+        kw = dict(stride=self.stride, margin=self.margin, sole=ctx.sole, nu_max=self.nu_max)
+        if self.cached and self.delay_following:
+            inp = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, **kw)
+            if inp is not None:
+                return inp
+        return mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon,
+                                   delay_following=self.delay_following, **kw)
 
     def _landing(self, ctx) -> StepOffsetBox:
         plan, n = ctx.plan, ctx.step
@@ -340,15 +351,29 @@ class MPCFormulation:
 
     def build(self, ctx) -> Posed:
         inp = self._input(ctx)
-        pr = build_problem(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
-                           blocks=self.blocks, landing=self._landing(ctx))
+        if not self.cached:
+            pr = build_problem(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
+                               blocks=self.blocks, landing=self._landing(ctx))
+            return Posed(pr, inp)
+        pr = build_problem_cached(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
+                                  blocks=self.blocks, landing=self._landing(ctx), maps=self._maps(ctx.gains))
         return Posed(pr, inp)
+
+    def _maps(self, gains) -> "CondensedMaps":
+        """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""
+        if getattr(self, "_held", None) is None or self._held[0] is not gains:
+            self._held = (gains, condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du))
+        return self._held[1]
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
         inp = posed.data
-        u = unpack(solution.x, inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
-                   blocks=self.blocks)
-        d, nu, p1 = u["d"], u["nu"], u["p"][0]
+        if self.cached:
+            d, nu, p1 = first_zmp(solution.x, inp, ctx.gains, footstep=True, duration=self.duration,
+                                  weights=self.weights, blocks=self.blocks, maps=self._maps(ctx.gains))
+        else:
+            u = unpack(solution.x, inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
+                       blocks=self.blocks)
+            d, nu, p1 = u["d"], u["nu"], u["p"][0]
         extra: dict[str, Any] = {}
         if self.timing == "enumerated" and nu > ZERO_NU:
             d, nu_e, p1, sol_e, t_e, cand = self._enumerate(ctx, inp, nu, solver)
@@ -364,12 +389,183 @@ class MPCFormulation:
         from zmpmpc.formulations import f4_duration as f4
 
         cand = f4.enumeration_candidates(nu, inp.nu_max)
-        table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max, shift_following=self.delay_following,
-                                candidates=cand)
+        fast = self.cached and self.delay_following and isinstance(inp.supports, SupportArrays)
+        if fast:  # the input came from mpc_input_window: the cycle is before step n's transition ramp
+            table = f4.shifted_table(inp.p_ref, cand)
+        else:
+            table = f4.timing_table(ctx.plan, ctx.t, ctx.gains, inp.H, inp.nu_max,
+                                    shift_following=self.delay_following, candidates=cand)
         landing = self._landing(ctx)
+        build = None
+        if self.cached:
+            maps = self._maps(ctx.gains)
+
+            def build(*a, **kw):
+                return build_problem_cached(*a, maps=maps, **kw)
         er = f4.solve_enumerated(inp, ctx.gains, table, solver=solver, weights=self.weights, blocks=self.blocks,
-                                 landing=landing, candidates=cand)
+                                 landing=landing, candidates=cand, build=build)
         j = cand.index(er.nu)
+        if self.cached:
+            d, _, p1 = first_zmp(er.x, inp, ctx.gains, footstep=True, duration=False, weights=self.weights,
+                                 blocks=self.blocks, p_ref_override=table[j], maps=self._maps(ctx.gains))
+            return d, er.nu, p1, er.solutions[j], er.solve_time_s, cand
         u = unpack(er.x, inp, ctx.gains, footstep=True, duration=False, weights=self.weights, blocks=self.blocks,
                    p_ref_override=table[j])
         return u["d"], er.nu, u["p"][0], er.solutions[j], er.solve_time_s, cand
+
+
+class CondensedMaps:
+    """The parts of :func:`build_problem` that depend only on (gains, H, blocks, w_du), computed once.
+
+    Per axis a the residual of the cost (Eq. 7 / R1 with the DARE tail, module docstring) is
+        r_a = Mw w_a + R (p_ref_a + s d_a + g_a nu) + Z z_a,
+        Mw = [PvE(1..H-1); sqrt(w_du) UvE; TvE],  R = [Pr(1..H-1) - [0 I]; sqrt(w_du) Ur; Tr],
+        Z = [Pz(1..H-1); sqrt(w_du) Uz; Tz]
+    (the rows of ``build_problem``'s M and r0, :func:`zmpmpc.formulations.common.closed_loop`), so
+        P_ww = Mw'Mw,  P_wd = (Mw'R) s,  P_dd = s'(R'R) s,  P_wnu = (Mw'R) g_a,  P_dnu = s'(R'R) g_a,
+        q_w = (Mw'Z) z_a + (Mw'R) p_a,  q_d = s'((R'Z) z_a + (R'R) p_a),  q_nu = sum_a g_a'(...),
+        const = 1/2 sum_a ||R p_a + Z z_a||^2.
+    Mw'Mw, Mw'R, Mw'Z, R'R and R'Z are stored; a cycle then costs a few (H+1)-vector products.
+    """
+
+    def __init__(self, gains, H: int, blocks: tuple[int, ...] | None, w_du: float) -> None:
+        Pz, Pr, PvE, Uz, Ur, UvE, E, Tz, Tr, TvE = _maps(gains, H, blocks)
+        sq = np.sqrt(w_du)
+        Prm = Pr.copy()
+        Prm[:, 1:] -= np.eye(H)
+        R = np.vstack([Prm[:H - 1], sq * Ur, Tr])
+        Z = np.vstack([Pz[:H - 1], sq * Uz, Tz])
+        Mw = np.vstack([PvE[:H - 1], sq * UvE, TvE])
+        self.H, self.nb = H, PvE.shape[1]
+        self.Pz, self.Pr, self.PvE, self.Uz, self.Ur, self.UvE, self.E = Pz, Pr, PvE, Uz, Ur, UvE, E
+        self.Pww = Mw.T @ Mw
+        self.K = Mw.T @ R
+        self.Kz = Mw.T @ Z
+        self.Q = R.T @ R
+        self.Qz = R.T @ Z
+        self.ZZ = Z.T @ Z
+
+
+_MAPS_CACHE: dict[tuple, CondensedMaps] = {}
+
+
+def condensed_maps(gains, H: int, blocks: tuple[int, ...] | None, w_du: float) -> CondensedMaps:
+    """:class:`CondensedMaps` for (gains, H, blocks, w_du), built on first use and cached."""
+    key = (float(gains.T), float(gains.h), float(gains.g), float(gains.R1), float(gains.R2), int(gains.N), int(H),
+           None if blocks is None else tuple(int(b) for b in blocks), float(w_du))
+    cm = _MAPS_CACHE.get(key)
+    if cm is None:
+        if len(_MAPS_CACHE) > 32:
+            _MAPS_CACHE.clear()
+        cm = _MAPS_CACHE[key] = CondensedMaps(gains, H, blocks, w_du)
+    return cm
+
+
+def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
+                         blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
+                         p_ref_override: np.ndarray | None = None, maps: CondensedMaps | None = None) -> Problem:
+    """The QP of :func:`build_problem` (same variables, rows and order; equal up to rounding) from
+    the cached :class:`CondensedMaps`: the cost by (H+1)-vector products, the ZMP rows
+    -half <= R_f^T (p(i) - c_f - [moves] d) <= half + s vectorised over the constrained samples.
+    The result is an unchecked :class:`Problem` (its parts were validated when the maps were built).
+    ``maps``: the :func:`condensed_maps` of (gains, H, blocks, w_du) if the caller holds them."""
+    H = inp.H
+    cm = maps if maps is not None else condensed_maps(gains, H, blocks, weights.w_du)
+    nb = cm.nb
+    soft = weights.w_slack is not None
+    L = Layout(nb, footstep, duration, soft)
+    n = L.n
+    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    z = _z0(inp)
+    s_step, g_time = inp.s_step, inp.g_time
+    P = np.zeros((n, n))
+    q = np.zeros(n)
+    P[:nb, :nb] = cm.Pww
+    P[nb:2 * nb, nb:2 * nb] = cm.Pww
+    # one pass over the stored matrices for every vector of the cycle: V = [p_ref_x, p_ref_y, s, g_x, g_y]
+    V = np.empty((H + 1, 5))
+    V[:, :2] = p_ref
+    V[:, 2] = s_step
+    V[:, 3:] = g_time
+    QV = cm.Q @ V
+    KV = cm.K @ V
+    Qzz = cm.Qz @ z
+    Y = Qzz + QV[:, :2]                               # (H+1, 2): R'(Z z_a + R p_a)
+    QW = cm.Kz @ z + KV[:, :2]                        # (nb, 2): Mw'(Z z_a + R p_a)
+    q[:nb], q[nb:2 * nb] = QW[:, 0], QW[:, 1]
+    const = 0.5 * float(np.sum(z * (cm.ZZ @ z)) + np.sum(p_ref * (Y + Qzz)))
+    i_d, i_nu = L.i_d, L.i_nu
+    if footstep:
+        Ks = KV[:, 2]
+        P[:nb, i_d] = P[i_d, :nb] = Ks
+        P[nb:2 * nb, i_d + 1] = P[i_d + 1, nb:2 * nb] = Ks
+        P[i_d, i_d] = P[i_d + 1, i_d + 1] = float(s_step @ QV[:, 2]) + weights.w_step
+        q[i_d:i_d + 2] = s_step @ Y
+    if duration:
+        Kg, Qg = KV[:, 3:], QV[:, 3:]
+        P[:nb, i_nu] = P[i_nu, :nb] = Kg[:, 0]
+        P[nb:2 * nb, i_nu] = P[i_nu, nb:2 * nb] = Kg[:, 1]
+        if footstep:
+            P[i_d:i_d + 2, i_nu] = P[i_nu, i_d:i_d + 2] = s_step @ Qg
+        P[i_nu, i_nu] = float(np.sum(g_time * Qg)) + weights.w_nu
+        q[i_nu] = float(np.sum(g_time * Y))
+    if soft:
+        P[L.i_s, L.i_s] = weights.w_slack
+        q[L.i_s] = weights.w_slack_l1
+    # ZMP rows, in build_problem's order (support k, local axis r, sign +/-)
+    sa = SupportArrays.of(inp.supports)
+    K = len(sa)
+    n_land = 4 if footstep else 0
+    m_rows = 4 * K + n_land
+    G = np.zeros((m_rows, n)) if m_rows else None
+    h = np.zeros(m_rows) if m_rows else None
+    if K:
+        idx = sa.i - 1
+        cen, half, mv = sa.center, sa.half, sa.moves.astype(float)
+        c, sn = np.cos(sa.theta), np.sin(sa.theta)
+        Ev = np.empty((K, 2, 2))                                             # (K, r, xy): columns of R_f
+        Ev[:, 0, 0], Ev[:, 0, 1], Ev[:, 1, 0], Ev[:, 1, 1] = c, sn, -sn, c
+        sg = np.array([1.0, -1.0])
+        Es = Ev[:, :, None, :] * sg[None, None, :, None]                     # (K, r, sign, xy)
+        PrV = cm.Pr[idx] @ V
+        p0 = cm.Pz[idx] @ z + PrV[:, :2]                                     # (K, 2) preview-law ZMP
+        Pv_i = cm.PvE[idx]
+        G[:4 * K, :nb] = (Es[..., 0, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
+        G[:4 * K, nb:2 * nb] = (Es[..., 1, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
+        if footstep:
+            G[:4 * K, i_d:i_d + 2] = (Es * (PrV[:, 2] - mv)[:, None, None, None]).reshape(4 * K, 2)
+        if duration:
+            G[:4 * K, i_nu] = (Es * PrV[:, None, None, 3:]).sum(-1).reshape(4 * K)
+        if soft:
+            G[:4 * K, L.i_s] = -1.0
+        h[:4 * K] = (half[:, :, None] - (Es * (p0 - cen)[:, None, None, :]).sum(-1)).reshape(4 * K)
+    if footstep:
+        Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
+        G[4 * K:, i_d:i_d + 2] = Gd
+        h[4 * K:] = hd
+    lb = ub = None
+    if duration or soft:
+        lb = np.full(n, -np.inf)
+        ub = np.full(n, np.inf)
+        if duration:
+            lb[i_nu], ub[i_nu] = 0.0, float(inp.nu_max)
+        if soft:
+            lb[L.i_s] = 0.0
+    return Problem.unchecked(P=P, q=q, G=G, h=h, lb=lb, ub=ub, name=f"mpc(footstep={footstep}, duration={duration})",
+                             meta=dict(H=H, nb=nb, const=const, footstep=footstep, duration=duration, soft=soft))
+
+
+def first_zmp(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights,
+              blocks: tuple[int, ...] | None = None, p_ref_override: np.ndarray | None = None,
+              maps: CondensedMaps | None = None):
+    """(d, nu, p(k_s+1)) of a solution x: :func:`unpack` restricted to what a decision needs,
+    p(1) = Pz[0] z0 + Pr[0] (p_ref + s d + g nu) + PvE[0] W (Eq. 9 with the optimised u(k_s))."""
+    cm = maps if maps is not None else condensed_maps(gains, inp.H, blocks, weights.w_du)
+    nb = cm.nb
+    L = Layout(nb, footstep, duration, weights.w_slack is not None)
+    d = x[L.i_d:L.i_d + 2].copy() if footstep else np.zeros(2)
+    nu = float(x[L.i_nu]) if duration else 0.0
+    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    ref = p_ref + np.outer(inp.s_step, d) + nu * inp.g_time
+    p1 = cm.Pz[0] @ _z0(inp) + cm.Pr[0] @ ref + cm.PvE[0] @ x[:2 * nb].reshape(2, nb).T
+    return d, nu, p1

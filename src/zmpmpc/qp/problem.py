@@ -140,6 +140,19 @@ class Problem:
             i = int(np.argmax(self.lb > self.ub))
             raise ProblemError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
 
+    @classmethod
+    def unchecked(cls, P: np.ndarray, q: np.ndarray, G: np.ndarray | None = None, h: np.ndarray | None = None,
+                  A: np.ndarray | None = None, b: np.ndarray | None = None, lb: np.ndarray | None = None,
+                  ub: np.ndarray | None = None, name: str = "", meta: dict[str, Any] | None = None) -> "Problem":
+        """A Problem from arrays already in canonical form (dense float arrays of consistent sizes,
+        P symmetric, vectors 1-D), without the checks of the constructor. For builders that update
+        cached, once-validated data every control cycle (the checks cost more than the solve there);
+        everyone else uses ``Problem(...)``."""
+        obj = cls.__new__(cls)
+        obj.P, obj.q, obj.G, obj.h, obj.A, obj.b, obj.lb, obj.ub = P, q, G, h, A, b, lb, ub
+        obj.name, obj.meta = name, {} if meta is None else meta
+        return obj
+
     # ---------------------------------------------------------------- sizes
     def __repr__(self) -> str:
         kind = "sparse" if sp.issparse(self.P) else "dense"

@@ -9,6 +9,8 @@ Solver names (see :func:`available_solvers`):
 
 * ``"osqp"``: OSQP native (:mod:`~zmpmpc.qp.backends.osqp_backend`),
 * ``"proxqp_dense"``, ``"proxqp_sparse"``: ProxSuite native,
+* ``"daqp"``, ``"quadprog"``: DAQP and quadprog native, on the arrays qpsolvers' wrappers build
+  (the same answers without qpsolvers' per-call conversions),
 * ``"qpsolvers:<name>"``: each solver qpsolvers finds (daqp, quadprog, clarabel, piqp, highs,
   osqp, proxqp, ...); a bare ``"<name>"`` is accepted when it is not a native name,
 * ``"casadi:<plugin>"``: CasADi conic plugins that load, and ``"casadi:ipopt"`` (nlpsol).

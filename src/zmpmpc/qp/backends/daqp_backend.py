@@ -1,0 +1,77 @@
+"""DAQP, native API (``daqp.solve``), on the same arrays as qpsolvers' wrapper.
+
+DAQP solves ``min 1/2 x'Hx + f'x  s.t.  blower <= [x; A x] <= bupper`` with the first ``ms``
+rows simple bounds on x (``sense`` 0: inequality, 5: equality). As ``qpsolvers``' ``daqp``
+wrapper does: the box (if any) is the ``ms = n`` simple bounds (missing sides +-1e30), then G x
+<= h (lower -1e30), then A x = b; the multipliers are ``info["lam"]`` split in the same order
+(qpsolvers' sign convention). Same data, same library: the same answer as ``"qpsolvers:daqp"``
+without building qpsolvers' Problem and Solution (the QP adjusters' per-cycle path).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from zmpmpc.qp.backends import BackendResult, WarmStart
+from zmpmpc.qp.problem import Problem
+
+#: DAQP exit flags > 0 are solutions; the others (DAQP's ``exitflag``) per the DAQP docs.
+EXITFLAGS = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -3: "unbounded",
+             -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial active set"}
+
+
+def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any) -> BackendResult:
+    """One solve. The status of a failure is "failed" (as through qpsolvers, which reports any
+    exitflag <= 0 as not found); DAQP's own flag is in ``solver_status``."""
+    import daqp
+    from ctypes import c_int
+
+    n, mi, me = problem.n, problem.m_in, problem.m_eq
+    ms = n if problem.has_box else 0
+    mtot = ms + mi + me
+    P = Problem.dense_of(problem.P)
+    bupper = np.empty(mtot)
+    blower = np.full(mtot, -1e30)
+    if ms:
+        bupper[:ms] = problem.ub if problem.ub is not None else 1e30
+        if problem.lb is not None:
+            blower[:ms] = problem.lb
+    if mi:
+        bupper[ms:ms + mi] = problem.h
+    if me:
+        bupper[ms + mi:] = problem.b
+    if mi and me:
+        A = np.vstack([Problem.dense_of(problem.G), Problem.dense_of(problem.A)])
+    elif mi:
+        A = Problem.dense_of(problem.G)
+    elif me:
+        A = Problem.dense_of(problem.A)
+    else:
+        A = np.zeros((0, n))
+    sense = np.zeros(mtot, dtype=c_int)
+    sense[ms + mi:] = 5
+    x0 = None if warm_start is None else warm_start.x
+    t0 = time.perf_counter()
+    try:
+        x, obj, flag, info = daqp.solve(P, problem.q, A, bupper, blower, sense, primal_start=x0, **settings)
+    except Exception as exc:  # solver raised: report, never return as a solution
+        return BackendResult(None, None, None, None, "failed", f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+    dt = time.perf_counter() - t0
+    ok = flag > 0 and np.all(np.isfinite(x))
+    lam = np.asarray(info["lam"], float) if ok else None
+    return BackendResult(x=np.asarray(x, float) if ok else None,
+                         y=lam[ms + mi:] if (ok and me) else None, z=lam[ms:ms + mi] if (ok and mi) else None,
+                         z_box=lam[:ms] if (ok and ms) else None, status="solved" if ok else "failed",
+                         solver_status=f"{flag} ({EXITFLAGS.get(int(flag), 'unknown')})", solve_time_s=dt,
+                         iterations=int(info.get("iterations", -1)) if isinstance(info, dict) else -1)
+
+
+def available() -> list[str]:
+    try:
+        import daqp  # noqa: F401
+    except ImportError:
+        return []
+    return ["daqp"]
