@@ -2,6 +2,7 @@
 damping of the sway after a push with the stabiliser off / on, estimator error, cost per update.
 
     .venv/bin/python bench/bench_stabilizer.py [--out docs/stabilizer.json] [--quick]
+    .venv/bin/python bench/bench_stabilizer.py --figure docs/img/stabilizer_push.png
 
 Everything runs in one process, side by side (same machine load for every row); the numbers go
 to docs/stabilizer.md. Harness: :func:`zmpmpc.wholebody.standing.run_standing` (feet fixed, IK
@@ -28,6 +29,9 @@ from zmpmpc.wholebody.standing import (damping_ratio, fit_first_order_lag, log_d
 #: hrpsys-base rtc/Stabilizer defaults (eefm_k1..3 before the 0.9 k_ratio): Kajita et al.'s HRP-2 gains.
 KAJITA_GAINS = (-1.41429, -0.404082, -0.18)
 PUSH = dict(magnitude=50.0, duration=0.1, start=0.2)
+#: white sensor noise of the noisy rows: encoders 1e-4 rad, F/T 2 N and 0.2 N m (ours; HRP-2's
+#: encoders are finer, a 6-axis F/T of its class is specified at about 1 % of 400 N full scale).
+NOISE = (1e-4, 2.0, 0.2)
 
 
 def lag(sim, ik, size: float = 0.02) -> dict:
@@ -44,10 +48,11 @@ def lag(sim, ik, size: float = 0.02) -> dict:
     return out
 
 
-def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str = "estimate") -> dict:
+def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str = "estimate",
+              noise=None) -> dict:
     axis = 0 if direction == 0.0 else 1
     log = run_standing(seconds, cfg, pushes=(Push(direction=direction, **PUSH),), sim=sim, ik=ik,
-                       feedback_from=feedback_from)
+                       feedback_from=feedback_from, sensor_noise=noise)
     m = log.t >= PUSH["start"] + PUSH["duration"]
     c, z = log.com_true[m, axis], log.zmp_true[m, axis]
     base = log.com_true[0, axis]
@@ -60,11 +65,85 @@ def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str
                 np.r_[log.rotation_left.ravel(), log.rotation_right.ravel()]))) if cfg is not None else 0.0)}
 
 
+def filter_tuning(sim) -> dict:
+    """Replay one recorded push (servos only, 50 N x 0.1 s forward) through estimators with
+    several sigma_acc, with and without sensor noise; beside them the velocity of walk.py's kind,
+    the kinematic CoM differentiated and low-passed with 20 ms."""
+    from zmpmpc.wholebody.estimator import EstimatorConfig, StateEstimator
+    from zmpmpc.wholebody.standing import sole_pose
+
+    sim.reset()
+    sim.add_push(Push(direction=0.0, **PUSH))
+    rec = []
+    for _ in range(2000):
+        sim.step()
+        imu = sim.imu()
+        rec.append((sim.q, imu.quat, imu.gyro, sim.ft("left"), sim.ft("right"), sim.com(), sim.com_velocity()))
+    Tl, Tr = sole_pose(sim, "left"), sole_pose(sim, "right")
+    sim.reset()
+    out = {}
+    for sa in (0.3, 1.0, 3.0, 10.0):
+        for noisy in (False, True):
+            rng = np.random.default_rng(0)
+            est = StateEstimator(EstimatorConfig(sigma_acc=sa))
+            est.reset(rec[0][0], Tl, Tr, rec[0][1])
+            E, vlp, cprev = [], np.zeros(2), None
+            for q, qu, g, wl, wr, c, v in rec:
+                if noisy:
+                    q = q + rng.normal(0, NOISE[0], q.shape)
+                    wl = (wl[0] + rng.normal(0, NOISE[1], 3), wl[1] + rng.normal(0, NOISE[2], 3))
+                    wr = (wr[0] + rng.normal(0, NOISE[1], 3), wr[1] + rng.normal(0, NOISE[2], 3))
+                e = est.update(q_meas=q, imu_quat=qu, gyro=g, wrench_left=wl, wrench_right=wr)
+                ck = np.asarray(e.com_kinematic[:2])
+                if cprev is not None:
+                    vlp += (0.001 / 0.02) * ((ck - cprev) / 0.001 - vlp)
+                cprev = ck
+                E.append(np.r_[e.com[:2] - c[:2], e.com_velocity[:2] - v[:2], e.dcm - c[:2] - v[:2] / est.omega,
+                               vlp - v[:2]])
+            E = np.array(E)[200:]
+            r = np.sqrt(np.mean(np.sum(E.reshape(len(E), 4, 2) ** 2, axis=2), axis=0))
+            key = f"sigma_acc {sa} | {'noise' if noisy else 'exact'}"
+            out[key] = {"com": r[0], "vel": r[1], "dcm": r[2], "vel_lowpass_difference": r[3]}
+            print(f"filter {key:26s} CoM {1e3 * r[0]:.3f} mm vel {1e3 * r[1]:.2f} mm/s DCM {1e3 * r[2]:.3f} mm"
+                  f" | difference quotient + 20 ms low-pass: vel {1e3 * r[3]:.2f} mm/s")
+    return out
+
+
+def figure(path: str, seconds: float = 3.0) -> None:
+    """CoM and F/T ZMP after the forward and the lateral push, stabiliser off and on."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sim, ik = Hrp2Sim(), WholeBodyIK()
+    fig, ax = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+    for col, (d, dn) in enumerate(((0.0, "forward"), (90.0, "lateral"))):
+        axis = 0 if d == 0.0 else 1
+        for name, cfg in (("off", None), ("on", StabilizerConfig(zmp_lag=0.037))):
+            log = run_standing(seconds, cfg, pushes=(Push(direction=d, **PUSH),), sim=sim, ik=ik)
+            ax[0, col].plot(log.t, 1e3 * (log.com_true[:, axis] - log.com_true[0, axis]), label=f"stabiliser {name}")
+            ax[1, col].plot(log.t, 1e3 * (log.zmp_true[:, axis] - log.zmp_true[0, axis]), label=f"stabiliser {name}")
+        ax[0, col].set_title(f"50 N x 0.1 s {dn} push at t = {PUSH['start']} s")
+        ax[0, col].set_ylabel(f"CoM {'xy'[axis]} [mm]")
+        ax[1, col].set_ylabel(f"F/T ZMP {'xy'[axis]} [mm]")
+        ax[1, col].set_xlabel("t [s]")
+        for a in ax[:, col]:
+            a.grid(True)
+            a.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="write the numbers as JSON here")
     ap.add_argument("--quick", action="store_true", help="shorter runs (smoke test of the bench)")
+    ap.add_argument("--figure", default=None, help="only draw the push responses into this PNG")
     args = ap.parse_args()
+    if args.figure:
+        figure(args.figure)
+        return
     seconds = 1.5 if args.quick else 3.0
     sim, ik = Hrp2Sim(), WholeBodyIK()
     t_wall = time.perf_counter()
@@ -88,6 +167,7 @@ def main() -> None:
     cases = {"off (IK + servos only)": None,
              "stabiliser (all parts)": base,
              "stabiliser, truth feedback": base,
+             "stabiliser, sensor noise": base,
              "stabiliser, no force difference": StabilizerConfig(zmp_lag=Tp, enable_force_difference=False),
              "stabiliser, D = 50": StabilizerConfig(zmp_lag=Tp, ankle_damping=(50.0, 50.0)),
              "Kajita's published gains": StabilizerConfig(zmp_lag=Tp, gains=KAJITA_GAINS),
@@ -96,11 +176,12 @@ def main() -> None:
     for name, cfg in cases.items():
         for d, dn in ((0.0, "forward"), (90.0, "lateral")):
             fb = "truth" if "truth" in name else "estimate"
-            r = push_case(sim, ik, cfg, d, seconds, fb)
+            r = push_case(sim, ik, cfg, d, seconds, fb, NOISE if "noise" in name else None)
             res["push"][f"{name} | {dn}"] = r
             print(f"{name:40s} {dn:8s} fallen={r['fallen']!s:5s} zeta(com) {r['com']['zeta']:.3f} "
-                  f"f {r['com']['frequency']:.2f} Hz least {r['com']['zeta_least']:.3f} @ {r['com']['frequency_least']:.2f}"
-                  f" | zeta(zmp) {r['zmp']['zeta']:.3f} least {r['zmp']['zeta_least']:.3f} | logdec {r['logdec_com']['zeta']:.3f}"
+                  f"f {r['com']['frequency']:.2f} Hz least {r['com']['zeta_least']:.3f} "
+                  f"@ {r['com']['frequency_least']:.2f} | zeta(zmp) {r['zmp']['zeta']:.3f} "
+                  f"least {r['zmp']['zeta_least']:.3f} | logdec {r['logdec_com']['zeta']:.3f}"
                   f" | CoM peak {r['com_peak_mm']:.1f} mm final {r['com_final_offset_mm']:+.1f} mm"
                   f" ZMP peak {r['zmp_peak_mm']:.1f} mm rot {r['max_rotation_deg']:.2f} deg")
 
@@ -112,12 +193,14 @@ def main() -> None:
             "push 50 N x 0.1 s forward (on)": dict(cfg=base, pushes=(Push(direction=0.0, **PUSH),)),
             "push 50 N x 0.1 s lateral (off)": dict(cfg=None, pushes=(Push(direction=90.0, **PUSH),)),
             "sway +-3 cm 0.5 Hz lateral (on)": dict(cfg=base, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1)),
-            "sway +-3 cm 0.5 Hz lateral (off)": dict(cfg=None, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1))}
+            "sway +-3 cm 0.5 Hz lateral (off)": dict(cfg=None, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1)),
+            "push forward (on), sensor noise": dict(cfg=base, pushes=(Push(direction=0.0, **PUSH),), noise=NOISE),
+            "sway (on), sensor noise": dict(cfg=base, reference=lambda c0: sway(c0, 0.03, 0.5, axis=1), noise=NOISE)}
     timing = None
     for name, kw in runs.items():
         secs = seconds + (2.0 if "sway" in name and not args.quick else 0.0)
         log = run_standing(secs, kw["cfg"], pushes=kw.get("pushes", ()), reference=kw.get("reference"), sim=sim, ik=ik,
-                           timing=(name == "sway +-3 cm 0.5 Hz lateral (on)"))
+                           timing=(name == "sway +-3 cm 0.5 Hz lateral (on)"), sensor_noise=kw.get("noise"))
         e = log.estimation_error()
         e["fallen"] = log.fallen
         e["zmp_vs_truth_rms"] = float(np.sqrt(np.nanmean(np.sum((log.zmp_est - log.zmp_true) ** 2, axis=1))))
@@ -125,25 +208,29 @@ def main() -> None:
             yerr = log.com_true[:, 1] - log.c_ref[:, 1]
             e["tracking_rms_y"] = float(np.sqrt(np.mean(yerr[log.t > 1.0] ** 2)))
         res["estimator"][name] = e
-        print(f"estimator {name:36s} CoM {1e3 * e['com']:.3f} mm  vel {1e3 * e['vel']:.2f} mm/s  DCM {1e3 * e['dcm']:.3f} mm"
+        print(f"estimator {name:40s} CoM {1e3 * e['com']:.3f} mm  vel {1e3 * e['vel']:.2f} mm/s  "
+              f"DCM {1e3 * e['dcm']:.3f} mm"
               f"  (sway std {1e3 * e['sway_std']:.2f} mm; commanded-joint CoM {1e3 * e['commanded']:.2f} mm)"
               f"  ZMP {1e3 * e['zmp_vs_truth_rms']:.3f} mm" + (f"  tracking y {1e3 * e['tracking_rms_y']:.2f} mm"
                                                               if "tracking_rms_y" in e else ""))
         if log.est_time:
             timing = log
 
+    res["filter_tuning"] = filter_tuning(sim)
+
     # -- 4. cost per update (same run, side by side) ----------------------------------------------------
     def stats(v: list) -> dict:
         a = np.asarray(v) * 1e3
-        return {"median_ms": float(np.median(a)), "p10_ms": float(np.percentile(a, 10)), "p90_ms": float(np.percentile(a, 90))}
+        return {"median_ms": float(np.median(a)), "p10_ms": float(np.percentile(a, 10)),
+                "p90_ms": float(np.percentile(a, 90))}
 
     n = 3000
     t0 = time.perf_counter()
     for _ in range(n):
         sim.step()
     step_ms = (time.perf_counter() - t0) / n * 1e3
-    res["cost"] = {"estimator": stats(timing.est_time), "stabilizer": stats(timing.stab_time), "ik": stats(timing.ik_time),
-                   "sim_step_ms": step_ms}
+    res["cost"] = {"estimator": stats(timing.est_time), "stabilizer": stats(timing.stab_time),
+                   "ik": stats(timing.ik_time), "sim_step_ms": step_ms}
     ik_med = res["cost"]["ik"]["median_ms"]
     for k in ("estimator", "stabilizer", "ik"):
         c = res["cost"][k]

@@ -41,7 +41,8 @@ centre on the ground).
    tau_x = p_y f_z (sole-frame CoP p). If the CoP should be further *back* (tau_d,y > tau_y),
    d_pitch grows, the target is pitched by -d_pitch about y: toes up. The flat foot cannot
    follow, so the stiff ankle servo, trying to lift the toes, presses the heel into the ground
-   (and pushes the shank forward): the CoP moves back, tau_y grows, the error shrinks (negative feedback). Roll likewise: a CoP wanted further
+   (and pushes the shank forward): the CoP moves back, tau_y grows, the error shrinks (negative
+   feedback). Roll likewise: a CoP wanted further
    *left* (tau_d,x > tau_x) makes d_roll grow; the rotation by -d_roll about x lowers the left
    edge (y > 0) of the target and lifts the right one, the servo presses the left edge and the
    CoP moves left. Rot(w) for w = (a, b, 0): positive b turns the sole x axis down (toes down),
@@ -216,7 +217,8 @@ def _corrected(T: list, d0: float, d1: float, dz: float) -> np.ndarray:
     rows = []
     for i in range(3):
         r0, r1, r2 = T[i][0], T[i][1], T[i][2]
-        rows.append([r0 * Q[0][j] + r1 * Q[1][j] + r2 * Q[2][j] for j in range(3)] + [T[i][3] + (dz if i == 2 else 0.0)])
+        row = [r0 * Q[0][j] + r1 * Q[1][j] + r2 * Q[2][j] for j in range(3)]
+        rows.append(row + [T[i][3] + (dz if i == 2 else 0.0)])
     rows.append([0.0, 0.0, 0.0, 1.0])
     return np.array(rows)
 

@@ -143,7 +143,8 @@ def sole_pose(sim, foot: str) -> np.ndarray:
 def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, reference: ReferenceFactory | None = None,
                  pushes: tuple = (), warmup: float = 0.5, feedback_from: str = "estimate",
                  estimator_config: EstimatorConfig | None = None, sim=None, ik=None, timing: bool = False,
-                 support: str = "both") -> StandingLog:
+                 support: str = "both", sensor_noise: tuple[float, float, float] | None = None,
+                 seed: int = 0) -> StandingLog:
     """Stand (or sway) for ``seconds`` with the stabiliser ``stabilizer`` (None = IK holds the CoM
     reference alone, the servos do the rest).
 
@@ -160,6 +161,9 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         timing: record the wall time of every estimator / stabiliser / IK call.
         support: the reference contact state given to the stabiliser (the robot stands on both
             feet; 'left' / 'right' make the stabiliser control that foot alone, for sign tests).
+        sensor_noise: (joint angle [rad], force [N], torque [N m]) standard deviations of white
+            noise added to what the estimator and the stabiliser read (``seed`` seeds it); None =
+            the simulator's exact readings.
     """
     from zmpmpc.sim import Hrp2Sim, Push, measured_zmp
     from zmpmpc.wholebody.ik import WholeBodyIK
@@ -203,6 +207,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
     tlog: dict[str, list] = {"est": [], "stab": [], "ik": []}
     fallen = False
     t_push0 = None
+    rng = np.random.default_rng(seed)
     for k in range(-n_warm, n):
         t = k * dt
         if k == 0:
@@ -210,9 +215,14 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
             for p in pushes:
                 sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start + t_push0, p.body))
         imu = sim.imu()
+        q_m, w_l, w_r = sim.q, sim.ft("left"), sim.ft("right")
+        if sensor_noise is not None:
+            sq, sf, st_ = sensor_noise
+            q_m = q_m + rng.normal(0.0, sq, q_m.shape)
+            w_l = (w_l[0] + rng.normal(0.0, sf, 3), w_l[1] + rng.normal(0.0, st_, 3))
+            w_r = (w_r[0] + rng.normal(0.0, sf, 3), w_r[1] + rng.normal(0.0, st_, 3))
         t0 = time.perf_counter()
-        e = est.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
-                       wrench_right=sim.ft("right"))
+        e = est.update(q_meas=q_m, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=w_l, wrench_right=w_r)
         t1 = time.perf_counter()
         if ref is None:  # the reference starts at the estimated CoM of the settled robot
             ref = (reference if reference is not None else still)(e.com[:2].copy())
@@ -228,8 +238,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         t2 = time.perf_counter()
         if stab is not None:
             out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support=support,
-                              T_world_left=Tl0, T_world_right=Tr0, wrench_left=sim.ft("left"),
-                              wrench_right=sim.ft("right"))
+                              T_world_left=Tl0, T_world_right=Tr0, wrench_left=w_l, wrench_right=w_r)
             Tl, Tr = out.T_world_left, out.T_world_right
         t3 = time.perf_counter()
         c_t = c_ik0.copy()
