@@ -113,7 +113,8 @@ class AnalyticAdjuster:
         phase = ctx.single_support_phase
         n = ctx.step
         plan = ctx.plan
-        if phase is None or not (s.window_start <= phase <= s.window_end):
+        w0, w1 = ctx.adjust_window if ctx.adjust_window is not None else (s.window_start, s.window_end)
+        if phase is None or not (w0 <= phase <= w1):
             keep.info["reason"] = "outside the single-support window"
             return keep
         if n + 1 >= plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:

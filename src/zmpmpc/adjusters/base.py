@@ -38,6 +38,8 @@ class AdjustmentContext:
         sole: sole rectangle of the stance foot.
         landing_area: where the next footstep may land (Fig. 10, right), from the controller's
             step limits; None = the adjuster's own default.
+        adjust_window: (start, end) fractions of the single support within which the step may be
+            changed (Sec. VI: 0 and 0.8), from the controller's step limits; None = the adjuster's own.
     """
 
     t: float
@@ -51,6 +53,7 @@ class AdjustmentContext:
     p_gen_next: np.ndarray
     sole: Sole
     landing_area: LandingArea | None = None
+    adjust_window: tuple[float, float] | None = None
 
 
 @dataclass

@@ -95,6 +95,9 @@ class StepLimits:
             swing height.
         min_single_support: the shortest single support of a swing step [s].
         max_step_duration: the longest step the extensions may produce [s].
+        adjust_window: (start, end) fractions of the single support within which the next
+            footstep and the step duration may be changed (Sec. VI: 0 and 0.8, "a 20 % margin is
+            arranged for designing smooth free leg trajectories"); a property of the robot's swing.
     """
 
     sole: Sole = field(default_factory=Sole)
@@ -102,8 +105,13 @@ class StepLimits:
     swing_limits: SwingLimits = field(default_factory=SwingLimits)
     min_single_support: float = 0.3
     max_step_duration: float = 2.5
+    adjust_window: tuple[float, float] = (0.0, 0.8)
 
     def __post_init__(self) -> None:
+        w = tuple(self.adjust_window)
+        if len(w) != 2 or not (0.0 <= w[0] <= w[1] <= 1.0):
+            raise ValueError(f"StepLimits.adjust_window must be (start, end) with 0 <= start <= end <= 1, "
+                             f"got {self.adjust_window!r}")
         for name, typ in (("sole", Sole), ("landing_area", LandingArea), ("swing_limits", SwingLimits)):
             if not isinstance(getattr(self, name), typ):
                 raise ValueError(f"StepLimits.{name} must be a {typ.__name__}, got {getattr(self, name)!r}")
@@ -148,12 +156,22 @@ def hrp2_mass() -> float:
     return float(default_params().mass.total())
 
 
+#: the adjustment window of the MuJoCo HRP-2 (fractions of single support), see :func:`hrp2_limits`
+HRP2_ADJUST_WINDOW = (0.2, 0.8)
+
+
 def hrp2_limits(swing_height: float = 0.04) -> StepLimits:
-    """Step limits of the MuJoCo HRP-2-class model: its sole, and a landing area whose neutral
-    lateral distance is the model's stance width (:func:`hrp2_stance_width`)."""
+    """Step limits of the MuJoCo HRP-2-class model: its sole, a landing area whose neutral
+    lateral distance is the model's stance width (:func:`hrp2_stance_width`), and the adjustment
+    window :data:`HRP2_ADJUST_WINDOW` = 20-80 % of single support instead of the paper's 0-80 %:
+    regenerated from the measured state, p_gen(k_s + 1) right after lift-off still carries the
+    transient of the dual-support ZMP transfer (about 4 cm behind and 4 cm towards the swing foot,
+    decaying within 0.1-0.15 s, the same on every undisturbed step, docs/wholebody.md); with the
+    paper's window that transient alone triggered footstep changes (alpha(m) is small at lift-off,
+    so Eq. 26 amplified it up to the landing-area bound)."""
     from zmpmpc.robot.hrp2_params import default_params
 
     leg = default_params().leg
     return StepLimits(sole=Sole(leg.sole_length, leg.sole_width),
                       landing_area=LandingArea(lateral_min=round(hrp2_stance_width(), 12)),
-                      swing_limits=SwingLimits(height=swing_height))
+                      swing_limits=SwingLimits(height=swing_height), adjust_window=HRP2_ADJUST_WINDOW)

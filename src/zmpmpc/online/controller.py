@@ -402,6 +402,7 @@ class PatternController:
         ctx = AdjustmentContext(
             t=t, state=state, plan=plan, gains=gains, generator=gen, step=n, m=m,
             single_support_phase=phase, p_gen_next=p_next, sole=lim.sole, landing_area=lim.landing_area,
+            adjust_window=lim.adjust_window,
         )
         fault = None
         try:

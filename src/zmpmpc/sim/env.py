@@ -87,6 +87,14 @@ class Hrp2Sim:
                 tuple(f"sole{i}" for i in range(4)))}
             for k, b in self._foot.items()}
         self._geom_foot = {g: k for k, gs in self._sole_geoms.items() for g in gs}
+        # sensor addresses, resolved once (the 1 ms loop reads them every step)
+        def adr(name: str) -> tuple[int, int]:
+            sid = m.sensor(name).id
+            return int(m.sensor_adr[sid]), int(m.sensor_dim[sid])
+
+        self._ft_adr = {self._foot[f]: (adr(f"{s}_force")[0], adr(f"{s}_torque")[0])
+                        for f, s in (("right", "rf"), ("left", "lf"))}
+        self._imu_adr = (adr("imu_quat"), adr("imu_gyro"), adr("imu_acc"))
         self.pushes: list[Push] = []
         self._pushed_bodies: set[int] = set()
         self._ctrl_lo = m.actuator_ctrlrange[self._act, 0].copy()
@@ -247,11 +255,14 @@ class Hrp2Sim:
         exerts on the robot above the sensor, in the sole frame, torque about the sole centre;
         f_z > 0 when standing. MuJoCo's force/torque sensors give the wrench on the sensor's
         body from its parent, so the sign is flipped."""
-        side = "rf" if self._foot_id(foot) == self._foot["right"] else "lf"
-        return -self.sensor(f"{side}_force"), -self.sensor(f"{side}_torque")
+        fa, ta = self._ft_adr[self._foot_id(foot)]
+        d = self.data.sensordata
+        return -d[fa:fa + 3], -d[ta:ta + 3]
 
     def imu(self) -> ImuReading:
-        return ImuReading(self.sensor("imu_quat"), self.sensor("imu_gyro"), self.sensor("imu_acc"))
+        d = self.data.sensordata
+        (qa, qn), (ga, gn), (aa, an) = self._imu_adr
+        return ImuReading(d[qa:qa + qn].copy(), d[ga:ga + gn].copy(), d[aa:aa + an].copy())
 
     def sole_contacts(self) -> Iterator[tuple[str, np.ndarray, np.ndarray]]:
         """(foot, contact point, force on the sole) for each active sole contact, world frame."""

@@ -54,6 +54,8 @@ MODEL_STEP_WIDTH = round(hrp2_stance_width(), 12)
 MODEL_MASS = hrp2_mass()
 #: CoM height of the cart-table model on the robot: the model's half-sitting CoM height [m].
 MODEL_COM_HEIGHT = 0.81
+#: ZMP lag T_p of the model with the stabiliser's torque loops closed [s] (docs/stabilizer.md)
+MODEL_ZMP_LAG = 0.04
 ESTIMATORS = ("measured", "commanded", "truth")
 
 
@@ -68,6 +70,12 @@ def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float =
     return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
 
 
+def _default_stabilizer() -> Any:
+    from zmpmpc.wholebody.stabilizer import StabilizerConfig
+
+    return StabilizerConfig(zmp_lag=MODEL_ZMP_LAG)
+
+
 def _robot_controller_config() -> ControllerConfig:
     return ControllerConfig(pattern=PatternConfig(h=MODEL_COM_HEIGHT, acceleration_estimate="generated"),
                             limits=hrp2_limits())
@@ -80,26 +88,32 @@ class WalkConfig:
     Attributes:
         controller: pattern (h = the model's 0.81 m), step limits (the model's sole, landing area
             with the model's 0.19 m neutral width, swing height 0.04 m).
-        estimator: 'measured', 'commanded' or 'truth' (module docstring).
+        estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
+            'commanded' or 'truth' (module docstring).
         estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
         vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
         calibration: standing time before the plan starts [s].
-        stabilizer: a :class:`~zmpmpc.wholebody.stabilizer.StabilizerConfig`, or None for the ZMP
-            feedback on the CoM target (``zmp_feedback`` K [1/s], ``zmp_feedback_leak`` T_leak [s],
-            ``zmp_feedback_max`` [m]).
+        stabilizer: a :class:`~zmpmpc.wholebody.stabilizer.StabilizerConfig` (default: Kajita's
+            poles placed for :data:`MODEL_ZMP_LAG`), or None (p_d = p_gen). The demanded ZMP p_d is
+            realised through the CoM target, d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
+            (``zmp_feedback`` K [1/s], ``zmp_feedback_leak`` T_leak [s], ``zmp_feedback_max`` [m];
+            K = 0 switches it off), and by the stabiliser's sole corrections.
         settle_time: simulated time after the plan's end [s]; stand_tol: final capture-point check [m].
         ik_iterations: PlaCo QP iterations per 1 ms; swing_hard: swing foot as a hard IK task.
+        contact_log_every: log the measured ZMP's margin inside the contact polygon every this
+            many ms (0 = never; the push tables do not need it).
+        stabilizer_feet: apply the stabiliser's sole corrections (ankle damping, force difference).
 
     ``WalkConfig.of(regenerate=False, estimator='truth', ...)`` sets any field of the tree by name.
     """
 
     controller: ControllerConfig = field(default_factory=_robot_controller_config)
-    estimator: str = "commanded"
+    estimator: str = "measured"
     estimator_gain: float = 0.0
     vel_tau: float = 0.02
     zmp_tau: float = 0.01
     calibration: float = 0.2
-    stabilizer: Any = None
+    stabilizer: Any = field(default_factory=_default_stabilizer)
     stabilizer_feet: bool = True
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -108,6 +122,7 @@ class WalkConfig:
     stand_tol: float = 0.03
     ik_iterations: int = 1
     swing_hard: bool = True
+    contact_log_every: int = 10
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
@@ -124,6 +139,7 @@ class WalkConfig:
         nonnegative("settle_time", self.settle_time)
         positive("stand_tol", self.stand_tol)
         integer_in("ik_iterations", self.ik_iterations, 1, 20)
+        integer_in("contact_log_every", self.contact_log_every, 0, 1000)
         nonnegative("zmp_feedback", self.zmp_feedback)
         positive("zmp_feedback_leak", self.zmp_feedback_leak)
         positive("zmp_feedback_max", self.zmp_feedback_max)
@@ -285,9 +301,11 @@ class Hrp2Adapter:
         """Read the sensors after a physics step and update the estimate (every 1 ms)."""
         t_e = time.perf_counter()
         sim, cfg = self.sim, self.cfg
+        self.ft_left, self.ft_right = sim.ft("left"), sim.ft("right")
         if self.estimator is not None:
-            est = self.estimator.update(q_meas=sim.q, imu_quat=sim.imu().quat, gyro=sim.imu().gyro,
-                                        wrench_left=sim.ft("left"), wrench_right=sim.ft("right"))
+            imu = sim.imu()
+            est = self.estimator.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro,
+                                        wrench_left=self.ft_left, wrench_right=self.ft_right)
             self.est = est
             self.c_now = est.com[:2].copy()
             self.v_now = est.com_velocity[:2].copy()
@@ -333,7 +351,7 @@ class Hrp2Adapter:
                 c_ref=np.array(ref.com), v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
                 v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl, T_world_right=Tr,
-                wrench_left=sim.ft("left"), wrench_right=sim.ft("right"), support_polygon=polygon)
+                wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
             p_dem = out.p_demanded
             if cfg.stabilizer_feet:
                 Tl, Tr = out.T_world_left, out.T_world_right
@@ -385,7 +403,8 @@ class Hrp2Adapter:
         self.log["vel"][k] = v[:2]
         self.log["xi"][k] = c[:2] + v[:2] / self.omega
         self.log_feet["feet_actual"][k] = (sim.foot_pose("right")[0], sim.foot_pose("left")[0])
-        if self.p_raw is not None:
+        every = self.cfg.contact_log_every
+        if every and k % every == 0 and self.p_raw is not None:
             hull = support_polygon(sim)
             self.log_margin[k] = polygon_margin(self.p_raw, hull) if len(hull) >= 3 else np.nan
 
