@@ -21,6 +21,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="terrain preset of zmpmpc.sim.preset: %(choices)s (default: %(default)s)")
     p.add_argument("--adjuster", default="all", help="adjuster name (online mode), default all")
     p.add_argument("--offline", action="store_true", help="generate the pattern once (no regeneration)")
+    p.add_argument("--gait", default=None, choices=("forward_0.2", "forward_0.25", "sideways", "in_place", "turning"),
+                   help="a gait of zmpmpc.wholebody.gaits with 8 walking steps (default: forward, --steps/--step-length)")
+    p.add_argument("--estimator", default="measured", choices=("measured", "commanded", "truth"),
+                   help="state estimate the pattern is regenerated from (default: %(default)s, the paper's loop)")
     p.add_argument("--steps", type=int, default=4, help="walking steps (default 4)")
     p.add_argument("--step-length", type=float, default=0.2, help="m/step (default 0.2)")
     p.add_argument("--step-duration", type=float, default=0.8, help="s (default 0.8)")
@@ -40,15 +44,20 @@ def run(args: argparse.Namespace) -> int:
 
     if args.push_bw < 0 or args.push_bw > 2:
         raise ValueError(f"--push-bw must be in [0, 2], got {args.push_bw}")
-    plan = walk_plan(n_steps=args.steps, step_length=args.step_length, step_duration=args.step_duration)
+    if args.gait is not None:
+        from zmpmpc.wholebody.gaits import gait
+
+        plan = gait(args.gait)
+    else:
+        plan = walk_plan(n_steps=args.steps, step_length=args.step_length, step_duration=args.step_duration)
     pushes = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
-    cfg = WalkConfig.of(regenerate=not args.offline)
+    cfg = WalkConfig.of(regenerate=not args.offline, estimator=args.estimator)
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    mode = "offline" if args.offline else f"online_{args.adjuster}"
+    mode = ("offline" if args.offline else f"online_{args.adjuster}") + (f"_{args.gait}" if args.gait else "")
     stem = out / f"walk_{args.terrain}_{mode}"
     summary = res.summary()
     summary.update(terrain=args.terrain, steps=args.steps, step_length=args.step_length,
