@@ -1,44 +1,80 @@
-"""Cost of one 20 ms generation cycle with the adjusters side by side: none / analytic /
-qp (f5) / qp (f3) / qp (f4, linearised and enumerated timing), interleaved on the same states of one pushed rollout (so all see the same
-machine load), plus how often the QP adjusters fell back to the analytic one and why.
+"""Cost of one 20 ms generation cycle with the adjusters side by side: none / analytic / the QP
+adjusters f5, f3, f4 (linear and enumerated timing), each in two versions measured in the same
+run: the cached path (``QPAdjuster(cached=True)``, native solver; the default) and the rebuild
+path of before (``cached=False`` through the qpsolvers wrapper of the same solver), interleaved
+on the same states of one pushed rollout (so all see the same machine load).
 
     .venv/bin/python bench/bench_adjusters.py --out docs/adjusters/bench.json
 
-The cycle is what the online loop does every 20 ms (``zmpmpc.online.loop.generation_cycle``:
-context, p_gen(k_s+1), adjuster, plan edit) plus the generation of the next two samples. The
-states are those of a forward walk (``scenarios.push_plan``) pushed inward with 0.5 BW at 50 % of
-step 3 and recovered by the analytic adjuster. ``window`` restricts to the cycles inside the
-Sec. VI adjustment window (0-80 % of single support), where the QP may be solved; ``solved``
-restricts to the cycles in which the QP adjuster did solve (p_gen(k_s+1) outside the
-permissible area: the others are the deadband's).
+The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
+adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
+before each sample (the reset is not timed). ``adjust`` is the adjuster's call alone. The states
+are those of a forward walk (``scenarios.push_plan``) pushed inward with 0.5 BW at 50 % of step 3
+and recovered by the analytic adjuster. ``window``: the cycles inside the Sec. VI adjustment window
+(0-80 % of single support); ``solved``: the cycles in which the QP adjuster solved a QP (p_gen(k_s+1)
+outside the permissible area; the others are the deadband's). ``speedup``: per solved state the
+ratio rebuild / cached of the same formulation (adjust alone and whole cycle), median and p10.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
+import platform
 import time
 
 import numpy as np
 
-NAMES = ("none", "analytic", "qp_f5", "qp_f3", "qp_f4", "qp_f4_enum")
+#: name -> (QPAdjuster settings) of the QP rows; None: get_adjuster(name)
+QP_ROWS = {
+    "qp_f5": dict(formulation="f5"),
+    "qp_f3": dict(formulation="f3"),
+    "qp_f4": dict(formulation="f4"),
+    "qp_f4_enum": dict(formulation="f4", timing="enumerated"),
+}
+#: the rebuild path: the solver of before (the qpsolvers wrapper)
+REBUILD_SOLVER = {"f5": "qpsolvers:quadprog", "f3": "qpsolvers:daqp", "f4": "qpsolvers:daqp"}
 
 
-def _adjusters():
+class _Timed:
+    """Delegates to ``inner`` and records the wall time of each adjust() call and whether it solved."""
+
+    def __init__(self, inner) -> None:
+        self.inner, self.name = inner, getattr(inner, "name", "?")
+        self.last = (0.0, False)
+
+    def adjust(self, ctx):
+        stats = getattr(self.inner, "stats", None)
+        k0 = stats["solves"] if stats else 0
+        t0 = time.perf_counter()
+        adj = self.inner.adjust(ctx)
+        self.last = (time.perf_counter() - t0, bool(stats) and stats["solves"] > k0)
+        return adj
+
+
+def _adjusters() -> dict:
     from zmpmpc.adjusters import get_adjuster
-    from zmpmpc.online.push_table import CountingAdjuster
 
-    return {"none": get_adjuster("none"), "analytic": get_adjuster("analytic"),
-            "qp_f5": CountingAdjuster(get_adjuster("qp"), "qp_f5"),
-            "qp_f3": CountingAdjuster(get_adjuster("qp", formulation="f3"), "qp_f3"),
-            "qp_f4": CountingAdjuster(get_adjuster("qp", formulation="f4"), "qp_f4"),
-            "qp_f4_enum": CountingAdjuster(get_adjuster("qp", formulation="f4", timing="enumerated"), "qp_f4_enum")}
+    out = {"none": get_adjuster("none"), "analytic": get_adjuster("analytic")}
+    for name, kw in QP_ROWS.items():  # no wall-time budget: a loaded machine must not change the decisions
+        out[name] = get_adjuster("qp", time_budget_s=np.inf, **kw)
+        out[name + "_rebuild"] = get_adjuster("qp", time_budget_s=np.inf, cached=False,
+                                              solver=REBUILD_SOLVER[kw["formulation"]], **kw)
+    return {k: _Timed(v) for k, v in out.items()}
+
+
+def _stats(a_us: np.ndarray) -> dict:
+    if a_us.size == 0:
+        return {}
+    return {"median_us": float(np.median(a_us)), "p99_us": float(np.percentile(a_us, 99)), "n": int(a_us.size)}
 
 
 def cycle_costs(repeats: int = 3) -> dict:
-    from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.online.loop import LoopConfig, generation_cycle, run, single_support_phase
+    from zmpmpc.generator import CoMState
+    from zmpmpc.online.loop import run, single_support_phase
+    from zmpmpc.online.controller import PatternController
     from zmpmpc.online.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
@@ -46,52 +82,59 @@ def cycle_costs(repeats: int = 3) -> dict:
     spec = PushSpec(step=3, phase=0.5, fraction_bw=0.5, direction="inward")
     ref = run(plan, "all", disturbances=[spec.force(plan)])
     gains = preview_gains()
-    gen = PreviewGenerator(gains)
-    cfg = LoopConfig()
     hg = gains.h / gains.g
     states = []
     for k in np.arange(0, len(ref.t), 20):
         q = np.array([ref.com[k], ref.vel[k], (ref.com[k] - ref.zmp_measured[max(k - 1, 0)]) / hg])
         t = float(ref.t[k])
         n = plan.step_index(t)
+        if n + 1 >= plan.n_steps:
+            continue
         ph = single_support_phase(plan, n, t)
         states.append((t, CoMState(q=q, u_prev=np.zeros(2)), ph is not None and 0.0 <= ph <= 0.8))
     adjs = _adjusters()
-    none = adjs["none"]
-    times = {k: [] for k in NAMES}
-    win = {k: [] for k in NAMES}
-    solved = {k: [] for k in NAMES}
+    ctls = {name: PatternController(plan, a) for name, a in adjs.items()}
+    names = list(adjs)
+    cyc = {k: [] for k in names}          # (state index, cycle us, adjust us, solved, in window)
     for _ in range(repeats):
-        for t, st, in_window in states:
-            for name in NAMES:
-                p = plan.copy()
-                n = p.step_index(t)
-                inner = getattr(adjs[name], "inner", None)
-                k0 = inner.stats["solves"] if inner is not None else 0
+        for si, (t, st, in_window) in enumerate(states):
+            for name in names:
+                ctl = ctls[name]
+                ctl.reset(plan)
                 t0 = time.perf_counter()
-                generation_cycle(p, t, n, st, gains, gen, adjs[name], none, cfg, {}, [], [], 2)
+                ctl.cycle(t, st)
                 dt = time.perf_counter() - t0
-                times[name].append(dt)
-                if inner is not None and inner.stats["solves"] > k0:
-                    solved[name].append(dt)
-                if in_window:
-                    win[name].append(dt)
-    out: dict = {"states": len(states), "window_states": int(sum(s[2] for s in states)), "repeats": repeats}
-    for name in NAMES:
-        a, w = np.array(times[name]) * 1e6, np.array(win[name]) * 1e6
-        out[name] = {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": int(a.size),
-                     "window_median_us": float(np.median(w)), "window_p99_us": float(np.percentile(w, 99)),
-                     "window_n": int(w.size)}
-        ad = adjs[name]
-        if hasattr(ad, "fallbacks"):
-            out[name]["fallbacks"] = dict(ad.fallbacks)
-            out[name]["fallback_examples"] = dict(ad.examples)
-            out[name]["qp_solves"] = int(ad.inner.stats["solves"])
-            sv = np.array(solved[name]) * 1e6
-            if sv.size:
-                out[name].update(solved_median_us=float(np.median(sv)), solved_p99_us=float(np.percentile(sv, 99)),
-                                 solved_n=int(sv.size))
-            out[name]["qp_fallbacks"] = int(ad.inner.stats["fallbacks"])
+                ta, solved = adjs[name].last
+                cyc[name].append((si, 1e6 * dt, 1e6 * ta, solved, in_window))
+    out: dict = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, "
+                            f"{os.cpu_count()} cores, load average at the end {os.getloadavg()[0]:.1f}",
+                 "states": len(states), "window_states": int(sum(s[2] for s in states)), "repeats": repeats}
+    for name in names:
+        rows = cyc[name]
+        a = np.array([r[1] for r in rows])
+        w = np.array([r[1] for r in rows if r[4]])
+        sv = [r for r in rows if r[3]]
+        res = {"all": _stats(a), "window": _stats(w),
+               "solved_cycle": _stats(np.array([r[1] for r in sv])),
+               "solved_adjust": _stats(np.array([r[2] for r in sv]))}
+        inner = adjs[name].inner
+        if hasattr(inner, "stats"):
+            res.update(qp_solves=int(inner.stats["solves"]), qp_fallbacks=int(inner.stats["fallbacks"]),
+                       solver=inner.solver, cached=inner.cached)
+        out[name] = res
+    for name in QP_ROWS:
+        new = {(r[0], i): r for i, r in enumerate(cyc[name])}
+        old = {(r[0], i): r for i, r in enumerate(cyc[name + "_rebuild"])}
+        ra, rc = [], []
+        for key, r in new.items():
+            o = old.get(key)
+            if o is not None and r[3] and o[3]:
+                ra.append(o[2] / r[2])
+                rc.append(o[1] / r[1])
+        if ra:
+            out[name]["speedup"] = {"adjust_median": float(np.median(ra)), "adjust_p10": float(np.percentile(ra, 10)),
+                                    "cycle_median": float(np.median(rc)), "cycle_p10": float(np.percentile(rc, 10)),
+                                    "n": len(ra)}
     return out
 
 

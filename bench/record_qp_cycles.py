@@ -104,3 +104,29 @@ def main(argv=None) -> int:
 
 if __name__ == "__main__":
     raise SystemExit(main())
+
+
+def load(path: pathlib.Path, name: str, solved_only: bool = True) -> list:
+    """The recorded contexts of configuration ``name`` as :class:`AdjustmentContext` (``solved_only``:
+    the cycles in which the QP was solved)."""
+    from zmpmpc.adjusters.base import AdjustmentContext
+    from zmpmpc.footsteps import FootstepPlan, Sole
+    from zmpmpc.generator import CoMState, PreviewGenerator
+    from zmpmpc.preview import preview_gains
+
+    gains = preview_gains()
+    gen = PreviewGenerator(gains)
+    with np.load(path) as d:
+        a = {k.split("/", 1)[1]: d[k] for k in d.files if k.startswith(f"{name}/")}
+    out = []
+    for i in range(len(a["t"])):
+        if solved_only and not bool(a["solved"][i]):
+            continue
+        plan = FootstepPlan(a["footsteps"][i], json.loads(str(a["sides"][i])), a["durations"][i], float(a["T_dl"][i]),
+                            t0=float(a["t0"][i]), zmp_local=a["zmp_local"][i], initial_swing=a["initial_swing"][i],
+                            standing=a["standing"][i])
+        out.append(AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]),
+                                     plan=plan, gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
+                                     single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
+                                     sole=Sole()))
+    return out

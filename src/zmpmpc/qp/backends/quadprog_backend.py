@@ -76,3 +76,69 @@ def available() -> list[str]:
     except ImportError:
         return []
     return ["quadprog"]
+
+
+class BorderedFactor:
+    """R^-1 of P = R'R (R upper triangular) for Hessians whose leading block P11 (k x k) is the same
+    every solve: R11^-1 is computed once; per solve only the border is (block Cholesky)
+
+        R = [[R11, R12], [0, R22]],  R12 = R11^-T P12,  R22 = chol(P22 - R12'R12),
+        R^-1 = [[R11^-1, -R11^-1 R12 R22^-1], [0, R22^-1]],
+
+    O(k^2 (n - k)) instead of O(n^3). quadprog takes R^-1 with ``factorized=True`` and skips its own
+    Cholesky (the f4 MPC without blocking: P11 = the v block, constant per (gains, H), 4 border rows)."""
+
+    def __init__(self, P11: np.ndarray, n: int) -> None:
+        k = P11.shape[0]
+        R11 = np.linalg.cholesky(P11).T
+        self.k, self.n = k, n
+        self.R11inv = np.triu(np.linalg.inv(R11))
+        self.P11 = np.array(P11, float)
+        self.buf = np.zeros((n, n))
+        self.buf[:k, :k] = self.R11inv
+
+    def rinv(self, P: np.ndarray) -> np.ndarray:
+        k = self.k
+        R12 = self.R11inv.T @ P[:k, k:]
+        R22inv = np.linalg.inv(np.linalg.cholesky(P[k:, k:] - R12.T @ R12).T)
+        self.buf[:k, k:] = -self.R11inv @ (R12 @ R22inv)
+        self.buf[k:, k:] = R22inv
+        return self.buf
+
+
+def solve_factorized(problem: Problem, factor: BorderedFactor) -> BackendResult:
+    """:func:`solve` with quadprog's Cholesky replaced by ``factor`` (whose P11 must equal
+    ``problem.P[:k, :k]``; checked). Only the finite bounds become rows (the others are void)."""
+    from quadprog import solve_qp
+
+    t0 = time.perf_counter()
+    P = Problem.dense_of(problem.P)
+    k = factor.k
+    if P.shape[0] != factor.n or not np.array_equal(P[:k, :k], factor.P11):
+        raise ValueError("solve_factorized: problem.P[:k, :k] differs from the factored block")
+    n = problem.n
+    G, h = Problem.dense_of(problem.G), problem.h
+    rows, rhs = ([G] if G is not None else []), ([h] if h is not None else [])
+    for bound, sign in ((problem.lb, -1.0), (problem.ub, 1.0)):
+        if bound is not None:
+            fin = np.flatnonzero(np.isfinite(bound))
+            if fin.size:
+                B = np.zeros((fin.size, n))
+                B[np.arange(fin.size), fin] = sign
+                rows.append(B)
+                rhs.append(sign * bound[fin])
+    A = Problem.dense_of(problem.A)
+    meq = 0 if A is None else A.shape[0]
+    if A is not None:
+        rows.insert(0, A)
+        rhs.insert(0, problem.b)
+    C = -np.vstack(rows).T if rows else None
+    b = -np.concatenate(rhs) if rhs else None
+    Rinv = factor.rinv(P)
+    try:
+        x, obj, xu, iters, y, iact = solve_qp(Rinv, -problem.q, C, b, meq, factorized=True)
+    except ValueError as exc:
+        return BackendResult(None, None, None, None, "failed", f"ValueError: {exc}", time.perf_counter() - t0)
+    return BackendResult(x=np.asarray(x, float), y=None, z=None, z_box=None, status="solved",
+                         solver_status="solved (factorized)", solve_time_s=time.perf_counter() - t0,
+                         iterations=int(iters[0]) if np.ndim(iters) else int(iters))
