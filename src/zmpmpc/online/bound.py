@@ -209,7 +209,8 @@ class _Problem:
         for i, e in enumerate(self.ext):
             n = step + i
             if e < -1e-12 or plan.durations[n] + e > lim.max_step_duration + 1e-9:
-                raise ValueError(f"extension of step {n} must be in [0, {lim.max_step_duration - plan.durations[n]:.3f}] s "
+                room = lim.max_step_duration - plan.durations[n]
+                raise ValueError(f"extension of step {n} must be in [0, {room:.3f}] s "
                                  f"(max_step_duration {lim.max_step_duration} s), got {e}")
             if e > 0:
                 plan.extend_step(n, round(e / lim.T) * lim.T)
@@ -227,20 +228,19 @@ class _Problem:
         half = ms(plan.T_dl / 2.0)
         self.half = half
         self.Ks = self.Tn[step + 3] - half  # start of the last dual support (final polygon from here)
-        self.Kend = int(math.floor((plan0.t_end + lim.settle_time - plan0.t0) / dt + 1e-9)) + 1  # plant.t at the end check
+        # plant.t of the end check (the loop runs t_end + settle_time of the *initial* plan)
+        self.Kend = int(math.floor((plan0.t_end + lim.settle_time - plan0.t0) / dt + 1e-9)) + 1
         if self.Ks >= self.Kend:
             raise ValueError(f"extensions {self.ext} leave no settling time before the end check")
         # the loop's plant times: t accumulates dt from t0, the force is active where external_force says
         K = self.Ks - self.Kp
-        ts = plan0.t0 + dt * np.arange(self.Kend + 1)
         probe = LIPMPlant(pc, com=np.zeros(2), vel=np.zeros(2), disturbances=[self.force])
         t_acc = plan0.t0
         active = np.zeros(K, dtype=bool)
         for k in range(self.Ks):
             if k >= self.Kp:
-                active[k - self.Kp] = probe.external_force(t_acc)[0] != 0.0 or probe.external_force(t_acc)[1] != 0.0
+                active[k - self.Kp] = any(f != 0.0 for f in probe.external_force(t_acc))
             t_acc += dt
-        del ts
         self.active = active
         # blocks
         edges = [self.Kp] + list(range((self.Kp // BLOCK_MS + 1) * BLOCK_MS, self.Ks, BLOCK_MS)) + [self.Ks]
@@ -815,7 +815,8 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
     # 10 ms refinement of each free extension around the best
     free = (0,) if one else (0, 1, 2)
     for pos in free:
-        cands = [tuple(best[i] + (d if i == pos else 0.0) for i in range(3)) for d in (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)]
+        steps = (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)
+        cands = [tuple(best[i] + (d if i == pos else 0.0) for i in range(3)) for d in steps]
         best = max(cands + [best], key=value)
     # the best ``polish_top`` timings polished; the largest polished value that survives the replay wins
     ranked = sorted((k for k, v in cache.items() if v[1] is not None), key=lambda k: -cache[k][1].s)
