@@ -56,7 +56,10 @@ def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str
     m = log.t >= PUSH["start"] + PUSH["duration"]
     c, z = log.com_true[m, axis], log.zmp_true[m, axis]
     base = log.com_true[0, axis]
-    return {"fallen": log.fallen, "com": damping_ratio(c, 0.001), "zmp": damping_ratio(z, 0.001),
+    dev = np.abs(log.com_true[:, axis] - base)
+    ipk = int(np.argmax(dev))
+    back = np.nonzero(dev[ipk:] < np.exp(-1.0) * dev[ipk])[0]
+    return {"return_time_s": float(back[0] * 0.001) if back.size else math.nan,"fallen": log.fallen, "com": damping_ratio(c, 0.001), "zmp": damping_ratio(z, 0.001),
             "logdec_com": log_decrement(c, 0.001),
             "com_peak_mm": float(1e3 * np.max(np.abs(log.com_true[:, axis] - base))),
             "com_final_offset_mm": float(1e3 * (log.com_true[-1, axis] - base)),
@@ -170,6 +173,8 @@ def main() -> None:
              "stabiliser, sensor noise": base,
              "stabiliser, no force difference": StabilizerConfig(zmp_lag=Tp, enable_force_difference=False),
              "stabiliser, D = 50": StabilizerConfig(zmp_lag=Tp, ankle_damping=(50.0, 50.0)),
+             "stabiliser, T = T_z = 0.5 s": StabilizerConfig(zmp_lag=Tp, ankle_time_constant=0.5,
+                                                             force_difference_time_constant=0.5),
              "Kajita's published gains": StabilizerConfig(zmp_lag=Tp, gains=KAJITA_GAINS),
              "ankle damping only (no ZMP feedback)": StabilizerConfig(zmp_lag=Tp, enable_zmp_feedback=False)}
     res["push"] = {}
@@ -183,6 +188,7 @@ def main() -> None:
                   f"@ {r['com']['frequency_least']:.2f} | zeta(zmp) {r['zmp']['zeta']:.3f} "
                   f"least {r['zmp']['zeta_least']:.3f} | logdec {r['logdec_com']['zeta']:.3f}"
                   f" | CoM peak {r['com_peak_mm']:.1f} mm final {r['com_final_offset_mm']:+.1f} mm"
+                  f" back to 1/e in {r['return_time_s']:.2f} s"
                   f" ZMP peak {r['zmp_peak_mm']:.1f} mm rot {r['max_rotation_deg']:.2f} deg")
 
     # -- 3. estimator error -------------------------------------------------------------------------------
