@@ -193,3 +193,23 @@ def test_gyro_propagation_keeps_the_estimate_without_the_quaternion(sim):
     CoM estimate stays within 1 mm of the truth."""
     r = _run(sim, 0.3, gyro_only=True)
     assert np.all(np.sqrt(np.mean(r[:, 0:3] ** 2, axis=0)) < 1e-3)
+
+
+def test_sway_in_closed_loop_error_is_far_below_the_sway(sim):
+    """In-place lateral CoM sway +-3 cm at 0.5 Hz (amplitude ramped in over 0.5 s) with the
+    stabiliser fed by this estimator (the standing harness): CoM and DCM errors rms < 0.5 mm and
+    1 mm against a true sway of > 10 mm std; the commanded-joint CoM (the old estimator's basis)
+    is off by more than the estimate (bench: 1.4 mm against 0.1 mm)."""
+    pytest.importorskip("placo")
+    from zmpmpc.wholebody.ik import WholeBodyIK
+    from zmpmpc.wholebody.stabilizer import StabilizerConfig
+    from zmpmpc.wholebody.standing import run_standing, sway
+
+    log = run_standing(1.5, StabilizerConfig(zmp_lag=0.037), reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5),
+                       sim=sim, ik=WholeBodyIK(), warmup=0.1)
+    assert not log.fallen
+    e = log.estimation_error()
+    assert e["sway_std"] > 0.01
+    assert e["com"] < 5e-4
+    assert e["dcm"] < 1e-3
+    assert e["commanded"] > e["com"]
