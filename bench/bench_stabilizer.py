@@ -23,8 +23,8 @@ from zmpmpc.online.feedback import feedback_gains
 from zmpmpc.sim import Hrp2Sim, Push
 from zmpmpc.wholebody.ik import WholeBodyIK
 from zmpmpc.wholebody.stabilizer import StabilizerConfig
-from zmpmpc.wholebody.standing import (damping_ratio, fit_first_order_lag, log_decrement, run_standing, sway,
-                                       zmp_step)
+from zmpmpc.wholebody.standing import (damping_ratio, fit_first_order_lag, lift_right_foot, log_decrement,
+                                       run_standing, shift_to_left_foot, sway, zmp_step)
 
 #: hrpsys-base rtc/Stabilizer defaults (eefm_k1..3 before the 0.9 k_ratio): Kajita et al.'s HRP-2 gains.
 KAJITA_GAINS = (-1.41429, -0.404082, -0.18)
@@ -59,7 +59,8 @@ def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str
     dev = np.abs(log.com_true[:, axis] - base)
     ipk = int(np.argmax(dev))
     back = np.nonzero(dev[ipk:] < np.exp(-1.0) * dev[ipk])[0]
-    return {"return_time_s": float(back[0] * 0.001) if back.size else math.nan,"fallen": log.fallen, "com": damping_ratio(c, 0.001), "zmp": damping_ratio(z, 0.001),
+    return {"return_time_s": float(back[0] * 0.001) if back.size else math.nan,
+            "fallen": log.fallen, "com": damping_ratio(c, 0.001), "zmp": damping_ratio(z, 0.001),
             "logdec_com": log_decrement(c, 0.001),
             "com_peak_mm": float(1e3 * np.max(np.abs(log.com_true[:, axis] - base))),
             "com_final_offset_mm": float(1e3 * (log.com_true[-1, axis] - base)),
@@ -190,6 +191,28 @@ def main() -> None:
                   f" | CoM peak {r['com_peak_mm']:.1f} mm final {r['com_final_offset_mm']:+.1f} mm"
                   f" back to 1/e in {r['return_time_s']:.2f} s"
                   f" ZMP peak {r['zmp_peak_mm']:.1f} mm rot {r['max_rotation_deg']:.2f} deg")
+
+    # -- 2b. single support: CoM onto the left foot (1.5 s), right foot lifted 3 cm at 1.7 s,
+    #        30 N x 0.1 s on the chest at 2.5 s -------------------------------------------------------
+    res["single_support"] = {}
+    for name, cfg in (("off (IK + servos only)", None), ("stabiliser (all parts)", base)):
+        for d, dn in ((0.0, "forward"), (90.0, "lateral")):
+            axis = 0 if d == 0.0 else 1
+            log = run_standing(4.5, cfg, reference=shift_to_left_foot(1.5), feet=lift_right_foot(1.7),
+                               pushes=(Push(30.0, d, 0.1, 2.5),), sim=sim, ik=ik)
+            m = log.t >= 2.6
+            r = {"fallen": log.fallen, "com": damping_ratio(log.com_true[m, axis], 0.001),
+                 "zmp": damping_ratio(log.zmp_true[m, axis], 0.001),
+                 "com_ptp_mm": float(1e3 * np.ptp(log.com_true[m, axis])),
+                 "zmp_ptp_mm": float(1e3 * np.nanmax(log.zmp_true[m, axis]) - 1e3 * np.nanmin(log.zmp_true[m, axis])),
+                 "contact_at_2.4s": log.contact[2400], "fz_right_at_2.4s": float(log.fz_true[2400, 1]),
+                 "estimation_single_support": log.estimation_error(log.t >= 2.0)}
+            res["single_support"][f"{name} | {dn}"] = r
+            e = r["estimation_single_support"]
+            print(f"single support {name:24s} {dn:8s} fallen={r['fallen']!s:5s} zeta(com) {r['com']['zeta']:.3f} "
+                  f"@ {r['com']['frequency']:.2f} Hz decay {r['com']['decay_rate']:.2f} 1/s | zeta(zmp) "
+                  f"{r['zmp']['zeta']:.3f} | CoM ptp {r['com_ptp_mm']:.1f} mm ZMP ptp {r['zmp_ptp_mm']:.1f} mm | "
+                  f"contact {r['contact_at_2.4s']} | est CoM {1e3 * e['com']:.3f} mm DCM {1e3 * e['dcm']:.3f} mm")
 
     # -- 3. estimator error -------------------------------------------------------------------------------
     res["estimator"] = {}

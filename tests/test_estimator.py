@@ -213,3 +213,22 @@ def test_sway_in_closed_loop_error_is_far_below_the_sway(sim):
     assert e["com"] < 5e-4
     assert e["dcm"] < 1e-3
     assert e["commanded"] > e["com"]
+
+
+def test_lift_off_keeps_the_stance_anchor(sim):
+    """CoM moved onto the left sole (1 s), right sole lifted 3 cm at 1.1 s (stabiliser on): the
+    F/T contact becomes 'left', the right foot's anchor is dropped and the base keeps following the
+    left one; the CoM error stays < 0.5 mm rms through the lift-off (bench: ~0.1 mm)."""
+    pytest.importorskip("placo")
+    from zmpmpc.wholebody.ik import WholeBodyIK
+    from zmpmpc.wholebody.stabilizer import StabilizerConfig
+    from zmpmpc.wholebody.standing import lift_right_foot, run_standing, shift_to_left_foot
+
+    log = run_standing(1.8, StabilizerConfig(zmp_lag=0.037), reference=shift_to_left_foot(1.0),
+                       feet=lift_right_foot(1.1), sim=sim, ik=WholeBodyIK(), warmup=0.1)
+    assert not log.fallen
+    assert log.contact[0] == "both" and log.contact[-1] == "left"
+    assert log.fz_true[-1, 1] < 1.0  # the right foot is really in the air
+    e = log.estimation_error()
+    assert e["com"] < 5e-4
+    assert e["dcm"] < 1e-3

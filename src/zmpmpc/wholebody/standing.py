@@ -35,6 +35,7 @@ MODEL_COM_HEIGHT = 0.81
 
 Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 ReferenceFactory = Callable[[np.ndarray], Reference]
+FeetFactory = Callable[[np.ndarray, np.ndarray], Callable[[float], tuple[np.ndarray, np.ndarray, str]]]
 
 
 @dataclass
@@ -132,6 +133,46 @@ def sway(c0: np.ndarray, amplitude: float, frequency: float, axis: int = 1, omeg
     return ref
 
 
+def shift_to_left_foot(duration: float = 1.5, omega: float | None = None) -> ReferenceFactory:
+    """CoM reference moving from c0 onto the left sole centre (y = +0.095 m, x of c0) along
+    c0 + (p_L - c0) s(t), s = the minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5, u = t / duration;
+    p_ref = c_ref - c_ref'' / omega^2 (Eq. (1))."""
+    w2 = (omega if omega is not None else math.sqrt(9.81 / MODEL_COM_HEIGHT)) ** 2
+
+    def factory(c0: np.ndarray) -> Reference:
+        c0 = np.asarray(c0, dtype=float)[:2].copy()
+        d = np.array([0.0, 0.095 - c0[1]])
+
+        def ref(t: float):
+            u = min(max(t / duration, 0.0), 1.0)
+            s = 10 * u**3 - 15 * u**4 + 6 * u**5
+            ds = (30 * u**2 - 60 * u**3 + 30 * u**4) / duration if 0.0 < u < 1.0 else 0.0
+            dds = (60 * u - 180 * u**2 + 120 * u**3) / duration**2 if 0.0 < u < 1.0 else 0.0
+            return c0 + s * d, ds * d, c0 + (s - dds / w2) * d
+
+        return ref
+
+    return factory
+
+
+def lift_right_foot(t_lift: float, height: float = 0.03, rise: float = 0.3) -> FeetFactory:
+    """Both feet fixed until ``t_lift``, then the right sole rises by ``height`` over ``rise`` s
+    ((1 - cos) profile) and stays up; support 'both' before ``t_lift``, 'left' from then on."""
+
+    def factory(Tl0: np.ndarray, Tr0: np.ndarray):
+        def at(t: float):
+            if t < t_lift:
+                return Tl0, Tr0, "both"
+            u = min((t - t_lift) / rise, 1.0)
+            Tr = Tr0.copy()
+            Tr[2, 3] += height * 0.5 * (1.0 - math.cos(math.pi * u))
+            return Tl0, Tr, "left"
+
+        return at
+
+    return factory
+
+
 def sole_pose(sim, foot: str) -> np.ndarray:
     """4x4 pose of a sole in MuJoCo, flattened (roll = pitch = 0) and put on z = 0."""
     from zmpmpc.wholebody.ik import foot_transform
@@ -144,7 +185,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
                  pushes: tuple = (), warmup: float = 0.5, feedback_from: str = "estimate",
                  estimator_config: EstimatorConfig | None = None, sim=None, ik=None, timing: bool = False,
                  support: str = "both", sensor_noise: tuple[float, float, float] | None = None,
-                 seed: int = 0) -> StandingLog:
+                 seed: int = 0, feet: FeetFactory | None = None) -> StandingLog:
     """Stand (or sway) for ``seconds`` with the stabiliser ``stabilizer`` (None = IK holds the CoM
     reference alone, the servos do the rest).
 
@@ -164,6 +205,8 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         sensor_noise: (joint angle [rad], force [N], torque [N m]) standard deviations of white
             noise added to what the estimator and the stabiliser read (``seed`` seeds it); None =
             the simulator's exact readings.
+        feet: (T_left0, T_right0) -> (t -> (T_left, T_right, support)): reference sole poses and
+            contact phase over time (e.g. :func:`lift_right_foot`); default: both fixed, ``support``.
     """
     from zmpmpc.sim import Hrp2Sim, Push, measured_zmp
     from zmpmpc.wholebody.ik import WholeBodyIK
@@ -208,6 +251,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
     fallen = False
     t_push0 = None
     rng = np.random.default_rng(seed)
+    feet_at = feet(Tl0, Tr0) if feet is not None else None
     for k in range(-n_warm, n):
         t = k * dt
         if k == 0:
@@ -222,7 +266,8 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
             w_l = (w_l[0] + rng.normal(0.0, sf, 3), w_l[1] + rng.normal(0.0, st_, 3))
             w_r = (w_r[0] + rng.normal(0.0, sf, 3), w_r[1] + rng.normal(0.0, st_, 3))
         t0 = time.perf_counter()
-        e = est.update(q_meas=q_m, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=w_l, wrench_right=w_r)
+        e = est.update(q_meas=q_m, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=w_l, wrench_right=w_r,
+                       T_world_left_ref=Tl0, T_world_right_ref=Tr0)
         t1 = time.perf_counter()
         if ref is None:  # the reference starts at the estimated CoM of the settled robot
             ref = (reference if reference is not None else still)(e.com[:2].copy())
@@ -233,12 +278,16 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
             c_fb, v_fb = sim.com(), sim.com_velocity()
         else:
             c_fb, v_fb = e.com, e.com_velocity
-        Tl, Tr = Tl0, Tr0
+        if feet_at is not None:
+            Tl_ref, Tr_ref, sup = feet_at(max(t, 0.0))
+        else:
+            Tl_ref, Tr_ref, sup = Tl0, Tr0, support
+        Tl, Tr = Tl_ref, Tr_ref
         out = None
         t2 = time.perf_counter()
         if stab is not None:
-            out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support=support,
-                              T_world_left=Tl0, T_world_right=Tr0, wrench_left=w_l, wrench_right=w_r)
+            out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support=sup,
+                              T_world_left=Tl_ref, T_world_right=Tr_ref, wrench_left=w_l, wrench_right=w_r)
             Tl, Tr = out.T_world_left, out.T_world_right
         t3 = time.perf_counter()
         c_t = c_ik0.copy()
