@@ -1,9 +1,10 @@
 """A standing harness for the 1 ms layer: estimator -> stabiliser -> whole-body IK -> MuJoCo servos.
 
 Used by ``bench/bench_stabilizer.py`` and the tests of :mod:`zmpmpc.wholebody.stabilizer` and
-:mod:`zmpmpc.wholebody.estimator`. Feet fixed where the settled robot stands; a CoM reference
+:mod:`zmpmpc.wholebody.estimator`. Feet where the settled robot stands (fixed, or given over time
+with the contact phase, e.g. the right foot lifted: :func:`lift_right_foot`); a CoM reference
 c_ref(t) (default: stand still), its velocity v_ref(t) and reference ZMP p_ref(t) are given by
-a function of time. Every 1 ms:
+a function of time; optional white sensor noise on the joint angles and F/T wrenches. Every 1 ms:
 
 1. sensors (measured joint angles, IMU, the two F/T wrenches) -> :class:`StateEstimator`;
 2. :class:`Stabilizer` (c_ref, v_ref, p_ref, the estimated c, v and measured ZMP) -> demanded
