@@ -4,7 +4,7 @@ run: the cached path (``QPAdjuster(cached=True)``, native solver; the default) a
 path of before (``cached=False`` through the qpsolvers wrapper of the same solver), interleaved
 on the same states of one pushed rollout (so all see the same machine load).
 
-    .venv/bin/python bench/bench_adjusters.py --out docs/adjusters/bench.json
+    .venv/bin/python bench/bench_adjusters.py --out docs/qp_bench/bench_adjusters.json
 
 The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan

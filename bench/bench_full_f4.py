@@ -1,7 +1,7 @@
 """The full f4 (N = H = 160, no move blocking, every single-support sample constrained) on the
 recorded closed-loop cycles, in the condensed and the sparse form, solvers side by side.
 
-    .venv/bin/python bench/bench_full_f4.py --out docs/qp_bench/full_f4.json [--cycles 40 --sparse-cycles 6]
+    .venv/bin/python bench/bench_full_f4.py --out docs/qp_bench/full_f4.json [--cycles 40 --sparse-cycles 6 --repeats 3]
 
 Problems: the f4 contexts of ``tests/data/qp_cycles.npz`` in which the QP adjuster solved (pushed
 push-table walks), posed by ``MPCFormulation(duration=True, n_blocks=160, stride=1)``: 324 variables
@@ -15,7 +15,9 @@ update + solve for a workspace) on the same problems in one run:
   so R_vv^-1 is computed once and quadprog gets R^-1 by a block Cholesky of the 4-row border
   (``quadprog_backend.BorderedFactor``, ``factorized=True``);
 * sparse (states as variables, ``zmpmpc.formulations.sparse_mpc``, 1604 variables, 1280 equality
-  rows): Clarabel, OSQP, PIQP, ProxQP sparse, cold (fewer cycles: they are slow here).
+  rows): Clarabel, OSQP, PIQP, ProxQP sparse, cold (fewer cycles and one run: they are slow here).
+
+The condensed variants are run ``--repeats`` times and each problem keeps its fastest run.
 
 Every answer is compared with quadprog cold: |d| and p(k_s+1) differences [m], nu [samples].
 """
@@ -35,7 +37,13 @@ HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 
-def run(n_cycles: int, n_sparse: int) -> dict:
+def _best(runs: list[list]) -> list:
+    """Per problem the run with the least backend time (repeats filter out preemption on a shared
+    machine; the answers of the repeats are the same)."""
+    return [min(col, key=lambda s: s.solve_time_s) for col in zip(*runs)]
+
+
+def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
     from record_qp_cycles import load
 
     from zmpmpc.adjusters.analytic import AnalyticSettings
@@ -86,26 +94,29 @@ def run(n_cycles: int, n_sparse: int) -> dict:
         print(name, json.dumps(out["variants"][name]))
 
     for solver in ("quadprog", "daqp", "proxqp_dense"):
-        sols = [solve_problem(po.problem, solver) for po in posed]
+        sols = _best([[solve_problem(po.problem, solver) for po in posed] for _ in range(repeats)])
         record(f"condensed cold {solver}", sols, [decide(s.x, po, c) if s.found else None
                                                   for s, po, c in zip(sols, posed, ctxs)], len(posed))
     for name, make in (("proxqp_dense", lambda pr: ProxQPWorkspace(pr, "dense")), ("osqp", OSQPWorkspace)):
-        ws, sols, prev = None, [], None
-        for po in posed:
-            if ws is None:
-                ws = make(po.problem)
-            else:
-                ws.update(po.problem)
-            s = check(po.problem, ws.solve(), name)
-            sols.append(s)
+        runs = []
+        for _ in range(repeats):  # each repeat: a fresh workspace through the whole sequence
+            ws, seq = None, []
+            for po in posed:
+                if ws is None:
+                    ws = make(po.problem)
+                else:
+                    ws.update(po.problem)
+                seq.append(check(po.problem, ws.solve(), name))
+            runs.append(seq)
+        sols = _best(runs)
         record(f"condensed warm {name}", sols, [decide(s.x, po, c) if s.found else None
                                                 for s, po, c in zip(sols, posed, ctxs)], len(posed))
     k = 2 * maps.nb
     t0 = time.perf_counter()
     fac = quadprog_backend.BorderedFactor(posed[0].problem.P[:k, :k], posed[0].problem.n)
     out["factor_once_us"] = 1e6 * (time.perf_counter() - t0)
-    sols = [check(po.problem, quadprog_backend.solve_factorized(po.problem, fac), "quadprog(factorized)")
-            for po in posed]
+    sols = _best([[check(po.problem, quadprog_backend.solve_factorized(po.problem, fac), "quadprog(factorized)")
+                   for po in posed] for _ in range(repeats)])
     record("condensed constant-factor quadprog", sols, [decide(s.x, po, c) if s.found else None
                                                          for s, po, c in zip(sols, posed, ctxs)], len(posed))
     sp_posed = []
@@ -125,10 +136,14 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=pathlib.Path, default=None)
     ap.add_argument("--cycles", type=int, default=40)
     ap.add_argument("--sparse-cycles", type=int, default=6)
+    ap.add_argument("--repeats", type=int, default=3, help="condensed variants: per problem the fastest of R runs")
     args = ap.parse_args(argv)
     if args.cycles < 1 or args.sparse_cycles < 1:
         raise ValueError(f"--cycles and --sparse-cycles must be >= 1, got {args.cycles}, {args.sparse_cycles}")
-    res = run(args.cycles, min(args.sparse_cycles, args.cycles))
+    if args.repeats < 1:
+        raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
+    res = run(args.cycles, min(args.sparse_cycles, args.cycles), args.repeats)
+    res["repeats"] = args.repeats
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(res, indent=2) + "\n")

@@ -132,8 +132,8 @@ class Problem:
             asym = float(abs(D).max()) if D.nnz else 0.0
             scale = max(1.0, float(abs(self.P).max()) if self.P.nnz else 0.0)
         else:
-            asym = float(np.max(np.abs(D)))
-            scale = max(1.0, float(np.max(np.abs(self.P))))
+            asym = float(np.abs(D).max())
+            scale = max(1.0, float(np.abs(self.P).max()))
         if asym > 1e-9 * scale:
             raise ProblemError(f"P must be symmetric (max |P - P'| = {asym:.3g})")
         if self.lb is not None and self.ub is not None and np.any(self.lb > self.ub):
@@ -231,13 +231,13 @@ class Problem:
         x = np.asarray(x, float)
         r = 0.0
         if self.G is not None:
-            r = max(r, float(np.max(self.G @ x - self.h, initial=0.0)))
+            r = max(r, float((self.G @ x - self.h).max(initial=0.0)))
         if self.A is not None:
-            r = max(r, float(np.max(np.abs(self.A @ x - self.b), initial=0.0)))
+            r = max(r, float(np.abs(self.A @ x - self.b).max(initial=0.0)))
         if self.lb is not None:
-            r = max(r, float(np.max(self.lb - x, initial=0.0)))
+            r = max(r, float((self.lb - x).max(initial=0.0)))
         if self.ub is not None:
-            r = max(r, float(np.max(x - self.ub, initial=0.0)))
+            r = max(r, float((x - self.ub).max(initial=0.0)))
         return r
 
     def dual_residual(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None,
@@ -250,7 +250,7 @@ class Problem:
             r = r + self.A.T @ y
         if z_box is not None and self.has_box:
             r = r + z_box
-        return float(np.max(np.abs(r)))
+        return float(np.abs(r).max())
 
     def duality_gap(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray | None,
                     z_box: np.ndarray | None) -> float:

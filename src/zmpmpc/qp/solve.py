@@ -99,11 +99,11 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
     if has_duals:
         sol.dual_residual = problem.dual_residual(x, raw.y, raw.z, raw.z_box)
         sol.duality_gap = problem.duality_gap(x, raw.y, raw.z, raw.z_box)
-        scale = max(1.0, float(np.max(np.abs(problem.P @ x))), float(np.max(np.abs(problem.q))))
+        scale = max(1.0, float(np.abs(problem.P @ x).max()), float(np.abs(problem.q).max()))
         if problem.G is not None:
-            scale = max(scale, float(np.max(np.abs(problem.G.T @ raw.z))))
+            scale = max(scale, float(np.abs(problem.G.T @ raw.z).max()))
         if problem.A is not None:
-            scale = max(scale, float(np.max(np.abs(problem.A.T @ raw.y))))
+            scale = max(scale, float(np.abs(problem.A.T @ raw.y).max()))
         rel_dual = sol.dual_residual / scale
         sol.info["relative_dual_residual"] = rel_dual
     ok = raw.status in ("solved", "inaccurate")
