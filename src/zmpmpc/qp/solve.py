@@ -91,19 +91,45 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
         if sol.status == "solved":
             sol.status = "failed"
         return sol
-    sol.obj = problem.objective(x)
+    # the formulas of Problem.objective / primal_residual / dual_residual / duality_gap, with the
+    # products P x, G'z, A'y computed once
+    P, q = problem.P, problem.q
+    Px = P @ x
+    qx = q @ x
+    sol.obj = float(0.5 * x @ Px + qx)
     sol.primal_residual = problem.primal_residual(x)
     has_duals = (raw.z is not None or problem.m_in == 0) and (raw.y is not None or problem.m_eq == 0) \
         and (raw.z_box is not None or not problem.has_box)
     rel_dual = 0.0
     if has_duals:
-        sol.dual_residual = problem.dual_residual(x, raw.y, raw.z, raw.z_box)
-        sol.duality_gap = problem.duality_gap(x, raw.y, raw.z, raw.z_box)
-        scale = max(1.0, float(np.abs(problem.P @ x).max()), float(np.abs(problem.q).max()))
+        y, z, z_box = raw.y, raw.z, raw.z_box
+        Gtz = problem.G.T @ z if (problem.G is not None and z is not None) else None
+        Aty = problem.A.T @ y if (problem.A is not None and y is not None) else None
+        r = Px + q
+        if Gtz is not None:
+            r = r + Gtz
+        if Aty is not None:
+            r = r + Aty
+        if z_box is not None and problem.has_box:
+            r = r + z_box
+        sol.dual_residual = float(np.abs(r).max())
+        gap = float(x @ Px + qx)
+        if Gtz is not None:
+            fin = np.isfinite(problem.h)
+            gap += float(problem.h[fin] @ z[fin])
+        if Aty is not None:
+            gap += float(problem.b @ y)
+        if z_box is not None and problem.has_box:
+            lb, ub = problem.box()
+            zn, zp = np.minimum(z_box, 0.0), np.maximum(z_box, 0.0)
+            fl, fu = np.isfinite(lb), np.isfinite(ub)
+            gap += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
+        sol.duality_gap = abs(gap)
+        scale = max(1.0, float(np.abs(Px).max()), float(np.abs(q).max()))
         if problem.G is not None:
-            scale = max(scale, float(np.abs(problem.G.T @ raw.z).max()))
+            scale = max(scale, float(np.abs(Gtz).max()))
         if problem.A is not None:
-            scale = max(scale, float(np.abs(problem.A.T @ raw.y).max()))
+            scale = max(scale, float(np.abs(Aty).max()))
         rel_dual = sol.dual_residual / scale
         sol.info["relative_dual_residual"] = rel_dual
     ok = raw.status in ("solved", "inaccurate")
