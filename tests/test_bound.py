@@ -138,7 +138,8 @@ def test_committed_bound_dominates_every_adjuster():
     t = _table(path)
     extra = ROOT / "docs" / "adjusters" / "push_table.csv"
     if extra.exists():
-        t.update({k: v for k, v in _table(extra).items() if k[0] not in t or k[0].startswith("qp")})
+        for k, v in _table(extra).items():  # the QP rows (and the older analytic rows) of the QP engineer
+            t.setdefault(k, v)
     cells = {(d, p) for a, d, p in t if a == "bound"}
     assert len(cells) == 12
     for (a, d, p), v in t.items():
