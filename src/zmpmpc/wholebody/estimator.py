@@ -268,10 +268,12 @@ class StateEstimator:
         frame (python floats: the 1 ms loop is dominated by per-call overhead, not arithmetic)."""
         pin = self._pin
         self._q[self._qidx] = q_meas
-        c = pin.centerOfMass(self.model, self.data, self._q, False).tolist()
-        out = {k: pin.updateFramePlacement(self.model, self.data, f).homogeneous.tolist()
-               for k, f in self._fid.items()}
-        return c, out
+        m, d = self.model, self.data
+        c = pin.centerOfMass(m, d, self._q, False).tolist()
+        upd, fid = pin.updateFramePlacement, self._fid
+        return c, {"left": upd(m, d, fid["left"]).homogeneous.tolist(),
+                   "right": upd(m, d, fid["right"]).homogeneous.tolist(),
+                   "imu": upd(m, d, fid["imu"]).homogeneous.tolist()}
 
     # ----------------------------------------------------------------------------- API
     def reset(self, q_meas: np.ndarray, T_world_left: np.ndarray, T_world_right: np.ndarray,
@@ -420,9 +422,12 @@ class StateEstimator:
         cl, cr = self._contact["left"], self._contact["right"]
         contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
         w = self.omega
+        # one array, four views (one allocation instead of four on the 1 ms path)
+        buf = np.array([out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
+                        out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
+                        zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0])
         return StateEstimate(
-            com=np.array([out[0][0], out[0][1], c_kin[2]]), com_velocity=np.array([out[1][0], out[1][1], self._vz]),
-            dcm=np.array([out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w]),
-            zmp=None if zmp is None else np.array(zmp), contact=contact, com_kinematic=c_kin,
-            zmp_bias=out[2], fz_left=feet["left"][1][2], fz_right=feet["right"][1][2],
-            _soles={k: (feet[k][0], pos[k]) for k in ("left", "right")})
+            com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
+            contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
+            fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
+                                                  "right": (feet["right"][0], pos["right"])})
