@@ -89,7 +89,8 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
             dp.append(float(np.max(np.abs(dec[2] - r[2]))))
         out["variants"][name] = {"problems": len(sols), "success_rate": float(found.mean()),
                                  "median_us": float(np.median(t)), "p99_us": float(np.percentile(t, 99)),
-                                 "max_d_diff_m": max(dd, default=float("nan")), "max_nu_diff": max(dn, default=float("nan")),
+                                 "max_d_diff_m": max(dd, default=float("nan")),
+                                 "max_nu_diff": max(dn, default=float("nan")),
                                  "max_p1_diff_m": max(dp, default=float("nan"))}
         print(name, json.dumps(out["variants"][name]))
 
@@ -121,7 +122,8 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
                                                          for s, po, c in zip(sols, posed, ctxs)], len(posed))
     sp_posed = []
     for po, c in list(zip(posed, ctxs))[:n_sparse]:
-        sp_posed.append(sparse_mpc.build_sparse_problem(po.data, c.gains, duration=True, weights=w, landing=f._landing(c)))
+        sp_posed.append(sparse_mpc.build_sparse_problem(po.data, c.gains, duration=True, weights=w,
+                                                        landing=f._landing(c)))
     out["sparse_n_vars"], out["sparse_nnz_P"] = sp_posed[0].n, int(sp_posed[0].P.nnz)
     out["sparse_n_eq"] = sp_posed[0].m_eq
     for solver in ("qpsolvers:clarabel", "osqp", "qpsolvers:piqp", "proxqp_sparse"):

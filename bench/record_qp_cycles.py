@@ -68,7 +68,8 @@ def record() -> dict[str, list[dict]]:
         for direction, phase, bw in PUSHES:
             plan = push_plan()
             rec = _Recorder(QPAdjuster(time_budget_s=np.inf, **kw))
-            run(plan, rec, disturbances=[PushSpec(step=3, phase=phase, fraction_bw=bw, direction=direction).force(plan)])
+            push = PushSpec(step=3, phase=phase, fraction_bw=bw, direction=direction).force(plan)
+            run(plan, rec, disturbances=[push])
             rows += rec.rows
         out[name] = rows
     return out

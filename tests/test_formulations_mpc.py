@@ -58,7 +58,8 @@ def test_mpc_oracle_matches_fast(gains, mod):
 def test_mpc_solvers_agree(gains):
     _, _, inp = _case(gains)
     pr = f3.build_problem(inp, gains)
-    xs = [solve_problem(pr, s).raise_if_failed().x for s in ("qpsolvers:daqp", "osqp", "proxqp_dense", "qpsolvers:clarabel")]
+    xs = [solve_problem(pr, s).raise_if_failed().x
+          for s in ("qpsolvers:daqp", "osqp", "proxqp_dense", "qpsolvers:clarabel")]
     for x in xs[1:]:
         np.testing.assert_allclose(f3.unpack(x, inp, gains)["p"], f3.unpack(xs[0], inp, gains)["p"], atol=1e-5)
 
@@ -141,6 +142,7 @@ def test_f4_enumerated_over_candidates_matches_the_full_batch():
     np.testing.assert_allclose(sub, full[cand])
     er = f4_.solve_enumerated(inp, g, sub, candidates=cand)
     assert er.nu in cand
-    np.testing.assert_allclose(er.total_costs, f4_.solve_enumerated(inp, g, full).total_costs[cand], rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(er.total_costs, f4_.solve_enumerated(inp, g, full).total_costs[cand],
+                               rtol=1e-4, atol=1e-7)
     with pytest.raises(ValueError, match="candidates"):
         f4_.solve_enumerated(inp, g, sub, candidates=[0, 1])

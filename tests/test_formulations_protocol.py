@@ -17,7 +17,8 @@ from test_qp_adjuster import _ctx
 
 def _all():
     la = AnalyticSettings().landing_area
-    return [F5Formulation(F5Weights(w_area=100.0), la), F3Formulation(MPCWeights(w_slack=1e4), la, horizon=60, n_blocks=8),
+    return [F5Formulation(F5Weights(w_area=100.0), la),
+            F3Formulation(MPCWeights(w_slack=1e4), la, horizon=60, n_blocks=8),
             F4Formulation(MPCWeights(w_slack=1e4), la, horizon=60, n_blocks=8)]
 
 

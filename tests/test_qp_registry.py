@@ -19,7 +19,8 @@ def test_asking_for_daqp_does_not_import_casadi():
     """(qpsolvers itself imports the osqp and proxsuite packages it wraps; CasADi is ours alone.)"""
     out = _run("import sys; from zmpmpc.qp import Problem, resolve_solver, solve_problem; "
                "print(resolve_solver('qpsolvers:daqp')); "
-               "s = solve_problem(Problem(P=[[2.0]], q=[-2.0], ub=[0.5]), 'qpsolvers:daqp'); print(round(float(s.x[0]), 9)); "
+               "s = solve_problem(Problem(P=[[2.0]], q=[-2.0], ub=[0.5]), 'qpsolvers:daqp'); "
+               "print(round(float(s.x[0]), 9)); "
                "print(sorted({'casadi'} & {m.split('.')[0] for m in sys.modules}))")
     assert out.splitlines() == ["qpsolvers:daqp", "0.5", "[]"]
 
@@ -66,7 +67,8 @@ def test_a_family_is_probed_once():
 
 @pytest.mark.parametrize("given, canonical, family", [
     ("daqp", "daqp", "daqp"), ("quadprog", "quadprog", "quadprog"), ("clarabel", "qpsolvers:clarabel", "qpsolvers"),
-    ("qpsolvers:daqp", "qpsolvers:daqp", "qpsolvers"), ("osqp", "osqp", "osqp"), ("proxsuite", "proxqp_dense", "proxsuite"),
+    ("qpsolvers:daqp", "qpsolvers:daqp", "qpsolvers"), ("osqp", "osqp", "osqp"),
+    ("proxsuite", "proxqp_dense", "proxsuite"),
     ("proxqp_sparse", "proxqp_sparse", "proxsuite"), ("casadi:qpoases", "casadi:qpoases", "casadi"),
     ("qpsolvers:osqp", "qpsolvers:osqp", "qpsolvers")])
 def test_names_map_to_one_family(given, canonical, family):

@@ -26,7 +26,8 @@ import numpy as np
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-GROUPS = {"f5": lambda n: n.startswith("f5"), "reduced MPC (f2-f4)": lambda n: "full" not in n and not n.startswith("f5"),
+GROUPS = {"f5": lambda n: n.startswith("f5"),
+          "reduced MPC (f2-f4)": lambda n: "full" not in n and not n.startswith("f5"),
           "full f4": lambda n: "full" in n, "all": lambda n: True}
 
 

@@ -125,7 +125,8 @@ def reduced_vs_full(pairs, solver: str = "qpsolvers:quadprog") -> dict[str, Any]
                 d_diff_median_m=a(dd, np.median), d_diff_max_m=a(dd, np.max),
                 nu_diff_median=a(dn, np.median), nu_diff_max=a(dn, np.max),
                 decision_changed=int(changed),
-                cycles_full_extends=ext_full, cycles_full_moves_step=move_full, notes="reduced = 16 blocks, stride 5; full = no blocking, stride 1; H = 160")
+                cycles_full_extends=ext_full, cycles_full_moves_step=move_full,
+                notes="reduced = 16 blocks, stride 5; full = no blocking, stride 1; H = 160")
 
 
 def bench(problems: dict[str, list], solvers: list[str], max_problems: int, progress=None) -> list[dict[str, Any]]:

@@ -136,8 +136,10 @@ class SupportArrays:
         if isinstance(supports, SupportArrays):
             return supports
         rows = list(supports)
-        return cls(i=np.array([r.i for r in rows], int), center=np.array([r.center for r in rows], float).reshape(-1, 2),
-                   theta=np.array([r.theta for r in rows], float), half=np.array([r.half for r in rows], float).reshape(-1, 2),
+        return cls(i=np.array([r.i for r in rows], int),
+                   center=np.array([r.center for r in rows], float).reshape(-1, 2),
+                   theta=np.array([r.theta for r in rows], float),
+                   half=np.array([r.half for r in rows], float).reshape(-1, 2),
                    moves=np.array([r.moves_with_step for r in rows], bool))
 
     def __len__(self) -> int:

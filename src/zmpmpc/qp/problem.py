@@ -106,7 +106,8 @@ class Problem:
         for Mn, vn in (("G", "h"), ("A", "b")):
             M, v = getattr(self, Mn), getattr(self, vn)
             if (M is None) != (v is None):
-                raise ProblemError(f"{Mn} and {vn} must be given together (got {Mn}={'None' if M is None else 'matrix'}, {vn}={'None' if v is None else 'vector'})")
+                raise ProblemError(f"{Mn} and {vn} must be given together (got {Mn}="
+                                   f"{'None' if M is None else 'matrix'}, {vn}={'None' if v is None else 'vector'})")
             if M is None:
                 continue
             M = _as_mat(Mn, M)

@@ -29,7 +29,8 @@ CANDIDATE_PLUGINS: tuple[str, ...] = ("qpoases", "osqp", "proxqp", "qrqp", "high
 
 DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
     "qpoases": dict(printLevel="none", error_on_fail=False),
-    "osqp": dict(osqp=dict(verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000), error_on_fail=False),
+    "osqp": dict(osqp=dict(verbose=False, eps_abs=1e-7, eps_rel=1e-7, polishing=True, max_iter=20000),
+                 error_on_fail=False),
     "proxqp": dict(proxqp=dict(eps_abs=1e-8, eps_rel=0.0), error_on_fail=False),
     "qrqp": dict(print_iter=False, print_header=False, error_on_fail=False),
     "highs": dict(error_on_fail=False, highs=dict(output_flag=False)),
