@@ -1,5 +1,12 @@
 """Cost of one PlaCo IK solve, of one 20 ms generation cycle, and the real-time factor of the
-whole pattern -> IK -> MuJoCo loop.  ``python bench/bench_wholebody.py [--out FILE.json]``"""
+whole closed loop on the MuJoCo HRP-2 (physics, estimator, stabiliser and IK at 1 ms; generation and
+adjuster every 20 ms; logging), with the split per component per 1 ms tick, beside the bare MuJoCo
+step measured in the same run.  ``python bench/bench_wholebody.py [--out FILE.json]``
+
+Rows: ``closed_loop`` (the default: regeneration from the measured state, stabiliser),
+``closed_loop_light`` (the same without the contact-polygon log, as the push tables run it),
+``commanded`` (the former loop: regeneration from the commanded state, ZMP feedback on the CoM) and
+``offline``."""
 
 from __future__ import annotations
 
@@ -25,13 +32,26 @@ def main() -> None:
         s = i / n
         ik.solve(np.array([0.02 * s, 0.05 * s, 0.81]), foot_transform(np.array([0.1 * s, 0.095, 0.03 * s])), Tr)
     ik_ms = (time.perf_counter() - t0) / n * 1e3
-    out = {"ik_solve_ms": ik_ms}
-    for name, cfg, adj in (("offline", WalkConfig.of(regenerate=False), "none"), ("online_all", WalkConfig(), "all")):
+    from zmpmpc.sim import Hrp2Sim
+
+    sim = Hrp2Sim()
+    t0 = time.perf_counter()
+    for _ in range(2000):
+        sim.step()
+    out = {"ik_solve_ms": ik_ms, "mj_step_ms": (time.perf_counter() - t0) / 2000 * 1e3}
+    rows = (("closed_loop", WalkConfig(), "all"), ("closed_loop_light", WalkConfig.of(contact_log_every=0), "all"),
+            ("commanded", WalkConfig.of(estimator="commanded", stabilizer=None), "all"),
+            ("offline", WalkConfig.of(regenerate=False), "none"))
+    for name, cfg, adj in rows:
         r = walk(walk_plan(), adj, config=cfg)
-        out[name] = {"status": r.status, "sim_time_s": r.sim_time, "wall_time_s": r.wall_time,
+        ticks = max(1, r.t.size)
+        split = {k: v / ticks * 1e3 for k, v in r.timings.items()}
+        split["generation"] = float(np.sum(r.cycle_times)) / ticks * 1e3
+        split["rest"] = r.wall_time / ticks * 1e3 - sum(split.values())
+        out[name] = {"status": str(r.status), "sim_time_s": r.sim_time, "wall_time_s": r.wall_time,
                      "real_time_factor": r.sim_time / r.wall_time,
                      "cycle_ms_median": float(np.median(r.cycle_times) * 1e3) if r.cycle_times.size else None,
-                     "ik_ms_per_step": r.ik_time / (r.sim_time / 0.001) * 1e3}
+                     "ms_per_tick": split}
     print(json.dumps(out, indent=2))
     if args.out:
         with open(args.out, "w", encoding="utf-8") as f:

@@ -22,6 +22,7 @@ from typing import Sequence
 
 #: Subcommand modules, in the order ``zmpmpc --help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
+    "zmpmpc.commands.demo",
     "zmpmpc.commands.reproduce",
     "zmpmpc.commands.sim",
     "zmpmpc.commands.push_table",

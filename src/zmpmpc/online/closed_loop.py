@@ -17,7 +17,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -215,12 +215,13 @@ class RunResult:
 
 
 def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plant_name: str,
-                wall0: float | None = None) -> RunResult:
+                wall0: float | None = None, on_tick: Callable[[int, float], None] | None = None) -> RunResult:
     """Run ``controller`` on ``plant`` from the plan's t0 to ``t_stop`` (Fig. 3): every
     ``gen_period`` a generation cycle from ``plant.estimate()``, every dt the reference sample into
     ``plant.apply`` and ``plant.step``; the fall criteria every ``plant.fall_every`` ticks and the
     end criterion after the last tick. An exception in the plant ends the run with status 'error'
-    and keeps the logs; an adjuster's exception never does (the controller isolates it)."""
+    and keeps the logs; an adjuster's exception never does (the controller isolates it).
+    ``on_tick(k, t)`` is called after every tick (progress bars, video frames)."""
     wall0 = time.perf_counter() if wall0 is None else wall0
     plan = controller.plan
     dt = plant.dt
@@ -257,6 +258,8 @@ def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plan
             log_t[k] = t
             break
         k_done = k + 1
+        if on_tick is not None:
+            on_tick(k, t)
         if k % fall_every == 0 or k == K - 1:
             why = plant.fall_reason(k, ref)
             if why is not None:

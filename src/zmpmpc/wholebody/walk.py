@@ -466,6 +466,7 @@ def walk(
     terrain: Any = None,
     sim: Any = None,
     ik: Any = None,
+    on_tick: Any = None,
 ) -> RunResult:
     """Walk ``plan`` (default :func:`walk_plan`) with the MuJoCo HRP-2-class model (module docstring).
 
@@ -476,6 +477,7 @@ def walk(
         pushes: :class:`zmpmpc.sim.Push` with ``start`` in walking-loop time.
         terrain: a :class:`zmpmpc.sim.Terrain` (default flat).
         sim, ik: an existing ``Hrp2Sim`` / :class:`~zmpmpc.wholebody.ik.WholeBodyIK` to reuse (reset here).
+        on_tick: ``on_tick(k, t)`` after every 1 ms tick (progress, video frames).
     """
     wall0 = time.perf_counter()
     cfg = config if config is not None else WalkConfig()
@@ -484,7 +486,7 @@ def walk(
     plan = walk_plan() if plan is None else plan
     controller = PatternController(plan, adjuster, cfg.controller)
     adapter = Hrp2Adapter(cfg, pushes=pushes, terrain=terrain, sim=sim, ik=ik)
-    return closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "mujoco", wall0=wall0)
+    return closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "mujoco", wall0=wall0, on_tick=on_tick)
 
 
 #: kept for callers of the former result type: the one result type of every plant

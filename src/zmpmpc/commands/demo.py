@@ -1,0 +1,48 @@
+"""``zmpmpc demo``: the MuJoCo HRP-2 walks an embedded scenario (forward, a push it recovers from
+with a step change, sideways) in the paper's closed loop: the pattern regenerated every 20 ms from
+the estimated actual state, the ``all`` adjuster, the stabiliser and PlaCo whole-body IK at 1 ms.
+Writes DIR/demo.png, DIR/demo.mp4 (unless --no-video) and DIR/summary.json."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("demo", help="the HRP-2 walks the embedded scenario in MuJoCo (plots, video, summary)",
+                              description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from zmpmpc.commands import TERRAIN_CHOICES
+
+    p.add_argument("--out", default="out/demo", help="output folder (default: %(default)s)")
+    p.add_argument("--adjuster", default="all",
+                   help="adjuster: offline, shift, shift+duration, shift+position, all, qp, qp-f4 (default: %(default)s)")
+    p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
+                   help="terrain preset: %(choices)s (default: %(default)s)")
+    p.add_argument("--push", type=float, default=None,
+                   help="push magnitude, fraction of body weight (default 0.55; 0 = none)")
+    p.add_argument("--push-direction", default="forward", choices=("forward", "backward", "outward", "inward"),
+                   help="push direction relative to the stance foot (default: %(default)s)")
+    p.add_argument("--short", action="store_true", help="a shorter scenario (3 forward steps, 1 sideways cycle)")
+    p.add_argument("--no-video", action="store_true", help="skip the MP4")
+    p.add_argument("--view", action="store_true", help="show the MuJoCo viewer while walking (needs a display)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from zmpmpc.online.push_table import CONFIGURATIONS, QP_CONFIGURATIONS
+    from zmpmpc.wholebody.demo import DemoScenario, run_demo
+
+    if args.adjuster not in CONFIGURATIONS and args.adjuster not in QP_CONFIGURATIONS:
+        raise ValueError(f"--adjuster must be one of {', '.join(CONFIGURATIONS + tuple(QP_CONFIGURATIONS))}, "
+                         f"got {args.adjuster!r}")
+    sc = DemoScenario.short() if args.short else DemoScenario()
+    changes = {"terrain": args.terrain, "push_direction": args.push_direction}
+    if args.push is not None:
+        changes["push_bw"] = args.push
+    sc = replace(sc, **changes)
+    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view)
+    print(f"{'fell' if s['fell'] else 'walked'}: {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s; "
+          f"{len(s['position_changes'])} footstep changes, {len(s['duration_changes'])} duration changes")
+    return 0

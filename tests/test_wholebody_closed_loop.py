@@ -1,0 +1,92 @@
+"""The paper's loop on the MuJoCo HRP-2: regeneration from the estimated actual state (Sec. IV)
+with the stabiliser, pushes the strategies save, faults that never stop the loop."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("placo")
+pytest.importorskip("mujoco")
+
+from zmpmpc.adjusters.base import NoAdjustment  # noqa: E402
+from zmpmpc.online.push_table import Cell, make_adjuster  # noqa: E402
+from zmpmpc.online.closed_loop import Status  # noqa: E402
+from zmpmpc.wholebody.push import survives_on_robot  # noqa: E402
+from zmpmpc.wholebody.walk import WalkConfig, walk, walk_plan  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def undisturbed():
+    return walk(walk_plan(n_steps=4), "all")
+
+
+def test_measured_state_regeneration_is_the_default_and_walks(undisturbed):
+    cfg = WalkConfig()
+    assert cfg.estimator == "measured" and cfg.stabilizer is not None and cfg.pattern.regenerate
+    r = undisturbed
+    assert r.status == "ok", r.reason
+    # the estimate the pattern is regenerated from is the robot's actual CoM to ~1 mm
+    est, true = r.signals["com_estimated"], r.com
+    m = np.isfinite(est[:, 0])
+    assert np.sqrt(np.mean(np.sum((est[m] - true[m]) ** 2, axis=1))) < 2e-3
+    # the stabilised robot follows the generated ZMP: median < 2.5 cm (the sole is 13.8 cm wide)
+    assert r.zmp_error()["median"] < 0.025, r.zmp_error()
+
+
+def test_no_footstep_change_without_a_push(undisturbed):
+    """The robot's 20-80 % adjustment window: the lift-off ZMP-transfer transient must not move
+    steps (with the paper's 0-80 % it moved the next footstep up to the landing-area bound)."""
+    r = undisturbed
+    assert not any(c.strategy in ("position", "duration") for c in r.cycles), r.strategies_used()
+    np.testing.assert_array_equal(r.plan_final.footsteps, r.plan_initial.footsteps)
+
+
+def test_the_strategies_save_a_push_that_shift_alone_does_not():
+    """Forward push of 0.55 bw for 0.07 s at mid single support of step 3: 'shift' (strategy a
+    alone) falls, 'all' (a + b + c, Sec. VI) survives by moving the next footstep forward."""
+    cell = Cell("forward", 0.5, "shift", plant="mujoco")
+    r_shift = survives_on_robot(cell, 0.55, make_adjuster("shift"))
+    r_all = survives_on_robot(Cell("forward", 0.5, "all", plant="mujoco"), 0.55, make_adjuster("all"))
+    assert r_shift.status == "fallen", r_shift.reason
+    assert r_all.status == "ok", r_all.reason
+    moved = r_all.plan_final.footsteps[4, 0] - r_all.plan_initial.footsteps[4, 0]
+    assert moved > 0.02  # the next footstep went forward, the direction of the push
+
+
+class _Raises(NoAdjustment):
+    name = "raises"
+
+    def adjust(self, context):
+        raise RuntimeError("boom")
+
+
+class _FailingIK:
+    """A WholeBodyIK whose solve raises on every 50th call."""
+
+    def __init__(self):
+        from zmpmpc.wholebody.ik import WholeBodyIK
+
+        self._ik = WholeBodyIK()
+        self.calls = 0
+
+    def __getattr__(self, name):
+        return getattr(self._ik, name)
+
+    def solve(self, *a, **k):
+        self.calls += 1
+        if self.calls % 50 == 0 and self.calls > 10:
+            raise RuntimeError("IK failed")
+        return self._ik.solve(*a, **k)
+
+
+def test_adjuster_and_ik_failures_never_stop_the_loop():
+    r = walk(walk_plan(n_steps=1), _Raises(), ik=_FailingIK())
+    assert r.status == "ok", r.reason
+    assert len(r.faults) == len(r.cycles) > 100  # every cycle's fault logged, each replaced by 'none'
+    assert r.signals["ik_failed"].sum() > 50  # the previous joint targets were kept
+
+
+def test_a_fall_is_detected_and_reported():
+    cell = Cell("outward", 0.5, "all", plant="mujoco")
+    r = survives_on_robot(cell, 1.5, make_adjuster("all"))
+    assert r.status == Status.FALLEN and "t = " in r.reason
+    assert np.all(np.isfinite(r.zmp_generated)) and r.t_end < r.plan_final.t_end + 1.0
