@@ -82,7 +82,7 @@ PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
 PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 #: the robot table's default rows (the LIPM's plus the QP adjusters) and bisection
 MUJOCO_CONFIGURATIONS: tuple[str, ...] = CONFIGURATIONS + ("qp", "qp-f4")
-MUJOCO_TOL, MUJOCO_UPPER = 0.02, 1.0
+MUJOCO_TOL, MUJOCO_UPPER = 0.05, 1.0
 
 
 @dataclass(frozen=True)
@@ -142,6 +142,19 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
     return res.survived, strat
 
 
+#: the unpushed rollout per (plant, adjuster, step, duration): it does not depend on the push's
+#: direction or phase, so each worker process runs it once (results unchanged, rollouts still counted)
+_UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
+
+
+def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction)
+    if key not in _UNPUSHED:
+        _UNPUSHED[key] = survives(cell, 0.0)
+    ok, strat = _UNPUSHED[key]
+    return ok, dict(strat)
+
+
 def bisect_cell(cell: Cell) -> CellResult:
     """Largest surviving push of ``cell`` (fraction of body weight) by bisection."""
     lo, hi = 0.0, float(cell.upper)
@@ -150,7 +163,7 @@ def bisect_cell(cell: Cell) -> CellResult:
     n += 1
     if ok:
         return CellResult(cell.direction, cell.phase, cell.adjuster, hi, math.inf, n, strat)
-    ok0, strat_lo = survives(cell, 0.0)
+    ok0, strat_lo = _survives_unpushed(cell)
     n += 1
     if not ok0:
         return CellResult(cell.direction, cell.phase, cell.adjuster, 0.0, 0.0, n, strat_lo)

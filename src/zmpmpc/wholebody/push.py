@@ -61,7 +61,7 @@ def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any 
     spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
                     fraction_bw=fraction_bw, direction=cell.direction)
     offline = cell.adjuster == "offline"
-    cfg = config if config is not None else WalkConfig()
+    cfg = config if config is not None else WalkConfig.of(contact_log_every=0)
     if offline:
         from zmpmpc.online.loop import route_settings
 
