@@ -54,8 +54,8 @@ MODEL_STEP_WIDTH = round(hrp2_stance_width(), 12)
 MODEL_MASS = hrp2_mass()
 #: CoM height of the cart-table model on the robot: the model's half-sitting CoM height [m].
 MODEL_COM_HEIGHT = 0.81
-#: ZMP lag T_p of the model with the stabiliser's torque loops closed [s] (docs/stabilizer.md)
-MODEL_ZMP_LAG = 0.04
+#: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
+MODEL_ZMP_LAG = 0.037
 ESTIMATORS = ("measured", "commanded", "truth")
 
 
