@@ -5,6 +5,7 @@ path of before (``cached=False`` through the qpsolvers wrapper of the same solve
 on the same states of one pushed rollout (so all see the same machine load).
 
     .venv/bin/python bench/bench_adjusters.py --out docs/qp_bench/bench_adjusters.json
+    .venv/bin/python bench/bench_adjusters.py --recorded --out docs/qp_bench/bench_adjusters_recorded.json
 
 The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
@@ -138,14 +139,52 @@ def cycle_costs(repeats: int = 3) -> dict:
     return out
 
 
+def recorded_costs(repeats: int = 3) -> dict:
+    """adjust() alone on the recorded solving cycles of ``tests/data/qp_cycles.npz`` (the regression
+    set), cached and rebuild interleaved per cycle, each cycle's time the fastest of ``repeats`` calls
+    (filters preemption on a shared machine). Per formulation: medians, p99 and the median of the
+    per-cycle ratios rebuild / cached."""
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+    from record_qp_cycles import load
+
+    from zmpmpc.adjusters.qp import QPAdjuster
+
+    data = pathlib.Path(__file__).resolve().parents[1] / "tests" / "data" / "qp_cycles.npz"
+    out: dict = {"machine": f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}", "repeats": repeats}
+    for name, form in (("f5", "f5"), ("f3", "f3"), ("f4", "f4")):
+        cyc = load(data, name)
+        new = QPAdjuster(formulation=form, time_budget_s=np.inf)
+        old = QPAdjuster(formulation=form, time_budget_s=np.inf, cached=False, solver=REBUILD_SOLVER[form])
+        tn, to = [], []
+        for c in cyc:
+            bn, bo = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                old.adjust(c)
+                bo.append(time.perf_counter() - t0)
+                t0 = time.perf_counter()
+                new.adjust(c)
+                bn.append(time.perf_counter() - t0)
+            tn.append(1e6 * min(bn))
+            to.append(1e6 * min(bo))
+        tn, to = np.array(tn), np.array(to)
+        out[name] = {"cycles": len(cyc), "cached": _stats(tn), "rebuild": _stats(to),
+                     "speedup_median": float(np.median(to / tn)), "speedup_p10": float(np.percentile(to / tn, 10))}
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=pathlib.Path, default=None, help="write the numbers as JSON here")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--recorded", action="store_true",
+                    help="adjust() alone on the recorded regression cycles instead of the rollout's cycles")
     args = ap.parse_args(argv)
     if args.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
-    res = cycle_costs(args.repeats)
+    res = recorded_costs(args.repeats) if args.recorded else cycle_costs(args.repeats)
     print(json.dumps(res, indent=2))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -396,8 +396,10 @@ def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, m
     keep &= ~((k == n + 1) & (ti < ts[n + 1] + half_dl + nu_max * T + 1e-9))
     feet = plan.footsteps
     kk = k[keep]
+    halves = np.empty((kk.size, 2))
+    halves[:] = half
     supports = SupportArrays(i=i_all[keep], center=feet[kk, :2], theta=feet[kk, 2].astype(float),
-                             half=np.broadcast_to(half, (kk.size, 2)), moves=kk >= n + 1)
+                             half=halves, moves=kk >= n + 1)
     return MPCInput(q0=np.array(state.q, float), u_prev=np.array(state.u_prev, float), p_ref=p_ref,
                     s_step=s_step, g_time=g_time, supports=supports, stance=feet[n].copy(),
                     next_pose=feet[n + 1].copy(), next_side=plan.sides[n + 1], m=m,

@@ -72,9 +72,13 @@ class Backend:
     owns: Callable[[str], bool]
     call: Callable[..., BackendResult]
     _names: tuple[str, ...] | None = field(default=None, repr=False)
+    _module: Any = field(default=None, repr=False)
 
     def load(self) -> Any:
-        return importlib.import_module(self.module)
+        """The backend module (imported on first use, then held)."""
+        if self._module is None:
+            self._module = importlib.import_module(self.module)
+        return self._module
 
     def names(self) -> tuple[str, ...]:
         """The installed solver names of this family (probed once, then cached)."""
@@ -119,9 +123,16 @@ def canonical_name(solver: str) -> str:
     return solver
 
 
+_OWNER: dict[str, Backend] = {}
+
+
 def family_of(name: str) -> Backend | None:
-    """The family that owns the canonical ``name``, or None."""
+    """The family that owns the canonical ``name``, or None (cached per name)."""
+    b = _OWNER.get(name)
+    if b is not None:
+        return b
     for b in FAMILIES.values():
         if b.owns(name):
+            _OWNER[name] = b
             return b
     return None

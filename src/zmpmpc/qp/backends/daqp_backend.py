@@ -27,7 +27,6 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     """One solve. The status of a failure is "failed" (as through qpsolvers, which reports any
     exitflag <= 0 as not found); DAQP's own flag is in ``solver_status``."""
     import daqp
-    from ctypes import c_int
 
     n, mi, me = problem.n, problem.m_in, problem.m_eq
     ms = n if problem.has_box else 0
@@ -51,7 +50,7 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
         A = Problem.dense_of(problem.A)
     else:
         A = np.zeros((0, n))
-    sense = np.zeros(mtot, dtype=c_int)
+    sense = np.zeros(mtot, dtype=np.intc)  # C int, as qpsolvers' ctypes.c_int
     sense[ms + mi:] = 5
     x0 = None if warm_start is None else warm_start.x
     t0 = time.perf_counter()
