@@ -78,6 +78,8 @@ def make_adjuster(name: str) -> Any:
         return CountingAdjuster(get_adjuster("qp", **QP_CONFIGURATIONS[name]), name)
     return name
 PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
+#: the file in the output folder that keeps every finished cell (resume after an interruption)
+CHECKPOINT = "cells.jsonl"
 #: plants of the table: the LIPM plant, and the MuJoCo HRP-2 (:mod:`zmpmpc.wholebody.push`)
 PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 #: the robot table's default rows (the LIPM's plus the QP adjusters) and bisection
@@ -207,16 +209,91 @@ def grid(
             for a in adjusters]
 
 
+def _cell_key(c: Cell | dict) -> str:
+    """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
+    d = asdict(c) if isinstance(c, Cell) else c
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+
+
+def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
+    """The finished cells of an interrupted run: ``path`` holds one JSON line per finished cell
+    (``{"cell": ..., "result": ...}``); a torn last line (the run was killed while writing) is ignored."""
+    import json
+
+    done: dict[str, CellResult] = {}
+    if not path.exists():
+        return done
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            rec = json.loads(line)
+            r = rec["result"]
+            done[_cell_key(rec["cell"])] = CellResult(**r)
+        except (ValueError, KeyError, TypeError):
+            continue
+    return done
+
+
+def _append_checkpoint(path: pathlib.Path, cell: Cell, r: CellResult) -> None:
+    import json
+
+    torn = path.exists() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
+    with path.open("a", encoding="utf-8") as fh:
+        # after a torn last line (killed while writing) start a new line, or this one is lost too
+        fh.write(("\n" if torn else "") + json.dumps({"cell": asdict(cell), "result": asdict(r)}) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
 def run_cells(
     cells: Sequence[Cell],
     workers: int | None = None,
     scheduler: str | Any | None = None,
     progress: Callable[[CellResult], None] | None = None,
+    checkpoint: pathlib.Path | None = None,
 ) -> list[CellResult]:
     """Bisect every cell in parallel: a process pool of ``workers`` (default: CPU count), or the
     Dask cluster at ``scheduler`` (an address such as ``tcp://host:8786``, or a
-    ``distributed.Client``). ``workers=1`` without a scheduler runs in this process."""
+    ``distributed.Client``). ``workers=1`` without a scheduler runs in this process.
+
+    ``checkpoint``: a JSON-lines file; every finished cell is appended (and flushed) as it completes,
+    and the cells already in it are not run again, so a run interrupted (Ctrl-C, a killed worker)
+    resumes where it stopped and returns what an uninterrupted run returns."""
     out: list[CellResult] = []
+    if checkpoint is not None:
+        checkpoint = pathlib.Path(checkpoint)
+        checkpoint.parent.mkdir(parents=True, exist_ok=True)
+        done = load_checkpoint(checkpoint)
+        todo = []
+        for c in cells:
+            r = done.get(_cell_key(c))
+            if r is None:
+                todo.append(c)
+            else:
+                out.append(r)
+                if progress:
+                    progress(r)
+        by_key = {(c.direction, c.phase, c.adjuster): c for c in cells}
+        user_progress = progress
+
+        def progress(r: CellResult) -> None:  # noqa: F811 - the checkpointing wrapper
+            _append_checkpoint(checkpoint, by_key[(r.direction, r.phase, r.adjuster)], r)
+            if user_progress:
+                user_progress(r)
+
+        cells_to_run: Sequence[Cell] = todo
+    else:
+        cells_to_run = cells
+    order = {(c.direction, c.phase, c.adjuster): i for i, c in enumerate(cells)}
+    out += _run(cells_to_run, workers, scheduler, progress)
+    out.sort(key=lambda r: order[(r.direction, r.phase, r.adjuster)])
+    return out
+
+
+def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None,
+         progress: Callable[[CellResult], None] | None) -> list[CellResult]:
+    out: list[CellResult] = []
+    if not cells:
+        return out
     if scheduler is not None:
         try:
             from distributed import Client, as_completed as dask_completed
@@ -252,8 +329,6 @@ def run_cells(
                     out.append(r)
                     if progress:
                         progress(r)
-    order = {(c.direction, c.phase, c.adjuster): i for i, c in enumerate(cells)}
-    out.sort(key=lambda r: order[(r.direction, r.phase, r.adjuster)])
     return out
 
 
@@ -351,7 +426,9 @@ def push_table(
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
     :data:`MUJOCO_CONFIGURATIONS` on the robot; QP rows from :data:`QP_CONFIGURATIONS`). The robot's
-    bisection defaults to tol 0.02 bw on [0, 1] (a rollout costs seconds, not milliseconds).
+    bisection defaults to tol 0.05 bw on [0, 1] (a rollout costs seconds, not milliseconds).
+    Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
+    the same folder skips those cells (resume after Ctrl-C or a killed worker).
     ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
@@ -374,7 +451,9 @@ def push_table(
     }
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
-    results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress)
+    out_dir = pathlib.Path(out_dir)
+    results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress,
+                        checkpoint=out_dir / CHECKPOINT)
     if bound:
         return add_bound(results, out_dir, meta, quick=quick, workers=workers, progress=progress)
     return results, write_outputs(results, out_dir, meta)
