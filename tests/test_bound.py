@@ -159,3 +159,21 @@ def test_bad_input_names_the_field():
     with pytest.raises(ValueError, match="workers must be >= 1"):
         B.bound_table(workers=0)
     assert math.isfinite(B.END_SPEED) and B.END_SPEED < 0.05 / math.sqrt(2)
+
+
+def test_push_table_bound_rows_and_percentages(tmp_path):
+    """The push-table integration: the CLI option, the LIPM-only hook, and the percentage table
+    (0.6 / 0.8 = 75.0 %; '≤' where the bound is capped) with the fraction plot."""
+    from zmpmpc.cli import build_parser
+    from zmpmpc.online.push_table import CellResult, bound_markdown, plot_bound_fraction, push_table
+
+    args = build_parser().parse_args(["push-table", "--bound", "--quick"])
+    assert args.bound is True
+    with pytest.raises(ValueError, match="bound needs plant 'lipm'"):
+        push_table(tmp_path, quick=True, bound=True, plant="mujoco")
+    res = [CellResult("forward", 0.5, "bound", 0.8, 0.8, 30), CellResult("forward", 0.5, "all", 0.6, 0.605, 9),
+           CellResult("inward", 0.5, "bound", 1.5, math.inf, 30), CellResult("inward", 0.5, "all", 0.75, 0.755, 9)]
+    md = bound_markdown(res)
+    assert "| all | 75.0 | ≤50.0 |" in md
+    plot_bound_fraction(res, tmp_path / "f.png")
+    assert (tmp_path / "f.png").stat().st_size > 1000

@@ -771,6 +771,9 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         step: the pushed step of :func:`~zmpmpc.online.scenarios.push_plan`.
         upper: cap of the magnitude [bw] (the push table's bisection interval).
         grid, grid_later: extension grids [s]; polish_top: how many of the best timings are polished.
+        loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``; the state at the push
+            is always the default loop's undisturbed walk).
+        plant_config: the LIPM plant (default ``PlantConfig()``; only the fall criterion may differ).
     """
     if row not in ROWS:
         raise ValueError(f"row must be one of {', '.join(ROWS)}, got {row!r}")
@@ -783,8 +786,9 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
     wall0 = time.perf_counter()
     lim = loop_limits(loop)
     pc = plant_config if plant_config is not None else PlantConfig()
-    if pc.zmp_lag != 0.0 or pc.noise_com or pc.noise_vel or pc.noise_zmp:
-        raise ValueError("plant_config must be the push table's ideal LIPM (zmp_lag = 0, no noise)")
+    if pc != PlantConfig(fall_margin=pc.fall_margin, max_com_error=pc.max_com_error):
+        raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin and "
+                         f"max_com_error may differ: the state at the push comes from the default walk), got {pc!r}")
     one = row == "bound-1step"
     cache: dict[tuple, tuple[_Problem, _LPSolution | None, list]] = {}
     n_lp = 0
