@@ -523,8 +523,9 @@ def plot_bound_fraction(results: Sequence[CellResult], path: pathlib.Path) -> No
         ax.set_title(f"push at {ph:g} of single support")
         ax.grid(True, alpha=0.3)
     axes[0][0].set_ylabel("largest push / bound")
-    axes[0][-1].legend(fontsize=6)
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(adjs), 9), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
