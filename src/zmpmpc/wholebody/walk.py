@@ -103,6 +103,9 @@ class WalkConfig:
         contact_log_every: log the measured ZMP's margin inside the contact polygon every this
             many ms (0 = never; the push tables do not need it).
         stabilizer_feet: apply the stabiliser's sole corrections (ankle damping, force difference).
+        sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
+            pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
+            the standing calibration (the servos sag under the load: 3.4 mm backward here).
 
     ``WalkConfig.of(regenerate=False, estimator='truth', ...)`` sets any field of the tree by name.
     """
@@ -115,6 +118,7 @@ class WalkConfig:
     calibration: float = 0.2
     stabilizer: Any = field(default_factory=_default_stabilizer)
     stabilizer_feet: bool = True
+    sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
     zmp_feedback_max: float = 0.03
@@ -233,13 +237,23 @@ class Hrp2Adapter:
             from zmpmpc.wholebody.stabilizer import Stabilizer
 
             self.stabilizer = Stabilizer(cfg.stabilizer, omega=self.omega, mass=MODEL_MASS, dt=self.dt)
-        # stand at the commanded pose: the servos settle, the commanded estimator calibrates
+        # stand at the commanded pose: the servos settle and the estimators calibrate
         n_cal = int(round(cfg.calibration / self.dt))
         sim.set_targets(self.q_cmd)
         self.bias_c, self.bias_p = np.zeros(2), np.zeros(2)
+        self.sag = np.zeros(2)
+        est = self.estimator
+        if est is not None:
+            est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
         n_p = 0
         for _ in range(n_cal):
             sim.step()
+            if est is not None:
+                imu = sim.imu()
+                e = est.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
+                               wrench_right=sim.ft("right"))
+                self.sag += e.com[:2] - self.c0
+                continue
             c, p = self._raw_commanded()
             self.bias_c += c - self.c0
             if p is not None:
@@ -247,15 +261,16 @@ class Hrp2Adapter:
                 n_p += 1
         if n_cal:
             self.bias_c /= n_cal
+            self.sag /= n_cal
         if n_p:
             self.bias_p /= n_p
         if cfg.estimator != "commanded":
             self.bias_c[:], self.bias_p[:] = 0.0, 0.0
+        if not (cfg.sag_compensation and est is not None):
+            self.sag[:] = 0.0
         self.t_cal = sim.time
         for p in self.pushes:
             sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
-        if self.estimator is not None:
-            self.estimator.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
         # estimator and filter state
         self.dev_f = np.zeros(2)
         self.dev_prev = np.zeros(2)
@@ -361,7 +376,7 @@ class Hrp2Adapter:
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
             self.d_com += self.dt * (cfg.zmp_feedback * (self.p_raw - p_dem) - self.d_com / cfg.zmp_feedback_leak)
             np.clip(self.d_com, -cfg.zmp_feedback_max, cfg.zmp_feedback_max, out=self.d_com)
-        c_t = np.array([ref.com[0] + self.d_com[0], ref.com[1] + self.d_com[1], self.h])
+        c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1], self.h])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
