@@ -16,7 +16,8 @@ stance width, mass) come from the one parameter source :mod:`zmpmpc.robot.hrp2_p
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 from zmpmpc._validate import integer_in, positive
 from zmpmpc.footsteps import Sole
@@ -175,3 +176,56 @@ def hrp2_limits(swing_height: float = 0.04) -> StepLimits:
     return StepLimits(sole=Sole(leg.sole_length, leg.sole_width),
                       landing_area=LandingArea(lateral_min=round(hrp2_stance_width(), 12)),
                       swing_limits=SwingLimits(height=swing_height), adjust_window=HRP2_ADJUST_WINDOW)
+
+
+def route_settings(config: Any, settings: dict[str, Any]) -> Any:
+    """``dataclasses.replace`` through a configuration tree: each keyword goes to the (nested)
+    dataclass that has a field of that name (the first found, depth first), so
+    ``route_settings(LoopConfig(), {"regenerate": False})`` sets ``controller.pattern.regenerate``."""
+    own = {f.name for f in fields(config)}
+    mine = {k: v for k, v in settings.items() if k in own}
+    rest = {k: v for k, v in settings.items() if k not in own}
+    for f in fields(config):
+        if not rest:
+            break
+        sub = getattr(config, f.name)
+        if hasattr(sub, "__dataclass_fields__") and f.name not in mine:
+            sub_names = _all_field_names(sub)
+            take = {k: v for k, v in rest.items() if k in sub_names}
+            if take:
+                mine[f.name] = route_settings(sub, take)
+                rest = {k: v for k, v in rest.items() if k not in take}
+    if rest:
+        raise ValueError(f"unknown setting(s) {sorted(rest)} for {type(config).__name__}; "
+                         f"allowed: {sorted(_all_field_names(config))}")
+    return replace(config, **mine)
+
+
+def _all_field_names(config: Any) -> set[str]:
+    names: set[str] = set()
+    for f in fields(config):
+        names.add(f.name)
+        sub = getattr(config, f.name)
+        if hasattr(sub, "__dataclass_fields__") and f.name in ("controller", "pattern", "limits"):
+            names |= _all_field_names(sub)
+    return names
+
+
+class RunConfig:
+    """What a plant's run configuration (``LoopConfig``, ``WalkConfig``) shares: a ``controller``
+    field (:class:`ControllerConfig`) and construction by field name through the whole tree."""
+
+    controller: ControllerConfig
+
+    @classmethod
+    def of(cls, **settings: Any) -> Any:
+        """The default configuration with the named fields of the tree changed (:func:`route_settings`)."""
+        return route_settings(cls(), settings)
+
+    @property
+    def pattern(self) -> PatternConfig:
+        return self.controller.pattern
+
+    @property
+    def limits(self) -> StepLimits:
+        return self.controller.limits

@@ -26,10 +26,9 @@ a seed.
 
 from __future__ import annotations
 
-import math
 import time
-from dataclasses import dataclass, field, fields, replace
-from typing import Any, Sequence
+from dataclasses import dataclass, field
+from typing import Sequence
 
 import numpy as np
 
@@ -38,7 +37,7 @@ from zmpmpc.adjusters.base import Adjuster
 from zmpmpc.footsteps import FootstepPlan
 from zmpmpc.generator import CoMState
 from zmpmpc.online.closed_loop import RunResult, Status, closed_loop
-from zmpmpc.online.config import ControllerConfig, PatternConfig, StepLimits
+from zmpmpc.online.config import ControllerConfig, RunConfig
 from zmpmpc.online.controller import (
     MAX_DELTA_PER_CYCLE,
     CycleRecord,
@@ -59,41 +58,8 @@ __all__ = [
 ]
 
 
-def route_settings(config: Any, settings: dict[str, Any]) -> Any:
-    """``dataclasses.replace`` through a configuration tree: each keyword goes to the (nested)
-    dataclass that has a field of that name (the first found, depth first), so
-    ``route_settings(LoopConfig(), {"regenerate": False})`` sets ``controller.pattern.regenerate``."""
-    own = {f.name for f in fields(config)}
-    mine = {k: v for k, v in settings.items() if k in own}
-    rest = {k: v for k, v in settings.items() if k not in own}
-    for f in fields(config):
-        if not rest:
-            break
-        sub = getattr(config, f.name)
-        if hasattr(sub, "__dataclass_fields__") and f.name not in mine:
-            sub_names = _all_field_names(sub)
-            take = {k: v for k, v in rest.items() if k in sub_names}
-            if take:
-                mine[f.name] = route_settings(sub, take)
-                rest = {k: v for k, v in rest.items() if k not in take}
-    if rest:
-        raise ValueError(f"unknown setting(s) {sorted(rest)} for {type(config).__name__}; "
-                         f"allowed: {sorted(_all_field_names(config))}")
-    return replace(config, **mine)
-
-
-def _all_field_names(config: Any) -> set[str]:
-    names: set[str] = set()
-    for f in fields(config):
-        names.add(f.name)
-        sub = getattr(config, f.name)
-        if hasattr(sub, "__dataclass_fields__") and f.name in ("controller", "pattern", "limits"):
-            names |= _all_field_names(sub)
-    return names
-
-
 @dataclass(frozen=True)
-class LoopConfig:
+class LoopConfig(RunConfig):
     """Settings of a run on the LIPM plant: the controller's tree plus the LIPM 1 ms layer.
 
     Attributes:
@@ -127,18 +93,6 @@ class LoopConfig:
         positive("stand_tol", self.stand_tol)
         positive("estimator_tau", self.estimator_tau)
 
-    @classmethod
-    def of(cls, **settings: Any) -> "LoopConfig":
-        """A LoopConfig with the named fields of the tree changed (see :func:`route_settings`)."""
-        return route_settings(cls(), settings)
-
-    @property
-    def pattern(self) -> PatternConfig:
-        return self.controller.pattern
-
-    @property
-    def limits(self) -> StepLimits:
-        return self.controller.limits
 
 
 class LIPMAdapter:

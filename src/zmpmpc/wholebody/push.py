@@ -63,7 +63,7 @@ def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any 
     offline = cell.adjuster == "offline"
     cfg = config if config is not None else WalkConfig.of(contact_log_every=0)
     if offline:
-        from zmpmpc.online.loop import route_settings
+        from zmpmpc.online.config import route_settings
 
         cfg = route_settings(cfg, {"regenerate": False})
     sim, ik = _sim_and_ik()

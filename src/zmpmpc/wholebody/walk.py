@@ -27,7 +27,6 @@ pushes are scheduled in walking-loop time.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -41,7 +40,7 @@ from zmpmpc.online.closed_loop import RunResult, closed_loop
 from zmpmpc.online.config import (
     ControllerConfig,
     PatternConfig,
-    StepLimits,
+    RunConfig,
     hrp2_limits,
     hrp2_mass,
     hrp2_stance_width,
@@ -82,7 +81,7 @@ def _robot_controller_config() -> ControllerConfig:
 
 
 @dataclass(frozen=True)
-class WalkConfig:
+class WalkConfig(RunConfig):
     """Settings of a walk of the MuJoCo HRP-2: the controller's tree plus the robot's 1 ms layer.
 
     Attributes:
@@ -148,20 +147,6 @@ class WalkConfig:
         positive("zmp_feedback_leak", self.zmp_feedback_leak)
         positive("zmp_feedback_max", self.zmp_feedback_max)
 
-    @classmethod
-    def of(cls, **settings: Any) -> "WalkConfig":
-        """A WalkConfig with the named fields of the tree changed (``route_settings``)."""
-        from zmpmpc.online.loop import route_settings
-
-        return route_settings(cls(), settings)
-
-    @property
-    def pattern(self) -> PatternConfig:
-        return self.controller.pattern
-
-    @property
-    def limits(self) -> StepLimits:
-        return self.controller.limits
 
 
 def _quat_to_rot(q: np.ndarray) -> np.ndarray:
