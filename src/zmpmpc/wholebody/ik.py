@@ -109,7 +109,8 @@ class WholeBodyIK:
         self._set_joints(self.q_half_sitting)
         self.robot.update_kinematics()
         # soles' midpoint at the origin, waist upright
-        mid = 0.5 * (self.robot.get_T_world_frame("left_foot")[:3, 3] + self.robot.get_T_world_frame("right_foot")[:3, 3])
+        mid = 0.5 * (self.robot.get_T_world_frame("left_foot")[:3, 3]
+                     + self.robot.get_T_world_frame("right_foot")[:3, 3])
         T_fb = self.robot.get_T_world_fbase().copy()
         T_fb[:3, 3] -= mid
         self.robot.set_T_world_fbase(T_fb)
@@ -130,7 +131,8 @@ class WholeBodyIK:
         self._trunk = s.add_orientation_task("trunk", np.eye(3))
         self._trunk.configure("trunk", "soft", w.trunk)
         posture = s.add_joints_task()
-        posture.set_joints({n: float(v) for n, v in zip(JOINT_NAMES, self.q_half_sitting) if n.startswith(UPPER_PREFIXES)})
+        posture.set_joints({n: float(v) for n, v in zip(JOINT_NAMES, self.q_half_sitting)
+                            if n.startswith(UPPER_PREFIXES)})
         posture.configure("posture", "soft", w.posture)
         s.add_regularization_task(w.regularization)
         self._stance: str | None = None
@@ -205,8 +207,11 @@ class WholeBodyIK:
 
     def errors(self, p_world_com: np.ndarray, T_world_left: np.ndarray, T_world_right: np.ndarray) -> dict[str, float]:
         """Position errors [m] of the CoM and both soles w.r.t. the given targets."""
+        def err(frame: str, T: np.ndarray) -> float:
+            return float(np.linalg.norm(self.robot.get_T_world_frame(frame)[:3, 3] - np.asarray(T)[:3, 3]))
+
         return {
             "com": float(np.linalg.norm(self.robot.com_world() - np.asarray(p_world_com))),
-            "left": float(np.linalg.norm(self.robot.get_T_world_frame("left_foot")[:3, 3] - np.asarray(T_world_left)[:3, 3])),
-            "right": float(np.linalg.norm(self.robot.get_T_world_frame("right_foot")[:3, 3] - np.asarray(T_world_right)[:3, 3])),
+            "left": err("left_foot", T_world_left),
+            "right": err("right_foot", T_world_right),
         }

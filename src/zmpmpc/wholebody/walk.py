@@ -365,7 +365,8 @@ class Hrp2Adapter:
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
-                self.est_dev_v += self.kv * (cfg.estimator_gain * (self.dev_f - self.dev_prev) / self.dt - self.est_dev_v)
+                rate = cfg.estimator_gain * (self.dev_f - self.dev_prev) / self.dt
+                self.est_dev_v += self.kv * (rate - self.est_dev_v)
             self.dev_prev = self.dev_f.copy()
         t_ik = time.perf_counter()
         try:
