@@ -66,7 +66,8 @@ def main() -> None:
     for _ in range(10):
         cycle.append(timeit_us(lambda: gen.generate(state, p_ref, 2), args.repeats // 10))
         bare.append(timeit_us(lambda: W @ window, args.repeats // 10))
-        sampled.append(timeit_us(lambda: gen.generate(state, plan.sample(t_s, gains.N + 2, gains.T), 2), args.repeats // 10))
+        sampled.append(timeit_us(lambda: gen.generate(state, plan.sample(t_s, gains.N + 2, gains.T), 2),
+                                 args.repeats // 10))
     cycle, bare, sampled = (np.concatenate(x) for x in (cycle, bare, sampled))
     result["cycle"] = stats(cycle)
     result["bare_dot_products"] = stats(bare)

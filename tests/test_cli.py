@@ -28,6 +28,8 @@ def test_unknown_figure_is_a_clear_error(tmp_path, capsys):
 
 
 def test_import_is_light():
-    code = "import sys, zmpmpc; heavy = {'mujoco', 'casadi', 'placo', 'pinocchio', 'osqp', 'matplotlib', 'proxsuite'}; print(sorted(heavy & set(sys.modules)))"
+    code = ("import sys, zmpmpc; "
+            "heavy = {'mujoco', 'casadi', 'placo', 'pinocchio', 'osqp', 'matplotlib', 'proxsuite'}; "
+            "print(sorted(heavy & set(sys.modules)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

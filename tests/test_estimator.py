@@ -119,7 +119,7 @@ def test_lipm_kalman_filter_recovers_velocity_and_bias_of_a_pendulum():
     errs = []
     for k in range(6000):
         t = (k + 1) * dt
-        c, v, a = A * math.sin(W * t), A * W * math.cos(W * t), -A * W * W * math.sin(W * t)
+        c, v = A * math.sin(W * t), A * W * math.cos(W * t)
         p_prev = A * math.sin(W * (t - dt)) * (1 + W * W / omega**2) - b  # the input held over the step
         xe = Ad @ xe + Bd * p_prev
         xe = xe + L * (c + rng.normal(0, 1e-4) - xe[0])

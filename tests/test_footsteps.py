@@ -34,7 +34,8 @@ def test_reference_is_eq12_in_single_support_and_eq13_in_dual_support():
     tt = np.linspace(ts[n + 1] - 0.1, ts[n + 1] + 0.1, 21)
     v = np.diff(plan.reference_zmp(tt), axis=0)
     np.testing.assert_allclose(v, np.tile(v[0], (20, 1)), atol=1e-9)
-    np.testing.assert_allclose(v[0] / (tt[1] - tt[0]), (plan.footsteps[n + 1, :2] - plan.footsteps[n, :2]) / 0.2, rtol=1e-6)
+    np.testing.assert_allclose(v[0] / (tt[1] - tt[0]), (plan.footsteps[n + 1, :2] - plan.footsteps[n, :2]) / 0.2,
+                               rtol=1e-6)
 
 
 def test_foot_rotation_applies_to_local_zmp():
@@ -97,7 +98,8 @@ def test_other_gaits():
     inplace = step_in_place(n_walking_steps=4)
     assert np.allclose(np.unique(inplace.footsteps[:, 1]), [-0.105, 0.105])
     # in-place steps swing (the foot lifts and lands where it was); only the ends stand
-    assert [inplace.is_double_support_step(n) for n in range(inplace.n_steps)] == [True] + [False] * (inplace.n_steps - 2) + [True]
+    assert ([inplace.is_double_support_step(n) for n in range(inplace.n_steps)]
+            == [True] + [False] * (inplace.n_steps - 2) + [True])
     turn = walk_turning(n_walking_steps=6, turn_per_step=np.deg2rad(10))
     assert turn.footsteps[-1, 2] == pytest.approx(np.deg2rad(60))
 

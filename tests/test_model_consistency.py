@@ -248,6 +248,7 @@ def test_import_zmpmpc_stays_light():
     import subprocess
     import sys
 
-    code = "import sys, zmpmpc, zmpmpc.robot, zmpmpc.robot.hrp2_params; print('mujoco' in sys.modules, 'pinocchio' in sys.modules)"
+    code = ("import sys, zmpmpc, zmpmpc.robot, zmpmpc.robot.hrp2_params; "
+            "print('mujoco' in sys.modules, 'pinocchio' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

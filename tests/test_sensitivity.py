@@ -102,8 +102,10 @@ def test_neglected_later_transitions_are_quantified(gains):
     """Eq. (15) assumes the footsteps after x_f^{n+1} move with it and Eq. (21) that t_{n+2} stays.
     With 0.8 s steps and only x_f^{n+1} moving, or with every later step delayed, the preview also
     sees the transition into step n+2: alpha changes by up to 0.06 and beta by up to ~0.015."""
-    da = max(abs(alpha(gains, m) - alpha_fd(gains, m, shift_following=False, step_duration=0.8)) for m in range(1, 81, 4))
-    db = max(abs(beta(gains, 30, nu) - beta_fd(gains, 30, nu, shift_following=True, step_duration=0.8)) for nu in range(0, 41, 4))
+    da = max(abs(alpha(gains, m) - alpha_fd(gains, m, shift_following=False, step_duration=0.8))
+             for m in range(1, 81, 4))
+    db = max(abs(beta(gains, 30, nu) - beta_fd(gains, 30, nu, shift_following=True, step_duration=0.8))
+             for nu in range(0, 41, 4))
     assert 0.01 < da < 0.1
     assert 0.001 < db < 0.05
 

@@ -15,7 +15,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p.add_argument("--out", default="out/demo", help="output folder (default: %(default)s)")
     p.add_argument("--adjuster", default="all",
-                   help="adjuster: offline, shift, shift+duration, shift+position, all, qp, qp-f4 (default: %(default)s)")
+                   help="adjuster: offline, shift, shift+duration, shift+position, all, qp, qp-f4 "
+                        "(default: %(default)s)")
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="terrain preset: %(choices)s (default: %(default)s)")
     p.add_argument("--push", type=float, default=None,

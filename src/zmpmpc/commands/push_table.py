@@ -20,10 +20,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm",
                    help="plant: the LIPM plant or the MuJoCo HRP-2 (default: %(default)s)")
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/push_table"), help="output folder (default: %(default)s)")
-    p.add_argument("--quick", action="store_true", help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/push_table"),
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--quick", action="store_true",
+                   help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
     p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005, quick 0.05)")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
     p.add_argument("--adjusters", default=None,
                    help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all); "
                         "QP rows: qp (= qp-f5), qp-f3, qp-f4; 'none' is an alias of shift")

@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("figures", nargs="*", metavar="FIG", help=f"figures to make: {', '.join(FIGURES)}, or 'all'")
-    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/figures"), help="output folder (default: %(default)s)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/figures"),
+                   help="output folder (default: %(default)s)")
     p.set_defaults(run=run)
 
 

@@ -22,7 +22,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--adjuster", default="all", help="adjuster name (online mode), default all")
     p.add_argument("--offline", action="store_true", help="generate the pattern once (no regeneration)")
     p.add_argument("--gait", default=None, choices=("forward_0.2", "forward_0.25", "sideways", "in_place", "turning"),
-                   help="a gait of zmpmpc.wholebody.gaits with 8 walking steps (default: forward, --steps/--step-length)")
+                   help="a gait of zmpmpc.wholebody.gaits with 8 walking steps "
+                        "(default: forward, --steps/--step-length)")
     p.add_argument("--estimator", default="measured", choices=("measured", "commanded", "truth"),
                    help="state estimate the pattern is regenerated from (default: %(default)s, the paper's loop)")
     p.add_argument("--steps", type=int, default=4, help="walking steps (default 4)")

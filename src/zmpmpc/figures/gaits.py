@@ -95,7 +95,8 @@ def _numbers(res, none_res) -> dict:
         "status_all": res.status, "status_none": none_res.status, "reason_none": none_res.reason,
         "strategies": s["strategies"], "total_extension_s": s["total_extension_s"],
         "footstep_changes": s["footstep_changes"], "swing_reduction_m": s["swing_reduction_m"],
-        "final_footstep_offsets_m": float(np.abs(res.plan_final.footsteps[:, :2] - res.plan_initial.footsteps[:, :2]).max()),
+        "final_footstep_offsets_m": float(
+            np.abs(res.plan_final.footsteps[:, :2] - res.plan_initial.footsteps[:, :2]).max()),
     }
 
 

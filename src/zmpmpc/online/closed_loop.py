@@ -195,7 +195,8 @@ class RunResult:
             "adjuster": self.adjuster,
             "strategies": self.strategies_used(),
             "faults": len(self.faults),
-            "total_extension_s": round(float(np.sum(self.plan_final.durations) - np.sum(self.plan_initial.durations)), 6),
+            "total_extension_s": round(
+                float(np.sum(self.plan_final.durations) - np.sum(self.plan_initial.durations)), 6),
             "footstep_changes": int(sum(1 for c in self.cycles if np.any(c.applied_delta != 0))),
             "max_footstep_change_m": float(np.max(np.linalg.norm(fs, axis=1))),
             "swing_reduction_m": float(sum(r[2] - r[3] for r in self.swing_reductions)),

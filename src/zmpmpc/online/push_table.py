@@ -347,7 +347,10 @@ def write_outputs(results: Sequence[CellResult], out_dir: pathlib.Path, meta: di
     md = markdown_table(results, meta)
     (out_dir / "push_table.md").write_text(md)
     (out_dir / "push_table.json").write_text(
-        json.dumps({"meta": meta, "cells": [asdict(r) | {"upper_failed_bw": (None if math.isinf(r.upper_failed_bw) else r.upper_failed_bw)} for r in results]}, indent=2)
+        json.dumps({"meta": meta,
+                    "cells": [asdict(r) | {"upper_failed_bw": (None if math.isinf(r.upper_failed_bw)
+                                                               else r.upper_failed_bw)}
+                              for r in results]}, indent=2)
         + "\n"
     )
     plot(results, out_dir / "push_table.png")

@@ -55,7 +55,8 @@ def forward_walk(
     return walk_forward(n, step_length=step_length, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
 
 
-def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left", step_duration: float = STEP_DURATION) -> FootstepPlan:
+def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left",
+                  step_duration: float = STEP_DURATION) -> FootstepPlan:
     """Sideways walking, open/close (Sec. VII-A): :func:`zmpmpc.footsteps.walk_sideways`."""
     return walk_sideways(n_cycles, step_length=step, step_width=STEP_WIDTH, step_duration=step_duration,
                          T_dl=T_DL, direction=direction)
@@ -115,7 +116,8 @@ class PushSpec:
             raise ValueError(f"step must be a single-support step of the plan, step {self.step} is standing")
         a, b = plan.single_support_interval(self.step)
         t = a + self.phase * (b - a)
-        return push(t, self.duration_fraction * (b - a), self.fraction_bw, direction_vector(plan, self.step, self.direction), mass, g)
+        return push(t, self.duration_fraction * (b - a), self.fraction_bw,
+                    direction_vector(plan, self.step, self.direction), mass, g)
 
 
 def push_plan() -> FootstepPlan:

@@ -144,7 +144,8 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
     res.update(
         f5_alpha_rel_err=float(max(r["rel_err"] for r in small_a)) if small_a else float("nan"),
         f5_beta_rel_err=float(max(r["rel_err"] for r in small_b)) if small_b else float("nan"),
-        f5_beta_nu_matches_linear_search=float(np.mean([r["nu_ceil_matches"] for r in small_b])) if small_b else float("nan"),
+        f5_beta_nu_matches_linear_search=(float(np.mean([r["nu_ceil_matches"] for r in small_b]))
+                                          if small_b else float("nan")),
         f5_n_alpha_small=len(small_a), f5_n_beta_small=len(small_b), solver=solver,
         f5_notes="f5 is built from alpha and beta, so f5 vs Eq. 26 / the linear search only checks the solver:"
                  " alpha: f5 with the duration off; beta: f5 with the footstep frozen vs beta_des = p_y,e/Delta y_f.",
@@ -169,7 +170,8 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
     ax[2].plot(np.arange(1, gains.N + 1), fd["alpha_fd"], label="alpha FD")
     from zmpmpc.sensitivity import alpha
 
-    ax[2].plot(np.arange(1, gains.N + 1), [alpha(gains, m) for m in range(1, gains.N + 1)], "--", label="alpha Eq. (19)")
+    ax[2].plot(np.arange(1, gains.N + 1), [alpha(gains, m) for m in range(1, gains.N + 1)], "--",
+               label="alpha Eq. (19)")
     ax[2].set(xlabel="m [samples]", ylabel="alpha", title="alpha by finite differences")
     ax[2].legend()
     fig.tight_layout()
@@ -208,7 +210,8 @@ def _mpc_case(gains, m: int, setting: str, H: int = 160, nu_max: int = 40):
         raise ValueError(f"setting must be one of {sorted(MPC_SETTINGS)}, got {setting!r}")
     cfg = MPC_SETTINGS[setting]
     if not 1 <= int(m) < round(STEP_DURATION / gains.T):
-        raise ValueError(f"m must be in [1, {round(STEP_DURATION / gains.T) - 1}] (inside the 0.8 s probe step), got {m}")
+        raise ValueError(f"m must be in [1, {round(STEP_DURATION / gains.T) - 1}] "
+                         f"(inside the 0.8 s probe step), got {m}")
     plan = probe_plan(gains, cfg["T_dl"], step_duration=STEP_DURATION)
     n = PROBE_STEP
     t = float(plan.step_start_times()[n + 1] - int(m) * gains.T)
@@ -418,7 +421,8 @@ def mpc_summary(sw: dict[str, Any]) -> dict[str, Any]:
     out["beta_qp_nu_matches_linear_search"] = mean([r["nu_exact"] == r["nu_linear_search"] for r in pb])
     out["alpha_qp_vs_exact_max_rel_err"] = mx([r["rel_err_vs_exact"] for s in MPC_SETTINGS for r in smallA(s)])
     out["alpha_qp_tolerance"] = ("paper setting: solver tolerance (DAQP, 1e-9 relative); other settings: "
-                                 "|alpha_fd - alpha_19| / |alpha_fd| (alpha_fd: finite_differences.alpha_fd, same plan)")
+                                 "|alpha_fd - alpha_19| / |alpha_fd| "
+                                 "(alpha_fd: finite_differences.alpha_fd, same plan)")
     for s in ("paper_tdl", "realistic"):
         sa, sb = smallA(s), smallB(s)
         g = [x for x in gaps if x["setting"] == s]
@@ -427,7 +431,8 @@ def mpc_summary(sw: dict[str, Any]) -> dict[str, Any]:
         out[f"alpha_{s}_gap_minus_expected_max"] = mx([abs(r["rel_err_vs_eq26"] - r["expected_gap"]) for r in sa])
         mism = [r for r in sb if r["nu_exact"] != r["nu_linear_search"]]
         out[f"beta_{s}_nu_mismatch_rate"] = len(mism) / len(sb) if sb else float("nan")
-        out[f"beta_{s}_nu_mismatch_max"] = int(max((abs(r["nu_exact"] - r["nu_linear_search"]) for r in mism), default=0))
+        out[f"beta_{s}_nu_mismatch_max"] = int(max((abs(r["nu_exact"] - r["nu_linear_search"]) for r in mism),
+                                                   default=0))
         cont = [r for r in sb if r["nu_continuous"] is not None]
         out[f"beta_{s}_continuous_ceil_matches_exact"] = mean([math.ceil(r["nu_continuous"] - 1e-9) == r["nu_exact"]
                                                                for r in cont])
@@ -468,9 +473,11 @@ def plot_mpc(sw: dict[str, Any], path: Path) -> None:
         g = [x for x in gaps if x["setting"] == s]
         ax[0, 0].axhline(max(x["gap"] for x in g), color=c, ls="--", lw=0.8)
         ax[0, 1].plot([x["m"] for x in g], [x["gap"] for x in g], "o-", color=c, label=f"{s}: |a_fd - a19|/|a_fd|")
-        ax[0, 1].plot([x["m"] for x in g], [x["gap_tdl"] for x in g], "x:", color=c, label=f"{s}: T_dl part (Eq. 18 vs 19)")
+        ax[0, 1].plot([x["m"] for x in g], [x["gap_tdl"] for x in g], "x:", color=c,
+                      label=f"{s}: T_dl part (Eq. 18 vs 19)")
     ax[0, 0].set(xlabel="disturbance: p0 beyond the front edge [m]", ylabel="|d_QP(f3 model) - d_Eq26| / |d_Eq26|",
-                 title="alpha: QP in f3's model vs Eq. (26); dashed = derived gap;\nrise at large delta = landing area clips d")
+                 title="alpha: QP in f3's model vs Eq. (26); dashed = derived gap;\n"
+                       "rise at large delta = landing area clips d")
     ax[0, 0].legend(fontsize=8)
     ax[0, 1].set(xlabel="m [samples]", ylabel="relative gap", title="alpha: where the gap comes from (Sec. VI window)")
     ax[0, 1].legend(fontsize=7)
@@ -481,7 +488,8 @@ def plot_mpc(sw: dict[str, Any], path: Path) -> None:
                           label=f"{s}: exact (f4 b)")
         ax[1, 0].semilogx(dl, [x["nu_f4a"] for x in r], "x--", ms=3, color=c, label=f"{s}: f4 (a) chord")
     r = [x for x in B if x["setting"] == "paper" and x["m"] == 30]
-    ax[1, 0].semilogx([x["delta"] for x in r], [x["nu_linear_search"] for x in r], "k:", lw=1.5, label="linear search (Eq. 25)")
+    ax[1, 0].semilogx([x["delta"] for x in r], [x["nu_linear_search"] for x in r], "k:", lw=1.5,
+                      label="linear search (Eq. 25)")
     ax[1, 0].set(xlabel="disturbance beyond l_o [m]", ylabel="extension nu [samples]", ylim=(0, 100),
                  title="beta at m = 30: exact vs linear search vs chord (NaN = unreachable)")
     ax[1, 0].legend(fontsize=7)

@@ -152,7 +152,8 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
         import os
 
         if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RenderError("--view needs a display (DISPLAY unset); the video and plots are written anyway without it")
+            raise RenderError("--view needs a display (DISPLAY unset); "
+                              "the video and plots are written anyway without it")
         import mujoco.viewer
 
         viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
