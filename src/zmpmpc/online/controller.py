@@ -25,6 +25,7 @@ for that cycle.
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
@@ -33,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment
-from zmpmpc.footsteps import FootstepPlan, Sole
+from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.online.config import ControllerConfig
 from zmpmpc.online.support import ConvexPolygon, sole_corners
@@ -323,7 +324,7 @@ class PatternController:
         self.swing_reductions: list[tuple[float, int, float, float]] = []
         self.cycle_times: list[float] = []
         self.trajectory: Trajectory | None = None
-        self._ts = self.plan.step_start_times()
+        self._refresh_times()
         self._traj_t0 = plan.t0
         self._des_block: np.ndarray | None = None
         self._u_prev = np.zeros(2)
@@ -340,7 +341,22 @@ class PatternController:
         return str(getattr(self.adjuster, "name", type(self.adjuster).__name__))
 
     def step_index(self, t: float) -> int:
-        return self.plan.step_index(t)
+        """``plan.step_index(t)`` from the cached step start times (the 1 ms path: the plan only
+        changes inside :meth:`cycle`)."""
+        i = bisect.bisect_right(self._ts_list, t + _TIME_EPS) - 1
+        return 0 if i < 0 else (self._last if i > self._last else i)
+
+    def in_single_support(self, t: float, n: int) -> bool:
+        """Whether t lies in the single support of step n (Eq. 12's interval; never for standing steps)."""
+        if self.plan.is_double_support_step(n):
+            return False
+        half = self.plan.T_dl / 2.0
+        return self._ts_list[n] + half <= t <= self._ts_list[n + 1] - half
+
+    def _refresh_times(self) -> None:
+        self._ts = self.plan.step_start_times()
+        self._ts_list = [float(v) for v in self._ts]
+        self._last = self.plan.n_steps - 1
 
     # ------------------------------------------------------------------------------ 20 ms
     def start(self, state: CoMState, t_end: float) -> None:
@@ -379,7 +395,7 @@ class PatternController:
         self._traj_t0 = t
         self._des_block = p_ref[: self.n_gen + 1]
         self._u_prev = traj.u[-1].copy()
-        self._ts = self.plan.step_start_times()
+        self._refresh_times()
         if self.config.log_cycles:
             self.cycles.append(rec)
         self.cycle_times.append(time.perf_counter() - c_start)
@@ -465,19 +481,19 @@ class PatternController:
         f = tau / T
         des = self._des_block
         pdes = (1 - f) * des[i] + f * des[i + 1]
-        return ReferenceSample(t=t, step=self.plan.step_index(t), com=(cx, cy), vel=(vx, vy),
+        return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
                                zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
 
     def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) of the plan at t (see :class:`SupportTracker`)."""
-        return self._support.at(self.plan, self._ts, t, self.plan.step_index(t) if n is None else n)
+        return self._support.at(self.plan, self._ts, t, self.step_index(t) if n is None else n)
 
     def feet(self, t: float, n: int | None = None) -> FeetSample:
         """Sole targets at t: stance feet at the plan's footsteps (flat), the swing foot on its
         :class:`~zmpmpc.online.swing.SwingTrajectory` (x, y) with the vertical bump
         h_s (1 - cos 2 pi s) / 2 of apex ``swing_limits.height`` and a (1 - cos pi s) / 2 heading blend."""
         plan = self.plan
-        n = plan.step_index(t) if n is None else n
+        n = self.step_index(t) if n is None else n
         stance_side = plan.sides[n]
         other = "left" if stance_side == "right" else "right"
         st = plan.footsteps[n]

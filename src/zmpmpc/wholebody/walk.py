@@ -359,8 +359,11 @@ class Hrp2Adapter:
         # the demanded ZMP is realised through the CoM target (CoM admittance):
         # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
-            self.d_com += self.dt * (cfg.zmp_feedback * (self.p_raw - p_dem) - self.d_com / cfg.zmp_feedback_leak)
-            np.clip(self.d_com, -cfg.zmp_feedback_max, cfg.zmp_feedback_max, out=self.d_com)
+            lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
+            d = self.d_com
+            for i in (0, 1):
+                v = d[i] + dt * (K * (self.p_raw[i] - p_dem[i]) - d[i] / leak)
+                d[i] = lim if v > lim else (-lim if v < -lim else v)
         c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1], self.h])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
@@ -386,10 +389,7 @@ class Hrp2Adapter:
         self.log["est"][k] = self.c_now
         self.log3["com_target"][k] = c_t
         self.log_feet["feet_target"][k] = (feet.position["right"], feet.position["left"])
-        n = ref.step
-        plan = ctl.plan
-        a, b = plan.single_support_interval(n)
-        self.log_ss[k] = (not plan.is_double_support_step(n)) and a <= ref.t <= b
+        self.log_ss[k] = ctl.in_single_support(ref.t, ref.step)
         self._log_truth(k)
         self.timings["logging"] += time.perf_counter() - t_l
 
