@@ -60,7 +60,6 @@ def test_fig8_divergence_band():
     assert res.status == "ok"
     assert 0.05 < div
     assert div == pytest.approx(pred, rel=0.10)
-    assert 0.05 < 0.075 < 2.0 * 0.05  # the paper's number lies in the same [delta, 2 delta] class
     assert abs(div - 0.075) < 0.03
 
 
@@ -142,9 +141,5 @@ def test_registry_names_and_qp_lazy():
     assert get_adjuster("all", margin=0.02).settings.margin == 0.02
     with pytest.raises(ValueError, match="setting"):
         get_adjuster("all", bogus=1)
-    try:
-        qp = get_adjuster("qp")
-    except ValueError as exc:  # missing module or deps: a clear message listing the names
-        assert "analytic" in str(exc)
-    else:
-        assert callable(qp.adjust)
+    # the 'qp' extra is installed wherever the tests run (.ci/run installs .[all,test])
+    assert callable(get_adjuster("qp").adjust)

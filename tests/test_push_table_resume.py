@@ -11,7 +11,7 @@ class Interrupt(Exception):
 
 
 def test_interrupted_table_resumes_to_the_same_result(tmp_path):
-    cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=("offline", "all"), tol=0.1)
+    cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=("offline", "all"), tol=0.2)
     full = run_cells(cells, workers=1)
     ck = tmp_path / "cells.jsonl"
     seen: list[CellResult] = []

@@ -58,10 +58,17 @@ def test_fallback_on_failed_solver():
 
 
 @pytest.mark.parametrize("form", ["f3", "f4"])
-def test_mpc_adjusters_answer(form):
-    adj = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(push=(0.2, 0.0)))
-    assert adj.fallback is None, adj.info
-    assert adj.extension_samples >= 0
+def test_mpc_adjusters_correct_in_the_direction_of_the_push(form):
+    """A forward (backward) velocity error of 0.5 m/s takes p_gen(k_s+1) 0.12 m past the toe (heel):
+    the MPC answers with the next footstep moved forward (backward), in x only, by more than the
+    excess over the permissible area (0.124 - 0.079 m)."""
+    for v, sign in ((0.5, 1.0), (-0.5, -1.0)):
+        adj = QPAdjuster(form, horizon=60, n_blocks=8, time_budget_s=1.0).adjust(_ctx(push=(v, 0.0)))
+        assert adj.fallback is None and adj.strategy == "qp", adj.info
+        d = adj.delta_next_step
+        assert sign * d[0] > 0.124 - (Sole().length / 2 - 0.03), d
+        assert abs(d[1]) < 0.25 * abs(d[0])
+        assert adj.extension_samples >= 0
 
 
 def test_bad_arguments():
