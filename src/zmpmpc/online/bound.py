@@ -617,39 +617,6 @@ def _solve_checked(pr: _Problem, one_step: bool, upper: float, cuts: Sequence[tu
     return None, rounds, cuts
 
 
-def _support_at(plan: FootstepPlan, ts: np.ndarray, t: float, n: int, sole: Sole,
-                cache: dict) -> tuple[ConvexPolygon, ConvexPolygon]:
-    """(support polygon, fall region) at t in step n: the loop's definition (the controller's
-    ``SupportTracker.at``), restated so that the replay does not depend on the loop's internals."""
-
-    def poly(*poses: np.ndarray) -> ConvexPolygon:
-        key = tuple(round(float(v), 12) for p in poses for v in p)
-        if key not in cache:
-            cache[key] = ConvexPolygon(np.vstack([sole_corners(p, sole.length, sole.width) for p in poses]))
-        return cache[key]
-
-    half = plan.T_dl / 2.0
-    F = plan.footsteps
-    last = plan.n_steps - 1
-    eps = 1e-9
-    if n >= 1 and t < ts[n] + half - eps:
-        support, phase = poly(F[n - 1], F[n]), "dual"
-    elif n < last and t >= ts[n + 1] - half - eps:
-        support, phase = poly(F[n], F[n + 1]), "dual"
-    elif plan.is_double_support_step(n):
-        support, phase = poly(plan.swing_foot(n)[0], F[n]), "standing"
-    else:
-        support, phase = poly(F[n]), "single"
-    if n < last:
-        pts = [F[n], F[n + 1]] + ([F[n - 1]] if phase == "dual" and n >= 1 and t < ts[n] + half else [])
-        if phase == "standing":
-            pts.append(plan.swing_foot(n)[0])
-        region = poly(*pts)
-    else:
-        region = support
-    return support, region
-
-
 def final_plan(pr: _Problem, feet: np.ndarray) -> FootstepPlan:
     """The plan after the bound's edits: the extensions of ``pr`` and footholds ``feet`` (3, 2)."""
     plan = pr.plan.copy()
@@ -680,13 +647,15 @@ def replay(pr: _Problem, sol: _LPSolution) -> tuple[str, str, float]:
     f = pr.force
     push = Force(t=f.t, duration=f.duration, force=(f.force[0] * sol.s, f.force[1] * sol.s))
     plant = LIPMPlant(pc, com=p0.copy(), vel=np.zeros(2), zmp=p0, disturbances=[push], t=plan0.t0)
-    cache: dict = {}
+    from zmpmpc.online.controller import SupportTracker
+
+    support = SupportTracker(lim.sole)  # the loop's support polygons and fall regions
     sat = 0.0
     for k in range(K):
         t = plan0.t0 + k * pr.dt
         plan, ts = (plan0, ts0) if k < pr.Kc else (plan1, ts1)
         n = plan.step_index(t)
-        sup, region = _support_at(plan, ts, t, n, lim.sole, cache)
+        sup, region, _ = support.at(plan, ts, t, n)
         if k >= pr.Kp:
             sx, sy = sup.project(float(dem[k, 0]), float(dem[k, 1]))
             sat = max(sat, math.hypot(sx - dem[k, 0], sy - dem[k, 1]))
@@ -696,7 +665,7 @@ def replay(pr: _Problem, sol: _LPSolution) -> tuple[str, str, float]:
             why = plant.fallen(region, (float(st[0]), float(st[1])))
             if why is not None:
                 return "fallen", f"t = {plant.t:.3f} s: {why}", sat
-    sup, _ = _support_at(plan1, ts1, plant.t, plan1.n_steps - 1, lim.sole, cache)
+    sup, _, _ = support.at(plan1, ts1, plant.t, plan1.n_steps - 1)
     xi = plant.capture_point
     d = sup.distance(float(xi[0]), float(xi[1]))
     v = float(np.hypot(*plant._vs))
