@@ -143,3 +143,23 @@ def test_reference_is_continuous_and_inside_the_hull_of_anchors(n, T_dl, seed):
         assert np.max(jumps) <= span * dt / T_dl * (1 + 1e-6) + 1e-9
     lo, hi = feet[:, :2].min(axis=0), feet[:, :2].max(axis=0)
     assert np.all(p >= lo - 1e-9) and np.all(p <= hi + 1e-9)
+
+
+def test_final_stand_zmp_stays_between_the_feet_when_the_closing_step_moves():
+    """Moving only the closing footstep keeps the final standing ZMP midway between the two feet."""
+    from zmpmpc.footsteps import walk_forward
+
+    p = walk_forward(4)
+    last = p.n_steps - 1
+    p.move_step(last, np.array([-0.2, 0.03]))
+    mid = 0.5 * (p.footsteps[last, :2] + p.footsteps[last - 1, :2])
+    np.testing.assert_allclose(p.reference_zmp(np.array([p.t_end]))[0], mid, atol=1e-12)
+    # a custom (not midway) standing ZMP is left as it was
+    q = walk_forward(4)
+    zl = q.zmp_local.copy()
+    zl[last] = (0.01, 0.02)
+    from zmpmpc.footsteps import FootstepPlan
+
+    q = FootstepPlan(q.footsteps, q.sides, q.durations, q.T_dl, zmp_local=zl, initial_swing=q.initial_swing)
+    q.move_step(last, np.array([-0.2, 0.0]))
+    np.testing.assert_allclose(q.zmp_local[last], (0.01, 0.02))

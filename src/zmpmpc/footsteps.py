@@ -302,14 +302,31 @@ class FootstepPlan:
     # -- online edits (in place) ----------------------------------------------------------------
     def move_step(self, n: int, delta_xy: np.ndarray, shift_following: bool = True) -> None:
         """x_f^n += delta_xy (world frame). With ``shift_following`` every later footstep moves too,
-        so that only the transition into step n changes (the assumption of Eq. 15)."""
+        so that only the transition into step n changes (the assumption of Eq. 15).
+
+        A standing step whose designed ZMP was midway between its two feet (the gait builders' final
+        and initial stand) keeps it midway between them after the move: moving only the closing
+        footstep would otherwise leave the final ZMP beside the moved foot instead of between the feet."""
         n = integer_in("n", n, 0, self.n_steps - 1)
         d = finite_array("delta_xy", delta_xy, (2,))
         stop = self.n_steps if shift_following else n + 1
+        midway = [i for i in range(max(n, 1), min(stop + 1, self.n_steps)) if self._zmp_midway(i)]
         feet = self.footsteps.copy()
         feet[n:stop, :2] += d
         self.footsteps = feet
+        if midway and self.zmp_local_fn is None:
+            zl = self.zmp_local.copy()
+            for i in midway:
+                zl[i] = to_local(feet[i], 0.5 * (feet[i, :2] + feet[i - 1, :2]))
+            self.zmp_local = zl
         self._freeze()
+
+    def _zmp_midway(self, i: int) -> bool:
+        """Standing step i (i >= 1) whose constant designed ZMP lies midway between footsteps i-1 and i."""
+        if not self.standing[i] or self.zmp_local_fn is not None:
+            return False
+        mid = to_local(self.footsteps[i], 0.5 * (self.footsteps[i, :2] + self.footsteps[i - 1, :2]))
+        return bool(np.allclose(mid, self.zmp_local[i], atol=1e-9))
 
     def extend_step(self, n: int, delta_t: float, shift_following: bool = True) -> None:
         """T_n += delta_t. With ``shift_following`` all later steps are delayed; without, T_{n+1}
