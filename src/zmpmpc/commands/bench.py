@@ -129,12 +129,20 @@ def reduced_vs_full(pairs, solver: str = "qpsolvers:quadprog") -> dict[str, Any]
                 notes="reduced = 16 blocks, stride 5; full = no blocking, stride 1; H = 160")
 
 
-def bench(problems: dict[str, list], solvers: list[str], max_problems: int, progress=None) -> list[dict[str, Any]]:
+def bench(problems: dict[str, list], solvers: list[str], max_problems: int, progress=None,
+          checkpoint: Path | None = None) -> list[dict[str, Any]]:
+    """One row per (formulation, solver, warm start). ``checkpoint``: a JSON-lines file; each finished
+    row is appended as it completes and rows already in it are not measured again (an interrupted
+    bench resumes; the resumed rows keep the timings of the run that measured them)."""
     from zmpmpc.qp import solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.backends.proxsuite_backend import ProxQPWorkspace
     from zmpmpc.qp.solve import check
 
+    from zmpmpc._checkpoint import append_jsonl, read_jsonl
+
+    done = {rec["key"]: rec["row"] for rec in read_jsonl(checkpoint) if "key" in rec and "row" in rec} \
+        if checkpoint is not None else {}
     rows = []
     for key, probs in problems.items():
         probs = probs[:max_problems]
@@ -142,6 +150,12 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
             if key == "f4_H160_full" and solver.startswith("casadi:ipopt"):
                 continue
             for warm in (False, True):
+                ck = f"{key}|{solver}|{warm}|{len(probs)}"
+                if ck in done:
+                    rows.append(done[ck])
+                    if progress is not None:
+                        progress.update(len(probs))
+                    continue
                 times, found, pres, dres = [], [], [], []
                 prev, ws = None, None
                 for pr in probs:
@@ -168,6 +182,8 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
                                  median_us=float(np.median(t)), p99_us=float(np.percentile(t, 99)),
                                  sgm_us=sgm(t, f), max_primal_res=float(np.nanmax(pres)),
                                  median_dual_res=float(np.nanmedian(dres))))
+                if checkpoint is not None:
+                    append_jsonl(checkpoint, {"key": ck, "row": rows[-1]})
     return rows
 
 
@@ -210,7 +226,7 @@ def _run(args: argparse.Namespace) -> int:
     maxp = 30 if args.quick else 120
     total = sum(min(len(p), maxp) for p in problems.values()) * len(solvers) * 2
     with tqdm(total=total, desc="bench solvers", disable=args.no_progress) as bar:
-        rows = bench(problems, solvers, maxp, bar)
+        rows = bench(problems, solvers, maxp, bar, checkpoint=out / "solvers.partial.jsonl")
     with open(out / "solvers.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()

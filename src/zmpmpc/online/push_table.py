@@ -217,31 +217,22 @@ def _cell_key(c: Cell | dict) -> str:
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
     """The finished cells of an interrupted run: ``path`` holds one JSON line per finished cell
-    (``{"cell": ..., "result": ...}``); a torn last line (the run was killed while writing) is ignored."""
-    import json
+    (``{"cell": ..., "result": ...}``, :mod:`zmpmpc._checkpoint`)."""
+    from zmpmpc._checkpoint import read_jsonl
 
     done: dict[str, CellResult] = {}
-    if not path.exists():
-        return done
-    for line in path.read_text(encoding="utf-8").splitlines():
+    for rec in read_jsonl(path):
         try:
-            rec = json.loads(line)
-            r = rec["result"]
-            done[_cell_key(rec["cell"])] = CellResult(**r)
-        except (ValueError, KeyError, TypeError):
+            done[_cell_key(rec["cell"])] = CellResult(**rec["result"])
+        except (KeyError, TypeError):
             continue
     return done
 
 
 def _append_checkpoint(path: pathlib.Path, cell: Cell, r: CellResult) -> None:
-    import json
+    from zmpmpc._checkpoint import append_jsonl
 
-    torn = path.exists() and path.stat().st_size > 0 and not path.read_bytes().endswith(b"\n")
-    with path.open("a", encoding="utf-8") as fh:
-        # after a torn last line (killed while writing) start a new line, or this one is lost too
-        fh.write(("\n" if torn else "") + json.dumps({"cell": asdict(cell), "result": asdict(r)}) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
+    append_jsonl(path, {"cell": asdict(cell), "result": asdict(r)})
 
 
 def run_cells(

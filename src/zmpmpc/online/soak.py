@@ -215,9 +215,12 @@ def _done(csv_path: pathlib.Path) -> dict[int, dict[str, Any]]:
     out: dict[int, dict[str, Any]] = {}
     with csv_path.open(newline="") as fh:
         for rec in csv.DictReader(fh):
+            # a torn line (the soak was killed while writing) lacks fields: run it again
+            if any(rec.get(k) is None for k in FIELDS) or not (rec["status"] or rec["crash"]):
+                continue
             try:
                 out[int(rec["run"])] = rec
-            except (KeyError, ValueError):
+            except ValueError:
                 continue
     return out
 
@@ -235,6 +238,9 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
     csv_path = out / "soak.csv"
     done = _done(csv_path)
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    if not new_file and not csv_path.read_bytes().endswith(b"\n"):
+        with csv_path.open("a") as fh:  # end a torn last line, or the next row would be lost with it
+            fh.write("\n")
     cases = [draw_case(i, seed, fault_rate) for i in range(n) if i not in done]
     t0 = time.perf_counter()
     rows = list(done.values())

@@ -138,7 +138,8 @@ def run(out_dir: str | Path, solver: str = "qpsolvers:daqp", quick: bool = False
     small_a = [r for r in sw["alpha_rows"] if r["found"] and not r["landing_active"]]
     small_b = [r for r in sw["beta_rows"] if r["feasible_analytic"] and r["found_pwl"]]
     ms = mpc_sweep(gains, solver, ms=(30, 60) if quick else WINDOW_MS,
-                   deltas=np.geomspace(1e-4, 0.1, 7 if quick else 13), progress=progress)
+                   deltas=np.geomspace(1e-4, 0.1, 7 if quick else 13), progress=progress,
+                   checkpoint=out / "mpc_sweep.partial.jsonl")
     res = dict(alpha_fd_max_abs_err=fd["alpha_fd_max_abs_err"], beta_fd_max_abs_err=fd["beta_fd_max_abs_err"])
     res.update(mpc_summary(ms))
     res.update(
@@ -378,23 +379,47 @@ def alpha_expected_gap(gains, m: int, setting: str) -> dict[str, float]:
                 gap=float(abs(afd - a19) / abs(afd)), gap_tdl=float(abs(a18 - a19) / abs(a18)))
 
 
-def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None, progress=None) -> dict[str, Any]:
+def _plain(v: Any) -> Any:
+    """numpy scalars and arrays as JSON values (for the checkpoint)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"not JSON-serialisable: {type(v).__name__}")
+
+
+def mpc_sweep(gains, solver: str = "qpsolvers:daqp", ms=WINDOW_MS, deltas=None, progress=None,
+              checkpoint: Path | None = None) -> dict[str, Any]:
     """alpha (f3 model) and beta (f4 model) decisions over disturbance size and phase, per setting;
-    ``progress(k)`` (optional) is called after each (setting, m, delta) cell."""
+    ``progress(k)`` (optional) is called after each (setting, m, delta) cell. ``checkpoint``: a
+    JSON-lines file keeping every finished cell; cells already in it are not computed again (an
+    interrupted validation resumes with the same result)."""
     deltas = np.geomspace(1e-4, 0.1, 13) if deltas is None else np.asarray(deltas, float)
     rows_a, rows_b, gaps = [], [], []
+    from zmpmpc._checkpoint import append_jsonl, read_jsonl
+
+    done = {rec["key"]: (rec["a"], rec["b"]) for rec in read_jsonl(checkpoint) if {"key", "a", "b"} <= rec.keys()} \
+        if checkpoint is not None else {}
     for setting in MPC_SETTINGS:
         for m in ms:
             g = alpha_expected_gap(gains, m, setting) | dict(setting=setting, m=int(m))
             gaps.append(g)
             for dl in deltas:
-                r = alpha_mpc_decision(gains, m, dl, setting, solver)
-                r["rel_err_vs_eq26"] = abs(r["d_qp"] - r["d_an"]) / abs(r["d_an"])
-                r["rel_err_vs_exact"] = abs(r["d_qp"] - (-dl / g["alpha_fd"])) / abs(dl / g["alpha_fd"])
-                r["expected_gap"] = g["gap"]
+                key = f"{setting}|{int(m)}|{float(dl)!r}|{solver}|{gains.N}"
+                if key in done:
+                    r, b = done[key]
+                else:
+                    r = alpha_mpc_decision(gains, m, dl, setting, solver)
+                    r["rel_err_vs_eq26"] = abs(r["d_qp"] - r["d_an"]) / abs(r["d_an"])
+                    r["rel_err_vs_exact"] = abs(r["d_qp"] - (-dl / g["alpha_fd"])) / abs(dl / g["alpha_fd"])
+                    r["expected_gap"] = g["gap"]
+                    b = {k: v for k, v in beta_mpc_decision(gains, m, dl, setting).items()
+                         if k not in ("beta_mpc", "beta_mpc_x", "p0")}
+                    if checkpoint is not None:
+                        r, b = json.loads(json.dumps(r, default=_plain)), json.loads(json.dumps(b, default=_plain))
+                        append_jsonl(checkpoint, {"key": key, "a": r, "b": b})
                 rows_a.append(r)
-                b = beta_mpc_decision(gains, m, dl, setting)
-                rows_b.append({k: v for k, v in b.items() if k not in ("beta_mpc", "beta_mpc_x", "p0")})
+                rows_b.append(b)
                 if progress is not None:
                     progress(1)
     return dict(alpha_rows=rows_a, beta_rows=rows_b, gaps=gaps, deltas=deltas.tolist(), ms=list(ms))
