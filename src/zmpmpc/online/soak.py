@@ -79,10 +79,20 @@ def draw_case(run: int, seed: int = 0, fault_rate: float = 0.05) -> SoakCase:
     dur = round(float(rng.uniform(0.6, 1.2)) / T) * T
     T_dl = float(rng.choice([0.1, 0.2]))
     n = int(rng.integers(3, 7))
+    length = float(rng.uniform(0.0, 0.3)) if gait == "forward" else float(rng.uniform(0.0, 0.2))
+    width = float(rng.uniform(0.21, 0.27))
+    # keep the plan inside the loop's limits (validate_plan): a swing covers 2 step lengths in the
+    # single support T_ss with the quintic's peaks 1.875 d / T_ss and 5.774 d / T_ss^2 (SwingLimits
+    # 2 m/s, 15 m/s^2); sideways openings stay inside the landing area's 0.45 m
+    t_ss = dur - T_dl
+    length = min(length, 0.95 * min(2.0 * t_ss / 1.875, 15.0 * t_ss**2 / 5.774) / 2.0)
+    if gait == "sideways":
+        length = min(length, 0.45 - width - 0.005)
+    if gait == "turning":  # a turning step lands slightly inside the straight neutral width
+        width = max(width, 0.225)
     return SoakCase(
-        run=run, gait=gait, n_walking_steps=n,
-        step_length=float(rng.uniform(0.0, 0.3)) if gait == "forward" else float(rng.uniform(0.0, 0.2)),
-        step_width=float(rng.uniform(0.21, 0.27)), step_duration=dur, T_dl=T_dl,
+        run=run, gait=gait, n_walking_steps=n, step_length=length,
+        step_width=width, step_duration=dur, T_dl=T_dl,
         turn_deg=float(rng.uniform(-15.0, 15.0)), adjuster=SOAK_ADJUSTERS[int(rng.integers(len(SOAK_ADJUSTERS)))],
         push_bw=float(rng.uniform(0.0, 1.2)), push_deg=float(rng.uniform(0.0, 360.0)),
         push_step=int(rng.integers(1, n + 1)), push_phase=float(rng.uniform(0.0, 0.95)),
