@@ -249,12 +249,3 @@ def run(
     controller = PatternController(plan, adjuster, cfg.controller)
     adapter = LIPMAdapter(cfg, pc, disturbances, seed, initial_com)
     return closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "lipm", wall0=wall0)
-
-
-def generation_cycle(plan: FootstepPlan, t: float, state: CoMState, adjuster: Adjuster | str | None,
-                     config: ControllerConfig | None = None) -> tuple[CycleRecord, PatternController]:
-    """One generation cycle on a copy of ``plan`` at t from ``state`` (for benchmarks and tests):
-    a fresh :class:`PatternController`, :meth:`~PatternController.cycle` once. Returns the record
-    and the controller (its ``plan`` holds the change)."""
-    ctl = PatternController(plan, adjuster, config)
-    return ctl.cycle(t, state), ctl

@@ -251,11 +251,13 @@ def plot(res: Any, pushes: list, path: Path) -> None:
         else:
             ax.set_xlabel("t [s]")
     ax = fig.add_subplot(gs[:, 1])
+    from zmpmpc.online.config import hrp2_limits
     from zmpmpc.online.support import sole_corners
 
+    sole = hrp2_limits().sole
     for plan, style, label in ((res.plan_initial, "k--", "planned"), (res.plan_final, "C2-", "walked")):
         for n, f in enumerate(plan.footsteps):
-            c = np.vstack([sole_corners(f, 0.2172, 0.138)] * 1)
+            c = sole_corners(f, sole.length, sole.width)
             c = np.vstack([c, c[:1]])
             ax.plot(c[:, 0], c[:, 1], style, lw=0.8, label=label if n == 0 else None)
     ax.plot(res.com[:, 0], res.com[:, 1], "C0", lw=0.8, label="CoM")

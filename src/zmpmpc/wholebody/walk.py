@@ -149,16 +149,6 @@ class WalkConfig(RunConfig):
 
 
 
-def _quat_to_rot(q: np.ndarray) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (w, x, y, z) (MuJoCo's order; PlaCo uses x, y, z, w)."""
-    w, x, y, z = (float(v) for v in q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
-
-
 class Hrp2Adapter:
     """The MuJoCo HRP-2 with estimator, stabiliser and PlaCo IK behind the
     :class:`~zmpmpc.online.closed_loop.Plant` interface (module docstring)."""
@@ -293,7 +283,9 @@ class Hrp2Adapter:
         p_act = {f: sim.foot_pose(f)[0] for f in ("right", "left")}
         shift = wr * (p_act["right"] - p_cmd["right"]) + (1 - wr) * (p_act["left"] - p_cmd["left"])
         anchor = wr * p_cmd["right"] + (1 - wr) * p_cmd["left"]
-        R_err = _quat_to_rot(sim.imu().quat) @ rob.get_T_world_frame("imu")[:3, :3].T
+        from zmpmpc.wholebody.estimator import quat_wxyz_to_rot
+
+        R_err = quat_wxyz_to_rot(sim.imu().quat) @ rob.get_T_world_frame("imu")[:3, :3].T
         c_cmd3 = rob.com_world()
         return (c_cmd3 + shift + (R_err - np.eye(3)) @ (c_cmd3 - anchor))[:2], z.combined
 
