@@ -21,66 +21,22 @@ built here put the ZMP between the feet during it).
 
 from __future__ import annotations
 
-import math
 import warnings
-from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
 
 from zmpmpc._validate import finite, finite_array, integer_in, nonnegative, positive
+from zmpmpc.geometry import Sole, rotation, to_local, to_world
+
+# Sole, rotation, to_local, to_world live in zmpmpc.geometry; re-exported here, where the plan uses them.
+__all__ = ["FootstepPlan", "Sole", "ZmpLocalFn", "plan_from_body_path", "rotation", "step_in_place", "to_local",
+           "to_world", "walk_forward", "walk_sideways", "walk_turning"]
 
 ZmpLocalFn = Callable[[int, np.ndarray], np.ndarray]
 """p_l^n(tau): (step index n, times since t_n of shape (k,)) -> (k, 2) local ZMP."""
 
 _TIME_EPS = 1e-9  # samples at k T that fall a rounding error before a boundary belong after it
-
-
-@dataclass(frozen=True)
-class Sole:
-    """Rectangular sole centred under the ankle (HRP-2: 0.2172 m x 0.138 m, PARAMETERS.md)."""
-
-    length: float = 0.2172
-    width: float = 0.138
-
-    def __post_init__(self) -> None:
-        positive("Sole.length", self.length)
-        positive("Sole.width", self.width)
-
-    def half_extents(self, margin: float = 0.0) -> np.ndarray:
-        """(a, b): half length and half width of the sole shrunk by ``margin`` on every side."""
-        a, b = self.length / 2.0 - margin, self.width / 2.0 - margin
-        if a < 0.0 or b < 0.0:
-            raise ValueError(f"margin must be in [0, {min(self.length, self.width) / 2}], got {margin}")
-        return np.array([a, b])
-
-    def contains(self, p_local: np.ndarray, margin: float = 0.0) -> bool:
-        """Whether the point ``p_local`` (stance foot frame) lies in the sole shrunk by ``margin``."""
-        return bool(np.all(np.abs(np.asarray(p_local, dtype=float)) <= self.half_extents(margin) + 1e-12))
-
-    def corners(self) -> np.ndarray:
-        """(4, 2) corners in the foot frame, counter-clockwise."""
-        a, b = self.half_extents()
-        return np.array([[a, b], [-a, b], [-a, -b], [a, -b]])
-
-
-def rotation(theta: float | np.ndarray) -> np.ndarray:
-    """R_f = [[cos, -sin], [sin, cos]]; for an array of angles, shape (k, 2, 2)."""
-    if np.ndim(theta) == 0:
-        c, s = math.cos(theta), math.sin(theta)
-        return np.array([[c, -s], [s, c]])
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-
-
-def to_local(pose: np.ndarray, p_world: np.ndarray) -> np.ndarray:
-    """A world point in the frame of ``pose`` = (x, y, theta): R_f^T (p - x_f)."""
-    return rotation(pose[2]).T @ (np.asarray(p_world, dtype=float) - pose[:2])
-
-
-def to_world(pose: np.ndarray, p_local: np.ndarray) -> np.ndarray:
-    """x_f + R_f p_l for ``pose`` = (x, y, theta)."""
-    return pose[:2] + rotation(pose[2]) @ np.asarray(p_local, dtype=float)
 
 
 class FootstepPlan:
@@ -190,10 +146,7 @@ class FootstepPlan:
     def anchors(self) -> np.ndarray:
         """x_f^n + R_f^n p_l^n for the constant local ZMP, shape (n_steps, 2) (read-only)."""
         if self._anchors is None:
-            th = self.footsteps[:, 2]
-            c, s = np.cos(th), np.sin(th)
-            pl = self.zmp_local
-            a = self.footsteps[:, :2] + np.column_stack([c * pl[:, 0] - s * pl[:, 1], s * pl[:, 0] + c * pl[:, 1]])
+            a = to_world(self.footsteps, self.zmp_local)
             a.setflags(write=False)
             self._anchors = a
         return self._anchors
@@ -249,7 +202,7 @@ class FootstepPlan:
             return np.repeat(self.anchors()[n][None, :], tau.size, axis=0)
         else:
             p_l = np.asarray(self.zmp_local_fn(n, tau), dtype=float).reshape(tau.size, 2)
-        return self.footsteps[n, :2] + p_l @ rotation(self.footsteps[n, 2]).T
+        return to_world(self.footsteps[n], p_l)
 
     # -- the designed reference ZMP ---------------------------------------------------------------
     def reference_zmp(self, t: np.ndarray) -> np.ndarray:

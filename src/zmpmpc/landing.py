@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from zmpmpc._validate import finite_array, real
-from zmpmpc.footsteps import rotation
+from zmpmpc.geometry import rotation, to_local, to_world
 
 SIDES = ("left", "right")
 
@@ -64,9 +64,8 @@ class LandingArea:
         stance_pose = finite_array("stance_pose", stance_pose, (3,))
         point_xy = finite_array("point_xy", point_xy, (2,))
         sign = _side("swing_side", swing_side)
-        c, s = math.cos(stance_pose[2]), math.sin(stance_pose[2])
-        dx, dy = point_xy[0] - stance_pose[0], point_xy[1] - stance_pose[1]
-        return c * dx + s * dy, sign * (-s * dx + c * dy)
+        x, y = to_local(stance_pose, point_xy)
+        return float(x), sign * float(y)
 
     def contains(self, stance_pose, point_xy, swing_side: str, tol: float = 1e-9) -> bool:
         x, lat = self.local(stance_pose, point_xy, swing_side)
@@ -81,9 +80,7 @@ class LandingArea:
         x = min(max(x, self.x_min), self.x_max)
         lat = min(max(lat, self.lateral_min), self.lateral_max)
         sign = 1.0 if swing_side == "left" else -1.0
-        y = sign * lat
-        c, s = math.cos(stance_pose[2]), math.sin(stance_pose[2])
-        return np.array([stance_pose[0] + c * x - s * y, stance_pose[1] + s * x + c * y])
+        return to_world(stance_pose, np.array([x, sign * lat]))
 
     def offset_box(self, stance_pose: np.ndarray, planned_next_xy: np.ndarray, swing_side: str) -> "StepOffsetBox":
         """This area as bounds on the offset d of the planned next footstep (what the QP

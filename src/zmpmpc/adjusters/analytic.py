@@ -34,6 +34,7 @@ import numpy as np
 
 from zmpmpc._validate import nonnegative, positive
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.geometry import Pose2
 from zmpmpc.landing import LandingArea
 from zmpmpc.sensitivity import alpha, beta, extension_for, footstep_change
 
@@ -120,13 +121,11 @@ class AnalyticAdjuster:
         if n + 1 >= plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
             keep.info["reason"] = "no next step within the preview"
             return keep
-        stance = plan.footsteps[n]
-        c, sn = math.cos(stance[2]), math.sin(stance[2])
-        dx, dy = p[0] - stance[0], p[1] - stance[1]
-        xl, yl = c * dx + sn * dy, -sn * dx + c * dy
-        a_half = ctx.sole.length / 2.0 - s.margin
-        b_half = ctx.sole.width / 2.0 - s.margin
-        if abs(xl) <= a_half and abs(yl) <= b_half:
+        stance = Pose2.of(plan.footsteps[n])
+        p_local = stance.to_local(p)
+        yl = float(p_local[1])
+        a_half, b_half = ctx.sole.half_extents(s.margin)
+        if ctx.sole.contains(p_local, s.margin, tol=0.0):
             return keep  # (1) inside the permissible region: adopt p_gen
         next_xy = plan.footsteps[n + 1, :2]
         side_next = 1.0 if plan.sides[n + 1] == "left" else -1.0  # next step's side in local y
@@ -136,7 +135,7 @@ class AnalyticAdjuster:
         z_from = plan.zmp_anchor(n, np.array([ts[n + 1] - half - ts[n]]))[0]
         z_to = plan.zmp_anchor(n + 1, np.array([half]))[0]
         jump = z_to - z_from
-        dyf_l = -sn * jump[0] + c * jump[1]
+        dyf_l = float(stance.vector_to_local(jump)[1])
         beyond_lo = side_next * yl < -b_half  # (2) opposite the next step, past l_o
         if beyond_lo and s.enable_duration and abs(dyf_l) > 1e-6:
             y_line = -side_next * b_half
@@ -159,17 +158,14 @@ class AnalyticAdjuster:
             keep.info["reason"] = "outside the permissible region; position strategy disabled"
             return keep
         # (3) move the next footstep: p_e^g = p'' - p', Eq. (26)
-        xn = min(max(xl, -a_half), a_half)
-        yn = min(max(yl, -b_half), b_half)
-        el = np.array([xn - xl, yn - yl])
-        pe_g = np.array([c * el[0] - sn * el[1], sn * el[0] + c * el[1]])
+        pe_g = stance.vector_to_world(ctx.sole.clamp(p_local, s.margin) - p_local)
         a = self._alpha(ctx, ctx.m)
         if s.use_dual_support_alpha:
             dxf = pe_g / a
         else:
             dxf = np.asarray(footstep_change(ctx.gains, ctx.m, pe_g), dtype=float)
         area = ctx.landing_area if ctx.landing_area is not None else s.landing_area
-        target = area.clip(stance, next_xy + dxf, plan.sides[n + 1])
+        target = area.clip(plan.footsteps[n], next_xy + dxf, plan.sides[n + 1])
         applied = target - next_xy
         if not np.any(np.abs(applied) > 1e-9):
             keep.info["reason"] = "landing area allows no change in the needed direction"

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Iterable, Sequence
 
 import numpy as np
 
+from zmpmpc import geometry
+
 if TYPE_CHECKING:  # pragma: no cover
     from zmpmpc.sim.env import Hrp2Sim
 
@@ -129,37 +131,18 @@ def contact_zmp(sim: "Hrp2Sim", z0: float | None = None) -> ZmpReading:
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
-    pts = sorted(set(map(tuple, np.round(np.asarray(points, dtype=float).reshape(-1, 2), 9))))
-    if len(pts) <= 2:
-        return np.array(pts, dtype=float).reshape(-1, 2)
-
-    def cross(o: tuple, a: tuple, b: tuple) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    """CCW convex hull of contact points, rounded to 1e-9 m first (:func:`zmpmpc.geometry.convex_hull`)."""
+    return geometry.convex_hull(np.asarray(points, dtype=float).reshape(-1, 2), decimals=9)
 
 
 def polygon_margin(p: Sequence[float], hull: np.ndarray) -> float:
-    """Signed distance (m) from p to the boundary of the CCW convex polygon ``hull``:
-    positive inside, negative outside (min over edges of the inward edge distance)."""
+    """Stability margin (m) of p in the CCW convex polygon ``hull``: positive inside (the distance to
+    the nearest edge), negative outside (minus the distance to the polygon); ``-inf`` when the
+    hull has no area. :meth:`zmpmpc.geometry.ConvexPolygon.margin`, i.e. ``-signed_distance``."""
     h = np.asarray(hull, dtype=float)
     if len(h) < 3:
         return -math.inf
-    x, y = float(p[0]), float(p[1])
-    e = np.roll(h, -1, axis=0) - h
-    d = (e[:, 0] * (y - h[:, 1]) - e[:, 1] * (x - h[:, 0])) / np.hypot(e[:, 0], e[:, 1])
-    return float(d.min())
+    return geometry.ConvexPolygon(h).margin(float(p[0]), float(p[1]))
 
 
 def inside_polygon(p: Sequence[float], hull: np.ndarray, margin: float = 0.0) -> bool:
