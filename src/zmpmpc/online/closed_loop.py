@@ -242,30 +242,49 @@ def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plan
     regen = controller.regenerates
     fall_every = int(plant.fall_every)
     k_done = 0
-    for k in range(K):
+    # a plant that can advance a whole generation period at once (``advance_block``, e.g. the LIPM
+    # adapter) is asked to, block by block; it declines (None) when the block is not linear and the
+    # block is then stepped per tick below, exactly as without it
+    block = getattr(plant, "advance_block", None) if on_tick is None else None
+    k = 0
+    while k < K:
         t = t0 + k * dt
         if regen and k % gen_every == 0:
             controller.cycle(t, plant.estimate())
-        ref = controller.sample(t)
-        try:
-            plant.apply(k, ref)
-            log_t[k] = t
-            des[k] = ref.zmp_designed
-            gen[k] = ref.zmp_generated
-            plant.step(k)
-        except Exception as exc:  # noqa: BLE001 - the run reports it and keeps its logs
-            status, reason = Status.ERROR, f"t = {t:.3f} s: the plant failed: {type(exc).__name__}: {exc}"
-            k_done = k + 1
-            log_t[k] = t
-            break
-        k_done = k + 1
-        if on_tick is not None:
-            on_tick(k, t)
-        if k % fall_every == 0 or k == K - 1:
-            why = plant.fall_reason(k, ref)
-            if why is not None:
-                status, reason = Status.FALLEN, why
+        k_stop = min(K, k + gen_every - k % gen_every)
+        if block is not None:
+            ts = t0 + np.arange(k, k_stop) * dt
+            logged = block(k, ts, K)
+            if logged is not None:
+                log_t[k:k_stop] = ts
+                des[k:k_stop], gen[k:k_stop] = logged
+                k = k_done = k_stop
+                continue
+        for k in range(k, k_stop):
+            t = t0 + k * dt
+            ref = controller.sample(t)
+            try:
+                plant.apply(k, ref)
+                log_t[k] = t
+                des[k] = ref.zmp_designed
+                gen[k] = ref.zmp_generated
+                plant.step(k)
+            except Exception as exc:  # noqa: BLE001 - the run reports it and keeps its logs
+                status, reason = Status.ERROR, f"t = {t:.3f} s: the plant failed: {type(exc).__name__}: {exc}"
+                k_done = k + 1
+                log_t[k] = t
                 break
+            k_done = k + 1
+            if on_tick is not None:
+                on_tick(k, t)
+            if k % fall_every == 0 or k == K - 1:
+                why = plant.fall_reason(k, ref)
+                if why is not None:
+                    status, reason = Status.FALLEN, why
+                    break
+        if status != Status.OK:
+            break
+        k = k_stop
     if status == Status.OK:
         why = plant.end_reason()
         if why is not None:

@@ -356,6 +356,7 @@ class PatternController:
     def _refresh_times(self) -> None:
         self._ts = self.plan.step_start_times()
         self._ts_list = [float(v) for v in self._ts]
+        self._ts_arr = np.array(self._ts_list)
         self._last = self.plan.n_steps - 1
 
     # ------------------------------------------------------------------------------ 20 ms
@@ -483,6 +484,36 @@ class PatternController:
         pdes = (1 - f) * des[i] + f * des[i + 1]
         return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
                                zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
+
+    def sample_block(self, ts: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`sample` at every time of ``ts`` (n,) at once, for a plant that advances a whole
+        generation period per call: (com, vel, zmp_generated, zmp_generated_rate, zmp_designed),
+        each (n, 2), and the step indices (n,) int.
+
+        Same constant-jerk interpolation as :meth:`sample` (Eq. 4 in continuous time,
+        p = c - (h/g) c'', dp/dt = c' - (h/g) c'''), written with the same operations in the same
+        order, so each element equals the scalar path bit for bit (IEEE elementwise arithmetic)."""
+        traj = self.trajectory
+        if traj is None:
+            raise RuntimeError("no pattern yet: call start() and, online, cycle() first")
+        T = self.config.pattern.T
+        h_g = self.h_g
+        tau_all = ts - self._traj_t0
+        i = np.floor(tau_all / T + 1e-9).astype(np.intp)
+        np.minimum(i, traj.u.shape[0] - 1, out=i)
+        tau = (tau_all - i * T)[:, None]
+        qi, j = traj.q[i], traj.u[i]
+        x, v, a = qi[:, 0], qi[:, 1], qi[:, 2]
+        com = x + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
+        vel = v + tau * (a + tau * j / 2.0)
+        pg = com - h_g * (a + tau * j)
+        dp = v + tau * (a + tau * j / 2.0) - h_g * j
+        f = tau / T
+        des = self._des_block
+        pdes = (1 - f) * des[i] + f * des[i + 1]
+        steps = np.searchsorted(self._ts_arr, ts + _TIME_EPS, side="right") - 1
+        np.clip(steps, 0, self._last, out=steps)
+        return com, vel, pg, dp, pdes, steps
 
     def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) of the plan at t (see :class:`SupportTracker`)."""

@@ -26,6 +26,7 @@ a seed.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -74,6 +75,9 @@ class LoopConfig(RunConfig):
         settle_time: the run continues this long after the plan's end [s]; the robot must end
             standing (capture point inside the final support polygon, within ``stand_tol``).
         stand_tol: tolerance of the final standing check [m].
+        block_steps: advance the 1 ms layer one generation period (20 ms) per call where it is
+            linear (:meth:`LIPMAdapter.advance_block`; the logs are identical bit for bit); False
+            steps every millisecond through ``apply`` / ``step`` (the reference path of the tests).
 
     ``LoopConfig.of(regenerate=False, N=320, ...)`` builds one with any field of the tree set by name.
     """
@@ -85,6 +89,7 @@ class LoopConfig(RunConfig):
     estimator_tau: float = 0.03
     settle_time: float = 1.5
     stand_tol: float = 0.005
+    block_steps: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
@@ -109,6 +114,8 @@ class LIPMAdapter:
         self.disturbances = tuple(disturbances)
         self.seed = seed
         self.initial_com = None if initial_com is None else finite_array("initial_com", initial_com, (2,))
+        if not loop.block_steps:
+            self.advance_block = None  # closed_loop then steps every tick
 
     @property
     def time(self) -> float:
@@ -187,6 +194,213 @@ class LIPMAdapter:
             self.est_c = meas.com
             self.est_v = meas.vel
             self.est_p = meas.zmp
+
+    def advance_block(self, k0: int, ts: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Advance ticks k0 .. k0 + n - 1 (loop times ``ts`` (n,), one generation period) at once,
+        or return None without changing anything when the block is not linear.
+
+        Between two generation cycles the 1 ms layer is linear: the reference is the exact
+        constant-jerk interpolation of a fixed trajectory (:meth:`PatternController.sample_block`,
+        vectorised), the external force and the sensor noise are known inputs (drawn from the same
+        generator in the same order: per tick CoM, velocity, ZMP, two values each), and per tick
+
+            p_d = p_gen + tau dp_gen/dt + k1 (c_gen - c^) + k2 (v_gen - v^) + k3 (p_gen - p^),
+            p  <- p + k_lag (p_d - p)             (first-order lag, k_lag = 1 - exp(-dt / tau)),
+            c  <- e + (c - e) cosh(w dt) + v / w sinh(w dt),  v <- (c - e) w sinh(w dt) + v cosh(w dt),
+            e  = p - F / (M w^2)                  (the LIPM c'' = w^2 (c - p) + F / M, exact over dt),
+
+        as long as neither projection onto the support polygon S acts (p_d and the lagged p inside
+        S). The recursion is run as one scalar loop on Python floats, with the operations in the
+        order of :meth:`apply`, :meth:`LIPMPlant.step` and :meth:`step`, so every logged value equals
+        the per-millisecond path bit for bit (the numpy parts are elementwise, hence identical too).
+
+        It returns None (the caller then steps the block per millisecond, exactly) when: the support
+        polygon, fall region or step changes inside the block, an impulse (CoM shift, velocity change)
+        falls inside it, any p_d or lagged p lies outside S (saturation), a value is not finite, or a
+        fall check inside the block fires. Otherwise it returns (designed, generated) ZMP (n, 2) for
+        the driver's logs."""
+        plant, ctl, pc = self.plant, self.controller, self.pc
+        n = ts.size
+        k_end = k0 + n
+        if plant._impulses:  # an impulse due before the block's last plant time: step per ms
+            t_last = plant.t + n * pc.dt
+            if plant._impulses[0].t <= t_last + 1e-9:
+                return None
+        com, vel, pg, dp, pdes, steps = ctl.sample_block(ts)
+        n_step = int(steps[0])
+        if int(steps[-1]) != n_step:
+            return None
+        sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
+        sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
+        if sup0 is not sup1 or reg0 is not reg1 or ph0 != ph1:
+            return None
+        hp = getattr(sup0, "_halfplanes", None)
+        if not hp:
+            return None
+        # plant times, as the plant accumulates them (t <- t + dt, sequential sums)
+        tp = np.add.accumulate(np.concatenate(([plant.t], np.full(n, pc.dt))))
+        t_step = tp[:n]
+        fx = np.zeros(n)
+        fy = np.zeros(n)
+        for f in plant._forces:
+            on = (f.t <= t_step + 1e-12) & (t_step + 1e-12 < f.t + f.duration)
+            if on.any():
+                fx = np.where(on, fx + f.force[0], fx)
+                fy = np.where(on, fy + f.force[1], fy)
+        w = self.omega
+        mw2 = pc.mass * w * w
+        eqx = (fx / mw2).tolist()
+        eqy = (fy / mw2).tolist()
+        if self.lag_ff:
+            ax_ = (pg + self.lag_ff * dp)
+        else:
+            ax_ = pg + 0.0
+        Ax, Ay = ax_[:, 0].tolist(), ax_[:, 1].tolist()
+        cxl, cyl = com[:, 0].tolist(), com[:, 1].tolist()
+        vxl, vyl = vel[:, 0].tolist(), vel[:, 1].tolist()
+        pxl, pyl = pg[:, 0].tolist(), pg[:, 1].tolist()
+        k1, k2, k3 = self.k1, self.k2, self.k3
+        lk, ch, sh = plant._lag_k, plant._ch, plant._sh
+        x, y = plant._xs
+        vx, vy = plant._vs
+        px, py = plant._ps
+        ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
+        evx, evy = float(self.est_v[0]), float(self.est_v[1])
+        epx, epy = float(self.est_p[0]), float(self.est_p[1])
+        L_c = [0.0] * (2 * n)  # plant CoM / velocity before each step (apply logs them)
+        L_v = [0.0] * (2 * n)
+        L_d = [0.0] * (2 * n)  # demanded ZMP
+        L_a = [0.0] * (2 * n)  # actual (lagged) ZMP after the step
+        L_x = [0.0] * (2 * n)  # plant CoM after the step
+        L_w = [0.0] * (2 * n)  # plant velocity after the step
+        rng_state = None
+        if self.noisy:
+            cfg = pc
+            scales = [s for s in (cfg.noise_com, cfg.noise_vel, cfg.noise_zmp) if s > 0.0]
+            rng = plant._rng
+            rng_state = rng.bit_generator.state
+            z = rng.standard_normal((n, 2 * len(scales)))
+            noise = 0.0 + np.repeat(np.array(scales), 2) * z  # Generator.normal(0, s) = 0 + s z
+            cols = iter(range(0, 2 * len(scales), 2))
+            zero = np.zeros((n, 2))
+            nc = noise[:, next(cols):][:, :2] if cfg.noise_com > 0.0 else zero
+            nv = noise[:, next(cols):][:, :2] if cfg.noise_vel > 0.0 else zero
+            npz = noise[:, next(cols):][:, :2] if cfg.noise_zmp > 0.0 else zero
+            ncl, nvl, npl = nc.ravel().tolist(), nv.ravel().tolist(), npz.ravel().tolist()
+            has_c, has_v, has_p = cfg.noise_com > 0.0, cfg.noise_vel > 0.0, cfg.noise_zmp > 0.0
+            dt = pc.dt
+            w2 = w * w
+            hdd = 0.5 * dt * dt
+            kf = self.kf
+            L_m = [0.0] * (2 * n)  # measured ZMP
+        for j in range(n):
+            i0 = 2 * j
+            i1 = i0 + 1
+            L_c[i0] = x
+            L_c[i1] = y
+            L_v[i0] = vx
+            L_v[i1] = vy
+            dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
+            dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
+            L_d[i0] = dx
+            L_d[i1] = dy
+            px = px + lk * (dx - px)
+            py = py + lk * (dy - py)
+            L_a[i0] = px
+            L_a[i1] = py
+            e = px - eqx[j]
+            y0 = x - e
+            x = e + y0 * ch + vx / w * sh
+            vx = y0 * w * sh + vx * ch
+            e = py - eqy[j]
+            y0 = y - e
+            y = e + y0 * ch + vy / w * sh
+            vy = y0 * w * sh + vy * ch
+            L_x[i0] = x
+            L_x[i1] = y
+            L_w[i0] = vx
+            L_w[i1] = vy
+            if rng_state is None:
+                ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
+            else:
+                mcx, mcy = (x + ncl[i0], y + ncl[i1]) if has_c else (x, y)
+                mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if has_v else (vx, vy)
+                mpx, mpy = (px + npl[i0], py + npl[i1]) if has_p else (px, py)
+                L_m[i0] = mpx
+                L_m[i1] = mpy
+                acc = w2 * (ecx - epx)
+                ecx += dt * evx + hdd * acc
+                evx += dt * acc
+                acc = w2 * (ecy - epy)
+                ecy += dt * evy + hdd * acc
+                evy += dt * acc
+                ecx += kf * (mcx - ecx)
+                ecy += kf * (mcy - ecy)
+                evx += kf * (mvx - evx)
+                evy += kf * (mvy - evy)
+                epx += kf * (mpx - epx)
+                epy += kf * (mpy - epy)
+        D = np.array(L_d).reshape(n, 2)
+        Pa = np.array(L_a).reshape(n, 2)
+        X = np.array(L_x).reshape(n, 2)
+        V = np.array(L_w).reshape(n, 2)
+        ok = bool(np.isfinite(D).all() and np.isfinite(X).all() and np.isfinite(V).all())
+        if ok:
+            # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
+            for nx_, ny_, d_ in hp:
+                if ((nx_ * D[:, 0] + ny_ * D[:, 1] - d_) > 1e-12).any() or \
+                        ((nx_ * Pa[:, 0] + ny_ * Pa[:, 1] - d_) > 1e-12).any():
+                    ok = False
+                    break
+        XI = X + V / w
+        if ok:
+            # the fall checks of the ticks inside the block (every fall_every ticks and the last one)
+            stance = ctl.plan.footsteps[n_step]
+            sx_, sy_ = float(stance[0]), float(stance[1])
+            margin, max_e = pc.fall_margin, pc.max_com_error
+            for k in range(k0, k_end):
+                if k % self.fall_every == 0 or k == K - 1:
+                    jj = k - k0
+                    xx, yy = L_x[2 * jj], L_x[2 * jj + 1]
+                    xi_x = xx + L_w[2 * jj] / w
+                    xi_y = yy + L_w[2 * jj + 1] / w
+                    if reg0.distance(xi_x, xi_y) > margin:
+                        ok = False
+                        break
+                    err = math.hypot(xx - sx_, yy - sy_)
+                    if err > max_e or not math.isfinite(err):
+                        ok = False
+                        break
+        if not ok:
+            if rng_state is not None:
+                plant._rng.bit_generator.state = rng_state
+            return None
+        # commit: plant state, estimator, logs
+        sl = slice(k0, k_end)
+        log = self.log
+        log["com"][sl] = np.array(L_c).reshape(n, 2)
+        log["vel"][sl] = np.array(L_v).reshape(n, 2)
+        log["dem"][sl] = D
+        self.log_sat[sl] = False
+        log["meas"][sl] = Pa if rng_state is None else np.array(L_m).reshape(n, 2)
+        log["xi"][sl] = XI
+        plant._xs[0], plant._xs[1] = x, y
+        plant._vs[0], plant._vs[1] = vx, vy
+        plant._ps[0], plant._ps[1] = px, py
+        plant.t = float(tp[-1])
+        plant.saturated = False
+        plant.demanded = (L_d[-2], L_d[-1])
+        if rng_state is None:
+            self.est_c = np.array([x, y])
+            self.est_v = np.array([vx, vy])
+            self.est_p = np.array([px, py])
+        else:
+            self.est_c[0], self.est_c[1] = ecx, ecy
+            self.est_v[0], self.est_v[1] = evx, evy
+            self.est_p[0], self.est_p[1] = epx, epy
+        self._pd = (L_d[-2], L_d[-1])
+        self._support, self._region = sup0, reg0
+        return pdes, pg
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         stance = self.controller.plan.footsteps[ref.step]

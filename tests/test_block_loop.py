@@ -1,0 +1,90 @@
+"""The LIPM 1 ms layer advanced per 20 ms block (LIPMAdapter.advance_block) against the per-tick path.
+
+The block path runs the same floating-point operations in the same order as apply / step, so every
+logged value must be equal bit for bit (np.array_equal, no tolerance), on runs where the block path is
+taken for most blocks and where it must decline (saturation, impulses, falls, support changes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from zmpmpc.online.closed_loop import closed_loop
+from zmpmpc.online.controller import PatternController
+from zmpmpc.online.loop import LIPMAdapter, LoopConfig, run
+from zmpmpc.online.plant import CoMShift, PlantConfig, VelocityChange
+from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
+
+LOGS = ("t", "com", "vel", "zmp_designed", "zmp_generated", "zmp_measured", "zmp_demanded", "capture_point")
+
+
+def _cases():
+    plan = push_plan()
+    out = []
+    for d in ("forward", "outward", "backward", "inward"):
+        out.append((f"push-{d}", plan, "all", {"disturbances": [PushSpec(direction=d, fraction_bw=0.6).force(plan)]},
+                    {}))
+    out.append(("fall-forward", plan, "none", {"disturbances": [PushSpec(fraction_bw=1.2).force(plan)]}, {}))
+    out.append(("lag-noise", plan, "all", {
+        "plant_config": PlantConfig(zmp_lag=0.04, noise_com=1e-3, noise_vel=1e-3, noise_zmp=2e-3),
+        "disturbances": [PushSpec(fraction_bw=0.5).force(plan)], "seed": 3}, {}))
+    out.append(("zmp-noise-only", plan, "all", {"plant_config": PlantConfig(noise_zmp=2e-3), "seed": 5}, {}))
+    out.append(("sideways", sideways_walk(), "all", {}, {}))
+    out.append(("in-place-shift", stepping_in_place(), "all",
+                {"disturbances": [CoMShift(t=3.0, delta=(0.03, 0.02)), VelocityChange(t=3.5, delta=(0.05, 0.0))]},
+                {}))
+    out.append(("offline", plan, "none", {"disturbances": [PushSpec(fraction_bw=0.3).force(plan)]},
+                {"regenerate": False}))
+    return out
+
+
+@pytest.mark.parametrize("name,plan,adj,kw,loop_kw", _cases(), ids=[c[0] for c in _cases()])
+def test_block_path_logs_equal_the_per_tick_path_bit_for_bit(name, plan, adj, kw, loop_kw):
+    ref = run(plan, adj, loop=LoopConfig.of(block_steps=False, **loop_kw), **kw)
+    blk = run(plan, adj, loop=LoopConfig.of(block_steps=True, **loop_kw), **kw)
+    assert (blk.status, blk.reason, blk.t_end) == (ref.status, ref.reason, ref.t_end)
+    for key in LOGS:
+        assert np.array_equal(getattr(blk, key), getattr(ref, key), equal_nan=True), key
+    assert np.array_equal(blk.signals["saturated"], ref.signals["saturated"])
+    assert [(c.t, c.strategy, c.applied_delta.tolist(), c.extension_samples) for c in blk.cycles] == \
+        [(c.t, c.strategy, c.applied_delta.tolist(), c.extension_samples) for c in ref.cycles]
+    assert np.array_equal(blk.plan_final.footsteps, ref.plan_final.footsteps)
+    assert np.array_equal(blk.plan_final.durations, ref.plan_final.durations)
+
+
+class _Counting(LIPMAdapter):
+    """The LIPM adapter counting the blocks it advanced and declined."""
+
+    def advance_block(self, k0, ts, K):
+        out = super().advance_block(k0, ts, K)
+        self.counts[out is not None] += 1
+        return out
+
+
+def _counts(plan, adj, **kw):
+    cfg = LoopConfig()
+    ad = _Counting(cfg, PlantConfig(), kw.get("disturbances", ()))
+    ad.counts = {True: 0, False: 0}
+    res = closed_loop(PatternController(plan, adj, cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
+    return res, ad.counts
+
+
+def test_block_path_is_taken_where_the_layer_is_linear():
+    """An unpushed walk never saturates: every block but those at support changes is advanced at once
+    (a change of support polygon happens twice per step, 0.8 s = 40 blocks)."""
+    plan = push_plan()
+    res, c = _counts(plan, "all")
+    assert res.survived
+    n_blocks = c[True] + c[False]
+    assert c[False] <= 2 * plan.n_steps + 2, c
+    assert c[True] >= 0.85 * n_blocks, c
+
+
+def test_block_path_declines_a_saturated_block():
+    """A push of 1.2 bw saturates the ZMP on the sole's edge: those blocks are stepped per tick (the
+    saturated samples all lie in declined blocks, since an advanced block has none by construction)."""
+    plan = push_plan()
+    res, c = _counts(plan, "none", disturbances=[PushSpec(fraction_bw=1.2).force(plan)])
+    assert res.signals["saturated"].any()
+    assert c[False] >= 1
