@@ -135,7 +135,8 @@ def test_offline_mode_tracks_the_pattern():
 
 
 def test_registry_names_and_qp_lazy():
-    assert get_adjuster("none").name == "none"
+    assert get_adjuster("none").name == "shift"  # an alias: the adjuster carries the canonical name
+    assert get_adjuster("analytic").name == "all"
     assert get_adjuster("shift+duration").settings.enable_position is False
     assert get_adjuster("shift+position").settings.enable_duration is False
     assert get_adjuster("all", margin=0.02).settings.margin == 0.02

@@ -39,7 +39,7 @@ def test_fallback_on_infeasible():
     ctx = _ctx(shift=(0.0, -2.0))  # 2 m outside: nothing in the landing/timing ranges fixes it
     adj = QPAdjuster("f5", soft_area=False).adjust(ctx)
     assert adj.fallback in (FallbackReason.INFEASIBLE, FallbackReason.FAILED)
-    assert adj.strategy.startswith("qp-fallback") and adj.info["fallback_detail"].startswith("QP")
+    assert adj.fallback is not None and adj.strategy != "qp" and adj.info["fallback_detail"].startswith("QP")
     # the soft area (default) answers with the closest correction instead: the longest extension
     soft = QPAdjuster("f5").adjust(ctx)
     assert soft.fallback is None and soft.extension_samples == 40

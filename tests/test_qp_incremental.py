@@ -76,7 +76,10 @@ def test_decisions_equal_the_recorded_ones(name):
         got = adj.adjust(ctx)
         where = f"{name} t = {ctx.t:.3f} s"
         assert got.extension_samples == want["nu"], where
-        assert got.strategy == want["strategy"], where
+        # the recording labelled a fallback "qp-fallback:<analytic strategy>"; that is now the strategy
+        # plus the typed ``fallback`` (checked below)
+        assert got.strategy == want["strategy"].removeprefix("qp-fallback:"), where
+        assert (got.fallback is not None) == want["strategy"].startswith("qp-fallback:"), where
         assert np.max(np.abs(got.delta_next_step - want["delta"])) <= TOL_M, where
         assert np.max(np.abs(got.predicted_p_gen_next - want["predicted"])) <= TOL_M, where
         assert ("" if got.fallback is None else got.fallback.value) == _recorded_class(want["fallback"]), where

@@ -1,4 +1,4 @@
-"""The one adjuster interface shared by the analytic, QP and "none" adjusters.
+"""The one adjuster interface shared by the analytic, QP and "shift" (keep the plan) adjusters.
 
 Every 20 ms the online loop (Section IV) builds an :class:`AdjustmentContext` from the
 *estimated actual* state and the current plan (which already contains the changes made by
@@ -9,6 +9,7 @@ and regenerates. An adjuster never mutates the plan itself.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -18,6 +19,32 @@ from zmpmpc.footsteps import FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator
 from zmpmpc.landing import LandingArea
 from zmpmpc.preview import PreviewGains
+
+
+class Strategy(str, Enum):
+    """What decided one generation cycle: the paper's strategies (Sec. III, VI), the QP, or a fault.
+
+    A ``str`` enum: ``Strategy.SHIFT == "shift"``, ``str(Strategy.SHIFT) == "shift"``; logs,
+    CSV files and JSON carry the value. Which adjuster (configuration) made the decision is a
+    separate name (:data:`zmpmpc.adjusters.ADJUSTER_NAMES`).
+    """
+
+    SHIFT = "shift"
+    """(a) keep the plan: preview control from the actual state shifts p_gen inside the sole."""
+    POSITION = "position"
+    """(b) move the next footstep x_f^{n+1} (alpha, Eq. 19 / Eq. 26)."""
+    DURATION = "duration"
+    """(c) extend the current step T_n by nu samples (beta, Eq. 25)."""
+    QP = "qp"
+    """a QP adjuster changed the footstep and/or the timing jointly."""
+    FAULT = "fault"
+    """the adjuster raised or returned a change the controller rejected; the plan was kept."""
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
 
 
 @dataclass
@@ -63,7 +90,7 @@ class Adjustment:
     Attributes:
         delta_next_step: change of the next footstep x_f^{n+1}, world frame [m], shape (2,).
         extension_samples: nu >= 0, samples added to the current step duration T_n.
-        strategy: which strategy decided ('none', 'shift', 'duration', 'position', 'qp', ...).
+        strategy: which strategy decided (:class:`Strategy`; a string value is converted).
         predicted_p_gen_next: the adjuster's prediction of p_gen(k_s+1) after the change, or None.
         info: free-form diagnostics for logs (solver status, timings, ...).
         fallback: why a QP adjuster handed this cycle to the analytic flow
@@ -72,10 +99,17 @@ class Adjustment:
 
     delta_next_step: np.ndarray = field(default_factory=lambda: np.zeros(2))
     extension_samples: int = 0
-    strategy: str = "none"
+    strategy: Strategy = Strategy.SHIFT
     predicted_p_gen_next: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
     fallback: FallbackReason | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            self.strategy = Strategy(self.strategy)
+        except ValueError:
+            allowed = ", ".join(repr(m.value) for m in Strategy)
+            raise ValueError(f"Adjustment.strategy must be one of {allowed}, got {self.strategy!r}") from None
 
     @property
     def is_change(self) -> bool:
@@ -94,7 +128,7 @@ class Adjuster(Protocol):
 class NoAdjustment:
     """Keep the plan: only strategy (a), the ZMP shift inside the sole that preview control does."""
 
-    name = "none"
+    name = "shift"
 
     def adjust(self, context: AdjustmentContext) -> Adjustment:
-        return Adjustment(strategy="shift", predicted_p_gen_next=context.p_gen_next.copy())
+        return Adjustment(strategy=Strategy.SHIFT, predicted_p_gen_next=context.p_gen_next.copy())

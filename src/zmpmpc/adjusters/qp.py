@@ -139,8 +139,7 @@ class QPAdjuster:
         adj.info["qp_formulation"] = self.formulation
         if sol is not None:
             adj.info["qp_solution"] = sol.summary()
-        adj.strategy = f"qp-fallback:{adj.strategy}"
-        return adj
+        return adj  # strategy: what the analytic flow decided; ``fallback`` says the QP handed over
 
     def _make_formulation(self) -> Formulation:
         s = self.settings

@@ -199,10 +199,10 @@ def grid(
     for p in phases:
         if not 0.0 <= float(p) < 1.0:
             raise ValueError(f"phases must be in [0, 1), got {p!r}")
-    from zmpmpc.adjusters import ADJUSTER_NAMES
+    from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
 
     for a in adjusters:
-        if a != "offline" and a not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
+        if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
     return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
