@@ -1,4 +1,11 @@
-"""``zmpmpc reproduce FIG... --out DIR``: regenerate the paper's figures and their key numbers."""
+"""``zmpmpc reproduce FIG... --out DIR``: regenerate the paper's figures and their key numbers.
+
+The LIPM figures (fig2 ... fig8, gaits) take seconds. The robot figures fig11, fig13, fig15 are the
+paper's HRP-2 experiments on the MuJoCo model (:mod:`zmpmpc.wholebody.experiments`): each walks its
+terrain with offline, shift, all and qp (about 10 s simulated each, about real time) and renders a
+video of the ``all`` run (30 fps offscreen, ``MUJOCO_GL=egl``; minutes without a GPU) unless
+``--no-video``.
+"""
 
 from __future__ import annotations
 
@@ -14,26 +21,54 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="reproduce the paper's figures (PNG) and their key numbers (JSON)",
         description=(
             "Reproduce figures of Nishiwaki & Kagami (ICRA 2010) into DIR: DIR/<fig>.png and "
-            "DIR/<fig>.json with the key numbers. Without FIG, all of them."
+            "DIR/<fig>.json with the key numbers. Without FIG, all of them. fig11, fig13 and fig15 are "
+            "the HRP-2 experiments on the MuJoCo model (minutes each; DIR/<fig>_hrp2.png, "
+            "DIR/<fig>_hrp2_top.png, DIR/<fig>_hrp2.mp4, DIR/<fig>.json)."
         ),
     )
     p.add_argument("figures", nargs="*", metavar="FIG", help=f"figures to make: {', '.join(FIGURES)}, or 'all'")
     p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/figures"),
                    help="output folder (default: %(default)s)")
+    p.add_argument("--no-video", action="store_true", help="robot figures: skip the MP4")
+    p.add_argument("--short", action="store_true", help="robot figures: a shorter plan (for smoke tests)")
+    p.add_argument("--configurations", default=None,
+                   help="robot figures: comma-separated subset of offline,shift,all,qp (default: all four)")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    import importlib
+    import json
+
     from tqdm import tqdm
 
-    from zmpmpc.figures import FIGURES, make_figure
+    from zmpmpc.figures import FIGURES, ROBOT_FIGURES, make_figure
 
     names = list(FIGURES) if not args.figures or args.figures == ["all"] else args.figures
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"FIG must be among {', '.join(FIGURES)} or 'all'; unknown: {', '.join(unknown)}")
+    confs = None
+    if args.configurations is not None:
+        from zmpmpc.wholebody.experiments import CONFIGURATIONS
+
+        confs = tuple(c.strip() for c in args.configurations.split(",") if c.strip())
+        bad = [c for c in confs if c not in CONFIGURATIONS]
+        if bad or not confs:
+            raise ValueError(f"--configurations must be a comma-separated subset of {','.join(CONFIGURATIONS)}, "
+                             f"got {args.configurations!r}")
     for name in (bar := tqdm(names, desc="figures", unit="fig")):
         bar.set_postfix_str(name)
-        make_figure(name, args.out)
+        if name in ROBOT_FIGURES:
+            out = pathlib.Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            numbers = importlib.import_module(FIGURES[name]).make(
+                out, video=not args.no_video, short=args.short, configurations=confs)
+            (out / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True, default=float) + "\n")
+            bar.write(f"{name}: " + ", ".join(
+                f"{c} {'fell at %.1f s' % r['t_end_s'] if r['fell'] else 'walked'}"
+                for c, r in numbers["configurations"].items()))
+        else:
+            make_figure(name, args.out)
     print(f"wrote {len(names)} figure(s) with their numbers to {args.out.resolve()}")
     return 0

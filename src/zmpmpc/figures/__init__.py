@@ -18,8 +18,15 @@ FIGURES: dict[str, str] = {
     "fig6": "zmpmpc.figures.fig6",
     "fig7": "zmpmpc.figures.fig7",
     "fig8": "zmpmpc.figures.fig8",
-    "gaits": "zmpmpc.figures.gaits",  # Figs. 11 and 13: fig11.png, fig13.png
+    "gaits": "zmpmpc.figures.gaits",  # Figs. 11 and 13 on the LIPM plant: fig11.png, fig13.png
+    # the paper's HRP-2 experiments on the MuJoCo model (minutes each): fig11_hrp2.png, fig11_hrp2.mp4, ...
+    "fig11": "zmpmpc.figures.robot_fig11",
+    "fig13": "zmpmpc.figures.robot_fig13",
+    "fig15": "zmpmpc.figures.robot_fig15",
 }
+
+#: the robot figures: their ``make`` also takes ``video``, ``short``, ``configurations``, ``progress``
+ROBOT_FIGURES: tuple[str, ...] = ("fig11", "fig13", "fig15")
 
 
 def make_figure(name: str, out_dir: pathlib.Path) -> dict[str, Any]:

@@ -127,6 +127,46 @@ def complex_layout() -> Terrain:
     ))
 
 
+# --------------------------------------------------------------------------- the robot experiments
+# Layouts of the paper's HRP-2 experiments on the MuJoCo model (zmpmpc.wholebody.experiments,
+# docs/experiments.md). The paper gives the edge heights (14 mm, 28 mm) but not where the edges
+# are: the positions below are ours, chosen against the experiments' footstep plans (model stance
+# width 0.19 m, sole 0.2172 m x 0.138 m) and a search over short runs (docs/experiments.md).
+
+#: sideways walking (Fig. 11): y of the two 14 mm edges, each under the middle of a left landing
+FIG11_EDGES = (0.195, 0.395)
+#: stepping in place (Fig. 13): x of the 28 mm edge across the walking direction, and its raised side
+FIG13_EDGE, FIG13_RAISED = 0.4 + 0.1086 - 0.35 * 0.2172, "+"
+
+
+def fig11_layout() -> Terrain:
+    """Fig. 11 (Sec. VII-A), our layout: two 14 mm edges aligned with the walking direction x for
+    open/close sideways walking to the left (0.1 m per opening, left soles landing at y = 0.195,
+    0.295, 0.395 m, right soles at 0.005, 0.105, 0.205 m). A first tile from y = 0.195 m raises the
+    outer half of the first left landing and 57 % of the last right landing; a second tile stacked
+    on it from y = 0.395 m raises the outer half of the third left landing (a second 14 mm edge)."""
+    e1, e2 = FIG11_EDGES
+    return Terrain("fig11", (
+        Tile(-0.5, 0.5, e1, 0.9, TILE),
+        Tile(-0.5, 0.5, e2, 0.9, TILE, TILE),
+    ))
+
+
+def fig13_layout() -> Terrain:
+    """Fig. 13 (Sec. VII-B), our layout: a 28 mm edge (two stacked 14 mm tiles) across the walking
+    direction at x = :data:`FIG13_EDGE`; after two forward steps of 0.2 m the soles step in place
+    at x = 0.4 m with the toe 35 % of each sole on the raised side."""
+    e = FIG13_EDGE
+    lo, hi = (e, e + 1.0) if FIG13_RAISED == "+" else (e - 1.0, e)
+    return Terrain("fig13", (Tile(lo, hi, -0.6, 0.6, TILE), Tile(lo, hi, -0.6, 0.6, TILE, TILE)))
+
+
+def fig15_layout() -> Terrain:
+    """Fig. 15 (Sec. VII-C), our layout (the paper gives no dimensions): :func:`complex_layout`,
+    14 mm and 28 mm edges along and across the forward path of 8 steps of 0.2 m."""
+    return Terrain("fig15", complex_layout().tiles)
+
+
 PRESETS = {
     "flat": flat,
     # 14 mm edge along the walking direction under the left sole: the outer 60% is raised
@@ -134,11 +174,16 @@ PRESETS = {
     # 28 mm edge across the walking direction under both soles: the heel 65% is raised
     "edge28": lambda: step_edge(2 * TILE, "across", edge=0.03, raised="-"),
     "complex": complex_layout,
+    # the robot experiments (zmpmpc.wholebody.experiments): our layouts of Figs. 11, 13, 15
+    "fig11": fig11_layout,
+    "fig13": fig13_layout,
+    "fig15": fig15_layout,
 }
 
 
 def preset(name: str) -> Terrain:
-    """A named terrain: ``flat``, ``edge14``, ``edge28`` or ``complex``."""
+    """A named terrain: ``flat``, ``edge14``, ``edge28``, ``complex``, or a robot experiment's
+    layout ``fig11``, ``fig13``, ``fig15``."""
     if name not in PRESETS:
         raise ValueError(f"terrain={name!r}: must be one of {sorted(PRESETS)}")
     return PRESETS[name]()

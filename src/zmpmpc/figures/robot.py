@@ -1,0 +1,20 @@
+"""The paper's HRP-2 experiments (Sec. VII, Figs. 11, 13, 15) as reproduced figures: the MuJoCo
+HRP-2-class model walks each terrain with ``offline``, ``shift``, ``all`` and ``qp``
+(:mod:`zmpmpc.wholebody.experiments`, which carries the method). Needs mujoco, placo, matplotlib;
+imported only when a robot figure is asked for."""
+
+from __future__ import annotations
+
+import pathlib
+from typing import Any, Sequence
+
+
+def make_robot(name: str, out_dir: pathlib.Path, video: bool = True, short: bool = False,
+               configurations: Sequence[str] | None = None, progress: bool = True) -> dict[str, Any]:
+    """Run experiment ``name`` into ``out_dir`` (``<name>_hrp2.png``, ``<name>_hrp2_top.png``,
+    ``<name>_hrp2.mp4`` unless ``video=False``); return its numbers (written as ``<name>.json``
+    by the caller)."""
+    from zmpmpc.wholebody.experiments import CONFIGURATIONS, run_experiment
+
+    return run_experiment(name, out_dir, CONFIGURATIONS if configurations is None else configurations,
+                          video=video, short=short, progress=progress)
