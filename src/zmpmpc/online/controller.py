@@ -271,6 +271,122 @@ class SupportTracker:
         return support, region, phase
 
 
+class ReferenceWindow:
+    """The designed reference ZMP window p_ref(k_s + i), i < n, of the current generation cycle
+    (Eqs. 12-14 sampled every T), kept from one cycle to the next.
+
+    Between plan edits the window of the cycle at k_s + s equals the previous one shifted by s
+    samples, except (a) the s new samples at its end and (b) samples inside a dual-support
+    transition (Eq. 13: p = (1 - r) p^{b-1} + r p^b, r = (t - t_b + T_dl / 2) / T_dl), whose value
+    depends on the sample time t = k_s T + i T itself, and that time, recomputed from the new
+    k_s, can differ from the old one in its last bit. Every other sample is the constant anchor
+    x_f^n + R_f^n p_l^n of its step (Eq. 12) at either time, so it is shifted as it is; (a) and
+    the samples of (b) whose time changed are evaluated with the scalar form of Eqs. (12)-(14)
+    below, written with the operations of :meth:`FootstepPlan.reference_zmp`, so the window equals
+    ``plan.sample(t, n, T)`` bit for bit (``tests/test_reference_window.py`` checks every cycle).
+
+    A plan edit (another plan object, new step times or anchors), a time-varying local ZMP
+    (``zmp_local_fn``) or a jump of the cycle time resample the whole window with ``plan.sample``.
+    """
+
+    #: samples closer than this to a transition or a step boundary are re-evaluated [s]
+    ZONE_MARGIN = 1e-6
+
+    def __init__(self, n: int, T: float) -> None:
+        self.n = int(n)
+        self.T = float(T)
+        self._grid = self.T * np.arange(self.n)  # = plan.sample's T * arange(n)
+        self.invalidate()
+
+    def invalidate(self) -> None:
+        """Forget the window (the next :meth:`at` resamples it whole)."""
+        self.values: np.ndarray | None = None
+        self.times: np.ndarray | None = None
+        self.t: float | None = None
+        self._key: tuple | None = None
+        self.resampled = 0  # cycles that resampled the whole window
+        self.evaluated = 0  # samples evaluated by the scalar form (shifted cycles)
+
+    def _plan_key(self, plan: FootstepPlan) -> tuple:
+        return (plan, plan.step_start_times(), plan.anchors(), plan.T_dl, plan.zmp_local_fn)
+
+    def set(self, plan: FootstepPlan, t: float, values: np.ndarray) -> None:
+        """Take ``values`` = ``plan.sample(t, n, T)`` (e.g. after an edit) as the window at t."""
+        self.values, self.times, self.t = values, t + self._grid, t
+        self._key = self._plan_key(plan)
+
+    def at(self, plan: FootstepPlan, t: float) -> np.ndarray:
+        """p_ref(t + i T), i < n, shape (n, 2), equal to ``plan.sample(t, n, T)``."""
+        T, n = self.T, self.n
+        key = self._plan_key(plan)
+        old = self.values
+        s = 0 if self.t is None else int(round((t - self.t) / T))
+        if (old is None or plan.zmp_local_fn is not None or not 0 < s < n or abs(t - (self.t + s * T)) > 1e-9
+                or any(a is not b for a, b in zip(key, self._key))):
+            self.resampled += 1
+            self.set(plan, t, plan.sample(t, n, T))
+            return self.values
+        tf = t + self._grid
+        keep = n - s
+        new = np.empty_like(old)
+        new[:keep] = old[s:]
+        told = self.times[s:]
+        ts = self._ts_list(plan)
+        half = plan.T_dl / 2.0
+        m = self.ZONE_MARGIN
+        t_hi = float(tf[keep - 1])
+        idx: list[int] = []
+        last = plan.n_steps - 1
+        for b in range(max(1, bisect.bisect_left(ts, t - half - m)), last + 1):
+            z_lo, z_hi = ts[b] - half - m, ts[b] + half + m
+            if z_lo > t_hi:
+                break
+            i0 = max(0, int(math.floor((z_lo - t) / T)) - 1)
+            i1 = min(keep, int(math.ceil((z_hi - t) / T)) + 2)
+            if i0 < i1:
+                idx.extend((np.flatnonzero(tf[i0:i1] != told[i0:i1]) + i0).tolist())
+        idx.extend(range(keep, n))
+        A = self._anchor_list(plan)
+        tl = tf[idx].tolist()
+        new[idx] = [_reference_point(tt, ts, A, half, plan.T_dl, last) for tt in tl]
+        self.evaluated += len(idx)
+        self.values, self.times, self.t = new, tf, t
+        return new
+
+    def _ts_list(self, plan: FootstepPlan) -> list[float]:
+        ts = plan.step_start_times()
+        if getattr(self, "_ts_src", None) is not ts:
+            self._ts_src, self._ts_l = ts, [float(v) for v in ts]
+        return self._ts_l
+
+    def _anchor_list(self, plan: FootstepPlan) -> list[tuple[float, float]]:
+        a = plan.anchors()
+        if getattr(self, "_a_src", None) is not a:
+            self._a_src, self._a_l = a, [(float(x), float(y)) for x, y in a]
+        return self._a_l
+
+
+def _reference_point(t: float, ts: list[float], A: list[tuple[float, float]], half: float, T_dl: float,
+                     last: int) -> tuple[float, float]:
+    """The designed reference ZMP at one time t (Eqs. 12-14, constant local ZMP): the anchor A[n]
+    of the step n with t_n <= t + eps < t_{n+1}, blended linearly across a dual-support transition
+    at t_b, p = (1 - r) A[b - 1] + r A[b], r = clip((t - (t_b - T_dl / 2)) / T_dl, 0, 1), as in
+    :meth:`FootstepPlan.reference_zmp` (same operations, same order)."""
+    te = t + _TIME_EPS
+    n = bisect.bisect_right(ts, te) - 1
+    n = 0 if n < 0 else (last if n > last else n)
+    if T_dl == 0.0 or last == 0:
+        return A[n]
+    into = (te - ts[n] < half) and n > 0
+    if into or ((ts[n + 1] - te <= half) and n < last):
+        b = n if into else n + 1
+        r = (t - (ts[b] - half)) / T_dl
+        r = 0.0 if r < 0.0 else (1.0 if r > 1.0 else r)
+        pf, pt = A[b - 1], A[b]
+        return ((1.0 - r) * pf[0] + r * pt[0], (1.0 - r) * pf[1] + r * pt[1])
+    return A[n]
+
+
 def resolve_adjuster(adjuster: Adjuster | str | None) -> Adjuster:
     """An adjuster object from a name of :func:`zmpmpc.adjusters.get_adjuster` (None = 'none')."""
     if isinstance(adjuster, str) or adjuster is None:
@@ -328,6 +444,7 @@ class PatternController:
         self._traj_t0 = plan.t0
         self._des_block: np.ndarray | None = None
         self._u_prev = np.zeros(2)
+        self.window = ReferenceWindow(self.n_gen + self.gains.N, self.config.pattern.T)
 
     # ------------------------------------------------------------------------------ properties
     @property
@@ -413,7 +530,7 @@ class PatternController:
         ts = plan.step_start_times()
         m = int(round((ts[n + 1] - t) / T))
         phase = single_support_phase(plan, n, t)
-        p_ref = plan.sample(t, n_gen + gains.N, T)
+        p_ref = self.window.at(plan, t)
         traj = gen.generate(state, p_ref, n_gen)
         p_next = traj.p_gen[1]
         ctx = AdjustmentContext(
@@ -453,7 +570,8 @@ class PatternController:
             if np.any(applied != 0.0):
                 plan.move_step(n + 1, applied)
         if nu > 0 or np.any(applied != 0.0):
-            p_ref = plan.sample(t, n_gen + gains.N, T)
+            p_ref = plan.sample(t, n_gen + gains.N, T)  # an edit: the whole window (it changes from t_{n+1})
+            self.window.set(plan, t, p_ref)
             traj = gen.generate(state, p_ref, n_gen)
         record = CycleRecord(
             t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),

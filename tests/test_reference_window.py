@@ -1,0 +1,85 @@
+"""The controller's designed-reference window (ReferenceWindow) against sampling the plan anew.
+
+Every generation cycle of closed-loop runs (pushes that edit the plan's footsteps and durations, a
+sideways walk, stepping in place, a plan without dual support) must see exactly the window
+``plan.sample(t, n_gen + N, T)`` would give, bit for bit; and most cycles must take the shifted path
+(else the test would compare plan.sample with itself).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from zmpmpc.footsteps import FootstepPlan
+from zmpmpc.online.closed_loop import closed_loop
+from zmpmpc.online.controller import PatternController, ReferenceWindow
+from zmpmpc.online.loop import LIPMAdapter, LoopConfig
+from zmpmpc.online.plant import PlantConfig
+from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
+
+
+class _Checked(ReferenceWindow):
+    def __init__(self, n, T):
+        super().__init__(n, T)
+        self.cycles = 0
+        self.mismatch: list[float] = []
+
+    def at(self, plan, t):
+        got = super().at(plan, t)
+        want = plan.sample(t, self.n, self.T)
+        self.cycles += 1
+        if not np.array_equal(got, want):
+            self.mismatch.append(t)
+        return got
+
+
+def _run(plan, adjuster, disturbances=()):
+    cfg = LoopConfig()
+    ctl = PatternController(plan, adjuster, cfg.controller)
+    win = _Checked(ctl.window.n, ctl.window.T)
+    ctl.window = win
+    res = closed_loop(ctl, LIPMAdapter(cfg, PlantConfig(), disturbances), plan.t_end + cfg.settle_time, "lipm")
+    return res, win
+
+
+def _no_dual_support(plan: FootstepPlan) -> FootstepPlan:
+    return FootstepPlan(plan.footsteps, plan.sides, plan.durations, T_dl=0.0, t0=plan.t0,
+                        zmp_local=plan.zmp_local)
+
+
+CASES = [
+    ("push-outward-all", push_plan, "all", lambda p: [PushSpec(direction="outward", fraction_bw=0.6).force(p)]),
+    ("push-forward-duration", push_plan, "shift+duration", lambda p: [PushSpec(fraction_bw=0.6).force(p)]),
+    ("sideways", sideways_walk, "all", lambda p: []),
+    ("in-place", stepping_in_place, "none", lambda p: []),
+    ("no-dual-support", lambda: _no_dual_support(push_plan()), "none", lambda p: []),
+]
+
+
+@pytest.mark.parametrize("name,make,adj,dist", CASES, ids=[c[0] for c in CASES])
+def test_window_equals_plan_sample_every_cycle(name, make, adj, dist):
+    plan = make()
+    res, win = _run(plan, adj, dist(plan))
+    assert win.mismatch == []
+    assert win.cycles == len(res.cycles)
+    edits = sum(1 for c in res.cycles if np.any(c.applied_delta != 0) or c.extension_samples > 0)
+    # only the first cycle and cycles after an edit resample (an edit sets the window after the change)
+    assert win.resampled <= 1 + edits
+    # the shifted cycles evaluate the two new samples and few transition samples, not the 162
+    shifted = win.cycles - win.resampled
+    assert shifted > 0.9 * win.cycles
+    assert win.evaluated < 0.25 * win.n * shifted
+
+
+def test_window_resamples_after_an_edit_and_a_time_jump():
+    plan = push_plan()
+    w = ReferenceWindow(162, 0.01)
+    t = plan.t0 + 1.0
+    assert np.array_equal(w.at(plan, t), plan.sample(t, 162, 0.01)) and w.resampled == 1
+    assert np.array_equal(w.at(plan, t + 0.02), plan.sample(t + 0.02, 162, 0.01)) and w.resampled == 1
+    plan.move_step(3, np.array([0.05, -0.02]))
+    assert np.array_equal(w.at(plan, t + 0.04), plan.sample(t + 0.04, 162, 0.01)) and w.resampled == 2
+    assert np.array_equal(w.at(plan, t + 0.5), plan.sample(t + 0.5, 162, 0.01))
+    assert w.resampled == 2  # 50 samples ahead: still a shift
+    assert np.array_equal(w.at(plan, t + 3.0), plan.sample(t + 3.0, 162, 0.01)) and w.resampled == 3
