@@ -135,8 +135,9 @@ def complex_layout() -> Terrain:
 
 #: sideways walking (Fig. 11): y of the two 14 mm edges, each under the middle of a left landing
 FIG11_EDGES = (0.195, 0.395)
-#: stepping in place (Fig. 13): x of the 28 mm edge across the walking direction, and its raised side
-FIG13_EDGE, FIG13_RAISED = 0.4 + 0.1086 - 0.35 * 0.2172, "+"
+#: stepping in place (Fig. 13): x of the 28 mm edge across the walking direction (under the middle
+#: of the soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
+FIG13_EDGE, FIG13_RAISED = 0.4, "-"
 
 
 def fig11_layout() -> Terrain:
@@ -153,9 +154,10 @@ def fig11_layout() -> Terrain:
 
 
 def fig13_layout() -> Terrain:
-    """Fig. 13 (Sec. VII-B), our layout: a 28 mm edge (two stacked 14 mm tiles) across the walking
-    direction at x = :data:`FIG13_EDGE`; after two forward steps of 0.2 m the soles step in place
-    at x = 0.4 m with the toe 35 % of each sole on the raised side."""
+    """Fig. 13 (Sec. VII-B), our layout: a 28 mm platform (two stacked 14 mm tiles) whose edge runs
+    across the walking direction at x = :data:`FIG13_EDGE`. The robot starts on it, walks two
+    forward steps of 0.2 m and steps in place at x = 0.4 m: the heel half of each sole on the
+    platform, the toe half over the floor 28 mm below (the real support polygon is the heel half)."""
     e = FIG13_EDGE
     lo, hi = (e, e + 1.0) if FIG13_RAISED == "+" else (e - 1.0, e)
     return Terrain("fig13", (Tile(lo, hi, -0.6, 0.6, TILE), Tile(lo, hi, -0.6, 0.6, TILE, TILE)))

@@ -1,0 +1,103 @@
+"""The paper's HRP-2 experiments on the MuJoCo model (``zmpmpc reproduce fig11 fig13 fig15``):
+the stance-frame transform of the plots, the terrain layouts against the plans, and one short real
+robot run through the command (no video), whose JSON is checked against the physics it ran."""
+
+import json
+
+import numpy as np
+import pytest
+
+from zmpmpc.sim import preset
+
+
+def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
+    """Eqs. (12)-(14): in single support of step n the designed ZMP is x_f^n + R(theta_n) p_l^n, so
+    R^T (p_des - x_f^n) = p_l^n exactly (a LIPM run: the transform is plant-independent)."""
+    from zmpmpc.online.loop import run
+    from zmpmpc.online.scenarios import sideways_walk
+    from zmpmpc.wholebody.experiments import stance_frame
+
+    res = run(sideways_walk(n_cycles=2), "none")
+    local = stance_frame(res, res.zmp_designed)
+    plan = res.plan_final
+    n = np.clip(np.searchsorted(plan.step_start_times(), res.t + 1e-9, side="right") - 1, 0, plan.n_steps - 1)
+    single = np.isfinite(local[:, 0])
+    # every walking step contributes its single support (duration - T_dl) sampled at 1 ms, the
+    # standing steps nothing (+-1 sample per interval end)
+    walking = [n for n in range(plan.n_steps) if not plan.standing[n]]
+    expected = sum(plan.durations[n] - plan.T_dl for n in walking) / 1e-3
+    assert single.sum() == pytest.approx(expected, abs=2 * len(walking))
+    assert np.all(~single[res.t < plan.single_support_interval(1)[0] - 1e-9])
+    np.testing.assert_allclose(local[single], plan.zmp_local[n[single]], atol=1e-9)
+
+
+def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
+    """The documented layout: each 14 mm edge along x under the centre line of a left sole's
+    landing, so half that sole rests on the tile (half width 0.069 m each side)."""
+    from zmpmpc.sim.terrain import FIG11_EDGES, TILE
+    from zmpmpc.wholebody.experiments import sideways_plan
+
+    plan = sideways_plan()
+    ter = preset("fig11")
+    left_y = [f[1] for f, s in zip(plan.footsteps, plan.sides) if s == "left"]
+    for e in FIG11_EDGES:
+        assert min(abs(y - e) for y in left_y) < 1e-9
+    assert [t.height for t in ter.tiles] == [TILE, TILE]
+    # just inside the edge the surface is one tile higher than just outside
+    for k, e in enumerate(FIG11_EDGES):
+        assert ter.height_under(0.0, e + 1e-3) - ter.height_under(0.0, e - 1e-3) == pytest.approx(TILE)
+
+
+def test_fig13_edge_is_28mm_under_the_soles_stepping_in_place():
+    from zmpmpc.sim.terrain import FIG13_EDGE
+    from zmpmpc.wholebody.experiments import forward_then_in_place_plan
+
+    plan = forward_then_in_place_plan()
+    ter = preset("fig13")
+    assert np.allclose(plan.footsteps[3:, 0], FIG13_EDGE)  # the steps in place stand on the edge
+    assert ter.height_under(FIG13_EDGE - 1e-3, 0.0) - ter.height_under(FIG13_EDGE + 1e-3, 0.0) == pytest.approx(0.028)
+
+
+def test_bad_experiment_and_configuration_raise():
+    from zmpmpc.wholebody.experiments import experiment, run_configuration, sideways_plan
+
+    with pytest.raises(ValueError, match="experiment must be one of"):
+        experiment("fig12")
+    with pytest.raises(ValueError, match="configuration must be one of .*got 'none'"):
+        run_configuration(sideways_plan(short=True), preset("flat"), "none")
+
+
+def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
+    """One short robot run (1 sideways cycle over the fig11 tiles, ``all``, no video), through the
+    command: the JSON has the issue's fields, and they agree with the run's own logs."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.cli import main
+    from zmpmpc.wholebody.experiments import sideways_plan
+
+    rc = main(["reproduce", "fig11", "--short", "--no-video", "--configurations", "all", "--out", str(tmp_path)])
+    assert rc == 0
+    d = json.loads((tmp_path / "fig11.json").read_text())
+    for key in ("fell", "duration_changes", "position_changes", "configurations", "terrain", "plan"):
+        assert key in d
+    run = d["configurations"]["all"]
+    assert list(d["configurations"]) == ["all"]
+    assert d["fell"] == run["fell"] and d["position_changes"] == run["position_changes"]
+    assert run["fell"] == (run["status"] != "ok")
+    plan = sideways_plan(short=True)
+    assert np.allclose(d["plan"]["footsteps"], np.round(plan.footsteps, 4))
+    assert d["terrain"]["name"] == "fig11" and len(d["terrain"]["tiles"]) == 2
+    # a real 1 ms run: one sample per ms over the simulated time, F/T ZMP measured on most samples
+    assert run["samples"] == pytest.approx(run["sim_time_s"] / 1e-3 + 1, abs=1.5)
+    assert run["sim_time_s"] > 1.0
+    assert run["measured_zmp_samples"] > 0.5 * run["samples"]
+    if not run["fell"]:  # walked the whole plan and the settling second
+        assert run["sim_time_s"] == pytest.approx(plan.t_end + 1.0, abs=0.01)
+    # every listed change is a real difference between the planned and the final plan
+    for c in run["position_changes"]:
+        assert np.hypot(*np.subtract(c["final"], c["planned"])) > 0
+    for c in run["duration_changes"]:
+        assert c["final_s"] != c["planned_s"]
+    assert (tmp_path / "fig11_hrp2.png").stat().st_size > 10_000
+    assert (tmp_path / "fig11_hrp2_top.png").stat().st_size > 10_000
+    assert not (tmp_path / "fig11_hrp2.mp4").exists()
