@@ -70,7 +70,7 @@ class FootstepPlan:
         zmp_local: np.ndarray | None = None,
         zmp_local_fn: ZmpLocalFn | None = None,
         initial_swing: np.ndarray | None = None,
-        standing: Sequence[bool] | None = None,
+        standing: Sequence[bool] | np.ndarray | None = None,
     ) -> None:
         self.footsteps = finite_array("footsteps", footsteps, (None, 3)).copy()
         n = self.footsteps.shape[0]

@@ -21,24 +21,24 @@ Every function here is pure numpy and works on the 1 ms path: scalar points use 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence, Union
 
 import numpy as np
 
 from zmpmpc._validate import finite_array, positive
 
-PoseLike = Sequence[float] | np.ndarray
+PoseLike = Union[Sequence[float], np.ndarray, "Pose2"]
 """A planar pose (x, y, theta) [m, m, rad]: a tuple, a list, an array (3,), or a :class:`Pose2`."""
 
 
 def rotation(theta: float | np.ndarray) -> np.ndarray:
     """R(theta) = [[cos, -sin], [sin, cos]] (the paper's R_f^n); for an array of angles, (k, 2, 2)."""
     if np.ndim(theta) == 0:
-        c, s = math.cos(theta), math.sin(theta)
+        c, s = math.cos(float(theta)), math.sin(float(theta))
         return np.array([[c, -s], [s, c]])
-    c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
+    ca, sa = np.cos(theta), np.sin(theta)
+    return np.stack([np.stack([ca, -sa], -1), np.stack([sa, ca], -1)], -2)
 
 
 def to_local(pose: PoseLike, p_world: np.ndarray | Sequence[float]) -> np.ndarray:
@@ -53,15 +53,15 @@ def to_local(pose: PoseLike, p_world: np.ndarray | Sequence[float]) -> np.ndarra
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=-1)
 
 
-def to_world(pose: PoseLike | np.ndarray, p_local: np.ndarray | Sequence[float]) -> np.ndarray:
+def to_world(pose: PoseLike, p_local: np.ndarray | Sequence[float]) -> np.ndarray:
     """p_w = x_f + R p_l: local point(s) (2,) or (k, 2) of ``pose`` in the world frame.
 
     ``pose`` may also be (k, 3), one pose per row of ``p_local`` (k, 2) (a plan's anchors).
     """
     if isinstance(pose, np.ndarray) and pose.ndim == 2:
-        c, s = np.cos(pose[:, 2]), np.sin(pose[:, 2])
-        p = np.asarray(p_local, dtype=float)
-        return pose[:, :2] + np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]])
+        ca, sa = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        q = np.asarray(p_local, dtype=float)
+        return pose[:, :2] + np.column_stack([ca * q[:, 0] - sa * q[:, 1], sa * q[:, 0] + ca * q[:, 1]])
     x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
     c, s = math.cos(th), math.sin(th)
     p = np.asarray(p_local, dtype=float)
@@ -95,7 +95,7 @@ class Pose2:
     theta: float
 
     @classmethod
-    def of(cls, pose: PoseLike | "Pose2") -> "Pose2":
+    def of(cls, pose: PoseLike) -> "Pose2":
         """The pose of a (3,) sequence or array (finite), or ``pose`` itself."""
         if isinstance(pose, Pose2):
             return pose
@@ -265,6 +265,8 @@ class ConvexPolygon:
     """
 
     vertices: np.ndarray
+    _halfplanes: tuple[tuple[float, float, float], ...] = field(init=False, repr=False, compare=False)
+    _verts: tuple[tuple[float, float], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         v = finite_array("vertices", self.vertices, (None, 2))

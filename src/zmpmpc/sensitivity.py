@@ -84,9 +84,9 @@ def _ramp_weight(gains: PreviewGains, center: np.ndarray, n_dl: int) -> np.ndarr
     G_x(1) r_0(c) for the part of the ramp already travelled at k_s (c < n_dl / 2)."""
     c = np.atleast_1d(center)
     if n_dl == 0:
-        return gains.Gp_at(c)
+        return np.asarray(gains.Gp_at(c))
     offsets = np.arange(-n_dl // 2 + 1, n_dl // 2 + 1)  # j in (c - n_dl/2, c + n_dl/2]
-    window = gains.Gp_at(c[:, None] + offsets[None, :]).sum(axis=1) / n_dl  # Gp_at is 0 for j < 1
+    window = np.asarray(gains.Gp_at(c[:, None] + offsets[None, :])).sum(axis=1) / n_dl  # 0 for j < 1
     r0 = np.maximum(0.0, (n_dl / 2 - c) / n_dl)  # Eq. (14) at k_s: the reference already moved
     return window - gains.Gx[0] * r0
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from zmpmpc._validate import nonnegative, positive
-from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.geometry import Pose2
 from zmpmpc.landing import LandingArea
 from zmpmpc.sensitivity import alpha, beta, extension_for, footstep_change
@@ -110,7 +110,7 @@ class AnalyticAdjuster:
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
         s = self.settings
         p = np.asarray(ctx.p_gen_next, dtype=float)
-        keep = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
+        keep = Adjustment(strategy=Strategy.SHIFT, predicted_p_gen_next=p.copy())
         phase = ctx.single_support_phase
         n = ctx.step
         plan = ctx.plan
@@ -150,7 +150,7 @@ class AnalyticAdjuster:
             b = float(beta(ctx.gains, ctx.m, nu, plan.T_dl if s.use_dual_support_alpha else 0.0))
             return Adjustment(
                 extension_samples=int(nu),
-                strategy="duration",
+                strategy=Strategy.DURATION,
                 predicted_p_gen_next=p + b * jump,
                 info={"beta_desired": b_des, "beta": b, "p_ye_local": p_ye, "dyf_local": dyf_l},
             )
@@ -173,7 +173,7 @@ class AnalyticAdjuster:
             return keep
         return Adjustment(
             delta_next_step=applied,
-            strategy="position",
+            strategy=Strategy.POSITION,
             predicted_p_gen_next=p + a * applied,
             info={"p_e_g": pe_g, "alpha": a, "requested_delta": dxf, "clipped": bool(np.any(applied != dxf))},
         )
