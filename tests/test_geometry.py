@@ -75,6 +75,10 @@ def test_sole_contains_clamp_and_corners_agree_with_its_polygon():
     np.testing.assert_allclose(sole.corners_world(pose), sole_corners(pose, sole.length, sole.width), atol=0)
     with pytest.raises(ValueError, match="margin"):
         sole.half_extents(0.08)
+    small = sole.shrunk(0.03)  # the permissible region as a sole: the same region as the margin argument
+    np.testing.assert_allclose(small.half_extents(), sole.half_extents(0.03), atol=1e-15)
+    with pytest.raises(ValueError, match="margin"):
+        sole.shrunk(0.069)
 
 
 def test_signed_distance_is_positive_outside_and_margin_its_negation():

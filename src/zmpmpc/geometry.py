@@ -161,6 +161,13 @@ class Sole:
             raise ValueError(f"margin must be in [0, {min(self.length, self.width) / 2}], got {margin}")
         return np.array([a, b])
 
+    def shrunk(self, margin: float) -> "Sole":
+        """The sole shrunk by ``margin`` on every side (the permissible region as a sole of its own)."""
+        a, b = self.half_extents(margin)
+        if a <= 0.0 or b <= 0.0:
+            raise ValueError(f"margin must be < {min(self.length, self.width) / 2}, got {margin}")
+        return Sole(2.0 * float(a), 2.0 * float(b))
+
     def contains(self, p_local: np.ndarray | Sequence[float], margin: float = 0.0, tol: float = 1e-12) -> bool:
         """|x_l| <= l/2 - margin and |y_l| <= w/2 - margin (within ``tol``), ``p_local`` in the foot frame."""
         a, b = self.length / 2.0 - margin, self.width / 2.0 - margin
