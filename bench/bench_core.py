@@ -8,7 +8,12 @@ state and designed reference. Reported side by side in one run:
 - bare: the dot products the cycle cannot avoid, as one numpy call (the preview sums of both
   samples and axes, a (2 x N+1) @ (N+1 x 2) product); the ratio cycle / bare says how much of
   the cycle is overhead around that arithmetic;
-- with sampling: the cycle plus sampling the designed reference from a FootstepPlan.
+- with sampling: the cycle plus sampling the designed reference from a FootstepPlan;
+- with the window: what the controller does now, over the successive cycle times of a walk
+  (k_s advancing 20 ms per call): the reference window shifted by two samples
+  (``online.controller.ReferenceWindow``: the two new samples and the transition samples whose time
+  changed evaluated, the rest shifted), then the cycle on the generator's checked-input path
+  (``PreviewGenerator.generate_cycle``); beside it, the same times with ``plan.sample`` + ``generate``.
 
 Usage: python bench/bench_core.py [--repeats 20000] [--out bench_core.json]
 """
@@ -68,12 +73,47 @@ def main() -> None:
         bare.append(timeit_us(lambda: W @ window, args.repeats // 10))
         sampled.append(timeit_us(lambda: gen.generate(state, plan.sample(t_s, gains.N + 2, gains.T), 2),
                                  args.repeats // 10))
-    cycle, bare, sampled = (np.concatenate(x) for x in (cycle, bare, sampled))
+    from zmpmpc.online.controller import ReferenceWindow
+
+    n_ref = gains.N + 2
+    times = [plan.t0 + 0.02 * k for k in range(int((plan.t_end - plan.t0) / 0.02))]
+    win = ReferenceWindow(n_ref, gains.T)
+    q0, u0 = state.q, state.u_prev
+
+    def walk_windowed() -> np.ndarray:
+        out = np.empty(len(times))
+        for i, t in enumerate(times):
+            c = time.perf_counter_ns()
+            gen.generate_cycle(q0, u0, win.at(plan, t), 2)
+            out[i] = time.perf_counter_ns() - c
+        return out / 1e3
+
+    def walk_sampled() -> np.ndarray:
+        out = np.empty(len(times))
+        for i, t in enumerate(times):
+            c = time.perf_counter_ns()
+            gen.generate(state, plan.sample(t, n_ref, gains.T), 2)
+            out[i] = time.perf_counter_ns() - c
+        return out / 1e3
+
+    windowed, walk_s = [], []
+    for _ in range(max(1, args.repeats // (2 * len(times)))):
+        windowed.append(walk_windowed())
+        walk_s.append(walk_sampled())
+    cycle, bare, sampled, windowed, walk_s = (np.concatenate(x) for x in (cycle, bare, sampled, windowed, walk_s))
     result["cycle"] = stats(cycle)
     result["bare_dot_products"] = stats(bare)
     result["cycle_over_bare_median"] = result["cycle"]["median_us"] / result["bare_dot_products"]["median_us"]
     result["cycle_with_reference_sampling"] = stats(sampled)
-    result["goal_cycle_median_us"] = 20.0
+    result["walk_cycle_with_plan_sample"] = stats(walk_s)
+    result["walk_cycle_with_reference_window"] = stats(windowed)
+    result["window_over_sampling_median"] = (result["walk_cycle_with_reference_window"]["median_us"]
+                                             / result["walk_cycle_with_plan_sample"]["median_us"])
+    result["window_cycles_resampled"] = win.resampled
+    result["goal_cycle_median_us"] = 15.0
+    import os
+
+    result["load_average"] = os.getloadavg()
     print(json.dumps(result, indent=2))
     if args.out:
         with open(args.out, "w") as f:

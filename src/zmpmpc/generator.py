@@ -193,8 +193,7 @@ class PreviewGenerator:
             raise ValueError(f"state must be finite (no NaN or inf), got q = {np.asarray(q0).tolist()}, "
                              f"u_prev = {np.asarray(u0).tolist()}")
         if n <= self.SHORT_HORIZON:
-            Phi, Psi = self._short_horizon_map(n)
-            z[1:] = (Phi @ z[0] + Psi @ p_ref).reshape(n, 4, 2)
+            return self._short(z, p_ref, n)
         else:
             f = self.preview_term(p_ref, n)
             F, g_ref, g_f = self._F, self._g_ref, self._g_f
@@ -202,6 +201,24 @@ class PreviewGenerator:
                 z[i + 1] = F @ z[i] + np.outer(g_ref, p_ref[i]) - np.outer(g_f, f[i])
         q = z[:, :3]
         return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
+
+    def _short(self, z: np.ndarray, p_ref: np.ndarray, n: int) -> Trajectory:
+        """The short-horizon step of :meth:`generate` on checked inputs: z (n + 1, 4, 2) with
+        z[0] = [c, c', c'', u(k_s - 1)] filled, p_ref (n + N, 2) finite; [z(1); ...; z(n)] =
+        Phi z(0) + Psi p_ref (Eq. 8 unrolled), p_gen = C q (Eq. 3)."""
+        Phi, Psi = self._short_horizon_map(n)
+        z[1:] = (Phi @ z[0] + Psi @ p_ref).reshape(n, 4, 2)
+        q = z[:, :3]
+        return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
+
+    def generate_cycle(self, q0: np.ndarray, u_prev: np.ndarray, p_ref: np.ndarray, n: int) -> Trajectory:
+        """:meth:`generate` for the controller's cycle, whose inputs are its own: q0 (3, 2) and
+        u_prev (2,) finite, p_ref (>= n + N, 2) finite, 1 <= n <= SHORT_HORIZON. The same
+        arithmetic as :meth:`generate` (the same :meth:`_short`), without its input checks."""
+        z = np.empty((n + 1, 4, 2))
+        z[0, :3] = q0
+        z[0, 3] = u_prev
+        return self._short(z, p_ref[: n + self.gains.N], n)
 
     def next_zmp(self, state: CoMState, p_ref: np.ndarray) -> np.ndarray:
         """p_gen(k_s + 1), Eq. (10), without building a trajectory; p_ref needs N + 1 rows."""

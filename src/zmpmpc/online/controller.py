@@ -295,75 +295,66 @@ class ReferenceWindow:
     def __init__(self, n: int, T: float) -> None:
         self.n = int(n)
         self.T = float(T)
-        self._grid = self.T * np.arange(self.n)  # = plan.sample's T * arange(n)
+        self._grid_l = (self.T * np.arange(self.n)).tolist()  # = plan.sample's T * arange(n)
         self.invalidate()
 
     def invalidate(self) -> None:
         """Forget the window (the next :meth:`at` resamples it whole)."""
         self.values: np.ndarray | None = None
-        self.times: np.ndarray | None = None
         self.t: float | None = None
-        self._key: tuple | None = None
+        self._plan: FootstepPlan | None = None
         self.resampled = 0  # cycles that resampled the whole window
         self.evaluated = 0  # samples evaluated by the scalar form (shifted cycles)
 
-    def _plan_key(self, plan: FootstepPlan) -> tuple:
-        return (plan, plan.step_start_times(), plan.anchors(), plan.T_dl, plan.zmp_local_fn)
+    def _same_plan(self, plan: FootstepPlan) -> bool:
+        """The plan the window was built from, unedited (an edit replaces its cached step times or
+        anchors: :meth:`FootstepPlan._freeze`)."""
+        return (plan is self._plan and plan.step_start_times() is self._ts_src and plan.anchors() is self._a_src
+                and plan.T_dl == self._T_dl and plan.zmp_local_fn is None)
 
     def set(self, plan: FootstepPlan, t: float, values: np.ndarray) -> None:
         """Take ``values`` = ``plan.sample(t, n, T)`` (e.g. after an edit) as the window at t."""
-        self.values, self.times, self.t = values, t + self._grid, t
-        self._key = self._plan_key(plan)
+        self.values, self.t = values, t
+        self._plan, self._T_dl = plan, plan.T_dl
+        self._ts_src = ts = plan.step_start_times()
+        self._ts_l = [float(v) for v in ts]
+        self._a_src = A = plan.anchors()
+        self._a_l = [(float(x), float(y)) for x, y in A]
 
     def at(self, plan: FootstepPlan, t: float) -> np.ndarray:
         """p_ref(t + i T), i < n, shape (n, 2), equal to ``plan.sample(t, n, T)``."""
         T, n = self.T, self.n
-        key = self._plan_key(plan)
-        old = self.values
-        s = 0 if self.t is None else int(round((t - self.t) / T))
-        if (old is None or plan.zmp_local_fn is not None or not 0 < s < n or abs(t - (self.t + s * T)) > 1e-9
-                or any(a is not b for a, b in zip(key, self._key))):
+        old, t_old = self.values, self.t
+        s = 0 if t_old is None else int(round((t - t_old) / T))
+        if (old is None or not 0 < s < n or abs(t - (t_old + s * T)) > 1e-9 or not self._same_plan(plan)):
             self.resampled += 1
             self.set(plan, t, plan.sample(t, n, T))
             return self.values
-        tf = t + self._grid
+        g = self._grid_l
         keep = n - s
         new = np.empty_like(old)
         new[:keep] = old[s:]
-        told = self.times[s:]
-        ts = self._ts_list(plan)
-        half = plan.T_dl / 2.0
+        ts, A = self._ts_l, self._a_l
+        T_dl = self._T_dl
+        half = T_dl / 2.0
         m = self.ZONE_MARGIN
-        t_hi = float(tf[keep - 1])
+        last = len(ts) - 2
+        t_hi = t + g[keep - 1]
         idx: list[int] = []
-        last = plan.n_steps - 1
         for b in range(max(1, bisect.bisect_left(ts, t - half - m)), last + 1):
             z_lo, z_hi = ts[b] - half - m, ts[b] + half + m
             if z_lo > t_hi:
                 break
             i0 = max(0, int(math.floor((z_lo - t) / T)) - 1)
             i1 = min(keep, int(math.ceil((z_hi - t) / T)) + 2)
-            if i0 < i1:
-                idx.extend((np.flatnonzero(tf[i0:i1] != told[i0:i1]) + i0).tolist())
+            idx.extend(i for i in range(i0, i1) if t + g[i] != t_old + g[i + s])
         idx.extend(range(keep, n))
-        A = self._anchor_list(plan)
-        tl = tf[idx].tolist()
-        new[idx] = [_reference_point(tt, ts, A, half, plan.T_dl, last) for tt in tl]
+        flat = new.reshape(-1)
+        for i in idx:
+            flat[2 * i], flat[2 * i + 1] = _reference_point(t + g[i], ts, A, half, T_dl, last)
         self.evaluated += len(idx)
-        self.values, self.times, self.t = new, tf, t
+        self.values, self.t = new, t
         return new
-
-    def _ts_list(self, plan: FootstepPlan) -> list[float]:
-        ts = plan.step_start_times()
-        if getattr(self, "_ts_src", None) is not ts:
-            self._ts_src, self._ts_l = ts, [float(v) for v in ts]
-        return self._ts_l
-
-    def _anchor_list(self, plan: FootstepPlan) -> list[tuple[float, float]]:
-        a = plan.anchors()
-        if getattr(self, "_a_src", None) is not a:
-            self._a_src, self._a_l = a, [(float(x), float(y)) for x, y in a]
-        return self._a_l
 
 
 def _reference_point(t: float, ts: list[float], A: list[tuple[float, float]], half: float, T_dl: float,
@@ -445,6 +436,7 @@ class PatternController:
         self._des_block: np.ndarray | None = None
         self._u_prev = np.zeros(2)
         self.window = ReferenceWindow(self.n_gen + self.gains.N, self.config.pattern.T)
+        self._checked_state = False
 
     # ------------------------------------------------------------------------------ properties
     @property
@@ -506,6 +498,9 @@ class PatternController:
         """One generation cycle at k_s T = t from the estimated actual state (module docstring);
         a :class:`~zmpmpc.generator.CoMState` is used as the initial state as it is."""
         c_start = time.perf_counter()
+        # a state built here from an estimate was checked by CoMState; one handed in may have been
+        # edited since, so it goes through the generator's checks
+        self._checked_state = not isinstance(estimate, CoMState)
         state = estimate if isinstance(estimate, CoMState) else self.initial_state(t, estimate)
         n = self.plan.step_index(t)
         rec, traj, p_ref = self._generate(t, n, state)
@@ -519,6 +514,14 @@ class PatternController:
         self.cycle_times.append(time.perf_counter() - c_start)
         return rec
 
+    def _generate_from(self, state: CoMState, p_ref: np.ndarray) -> Trajectory:
+        """The preview law (Eq. 8) over the cycle's n_gen samples; the generator's unchecked path
+        (same arithmetic) when the state was built and checked by :meth:`initial_state`."""
+        gen = self.generator
+        if self._checked_state and self.n_gen <= gen.SHORT_HORIZON:
+            return gen.generate_cycle(state.q, state.u_prev, p_ref, self.n_gen)
+        return gen.generate(state, p_ref, self.n_gen)
+
     def _generate(self, t: float, n: int, state: CoMState) -> tuple[CycleRecord, Trajectory, np.ndarray]:
         """Sample the designed reference once, generate ``n_gen`` samples from ``state``, let the
         adjuster decide on p_gen(k_s + 1), apply its change (with the swing redesign) and regenerate
@@ -531,7 +534,7 @@ class PatternController:
         m = int(round((ts[n + 1] - t) / T))
         phase = single_support_phase(plan, n, t)
         p_ref = self.window.at(plan, t)
-        traj = gen.generate(state, p_ref, n_gen)
+        traj = self._generate_from(state, p_ref)
         p_next = traj.p_gen[1]
         ctx = AdjustmentContext(
             t=t, state=state, plan=plan, gains=gains, generator=gen, step=n, m=m,
@@ -572,7 +575,7 @@ class PatternController:
         if nu > 0 or np.any(applied != 0.0):
             p_ref = plan.sample(t, n_gen + gains.N, T)  # an edit: the whole window (it changes from t_{n+1})
             self.window.set(plan, t, p_ref)
-            traj = gen.generate(state, p_ref, n_gen)
+            traj = self._generate_from(state, p_ref)
         record = CycleRecord(
             t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),
             strategy=("fault" if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
