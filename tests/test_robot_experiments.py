@@ -32,9 +32,9 @@ def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
 
 
 def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
-    """The documented layout: each 14 mm edge along x under the centre line of a left sole's
+    """The documented layout: each edge (7 mm) along x under the centre line of a left sole's
     landing, so half that sole rests on the tile (half width 0.069 m each side)."""
-    from zmpmpc.sim.terrain import FIG11_EDGES, TILE
+    from zmpmpc.sim.terrain import FIG11_EDGES, FIG11_HEIGHT
     from zmpmpc.wholebody.experiments import sideways_plan
 
     plan = sideways_plan()
@@ -42,10 +42,10 @@ def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
     left_y = [f[1] for f, s in zip(plan.footsteps, plan.sides) if s == "left"]
     for e in FIG11_EDGES:
         assert min(abs(y - e) for y in left_y) < 1e-9
-    assert [t.height for t in ter.tiles] == [TILE, TILE]
+    assert [t.height for t in ter.tiles] == [FIG11_HEIGHT, FIG11_HEIGHT]
     # just inside the edge the surface is one tile higher than just outside
-    for k, e in enumerate(FIG11_EDGES):
-        assert ter.height_under(0.0, e + 1e-3) - ter.height_under(0.0, e - 1e-3) == pytest.approx(TILE)
+    for e in FIG11_EDGES:
+        assert ter.height_under(0.0, e + 1e-3) - ter.height_under(0.0, e - 1e-3) == pytest.approx(FIG11_HEIGHT)
 
 
 def test_fig13_edge_is_28mm_under_the_soles_stepping_in_place():
