@@ -8,6 +8,7 @@ Names (one per configuration; the push tables' rows use them):
 - ``"shift+duration"``: the flow with strategy (c) only (step extension beyond l_o).
 - ``"shift+position"``: the flow with strategy (b) only (moving the next footstep).
 - ``"qp"``: :class:`zmpmpc.adjusters.qp.QPAdjuster`, imported only when asked for.
+- ``"qp-2step"``: the QPAdjuster with f6 (two footsteps and their timing, ``qp.TWO_STEP_SETTINGS``).
 
 Aliases (:data:`ALIASES`, resolved by :func:`canonical_name`; the adjuster then carries the
 canonical name): ``"none"`` = ``"shift"`` (no adjustment: the paper's baseline, where only the
@@ -34,7 +35,7 @@ _ANALYTIC = {
 ALIASES: dict[str, str] = {"none": "shift", "analytic": "all"}
 
 #: Every canonical name :func:`get_adjuster` accepts (aliases in :data:`ALIASES`).
-ADJUSTER_NAMES: tuple[str, ...] = ("shift", *_ANALYTIC, "qp")
+ADJUSTER_NAMES: tuple[str, ...] = ("shift", *_ANALYTIC, "qp", "qp-2step")
 
 
 def canonical_name(name: str) -> str:
@@ -57,16 +58,16 @@ def get_adjuster(name: str, **settings: Any) -> Adjuster:
 
         merged = {**_ANALYTIC[name], **settings}
         return AnalyticAdjuster(name=name, **merged)
-    if name == "qp":
+    if name in ("qp", "qp-2step"):  # "qp-2step": QPAdjuster(**TWO_STEP_SETTINGS), f6
         try:
-            from zmpmpc.adjusters.qp import QPAdjuster
+            from zmpmpc.adjusters.qp import TWO_STEP_SETTINGS, QPAdjuster
         except ImportError as exc:
             others = ", ".join(n for n in ADJUSTER_NAMES if n != "qp")
             raise ValueError(
                 f"adjuster 'qp' is not available ({exc}); install the 'qp' extra "
                 f"(pip install zmpmpc[qp]) or use one of: {others}"
             ) from None
-        return QPAdjuster(**settings)
+        return QPAdjuster(**{**(TWO_STEP_SETTINGS if name == "qp-2step" else {}), **settings})
     raise ValueError(f"unknown adjuster {name!r}; available: {accepted}")
 
 
