@@ -11,6 +11,8 @@ without a next step in the preview, keep the plan. Otherwise build the formulati
   corrected still gets the closest correction instead of an infeasible QP.
 * ``"f3"`` / ``"f4"``: the MPC with footsteps (and timing, linearised) over ``horizon`` samples,
   move-blocked and with every ``stride``-th sample constrained, soft ZMP constraints.
+* ``"f6"``: the next two footsteps and their timing planned jointly on the capture point
+  (:mod:`zmpmpc.formulations.f6_two_steps`); the first footstep and the current extension are applied.
 
 Deadband (``deadband``, default on): while p_gen(k_s+1) of the unchanged plan lies inside the
 permissible area, the plan is kept without a solve (the first test of Fig. 9). f4's extension is
@@ -37,7 +39,7 @@ from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 
-FORMULATIONS = ("f5", "f3", "f4")
+FORMULATIONS = ("f5", "f3", "f4", "f6")
 #: f4's treatment of the extension: "linear" (f4 (a), the chord of beta inside the QP) or
 #: "enumerated" (f4 (a) proposes nu; f3 is then re-solved with the exact extended reference for
 #: the candidates ``enumeration_candidates(nu)`` and the least total cost wins, f4 (b)).
@@ -49,7 +51,11 @@ TIMINGS = ("linear", "enumerated")
 #: the same speed for 5 variables. For f3/f4 DAQP is the fastest and never failed there.
 #: The native backends ("quadprog", "daqp") call the same libraries on the same arrays as the
 #: qpsolvers wrappers (same answers, tests/test_qp_registry.py) without qpsolvers' per-call conversions.
-DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp"}
+DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp", "f6": "quadprog"}
+
+#: the settings of the adjuster name ``"qp-2step"`` (``get_adjuster``): f6, the next two footsteps and
+#: their timing on the capture point, without the paper's 0-80 % window (docs/bound.md)
+TWO_STEP_SETTINGS: dict[str, Any] = dict(formulation="f6", window=(0.0, 1.0))
 
 #: f5's exact-penalty weight on leaving the permissible area [1/m] (the multipliers seen are < 1):
 #: with it f5 is always feasible and answers with the change that gets p' closest to the area.
@@ -69,7 +75,7 @@ class QPAdjuster:
     """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
 
     Args:
-        formulation: "f5" (default), "f3" or "f4".
+        formulation: "f5" (default), "f3", "f4" or "f6".
         solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError);
             None: ``DEFAULT_SOLVER[formulation]``.
         time_budget_s: wall-time budget of one solve [s], > 0 (default 2 ms, a tenth of the
@@ -94,6 +100,10 @@ class QPAdjuster:
             change between cycles and updates the rest (``MPCFormulation.cached``,
             ``F5Formulation.cached``); False rebuilds everything each cycle (the reference path;
             the same decisions, a test compares them on recorded cycles).
+        window: (start, end) fractions of the single support in which the QP may change the plan;
+            None (default): the controller's ``StepLimits.adjust_window`` (Sec. VI: 0-80 %), else the
+            analytic settings'. (0, 1) drops the paper's window: the swing redesign
+            (:mod:`zmpmpc.online.swing`) then limits a late change to what the foot can still reach.
     """
 
     name = "qp"
@@ -102,7 +112,8 @@ class QPAdjuster:
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
                  deadband: bool = True, delay_following: bool = True, timing: str = "linear",
-                 cached: bool = True, **solver_settings: Any) -> None:
+                 cached: bool = True, window: tuple[float, float] | None = None,
+                 **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
         if formulation not in FORMULATIONS:
@@ -121,6 +132,12 @@ class QPAdjuster:
             raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
         self.timing = timing
         self.cached = bool(cached)
+        if window is not None:
+            w = tuple(float(v) for v in window)
+            if len(w) != 2 or not 0.0 <= w[0] <= w[1] <= 1.0:
+                raise ValueError(f"window must be (start, end) with 0 <= start <= end <= 1, got {window!r}")
+            window = w
+        self.window = window
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -150,6 +167,11 @@ class QPAdjuster:
                 w_area=SOFT_AREA_WEIGHT if self.soft_area else None)
             return f5.F5Formulation(weights=w, landing_area=s.landing_area, margin=s.margin, nu_max=self.nu_max,
                                     cached=self.cached)
+        if self.formulation == "f6":
+            from zmpmpc.formulations import f6_two_steps as f6
+
+            w = self.weights if self.weights is not None else f6.F6Weights()
+            return f6.F6Formulation(weights=w, landing_area=s.landing_area, margin=s.margin)
         from zmpmpc.formulations import f3_footsteps as f3, f4_duration as f4
         from zmpmpc.formulations.mpc import MPCWeights
 
@@ -169,7 +191,10 @@ class QPAdjuster:
         p = np.asarray(ctx.p_gen_next, float)
         phase = ctx.single_support_phase
         keep = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
-        w0, w1 = ctx.adjust_window if ctx.adjust_window is not None else (s.window_start, s.window_end)
+        if self.window is not None:
+            w0, w1 = self.window
+        else:
+            w0, w1 = ctx.adjust_window if ctx.adjust_window is not None else (s.window_start, s.window_end)
         if phase is None or not (w0 <= phase <= w1):
             keep.info["reason"] = "outside the single-support window"
             return keep

@@ -12,7 +12,9 @@ Configurations (rows): ``offline`` (the pattern generated once and tracked with 
 ``shift`` (regeneration from the actual state, strategy a alone), ``shift+duration``,
 ``shift+position``, ``all``. Optional QP rows (not in the default set): ``qp`` (= ``qp-f5``, the
 small adjustment QP f5 with the analytic fallback), ``qp-f3`` / ``qp-f4`` (the MPC with footsteps /
-and timing as the adjuster, H = 160, move-blocked); their analytic fallbacks are counted per reason
+and timing as the adjuster, H = 160, move-blocked), ``qp-2step`` (f6: the next two footsteps and their
+timing on the capture point), ``qp-f4-nowin`` / ``qp-f5-nowin`` (without the 0-80 % window); their
+analytic fallbacks are counted per reason
 in ``strategies_at_max`` under ``fallback:<reason>``.
 
 Cells are independent: they run in a local process pool by default, or on a Dask distributed
@@ -40,6 +42,11 @@ _NO_BUDGET = {"time_budget_s": math.inf}
 QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {
     "qp": dict(_NO_BUDGET), "qp-f5": dict(_NO_BUDGET), "qp-f5-hard": {"soft_area": False, **_NO_BUDGET},
     "qp-f3": {"formulation": "f3", **_NO_BUDGET}, "qp-f4": {"formulation": "f4", **_NO_BUDGET},
+    # f6: the next two footsteps and their timing on the capture point, no 0-80 % window (qp.TWO_STEP_SETTINGS)
+    "qp-2step": {"formulation": "f6", "window": (0.0, 1.0), **_NO_BUDGET},
+    # the f4 MPC and f5 without the paper's window (the swing redesign limits late changes)
+    "qp-f4-nowin": {"formulation": "f4", "window": (0.0, 1.0), **_NO_BUDGET},
+    "qp-f5-nowin": {"window": (0.0, 1.0), **_NO_BUDGET},
 }
 
 

@@ -1,0 +1,172 @@
+"""f6 (two footsteps and their timing on the capture point): the QP against its CasADi oracle and
+the exact LIPM, the cost bookkeeping, the swing replica against the controller, and the adjuster
+in the loop."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from zmpmpc.formulations import f6_two_steps as f6
+from zmpmpc.online.loop import LoopConfig, run
+from zmpmpc.online.scenarios import PushSpec, push_plan
+
+
+def _pushed_context(direction="backward", fraction=1.0, phase=0.5):
+    """The first context of a pushed push-table walk in which f6 is posed (plan copied)."""
+    from zmpmpc.adjusters.qp import QPAdjuster
+
+    got = []
+
+    class Capture(QPAdjuster):
+        def adjust(self, ctx):
+            adj = super().adjust(ctx)
+            if not got and adj.info.get("qp_formulation") == "f6" and ctx.t > 3.03:
+                got.append(dataclasses.replace(ctx, plan=ctx.plan.copy()))
+            return adj
+
+    plan = push_plan()
+    spec = PushSpec(step=3, phase=phase, duration_fraction=0.1, fraction_bw=fraction, direction=direction)
+    run(plan, Capture("f6", time_budget_s=math.inf), disturbances=[spec.force(plan)])
+    assert got, "f6 was never posed"
+    return got[0]
+
+
+@pytest.fixture(scope="module")
+def ctx():
+    return _pushed_context()
+
+
+def _inp(ctx):
+    form = f6.F6Formulation()
+    posed = form.build(ctx)
+    return posed.data
+
+
+@pytest.mark.parametrize("iv_index, e1", [(0, 0.0), (2, 0.2), (-1, 0.0)])
+def test_qp_equals_the_casadi_oracle_of_the_bilinear_problem(ctx, iv_index, e1):
+    """The perspective variables (z_0, sigma_0) make the bilinear / exponential problem a QP without
+    changing it: the same optimum as ipopt on p_0, e_0 directly. Tolerances: the QP's Hessian has a
+    condition number ~2e7 (w_xi2 sigma_1^2 ~ 3e4 against eps_zmp = 1e-3), so quadprog's optimum is
+    ~1e-6 relative off in the cost (measured 4e-7) and 1e-5 m in the weakly determined lateral
+    components; the ZMPs p_0, r_1 and d_2 trade against each other at the curvature eps_zmp, hence
+    1e-4 m there."""
+    from zmpmpc.qp import solve_problem
+
+    inp = _inp(ctx)
+    assert inp.two_steps
+    iv = f6.e0_intervals(inp)[iv_index]
+    pr = f6.build_problem(inp, e1, f6.F6Weights(), iv)
+    sol = solve_problem(pr, "quadprog")
+    assert sol.found
+    qp = f6.unpack(inp, sol.x, e1)
+    ref = f6.solve_opti(inp, e1, f6.F6Weights(), iv)
+    for k, tol in (("d1", 5e-5), ("xi1", 5e-5), ("xi2", 5e-5), ("d2", 1e-4), ("p0", 1e-4), ("r1", 1e-4)):
+        np.testing.assert_allclose(qp[k], ref[k], atol=tol, err_msg=k)
+    assert abs(qp["e0"] - ref["e0"]) < 1e-5
+    assert abs(sol.obj + pr.meta["const"] - ref["cost"]) < 2e-6 * abs(ref["cost"])
+
+
+def test_objective_plus_constant_is_the_physical_cost(ctx):
+    """obj + meta['const'] of the QP equals :func:`f6.cost` of the unpacked decision, to the rounding of
+    the cancellation of obj and const (each up to ~3e4 when sigma_1 is large): 1e-12 of their size."""
+    from zmpmpc.qp import solve_problem
+
+    inp = _inp(ctx)
+    for iv, e1 in f6.candidates(inp):
+        pr = f6.build_problem(inp, e1, f6.F6Weights(), iv)
+        sol = solve_problem(pr, "quadprog")
+        c = f6.cost(inp, f6.unpack(inp, sol.x, e1))
+        assert abs(sol.obj + pr.meta["const"] - c) < 1e-12 * (abs(sol.obj) + abs(pr.meta["const"])) + 1e-12
+
+
+def test_predicted_capture_points_match_the_exact_lipm(ctx):
+    """xi_1 and xi_2 of the QP's decision equal the cosh/sinh LIPM driven by the decided
+    piecewise-constant ZMP for the decided durations (1e-9 m: the same model, rounding only)."""
+    from zmpmpc.qp import solve_problem
+
+    inp = _inp(ctx)
+    pr = f6.build_problem(inp, 0.2, f6.F6Weights(), f6.e0_intervals(inp)[1])
+    dec = f6.unpack(inp, solve_problem(pr, "quadprog").x, 0.2)
+    q = np.asarray(ctx.state.q)
+    u1 = inp.x1[:2] + dec["d1"]
+    xs = f6.rollout(inp.omega, q[0], q[1], [dec["p0"], u1 + dec["r1"]],
+                    [inp.T_r + dec["e0"], inp.T1 + 0.2])
+    np.testing.assert_allclose(xs[0], dec["xi1"], atol=1e-9)
+    np.testing.assert_allclose(xs[1], dec["xi2"], atol=1e-9)
+
+
+def test_constraints_hold_at_the_optimum(ctx):
+    """p_0 in the stance sole shrunk by the margin, d_1 / d_2 in their landing areas, d_1 in the swing reach."""
+    from zmpmpc.qp import solve_problem
+
+    inp = _inp(ctx)
+    iv = f6.e0_intervals(inp)[0]
+    dec = f6.unpack(inp, solve_problem(f6.build_problem(inp, 0.0, f6.F6Weights(), iv), "quadprog").x)
+    assert np.all(np.abs(dec["p0"] - inp.stance[:2]) <= inp.half + 1e-9)
+    assert np.all(np.abs(dec["r1"]) <= inp.half + 1e-9)
+    G1, h1 = inp.box1.rows(0.0, inp.side1)
+    G2, h2 = inp.box2.rows(0.0, inp.side2)
+    assert np.all(G1 @ dec["d1"] <= h1 + 1e-9) and np.all(G2 @ dec["d2"] <= h2 + 1e-9)
+    lo, hi = inp.reach[iv[0]]
+    u1 = inp.x1[:2] + dec["d1"]
+    assert np.all(u1 >= lo - 1e-9) and np.all(u1 <= hi + 1e-9)
+    assert iv[0] - 1e-9 <= dec["e0"] <= iv[1] + 1e-9
+
+
+def test_reference_capture_point_is_the_backward_integral():
+    """xi_ref of a constant reference is that constant; of the walk, it satisfies xi' = omega (xi - p)
+    between samples (finite difference over 1 ms, 1e-3 m/s: the O(dt) error of the difference)."""
+    plan = push_plan()
+    om = math.sqrt(9.81 / 0.8)
+    t = np.array([plan.t_end + 1.0])
+    np.testing.assert_allclose(f6.reference_capture_point(plan, t, 0.01, om)[0], plan.reference_zmp(t)[0],
+                               atol=1e-12)
+    ts = np.array([3.001, 3.002])
+    xi = f6.reference_capture_point(plan, ts, 0.01, om)
+    p = plan.reference_zmp(np.array([3.0]))[0]
+    np.testing.assert_allclose((xi[1] - xi[0]) / 1e-3, om * (xi[0] - p), atol=1e-3 * (1 + om))
+
+
+def _run(adjuster, direction, fraction, phase=0.5):
+    plan = push_plan()
+    spec = PushSpec(step=3, phase=phase, duration_fraction=0.1, fraction_bw=fraction, direction=direction)
+    return run(plan, adjuster, disturbances=[spec.force(plan)], loop=LoopConfig.of(log_cycles=True))
+
+
+def test_swing_replica_predicts_the_controller_reach():
+    """With the reach in the QP (the replica of the controller's swing) the controller never reduces an
+    f6 footstep; without it the same push gets reduced steps (the reason the replica exists)."""
+    from zmpmpc.adjusters.qp import QPAdjuster
+    from zmpmpc.formulations.f6_two_steps import F6Formulation
+
+    with_reach = _run(QPAdjuster("f6", time_budget_s=math.inf), "backward", 1.1)
+    moved = np.abs(with_reach.plan_final.footsteps[4, 0] - 0.75)
+    assert moved > 0.2
+    assert with_reach.swing_reductions == []
+    no_reach = QPAdjuster("f6", time_budget_s=math.inf)
+    no_reach.formulation_impl = F6Formulation(reach=False)
+    assert len(_run(no_reach, "backward", 1.1).swing_reductions) > 0
+
+
+def test_qp_2step_survives_where_the_paper_rule_falls():
+    """backward @0.5 at 1.10 bw: `all` falls (its table value is 1.017), f6 survives."""
+    from zmpmpc.adjusters import get_adjuster
+    from zmpmpc.adjusters.qp import QPAdjuster
+
+    assert not _run(get_adjuster("all"), "backward", 1.1).survived
+    assert _run(QPAdjuster("f6", time_budget_s=math.inf), "backward", 1.1).survived
+
+
+def test_bad_input_names_the_field(ctx):
+    with pytest.raises(ValueError, match="F6Weights.w_xi2"):
+        f6.F6Weights(w_xi2=0.0)
+    inp = _inp(ctx)
+    with pytest.raises(ValueError, match="e0_range"):
+        f6.build_problem(inp, 0.0, f6.F6Weights(), (0.0, inp.e_max + 1.0))
+    bad = dataclasses.replace(ctx, step=ctx.plan.n_steps - 1)
+    with pytest.raises(ValueError, match="n_steps"):
+        f6.f6_input(bad)
