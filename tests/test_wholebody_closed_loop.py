@@ -90,3 +90,32 @@ def test_a_fall_is_detected_and_reported():
     r = survives_on_robot(cell, 1.5, make_adjuster("all"))
     assert r.status == Status.FALLEN and "t = " in r.reason
     assert np.all(np.isfinite(r.zmp_generated)) and r.t_end < r.plan_final.t_end + 1.0
+
+
+def test_eight_step_forward_gait_walks_with_all_and_changes_nothing():
+    """The 8-step 0.2 m/step gait with `all`, regenerating from the measured state: in the leg-odometry
+    world frame the real feet landed up to 4 cm ahead of the plan's footsteps (the ankle damping
+    integrated the frame mismatch into a 4 deg backward lean, which moved the landings further), p_gen
+    reached the heel edge and the closing step was extended: a fall at 9.9 s. In the support-anchored
+    frame (`estimate_frame='support'`) the walk is periodic and no step is changed."""
+    from zmpmpc.wholebody.gaits import gait
+
+    plan = gait("forward_0.2")
+    r = walk(plan, "all")
+    assert r.status == "ok", r.reason
+    assert not any(c.strategy in ("position", "duration") for c in r.cycles), r.strategies_used()
+    np.testing.assert_array_equal(r.plan_final.footsteps, r.plan_initial.footsteps)
+    np.testing.assert_array_equal(r.plan_final.durations, r.plan_initial.durations)
+    # the robot ends on its final footsteps; the shift plan <- world is what the real feet are off
+    final = {plan.sides[-1]: plan.footsteps[-1, :2], plan.sides[-2]: plan.footsteps[-2, :2]}
+    actual = r.signals["feet_actual"][-1]  # (right, left) x (x, y, z), world
+    shift = r.signals["estimate_shift"][-1]
+    for i, side in ((0, "right"), (1, "left")):
+        np.testing.assert_allclose(actual[i, :2] + shift, final[side], atol=0.008)  # the 0.35 deg static lean x 0.8 m leg: 5 mm
+    # |measured - generated| ZMP: median 4.6 mm measured (world frame: 23 mm)
+    assert r.zmp_error()["median"] < 0.010, r.zmp_error()
+
+
+def test_estimate_frame_is_validated():
+    with pytest.raises(ValueError, match="estimate_frame"):
+        WalkConfig(estimate_frame="plan")

@@ -135,6 +135,13 @@ class StateEstimate:
     fz_right: float
     _soles: dict
 
+    def sole_position(self, foot: str) -> list:
+        """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
+        list, cheap on the 1 ms path)."""
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        return self._soles[foot][1]
+
     def sole_pose(self, foot: str) -> np.ndarray:
         """Estimated world pose (4x4) of the ``'left'`` or ``'right'`` sole (anchor position in
         contact, kinematics otherwise; attitude from the IMU and the joints)."""

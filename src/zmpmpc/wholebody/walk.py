@@ -56,6 +56,7 @@ MODEL_COM_HEIGHT = 0.81
 #: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
 MODEL_ZMP_LAG = 0.037
 ESTIMATORS = ("measured", "commanded", "truth")
+ESTIMATE_FRAMES = ("support", "world")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -102,6 +103,25 @@ class WalkConfig(RunConfig):
         contact_log_every: log the measured ZMP's margin inside the contact polygon every this
             many ms (0 = never; the push tables do not need it).
         stabilizer_feet: apply the stabiliser's sole corrections (ankle damping, force difference).
+        estimate_frame: frame of the 'measured' estimate handed to the pattern and the stabiliser.
+            ``'support'`` (default): the plan's frame, anchored at the supporting feet: the estimated
+            CoM and ZMP are shifted by delta = sum_f w_f (p_plan,f - p_est,f) over the feet in
+            contact (w_f = f_z,f / sum f_z, horizontal), so that they keep their position *relative
+            to the real support* while the references (footsteps, soles, support polygon) are the
+            plan's; the velocity is not changed (the shift is a relabelling, not a motion).
+            ``'world'``: the estimator's leg-odometry world frame (the real feet land off the plan,
+            so it drifts away from the plan's frame step by step: 4 cm after 8 steps of 0.2 m).
+        ground_adaptation: with the 'measured' estimator, the sole targets take the ground height the
+            robot measured (the terrain is unknown to the plan, whose ground is z = 0): the standing
+            soles start at their measured heights; a foot in contact (F/T) that the plan does not
+            swing, or that touches down early while descending, has its target height moved to its
+            anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
+            to the anchor at once, so the servo stops pressing the sole into the ground); a swing starts at the height it lifted
+            off from and blends linearly to the plan's ground, z = z_bump(s) + (1 - s) z_liftoff.
+            The CoM target is h above the supporting ground (the f_z-weighted mean height of the
+            feet in contact, low-passed with 0.1 s). Without it a sole resting on a 14 mm tile is
+            commanded 14 mm into it.
+        ground_tau: time constant of that height adaptation [s].
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -117,6 +137,9 @@ class WalkConfig(RunConfig):
     calibration: float = 0.2
     stabilizer: Any = field(default_factory=_default_stabilizer)
     stabilizer_feet: bool = True
+    estimate_frame: str = "support"
+    ground_adaptation: bool = True
+    ground_tau: float = 0.02
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -134,7 +157,10 @@ class WalkConfig(RunConfig):
             raise ValueError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         if not 0.0 <= self.estimator_gain <= 1.0:
             raise ValueError(f"estimator_gain must be in [0, 1], got {self.estimator_gain!r}")
+        if self.estimate_frame not in ESTIMATE_FRAMES:
+            raise ValueError(f"estimate_frame must be one of {ESTIMATE_FRAMES}, got {self.estimate_frame!r}")
         positive("vel_tau", self.vel_tau)
+        positive("ground_tau", self.ground_tau)
         positive("zmp_tau", self.zmp_tau)
         nonnegative("calibration", self.calibration)
         if self.controller.limits.swing_limits.height > 0.2:
@@ -198,8 +224,16 @@ class Hrp2Adapter:
         T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim._trunk]
         feet0 = controller.feet(plan.t0, 0)
+        self.adapt = cfg.ground_adaptation and cfg.estimator == "measured"
+        # sole target heights: the measured standing soles (the robot's kinematics at the start)
+        self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
+        self.z_lift = dict(self.foot_z)
+        self.early = {"left": False, "right": False}
+        self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
+        for f in ("left", "right"):
+            feet0.position[f][2] += self.foot_z[f]
         ik.set_state(sim.targets, T_waist)
-        c_h = np.array([*ik.p_world_com()[:2], self.h])
+        c_h = np.array([*ik.p_world_com()[:2], self.h + self.z_ground])
         Tl = foot_transform(feet0.position["left"], feet0.yaw["left"])
         Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
         self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
@@ -256,8 +290,10 @@ class Hrp2Adapter:
         self.d_com = np.zeros(2)
         self.v_gen = np.zeros(2)
         self.ik_failed = 0
+        self.delta = np.zeros(2)
+        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
         K = n_ticks
-        self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi", "est")}
+        self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi", "est", "delta")}
         self.log3 = {k: np.full((K, 3), np.nan) for k in ("com_target", "com_true")}
         self.log_feet = {k: np.full((K, 2, 3), np.nan) for k in ("feet_target", "feet_actual")}
         self.log_margin = np.full(K, np.nan)
@@ -299,9 +335,13 @@ class Hrp2Adapter:
             est = self.estimator.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro,
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
             self.est = est
-            self.c_now = est.com[:2].copy()
+            if cfg.estimate_frame == "support":
+                self._support_shift(est)
+            dx, dy = self.delta
+            self.c_world = (float(est.com[0]), float(est.com[1]))
+            self.c_now = np.array([est.com[0] + dx, est.com[1] + dy])
             self.v_now = est.com_velocity[:2].copy()
-            self.p_raw = None if est.zmp is None else np.asarray(est.zmp, float)[:2]
+            self.p_raw = None if est.zmp is None else np.array([est.zmp[0] + dx, est.zmp[1] + dy])
             if self.p_raw is not None:
                 self.p_filt += self.kp * (self.p_raw - self.p_filt)
         else:
@@ -315,6 +355,59 @@ class Hrp2Adapter:
             if self.p_raw is not None:
                 self.p_filt += self.kp * (self.p_raw - self.p_filt)
         self.timings["estimator"] += time.perf_counter() - t_e
+
+    def _ground_heights(self, feet: Any, ref: ReferenceSample) -> None:
+        """Sole target heights on unknown ground (``WalkConfig.ground_adaptation``); changes
+        ``feet.position[f][2]`` in place."""
+        est = self.est
+        k = min(1.0, self.dt / self.cfg.ground_tau)
+        for f in ("left", "right"):
+            contact = est.contact == "both" or est.contact == f
+            swinging = feet.stance is not None and f != feet.stance
+            s = 0.0
+            if swinging:
+                sw = self.controller.swings.get(ref.step)
+                if sw is not None:
+                    s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
+            if swinging and not (contact and s > 0.5):
+                self.foot_z[f] = feet.position[f][2] + (1.0 - s) * self.z_lift[f]
+                self.early[f] = False
+            else:
+                if contact:
+                    z_a = est.sole_position(f)[2]
+                    if swinging and not self.early[f]:
+                        # touched down early while descending: stop pressing the sole into the ground
+                        self.early[f] = True
+                        self.foot_z[f] = max(self.foot_z[f], z_a)
+                    self.foot_z[f] += k * (z_a - self.foot_z[f])
+                if not swinging:
+                    self.z_lift[f] = self.foot_z[f]
+            feet.position[f][2] = self.foot_z[f]
+        # the CoM height is h above the supporting ground: z_ground low-passed (0.1 s) towards the
+        # f_z-weighted mean of the target heights of the feet in contact
+        fl = est.fz_left if est.contact in ("both", "left") else 0.0
+        fr = est.fz_right if est.contact in ("both", "right") else 0.0
+        if fl + fr > 1.0:
+            z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
+            self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
+
+    def _support_shift(self, est: Any) -> None:
+        """delta = sum_f w_f (p_plan,f - p_est,f), w_f = f_z,f / sum f_z over the feet in contact
+        (``WalkConfig.estimate_frame``): maps the estimator's world frame onto the plan's at the
+        real support, the way hrpsys-base's stabiliser compares actual and reference CoM in the
+        frame of the (actual / reference) support feet. Without contact delta is kept."""
+        c = est.contact
+        feet = ("left", "right") if c == "both" else (c,) if c in ("left", "right") else ()
+        wsum = dx = dy = 0.0
+        for f in feet:
+            w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
+            pe = est.sole_position(f)
+            pr = self.feet_ref[f]
+            dx += w * (pr[0] - pe[0])
+            dy += w * (pr[1] - pe[1])
+            wsum += w
+        if wsum > 0.0:
+            self.delta[0], self.delta[1] = dx / wsum, dy / wsum
 
     def estimate(self) -> StateEstimate:
         if self.controller.trajectory is None:
@@ -331,6 +424,9 @@ class Hrp2Adapter:
         ctl = self.controller
         self.v_gen = np.array(ref.vel)
         feet = ctl.feet(ref.t, ref.step)
+        self.feet_ref = feet.position
+        if self.adapt:
+            self._ground_heights(feet, ref)
         Tl = foot_transform(feet.position["left"], feet.yaw["left"])
         Tr = foot_transform(feet.position["right"], feet.yaw["right"])
         p_gen = np.array(ref.zmp_generated)
@@ -356,7 +452,8 @@ class Hrp2Adapter:
             for i in (0, 1):
                 v = d[i] + dt * (K * (self.p_raw[i] - p_dem[i]) - d[i] / leak)
                 d[i] = lim if v > lim else (-lim if v < -lim else v)
-        c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1], self.h])
+        c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1],
+                        self.h + self.z_ground])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
@@ -378,7 +475,8 @@ class Hrp2Adapter:
         t_l = time.perf_counter()
         self.log["dem"][k] = p_dem
         self.log["meas"][k] = self.p_raw if self.p_raw is not None else np.nan
-        self.log["est"][k] = self.c_now
+        self.log["est"][k] = self.c_now if self.estimator is None else self.c_world
+        self.log["delta"][k] = self.delta
         self.log3["com_target"][k] = c_t
         self.log_feet["feet_target"][k] = (feet.position["right"], feet.position["left"])
         self.log_ss[k] = ctl.in_single_support(ref.t, ref.step)
@@ -433,7 +531,8 @@ class Hrp2Adapter:
         sl = slice(0, n)
         out = {"com": self.log["com"][sl], "vel": self.log["vel"][sl], "zmp_measured": self.log["meas"][sl],
                "zmp_demanded": self.log["dem"][sl], "capture_point": self.log["xi"][sl],
-               "com_estimated": self.log["est"][sl], "support_margin": self.log_margin[sl],
+               "com_estimated": self.log["est"][sl], "estimate_shift": self.log["delta"][sl],
+               "support_margin": self.log_margin[sl],
                "single_support": self.log_ss[sl], "ik_failed": self.log_ikf[sl],
                "_timings": dict(self.timings)}
         out.update({k: v[sl] for k, v in self.log3.items()})
