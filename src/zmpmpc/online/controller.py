@@ -233,6 +233,9 @@ class SupportTracker:
     def __init__(self, sole: Sole) -> None:
         self.sole = sole
         self._cache: dict[tuple, ConvexPolygon] = {}
+        self._memo: dict[tuple, tuple[ConvexPolygon, ConvexPolygon, str]] = {}
+        self._memo_plan: FootstepPlan | None = None
+        self._memo_F: np.ndarray | None = None
 
     def _poly(self, *poses: np.ndarray) -> ConvexPolygon:
         key = tuple(round(float(v), 12) for p in poses for v in p)
@@ -247,22 +250,48 @@ class SupportTracker:
 
     def at(self, plan: FootstepPlan, ts: np.ndarray, t: float, n: int) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) at time t in step n; phase is 'dual', 'single' or
-        'standing'; the fall region is where the ZMP can be now or right after the next touchdown."""
+        'standing'; the fall region is where the ZMP can be now or right after the next touchdown.
+
+        The answer depends on t only through which branch it takes (entering dual support, leaving
+        it, standing, single support); per (step, branch) it is memoised while the plan's feet
+        are unchanged (an edit replaces ``plan.footsteps``)."""
         half = plan.T_dl / 2.0
-        F = plan.footsteps
         last = plan.n_steps - 1
         eps = 1e-9
         if n >= 1 and t < ts[n] + half - eps:
-            support, phase = self._poly(F[n - 1], F[n]), "dual"
+            branch = 0
         elif n < last and t >= ts[n + 1] - half - eps:
-            support, phase = self._poly(F[n], F[n + 1]), "dual"
+            branch = 1
         elif plan.is_double_support_step(n):
+            branch = 2
+        else:
+            branch = 3
+        # the region adds F[n - 1] in dual support while t < t_n + T_dl / 2
+        key = (n, branch, branch <= 1 and n >= 1 and t < ts[n] + half)
+        if plan is not self._memo_plan or plan.footsteps is not self._memo_F:
+            self._memo.clear()
+            self._memo_plan, self._memo_F = plan, plan.footsteps
+        out = self._memo.get(key)
+        if out is None:
+            out = self._build(plan, n, branch, key[2])
+            self._memo[key] = out
+        return out
+
+    def _build(self, plan: FootstepPlan, n: int, branch: int, with_previous: bool
+               ) -> tuple[ConvexPolygon, ConvexPolygon, str]:
+        F = plan.footsteps
+        last = plan.n_steps - 1
+        if branch == 0:
+            support, phase = self._poly(F[n - 1], F[n]), "dual"
+        elif branch == 1:
+            support, phase = self._poly(F[n], F[n + 1]), "dual"
+        elif branch == 2:
             start, _ = plan.swing_foot(n)
             support, phase = self._poly(start, F[n]), "standing"
         else:
             support, phase = self._poly(F[n]), "single"
         if n < last:
-            pts = [F[n], F[n + 1]] + ([F[n - 1]] if phase == "dual" and n >= 1 and t < ts[n] + half else [])
+            pts = [F[n], F[n + 1]] + ([F[n - 1]] if phase == "dual" and n >= 1 and with_previous else [])
             if phase == "standing":
                 pts.append(plan.swing_foot(n)[0])
             region = self._poly(*pts)
@@ -463,6 +492,8 @@ class PatternController:
         return self._ts_list[n] + half <= t <= self._ts_list[n + 1] - half
 
     def _refresh_times(self) -> None:
+        if getattr(self, "_ts", None) is self.plan.step_start_times():
+            return  # unedited plan (an edit replaces the cached array)
         self._ts = self.plan.step_start_times()
         self._ts_list = [float(v) for v in self._ts]
         self._ts_arr = np.array(self._ts_list)
@@ -502,7 +533,7 @@ class PatternController:
         # edited since, so it goes through the generator's checks
         self._checked_state = not isinstance(estimate, CoMState)
         state = estimate if isinstance(estimate, CoMState) else self.initial_state(t, estimate)
-        n = self.plan.step_index(t)
+        n = self.step_index(t)  # the cached step times are the plan's (refreshed after every cycle)
         rec, traj, p_ref = self._generate(t, n, state)
         self.trajectory = traj
         self._traj_t0 = t
@@ -609,7 +640,7 @@ class PatternController:
     def sample_block(self, ts: np.ndarray) -> tuple[np.ndarray, ...]:
         """:meth:`sample` at every time of ``ts`` (n,) at once, for a plant that advances a whole
         generation period per call: (com, vel, zmp_generated, zmp_generated_rate, zmp_designed),
-        each (n, 2), and the step indices (n,) int.
+        each (n, 2), and the step indices (first, last) of the block's first and last tick.
 
         Same constant-jerk interpolation as :meth:`sample` (Eq. 4 in continuous time,
         p = c - (h/g) c'', dp/dt = c' - (h/g) c'''), written with the same operations in the same
@@ -625,15 +656,17 @@ class PatternController:
         tau = (tau_all - i * T)[:, None]
         qi, j = traj.q[i], traj.u[i]
         x, v, a = qi[:, 0], qi[:, 1], qi[:, 2]
-        com = x + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
-        vel = v + tau * (a + tau * j / 2.0)
-        pg = com - h_g * (a + tau * j)
-        dp = v + tau * (a + tau * j / 2.0) - h_g * j
+        tj = tau * j  # the scalar path's tau * u / 6.0 and tau * u / 2.0 are (tau * u) / 6.0, / 2.0
+        com = x + tau * (v + tau * (a / 2.0 + tj / 6.0))
+        vel = v + tau * (a + tj / 2.0)
+        pg = com - h_g * (a + tj)
+        dp = vel - h_g * j  # = v + tau (a + tau u / 2) - (h/g) u evaluated left to right
         f = tau / T
         des = self._des_block
         pdes = (1 - f) * des[i] + f * des[i + 1]
-        steps = np.searchsorted(self._ts_arr, ts + _TIME_EPS, side="right") - 1
-        np.clip(steps, 0, self._last, out=steps)
+        # the step index is monotone in t: the first and the last tick tell whether it changes
+        first, last = self.step_index(float(ts[0])), self.step_index(float(ts[-1]))
+        steps = (first, last)
         return com, vel, pg, dp, pdes, steps
 
     def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:

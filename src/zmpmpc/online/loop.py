@@ -267,12 +267,9 @@ class LIPMAdapter:
         ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
         evx, evy = float(self.est_v[0]), float(self.est_v[1])
         epx, epy = float(self.est_p[0]), float(self.est_p[1])
-        L_c = [0.0] * (2 * n)  # plant CoM / velocity before each step (apply logs them)
-        L_v = [0.0] * (2 * n)
-        L_d = [0.0] * (2 * n)  # demanded ZMP
-        L_a = [0.0] * (2 * n)  # actual (lagged) ZMP after the step
-        L_x = [0.0] * (2 * n)  # plant CoM after the step
-        L_w = [0.0] * (2 * n)  # plant velocity after the step
+        # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
+        out: list[float] = []
+        put = out.extend
         rng_state = None
         if self.noisy:
             cfg = pc
@@ -294,20 +291,10 @@ class LIPMAdapter:
             kf = self.kf
             L_m = [0.0] * (2 * n)  # measured ZMP
         for j in range(n):
-            i0 = 2 * j
-            i1 = i0 + 1
-            L_c[i0] = x
-            L_c[i1] = y
-            L_v[i0] = vx
-            L_v[i1] = vy
             dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
             dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
-            L_d[i0] = dx
-            L_d[i1] = dy
             px = px + lk * (dx - px)
             py = py + lk * (dy - py)
-            L_a[i0] = px
-            L_a[i1] = py
             e = px - eqx[j]
             y0 = x - e
             x = e + y0 * ch + vx / w * sh
@@ -316,13 +303,12 @@ class LIPMAdapter:
             y0 = y - e
             y = e + y0 * ch + vy / w * sh
             vy = y0 * w * sh + vy * ch
-            L_x[i0] = x
-            L_x[i1] = y
-            L_w[i0] = vx
-            L_w[i1] = vy
+            put((dx, dy, px, py, x, y, vx, vy))
             if rng_state is None:
                 ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
             else:
+                i0 = 2 * j
+                i1 = i0 + 1
                 mcx, mcy = (x + ncl[i0], y + ncl[i1]) if has_c else (x, y)
                 mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if has_v else (vx, vy)
                 mpx, mpy = (px + npl[i0], py + npl[i1]) if has_p else (px, py)
@@ -340,11 +326,9 @@ class LIPMAdapter:
                 evy += kf * (mvy - evy)
                 epx += kf * (mpx - epx)
                 epy += kf * (mpy - epy)
-        D = np.array(L_d).reshape(n, 2)
-        Pa = np.array(L_a).reshape(n, 2)
-        X = np.array(L_x).reshape(n, 2)
-        V = np.array(L_w).reshape(n, 2)
-        ok = bool(np.isfinite(D).all() and np.isfinite(X).all() and np.isfinite(V).all())
+        O = np.array(out).reshape(n, 8)
+        D, Pa, X, V = O[:, 0:2], O[:, 2:4], O[:, 4:6], O[:, 6:8]
+        ok = bool(np.isfinite(O).all())
         if ok:
             # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
             for nx_, ny_, d_ in hp:
@@ -360,10 +344,10 @@ class LIPMAdapter:
             margin, max_e = pc.fall_margin, pc.max_com_error
             for k in range(k0, k_end):
                 if k % self.fall_every == 0 or k == K - 1:
-                    jj = k - k0
-                    xx, yy = L_x[2 * jj], L_x[2 * jj + 1]
-                    xi_x = xx + L_w[2 * jj] / w
-                    xi_y = yy + L_w[2 * jj + 1] / w
+                    o = 8 * (k - k0)
+                    xx, yy = out[o + 4], out[o + 5]
+                    xi_x = xx + out[o + 6] / w
+                    xi_y = yy + out[o + 7] / w
                     if reg0.distance(xi_x, xi_y) > margin:
                         ok = False
                         break
@@ -378,8 +362,11 @@ class LIPMAdapter:
         # commit: plant state, estimator, logs
         sl = slice(k0, k_end)
         log = self.log
-        log["com"][sl] = np.array(L_c).reshape(n, 2)
-        log["vel"][sl] = np.array(L_v).reshape(n, 2)
+        # apply logs the plant's CoM / velocity before each step: the block's start, then X, V shifted
+        log["com"][k0] = plant._xs
+        log["vel"][k0] = plant._vs
+        log["com"][k0 + 1:k_end] = X[:-1]
+        log["vel"][k0 + 1:k_end] = V[:-1]
         log["dem"][sl] = D
         self.log_sat[sl] = False
         log["meas"][sl] = Pa if rng_state is None else np.array(L_m).reshape(n, 2)
@@ -389,7 +376,7 @@ class LIPMAdapter:
         plant._ps[0], plant._ps[1] = px, py
         plant.t = float(tp[-1])
         plant.saturated = False
-        plant.demanded = (L_d[-2], L_d[-1])
+        plant.demanded = (out[-8], out[-7])
         if rng_state is None:
             self.est_c = np.array([x, y])
             self.est_v = np.array([vx, vy])
@@ -398,7 +385,7 @@ class LIPMAdapter:
             self.est_c[0], self.est_c[1] = ecx, ecy
             self.est_v[0], self.est_v[1] = evx, evy
             self.est_p[0], self.est_p[1] = epx, epy
-        self._pd = (L_d[-2], L_d[-1])
+        self._pd = (out[-8], out[-7])
         self._support, self._region = sup0, reg0
         return pdes, pg
 

@@ -1,0 +1,68 @@
+"""Wall time of the default LIPM push table (``zmpmpc push-table --plant lipm``), this tree against a
+baseline source tree, measured one after the other in one run, and whether both reproduce
+``docs/push_table/push_table.csv`` byte for byte.
+
+    git archive eb39cd4 src | tar -x -C /tmp/base_tree      # e.g. the tree before the block loop
+    .venv/bin/python bench/bench_push_table.py --baseline /tmp/base_tree/src --out bench/push_table.json
+
+Each variant runs in its own process (``python -m zmpmpc.cli push-table``, PYTHONPATH set to the
+tree's ``src``) with the same worker count, into a fresh directory (no checkpoint to resume from).
+``--order`` alternates which goes first over ``--repeats`` rounds so that load drifts hit both.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def one(src: pathlib.Path, workers: int) -> dict:
+    with tempfile.TemporaryDirectory(prefix="pt_") as d:
+        env = dict(os.environ, PYTHONPATH=str(src))
+        t0 = time.perf_counter()
+        p = subprocess.run([sys.executable, "-m", "zmpmpc.cli", "push-table", "--plant", "lipm", "--out", d,
+                            "--workers", str(workers)], env=env, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise SystemExit(f"push-table failed with {src}: {p.stderr[-2000:]}")
+        csv = (pathlib.Path(d) / "push_table.csv").read_bytes()
+    same = csv == (ROOT / "docs" / "push_table" / "push_table.csv").read_bytes()
+    return {"wall_s": wall, "csv_identical_to_docs": same}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline", type=pathlib.Path, required=True, help="the baseline tree's src directory")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--out", type=pathlib.Path, default=None)
+    args = ap.parse_args(argv)
+    res: dict = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+                 "load_before": os.getloadavg(), "workers": args.workers, "runs": []}
+    variants = [("baseline", args.baseline), ("this tree", ROOT / "src")]
+    for r in range(args.repeats):
+        for name, src in (variants if r % 2 == 0 else variants[::-1]):
+            row = {"variant": name, **one(src, args.workers), "load": os.getloadavg()}
+            res["runs"].append(row)
+            print(json.dumps(row), flush=True)
+    best = {name: min(x["wall_s"] for x in res["runs"] if x["variant"] == name) for name, _ in variants}
+    res["best_wall_s"] = best
+    res["speedup"] = best["baseline"] / best["this tree"]
+    res["load_after"] = os.getloadavg()
+    print(json.dumps(res, indent=2))
+    if args.out:
+        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
