@@ -110,8 +110,8 @@ def test_eight_step_forward_gait_walks_with_all_and_changes_nothing():
     final = {plan.sides[-1]: plan.footsteps[-1, :2], plan.sides[-2]: plan.footsteps[-2, :2]}
     actual = r.signals["feet_actual"][-1]  # (right, left) x (x, y, z), world
     shift = r.signals["estimate_shift"][-1]
-    for i, side in ((0, "right"), (1, "left")):
-        np.testing.assert_allclose(actual[i, :2] + shift, final[side], atol=0.008)  # the 0.35 deg static lean x 0.8 m leg: 5 mm
+    for i, side in ((0, "right"), (1, "left")):  # 8 mm: the 0.35 deg static lean x the 0.8 m leg is 5 mm
+        np.testing.assert_allclose(actual[i, :2] + shift, final[side], atol=0.008)
     # |measured - generated| ZMP: median 4.6 mm measured (world frame: 23 mm)
     assert r.zmp_error()["median"] < 0.010, r.zmp_error()
 

@@ -116,8 +116,9 @@ class WalkConfig(RunConfig):
             soles start at their measured heights; a foot in contact (F/T) that the plan does not
             swing, or that touches down early while descending, has its target height moved to its
             anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
-            to the anchor at once, so the servo stops pressing the sole into the ground); a swing starts at the height it lifted
-            off from and blends linearly to the plan's ground, z = z_bump(s) + (1 - s) z_liftoff.
+            to the anchor at once, so the servo stops pressing the sole into the ground); a swing
+            starts at the height it lifted off from and blends linearly to the plan's ground,
+            z = z_bump(s) + (1 - s) z_liftoff.
             The CoM target is h above the supporting ground (the f_z-weighted mean height of the
             feet in contact, low-passed with 0.1 s). Without it a sole resting on a 14 mm tile is
             commanded 14 mm into it.
