@@ -77,3 +77,54 @@ def test_constant_factor_solves_the_full_f4():
     b = solve_problem(po.problem, "quadprog")
     assert a.found and b.found
     np.testing.assert_allclose(a.x, b.x, atol=1e-9)
+
+
+def _sequence(n_cycles, H=160):
+    from record_qp_cycles import load
+
+    ctxs = load(DATA, "f4")[:n_cycles]
+    w = MPCWeights(w_slack=1e4)
+    f = MPCFormulation(duration=True, weights=w, landing_area=AnalyticSettings().landing_area, horizon=H,
+                       n_blocks=H, stride=1)
+    return ctxs, f, w, [f.build(c) for c in ctxs]
+
+
+def test_active_set_solver_finds_the_quadprog_optimum_on_recorded_cycles():
+    """The structured solver (constant P_vv^-1, range-space KKT of the active rows, warm active set)
+    returns the optimum of every recorded full-f4 cycle: it passes solve_problem's residual checks,
+    and d, nu, p(k_s+1) agree with quadprog's to 1e-7 (both are active-set methods that end on the
+    same KKT system: the differences are rounding in a ~1e4-conditioned system)."""
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
+
+    ctxs, f, w, posed = _sequence(12)
+    k = 2 * f._maps(ctxs[0].gains).nb
+    ws = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n)
+    iters = []
+    for po, c in zip(posed, ctxs):
+        ref = solve_problem(po.problem, "quadprog")
+        raw = ws.solve(po.problem, row_keys(po.data, int(round(c.t / c.gains.T))))
+        sol = check(po.problem, raw, "active-set")
+        assert sol.found, (c.t, raw.solver_status, sol.primal_residual, sol.dual_residual)
+        iters.append(ws.last_iterations)
+        a = first_zmp(sol.x, po.data, c.gains, footstep=True, duration=True, weights=w, blocks=f.blocks)
+        b = first_zmp(ref.x, po.data, c.gains, footstep=True, duration=True, weights=w, blocks=f.blocks)
+        np.testing.assert_allclose(a[0], b[0], atol=1e-7)
+        assert abs(a[1] - b[1]) <= 1e-6
+        np.testing.assert_allclose(a[2], b[2], atol=1e-7)
+    # the warm start: after the first cycle of a run the previous active set is (nearly) right
+    assert np.median(iters[1:]) <= 3, iters
+
+
+def test_active_set_solver_checks_its_block_and_cold_starts_without_history():
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC
+
+    ctxs, f, w, posed = _sequence(2, H=60)
+    pr = posed[0].problem
+    k = 2 * f._maps(ctxs[0].gains).nb
+    ws = ActiveSetMPC(pr.P[:k, :k], pr.n)
+    sol = check(pr, ws.solve(pr), "active-set")
+    ref = solve_problem(pr, "quadprog")
+    assert sol.found and abs(sol.obj - ref.obj) <= 1e-9 * max(1.0, abs(ref.obj))
+    bad = Problem(P=pr.P + np.eye(pr.n) * 1e-3, q=pr.q, G=pr.G, h=pr.h, lb=pr.lb, ub=pr.ub)
+    with pytest.raises(ValueError, match="P_vv"):
+        ws.solve(bad)

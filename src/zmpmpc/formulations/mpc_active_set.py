@@ -1,0 +1,198 @@
+"""A structure-exploiting solver for the full condensed f4 (no move blocking): constant Hessian block,
+the preview law as the unconstrained optimum, and a primal-dual active set warm-started from the
+previous cycle.
+
+The condensed QP of :func:`zmpmpc.formulations.mpc.build_problem`,
+
+    min 1/2 x'P x + q'x   s.t.  G x <= h,  lb <= x <= ub,     x = [v_x (k/2), v_y (k/2), b],
+
+b = (d (2), nu, s) the border, has three properties this solver uses:
+
+* P's leading block P_vv (k x k, the correction v of both axes) depends only on the preview gains
+  and the horizon (Eq. 7 with the pre-stabilised closed loop of Eq. 8), not on the state or the
+  plan: P_vv^-1 is computed once. Per cycle P^-1 follows from the 4 x 4 Schur complement of the
+  border (block inversion):
+
+      Z = P_vv^-1 P_vb,   S_b = P_bb - P_bv Z,
+      P^-1 = [[P_vv^-1 + Z S_b^-1 Z',  -Z S_b^-1], [-S_b^-1 Z',  S_b^-1]]      (O(k^2) per cycle).
+
+* The unconstrained optimum x_u = -P^-1 q is the preview law of Eq. (8) plus the best border: the
+  constraints only add a correction on the few rows that are active, x = x_u - P^-1 G_A' lambda_A with
+  (G_A P^-1 G_A') lambda_A = G_A x_u - h_A (the range-space KKT system of the active rows).
+
+* From one 20 ms cycle to the next the active rows are mostly the same (the ZMP on the same sole
+  edges at the same sample times): the previous active set, matched by row keys (sample time, edge,
+  sign) when given, else by row index, starts the next solve.
+
+Iteration (a primal-dual active-set method): solve the KKT system of the working set A; drop the row
+with the most negative multiplier if any is < 0; else add the most violated row if any violates by
+more than ``tol``; else x is the optimum (primal feasible, lambda >= 0, complementary: the KKT
+conditions of the convex QP). ``max_iter`` caps the loop; the caller checks the answer with
+:func:`zmpmpc.qp.solve.check` like any backend's. The bounds are handled as rows of G.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Hashable, Sequence
+
+import numpy as np
+
+from zmpmpc.qp.backends import BackendResult
+from zmpmpc.qp.problem import Problem
+
+
+class ActiveSetMPC:
+    """Workspace of the solver (module docstring) for problems whose P[:k, :k] equals ``P_vv``.
+
+    Args:
+        P_vv: the constant leading block (k x k, symmetric positive definite).
+        n: number of variables of the problems (k + border).
+        tol: primal feasibility tolerance of the stopping test [same units as h].
+        max_iter: cap on the active-set changes per solve.
+    """
+
+    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60) -> None:
+        P_vv = np.asarray(P_vv, dtype=float)
+        k = P_vv.shape[0]
+        if P_vv.shape != (k, k) or not 0 < k <= n:
+            raise ValueError(f"P_vv must be square with 0 < k <= n = {n}, got shape {P_vv.shape}")
+        if not tol > 0:
+            raise ValueError(f"tol must be > 0, got {tol}")
+        if not (isinstance(max_iter, int) and max_iter >= 1):
+            raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+        L = np.linalg.cholesky(P_vv)
+        Linv = np.linalg.inv(L)
+        self.P_vv = P_vv.copy()
+        self.P_vv_inv = Linv.T @ Linv
+        self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
+        self._Pinv = np.zeros((n, n))
+        self._active: list[Hashable] = []
+        self.last_iterations = 0
+
+    def reset(self) -> None:
+        """Forget the previous active set (the next solve starts from the unconstrained optimum)."""
+        self._active = []
+
+    def _inverse(self, P: np.ndarray) -> np.ndarray:
+        """P^-1 by the block formula of the module docstring."""
+        k = self.k
+        Pinv = self._Pinv
+        if k == self.n:
+            Pinv[:] = self.P_vv_inv
+            return Pinv
+        Z = self.P_vv_inv @ P[:k, k:]
+        Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :k] @ Z)
+        ZS = Z @ Sb_inv
+        np.add(self.P_vv_inv, ZS @ Z.T, out=Pinv[:k, :k])
+        Pinv[:k, k:] = -ZS
+        Pinv[k:, :k] = -ZS.T
+        Pinv[k:, k:] = Sb_inv
+        return Pinv
+
+    def solve(self, problem: Problem, keys: Sequence[Hashable] | None = None) -> BackendResult:
+        """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
+        one hashable per row of G (e.g. (sample time, edge, sign)) to carry the active set from the
+        previous solve; without them the row indices are carried. The multipliers are returned in
+        qpsolvers' convention (z >= 0 for G x <= h; z_box = z_ub - z_lb)."""
+        t0 = time.perf_counter()
+        if problem.A is not None:
+            raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
+        P = Problem.dense_of(problem.P)
+        n, k = self.n, self.k
+        if P.shape != (n, n) or not np.array_equal(P[:k, :k], self.P_vv):
+            raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
+        G = Problem.dense_of(problem.G)
+        h = problem.h
+        m = 0 if G is None else G.shape[0]
+        if keys is not None and len(keys) != m:
+            raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
+        # bounds as rows: -x_i <= -lb_i, x_i <= ub_i
+        b_idx, b_sgn, b_rhs = [], [], []
+        for bound, sgn in ((problem.lb, -1.0), (problem.ub, 1.0)):
+            if bound is not None:
+                for i in np.flatnonzero(np.isfinite(bound)):
+                    b_idx.append(int(i)), b_sgn.append(sgn), b_rhs.append(sgn * float(bound[i]))
+        nb = len(b_idx)
+        b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
+        hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
+        row_keys = list(keys) if keys is not None else list(range(m))
+        row_keys += [("bound", i, s) for i, s in zip(b_idx, b_sgn)]
+        Pinv = self._inverse(P)
+        xu = -(Pinv @ problem.q)
+
+        def rows(idx: list[int]) -> np.ndarray:
+            out = np.zeros((len(idx), n))
+            for r_, j in enumerate(idx):
+                if j < m:
+                    out[r_] = G[j]
+                else:
+                    out[r_, b_idx[j - m]] = b_sgn[j - m]
+            return out
+
+        def residual(x: np.ndarray) -> np.ndarray:
+            r = np.empty(m + nb)
+            if m:
+                np.subtract(G @ x, h, out=r[:m])
+            if nb:
+                r[m:] = b_sgn_a * x[b_idx_a] - b_rhs_a
+            return r
+
+        where = {key: j for j, key in enumerate(row_keys)}
+        A = [where[key] for key in self._active if key in where]
+        x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
+        GA = rows(A)
+        while it < self.max_iter:
+            it += 1
+            if A:
+                W = GA @ Pinv
+                S = W @ GA.T
+                try:
+                    lam = np.linalg.solve(S, GA @ xu - hall[A])
+                except np.linalg.LinAlgError:
+                    A.pop()  # a dependent row entered: drop it and continue
+                    GA = GA[:-1]
+                    continue
+                j = int(np.argmin(lam))
+                if lam[j] < 0.0:
+                    A.pop(j)
+                    GA = np.delete(GA, j, axis=0)
+                    continue
+                x = xu - W.T @ lam
+            else:
+                x, lam = xu, np.zeros(0)
+            r = residual(x)
+            j = int(np.argmax(r))
+            if r[j] > self.tol and j not in A:
+                A.append(j)
+                GA = np.vstack([GA, rows([j])])
+                continue
+            status = "solved"
+            break
+        self._active = [row_keys[j] for j in A]
+        self.last_iterations = it
+        z_all = np.zeros(m + nb)
+        if A:
+            z_all[A] = lam
+        z_box = None
+        if problem.lb is not None or problem.ub is not None:
+            z_box = np.zeros(n)
+            if nb:
+                np.add.at(z_box, b_idx, np.asarray(b_sgn) * z_all[m:])
+        return BackendResult(x=np.array(x), y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
+                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
+                             solve_time_s=time.perf_counter() - t0, iterations=it)
+
+
+def row_keys(inp, t_index: int, footstep: bool = True) -> list[tuple]:
+    """Row keys of :func:`zmpmpc.formulations.mpc.build_problem`'s G for the active-set carry-over:
+    per support sample (absolute sample index ``t_index + i``), edge axis r and sign, then the four
+    landing rows when ``footstep``; the order of the builder's loops."""
+    keys: list[tuple] = []
+    for sr in inp.supports:
+        for r in range(2):
+            for sgn in (1, -1):
+                keys.append((t_index + int(sr.i), r, sgn))
+    if footstep:
+        keys += [("landing", j) for j in range(4)]
+    return keys
