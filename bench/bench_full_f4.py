@@ -14,6 +14,10 @@ update + solve for a workspace) on the same problems in one run:
 * condensed, constant Hessian factor: P_vv (the 320 x 320 block of v) does not change between cycles,
   so R_vv^-1 is computed once and quadprog gets R^-1 by a block Cholesky of the 4-row border
   (``quadprog_backend.BorderedFactor``, ``factorized=True``);
+* condensed structured active set (``formulations.mpc_active_set.ActiveSetMPC``): P_vv^-1 once,
+  P^-1 per cycle by the 4 x 4 Schur complement of the border, x = x_u - P^-1 G_A' lambda on the
+  active rows only, the previous cycle's active set carried by row keys (and the same from an empty
+  set: 'cold');
 * sparse (states as variables, ``zmpmpc.formulations.sparse_mpc``, 1604 variables, 1280 equality
   rows): Clarabel, OSQP, PIQP, ProxQP sparse, cold (fewer cycles and one run: they are slow here).
 
@@ -31,7 +35,12 @@ import pathlib
 import sys
 import time
 
-import numpy as np
+# one BLAS thread for every variant (set before numpy loads): the problems are small, and on the shared
+# 2-core machine a threaded BLAS oversubscribes the cores (2-4x slower medians measured here)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -120,6 +129,35 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
                    for po in posed] for _ in range(repeats)])
     record("condensed constant-factor quadprog", sols, [decide(s.x, po, c) if s.found else None
                                                          for s, po, c in zip(sols, posed, ctxs)], len(posed))
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
+
+    t0 = time.perf_counter()
+    aset = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n)
+    out["active_set_factor_once_us"] = 1e6 * (time.perf_counter() - t0)
+    keys = [row_keys(po.data, int(round(c.t / c.gains.T))) for po, c in zip(posed, ctxs)]
+    runs, iters = [], []
+    for _ in range(repeats):  # each repeat: the whole sequence from an empty active set
+        aset.reset()
+        seq = []
+        for po, kk in zip(posed, keys):
+            seq.append(check(po.problem, aset.solve(po.problem, kk), "active-set"))
+            iters.append(aset.last_iterations)
+        runs.append(seq)
+    sols = _best(runs)
+    record("condensed structured active set (constant P_vv^-1, previous active set)", sols,
+           [decide(s.x, po, c) if s.found else None for s, po, c in zip(sols, posed, ctxs)], len(posed))
+    out["active_set_iterations_median"] = float(np.median(iters))
+    out["active_set_iterations_max"] = int(np.max(iters))
+    runs = []
+    for _ in range(repeats):  # the same without the carried active set (each solve from x_u)
+        seq = []
+        for po in posed:
+            aset.reset()
+            seq.append(check(po.problem, aset.solve(po.problem), "active-set cold"))
+        runs.append(seq)
+    sols = _best(runs)
+    record("condensed structured active set, cold (from the preview law x_u)", sols,
+           [decide(s.x, po, c) if s.found else None for s, po, c in zip(sols, posed, ctxs)], len(posed))
     sp_posed = []
     for po, c in list(zip(posed, ctxs))[:n_sparse]:
         sp_posed.append(sparse_mpc.build_sparse_problem(po.data, c.gains, duration=True, weights=w,

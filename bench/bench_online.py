@@ -75,19 +75,39 @@ def cycle_costs(repeats: int = 3) -> dict:
     return out
 
 
-def realtime_ratio() -> dict:
+def realtime_ratio(repeats: int = 3) -> dict:
+    """Simulated / wall time of whole closed-loop runs (forward walk of 6 steps, and the push table's
+    walk pushed at 0.5 bw), the 1 ms layer advanced per 20 ms block (default) and per tick
+    (``block_steps=False``), interleaved; per variant the fastest of ``repeats`` runs, and the CPU
+    time of the process (steadier than wall time on a shared machine)."""
     from zmpmpc.online.loop import LoopConfig, run
-    from zmpmpc.online.scenarios import forward_walk
+    from zmpmpc.online.scenarios import PushSpec, forward_walk, push_plan
 
-    plan = forward_walk(6)
-    out = {}
-    for name, kw in (("analytic", {}), ("none", {}), ("offline", {"loop": LoopConfig.of(regenerate=False)})):
-        adj = "none" if name == "offline" else name
-        t0 = time.perf_counter()
-        res = run(plan, adj, **kw)
-        wall = time.perf_counter() - t0
-        sim = res.t_end - res.t[0]
-        out[name] = {"sim_s": sim, "wall_s": wall, "sim_over_wall": sim / wall}
+    walk, pushed = forward_walk(6), push_plan()
+    force = [PushSpec(fraction_bw=0.5).force(pushed)]
+    cases = []
+    for adj, plan, dist in (("analytic", walk, []), ("none", walk, []), ("offline", walk, []),
+                            ("all, pushed", pushed, force)):
+        for block in (True, False):
+            kw = {"regenerate": False} if adj == "offline" else {}
+            cases.append((f"{adj} {'block' if block else 'per-tick'}", plan,
+                          "none" if adj == "offline" else adj.split(",")[0], dist,
+                          LoopConfig.of(block_steps=block, **kw)))
+    out: dict = {}
+    for _ in range(repeats):
+        for name, plan, adj, dist, loop in cases:
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = run(plan, adj, loop=loop, disturbances=dist)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            sim = res.t_end - res.t[0]
+            best = out.get(name)
+            if best is None or wall < best["wall_s"]:
+                out[name] = {"sim_s": sim, "wall_s": wall, "sim_over_wall": sim / wall, "sim_over_cpu": sim / cpu}
+    for name in list(out):
+        if name.endswith(" block"):
+            base = name[: -len(" block")]
+            ratio = out[name]["sim_over_wall"] / out[f"{base} per-tick"]["sim_over_wall"]
+            out[f"{base}: block / per-tick speed"] = ratio
     return out
 
 
@@ -96,7 +116,10 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=pathlib.Path, default=None, help="write the numbers as JSON here")
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args(argv)
-    res = {"cycle": cycle_costs(args.repeats), "realtime": realtime_ratio()}
+    import os
+
+    res = {"load_before": os.getloadavg(), "cycle": cycle_costs(args.repeats), "realtime": realtime_ratio(args.repeats),
+           "load_after": os.getloadavg()}
     print(json.dumps(res, indent=2))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,9 @@ baseline source tree, measured one after the other in one run, and whether both 
 
 Each variant runs in its own process (``python -m zmpmpc.cli push-table``, PYTHONPATH set to the
 tree's ``src``) with the same worker count, into a fresh directory (no checkpoint to resume from).
-``--order`` alternates which goes first over ``--repeats`` rounds so that load drifts hit both.
+Rounds (``--repeats``) alternate which goes first so that load drifts hit both. Reported per run:
+wall time and the CPU time of the process tree (user + system of the finished children: on a shared,
+loaded machine the CPU time is the steadier measure of the work; wall = CPU / workers when idle).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import json
 import os
 import pathlib
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -28,15 +31,18 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 def one(src: pathlib.Path, workers: int) -> dict:
     with tempfile.TemporaryDirectory(prefix="pt_") as d:
         env = dict(os.environ, PYTHONPATH=str(src))
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         p = subprocess.run([sys.executable, "-m", "zmpmpc.cli", "push-table", "--plant", "lipm", "--out", d,
                             "--workers", str(workers)], env=env, capture_output=True, text=True)
         wall = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
         if p.returncode != 0:
             raise SystemExit(f"push-table failed with {src}: {p.stderr[-2000:]}")
         csv = (pathlib.Path(d) / "push_table.csv").read_bytes()
     same = csv == (ROOT / "docs" / "push_table" / "push_table.csv").read_bytes()
-    return {"wall_s": wall, "csv_identical_to_docs": same}
+    return {"wall_s": wall, "cpu_s": cpu, "csv_identical_to_docs": same}
 
 
 def main(argv=None) -> int:
@@ -48,15 +54,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res: dict = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
                  "load_before": os.getloadavg(), "workers": args.workers, "runs": []}
-    variants = [("baseline", args.baseline), ("this tree", ROOT / "src")]
+    variants = [("this tree", ROOT / "src"), ("baseline", args.baseline)]
     for r in range(args.repeats):
         for name, src in (variants if r % 2 == 0 else variants[::-1]):
             row = {"variant": name, **one(src, args.workers), "load": os.getloadavg()}
             res["runs"].append(row)
             print(json.dumps(row), flush=True)
-    best = {name: min(x["wall_s"] for x in res["runs"] if x["variant"] == name) for name, _ in variants}
-    res["best_wall_s"] = best
-    res["speedup"] = best["baseline"] / best["this tree"]
+    for key in ("wall_s", "cpu_s"):
+        best = {name: min(x[key] for x in res["runs"] if x["variant"] == name) for name, _ in variants}
+        res[f"best_{key}"] = best
+        res[f"speedup_{key}"] = best["baseline"] / best["this tree"]
     res["load_after"] = os.getloadavg()
     print(json.dumps(res, indent=2))
     if args.out:

@@ -213,9 +213,11 @@ def check_adjustment(adj: Any, N: int) -> str | None:
     d = np.asarray(adj.delta_next_step, dtype=float) if adj.delta_next_step is not None else None
     if d is None or d.shape != (2,):
         return f"delta_next_step has shape {None if d is None else d.shape}, expected (2,)"
-    if not np.all(np.isfinite(d)):
+    if d[0] == 0.0 and d[1] == 0.0:  # no footstep change (most cycles): finite, |d| = 0 (NaN != 0)
+        pass
+    elif not np.all(np.isfinite(d)):
         return "delta_next_step is not finite"
-    if float(np.linalg.norm(d)) > MAX_DELTA_PER_CYCLE:
+    elif float(np.linalg.norm(d)) > MAX_DELTA_PER_CYCLE:
         return f"|delta_next_step| = {np.linalg.norm(d):.3f} m > {MAX_DELTA_PER_CYCLE} m per cycle"
     e = adj.extension_samples
     try:
@@ -349,6 +351,10 @@ class ReferenceWindow:
         self._ts_l = [float(v) for v in ts]
         self._a_src = A = plan.anchors()
         self._a_l = [(float(x), float(y)) for x, y in A]
+        # the transitions' zones [t_b - T_dl / 2 - margin, t_b + T_dl / 2 + margin], b = 1 .. last
+        half, m = plan.T_dl / 2.0, self.ZONE_MARGIN
+        self._z_lo = [self._ts_l[b] - half - m for b in range(1, plan.n_steps)]
+        self._z_hi = [self._ts_l[b] + half + m for b in range(1, plan.n_steps)]
 
     def at(self, plan: FootstepPlan, t: float) -> np.ndarray:
         """p_ref(t + i T), i < n, shape (n, 2), equal to ``plan.sample(t, n, T)``."""
@@ -366,17 +372,19 @@ class ReferenceWindow:
         ts, A = self._ts_l, self._a_l
         T_dl = self._T_dl
         half = T_dl / 2.0
-        m = self.ZONE_MARGIN
         last = len(ts) - 2
         t_hi = t + g[keep - 1]
+        z_lo, z_hi = self._z_lo, self._z_hi
         idx: list[int] = []
-        for b in range(max(1, bisect.bisect_left(ts, t - half - m)), last + 1):
-            z_lo, z_hi = ts[b] - half - m, ts[b] + half + m
-            if z_lo > t_hi:
+        for z in range(bisect.bisect_left(z_hi, t), len(z_lo)):
+            lo = z_lo[z]
+            if lo > t_hi:
                 break
-            i0 = max(0, int(math.floor((z_lo - t) / T)) - 1)
-            i1 = min(keep, int(math.ceil((z_hi - t) / T)) + 2)
-            idx.extend(i for i in range(i0, i1) if t + g[i] != t_old + g[i + s])
+            i0 = max(0, int((lo - t) / T) - 1)
+            i1 = min(keep, int((z_hi[z] - t) / T) + 2)
+            for i in range(i0, i1):
+                if t + g[i] != t_old + g[i + s]:
+                    idx.append(i)
         idx.extend(range(keep, n))
         flat = new.reshape(-1)
         for i in idx:
@@ -593,7 +601,7 @@ class PatternController:
                 plan.extend_step(n, nu * T)
                 if sw is not None:
                     sw.redesign(t, sw.target, plan.single_support_interval(n)[1])
-        if np.any(requested != 0.0) and sw is not None and n + 1 < plan.n_steps:
+        if (requested[0] != 0.0 or requested[1] != 0.0) and sw is not None and n + 1 < plan.n_steps:
             old = plan.footsteps[n + 1, :2].copy()
             target = lim.landing_area.clip(plan.footsteps[n], old + requested, plan.sides[n + 1])
             res = sw.redesign(t, target, plan.single_support_interval(n)[1])
@@ -601,9 +609,9 @@ class PatternController:
             if res.limited:
                 reduction = float(np.linalg.norm(requested) - np.linalg.norm(applied))
                 self.swing_reductions.append((t, n, float(np.linalg.norm(requested)), float(np.linalg.norm(applied))))
-            if np.any(applied != 0.0):
+            if applied[0] != 0.0 or applied[1] != 0.0:
                 plan.move_step(n + 1, applied)
-        if nu > 0 or np.any(applied != 0.0):
+        if nu > 0 or applied[0] != 0.0 or applied[1] != 0.0:
             p_ref = plan.sample(t, n_gen + gains.N, T)  # an edit: the whole window (it changes from t_{n+1})
             self.window.set(plan, t, p_ref)
             traj = self._generate_from(state, p_ref)
