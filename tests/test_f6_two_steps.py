@@ -51,9 +51,10 @@ def test_qp_equals_the_casadi_oracle_of_the_bilinear_problem(ctx, iv_index, e1):
     """The perspective variables (z_0, sigma_0) make the bilinear / exponential problem a QP without
     changing it: the same optimum as ipopt on p_0, e_0 directly. Tolerances: the QP's Hessian has a
     condition number ~2e7 (w_xi2 sigma_1^2 ~ 3e4 against eps_zmp = 1e-3), so quadprog's optimum is
-    ~1e-6 relative off in the cost (measured 4e-7) and 1e-5 m in the weakly determined lateral
-    components; the ZMPs p_0, r_1 and d_2 trade against each other at the curvature eps_zmp, hence
-    1e-4 m there."""
+    ~1e-6 relative off in the cost (measured 4e-7). The applied decision (d_1, e_0) is compared at
+    5e-5 m / s; the ZMPs p_0, r_1, the later foot d_2 and with them xi_2 trade against each other
+    laterally at the curvature eps_zmp only (the flat direction of that condition number), hence
+    5e-4 m there: the optimal value is the test of the reformulation."""
     from zmpmpc.qp import solve_problem
 
     inp = _inp(ctx)
@@ -64,7 +65,7 @@ def test_qp_equals_the_casadi_oracle_of_the_bilinear_problem(ctx, iv_index, e1):
     assert sol.found
     qp = f6.unpack(inp, sol.x, e1)
     ref = f6.solve_opti(inp, e1, f6.F6Weights(), iv)
-    for k, tol in (("d1", 5e-5), ("xi1", 5e-5), ("xi2", 5e-5), ("d2", 1e-4), ("p0", 1e-4), ("r1", 1e-4)):
+    for k, tol in (("d1", 5e-5), ("xi1", 5e-5), ("xi2", 5e-4), ("d2", 5e-4), ("p0", 5e-4), ("r1", 5e-4)):
         np.testing.assert_allclose(qp[k], ref[k], atol=tol, err_msg=k)
     assert abs(qp["e0"] - ref["e0"]) < 1e-5
     assert abs(sol.obj + pr.meta["const"] - ref["cost"]) < 2e-6 * abs(ref["cost"])

@@ -31,11 +31,12 @@ e_1 (enumerated, ``E1_GRID``): then xi_2 is linear too. Variables, x in R^9:
 
 (the loop's ``move_step`` shifts the later feet with d_1; d_2 is the own offset of foot n+2).
 
-Cost (1/2 x'Px + q'x + const), with the nominal capture-point offsets b_k = xi_ref(t_{n+k}) - x_f^{n+k}
-of the current plan's designed reference (xi_ref(t) = omega int_t^inf e^{-omega (s - t)} p_ref(s) ds,
+Cost (1/2 x'Px + q'x + const), with the nominal capture-point offsets b_k = xi_ref(t_{n+k}) - o_k from
+the reference points o_k (the foot x_f^{n+k}; for the final stand, whose designed ZMP is midway between
+its feet, that midpoint, which moves by d_1 + d_2 / 2) of the current plan's designed reference (xi_ref(t) = omega int_t^inf e^{-omega (s - t)} p_ref(s) ds,
 Eqs. 12-14 sampled at T, integrated backward with p_ref held over each sample):
 
-    1/2 w_xi2 |xi_2 - u_2 - b_2|^2 + 1/2 w_xi1 |xi_1 - u_1 - b_1|^2 + 1/2 w_step (|d_1|^2 + |d_2|^2)
+    1/2 w_xi2 |xi_2 - o_2(d) - b_2|^2 + 1/2 w_xi1 |xi_1 - o_1(d) - b_1|^2 + 1/2 w_step (|d_1|^2 + |d_2|^2)
     + 1/2 w_ext ((sigma_0 - sigma_0n) / (omega sigma_0n))^2 + 1/2 w_ext e_1^2
     + 1/2 eps_zmp (|z_0 - (sigma_0 - 1) a_0|^2 + |r_1 - (a_1 - x_f^{n+1})|^2),
 
@@ -117,12 +118,18 @@ class F6Input:
     a1: np.ndarray           # designed ZMP anchor of step n+1 (2,)
     half: np.ndarray         # sole half extents shrunk by the margin (2,)
     box1: StepOffsetBox      # landing area of d_1 (relative to the stance)
-    b1: np.ndarray           # nominal capture-point offset at t_{n+1} (2,)
+    b1: np.ndarray           # nominal capture-point offset at t_{n+1} from base1 (2,)
     T1: float | None = None  # nominal duration of step n+1
     e1_max: float = 0.0
     x2: np.ndarray | None = None
     box2: StepOffsetBox | None = None
     b2: np.ndarray | None = None
+    #: reference points of the offsets: the foot (k = 1: base + d) or, for the final stand whose designed
+    #: ZMP is midway between its feet, the midpoint (k = 1/2 of the own offset); None = x1 / x2
+    base1: np.ndarray | None = None
+    k1: float = 1.0
+    base2: np.ndarray | None = None
+    k2: float = 1.0
     side1: str = "right"
     side2: str = "left"
     #: swing reach of foot n+1 per e_0 interval lower edge: {e_a: (lo (2,), hi (2,))} (world, m); empty = none
@@ -176,15 +183,28 @@ def f6_input(ctx, *, margin: float = 0.03, max_step_duration: float = 2.5, landi
     inp = F6Input(omega=omega, xi0=xi0, T_r=T_r, e_max=max(0.0, max_step_duration - float(plan.durations[n])),
                   stance=fs[n].copy(), a0=anchors[n].copy(), x1=fs[n + 1].copy(), a1=anchors[n + 1].copy(),
                   half=ctx.sole.half_extents(margin), box1=area.offset_box(fs[n], fs[n + 1, :2], plan.sides[n + 1]),
-                  b1=xr[1] - fs[n + 1, :2], side1=plan.sides[n + 1], meta=dict(xi_ref_now=xr[0]))
+                  b1=np.zeros(2), side1=plan.sides[n + 1], meta=dict(xi_ref_now=xr[0]))
+    inp.base1, inp.k1 = _reference_point(plan, anchors, n + 1)
+    inp.b1 = xr[1] - inp.base1
     if two:
         inp.T1 = float(plan.durations[n + 1])
         inp.e1_max = max(0.0, max_step_duration - inp.T1)
         inp.x2 = fs[n + 2].copy()
         inp.box2 = area.offset_box(fs[n + 1], fs[n + 2, :2], plan.sides[n + 2])
-        inp.b2 = xr[2] - fs[n + 2, :2]
+        inp.base2, inp.k2 = _reference_point(plan, anchors, n + 2)
+        inp.b2 = xr[2] - inp.base2
         inp.side2 = plan.sides[n + 2]
     return inp
+
+
+def _reference_point(plan, anchors: np.ndarray, i: int) -> tuple[np.ndarray, float]:
+    """(base, k) of footstep i: its designed ZMP anchor moves by k times its own offset. A standing step
+    whose designed ZMP is midway between footsteps i-1 and i (the final stand; ``FootstepPlan.move_step``
+    keeps it midway) has base = that midpoint and k = 1/2; any other step its foot position, k = 1."""
+    fs = plan.footsteps
+    if plan.standing[i] and i >= 1 and np.allclose(anchors[i], 0.5 * (fs[i, :2] + fs[i - 1, :2]), atol=1e-9):
+        return 0.5 * (fs[i, :2] + fs[i - 1, :2]), 0.5
+    return fs[i, :2].copy(), 1.0
 
 
 def e1_candidates(inp: F6Input) -> list[float]:
@@ -227,7 +247,7 @@ def build_problem(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(
     Ed1 = np.zeros((2, nx))
     Ed1[:, 3:5] = np.eye(2)
     terms = []                                           # (weight, J, c)
-    e1_res = (J1 - Ed1, -(inp.x1[:2] + inp.b1))          # xi_1 - u_1 - b_1
+    e1_res = (J1 - inp.k1 * Ed1, -(inp.base1 + inp.b1))  # xi_1 - (base_1 + k_1 d_1) - b_1
     if two:
         s1 = math.exp(om * (inp.T1 + e1))
         Er1 = np.zeros((2, nx))
@@ -236,7 +256,8 @@ def build_problem(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(
         Ed2[:, 7:9] = np.eye(2)
         J2 = s1 * J1 - (s1 - 1.0) * (Ed1 + Er1)          # xi_2 = s1 xi_1 - (s1 - 1)(u_1 + r_1)
         c2 = -(s1 - 1.0) * inp.x1[:2]
-        terms.append((w.w_xi2, J2 - Ed1 - Ed2, c2 - inp.x2[:2] - inp.b2))   # xi_2 - u_2 - b_2
+        # xi_2 - (base_2 + d_1 + k_2 d_2) - b_2
+        terms.append((w.w_xi2, J2 - Ed1 - inp.k2 * Ed2, c2 - inp.base2 - inp.b2))
         terms.append((w.w_xi1, *e1_res))
         terms.append((w.w_step, Ed2, np.zeros(2)))
         terms.append((w.eps_zmp, Er1, -(inp.a1 - inp.x1[:2])))      # r_1 - (a_1 - x_f^{n+1})
@@ -325,10 +346,10 @@ def cost(inp: F6Input, dec: dict[str, Any], weights: F6Weights = F6Weights()) ->
     u1 = inp.x1[:2] + dec["d1"]
     J = 0.5 * w.w_step * float(dec["d1"] @ dec["d1"]) + 0.5 * w.w_ext * ((s0 - s0n) / (om * s0n)) ** 2
     J += 0.5 * w.eps_zmp * (s0 - 1.0) ** 2 * float((dec["p0"] - inp.a0) @ (dec["p0"] - inp.a0))
-    e1r = dec["xi1"] - u1 - inp.b1
+    e1r = dec["xi1"] - (inp.base1 + inp.k1 * dec["d1"]) - inp.b1
     if inp.two_steps:
         u2 = inp.x2[:2] + dec["d1"] + dec["d2"]
-        e2r = dec["xi2"] - u2 - inp.b2
+        e2r = dec["xi2"] - (inp.base2 + dec["d1"] + inp.k2 * dec["d2"]) - inp.b2
         J += 0.5 * w.w_xi2 * float(e2r @ e2r) + 0.5 * w.w_xi1 * float(e1r @ e1r)
         J += 0.5 * w.w_step * float(dec["d2"] @ dec["d2"]) + 0.5 * w.w_ext * dec["e1"] ** 2
         ra = dec["r1"] - (inp.a1 - inp.x1[:2])
@@ -390,12 +411,14 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
         opti.subject_to(opti.bounded(-inp.half, ca.mtimes(ca.DM(R1.T), r1), inp.half))
         G2, h2 = inp.box2.rows(float(inp.x1[2]), inp.side2)
         opti.subject_to(ca.mtimes(ca.DM(G2), d2) <= h2)
-        J += 0.5 * w.w_xi2 * ca.sumsqr(xi2 - u2 - inp.b2) + 0.5 * w.w_xi1 * ca.sumsqr(xi1 - u1 - inp.b1)
+        ref2 = inp.base2 + d1 + inp.k2 * d2
+        J += 0.5 * w.w_xi2 * ca.sumsqr(xi2 - ref2 - inp.b2)
+        J += 0.5 * w.w_xi1 * ca.sumsqr(xi1 - (inp.base1 + inp.k1 * d1) - inp.b1)
         J += 0.5 * w.w_step * ca.sumsqr(d2) + 0.5 * w.w_ext * e1 ** 2
         J += 0.5 * w.eps_zmp * ca.sumsqr(r1 - (inp.a1 - inp.x1[:2]))
         opti.set_initial(r1, inp.a1 - inp.x1[:2])
     else:
-        J += 0.5 * w.w_xi2 * ca.sumsqr(xi1 - u1 - inp.b1)
+        J += 0.5 * w.w_xi2 * ca.sumsqr(xi1 - (inp.base1 + inp.k1 * d1) - inp.b1)
     opti.set_initial(p0, inp.a0)
     opti.set_initial(e0, e0a)
     opti.minimize(J)
@@ -482,7 +505,9 @@ class F6Formulation:
     :class:`SwingReplica` per interval; ``decode`` solves the other candidates with the same solver,
     keeps the least total cost and returns d_1 and nu = e_0 / T (and mirrors the edit on the replica).
     ``swing_limits``: the controller's (default ``SwingLimits()``, the loop's); ``reach=False`` drops
-    the reach (d_1 bounded by the landing area only; the loop still reduces what the foot cannot reach)."""
+    the reach (d_1 bounded by the landing area only; the loop still reduces what the foot cannot reach).
+    ``zmp_margin``: the sole margin of the ZMP the model assumes (None: ``margin``, the permissible area);
+    larger values assume less of the sole is available to the loop's ZMP."""
 
     weights: F6Weights = field(default_factory=F6Weights)
     landing_area: Any = None
@@ -490,14 +515,15 @@ class F6Formulation:
     max_step_duration: float = 2.5
     swing_limits: Any = None
     reach: bool = True
+    zmp_margin: float | None = None
     name: str = "f6"
 
     def __post_init__(self) -> None:
         self.replica = SwingReplica(self.swing_limits)
 
     def build(self, ctx) -> Posed:
-        inp = f6_input(ctx, margin=self.margin, max_step_duration=self.max_step_duration,
-                       landing_area=self.landing_area)
+        inp = f6_input(ctx, margin=self.margin if self.zmp_margin is None else self.zmp_margin,
+                       max_step_duration=self.max_step_duration, landing_area=self.landing_area)
         cands = candidates(inp)
         plan, n = ctx.plan, int(ctx.step)
         if self.reach and not plan.is_double_support_step(n):
