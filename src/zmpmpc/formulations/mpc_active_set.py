@@ -66,7 +66,6 @@ class ActiveSetMPC:
         self.P_vv = P_vv.copy()
         self.P_vv_inv = Linv.T @ Linv
         self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
-        self._Pinv = np.zeros((n, n))
         self._active: list[Hashable] = []
         self.last_iterations = 0
 
@@ -74,21 +73,25 @@ class ActiveSetMPC:
         """Forget the previous active set (the next solve starts from the unconstrained optimum)."""
         self._active = []
 
-    def _inverse(self, P: np.ndarray) -> np.ndarray:
-        """P^-1 by the block formula of the module docstring."""
+    def _border(self, P: np.ndarray) -> None:
+        """Z = P_vv^-1 P_vb and S_b^-1 = (P_bb - P_bv Z)^-1 of this P (module docstring)."""
         k = self.k
-        Pinv = self._Pinv
         if k == self.n:
-            Pinv[:] = self.P_vv_inv
-            return Pinv
-        Z = self.P_vv_inv @ P[:k, k:]
-        Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :k] @ Z)
-        ZS = Z @ Sb_inv
-        np.add(self.P_vv_inv, ZS @ Z.T, out=Pinv[:k, :k])
-        Pinv[:k, k:] = -ZS
-        Pinv[k:, :k] = -ZS.T
-        Pinv[k:, k:] = Sb_inv
-        return Pinv
+            self._Z, self._Sb_inv = np.zeros((k, 0)), np.zeros((0, 0))
+            return
+        self._Z = self.P_vv_inv @ P[:k, k:]
+        self._Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :k] @ self._Z)
+
+    def _apply(self, y: np.ndarray) -> np.ndarray:
+        """P^-1 y without forming P^-1: w = S_b^-1 (y_b - Z' y_v), P^-1 y = [P_vv^-1 y_v - Z w; w];
+        y (n,) or (n, c) (c right-hand sides in one product)."""
+        k = self.k
+        yv, yb = y[:k], y[k:]
+        w = self._Sb_inv @ (yb - self._Z.T @ yv)
+        out = np.empty(y.shape)
+        out[:k] = self.P_vv_inv @ yv - self._Z @ w
+        out[k:] = w
+        return out
 
     def solve(self, problem: Problem, keys: Sequence[Hashable] | None = None) -> BackendResult:
         """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
@@ -116,19 +119,15 @@ class ActiveSetMPC:
         nb = len(b_idx)
         b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
         hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
-        row_keys = list(keys) if keys is not None else list(range(m))
-        row_keys += [("bound", i, s) for i, s in zip(b_idx, b_sgn)]
-        Pinv = self._inverse(P)
-        xu = -(Pinv @ problem.q)
+        self._border(P)
+        xu = -self._apply(problem.q)
 
-        def rows(idx: list[int]) -> np.ndarray:
-            out = np.zeros((len(idx), n))
-            for r_, j in enumerate(idx):
-                if j < m:
-                    out[r_] = G[j]
-                else:
-                    out[r_, b_idx[j - m]] = b_sgn[j - m]
-            return out
+        def row(j: int) -> np.ndarray:
+            if j < m:
+                return G[j]
+            g = np.zeros(n)
+            g[b_idx[j - m]] = b_sgn[j - m]
+            return g
 
         def residual(x: np.ndarray) -> np.ndarray:
             r = np.empty(m + nb)
@@ -138,38 +137,52 @@ class ActiveSetMPC:
                 r[m:] = b_sgn_a * x[b_idx_a] - b_rhs_a
             return r
 
-        where = {key: j for j, key in enumerate(row_keys)}
-        A = [where[key] for key in self._active if key in where]
+        def key_of(j: int) -> Hashable:
+            if j >= m:
+                return ("bound", b_idx[j - m], b_sgn[j - m])
+            return keys[j] if keys is not None else j
+
+        A: list[int] = []
+        where = dict(zip(keys, range(m))) if (keys is not None and self._active) else {}
+        for key in self._active:  # the previous active rows that exist in this problem
+            if isinstance(key, tuple) and key and key[0] == "bound":
+                j = next((m + i for i in range(nb) if (b_idx[i], b_sgn[i]) == key[1:]), None)
+            elif keys is None:
+                j = key if isinstance(key, int) and key < m else None
+            else:
+                j = where.get(key)
+            if j is not None and j not in A:
+                A.append(j)
+        # working set: rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j)
+        GA = [row(j) for j in A]
+        W = list(self._apply(np.array(GA).T).T) if A else []
         x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
-        GA = rows(A)
         while it < self.max_iter:
             it += 1
             if A:
-                W = GA @ Pinv
-                S = W @ GA.T
+                Ga, Wa = np.array(GA), np.array(W)
+                S = Wa @ Ga.T
                 try:
-                    lam = np.linalg.solve(S, GA @ xu - hall[A])
+                    lam = np.linalg.solve(S, Ga @ xu - hall[A])
                 except np.linalg.LinAlgError:
-                    A.pop()  # a dependent row entered: drop it and continue
-                    GA = GA[:-1]
+                    A.pop(), GA.pop(), W.pop()  # a dependent row entered: drop it and continue
                     continue
                 j = int(np.argmin(lam))
                 if lam[j] < 0.0:
-                    A.pop(j)
-                    GA = np.delete(GA, j, axis=0)
+                    A.pop(j), GA.pop(j), W.pop(j)
                     continue
-                x = xu - W.T @ lam
+                x = xu - Wa.T @ lam
             else:
                 x, lam = xu, np.zeros(0)
             r = residual(x)
             j = int(np.argmax(r))
             if r[j] > self.tol and j not in A:
-                A.append(j)
-                GA = np.vstack([GA, rows([j])])
+                g = row(j)
+                A.append(j), GA.append(g), W.append(self._apply(g))
                 continue
             status = "solved"
             break
-        self._active = [row_keys[j] for j in A]
+        self._active = [key_of(j) for j in A]
         self.last_iterations = it
         z_all = np.zeros(m + nb)
         if A:
