@@ -182,17 +182,35 @@ def permissible_half(axis: int) -> float:
     return (sole.length if axis == 0 else sole.width) / 2 - MARGIN
 
 
+def single_support_phase(res: Any) -> np.ndarray:
+    """(K,) the elapsed fraction of the current single support (plan as walked), NaN outside it."""
+    plan = res.plan_final
+    t = np.asarray(res.t, float)
+    ts = plan.step_start_times()
+    n = np.clip(np.searchsorted(ts, t + 1e-9, side="right") - 1, 0, plan.n_steps - 1)
+    a, b = ts[n] + plan.T_dl / 2, ts[n + 1] - plan.T_dl / 2
+    ph = (t - a) / (b - a)
+    return np.where((ph >= 0) & (ph <= 1) & ~plan.standing[n], ph, np.nan)
+
+
 def outside_permissible(res: Any) -> dict[str, float]:
     """How far the generated ZMP leaves the permissible region in single support: the fraction of
-    single-support samples outside (by > 1 mm) and the largest excursion [m], per axis."""
+    single-support samples outside it (by > 1 mm) and the largest excursion [m], per axis; the
+    same within the adjustment window (``*_in_window``: 20-80 % of single support on the robot,
+    :data:`zmpmpc.online.config.HRP2_ADJUST_WINDOW`), where the strategies may act."""
+    from zmpmpc.online.config import HRP2_ADJUST_WINDOW
+
     local = stance_frame(res, res.zmp_generated)
+    ph = single_support_phase(res)
+    w0, w1 = HRP2_ADJUST_WINDOW
     out: dict[str, float] = {}
     for axis in (0, 1):
-        v = local[:, axis]
-        v = v[np.isfinite(v)]
-        exc = np.maximum(np.abs(v) - permissible_half(axis), 0.0) if v.size else np.zeros(1)
-        out[f"{'xy'[axis]}_fraction_outside"] = float(np.mean(exc > 1e-3)) if v.size else math.nan
-        out[f"{'xy'[axis]}_max_outside_m"] = float(exc.max())
+        for tag, keep in (("", np.isfinite(local[:, axis])),
+                          ("_in_window", np.isfinite(local[:, axis]) & (ph >= w0) & (ph <= w1))):
+            v = local[keep, axis]
+            exc = np.maximum(np.abs(v) - permissible_half(axis), 0.0) if v.size else np.zeros(1)
+            out[f"{'xy'[axis]}_fraction_outside{tag}"] = float(np.mean(exc > 1e-3)) if v.size else math.nan
+            out[f"{'xy'[axis]}_max_outside_m{tag}"] = float(exc.max())
     return out
 
 
@@ -206,8 +224,8 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
         "t_end_s": round(float(res.t_end), 3), "sim_time_s": round(res.sim_time, 3),
         "wall_time_s": round(res.wall_time, 2), "samples": int(res.t.size),
         "duration_changes": duration_changes(res), "position_changes": position_changes(res),
-        "cycles_duration": sum(1 for c in res.cycles if c.strategy == "duration"),
-        "cycles_position": sum(1 for c in res.cycles if c.strategy == "position"),
+        "cycles_duration": sum(1 for c in res.cycles if c.extension_samples > 0),
+        "cycles_position": sum(1 for c in res.cycles if np.any(np.asarray(c.applied_delta) != 0)),
         "strategies": s["strategies"], "faults": s["faults"],
         "total_extension_s": s["total_extension_s"], "max_footstep_change_m": s["max_footstep_change_m"],
         "zmp_error_measured_vs_generated_m": s["zmp_error_measured_vs_generated_m"],
@@ -335,6 +353,7 @@ def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str
         for col, axis in enumerate(exp.axes):
             ax = axes[row, col]
             half = permissible_half(axis)
+            lim = 0.11 if axis == 0 else 0.075
             for n in range(plan.n_steps):
                 if plan.standing[n] or ts[n] > res.t_end:
                     continue
@@ -345,13 +364,15 @@ def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str
             ax.plot(res.t, gen[:, axis], color="tab:red", lw=1.0, label="generated reference ZMP")
             seen: set[tuple[int, str]] = set()
             for c in res.cycles:
-                if c.strategy not in ("duration", "position"):
+                changed_position = bool(np.any(np.asarray(c.applied_delta) != 0))
+                if not (c.extension_samples > 0 or changed_position):
                     continue
                 f = plan.footsteps[min(c.step, plan.n_steps - 1)]
                 d = np.asarray(c.p_gen_next) - f[:2]
                 co, si = math.cos(f[2]), math.sin(f[2])
                 y = (co * d[0] + si * d[1]) if axis == 0 else (-si * d[0] + co * d[1])
-                dur = c.strategy == "duration"
+                dur = c.extension_samples > 0 and not changed_position
+                y = float(np.clip(y, -0.95 * lim, 0.95 * lim))  # beyond the axis: drawn at its edge
                 ax.plot(c.t, y, "o" if dur else "s", ms=3, color="tab:blue" if dur else "tab:orange")
                 if (c.step, c.strategy) not in seen:
                     seen.add((c.step, c.strategy))
@@ -360,7 +381,7 @@ def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str
             if not res.survived:
                 ax.axvline(res.t_end, color="tab:red", lw=1.5, ls=":")
                 ax.text(res.t_end, half, " fell", color="tab:red", fontsize=8, va="bottom")
-            ax.set_ylim(-0.11 if axis == 0 else -0.075, 0.11 if axis == 0 else 0.075)
+            ax.set_ylim(-lim, lim)
             ax.set_ylabel(f"{conf}\n{'xy'[axis]} in stance foot [m]", fontsize=8)
             if row == 0:
                 ax.set_title(f"{'forward x' if axis == 0 else 'sideways y'}", fontsize=9)
