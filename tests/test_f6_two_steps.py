@@ -80,7 +80,7 @@ def test_objective_plus_constant_is_the_physical_cost(ctx):
     for iv, e1 in f6.candidates(inp):
         pr = f6.build_problem(inp, e1, f6.F6Weights(), iv)
         sol = solve_problem(pr, "quadprog")
-        c = f6.cost(inp, f6.unpack(inp, sol.x, e1))
+        c = f6.cost(inp, f6.unpack(inp, sol.x, e1), e0a=iv[0])
         assert abs(sol.obj + pr.meta["const"] - c) < 1e-12 * (abs(sol.obj) + abs(pr.meta["const"])) + 1e-12
 
 

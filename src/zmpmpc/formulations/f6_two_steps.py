@@ -37,11 +37,12 @@ its feet, that midpoint, which moves by d_1 + d_2 / 2) of the current plan's des
 Eqs. 12-14 sampled at T, integrated backward with p_ref held over each sample):
 
     1/2 w_xi2 |xi_2 - o_2(d) - b_2|^2 + 1/2 w_xi1 |xi_1 - o_1(d) - b_1|^2 + 1/2 w_step (|d_1|^2 + |d_2|^2)
-    + 1/2 w_ext ((sigma_0 - sigma_0n) / (omega sigma_0n))^2 + 1/2 w_ext e_1^2
+    + 1/2 w_ext (e_a + (sigma_0 - sigma_a) / (omega sigma_a))^2 + 1/2 w_ext e_1^2
     + 1/2 eps_zmp (|z_0 - (sigma_0 - 1) a_0|^2 + |r_1 - (a_1 - x_f^{n+1})|^2),
 
-sigma_0n = e^{omega T_r} (no extension; (sigma_0 - sigma_0n) / (omega sigma_0n) is e_0 to first
-order), a_0, a_1 the designed ZMP anchors (Eq. 12's p_l^n; the regulariser makes the ZMP unique).
+sigma_0n = e^{omega T_r} (no extension), sigma_a = sigma_0n e^{omega e_a} at the lower edge e_a of the
+candidate's interval of e_0 (the tangent e_a + (sigma_0 - sigma_a) / (omega sigma_a) is e_0 to first
+order there, exact at e_a, convex in sigma_0; a tangent at 0 alone would charge a 1 s extension ~9x), a_0, a_1 the designed ZMP anchors (Eq. 12's p_l^n; the regulariser makes the ZMP unique).
 Constraints: the two sole cones/boxes above; d_1 in the landing area relative to the stance foot
 n, d_2 in the landing area relative to the moved foot n+1 (Fig. 10 right, ``StepOffsetBox`` rows);
 sigma_0 in [sigma_0n, e^{omega (T_r + e_max)}], e_max = max_step_duration - T_n; e_1 in
@@ -78,7 +79,7 @@ from zmpmpc.qp.problem import Problem
 E1_GRID: tuple[float, ...] = (0.0, 0.2)
 #: edges of the intervals of the extension e_0 of step n [s]: sigma_0 is continuous inside each
 #: interval, whose swing reach is the one at its lower edge (one QP per interval and e_1)
-E0_EDGES: tuple[float, ...] = (0.0, 0.04, 0.1, 0.2, 0.35, 0.6, 1.0)
+E0_EDGES: tuple[float, ...] = (0.0, 0.04, 0.1, 0.2, 0.35, 0.6, 0.8, 1.0, 1.2, 1.45)
 #: extra time integrated after the plan's end for the reference capture point [s]
 TAIL_S = 3.0
 
@@ -264,9 +265,10 @@ def build_problem(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(
     else:
         terms.append((w.w_xi2, *e1_res))
     terms.append((w.w_step, Ed1, np.zeros(2)))
+    sa = s0n * math.exp(om * e0a)                        # e_0 ~ e_a + (sigma_0 - sigma_a) / (omega sigma_a)
     Js = np.zeros((1, nx))
-    Js[0, 2] = 1.0 / (om * s0n)
-    terms.append((w.w_ext, Js, np.array([-1.0 / om])))   # (sigma_0 - sigma_0n) / (omega sigma_0n)
+    Js[0, 2] = 1.0 / (om * sa)
+    terms.append((w.w_ext, Js, np.array([e0a - 1.0 / om])))
     Jz = np.zeros((2, nx))
     Jz[:, 0:2] = np.eye(2)
     Jz[:, 2] = -inp.a0
@@ -337,14 +339,15 @@ def unpack(inp: F6Input, x: np.ndarray, e1: float = 0.0) -> dict[str, Any]:
     return out
 
 
-def cost(inp: F6Input, dec: dict[str, Any], weights: F6Weights = F6Weights()) -> float:
+def cost(inp: F6Input, dec: dict[str, Any], weights: F6Weights = F6Weights(), e0a: float = 0.0) -> float:
     """The f6 cost (module docstring) of a physical decision (the dict of :func:`unpack`)."""
     w = weights
     om = inp.omega
     s0n = math.exp(om * inp.T_r)
     s0 = s0n * math.exp(om * dec["e0"])
     u1 = inp.x1[:2] + dec["d1"]
-    J = 0.5 * w.w_step * float(dec["d1"] @ dec["d1"]) + 0.5 * w.w_ext * ((s0 - s0n) / (om * s0n)) ** 2
+    sa = s0n * math.exp(om * e0a)
+    J = 0.5 * w.w_step * float(dec["d1"] @ dec["d1"]) + 0.5 * w.w_ext * (e0a + (s0 - sa) / (om * sa)) ** 2
     J += 0.5 * w.eps_zmp * (s0 - 1.0) ** 2 * float((dec["p0"] - inp.a0) @ (dec["p0"] - inp.a0))
     e1r = dec["xi1"] - (inp.base1 + inp.k1 * dec["d1"]) - inp.b1
     if inp.two_steps:
@@ -398,7 +401,8 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
         opti.subject_to(opti.bounded(lo, u1, hi))
     G1, h1 = inp.box1.rows(float(inp.stance[2]), inp.side1)
     opti.subject_to(ca.mtimes(ca.DM(G1), d1) <= h1)
-    J = 0.5 * w.w_step * ca.sumsqr(d1) + 0.5 * w.w_ext * ((s0 - s0n) / (om * s0n)) ** 2
+    sa = s0n * math.exp(om * e0a)
+    J = 0.5 * w.w_step * ca.sumsqr(d1) + 0.5 * w.w_ext * (e0a + (s0 - sa) / (om * sa)) ** 2
     J += 0.5 * w.eps_zmp * (s0 - 1) ** 2 * ca.sumsqr(p0 - inp.a0)
     r1 = d2 = None
     if inp.two_steps:
