@@ -11,6 +11,7 @@ import pytest
 
 from zmpmpc.online import bound as B
 from zmpmpc.online.plant import PlantConfig, LIPMPlant
+from zmpmpc.online.scenarios import PushSpec, push_plan
 from zmpmpc.online.support import ConvexPolygon
 from zmpmpc.online.swing import reachable_interval
 
@@ -177,3 +178,35 @@ def test_push_table_bound_rows_and_percentages(tmp_path):
     assert "| all | 75.0 | ≤50.0 |" in md
     plot_bound_fraction(res, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 1000
+
+
+def _committed_bound(direction, phase, row="bound"):
+    import json
+    from types import SimpleNamespace
+
+    path = ROOT / "docs" / "bound" / "bound.json"
+    if not path.exists():
+        pytest.skip("docs/bound/bound.json not generated")
+    for b in json.loads(path.read_text()):
+        if (b["direction"], b["phase"], b["row"]) == (direction, phase, row):
+            return SimpleNamespace(direction=direction, phase=phase, max_push_bw=b["max_push_bw"],
+                                   extensions=tuple(b["extensions_s"]), footholds=np.array(b["footholds"]))
+    raise AssertionError(f"no committed bound for {direction}@{phase}")
+
+
+def test_bound_plan_in_the_loop_lands_its_footholds_and_stays_below_the_bound():
+    """The bound's step plan issued to the loop (BoundPlanAdjuster, forward @0.5): the next foot lands at
+    the bound's foothold (the loop lets the whole change through), and the loop with it survives no more
+    than the bound (a controller of this loop cannot beat it) - here less: the loop's ZMP is not the LP's."""
+    from zmpmpc.online.loop import LoopConfig, run
+
+    res = _committed_bound("forward", 0.5)
+    plan = push_plan()
+    spec = PushSpec(step=3, phase=0.5, duration_fraction=0.1, fraction_bw=0.8, direction="forward")
+    t0, t1 = plan.single_support_interval(3)
+    out = run(plan, B.BoundPlanAdjuster(res, t0 + 0.5 * (t1 - t0)), disturbances=[spec.force(plan)],
+              loop=LoopConfig.of(log_cycles=True))
+    assert out.survived
+    np.testing.assert_allclose(out.plan_final.footsteps[4, :2], res.footholds[0], atol=1e-9)
+    v = B.plan_in_loop(res, tol=0.02)
+    assert 0.8 <= v <= res.max_push_bw

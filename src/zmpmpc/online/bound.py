@@ -859,3 +859,71 @@ def bound_table(directions: Sequence[str] = DIRECTIONS, phases: Sequence[float] 
     order = {(d, p, r): i for i, (d, p, r, _) in enumerate(tasks)}
     out.sort(key=lambda b: order[(b.direction, b.phase, b.row)])
     return out
+
+
+class BoundPlanAdjuster:
+    """A non-causal diagnostic adjuster: the bound's optimal step plan (footholds x_f^{n+1..n+3} and
+    extensions of a :class:`BoundResult`) issued to the loop at the earliest cycles it allows: from
+    the first generation cycle at or after the push start t_p, in each step k = n, n+1, n+2 the next
+    foothold (the rest of the change each cycle, as ``move_step`` and the swing redesign let it
+    through) and the rest of step k's extension (at most N - m samples per cycle, the loop's cap).
+
+    It knows the push from its start, like the bound; what it lacks is the LP's free actual ZMP:
+    the loop's ZMP is preview control's from the state plus the 1 ms feedback. Its largest push
+    (:func:`plan_in_loop`) therefore separates what a step decision can still gain (the gap between
+    an adjuster and this value) from what the loop's ZMP generation costs (this value vs the bound)."""
+
+    name = "bound-plan"
+
+    def __init__(self, result: "BoundResult", t_push: float, step: int = 3) -> None:
+        self.feet = np.asarray(result.footholds, float)
+        self.ext = [float(e) for e in result.extensions]
+        self.t_push, self.step = float(t_push), int(step)
+        self.given = [0.0] * len(self.ext)
+
+    def adjust(self, ctx: Any) -> Any:
+        from zmpmpc.adjusters.base import Adjustment
+
+        keep = Adjustment(strategy="shift", predicted_p_gen_next=np.asarray(ctx.p_gen_next, float).copy())
+        k = ctx.step - self.step
+        if ctx.t < self.t_push - 1e-9 or not 0 <= k < len(self.feet) or ctx.single_support_phase is None:
+            return keep
+        d = self.feet[k] - ctx.plan.footsteps[ctx.step + 1, :2]
+        d = np.where(np.abs(d) < 1e-6, 0.0, d)
+        rem = self.ext[k] - self.given[k] if k < len(self.ext) else 0.0
+        nu = int(min(max(0, round(rem / ctx.gains.T)), max(0, ctx.gains.N - ctx.m)))
+        if k < len(self.ext):
+            self.given[k] += nu * ctx.gains.T
+        if not nu and not np.any(d):
+            return keep
+        return Adjustment(delta_next_step=d, extension_samples=nu, strategy="qp")
+
+
+def plan_in_loop(result: "BoundResult", tol: float = 0.005, lo_fraction: float = 0.6) -> float:
+    """The largest push [bw] the loop (``online.loop.run``, the push table's protocol) survives with
+    :class:`BoundPlanAdjuster` of ``result``, by bisection on [lo_fraction, 1] x the bound to ``tol``
+    (the bound itself if it survives that; 0 if it falls at the lower end). ``result``: a
+    :class:`BoundResult` or any object with its direction, phase, max_push_bw, extensions, footholds
+    (an entry of docs/bound/bound.json)."""
+    from zmpmpc.online.loop import LoopConfig, run
+
+    positive("tol", tol)
+
+    def survives(f: float) -> bool:
+        plan = push_plan()
+        spec = PushSpec(step=3, phase=result.phase, duration_fraction=0.1, fraction_bw=f,
+                        direction=result.direction)
+        t0, t1 = plan.single_support_interval(3)
+        adj = BoundPlanAdjuster(result, t0 + result.phase * (t1 - t0))
+        return run(plan, adj, disturbances=[spec.force(plan)], loop=LoopConfig.of(log_cycles=False)).survived
+
+    hi = float(result.max_push_bw)
+    if survives(hi):
+        return hi
+    lo = lo_fraction * hi
+    if not survives(lo):
+        return 0.0
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if survives(mid) else (lo, mid)
+    return lo
