@@ -33,8 +33,9 @@ e_1 (enumerated, ``E1_GRID``): then xi_2 is linear too. Variables, x in R^9:
 
 Cost (1/2 x'Px + q'x + const), with the nominal capture-point offsets b_k = xi_ref(t_{n+k}) - o_k from
 the reference points o_k (the foot x_f^{n+k}; for the final stand, whose designed ZMP is midway between
-its feet, that midpoint, which moves by d_1 + d_2 / 2) of the current plan's designed reference (xi_ref(t) = omega int_t^inf e^{-omega (s - t)} p_ref(s) ds,
-Eqs. 12-14 sampled at T, integrated backward with p_ref held over each sample):
+its feet, that midpoint, which moves by d_1 + d_2 / 2) of the current plan's designed reference
+(xi_ref(t) = omega int_t^inf e^{-omega (s - t)} p_ref(s) ds, Eqs. 12-14 sampled at T, integrated
+backward with p_ref held over each sample):
 
     1/2 w_xi2 |xi_2 - o_2(d) - b_2|^2 + 1/2 w_xi1 |xi_1 - o_1(d) - b_1|^2 + 1/2 w_step (|d_1|^2 + |d_2|^2)
     + 1/2 w_ext (e_a + (sigma_0 - sigma_a) / (omega sigma_a))^2 + 1/2 w_ext e_1^2
@@ -42,7 +43,8 @@ Eqs. 12-14 sampled at T, integrated backward with p_ref held over each sample):
 
 sigma_0n = e^{omega T_r} (no extension), sigma_a = sigma_0n e^{omega e_a} at the lower edge e_a of the
 candidate's interval of e_0 (the tangent e_a + (sigma_0 - sigma_a) / (omega sigma_a) is e_0 to first
-order there, exact at e_a, convex in sigma_0; a tangent at 0 alone would charge a 1 s extension ~9x), a_0, a_1 the designed ZMP anchors (Eq. 12's p_l^n; the regulariser makes the ZMP unique).
+order there, exact at e_a, convex in sigma_0; a tangent at 0 alone would charge a 1 s extension ~9x),
+a_0, a_1 the designed ZMP anchors (Eq. 12's p_l^n; the regulariser makes the ZMP unique).
 Constraints: the two sole cones/boxes above; d_1 in the landing area relative to the stance foot
 n, d_2 in the landing area relative to the moved foot n+1 (Fig. 10 right, ``StepOffsetBox`` rows);
 sigma_0 in [sigma_0n, e^{omega (T_r + e_max)}], e_max = max_step_duration - T_n; e_1 in
@@ -345,13 +347,11 @@ def cost(inp: F6Input, dec: dict[str, Any], weights: F6Weights = F6Weights(), e0
     om = inp.omega
     s0n = math.exp(om * inp.T_r)
     s0 = s0n * math.exp(om * dec["e0"])
-    u1 = inp.x1[:2] + dec["d1"]
     sa = s0n * math.exp(om * e0a)
     J = 0.5 * w.w_step * float(dec["d1"] @ dec["d1"]) + 0.5 * w.w_ext * (e0a + (s0 - sa) / (om * sa)) ** 2
     J += 0.5 * w.eps_zmp * (s0 - 1.0) ** 2 * float((dec["p0"] - inp.a0) @ (dec["p0"] - inp.a0))
     e1r = dec["xi1"] - (inp.base1 + inp.k1 * dec["d1"]) - inp.b1
     if inp.two_steps:
-        u2 = inp.x2[:2] + dec["d1"] + dec["d2"]
         e2r = dec["xi2"] - (inp.base2 + dec["d1"] + inp.k2 * dec["d2"]) - inp.b2
         J += 0.5 * w.w_xi2 * float(e2r @ e2r) + 0.5 * w.w_xi1 * float(e1r @ e1r)
         J += 0.5 * w.w_step * float(dec["d2"] @ dec["d2"]) + 0.5 * w.w_ext * dec["e1"] ** 2
@@ -410,7 +410,6 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
         s1 = math.exp(om * (inp.T1 + e1))
         p1 = u1 + r1
         xi2 = p1 + (xi1 - p1) * s1
-        u2 = inp.x2[:2] + d1 + d2
         R1 = rot(float(inp.x1[2]))
         opti.subject_to(opti.bounded(-inp.half, ca.mtimes(ca.DM(R1.T), r1), inp.half))
         G2, h2 = inp.box2.rows(float(inp.x1[2]), inp.side2)
