@@ -53,21 +53,11 @@ def test_block_path_logs_equal_the_per_tick_path_bit_for_bit(name, plan, adj, kw
     assert np.array_equal(blk.plan_final.durations, ref.plan_final.durations)
 
 
-class _Counting(LIPMAdapter):
-    """The LIPM adapter counting the blocks it advanced and declined."""
-
-    def advance_block(self, k0, ts, K):
-        out = super().advance_block(k0, ts, K)
-        self.counts[out is not None] += 1
-        return out
-
-
 def _counts(plan, adj, **kw):
     cfg = LoopConfig()
-    ad = _Counting(cfg, PlantConfig(), kw.get("disturbances", ()))
-    ad.counts = {True: 0, False: 0}
+    ad = LIPMAdapter(cfg, PlantConfig(), kw.get("disturbances", ()))
     res = closed_loop(PatternController(plan, adj, cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
-    return res, ad.counts
+    return res, ad.block_counts
 
 
 def test_block_path_is_taken_where_the_layer_is_linear():
@@ -75,16 +65,23 @@ def test_block_path_is_taken_where_the_layer_is_linear():
     (a change of support polygon happens twice per step, 0.8 s = 40 blocks)."""
     plan = push_plan()
     res, c = _counts(plan, "all")
-    assert res.survived
-    n_blocks = c[True] + c[False]
-    assert c[False] <= 2 * plan.n_steps + 2, c
-    assert c[True] >= 0.85 * n_blocks, c
+    assert res.survived and not res.signals["saturated"].any()
+    n_blocks = sum(c.values())
+    assert c["saturated"] == 0
+    assert c["per tick"] <= 2 * plan.n_steps + 2, c
+    assert c["linear"] >= 0.85 * n_blocks, c
 
 
-def test_block_path_declines_a_saturated_block():
-    """A push of 1.2 bw saturates the ZMP on the sole's edge: those blocks are stepped per tick (the
-    saturated samples all lie in declined blocks, since an advanced block has none by construction)."""
+def test_saturated_blocks_are_integrated_with_the_projections():
+    """A push of 0.9 bw outward without adjustment pins the ZMP on the sole's edge: those blocks take
+    the second pass with the projections (their samples are logged saturated), not the per-tick path;
+    and the logs equal the per-tick path's (the parametrised test above covers the same case at 1.2 bw)."""
     plan = push_plan()
-    res, c = _counts(plan, "none", disturbances=[PushSpec(fraction_bw=1.2).force(plan)])
+    dist = [PushSpec(direction="outward", fraction_bw=0.9).force(plan)]
+    res, c = _counts(plan, "none", disturbances=dist)
     assert res.signals["saturated"].any()
-    assert c[False] >= 1
+    assert c["saturated"] >= 1, c
+    ref = run(plan, "none", loop=LoopConfig.of(block_steps=False), disturbances=dist)
+    assert np.array_equal(res.signals["saturated"], ref.signals["saturated"])
+    assert np.array_equal(res.zmp_measured, ref.zmp_measured)
+    assert (res.status, res.reason) == (ref.status, ref.reason)

@@ -143,6 +143,8 @@ class LIPMAdapter:
         self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi")}
         self.log_sat = np.zeros(K, dtype=bool)
         self._region = None
+        #: generation periods advanced at once (linear / with the saturation) or stepped per tick
+        self.block_counts = {"linear": 0, "saturated": 0, "per tick": 0}
         state0 = CoMState(q=np.array([c0, [0.0, 0.0], [0.0, 0.0]]), u_prev=np.zeros(2))
         state0.q[2] = (c0 - p0) / self.h_g
         return state0
@@ -213,29 +215,33 @@ class LIPMAdapter:
         S). The recursion is run as one scalar loop on Python floats, with the operations in the
         order of :meth:`apply`, :meth:`LIPMPlant.step` and :meth:`step`, so every logged value equals
         the per-millisecond path bit for bit (the numpy parts are elementwise, hence identical too).
+        When a p_d or a lagged p of the block lies outside S (checked after the loop with the
+        half-planes of ``ConvexPolygon.contains``), the block is integrated again with both
+        projections of :meth:`LIPMPlant.step` in the loop (p_d -> proj_S(p_d), lag, proj_S again;
+        S is fixed inside the block): the saturation, still exact.
 
         It returns None (the caller then steps the block per millisecond, exactly) when: the support
         polygon, fall region or step changes inside the block, an impulse (CoM shift, velocity change)
-        falls inside it, any p_d or lagged p lies outside S (saturation), a value is not finite, or a
-        fall check inside the block fires. Otherwise it returns (designed, generated) ZMP (n, 2) for
-        the driver's logs."""
+        falls inside it, a value is not finite, or a fall check inside the block fires. Otherwise it
+        returns (designed, generated) ZMP (n, 2) for the driver's logs."""
         plant, ctl, pc = self.plant, self.controller, self.pc
         n = ts.size
         k_end = k0 + n
         if plant._impulses:  # an impulse due before the block's last plant time: step per ms
             t_last = plant.t + n * pc.dt
             if plant._impulses[0].t <= t_last + 1e-9:
+                self.block_counts["per tick"] += 1
                 return None
         com, vel, pg, dp, pdes, steps = ctl.sample_block(ts)
         n_step = int(steps[0])
         if int(steps[-1]) != n_step:
+            self.block_counts["per tick"] += 1
             return None
         sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
         sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
-        if sup0 is not sup1 or reg0 is not reg1 or ph0 != ph1:
-            return None
         hp = getattr(sup0, "_halfplanes", None)
-        if not hp:
+        if sup0 is not sup1 or reg0 is not reg1 or ph0 != ph1 or not hp:
+            self.block_counts["per tick"] += 1
             return None
         # plant times, as the plant accumulates them (t <- t + dt, sequential sums)
         tp = np.add.accumulate(np.concatenate(([plant.t], np.full(n, pc.dt))))
@@ -261,15 +267,6 @@ class LIPMAdapter:
         pxl, pyl = pg[:, 0].tolist(), pg[:, 1].tolist()
         k1, k2, k3 = self.k1, self.k2, self.k3
         lk, ch, sh = plant._lag_k, plant._ch, plant._sh
-        x, y = plant._xs
-        vx, vy = plant._vs
-        px, py = plant._ps
-        ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
-        evx, evy = float(self.est_v[0]), float(self.est_v[1])
-        epx, epy = float(self.est_p[0]), float(self.est_p[1])
-        # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
-        out: list[float] = []
-        put = out.extend
         rng_state = None
         if self.noisy:
             cfg = pc
@@ -289,53 +286,77 @@ class LIPMAdapter:
             w2 = w * w
             hdd = 0.5 * dt * dt
             kf = self.kf
-            L_m = [0.0] * (2 * n)  # measured ZMP
-        for j in range(n):
-            dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
-            dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
-            px = px + lk * (dx - px)
-            py = py + lk * (dy - py)
-            e = px - eqx[j]
-            y0 = x - e
-            x = e + y0 * ch + vx / w * sh
-            vx = y0 * w * sh + vx * ch
-            e = py - eqy[j]
-            y0 = y - e
-            y = e + y0 * ch + vy / w * sh
-            vy = y0 * w * sh + vy * ch
-            put((dx, dy, px, py, x, y, vx, vy))
-            if rng_state is None:
-                ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
-            else:
-                i0 = 2 * j
-                i1 = i0 + 1
-                mcx, mcy = (x + ncl[i0], y + ncl[i1]) if has_c else (x, y)
-                mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if has_v else (vx, vy)
-                mpx, mpy = (px + npl[i0], py + npl[i1]) if has_p else (px, py)
-                L_m[i0] = mpx
-                L_m[i1] = mpy
-                acc = w2 * (ecx - epx)
-                ecx += dt * evx + hdd * acc
-                evx += dt * acc
-                acc = w2 * (ecy - epy)
-                ecy += dt * evy + hdd * acc
-                evy += dt * acc
-                ecx += kf * (mcx - ecx)
-                ecy += kf * (mcy - ecy)
-                evx += kf * (mvx - evx)
-                evy += kf * (mvy - evy)
-                epx += kf * (mpx - epx)
-                epy += kf * (mpy - epy)
-        O = np.array(out).reshape(n, 8)
-        D, Pa, X, V = O[:, 0:2], O[:, 2:4], O[:, 4:6], O[:, 6:8]
-        ok = bool(np.isfinite(O).all())
-        if ok:
-            # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
-            for nx_, ny_, d_ in hp:
-                if ((nx_ * D[:, 0] + ny_ * D[:, 1] - d_) > 1e-12).any() or \
-                        ((nx_ * Pa[:, 0] + ny_ * Pa[:, 1] - d_) > 1e-12).any():
-                    ok = False
-                    break
+        proj = sup0.project
+        # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
+        for saturate in (False, True):
+            x, y = plant._xs
+            vx, vy = plant._vs
+            px, py = plant._ps
+            ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
+            evx, evy = float(self.est_v[0]), float(self.est_v[1])
+            epx, epy = float(self.est_p[0]), float(self.est_p[1])
+            out: list[float] = []
+            put = out.extend
+            sat = [False] * n
+            if rng_state is not None:
+                L_m = [0.0] * (2 * n)  # measured ZMP
+            for j in range(n):
+                dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
+                dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
+                if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
+                    sx, sy = proj(dx, dy)
+                    px = px + lk * (sx - px)
+                    py = py + lk * (sy - py)
+                    px, py = proj(px, py)
+                    if (sx - dx) ** 2 + (sy - dy) ** 2 > 1e-14:
+                        sat[j] = True
+                else:  # both projections are the identity (checked after the loop)
+                    px = px + lk * (dx - px)
+                    py = py + lk * (dy - py)
+                e = px - eqx[j]
+                y0 = x - e
+                x = e + y0 * ch + vx / w * sh
+                vx = y0 * w * sh + vx * ch
+                e = py - eqy[j]
+                y0 = y - e
+                y = e + y0 * ch + vy / w * sh
+                vy = y0 * w * sh + vy * ch
+                put((dx, dy, px, py, x, y, vx, vy))
+                if rng_state is None:
+                    ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
+                else:
+                    i0 = 2 * j
+                    i1 = i0 + 1
+                    mcx, mcy = (x + ncl[i0], y + ncl[i1]) if has_c else (x, y)
+                    mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if has_v else (vx, vy)
+                    mpx, mpy = (px + npl[i0], py + npl[i1]) if has_p else (px, py)
+                    L_m[i0] = mpx
+                    L_m[i1] = mpy
+                    acc = w2 * (ecx - epx)
+                    ecx += dt * evx + hdd * acc
+                    evx += dt * acc
+                    acc = w2 * (ecy - epy)
+                    ecy += dt * evy + hdd * acc
+                    evy += dt * acc
+                    ecx += kf * (mcx - ecx)
+                    ecy += kf * (mcy - ecy)
+                    evx += kf * (mvx - evx)
+                    evy += kf * (mvy - evy)
+                    epx += kf * (mpx - epx)
+                    epy += kf * (mpy - epy)
+            O = np.array(out).reshape(n, 8)
+            D, Pa, X, V = O[:, 0:2], O[:, 2:4], O[:, 4:6], O[:, 6:8]
+            ok = bool(np.isfinite(O).all())
+            if ok and not saturate:
+                # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
+                for nx_, ny_, d_ in hp:
+                    if ((nx_ * D[:, 0] + ny_ * D[:, 1] - d_) > 1e-12).any() or \
+                            ((nx_ * Pa[:, 0] + ny_ * Pa[:, 1] - d_) > 1e-12).any():
+                        ok = False
+                        break
+                if not ok and bool(np.isfinite(O).all()):
+                    continue  # saturation inside the block: integrate it again with the projections
+            break
         XI = X + V / w
         if ok:
             # the fall checks of the ticks inside the block (every fall_every ticks and the last one)
@@ -358,7 +379,9 @@ class LIPMAdapter:
         if not ok:
             if rng_state is not None:
                 plant._rng.bit_generator.state = rng_state
+            self.block_counts["per tick"] += 1
             return None
+        self.block_counts["saturated" if saturate else "linear"] += 1
         # commit: plant state, estimator, logs
         sl = slice(k0, k_end)
         log = self.log
@@ -368,14 +391,14 @@ class LIPMAdapter:
         log["com"][k0 + 1:k_end] = X[:-1]
         log["vel"][k0 + 1:k_end] = V[:-1]
         log["dem"][sl] = D
-        self.log_sat[sl] = False
+        self.log_sat[sl] = sat
         log["meas"][sl] = Pa if rng_state is None else np.array(L_m).reshape(n, 2)
         log["xi"][sl] = XI
         plant._xs[0], plant._xs[1] = x, y
         plant._vs[0], plant._vs[1] = vx, vy
         plant._ps[0], plant._ps[1] = px, py
         plant.t = float(tp[-1])
-        plant.saturated = False
+        plant.saturated = sat[-1]
         plant.demanded = (out[-8], out[-7])
         if rng_state is None:
             self.est_c = np.array([x, y])
