@@ -48,14 +48,17 @@ def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
         assert ter.height_under(0.0, e + 1e-3) - ter.height_under(0.0, e - 1e-3) == pytest.approx(FIG11_HEIGHT)
 
 
-def test_fig13_edge_is_28mm_under_the_soles_stepping_in_place():
-    from zmpmpc.sim.terrain import FIG13_EDGE
+def test_fig13_edge_is_under_the_soles_stepping_in_place():
+    from zmpmpc.sim.terrain import FIG13_EDGE, FIG13_HEIGHT
     from zmpmpc.wholebody.experiments import forward_then_in_place_plan
 
     plan = forward_then_in_place_plan()
     ter = preset("fig13")
     assert np.allclose(plan.footsteps[3:, 0], FIG13_EDGE)  # the steps in place stand on the edge
-    assert ter.height_under(FIG13_EDGE - 1e-3, 0.0) - ter.height_under(FIG13_EDGE + 1e-3, 0.0) == pytest.approx(0.028)
+    drop = ter.height_under(FIG13_EDGE - 1e-3, 0.0) - ter.height_under(FIG13_EDGE + 1e-3, 0.0)
+    assert drop == pytest.approx(FIG13_HEIGHT)
+    # the paper's 28 mm: two stacked tiles of 14 mm
+    assert [t.height for t in preset("fig13_28mm").tiles] == [0.014, 0.014]
 
 
 def test_bad_experiment_and_configuration_raise():

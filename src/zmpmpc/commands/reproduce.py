@@ -33,6 +33,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--short", action="store_true", help="robot figures: a shorter plan (for smoke tests)")
     p.add_argument("--configurations", default=None,
                    help="robot figures: comma-separated subset of offline,shift,all,qp (default: all four)")
+    from zmpmpc.commands import TERRAIN_CHOICES
+
+    p.add_argument("--terrain", default=None, choices=TERRAIN_CHOICES, metavar="TERRAIN",
+                   help="robot figures: walk the experiment's plan over this terrain preset instead of its own "
+                        "(e.g. fig11_14mm, fig13_28mm, complex: the paper's heights): %(choices)s")
     p.set_defaults(run=run)
 
 
@@ -63,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
             out = pathlib.Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
             numbers = importlib.import_module(FIGURES[name]).make(
-                out, video=not args.no_video, short=args.short, configurations=confs)
+                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain)
             (out / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True, default=float) + "\n")
             bar.write(f"{name}: " + ", ".join(
                 f"{c} {'fell at %.1f s' % r['t_end_s'] if r['fell'] else 'walked'}"

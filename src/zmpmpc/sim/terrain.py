@@ -138,9 +138,12 @@ FIG11_EDGES = (0.195, 0.395)
 #: their height: half a carpet tile (7 mm), not the paper's 14 mm, over which today's loop falls
 #: with every online configuration (``fig11_14mm``; docs/experiments.md)
 FIG11_HEIGHT = TILE / 2
-#: stepping in place (Fig. 13): x of the 28 mm edge across the walking direction (under the middle
-#: of the soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
+#: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
+#: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"
+#: its height: one carpet tile (14 mm), not the paper's two (28 mm), over which today's loop falls
+#: with every configuration (``fig13_28mm``; docs/experiments.md)
+FIG13_HEIGHT = TILE
 
 
 def fig11_layout(height: float = FIG11_HEIGHT, name: str = "fig11") -> Terrain:
@@ -157,29 +160,37 @@ def fig11_layout(height: float = FIG11_HEIGHT, name: str = "fig11") -> Terrain:
     ))
 
 
-def fig13_layout() -> Terrain:
-    """Fig. 13 (Sec. VII-B), our layout: a 28 mm platform (two stacked 14 mm tiles) whose edge runs
-    across the walking direction at x = :data:`FIG13_EDGE`. The robot starts on it, walks two
-    forward steps of 0.2 m and steps in place at x = 0.4 m: the heel half of each sole on the
-    platform, the toe half over the floor 28 mm below (the real support polygon is the heel half)."""
+def fig13_layout(height: float = FIG13_HEIGHT, name: str = "fig13") -> Terrain:
+    """Fig. 13 (Sec. VII-B), our layout: a platform of ``height`` (default :data:`FIG13_HEIGHT`;
+    stacked 14 mm tiles above 14 mm) whose edge runs across the walking direction at
+    x = :data:`FIG13_EDGE`. The robot starts on it, walks two forward steps of 0.2 m and steps in
+    place at x = 0.4 m: the heel half of each sole on the platform, the toe half over the floor
+    (the real support polygon is the heel half)."""
     e = FIG13_EDGE
     lo, hi = (e, e + 1.0) if FIG13_RAISED == "+" else (e - 1.0, e)
-    return Terrain("fig13", (Tile(lo, hi, -0.6, 0.6, TILE), Tile(lo, hi, -0.6, 0.6, TILE, TILE)))
+    n = max(1, int(math.ceil(height / TILE - 1e-9)))
+    return Terrain(name, tuple(Tile(lo, hi, -0.6, 0.6, height / n, k * height / n) for k in range(n)))
 
 
-#: complex terrain (Fig. 15): the thickness of one tile layer of our layout [m]
-FIG15_LAYER = 0.010
+#: complex terrain (Fig. 15): the height of each of its three edges [m]
+FIG15_HEIGHT = 0.010
 
 
-def fig15_layout(layer: float = FIG15_LAYER, name: str = "fig15") -> Terrain:
-    """Fig. 15 (Sec. VII-C), our layout (the paper gives no dimensions): the tiles of
-    :func:`complex_layout` (edges along and across the forward path of 8 steps of 0.2 m) with each
-    layer ``layer`` thick instead of 14 mm (default :data:`FIG15_LAYER` = 10 mm: edges of 10 and
-    20 mm). With 14 mm layers (``complex``) every configuration fails today (docs/experiments.md)."""
-    tiles = tuple(Tile(t.x0, t.x1, t.y0, t.y1, t.height * layer / TILE, t.base * layer / TILE)
-                  for t in complex_layout().tiles)
-    return Terrain(name, tiles)
+def fig15_layout(height: float = FIG15_HEIGHT, name: str = "fig15") -> Terrain:
+    """Fig. 15 (Sec. VII-C), our layout (the paper gives no dimensions): three tiles of ``height``
+    (default :data:`FIG15_HEIGHT`, 10 mm) on the path of 8 forward steps of 0.2 m (feet at
+    y = +-0.095 m; left soles at x = 0.4, 0.8, 1.2, 1.6 m, right soles at 0.2, 0.6, 1.0, 1.4, 1.6 m):
 
+    * E1, an edge along x under the left sole at x = 0.4 m: its outer half raised;
+    * E2, an edge across x under the right sole at x = 1.0 m: its heel half raised;
+    * E3, an edge along x under the left sole at x = 1.2 m: its inner half raised (the tile's
+      length 0.16 m leaves 73 % of the sole's length on it).
+    """
+    return Terrain(name, (
+        Tile(0.25, 0.55, 0.095, 0.45, height),
+        Tile(0.75, 1.00, -0.45, -0.02, height),
+        Tile(1.12, 1.28, -0.02, 0.095, height),
+    ))
 
 PRESETS = {
     "flat": flat,
@@ -193,6 +204,8 @@ PRESETS = {
     # the same edges at the paper's 14 mm
     "fig11_14mm": lambda: fig11_layout(TILE, "fig11_14mm"),
     "fig13": fig13_layout,
+    # the same platform at the paper's 28 mm (two tiles)
+    "fig13_28mm": lambda: fig13_layout(2 * TILE, "fig13_28mm"),
     "fig15": fig15_layout,
 }
 

@@ -236,11 +236,12 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
 
 def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
                    video: bool = True, short: bool = False, progress: bool = True,
-                   log: Callable[[str], None] = print) -> dict[str, Any]:
+                   log: Callable[[str], None] = print, terrain: str | None = None) -> dict[str, Any]:
     """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
     ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
     return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
-    the same per configuration under ``configurations``)."""
+    the same per configuration under ``configurations``). ``terrain``: another
+    :func:`zmpmpc.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height)."""
     from zmpmpc.sim import Hrp2Sim, preset
 
     exp = experiment(name)
@@ -253,7 +254,8 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plan = exp.plan(short)
-    terrain = preset(exp.terrain)
+    terrain_name = exp.terrain if terrain is None else terrain
+    terrain = preset(terrain_name)
     sim = Hrp2Sim(terrain=terrain)
     results: dict[str, Any] = {}
     bar = None
@@ -312,7 +314,8 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
         "configurations": per,
         "files": {k: Path(v).name for k, v in files.items()},
         "command": (f"zmpmpc reproduce {name} --out DIR" + (" --short" if short else "")
-                    + ("" if video else " --no-video")),
+                    + ("" if video else " --no-video")
+                    + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")),
     }
     for k, v in files.items():
         log(f"wrote {k}: {v}")
