@@ -171,3 +171,17 @@ def test_bad_input_names_the_field(ctx):
     bad = dataclasses.replace(ctx, step=ctx.plan.n_steps - 1)
     with pytest.raises(ValueError, match="n_steps"):
         f6.f6_input(bad)
+
+
+def test_one_step_ablation_drops_the_second_foot(ctx):
+    """two_steps=False poses the one-step problem (5 variables, terminal on xi_1) in the same context
+    where the default poses nine; its optimum is a different decision (the second foot changes it)."""
+    from zmpmpc.qp import solve_problem
+
+    one = f6.F6Formulation(two_steps=False).build(ctx)
+    two = f6.F6Formulation().build(ctx)
+    assert not one.data.two_steps and two.data.two_steps
+    assert one.problem.P.shape == (5, 5) and two.problem.P.shape == (9, 9)
+    x1 = solve_problem(one.problem, "quadprog").x
+    x2 = solve_problem(two.problem, "quadprog").x
+    assert np.max(np.abs(x1[3:5] - x2[3:5])) > 1e-4

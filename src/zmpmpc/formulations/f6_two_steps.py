@@ -165,8 +165,11 @@ def reference_capture_point(plan, times: np.ndarray, T: float, omega: float) -> 
     return out
 
 
-def f6_input(ctx, *, margin: float = 0.03, max_step_duration: float = 2.5, landing_area=None) -> F6Input:
-    """The decision data of one cycle from an :class:`~zmpmpc.adjusters.base.AdjustmentContext`."""
+def f6_input(ctx, *, margin: float = 0.03, max_step_duration: float = 2.5, landing_area=None,
+             two_steps: bool = True) -> F6Input:
+    """The decision data of one cycle from an :class:`~zmpmpc.adjusters.base.AdjustmentContext`;
+    ``two_steps=False`` poses the one-step problem (terminal on xi_1) even when foot n+2 exists (the
+    ablation that measures what the second step's foresight is worth)."""
     plan, n, g = ctx.plan, int(ctx.step), ctx.gains
     if n + 1 >= plan.n_steps:
         raise ValueError(f"step must have a next step (n + 1 < n_steps = {plan.n_steps}), got n = {n}")
@@ -180,7 +183,7 @@ def f6_input(ctx, *, margin: float = 0.03, max_step_duration: float = 2.5, landi
     area = landing_area_of(ctx, landing_area)
     fs = plan.footsteps
     anchors = plan.anchors()
-    two = n + 2 < plan.n_steps
+    two = bool(two_steps) and n + 2 < plan.n_steps
     tk = [ts[n + 1]] + ([ts[n + 2]] if two else [])
     xr = reference_capture_point(plan, np.array([ctx.t] + tk), g.T, omega)
     inp = F6Input(omega=omega, xi0=xi0, T_r=T_r, e_max=max(0.0, max_step_duration - float(plan.durations[n])),
@@ -510,7 +513,8 @@ class F6Formulation:
     ``swing_limits``: the controller's (default ``SwingLimits()``, the loop's); ``reach=False`` drops
     the reach (d_1 bounded by the landing area only; the loop still reduces what the foot cannot reach).
     ``zmp_margin``: the sole margin of the ZMP the model assumes (None: ``margin``, the permissible area);
-    larger values assume less of the sole is available to the loop's ZMP."""
+    larger values assume less of the sole is available to the loop's ZMP. ``two_steps=False``: the
+    one-step ablation (x_f^{n+1} and e_0 only, terminal term on xi_1)."""
 
     weights: F6Weights = field(default_factory=F6Weights)
     landing_area: Any = None
@@ -519,6 +523,7 @@ class F6Formulation:
     swing_limits: Any = None
     reach: bool = True
     zmp_margin: float | None = None
+    two_steps: bool = True
     name: str = "f6"
 
     def __post_init__(self) -> None:
@@ -526,7 +531,8 @@ class F6Formulation:
 
     def build(self, ctx) -> Posed:
         inp = f6_input(ctx, margin=self.margin if self.zmp_margin is None else self.zmp_margin,
-                       max_step_duration=self.max_step_duration, landing_area=self.landing_area)
+                       max_step_duration=self.max_step_duration, landing_area=self.landing_area,
+                       two_steps=self.two_steps)
         cands = candidates(inp)
         plan, n = ctx.plan, int(ctx.step)
         if self.reach and not plan.is_double_support_step(n):
