@@ -28,7 +28,7 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def one(src: pathlib.Path, workers: int) -> dict:
+def one(src: pathlib.Path, workers: int, keep: pathlib.Path | None = None, name: str = "") -> dict:
     with tempfile.TemporaryDirectory(prefix="pt_") as d:
         env = dict(os.environ, PYTHONPATH=str(src))
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -41,8 +41,11 @@ def one(src: pathlib.Path, workers: int) -> dict:
         if p.returncode != 0:
             raise SystemExit(f"push-table failed with {src}: {p.stderr[-2000:]}")
         csv = (pathlib.Path(d) / "push_table.csv").read_bytes()
+    if keep is not None:
+        keep.mkdir(parents=True, exist_ok=True)
+        (keep / f"{name.replace(' ', '_')}.csv").write_bytes(csv)
     same = csv == (ROOT / "docs" / "push_table" / "push_table.csv").read_bytes()
-    return {"wall_s": wall, "cpu_s": cpu, "csv_identical_to_docs": same}
+    return {"wall_s": wall, "cpu_s": cpu, "csv_identical_to_docs": same, "csv": csv.decode()}
 
 
 def main(argv=None) -> int:
@@ -51,15 +54,18 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--out", type=pathlib.Path, default=None)
+    ap.add_argument("--keep", type=pathlib.Path, default=None, help="keep each variant's push_table.csv here")
     args = ap.parse_args(argv)
     res: dict = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
                  "load_before": os.getloadavg(), "workers": args.workers, "runs": []}
     variants = [("this tree", ROOT / "src"), ("baseline", args.baseline)]
     for r in range(args.repeats):
         for name, src in (variants if r % 2 == 0 else variants[::-1]):
-            row = {"variant": name, **one(src, args.workers), "load": os.getloadavg()}
+            row = {"variant": name, **one(src, args.workers, args.keep, name), "load": os.getloadavg()}
             res["runs"].append(row)
-            print(json.dumps(row), flush=True)
+            print(json.dumps({k: v for k, v in row.items() if k != "csv"}), flush=True)
+    csvs = {x["variant"]: x.pop("csv") for x in res["runs"]}
+    res["csv_identical_to_baseline"] = csvs["this tree"] == csvs["baseline"]
     for key in ("wall_s", "cpu_s"):
         best = {name: min(x[key] for x in res["runs"] if x["variant"] == name) for name, _ in variants}
         res[f"best_{key}"] = best

@@ -52,7 +52,7 @@ class ActiveSetMPC:
         max_iter: cap on the active-set changes per solve.
     """
 
-    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60) -> None:
+    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 200) -> None:
         P_vv = np.asarray(P_vv, dtype=float)
         k = P_vv.shape[0]
         if P_vv.shape != (k, k) or not 0 < k <= n:
@@ -185,7 +185,7 @@ class ActiveSetMPC:
         self._active = [key_of(j) for j in A]
         self.last_iterations = it
         z_all = np.zeros(m + nb)
-        if A:
+        if A and lam.shape == (len(A),):
             z_all[A] = lam
         z_box = None
         if problem.lb is not None or problem.ub is not None:
