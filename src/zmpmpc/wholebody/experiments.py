@@ -144,15 +144,19 @@ def experiment(name: str) -> Experiment:
 def run_configuration(plan: FootstepPlan, terrain: Any, configuration: str, sim: Any = None,
                       on_tick: Callable[[int, float], None] | None = None) -> Any:
     """Walk ``plan`` over ``terrain`` with one configuration of :data:`CONFIGURATIONS` (module
-    docstring); returns the :class:`~zmpmpc.online.closed_loop.RunResult`."""
+    docstring); returns the :class:`~zmpmpc.online.closed_loop.RunResult` and a dict with the QP
+    adjuster's fallbacks to the analytic flow by reason (``qp_fallbacks``, empty otherwise)."""
     from zmpmpc.online.push_table import make_adjuster
     from zmpmpc.wholebody.walk import WalkConfig, walk
 
     if configuration not in CONFIGURATIONS:
         raise ValueError(f"configuration must be one of {', '.join(CONFIGURATIONS)}, got {configuration!r}")
     if configuration == "offline":
-        return walk(plan, "none", config=WalkConfig.of(regenerate=False), terrain=terrain, sim=sim, on_tick=on_tick)
-    return walk(plan, make_adjuster(configuration), config=WalkConfig(), terrain=terrain, sim=sim, on_tick=on_tick)
+        res = walk(plan, "none", config=WalkConfig.of(regenerate=False), terrain=terrain, sim=sim, on_tick=on_tick)
+        return res, {"qp_fallbacks": {}}
+    adj = make_adjuster(configuration)
+    res = walk(plan, adj, config=WalkConfig(), terrain=terrain, sim=sim, on_tick=on_tick)
+    return res, {"qp_fallbacks": dict(getattr(adj, "fallbacks", {}))}
 
 
 def stance_frame(res: Any, signal: np.ndarray) -> np.ndarray:
@@ -258,6 +262,7 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     terrain = preset(terrain_name)
     sim = Hrp2Sim(terrain=terrain)
     results: dict[str, Any] = {}
+    extra: dict[str, dict[str, Any]] = {}
     bar = None
     if progress:
         from tqdm import tqdm
@@ -284,8 +289,9 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
                     renderer.update_scene(sim.data, camera=cam)
                     frames.append(renderer.render().copy())
 
-        res = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook)
+        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook)
         results[conf] = res
+        extra[conf] = info
         if renderer is not None:
             renderer.close()
             if frames:
@@ -304,7 +310,7 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
         bar.close()
     files["plot"] = plot_experiment(exp, results, out / f"{name}_hrp2.png")
     files["top"] = plot_top(exp, terrain, results, out / f"{name}_hrp2_top.png")
-    per = {c: configuration_numbers(r) for c, r in results.items()}
+    per = {c: configuration_numbers(r) | extra[c] for c, r in results.items()}
     main = per.get("all", per[configurations[-1]])
     numbers = {
         "experiment": name, "title": exp.title, "paper": exp.paper, "short": short,
@@ -408,7 +414,7 @@ def plot_top(exp: Experiment, terrain: Any, results: dict[str, Any], path: Path)
     sole = hrp2_limits().sole
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
     first = next(iter(results.values()))
-    pts = first.plan_initial.footsteps[:, :2]
+    pts = np.vstack([first.plan_initial.footsteps[:, :2]] + [r.plan_final.footsteps[:, :2] for r in results.values()])
     xmin, xmax = pts[:, 0].min() - 0.35, pts[:, 0].max() + 0.35
     ymin, ymax = pts[:, 1].min() - 0.3, pts[:, 1].max() + 0.3
     for t in terrain.tiles:
