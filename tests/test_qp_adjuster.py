@@ -129,3 +129,24 @@ def test_f4_enumerated_timing_picks_a_candidate():
     assert lin.extension_samples > 0
     assert enum.info["nu_linear"] == pytest.approx(lin.info["nu_continuous"])
     assert enum.extension_samples in enum.info["nu_candidates"] and enum.extension_samples > 0
+
+
+def test_window_option_lets_the_qp_act_after_80_percent():
+    """A forward push at 80 % of single support: with the paper's 0-80 % window f4 can no longer move
+    the pushed step's next foot and falls at 0.78 bw (its table value is 0.732); with window=(0, 1)
+    it moves it (limited by the swing redesign) and survives (table value 0.829)."""
+    import math
+
+    from zmpmpc.online.loop import LoopConfig, run
+    from zmpmpc.online.scenarios import PushSpec, push_plan
+
+    def go(**kw):
+        plan = push_plan()
+        spec = PushSpec(step=3, phase=0.8, duration_fraction=0.1, fraction_bw=0.78, direction="forward")
+        return run(plan, QPAdjuster("f4", time_budget_s=math.inf, **kw), disturbances=[spec.force(plan)],
+                   loop=LoopConfig.of(log_cycles=True))
+
+    assert not go().survived
+    assert go(window=(0.0, 1.0)).survived
+    with pytest.raises(ValueError, match="window must be"):
+        QPAdjuster("f4", window=(0.5, 0.2))
