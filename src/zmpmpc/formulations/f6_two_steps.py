@@ -47,19 +47,23 @@ order there, exact at e_a, convex in sigma_0; a tangent at 0 alone would charge 
 a_0, a_1 the designed ZMP anchors (Eq. 12's p_l^n; the regulariser makes the ZMP unique).
 Constraints: the two sole cones/boxes above; d_1 in the landing area relative to the stance foot
 n, d_2 in the landing area relative to the moved foot n+1 (Fig. 10 right, ``StepOffsetBox`` rows);
-sigma_0 in [sigma_0n, e^{omega (T_r + e_max)}], e_max = max_step_duration - T_n; e_1 in
-[0, max_step_duration - T_{n+1}]. Every candidate QP is feasible (x = the plan unchanged is), so f6
-never needs the analytic fallback for infeasibility. The swing limits are not in the QP: the
-loop's swing redesign (``online/swing.py``) reduces a step the foot cannot reach.
-When foot n+2 does not exist (the last step), the terminal term is on xi_1 (weight w_xi2) and
-x = [z_0, sigma_0, d_1].
+e_0 in one interval [e_a, e_b] of ``E0_EDGES`` per candidate (sigma_0 in [sigma_0n e^{omega e_a},
+sigma_0n e^{omega e_b}], e_b <= e_max = max_step_duration - T_n); e_1 in {0, 0.2 s} within
+[0, max_step_duration - T_{n+1}]; the swing reach: x_f^{n+1} + d_1 inside the interval the foot in
+the air can still land in by the touchdown t_ss_end + e_a (``reachable_interval`` of
+``online/swing.py`` per world axis from the foot's state now, given by :class:`SwingReplica`, the
+controller's swing trajectory replayed; reach grows with time, so e_a's reach is inside e_0's).
+Every candidate QP is feasible (x = the plan unchanged is), so f6 never needs the analytic fallback
+for infeasibility. When foot n+2 does not exist (the last step), the terminal term is on xi_1
+(weight w_xi2) and x = [z_0, sigma_0, d_1].
 
 Decode: d = d_1, nu = ln(sigma_0 / sigma_0n) / (omega T) samples (``decision_to_adjustment`` rounds up).
-``build`` poses the e_1 = 0 candidate; ``decode`` solves the others with the same solver and
-keeps the least total cost (the e_1 term added), as f4 (b) does with nu.
+``build`` poses the first candidate (e_0 interval x e_1, :func:`candidates`); ``decode`` solves the
+others with the same solver and keeps the least total cost (the e_1 term added), as f4 (b) does
+with nu, then mirrors the controller's plan edit on the replica.
 
 Readable reference: :func:`solve_opti` writes the original (bilinear, exponential) problem in
-CasADi Opti with p_0, e_0, e_1 as they are; the QP is its exact reformulation for each e_1
+CasADi Opti with p_0, e_0, e_1 as they are; the QP is its exact reformulation for each candidate
 (tests/test_f6_two_steps.py). :func:`rollout` integrates the piecewise-constant-ZMP LIPM exactly
 (cosh / sinh) to check the predicted xi_1, xi_2.
 """
