@@ -300,7 +300,25 @@ class LIPMAdapter:
             sat = [False] * n
             if rng_state is not None:
                 L_m = [0.0] * (2 * n)  # measured ZMP
-            for j in range(n):
+            tight = rng_state is None and not saturate and (ecx, ecy, evx, evy, epx, epy) == (x, y, vx, vy, px, py)
+            if tight:
+                # the common case, the same arithmetic as below with the estimate = the plant state
+                for j in range(n):
+                    dx = Ax[j] + k1 * (cxl[j] - x) + k2 * (vxl[j] - vx) + k3 * (pxl[j] - px)
+                    dy = Ay[j] + k1 * (cyl[j] - y) + k2 * (vyl[j] - vy) + k3 * (pyl[j] - py)
+                    px = px + lk * (dx - px)
+                    py = py + lk * (dy - py)
+                    e = px - eqx[j]
+                    y0 = x - e
+                    x = e + y0 * ch + vx / w * sh
+                    vx = y0 * w * sh + vx * ch
+                    e = py - eqy[j]
+                    y0 = y - e
+                    y = e + y0 * ch + vy / w * sh
+                    vy = y0 * w * sh + vy * ch
+                    put((dx, dy, px, py, x, y, vx, vy))
+                ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
+            for j in (() if tight else range(n)):
                 dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
                 dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
                 if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
@@ -363,19 +381,25 @@ class LIPMAdapter:
             stance = ctl.plan.footsteps[n_step]
             sx_, sy_ = float(stance[0]), float(stance[1])
             margin, max_e = pc.fall_margin, pc.max_com_error
-            for k in range(k0, k_end):
-                if k % self.fall_every == 0 or k == K - 1:
-                    o = 8 * (k - k0)
-                    xx, yy = out[o + 4], out[o + 5]
-                    xi_x = xx + out[o + 6] / w
-                    xi_y = yy + out[o + 7] / w
-                    if reg0.distance(xi_x, xi_y) > margin:
-                        ok = False
-                        break
-                    err = math.hypot(xx - sx_, yy - sy_)
-                    if err > max_e or not math.isfinite(err):
-                        ok = False
-                        break
+            checks = [k for k in range(k0, k_end) if k % self.fall_every == 0 or k == K - 1]
+            J = np.array(checks, dtype=np.intp) - k0
+            hr = getattr(reg0, "_halfplanes", None)
+            outside = np.ones(J.size, dtype=bool)
+            if hr:  # a capture point inside the region (ConvexPolygon.contains) is at distance 0
+                Xc = XI[J]
+                outside[:] = False
+                for nx_, ny_, d_ in hr:
+                    outside |= (nx_ * Xc[:, 0] + ny_ * Xc[:, 1] - d_) > 1e-12
+            for c, jj in enumerate(J.tolist()):
+                o = 8 * jj
+                xx, yy = out[o + 4], out[o + 5]
+                if outside[c] and reg0.distance(xx + out[o + 6] / w, yy + out[o + 7] / w) > margin:
+                    ok = False
+                    break
+                err = math.hypot(xx - sx_, yy - sy_)
+                if err > max_e or not math.isfinite(err):
+                    ok = False
+                    break
         if not ok:
             if rng_state is not None:
                 plant._rng.bit_generator.state = rng_state
