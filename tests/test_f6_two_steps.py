@@ -185,3 +185,15 @@ def test_one_step_ablation_drops_the_second_foot(ctx):
     x1 = solve_problem(one.problem, "quadprog").x
     x2 = solve_problem(two.problem, "quadprog").x
     assert np.max(np.abs(x1[3:5] - x2[3:5])) > 1e-4
+
+
+def test_f6_implements_the_formulation_protocol_and_the_registry_name():
+    """F6Formulation is a :class:`Formulation`; ``get_adjuster("qp-2step")`` is the QPAdjuster with f6 and
+    no 0-80 % window (qp.TWO_STEP_SETTINGS)."""
+    from zmpmpc.adjusters import get_adjuster
+    from zmpmpc.formulations.base import Formulation
+
+    assert isinstance(f6.F6Formulation(), Formulation)
+    a = get_adjuster("qp-2step")
+    assert a.formulation == "f6" and a.window == (0.0, 1.0)
+    assert isinstance(a.formulation_impl, f6.F6Formulation)
