@@ -148,6 +148,8 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
            [decide(s.x, po, c) if s.found else None for s, po, c in zip(sols, posed, ctxs)], len(posed))
     out["active_set_iterations_median"] = float(np.median(iters))
     out["active_set_iterations_max"] = int(np.max(iters))
+    out["active_set_fallbacks_warm"] = aset.fallbacks
+    aset.fallbacks = 0
     runs = []
     for _ in range(repeats):  # the same without the carried active set (each solve from x_u)
         seq = []
@@ -156,6 +158,7 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
             seq.append(check(po.problem, aset.solve(po.problem), "active-set cold"))
         runs.append(seq)
     sols = _best(runs)
+    out["active_set_fallbacks_cold"] = aset.fallbacks
     record("condensed structured active set, cold (from the preview law x_u)", sols,
            [decide(s.x, po, c) if s.found else None for s, po, c in zip(sols, posed, ctxs)], len(posed))
     sp_posed = []

@@ -128,3 +128,19 @@ def test_active_set_solver_checks_its_block_and_cold_starts_without_history():
     bad = Problem(P=pr.P + np.eye(pr.n) * 1e-3, q=pr.q, G=pr.G, h=pr.h, lb=pr.lb, ub=pr.ub)
     with pytest.raises(ValueError, match="P_vv"):
         ws.solve(bad)
+
+
+def test_active_set_solver_hands_a_cycling_solve_to_the_dual_method():
+    """From an empty active set the add/drop loop can cycle (recorded cycle 1 does: ~22 rows active);
+    with a cap of 5 changes the solve must still return the optimum, through quadprog's dual method
+    on the constant-block factor, and count the fallback."""
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC
+
+    ctxs, f, w, posed = _sequence(2)
+    pr = posed[1].problem
+    k = 2 * f._maps(ctxs[0].gains).nb
+    ws = ActiveSetMPC(pr.P[:k, :k], pr.n, max_iter=5)
+    sol = check(pr, ws.solve(pr), "active-set")
+    ref = solve_problem(pr, "quadprog")
+    assert ws.fallbacks == 1
+    assert sol.found and abs(sol.obj - ref.obj) <= 1e-9 * max(1.0, abs(ref.obj))

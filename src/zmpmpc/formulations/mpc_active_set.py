@@ -27,8 +27,10 @@ b = (d (2), nu, s) the border, has three properties this solver uses:
 Iteration (a primal-dual active-set method): solve the KKT system of the working set A; drop the row
 with the most negative multiplier if any is < 0; else add the most violated row if any violates by
 more than ``tol``; else x is the optimum (primal feasible, lambda >= 0, complementary: the KKT
-conditions of the convex QP). ``max_iter`` caps the loop; the caller checks the answer with
-:func:`zmpmpc.qp.solve.check` like any backend's. The bounds are handled as rows of G.
+conditions of the convex QP). This loop can cycle from a poor start; after ``max_iter`` changes the
+solve goes to quadprog (Goldfarb-Idnani's dual method, which terminates) with the constant-block
+factor (``quadprog_backend.BorderedFactor``), and its active rows start the next cycle. The caller
+checks the answer with :func:`zmpmpc.qp.solve.check` like any backend's. The bounds are rows of G.
 """
 
 from __future__ import annotations
@@ -52,7 +54,7 @@ class ActiveSetMPC:
         max_iter: cap on the active-set changes per solve.
     """
 
-    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 200) -> None:
+    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60) -> None:
         P_vv = np.asarray(P_vv, dtype=float)
         k = P_vv.shape[0]
         if P_vv.shape != (k, k) or not 0 < k <= n:
@@ -67,7 +69,9 @@ class ActiveSetMPC:
         self.P_vv_inv = Linv.T @ Linv
         self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
         self._active: list[Hashable] = []
+        self._factor = None  # quadprog's bordered factor, built on the first fallback
         self.last_iterations = 0
+        self.fallbacks = 0  # solves handed to quadprog (the loop reached max_iter)
 
     def reset(self) -> None:
         """Forget the previous active set (the next solve starts from the unconstrained optimum)."""
@@ -182,6 +186,25 @@ class ActiveSetMPC:
                 continue
             status = "solved"
             break
+        if status != "solved":
+            # the loop cycles (it can from a poor start; the carried active set is rarely poor): the
+            # dual method of Goldfarb and Idnani (quadprog), which terminates, on the same P with the
+            # constant-block factor; its active rows (|G x - h| <= 1e-9) start the next cycle
+            from zmpmpc.qp.backends import quadprog_backend
+
+            if self._factor is None:
+                self._factor = quadprog_backend.BorderedFactor(self.P_vv, n)
+            raw = quadprog_backend.solve_factorized(problem, self._factor)
+            if raw.x is not None:
+                r = residual(raw.x)
+                self._active = [key_of(j) for j in np.flatnonzero(np.abs(r) <= 1e-9).tolist()]
+            else:
+                self._active = []
+            self.last_iterations = it
+            self.fallbacks += 1
+            raw.solve_time_s = time.perf_counter() - t0
+            raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
+            return raw
         self._active = [key_of(j) for j in A]
         self.last_iterations = it
         z_all = np.zeros(m + nb)
