@@ -28,7 +28,6 @@ wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides;
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
@@ -37,6 +36,7 @@ import numpy as np
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
 from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
+from zmpmpc.geometry import Sole
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 
 FORMULATIONS = ("f5", "f3", "f4", "f6")
@@ -64,11 +64,9 @@ SOFT_AREA_WEIGHT = 100.0
 
 def inside_permissible_area(p: np.ndarray, stance: np.ndarray, sole: Any, margin: float) -> bool:
     """True when the world point ``p`` lies in the sole rectangle of the ``stance`` pose
-    (x, y, theta) shrunk by ``margin`` (the grey region of Fig. 10; the analytic flow's test 1)."""
-    c, sn = math.cos(stance[2]), math.sin(stance[2])
-    dx, dy = p[0] - stance[0], p[1] - stance[1]
-    xl, yl = c * dx + sn * dy, -sn * dx + c * dy
-    return abs(xl) <= sole.length / 2.0 - margin and abs(yl) <= sole.width / 2.0 - margin
+    (x, y, theta) shrunk by ``margin`` (the grey region of Fig. 10; the analytic flow's test 1):
+    :meth:`zmpmpc.geometry.Sole.contains_world`, the one permissible-area test."""
+    return Sole(sole.length, sole.width).contains_world(stance, p, margin, tol=0.0)
 
 
 class QPAdjuster:

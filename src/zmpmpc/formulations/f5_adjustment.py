@@ -34,13 +34,12 @@ The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from zmpmpc.footsteps import rotation as rot
+from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
@@ -291,8 +290,7 @@ class F5Formulation:
         dxn = nxt[:2] - stance[:2]
         inp = F5Input(p0=p0, stance=stance, half=half, alpha=a, betas=betas, delta_x_next=dxn,
                       next_side=plan.sides[n + 1], m=m)
-        c, sn = math.cos(stance[2]), math.sin(stance[2])
-        e = np.array([[c, sn], [-sn, c]])                      # rows: R_n[:, r]
+        e = np.ascontiguousarray(rot(float(stance[2])).T)     # rows: R_n[:, r]
         G = np.zeros((8 + Gt.shape[0], nx))
         h = np.empty(G.shape[0])
         loc = e @ (p0 - stance[:2])

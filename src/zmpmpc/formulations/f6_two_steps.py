@@ -76,7 +76,7 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc.footsteps import rotation as rot
+from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
