@@ -8,6 +8,9 @@ import pathlib
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from zmpmpc.adjusters import ALIASES
+    from zmpmpc.online.push_table import QP_CONFIGURATIONS
+
     p = subparsers.add_parser(
         "push-table",
         help="push-recovery table: largest push survived per direction / phase / adjuster",
@@ -24,12 +27,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="output folder (default: %(default)s)")
     p.add_argument("--quick", action="store_true",
                    help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
-    p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005, quick 0.05)")
+    p.add_argument("--tol", type=float, default=None, help="bisection tolerance [bw] (default 0.005 on lipm, 0.05 on mujoco; quick 0.05)")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
     p.add_argument("--adjusters", default=None,
-                   help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all); "
-                        "QP rows: qp (= qp-f5), qp-f3, qp-f4; 'none' is an alias of shift")
+                   help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all; "
+                        f"on mujoco also qp,qp-f4); QP rows: {', '.join(QP_CONFIGURATIONS)} (qp = qp-f5); "
+                        f"aliases: {', '.join(f'{a} = {n}' for a, n in ALIASES.items())}")
     p.add_argument("--bound", action="store_true",
                    help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.online.bound, LIPM only), "
                         "their percentages and bound_fraction.png")
