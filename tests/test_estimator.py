@@ -20,6 +20,7 @@ MG = 58.0 * 9.81
 @pytest.mark.parametrize("field, value", [
     ("com_height", 0.1), ("dt", 0.0), ("contact_on", 0.0), ("contact_off", 60.0), ("sigma_meas", 0.0),
     ("sigma_acc", -1.0), ("sigma_bias", float("nan")), ("vz_tau", 0.0), ("sole_plate_mass", -0.1),
+    ("anchor_confirm_fraction", 1.0),
 ])
 def test_bad_config_is_a_clear_error_naming_the_field(field, value):
     with pytest.raises(ValueError, match=field):
@@ -88,6 +89,40 @@ def test_contact_hysteresis_and_anchor(half_sitting):
     np.testing.assert_allclose(e.sole_pose("left")[:3, 3], feet["left"][:3, 3], atol=1e-12)
     e = up(0.0, 0.0)
     assert e.contact == "none" and e.zmp is None
+
+
+def test_a_touching_down_foot_is_anchored_for_good_only_once_it_carries_half_the_load(half_sitting):
+    """A sole that touches down with little load is re-anchored where the kinematics from the other
+    (confirmed) foot put it, and gives the base no weight: a left leg that moves while lightly loaded
+    (a sole still rolling or sliding) moves that anchor, not the CoM estimate. Above half the load
+    (anchor_confirm_fraction 0.5) the anchor is fixed; with 0 it is fixed at the first contact."""
+    from zmpmpc.robot import JOINT_NAMES
+
+    q0, feet = half_sitting
+    q1 = q0.copy()
+    q1[list(JOINT_NAMES).index("LLEG_HIP_P")] += 0.02  # left hip pitch: the left sole moves
+    for frac in (0.5, 0.0):
+        est = StateEstimator(EstimatorConfig(anchor_confirm_fraction=frac))
+        est.reset(q0, feet["left"], feet["right"], imu_quat=[1.0, 0.0, 0.0, 0.0])
+
+        def up(q, fl, fr):
+            return est.update(q_meas=q, imu_quat=[1.0, 0.0, 0.0, 0.0], gyro=np.zeros(3),
+                              wrench_left=_wrench(fl), wrench_right=_wrench(fr))
+
+        c0 = up(q0, 0.0, MG).com_kinematic  # the left foot lifts off
+        up(q0, 100.0, MG - 100.0)  # touches down lightly at its old place
+        e = up(q1, 100.0, MG - 100.0)  # the lightly loaded left leg moves
+        moved = e.sole_position("left")[0] - feet["left"][0, 3]
+        if frac > 0.0:
+            assert abs(moved) > 0.005  # re-anchored with the kinematics, the base stays on the right foot
+            cx_right_only = e.com_kinematic[0]
+            e = up(q1, 0.6 * MG, 0.4 * MG)  # now it carries 60 %: confirmed, the base uses both
+            np.testing.assert_allclose(e.com_kinematic[0], cx_right_only, atol=1e-9)
+            e2 = up(q0, 0.6 * MG, 0.4 * MG)  # the leg moves back: the confirmed anchor stays
+            np.testing.assert_allclose(e2.sole_position("left"), e.sole_position("left"), atol=1e-12)
+        else:
+            np.testing.assert_allclose(moved, 0.0, atol=1e-12)  # anchored at the first contact
+            assert abs(e.com_kinematic[0] - c0[0]) > 1e-4  # the loaded anchor pulls the base
 
 
 def test_zmp_from_the_wrenches_at_the_anchored_soles(half_sitting):

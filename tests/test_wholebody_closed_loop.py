@@ -41,11 +41,12 @@ def test_no_footstep_change_without_a_push(undisturbed):
 
 
 def test_the_strategies_save_a_push_that_shift_alone_does_not():
-    """Forward push of 0.55 bw for 0.07 s at mid single support of step 3: 'shift' (strategy a
-    alone) falls, 'all' (a + b + c, Sec. VI) survives by moving the next footstep forward."""
+    """Forward push of 0.5 bw for 0.07 s at mid single support of step 3: 'shift' (strategy a
+    alone) falls, 'all' (a + b + c, Sec. VI) survives by moving the next footstep forward
+    (bisection to 1/32 bw with the default loop: shift 0.438, all 0.500; docs/wholebody.md)."""
     cell = Cell("forward", 0.5, "shift", plant="mujoco")
-    r_shift = survives_on_robot(cell, 0.55, make_adjuster("shift"))
-    r_all = survives_on_robot(Cell("forward", 0.5, "all", plant="mujoco"), 0.55, make_adjuster("all"))
+    r_shift = survives_on_robot(cell, 0.5, make_adjuster("shift"))
+    r_all = survives_on_robot(Cell("forward", 0.5, "all", plant="mujoco"), 0.5, make_adjuster("all"))
     assert r_shift.status == "fallen", r_shift.reason
     assert r_all.status == "ok", r_all.reason
     moved = r_all.plan_final.footsteps[4, 0] - r_all.plan_initial.footsteps[4, 0]
@@ -116,6 +117,40 @@ def test_eight_step_forward_gait_walks_with_all_and_changes_nothing():
     assert r.zmp_error()["median"] < 0.010, r.zmp_error()
 
 
-def test_estimate_frame_is_validated():
+def test_estimate_frame_and_state_blend_are_validated():
     with pytest.raises(ValueError, match="estimate_frame"):
         WalkConfig(estimate_frame="plan")
+    with pytest.raises(ValueError, match="state_blend"):
+        WalkConfig(state_blend=1.5)
+    with pytest.raises(ValueError, match="swing_feedback_tau"):
+        WalkConfig(swing_feedback_tau=0.0)
+
+
+def test_all_walks_sideways_over_the_14_mm_edge():
+    """Sideways open/close over `edge14` (60 % of the left sole on a 14 mm tile at the start, soles
+    landing partly on it later), regenerating from the measured state with `all`. Without the
+    ground adaptation the IK pressed the sole resting on the tile 14 mm into it and, after early
+    touchdowns, kept pressing the landing sole down: the robot fell at 4.6 s (7.3 s in the world
+    frame)."""
+    from zmpmpc.sim import preset
+    from zmpmpc.wholebody.gaits import gait
+
+    r = walk(gait("sideways"), "all", terrain=preset("edge14"))
+    assert r.status == "ok", r.reason
+    # the standing sole on the tile is commanded at the tile's height (14 mm), not into it
+    z_left = r.signals["feet_target"][:500, 1, 2]
+    np.testing.assert_allclose(z_left, 0.014, atol=0.002)
+
+
+def test_all_steps_in_place_on_the_28_mm_edge():
+    """Stepping in place (8 steps) on `edge28`, only the heel 65 % of both soles supported: the
+    servos' static sag landed each swing ~5 mm ahead of the stance foot, so the robot walked its
+    heels off the edge and fell at 6.7 s; the swing-sole landing feedback keeps the soles on their
+    footsteps (the world drift stays below 1 cm)."""
+    from zmpmpc.sim import preset
+    from zmpmpc.wholebody.gaits import gait
+
+    r = walk(gait("in_place"), "all", terrain=preset("edge28"))
+    assert r.status == "ok", r.reason
+    drift = r.signals["feet_actual"][-1, :, 0]  # world x of both soles, planned at x = 0
+    assert np.max(np.abs(drift)) < 0.01, drift

@@ -17,10 +17,16 @@ with the *measured* angles (the commanded ones cannot see the servo deflection t
    :func:`zmpmpc.sim.measured_zmp` does), with hysteresis: a foot comes into contact when
    f_z > ``contact_on`` (50 N, hrpsys-base's ``contact_decision_threshold``, about 9 % of the
    570 N weight) and leaves it when f_z < ``contact_off`` (30 N).
-4. **Anchor (leg odometry).** A foot in contact keeps the world position p_W^f it had when it
-   touched down (its anchor); a foot that touches down is anchored where the kinematics put it
-   then (its z taken from ``T_world_*_ref`` when the caller knows the ground height). The base
-   position is the f_z-weighted mean over the anchored feet in contact,
+4. **Anchor (leg odometry).** A foot in contact keeps the world position p_W^f it had when its
+   anchor was confirmed; a foot that touches down is anchored where the kinematics put it (its z
+   taken from ``T_world_*_ref`` when the caller knows the ground height), *provisionally*: while
+   it carries less than ``anchor_confirm_fraction`` of the measured vertical load it is
+   re-anchored every update where the kinematics from the confirmed feet put it and gives the
+   base no weight (at first contact a sole is rarely flat and settled: a heel strike, a sole
+   rolling onto a tile's edge, an early touchdown still sliding; anchoring it there put its
+   centre 5-10 mm off and moved the whole estimate when its load came). The base position is the
+   f_z-weighted mean over the confirmed anchored feet in contact (all anchored feet in contact if
+   none is confirmed),
    p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f(q)),  w_f = f_z,f / sum f_z,
    and the kinematic CoM is c_kin = p_W^B + R_W^B c_B(q). Without any contact the base keeps
    its last position.
@@ -73,6 +79,9 @@ class EstimatorConfig:
         vz_tau: low-pass time constant of the vertical CoM velocity [s].
         sole_plate_mass: mass below each F/T sensor [kg] (0.2, ``hrp2_params.Masses.sole_plate``).
         sole_plate_com: its CoM in the sole frame [m] ((0, 0, 0.005), the model's sole plate).
+        anchor_confirm_fraction: share of the total measured f_z above which a foot's anchor is
+            confirmed (step 4) in [0, 1); 0 = anchored for good at first contact (the former
+            behaviour). Ours: 0.5, reached in the middle of the dual-support load transfer.
     """
 
     com_height: float = 0.81
@@ -85,6 +94,7 @@ class EstimatorConfig:
     vz_tau: float = 0.02
     sole_plate_mass: float = 0.2
     sole_plate_com: tuple[float, float, float] = (0.0, 0.0, 0.005)
+    anchor_confirm_fraction: float = 0.5
 
     def __post_init__(self) -> None:
         if not (0.3 <= float(self.com_height) <= 2.0):
@@ -99,6 +109,9 @@ class EstimatorConfig:
         if not (math.isfinite(self.sole_plate_mass) and 0.0 <= self.sole_plate_mass <= 5.0):
             raise ValueError(f"EstimatorConfig.sole_plate_mass must be in [0, 5] kg, got {self.sole_plate_mass!r}")
         finite_array("EstimatorConfig.sole_plate_com", self.sole_plate_com, (3,))
+        if not (math.isfinite(self.anchor_confirm_fraction) and 0.0 <= self.anchor_confirm_fraction < 1.0):
+            raise ValueError(f"EstimatorConfig.anchor_confirm_fraction must be in [0, 1), "
+                             f"got {self.anchor_confirm_fraction!r}")
 
     @property
     def omega(self) -> float:
@@ -303,6 +316,7 @@ class StateEstimator:
             R_wb = U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
         self._R_wi = (R_wb @ H["imu"][:3, :3]).tolist()
         self._anchor = {"left": Tl[:3, 3].tolist(), "right": Tr[:3, 3].tolist()}
+        self._confirmed = {"left": True, "right": True}
         self._contact = {"left": True, "right": True}
         p_b = 0.5 * ((Tl[:3, 3] - R_wb @ H["left"][:3, 3]) + (Tr[:3, 3] - R_wb @ H["right"][:3, 3]))
         self._p_b = p_b.tolist()
@@ -365,16 +379,22 @@ class StateEstimator:
             self._contact[k] = fw[2] > (cfg.contact_off if on else cfg.contact_on)
             feet[k] = (R, fw, tw, rp)
         # -- anchors and base position: p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f) ------------------
-        cx = cy = cz = wsum = 0.0
+        fz_tot = max(feet["left"][1][2], 0.0) + max(feet["right"][1][2], 0.0)
+        frac = cfg.anchor_confirm_fraction
         for k in ("left", "right"):
+            if self._contact[k] and self._anchor[k] is not None and not self._confirmed[k]:
+                self._confirmed[k] = feet[k][1][2] >= frac * fz_tot
+        anchored = [k for k in ("left", "right") if self._contact[k] and self._anchor[k] is not None]
+        base_feet = [k for k in anchored if self._confirmed[k]] or anchored
+        cx = cy = cz = wsum = 0.0
+        for k in base_feet:
             a = self._anchor[k]
-            if self._contact[k] and a is not None:
-                wk = max(feet[k][1][2], 1e-3)
-                rp = feet[k][3]
-                cx += wk * (a[0] - rp[0])
-                cy += wk * (a[1] - rp[1])
-                cz += wk * (a[2] - rp[2])
-                wsum += wk
+            wk = max(feet[k][1][2], 1e-3)
+            rp = feet[k][3]
+            cx += wk * (a[0] - rp[0])
+            cy += wk * (a[1] - rp[1])
+            cz += wk * (a[2] - rp[2])
+            wsum += wk
         if wsum > 0.0:
             self._p_b = [cx / wsum, cy / wsum, cz / wsum]
         pbx, pby, pbz = self._p_b
@@ -384,13 +404,17 @@ class StateEstimator:
             rp = feet[k][3]
             kin = [pbx + rp[0], pby + rp[1], pbz + rp[2]]
             if self._contact[k]:
-                if self._anchor[k] is None:  # touchdown: anchor where the kinematics put the sole
+                if self._anchor[k] is None or (not self._confirmed[k] and k not in base_feet):
+                    # touchdown, or still provisional: anchor where the kinematics put the sole
                     if refs[k] is not None:
                         kin[2] = float(np.asarray(refs[k])[2, 3])
+                    if self._anchor[k] is None:
+                        self._confirmed[k] = frac == 0.0
                     self._anchor[k] = kin
                 pos[k] = self._anchor[k]
             else:
                 self._anchor[k] = None
+                self._confirmed[k] = False
                 pos[k] = kin
         rc = _mv(Rwb, c_b[0], c_b[1], c_b[2])
         c_kin = [pbx + rc[0], pby + rc[1], pbz + rc[2]]

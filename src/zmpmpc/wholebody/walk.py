@@ -5,7 +5,8 @@ Below the controller (:class:`~zmpmpc.online.controller.PatternController`, gene
 
 1. **Estimator** (``estimator=``): ``'measured'`` = :class:`~zmpmpc.wholebody.estimator.
    StateEstimator` (measured joint angles, chest IMU attitude, F/T contacts, stance-foot anchor,
-   LIPM Kalman filter: the actual CoM as the robot knows it, Sec. IV); ``'commanded'`` = the CoM
+   LIPM Kalman filter: the actual CoM as the robot knows it, Sec. IV; handed on in the plan's
+   frame anchored at the supporting feet, ``WalkConfig.estimate_frame``); ``'commanded'`` = the CoM
    of the IK model at the *commanded* joint angles, corrected by the feet's measured positions and
    the IMU's attitude error, of which only the share ``estimator_gain`` of the low-passed deviation
    enters (kappa = 0: regeneration from the commanded state); ``'truth'`` = MuJoCo's CoM.
@@ -14,9 +15,10 @@ Below the controller (:class:`~zmpmpc.online.controller.PatternController`, gene
    that modify the sole targets), or ``None`` with the ZMP feedback on the CoM target
    d(dc)/dt = K (p_meas - p_gen) - dc / T_leak.
 3. **Whole-body IK** in PlaCo (:class:`~zmpmpc.wholebody.ik.WholeBodyIK`): CoM at (x, y, h), trunk
-   upright, soles at the (stabilised) targets from :meth:`PatternController.feet` -> 30 joint
-   angles -> MuJoCo position servos. An IK failure keeps the previous joint targets for that tick
-   (counted in ``signals['ik_failed']``), never stops the loop.
+   upright, soles at the (stabilised) targets from :meth:`PatternController.feet` (at the measured
+   ground height, ``ground_adaptation``; the swing sole with its landing correction,
+   ``swing_feedback``) -> 30 joint angles -> MuJoCo position servos. An IK failure keeps the
+   previous joint targets for that tick (counted in ``signals['ik_failed']``), never stops the loop.
 4. **Falls**: waist below 0.45 m or tilted > 45 deg (every 10 ms); at the end also the capture
    point inside the final support polygon (within ``stand_tol``).
 
@@ -27,6 +29,7 @@ pushes are scheduled in walking-loop time.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -123,6 +126,20 @@ class WalkConfig(RunConfig):
             feet in contact, low-passed with 0.1 s). Without it a sole resting on a 14 mm tile is
             commanded 14 mm into it.
         ground_tau: time constant of that height adaptation [s].
+        swing_feedback: with the 'measured' estimator, the swing sole's IK target is corrected
+            along its heading u by the integral of its measured error, c' = u . (x_plan - x_meas) / tau,
+            |c| <= 2 cm, x_meas its estimated position in the support-anchored frame; c is held in
+            single support and returns to 0 in dual support (0.1 s). Without it the servos' static sag (the body stands
+            0.35 deg backward of the IK model) lands every swing about 5 mm ahead relative to the
+            stance foot: harmless on flat ground in the support frame, but stepping in place on
+            edge28 it walked the heels off the edge in 8 steps. Along u only: laterally the error
+            is the swing's tracking lag, which the integral turned into an 8 mm overshoot of the
+            sideways steps (the right sole then landed on the edge of edge14's tile and the robot
+            fell with `shift`). ``swing_feedback_tau`` = tau [s].
+        state_blend: share b in [0, 1] of the measured error that enters the generation's initial
+            state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
+            current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
+            (default), 0 = from the reference (the stabiliser alone sees the error).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -141,6 +158,9 @@ class WalkConfig(RunConfig):
     estimate_frame: str = "support"
     ground_adaptation: bool = True
     ground_tau: float = 0.02
+    swing_feedback: bool = True
+    swing_feedback_tau: float = 0.05
+    state_blend: float = 1.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -162,6 +182,9 @@ class WalkConfig(RunConfig):
             raise ValueError(f"estimate_frame must be one of {ESTIMATE_FRAMES}, got {self.estimate_frame!r}")
         positive("vel_tau", self.vel_tau)
         positive("ground_tau", self.ground_tau)
+        if not (isinstance(self.state_blend, (int, float)) and 0.0 <= self.state_blend <= 1.0):
+            raise ValueError(f"state_blend must be in [0, 1], got {self.state_blend!r}")
+        positive("swing_feedback_tau", self.swing_feedback_tau)
         positive("zmp_tau", self.zmp_tau)
         nonnegative("calibration", self.calibration)
         if self.controller.limits.swing_limits.height > 0.2:
@@ -231,6 +254,8 @@ class Hrp2Adapter:
         self.z_lift = dict(self.foot_z)
         self.early = {"left": False, "right": False}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
+        self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
+        self.c_swing = {"left": 0.0, "right": 0.0}
         for f in ("left", "right"):
             feet0.position[f][2] += self.foot_z[f]
         ik.set_state(sim.targets, T_waist)
@@ -392,6 +417,36 @@ class Hrp2Adapter:
             z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
             self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
 
+    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Swing-sole landing feedback (``WalkConfig.swing_feedback``): the sole targets with the
+        integral correction c of the swing sole's forward error (along its heading u) added,
+        c' = u . (x_plan - x_meas) / tau while the sole swings (plan) and is out of contact (F/T),
+        held in single support and returned to 0 in dual support (both soles loaded),
+        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried)."""
+        est, dt = self.est, self.dt
+        a = dt / self.cfg.swing_feedback_tau
+        lim = 0.02
+        out = []
+        for f, T in (("left", Tl), ("right", Tr)):
+            c = self.c_swing[f]
+            contact = est.contact == "both" or est.contact == f
+            ux, uy = math.cos(feet.yaw[f]), math.sin(feet.yaw[f])  # the sole's forward axis
+            swinging = feet.stance is not None and f != feet.stance
+            if swinging and not contact:
+                pm = est.sole_position(f)
+                e = (ux * (feet.position[f][0] - pm[0] - self.delta[0])
+                     + uy * (feet.position[f][1] - pm[1] - self.delta[1]))
+                c = min(lim, max(-lim, c + a * e))
+            elif est.contact == "both" and feet.stance is None:
+                c -= self.dt / 0.1 * c  # dual support: the sole's target returns to the plan
+            self.c_swing[f] = c
+            if c != 0.0:
+                T = T.copy()
+                T[0, 3] += c * ux
+                T[1, 3] += c * uy
+            out.append(T)
+        return out[0], out[1]
+
     def _support_shift(self, est: Any) -> None:
         """delta = sum_f w_f (p_plan,f - p_est,f), w_f = f_z,f / sum f_z over the feet in contact
         (``WalkConfig.estimate_frame``): maps the estimator's world frame onto the plan's at the
@@ -414,7 +469,13 @@ class Hrp2Adapter:
         if self.controller.trajectory is None:
             return StateEstimate(com=self.c_now.copy(), vel=np.zeros(2), zmp=self.c_now.copy())
         if self.estimator is not None:
-            return StateEstimate(com=self.c_now.copy(), vel=self.v_now.copy(), zmp=self.p_filt.copy())
+            c, v = self.c_now.copy(), self.v_now.copy()
+            b = self.cfg.state_blend
+            if b < 1.0:  # q_ref + b (q_est - q_ref), the pattern's state at this cycle's start
+                ref = self.controller.sample(self.time)
+                c_r, v_r = np.array(ref.com), np.array(ref.vel)
+                c, v = c_r + b * (c - c_r), v_r + b * (v - v_r)
+            return StateEstimate(com=c, vel=v, zmp=self.p_filt.copy())
         return StateEstimate(com=self.c_now.copy(), vel=self.v_gen + self.est_dev_v, zmp=self.p_filt.copy())
 
     # -------------------------------------------------------------------------- 1 ms layer
@@ -445,6 +506,8 @@ class Hrp2Adapter:
             if cfg.stabilizer_feet:
                 Tl, Tr = out.T_world_left, out.T_world_right
             self.timings["stabilizer"] += time.perf_counter() - t_s
+        if self.swing_fb:
+            Tl, Tr = self._swing_feedback(feet, Tl, Tr)
         # the demanded ZMP is realised through the CoM target (CoM admittance):
         # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
