@@ -141,9 +141,9 @@ FIG11_HEIGHT = TILE / 2
 #: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
 #: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"
-#: its height: one carpet tile (14 mm), not the paper's two (28 mm), over which today's loop falls
-#: with every configuration (``fig13_28mm``; docs/experiments.md)
-FIG13_HEIGHT = TILE
+#: its height: 20 mm (two stacked layers of 10 mm), not the paper's 28 mm, over which today's loop
+#: falls with every online configuration (``fig13_28mm``; docs/experiments.md)
+FIG13_HEIGHT = 0.020
 
 
 def fig11_layout(height: float = FIG11_HEIGHT, name: str = "fig11") -> Terrain:
