@@ -1,11 +1,12 @@
 """``zmpmpc demo``: the MuJoCo HRP-2 walks an embedded scenario in the paper's closed loop.
 
-The default scenario (:class:`DemoScenario`): 4 forward steps of 0.2 m, a push of 0.55 body weight
+The default scenario (:class:`DemoScenario`): 4 forward steps of 0.2 m, a push of 0.45 body weight
 forward at the middle of the single support of step 3 (lasting 10 % of it), then 2 cycles of
 open/close sideways walking to the left of 0.1 m, with 0.8 s steps and T_dl = 0.1 s. The pattern
 is regenerated every 20 ms from the estimated actual state (Sec. IV) with the ``all`` adjuster
-(Sec. VI); the push is one that ``shift`` (strategy a alone) does not survive
-(tests/test_wholebody_closed_loop.py), so the recovery needs a footstep change.
+(Sec. VI); the push is one that ``shift`` (strategy a alone) does not survive in this scenario
+(measured: ``shift`` falls at 4.97 s, ``all`` walks with 8 footstep-change cycles; docs/wholebody.md),
+so the recovery needs a footstep change.
 
 Outputs in ``out_dir``: ``demo.png`` (designed / generated / measured ZMP and CoM, x and y, the
 push and the step changes marked; footsteps seen from above, planned and as walked),
@@ -49,7 +50,7 @@ class DemoScenario:
     step_length: float = 0.2
     sideways_cycles: int = 2
     sideways_step: float = 0.1
-    push_bw: float = 0.55
+    push_bw: float = 0.45
     push_direction: str = "forward"
     push_step: int = 3
     push_phase: float = 0.5
@@ -71,8 +72,11 @@ class DemoScenario:
 
     @classmethod
     def short(cls) -> "DemoScenario":
-        """A shorter scenario (2 forward steps, the push, 1 sideways cycle) for smoke tests."""
-        return cls(forward_steps=3, sideways_cycles=1, push_step=2)
+        """A shorter scenario (3 forward steps, the push at step 2, 1 sideways cycle) for smoke tests.
+
+        Its push is 0.42 bw: pushed one step earlier, with one step less to recover before the
+        sideways walk, ``all`` falls at 0.45 bw and walks at 0.42 (5 footstep-change cycles)."""
+        return cls(forward_steps=3, sideways_cycles=1, push_step=2, push_bw=0.42)
 
 
 def demo_plan(sc: DemoScenario) -> FootstepPlan:

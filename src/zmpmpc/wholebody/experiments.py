@@ -8,8 +8,8 @@ paragraph). Every experiment is walked with the configurations :data:`CONFIGURAT
 
 * ``offline``: the pattern generated once, never regenerated (``WalkConfig.of(regenerate=False)``);
 * ``shift``: regenerated every 20 ms from the estimated actual state (Eq. 8), strategy (a) only;
-* ``all``: (a) + the step-duration change (b, Eqs. 19-25) + the next-footstep change (c, Eq. 26),
-  combined as in Sec. VI;
+* ``all``: (a) + the next-footstep change (b, alpha, Eq. 19; Eq. 26) + the step-duration change
+  (c, beta, Eq. 25), combined as in Sec. VI (Figs. 9, 10);
 * ``qp``: the QP adjuster (:mod:`zmpmpc.adjusters.qp`) in place of the analytic combination.
 
 The online configurations regenerate from the estimated actual state (``walk()``'s default
@@ -18,8 +18,9 @@ The online configurations regenerate from the estimated actual state (``walk()``
 * ``fig11`` (Sec. VII-A): open/close sideways walking to the left, 0.1 m per opening, over two
   edges aligned with the walking direction x (terrain ``fig11``: 7 mm each, half the paper's
   14 mm, over which today's loop falls online: ``fig11_14mm``, docs/experiments.md).
-* ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a 28 mm edge (two stacked
-  tiles) across x under part of the sole (terrain ``fig13``).
+* ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a platform edge across x under
+  part of the sole (terrain ``fig13``: 20 mm, below the paper's 28 mm, over which today's loop falls
+  online: ``fig13_28mm``, docs/experiments.md).
 * ``fig15`` (Sec. VII-C): forward walking over a course of edges in both directions (terrain
   ``fig15``; the paper gives no dimensions: our layout, 10 mm per tile layer, edges of 10 and
   20 mm; with 14 mm layers, ``complex``, every configuration fails today).
