@@ -48,3 +48,13 @@ def test_no_adjustment_answers_strategy_a():
                             single_support_phase=0.5, p_gen_next=np.array([0.1, 0.0]), sole=None)
     adj = NoAdjustment().adjust(ctx)
     assert adj.strategy is Strategy.SHIFT and not adj.is_change
+
+
+def test_the_controller_logs_a_strategy_and_refuses_an_unknown_one():
+    from zmpmpc.online.controller import check_adjustment
+
+    a = Adjustment()
+    a.strategy = "duration"  # assigned after construction: the check converts it
+    assert check_adjustment(a, 160) is None and a.strategy is Strategy.DURATION
+    a.strategy = "qp-fallback:shift"
+    assert "is not a Strategy" in check_adjustment(a, 160)

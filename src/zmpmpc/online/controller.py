@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment
+from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, Strategy
 from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.online.config import ControllerConfig
@@ -53,7 +53,8 @@ class CycleRecord:
         t: generation start k_s T [s]; step: index n of the current step; m: samples to its end.
         phase: fraction of the single support elapsed (None outside it).
         p_gen_next: p_gen(k_s + 1) with the plan before the change, world frame (2,).
-        strategy: the adjuster's strategy, or 'fault'.
+        strategy: what decided the cycle (:class:`zmpmpc.adjusters.Strategy`; ``FAULT`` when the
+            adjuster raised or its change was rejected).
         requested_delta / applied_delta: the footstep change asked for / applied after the
             landing-area clip and the swing redesign (2,).
         reduction: |requested| - |applied| when the swing limits reduced the change [m].
@@ -66,7 +67,7 @@ class CycleRecord:
     m: int
     phase: float | None
     p_gen_next: np.ndarray
-    strategy: str
+    strategy: Strategy
     requested_delta: np.ndarray
     applied_delta: np.ndarray
     reduction: float
@@ -226,6 +227,11 @@ def check_adjustment(adj: Any, N: int) -> str | None:
         return f"extension_samples {e!r} is not a number"
     if not math.isfinite(ef) or ef != round(ef) or ef < 0 or ef > N:
         return f"extension_samples must be an integer in [0, N = {N}], got {e!r}"
+    if not isinstance(adj.strategy, Strategy):  # set after construction to something else
+        try:
+            adj.strategy = Strategy(adj.strategy)
+        except ValueError:
+            return f"strategy {adj.strategy!r} is not a Strategy ({', '.join(m.value for m in Strategy)})"
     return None
 
 
@@ -617,7 +623,7 @@ class PatternController:
             traj = self._generate_from(state, p_ref)
         record = CycleRecord(
             t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),
-            strategy=("fault" if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
+            strategy=(Strategy.FAULT if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
             reduction=reduction, extension_samples=nu, fault=fault,
         )
         return record, traj, p_ref
