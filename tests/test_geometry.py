@@ -41,6 +41,7 @@ def test_batched_forms_equal_the_pointwise_ones():
     poses = np.array(POSES, dtype=float)
     many = to_world(poses, pts[:4])
     np.testing.assert_allclose(many, np.array([to_world(q, p) for q, p in zip(POSES, pts[:4])]), atol=1e-15)
+    np.testing.assert_allclose(to_local(poses, many), pts[:4], atol=1e-14)  # one pose per row, both ways
 
 
 def test_pose2_is_the_same_transform():

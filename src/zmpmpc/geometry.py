@@ -42,7 +42,14 @@ def rotation(theta: float | np.ndarray) -> np.ndarray:
 
 
 def to_local(pose: PoseLike, p_world: np.ndarray | Sequence[float]) -> np.ndarray:
-    """p_l = R^T (p_w - x_f): world point(s) (2,) or (k, 2) in the frame of ``pose``."""
+    """p_l = R^T (p_w - x_f): world point(s) (2,) or (k, 2) in the frame of ``pose``.
+
+    ``pose`` may also be (k, 3), one pose per row of ``p_world`` (k, 2) (each sample in its stance frame).
+    """
+    if isinstance(pose, np.ndarray) and pose.ndim == 2:
+        ca, sa = np.cos(pose[:, 2]), np.sin(pose[:, 2])
+        d = np.asarray(p_world, dtype=float) - pose[:, :2]
+        return np.column_stack([ca * d[:, 0] + sa * d[:, 1], -sa * d[:, 0] + ca * d[:, 1]])
     x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
     c, s = math.cos(th), math.sin(th)
     p = np.asarray(p_world, dtype=float)

@@ -44,6 +44,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
+from zmpmpc.geometry import to_local
 
 #: the configurations each experiment is walked with (the first three are the paper's comparison)
 CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "all", "qp")
@@ -171,10 +172,7 @@ def stance_frame(res: Any, signal: np.ndarray) -> np.ndarray:
     local = np.full((t.size, 2), np.nan)
     f = plan.footsteps[n]
     single = (t >= ts[n] + plan.T_dl / 2) & (t <= ts[n + 1] - plan.T_dl / 2) & ~plan.standing[n]
-    d = np.asarray(signal, float) - f[:, :2]
-    c, s = np.cos(f[:, 2]), np.sin(f[:, 2])
-    local[:, 0] = np.where(single, c * d[:, 0] + s * d[:, 1], np.nan)
-    local[:, 1] = np.where(single, -s * d[:, 0] + c * d[:, 1], np.nan)
+    local[single] = to_local(f[single], np.asarray(signal, float)[single])
     return local
 
 
@@ -378,9 +376,7 @@ def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str
                 if not (c.extension_samples > 0 or changed_position):
                     continue
                 f = plan.footsteps[min(c.step, plan.n_steps - 1)]
-                d = np.asarray(c.p_gen_next) - f[:2]
-                co, si = math.cos(f[2]), math.sin(f[2])
-                y = (co * d[0] + si * d[1]) if axis == 0 else (-si * d[0] + co * d[1])
+                y = to_local(f, c.p_gen_next)[axis]
                 dur = c.extension_samples > 0 and not changed_position
                 y = float(np.clip(y, -0.95 * lim, 0.95 * lim))  # beyond the axis: drawn at its edge
                 ax.plot(c.t, y, "o" if dur else "s", ms=3, color="tab:blue" if dur else "tab:orange")
