@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--quick", action="store_true",
                    help="small coarse table for smoke tests (2 directions, 1 phase, tol 0.05)")
     p.add_argument("--tol", type=float, default=None,
-                   help="bisection tolerance [bw] (default 0.005 on lipm, 0.05 on mujoco; quick 0.05)")
+                   help="bisection tolerance [bw] (default 0.005 on lipm, 0.0625 on mujoco; quick 0.05)")
     p.add_argument("--scheduler", default=None,
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
     p.add_argument("--adjusters", default=None,

@@ -91,7 +91,7 @@ CHECKPOINT = "cells.jsonl"
 PLANTS: tuple[str, ...] = ("lipm", "mujoco")
 #: the robot table's default rows (the LIPM's plus the QP adjusters) and bisection
 MUJOCO_CONFIGURATIONS: tuple[str, ...] = CONFIGURATIONS + ("qp", "qp-f4")
-MUJOCO_TOL, MUJOCO_UPPER = 0.05, 1.0
+MUJOCO_TOL, MUJOCO_UPPER = 0.0625, 1.0  # 4 bisection steps on [0, 1] (docs/wholebody.md)
 
 
 @dataclass(frozen=True)
@@ -427,7 +427,7 @@ def push_table(
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
     :data:`MUJOCO_CONFIGURATIONS` on the robot; QP rows from :data:`QP_CONFIGURATIONS`). The robot's
-    bisection defaults to tol 0.05 bw on [0, 1] (a rollout costs seconds, not milliseconds).
+    bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
     Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
     the same folder skips those cells (resume after Ctrl-C or a killed worker).
     ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
