@@ -36,7 +36,6 @@ import numpy as np
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
 from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
-from zmpmpc.geometry import Sole
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 
 FORMULATIONS = ("f5", "f3", "f4", "f6")
@@ -60,13 +59,6 @@ TWO_STEP_SETTINGS: dict[str, Any] = dict(formulation="f6", window=(0.0, 1.0))
 #: f5's exact-penalty weight on leaving the permissible area [1/m] (the multipliers seen are < 1):
 #: with it f5 is always feasible and answers with the change that gets p' closest to the area.
 SOFT_AREA_WEIGHT = 100.0
-
-
-def inside_permissible_area(p: np.ndarray, stance: np.ndarray, sole: Any, margin: float) -> bool:
-    """True when the world point ``p`` lies in the sole rectangle of the ``stance`` pose
-    (x, y, theta) shrunk by ``margin`` (the grey region of Fig. 10; the analytic flow's test 1):
-    :meth:`zmpmpc.geometry.Sole.contains_world`, the one permissible-area test."""
-    return Sole(sole.length, sole.width).contains_world(stance, p, margin, tol=0.0)
 
 
 class QPAdjuster:
@@ -199,7 +191,8 @@ class QPAdjuster:
         if ctx.step + 1 >= ctx.plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
             keep.info["reason"] = "no next step within the preview"
             return keep
-        if self.deadband and inside_permissible_area(p, ctx.plan.footsteps[ctx.step], ctx.sole, s.margin):
+        # the analytic flow's test 1 (Fig. 10, grey), the one permissible-area test of the package
+        if self.deadband and ctx.sole.contains_world(ctx.plan.footsteps[ctx.step], p, s.margin, tol=0.0):
             keep.info["reason"] = "p_gen inside the permissible area (deadband)"
             return keep
         t0 = time.perf_counter()
