@@ -11,7 +11,7 @@ state and designed reference. Reported side by side in one run:
 - with sampling: the cycle plus sampling the designed reference from a FootstepPlan;
 - with the window: what the controller does now, over the successive cycle times of a walk
   (k_s advancing 20 ms per call): the reference window shifted by two samples
-  (``online.controller.ReferenceWindow``: the two new samples and the transition samples whose time
+  (``online.reference_window.ReferenceWindow``: the two new samples and the transition samples whose time
   changed evaluated, the rest shifted), then the cycle on the generator's checked-input path
   (``PreviewGenerator.generate_cycle``); beside it, the same times with ``plan.sample`` + ``generate``.
 
@@ -73,7 +73,7 @@ def main() -> None:
         bare.append(timeit_us(lambda: W @ window, args.repeats // 10))
         sampled.append(timeit_us(lambda: gen.generate(state, plan.sample(t_s, gains.N + 2, gains.T), 2),
                                  args.repeats // 10))
-    from zmpmpc.online.controller import ReferenceWindow
+    from zmpmpc.online.reference_window import ReferenceWindow
 
     n_ref = gains.N + 2
     times = [plan.t0 + 0.02 * k for k in range(int((plan.t_end - plan.t0) / 0.02))]

@@ -13,7 +13,8 @@ import pytest
 
 from zmpmpc.footsteps import FootstepPlan
 from zmpmpc.online.closed_loop import closed_loop
-from zmpmpc.online.controller import PatternController, ReferenceWindow
+from zmpmpc.online.controller import PatternController
+from zmpmpc.online.reference_window import ReferenceWindow
 from zmpmpc.online.loop import LIPMAdapter, LoopConfig
 from zmpmpc.online.plant import PlantConfig
 from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
