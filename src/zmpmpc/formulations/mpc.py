@@ -306,6 +306,12 @@ class MPCFormulation:
     per (gains, H, blocks, w_du) (:func:`build_problem_cached`), the decision from p(k_s+1) alone
     (:func:`first_zmp`); False: the plan copies and the full rebuild (the reference path, same QP
     up to rounding).
+
+    ``phase_cache`` (default True, with ``cached`` and ``delay_following``): inside the window the QP
+    comes from the maps of the support phase (:mod:`zmpmpc.formulations.mpc_phase`: the reference as
+    W times the anchors, every product of the condensed maps with the phase's vectors computed once
+    per phase and held in ``phases``); False: ``mpc_input_window`` and ``build_problem_cached`` each
+    cycle (the previous path; the same QP up to rounding, tests/test_qp_phase.py).
     """
 
     duration: bool
@@ -319,15 +325,18 @@ class MPCFormulation:
     delay_following: bool = True
     timing: str = "linear"
     cached: bool = True
+    phase_cache: bool = True
 
     def __post_init__(self) -> None:
         from zmpmpc.formulations.common import geometric_blocks
+        from zmpmpc.formulations.mpc_phase import PhaseCache
 
         if self.timing not in ("linear", "enumerated"):
             raise ValueError(f"timing must be 'linear' or 'enumerated', got {self.timing!r}")
         if self.timing == "enumerated" and not self.duration:
             raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
         self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
+        self.phases = PhaseCache()
 
     @property
     def name(self) -> str:
@@ -350,6 +359,15 @@ class MPCFormulation:
         return area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
 
     def build(self, ctx) -> Posed:
+        if self.cached and self.phase_cache and self.delay_following:
+            from zmpmpc.formulations.mpc_phase import build_phase
+
+            got = build_phase(self.phases, self._maps(ctx.gains), ctx, self.horizon, stride=self.stride,
+                              margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
+                              weights=self.weights, area=landing_area_of(ctx, self.landing_area),
+                              name=f"mpc(footstep=True, duration={self.duration})")
+            if got is not None:
+                return Posed(*got)
         inp = self._input(ctx)
         if not self.cached:
             pr = build_problem(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
@@ -362,7 +380,10 @@ class MPCFormulation:
     def _maps(self, gains) -> "CondensedMaps":
         """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""
         if getattr(self, "_held", None) is None or self._held[0] is not gains:
-            self._held = (gains, condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du))
+            cm = condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du)
+            if getattr(self, "_held", None) is not None and self._held[1] is not cm:
+                self.phases.maps.clear()  # the phase maps are products of the condensed maps
+            self._held = (gains, cm)
         return self._held[1]
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
