@@ -215,6 +215,135 @@ class RunResult:
         return out
 
 
+class LoopRun:
+    """One closed-loop run of Fig. 3 that can be paused at a generation-cycle boundary, copied and
+    resumed: :func:`closed_loop` is ``LoopRun(...).advance()`` then :meth:`result`.
+
+    The run's whole state is this object (the controller, the plant adapter, the tick counter and
+    the driver's logs), so ``copy.deepcopy`` of a paused run (:meth:`snapshot`) continues exactly as
+    the original would: a run resumed from a snapshot performs the same floating-point operations in
+    the same order as an uninterrupted one and its :class:`RunResult` is equal bit for bit (except
+    ``wall_time`` and ``cycle_times``). The push tables use it to run the part of a rollout before the
+    push once and every bisection rollout from a copy (:mod:`zmpmpc.online.push_table`)."""
+
+    def __init__(self, controller: PatternController, plant: Plant, t_stop: float, plant_name: str,
+                 wall0: float | None = None, on_tick: Callable[[int, float], None] | None = None) -> None:
+        self.wall0 = time.perf_counter() if wall0 is None else wall0
+        self.controller, self.plant, self.plant_name, self.on_tick = controller, plant, plant_name, on_tick
+        plan = controller.plan
+        dt = plant.dt
+        pc = controller.config.pattern
+        ms_per_T = pc.T / dt
+        if abs(ms_per_T - round(ms_per_T)) > 1e-9:
+            raise ValueError(f"plant dt = {dt} must divide the preview sample T = {pc.T}")
+        self.dt = dt
+        self.gen_every = int(round(pc.gen_period / dt))
+        self.t0 = plan.t0
+        self.K = K = int(math.floor((t_stop - self.t0) / dt + 1e-9)) + 1
+        state0 = plant.start(controller, K)
+        controller.start(state0, t_stop)
+        self.log_t = np.empty(K)
+        self.des = np.full((K, 2), np.nan)
+        self.gen = np.full((K, 2), np.nan)
+        self.status, self.reason = Status.OK, ""
+        self.k = 0
+        self.k_done = 0
+        self.ended = False
+
+    def tick_of(self, t: float) -> int:
+        """The last generation-cycle boundary tick k (a multiple of ``gen_every``) whose time
+        t0 + k dt is <= t: pausing there (:meth:`advance` with ``k_pause``) runs no tick at or after t."""
+        k = int(math.floor((t - self.t0) / self.dt + 1e-9))
+        return max(0, min(self.K, k - k % self.gen_every))
+
+    def snapshot(self) -> "LoopRun":
+        """An independent copy of this (paused) run: ``copy.deepcopy`` (class docstring)."""
+        import copy
+
+        return copy.deepcopy(self)
+
+    def advance(self, k_pause: int | None = None) -> bool:
+        """Run generation periods until tick ``k_pause`` (None: the end; a multiple of ``gen_every``
+        stops before that cycle) or until the run ends; True when it has ended (then :meth:`result`)."""
+        controller, plant = self.controller, self.plant
+        K, t0, dt, gen_every = self.K, self.t0, self.dt, self.gen_every
+        log_t, des, gen = self.log_t, self.des, self.gen
+        regen = controller.regenerates
+        fall_every = int(plant.fall_every)
+        on_tick = self.on_tick
+        status, reason = self.status, self.reason
+        k_done = self.k_done
+        k_end = K if k_pause is None else min(K, int(k_pause))
+        # a plant that can advance a whole generation period at once (``advance_block``, e.g. the LIPM
+        # adapter) is asked to, block by block; it declines (None) when the block is not linear and the
+        # block is then stepped per tick below, exactly as without it
+        block = getattr(plant, "advance_block", None) if on_tick is None else None
+        k = self.k
+        while k < k_end:
+            t = t0 + k * dt
+            if regen and k % gen_every == 0:
+                controller.cycle(t, plant.estimate())
+            k_stop = min(K, k + gen_every - k % gen_every)
+            if block is not None:
+                ts = t0 + np.arange(k, k_stop) * dt
+                logged = block(k, ts, K)
+                if logged is not None:
+                    log_t[k:k_stop] = ts
+                    des[k:k_stop], gen[k:k_stop] = logged
+                    k = k_done = k_stop
+                    continue
+            for k in range(k, k_stop):
+                t = t0 + k * dt
+                ref = controller.sample(t)
+                try:
+                    plant.apply(k, ref)
+                    log_t[k] = t
+                    des[k] = ref.zmp_designed
+                    gen[k] = ref.zmp_generated
+                    plant.step(k)
+                except Exception as exc:  # noqa: BLE001 - the run reports it and keeps its logs
+                    status, reason = Status.ERROR, f"t = {t:.3f} s: the plant failed: {type(exc).__name__}: {exc}"
+                    k_done = k + 1
+                    log_t[k] = t
+                    break
+                k_done = k + 1
+                if on_tick is not None:
+                    on_tick(k, t)
+                if k % fall_every == 0 or k == K - 1:
+                    why = plant.fall_reason(k, ref)
+                    if why is not None:
+                        status, reason = Status.FALLEN, why
+                        break
+            if status != Status.OK:
+                break
+            k = k_stop
+        self.k, self.k_done, self.status, self.reason = k, k_done, status, reason
+        self.ended = status != Status.OK or k >= K
+        return self.ended
+
+    def result(self) -> RunResult:
+        """The :class:`RunResult` of the ended run (after the end criterion); a ValueError before the end."""
+        if not self.ended:
+            raise ValueError(f"the run has not ended: tick {self.k} of {self.K} (call advance() first)")
+        plant, controller = self.plant, self.controller
+        if self.status == Status.OK:
+            why = plant.end_reason()
+            if why is not None:
+                self.status, self.reason = Status.FALLEN, why
+        k_done = self.k_done
+        sig = plant.signals(k_done)
+        common = {name: sig.pop(name) for name in COMMON_SIGNALS}
+        timings = sig.pop("_timings", {})
+        return RunResult(
+            status=self.status, reason=self.reason, t_end=float(plant.time), t=self.log_t[:k_done].copy(),
+            zmp_designed=self.des[:k_done], zmp_generated=self.gen[:k_done], signals=sig,
+            cycles=controller.cycles, faults=controller.faults, plan_initial=controller.plan_initial,
+            plan_final=controller.plan, swing_reductions=controller.swing_reductions,
+            adjuster=controller.adjuster_name, plant=self.plant_name, wall_time=time.perf_counter() - self.wall0,
+            cycle_times=np.array(controller.cycle_times), timings=timings, **common,
+        )
+
+
 def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plant_name: str,
                 wall0: float | None = None, on_tick: Callable[[int, float], None] | None = None) -> RunResult:
     """Run ``controller`` on ``plant`` from the plan's t0 to ``t_stop`` (Fig. 3): every
@@ -222,81 +351,8 @@ def closed_loop(controller: PatternController, plant: Plant, t_stop: float, plan
     ``plant.apply`` and ``plant.step``; the fall criteria every ``plant.fall_every`` ticks and the
     end criterion after the last tick. An exception in the plant ends the run with status 'error'
     and keeps the logs; an adjuster's exception never does (the controller isolates it).
-    ``on_tick(k, t)`` is called after every tick (progress bars, video frames)."""
-    wall0 = time.perf_counter() if wall0 is None else wall0
-    plan = controller.plan
-    dt = plant.dt
-    pc = controller.config.pattern
-    ms_per_T = pc.T / dt
-    if abs(ms_per_T - round(ms_per_T)) > 1e-9:
-        raise ValueError(f"plant dt = {dt} must divide the preview sample T = {pc.T}")
-    gen_every = int(round(pc.gen_period / dt))
-    t0 = plan.t0
-    K = int(math.floor((t_stop - t0) / dt + 1e-9)) + 1
-    state0 = plant.start(controller, K)
-    controller.start(state0, t_stop)
-    log_t = np.empty(K)
-    des = np.full((K, 2), np.nan)
-    gen = np.full((K, 2), np.nan)
-    status, reason = Status.OK, ""
-    regen = controller.regenerates
-    fall_every = int(plant.fall_every)
-    k_done = 0
-    # a plant that can advance a whole generation period at once (``advance_block``, e.g. the LIPM
-    # adapter) is asked to, block by block; it declines (None) when the block is not linear and the
-    # block is then stepped per tick below, exactly as without it
-    block = getattr(plant, "advance_block", None) if on_tick is None else None
-    k = 0
-    while k < K:
-        t = t0 + k * dt
-        if regen and k % gen_every == 0:
-            controller.cycle(t, plant.estimate())
-        k_stop = min(K, k + gen_every - k % gen_every)
-        if block is not None:
-            ts = t0 + np.arange(k, k_stop) * dt
-            logged = block(k, ts, K)
-            if logged is not None:
-                log_t[k:k_stop] = ts
-                des[k:k_stop], gen[k:k_stop] = logged
-                k = k_done = k_stop
-                continue
-        for k in range(k, k_stop):
-            t = t0 + k * dt
-            ref = controller.sample(t)
-            try:
-                plant.apply(k, ref)
-                log_t[k] = t
-                des[k] = ref.zmp_designed
-                gen[k] = ref.zmp_generated
-                plant.step(k)
-            except Exception as exc:  # noqa: BLE001 - the run reports it and keeps its logs
-                status, reason = Status.ERROR, f"t = {t:.3f} s: the plant failed: {type(exc).__name__}: {exc}"
-                k_done = k + 1
-                log_t[k] = t
-                break
-            k_done = k + 1
-            if on_tick is not None:
-                on_tick(k, t)
-            if k % fall_every == 0 or k == K - 1:
-                why = plant.fall_reason(k, ref)
-                if why is not None:
-                    status, reason = Status.FALLEN, why
-                    break
-        if status != Status.OK:
-            break
-        k = k_stop
-    if status == Status.OK:
-        why = plant.end_reason()
-        if why is not None:
-            status, reason = Status.FALLEN, why
-    sig = plant.signals(k_done)
-    common = {name: sig.pop(name) for name in COMMON_SIGNALS}
-    timings = sig.pop("_timings", {})
-    return RunResult(
-        status=status, reason=reason, t_end=float(plant.time), t=log_t[:k_done].copy(),
-        zmp_designed=des[:k_done], zmp_generated=gen[:k_done], signals=sig,
-        cycles=controller.cycles, faults=controller.faults, plan_initial=controller.plan_initial,
-        plan_final=controller.plan, swing_reductions=controller.swing_reductions,
-        adjuster=controller.adjuster_name, plant=plant_name, wall_time=time.perf_counter() - wall0,
-        cycle_times=np.array(controller.cycle_times), timings=timings, **common,
-    )
+    ``on_tick(k, t)`` is called after every tick (progress bars, video frames). :class:`LoopRun` is
+    the same run, pausable and copyable."""
+    r = LoopRun(controller, plant, t_stop, plant_name, wall0=wall0, on_tick=on_tick)
+    r.advance()
+    return r.result()

@@ -37,7 +37,7 @@ from zmpmpc._validate import finite_array, positive
 from zmpmpc.adjusters.base import Adjuster
 from zmpmpc.footsteps import FootstepPlan
 from zmpmpc.generator import CoMState
-from zmpmpc.online.closed_loop import RunResult, Status, closed_loop
+from zmpmpc.online.closed_loop import LoopRun, RunResult, Status
 from zmpmpc.online.config import ControllerConfig, RunConfig
 from zmpmpc.online.controller import (
     MAX_DELTA_PER_CYCLE,
@@ -51,12 +51,52 @@ from zmpmpc.online.controller import (
     validate_plan,
 )
 from zmpmpc.online.feedback import feedback_gains
-from zmpmpc.online.plant import Disturbance, LIPMPlant, PlantConfig
+from zmpmpc.online.plant import CoMShift, Disturbance, Force, LIPMPlant, PlantConfig, VelocityChange
+from zmpmpc.online.support import ConvexPolygon
 
 __all__ = [
-    "LIPMAdapter", "LoopConfig", "RunResult", "Status", "CycleRecord", "run", "feedback_gains",
+    "LIPMAdapter", "LoopConfig", "LoopRun", "RunResult", "Status", "CycleRecord", "run", "start_run",
+    "feedback_gains",
     "interpolate_sample", "single_support_phase", "swing_for_step", "validate_plan", "MAX_DELTA_PER_CYCLE",
 ]
+
+
+def polygon_edges(poly: ConvexPolygon) -> tuple[tuple[float, float, float, float, float], ...]:
+    """The segments that :meth:`ConvexPolygon.project` projects on, as (a_x, a_y, d_x, d_y, |d|^2)
+    with d = b - a, computed as there: every edge of a polygon with area, the one segment of two
+    vertices, none for a point."""
+    V = poly._verts
+    n = len(V)
+    out = []
+    for i in (range(n) if n >= 3 else range(1 if n == 2 else 0)):
+        a, b = V[i], V[(i + 1) % n]
+        ax, ay = a
+        dx, dy = b[0] - ax, b[1] - ay
+        out.append((ax, ay, dx, dy, dx * dx + dy * dy))
+    return tuple(out)
+
+
+def project_fast(x: float, y: float, hp: tuple, edges: tuple, v0: tuple[float, float]) -> tuple[float, float]:
+    """:meth:`ConvexPolygon.project` with its edges precomputed (:func:`polygon_edges`): the same
+    operations in the same order (inside test n . p - d > 1e-12 on the half-planes ``hp``, then the
+    nearest point over the segments, t = clip(((p - a) . d) / |d|^2, 0, 1), q = a + t d, the first
+    smallest |p - q|^2), so the result is the same bit for bit; ``v0`` is the first vertex."""
+    if hp:
+        for nx, ny, d in hp:
+            if nx * x + ny * y - d > 1e-12:
+                break
+        else:
+            return x, y
+    if not edges:
+        return v0
+    bx, by, bd = v0[0], v0[1], math.inf
+    for ax, ay, dx, dy, L2 in edges:
+        t = 0.0 if L2 == 0.0 else max(0.0, min(1.0, ((x - ax) * dx + (y - ay) * dy) / L2))
+        qx, qy = ax + t * dx, ay + t * dy
+        d2 = (x - qx) ** 2 + (y - qy) ** 2
+        if d2 < bd:
+            bx, by, bd = qx, qy, d2
+    return bx, by
 
 
 @dataclass(frozen=True)
@@ -121,6 +161,34 @@ class LIPMAdapter:
     def time(self) -> float:
         return float(self.plant.t)
 
+    def add_disturbances(self, disturbances: Sequence[Disturbance]) -> None:
+        """Add disturbances to a started run (a paused :class:`~zmpmpc.online.closed_loop.LoopRun`
+        or its snapshot) that begin after every tick run so far.
+
+        A force F acts at a tick of plant time t when F.t <= t + 1e-12 < F.t + duration, an impulse
+        when its time <= t + 1e-9 (:meth:`LIPMPlant.step`, :meth:`advance_block`); the ticks run so far
+        have t <= plant.t - dt. A disturbance with time > plant.t - dt / 2 therefore acted on none of
+        them: before it, a run that had it from the start did exactly what this one did (its terms
+        were zero: e = p - 0 / (M w^2) = p), so adding it now gives that run bit for bit. An earlier
+        time raises a ValueError."""
+        plant = getattr(self, "plant", None)
+        if plant is None:
+            raise ValueError("add_disturbances needs a started run (LoopRun, after start())")
+        t_min = plant.t - 0.5 * self.dt
+        for d in disturbances:
+            if not isinstance(d, (CoMShift, VelocityChange, Force)):
+                raise ValueError(f"disturbances must be CoMShift, VelocityChange or Force, got {d!r}")
+            if not d.t > t_min:
+                raise ValueError(f"disturbance time must be > {t_min:.6f} s (after the ticks already run), "
+                                 f"got {d.t!r}")
+        for d in disturbances:
+            if isinstance(d, Force):
+                plant._forces.append(d)
+            else:
+                plant._impulses = sorted(plant._impulses + [d], key=lambda e: e.t)
+        plant.disturbances = tuple(plant.disturbances) + tuple(disturbances)
+        self.disturbances = self.disturbances + tuple(disturbances)
+
     def start(self, controller: PatternController, n_ticks: int) -> CoMState:
         pc, cfg = self.pc, self.loop
         plan = controller.plan
@@ -143,6 +211,8 @@ class LIPMAdapter:
         self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi")}
         self.log_sat = np.zeros(K, dtype=bool)
         self._region = None
+        self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
+        self._last_saturated = False
         #: generation periods advanced at once (linear / with the saturation) or stepped per tick
         self.block_counts = {"linear": 0, "saturated": 0, "per tick": 0}
         state0 = CoMState(q=np.array([c0, [0.0, 0.0], [0.0, 0.0]]), u_prev=np.zeros(2))
@@ -286,9 +356,14 @@ class LIPMAdapter:
             w2 = w * w
             hdd = 0.5 * dt * dt
             kf = self.kf
-        proj = sup0.project
+        edges = self._edges.get(id(sup0))
+        if edges is None or edges[0] is not sup0:
+            edges = self._edges[id(sup0)] = (sup0, polygon_edges(sup0))
+        e_sup, v0 = edges[1], sup0._verts[0]
         # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
-        for saturate in (False, True):
+        # a block after a saturated one usually saturates too: integrate it with the projections at once
+        # (the same result when none acts: project returns a point inside unchanged)
+        for saturate in ((True,) if self._last_saturated else (False, True)):
             x, y = plant._xs
             vx, vy = plant._vs
             px, py = plant._ps
@@ -322,10 +397,10 @@ class LIPMAdapter:
                 dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
                 dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
                 if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
-                    sx, sy = proj(dx, dy)
+                    sx, sy = project_fast(dx, dy, hp, e_sup, v0)
                     px = px + lk * (sx - px)
                     py = py + lk * (sy - py)
-                    px, py = proj(px, py)
+                    px, py = project_fast(px, py, hp, e_sup, v0)
                     if (sx - dx) ** 2 + (sy - dy) ** 2 > 1e-14:
                         sat[j] = True
                 else:  # both projections are the identity (checked after the loop)
@@ -381,19 +456,23 @@ class LIPMAdapter:
             stance = ctl.plan.footsteps[n_step]
             sx_, sy_ = float(stance[0]), float(stance[1])
             margin, max_e = pc.fall_margin, pc.max_com_error
-            checks = [k for k in range(k0, k_end) if k % self.fall_every == 0 or k == K - 1]
-            J = np.array(checks, dtype=np.intp) - k0
+            fe = self.fall_every
+            checks = list(range(k0 + (-k0) % fe, k_end, fe))
+            if k0 <= K - 1 < k_end and (K - 1) % fe != 0:
+                checks.append(K - 1)
             hr = getattr(reg0, "_halfplanes", None)
-            outside = np.ones(J.size, dtype=bool)
-            if hr:  # a capture point inside the region (ConvexPolygon.contains) is at distance 0
-                Xc = XI[J]
-                outside[:] = False
-                for nx_, ny_, d_ in hr:
-                    outside |= (nx_ * Xc[:, 0] + ny_ * Xc[:, 1] - d_) > 1e-12
-            for c, jj in enumerate(J.tolist()):
-                o = 8 * jj
+            for k in checks:
+                o = 8 * (k - k0)
                 xx, yy = out[o + 4], out[o + 5]
-                if outside[c] and reg0.distance(xx + out[o + 6] / w, yy + out[o + 7] / w) > margin:
+                xix, xiy = xx + out[o + 6] / w, yy + out[o + 7] / w  # = XI[k - k0], elementwise the same
+                outside = True
+                if hr:  # a capture point inside the region (ConvexPolygon.contains) is at distance 0
+                    outside = False
+                    for nx_, ny_, d_ in hr:
+                        if nx_ * xix + ny_ * xiy - d_ > 1e-12:
+                            outside = True
+                            break
+                if outside and reg0.distance(xix, xiy) > margin:
                     ok = False
                     break
                 err = math.hypot(xx - sx_, yy - sy_)
@@ -406,6 +485,7 @@ class LIPMAdapter:
             self.block_counts["per tick"] += 1
             return None
         self.block_counts["saturated" if saturate else "linear"] += 1
+        self._last_saturated = saturate and any(sat)
         # commit: plant state, estimator, logs
         sl = slice(k0, k_end)
         log = self.log
@@ -461,6 +541,36 @@ class LIPMAdapter:
                 "saturated": self.log_sat[sl]}
 
 
+def start_run(
+    plan: FootstepPlan,
+    adjuster: Adjuster | str | None = None,
+    *,
+    plant_config: PlantConfig | None = None,
+    disturbances: Sequence[Disturbance] = (),
+    loop: LoopConfig | None = None,
+    seed: int = 0,
+    initial_com: np.ndarray | None = None,
+    wall0: float | None = None,
+) -> LoopRun:
+    """The run of :func:`run` (same arguments), started and not advanced: a
+    :class:`~zmpmpc.online.closed_loop.LoopRun` to pause (``advance(k_pause)``), copy (``snapshot()``),
+    extend (``plant.add_disturbances``) and resume (``advance()``, ``result()``)."""
+    wall0 = time.perf_counter() if wall0 is None else wall0
+    cfg = loop if loop is not None else LoopConfig()
+    pc = plant_config if plant_config is not None else PlantConfig()
+    if not isinstance(cfg, LoopConfig):
+        raise ValueError(f"loop must be a LoopConfig, got {type(cfg).__name__}")
+    if not isinstance(pc, PlantConfig):
+        raise ValueError(f"plant_config must be a PlantConfig, got {type(pc).__name__}")
+    pat = cfg.pattern
+    if pc.h != pat.h or pc.g != pat.g:
+        raise ValueError(f"plant_config h = {pc.h}, g = {pc.g} must equal the pattern's h = {pat.h}, g = {pat.g} "
+                         "(set both, e.g. LoopConfig.of(h=...))")
+    controller = PatternController(plan, adjuster, cfg.controller)
+    adapter = LIPMAdapter(cfg, pc, disturbances, seed, initial_com)
+    return LoopRun(controller, adapter, plan.t_end + cfg.settle_time, "lipm", wall0=wall0)
+
+
 def run(
     plan: FootstepPlan,
     adjuster: Adjuster | str | None = None,
@@ -483,17 +593,7 @@ def run(
         seed: seed of the sensor noise.
         initial_com: initial CoM (2,); default: above the designed ZMP at t0, at rest.
     """
-    wall0 = time.perf_counter()
-    cfg = loop if loop is not None else LoopConfig()
-    pc = plant_config if plant_config is not None else PlantConfig()
-    if not isinstance(cfg, LoopConfig):
-        raise ValueError(f"loop must be a LoopConfig, got {type(cfg).__name__}")
-    if not isinstance(pc, PlantConfig):
-        raise ValueError(f"plant_config must be a PlantConfig, got {type(pc).__name__}")
-    pat = cfg.pattern
-    if pc.h != pat.h or pc.g != pat.g:
-        raise ValueError(f"plant_config h = {pc.h}, g = {pc.g} must equal the pattern's h = {pat.h}, g = {pat.g} "
-                         "(set both, e.g. LoopConfig.of(h=...))")
-    controller = PatternController(plan, adjuster, cfg.controller)
-    adapter = LIPMAdapter(cfg, pc, disturbances, seed, initial_com)
-    return closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "lipm", wall0=wall0)
+    r = start_run(plan, adjuster, plant_config=plant_config, disturbances=disturbances, loop=loop, seed=seed,
+                  initial_com=initial_com)
+    r.advance()
+    return r.result()

@@ -119,32 +119,77 @@ class CellResult:
     strategies_at_max: dict[str, int] = field(default_factory=dict)
 
 
-def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
-    """Run one push of ``fraction_bw`` for ``cell``; (survived, strategy counts)."""
-    from zmpmpc.online.loop import LoopConfig, run
+#: per worker process: the LIPM rollout of (adjuster, step, phase, duration) paused before its push
+_PREFIX: dict[tuple, Any] = {}
+
+
+def _lipm_prefix(cell: Cell) -> Any:
+    """The rollout of ``cell`` without a push, paused at the last generation cycle boundary before the
+    push starts (:meth:`~zmpmpc.online.closed_loop.LoopRun.tick_of`), computed once per process.
+
+    Every rollout of a cell is identical up to the push's start: the push is the only input that
+    differs, and before it starts its force acted on no tick (F = 0 there gives e = p - 0 / (M w^2) = p,
+    the same bits as no force, :meth:`~zmpmpc.online.loop.LIPMAdapter.add_disturbances`). The onset
+    depends on (step, phase, duration), not on the magnitude or the direction, so the cells of one
+    configuration and phase share one prefix too."""
+    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction)
+    r = _PREFIX.get(key)
+    if r is None:
+        from zmpmpc.online.loop import LoopConfig, start_run
+        from zmpmpc.online.scenarios import push_plan
+
+        offline = cell.adjuster == "offline"
+        plan = push_plan()
+        onset = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                         fraction_bw=0.0, direction=cell.direction).force(plan).t
+        r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster),
+                      loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+        r.advance(r.tick_of(onset))
+        _PREFIX[key] = r
+    return r
+
+
+def lipm_rollout(cell: Cell, fraction_bw: float, share_prefix: bool = True) -> tuple[Any, Any]:
+    """One LIPM rollout of ``cell`` pushed with ``fraction_bw``: (RunResult, the run's adjuster).
+
+    ``share_prefix``: resume a copy of the cell's pre-push prefix (:func:`_lipm_prefix`) with the push
+    added, instead of running from t0; the result is the same bit for bit (tests/test_push_prefix.py)."""
+    from zmpmpc.online.loop import LoopConfig, start_run
     from zmpmpc.online.scenarios import push_plan
 
+    if cell.plant != "lipm":
+        raise ValueError(f"plant must be 'lipm' for a LIPM rollout, got {cell.plant!r}")
+    plan = push_plan()
+    spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                    fraction_bw=fraction_bw, direction=cell.direction)
+    pushes = [spec.force(plan)] if fraction_bw > 0 else []
+    if share_prefix:
+        r = _lipm_prefix(cell).snapshot()
+        if pushes:
+            r.plant.add_disturbances(pushes)
+    else:
+        offline = cell.adjuster == "offline"
+        r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster), disturbances=pushes,
+                      loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+    r.advance()
+    return r.result(), r.controller.adjuster
+
+
+def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
+    """Run one push of ``fraction_bw`` for ``cell``; (survived, strategy counts). On the LIPM the
+    rollout resumes the cell's shared pre-push prefix (:func:`lipm_rollout`)."""
     if cell.plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {cell.plant!r}")
-    offline = cell.adjuster == "offline"
-    adjuster = "none" if offline else make_adjuster(cell.adjuster)
     if cell.plant == "mujoco":
         from zmpmpc.wholebody.push import survives_on_robot
 
+        adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
         res = survives_on_robot(cell, fraction_bw, adjuster)
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
             strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
         return res.survived, strat
-    plan = push_plan()
-    spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
-                    fraction_bw=fraction_bw, direction=cell.direction)
-    res = run(
-        plan,
-        adjuster,
-        disturbances=[spec.force(plan)] if fraction_bw > 0 else [],
-        loop=LoopConfig.of(regenerate=not offline, log_cycles=True),
-    )
+    res, adjuster = lipm_rollout(cell, fraction_bw)
     strat = res.strategies_used()
     if isinstance(adjuster, CountingAdjuster):
         strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
