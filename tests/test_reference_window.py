@@ -2,8 +2,8 @@
 
 Every generation cycle of closed-loop runs (pushes that edit the plan's footsteps and durations, a
 sideways walk, stepping in place, a plan without dual support) must see exactly the window
-``plan.sample(t, n_gen + N, T)`` would give, bit for bit; and most cycles must take the shifted path
-(else the test would compare plan.sample with itself).
+``plan.sample_grid(k_s, n_gen + N, T)`` would give, bit for bit; and most cycles must take the shifted
+path evaluating only the new samples (else the test would compare sample_grid with itself).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ class _Checked(ReferenceWindow):
 
     def at(self, plan, t):
         got = super().at(plan, t)
-        want = plan.sample(t, self.n, self.T)
+        want = plan.sample_grid(round(t / self.T), self.n, self.T)
         self.cycles += 1
         if not np.array_equal(got, want):
             self.mismatch.append(t)
@@ -67,20 +67,46 @@ def test_window_equals_plan_sample_every_cycle(name, make, adj, dist):
     edits = sum(1 for c in res.cycles if np.any(c.applied_delta != 0) or c.extension_samples > 0)
     # only the first cycle and cycles after an edit resample (an edit sets the window after the change)
     assert win.resampled <= 1 + edits
-    # the shifted cycles evaluate the two new samples and few transition samples, not the 162
+    # a shifted cycle evaluates only its new samples: two per 20 ms cycle (T = 10 ms), more only
+    # where the loop skipped cycles; never the 162 of a resample
     shifted = win.cycles - win.resampled
     assert shifted > 0.9 * win.cycles
-    assert win.evaluated < 0.25 * win.n * shifted
+    assert 2 * shifted <= win.evaluated <= 3 * shifted
 
 
 def test_window_resamples_after_an_edit_and_a_time_jump():
     plan = push_plan()
     w = ReferenceWindow(162, 0.01)
-    t = plan.t0 + 1.0
-    assert np.array_equal(w.at(plan, t), plan.sample(t, 162, 0.01)) and w.resampled == 1
-    assert np.array_equal(w.at(plan, t + 0.02), plan.sample(t + 0.02, 162, 0.01)) and w.resampled == 1
+    k = round(plan.t0 / 0.01) + 100
+    t = k * 0.01
+    assert np.array_equal(w.at(plan, t), plan.sample_grid(k, 162, 0.01)) and w.resampled == 1
+    assert np.array_equal(w.at(plan, t + 0.02), plan.sample_grid(k + 2, 162, 0.01)) and w.resampled == 1
     plan.move_step(3, np.array([0.05, -0.02]))
-    assert np.array_equal(w.at(plan, t + 0.04), plan.sample(t + 0.04, 162, 0.01)) and w.resampled == 2
-    assert np.array_equal(w.at(plan, t + 0.5), plan.sample(t + 0.5, 162, 0.01))
-    assert w.resampled == 2  # 50 samples ahead: still a shift
-    assert np.array_equal(w.at(plan, t + 3.0), plan.sample(t + 3.0, 162, 0.01)) and w.resampled == 3
+    assert np.array_equal(w.at(plan, t + 0.04), plan.sample_grid(k + 4, 162, 0.01)) and w.resampled == 2
+    assert np.array_equal(w.at(plan, t + 0.5), plan.sample_grid(k + 50, 162, 0.01))
+    assert w.resampled == 2  # 46 samples ahead: still a shift
+    assert np.array_equal(w.at(plan, t + 3.0), plan.sample_grid(k + 300, 162, 0.01)) and w.resampled == 3
+
+
+def test_window_survives_the_ring_wrap():
+    """Hundreds of 2-sample shifts run through the 4 n ring several times; every window equals
+    the grid samples (the copy back to the ring's front keeps the rows)."""
+    plan = push_plan()
+    w = ReferenceWindow(162, 0.01)
+    k0 = round(plan.t0 / 0.01)
+    for j in range(0, 1200, 2):
+        assert np.array_equal(w.at(plan, (k0 + j) * 0.01), plan.sample_grid(k0 + j, 162, 0.01)), j
+    assert w.resampled == 1
+
+
+def test_grid_samples_equal_plan_sample_up_to_the_time_rounding():
+    """sample_grid(k, n, T) is the designed reference of sample(k T, n, T) at times that differ
+    only in their rounding (|k T + i T - (k + i) T| <= a few ulp of t): equal to 1e-12 m, exactly
+    equal away from the dual-support transitions; an off-grid cycle time is sampled as sample()."""
+    plan = push_plan()
+    k = round(plan.t0 / 0.01) + 37
+    a, b = plan.sample_grid(k, 400, 0.01), plan.sample(k * 0.01, 400, 0.01)
+    assert np.max(np.abs(a - b)) < 1e-12
+    w = ReferenceWindow(162, 0.01)
+    t = k * 0.01 + 0.003
+    assert np.array_equal(w.at(plan, t), plan.sample(t, 162, 0.01)) and w.k is None

@@ -104,6 +104,7 @@ class FootstepPlan:
             a.setflags(write=False)
         self._ts: np.ndarray | None = None
         self._anchors: np.ndarray | None = None
+        self.revision = getattr(self, "revision", -1) + 1  # counts the edits: caches compare it
 
     @classmethod
     def from_start_times(
@@ -251,6 +252,17 @@ class FootstepPlan:
         n_samples = integer_in("n_samples", n_samples, 1)
         T = positive("T", T)
         return self.reference_zmp(t_start + T * np.arange(n_samples))
+
+    def sample_grid(self, k0: int, n_samples: int, T: float) -> np.ndarray:
+        """The designed reference on the global sample grid: p_ref(k) at t = k T for
+        k = k0 .. k0 + n_samples - 1 (Eqs. 12-14); shape (n_samples, 2). The same function as
+        :meth:`sample` at other times: there sample i is at t_start + i T, whose rounding depends on
+        t_start, here sample k is at k T whichever window contains it, so the windows of successive
+        generation cycles overlap exactly (:class:`zmpmpc.online.reference_window.ReferenceWindow`)."""
+        k0 = integer_in("k0", k0, -(2**53))
+        n_samples = integer_in("n_samples", n_samples, 1)
+        T = positive("T", T)
+        return self.reference_zmp(T * (k0 + np.arange(n_samples)))
 
     # -- online edits (in place) ----------------------------------------------------------------
     def move_step(self, n: int, delta_xy: np.ndarray, shift_following: bool = True) -> None:

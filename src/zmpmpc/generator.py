@@ -119,6 +119,7 @@ class PreviewGenerator:
         self._Gp = np.ascontiguousarray(gains.Gp)
         self._C = C
         self._maps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._fused: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
 
     #: Horizons up to this many samples use one precomputed affine map (the 20 ms cycle: 2 samples).
     SHORT_HORIZON = 25
@@ -193,7 +194,7 @@ class PreviewGenerator:
             raise ValueError(f"state must be finite (no NaN or inf), got q = {np.asarray(q0).tolist()}, "
                              f"u_prev = {np.asarray(u0).tolist()}")
         if n <= self.SHORT_HORIZON:
-            return self._short(z, p_ref, n)
+            return self._short(q0, u0, p_ref, n)
         else:
             f = self.preview_term(p_ref, n)
             F, g_ref, g_f = self._F, self._g_ref, self._g_f
@@ -202,23 +203,64 @@ class PreviewGenerator:
         q = z[:, :3]
         return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
 
-    def _short(self, z: np.ndarray, p_ref: np.ndarray, n: int) -> Trajectory:
-        """The short-horizon step of :meth:`generate` on checked inputs: z (n + 1, 4, 2) with
-        z[0] = [c, c', c'', u(k_s - 1)] filled, p_ref (n + N, 2) finite; [z(1); ...; z(n)] =
-        Phi z(0) + Psi p_ref (Eq. 8 unrolled), p_gen = C q (Eq. 3)."""
-        Phi, Psi = self._short_horizon_map(n)
-        z[1:] = (Phi @ z[0] + Psi @ p_ref).reshape(n, 4, 2)
-        q = z[:, :3]
-        return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
+    def _fused_map(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(M, X) for the short horizon in one product: with X = [z(0); p_ref[0 : n + N]]
+        ((4 + n + N) x 2, z(0) = [c, c', c'', u(k_s - 1)] per axis),
+
+            [z(0); z(1); ...; z(n); p_gen(0); ...; p_gen(n)] = M X,
+            M = [[I_4, 0], [Phi, Psi], [C_z Phi_0, C_z Psi_0], ..., [C_z Phi_(n-1), C_z Psi_(n-1)]]
+
+        where [z(1); ...; z(n)] = Phi z(0) + Psi p_ref is Eq. (8) unrolled
+        (:meth:`_short_horizon_map`), C_z = [C, 0] and p_gen(i) = C q(i) (Eq. 3), so the first row
+        block of the p_gen part is [C_z, 0] and row i >= 1 is C_z times the 4 rows of z(i).
+        X is the generator's buffer for horizon n, refilled by every call; returned as
+        (M, X, X[:3], X[3], X[4:])."""
+        fused = self._fused.get(n)
+        if fused is None:
+            N = self.gains.N
+            Phi, Psi = self._short_horizon_map(n)
+            Cz = np.concatenate((self._C, [0.0]))
+            M = np.zeros((4 * (n + 1) + n + 1, 4 + n + N))
+            M[:4, :4] = np.eye(4)
+            M[4 : 4 * (n + 1), :4] = Phi
+            M[4 : 4 * (n + 1), 4:] = Psi
+            r = 4 * (n + 1)
+            M[r, :4] = Cz
+            for i in range(n):
+                M[r + 1 + i, :4] = Cz @ Phi[4 * i : 4 * i + 4]
+                M[r + 1 + i, 4:] = Cz @ Psi[4 * i : 4 * i + 4]
+            X = np.empty((4 + n + N, 2))
+            fused = (M, X, X[:3], X[3], X[4:])
+            self._fused[n] = fused
+        return fused
+
+    def _short(self, q0: np.ndarray, u_prev: np.ndarray, p_ref: np.ndarray, n: int) -> Trajectory:
+        """The short-horizon step of :meth:`generate` on checked inputs: q0 (3, 2), u_prev (2,),
+        p_ref (n + N, 2) finite; one product with the fused map of :meth:`_fused_map` gives the
+        states z(0..n) of Eq. (8) and p_gen(0..n) = C q (Eq. 3)."""
+        M, X, X_q, X_u, X_p = self._fused_map(n)
+        X_q[...] = q0
+        X_u[...] = u_prev
+        X_p[...] = p_ref
+        R = M @ X
+        r = 4 * (n + 1)
+        z = R[:r].reshape(n + 1, 4, 2)
+        return Trajectory(q=z[:, :3], u=z[1:, 3], p_gen=R[r:])
 
     def generate_cycle(self, q0: np.ndarray, u_prev: np.ndarray, p_ref: np.ndarray, n: int) -> Trajectory:
         """:meth:`generate` for the controller's cycle, whose inputs are its own: q0 (3, 2) and
-        u_prev (2,) finite, p_ref (>= n + N, 2) finite, 1 <= n <= SHORT_HORIZON. The same
-        arithmetic as :meth:`generate` (the same :meth:`_short`), without its input checks."""
-        z = np.empty((n + 1, 4, 2))
-        z[0, :3] = q0
-        z[0, 3] = u_prev
-        return self._short(z, p_ref[: n + self.gains.N], n)
+        u_prev (2,) finite, p_ref (>= n + N, 2) finite, 1 <= n <= SHORT_HORIZON. The arithmetic of
+        :meth:`generate` (:meth:`_short`'s one product with the fused map), without its input checks
+        and written out here (this is the controller's 20 ms hot path)."""
+        fused = self._fused.get(n)
+        M, X, X_q, X_u, X_p = fused if fused is not None else self._fused_map(n)
+        X_q[...] = q0
+        X_u[...] = u_prev
+        X_p[...] = p_ref[: X_p.shape[0]]
+        R = M @ X
+        r = 4 * n + 4
+        z = R[:r].reshape(n + 1, 4, 2)
+        return Trajectory(q=z[:, :3], u=z[1:, 3], p_gen=R[r:])
 
     def next_zmp(self, state: CoMState, p_ref: np.ndarray) -> np.ndarray:
         """p_gen(k_s + 1), Eq. (10), without building a trajectory; p_ref needs N + 1 rows."""

@@ -439,7 +439,7 @@ class PatternController:
         rec, traj, p_ref = self._generate(t, n, state)
         self.trajectory = traj
         self._traj_t0 = t
-        self._des_block = p_ref[: self.n_gen + 1]
+        self._des_block = p_ref[: self.n_gen + 1].copy()  # the window is a view of a ring
         self._u_prev = traj.u[-1].copy()
         self._refresh_times()
         if self.config.log_cycles:
@@ -506,8 +506,7 @@ class PatternController:
             if applied[0] != 0.0 or applied[1] != 0.0:
                 plan.move_step(n + 1, applied)
         if nu > 0 or applied[0] != 0.0 or applied[1] != 0.0:
-            p_ref = plan.sample(t, n_gen + gains.N, T)  # an edit: the whole window (it changes from t_{n+1})
-            self.window.set(plan, t, p_ref)
+            p_ref = self.window.resample(plan, t)  # an edit: the whole window (it changes from t_{n+1})
             traj = self._generate_from(state, p_ref)
         record = CycleRecord(
             t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),

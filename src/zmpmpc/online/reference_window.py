@@ -1,5 +1,6 @@
-"""The designed reference ZMP window of the generation cycle, kept and shifted from one 20 ms
-cycle to the next (Eqs. 12-14 sampled every T), equal to ``FootstepPlan.sample`` bit for bit."""
+"""The designed reference ZMP window of the generation cycle on the global sample grid, kept and
+shifted from one 20 ms cycle to the next (Eqs. 12-14 sampled every T), equal to
+``FootstepPlan.sample_grid`` bit for bit."""
 
 from __future__ import annotations
 
@@ -14,92 +15,88 @@ class ReferenceWindow:
     """The designed reference ZMP window p_ref(k_s + i), i < n, of the current generation cycle
     (Eqs. 12-14 sampled every T), kept from one cycle to the next.
 
-    Between plan edits the window of the cycle at k_s + s equals the previous one shifted by s
-    samples, except (a) the s new samples at its end and (b) samples inside a dual-support
-    transition (Eq. 13: p = (1 - r) p^{b-1} + r p^b, r = (t - t_b + T_dl / 2) / T_dl), whose value
-    depends on the sample time t = k_s T + i T itself, and that time, recomputed from the new
-    k_s, can differ from the old one in its last bit. Every other sample is the constant anchor
-    x_f^n + R_f^n p_l^n of its step (Eq. 12) at either time, so it is shifted as it is; (a) and
-    the samples of (b) whose time changed are evaluated with the scalar form of Eqs. (12)-(14)
-    below, written with the operations of :meth:`FootstepPlan.reference_zmp`, so the window equals
-    ``plan.sample(t, n, T)`` bit for bit (``tests/test_reference_window.py`` checks every cycle).
+    The samples lie on the global grid t = k T (``FootstepPlan.sample_grid(k_s, n, T)``): sample
+    k has the same time, hence the same value, in every window that contains it. Between plan
+    edits the window of the cycle at k_s + s is therefore the previous one shifted by s samples
+    with s new samples at its end; only those are evaluated, with the scalar form of Eqs. (12)-(14)
+    below (written with the operations of :meth:`FootstepPlan.reference_zmp`, so the window equals
+    ``plan.sample_grid`` bit for bit; ``tests/test_reference_window.py`` checks every cycle).
+
+    The window lives in a ring of ``4 n`` rows: a shift moves the start, and the rows are copied
+    back to the front only when the end is reached. :meth:`at` returns a view of the ring, valid
+    until the next call (copy what must be kept longer).
 
     A plan edit (another plan object, new step times or anchors), a time-varying local ZMP
-    (``zmp_local_fn``) or a jump of the cycle time resample the whole window with ``plan.sample``.
+    (``zmp_local_fn``) or a jump of the cycle time resample the whole window; a cycle time off the
+    grid (more than 1e-9 s from k T) is sampled with ``plan.sample(t, n, T)`` and not kept.
     """
-
-    #: samples closer than this to a transition or a step boundary are re-evaluated [s]
-    ZONE_MARGIN = 1e-6
 
     def __init__(self, n: int, T: float) -> None:
         self.n = int(n)
         self.T = float(T)
-        self._grid_l = (self.T * np.arange(self.n)).tolist()  # = plan.sample's T * arange(n)
+        self._ring = np.empty((4 * self.n, 2))
+        self._flat = self._ring.reshape(-1)  # a view: element writes without row indexing
         self.invalidate()
 
     def invalidate(self) -> None:
         """Forget the window (the next :meth:`at` resamples it whole)."""
-        self.values: np.ndarray | None = None
-        self.t: float | None = None
+        self.k: int | None = None
+        self._start = 0
         self._plan: FootstepPlan | None = None
         self.resampled = 0  # cycles that resampled the whole window
         self.evaluated = 0  # samples evaluated by the scalar form (shifted cycles)
 
-    def _same_plan(self, plan: FootstepPlan) -> bool:
-        """The plan the window was built from, unedited (an edit replaces its cached step times or
-        anchors: :meth:`FootstepPlan._freeze`)."""
-        return (plan is self._plan and plan.step_start_times() is self._ts_src and plan.anchors() is self._a_src
-                and plan.T_dl == self._T_dl and plan.zmp_local_fn is None)
+    @property
+    def values(self) -> np.ndarray | None:
+        """The current window (a view of the ring), or None before the first :meth:`at`."""
+        return None if self.k is None else self._ring[self._start : self._start + self.n]
 
-    def set(self, plan: FootstepPlan, t: float, values: np.ndarray) -> None:
-        """Take ``values`` = ``plan.sample(t, n, T)`` (e.g. after an edit) as the window at t."""
-        self.values, self.t = values, t
-        self._plan, self._T_dl = plan, plan.T_dl
-        self._ts_src = ts = plan.step_start_times()
-        self._ts_l = [float(v) for v in ts]
-        self._a_src = A = plan.anchors()
-        self._a_l = [(float(x), float(y)) for x, y in A]
-        # the transitions' zones [t_b - T_dl / 2 - margin, t_b + T_dl / 2 + margin], b = 1 .. last
-        half, m = plan.T_dl / 2.0, self.ZONE_MARGIN
-        self._z_lo = [self._ts_l[b] - half - m for b in range(1, plan.n_steps)]
-        self._z_hi = [self._ts_l[b] + half + m for b in range(1, plan.n_steps)]
+    def _same_plan(self, plan: FootstepPlan) -> bool:
+        """The plan the window was built from, unedited (every edit goes through
+        :meth:`FootstepPlan._freeze`, which counts ``plan.revision``)."""
+        return (plan is self._plan and plan.revision == self._revision and plan.T_dl == self._T_dl
+                and plan.zmp_local_fn is None)
+
+    def resample(self, plan: FootstepPlan, t: float) -> np.ndarray:
+        """The whole window of the cycle at t = k_s T sampled anew from ``plan`` (e.g. after an
+        edit) and kept; returns it (a view)."""
+        T, n = self.T, self.n
+        k = int(round(t / T))
+        self.resampled += 1
+        if abs(t - k * T) > 1e-9:  # off the grid: sampled at t + i T, not kept
+            self.k = None
+            return plan.sample(t, n, T)
+        self._start = 0
+        self._ring[:n] = plan.sample_grid(k, n, T)
+        self.k = k
+        self._plan, self._T_dl, self._revision = plan, plan.T_dl, plan.revision
+        self._ts_l = [float(v) for v in plan.step_start_times()]
+        self._a_l = [(float(x), float(y)) for x, y in plan.anchors()]
+        return self._ring[:n]
 
     def at(self, plan: FootstepPlan, t: float) -> np.ndarray:
-        """p_ref(t + i T), i < n, shape (n, 2), equal to ``plan.sample(t, n, T)``."""
+        """p_ref(k_s + i) at (k_s + i) T, i < n, for the cycle at t = k_s T, shape (n, 2), equal to
+        ``plan.sample_grid(k_s, n, T)`` (a view, valid until the next call)."""
         T, n = self.T, self.n
-        old, t_old = self.values, self.t
-        s = 0 if t_old is None else int(round((t - t_old) / T))
-        if (old is None or not 0 < s < n or abs(t - (t_old + s * T)) > 1e-9 or not self._same_plan(plan)):
-            self.resampled += 1
-            self.set(plan, t, plan.sample(t, n, T))
-            return self.values
-        g = self._grid_l
-        keep = n - s
-        new = np.empty_like(old)
-        new[:keep] = old[s:]
-        ts, A = self._ts_l, self._a_l
+        k_old = self.k
+        k = int(round(t / T))
+        s = 0 if k_old is None else k - k_old
+        if k_old is None or not 0 < s < n or abs(t - k * T) > 1e-9 or not self._same_plan(plan):
+            return self.resample(plan, t)
+        ring, keep = self._ring, n - s
+        start = self._start + s
+        if start + n > ring.shape[0]:  # the end of the ring: the kept rows back to its front
+            ring[:keep] = ring[start : start + keep]
+            start = 0
+        self._start, self.k = start, k
+        ts, A, flat = self._ts_l, self._a_l, self._flat
         T_dl = self._T_dl
-        half = T_dl / 2.0
-        last = len(ts) - 2
-        t_hi = t + g[keep - 1]
-        z_lo, z_hi = self._z_lo, self._z_hi
-        idx: list[int] = []
-        for z in range(bisect.bisect_left(z_hi, t), len(z_lo)):
-            lo = z_lo[z]
-            if lo > t_hi:
-                break
-            i0 = max(0, int((lo - t) / T) - 1)
-            i1 = min(keep, int((z_hi[z] - t) / T) + 2)
-            for i in range(i0, i1):
-                if t + g[i] != t_old + g[i + s]:
-                    idx.append(i)
-        idx.extend(range(keep, n))
-        flat = new.reshape(-1)
-        for i in idx:
-            flat[2 * i], flat[2 * i + 1] = _reference_point(t + g[i], ts, A, half, T_dl, last)
-        self.evaluated += len(idx)
-        self.values, self.t = new, t
-        return new
+        half, last = T_dl / 2.0, len(ts) - 2
+        for i in range(keep, n):
+            j = 2 * (start + i)
+            flat[j], flat[j + 1] = _reference_point(T * (k + i), ts, A, half, T_dl, last)
+        self.evaluated += s
+        return ring[start : start + n]
 
 
 def _reference_point(t: float, ts: list[float], A: list[tuple[float, float]], half: float, T_dl: float,
