@@ -180,21 +180,23 @@ class QPAdjuster:
         s = self.settings
         p = np.asarray(ctx.p_gen_next, float)
         phase = ctx.single_support_phase
-        keep = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
+
+        def keep(reason: str) -> Adjustment:  # the plan unchanged (built only when the cycle keeps it)
+            adj = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
+            adj.info["reason"] = reason
+            return adj
+
         if self.window is not None:
             w0, w1 = self.window
         else:
             w0, w1 = ctx.adjust_window if ctx.adjust_window is not None else (s.window_start, s.window_end)
         if phase is None or not (w0 <= phase <= w1):
-            keep.info["reason"] = "outside the single-support window"
-            return keep
+            return keep("outside the single-support window")
         if ctx.step + 1 >= ctx.plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
-            keep.info["reason"] = "no next step within the preview"
-            return keep
+            return keep("no next step within the preview")
         # the analytic flow's test 1 (Fig. 10, grey), the one permissible-area test of the package
         if self.deadband and ctx.sole.contains_world(ctx.plan.footsteps[ctx.step], p, s.margin, tol=0.0):
-            keep.info["reason"] = "p_gen inside the permissible area (deadband)"
-            return keep
+            return keep("p_gen inside the permissible area (deadband)")
         t0 = time.perf_counter()
         try:
             posed = self.formulation_impl.build(ctx)

@@ -270,52 +270,65 @@ class F5Formulation:
         m = int(ctx.m)
         if not 1 <= m <= g.N:
             raise ValueError(f"m must be in [1, N = {g.N}] for alpha(m), got {m}")
-        soft = self.weights.w_area is not None
-        nx = 5 if soft else 4
-        key = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, nx)
+        side = plan.sides[n + 1]
+        half = ctx.sole.half_extents(self.margin)
+        th = float(stance[2])
+        key = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, th, side, float(half[0]), float(half[1]))
         hit = self._per_m.get(key)
         if hit is None:
-            from zmpmpc.sensitivity import alpha, beta
-
-            nu_max = int(max(0, min(self.nu_max, g.N - m)))
-            betas = np.asarray(np.atleast_1d(beta(g, m, np.arange(nu_max + 1))), float)
-            hit = (alpha(g, m), betas, *_timing_rows(betas, nx, self.timing))
+            hit = self._template(g, m, th, side, half)
             if len(self._per_m) > 4 * g.N:
                 self._per_m.clear()
             self._per_m[key] = hit
-        a, betas, Gt, ht, A, b = hit
-        w = self.weights
-        half = ctx.sole.half_extents(self.margin)
+        a, betas, P, q, G0, h0, A, b, lb, ub, Es4, K = hit
         p0 = np.asarray(ctx.p_gen_next, float)
         dxn = nxt[:2] - stance[:2]
-        inp = F5Input(p0=p0, stance=stance, half=half, alpha=a, betas=betas, delta_x_next=dxn,
-                      next_side=plan.sides[n + 1], m=m)
-        e = np.ascontiguousarray(rot(float(stance[2])).T)     # rows: R_n[:, r]
+        inp = F5Input(p0=p0, stance=stance, half=half, alpha=a, betas=betas, delta_x_next=dxn, next_side=side, m=m)
+        G = G0.copy()
+        h = h0.copy()
+        G[:4, 3] = Es4 @ dxn                                   # permissible area: sgn R_n[:, r] . Delta x_f^{n+1}
+        h[:4] -= Es4 @ (p0 - stance[:2])                       # half_r - sgn R_n[:, r] . (p0 - x_f^n)
+        h[4:8] = (landing.forward, landing.back, landing.outward, landing.inward)  # StepOffsetBox.rows' h_d
+        # fresh P, q, bounds per cycle (solvers take writable buffers; a caller may edit its Problem)
+        pr = Problem.unchecked(P=P.copy(), q=q.copy(), G=G, h=h, A=A, b=b, lb=lb.copy(), ub=ub.copy(),
+                               name=f"f5({self.timing}{', soft' if self.weights.w_area is not None else ''})",
+                               meta=dict(m=m, nu_max=K))
+        return Posed(pr, inp)
+
+    def _template(self, g, m: int, theta: float, side: str, half: np.ndarray) -> tuple:
+        """What the QP of :func:`build_problem` holds for (gains, m, nu_max, stance orientation, side of
+        foot n+1, half extents): alpha(m), beta(m, 0..nu_max), P, q, the bounds, the timing rows, the
+        landing rows' G_d, and the constant parts of the permissible-area rows (everything but the
+        terms in p0, x_f^n and Delta x_f^{n+1}, which the cycle fills in)."""
+        from zmpmpc.sensitivity import alpha, beta
+
+        w = self.weights
+        soft = w.w_area is not None
+        nx = 5 if soft else 4
+        nu_max = int(max(0, min(self.nu_max, g.N - m)))
+        betas = np.asarray(np.atleast_1d(beta(g, m, np.arange(nu_max + 1))), float)
+        a = alpha(g, m)
+        Gt, ht, A, b = _timing_rows(betas, nx, self.timing)
+        e = np.ascontiguousarray(rot(theta).T)                 # rows: R_n[:, r]
+        Es4 = np.array([e[0], -e[0], e[1], -e[1]])              # rows (r, +), (r, -)
         G = np.zeros((8 + Gt.shape[0], nx))
         h = np.empty(G.shape[0])
-        loc = e @ (p0 - stance[:2])
-        for r in range(2):                                     # permissible area, rows (r, +), (r, -)
-            for j, sgn in ((2 * r, 1.0), (2 * r + 1, -1.0)):
-                G[j, 0:2] = sgn * a * e[r]
-                G[j, 3] = sgn * (e[r] @ dxn)
-                if soft:
-                    G[j, 4] = -1.0
-                h[j] = half[r] - sgn * loc[r]
-        Gd, hd = landing.rows(float(stance[2]), plan.sides[n + 1])
+        G[:4, 0:2] = a * Es4
+        if soft:
+            G[:4, 4] = -1.0
+        h[:4] = np.repeat(np.asarray(half, float), 2)
+        Gd, _ = StepOffsetBox().rows(theta, side)              # G_d depends on the orientation and side only
         G[4:8, :2] = Gd
-        h[4:8] = hd
         G[8:] = Gt
         h[8:] = ht
         K = len(betas) - 1
-        diag = [w.w_step, w.w_step, w.w_nu, w.eps_beta] + ([w.eps_area] if soft else [])
+        P = np.diag([w.w_step, w.w_step, w.w_nu, w.eps_beta] + ([w.eps_area] if soft else []))
         q = np.zeros(nx)
         lb = np.array([-np.inf, -np.inf, 0.0, 0.0] + ([0.0] if soft else []))
         ub = np.array([np.inf, np.inf, float(K), np.inf] + ([np.inf] if soft else []))
         if soft:
             q[4] = w.w_area
-        pr = Problem.unchecked(P=np.diag(diag), q=q, G=G, h=h, A=A, b=b, lb=lb, ub=ub,
-                               name=f"f5({self.timing}{', soft' if soft else ''})", meta=dict(m=m, nu_max=K))
-        return Posed(pr, inp)
+        return a, betas, P, q, G, h, A, b, lb, ub, Es4, K
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
         x = solution.x

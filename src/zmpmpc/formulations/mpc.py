@@ -388,7 +388,10 @@ class MPCFormulation:
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
         inp = posed.data
-        if self.cached:
+        pm = inp.meta.get("phase_maps")
+        if pm is not None:
+            d, nu, p1 = pm.first_zmp(solution.x, inp.meta["phase_out"])
+        elif self.cached:
             d, nu, p1 = first_zmp(solution.x, inp, ctx.gains, footstep=True, duration=self.duration,
                                   weights=self.weights, blocks=self.blocks, maps=self._maps(ctx.gains))
         else:

@@ -132,35 +132,99 @@ class PhaseMaps:
         theta = plan.footsteps[kk, 2].astype(float)
         K = kk.size
         self.K = K
-        # the products (module docstring)
-        Q, Kq = cm.Q, cm.K
-        QW = Q @ W
-        self.KW = Kq @ W
-        self.Ks = Kq @ s
-        Qs = Q @ s
-        self.sQs = float(s @ Qs)
-        self.sQz = s @ cm.Qz
-        self.sQW = Qs @ W
-        self.WQz = W.T @ cm.Qz
-        self.WQW = W.T @ QW
-        self.duration = duration
-        if duration:
-            QDW = Q @ DW
-            self.KDW = Kq @ DW
-            self.sQDW = Qs @ DW
-            self.DQD = DW.T @ QDW
-            self.DWQz = DW.T @ cm.Qz
-            self.DWQW = DW.T @ QW
-        idx = self.si - 1
-        self.Pz_i = cm.Pz[idx]
-        self.PrW_i = cm.Pr[idx] @ W
-        self.PrDW_i = cm.Pr[idx] @ DW
-        self.Pz0, self.Pr0, self.PvE0 = cm.Pz[0], cm.Pr[0], cm.PvE[0]
-        # the constant parts of P and G, in build_problem_cached's layout and row order
+        # the products (module docstring), stacked into one matrix M so that a cycle computes
+        # out = M U once, U = [A; F; z] ((2J + 4) x 2: anchors, feet positions x_f^k, state, one column
+        # per axis); rows whose quantity mixes the axes (R_f^T (...), the landing frame) come twice,
+        # once with the x weights and once with the y weights, and the cycle adds column x of the one
+        # to column y of the other
         nb = cm.nb
         soft = weights.w_slack is not None
         L = Layout(nb, footstep, duration, soft)
-        self.L, self.nb = L, nb
+        self.L, self.nb, self.J, self.K = L, nb, J, K
+        nU = 2 * J + 4
+        cA, cF, cz = slice(0, J), slice(J, 2 * J), slice(2 * J, nU)
+        Q, Kq, Qz = cm.Q, cm.K, cm.Qz
+        QW, Qs = Q @ W, Q @ s
+        QDW = Q @ DW
+        idx = self.si - 1
+        Pr_i = cm.Pr[idx]
+        Es = np.empty((K, 2, 2, 2))                                          # (K, r, sign, xy): +-R_f[:, r]
+        c, sn = np.cos(theta), np.sin(theta)
+        for sgn_i, sgn in enumerate((1.0, -1.0)):
+            Es[:, 0, sgn_i, 0], Es[:, 0, sgn_i, 1] = sgn * c, sgn * sn
+            Es[:, 1, sgn_i, 0], Es[:, 1, sgn_i, 1] = -sgn * sn, sgn * c
+        Es = Es.reshape(4 * K, 2)                                            # rows (k, r, sign)
+        rep = np.repeat(np.arange(K), 4)                                     # row -> constrained sample
+        blocks: dict[str, np.ndarray] = {}
+
+        def block(name, rows):
+            blocks[name] = rows
+
+        Mqw = np.zeros((nb, nU))
+        Mqw[:, cA], Mqw[:, cz] = Kq @ W, cm.Kz
+        block("qw", Mqw)                                                     # q_w = Kz z + (K W) A
+        Mp1 = np.zeros((2, nU))
+        Mp1[0, cA], Mp1[0, cz] = cm.Pr[0] @ W, cm.Pz[0]                      # p(1) of the preview law
+        Mp1[1, cA] = cm.Pr[0] @ DW                                           # d p(1) / d nu
+        block("p1", Mp1)
+        self.Pr0s = float(cm.Pr[0] @ s)
+        self.PvE0 = cm.PvE[0]
+        if footstep:
+            Mqd = np.zeros((1, nU))
+            Mqd[0, cA], Mqd[0, cz] = Qs @ W, s @ Qz                          # q_d = s'Qz z + (s'Q W) A
+            block("qd", Mqd)
+        if duration:
+            Mkg = np.zeros((nb + 1, nU))
+            Mkg[:nb, cA] = Kq @ DW                                           # P_wnu = (K D W) A
+            Mkg[nb, cA] = Qs @ DW                                            # P_dnu = (s'Q D W) A
+            block("kg", Mkg)
+            PrDW = (Pr_i @ DW)[rep]
+            for a in range(2):                                               # G_nu = Es . (Pr_i D W) A
+                Mg = np.zeros((4 * K, nU))
+                Mg[:, cA] = Es[:, a, None] * PrDW
+                block(f"gnu{a}", Mg)
+        # h: ZMP rows half - Es . (Pz_i z + (Pr_i W) A - F[k]), landing rows (Fig. 10 right) const +- (x0, l0)
+        PrW, Pz_i = (Pr_i @ W)[rep], cm.Pz[idx][rep]
+        sel = np.zeros((4 * K, J))
+        sel[np.arange(4 * K), self.krel[rep]] = 1.0
+        n_land = 4 if footstep else 0
+        ct, st = math.cos(float(plan.footsteps[n, 2])), math.sin(float(plan.footsteps[n, 2]))
+        side = 1.0 if plan.sides[n + 1] == "left" else -1.0
+        # x0 = R_n^T (x_f^{n+1} - x_f^n) . e_x, l0 = side * (...) . e_y, per world axis a
+        loc = np.array([[ct, st], [-side * st, side * ct]])                  # (local axis, world axis)
+        for a in range(2):
+            Mh = np.zeros((4 * K + n_land, nU))
+            Mh[:4 * K, cA] = -Es[:, a, None] * PrW
+            Mh[:4 * K, cz] = -Es[:, a, None] * Pz_i
+            Mh[:4 * K, cF] = Es[:, a, None] * sel
+            if footstep:
+                dF = np.zeros(J)
+                dF[0], dF[1] = -1.0, 1.0                                     # x_f^{n+1} - x_f^n
+                for j, (ax, sg) in enumerate(((0, -1.0), (0, 1.0), (1, -1.0), (1, 1.0))):
+                    Mh[4 * K + j, cF] = sg * loc[ax, a] * dF
+            block(f"h{a}", Mh)
+        half = np.asarray(half, float)
+        self.h_half = np.repeat(half, 2)[None, :].repeat(K, axis=0).reshape(4 * K)
+        # quadratic forms sum_a U_a' C U_a: the constant, P_nunu - w_nu, q_nu
+        Cc = np.zeros((nU, nU))
+        Cc[cA, cA], Cc[cA, cz], Cc[cz, cA], Cc[cz, cz] = W.T @ QW, W.T @ Qz, Qz.T @ W, cm.ZZ
+        quads = [Cc]
+        if duration:
+            Cn = np.zeros((nU, nU))
+            Cn[cA, cA] = DW.T @ QDW
+            Cq = np.zeros((nU, nU))
+            Cq[cA, cA], Cq[cA, cz] = DW.T @ QW, DW.T @ Qz
+            quads += [Cn, Cq]
+        block("quad", np.vstack(quads))
+        self.n_quad = len(quads)
+        self.rows: dict[str, slice] = {}
+        o = 0
+        for k_, v in blocks.items():
+            self.rows[k_] = slice(o, o + v.shape[0])
+            o += v.shape[0]
+        self.M = np.vstack(list(blocks.values()))
+        self.nU = nU
+        # the constant parts of P, q and G, in build_problem_cached's layout and row order
         n_var = L.n
         P = np.zeros((n_var, n_var))
         q = np.zeros(n_var)
@@ -168,32 +232,25 @@ class PhaseMaps:
         P[nb:2 * nb, nb:2 * nb] = cm.Pww
         if footstep:
             i_d = L.i_d
-            P[:nb, i_d] = P[i_d, :nb] = self.Ks
-            P[nb:2 * nb, i_d + 1] = P[i_d + 1, nb:2 * nb] = self.Ks
-            P[i_d, i_d] = P[i_d + 1, i_d + 1] = self.sQs + weights.w_step
+            Ks = Kq @ s
+            P[:nb, i_d] = P[i_d, :nb] = Ks
+            P[nb:2 * nb, i_d + 1] = P[i_d + 1, nb:2 * nb] = Ks
+            P[i_d, i_d] = P[i_d + 1, i_d + 1] = float(s @ Qs) + weights.w_step
         if soft:
             P[L.i_s, L.i_s] = weights.w_slack
             q[L.i_s] = weights.w_slack_l1
         self.P0, self.q0 = P, q
-        c, sn = np.cos(theta), np.sin(theta)
-        Ev = np.empty((K, 2, 2))                                             # (K, r, xy): columns of R_f
-        Ev[:, 0, 0], Ev[:, 0, 1], Ev[:, 1, 0], Ev[:, 1, 1] = c, sn, -sn, c
-        sg = np.array([1.0, -1.0])
-        self.Es = Ev[:, :, None, :] * sg[None, None, :, None]                # (K, r, sign, xy)
-        n_land = 4 if footstep else 0
         G = np.zeros((4 * K + n_land, n_var))
-        Pv_i = cm.PvE[idx]
-        G[:4 * K, :nb] = (self.Es[..., 0, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
-        G[:4 * K, nb:2 * nb] = (self.Es[..., 1, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
+        Pv_i = cm.PvE[idx][rep]
+        G[:4 * K, :nb] = Es[:, 0, None] * Pv_i
+        G[:4 * K, nb:2 * nb] = Es[:, 1, None] * Pv_i
         if footstep:
-            Prs = cm.Pr[idx] @ s
-            G[:4 * K, L.i_d:L.i_d + 2] = (self.Es * (Prs - self.moves)[:, None, None, None]).reshape(4 * K, 2)
+            Prs = (Pr_i @ s - self.moves)[rep]
+            G[:4 * K, L.i_d:L.i_d + 2] = Es * Prs[:, None]
             G[4 * K:, L.i_d:L.i_d + 2] = landing_rows_G
         if soft:
             G[:4 * K, L.i_s] = -1.0
         self.G0 = G
-        self.half_flat = np.repeat(np.asarray(half, float)[None, :, None], 2, axis=2).repeat(K, axis=0).reshape(4 * K)
-        self.Es_flat = self.Es.reshape(4 * K, 2)
         self.lb = self.ub = None
         if duration or soft:
             lb = np.full(n_var, -np.inf)
@@ -203,65 +260,56 @@ class PhaseMaps:
             if soft:
                 lb[L.i_s] = 0.0
             self.lb, self.ub = lb, ub
-        for a in (self.lb, self.ub):
-            if a is not None:
-                a.setflags(write=False)
-        self.footstep = footstep
-        self.ZZ = cm.ZZ
-        self.Kz = cm.Kz
-        self.Qz = cm.Qz
-        self.H = H
+        self.footstep, self.duration, self.H = footstep, duration, H
 
-    def problem(self, A: np.ndarray, z: np.ndarray, centers: np.ndarray, landing_h: np.ndarray | None,
-                weights, name: str) -> Problem:
-        """The QP of the cycle with anchors ``A`` (J, 2), state ``z`` (4, 2), rectangle centres
-        ``centers`` (K, 2) of the constrained samples and the landing offsets ``landing_h`` (4,)."""
-        L, nb, K = self.L, self.nb, self.K
+    def problem(self, U: np.ndarray, area, weights, name: str) -> tuple[Problem, np.ndarray]:
+        """(the QP of the cycle, out = M U) for U = [A; F; z] (module docstring) and the landing area
+        ``area`` (its bounds enter h as constants)."""
+        L, nb, K, R = self.L, self.nb, self.K, self.rows
+        out = self.M @ U
         P = self.P0.copy()
         q = self.q0.copy()
-        QW = self.Kz @ z + self.KW @ A                    # (nb, 2): Mw'(Z z_a + R p_a)
-        q[:nb], q[nb:2 * nb] = QW[:, 0], QW[:, 1]
-        zA = z.T                                          # (2, 4)
-        const = 0.5 * float(np.sum(z * (self.ZZ @ z)) + 2.0 * np.sum(A * (self.WQz @ z)) + np.sum(A * (self.WQW @ A)))
-        if self.footstep:
-            q[L.i_d:L.i_d + 2] = zA @ self.sQz + A.T @ self.sQW
+        qw = out[R["qw"]]
+        q[:nb], q[nb:2 * nb] = qw[:, 0], qw[:, 1]
+        quad = (out[R["quad"]].reshape(self.n_quad, self.nU, 2) * U).sum(axis=(1, 2))
         G = self.G0.copy()
-        h = np.empty(G.shape[0])
+        h = out[R["h0"], 0] + out[R["h1"], 1]
+        h[:4 * K] += self.h_half
+        if self.footstep:
+            i_d = L.i_d
+            q[i_d:i_d + 2] = out[R["qd"]][0]
+            h[4 * K:] += (area.x_max, -area.x_min, area.lateral_max, -area.lateral_min)
+            if h[4 * K] < -h[4 * K + 1] or h[4 * K + 2] < -h[4 * K + 3]:  # StepOffsetBox's check
+                raise ValueError(f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got "
+                                 f"forward = {h[4 * K]}, back = {h[4 * K + 1]}, outward = {h[4 * K + 2]}, "
+                                 f"inward = {h[4 * K + 3]}")
         if self.duration:
             i_nu = L.i_nu
-            Kg = self.KDW @ A
-            P[:nb, i_nu] = P[i_nu, :nb] = Kg[:, 0]
-            P[nb:2 * nb, i_nu] = P[i_nu, nb:2 * nb] = Kg[:, 1]
+            kg = out[R["kg"]]
+            P[:nb, i_nu] = P[i_nu, :nb] = kg[:nb, 0]
+            P[nb:2 * nb, i_nu] = P[i_nu, nb:2 * nb] = kg[:nb, 1]
             if self.footstep:
-                P[L.i_d:L.i_d + 2, i_nu] = P[i_nu, L.i_d:L.i_d + 2] = self.sQDW @ A
-            P[i_nu, i_nu] = float(np.sum(A * (self.DQD @ A))) + weights.w_nu
-            q[i_nu] = float(np.sum(A * (self.DWQz @ z + self.DWQW @ A)))
+                P[L.i_d:L.i_d + 2, i_nu] = P[i_nu, L.i_d:L.i_d + 2] = kg[nb]
+            P[i_nu, i_nu] = quad[1] + weights.w_nu
+            q[i_nu] = quad[2]
             if K:
-                G[:4 * K, i_nu] = (self.Es_flat.reshape(K, 4, 2) * (self.PrDW_i @ A)[:, None, :]).sum(-1).reshape(4 * K)
-        if K:
-            p0 = self.Pz_i @ z + self.PrW_i @ A                             # (K, 2) preview-law ZMP
-            h[:4 * K] = self.half_flat - (self.Es_flat.reshape(K, 4, 2) * (p0 - centers)[:, None, :]).sum(-1).reshape(4 * K)
-        if self.footstep:
-            h[4 * K:] = landing_h
-        return Problem.unchecked(P=P, q=q, G=G if G.shape[0] else None, h=h if G.shape[0] else None,
-                                 lb=self.lb, ub=self.ub, name=name,
-                                 meta=dict(H=self.H, nb=nb, const=const, footstep=self.footstep,
-                                           duration=self.duration, soft=L.soft))
+                G[:4 * K, i_nu] = out[R["gnu0"], 0] + out[R["gnu1"], 1]
+        m_rows = G.shape[0]
+        lb, ub = (None, None) if self.lb is None else (self.lb.copy(), self.ub.copy())
+        pr = Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
+                               name=name, meta=dict(H=self.H, nb=nb, const=0.5 * float(quad[0]),
+                                                    footstep=self.footstep, duration=self.duration, soft=L.soft))
+        return pr, out
 
-
-def landing_offsets(area, stance: np.ndarray, next_xy: np.ndarray, sign: float) -> np.ndarray:
-    """h_d of ``LandingArea.offset_box(stance, next_xy, side).rows``: (forward, back, outward, inward)
-    = (x_max - x0, x0 - x_min, lateral_max - l0, l0 - lateral_min) with (x0, l0) the planned landing
-    point in the stance frame (Fig. 10, right)."""
-    c, s = math.cos(float(stance[2])), math.sin(float(stance[2]))
-    dx, dy = float(next_xy[0]) - float(stance[0]), float(next_xy[1]) - float(stance[1])
-    x0 = c * dx + s * dy
-    l0 = sign * (-s * dx + c * dy)
-    h = np.array([area.x_max - x0, x0 - area.x_min, area.lateral_max - l0, l0 - area.lateral_min])
-    if h[0] < -h[1] or h[2] < -h[3]:  # StepOffsetBox's check (the QP adjuster falls back on it)
-        raise ValueError(f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got forward = "
-                         f"{h[0]}, back = {h[1]}, outward = {h[2]}, inward = {h[3]}")
-    return h
+    def first_zmp(self, x: np.ndarray, out: np.ndarray):
+        """(d, nu, p(k_s+1)) of a solution x (:func:`zmpmpc.formulations.mpc.first_zmp`):
+        p(1) = Pz[0] z + Pr[0] (W A + s d + D W A nu) + PvE[0] w (Eq. 9 with the optimised u(k_s))."""
+        L, nb = self.L, self.nb
+        d = x[L.i_d:L.i_d + 2].copy() if self.footstep else np.zeros(2)
+        nu = float(x[L.i_nu]) if self.duration else 0.0
+        p1o = out[self.rows["p1"]]
+        p1 = p1o[0] + self.Pr0s * d + nu * p1o[1] + x[:2 * nb].reshape(2, nb) @ self.PvE0
+        return d, nu, p1
 
 
 class PhaseCache:
@@ -284,50 +332,78 @@ class PhaseCache:
         return pm
 
 
+class PhaseInput(MPCInput):
+    """The :class:`MPCInput` of a cycle built from phase maps, with p_ref = W A, g_time = (D W) A and
+    the constrained samples computed on first access (the fast decode needs none of them)."""
+
+    def __init__(self, pm: PhaseMaps, A: np.ndarray, feet: np.ndarray, n: int, state, **fields) -> None:
+        self.__dict__.update(fields)
+        self._pm, self._A, self._feet, self._n, self._state = pm, A, feet, n, state
+
+    def __getattr__(self, name: str):
+        pm = self.__dict__.get("_pm")
+        if pm is None:
+            raise AttributeError(name)
+        if name == "p_ref":
+            v = pm.W @ self._A
+        elif name == "g_time":
+            v = pm.DW @ self._A
+        elif name == "s_step":
+            v = pm.s
+        elif name == "supports":
+            kk = self._n + pm.krel
+            halves = np.empty((pm.K, 2))
+            halves[:] = pm.half
+            v = SupportArrays(i=pm.si, center=self._feet[kk, :2], theta=self._feet[kk, 2].astype(float), half=halves,
+                              moves=pm.moves)
+        elif name == "q0":
+            v = np.array(self._state.q, float)
+        elif name == "u_prev":
+            v = np.array(self._state.u_prev, float)
+        else:
+            raise AttributeError(name)
+        self.__dict__[name] = v
+        return v
+
+
 def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
                 duration: bool, weights, area, name: str):
-    """(Problem, MPCInput) of the cycle ``ctx`` from the cached phase maps, or None outside the fast
+    """(Problem, PhaseInput) of the cycle ``ctx`` from the cached phase maps, or None outside the fast
     path's phase (then the caller builds through ``mpc_input_from_plan`` / ``mpc_input_window``).
-    The MPCInput carries p_ref = W A, s_step, g_time = (D W) A and the constrained samples, as
-    ``mpc_input_window`` gives them (up to rounding)."""
+    The PhaseInput is the cycle's :class:`MPCInput` (p_ref = W A, s_step, g_time = (D W) A and the
+    constrained samples as ``mpc_input_window`` gives them, up to rounding)."""
     plan, t, gains = ctx.plan, ctx.t, ctx.gains
     half = ctx.sole.half_extents(margin)
-    n_guess = ctx.step
-    side = plan.sides[n_guess + 1] if n_guess + 1 < plan.n_steps else ""
+    n = ctx.step
+    if n + 1 >= plan.n_steps:
+        return None
+    side = plan.sides[n + 1]
     got = phase_key(plan, t, gains.T, H, half, nu_max, side)
-    if got is None:
+    if got is None or got[1] != n:
         return None
     key, n, k_hi = got
-    if n != n_guess:
-        return None
     feet = plan.footsteps
-    stance = feet[n]
-    sign = 1.0 if side == "left" else -1.0
-    c, sn = math.cos(float(stance[2])), math.sin(float(stance[2]))
 
     def make():
+        c, sn = math.cos(float(feet[n, 2])), math.sin(float(feet[n, 2]))
+        sign = 1.0 if side == "left" else -1.0
         Gd = np.array([[c, sn], [-c, -sn], [-sn * sign, c * sign], [sn * sign, -c * sign]])
-        return PhaseMaps(cm, plan, t, gains, H, n, k_hi, stride=stride, half=half, nu_max=nu_max,
-                         footstep=footstep, duration=duration, weights=weights, landing_rows_G=Gd)
+        pm = PhaseMaps(cm, plan, t, gains, H, n, k_hi, stride=stride, half=half, nu_max=nu_max,
+                       footstep=footstep, duration=duration, weights=weights, landing_rows_G=Gd)
+        pm.half = np.array(half, float)
+        return pm
 
     pm = cache.get(key, make)
+    J = k_hi - n
+    U = np.empty((2 * J + 4, 2))
     A = plan.anchors()[n:k_hi]
-    z = np.empty((4, 2))
-    z[:3] = ctx.state.q
-    z[3] = ctx.state.u_prev
-    centers = feet[n + pm.krel, :2]
-    lh = landing_offsets(area, stance, feet[n + 1, :2], sign) if footstep else None
-    pr = pm.problem(A, z, centers, lh, weights, name)
-    p_ref = pm.W @ A
-    g_time = pm.DW @ A
-    K = pm.K
-    halves = np.empty((K, 2))
-    halves[:] = half
-    sup = SupportArrays(i=pm.si, center=centers, theta=feet[n + pm.krel, 2].astype(float), half=halves,
-                        moves=pm.moves)
+    U[:J] = A
+    U[J:2 * J] = feet[n:k_hi, :2]
+    U[2 * J:2 * J + 3] = ctx.state.q
+    U[2 * J + 3] = ctx.state.u_prev
+    pr, out = pm.problem(U, area, weights, name)
     m = int(round((plan.step_start_times()[n + 1] - t) / gains.T))
-    inp = MPCInput(q0=np.array(ctx.state.q, float), u_prev=np.array(ctx.state.u_prev, float), p_ref=p_ref,
-                   s_step=pm.s, g_time=g_time, supports=sup, stance=stance.copy(), next_pose=feet[n + 1].copy(),
-                   next_side=side, m=m, delta_x_next=feet[n + 1, :2] - stance[:2], nu_max=pm.nu_max,
-                   meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm))
+    inp = PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
+                     m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
+                     meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm, phase_out=out))
     return pr, inp

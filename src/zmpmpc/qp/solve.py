@@ -92,44 +92,49 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
             sol.status = "failed"
         return sol
     # the formulas of Problem.objective / primal_residual / dual_residual / duality_gap, with the
-    # products P x, G'z, A'y computed once
+    # products P x, G'z, A'y computed once and as few array operations as they allow (this runs in
+    # every QP-adjuster cycle)
     P, q = problem.P, problem.q
     Px = P @ x
-    qx = q @ x
-    sol.obj = float(0.5 * x @ Px + qx)
+    qx = float(q @ x)
+    xPx = float(x @ Px)
+    sol.obj = 0.5 * xPx + qx
     sol.primal_residual = problem.primal_residual(x)
+    G, A = problem.G, problem.A
     has_duals = (raw.z is not None or problem.m_in == 0) and (raw.y is not None or problem.m_eq == 0) \
         and (raw.z_box is not None or not problem.has_box)
     rel_dual = 0.0
     if has_duals:
         y, z, z_box = raw.y, raw.z, raw.z_box
-        Gtz = problem.G.T @ z if (problem.G is not None and z is not None) else None
-        Aty = problem.A.T @ y if (problem.A is not None and y is not None) else None
         r = Px + q
-        if Gtz is not None:
-            r = r + Gtz
-        if Aty is not None:
-            r = r + Aty
-        if z_box is not None and problem.has_box:
-            r = r + z_box
-        sol.dual_residual = float(np.abs(r).max())
-        gap = float(x @ Px + qx)
-        if Gtz is not None:
-            fin = np.isfinite(problem.h)
-            gap += float(problem.h[fin] @ z[fin])
-        if Aty is not None:
+        scaled = [Px, q]
+        gap = xPx + qx
+        if G is not None and z is not None:
+            Gtz = G.T @ z
+            r += Gtz
+            scaled.append(Gtz)
+            h = problem.h
+            if np.isfinite(h).all():
+                gap += float(h @ z)
+            else:
+                fin = np.isfinite(h)
+                gap += float(h[fin] @ z[fin])
+        if A is not None and y is not None:
+            Aty = A.T @ y
+            r += Aty
+            scaled.append(Aty)
             gap += float(problem.b @ y)
         if z_box is not None and problem.has_box:
-            lb, ub = problem.box()
-            zn, zp = np.minimum(z_box, 0.0), np.maximum(z_box, 0.0)
-            fl, fu = np.isfinite(lb), np.isfinite(ub)
-            gap += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
+            r += z_box
+            box_gap = 0.0
+            for bound, zz in ((problem.lb, np.minimum(z_box, 0.0)), (problem.ub, np.maximum(z_box, 0.0))):
+                if bound is not None:
+                    f = np.isfinite(bound)
+                    box_gap += float(bound[f] @ zz[f])
+            gap += box_gap
+        sol.dual_residual = float(np.abs(r).max())
         sol.duality_gap = abs(gap)
-        scale = max(1.0, float(np.abs(Px).max()), float(np.abs(q).max()))
-        if problem.G is not None:
-            scale = max(scale, float(np.abs(Gtz).max()))
-        if problem.A is not None:
-            scale = max(scale, float(np.abs(Aty).max()))
+        scale = max(1.0, float(np.abs(np.concatenate(scaled)).max()))
         rel_dual = sol.dual_residual / scale
         sol.info["relative_dual_residual"] = rel_dual
     ok = raw.status in ("solved", "inaccurate")

@@ -23,6 +23,21 @@ EXITFLAGS = {1: "optimal", 2: "soft optimal", -1: "infeasible", -2: "cycling", -
              -4: "iteration limit", -5: "nonconvex", -6: "overdetermined initial active set"}
 
 
+_FILLED: dict[tuple[int, float], np.ndarray] = {}
+
+
+def _filled(m: int, value: float) -> np.ndarray:
+    """A read-only array of ``m`` times ``value`` (held: the same sizes recur every cycle)."""
+    a = _FILLED.get((m, value))
+    if a is None:
+        a = np.full(m, value)
+        a.setflags(write=False)
+        if len(_FILLED) > 256:
+            _FILLED.clear()
+        _FILLED[(m, value)] = a
+    return a
+
+
 def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any) -> BackendResult:
     """One solve. The status of a failure is "failed" (as through qpsolvers, which reports any
     exitflag <= 0 as not found); DAQP's own flag is in ``solver_status``."""
@@ -32,16 +47,18 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     ms = n if problem.has_box else 0
     mtot = ms + mi + me
     P = Problem.dense_of(problem.P)
-    bupper = np.empty(mtot)
-    blower = np.full(mtot, -1e30)
+    up, low = [], []                      # [box; G x <= h; A x = b], as qpsolvers' wrapper stacks them
     if ms:
-        bupper[:ms] = problem.ub if problem.ub is not None else 1e30
-        if problem.lb is not None:
-            blower[:ms] = problem.lb
+        up.append(problem.ub if problem.ub is not None else _filled(n, 1e30))
+        low.append(problem.lb if problem.lb is not None else _filled(n, -1e30))
     if mi:
-        bupper[ms:ms + mi] = problem.h
+        up.append(problem.h)
+        low.append(_filled(mi, -1e30))
     if me:
-        bupper[ms + mi:] = problem.b
+        up.append(problem.b)
+        low.append(_filled(me, -1e30))
+    bupper = np.concatenate(up) if up else np.empty(0)
+    blower = np.concatenate(low) if low else np.empty(0)
     if mi and me:
         A = np.vstack([Problem.dense_of(problem.G), Problem.dense_of(problem.A)])
     elif mi:
@@ -51,7 +68,8 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     else:
         A = np.zeros((0, n))
     sense = np.zeros(mtot, dtype=np.intc)  # C int, as qpsolvers' ctypes.c_int
-    sense[ms + mi:] = 5
+    if me:
+        sense[ms + mi:] = 5
     x0 = None if warm_start is None else warm_start.x
     t0 = time.perf_counter()
     try:
@@ -59,7 +77,7 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     except Exception as exc:  # solver raised: report, never return as a solution
         return BackendResult(None, None, None, None, "failed", f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
     dt = time.perf_counter() - t0
-    ok = flag > 0 and np.all(np.isfinite(x))
+    ok = flag > 0 and bool(np.isfinite(x).all())
     lam = np.asarray(info["lam"], float) if ok else None
     return BackendResult(x=np.asarray(x, float) if ok else None,
                          y=lam[ms + mi:] if (ok and me) else None, z=lam[ms:ms + mi] if (ok and mi) else None,
