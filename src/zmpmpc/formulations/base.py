@@ -77,3 +77,23 @@ def landing_area_of(ctx: "AdjustmentContext", default: Any) -> Any:
     else the formulation's ``default`` (a :class:`zmpmpc.landing.LandingArea`)."""
     area = getattr(ctx, "landing_area", None)
     return default if area is None else area
+
+
+def landing_offsets(area: Any, stance: np.ndarray, next_xy: np.ndarray, side: str) -> np.ndarray:
+    """h_d = (forward, back, outward, inward) of ``area.offset_box(stance, next_xy, side).rows``
+    without building the box: (x_max - x0, x0 - x_min, lateral_max - l0, l0 - lateral_min), (x0, l0)
+    the planned landing point of foot n+1 in the stance frame, l0 positive away from the stance
+    foot (Fig. 10, right). ValueError as ``StepOffsetBox`` when the box is empty or not finite."""
+    c, s = math.cos(float(stance[2])), math.sin(float(stance[2]))
+    dx, dy = float(next_xy[0]) - float(stance[0]), float(next_xy[1]) - float(stance[1])
+    sign = 1.0 if side == "left" else -1.0
+    if side not in ("left", "right"):
+        raise ValueError(f"swing_side must be 'left' or 'right', got {side!r}")
+    x0, l0 = c * dx + s * dy, sign * (-s * dx + c * dy)
+    h = (area.x_max - x0, x0 - area.x_min, area.lateral_max - l0, l0 - area.lateral_min)
+    if not all(math.isfinite(v) for v in h):
+        raise ValueError(f"StepOffsetBox must be finite, got {h}")
+    if h[0] < -h[1] or h[2] < -h[3]:
+        raise ValueError(f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got forward = "
+                         f"{h[0]}, back = {h[1]}, outward = {h[2]}, inward = {h[3]}")
+    return np.array(h)

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from zmpmpc.geometry import rotation as rot
-from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
+from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of, landing_offsets
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -261,8 +261,8 @@ class F5Formulation:
     def build(self, ctx) -> Posed:
         plan, n = ctx.plan, ctx.step
         stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
-        landing = self._landing(ctx)
         if not self.cached:
+            landing = self._landing(ctx)
             inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
                            sole=ctx.sole, nu_max=self.nu_max)
             return Posed(build_problem(inp, self.weights, landing, self.timing), inp)
@@ -288,7 +288,7 @@ class F5Formulation:
         h = h0.copy()
         G[:4, 3] = Es4 @ dxn                                   # permissible area: sgn R_n[:, r] . Delta x_f^{n+1}
         h[:4] -= Es4 @ (p0 - stance[:2])                       # half_r - sgn R_n[:, r] . (p0 - x_f^n)
-        h[4:8] = (landing.forward, landing.back, landing.outward, landing.inward)  # StepOffsetBox.rows' h_d
+        h[4:8] = landing_offsets(landing_area_of(ctx, self.landing_area), stance, nxt, side)  # StepOffsetBox.rows' h_d
         # fresh P, q, bounds per cycle (solvers take writable buffers; a caller may edit its Problem)
         pr = Problem.unchecked(P=P.copy(), q=q.copy(), G=G, h=h, A=A, b=b, lb=lb.copy(), ub=ub.copy(),
                                name=f"f5({self.timing}{', soft' if self.weights.w_area is not None else ''})",

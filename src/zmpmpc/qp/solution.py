@@ -51,12 +51,28 @@ class Solution:
     obj: float = float("nan")
     primal_residual: float = float("nan")
     dual_residual: float = float("nan")
-    duality_gap: float = float("nan")
     solve_time_s: float = float("nan")
     setup_time_s: float = float("nan")
     iterations: int = -1
     solver_status: str = ""
     info: dict[str, Any] = field(default_factory=dict)
+    #: the duality gap, or a function computing it on first access (check() defers it: it is a
+    #: diagnostic, not part of the ``found`` test)
+    _gap: Any = field(default=float("nan"), repr=False, compare=False)
+
+    @property
+    def duality_gap(self) -> float:
+        if callable(self._gap):
+            self._gap = float(self._gap())
+        return self._gap
+
+    @duality_gap.setter
+    def duality_gap(self, value: float) -> None:
+        self._gap = value
+
+    def __getstate__(self) -> dict:
+        _ = self.duality_gap  # a pickled Solution carries the number, not the deferred function
+        return dict(self.__dict__)
 
     def __repr__(self) -> str:
         x = "None" if self.x is None else f"({np.shape(self.x)[0]},)"

@@ -108,32 +108,35 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
         y, z, z_box = raw.y, raw.z, raw.z_box
         r = Px + q
         scaled = [Px, q]
-        gap = xPx + qx
+        Gtz = Aty = None
         if G is not None and z is not None:
             Gtz = G.T @ z
             r += Gtz
             scaled.append(Gtz)
-            h = problem.h
-            if np.isfinite(h).all():
-                gap += float(h @ z)
-            else:
-                fin = np.isfinite(h)
-                gap += float(h[fin] @ z[fin])
         if A is not None and y is not None:
             Aty = A.T @ y
             r += Aty
             scaled.append(Aty)
-            gap += float(problem.b @ y)
-        if z_box is not None and problem.has_box:
+        box = z_box is not None and problem.has_box
+        if box:
             r += z_box
-            box_gap = 0.0
-            for bound, zz in ((problem.lb, np.minimum(z_box, 0.0)), (problem.ub, np.maximum(z_box, 0.0))):
-                if bound is not None:
-                    f = np.isfinite(bound)
-                    box_gap += float(bound[f] @ zz[f])
-            gap += box_gap
+
+        def gap() -> float:  # qpsolvers' duality gap, on first access of Solution.duality_gap
+            g = xPx + qx
+            if Gtz is not None:
+                fin = np.isfinite(problem.h)
+                g += float(problem.h[fin] @ z[fin])
+            if Aty is not None:
+                g += float(problem.b @ y)
+            if box:
+                lb, ub = problem.box()
+                zn, zp = np.minimum(z_box, 0.0), np.maximum(z_box, 0.0)
+                fl, fu = np.isfinite(lb), np.isfinite(ub)
+                g += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
+            return abs(g)
+
+        sol.duality_gap = gap
         sol.dual_residual = float(np.abs(r).max())
-        sol.duality_gap = abs(gap)
         scale = max(1.0, float(np.abs(np.concatenate(scaled)).max()))
         rel_dual = sol.dual_residual / scale
         sol.info["relative_dual_residual"] = rel_dual
