@@ -1,0 +1,183 @@
+"""The QP adjusters' phase-cached path (formulations/mpc_phase.py) poses the QP of the previous
+cached path, and its pieces equal the readable ones they replace.
+
+On the recorded closed-loop cycles (``tests/data/qp_cycles.npz``, see test_qp_incremental.py):
+* the phase QP (P, q, G, h, bounds, constant) equals ``build_problem_cached`` on ``mpc_input_window``'s
+  input (``phase_cache=False``) to 1e-12 relative, on a cache miss and on a hit (the second build of
+  the same cycle reuses the maps), for f3, f4 and the full f4 (no blocking, every sample);
+* W A equals ``FootstepPlan.reference_zmp`` (Eqs. 12-14) and (D W) A the one-sample-delay g_time to
+  1e-13 m (coordinates ~1 m: a few ulps), s_step to 1e-12 (a ramp ratio from times ~10 s over
+  T_dl = 0.1 s, computed at the phase's first cycle), the constrained samples exactly;
+* the fast decode p(k_s+1) equals ``first_zmp`` on the same x to 1e-12 m;
+* the f5 template path equals ``f5.build_problem`` (the rebuild path) to 1e-14;
+* ``landing_offsets`` equals ``LandingArea.offset_box(...).rows`` to 1e-15 m and refuses the same
+  empty boxes;
+* the residual check's deferred duality gap equals ``Problem.duality_gap``.
+Tolerances: the fast paths associate the same products differently, so they differ by rounding
+(relative 1e-16 per operation over sums of ~160 terms); 1e-12 leaves room and is far below the
+1e-7 m at which a decision could change.
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+DATA = pathlib.Path(__file__).parent / "data" / "qp_cycles.npz"
+
+
+def _cycles(name: str, solved_only: bool = True):
+    from zmpmpc.adjusters.base import AdjustmentContext
+    from zmpmpc.footsteps import FootstepPlan, Sole
+    from zmpmpc.generator import CoMState, PreviewGenerator
+    from zmpmpc.preview import preview_gains
+
+    gains = preview_gains()
+    gen = PreviewGenerator(gains)
+    with np.load(DATA) as d:
+        a = {k.split("/", 1)[1]: d[k] for k in d.files if k.startswith(f"{name}/")}
+    out = []
+    for i in range(len(a["t"])):
+        if solved_only and not bool(a["solved"][i]):
+            continue
+        plan = FootstepPlan(a["footsteps"][i], json.loads(str(a["sides"][i])), a["durations"][i], float(a["T_dl"][i]),
+                            t0=float(a["t0"][i]), zmp_local=a["zmp_local"][i], initial_swing=a["initial_swing"][i],
+                            standing=a["standing"][i])
+        out.append(AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]),
+                                     plan=plan, gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
+                                     single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
+                                     sole=Sole()))
+    return out
+
+
+def _assert_same_problem(A, B, rel=1e-12):
+    for x, y in ((A.P, B.P), (A.q, B.q), (A.G, B.G), (A.h, B.h), (A.lb, B.lb), (A.ub, B.ub)):
+        if y is None:
+            assert x is None
+            continue
+        assert x.shape == y.shape
+        fin = np.isfinite(y)
+        np.testing.assert_array_equal(np.isfinite(x), fin)
+        np.testing.assert_array_equal(x[~fin], y[~fin])
+        scale = max(1.0, float(np.max(np.abs(y[fin]), initial=0.0)))
+        assert float(np.max(np.abs(x[fin] - y[fin]), initial=0.0)) <= rel * scale
+    assert abs(A.meta["const"] - B.meta["const"]) <= rel * max(1.0, abs(B.meta["const"]))
+
+
+def _formulations(duration: bool, full: bool = False):
+    from zmpmpc.adjusters.analytic import AnalyticSettings
+    from zmpmpc.formulations.mpc import MPCFormulation, MPCWeights
+
+    size = dict(n_blocks=160, stride=1) if full else {}
+    w = MPCWeights(w_slack=1e4)
+    area = AnalyticSettings().landing_area
+    return (MPCFormulation(duration=duration, weights=w, landing_area=area, phase_cache=True, **size),
+            MPCFormulation(duration=duration, weights=w, landing_area=area, phase_cache=False, **size))
+
+
+@pytest.mark.parametrize("name, duration, full", [("f3", False, False), ("f4", True, False), ("f4", True, True)])
+def test_phase_problem_equals_the_cached_one(name, duration, full):
+    new, old = _formulations(duration, full)
+    ctxs = _cycles(name)[:12 if full else None]
+    for ctx in ctxs:
+        ref = old.build(ctx)
+        for _ in range(2):  # a miss (or an earlier phase's hit), then surely a hit
+            got = new.build(ctx)
+            assert "phase_maps" in got.data.meta, f"t = {ctx.t}: the fast path did not apply"
+            _assert_same_problem(got.problem, ref.problem)
+    assert new.phases.hits >= len(ctxs)
+
+
+def test_phase_input_equals_the_window_input():
+    from zmpmpc.formulations.mpc_phase import PhaseInput
+
+    new, old = _formulations(True)
+    for ctx in _cycles("f4")[:30]:
+        a, b = new.build(ctx).data, old.build(ctx).data
+        assert isinstance(a, PhaseInput)
+        times = ctx.t + ctx.gains.T * np.arange(161)
+        np.testing.assert_allclose(a.p_ref, ctx.plan.reference_zmp(times), rtol=0, atol=1e-13)
+        np.testing.assert_allclose(a.p_ref, b.p_ref, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(a.g_time, b.g_time, rtol=0, atol=1e-13)
+        # a hit reuses the ramp of the phase's first cycle: times ~10 s (ulp 2e-15 s) over T_dl = 0.1 s
+        np.testing.assert_allclose(a.s_step, b.s_step, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(a.supports.i, b.supports.i)
+        np.testing.assert_array_equal(a.supports.moves, b.supports.moves)
+        np.testing.assert_array_equal(a.supports.center, b.supports.center)
+        assert (a.m, a.nu_max, a.H, a.next_side) == (b.m, b.nu_max, b.H, b.next_side)
+        np.testing.assert_array_equal(a.q0, b.q0)
+
+
+@pytest.mark.parametrize("duration", [False, True])
+def test_phase_decode_equals_first_zmp(duration):
+    from zmpmpc.formulations.mpc import first_zmp
+    from zmpmpc.qp import solve_problem
+
+    new, _ = _formulations(duration)
+    for ctx in _cycles("f4" if duration else "f3")[:25]:
+        po = new.build(ctx)
+        sol = solve_problem(po.problem, "daqp")
+        assert sol.found
+        pm = po.data.meta["phase_maps"]
+        d1, nu1, p1 = pm.first_zmp(sol.x, po.data.meta["phase_out"])
+        d2, nu2, p2 = first_zmp(sol.x, po.data, ctx.gains, footstep=True, duration=duration, weights=new.weights,
+                                blocks=new.blocks)
+        np.testing.assert_array_equal(d1, d2)
+        assert nu1 == nu2
+        np.testing.assert_allclose(p1, p2, rtol=0, atol=1e-12)
+
+
+def test_f5_template_problem_equals_the_rebuilt_one():
+    from zmpmpc.adjusters.qp import QPAdjuster
+
+    for soft in (True, False):
+        new, old = (QPAdjuster("f5", soft_area=soft, cached=c).formulation_impl for c in (True, False))
+        for ctx in _cycles("f5")[:30]:
+            for _ in range(2):  # the template's miss, then its hit
+                _assert_same_problem_f5(new.build(ctx).problem, old.build(ctx).problem)
+
+
+def _assert_same_problem_f5(A, B):
+    for x, y in ((A.P, B.P), (A.q, B.q), (A.G, B.G), (A.h, B.h), (A.lb, B.lb), (A.ub, B.ub), (A.A, B.A), (A.b, B.b)):
+        if y is None:
+            assert x is None
+            continue
+        np.testing.assert_array_equal(np.isfinite(x), np.isfinite(y))
+        fin = np.isfinite(y)
+        assert float(np.max(np.abs(x[fin] - y[fin]), initial=0.0)) <= 1e-14
+
+
+def test_landing_offsets_equal_the_offset_box():
+    from zmpmpc.formulations.base import landing_offsets
+    from zmpmpc.landing import LandingArea
+
+    rng = np.random.default_rng(3)
+    area = LandingArea()
+    for _ in range(200):
+        stance = np.array([*rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)])
+        side = "left" if rng.random() < 0.5 else "right"
+        nxt = stance[:2] + rng.uniform(-0.3, 0.3, 2)
+        try:
+            box = area.offset_box(stance, nxt, side)
+        except ValueError:
+            with pytest.raises(ValueError, match="non-empty"):
+                landing_offsets(area, stance, nxt, side)
+            continue
+        want = box.rows(float(stance[2]), side)[1]
+        np.testing.assert_allclose(landing_offsets(area, stance, nxt, side), want, rtol=0, atol=1e-15)
+
+
+def test_deferred_gap_equals_the_problem_formula():
+    from zmpmpc.formulations.mpc import MPCWeights
+    from zmpmpc.qp import solve_problem
+
+    new, _ = _formulations(True)
+    assert isinstance(new.weights, MPCWeights)
+    for ctx in _cycles("f4")[:10]:
+        pr = new.build(ctx).problem
+        sol = solve_problem(pr, "quadprog")
+        want = pr.duality_gap(sol.x, sol.y, sol.z, sol.z_box)
+        assert abs(sol.duality_gap - want) <= 1e-12 * max(1.0, abs(want))
