@@ -6,7 +6,14 @@ step measured in the same run.  ``python bench/bench_wholebody.py [--out FILE.js
 Rows: ``closed_loop`` (the default: regeneration from the measured state, stabiliser),
 ``closed_loop_light`` (the same without the contact-polygon log, as the push tables run it),
 ``commanded`` (the former loop: regeneration from the commanded state, ZMP feedback on the CoM) and
-``offline``."""
+``offline``.
+
+``floor``: what the 1 ms layer cannot go below with MuJoCo and PlaCo at 1 ms, from the
+``closed_loop_light`` walk: MuJoCo's own stage timers of ``mj_step`` inside the walk (contacts,
+constraint solve; ``data.timer``) and the PlaCo solve
+alone (``update_kinematics`` + ``solve``, no Python task updates) on the same moving targets;
+``ceiling_x`` = 1 ms / (mj_step in the walk + PlaCo solve), the real-time factor with everything
+else free."""
 
 from __future__ import annotations
 
@@ -18,6 +25,22 @@ import numpy as np
 
 from zmpmpc.wholebody.ik import WholeBodyIK, foot_transform
 from zmpmpc.wholebody.walk import WalkConfig, walk, walk_plan
+
+
+def _mujoco_stages(sim) -> dict:
+    """Mean cost [ms] of mj_step and its stages over the steps of a finished walk (MuJoCo's timers)."""
+    import mujoco
+
+    d = sim.data
+    out = {}
+    for key, tid in (("mj_step_ms", mujoco.mjtTimer.mjTIMER_STEP), ("position_ms", mujoco.mjtTimer.mjTIMER_POSITION),
+                     ("collision_ms", mujoco.mjtTimer.mjTIMER_POS_COLLISION),
+                     ("constraint_ms", mujoco.mjtTimer.mjTIMER_CONSTRAINT),
+                     ("velocity_ms", mujoco.mjtTimer.mjTIMER_VELOCITY),
+                     ("advance_ms", mujoco.mjtTimer.mjTIMER_ADVANCE)):
+        tm = d.timer[int(tid)]
+        out[key] = tm.duration / max(1, tm.number) * 1e3
+    return out
 
 
 def main() -> None:
@@ -42,8 +65,12 @@ def main() -> None:
     rows = (("closed_loop", WalkConfig(), "all"), ("closed_loop_light", WalkConfig.of(contact_log_every=0), "all"),
             ("commanded", WalkConfig.of(estimator="commanded", stabilizer=None), "all"),
             ("offline", WalkConfig.of(regenerate=False), "none"))
+    floor: dict = {}
     for name, cfg, adj in rows:
-        r = walk(walk_plan(), adj, config=cfg)
+        sim_w = Hrp2Sim()
+        r = walk(walk_plan(), adj, config=cfg, sim=sim_w)
+        if name == "closed_loop_light":
+            floor = _mujoco_stages(sim_w)
         ticks = max(1, r.t.size)
         split = {k: v / ticks * 1e3 for k, v in r.timings.items()}
         split["generation"] = float(np.sum(r.cycle_times)) / ticks * 1e3
@@ -52,6 +79,18 @@ def main() -> None:
                      "real_time_factor": r.sim_time / r.wall_time,
                      "cycle_ms_median": float(np.median(r.cycle_times) * 1e3) if r.cycle_times.size else None,
                      "ms_per_tick": split}
+    solve_s = 0.0
+    for i in range(n):  # the PlaCo solve alone (the targets set outside the timing) on the same targets
+        s = i / n
+        ik.solve(np.array([0.02 * s, 0.05 * s, 0.81]), foot_transform(np.array([0.1 * s, 0.095, 0.03 * s])), Tr,
+                 iterations=0)
+        t1 = time.perf_counter()
+        ik.robot.update_kinematics()
+        ik.solver.solve(True)
+        solve_s += time.perf_counter() - t1
+    floor["placo_solve_ms"] = solve_s / n * 1e3
+    floor["ceiling_x"] = 1.0 / (floor["mj_step_ms"] + floor["placo_solve_ms"])
+    out["floor"] = floor
     print(json.dumps(out, indent=2))
     if args.out:
         with open(args.out, "w", encoding="utf-8") as f:
