@@ -46,7 +46,7 @@ def _f(x: float) -> str:
     return s
 
 
-def _v(v: Sequence[float]) -> str:
+def _v(v: Sequence[float] | np.ndarray) -> str:
     return " ".join(_f(x) for x in v)
 
 
@@ -175,7 +175,7 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
     joints = [lnk for lnk in lk if lnk.joint is not None]
     assert tuple(lnk.joint for lnk in joints) == hp.JOINT_NAMES
     for lnk in joints:
-        assert lnk.servo is not None
+        assert lnk.servo is not None and lnk.joint is not None
         ET.SubElement(act, "position", name=lnk.joint, joint=lnk.joint, kp=_f(lnk.servo.kp),
                       kv=_f(lnk.servo.kv), ctrlrange=_v((lnk.lower, lnk.upper)),
                       forcerange=_v((-lnk.servo.effort, lnk.servo.effort)))

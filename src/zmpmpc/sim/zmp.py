@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Iterable, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from zmpmpc import geometry
 
@@ -34,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 MIN_FZ = 5.0
 
 
-def foot_zmp(force: Sequence[float], torque: Sequence[float], d: float = 0.0,
+def foot_zmp(force: ArrayLike, torque: ArrayLike, d: float = 0.0,
              min_fz: float = MIN_FZ) -> np.ndarray | None:
     """ZMP (x, y) in the sensor's sole frame from one F/T wrench; ``None`` if f_z < min_fz.
 
@@ -49,8 +50,8 @@ def foot_zmp(force: Sequence[float], torque: Sequence[float], d: float = 0.0,
     return np.array([(-t[1] - f[0] * d) / f[2], (t[0] - f[1] * d) / f[2]])
 
 
-def zmp_from_wrenches(points: Iterable[Sequence[float]], forces: Iterable[Sequence[float]],
-                      torques: Iterable[Sequence[float]] | None = None, z0: float = 0.0,
+def zmp_from_wrenches(points: Iterable[ArrayLike], forces: Iterable[ArrayLike],
+                      torques: Iterable[ArrayLike] | None = None, z0: float = 0.0,
                       min_fz: float = MIN_FZ) -> np.ndarray | None:
     """ZMP (x, y) on the plane z = z0 of wrenches (f_j, tau_j about r_j), world frame."""
     r = np.asarray(list(points), dtype=float).reshape(-1, 3)
@@ -135,7 +136,7 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return geometry.convex_hull(np.asarray(points, dtype=float).reshape(-1, 2), decimals=9)
 
 
-def polygon_margin(p: Sequence[float], hull: np.ndarray) -> float:
+def polygon_margin(p: Sequence[float] | np.ndarray, hull: np.ndarray) -> float:
     """Stability margin (m) of p in the CCW convex polygon ``hull``: positive inside (the distance to
     the nearest edge), negative outside (minus the distance to the polygon); ``-inf`` when the
     hull has no area. :meth:`zmpmpc.geometry.ConvexPolygon.margin`, i.e. ``-signed_distance``."""
@@ -145,7 +146,7 @@ def polygon_margin(p: Sequence[float], hull: np.ndarray) -> float:
     return geometry.ConvexPolygon(h).margin(float(p[0]), float(p[1]))
 
 
-def inside_polygon(p: Sequence[float], hull: np.ndarray, margin: float = 0.0) -> bool:
+def inside_polygon(p: Sequence[float] | np.ndarray, hull: np.ndarray, margin: float = 0.0) -> bool:
     """True when p is inside the CCW convex polygon ``hull`` by at least ``margin`` metres."""
     return polygon_margin(p, hull) >= margin
 
