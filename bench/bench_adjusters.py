@@ -6,6 +6,8 @@ on the same states of one pushed rollout (so all see the same machine load).
 
     .venv/bin/python bench/bench_adjusters.py --out docs/qp_bench/bench_adjusters.json
     .venv/bin/python bench/bench_adjusters.py --recorded --out docs/qp_bench/bench_adjusters_recorded.json
+    git worktree add --detach /tmp/base <commit> && .venv/bin/python bench/bench_adjusters.py --recorded \
+        --baseline-src /tmp/base/src --rounds 3 --out docs/qp_bench/bench_adjusters_vs_base.json
 
 The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
@@ -26,7 +28,12 @@ import pathlib
 import platform
 import time
 
-import numpy as np
+# one BLAS thread (set before numpy loads, inherited by --baseline-src's subprocesses): the products are
+# small, and on the shared 2-core machine a threaded BLAS oversubscribes the cores (bench_full_f4.py)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 #: name -> (QPAdjuster settings) of the QP rows; None: get_adjuster(name)
 QP_ROWS = {
@@ -141,37 +148,92 @@ def cycle_costs(repeats: int = 3) -> dict:
 
 def recorded_costs(repeats: int = 3) -> dict:
     """adjust() alone on the recorded solving cycles of ``tests/data/qp_cycles.npz`` (the regression
-    set), cached and rebuild interleaved per cycle, each cycle's time the fastest of ``repeats`` calls
-    (filters preemption on a shared machine). Per formulation: medians, p99 and the median of the
-    per-cycle ratios rebuild / cached."""
+    set), the variants interleaved per cycle, replayed in the recorded order through one adjuster per
+    variant. Per cycle two numbers: ``first``, the first call (the per-phase caches in the state an
+    in-order replay leaves them: a phase seen for the first time is a miss), and ``repeat``, the
+    fastest of ``repeats`` further calls on the same cycle (the caches hit; filters preemption on a
+    shared machine). Variants: ``cached`` (the default QPAdjuster), ``no_phase`` (f3/f4 with
+    ``phase_cache=False``: the cached path without the per-phase maps; on a library without that
+    flag the attribute is ignored), ``rebuild`` (``cached=False``, the qpsolvers wrapper)."""
     import sys
 
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
     from record_qp_cycles import load
 
+    import zmpmpc
     from zmpmpc.adjusters.qp import QPAdjuster
 
     data = pathlib.Path(__file__).resolve().parents[1] / "tests" / "data" / "qp_cycles.npz"
-    out: dict = {"machine": f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}", "repeats": repeats}
+    out: dict = {"machine": f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}", "repeats": repeats,
+                 "library": str(pathlib.Path(zmpmpc.__file__).resolve().parents[1])}
     for name, form in (("f5", "f5"), ("f3", "f3"), ("f4", "f4")):
         cyc = load(data, name)
-        new = QPAdjuster(formulation=form, time_budget_s=np.inf)
-        old = QPAdjuster(formulation=form, time_budget_s=np.inf, cached=False, solver=REBUILD_SOLVER[form])
-        tn, to = [], []
+        adj = {"cached": QPAdjuster(formulation=form, time_budget_s=np.inf),
+               "rebuild": QPAdjuster(formulation=form, time_budget_s=np.inf, cached=False, solver=REBUILD_SOLVER[form])}
+        if form != "f5":
+            adj["no_phase"] = QPAdjuster(formulation=form, time_budget_s=np.inf)
+            adj["no_phase"].formulation_impl.phase_cache = False
+        first = {k: [] for k in adj}
+        rep = {k: [] for k in adj}
         for c in cyc:
-            bn, bo = [], []
+            for k, a in adj.items():
+                t0 = time.perf_counter()
+                a.adjust(c)
+                first[k].append(1e6 * (time.perf_counter() - t0))
+            best = {k: np.inf for k in adj}
             for _ in range(repeats):
-                t0 = time.perf_counter()
-                old.adjust(c)
-                bo.append(time.perf_counter() - t0)
-                t0 = time.perf_counter()
-                new.adjust(c)
-                bn.append(time.perf_counter() - t0)
-            tn.append(1e6 * min(bn))
-            to.append(1e6 * min(bo))
-        tn, to = np.array(tn), np.array(to)
-        out[name] = {"cycles": len(cyc), "cached": _stats(tn), "rebuild": _stats(to),
-                     "speedup_median": float(np.median(to / tn)), "speedup_p10": float(np.percentile(to / tn, 10))}
+                for k, a in adj.items():
+                    t0 = time.perf_counter()
+                    a.adjust(c)
+                    best[k] = min(best[k], 1e6 * (time.perf_counter() - t0))
+            for k in adj:
+                rep[k].append(best[k])
+        res: dict = {"cycles": len(cyc)}
+        for k in adj:
+            res[k] = {"first": _stats(np.array(first[k])), "repeat": _stats(np.array(rep[k]))}
+        ph = getattr(adj["cached"].formulation_impl, "phases", None)
+        if ph is not None:  # the misses/hits of the in-order first calls and the repeats
+            res["phase_cache"] = {"misses": ph.misses, "hits": ph.hits, "phases": len(ph.maps)}
+        res["speedup_rebuild_over_cached_repeat_median"] = float(np.median(np.array(rep["rebuild"]) /
+                                                                           np.array(rep["cached"])))
+        out[name] = res
+    return out
+
+
+def compare_trees(baseline_src: pathlib.Path, rounds: int, repeats: int) -> dict:
+    """:func:`recorded_costs` of the library at ``baseline_src`` (a ``git worktree`` of an earlier
+    commit) and of this tree, in alternating subprocesses (``rounds`` each: base, this, base, ...), so
+    both see the same machine; per formulation the median over rounds of each variant's median and
+    p99, and per round the ratio base / this of the default ``cached`` variant."""
+    import subprocess
+    import sys
+
+    here = pathlib.Path(__file__).resolve()
+    this_src = here.parents[1] / "src"
+    runs: dict[str, list] = {"baseline": [], "this": []}
+    for _ in range(rounds):
+        for tag, src in (("baseline", baseline_src), ("this", this_src)):
+            env = dict(os.environ, PYTHONPATH=str(src))
+            r = subprocess.run([sys.executable, str(here), "--recorded", "--repeats", str(repeats), "--quiet"],
+                               env=env, capture_output=True, text=True, check=True)
+            runs[tag].append(json.loads(r.stdout))
+    out: dict = {"baseline_src": str(baseline_src), "rounds": rounds, "repeats": repeats,
+                 "machine_loads": [r["machine"] for t in runs for r in runs[t]], "runs": runs}
+    for f in ("f5", "f3", "f4"):
+        summ: dict = {}
+        for tag in runs:
+            for var in ("cached", "no_phase", "rebuild"):
+                if var not in runs[tag][0][f]:
+                    continue
+                for kind in ("first", "repeat"):
+                    for stat in ("median_us", "p99_us"):
+                        vals = [r[f][var][kind][stat] for r in runs[tag]]
+                        summ[f"{tag}/{var}/{kind}/{stat}"] = float(np.median(vals))
+        for kind in ("first", "repeat"):
+            ratios = [b[f]["cached"][kind]["median_us"] / t[f]["cached"][kind]["median_us"]
+                      for b, t in zip(runs["baseline"], runs["this"])]
+            summ[f"ratio_baseline_over_this/cached/{kind}/median"] = ratios
+        out[f] = summ
     return out
 
 
@@ -181,11 +243,25 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--recorded", action="store_true",
                     help="adjust() alone on the recorded regression cycles instead of the rollout's cycles")
+    ap.add_argument("--baseline-src", type=pathlib.Path, default=None,
+                    help="with --recorded: also measure the library at this src/ directory (e.g. a git worktree of "
+                         "an earlier commit), alternating processes with this tree's")
+    ap.add_argument("--rounds", type=int, default=2, help="with --baseline-src: processes per tree")
+    ap.add_argument("--quiet", action="store_true", help="print the JSON only (for --baseline-src's subprocesses)")
     args = ap.parse_args(argv)
     if args.repeats < 1:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
-    res = recorded_costs(args.repeats) if args.recorded else cycle_costs(args.repeats)
-    print(json.dumps(res, indent=2))
+    if args.rounds < 1:
+        raise ValueError(f"--rounds must be >= 1, got {args.rounds}")
+    if args.baseline_src is not None:
+        if not args.recorded:
+            raise ValueError("--baseline-src needs --recorded")
+        if not (args.baseline_src / "zmpmpc" / "__init__.py").is_file():
+            raise ValueError(f"--baseline-src must be a src/ directory holding zmpmpc/, got {args.baseline_src}")
+        res = compare_trees(args.baseline_src, args.rounds, args.repeats)
+    else:
+        res = recorded_costs(args.repeats) if args.recorded else cycle_costs(args.repeats)
+    print(json.dumps(res, indent=None if args.quiet else 2))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(res, indent=2) + "\n")

@@ -64,11 +64,12 @@ def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p
     """
     from zmpmpc.adjusters.base import Adjustment
 
-    d = np.where(np.abs(np.asarray(d, float)) < ZERO_STEP_M, 0.0, d)
+    dx, dy = (float(v) for v in d)
+    dx, dy = (0.0 if abs(dx) < ZERO_STEP_M else dx), (0.0 if abs(dy) < ZERO_STEP_M else dy)
     nu_i = int(math.ceil(nu - ZERO_NU)) if nu > ZERO_NU else 0
     nu_i = min(nu_i, max(0, ctx.gains.N - ctx.m))
-    return Adjustment(delta_next_step=d, extension_samples=nu_i,
-                      strategy="qp" if (nu_i or np.any(d != 0)) else "shift",
+    return Adjustment(delta_next_step=np.array([dx, dy]), extension_samples=nu_i,
+                      strategy="qp" if (nu_i or dx != 0.0 or dy != 0.0) else "shift",
                       predicted_p_gen_next=np.asarray(p_pred, float))
 
 

@@ -252,6 +252,7 @@ class F5Formulation:
         if self.timing not in ("pwl", "linear"):
             raise ValueError(f"timing must be 'pwl' or 'linear', got {self.timing!r}")
         self._per_m: dict[tuple, tuple] = {}
+        self._per_m_sens: dict[tuple, tuple] = {}
 
     def _landing(self, ctx) -> StepOffsetBox:
         plan, n = ctx.plan, ctx.step
@@ -277,7 +278,7 @@ class F5Formulation:
         hit = self._per_m.get(key)
         if hit is None:
             hit = self._template(g, m, th, side, half)
-            if len(self._per_m) > 4 * g.N:
+            if len(self._per_m) > 8 * g.N:
                 self._per_m.clear()
             self._per_m[key] = hit
         a, betas, P, q, G0, h0, A, b, lb, ub, Es4, K = hit
@@ -305,10 +306,16 @@ class F5Formulation:
         w = self.weights
         soft = w.w_area is not None
         nx = 5 if soft else 4
-        nu_max = int(max(0, min(self.nu_max, g.N - m)))
-        betas = np.asarray(np.atleast_1d(beta(g, m, np.arange(nu_max + 1))), float)
-        a = alpha(g, m)
-        Gt, ht, A, b = _timing_rows(betas, nx, self.timing)
+        key_m = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, nx)
+        sens = self._per_m_sens.get(key_m)  # alpha(m), beta(m, .) and the timing rows: per m only
+        if sens is None:
+            nu_max = int(max(0, min(self.nu_max, g.N - m)))
+            betas = np.asarray(np.atleast_1d(beta(g, m, np.arange(nu_max + 1))), float)
+            sens = (alpha(g, m), betas, *_timing_rows(betas, nx, self.timing))
+            if len(self._per_m_sens) > 4 * g.N:
+                self._per_m_sens.clear()
+            self._per_m_sens[key_m] = sens
+        a, betas, Gt, ht, A, b = sens
         e = np.ascontiguousarray(rot(theta).T)                 # rows: R_n[:, r]
         Es4 = np.array([e[0], -e[0], e[1], -e[1]])              # rows (r, +), (r, -)
         G = np.zeros((8 + Gt.shape[0], nx))
