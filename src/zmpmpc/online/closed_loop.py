@@ -260,7 +260,17 @@ class LoopRun:
         """An independent copy of this (paused) run: ``copy.deepcopy`` (class docstring)."""
         import copy
 
-        return copy.deepcopy(self)
+        # objects never changed after their creation (configurations, gains, polygons, finished cycle
+        # records: the parts' ``immutable_parts()``) are shared by the copy instead of copied
+        memo: dict[int, Any] = {}
+        for part in (self.controller, self.plant):
+            for obj in (part.immutable_parts() if hasattr(part, "immutable_parts") else ()):
+                memo[id(obj)] = obj
+        twin = copy.deepcopy(self, memo)
+        for part in (twin.controller, twin.plant):
+            if hasattr(part, "after_copy"):
+                part.after_copy()
+        return twin
 
     def advance(self, k_pause: int | None = None) -> bool:
         """Run generation periods until tick ``k_pause`` (None: the end; a multiple of ``gen_every``

@@ -369,6 +369,25 @@ class PatternController:
         self.window = ReferenceWindow(self.n_gen + self.gains.N, self.config.pattern.T)
         self._checked_state = False
 
+    def immutable_parts(self) -> list:
+        """What a copy of this controller may share (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`):
+        the objects the controller never changes after creating them: configuration, gains, generator,
+        the designed plan, the logged cycle records and the support polygons. The generator must be
+        shared: its work buffer is refilled in place through views, which a deep copy would separate."""
+        out: list = [self.config, self.gains, self.generator, self.plan_initial, self._fallback]
+        out += self.cycles
+        out += self._support._cache.values()
+        for polys in self._support._memo.values():
+            out += polys[:2]
+        return out
+
+    def after_copy(self) -> None:
+        """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): ``copy.deepcopy``
+        copies a numpy view as an independent array, so state kept as views of a buffer (the reference
+        window's ring) is not carried over; the copy gets a new, empty window and its next cycle
+        resamples it whole, which equals the shifted window bit for bit (``ReferenceWindow``)."""
+        self.window = ReferenceWindow(self.window.n, self.window.T)
+
     # ------------------------------------------------------------------------------ properties
     @property
     def regenerates(self) -> bool:

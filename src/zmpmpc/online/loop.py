@@ -118,6 +118,9 @@ class LoopConfig(RunConfig):
         block_steps: advance the 1 ms layer one generation period (20 ms) per call where it is
             linear (:meth:`LIPMAdapter.advance_block`; the logs are identical bit for bit); False
             steps every millisecond through ``apply`` / ``step`` (the reference path of the tests).
+        compiled: without sensor noise, advance the blocks with the compiled kernel
+            (:mod:`zmpmpc.online._lipm_kernel`, same operations, logs identical bit for bit) when a C
+            compiler is available; False (or ``ZMPMPC_NO_KERNEL=1``) keeps the Python form.
 
     ``LoopConfig.of(regenerate=False, N=320, ...)`` builds one with any field of the tree set by name.
     """
@@ -130,6 +133,7 @@ class LoopConfig(RunConfig):
     settle_time: float = 1.5
     stand_tol: float = 0.005
     block_steps: bool = True
+    compiled: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
@@ -160,6 +164,21 @@ class LIPMAdapter:
     @property
     def time(self) -> float:
         return float(self.plant.t)
+
+    def immutable_parts(self) -> list:
+        """What a copy of this adapter may share (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`):
+        the configurations, the disturbances (frozen) and the polygons (frozen) with their edge data."""
+        out: list = [self.loop, self.pc, *self.disturbances]
+        for ent in getattr(self, "_edges", {}).values():
+            out += ent
+        for ent in getattr(self, "_karr", {}).values():
+            out += ent
+        if getattr(self, "_kernel", None) is not None:
+            out.append(self._kernel)  # a ctypes function: shared, it cannot be copied
+        for poly in (getattr(self, "_support", None), getattr(self, "_region", None)):
+            if poly is not None:
+                out.append(poly)
+        return out
 
     def add_disturbances(self, disturbances: Sequence[Disturbance]) -> None:
         """Add disturbances to a started run (a paused :class:`~zmpmpc.online.closed_loop.LoopRun`
@@ -212,6 +231,13 @@ class LIPMAdapter:
         self.log_sat = np.zeros(K, dtype=bool)
         self._region = None
         self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
+        self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
+        self._kforces: tuple = (None, None)
+        self._kernel = None
+        if cfg.block_steps and cfg.compiled:
+            from zmpmpc.online import _lipm_kernel
+
+            self._kernel = _lipm_kernel.load()
         self._last_saturated = False
         #: generation periods advanced at once (linear / with the saturation) or stepped per tick
         self.block_counts = {"linear": 0, "saturated": 0, "per tick": 0}
@@ -302,9 +328,8 @@ class LIPMAdapter:
             if plant._impulses[0].t <= t_last + 1e-9:
                 self.block_counts["per tick"] += 1
                 return None
-        com, vel, pg, dp, pdes, steps = ctl.sample_block(ts)
-        n_step = int(steps[0])
-        if int(steps[-1]) != n_step:
+        n_step = ctl.step_index(float(ts[0]))
+        if ctl.step_index(float(ts[-1])) != n_step:
             self.block_counts["per tick"] += 1
             return None
         sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
@@ -313,20 +338,34 @@ class LIPMAdapter:
         if sup0 is not sup1 or reg0 is not reg1 or ph0 != ph1 or not hp:
             self.block_counts["per tick"] += 1
             return None
+        if self._kernel is not None and not self.noisy:
+            return self._advance_block_compiled(k0, ts, K, n_step, sup0, reg0)
+        com, vel, pg, dp, pdes, _steps = ctl.sample_block(ts)
         # plant times, as the plant accumulates them (t <- t + dt, sequential sums)
-        tp = np.add.accumulate(np.concatenate(([plant.t], np.full(n, pc.dt))))
-        t_step = tp[:n]
-        fx = np.zeros(n)
-        fy = np.zeros(n)
-        for f in plant._forces:
-            on = (f.t <= t_step + 1e-12) & (t_step + 1e-12 < f.t + f.duration)
-            if on.any():
-                fx = np.where(on, fx + f.force[0], fx)
-                fy = np.where(on, fy + f.force[1], fy)
+        dt_ = pc.dt
+        t_ = plant.t
+        tl = [t_]
+        for _ in range(n):
+            t_ = t_ + dt_
+            tl.append(t_)
         w = self.omega
         mw2 = pc.mass * w * w
-        eqx = (fx / mw2).tolist()
-        eqy = (fy / mw2).tolist()
+        eqx = eqy = [0.0] * n  # 0 / (M w^2) = 0.0 exactly: no force on the block's ticks
+        fxl = fyl = None
+        for f in plant._forces:  # LIPMPlant.external_force per tick: f.t <= t + 1e-12 < f.t + duration
+            f_end = f.t + f.duration
+            if f.t > tl[n - 1] + 1e-12 or f_end <= tl[0] + 1e-12:
+                continue  # the tick times increase: not on at any tick of the block
+            if fxl is None:
+                fxl, fyl = [0.0] * n, [0.0] * n
+            for j in range(n):
+                tj = tl[j] + 1e-12
+                if f.t <= tj < f_end:
+                    fxl[j] += f.force[0]
+                    fyl[j] += f.force[1]
+        if fxl is not None:
+            eqx = [v / mw2 for v in fxl]
+            eqy = [v / mw2 for v in fyl]
         if self.lag_ff:
             ax_ = (pg + self.lag_ff * dp)
         else:
@@ -358,8 +397,10 @@ class LIPMAdapter:
             kf = self.kf
         edges = self._edges.get(id(sup0))
         if edges is None or edges[0] is not sup0:
-            edges = self._edges[id(sup0)] = (sup0, polygon_edges(sup0))
-        e_sup, v0 = edges[1], sup0._verts[0]
+            H = np.array(hp, dtype=float)
+            edges = self._edges[id(sup0)] = (sup0, polygon_edges(sup0), H[:, 0:1], H[:, 1:2], H[:, 2:3])
+        _, e_sup, hn, hy, hd = edges
+        v0 = sup0._verts[0]
         # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
         # a block after a saturated one usually saturates too: integrate it with the projections at once
         # (the same result when none acts: project returns a point inside unchanged)
@@ -442,11 +483,10 @@ class LIPMAdapter:
             ok = bool(np.isfinite(O).all())
             if ok and not saturate:
                 # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
-                for nx_, ny_, d_ in hp:
-                    if ((nx_ * D[:, 0] + ny_ * D[:, 1] - d_) > 1e-12).any() or \
-                            ((nx_ * Pa[:, 0] + ny_ * Pa[:, 1] - d_) > 1e-12).any():
-                        ok = False
-                        break
+                # all half-planes against all 2 n points at once: n_x x + n_y y - d elementwise, as there
+                P = O[:, 0:4].reshape(2 * n, 2)
+                if ((hn * P[:, 0] + hy * P[:, 1] - hd) > 1e-12).any():
+                    ok = False
                 if not ok and bool(np.isfinite(O).all()):
                     continue  # saturation inside the block: integrate it again with the projections
             break
@@ -501,7 +541,7 @@ class LIPMAdapter:
         plant._xs[0], plant._xs[1] = x, y
         plant._vs[0], plant._vs[1] = vx, vy
         plant._ps[0], plant._ps[1] = px, py
-        plant.t = float(tp[-1])
+        plant.t = tl[n]
         plant.saturated = sat[-1]
         plant.demanded = (out[-8], out[-7])
         if rng_state is None:
@@ -515,6 +555,77 @@ class LIPMAdapter:
         self._pd = (out[-8], out[-7])
         self._support, self._region = sup0, reg0
         return pdes, pg
+
+    def _polygon_arrays(self, poly: ConvexPolygon) -> tuple:
+        """(half-planes (m, 3), segments (ne, 5), first vertex) of ``poly`` for the compiled kernel, cached."""
+        ent = self._karr.get(id(poly))
+        if ent is None or ent[0] is not poly:
+            hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
+            ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0])
+        return ent
+
+    def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, n_step: int, sup: ConvexPolygon,
+                                reg: ConvexPolygon) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`advance_block` without sensor noise through the compiled kernel
+        (:mod:`zmpmpc.online._lipm_kernel`: the same operations in the same order, one C call per
+        block); None (nothing changed) when the kernel declines the block."""
+        plant, ctl, pc = self.plant, self.controller, self.pc
+        n = ts.size
+        traj = ctl.trajectory
+        q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
+        u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
+        des = ctl._des_block
+        if not des.flags.c_contiguous:
+            des = np.ascontiguousarray(des)
+        _, hp, ed, v0 = self._polygon_arrays(sup)
+        _, rhp, red, rv0 = self._polygon_arrays(reg)
+        forces = plant._forces
+        fkey = (id(forces), len(forces))
+        if self._kforces[0] != fkey:
+            arr = np.array([[f.t, f.t + f.duration, f.force[0], f.force[1]] for f in forces], dtype=float)
+            self._kforces = (fkey, arr.reshape(-1, 4))
+        F = self._kforces[1]
+        stance = ctl.plan.footsteps[n_step]
+        w = self.omega
+        P = np.array([0.0, pc.dt, ctl._traj_t0, ctl.config.pattern.T, self.h_g, self.lag_ff, self.k1, self.k2,
+                      self.k3, plant._lag_k, plant._ch, plant._sh, w, pc.mass * w * w, plant.t, v0[0], v0[1],
+                      rv0[0], rv0[1], float(stance[0]), float(stance[1]), pc.fall_margin, pc.max_com_error])
+        I_ = np.array([n, k0, u.shape[0], F.shape[0], hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0],
+                       self.fall_every, K, 1 if self.lag_ff else 0], dtype=np.intc)
+        S = np.array([plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1], 0.0])
+        O = np.empty((n, 15))
+        ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
+        rc = self._kernel(P.ctypes.data, I_.ctypes.data, ts.ctypes.data, q.ctypes.data, u.ctypes.data,
+                          des.ctypes.data, F.ctypes.data, hp.ctypes.data, ed.ctypes.data, rhp.ctypes.data,
+                          red.ctypes.data, S.ctypes.data, O.ctypes.data)
+        if rc < 0:
+            self.block_counts["per tick"] += 1
+            return None
+        self.block_counts["saturated" if rc else "linear"] += 1
+        sl = slice(k0, k0 + n)
+        log = self.log
+        log["com"][sl] = O[:, 4:6]
+        log["vel"][sl] = O[:, 6:8]
+        log["dem"][sl] = O[:, 8:10]
+        log["meas"][sl] = O[:, 10:12]
+        log["xi"][sl] = O[:, 12:14]
+        sat = O[:, 14] != 0.0
+        self.log_sat[sl] = sat
+        x, y, vx, vy, px, py, tp = S.tolist()
+        plant._xs[0], plant._xs[1] = x, y
+        plant._vs[0], plant._vs[1] = vx, vy
+        plant._ps[0], plant._ps[1] = px, py
+        plant.t = tp
+        plant.saturated = bool(sat[-1])
+        dem = (float(O[-1, 8]), float(O[-1, 9]))
+        plant.demanded = dem
+        self.est_c = np.array([x, y])
+        self.est_v = np.array([vx, vy])
+        self.est_p = np.array([px, py])
+        self._pd = dem
+        self._support, self._region = sup, reg
+        return O[:, 0:2], O[:, 2:4]
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         stance = self.controller.plan.footsteps[ref.step]
