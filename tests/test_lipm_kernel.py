@@ -74,7 +74,7 @@ def test_the_kernel_takes_the_linear_and_the_saturated_blocks():
     for compiled in (False, True):
         cfg = LoopConfig.of(compiled=compiled)
         ad = LIPMAdapter(cfg, PlantConfig(), dist)
-        res = closed_loop(PatternController(plan, "none", cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
+        closed_loop(PatternController(plan, "none", cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
         assert (ad._kernel is not None) == compiled
         counts[compiled] = dict(ad.block_counts)
     assert counts[True]["saturated"] >= 1 and counts[True]["linear"] >= 100, counts

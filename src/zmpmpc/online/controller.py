@@ -481,7 +481,7 @@ class PatternController:
         cfg = self.config
         T = cfg.pattern.T
         lim = cfg.limits
-        plan, gains, gen, n_gen = self.plan, self.gains, self.generator, self.n_gen
+        plan, gains, gen = self.plan, self.gains, self.generator
         ts = plan.step_start_times()
         m = int(round((ts[n + 1] - t) / T))
         phase = single_support_phase(plan, n, t)
