@@ -67,6 +67,14 @@ class ActiveSetMPC:
         Linv = np.linalg.inv(L)
         self.P_vv = P_vv.copy()
         self.P_vv_inv = Linv.T @ Linv
+        # P_vv = blockdiag(B, B) (the two axes of the MPC share the v block, Eq. 7 per axis): P_vv^-1 y_v is
+        # then B^-1 applied to the two halves, half the flops of the dense product
+        hk = k // 2
+        self._half_inv = None
+        if k % 2 == 0 and hk and np.array_equal(P_vv[:hk, :hk], P_vv[hk:, hk:]) \
+                and not np.any(P_vv[:hk, hk:]) and not np.any(P_vv[hk:, :hk]):
+            Lb = np.linalg.inv(np.linalg.cholesky(P_vv[:hk, :hk]))
+            self._half_inv = Lb.T @ Lb
         self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
         self._active: list[Hashable] = []
         self._factor = None  # quadprog's bordered factor, built on the first fallback
@@ -83,8 +91,16 @@ class ActiveSetMPC:
         if k == self.n:
             self._Z, self._Sb_inv = np.zeros((k, 0)), np.zeros((0, 0))
             return
-        self._Z = self.P_vv_inv @ P[:k, k:]
+        self._Z = self._vv_inv(P[:k, k:])
         self._Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :k] @ self._Z)
+
+    def _vv_inv(self, yv: np.ndarray) -> np.ndarray:
+        """P_vv^-1 yv, yv (k,) or (k, c): blockwise when P_vv = blockdiag(B, B)."""
+        Bi = self._half_inv
+        if Bi is None:
+            return self.P_vv_inv @ yv
+        hk = Bi.shape[0]
+        return np.matmul(Bi, yv.reshape(2, hk, -1)).reshape(yv.shape)
 
     def _apply(self, y: np.ndarray) -> np.ndarray:
         """P^-1 y without forming P^-1: w = S_b^-1 (y_b - Z' y_v), P^-1 y = [P_vv^-1 y_v - Z w; w];
@@ -93,7 +109,7 @@ class ActiveSetMPC:
         yv, yb = y[:k], y[k:]
         w = self._Sb_inv @ (yb - self._Z.T @ yv)
         out = np.empty(y.shape)
-        out[:k] = self.P_vv_inv @ yv - self._Z @ w
+        out[:k] = self._vv_inv(yv) - self._Z @ w
         out[k:] = w
         return out
 
