@@ -295,6 +295,31 @@ class StateEstimator:
                    "right": upd(m, d, fid["right"]).homogeneous.tolist(),
                    "imu": upd(m, d, fid["imu"]).homogeneous.tolist()}
 
+    def sole_position_commanded(self, foot: str, q_cmd: np.ndarray) -> list:
+        """Where the ``foot``'s sole centre would be if its leg stood at the *commanded* joint angles
+        ``q_cmd`` (30,) while the base is where the last :meth:`update` estimated it (world frame):
+        x_pred = p_W^B + R_W^B p_B^f(q_cmd), with p_W^B and R_W^B from the measured joints, the IMU and
+        the anchored feet (step 4 of the module docstring). p_B^f depends only on that leg's joints,
+        so x_pred carries the real base's lean and the stance leg's servo deflection but not the
+        swing leg's own tracking lag (q_meas - q_cmd of the swinging leg)."""
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        if not self._initialised:
+            raise ValueError("StateEstimator.sole_position_commanded before reset()")
+        pin = self._pin
+        qc = np.asarray(q_cmd, dtype=float)
+        if qc.shape != (len(self.joint_names),):
+            raise ValueError(f"q_cmd must have shape ({len(self.joint_names)},), got {qc.shape}")
+        if not hasattr(self, "_data_cmd"):
+            self._data_cmd = self.model.createData()
+            self._q_cmd_full = pin.neutral(self.model)
+        self._q_cmd_full[self._qidx] = qc
+        pin.framesForwardKinematics(self.model, self._data_cmd, self._q_cmd_full)
+        pf = self._data_cmd.oMf[self._fid[foot]].translation.tolist()
+        r = _mv(self._R_wb, pf[0], pf[1], pf[2])
+        pb = self._p_b
+        return [pb[0] + r[0], pb[1] + r[1], pb[2] + r[2]]
+
     # ----------------------------------------------------------------------------- API
     def reset(self, q_meas: np.ndarray, T_world_left: np.ndarray, T_world_right: np.ndarray,
               imu_quat: np.ndarray | None = None) -> None:
@@ -315,6 +340,7 @@ class StateEstimator:
             U, _, Vt = np.linalg.svd(Rm)
             R_wb = U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
         self._R_wi = (R_wb @ H["imu"][:3, :3]).tolist()
+        self._R_wb = R_wb.tolist()
         self._anchor = {"left": Tl[:3, 3].tolist(), "right": Tr[:3, 3].tolist()}
         self._confirmed = {"left": True, "right": True}
         self._contact = {"left": True, "right": True}
@@ -359,6 +385,7 @@ class StateEstimator:
         Hi = fr["imu"]
         Rwb = _mm(Rwi, [[Hi[0][0], Hi[1][0], Hi[2][0]], [Hi[0][1], Hi[1][1], Hi[2][1]],
                         [Hi[0][2], Hi[1][2], Hi[2][2]]])  # R_W^I (R_B^I)^T
+        self._R_wb = Rwb
         # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
         ms_g = self._ms_g
         csx, csy, csz = self._cs.tolist()

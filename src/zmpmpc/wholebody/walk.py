@@ -60,6 +60,8 @@ MODEL_COM_HEIGHT = 0.81
 MODEL_ZMP_LAG = 0.037
 ESTIMATORS = ("measured", "commanded", "truth")
 ESTIMATE_FRAMES = ("support", "world")
+SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
+SWING_FEEDBACK_AXES = ("heading", "both")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -136,6 +138,20 @@ class WalkConfig(RunConfig):
             is the swing's tracking lag, which the integral turned into an 8 mm overshoot of the
             sideways steps (the right sole then landed on the edge of edge14's tile and the robot
             fell with `shift`). ``swing_feedback_tau`` = tau [s].
+        swing_feedback_error: what x_meas is in that integral (docs/wholebody.md, Landings: each
+            variant on fig15, the demo, edge14/edge28 and the push cells). ``'measured'`` (default):
+            x_kin, the sole from the measured joints; forward, it carries the swing's tracking lag
+            (about v T along u), which the integral collects on every swing (fig15 `all` falls,
+            c at its 2 cm clip). ``'motion'``: x_kin + ((x_pred - x_kin) . m) m, the lag along the
+            swing's direction of motion m (start -> target; none removed below 1 cm of travel)
+            taken out, with x_pred the sole from the *commanded* joints of its leg on the measured
+            base (:meth:`~zmpmpc.wholebody.estimator.StateEstimator.sole_position_commanded`: the
+            real base's lean and the stance leg's sag, not the swing leg's lag). ``'commanded_leg'``:
+            x_pred in every direction. ``'feedforward'``: no integral of the sole error; c follows
+            -u . b with first-order lag tau, b = (x_pred + delta) - x_ik the real base's offset at
+            the sole (x_ik the IK model's sole at the same commanded joints: neither the swing's lag
+            nor the IK's residual enters).
+        swing_feedback_axes: ``'heading'`` (default, the correction along u) or ``'both'`` (x and y).
         state_blend: share b in [0, 1] of the measured error that enters the generation's initial
             state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
             current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
@@ -160,6 +176,8 @@ class WalkConfig(RunConfig):
     ground_tau: float = 0.02
     swing_feedback: bool = True
     swing_feedback_tau: float = 0.05
+    swing_feedback_error: str = "measured"
+    swing_feedback_axes: str = "heading"
     state_blend: float = 1.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
@@ -185,6 +203,12 @@ class WalkConfig(RunConfig):
         if not (isinstance(self.state_blend, (int, float)) and 0.0 <= self.state_blend <= 1.0):
             raise ValueError(f"state_blend must be in [0, 1], got {self.state_blend!r}")
         positive("swing_feedback_tau", self.swing_feedback_tau)
+        if self.swing_feedback_error not in SWING_FEEDBACK_ERRORS:
+            raise ValueError(f"swing_feedback_error must be one of {SWING_FEEDBACK_ERRORS}, "
+                             f"got {self.swing_feedback_error!r}")
+        if self.swing_feedback_axes not in SWING_FEEDBACK_AXES:
+            raise ValueError(f"swing_feedback_axes must be one of {SWING_FEEDBACK_AXES}, "
+                             f"got {self.swing_feedback_axes!r}")
         positive("zmp_tau", self.zmp_tau)
         nonnegative("calibration", self.calibration)
         if self.controller.limits.swing_limits.height > 0.2:
@@ -255,7 +279,7 @@ class Hrp2Adapter:
         self.early = {"left": False, "right": False}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
         self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
-        self.c_swing = {"left": 0.0, "right": 0.0}
+        self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
         for f in ("left", "right"):
             feet0.position[f][2] += self.foot_z[f]
         ik.set_state(sim.targets, T_waist)
@@ -417,33 +441,75 @@ class Hrp2Adapter:
             z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
             self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
 
-    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray]:
         """Swing-sole landing feedback (``WalkConfig.swing_feedback``): the sole targets with the
         integral correction c of the swing sole's forward error (along its heading u) added,
         c' = u . (x_plan - x_meas) / tau while the sole swings (plan) and is out of contact (F/T),
         held in single support and returned to 0 in dual support (both soles loaded),
-        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried)."""
+        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried). x_meas per
+        ``WalkConfig.swing_feedback_error`` (default the measured sole; ``'motion'`` without the
+        swing leg's lag along the swing's motion m, x_kin + ((x_pred - x_kin) . m) m;
+        ``'feedforward'``: c -> -u . b instead of the integral); ``swing_feedback_axes='both'``:
+        c per horizontal axis instead of along u."""
         est, dt = self.est, self.dt
         a = dt / self.cfg.swing_feedback_tau
         lim = 0.02
         out = []
+        pred = self.cfg.swing_feedback_error != "measured"
+        motion = self.cfg.swing_feedback_error == "motion"
+        ff = self.cfg.swing_feedback_error == "feedforward"
+        both = self.cfg.swing_feedback_axes == "both"
         for f, T in (("left", Tl), ("right", Tr)):
             c = self.c_swing[f]
             contact = est.contact == "both" or est.contact == f
             ux, uy = math.cos(feet.yaw[f]), math.sin(feet.yaw[f])  # the sole's forward axis
             swinging = feet.stance is not None and f != feet.stance
-            if swinging and not contact:
+            if swinging and not contact and ff:
+                # c -> -b, b = (x_pred + delta) - x_ik: where the real base puts the commanded leg's
+                # sole minus where the IK model has it (same q_cmd: no swing lag, no IK residual)
+                pp = self.estimator.sole_position_commanded(f, self.q_cmd)
+                pk = self.ik.robot.get_T_world_frame(f + "_foot")[:3, 3]
+                bx, by = pp[0] + self.delta[0] - pk[0], pp[1] + self.delta[1] - pk[1]
+                if both:
+                    c = (c[0] + a * (-bx - c[0]), c[1] + a * (-by - c[1]))
+                else:
+                    c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
+                c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
+            elif swinging and not contact:
                 pm = est.sole_position(f)
-                e = (ux * (feet.position[f][0] - pm[0] - self.delta[0])
-                     + uy * (feet.position[f][1] - pm[1] - self.delta[1]))
-                c = min(lim, max(-lim, c + a * e))
+                ex = feet.position[f][0] - pm[0] - self.delta[0]
+                ey = feet.position[f][1] - pm[1] - self.delta[1]
+                if pred:
+                    pp = self.estimator.sole_position_commanded(f, self.q_cmd)
+                    dx, dy = pp[0] - pm[0], pp[1] - pm[1]
+                    if motion:
+                        sw = self.controller.swings.get(step)
+                        mx, my = (sw.target - sw.start) if sw is not None else (0.0, 0.0)
+                        n = math.hypot(mx, my)
+                        if n > 0.01:
+                            mx, my = mx / n, my / n
+                            k = dx * mx + dy * my
+                            dx, dy = k * mx, k * my
+                        else:
+                            dx = dy = 0.0
+                    ex, ey = ex - dx, ey - dy
+                if both:
+                    c = (min(lim, max(-lim, c[0] + a * ex)), min(lim, max(-lim, c[1] + a * ey)))
+                else:
+                    e = ux * ex + uy * ey
+                    c = (min(lim, max(-lim, c[0] + a * e)), 0.0)
             elif est.contact == "both" and feet.stance is None:
-                c -= self.dt / 0.1 * c  # dual support: the sole's target returns to the plan
+                r = self.dt / 0.1  # dual support: the sole's target returns to the plan
+                c = (c[0] - r * c[0], c[1] - r * c[1])
             self.c_swing[f] = c
-            if c != 0.0:
+            if c[0] != 0.0 or c[1] != 0.0:
                 T = T.copy()
-                T[0, 3] += c * ux
-                T[1, 3] += c * uy
+                if both:
+                    T[0, 3] += c[0]
+                    T[1, 3] += c[1]
+                else:
+                    T[0, 3] += c[0] * ux
+                    T[1, 3] += c[0] * uy
             out.append(T)
         return out[0], out[1]
 
@@ -507,7 +573,7 @@ class Hrp2Adapter:
                 Tl, Tr = out.T_world_left, out.T_world_right
             self.timings["stabilizer"] += time.perf_counter() - t_s
         if self.swing_fb:
-            Tl, Tr = self._swing_feedback(feet, Tl, Tr)
+            Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
         # the demanded ZMP is realised through the CoM target (CoM admittance):
         # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
