@@ -110,3 +110,23 @@ def test_grid_samples_equal_plan_sample_up_to_the_time_rounding():
     w = ReferenceWindow(162, 0.01)
     t = k * 0.01 + 0.003
     assert np.array_equal(w.at(plan, t), plan.sample(t, 162, 0.01)) and w.k is None
+
+
+def test_a_copied_window_keeps_shifting_exactly():
+    """copy.deepcopy (the push tables' snapshots) and pickle of a window in use, copied with its plan
+    as a controller copy does: the copy's element writes must land in its own ring, so its later
+    windows equal the grid samples without a resample; the original is untouched by the copy's shifts."""
+    import copy
+    import pickle
+
+    plan = push_plan()
+    k0 = round(plan.t0 / 0.01) + 20
+    w = ReferenceWindow(162, 0.01)
+    for j in range(0, 40, 2):
+        w.at(plan, (k0 + j) * 0.01)
+    before = w.values.copy()
+    for plan_c, c in (copy.deepcopy((plan, w)), pickle.loads(pickle.dumps((plan, w)))):
+        for j in range(40, 400, 2):
+            assert np.array_equal(c.at(plan_c, (k0 + j) * 0.01), plan.sample_grid(k0 + j, 162, 0.01)), j
+        assert c.resampled == w.resampled
+    assert np.array_equal(w.values, before)

@@ -38,6 +38,17 @@ class ReferenceWindow:
         self._flat = self._ring.reshape(-1)  # a view: element writes without row indexing
         self.invalidate()
 
+    def __getstate__(self) -> dict:
+        """Copies and pickles carry the ring, not its flat view (a copied view would no longer
+        alias the copied ring): :meth:`__setstate__` rebuilds it."""
+        state = self.__dict__.copy()
+        del state["_flat"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._flat = self._ring.reshape(-1)
+
     def invalidate(self) -> None:
         """Forget the window (the next :meth:`at` resamples it whole)."""
         self.k: int | None = None
