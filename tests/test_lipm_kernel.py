@@ -66,8 +66,9 @@ def test_compiled_blocks_equal_the_python_blocks_bit_for_bit(name, plan, adj, kw
 @pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
 def test_the_kernel_takes_the_linear_and_the_saturated_blocks():
     """Counts of the block kinds: the kernel advances both the linear and the saturated blocks (a push
-    of 0.9 bw outward without adjustment pins the ZMP on the sole's edge) and the same blocks as the
-    Python form fall back to the per-tick path, except those it declines near a fall threshold."""
+    of 0.9 bw outward without adjustment pins the ZMP on the sole's edge) and also the blocks in which
+    the support changes (in segments), which the Python form steps per tick: it declines only the
+    blocks of the fall (a fall check that fires)."""
     plan = push_plan()
     dist = [PushSpec(direction="outward", fraction_bw=0.9).force(plan)]
     counts = {}
@@ -78,7 +79,19 @@ def test_the_kernel_takes_the_linear_and_the_saturated_blocks():
         assert (ad._kernel is not None) == compiled
         counts[compiled] = dict(ad.block_counts)
     assert counts[True]["saturated"] >= 1 and counts[True]["linear"] >= 100, counts
-    assert counts[True]["linear"] + counts[True]["saturated"] == counts[False]["linear"] + counts[False]["saturated"]
+    assert counts[True]["per tick"] < counts[False]["per tick"], counts
+    assert counts[True]["per tick"] <= 3, counts  # the falling blocks
+    assert sum(counts[True].values()) == sum(counts[False].values())
+
+
+@pytest.mark.skipif(not HAVE_CC, reason="no C compiler")
+def test_an_unpushed_walk_needs_no_per_tick_block():
+    """Support changes (twice per step) are advanced by the kernel in segments of constant support."""
+    plan = push_plan()
+    cfg = LoopConfig()
+    ad = LIPMAdapter(cfg, PlantConfig(), ())
+    res = closed_loop(PatternController(plan, "all", cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
+    assert res.survived and ad.block_counts["per tick"] == 0, ad.block_counts
 
 
 def test_noise_keeps_the_python_form():

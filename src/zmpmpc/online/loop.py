@@ -232,12 +232,15 @@ class LIPMAdapter:
         self._region = None
         self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
         self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
-        self._kforces: tuple = (None, None)
+        self._kforces: tuple = (None, None, None)
         self._kernel = None
+        self._kbuf = None
         if cfg.block_steps and cfg.compiled:
             from zmpmpc.online import _lipm_kernel
 
             self._kernel = _lipm_kernel.load()
+            if self._kernel is not None:
+                self._kernel_buffers()
         self._last_saturated = False
         #: generation periods advanced at once (linear / with the saturation) or stepped per tick
         self.block_counts = {"linear": 0, "saturated": 0, "per tick": 0}
@@ -328,18 +331,37 @@ class LIPMAdapter:
             if plant._impulses[0].t <= t_last + 1e-9:
                 self.block_counts["per tick"] += 1
                 return None
+        kernel = self._kernel is not None and not self.noisy
         n_step = ctl.step_index(float(ts[0]))
-        if ctl.step_index(float(ts[-1])) != n_step:
-            self.block_counts["per tick"] += 1
-            return None
+        n_last = ctl.step_index(float(ts[-1]))
         sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
-        sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
         hp = getattr(sup0, "_halfplanes", None)
-        if sup0 is not sup1 or reg0 is not reg1 or ph0 != ph1 or not hp:
+        if n_last == n_step:
+            sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
+            same = sup0 is sup1 and reg0 is reg1 and ph0 == ph1
+        else:
+            same = False
+        if same and hp and kernel:
+            return self._advance_block_compiled(k0, ts, K, [(0, n, n_step, sup0, reg0)])
+        if not same and kernel:
+            # the support (or the step) changes inside the block: the segments of constant support,
+            # tick by tick as apply() finds them, each advanced by the kernel
+            segs = []
+            for j in range(n):
+                tj = float(ts[j])
+                nj = ctl.step_index(tj)
+                sj, rj, _ = ctl.support(tj, nj)
+                if segs and segs[-1][2] == nj and segs[-1][3] is sj and segs[-1][4] is rj:
+                    segs[-1][1] = j + 1
+                else:
+                    if not getattr(sj, "_halfplanes", None):
+                        self.block_counts["per tick"] += 1
+                        return None
+                    segs.append([j, j + 1, nj, sj, rj])
+            return self._advance_block_compiled(k0, ts, K, segs)
+        if not same or not hp:
             self.block_counts["per tick"] += 1
             return None
-        if self._kernel is not None and not self.noisy:
-            return self._advance_block_compiled(k0, ts, K, n_step, sup0, reg0)
         com, vel, pg, dp, pdes, _steps = ctl.sample_block(ts)
         # plant times, as the plant accumulates them (t <- t + dt, sequential sums)
         dt_ = pc.dt
@@ -557,20 +579,22 @@ class LIPMAdapter:
         return pdes, pg
 
     def _polygon_arrays(self, poly: ConvexPolygon) -> tuple:
-        """(half-planes (m, 3), segments (ne, 5), first vertex) of ``poly`` for the compiled kernel, cached."""
+        """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, and the two arrays' addresses)
+        of ``poly`` for the compiled kernel, cached."""
         ent = self._karr.get(id(poly))
         if ent is None or ent[0] is not poly:
             hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
             ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
-            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0])
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data)
         return ent
 
-    def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, n_step: int, sup: ConvexPolygon,
-                                reg: ConvexPolygon) -> tuple[np.ndarray, np.ndarray] | None:
+    def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, segments: list
+                                ) -> tuple[np.ndarray, np.ndarray] | None:
         """:meth:`advance_block` without sensor noise through the compiled kernel
         (:mod:`zmpmpc.online._lipm_kernel`: the same operations in the same order, one C call per
-        block); None (nothing changed) when the kernel declines the block."""
-        plant, ctl, pc = self.plant, self.controller, self.pc
+        segment of constant support: ``segments`` = [(j0, j1, step, support, region)] covering the
+        block's ticks); None (nothing changed) when the kernel declines a segment."""
+        plant, ctl = self.plant, self.controller
         n = ts.size
         traj = ctl.trajectory
         q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
@@ -578,31 +602,40 @@ class LIPMAdapter:
         des = ctl._des_block
         if not des.flags.c_contiguous:
             des = np.ascontiguousarray(des)
-        _, hp, ed, v0 = self._polygon_arrays(sup)
-        _, rhp, red, rv0 = self._polygon_arrays(reg)
         forces = plant._forces
         fkey = (id(forces), len(forces))
         if self._kforces[0] != fkey:
             arr = np.array([[f.t, f.t + f.duration, f.force[0], f.force[1]] for f in forces], dtype=float)
-            self._kforces = (fkey, arr.reshape(-1, 4))
-        F = self._kforces[1]
-        stance = ctl.plan.footsteps[n_step]
-        w = self.omega
-        P = np.array([0.0, pc.dt, ctl._traj_t0, ctl.config.pattern.T, self.h_g, self.lag_ff, self.k1, self.k2,
-                      self.k3, plant._lag_k, plant._ch, plant._sh, w, pc.mass * w * w, plant.t, v0[0], v0[1],
-                      rv0[0], rv0[1], float(stance[0]), float(stance[1]), pc.fall_margin, pc.max_com_error])
-        I_ = np.array([n, k0, u.shape[0], F.shape[0], hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0],
-                       self.fall_every, K, 1 if self.lag_ff else 0], dtype=np.intc)
-        S = np.array([plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1], 0.0])
-        O = np.empty((n, 15))
+            arr = arr.reshape(-1, 4)
+            self._kforces = (fkey, arr, arr.ctypes.data)
+        _, F, F_ptr = self._kforces
         ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
-        rc = self._kernel(P.ctypes.data, I_.ctypes.data, ts.ctypes.data, q.ctypes.data, u.ctypes.data,
-                          des.ctypes.data, F.ctypes.data, hp.ctypes.data, ed.ctypes.data, rhp.ctypes.data,
-                          red.ctypes.data, S.ctypes.data, O.ctypes.data)
-        if rc < 0:
-            self.block_counts["per tick"] += 1
-            return None
-        self.block_counts["saturated" if rc else "linear"] += 1
+        if n > self._kbuf[3].shape[0]:
+            self._kernel_buffers(n)
+        P, I_, S, O = self._kbuf
+        P[2], P[14] = ctl._traj_t0, plant.t
+        I_[2], I_[3], I_[9] = u.shape[0], F.shape[0], K
+        S[:6] = (plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1])
+        q_ptr, u_ptr, d_ptr, ts_ptr, O_ptr = q.ctypes.data, u.ctypes.data, des.ctypes.data, ts.ctypes.data, \
+            self._kptr[3]
+        n_sat = 0
+        for j0, j1, n_step, sup, reg in segments:
+            _, hp, ed, v0, hp_ptr, ed_ptr = self._polygon_arrays(sup)
+            _, rhp, red, rv0, rhp_ptr, red_ptr = self._polygon_arrays(reg)
+            stance = ctl.plan.footsteps[n_step]
+            P[15], P[16], P[17], P[18] = v0[0], v0[1], rv0[0], rv0[1]
+            P[19], P[20] = float(stance[0]), float(stance[1])
+            I_[0], I_[1] = j1 - j0, k0 + j0
+            I_[4], I_[5], I_[6], I_[7] = hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0]
+            rc = self._kernel(self._kptr[0], self._kptr[1], ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr,
+                              hp_ptr, ed_ptr, rhp_ptr, red_ptr, self._kptr[2], O_ptr + 8 * 15 * j0)
+            if rc < 0:
+                self.block_counts["per tick"] += 1
+                return None
+            n_sat += rc
+            P[14] = S[6]
+        self.block_counts["saturated" if n_sat else "linear"] += 1
+        O = O[:n]
         sl = slice(k0, k0 + n)
         log = self.log
         log["com"][sl] = O[:, 4:6]
@@ -624,8 +657,34 @@ class LIPMAdapter:
         self.est_v = np.array([vx, vy])
         self.est_p = np.array([px, py])
         self._pd = dem
-        self._support, self._region = sup, reg
-        return O[:, 0:2], O[:, 2:4]
+        self._support, self._region = segments[-1][3], segments[-1][4]
+        return O[:, 0:2].copy(), O[:, 2:4].copy()
+
+    def _kernel_buffers(self, rows: int = 64) -> None:
+        """The kernel's parameter, integer, state and output buffers (reused by every block) and
+        their addresses; the constants of the run are written once."""
+        pc, plant = self.pc, self.plant
+        w = self.omega
+        P = np.zeros(23)
+        P[1], P[3], P[4], P[5] = pc.dt, self.controller.config.pattern.T, self.h_g, self.lag_ff
+        P[6], P[7], P[8], P[9], P[10], P[11], P[12] = self.k1, self.k2, self.k3, plant._lag_k, plant._ch, plant._sh, w
+        P[13] = pc.mass * w * w
+        P[21], P[22] = pc.fall_margin, pc.max_com_error
+        I_ = np.zeros(11, dtype=np.intc)
+        I_[8], I_[10] = self.fall_every, 1 if self.lag_ff else 0
+        S = np.zeros(7)
+        O = np.empty((rows, 15))
+        self._kbuf = (P, I_, S, O)
+        self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data)
+
+    def after_copy(self) -> None:
+        """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): the copied
+        kernel buffers live at other addresses; the cached addresses are recomputed."""
+        if getattr(self, "_kbuf", None) is not None:
+            P, I_, S, O = self._kbuf
+            self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data)
+        self._karr = {}
+        self._kforces = (None, None, None)
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         stance = self.controller.plan.footsteps[ref.step]

@@ -332,6 +332,25 @@ def run_cells(
     return out
 
 
+def _warm_up(cells: Sequence[Cell]) -> None:
+    """Before a local pool starts its workers: where they are forked from this process (the default
+    start method on Linux) they inherit its memory, so the work every worker would repeat is done here
+    once: import the LIPM loop, build the preview gains, load the compiled block kernel, and run the
+    LIPM cells' pre-push prefixes (:func:`_lipm_prefix`) and unpushed rollouts (:func:`_survives_unpushed`).
+    Results are unchanged (the same rollouts, computed in another process)."""
+    import multiprocessing
+
+    lipm = [c for c in cells if c.plant == "lipm"]
+    if not lipm or multiprocessing.get_start_method() != "fork":
+        return
+    from zmpmpc.online import _lipm_kernel
+
+    _lipm_kernel.load()
+    for c in lipm:
+        _lipm_prefix(c)
+        _survives_unpushed(c)
+
+
 def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None,
          progress: Callable[[CellResult], None] | None) -> list[CellResult]:
     out: list[CellResult] = []
@@ -365,6 +384,7 @@ def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None
                 if progress:
                     progress(r)
         else:
+            _warm_up(cells)
             with ProcessPoolExecutor(max_workers=n) as ex:
                 futs = [ex.submit(bisect_cell, c) for c in cells]
                 for f in as_completed(futs):
