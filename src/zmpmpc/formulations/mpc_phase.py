@@ -242,8 +242,8 @@ class PhaseMaps:
         self.P0, self.q0 = P, q
         G = np.zeros((4 * K + n_land, n_var))
         Pv_i = cm.PvE[idx][rep]
-        G[:4 * K, :nb] = Es[:, 0, None] * Pv_i
-        G[:4 * K, nb:2 * nb] = Es[:, 1, None] * Pv_i
+        np.multiply(Es[:, 0, None], Pv_i, out=G[:4 * K, :nb])                # no temporaries (full f4: 520 x 160)
+        np.multiply(Es[:, 1, None], Pv_i, out=G[:4 * K, nb:2 * nb])
         if footstep:
             Prs = (Pr_i @ s - self.moves)[rep]
             G[:4 * K, L.i_d:L.i_d + 2] = Es * Prs[:, None]
