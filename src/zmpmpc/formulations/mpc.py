@@ -310,7 +310,8 @@ class MPCFormulation:
     ``phase_cache`` (default True, with ``cached`` and ``delay_following``): inside the window the QP
     comes from the maps of the support phase (:mod:`zmpmpc.formulations.mpc_phase`: the reference as
     W times the anchors, every product of the condensed maps with the phase's vectors computed once
-    per phase and held in ``phases``); False: ``mpc_input_window`` and ``build_problem_cached`` each
+    per phase and held in ``phases``, one cache per settings shared in the process); False:
+    ``mpc_input_window`` and ``build_problem_cached`` each
     cycle (the previous path; the same QP up to rounding, tests/test_qp_phase.py).
     """
 
@@ -329,14 +330,13 @@ class MPCFormulation:
 
     def __post_init__(self) -> None:
         from zmpmpc.formulations.common import geometric_blocks
-        from zmpmpc.formulations.mpc_phase import PhaseCache
 
         if self.timing not in ("linear", "enumerated"):
             raise ValueError(f"timing must be 'linear' or 'enumerated', got {self.timing!r}")
         if self.timing == "enumerated" and not self.duration:
             raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
         self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
-        self.phases = PhaseCache()
+        self.phases = None  # the process-wide PhaseCache of these settings, set at the first build
 
     @property
     def name(self) -> str:
@@ -362,7 +362,13 @@ class MPCFormulation:
         if self.cached and self.phase_cache and self.delay_following:
             from zmpmpc.formulations.mpc_phase import build_phase
 
-            got = build_phase(self.phases, self._maps(ctx.gains), ctx, self.horizon, stride=self.stride,
+            cm = self._maps(ctx.gains)
+            if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
+                from zmpmpc.formulations.mpc_phase import shared_cache
+
+                self.phases = shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
+                                                self.weights, self.duration))
+            got = build_phase(self.phases, cm, ctx, self.horizon, stride=self.stride,
                               margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
                               weights=self.weights, area=landing_area_of(ctx, self.landing_area),
                               name=f"mpc(footstep=True, duration={self.duration})")
@@ -380,10 +386,7 @@ class MPCFormulation:
     def _maps(self, gains) -> "CondensedMaps":
         """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""
         if getattr(self, "_held", None) is None or self._held[0] is not gains:
-            cm = condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du)
-            if getattr(self, "_held", None) is not None and self._held[1] is not cm:
-                self.phases.maps.clear()  # the phase maps are products of the condensed maps
-            self._held = (gains, cm)
+            self._held = (gains, condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du))
         return self._held[1]
 
     def decode(self, ctx, posed: Posed, solution, solver: str):

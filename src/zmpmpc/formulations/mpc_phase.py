@@ -261,6 +261,12 @@ class PhaseMaps:
                 lb[L.i_s] = 0.0
             self.lb, self.ub = lb, ub
         self.footstep, self.duration, self.H = footstep, duration, H
+        for a in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
+            a.setflags(write=False)
+
+    def nbytes(self) -> int:
+        """Bytes of the arrays held."""
+        return int(sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray)))
 
     def problem(self, U: np.ndarray, area, weights, name: str) -> tuple[Problem, np.ndarray]:
         """(the QP of the cycle, out = M U) for U = [A; F; z] (module docstring) and the landing area
@@ -313,23 +319,47 @@ class PhaseMaps:
 
 
 class PhaseCache:
-    """:class:`PhaseMaps` per phase key for one formulation (bounded; cleared when full)."""
+    """:class:`PhaseMaps` per phase key, bounded by ``max_bytes`` of held arrays (cleared when over)."""
 
-    def __init__(self, max_size: int = 512) -> None:
-        self.max_size = int(max_size)
+    def __init__(self, max_bytes: int = 128 * 2**20) -> None:
+        self.max_bytes = int(max_bytes)
         self.maps: dict = {}
+        self.bytes = 0
         self.hits = self.misses = 0
 
     def get(self, key, build):
         pm = self.maps.get(key)
         if pm is None:
             self.misses += 1
-            if len(self.maps) >= self.max_size:
+            pm = build()
+            size = pm.nbytes()
+            if self.bytes + size > self.max_bytes:
                 self.maps.clear()
-            pm = self.maps[key] = build()
+                self.bytes = 0
+            self.maps[key] = pm
+            self.bytes += size
         else:
             self.hits += 1
         return pm
+
+
+#: one PhaseCache per (condensed maps, formulation settings), shared by every formulation object with
+#: those settings in the process (as ``mpc.condensed_maps`` is): a push table makes a new adjuster per
+#: rollout, and the phases of one gait recur in every rollout
+_SHARED: dict[tuple, PhaseCache] = {}
+
+
+def shared_cache(cm, settings: tuple) -> PhaseCache:
+    """The process-wide :class:`PhaseCache` of these condensed maps and ``settings`` (hashable: H,
+    stride, margin, nu_max, weights, flags)."""
+    key = (id(cm), settings)
+    c = _SHARED.get(key)
+    if c is None or getattr(c, "_cm", None) is not cm:
+        if len(_SHARED) > 16:
+            _SHARED.clear()
+        c = _SHARED[key] = PhaseCache()
+        c._cm = cm
+    return c
 
 
 class PhaseInput(MPCInput):
