@@ -8,6 +8,7 @@ on the same states of one pushed rollout (so all see the same machine load).
     .venv/bin/python bench/bench_adjusters.py --recorded --out docs/qp_bench/bench_adjusters_recorded.json
     git worktree add --detach /tmp/base <commit> && .venv/bin/python bench/bench_adjusters.py --recorded \
         --baseline-src /tmp/base/src --rounds 3 --out docs/qp_bench/bench_adjusters_vs_base.json
+    .venv/bin/python bench/bench_adjusters.py --rollouts 2 --out docs/qp_bench/bench_adjusters_rollouts.json
 
 The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
@@ -200,6 +201,70 @@ def recorded_costs(repeats: int = 3) -> dict:
     return out
 
 
+class _Pair:
+    """An adjuster that runs ``a`` and ``b`` on every context (timing each) and returns ``a``'s answer
+    (the two make the same decisions, tests/test_qp_phase.py and test_qp_incremental.py)."""
+
+    name = "pair"
+
+    def __init__(self, a, b) -> None:
+        self.a, self.b = a, b
+        self.rows: list[tuple[float, float, bool]] = []
+
+    def adjust(self, ctx):
+        k0 = self.a.stats["solves"]
+        t0 = time.perf_counter()
+        out = self.a.adjust(ctx)
+        t1 = time.perf_counter()
+        self.b.adjust(ctx)
+        t2 = time.perf_counter()
+        if self.a.stats["solves"] > k0:
+            self.rows.append((1e6 * (t1 - t0), 1e6 * (t2 - t1), True))
+        return out
+
+
+def rollout_costs(passes: int = 2) -> dict:
+    """adjust() in closed loop as a push table runs it: the four pushed walks of
+    ``record_qp_cycles.PUSHES`` (LIPM loop, push-table gait), a fresh QPAdjuster per rollout, the
+    whole set ``passes`` times in one process; every call of the default adjuster (``cached``, the
+    process-wide per-phase caches) is paired with a ``no_phase`` twin on the same context. Per pass and
+    formulation: the solving calls' median / p99 of both, and the phase-cache misses of the pass."""
+    import sys
+
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+    from record_qp_cycles import PUSHES
+
+    from zmpmpc.adjusters.qp import QPAdjuster
+    from zmpmpc.online.loop import run
+    from zmpmpc.online.scenarios import PushSpec, push_plan
+
+    out: dict = {"machine": f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}", "passes": passes}
+    for form in ("f5", "f3", "f4"):
+        res = []
+        for k in range(passes):
+            rows, misses = [], 0
+            for direction, phase, bw in PUSHES:
+                plan = push_plan()
+                a = QPAdjuster(formulation=form, time_budget_s=np.inf)
+                b = QPAdjuster(formulation=form, time_budget_s=np.inf)
+                if form != "f5":
+                    b.formulation_impl.phase_cache = False
+                pair = _Pair(a, b)
+                m0 = None
+                run(plan, pair, disturbances=[PushSpec(step=3, phase=phase, fraction_bw=bw, direction=direction)
+                                              .force(plan)])
+                ph = getattr(a.formulation_impl, "phases", None)
+                if ph is not None:
+                    m0 = ph.misses
+                rows += pair.rows
+                misses = m0 if m0 is not None else misses
+            ta, tb = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
+            res.append({"pass": k + 1, "solving_calls": len(rows), "cached": _stats(ta), "no_phase": _stats(tb),
+                        "phase_misses_total": misses})
+        out[form] = res
+    return out
+
+
 def compare_trees(baseline_src: pathlib.Path, rounds: int, repeats: int) -> dict:
     """:func:`recorded_costs` of the library at ``baseline_src`` (a ``git worktree`` of an earlier
     commit) and of this tree, in alternating subprocesses (``rounds`` each: base, this, base, ...), so
@@ -247,6 +312,8 @@ def main(argv=None) -> int:
                     help="with --recorded: also measure the library at this src/ directory (e.g. a git worktree of "
                          "an earlier commit), alternating processes with this tree's")
     ap.add_argument("--rounds", type=int, default=2, help="with --baseline-src: processes per tree")
+    ap.add_argument("--rollouts", type=int, default=0,
+                    help="adjust() in the closed loop: the recorded pushes, a fresh adjuster per rollout, N passes")
     ap.add_argument("--quiet", action="store_true", help="print the JSON only (for --baseline-src's subprocesses)")
     args = ap.parse_args(argv)
     if args.repeats < 1:
@@ -259,6 +326,8 @@ def main(argv=None) -> int:
         if not (args.baseline_src / "zmpmpc" / "__init__.py").is_file():
             raise ValueError(f"--baseline-src must be a src/ directory holding zmpmpc/, got {args.baseline_src}")
         res = compare_trees(args.baseline_src, args.rounds, args.repeats)
+    elif args.rollouts:
+        res = rollout_costs(args.rollouts)
     else:
         res = recorded_costs(args.repeats) if args.recorded else cycle_costs(args.repeats)
     print(json.dumps(res, indent=None if args.quiet else 2))
