@@ -444,7 +444,14 @@ class PatternController:
         else:
             T = self.config.pattern.T
             acc = traj.q[-1, 2] if self._traj_t0 + self.n_gen * T <= t + 1e-9 else traj.q[0, 2]
-        return CoMState(q=np.array([estimate.com, estimate.vel, acc]), u_prev=self._u_prev.copy())
+        q = np.array([estimate.com, estimate.vel, acc], dtype=float)
+        if q.shape == (3, 2) and math.isfinite(float(q.sum())):
+            # what CoMState(q, u_prev) builds (its checks pass: float arrays of the right shapes, finite;
+            # a sum is finite only if every term is), without repeating them on the 20 ms path
+            state = CoMState.__new__(CoMState)
+            state.q, state.u_prev = q, self._u_prev.copy()
+            return state
+        return CoMState(q=q, u_prev=self._u_prev.copy())  # raises the ValueError naming the field
 
     def cycle(self, t: float, estimate: StateEstimate | CoMState) -> CycleRecord:
         """One generation cycle at k_s T = t from the estimated actual state (module docstring);

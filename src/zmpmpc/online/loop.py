@@ -26,6 +26,7 @@ a seed.
 
 from __future__ import annotations
 
+import ctypes
 import math
 import time
 from dataclasses import dataclass, field
@@ -59,6 +60,15 @@ __all__ = [
     "feedback_gains",
     "interpolate_sample", "single_support_phase", "swing_for_step", "validate_plan", "MAX_DELTA_PER_CYCLE",
 ]
+
+
+def _address(a: np.ndarray) -> int:
+    """The address of a C-contiguous array's data (writable: ``ctypes.c_char.from_buffer``; else
+    ``ndarray.ctypes.data``)."""
+    try:
+        return ctypes.addressof(ctypes.c_char.from_buffer(a))
+    except (TypeError, ValueError):
+        return a.ctypes.data
 
 
 def polygon_edges(poly: ConvexPolygon) -> tuple[tuple[float, float, float, float, float], ...]:
@@ -616,8 +626,10 @@ class LIPMAdapter:
         P[2], P[14] = ctl._traj_t0, plant.t
         I_[2], I_[3], I_[9] = u.shape[0], F.shape[0], K
         S[:6] = (plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1])
-        q_ptr, u_ptr, d_ptr, ts_ptr, O_ptr = q.ctypes.data, u.ctypes.data, des.ctypes.data, ts.ctypes.data, \
-            self._kptr[3]
+        # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
+        # referenced here during the calls
+        q_ptr, u_ptr, d_ptr, ts_ptr = (_address(a) for a in (q, u, des, ts))
+        O_ptr = self._kptr[3]
         n_sat = 0
         for j0, j1, n_step, sup, reg in segments:
             _, hp, ed, v0, hp_ptr, ed_ptr = self._polygon_arrays(sup)
