@@ -243,6 +243,8 @@ class LoopRun:
         state0 = plant.start(controller, K)
         controller.start(state0, t_stop)
         self.log_t = np.empty(K)
+        #: the loop times t0 + k dt of every tick (the same elementwise products and sums as per block)
+        self.ts = self.t0 + np.arange(K) * dt
         self.des = np.full((K, 2), np.nan)
         self.gen = np.full((K, 2), np.nan)
         self.status, self.reason = Status.OK, ""
@@ -295,7 +297,7 @@ class LoopRun:
                 controller.cycle(t, plant.estimate())
             k_stop = min(K, k + gen_every - k % gen_every)
             if block is not None:
-                ts = t0 + np.arange(k, k_stop) * dt
+                ts = self.ts[k:k_stop]
                 logged = block(k, ts, K)
                 if logged is not None:
                     log_t[k:k_stop] = ts

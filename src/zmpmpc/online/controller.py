@@ -489,8 +489,7 @@ class PatternController:
         T = cfg.pattern.T
         lim = cfg.limits
         plan, gains, gen = self.plan, self.gains, self.generator
-        ts = plan.step_start_times()
-        m = int(round((ts[n + 1] - t) / T))
+        m = int(round((self._ts_list[n + 1] - t) / T))  # the plan's step times, as floats (unedited here)
         phase = single_support_phase(plan, n, t)
         p_ref = self.window.at(plan, t)
         traj = self._generate_from(state, p_ref)
