@@ -77,23 +77,25 @@ def cycle_costs(repeats: int = 3) -> dict:
 
 def realtime_ratio(repeats: int = 3) -> dict:
     """Simulated / wall time of whole closed-loop runs (forward walk of 6 steps, and the push table's
-    walk pushed at 0.5 bw), the 1 ms layer advanced per 20 ms block (default) and per tick
+    walk pushed at 0.5 bw), the 1 ms layer advanced per 20 ms block by the compiled kernel (default,
+    ``online/_lipm_kernel.py``), per block in Python (``compiled=False``) and per tick
     (``block_steps=False``), interleaved; per variant the fastest of ``repeats`` runs, and the CPU
     time of the process (steadier than wall time on a shared machine)."""
+    from zmpmpc.online import _lipm_kernel
     from zmpmpc.online.loop import LoopConfig, run
     from zmpmpc.online.scenarios import PushSpec, forward_walk, push_plan
 
     walk, pushed = forward_walk(6), push_plan()
     force = [PushSpec(fraction_bw=0.5).force(pushed)]
+    modes = {"compiled": {}, "python block": {"compiled": False}, "per-tick": {"block_steps": False}}
     cases = []
     for adj, plan, dist in (("analytic", walk, []), ("none", walk, []), ("offline", walk, []),
                             ("all, pushed", pushed, force)):
-        for block in (True, False):
+        for mode, mkw in modes.items():
             kw = {"regenerate": False} if adj == "offline" else {}
-            cases.append((f"{adj} {'block' if block else 'per-tick'}", plan,
-                          "none" if adj == "offline" else adj.split(",")[0], dist,
-                          LoopConfig.of(block_steps=block, **kw)))
-    out: dict = {}
+            cases.append((f"{adj} {mode}", plan, "none" if adj == "offline" else adj.split(",")[0], dist,
+                          LoopConfig.of(**mkw, **kw)))
+    out: dict = {"kernel_available": _lipm_kernel.load() is not None}
     for _ in range(repeats):
         for name, plan, adj, dist, loop in cases:
             t0, c0 = time.perf_counter(), time.process_time()
@@ -103,11 +105,11 @@ def realtime_ratio(repeats: int = 3) -> dict:
             best = out.get(name)
             if best is None or wall < best["wall_s"]:
                 out[name] = {"sim_s": sim, "wall_s": wall, "sim_over_wall": sim / wall, "sim_over_cpu": sim / cpu}
-    for name in list(out):
-        if name.endswith(" block"):
-            base = name[: -len(" block")]
-            ratio = out[name]["sim_over_wall"] / out[f"{base} per-tick"]["sim_over_wall"]
-            out[f"{base}: block / per-tick speed"] = ratio
+    for name in [k for k in out if k.endswith(" compiled")]:
+        base = name[: -len(" compiled")]
+        speed = {m: out[f"{base} {m}"]["sim_over_wall"] for m in modes}
+        out[f"{base}: compiled / python block speed"] = speed["compiled"] / speed["python block"]
+        out[f"{base}: python block / per-tick speed"] = speed["python block"] / speed["per-tick"]
     return out
 
 

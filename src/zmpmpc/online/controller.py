@@ -29,7 +29,7 @@ import bisect
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -257,7 +257,8 @@ class SupportTracker:
             self._cache[key] = poly
         return poly
 
-    def at(self, plan: FootstepPlan, ts: np.ndarray, t: float, n: int) -> tuple[ConvexPolygon, ConvexPolygon, str]:
+    def at(self, plan: FootstepPlan, ts: Sequence[float], t: float, n: int
+           ) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) at time t in step n; phase is 'dual', 'single' or
         'standing'; the fall region is where the ZMP can be now or right after the next touchdown.
 
@@ -445,7 +446,7 @@ class PatternController:
             T = self.config.pattern.T
             acc = traj.q[-1, 2] if self._traj_t0 + self.n_gen * T <= t + 1e-9 else traj.q[0, 2]
         q = np.array([estimate.com, estimate.vel, acc], dtype=float)
-        if q.shape == (3, 2) and math.isfinite(float(q.sum())):
+        if q.shape == (3, 2) and math.isfinite(sum(q.ravel().tolist())):
             # what CoMState(q, u_prev) builds (its checks pass: float arrays of the right shapes, finite;
             # a sum is finite only if every term is), without repeating them on the 20 ms path
             state = CoMState.__new__(CoMState)
@@ -597,7 +598,8 @@ class PatternController:
 
     def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) of the plan at t (see :class:`SupportTracker`)."""
-        return self._support.at(self.plan, self._ts, t, self.step_index(t) if n is None else n)
+        # the cached step times as Python floats: the same comparisons as on the array, without numpy scalars
+        return self._support.at(self.plan, self._ts_list, t, self.step_index(t) if n is None else n)
 
     def feet(self, t: float, n: int | None = None) -> FeetSample:
         """Sole targets at t: stance feet at the plan's footsteps (flat), the swing foot on its
