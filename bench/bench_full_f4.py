@@ -132,7 +132,7 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
     from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
 
     t0 = time.perf_counter()
-    aset = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n)
+    aset = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps)
     out["active_set_factor_once_us"] = 1e6 * (time.perf_counter() - t0)
     keys = [row_keys(po.data, int(round(c.t / c.gains.T))) for po, c in zip(posed, ctxs)]
     runs, iters = [], []

@@ -144,3 +144,28 @@ def test_active_set_solver_hands_a_cycling_solve_to_the_dual_method():
     ref = solve_problem(pr, "quadprog")
     assert ws.fallbacks == 1
     assert sol.found and abs(sol.obj - ref.obj) <= 1e-9 * max(1.0, abs(ref.obj))
+
+
+def test_block_token_skips_only_the_comparison():
+    """A problem carrying the condensed maps as ``meta["P_vv_token"]`` (its P[:k, :k] is their constant block by
+    construction) is solved without the k x k comparison and to the same x as without the token; a problem whose
+    block differs and carries no token is refused (ValueError), so the token is the only trust path."""
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
+    from zmpmpc.qp.problem import Problem
+
+    ctxs, f, w, posed = _sequence(6)
+    maps = f._maps(ctxs[0].gains)
+    k = 2 * maps.nb
+    assert all(po.problem.meta["P_vv_token"] is maps for po in posed)
+    a = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps)
+    b = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n)
+    for po, c in zip(posed, ctxs):
+        kk = row_keys(po.data, int(round(c.t / c.gains.T)))
+        xa, xb = a.solve(po.problem, kk).x, b.solve(po.problem, kk).x
+        np.testing.assert_array_equal(xa, xb)
+    pr = posed[0].problem
+    P = pr.P.copy()
+    P[0, 0] *= 1.0 + 1e-12
+    bad = Problem.unchecked(P=P, q=pr.q, G=pr.G, h=pr.h, lb=pr.lb, ub=pr.ub, meta={})
+    with pytest.raises(ValueError, match="differs from the factored block"):
+        a.solve(bad)

@@ -579,7 +579,8 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
         if soft:
             lb[L.i_s] = 0.0
     return Problem.unchecked(P=P, q=q, G=G, h=h, lb=lb, ub=ub, name=f"mpc(footstep={footstep}, duration={duration})",
-                             meta=dict(H=H, nb=nb, const=const, footstep=footstep, duration=duration, soft=soft))
+                             meta=dict(H=H, nb=nb, const=const, footstep=footstep, duration=duration, soft=soft,
+                                       P_vv_token=cm))
 
 
 def first_zmp(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights,

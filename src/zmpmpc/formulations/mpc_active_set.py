@@ -54,7 +54,8 @@ class ActiveSetMPC:
         max_iter: cap on the active-set changes per solve.
     """
 
-    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60) -> None:
+    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60,
+                 block_token: object = None) -> None:
         P_vv = np.asarray(P_vv, dtype=float)
         k = P_vv.shape[0]
         if P_vv.shape != (k, k) or not 0 < k <= n:
@@ -66,6 +67,10 @@ class ActiveSetMPC:
         L = np.linalg.cholesky(P_vv)
         Linv = np.linalg.inv(L)
         self.P_vv = P_vv.copy()
+        #: a problem whose ``meta["P_vv_token"]`` is this object has P[:k, :k] = P_vv by construction (the
+        #: condensed maps whose constant block the builders copy there), so the per-solve comparison of the
+        #: k x k block (~0.2 ms at k = 320) is skipped for it; any other problem is compared entry by entry
+        self.block_token = block_token
         self.P_vv_inv = Linv.T @ Linv
         # P_vv = blockdiag(B, B) (the two axes of the MPC share the v block, Eq. 7 per axis): P_vv^-1 y_v is
         # then B^-1 applied to the two halves, half the flops of the dense product
@@ -123,7 +128,8 @@ class ActiveSetMPC:
             raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
         P = Problem.dense_of(problem.P)
         n, k = self.n, self.k
-        if P.shape != (n, n) or not np.array_equal(P[:k, :k], self.P_vv):
+        trusted = self.block_token is not None and problem.meta.get("P_vv_token") is self.block_token
+        if P.shape != (n, n) or not (trusted or np.array_equal(P[:k, :k], self.P_vv)):
             raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
         G = Problem.dense_of(problem.G)
         h = problem.h

@@ -261,6 +261,7 @@ class PhaseMaps:
                 lb[L.i_s] = 0.0
             self.lb, self.ub = lb, ub
         self.footstep, self.duration, self.H = footstep, duration, H
+        self.cm = cm  # P[:2nb, :2nb] = blockdiag(cm.Pww, cm.Pww) in every problem of this phase (P_vv_token)
         for a in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
             a.setflags(write=False)
 
@@ -304,7 +305,8 @@ class PhaseMaps:
         lb, ub = (None, None) if self.lb is None else (self.lb.copy(), self.ub.copy())
         pr = Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
                                name=name, meta=dict(H=self.H, nb=nb, const=0.5 * float(quad[0]),
-                                                    footstep=self.footstep, duration=self.duration, soft=L.soft))
+                                                    footstep=self.footstep, duration=self.duration, soft=L.soft,
+                                                    P_vv_token=self.cm))
         return pr, out
 
     def first_zmp(self, x: np.ndarray, out: np.ndarray):
