@@ -68,6 +68,8 @@ def test_bad_experiment_and_configuration_raise():
         experiment("fig12")
     with pytest.raises(ValueError, match="configuration must be one of .*got 'none'"):
         run_configuration(sideways_plan(short=True), preset("flat"), "none")
+    with pytest.raises(ValueError, match="walk_config must not set 'regenerate'"):
+        run_configuration(sideways_plan(short=True), preset("flat"), "all", walk_config={"regenerate": False})
 
 
 def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):

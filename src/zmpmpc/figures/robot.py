@@ -11,11 +11,12 @@ from typing import Any, Sequence
 
 def make_robot(name: str, out_dir: pathlib.Path, video: bool = True, short: bool = False,
                configurations: Sequence[str] | None = None, progress: bool = True,
-               terrain: str | None = None) -> dict[str, Any]:
+               terrain: str | None = None, walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run experiment ``name`` into ``out_dir`` (``<name>_hrp2.png``, ``<name>_hrp2_top.png``,
     ``<name>_hrp2.mp4`` unless ``video=False``); return its numbers (written as ``<name>.json``
-    by the caller). ``terrain``: another terrain preset under the experiment's plan."""
+    by the caller). ``terrain``: another terrain preset under the experiment's plan; ``walk_config``:
+    :class:`~zmpmpc.wholebody.walk.WalkConfig` fields set for every configuration (non-default loops)."""
     from zmpmpc.wholebody.experiments import CONFIGURATIONS, run_experiment
 
     return run_experiment(name, out_dir, CONFIGURATIONS if configurations is None else configurations,
-                          video=video, short=short, progress=progress, terrain=terrain)
+                          video=video, short=short, progress=progress, terrain=terrain, walk_config=walk_config)

@@ -144,20 +144,28 @@ def experiment(name: str) -> Experiment:
 
 # ------------------------------------------------------------------------------------------ runs
 def run_configuration(plan: FootstepPlan, terrain: Any, configuration: str, sim: Any = None,
-                      on_tick: Callable[[int, float], None] | None = None) -> Any:
+                      on_tick: Callable[[int, float], None] | None = None,
+                      walk_config: dict[str, Any] | None = None) -> Any:
     """Walk ``plan`` over ``terrain`` with one configuration of :data:`CONFIGURATIONS` (module
     docstring); returns the :class:`~zmpmpc.online.closed_loop.RunResult` and a dict with the QP
-    adjuster's fallbacks to the analytic flow by reason (``qp_fallbacks``, empty otherwise)."""
+    adjuster's fallbacks to the analytic flow by reason (``qp_fallbacks``, empty otherwise).
+    ``walk_config``: fields of :class:`~zmpmpc.wholebody.walk.WalkConfig` (``WalkConfig.of`` names)
+    set for every configuration instead of the defaults (e.g. ``{'swing_feedback_error': 'motion'}``)."""
     from zmpmpc.online.push_table import make_adjuster
     from zmpmpc.wholebody.walk import WalkConfig, walk
 
     if configuration not in CONFIGURATIONS:
         raise ValueError(f"configuration must be one of {', '.join(CONFIGURATIONS)}, got {configuration!r}")
+    over = dict(walk_config or {})
+    if "regenerate" in over:
+        raise ValueError(f"walk_config must not set 'regenerate' (the configuration does), got {over!r}")
     if configuration == "offline":
-        res = walk(plan, "none", config=WalkConfig.of(regenerate=False), terrain=terrain, sim=sim, on_tick=on_tick)
+        res = walk(plan, "none", config=WalkConfig.of(regenerate=False, **over), terrain=terrain, sim=sim,
+                   on_tick=on_tick)
         return res, {"qp_fallbacks": {}}
     adj = make_adjuster(configuration)
-    res = walk(plan, adj, config=WalkConfig(), terrain=terrain, sim=sim, on_tick=on_tick)
+    res = walk(plan, adj, config=WalkConfig.of(**over) if over else WalkConfig(), terrain=terrain, sim=sim,
+               on_tick=on_tick)
     return res, {"qp_fallbacks": dict(getattr(adj, "fallbacks", {}))}
 
 
@@ -239,12 +247,15 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
 
 def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
                    video: bool = True, short: bool = False, progress: bool = True,
-                   log: Callable[[str], None] = print, terrain: str | None = None) -> dict[str, Any]:
+                   log: Callable[[str], None] = print, terrain: str | None = None,
+                   walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
     ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
     return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
     the same per configuration under ``configurations``). ``terrain``: another
-    :func:`zmpmpc.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height)."""
+    :func:`zmpmpc.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height).
+    ``walk_config``: :class:`~zmpmpc.wholebody.walk.WalkConfig` fields set for every configuration
+    (:func:`run_configuration`; recorded in the JSON as ``walk_config``)."""
     from zmpmpc.sim import Hrp2Sim, preset
 
     exp = experiment(name)
@@ -288,7 +299,7 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
                     renderer.update_scene(sim.data, camera=cam)
                     frames.append(renderer.render().copy())
 
-        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook)
+        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook, walk_config=walk_config)
         results[conf] = res
         extra[conf] = info
         if renderer is not None:
@@ -318,10 +329,14 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
         "position_changes": main["position_changes"],
         "configurations": per,
         "files": {k: Path(v).name for k, v in files.items()},
+        "walk_config": dict(walk_config or {}),
         "command": (f"zmpmpc reproduce {name} --out DIR" + (" --short" if short else "")
                     + ("" if video else " --no-video")
                     + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")),
     }
+    if walk_config:
+        numbers["command"] = (f"zmpmpc.wholebody.experiments.run_experiment({name!r}, DIR, video={video}, "
+                              f"terrain={terrain_name!r}, walk_config={dict(walk_config)!r})")
     for k, v in files.items():
         log(f"wrote {k}: {v}")
     return numbers
