@@ -264,10 +264,13 @@ class LoopRun:
 
         # objects never changed after their creation (configurations, gains, polygons, finished cycle
         # records: the parts' ``immutable_parts()``) are shared by the copy instead of copied
-        memo: dict[int, Any] = {}
+        # and lists whose items are such objects (``shallow_parts()``) are copied shallowly
+        memo: dict[int, Any] = {id(self.ts): self.ts}
         for part in (self.controller, self.plant):
             for obj in (part.immutable_parts() if hasattr(part, "immutable_parts") else ()):
                 memo[id(obj)] = obj
+            for obj in (part.shallow_parts() if hasattr(part, "shallow_parts") else ()):
+                memo[id(obj)] = copy.copy(obj)
         twin = copy.deepcopy(self, memo)
         for part in (twin.controller, twin.plant):
             if hasattr(part, "after_copy"):

@@ -377,10 +377,16 @@ class PatternController:
         shared: its work buffer is refilled in place through views, which a deep copy would separate."""
         out: list = [self.config, self.gains, self.generator, self.plan_initial, self._fallback]
         out += self.cycles
-        out += self._support._cache.values()
+        # the polygon cache maps poses to the polygon they define (a pure function): shared as a whole
+        out += [self._support._cache, *self._support._cache.values()]
         for polys in self._support._memo.values():
             out += polys[:2]
         return out
+
+    def shallow_parts(self) -> list:
+        """The logs a copy continues on its own but whose items never change (records, times, tuples):
+        copied as lists, their items shared (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`)."""
+        return [self.cycles, self.cycle_times, self.faults, self.swing_reductions]
 
     def after_copy(self) -> None:
         """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): ``copy.deepcopy``

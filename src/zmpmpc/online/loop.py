@@ -185,6 +185,8 @@ class LIPMAdapter:
             out += ent
         if getattr(self, "_kernel", None) is not None:
             out.append(self._kernel)  # a ctypes function: shared, it cannot be copied
+        if getattr(self, "plant", None) is not None and not self.noisy:
+            out.append(self.plant._rng)  # never drawn from without sensor noise (LIPMPlant.measure)
         for poly in (getattr(self, "_support", None), getattr(self, "_region", None)):
             if poly is not None:
                 out.append(poly)
