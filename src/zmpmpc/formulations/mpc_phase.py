@@ -144,10 +144,17 @@ class PhaseMaps:
         nU = 2 * J + 4
         cA, cF, cz = slice(0, J), slice(J, 2 * J), slice(2 * J, nU)
         Q, Kq, Qz = cm.Q, cm.K, cm.Qz
-        QW, Qs = Q @ W, Q @ s
-        QDW = Q @ DW
         idx = self.si - 1
-        Pr_i = cm.Pr[idx]
+        # every product in five: X = [W, s, D W] ((H+1) x (2J+1)) against Q, K, the rows of Pr and Q X, Qz
+        X = np.empty((H + 1, 2 * J + 1))
+        X[:, :J], X[:, J], X[:, J + 1:] = W, s, DW
+        cW, cs, cD = slice(0, J), J, slice(J + 1, 2 * J + 1)
+        QX = Q @ X
+        KX = Kq @ X
+        PrX = cm.Pr[np.concatenate(([0], idx))] @ X                          # row 0: p(1); then the samples
+        XQX = X.T @ QX
+        XQz = X.T @ Qz
+        PrXi = PrX[1:]
         Es = np.empty((K, 2, 2, 2))                                          # (K, r, sign, xy): +-R_f[:, r]
         c, sn = np.cos(theta), np.sin(theta)
         for sgn_i, sgn in enumerate((1.0, -1.0)):
@@ -161,30 +168,30 @@ class PhaseMaps:
             blocks[name] = rows
 
         Mqw = np.zeros((nb, nU))
-        Mqw[:, cA], Mqw[:, cz] = Kq @ W, cm.Kz
+        Mqw[:, cA], Mqw[:, cz] = KX[:, cW], cm.Kz
         block("qw", Mqw)                                                     # q_w = Kz z + (K W) A
         Mp1 = np.zeros((2, nU))
-        Mp1[0, cA], Mp1[0, cz] = cm.Pr[0] @ W, cm.Pz[0]                      # p(1) of the preview law
-        Mp1[1, cA] = cm.Pr[0] @ DW                                           # d p(1) / d nu
+        Mp1[0, cA], Mp1[0, cz] = PrX[0, cW], cm.Pz[0]                        # p(1) of the preview law
+        Mp1[1, cA] = PrX[0, cD]                                              # d p(1) / d nu
         block("p1", Mp1)
-        self.Pr0s = float(cm.Pr[0] @ s)
+        self.Pr0s = float(PrX[0, cs])
         self.PvE0 = cm.PvE[0]
         if footstep:
             Mqd = np.zeros((1, nU))
-            Mqd[0, cA], Mqd[0, cz] = Qs @ W, s @ Qz                          # q_d = s'Qz z + (s'Q W) A
+            Mqd[0, cA], Mqd[0, cz] = XQX[cs, cW], XQz[cs]                    # q_d = s'Qz z + (s'Q W) A
             block("qd", Mqd)
         if duration:
             Mkg = np.zeros((nb + 1, nU))
-            Mkg[:nb, cA] = Kq @ DW                                           # P_wnu = (K D W) A
-            Mkg[nb, cA] = Qs @ DW                                            # P_dnu = (s'Q D W) A
+            Mkg[:nb, cA] = KX[:, cD]                                         # P_wnu = (K D W) A
+            Mkg[nb, cA] = XQX[cs, cD]                                        # P_dnu = (s'Q D W) A
             block("kg", Mkg)
-            PrDW = (Pr_i @ DW)[rep]
+            PrDW = PrXi[:, cD][rep]
             for a in range(2):                                               # G_nu = Es . (Pr_i D W) A
                 Mg = np.zeros((4 * K, nU))
                 Mg[:, cA] = Es[:, a, None] * PrDW
                 block(f"gnu{a}", Mg)
         # h: ZMP rows half - Es . (Pz_i z + (Pr_i W) A - F[k]), landing rows (Fig. 10 right) const +- (x0, l0)
-        PrW, Pz_i = (Pr_i @ W)[rep], cm.Pz[idx][rep]
+        PrW, Pz_i = PrXi[:, cW][rep], cm.Pz[idx][rep]
         sel = np.zeros((4 * K, J))
         sel[np.arange(4 * K), self.krel[rep]] = 1.0
         n_land = 4 if footstep else 0
@@ -207,13 +214,13 @@ class PhaseMaps:
         self.h_half = np.repeat(half, 2)[None, :].repeat(K, axis=0).reshape(4 * K)
         # quadratic forms sum_a U_a' C U_a: the constant, P_nunu - w_nu, q_nu
         Cc = np.zeros((nU, nU))
-        Cc[cA, cA], Cc[cA, cz], Cc[cz, cA], Cc[cz, cz] = W.T @ QW, W.T @ Qz, Qz.T @ W, cm.ZZ
+        Cc[cA, cA], Cc[cA, cz], Cc[cz, cA], Cc[cz, cz] = XQX[cW, cW], XQz[cW], XQz[cW].T, cm.ZZ
         quads = [Cc]
         if duration:
             Cn = np.zeros((nU, nU))
-            Cn[cA, cA] = DW.T @ QDW
+            Cn[cA, cA] = XQX[cD, cD]
             Cq = np.zeros((nU, nU))
-            Cq[cA, cA], Cq[cA, cz] = DW.T @ QW, DW.T @ Qz
+            Cq[cA, cA], Cq[cA, cz] = XQX[cD, cW], XQz[cD]
             quads += [Cn, Cq]
         block("quad", np.vstack(quads))
         self.n_quad = len(quads)
@@ -232,10 +239,10 @@ class PhaseMaps:
         P[nb:2 * nb, nb:2 * nb] = cm.Pww
         if footstep:
             i_d = L.i_d
-            Ks = Kq @ s
+            Ks = KX[:, cs]
             P[:nb, i_d] = P[i_d, :nb] = Ks
             P[nb:2 * nb, i_d + 1] = P[i_d + 1, nb:2 * nb] = Ks
-            P[i_d, i_d] = P[i_d + 1, i_d + 1] = float(s @ Qs) + weights.w_step
+            P[i_d, i_d] = P[i_d + 1, i_d + 1] = float(XQX[cs, cs]) + weights.w_step
         if soft:
             P[L.i_s, L.i_s] = weights.w_slack
             q[L.i_s] = weights.w_slack_l1
@@ -245,7 +252,7 @@ class PhaseMaps:
         np.multiply(Es[:, 0, None], Pv_i, out=G[:4 * K, :nb])                # no temporaries (full f4: 520 x 160)
         np.multiply(Es[:, 1, None], Pv_i, out=G[:4 * K, nb:2 * nb])
         if footstep:
-            Prs = (Pr_i @ s - self.moves)[rep]
+            Prs = (PrXi[:, cs] - self.moves)[rep]
             G[:4 * K, L.i_d:L.i_d + 2] = Es * Prs[:, None]
             G[4 * K:, L.i_d:L.i_d + 2] = landing_rows_G
         if soft:
