@@ -4,6 +4,7 @@ baseline source tree, measured one after the other in one run, and whether both 
 
     git archive eb39cd4 src | tar -x -C /tmp/base_tree      # e.g. the tree before the block loop
     .venv/bin/python bench/bench_push_table.py --baseline /tmp/base_tree/src --out bench/push_table.json
+    (--python-block: also this tree with ZMPMPC_NO_KERNEL=1, the LIPM block in Python)
 
 Each variant runs in its own process (``python -m zmpmpc.cli push-table``, PYTHONPATH set to the
 tree's ``src``) with the same worker count, into a fresh directory (no checkpoint to resume from).
@@ -28,9 +29,10 @@ import time
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
-def one(src: pathlib.Path, workers: int, keep: pathlib.Path | None = None, name: str = "") -> dict:
+def one(src: pathlib.Path, workers: int, keep: pathlib.Path | None = None, name: str = "",
+        extra_env: dict | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="pt_") as d:
-        env = dict(os.environ, PYTHONPATH=str(src))
+        env = dict(os.environ, PYTHONPATH=str(src), **(extra_env or {}))
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         p = subprocess.run([sys.executable, "-m", "zmpmpc.cli", "push-table", "--plant", "lipm", "--out", d,
@@ -55,21 +57,27 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--out", type=pathlib.Path, default=None)
     ap.add_argument("--keep", type=pathlib.Path, default=None, help="keep each variant's push_table.csv here")
+    ap.add_argument("--python-block", action="store_true",
+                    help="also run this tree with ZMPMPC_NO_KERNEL=1 (the Python block instead of the compiled one)")
     args = ap.parse_args(argv)
     res: dict = {"machine": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
                  "load_before": os.getloadavg(), "workers": args.workers, "runs": []}
-    variants = [("this tree", ROOT / "src"), ("baseline", args.baseline)]
+    variants = [("this tree", ROOT / "src", {}), ("baseline", args.baseline, {})]
+    if args.python_block:
+        variants.insert(1, ("this tree, Python block", ROOT / "src", {"ZMPMPC_NO_KERNEL": "1"}))
     for r in range(args.repeats):
-        for name, src in (variants if r % 2 == 0 else variants[::-1]):
-            row = {"variant": name, **one(src, args.workers, args.keep, name), "load": os.getloadavg()}
+        for name, src, env in (variants if r % 2 == 0 else variants[::-1]):
+            row = {"variant": name, **one(src, args.workers, args.keep, name, env), "load": os.getloadavg()}
             res["runs"].append(row)
             print(json.dumps({k: v for k, v in row.items() if k != "csv"}), flush=True)
     csvs = {x["variant"]: x.pop("csv") for x in res["runs"]}
-    res["csv_identical_to_baseline"] = csvs["this tree"] == csvs["baseline"]
+    res["csv_identical_to_baseline"] = all(c == csvs["baseline"] for c in csvs.values())
     for key in ("wall_s", "cpu_s"):
-        best = {name: min(x[key] for x in res["runs"] if x["variant"] == name) for name, _ in variants}
+        best = {name: min(x[key] for x in res["runs"] if x["variant"] == name) for name, _, _ in variants}
         res[f"best_{key}"] = best
         res[f"speedup_{key}"] = best["baseline"] / best["this tree"]
+        if args.python_block:
+            res[f"speedup_{key}_python_block"] = best["baseline"] / best["this tree, Python block"]
     res["load_after"] = os.getloadavg()
     print(json.dumps(res, indent=2))
     if args.out:
