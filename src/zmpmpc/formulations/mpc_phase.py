@@ -269,8 +269,8 @@ class PhaseMaps:
             self.lb, self.ub = lb, ub
         self.footstep, self.duration, self.H = footstep, duration, H
         self.cm = cm  # P[:2nb, :2nb] = blockdiag(cm.Pww, cm.Pww) in every problem of this phase (P_vv_token)
-        for a in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
-            a.setflags(write=False)
+        for arr in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
+            arr.setflags(write=False)
 
     def nbytes(self) -> int:
         """Bytes of the arrays held."""
@@ -309,7 +309,8 @@ class PhaseMaps:
             if K:
                 G[:4 * K, i_nu] = out[R["gnu0"], 0] + out[R["gnu1"], 1]
         m_rows = G.shape[0]
-        lb, ub = (None, None) if self.lb is None else (self.lb.copy(), self.ub.copy())
+        lb = None if self.lb is None else self.lb.copy()
+        ub = None if self.ub is None else self.ub.copy()
         pr = Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
                                name=name, meta=dict(H=self.H, nb=nb, const=0.5 * float(quad[0]),
                                                     footstep=self.footstep, duration=self.duration, soft=L.soft,
@@ -335,6 +336,7 @@ class PhaseCache:
         self.maps: dict = {}
         self.bytes = 0
         self.hits = self.misses = 0
+        self._cm: object = None  # the condensed maps these phases are products of (shared_cache)
 
     def get(self, key, build):
         pm = self.maps.get(key)

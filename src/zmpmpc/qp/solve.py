@@ -123,19 +123,19 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
 
         def gap() -> float:  # qpsolvers' duality gap, on first access of Solution.duality_gap
             g = xPx + qx
-            if Gtz is not None:
+            if Gtz is not None and z is not None:
                 fin = np.isfinite(problem.h)
                 g += float(problem.h[fin] @ z[fin])
             if Aty is not None:
                 g += float(problem.b @ y)
-            if box:
+            if box and z_box is not None:
                 lb, ub = problem.box()
                 zn, zp = np.minimum(z_box, 0.0), np.maximum(z_box, 0.0)
                 fl, fu = np.isfinite(lb), np.isfinite(ub)
                 g += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
             return abs(g)
 
-        sol.duality_gap = gap
+        sol._gap = gap  # Solution.duality_gap calls it on first access
         sol.dual_residual = float(np.abs(r).max())
         scale = max(1.0, float(np.abs(np.concatenate(scaled)).max()))
         rel_dual = sol.dual_residual / scale
