@@ -181,3 +181,25 @@ def test_deferred_gap_equals_the_problem_formula():
         sol = solve_problem(pr, "quadprog")
         want = pr.duality_gap(sol.x, sol.y, sol.z, sol.z_box)
         assert abs(sol.duality_gap - want) <= 1e-12 * max(1.0, abs(want))
+
+
+def test_decoupled_f4_solve_equals_the_plain_solve():
+    """MPCFormulation.solve (d = d' - c nu removes the d-nu coupling, an exact change of variables) gives the
+    optimum of the plain solve: same found/status, d and nu within 1e-7 (the decision tolerance of
+    test_qp_incremental; both are exact active-set solutions of a QP with cond(P) ~ 3e9, so they agree to
+    ~1e-9 here), the same active rows, and residuals checked on the original problem."""
+    from zmpmpc.qp import solve_problem
+
+    new, _ = _formulations(True)
+    n_active = 0
+    for ctx in _cycles("f4")[:40]:
+        po = new.build(ctx)
+        a, b = new.solve(po, "daqp"), solve_problem(po.problem, "daqp")
+        assert a.found and b.found and a.status == b.status
+        i_d = 2 * po.problem.meta["nb"]
+        np.testing.assert_allclose(a.x[i_d:i_d + 3], b.x[i_d:i_d + 3], rtol=0, atol=1e-7)
+        act_a, act_b = a.z > 1e-9, b.z > 1e-9
+        np.testing.assert_array_equal(act_a, act_b)
+        n_active += int(act_a.sum())
+        assert a.primal_residual <= 1e-6
+    assert n_active > 0  # the set exercises active constraints

@@ -203,7 +203,9 @@ class QPAdjuster:
         except ValueError as exc:
             return self._fallback(ctx, FallbackReason.BUILD_ERROR, f"formulation could not be built: {exc}")
         t_build = time.perf_counter() - t0
-        sol = solve_problem(posed.problem, self.solver, **self.solver_settings)
+        solve = getattr(self.formulation_impl, "solve", None)  # a formulation may precondition its QP
+        sol = (solve(posed, self.solver, **self.solver_settings) if solve is not None
+               else solve_problem(posed.problem, self.solver, **self.solver_settings))
         self.stats["solves"] += 1
         if not sol.found:
             return self._fallback(ctx, FallbackReason.of_status(sol.status), f"QP {sol.status}", sol)

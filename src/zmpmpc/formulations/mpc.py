@@ -383,6 +383,45 @@ class MPCFormulation:
                                   blocks=self.blocks, landing=self._landing(ctx), maps=self._maps(ctx.gains))
         return Posed(pr, inp)
 
+    def solve(self, posed: Posed, solver: str, **settings: Any):
+        """``solve_problem(posed.problem, solver)`` through an exact change of variables for f4: with
+        c = P_dd^-1 P_d,nu (P_dd = (s'Q s + w_step) I, the two footstep axes are uncoupled), d = d' - c nu
+        removes the d-nu coupling of P (P' = T'P T, q' = T'q, G' = G T; the bounds are on nu and s only, so
+        they and every multiplier are unchanged: T'z_box = z_box). DAQP's setup is ~4x faster on the
+        decoupled P (measured: 46 against 135 us per f4 solve; docs/qp.md). x = T x' is checked against the
+        original problem (:func:`zmpmpc.qp.solve.check`), so ``found`` and the residuals are the original's.
+        f3, ``cached=False`` (the reference path), or a P_dd that is not a multiple of I: ``solve_problem``."""
+        from zmpmpc.qp.backends import family_of
+        from zmpmpc.qp.solve import check, resolve_solver, solve_problem
+
+        pr = posed.problem
+        nb = pr.meta.get("nb") if (self.duration and self.cached) else None
+        if nb is None or pr.G is None:
+            return solve_problem(pr, solver, **settings)
+        i_d, i_nu = 2 * nb, 2 * nb + 2
+        P = pr.P
+        pdd = float(P[i_d, i_d])
+        if not (pdd > 0 and P[i_d + 1, i_d + 1] == pdd and P[i_d, i_d + 1] == 0.0):
+            return solve_problem(pr, solver, **settings)
+        c = P[i_d:i_d + 2, i_nu] / pdd
+        v = P[:, i_nu] - P[:, i_d:i_d + 2] @ c                 # (P T) e_nu; v[d] = 0 up to rounding
+        v[i_d:i_d + 2] = 0.0
+        P2 = P.copy()
+        P2[:, i_nu] = v
+        P2[i_nu, :] = v
+        q2 = pr.q.copy()
+        q2[i_nu] -= float(c @ pr.q[i_d:i_d + 2])
+        G2 = pr.G.copy()
+        G2[:, i_nu] -= pr.G[:, i_d:i_d + 2] @ c
+        pr2 = Problem.unchecked(P=P2, q=q2, G=G2, h=pr.h, lb=pr.lb, ub=pr.ub, name=pr.name, meta=pr.meta)
+        name = resolve_solver(solver)
+        raw = family_of(name).solve(pr2, name, None, **settings)
+        if raw.x is not None:
+            x = np.array(raw.x, float)
+            x[i_d:i_d + 2] -= c * x[i_nu]
+            raw.x = x
+        return check(pr, raw, name)
+
     def _maps(self, gains) -> "CondensedMaps":
         """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""
         if getattr(self, "_held", None) is None or self._held[0] is not gains:
