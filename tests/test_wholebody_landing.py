@@ -1,7 +1,8 @@
-"""The swing-sole landing correction's error signal (``WalkConfig.swing_feedback_error``): the sole
-predicted from the commanded joints of its leg on the measured base
-(:meth:`StateEstimator.sole_position_commanded`), and the robot run it was made for (our Fig. 15
-course, where the former signal, the measured sole, made `all` fall at 5.6 s)."""
+"""Landings on unknown terrain: the sole predicted from the commanded joints of its leg on the
+measured base (:meth:`StateEstimator.sole_position_commanded`, the landing correction's
+``swing_feedback_error`` options), the swing landing at its lift-off height
+(``WalkConfig.swing_landing_height``), and the robot runs it was made for (our Fig. 15 course, the
+Fig. 13 platform at the paper's 28 mm)."""
 
 from __future__ import annotations
 
@@ -81,33 +82,48 @@ def test_bad_landing_correction_settings_name_the_field(field, value):
         WalkConfig.of(**{field: value})
 
 
-def test_all_walks_the_fig15_course_with_the_lag_free_landing_correction():
-    """Our Fig. 15 course (8 forward steps of 0.2 m over three 10 mm tiles), `all`, regeneration
-    from the estimated state. With the measured sole as the landing correction's error (the
-    default) the forward swing's tracking lag enters the integral on every swing (c reaches the
-    2 cm clip) and the robot falls at 5.6 s; with the lag along the motion removed
-    (``swing_feedback_error='motion'``, not the default: the demo falls with it, docs/wholebody.md)
-    it walks the whole course and the correction stays off the clip (11 mm measured)."""
+def test_fig15_course_all_walks_where_shift_falls():
+    """Our Fig. 15 course (8 forward steps of 0.2 m over three 10 mm tiles), regeneration from the
+    estimated state with the defaults: `all` walks the whole course, `shift` (strategy a alone) falls
+    (4.7 s measured), the experiment's claim. With the swings aimed at the plan's ground
+    (``swing_landing_height='plan'``, the former default) `all` fell there at 5.6 s."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
     from zmpmpc.online.push_table import make_adjuster
     from zmpmpc.sim import preset
     from zmpmpc.wholebody.experiments import forward_plan
-    from zmpmpc.wholebody.walk import Hrp2Adapter, WalkConfig, walk
+    from zmpmpc.wholebody.walk import WalkConfig, walk
 
-    seen = []
-    orig = Hrp2Adapter._swing_feedback
+    cfg = WalkConfig(contact_log_every=0)
+    r_all = walk(forward_plan(), make_adjuster("all"), config=cfg, terrain=preset("fig15"))
+    assert r_all.status == "ok", r_all.reason
+    assert any(np.any(np.asarray(c.applied_delta) != 0) for c in r_all.cycles)  # it used strategy (b)
+    r_shift = walk(forward_plan(), make_adjuster("shift"), config=cfg, terrain=preset("fig15"))
+    assert r_shift.status == "fallen", r_shift.reason
 
-    def record(self, feet, Tl, Tr, step):
-        out = orig(self, feet, Tl, Tr, step)
-        seen.append(max(abs(self.c_swing["left"][0]), abs(self.c_swing["right"][0])))
-        return out
 
-    Hrp2Adapter._swing_feedback = record
-    try:
-        cfg = WalkConfig.of(contact_log_every=0, swing_feedback_error="motion")
-        r = walk(forward_plan(), make_adjuster("all"), config=cfg, terrain=preset("fig15"))
-    finally:
-        Hrp2Adapter._swing_feedback = orig
+def test_all_walks_fig13_at_the_papers_28_mm_landing_at_the_liftoff_height():
+    """The Fig. 13 plan (2 forward steps, 4 in place) from a 28 mm platform whose edge runs under the
+    steps in place (`fig13_28mm`, the paper's height), `all`. With the swings aimed at the plan's
+    ground (z = 0, 28 mm below the platform's top) every swing on the platform touched down early,
+    the stance sole rolled onto its heel edge and `all` fell at 3.9 s; landing at the lift-off height
+    (the default) it walks the whole plan, and the swing targets end at the platform's height."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.online.push_table import make_adjuster
+    from zmpmpc.sim import preset
+    from zmpmpc.wholebody.experiments import forward_then_in_place_plan
+    from zmpmpc.wholebody.walk import WalkConfig, walk
+
+    assert WalkConfig().swing_landing_height == "liftoff"
+    r = walk(forward_then_in_place_plan(), make_adjuster("all"), config=WalkConfig(contact_log_every=0),
+             terrain=preset("fig13_28mm"))
     assert r.status == "ok", r.reason
-    assert max(seen) < 0.02 - 1e-3, max(seen)  # |c| <= 2 cm: the former signal saturated it
+    # the first right swing (onto x = 0.2 m, wholly on the platform) at s = 0.8 of its single support:
+    # z = z_bump(s) + z_liftoff with z_bump = 0.04 (1 - cos 2 pi s) / 2 = 13.8 mm and z_liftoff the
+    # platform's 28 mm (+- 2 mm of measured settling); aimed at z = 0 it would be 13.8 + 0.2 x 28 = 19.4 mm
+    a, b = r.plan_final.single_support_interval(1)
+    s = 0.8
+    k = int(np.searchsorted(r.t, a + s * (b - a)))
+    bump = 0.04 * 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
+    assert r.signals["feet_target"][k, 0, 2] == pytest.approx(bump + 0.028, abs=0.002)

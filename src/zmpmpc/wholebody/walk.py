@@ -62,6 +62,7 @@ ESTIMATORS = ("measured", "commanded", "truth")
 ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
 SWING_FEEDBACK_AXES = ("heading", "both")
+SWING_LANDING_HEIGHTS = ("plan", "liftoff")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -122,12 +123,21 @@ class WalkConfig(RunConfig):
             swing, or that touches down early while descending, has its target height moved to its
             anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
             to the anchor at once, so the servo stops pressing the sole into the ground); a swing
-            starts at the height it lifted off from and blends linearly to the plan's ground,
-            z = z_bump(s) + (1 - s) z_liftoff.
+            starts at the height it lifted off from and lands at the height of
+            ``swing_landing_height``, z = z_bump(s) + (1 - s) z_liftoff + s z_land.
             The CoM target is h above the supporting ground (the f_z-weighted mean height of the
             feet in contact, low-passed with 0.1 s). Without it a sole resting on a 14 mm tile is
             commanded 14 mm into it.
         ground_tau: time constant of that height adaptation [s].
+        swing_landing_height: z_land of a swing with ``ground_adaptation``: ``'liftoff'`` (default)
+            z_land = z_liftoff, the ground is assumed to continue at the height the sole left (the
+            robot has no terrain map; a sole that meets a higher tile touches down early, handled
+            as above; a lower floor is not searched for: the target stays at z_liftoff until the
+            sole touches, a 10 mm step down on fig15 was walked, larger ones are untested);
+            ``'plan'``: z_land = 0, the
+            plan's ground (the former default: standing on the fig13 platform, every swing aimed
+            28 mm below the platform's top, touched down early and rolled the stance sole onto its
+            heel edge; docs/experiments.md, the diagnosis).
         swing_feedback: with the 'measured' estimator, the swing sole's IK target is corrected
             along its heading u by the integral of its measured error, c' = u . (x_plan - x_meas) / tau,
             |c| <= 2 cm, x_meas its estimated position in the support-anchored frame; c is held in
@@ -178,6 +188,7 @@ class WalkConfig(RunConfig):
     swing_feedback_tau: float = 0.05
     swing_feedback_error: str = "measured"
     swing_feedback_axes: str = "heading"
+    swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
@@ -206,6 +217,9 @@ class WalkConfig(RunConfig):
         if self.swing_feedback_error not in SWING_FEEDBACK_ERRORS:
             raise ValueError(f"swing_feedback_error must be one of {SWING_FEEDBACK_ERRORS}, "
                              f"got {self.swing_feedback_error!r}")
+        if self.swing_landing_height not in SWING_LANDING_HEIGHTS:
+            raise ValueError(f"swing_landing_height must be one of {SWING_LANDING_HEIGHTS}, "
+                             f"got {self.swing_landing_height!r}")
         if self.swing_feedback_axes not in SWING_FEEDBACK_AXES:
             raise ValueError(f"swing_feedback_axes must be one of {SWING_FEEDBACK_AXES}, "
                              f"got {self.swing_feedback_axes!r}")
@@ -279,6 +293,7 @@ class Hrp2Adapter:
         self.early = {"left": False, "right": False}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
         self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
+        self.land_liftoff = cfg.swing_landing_height == "liftoff"
         self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
         for f in ("left", "right"):
             feet0.position[f][2] += self.foot_z[f]
@@ -420,7 +435,8 @@ class Hrp2Adapter:
                 if sw is not None:
                     s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
             if swinging and not (contact and s > 0.5):
-                self.foot_z[f] = feet.position[f][2] + (1.0 - s) * self.z_lift[f]
+                land = self.z_lift[f] if self.land_liftoff else 0.0
+                self.foot_z[f] = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
                 self.early[f] = False
             else:
                 if contact:
