@@ -53,6 +53,19 @@ def test_prefix_is_shared_by_directions_and_magnitudes_of_one_configuration_and_
     assert sorted(k[2] for k in _PREFIX) == [0.2, 0.5]
 
 
+def test_a_later_prefix_continued_from_an_earlier_one_gives_the_full_rollout():
+    """The prefix of phase 0.8 is built by continuing a copy of the row's phase-0.2 prefix."""
+    _PREFIX.clear()
+    early, late = Cell("outward", 0.2, "all"), Cell("outward", 0.8, "all")
+    lipm_rollout(early, 0.4)
+    p02 = _PREFIX[("all", 3, 0.2, 0.1)]
+    k02 = p02.k
+    resumed, _ = lipm_rollout(late, 0.5)
+    assert _PREFIX[("all", 3, 0.8, 0.1)].k > k02 == p02.k  # continued a copy, the earlier one kept
+    _assert_same(resumed, lipm_rollout(late, 0.5, share_prefix=False)[0])
+    _assert_same(lipm_rollout(early, 0.4)[0], lipm_rollout(early, 0.4, share_prefix=False)[0])
+
+
 def test_snapshot_with_noise_lag_and_impulses_resumes_bit_for_bit():
     plan = push_plan()
     pc = PlantConfig(zmp_lag=0.04, noise_com=1e-3, noise_vel=1e-3, noise_zmp=2e-3)

@@ -142,8 +142,17 @@ def _lipm_prefix(cell: Cell) -> Any:
         plan = push_plan()
         onset = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
                          fraction_bw=0.0, direction=cell.direction).force(plan).t
-        r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster),
-                      loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+        # the same rollout paused earlier (an earlier phase of the same row) is continued from a copy
+        base = None
+        for (a, st, _, d), cand in _PREFIX.items():
+            if (a, st, d) == key[:2] + key[3:] and not cand.ended and cand.k <= cand.tick_of(onset) and \
+                    (base is None or cand.k > base.k):
+                base = cand
+        if base is not None:
+            r = base.snapshot()
+        else:
+            r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster),
+                          loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
         r.advance(r.tick_of(onset))
         _PREFIX[key] = r
     return r
@@ -346,8 +355,9 @@ def _warm_up(cells: Sequence[Cell]) -> None:
     from zmpmpc.online import _lipm_kernel
 
     _lipm_kernel.load()
-    for c in lipm:
+    for c in sorted(lipm, key=lambda c: c.phase):  # each row's prefixes in order: each continues the last
         _lipm_prefix(c)
+    for c in lipm:
         _survives_unpushed(c)
 
 
