@@ -88,11 +88,13 @@ static int inside_hp(double x, double y, const double *hp, int m) {
    I (ints): 0 n, 1 k0, 2 n_u, 3 n_forces, 4 m_hp, 5 n_edges, 6 m_rhp, 7 n_redges, 8 fall_every, 9 K,
    10 lag_ff nonzero
    S (state, in/out): x, y, vx, vy, px, py, t_plant
-   O (out, n x 15): des(2) gen(2) com(2) vel(2) dem(2) meas(2) xi(2) sat(1)
+   O (out, n x 4): designed ZMP (2), generated ZMP (2); Lc, Lv, Ld, Lm, Lx (n x 2): the logs of the
+   CoM and velocity before each step, demanded and measured ZMP, capture point; Ls (n): saturated
    returns 0 (no projection acted), 1 (saturated), -1 (declined: fall check, threshold, not finite) */
 int lipm_block(const double *P, const int *I, const double *TS, const double *q, const double *u, const double *des,
                const double *F, const double *hp, const double *ed, const double *rhp, const double *red,
-               double *S, double *O) {
+               double *S, double *O, double *Lc, double *Lv, double *Ld, double *Lm, double *Lx,
+               unsigned char *Ls) {
     const int n = I[0], k0 = I[1], n_u = I[2], nf = I[3], m = I[4], ne = I[5], rm = I[6], rne = I[7];
     const int fe = I[8], K = I[9], has_lag = I[10];
     const double dt = P[1], ts0 = P[2], T = P[3], h_g = P[4], lag = P[5];
@@ -102,7 +104,7 @@ int lipm_block(const double *P, const int *I, const double *TS, const double *q,
     double x = S[0], y = S[1], vx = S[2], vy = S[3], px = S[4], py = S[5], tp = P[14];
     int any_sat = 0;
     for (int j = 0; j < n; j++) {
-        double *o = O + 15 * j;
+        double *o = O + 4 * j;
         int k = k0 + j;
         double t = TS[j];
         double tau_all = t - ts0;
@@ -125,7 +127,7 @@ int lipm_block(const double *P, const int *I, const double *TS, const double *q,
         double Ax = has_lag ? r[0][2] + lag * r[0][3] : r[0][2] + 0.0;
         double Ay = has_lag ? r[1][2] + lag * r[1][3] : r[1][2] + 0.0;
         o[0] = r[0][4]; o[1] = r[1][4]; o[2] = r[0][2]; o[3] = r[1][2];
-        o[4] = x; o[5] = y; o[6] = vx; o[7] = vy;
+        Lc[2 * j] = x; Lc[2 * j + 1] = y; Lv[2 * j] = vx; Lv[2 * j + 1] = vy;
         double dx = Ax + k1 * (r[0][0] - x) + k2 * (r[0][1] - vx) + k3 * (r[0][2] - px);
         double dy = Ay + k1 * (r[1][0] - y) + k2 * (r[1][1] - vy) + k3 * (r[1][2] - py);
         double sx, sy;
@@ -149,9 +151,9 @@ int lipm_block(const double *P, const int *I, const double *TS, const double *q,
         y = e + y0 * ch + vy / w * sh;
         vy = y0 * w * sh + vy * ch;
         tp = tp + dt;
-        o[8] = dx; o[9] = dy; o[10] = px; o[11] = py;
+        Ld[2 * j] = dx; Ld[2 * j + 1] = dy; Lm[2 * j] = px; Lm[2 * j + 1] = py;
         double xix = x + vx / w, xiy = y + vy / w;
-        o[12] = xix; o[13] = xiy; o[14] = sat ? 1.0 : 0.0;
+        Lx[2 * j] = xix; Lx[2 * j + 1] = xiy; Ls[j] = (unsigned char)(sat ? 1 : 0);
         if (!(isfinite(x) && isfinite(y) && isfinite(vx) && isfinite(vy) && isfinite(px) && isfinite(py)
               && isfinite(dx) && isfinite(dy))) return -1;
         if (k % fe == 0 || k == K - 1) {
@@ -216,6 +218,6 @@ def load() -> object | None:
         return None
     fn = lib.lipm_block
     fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_void_p] * 13
+    fn.argtypes = [ctypes.c_void_p] * 19
     _LIB = fn
     return fn

@@ -632,6 +632,7 @@ class LIPMAdapter:
         # referenced here during the calls
         q_ptr, u_ptr, d_ptr, ts_ptr = (_address(a) for a in (q, u, des, ts))
         O_ptr = self._kptr[3]
+        Lc, Lv, Ld, Lm, Lx, Ls = self._kptr[4:]
         n_sat = 0
         for j0, j1, n_step, sup, reg in segments:
             _, hp, ed, v0, hp_ptr, ed_ptr = self._polygon_arrays(sup)
@@ -641,8 +642,10 @@ class LIPMAdapter:
             P[19], P[20] = float(stance[0]), float(stance[1])
             I_[0], I_[1] = j1 - j0, k0 + j0
             I_[4], I_[5], I_[6], I_[7] = hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0]
+            kk = k0 + j0  # the logs are written in place, rows kk.. of the (K, 2) arrays and of log_sat
             rc = self._kernel(self._kptr[0], self._kptr[1], ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr,
-                              hp_ptr, ed_ptr, rhp_ptr, red_ptr, self._kptr[2], O_ptr + 8 * 15 * j0)
+                              hp_ptr, ed_ptr, rhp_ptr, red_ptr, self._kptr[2], O_ptr + 8 * 4 * j0,
+                              Lc + 16 * kk, Lv + 16 * kk, Ld + 16 * kk, Lm + 16 * kk, Lx + 16 * kk, Ls + kk)
             if rc < 0:
                 self.block_counts["per tick"] += 1
                 return None
@@ -650,29 +653,21 @@ class LIPMAdapter:
             P[14] = S[6]
         self.block_counts["saturated" if n_sat else "linear"] += 1
         O = O[:n]
-        sl = slice(k0, k0 + n)
-        log = self.log
-        log["com"][sl] = O[:, 4:6]
-        log["vel"][sl] = O[:, 6:8]
-        log["dem"][sl] = O[:, 8:10]
-        log["meas"][sl] = O[:, 10:12]
-        log["xi"][sl] = O[:, 12:14]
-        sat = O[:, 14] != 0.0
-        self.log_sat[sl] = sat
+        k_last = k0 + n - 1
         x, y, vx, vy, px, py, tp = S.tolist()
         plant._xs[0], plant._xs[1] = x, y
         plant._vs[0], plant._vs[1] = vx, vy
         plant._ps[0], plant._ps[1] = px, py
         plant.t = tp
-        plant.saturated = bool(sat[-1])
-        dem = (float(O[-1, 8]), float(O[-1, 9]))
+        plant.saturated = bool(self.log_sat[k_last])
+        dem = (float(self.log["dem"][k_last, 0]), float(self.log["dem"][k_last, 1]))
         plant.demanded = dem
         self.est_c = np.array([x, y])
         self.est_v = np.array([vx, vy])
         self.est_p = np.array([px, py])
         self._pd = dem
         self._support, self._region = segments[-1][3], segments[-1][4]
-        return O[:, 0:2].copy(), O[:, 2:4].copy()
+        return O[:, 0:2], O[:, 2:4]  # views of the reused buffer: the driver copies them at once
 
     def _kernel_buffers(self, rows: int = 64) -> None:
         """The kernel's parameter, integer, state and output buffers (reused by every block) and
@@ -687,16 +682,28 @@ class LIPMAdapter:
         I_ = np.zeros(11, dtype=np.intc)
         I_[8], I_[10] = self.fall_every, 1 if self.lag_ff else 0
         S = np.zeros(7)
-        O = np.empty((rows, 15))
+        O = np.empty((rows, 4))
         self._kbuf = (P, I_, S, O)
-        self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data)
+        self._kernel_addresses()
+
+    def _kernel_addresses(self) -> None:
+        """The addresses the kernel writes to: its buffers and the logs (C-contiguous, (K, 2) float and
+        (K,) bool), recomputed after a copy."""
+        P, I_, S, O = self._kbuf
+        log = self.log
+        for key in ("com", "vel", "dem", "meas", "xi"):
+            if not (log[key].flags.c_contiguous and log[key].dtype == np.float64):
+                raise ValueError(f"log {key!r} must be a C-contiguous float64 array for the kernel")
+        if not (self.log_sat.flags.c_contiguous and self.log_sat.dtype == np.bool_):
+            raise ValueError("log_sat must be a C-contiguous bool array for the kernel")
+        self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data,
+                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data)
 
     def after_copy(self) -> None:
         """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): the copied
         kernel buffers live at other addresses; the cached addresses are recomputed."""
         if getattr(self, "_kbuf", None) is not None:
-            P, I_, S, O = self._kbuf
-            self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data)
+            self._kernel_addresses()
         self._karr = {}
         self._kforces = (None, None, None)
 
