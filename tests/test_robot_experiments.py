@@ -32,7 +32,7 @@ def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
 
 
 def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
-    """The documented layout: each edge (7 mm) along x under the centre line of a left sole's
+    """The documented layout: each edge (10 mm) along x under the centre line of a left sole's
     landing, so half that sole rests on the tile (half width 0.069 m each side)."""
     from zmpmpc.sim.terrain import FIG11_EDGES, FIG11_HEIGHT
     from zmpmpc.wholebody.experiments import sideways_plan

@@ -135,14 +135,15 @@ def complex_layout() -> Terrain:
 
 #: sideways walking (Fig. 11): y of the two edges, each under the middle of a left landing
 FIG11_EDGES = (0.195, 0.395)
-#: their height: half a carpet tile (7 mm), not the paper's 14 mm, over which today's loop falls
-#: with every online configuration (``fig11_14mm``; docs/experiments.md)
-FIG11_HEIGHT = TILE / 2
+#: their height: 10 mm, not the paper's 14 mm, over which today's loop falls with every online
+#: configuration (``fig11_14mm``); the largest of 7 / 10 / 12 mm at which `all` walked and `shift`
+#: fell on df407a7 (at 7 mm every configuration walked there; docs/experiments.md, the search)
+FIG11_HEIGHT = 0.010
 #: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
 #: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"
-#: its height: 20 mm (two stacked layers of 10 mm), not the paper's 28 mm, over which today's loop
-#: falls with every online configuration (``fig13_28mm``; docs/experiments.md)
+#: its height: 20 mm (two stacked layers of 10 mm), below the paper's 28 mm (``fig13_28mm``, over
+#: which `all` walks since df407a7 and `offline` and `shift` fall; docs/experiments.md)
 FIG13_HEIGHT = 0.020
 
 

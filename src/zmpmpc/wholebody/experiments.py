@@ -16,11 +16,11 @@ The online configurations regenerate from the estimated actual state (``walk()``
 ``estimator='measured'``). The experiments (layouts in :data:`zmpmpc.sim.terrain.PRESETS`):
 
 * ``fig11`` (Sec. VII-A): open/close sideways walking to the left, 0.1 m per opening, over two
-  edges aligned with the walking direction x (terrain ``fig11``: 7 mm each, half the paper's
+  edges aligned with the walking direction x (terrain ``fig11``: 10 mm each, below the paper's
   14 mm, over which today's loop falls online: ``fig11_14mm``, docs/experiments.md).
 * ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a platform edge across x under
-  part of the sole (terrain ``fig13``: 20 mm, below the paper's 28 mm, over which today's loop falls
-  online: ``fig13_28mm``, docs/experiments.md).
+  part of the sole (terrain ``fig13``: 20 mm, below the paper's 28 mm; at 28 mm, ``fig13_28mm``,
+  `all` walks and `offline` and `shift` fall, docs/experiments.md).
 * ``fig15`` (Sec. VII-C): forward walking over a course of edges in both directions (terrain
   ``fig15``; the paper gives no dimensions: our layout, 10 mm per tile layer, edges of 10 and
   20 mm; with 14 mm layers, ``complex``, every configuration fails today).
@@ -118,7 +118,7 @@ PLANS: dict[str, Callable[[bool], FootstepPlan]] = {
 
 EXPERIMENTS: dict[str, Experiment] = {
     "fig11": Experiment(
-        "fig11", "Fig. 11 (HRP-2 model): walking sideways over 7 mm edges along x (paper: 14 mm)", "fig11", (1,),
+        "fig11", "Fig. 11 (HRP-2 model): walking sideways over 10 mm edges along x (paper: 14 mm)", "fig11", (1,),
         "HRP-2 walked sideways over 14 mm edges aligned with the walking direction; the duration "
         "(1) and the next stepping position (2) were changed; the generated ZMP stayed inside the "
         "permissible region throughout."),
