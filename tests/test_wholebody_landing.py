@@ -127,3 +127,44 @@ def test_all_walks_fig13_at_the_papers_28_mm_landing_at_the_liftoff_height():
     k = int(np.searchsorted(r.t, a + s * (b - a)))
     bump = 0.04 * 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
     assert r.signals["feet_target"][k, 0, 2] == pytest.approx(bump + 0.028, abs=0.002)
+
+
+def test_diagnose_logs_agree_with_the_physics_of_a_short_run():
+    """`diagnose` (the logs of docs/experiments.md's diagnosis) on the short sideways plan over flat
+    ground, `offline`: every 10 ms a record; standing at the start both soles are flat on the floor,
+    so the real contact polygon is the two soles' hull (0.2172 m long, 0.19 + 0.138 m wide, to the
+    1 mm of MuJoCo's contact points) and the measured ZMP lies inside it; the capture point is
+    c + c'/omega of the same truth; the estimate is within 5 mm of the truth (the estimator's
+    0.6 mm rms while walking, docs/wholebody.md)."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.wholebody.diagnose import diagnose
+    from zmpmpc.wholebody.walk import MODEL_COM_HEIGHT
+
+    res, rows = diagnose("fig11", "offline", terrain="flat", short=True)
+    assert res.status == "ok", res.reason
+    t = np.array([r["t"] for r in rows])
+    np.testing.assert_allclose(np.diff(t), 0.01, atol=1e-9)
+    r0 = rows[5]  # t = 0.05 s, standing on both feet
+    h = r0["hull"]
+    assert np.ptp(h[:, 0]) == pytest.approx(0.2172, abs=0.002)
+    assert np.ptp(h[:, 1]) == pytest.approx(0.19 + 0.138, abs=0.002)
+    assert r0["margin_measured"] > 0.05
+    omega = np.sqrt(9.81 / MODEL_COM_HEIGHT)
+    for r in rows[::50]:
+        np.testing.assert_allclose(r["xi_true"], r["c_true"] + r["v_true"] / omega, atol=1e-12)
+    err = max(float(np.max(np.abs(r["c_est"] - r["c_true"]))) for r in rows)
+    assert err < 0.005, err
+
+
+def test_diagnose_bad_input_is_a_clear_error():
+    from zmpmpc.wholebody.diagnose import diagnose
+
+    with pytest.raises(ValueError, match="configuration must be one of"):
+        diagnose("fig11", "none")
+    with pytest.raises(ValueError, match="every"):
+        diagnose("fig11", "all", every=0)
+    with pytest.raises(ValueError, match="walk_config must not set 'regenerate'"):
+        diagnose("fig11", "all", walk_config={"regenerate": False})
+    with pytest.raises(ValueError, match="estimator='measured'"):
+        diagnose("fig11", "all", walk_config={"estimator": "truth"})
