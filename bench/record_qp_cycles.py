@@ -107,9 +107,10 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
-def load(path: pathlib.Path, name: str, solved_only: bool = True) -> list:
+def load(path: pathlib.Path, name: str, solved_only: bool = True, with_decisions: bool = False) -> list:
     """The recorded contexts of configuration ``name`` as :class:`AdjustmentContext` (``solved_only``:
-    the cycles in which the QP was solved)."""
+    the cycles in which the QP was solved); ``with_decisions``: (context, decision) pairs, the decision
+    a dict of the recorded delta, nu, strategy, predicted p_gen(k_s+1), fallback reason and solved flag."""
     from zmpmpc.adjusters.base import AdjustmentContext
     from zmpmpc.footsteps import FootstepPlan, Sole
     from zmpmpc.generator import CoMState, PreviewGenerator
@@ -119,15 +120,21 @@ def load(path: pathlib.Path, name: str, solved_only: bool = True) -> list:
     gen = PreviewGenerator(gains)
     with np.load(path) as d:
         a = {k.split("/", 1)[1]: d[k] for k in d.files if k.startswith(f"{name}/")}
-    out = []
+    out: list = []
     for i in range(len(a["t"])):
         if solved_only and not bool(a["solved"][i]):
             continue
         plan = FootstepPlan(a["footsteps"][i], json.loads(str(a["sides"][i])), a["durations"][i], float(a["T_dl"][i]),
                             t0=float(a["t0"][i]), zmp_local=a["zmp_local"][i], initial_swing=a["initial_swing"][i],
                             standing=a["standing"][i])
-        out.append(AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]),
-                                     plan=plan, gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
-                                     single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
-                                     sole=Sole()))
+        ctx = AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]),
+                                plan=plan, gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
+                                single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
+                                sole=Sole())
+        if with_decisions:
+            want = dict(delta=a["delta"][i], nu=int(a["nu"][i]), strategy=str(a["strategy"][i]),
+                        predicted=a["predicted"][i], fallback=str(a["fallback"][i]), solved=bool(a["solved"][i]))
+            out.append((ctx, want))
+        else:
+            out.append(ctx)
     return out

@@ -11,11 +11,13 @@ methods, exact for a given active set, so a difference above that means another 
 
 from __future__ import annotations
 
-import json
 import pathlib
+import sys
 
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "bench"))
 
 DATA = pathlib.Path(__file__).parent / "data" / "qp_cycles.npz"
 CONFIGS = {
@@ -29,28 +31,10 @@ TOL_M = 1e-7
 
 
 def _cycles(name: str):
-    from zmpmpc.adjusters.base import AdjustmentContext
-    from zmpmpc.footsteps import FootstepPlan, Sole
-    from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.preview import preview_gains
+    """(context, recorded decision) of every recorded cycle of ``name`` (bench/record_qp_cycles.load)."""
+    from record_qp_cycles import load
 
-    gains = preview_gains()
-    gen = PreviewGenerator(gains)
-    with np.load(DATA) as d:
-        a = {k.split("/", 1)[1]: d[k] for k in d.files if k.startswith(f"{name}/")}
-    out = []
-    for i in range(len(a["t"])):
-        plan = FootstepPlan(a["footsteps"][i], json.loads(str(a["sides"][i])), a["durations"][i], float(a["T_dl"][i]),
-                            t0=float(a["t0"][i]), zmp_local=a["zmp_local"][i], initial_swing=a["initial_swing"][i],
-                            standing=a["standing"][i])
-        ctx = AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]), plan=plan,
-                                gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
-                                single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
-                                sole=Sole())
-        want = dict(delta=a["delta"][i], nu=int(a["nu"][i]), strategy=str(a["strategy"][i]),
-                    predicted=a["predicted"][i], fallback=str(a["fallback"][i]), solved=bool(a["solved"][i]))
-        out.append((ctx, want))
-    return out
+    return load(DATA, name, solved_only=False, with_decisions=True)
 
 
 def _recorded_class(reason: str) -> str:

@@ -20,37 +20,22 @@ Tolerances: the fast paths associate the same products differently, so they diff
 
 from __future__ import annotations
 
-import json
 import pathlib
+import sys
 
 import numpy as np
 import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "bench"))
 
 DATA = pathlib.Path(__file__).parent / "data" / "qp_cycles.npz"
 
 
 def _cycles(name: str, solved_only: bool = True):
-    from zmpmpc.adjusters.base import AdjustmentContext
-    from zmpmpc.footsteps import FootstepPlan, Sole
-    from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.preview import preview_gains
+    """The recorded contexts of ``name`` (bench/record_qp_cycles.load)."""
+    from record_qp_cycles import load
 
-    gains = preview_gains()
-    gen = PreviewGenerator(gains)
-    with np.load(DATA) as d:
-        a = {k.split("/", 1)[1]: d[k] for k in d.files if k.startswith(f"{name}/")}
-    out = []
-    for i in range(len(a["t"])):
-        if solved_only and not bool(a["solved"][i]):
-            continue
-        plan = FootstepPlan(a["footsteps"][i], json.loads(str(a["sides"][i])), a["durations"][i], float(a["T_dl"][i]),
-                            t0=float(a["t0"][i]), zmp_local=a["zmp_local"][i], initial_swing=a["initial_swing"][i],
-                            standing=a["standing"][i])
-        out.append(AdjustmentContext(t=float(a["t"][i]), state=CoMState(q=a["q"][i], u_prev=a["u_prev"][i]),
-                                     plan=plan, gains=gains, generator=gen, step=int(a["step"][i]), m=int(a["m"][i]),
-                                     single_support_phase=float(a["phase"][i]), p_gen_next=a["p_gen_next"][i],
-                                     sole=Sole()))
-    return out
+    return load(DATA, name, solved_only)
 
 
 def _assert_same_problem(A, B, rel=1e-12):
