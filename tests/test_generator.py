@@ -75,3 +75,28 @@ def test_bad_input():
         CoMState(q=np.full((3, 2), np.nan), u_prev=np.zeros(2))
     with pytest.raises(ValueError, match="state.q must have shape"):
         CoMState(q=np.zeros(3), u_prev=np.zeros(2))
+
+
+def test_a_copied_generator_gives_the_same_cycles():
+    """copy.deepcopy / pickle of a generator that has run a cycle: the copy's fused-map buffer must
+    be its own (a copied view would not alias the copied buffer and the copy would compute from
+    stale inputs), so the copy's cycles equal the original's bit for bit on new inputs."""
+    import copy
+    import pickle
+
+    from zmpmpc import CoMState, PreviewGenerator, preview_gains, walk_forward
+
+    gains = preview_gains()
+    gen = PreviewGenerator(gains)
+    plan = walk_forward(n_walking_steps=4)
+    q0 = np.array([[0.01, 0.02], [0.1, -0.05], [0.0, 0.3]])
+    gen.generate_cycle(q0, np.zeros(2), plan.sample(1.0, gains.N + 2, gains.T), 2)
+    for other in (copy.deepcopy(gen), pickle.loads(pickle.dumps(gen))):
+        for t in (1.5, 2.0, 2.5):
+            p_ref = plan.sample(t, gains.N + 2, gains.T)
+            q = q0 + t
+            a = gen.generate_cycle(q, np.ones(2), p_ref, 2)
+            b = other.generate_cycle(q, np.ones(2), p_ref, 2)
+            c = other.generate(CoMState(q=q, u_prev=np.ones(2)), p_ref, 2)
+            for x, y in ((a.q, b.q), (a.u, b.u), (a.p_gen, b.p_gen), (a.p_gen, c.p_gen)):
+                assert np.array_equal(x, y)

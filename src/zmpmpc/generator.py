@@ -124,6 +124,13 @@ class PreviewGenerator:
     #: Horizons up to this many samples use one precomputed affine map (the 20 ms cycle: 2 samples).
     SHORT_HORIZON = 25
 
+    def __getstate__(self) -> dict:
+        """Copies and pickles leave out the fused maps (:meth:`_fused_map`): their work buffer is
+        handed out as views, which a copy would no longer alias; the copy rebuilds them on use."""
+        state = self.__dict__.copy()
+        state["_fused"] = {}
+        return state
+
     def preview_weights(self) -> np.ndarray:
         """w (N+1,) with f(k) = sum_{j=0..N} w(j) p_ref(k+j): summation by parts of the preview sum,
         w(0) = -G_p(1), w(j) = G_p(j) - G_p(j+1), w(N) = G_p(N)."""
