@@ -51,6 +51,15 @@ class CoMState:
     def copy(self) -> "CoMState":
         return CoMState(q=self.q.copy(), u_prev=self.u_prev.copy())
 
+    @classmethod
+    def checked_by_caller(cls, q: np.ndarray, u_prev: np.ndarray) -> "CoMState":
+        """The state the constructor would build, without its checks, for a caller that has
+        checked them itself (q a finite (3, 2) float array, u_prev a finite (2,) float array; the
+        controller's 20 ms path). The arrays are taken as they are, not copied."""
+        state = cls.__new__(cls)
+        state.q, state.u_prev = q, u_prev
+        return state
+
 
 @dataclass
 class Trajectory:

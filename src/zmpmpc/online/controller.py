@@ -455,9 +455,7 @@ class PatternController:
         if q.shape == (3, 2) and math.isfinite(sum(q.ravel().tolist())):
             # what CoMState(q, u_prev) builds (its checks pass: float arrays of the right shapes, finite;
             # a sum is finite only if every term is), without repeating them on the 20 ms path
-            state = CoMState.__new__(CoMState)
-            state.q, state.u_prev = q, self._u_prev.copy()
-            return state
+            return CoMState.checked_by_caller(q, self._u_prev.copy())
         return CoMState(q=q, u_prev=self._u_prev.copy())  # raises the ValueError naming the field
 
     def cycle(self, t: float, estimate: StateEstimate | CoMState) -> CycleRecord:
