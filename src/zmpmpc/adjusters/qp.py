@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
@@ -182,7 +182,7 @@ class QPAdjuster:
         phase = ctx.single_support_phase
 
         def keep(reason: str) -> Adjustment:  # the plan unchanged (built only when the cycle keeps it)
-            adj = Adjustment(strategy="shift", predicted_p_gen_next=p.copy())
+            adj = Adjustment(strategy=Strategy.SHIFT, predicted_p_gen_next=p.copy())
             adj.info["reason"] = reason
             return adj
 

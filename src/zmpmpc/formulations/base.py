@@ -47,7 +47,8 @@ class Posed:
 class Formulation(Protocol):
     """A QP formulation usable as an adjuster (f3, f4, f5 implement it)."""
 
-    name: str
+    @property
+    def name(self) -> str: ...  # read-only: a plain attribute or a property satisfies it
 
     def build(self, ctx: "AdjustmentContext") -> Posed: ...
 
@@ -62,14 +63,14 @@ def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p
     beyond the preview horizon N T is not seen by Eq. 8). |d| components below ``ZERO_STEP_M``
     are zeroed. Strategy "qp" if the plan changes, else "shift" (strategy (a) alone).
     """
-    from zmpmpc.adjusters.base import Adjustment
+    from zmpmpc.adjusters.base import Adjustment, Strategy
 
     dx, dy = (float(v) for v in d)
     dx, dy = (0.0 if abs(dx) < ZERO_STEP_M else dx), (0.0 if abs(dy) < ZERO_STEP_M else dy)
     nu_i = int(math.ceil(nu - ZERO_NU)) if nu > ZERO_NU else 0
     nu_i = min(nu_i, max(0, ctx.gains.N - ctx.m))
     return Adjustment(delta_next_step=np.array([dx, dy]), extension_samples=nu_i,
-                      strategy="qp" if (nu_i or dx != 0.0 or dy != 0.0) else "shift",
+                      strategy=Strategy.QP if (nu_i or dx != 0.0 or dy != 0.0) else Strategy.SHIFT,
                       predicted_p_gen_next=np.asarray(p_pred, float))
 
 

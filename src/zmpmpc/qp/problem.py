@@ -13,17 +13,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from zmpmpc.qp.exceptions import ProblemError
 
 Matrix = Any  # np.ndarray | scipy.sparse matrix
 
 
-def _as_vec(name: str, v: Any, n: int | None) -> np.ndarray | None:
+@overload
+def _as_vec(name: str, v: None, n: int | None) -> None: ...
+@overload
+def _as_vec(name: str, v: ArrayLike, n: int | None) -> np.ndarray: ...
+
+
+def _as_vec(name: str, v: ArrayLike | None, n: int | None) -> np.ndarray | None:
+    """``v`` as a 1-D float array of length ``n`` (any length if ``n`` is None); None stays None."""
     if v is None:
         return None
     a = np.asarray(v, dtype=float).reshape(-1) if np.ndim(v) <= 1 else None
@@ -34,7 +42,8 @@ def _as_vec(name: str, v: Any, n: int | None) -> np.ndarray | None:
     return a
 
 
-def _as_mat(name: str, M: Any) -> Matrix | None:
+def _as_mat(name: str, M: Matrix | None) -> Matrix | None:
+    """``M`` as a CSC matrix (if sparse) or a 2-D float array (a 1-D one becomes a row); None stays None."""
     if M is None:
         return None
     if sp.issparse(M):
@@ -111,6 +120,7 @@ class Problem:
             if M is None:
                 continue
             M = _as_mat(Mn, M)
+            assert M is not None  # _as_mat keeps None only for None
             if M.shape[1] != n:
                 raise ProblemError(f"{Mn} must have {n} columns (the number of variables), got {M.shape[1]}")
             v = _as_vec(vn, v, M.shape[0])
@@ -191,6 +201,7 @@ class Problem:
     # ---------------------------------------------------------------- conversions
     @staticmethod
     def dense_of(M: Matrix | None) -> np.ndarray | None:
+        """``M`` as a dense array (a sparse one converted); None stays None."""
         if M is None:
             return None
         return M.toarray() if sp.issparse(M) else np.asarray(M)
@@ -206,10 +217,12 @@ class Problem:
         lb <= x <= ub (the form of OSQP and CasADi's conic interface)."""
         blocks, lo, up = [], [], []
         if self.A is not None:
+            assert self.b is not None  # A and b come together (Problem.__post_init__)
             blocks.append(sp.csc_matrix(self.A))
             lo.append(self.b)
             up.append(self.b)
         if self.G is not None:
+            assert self.h is not None  # G and h come together (Problem.__post_init__)
             blocks.append(sp.csc_matrix(self.G))
             lo.append(np.full(self.m_in, -np.inf))
             up.append(self.h)
@@ -258,6 +271,7 @@ class Problem:
         """|x'Px + q'x + h'z + b'y + lb'z_box^- + ub'z_box^+| (qpsolvers' definition)."""
         gap = float(x @ (self.P @ x) + self.q @ x)
         if self.G is not None and z is not None:
+            assert self.h is not None  # G and h come together (Problem.__post_init__)
             gap += float(self.h[np.isfinite(self.h)] @ z[np.isfinite(self.h)])
         if self.A is not None and y is not None:
             gap += float(self.b @ y)

@@ -124,9 +124,11 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
         def gap() -> float:  # qpsolvers' duality gap, on first access of Solution.duality_gap
             g = xPx + qx
             if Gtz is not None and z is not None:
+                assert problem.h is not None  # G and h come together (Problem)
                 fin = np.isfinite(problem.h)
                 g += float(problem.h[fin] @ z[fin])
             if Aty is not None:
+                assert problem.b is not None and y is not None  # Aty = A'y was formed: A, b and y are set
                 g += float(problem.b @ y)
             if box and z_box is not None:
                 lb, ub = problem.box()
@@ -170,5 +172,7 @@ def solve_problem(problem: Problem, solver: str, warm_start: Any = None, *,
     ws = as_warm_start(warm_start)
     if ws is not None and ws.x is not None and ws.x.shape != (problem.n,):
         raise ParamError(f"warm_start x must have length {problem.n}, got {ws.x.shape}")
-    raw = family_of(name).solve(problem, name, ws, **settings)
+    family = family_of(name)
+    assert family is not None  # resolve_solver returned a name some family owns
+    raw = family.solve(problem, name, ws, **settings)
     return check(problem, raw, name, primal_tol, dual_tol)

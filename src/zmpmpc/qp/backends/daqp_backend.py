@@ -52,15 +52,20 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
         up.append(problem.ub if problem.ub is not None else _filled(n, 1e30))
         low.append(problem.lb if problem.lb is not None else _filled(n, -1e30))
     if mi:
+        assert problem.h is not None  # m_in > 0: G and h are set (Problem)
         up.append(problem.h)
         low.append(_filled(mi, -1e30))
     if me:
+        assert problem.b is not None  # m_eq > 0: A and b are set (Problem)
         up.append(problem.b)
         low.append(_filled(me, -1e30))
     bupper = np.concatenate(up) if up else np.empty(0)
     blower = np.concatenate(low) if low else np.empty(0)
+    A: np.ndarray | None
     if mi and me:
-        A = np.vstack([Problem.dense_of(problem.G), Problem.dense_of(problem.A)])
+        G, Aeq = Problem.dense_of(problem.G), Problem.dense_of(problem.A)
+        assert G is not None and Aeq is not None  # m_in, m_eq > 0: G and A are set
+        A = np.vstack([G, Aeq])
     elif mi:
         A = Problem.dense_of(problem.G)
     elif me:
@@ -80,8 +85,9 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     ok = flag > 0 and bool(np.isfinite(x).all())
     lam = np.asarray(info["lam"], float) if ok else None
     return BackendResult(x=np.asarray(x, float) if ok else None,
-                         y=lam[ms + mi:] if (ok and me) else None, z=lam[ms:ms + mi] if (ok and mi) else None,
-                         z_box=lam[:ms] if (ok and ms) else None, status="solved" if ok else "failed",
+                         y=lam[ms + mi:] if (lam is not None and me) else None,  # lam is set iff ok
+                         z=lam[ms:ms + mi] if (lam is not None and mi) else None,
+                         z_box=lam[:ms] if (lam is not None and ms) else None, status="solved" if ok else "failed",
                          solver_status=f"{flag} ({EXITFLAGS.get(int(flag), 'unknown')})", solve_time_s=dt,
                          iterations=int(info.get("iterations", -1)) if isinstance(info, dict) else -1)
 

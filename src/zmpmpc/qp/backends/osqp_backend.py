@@ -107,9 +107,12 @@ class OSQPWorkspace:
         yy = np.array(res.y, dtype=float) if res.y is not None else None
         ok = status in ("solved", "inaccurate") and res.x is not None and np.all(np.isfinite(res.x))
         x = np.array(res.x, dtype=float) if ok else None
-        y = yy[:m_eq] if (ok and m_eq) else None
-        z = yy[m_eq:m_eq + m_in] if (ok and m_in) else None
-        zb = yy[m_eq + m_in:] if (ok and nb) else None
+        y = z = zb = None
+        if ok and (m_eq or m_in or nb):
+            assert yy is not None  # OSQP returns the multipliers y with every solved x
+            y = yy[:m_eq] if m_eq else None
+            z = yy[m_eq:m_eq + m_in] if m_in else None
+            zb = yy[m_eq + m_in:] if nb else None
         return BackendResult(x=x, y=y, z=z, z_box=zb, status=status, solver_status=res.info.status,
                              solve_time_s=dt + self.last_setup_time_s, setup_time_s=self.last_setup_time_s,
                              iterations=int(res.info.iter),

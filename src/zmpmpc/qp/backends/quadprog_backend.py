@@ -39,10 +39,13 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, **settings: Any
     A = Problem.dense_of(problem.A)
     meq = 0 if A is None else A.shape[0]
     if A is not None and G is not None:
+        assert problem.b is not None and h is not None  # A comes with b, G with h (Problem, or stacked above)
         C, b = -np.vstack([A, G]).T, -np.concatenate([problem.b, h])
     elif A is not None:
+        assert problem.b is not None  # A and b come together (Problem)
         C, b = -A.T, -problem.b
     elif G is not None:
+        assert h is not None  # G and h come together (Problem, or stacked above)
         C, b = -G.T, -h
     else:
         C, b = None, None
@@ -113,6 +116,7 @@ def solve_factorized(problem: Problem, factor: BorderedFactor) -> BackendResult:
 
     t0 = time.perf_counter()
     P = Problem.dense_of(problem.P)
+    assert P is not None  # P is never None (Problem)
     k = factor.k
     if P.shape[0] != factor.n or not np.array_equal(P[:k, :k], factor.P11):
         raise ValueError("solve_factorized: problem.P[:k, :k] differs from the factored block")
@@ -130,6 +134,7 @@ def solve_factorized(problem: Problem, factor: BorderedFactor) -> BackendResult:
     A = Problem.dense_of(problem.A)
     meq = 0 if A is None else A.shape[0]
     if A is not None:
+        assert problem.b is not None  # A and b come together (Problem)
         rows.insert(0, A)
         rhs.insert(0, problem.b)
     C = -np.vstack(rows).T if rows else None
