@@ -142,9 +142,10 @@ FIG11_HEIGHT = 0.010
 #: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
 #: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"
-#: its height: 20 mm (two stacked layers of 10 mm), below the paper's 28 mm (``fig13_28mm``, over
-#: which `all` walks since df407a7 and `offline` and `shift` fall; docs/experiments.md)
-FIG13_HEIGHT = 0.020
+#: its height: the paper's 28 mm (two stacked 14 mm tiles), over which `all` and `qp` walk and
+#: `offline` and `shift` fall since df407a7 (it was 20 mm before, when every online configuration
+#: fell at 28 mm; docs/experiments.md); ``fig13_28mm`` is the same platform
+FIG13_HEIGHT = 2 * TILE
 
 
 def fig11_layout(height: float = FIG11_HEIGHT, name: str = "fig11") -> Terrain:

@@ -19,8 +19,8 @@ The online configurations regenerate from the estimated actual state (``walk()``
   edges aligned with the walking direction x (terrain ``fig11``: 10 mm each, below the paper's
   14 mm, over which today's loop falls online: ``fig11_14mm``, docs/experiments.md).
 * ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a platform edge across x under
-  part of the sole (terrain ``fig13``: 20 mm, below the paper's 28 mm; at 28 mm, ``fig13_28mm``,
-  `all` walks and `offline` and `shift` fall, docs/experiments.md).
+  part of the sole (terrain ``fig13``: the paper's 28 mm, over which `all` walks and `offline` and
+  `shift` fall; docs/experiments.md).
 * ``fig15`` (Sec. VII-C): forward walking over a course of edges in both directions (terrain
   ``fig15``; the paper gives no dimensions: our layout, 10 mm per tile layer, edges of 10 and
   20 mm; with 14 mm layers, ``complex``, every configuration fails today).
