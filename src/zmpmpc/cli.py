@@ -18,7 +18,7 @@ import importlib
 import os
 import re
 import sys
-from typing import Sequence
+from typing import NoReturn, Sequence
 
 #: Subcommand modules, in the order ``zmpmpc --help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -52,7 +52,7 @@ class UsageError(Exception):
 class Parser(argparse.ArgumentParser):
     """argparse with one-line errors (raised, so :func:`main` returns 2) and help without RST markup."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
 
     def format_help(self) -> str:

@@ -99,15 +99,15 @@ def reduced_vs_full(pairs, solver: str = "qpsolvers:quadprog") -> dict[str, Any]
     dp, dd, dn, changed, failed = [], [], [], 0, 0
     ext_full = move_full = 0
     for inp, bl, inpf, gains in pairs:
-        out = []
+        out: list[dict[str, Any]] = []  # the reduced and the full f4's unpacked solutions
         for ii, blocks in ((inp, bl), (inpf, None)):
             pr = mpc.build_problem(ii, gains, footstep=True, duration=True, weights=w, blocks=blocks)
             sol = solve_problem(pr, solver)
             if not sol.found:
-                out = None
                 break
+            assert sol.x is not None  # a found solution has x (qp.solve.check)
             out.append(mpc.unpack(sol.x, ii, gains, footstep=True, duration=True, weights=w, blocks=blocks))
-        if out is None:
+        if len(out) < 2:  # one of the two was not found
             failed += 1
             continue
         r, f = out
@@ -232,7 +232,7 @@ def _run(args: argparse.Namespace) -> int:
         w.writeheader()
         w.writerows(rows)
     (out / "solvers.md").write_text(markdown_table(rows))
-    best = {}
+    best: dict[tuple[Any, Any, Any], dict[str, Any]] = {}  # (formulation, horizon, warm_start) -> row
     for r in rows:
         k = (r["formulation"], r["horizon"], r["warm_start"])
         if r["success_rate"] == 1.0 and (k not in best or r["median_us"] < best[k]["median_us"]):

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
         plan = gait(args.gait)
     else:
         plan = walk_plan(n_steps=args.steps, step_length=args.step_length, step_duration=args.step_duration)
-    pushes = ()
+    pushes: tuple[Push, ...] = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
     cfg = WalkConfig.of(regenerate=not args.offline, estimator=args.estimator)

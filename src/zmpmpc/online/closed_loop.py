@@ -74,9 +74,11 @@ class Plant(Protocol):
     def end_reason(self) -> str | None:
         """At the end of the run: why it did not end standing, or None."""
 
-    def signals(self, n: int) -> dict[str, np.ndarray]:
+    def signals(self, n: int) -> dict[str, Any]:
         """The plant's logs of the first ``n`` ticks: at least ``com``, ``vel``, ``zmp_measured``,
-        ``zmp_demanded``, ``capture_point`` ((n, 2) each); more under their own names."""
+        ``zmp_demanded``, ``capture_point`` ((n, 2) arrays each); more arrays under their own names, and
+        optionally ``_timings`` (a dict[str, float], wall time per component [s], not an array: hence
+        the ``Any`` values)."""
 
 
 #: the signals every plant logs (moved from ``signals`` into the :class:`RunResult` fields)
@@ -348,7 +350,7 @@ class LoopRun:
         k_done = self.k_done
         sig = plant.signals(k_done)
         common = {name: sig.pop(name) for name in COMMON_SIGNALS}
-        timings = sig.pop("_timings", {})
+        timings: dict[str, float] = sig.pop("_timings", {})
         return RunResult(
             status=self.status, reason=self.reason, t_end=float(plant.time), t=self.log_t[:k_done].copy(),
             zmp_designed=self.des[:k_done], zmp_generated=self.gen[:k_done], signals=sig,

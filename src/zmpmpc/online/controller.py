@@ -365,7 +365,9 @@ class PatternController:
         self.trajectory: Trajectory | None = None
         self._refresh_times()
         self._traj_t0 = plan.t0
-        self._des_block: np.ndarray | None = None
+        # p_d over the pattern's samples, set with ``trajectory`` (empty, not None, before the first one, so the
+        # 1 ms sample() indexes it without a None test: it runs only after its ``trajectory is None`` check)
+        self._des_block: np.ndarray = np.zeros((0, 2))
         self._u_prev = np.zeros(2)
         self.window = ReferenceWindow(self.n_gen + self.gains.N, self.config.pattern.T)
         self._checked_state = False
@@ -568,7 +570,8 @@ class PatternController:
         return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
                                zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
 
-    def sample_block(self, ts: np.ndarray) -> tuple[np.ndarray, ...]:
+    def sample_block(self, ts: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
         """:meth:`sample` at every time of ``ts`` (n,) at once, for a plant that advances a whole
         generation period per call: (com, vel, zmp_generated, zmp_generated_rate, zmp_designed),
         each (n, 2), and the step indices (first, last) of the block's first and last tick.

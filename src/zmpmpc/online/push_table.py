@@ -371,8 +371,12 @@ def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None
             from distributed import Client, as_completed as dask_completed
         except ImportError as exc:  # pragma: no cover - dist extra missing
             raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
-        own = not hasattr(scheduler, "submit")
-        client = Client(scheduler) if own else scheduler
+        # a distributed.Client (or alike) handed in is the caller's to close (a str has no .submit: the
+        # isinstance only tells the type checker so)
+        if not isinstance(scheduler, str) and hasattr(scheduler, "submit"):
+            client, own = scheduler, False
+        else:  # an address (or a cluster object): a client of ours
+            client, own = Client(scheduler), True
         try:
             futures = client.map(bisect_cell, list(cells), pure=False)
             for fut in dask_completed(futures):

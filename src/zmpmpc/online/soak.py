@@ -33,9 +33,12 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, TypedDict
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from zmpmpc.qp import Problem, Solution
 
 #: adjusters the soak draws from ("offline" runs without regeneration)
 SOAK_ADJUSTERS = ("offline", "shift", "shift+duration", "shift+position", "all", "qp", "qp-f3", "qp-f4")
@@ -101,11 +104,19 @@ def draw_case(run: int, seed: int = 0, fault_rate: float = 0.05) -> SoakCase:
         seed=int(rng.integers(2**31)))
 
 
+class _GaitKw(TypedDict):
+    """The keywords every gait builder of :mod:`zmpmpc.footsteps` takes from a case."""
+
+    step_width: float
+    step_duration: float
+    T_dl: float
+
+
 def case_plan(c: SoakCase):
     """The footstep plan of a case."""
     from zmpmpc.footsteps import step_in_place, walk_forward, walk_sideways, walk_turning
 
-    kw = dict(step_width=c.step_width, step_duration=c.step_duration, T_dl=c.T_dl)
+    kw = _GaitKw(step_width=c.step_width, step_duration=c.step_duration, T_dl=c.T_dl)
     if c.gait == "forward":
         return walk_forward(c.n_walking_steps, step_length=c.step_length, **kw)
     if c.gait == "sideways":
@@ -142,8 +153,8 @@ class _FailingSolves:
 
         self._qp, self._orig = qp, qp.solve_problem
 
-        def solve(problem: Any, solver: Any = None, **kw: Any) -> Any:
-            sol = self._orig(problem, solver, **kw)
+        def solve(problem: Problem, solver: str, warm_start: Any = None, **kw: Any) -> Solution:
+            sol = self._orig(problem, solver, warm_start, **kw)
             if self.rng.random() < self.rate:
                 self.injected += 1
                 sol.status, sol.found = "failed", False
