@@ -60,7 +60,7 @@ def solve_opti(gains, q0: np.ndarray, u_prev: float, p_ref_k: np.ndarray, H: int
     q = opti.variable(3, H + 1)
     opti.subject_to(q[:, 0] == np.asarray(q0, float))
     J = 0
-    u = float(u_prev)
+    u: float | ca.MX = float(u_prev)  # u(k+i) = u(k-1) + sum du: symbolic after the first step
     for i in range(H):
         u = u + du[i]
         opti.subject_to(q[:, i + 1] == ca.mtimes(A, q[:, i]) + B * u)

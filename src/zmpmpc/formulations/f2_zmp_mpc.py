@@ -27,7 +27,7 @@ from zmpmpc.formulations.common import MPCInput
 from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
-FLAGS = dict(footstep=False, duration=False)
+FLAGS = mpc.Flags(footstep=False, duration=False)
 
 
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> Problem:

@@ -31,7 +31,7 @@ from zmpmpc.landing import StepOffsetBox
 from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
-FLAGS = dict(footstep=True, duration=False)
+FLAGS = mpc.Flags(footstep=True, duration=False)
 
 
 def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,

@@ -35,7 +35,7 @@ from zmpmpc.landing import StepOffsetBox
 from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.qp.problem import Problem
 
-FLAGS = dict(footstep=True, duration=True)
+FLAGS = mpc.Flags(footstep=True, duration=True)
 
 
 def enumeration_candidates(nu: float, nu_max: int) -> list[int]:
@@ -121,7 +121,7 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     cand = list(range(table.shape[0])) if candidates is None else [int(c) for c in candidates]
     if len(cand) != table.shape[0]:
         raise ValueError(f"{len(cand)} candidates for {table.shape[0]} table rows")
-    sols, costs, total_t = [], [], 0.0
+    sols, cost_list, total_t = [], [], 0.0
     ws = None
     prev = None
     for j, nu in enumerate(cand):
@@ -137,13 +137,14 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
             sol = solve_problem(pr, solver, warm_start=prev)
         total_t += sol.solve_time_s
         sols.append(sol)
-        costs.append(sol.obj + pr.meta["const"] + 0.5 * weights.w_nu * nu ** 2 if sol.found else np.inf)
+        cost_list.append(sol.obj + pr.meta["const"] + 0.5 * weights.w_nu * nu ** 2 if sol.found else np.inf)
         prev = sol if sol.found else None
-    costs = np.array(costs)
+    costs = np.array(cost_list)
     best = int(np.argmin(costs))
     if not np.isfinite(costs[best]):
         raise SolveError(sols[0])  # every candidate failed; the first one's summary for diagnosis
     x = sols[best].x
+    assert x is not None  # a finite cost is a found solution's, which has x
     nb = (len(x) - 2 - (weights.w_slack is not None)) // 2
     d = x[2 * nb:2 * nb + 2].copy()
     return EnumeratedResult(nu=cand[best], d=d, total_costs=costs, solutions=sols, x=x, solve_time_s=total_t)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of, landing_offsets
@@ -191,12 +192,13 @@ def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffs
     else:
         opti.subject_to(bb == nu * (inp.betas[1] if inp.nu_max >= 1 else 0.0))
     cost = 0.5 * weights.w_step * ca.sumsqr(d) + 0.5 * weights.w_nu * nu ** 2 + 0.5 * weights.eps_beta * bb ** 2
-    if soft:
-        cost += weights.w_area * s + 0.5 * weights.eps_area * s ** 2
+    w_area = weights.w_area
+    if w_area is not None:  # = soft
+        cost += w_area * s + 0.5 * weights.eps_area * s ** 2
     opti.minimize(cost)
     opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-12, "sb": "yes"})
     sol = opti.solve()
-    x = [np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]]
+    x: list[ArrayLike] = [np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]]
     if soft:
         x.append([sol.value(s)])
     return np.concatenate(x)

@@ -18,7 +18,7 @@ Constraints:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -27,6 +27,14 @@ from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix,
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
+
+
+class Flags(TypedDict):
+    """Which decision variables a formulation adds: the next-step offset d (``footstep``) and the
+    extension nu (``duration``); f2, f3, f4 pass theirs as ``**FLAGS``."""
+
+    footstep: bool
+    duration: bool
 
 
 @dataclass(frozen=True)
