@@ -18,7 +18,7 @@ Constraints:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix,
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from zmpmpc.formulations.mpc_phase import PhaseCache
 
 
 class Flags(TypedDict):
@@ -145,8 +148,8 @@ def build_problem(inp: MPCInput, gains, *, footstep: bool, duration: bool, weigh
         q[L.i_s] += weights.w_slack_l1
     P = 0.5 * (P + P.T)
     # ZMP rows: p(i) = p0[i] + PvE[i] w + (Pr s)[i] d + (Pr g)[i] nu
-    ps = Pr @ inp.s_step if footstep else None
-    pg = Pr @ inp.g_time if duration else None
+    ps = Pr @ inp.s_step if footstep else np.zeros(0)  # read only with footstep
+    pg = Pr @ inp.g_time if duration else np.zeros(0)  # read only with duration
     rows, rhs = [], []
     for sr in inp.supports:
         R = rot(sr.theta)
@@ -228,7 +231,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     d = opti.variable(2) if footstep else ca.DM.zeros(2)
     nu = opti.variable() if duration else 0.0
     s = opti.variable() if soft else 0.0
-    J = 0
+    J: ca.MX | float = 0
     p = []
     for a in range(2):
         v = ca.mtimes(ca.DM(E), w[a])
@@ -240,8 +243,8 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
         q = opti.variable(3, H + 1)
         du = opti.variable(H)
         opti.subject_to(q[:, 0] == inp.q0[:, a])
-        q_prev = ca.mtimes(Ainv, ca.DM(inp.q0[:, a]) - B * float(inp.u_prev[a]))
-        u = float(inp.u_prev[a])
+        q_prev: ca.MX | ca.DM = ca.mtimes(Ainv, ca.DM(inp.q0[:, a]) - B * float(inp.u_prev[a]))
+        u: ca.MX | float = float(inp.u_prev[a])
         pa = []
         for i in range(H):
             qstar = ca.vertcat(ca.mtimes(C, q[:, i]) - ref[i], q[:, i] - q_prev)      # Eq. (6)
@@ -265,7 +268,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     if duration:
         J += 0.5 * weights.w_nu * nu ** 2
         opti.subject_to(opti.bounded(0, nu, inp.nu_max))
-    if soft:
+    if weights.w_slack is not None:  # = soft
         J += 0.5 * weights.w_slack * s ** 2 + weights.w_slack_l1 * s
         opti.subject_to(s >= 0)
     for sr in inp.supports:
@@ -344,7 +347,7 @@ class MPCFormulation:
         if self.timing == "enumerated" and not self.duration:
             raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
         self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
-        self.phases = None  # the process-wide PhaseCache of these settings, set at the first build
+        self.phases: PhaseCache | None = None  # the process-wide PhaseCache of these settings, set at the first build
 
     @property
     def name(self) -> str:
@@ -423,7 +426,9 @@ class MPCFormulation:
         G2[:, i_nu] -= pr.G[:, i_d:i_d + 2] @ c
         pr2 = Problem.unchecked(P=P2, q=q2, G=G2, h=pr.h, lb=pr.lb, ub=pr.ub, name=pr.name, meta=pr.meta)
         name = resolve_solver(solver)
-        raw = family_of(name).solve(pr2, name, None, **settings)
+        family = family_of(name)
+        assert family is not None  # resolve_solver returned a name some family owns
+        raw = family.solve(pr2, name, None, **settings)
         if raw.x is not None:
             x = np.array(raw.x, float)
             x[i_d:i_d + 2] -= c * x[i_nu]
@@ -432,9 +437,10 @@ class MPCFormulation:
 
     def _maps(self, gains) -> "CondensedMaps":
         """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""
-        if getattr(self, "_held", None) is None or self._held[0] is not gains:
-            self._held = (gains, condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du))
-        return self._held[1]
+        held: tuple[Any, CondensedMaps] | None = getattr(self, "_held", None)
+        if held is None or held[0] is not gains:
+            held = self._held = (gains, condensed_maps(gains, self.horizon, self.blocks, self.weights.w_du))
+        return held[1]
 
     def decode(self, ctx, posed: Posed, solution, solver: str):
         inp = posed.data
@@ -591,8 +597,7 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
     K = len(sa)
     n_land = 4 if footstep else 0
     m_rows = 4 * K + n_land
-    G = np.zeros((m_rows, n)) if m_rows else None
-    h = np.zeros(m_rows) if m_rows else None
+    G, h = np.zeros((m_rows, n)), np.zeros(m_rows)  # no rows (m_rows = 0): None in the Problem
     if K:
         idx = sa.i - 1
         cen, half, mv = sa.center, sa.half, sa.moves.astype(float)
@@ -625,7 +630,8 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
             lb[i_nu], ub[i_nu] = 0.0, float(inp.nu_max)
         if soft:
             lb[L.i_s] = 0.0
-    return Problem.unchecked(P=P, q=q, G=G, h=h, lb=lb, ub=ub, name=f"mpc(footstep={footstep}, duration={duration})",
+    return Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
+                             name=f"mpc(footstep={footstep}, duration={duration})",
                              meta=dict(H=H, nb=nb, const=const, footstep=footstep, duration=duration, soft=soft,
                                        P_vv_token=cm))
 
