@@ -259,6 +259,7 @@ def build_problem(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(
     terms = []                                           # (weight, J, c)
     e1_res = (J1 - inp.k1 * Ed1, -(inp.base1 + inp.b1))  # xi_1 - (base_1 + k_1 d_1) - b_1
     if two:
+        assert inp.T1 is not None and inp.base2 is not None and inp.b2 is not None  # f6_input sets the n+2 fields
         s1 = math.exp(om * (inp.T1 + e1))
         Er1 = np.zeros((2, nx))
         Er1[:, 5:7] = np.eye(2)
@@ -307,6 +308,7 @@ def build_problem(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(
         rows.append(g)
         rhs.append(h1[k])
     if two:
+        assert inp.box2 is not None  # f6_input sets the n+2 fields
         R1 = rot(float(inp.x1[2]))
         for r in range(2):
             for sgn in (1.0, -1.0):
@@ -341,6 +343,7 @@ def unpack(inp: F6Input, x: np.ndarray, e1: float = 0.0) -> dict[str, Any]:
     xi1 = inp.xi0 * s0 - np.asarray(x[0:2])
     out = dict(p0=p0, e0=math.log(s0 / s0n) / om, d1=np.asarray(x[3:5]).copy(), xi1=xi1, e1=float(e1))
     if inp.two_steps:
+        assert inp.T1 is not None  # f6_input sets the n+2 fields
         s1 = math.exp(om * (inp.T1 + e1))
         u1 = inp.x1[:2] + x[3:5]
         out.update(r1=np.asarray(x[5:7]).copy(), d2=np.asarray(x[7:9]).copy(),
@@ -411,8 +414,10 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
     sa = s0n * math.exp(om * e0a)
     J = 0.5 * w.w_step * ca.sumsqr(d1) + 0.5 * w.w_ext * (e0a + (s0 - sa) / (om * sa)) ** 2
     J += 0.5 * w.eps_zmp * (s0 - 1) ** 2 * ca.sumsqr(p0 - inp.a0)
+    assert inp.base1 is not None  # f6_input sets it
     r1 = d2 = None
     if inp.two_steps:
+        assert inp.T1 is not None and inp.box2 is not None and inp.base2 is not None  # f6_input sets the n+2 fields
         r1, d2 = opti.variable(2), opti.variable(2)
         s1 = math.exp(om * (inp.T1 + e1))
         p1 = u1 + r1
@@ -438,6 +443,7 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
                d1=np.atleast_1d(sol.value(d1)).ravel(),
                xi1=np.atleast_1d(sol.value(xi1)).ravel(), e1=float(e1), cost=float(sol.value(J)))
     if inp.two_steps:
+        assert r1 is not None and d2 is not None  # the step n+2 variables exist with two steps
         out.update(r1=np.atleast_1d(sol.value(r1)).ravel(), d2=np.atleast_1d(sol.value(d2)).ravel(),
                    xi2=np.atleast_1d(sol.value(xi2)).ravel())
     return out

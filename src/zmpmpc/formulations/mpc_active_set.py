@@ -36,12 +36,15 @@ checks the answer with :func:`zmpmpc.qp.solve.check` like any backend's. The bou
 from __future__ import annotations
 
 import time
-from typing import Hashable, Sequence
+from typing import TYPE_CHECKING, Hashable, Sequence
 
 import numpy as np
 
 from zmpmpc.qp.backends import BackendResult
 from zmpmpc.qp.problem import Problem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from zmpmpc.qp.backends.quadprog_backend import BorderedFactor
 
 
 class ActiveSetMPC:
@@ -82,7 +85,7 @@ class ActiveSetMPC:
             self._half_inv = Lb.T @ Lb
         self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
         self._active: list[Hashable] = []
-        self._factor = None  # quadprog's bordered factor, built on the first fallback
+        self._factor: BorderedFactor | None = None  # quadprog's bordered factor, built on the first fallback
         self.last_iterations = 0
         self.fallbacks = 0  # solves handed to quadprog (the loop reached max_iter)
 
@@ -93,6 +96,8 @@ class ActiveSetMPC:
     def _border(self, P: np.ndarray) -> None:
         """Z = P_vv^-1 P_vb and S_b^-1 = (P_bb - P_bv Z)^-1 of this P (module docstring)."""
         k = self.k
+        self._Z: np.ndarray
+        self._Sb_inv: np.ndarray
         if k == self.n:
             self._Z, self._Sb_inv = np.zeros((k, 0)), np.zeros((0, 0))
             return
@@ -127,13 +132,16 @@ class ActiveSetMPC:
         if problem.A is not None:
             raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
         P = Problem.dense_of(problem.P)
+        assert P is not None  # P is never None (Problem)
         n, k = self.n, self.k
         trusted = self.block_token is not None and problem.meta.get("P_vv_token") is self.block_token
         if P.shape != (n, n) or not (trusted or np.array_equal(P[:k, :k], self.P_vv)):
             raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
-        G = Problem.dense_of(problem.G)
-        h = problem.h
-        m = 0 if G is None else G.shape[0]
+        G_or_none, h_or_none = Problem.dense_of(problem.G), problem.h
+        # no rows: G (0, n), h (0,) (G and h come together; neither is read then: m = 0)
+        G = np.zeros((0, n)) if G_or_none is None else G_or_none
+        h = np.zeros(0) if h_or_none is None else h_or_none
+        m = G.shape[0]
         if keys is not None and len(keys) != m:
             raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
         # bounds as rows: -x_i <= -lb_i, x_i <= ub_i
@@ -141,7 +149,9 @@ class ActiveSetMPC:
         for bound, sgn in ((problem.lb, -1.0), (problem.ub, 1.0)):
             if bound is not None:
                 for i in np.flatnonzero(np.isfinite(bound)):
-                    b_idx.append(int(i)), b_sgn.append(sgn), b_rhs.append(sgn * float(bound[i]))
+                    b_idx.append(int(i))
+                    b_sgn.append(sgn)
+                    b_rhs.append(sgn * float(bound[i]))
         nb = len(b_idx)
         b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
         hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
@@ -204,7 +214,9 @@ class ActiveSetMPC:
             j = int(np.argmax(r))
             if r[j] > self.tol and j not in A:
                 g = row(j)
-                A.append(j), GA.append(g), W.append(self._apply(g))
+                A.append(j)
+                GA.append(g)
+                W.append(self._apply(g))
                 continue
             status = "solved"
             break
