@@ -23,9 +23,18 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from zmpmpc.qp.solution import Solution
+
+
+def _x(sol: Solution) -> np.ndarray:
+    """x of a found solution (a found solution always has one: zmpmpc.qp.solve.check)."""
+    assert sol.x is not None
+    return sol.x
 
 
 def _p1(gen, N: int, jump_at: int, X: float) -> float:
@@ -49,12 +58,12 @@ def fd_errors(gains, X: float = 0.1) -> dict[str, Any]:
         fd = (_p1(gen, N, m, X) - base) / X
         a_fd.append(fd)
         a_err.append(abs(fd - alpha(gains, m)))
-    b_err = []
+    b_err: list[float] = []
     for m in (5, 20, 30, 50, 80, 120):
         p_m = _p1(gen, N, m, X)
         for nu in range(0, N - m + 1):
             fd = (_p1(gen, N, m + nu, X) - p_m) / X
-            b_err.append(abs(fd - beta(gains, m, nu)))
+            b_err.append(abs(fd - float(beta(gains, m, nu))))  # an int nu: a scalar beta
     return dict(alpha_fd_max_abs_err=float(max(a_err)), beta_fd_max_abs_err=float(max(b_err)),
                 alpha_fd=np.array(a_fd), alpha_max_abs=float(max(abs(alpha(gains, m)) for m in range(1, N + 1))))
 
@@ -84,7 +93,8 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
             ia = f5.f5_input(gains, p0, stance, nxt, "left", m, nu_max=0)
             sa = solve_problem(f5.build_problem(ia, landing=wide), solver)
             d_an = footstep_change(gains, m, np.array([-dl, 0.0]))
-            d_qp = sa.x[:2] if sa.found else np.full(2, np.nan)
+            assert isinstance(d_an, np.ndarray)  # an array dp_desired gives an array
+            d_qp = _x(sa)[:2] if sa.found else np.full(2, np.nan)
             Gw, hw = wide.rows(0.0, "left")
             active = bool(sa.found and np.any(np.abs(Gw[:2] @ d_qp - hw[:2]) < 1e-7))  # forward/back edge
             rows_a.append(dict(m=m, delta=float(dl), d_qp=float(d_qp[0]), d_an=float(d_an[0]), found=sa.found,
@@ -99,8 +109,8 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
             for timing in ("pwl", "linear"):
                 sb = solve_problem(f5.build_problem(ib, landing=frozen, timing=timing), solver)
                 out[f"found_{timing}"] = sb.found
-                out[f"nu_{timing}"] = float(sb.x[2]) if sb.found else float("nan")
-                out[f"b_{timing}"] = float(sb.x[3]) if sb.found else float("nan")
+                out[f"nu_{timing}"] = float(_x(sb)[2]) if sb.found else float("nan")
+                out[f"b_{timing}"] = float(_x(sb)[3]) if sb.found else float("nan")
             nu_an = extension_for(gains, m, beta_des)
             out["nu_analytic"] = int(nu_an)
             out["nu_ceil_matches"] = bool(out["found_pwl"] and math.ceil(out["nu_pwl"] - 1e-6) == nu_an)
@@ -268,20 +278,21 @@ def alpha_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", 
     a_mpc = float(maps[1][0] @ inp.s_step)
     # x = [d (2), s]: the permissible area is softened by s >= 0 with an exact L1 penalty (1e3), so
     # that beyond the landing area the QP returns the clipped step instead of "infeasible"
-    G, h = [], []
+    G_rows, h = [], []
     for r in range(2):
         for sg in (1.0, -1.0):
             g = np.zeros(3)
             g[r], g[2] = sg * a_mpc, -1.0
-            G.append(g)
+            G_rows.append(g)
             h.append(half[r] - sg * (p0[r] - c[r]))
     Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
-    G = np.vstack([np.array(G), np.hstack([Gd, np.zeros((4, 1))]), [[0.0, 0.0, -1.0]]])
+    G = np.vstack([np.array(G_rows), np.hstack([Gd, np.zeros((4, 1))]), [[0.0, 0.0, -1.0]]])
     pr = Problem(P=np.diag([1.0, 1.0, 1.0]), q=np.array([0.0, 0.0, 1e3]), G=G, h=np.concatenate([h, hd, [0.0]]),
                  name="alpha decision in f3's model")
     sol = solve_problem(pr, solver)
-    d = sol.x[:2] if sol.found else np.full(2, np.nan)
+    d = _x(sol)[:2] if sol.found else np.full(2, np.nan)
     d_an = footstep_change(gains, m, np.array([-delta, 0.0]))
+    assert isinstance(d_an, np.ndarray)  # an array dp_desired gives an array
     active = bool(sol.found and np.any(np.abs(Gd[:2] @ d - hd[:2]) < 1e-7))  # forward / back edge
     return dict(setting=setting, m=int(m), delta=delta, found=bool(sol.found), d_qp=float(d[0]), d_qp_y=float(d[1]),
                 d_an=float(d_an[0]), d_model=float(-delta / a_mpc), alpha_mpc=a_mpc, alpha_19=alpha(gains, m),
@@ -342,7 +353,7 @@ def beta_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", H
     chord = float(Pr[0] @ inp.g_time[:, 1]) / dy
     nu_a = beta_des / chord
     tau = None
-    if reachable and plan.T_dl > 0 and nu_exact > 0:
+    if nu_exact is not None and plan.T_dl > 0 and nu_exact > 0:  # nu_exact is set iff reachable
         def f(tt):
             pl = plan.copy()
             if tt > 0:
@@ -357,7 +368,7 @@ def beta_mpc_decision(gains, m: int, delta: float, setting: str = "realistic", H
                 nu_f4a=float(nu_a), nu_f4a_ceil=int(math.ceil(nu_a - 1e-9)), nu_continuous=nu_cont,
                 beta_chord=chord, beta_25_1=float(beta(gains, m, 1)),
                 beta_mpc_at_exact=(float(beta_mpc[nb]) if reachable else None),
-                beta_25_at_exact=(float(beta(gains, m, nb)) if reachable and nb <= gains.N - m else None),
+                beta_25_at_exact=(float(beta(gains, m, nb)) if nb is not None and nb <= gains.N - m else None),
                 beta_mpc=beta_mpc.tolist(), beta_mpc_x=beta_mpc_x.tolist(), p0=p0.tolist())
 
 
