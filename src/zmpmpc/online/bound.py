@@ -96,6 +96,9 @@ from zmpmpc.online.swing import SwingLimits, SwingTrajectory, reachable_interval
 
 #: the two push-table rows this module produces
 ROWS: tuple[str, ...] = ("bound", "bound-1step")
+#: the three extensions (e_0, e_1, e_2) [s] of a timing candidate (steps n, n+1, n+2)
+_Ext = tuple[float, float, float]
+
 #: LP solver (through :func:`zmpmpc.qp.solve_problem`)
 SOLVER = "qpsolvers:highs"
 #: ZMP block length [plant steps of 1 ms] (the preview sample T = 10 ms)
@@ -530,9 +533,9 @@ def _solve_lp(pr: _Problem, one_step: bool, upper: float, *, fixed_feet: np.ndar
                     lb[ifoot(f, ax)] = max(lb[ifoot(f, ax)], lo[ax])
                     ub[ifoot(f, ax)] = min(ub[ifoot(f, ax)], hi[ax])
                 else:  # relative to the lift-off foot x_f^{f-2}
-                    sc, sk = foot(f - 2, ax)
+                    lc, sk = foot(f - 2, ax)  # the lift-off foot's coefficients and constant
                     co = {ifoot(f, ax): 1.0}
-                    for j, v in sc.items():
+                    for j, v in lc.items():
                         co[j] = co.get(j, 0.0) - v
                     rows.between(co, lo[ax] + sk, hi[ax] + sk)
         if one_step:
@@ -668,7 +671,7 @@ def replay(pr: _Problem, sol: _LPSolution) -> tuple[str, str, float]:
     sup, _, _ = support.at(plan1, ts1, plant.t, plan1.n_steps - 1)
     xi = plant.capture_point
     d = sup.distance(float(xi[0]), float(xi[1]))
-    v = float(np.hypot(*plant._vs))
+    v = float(np.hypot(plant._vs[0], plant._vs[1]))
     if d > lim.stand_tol or v > 0.05:
         return "fallen", f"did not end standing: capture point {d:.4f} m outside, |v| = {v:.4f} m/s", sat
     return "ok", "", sat
@@ -759,20 +762,20 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin and "
                          f"max_com_error may differ: the state at the push comes from the default walk), got {pc!r}")
     one = row == "bound-1step"
-    cache: dict[tuple, tuple[_Problem, _LPSolution | None, list]] = {}
+    cache: dict[_Ext, tuple[_Problem | None, _LPSolution | None, list]] = {}
     n_lp = 0
     max_e = [lim.max_step_duration - float(nominal().plan.durations[step + i]) for i in range(3)]
 
-    def value(e: tuple[float, float, float]) -> float:
+    def value(e_in: tuple[float, ...]) -> float:
         nonlocal n_lp
-        e = tuple(round(x, 3) for x in e)
+        e = (round(e_in[0], 3), round(e_in[1], 3), round(e_in[2], 3))  # the three extensions [s], to 1 ms
         if any(x < -1e-12 or x > m + 1e-9 for x, m in zip(e, max_e)):
             return -math.inf
         if e not in cache:
             try:
                 pr = _Problem(direction, phase, duration_fraction, step, e, lim, pc)
             except ValueError:
-                cache[e] = (None, None, [])  # type: ignore[assignment]
+                cache[e] = (None, None, [])
                 return -math.inf
             sol, k, cuts = _solve_checked(pr, one, upper)
             cache[e] = (pr, sol, cuts)
@@ -780,7 +783,7 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         sol = cache[e][1]
         return -math.inf if sol is None else sol.s
 
-    best = max(((g, 0.0, 0.0) for g in grid), key=value)
+    best: tuple[float, ...] = max(((g, 0.0, 0.0) for g in grid), key=value)
     if not one:
         for pos in (1, 2):
             cands = [tuple(g if i == pos else best[i] for i in range(3)) for g in grid_later]
@@ -792,10 +795,15 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         cands = [tuple(best[i] + (d if i == pos else 0.0) for i in range(3)) for d in steps]
         best = max(cands + [best], key=value)
     # the best ``polish_top`` timings polished; the largest polished value that survives the replay wins
-    ranked = sorted((k for k, v in cache.items() if v[1] is not None), key=lambda k: -cache[k][1].s)
+    solved: dict[_Ext, tuple[_Problem, _LPSolution, list]] = {}  # cache's feasible LPs, in its order
+    for e_k, (pr_k, sol_k, cuts_k) in cache.items():
+        if sol_k is not None:
+            assert pr_k is not None  # a solution comes with its problem
+            solved[e_k] = (pr_k, sol_k, cuts_k)
+    ranked = sorted(solved, key=lambda k: -solved[k][1].s)
     polished = []
     for e in ranked[:polish_top]:
-        pr, sol, cuts = cache[e]
+        pr, sol, cuts = solved[e]
         pol, k = _polish(pr, one, upper, sol, cuts)
         n_lp += k
         polished.append((pol.s, e, pr, pol, sol))
@@ -820,10 +828,11 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
                            n_rep, time.perf_counter() - wall0, "none", "no timing gave a feasible LP", upper=upper)
     e, pr, sol, status, reason, sat = result
     value_bw = sol.s if status == "ok" else 0.0
-    info["unpolished_bw"] = float(cache[e][1].s)
+    info["unpolished_bw"] = float(solved[e][1].s)
     info["fall_cuts"] = len(cache[e][2])
-    return BoundResult(direction, float(phase), row, float(value_bw), tuple(float(x) for x in e), sol.feet, n_lp,
-                       n_rep, time.perf_counter() - wall0, status, reason, float(sat), sol.p, sol.xi_s, upper, info)
+    return BoundResult(direction, float(phase), row, float(value_bw), (float(e[0]), float(e[1]), float(e[2])),
+                       sol.feet, n_lp, n_rep, time.perf_counter() - wall0, status, reason, float(sat), sol.p, sol.xi_s,
+                       upper, info)
 
 
 def _cell_task(args: tuple) -> BoundResult:
@@ -882,9 +891,9 @@ class BoundPlanAdjuster:
         self.given = [0.0] * len(self.ext)
 
     def adjust(self, ctx: Any) -> Any:
-        from zmpmpc.adjusters.base import Adjustment
+        from zmpmpc.adjusters.base import Adjustment, Strategy
 
-        keep = Adjustment(strategy="shift", predicted_p_gen_next=np.asarray(ctx.p_gen_next, float).copy())
+        keep = Adjustment(strategy=Strategy.SHIFT, predicted_p_gen_next=np.asarray(ctx.p_gen_next, float).copy())
         k = ctx.step - self.step
         if ctx.t < self.t_push - 1e-9 or not 0 <= k < len(self.feet) or ctx.single_support_phase is None:
             return keep
@@ -896,7 +905,7 @@ class BoundPlanAdjuster:
             self.given[k] += nu * ctx.gains.T
         if not nu and not np.any(d):
             return keep
-        return Adjustment(delta_next_step=d, extension_samples=nu, strategy="qp")
+        return Adjustment(delta_next_step=d, extension_samples=nu, strategy=Strategy.QP)
 
 
 def plan_in_loop(result: "BoundResult", tol: float = 0.005, lo_fraction: float = 0.6) -> float:

@@ -257,7 +257,7 @@ class SupportTracker:
             self._cache[key] = poly
         return poly
 
-    def at(self, plan: FootstepPlan, ts: Sequence[float], t: float, n: int
+    def at(self, plan: FootstepPlan, ts: Sequence[float] | np.ndarray, t: float, n: int
            ) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) at time t in step n; phase is 'dual', 'single' or
         'standing'; the fall region is where the ZMP can be now or right after the next touchdown.
