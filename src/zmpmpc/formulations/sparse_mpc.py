@@ -81,7 +81,7 @@ def build_sparse_problem(inp: MPCInput, gains, *, duration: bool, weights: MPCWe
     s_step = inp.s_step
     sq = np.sqrt(weights.w_du)
     eq_r, eq_c, eq_v, beq = [], [], [], []
-    res_r, res_c, res_v, r0 = [], [], [], []
+    res_r, res_c, res_v, r0_list = [], [], [], []
     row_eq = 0
     row_res = 0
 
@@ -99,26 +99,38 @@ def build_sparse_problem(inp: MPCInput, gains, *, duration: bool, weights: MPCWe
         for i in range(H):
             for k in range(4):
                 r = row_eq + k
-                eq_r.append(r), eq_c.append(zc(a, i + 1, k)), eq_v.append(1.0)
+                eq_r.append(r)
+                eq_c.append(zc(a, i + 1, k))
+                eq_v.append(1.0)
                 if i > 0:
                     for kk in range(4):
                         if Mz[k, kk] != 0.0:
-                            eq_r.append(r), eq_c.append(zc(a, i, kk)), eq_v.append(-Mz[k, kk])
+                            eq_r.append(r)
+                            eq_c.append(zc(a, i, kk))
+                            eq_v.append(-Mz[k, kk])
                 eq_r += [r, r]
                 eq_c += [vc(a, i), i_d + a]
                 eq_v += [-bb[k], -bb[k] * cd[i]]
                 if duration:
-                    eq_r.append(r), eq_c.append(i_nu), eq_v.append(-bb[k] * cn[i])
+                    eq_r.append(r)
+                    eq_c.append(i_nu)
+                    eq_v.append(-bb[k] * cn[i])
                 beq.append(bb[k] * c0[i] + (Mz[k] @ z0 if i == 0 else 0.0))
             row_eq += 4
         # tracking: C q(i) - ref(i), i = 1..H-1
         for i in range(1, H):
             for kk in range(3):
-                res_r.append(row_res), res_c.append(zc(a, i, kk)), res_v.append(Cz[kk])
-            res_r.append(row_res), res_c.append(i_d + a), res_v.append(-s_step[i])
+                res_r.append(row_res)
+                res_c.append(zc(a, i, kk))
+                res_v.append(Cz[kk])
+            res_r.append(row_res)
+            res_c.append(i_d + a)
+            res_v.append(-s_step[i])
             if duration:
-                res_r.append(row_res), res_c.append(i_nu), res_v.append(-g_a[i])
-            r0.append(-inp.p_ref[i, a])
+                res_r.append(row_res)
+                res_c.append(i_nu)
+                res_v.append(-g_a[i])
+            r0_list.append(-inp.p_ref[i, a])
             row_res += 1
         # sqrt(w_du) du(i), du(i) = u(i) - u(i-1) = (e - e_u)'z(i) + w_i'ref + v(i)
         de = e.copy()
@@ -127,25 +139,35 @@ def build_sparse_problem(inp: MPCInput, gains, *, duration: bool, weights: MPCWe
             if i > 0:
                 for kk in range(4):
                     if de[kk] != 0.0:
-                        res_r.append(row_res), res_c.append(zc(a, i, kk)), res_v.append(sq * de[kk])
+                        res_r.append(row_res)
+                        res_c.append(zc(a, i, kk))
+                        res_v.append(sq * de[kk])
             res_r += [row_res, row_res]
             res_c += [vc(a, i), i_d + a]
             res_v += [sq, sq * cd[i]]
             if duration:
-                res_r.append(row_res), res_c.append(i_nu), res_v.append(sq * cn[i])
-            r0.append(sq * (c0[i] + (de @ z0 if i == 0 else 0.0)))
+                res_r.append(row_res)
+                res_c.append(i_nu)
+                res_v.append(sq * cn[i])
+            r0_list.append(sq * (c0[i] + (de @ z0 if i == 0 else 0.0)))
             row_res += 1
         # terminal: Lt (M z(H) - [ref(H), 0, 0, 0])
         for k in range(4):
             for kk in range(4):
-                res_r.append(row_res), res_c.append(zc(a, H, kk)), res_v.append(LtM[k, kk])
-            res_r.append(row_res), res_c.append(i_d + a), res_v.append(-Lt[k, 0] * s_step[H])
+                res_r.append(row_res)
+                res_c.append(zc(a, H, kk))
+                res_v.append(LtM[k, kk])
+            res_r.append(row_res)
+            res_c.append(i_d + a)
+            res_v.append(-Lt[k, 0] * s_step[H])
             if duration:
-                res_r.append(row_res), res_c.append(i_nu), res_v.append(-Lt[k, 0] * g_a[H])
-            r0.append(-Lt[k, 0] * inp.p_ref[H, a])
+                res_r.append(row_res)
+                res_c.append(i_nu)
+                res_v.append(-Lt[k, 0] * g_a[H])
+            r0_list.append(-Lt[k, 0] * inp.p_ref[H, a])
             row_res += 1
     Rm = sp.csc_matrix((res_v, (res_r, res_c)), shape=(row_res, n))
-    r0 = np.asarray(r0)
+    r0 = np.asarray(r0_list)
     P = (Rm.T @ Rm).tolil()
     q = Rm.T @ r0
     P[i_d, i_d] += weights.w_step
@@ -167,11 +189,17 @@ def build_sparse_problem(inp: MPCInput, gains, *, duration: bool, weights: MPCWe
             for sg in (1.0, -1.0):
                 for a in range(2):
                     for kk in range(3):
-                        g_r.append(row), g_c.append(zc(a, i, kk)), g_v.append(sg * ev[a] * Cz[kk])
+                        g_r.append(row)
+                        g_c.append(zc(a, i, kk))
+                        g_v.append(sg * ev[a] * Cz[kk])
                     if sa.moves[k]:
-                        g_r.append(row), g_c.append(i_d + a), g_v.append(-sg * ev[a])
+                        g_r.append(row)
+                        g_c.append(i_d + a)
+                        g_v.append(-sg * ev[a])
                 if soft:
-                    g_r.append(row), g_c.append(i_s), g_v.append(-1.0)
+                    g_r.append(row)
+                    g_c.append(i_s)
+                    g_v.append(-1.0)
                 hh.append(hr + sg * (ev[0] * sa.center[k, 0] + ev[1] * sa.center[k, 1]))
                 row += 1
     Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
