@@ -35,15 +35,17 @@ The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of, landing_offsets
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)

@@ -13,13 +13,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, overload
+from typing import TYPE_CHECKING, Any, overload
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import ArrayLike
 
 from zmpmpc.qp.exceptions import ProblemError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from numpy.typing import ArrayLike
 
 Matrix = Any  # np.ndarray | scipy.sparse matrix
 
