@@ -28,7 +28,7 @@ def _ctx(push=(0.0, 0.0), shift=(0.0, 0.0)):
 
 def test_qp_adjuster_moves_the_step_like_eq26():
     ctx = _ctx(shift=(0.09, 0.0))  # p_gen pushed beyond the front of the permissible area
-    adj = QPAdjuster("f5", nu_max=0).adjust(ctx)
+    adj = QPAdjuster("f5", nu_max=0, time_budget_s=np.inf).adjust(ctx)  # no wall-time fallback
     assert adj.fallback is None and adj.strategy == "qp"
     assert adj.delta_next_step[0] < 0 or adj.delta_next_step[0] > 0
     # the prediction lies on the permissible area
@@ -37,11 +37,11 @@ def test_qp_adjuster_moves_the_step_like_eq26():
 
 def test_fallback_on_infeasible():
     ctx = _ctx(shift=(0.0, -2.0))  # 2 m outside: nothing in the landing/timing ranges fixes it
-    adj = QPAdjuster("f5", soft_area=False).adjust(ctx)
+    adj = QPAdjuster("f5", soft_area=False, time_budget_s=np.inf).adjust(ctx)
     assert adj.fallback in (FallbackReason.INFEASIBLE, FallbackReason.FAILED)
     assert adj.fallback is not None and adj.strategy != "qp" and adj.info["fallback_detail"].startswith("QP")
     # the soft area (default) answers with the closest correction instead: the longest extension
-    soft = QPAdjuster("f5").adjust(ctx)
+    soft = QPAdjuster("f5", time_budget_s=np.inf).adjust(ctx)
     assert soft.fallback is None and soft.extension_samples == 40
 
 
