@@ -258,7 +258,7 @@ class PreviewGenerator:
         X_q[...] = q0
         X_u[...] = u_prev
         X_p[...] = p_ref
-        R = M @ X
+        R = np.dot(M, X)  # = M @ X (the same BLAS product, less call overhead)
         r = 4 * (n + 1)
         z = R[:r].reshape(n + 1, 4, 2)
         return Trajectory(q=z[:, :3], u=z[1:, 3], p_gen=R[r:])
@@ -273,10 +273,10 @@ class PreviewGenerator:
         X_q[...] = q0
         X_u[...] = u_prev
         X_p[...] = p_ref[: X_p.shape[0]]
-        R = M @ X
+        R = np.dot(M, X)  # = M @ X (the same BLAS product, less call overhead)
         r = 4 * n + 4
         z = R[:r].reshape(n + 1, 4, 2)
-        return Trajectory(q=z[:, :3], u=z[1:, 3], p_gen=R[r:])
+        return Trajectory(z[:, :3], z[1:, 3], R[r:])
 
     def next_zmp(self, state: CoMState, p_ref: np.ndarray) -> np.ndarray:
         """p_gen(k_s + 1), Eq. (10), without building a trajectory; p_ref needs N + 1 rows."""

@@ -92,8 +92,9 @@ class ReferenceWindow:
         k_old = self.k
         k = int(round(t / T))
         s = 0 if k_old is None else k - k_old
-        if k_old is None or not 0 < s < n or abs(t - k * T) > 1e-9 or not self._same_plan(plan):
-            return self.resample(plan, t)
+        if (k_old is None or not 0 < s < n or abs(t - k * T) > 1e-9 or plan is not self._plan
+                or plan.revision != self._revision or plan.T_dl != self._T_dl or plan.zmp_local_fn is not None):
+            return self.resample(plan, t)  # (the test of _same_plan, inline on the 20 ms path)
         ring, keep = self._ring, n - s
         start = self._start + s
         if start + n > ring.shape[0]:  # the end of the ring: the kept rows back to its front
