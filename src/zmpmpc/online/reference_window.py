@@ -62,12 +62,6 @@ class ReferenceWindow:
         """The current window (a view of the ring), or None before the first :meth:`at`."""
         return None if self.k is None else self._ring[self._start : self._start + self.n]
 
-    def _same_plan(self, plan: FootstepPlan) -> bool:
-        """The plan the window was built from, unedited (every edit goes through
-        :meth:`FootstepPlan._freeze`, which counts ``plan.revision``)."""
-        return (plan is self._plan and plan.revision == self._revision and plan.T_dl == self._T_dl
-                and plan.zmp_local_fn is None)
-
     def resample(self, plan: FootstepPlan, t: float) -> np.ndarray:
         """The whole window of the cycle at t = k_s T sampled anew from ``plan`` (e.g. after an
         edit) and kept; returns it (a view)."""
@@ -94,7 +88,9 @@ class ReferenceWindow:
         s = 0 if k_old is None else k - k_old
         if (k_old is None or not 0 < s < n or abs(t - k * T) > 1e-9 or plan is not self._plan
                 or plan.revision != self._revision or plan.T_dl != self._T_dl or plan.zmp_local_fn is not None):
-            return self.resample(plan, t)  # (the test of _same_plan, inline on the 20 ms path)
+            # not the plan the window was built from, or edited since (every edit goes through
+            # FootstepPlan._freeze, which counts plan.revision): the whole window anew
+            return self.resample(plan, t)
         ring, keep = self._ring, n - s
         start = self._start + s
         if start + n > ring.shape[0]:  # the end of the ring: the kept rows back to its front
