@@ -17,7 +17,14 @@ import numpy as np
 
 def cycle_costs(repeats: int = 3) -> dict:
     """Time the generation cycle (context, adjuster, plan edit, generation) on the states of a
-    pushed forward walk, for 'none' and 'analytic', interleaved so both see the same machine load."""
+    pushed forward walk, for 'none' and 'analytic', interleaved so both see the same machine load.
+
+    Each timed cycle runs on a controller just reset to the plan, so it is a *cold* cycle: the
+    reference window is sampled whole, the swings and support polygons are built anew, and the
+    state goes through the generator's checks (~0.7 ms on the quiet machine). The steady-state
+    cycle of a running loop (the window shifted by two samples) is ``bench_core.py``'s
+    ``walk_cycle_with_reference_window`` (~14 us); the difference 'analytic' - 'none' is what this
+    row is for."""
     from zmpmpc.adjusters import get_adjuster
     from zmpmpc.generator import CoMState, PreviewGenerator
     from zmpmpc.online.controller import PatternController
