@@ -450,25 +450,7 @@ class LIPMAdapter:
             sat = [False] * n
             if rng_state is not None:
                 L_m = [0.0] * (2 * n)  # measured ZMP
-            tight = rng_state is None and not saturate and (ecx, ecy, evx, evy, epx, epy) == (x, y, vx, vy, px, py)
-            if tight:
-                # the common case, the same arithmetic as below with the estimate = the plant state
-                for j in range(n):
-                    dx = Ax[j] + k1 * (cxl[j] - x) + k2 * (vxl[j] - vx) + k3 * (pxl[j] - px)
-                    dy = Ay[j] + k1 * (cyl[j] - y) + k2 * (vyl[j] - vy) + k3 * (pyl[j] - py)
-                    px = px + lk * (dx - px)
-                    py = py + lk * (dy - py)
-                    e = px - eqx[j]
-                    y0 = x - e
-                    x = e + y0 * ch + vx / w * sh
-                    vx = y0 * w * sh + vx * ch
-                    e = py - eqy[j]
-                    y0 = y - e
-                    y = e + y0 * ch + vy / w * sh
-                    vy = y0 * w * sh + vy * ch
-                    put((dx, dy, px, py, x, y, vx, vy))
-                ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
-            for j in (() if tight else range(n)):
+            for j in range(n):
                 dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
                 dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
                 if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
