@@ -37,21 +37,6 @@ def test_quaternion_order_is_w_x_y_z():
         quat_wxyz_to_rot([0.0, 0.0, 0.0, 0.0])
 
 
-@pytest.fixture(scope="module")
-def half_sitting():
-    from zmpmpc.robot.hrp2_params import default_params, forward_kinematics, half_sitting_q
-    from zmpmpc.robot import LEFT_FOOT, RIGHT_FOOT
-
-    q = half_sitting_q()
-    poses = forward_kinematics(q, default_params())
-    feet = {}
-    for k, name in (("left", LEFT_FOOT), ("right", RIGHT_FOOT)):
-        T = np.eye(4)
-        T[:3, 3] = poses[name][0]
-        feet[k] = T
-    return q, feet
-
-
 def _wrench(fz: float, tx: float = 0.0, ty: float = 0.0):
     return np.array([0.0, 0.0, fz]), np.array([tx, ty, 0.0])
 

@@ -17,17 +17,8 @@ MG = 58.0 * 9.81
 
 
 @pytest.fixture(scope="module")
-def standing():
-    from zmpmpc.robot import LEFT_FOOT, RIGHT_FOOT
-    from zmpmpc.robot.hrp2_params import default_params, forward_kinematics, half_sitting_q
-
-    q = half_sitting_q()
-    poses = forward_kinematics(q, default_params())
-    feet = {}
-    for k, name in (("left", LEFT_FOOT), ("right", RIGHT_FOOT)):
-        T = np.eye(4)
-        T[:3, 3] = poses[name][0]
-        feet[k] = T
+def standing(half_sitting):
+    q, feet = half_sitting
     est = StateEstimator()
     est.reset(q, feet["left"], feet["right"], imu_quat=[1.0, 0.0, 0.0, 0.0])
     f = (np.array([0.0, 0.0, MG / 2]), np.zeros(3))
