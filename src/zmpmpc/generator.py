@@ -199,19 +199,19 @@ class PreviewGenerator:
         p_ref = p_ref[: n + N]
         if not np.isfinite(p_ref).all():
             raise ValueError("p_ref must be finite (no NaN or inf)")
-        z = np.empty((n + 1, 4, 2))
         q0, u0 = state.q, state.u_prev
         if np.shape(q0) != (3, 2) or np.shape(u0) != (2,):  # a CoMState edited after construction
             raise ValueError(f"state.q must have shape (3, 2) and state.u_prev (2,), "
                              f"got {np.shape(q0)}, {np.shape(u0)}")
-        z[0, :3] = q0
-        z[0, 3] = u0
-        if not np.isfinite(z[0]).all():
+        if not (np.isfinite(q0).all() and np.isfinite(u0).all()):
             raise ValueError(f"state must be finite (no NaN or inf), got q = {np.asarray(q0).tolist()}, "
                              f"u_prev = {np.asarray(u0).tolist()}")
         if n <= self.SHORT_HORIZON:
             return self._short(q0, u0, p_ref, n)
         else:
+            z = np.empty((n + 1, 4, 2))
+            z[0, :3] = q0
+            z[0, 3] = u0
             f = self.preview_term(p_ref, n)
             F, g_ref, g_f = self._F, self._g_ref, self._g_f
             for i in range(n):
