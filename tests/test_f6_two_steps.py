@@ -197,3 +197,18 @@ def test_f6_implements_the_formulation_protocol_and_the_registry_name():
     a = get_adjuster("qp-2step")
     assert a.formulation == "f6" and a.window == (0.0, 1.0)
     assert isinstance(a.formulation_impl, f6.F6Formulation)
+
+
+def test_base_none_means_the_foot_itself(ctx):
+    """``F6Input.base1 = None`` (and base2) means the foot position (k = 1): the same QP as the base
+    given as x1[:2] / x2[:2]; fails if a None base reaches a solver (TypeError) or means anything else."""
+    inp = _inp(ctx)
+    assert inp.two_steps and inp.k1 == 1.0 and inp.k2 == 1.0  # walking steps: base is the foot itself
+    np.testing.assert_array_equal(inp.base1, inp.x1[:2])
+    bare = dataclasses.replace(inp, base1=None, base2=None)
+    np.testing.assert_array_equal(bare.base1, inp.x1[:2])
+    np.testing.assert_array_equal(bare.base2, inp.x2[:2])
+    iv = f6.e0_intervals(inp)[0]
+    a, b = (f6.build_problem(x, 0.0, f6.F6Weights(), iv) for x in (inp, bare))
+    np.testing.assert_array_equal(a.P, b.P)
+    np.testing.assert_array_equal(a.q, b.q)

@@ -132,7 +132,8 @@ class F6Input:
     box2: StepOffsetBox | None = None
     b2: np.ndarray | None = None
     #: reference points of the offsets: the foot (k = 1: base + d) or, for the final stand whose designed
-    #: ZMP is midway between its feet, the midpoint (k = 1/2 of the own offset); None = x1 / x2
+    #: ZMP is midway between its feet, the midpoint (k = 1/2 of the own offset); None = x1 / x2 (filled in by
+    #: ``__post_init__``)
     base1: np.ndarray | None = None
     k1: float = 1.0
     base2: np.ndarray | None = None
@@ -142,6 +143,13 @@ class F6Input:
     #: swing reach of foot n+1 per e_0 interval lower edge: {e_a: (lo (2,), hi (2,))} (world, m); empty = none
     reach: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # base None means the foot itself (k = 1): fill it so that every solver sees an array
+        if self.base1 is None:
+            self.base1 = np.asarray(self.x1, float)[:2].copy()
+        if self.base2 is None and self.x2 is not None:
+            self.base2 = np.asarray(self.x2, float)[:2].copy()
 
     @property
     def two_steps(self) -> bool:
