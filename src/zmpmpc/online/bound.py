@@ -399,126 +399,172 @@ def _solve_lp(pr: _Problem, one_step: bool, upper: float, *, fixed_feet: np.ndar
     xi(t_s) in K + (1 - r) x_f^{n+2} + r x_f^{n+3} instead of the overlap box; ``cuts``: fall-check
     rows (edge m, foot a, foot b, rho): xi(e_m) - (1 - rho) x_a - rho x_b in K + O, O the 16-gon
     inscribed in the disk of radius ``fall_margin`` - 1 mm (the plant's criterion, inner approximation)."""
-    from zmpmpc.qp import Problem, solve_problem
+    lp = _LP(pr, fixed_feet)
+    lp.support(ramps)
+    lp.terminal(terminal_r)
+    lp.end_speed()
+    lp.fall_cuts(cuts)
+    lp.footholds(one_step)
+    return lp.solve(upper)
 
-    nb, n = pr.nb, pr.step
-    hx, hy = pr.lim.sole.half_extents()
-    half = (hx, hy)
-    F = pr.plan.footsteps
-    ipx = lambda k, ax: k + ax * nb  # noqa: E731
-    ifoot = lambda f, ax: 2 * nb + 2 * (f - n - 1) + ax  # noqa: E731  f in n+1..n+3
-    i_s = 2 * nb + 6
-    nv = i_s + 1
-    rows = _Rows()
 
-    def foot(f: int, ax: int) -> tuple[dict[int, float], float]:
-        """x_f^f[ax] as (coefs, const)."""
-        if f <= n:
-            return {}, float(F[f, ax])
-        if fixed_feet is not None:
-            return {}, float(fixed_feet[f - n - 1, ax])
-        return {ifoot(f, ax): 1.0}, 0.0
+class _LP:
+    """The LP of :func:`_solve_lp`, built section by section. Variables: the ZMP blocks p_k (x then y,
+    ``nb`` each), the footholds x_f^{n+1..n+3} (x, y each; fixed by bounds when ``fixed_feet``), s.
+    Each ``xi_exp[ax]`` / ``ze_exp[ax]`` is xi(t_s) / zeta(t_s) on axis ax as (coefs, const), affine in
+    the variables (module docstring)."""
 
-    def in_sole_combo(point: dict[int, float], const: float, ax: int, weights: dict[int, float],
+    def __init__(self, pr: _Problem, fixed_feet: np.ndarray | None) -> None:
+        self.pr, self.fixed_feet = pr, fixed_feet
+        self.nb, self.n = pr.nb, pr.step
+        self.hx, self.hy = pr.lim.sole.half_extents()
+        self.i_s = 2 * self.nb + 6
+        self.nv = self.i_s + 1
+        self.rows = _Rows()
+        self.lb = np.full(self.nv, -np.inf)
+        self.ub = np.full(self.nv, np.inf)
+        u = pr.u
+        self.xi_exp: list[tuple[dict[int, float], float]] = []
+        self.ze_exp: list[tuple[dict[int, float], float]] = []
+        for ax in range(2):
+            xe = {self.ipx(k, ax): float(pr.bxi[k]) for k in range(self.nb)}
+            xe[self.i_s] = pr.sxi * float(u[ax])
+            ze = {self.ipx(k, ax): float(pr.bze[k]) for k in range(self.nb)}
+            ze[self.i_s] = pr.sze * float(u[ax])
+            self.xi_exp.append((xe, pr.axi * float(pr.xi0[ax])))
+            self.ze_exp.append((ze, pr.aze * float(pr.ze0[ax])))
+
+    def ipx(self, k: int, ax: int) -> int:
+        """Index of the ZMP block k on axis ax."""
+        return k + ax * self.nb
+
+    def ifoot(self, f: int, ax: int) -> int:
+        """Index of foothold f in n+1..n+3 on axis ax."""
+        return 2 * self.nb + 2 * (f - self.n - 1) + ax
+
+    def foot(self, f: int, ax: int) -> tuple[dict[int, float], float]:
+        """x_f^f[ax] as (coefs, const): a constant for the past feet and with ``fixed_feet``."""
+        if f <= self.n:
+            return {}, float(self.pr.plan.footsteps[f, ax])
+        if self.fixed_feet is not None:
+            return {}, float(self.fixed_feet[f - self.n - 1, ax])
+        return {self.ifoot(f, ax): 1.0}, 0.0
+
+    def in_sole_combo(self, point: dict[int, float], const: float, ax: int, weights: dict[int, float],
                       lo_off: float, hi_off: float) -> None:
         """lo_off <= point + const - sum w_f x_f[ax] <= hi_off."""
         co = dict(point)
         c = const
         for f, wgt in weights.items():
-            fc, fk = foot(f, ax)
+            fc, fk = self.foot(f, ax)
             for j, v in fc.items():
                 co[j] = co.get(j, 0.0) - wgt * v
             c -= wgt * fk
-        rows.between(co, lo_off - c, hi_off - c)
+        self.rows.between(co, lo_off - c, hi_off - c)
 
-    # -- ZMP in the support, per block ------------------------------------------------------------
-    lb = np.full(nv, -np.inf)
-    ub = np.full(nv, np.inf)
-    for k, (feet_k, r, kind) in enumerate(pr.phases):
-        if kind == "single":
-            for ax in range(2):
-                in_sole_combo({ipx(k, ax): 1.0}, 0.0, ax, {feet_k[0]: 1.0}, -half[ax], half[ax])
-            continue
-        fa, fb = feet_k
-        if fixed_feet is not None:
-            pa = np.array([foot(fa, 0)[1], foot(fa, 1)[1], 0.0])
-            pb = np.array([foot(fb, 0)[1], foot(fb, 1)[1], 0.0])
-            poly = ConvexPolygon(np.vstack([sole_corners(pa, 2 * hx, 2 * hy), sole_corners(pb, 2 * hx, 2 * hy)]))
+    def _hull_of_fixed(self, a: Sequence[float], b: Sequence[float]) -> ConvexPolygon:
+        """Convex hull of the two soles at the fixed footholds a, b (x, y)."""
+        w, d = 2 * self.hx, 2 * self.hy
+        return ConvexPolygon(np.vstack([sole_corners(np.array([a[0], a[1], 0.0]), w, d),
+                                        sole_corners(np.array([b[0], b[1], 0.0]), w, d)]))
+
+    def support(self, ramps: dict[int, float] | None) -> None:
+        """The ZMP of each block in its support: the sole in single support; in double support the
+        exact hull with fixed feet, else the sole moved along the ramp r_k between the two feet."""
+        half = (self.hx, self.hy)
+        for k, (feet_k, r, kind) in enumerate(self.pr.phases):
+            if kind == "single":
+                for ax in range(2):
+                    self.in_sole_combo({self.ipx(k, ax): 1.0}, 0.0, ax, {feet_k[0]: 1.0}, -half[ax], half[ax])
+                continue
+            fa, fb = feet_k
+            if self.fixed_feet is not None:
+                poly = self._hull_of_fixed((self.foot(fa, 0)[1], self.foot(fa, 1)[1]),
+                                           (self.foot(fb, 0)[1], self.foot(fb, 1)[1]))
+                for nx, ny, d in poly._halfplanes:
+                    self.rows.le({self.ipx(k, 0): nx, self.ipx(k, 1): ny}, d)
+            else:
+                rk = r if ramps is None or k not in ramps else ramps[k]
+                for ax in range(2):
+                    self.in_sole_combo({self.ipx(k, ax): 1.0}, 0.0, ax, {fa: 1.0 - rk, fb: rk}, -half[ax], half[ax])
+
+    def terminal(self, terminal_r: float | None) -> None:
+        """xi(t_s) in the final polygon of feet n+2, n+3: their exact hull (fixed feet), the sole at
+        (1 - r) x_f^{n+2} + r x_f^{n+3} (``terminal_r``), or the box both soles cover at a common x."""
+        n, hx, hy, xi_exp = self.n, self.hx, self.hy, self.xi_exp
+        fa, fb = n + 2, n + 3
+        if self.fixed_feet is not None:
+            poly = self._hull_of_fixed(self.fixed_feet[1], self.fixed_feet[2])
             for nx, ny, d in poly._halfplanes:
-                rows.le({ipx(k, 0): nx, ipx(k, 1): ny}, d)
-        else:
-            rk = r if ramps is None or k not in ramps else ramps[k]
+                co: dict[int, float] = {}
+                for ax, nn in ((0, nx), (1, ny)):
+                    for j, v in xi_exp[ax][0].items():
+                        co[j] = co.get(j, 0.0) + nn * v
+                self.rows.le(co, d - nx * xi_exp[0][1] - ny * xi_exp[1][1])
+        elif terminal_r is not None:
+            half = (hx, hy)
             for ax in range(2):
-                in_sole_combo({ipx(k, ax): 1.0}, 0.0, ax, {fa: 1.0 - rk, fb: rk}, -half[ax], half[ax])
-    # -- terminal: xi(t_s) in the final polygon, the end speed ------------------------------------
-    u = pr.u
-    xi_exp, ze_exp = [], []
-    for ax in range(2):
-        xe = {ipx(k, ax): float(pr.bxi[k]) for k in range(nb)}
-        xe[i_s] = pr.sxi * float(u[ax])
-        ze = {ipx(k, ax): float(pr.bze[k]) for k in range(nb)}
-        ze[i_s] = pr.sze * float(u[ax])
-        xi_exp.append((xe, pr.axi * float(pr.xi0[ax])))
-        ze_exp.append((ze, pr.aze * float(pr.ze0[ax])))
-    fa, fb = n + 2, n + 3
-    if fixed_feet is not None:
-        pa = np.array([*fixed_feet[1], 0.0])
-        pb = np.array([*fixed_feet[2], 0.0])
-        poly = ConvexPolygon(np.vstack([sole_corners(pa, 2 * hx, 2 * hy), sole_corners(pb, 2 * hx, 2 * hy)]))
-        for nx, ny, d in poly._halfplanes:
-            co: dict[int, float] = {}
-            for ax, nn in ((0, nx), (1, ny)):
-                for j, v in xi_exp[ax][0].items():
-                    co[j] = co.get(j, 0.0) + nn * v
-            rows.le(co, d - nx * xi_exp[0][1] - ny * xi_exp[1][1])
-    elif terminal_r is not None:
+                self.in_sole_combo(xi_exp[ax][0], xi_exp[ax][1], ax, {fa: 1.0 - terminal_r, fb: terminal_r},
+                                   -half[ax], half[ax])
+        else:
+            # x within both soles' x ranges, y between the outer edges
+            for f in (fa, fb):
+                self.in_sole_combo(xi_exp[0][0], xi_exp[0][1], 0, {f: 1.0}, -hx, hx)
+            left, right = (fa, fb) if self.pr.plan.sides[fa] == "left" else (fb, fa)
+            self.in_sole_combo(xi_exp[1][0], xi_exp[1][1], 1, {left: 1.0}, -math.inf, hy)
+            self.in_sole_combo(xi_exp[1][0], xi_exp[1][1], 1, {right: 1.0}, -hy, math.inf)
+
+    def end_speed(self) -> None:
+        """|vgain (xi - zeta)| <= END_SPEED at t_s on each axis (the CoM speed at the end)."""
+        vgain = self.pr.vgain
         for ax in range(2):
-            in_sole_combo(xi_exp[ax][0], xi_exp[ax][1], ax, {fa: 1.0 - terminal_r, fb: terminal_r},
-                          -half[ax], half[ax])
-    else:
-        # the box both soles cover at a common x: x within both soles' x ranges, y between the outer edges
-        for f in (fa, fb):
-            in_sole_combo(xi_exp[0][0], xi_exp[0][1], 0, {f: 1.0}, -hx, hx)
-        left, right = (fa, fb) if pr.plan.sides[fa] == "left" else (fb, fa)
-        in_sole_combo(xi_exp[1][0], xi_exp[1][1], 1, {left: 1.0}, -math.inf, hy)
-        in_sole_combo(xi_exp[1][0], xi_exp[1][1], 1, {right: 1.0}, -hy, math.inf)
-    for ax in range(2):
-        co = {j: pr.vgain * v for j, v in xi_exp[ax][0].items()}
-        for j, v in ze_exp[ax][0].items():
-            co[j] = co.get(j, 0.0) - pr.vgain * v
-        c = pr.vgain * (xi_exp[ax][1] - ze_exp[ax][1])
-        rows.between(co, -END_SPEED - c, END_SPEED - c)
-    # -- fall checks (cuts) -------------------------------------------------------------------------
-    R = (pr.pc.fall_margin - 1e-3) * math.cos(math.pi / 16)
-    for m, fa_, fb_, rho in cuts:
-        xr = [pr.xi_row(m, ax) for ax in range(2)]
-        for i in range(16):
-            nx, ny = math.cos(i * math.pi / 8), math.sin(i * math.pi / 8)
-            co = {}
-            const = 0.0
-            for ax, nn in ((0, nx), (1, ny)):
-                if abs(nn) < 1e-15:
-                    continue
-                coef, c0, sc = xr[ax]
-                for k in np.nonzero(coef)[0]:
-                    co[ipx(int(k), ax)] = co.get(ipx(int(k), ax), 0.0) + nn * float(coef[k])
-                co[i_s] = co.get(i_s, 0.0) + nn * sc
-                const += nn * c0
-                for f, wgt in ((fa_, 1.0 - rho), (fb_, rho)):
-                    fc, fk = foot(f, ax)
-                    for j, v in fc.items():
-                        co[j] = co.get(j, 0.0) - nn * wgt * v
-                    const -= nn * wgt * fk
-            rows.le(co, hx * abs(nx) + hy * abs(ny) + R - const)
-    # -- footholds: landing area relative to the (moved) stance, swing reach, the 1-step shift ----
-    if fixed_feet is None:
-        la = pr.lim.landing_area
+            co = {j: vgain * v for j, v in self.xi_exp[ax][0].items()}
+            for j, v in self.ze_exp[ax][0].items():
+                co[j] = co.get(j, 0.0) - vgain * v
+            c = vgain * (self.xi_exp[ax][1] - self.ze_exp[ax][1])
+            self.rows.between(co, -END_SPEED - c, END_SPEED - c)
+
+    def fall_cuts(self, cuts: Sequence[tuple[int, int, int, float]]) -> None:
+        """The fall-check rows (see :func:`_solve_lp`): the 16 half-planes of K + O per cut."""
+        pr, hx, hy = self.pr, self.hx, self.hy
+        R = (pr.pc.fall_margin - 1e-3) * math.cos(math.pi / 16)
+        for m, fa_, fb_, rho in cuts:
+            xr = [pr.xi_row(m, ax) for ax in range(2)]
+            for i in range(16):
+                nx, ny = math.cos(i * math.pi / 8), math.sin(i * math.pi / 8)
+                co: dict[int, float] = {}
+                const = 0.0
+                for ax, nn in ((0, nx), (1, ny)):
+                    if abs(nn) < 1e-15:
+                        continue
+                    coef, c0, sc = xr[ax]
+                    for k in np.nonzero(coef)[0]:
+                        co[self.ipx(int(k), ax)] = co.get(self.ipx(int(k), ax), 0.0) + nn * float(coef[k])
+                    co[self.i_s] = co.get(self.i_s, 0.0) + nn * sc
+                    const += nn * c0
+                    for f, wgt in ((fa_, 1.0 - rho), (fb_, rho)):
+                        fc, fk = self.foot(f, ax)
+                        for j, v in fc.items():
+                            co[j] = co.get(j, 0.0) - nn * wgt * v
+                        const -= nn * wgt * fk
+                self.rows.le(co, hx * abs(nx) + hy * abs(ny) + R - const)
+
+    def footholds(self, one_step: bool) -> None:
+        """Footholds: the landing area relative to the (moved) stance, the swing reach (foot n+1 in
+        world bounds, the later ones relative to their lift-off foot), ``one_step``: n+2, n+3 shifted
+        with n+1; with ``fixed_feet`` all three fixed by their bounds."""
+        n, lb, ub, rows = self.n, self.lb, self.ub, self.rows
+        ifoot, foot = self.ifoot, self.foot
+        if self.fixed_feet is not None:
+            for f in range(3):
+                for ax in range(2):
+                    lb[ifoot(n + 1 + f, ax)] = ub[ifoot(n + 1 + f, ax)] = float(self.fixed_feet[f, ax])
+            return
+        la = self.pr.lim.landing_area
         for f in (n + 1, n + 2, n + 3):
-            side = pr.plan.sides[f]
-            sgn = 1.0 if side == "left" else -1.0  # lateral = sgn * (y_f - y_stance)
-            st = f - 1
-            sx, sxk = foot(st, 0)
-            sy, syk = foot(st, 1)
+            sgn = 1.0 if self.pr.plan.sides[f] == "left" else -1.0  # lateral = sgn * (y_f - y_stance)
+            sx, sxk = foot(f - 1, 0)
+            sy, syk = foot(f - 1, 1)
             co = {ifoot(f, 0): 1.0}
             for j, v in sx.items():
                 co[j] = co.get(j, 0.0) - v
@@ -527,7 +573,7 @@ def _solve_lp(pr: _Problem, one_step: bool, upper: float, *, fixed_feet: np.ndar
             for j, v in sy.items():
                 co[j] = co.get(j, 0.0) - sgn * v
             rows.between(co, la.lateral_min + sgn * syk, la.lateral_max + sgn * syk)
-            lo, hi = pr.reach[f - n - 1]
+            lo, hi = self.pr.reach[f - n - 1]
             for ax in range(2):
                 if f == n + 1:
                     lb[ifoot(f, ax)] = max(lb[ifoot(f, ax)], lo[ax])
@@ -539,31 +585,36 @@ def _solve_lp(pr: _Problem, one_step: bool, upper: float, *, fixed_feet: np.ndar
                         co[j] = co.get(j, 0.0) - v
                     rows.between(co, lo[ax] + sk, hi[ax] + sk)
         if one_step:
+            F = self.pr.plan.footsteps
             for f in (n + 2, n + 3):
                 for ax in range(2):
                     rows.eq({ifoot(f, ax): 1.0, ifoot(n + 1, ax): -1.0}, float(F[f, ax] - F[n + 1, ax]))
-    else:
-        for f in range(3):
-            for ax in range(2):
-                lb[ifoot(n + 1 + f, ax)] = ub[ifoot(n + 1 + f, ax)] = float(fixed_feet[f, ax])
-    lb[i_s], ub[i_s] = 0.0, float(upper)
-    q = np.zeros(nv)
-    q[i_s] = -1.0
-    G = sp.csc_matrix((rows.v, (rows.i, rows.j)), shape=(len(rows.h), nv))
-    A = b = None
-    if rows.b:
-        A = sp.csc_matrix((rows.eq_v, (rows.eq_i, rows.eq_j)), shape=(len(rows.b), nv))
-        b = np.array(rows.b)
-    prob = Problem(P=sp.csc_matrix((nv, nv)), q=q, G=G, h=np.array(rows.h), A=A, b=b, lb=lb, ub=ub,
-                   name="recovery bound")
-    sol = solve_problem(prob, SOLVER, primal_tol=1e-7, dual_tol=1e-3)
-    if not sol.found or sol.x is None:
-        return None
-    x = sol.x
-    p = np.column_stack([x[:nb], x[nb:2 * nb]])
-    feet = x[2 * nb:2 * nb + 6].reshape(3, 2).copy()
-    xi_s = np.array([pr.axi * pr.xi0[ax] + float(pr.bxi @ p[:, ax]) + pr.sxi * u[ax] * x[i_s] for ax in range(2)])
-    return _LPSolution(float(x[i_s]), p, feet, xi_s)
+
+    def solve(self, upper: float) -> _LPSolution | None:
+        """max s, 0 <= s <= ``upper``, subject to the rows; None when the LP has no solution."""
+        from zmpmpc.qp import Problem, solve_problem
+
+        nb, nv, i_s, rows, pr = self.nb, self.nv, self.i_s, self.rows, self.pr
+        self.lb[i_s], self.ub[i_s] = 0.0, float(upper)
+        q = np.zeros(nv)
+        q[i_s] = -1.0
+        G = sp.csc_matrix((rows.v, (rows.i, rows.j)), shape=(len(rows.h), nv))
+        A = b = None
+        if rows.b:
+            A = sp.csc_matrix((rows.eq_v, (rows.eq_i, rows.eq_j)), shape=(len(rows.b), nv))
+            b = np.array(rows.b)
+        prob = Problem(P=sp.csc_matrix((nv, nv)), q=q, G=G, h=np.array(rows.h), A=A, b=b, lb=self.lb, ub=self.ub,
+                       name="recovery bound")
+        sol = solve_problem(prob, SOLVER, primal_tol=1e-7, dual_tol=1e-3)
+        if not sol.found or sol.x is None:
+            return None
+        x = sol.x
+        p = np.column_stack([x[:nb], x[nb:2 * nb]])
+        feet = x[2 * nb:2 * nb + 6].reshape(3, 2).copy()
+        u = pr.u
+        xi_s = np.array([pr.axi * pr.xi0[ax] + float(pr.bxi @ p[:, ax]) + pr.sxi * u[ax] * x[i_s]
+                         for ax in range(2)])
+        return _LPSolution(float(x[i_s]), p, feet, xi_s)
 
 
 def _fall_cuts(pr: _Problem, sol: _LPSolution) -> list[tuple[int, int, int, float]]:
