@@ -51,6 +51,8 @@ so no such term.
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 from zmpmpc._validate import finite_array, integer_in, nonnegative
@@ -107,6 +109,10 @@ def alpha(gains: PreviewGains, m: int, T_dl: float = 0.0) -> float:
     return float(-gains.CB * _ramp_weight(gains, np.array([m]), n_dl)[0])
 
 
+@overload
+def beta(gains: PreviewGains, m: int, nu: int, T_dl: float = 0.0) -> float: ...
+@overload
+def beta(gains: PreviewGains, m: int, nu: np.ndarray, T_dl: float = 0.0) -> np.ndarray: ...
 def beta(gains: PreviewGains, m: int, nu: int | np.ndarray, T_dl: float = 0.0) -> float | np.ndarray:
     """beta(m, nu) = d p_gen(k_s+1) / Delta x_f^{n+1} for an extension of nu samples: Eq. (25),
     or Eq. (24) for ``T_dl`` > 0 (Eq. (24') inside the dual-support ramp). ``nu`` may be an array

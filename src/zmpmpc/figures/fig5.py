@@ -21,12 +21,12 @@ WINDOW_MT = (0.19, 0.75)
 def make(out_dir: pathlib.Path) -> dict:
     g = preview_gains()
     ms = np.arange(1, g.N + 1)
-    a19 = np.array([alpha(g, m) for m in ms])
+    a19 = np.array([alpha(g, int(m)) for m in ms])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.5, 3.4))
     numbers: dict = {"alpha19_peak": float(a19.min()), "alpha19_peak_mT_s": float(ms[np.argmin(a19)] * g.T)}
     for T_dl in T_DLS:
-        a = np.array([alpha(g, m, T_dl) for m in ms])
+        a = np.array([alpha(g, int(m), T_dl) for m in ms])
         ax.plot(ms * g.T, a, label=f"$T_{{dl}}$ = {T_dl:.1f} s")
         n_half = int(round(T_dl / g.T / 2))
         # every m of the dual-support ramp (m <= n_dl/2, Eq. 18') and 16 more across the preview
