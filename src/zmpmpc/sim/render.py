@@ -93,7 +93,7 @@ def record_mp4(sim: "Hrp2Sim", path: str | os.PathLike[str], seconds: float, fps
                 if follow:
                     c = sim.com()
                     cam.lookat[:2] = c[:2]
-                w.append_data(frame(sim, width, height, cam, renderer=r))
+                w.append_data(frame(sim, width, height, cam, renderer=r))  # type: ignore[attr-defined]  # the ffmpeg writer
     finally:
         r.close()
     return out
