@@ -129,12 +129,12 @@ def run(n_cycles: int, n_sparse: int, repeats: int = 1) -> dict:
                    for po in posed] for _ in range(repeats)])
     record("condensed constant-factor quadprog", sols, [decide(s.x, po, c) if s.found else None
                                                          for s, po, c in zip(sols, posed, ctxs)], len(posed))
-    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_codes
 
     t0 = time.perf_counter()
     aset = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps)
     out["active_set_factor_once_us"] = 1e6 * (time.perf_counter() - t0)
-    keys = [row_keys(po.data, int(round(c.t / c.gains.T))) for po, c in zip(posed, ctxs)]
+    keys = [row_codes(po.data, int(round(c.t / c.gains.T))) for po, c in zip(posed, ctxs)]
     runs, iters = [], []
     for _ in range(repeats):  # each repeat: the whole sequence from an empty active set
         aset.reset()

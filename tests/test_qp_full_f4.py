@@ -89,20 +89,28 @@ def _sequence(n_cycles, H=160):
     return ctxs, f, w, [f.build(c) for c in ctxs]
 
 
-def test_active_set_solver_finds_the_quadprog_optimum_on_recorded_cycles():
+@pytest.mark.parametrize("dual_space", [False, True])
+def test_active_set_solver_finds_the_quadprog_optimum_on_recorded_cycles(dual_space):
     """The structured solver (constant P_vv^-1, range-space KKT of the active rows, warm active set)
     returns the optimum of every recorded full-f4 cycle: it passes solve_problem's residual checks,
     and d, nu, p(k_s+1) agree with quadprog's to 1e-7 (both are active-set methods that end on the
-    same KKT system: the differences are rounding in a ~1e4-conditioned system)."""
-    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_keys
+    same KKT system: the differences are rounding in a ~1e4-conditioned system). ``dual_space``: the
+    solver holds the condensed maps (block token), so the loop runs on K = G P^-1 G' from K_pp and the
+    border, and the active set is carried by integer row codes (the fast path); else the row-by-row
+    loop with tuple keys."""
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_codes, row_keys
 
     ctxs, f, w, posed = _sequence(12)
-    k = 2 * f._maps(ctxs[0].gains).nb
-    ws = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n)
+    maps = f._maps(ctxs[0].gains)
+    k = 2 * maps.nb
+    ws = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps if dual_space else None)
+    assert (ws._Kpp is not None) == dual_space
     iters = []
     for po, c in zip(posed, ctxs):
         ref = solve_problem(po.problem, "quadprog")
-        raw = ws.solve(po.problem, row_keys(po.data, int(round(c.t / c.gains.T))))
+        t_index = int(round(c.t / c.gains.T))
+        kk = row_codes(po.data, t_index) if dual_space else row_keys(po.data, t_index)
+        raw = ws.solve(po.problem, kk)
         sol = check(po.problem, raw, "active-set")
         assert sol.found, (c.t, raw.solver_status, sol.primal_residual, sol.dual_residual)
         iters.append(ws.last_iterations)
@@ -162,10 +170,27 @@ def test_block_token_skips_only_the_comparison():
     for po, c in zip(posed, ctxs):
         kk = row_keys(po.data, int(round(c.t / c.gains.T)))
         xa, xb = a.solve(po.problem, kk).x, b.solve(po.problem, kk).x
-        np.testing.assert_array_equal(xa, xb)
+        # with the token the loop also runs in the rows' space (K from K_pp): the same optimum up to rounding
+        np.testing.assert_allclose(xa, xb, rtol=0, atol=1e-9 * max(1.0, float(np.abs(xb).max())))
     pr = posed[0].problem
     P = pr.P.copy()
     P[0, 0] *= 1.0 + 1e-12
     bad = Problem.unchecked(P=P, q=pr.q, G=pr.G, h=pr.h, lb=pr.lb, ub=pr.ub, meta={})
     with pytest.raises(ValueError, match="differs from the factored block"):
         a.solve(bad)
+
+
+def test_row_codes_match_row_keys_one_to_one():
+    """row_codes is row_keys as integers: equal keys <-> equal codes over consecutive cycles (so the carried
+    active set is the same rows), one per row of G."""
+    from zmpmpc.formulations.mpc_active_set import row_codes, row_keys
+
+    ctxs, f, w, posed = _sequence(4)
+    pairs = {}
+    for po, c in zip(posed, ctxs):
+        t_index = int(round(c.t / c.gains.T))
+        kk, cc = row_keys(po.data, t_index), row_codes(po.data, t_index)
+        assert len(kk) == len(cc) == po.problem.G.shape[0]
+        for a, b in zip(kk, cc.tolist()):
+            assert pairs.setdefault(a, b) == b
+    assert len(set(pairs.values())) == len(pairs)

@@ -598,6 +598,7 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
     n_land = 4 if footstep else 0
     m_rows = 4 * K + n_land
     G, h = np.zeros((m_rows, n)), np.zeros(m_rows)  # no rows (m_rows = 0): None in the Problem
+    zmp_rows = (np.zeros(0, np.intp), np.zeros((0, 2)))
     if K:
         idx = sa.i - 1
         cen, half, mv = sa.center, sa.half, sa.moves.astype(float)
@@ -611,6 +612,8 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
         Pv_i = cm.PvE[idx]
         G[:4 * K, :nb] = (Es[..., 0, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
         G[:4 * K, nb:2 * nb] = (Es[..., 1, None] * Pv_i[:, None, None, :]).reshape(4 * K, nb)
+        # the ZMP rows' structure (row j's v part is Es[j] (x) PvE[idx[j]]) for ActiveSetMPC's dual-space loop
+        zmp_rows = (np.repeat(idx, 4).astype(np.intp), Es.reshape(4 * K, 2))
         if footstep:
             G[:4 * K, i_d:i_d + 2] = (Es * (PrV[:, 2] - mv)[:, None, None, None]).reshape(4 * K, 2)
         if duration:
@@ -633,7 +636,7 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
     return Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
                              name=f"mpc(footstep={footstep}, duration={duration})",
                              meta=dict(H=H, nb=nb, const=const, footstep=footstep, duration=duration, soft=soft,
-                                       P_vv_token=cm))
+                                       P_vv_token=cm, zmp_rows=zmp_rows))
 
 
 def first_zmp(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights,

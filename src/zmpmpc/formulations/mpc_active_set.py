@@ -31,6 +31,21 @@ conditions of the convex QP). This loop can cycle from a poor start; after ``max
 solve goes to quadprog (Goldfarb-Idnani's dual method, which terminates) with the constant-block
 factor (``quadprog_backend.BorderedFactor``), and its active rows start the next cycle. The caller
 checks the answer with :func:`zmpmpc.qp.solve.check` like any backend's. The bounds are rows of G.
+
+Rows of the condensed maps (the dual-space loop, used when the solver holds the condensed maps as its
+``block_token`` and the problem carries them with ``meta["zmp_rows"]``, as both builders of
+:mod:`zmpmpc.formulations.mpc` / :mod:`zmpmpc.formulations.mpc_phase` set it). The ZMP row j of G is
++-R_f[:, r] . p(i_j) (the support constraint of ``mpc.build_problem``), and p(i) depends on v only through the
+constant map PvE (the pre-stabilised closed loop of Eq. 8, ``common.closed_loop``): its v part is
+e_j (x) PvE[i_j], e_j = +-R_f[:, r] (2,). With P_vv = blockdiag(B, B) the KKT matrix of any two rows is
+
+    K_jl = g_j P^-1 g_l' = (e_j . e_l) K_pp[i_j, i_l] + U_j S_b^-1 U_l',   K_pp = PvE B^-1 PvE' (once),
+    U = G_v Z - G_b   (block inversion of P above; the landing rows and bounds have no v part),
+
+and x = x_u - P^-1 G_A' lambda has the residual r = (G x_u - h) - K[:, A] lambda. So the loop never forms
+a row's P^-1 g_j: a row entering costs one column K[:, j] (O(m)), an iteration a |A| x |A| solve and an
+O(m |A|) product, and x is formed once at the end, y_v = PvE' (lambda e), P_vv^-1 y_v = (PvE B^-1)' (lambda e).
+Same iterates as the row-by-row loop in exact arithmetic; the answers agree to rounding (tests/test_qp_full_f4.py).
 """
 
 from __future__ import annotations
@@ -39,12 +54,20 @@ import time
 from typing import TYPE_CHECKING, Hashable, Sequence
 
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
 
 from zmpmpc.qp.backends import BackendResult
 from zmpmpc.qp.problem import Problem
 
 if TYPE_CHECKING:  # pragma: no cover
     from zmpmpc.qp.backends.quadprog_backend import BorderedFactor
+
+
+def _solve_small(S: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+    """(x, info) of S x = b by LAPACK's dgesv (LU with partial pivoting, as np.linalg.solve, without its
+    per-call wrapping: ~2 against ~8 us at the working-set sizes here); info != 0: S is singular."""
+    _, _, x, info = _dgesv(S, b, overwrite_a=1, overwrite_b=0)
+    return x, int(info)
 
 
 class ActiveSetMPC:
@@ -84,6 +107,17 @@ class ActiveSetMPC:
             Lb = np.linalg.inv(np.linalg.cholesky(P_vv[:hk, :hk]))
             self._half_inv = Lb.T @ Lb
         self.k, self.n, self.tol, self.max_iter = k, n, tol, max_iter
+        # the dual-space form (module docstring, "Rows of the condensed maps"): with the condensed maps as the
+        # token (their PvE: the ZMP of sample i as a map of one axis' v, a constant of the gains and H) and
+        # P_vv = blockdiag(B, B) with B the maps' Pww, the v part of every ZMP row's P^-1 product is a row of
+        # K_pp = PvE B^-1 PvE', computed here once
+        self._Kpp = self._BM = None
+        PvE = getattr(block_token, "PvE", None)
+        if self._half_inv is not None and isinstance(PvE, np.ndarray) and PvE.ndim == 2 and PvE.shape[1] == hk:
+            self._PvE = PvE
+            Mv = PvE @ self._half_inv                                      # PvE B^-1 (B^-1 symmetric)
+            self._Kpp = Mv @ PvE.T
+            self._BM = np.vstack([self._half_inv, Mv])
         self._active: list[Hashable] = []
         self._factor: BorderedFactor | None = None  # quadprog's bordered factor, built on the first fallback
         self.last_iterations = 0
@@ -123,7 +157,175 @@ class ActiveSetMPC:
         out[k:] = w
         return out
 
-    def solve(self, problem: Problem, keys: Sequence[Hashable] | None = None) -> BackendResult:
+    def _dual_loop(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray, b_idx: np.ndarray,
+                   b_sgn: np.ndarray, zr, A_out: list[int]):
+        """The active-set loop of :meth:`solve` in the space of the rows (module docstring, "Rows of the
+        condensed maps"): the KKT matrix of any rows, K = G P^-1 G' = K0 + U S_b^-1 U', is read from the
+        constant K_pp and the border, and the residual of x = x_u - P^-1 G_A' lambda is
+        r = (G x_u - h) - K[:, A] lambda, so an iteration costs O(m |A|) and x is formed once at the end.
+        ``A`` (the carried rows) is updated in place; returns (x, lambda_A, iterations, status)."""
+        k, n = self.k, self.n
+        hk = k // 2
+        nbd = n - k
+        PvE, Kpp, BM = self._PvE, self._Kpp, self._BM
+        assert Kpp is not None and BM is not None
+        H = PvE.shape[0]
+        idx, Es = zr
+        nz = idx.shape[0]
+        m = G.shape[0]
+        mall = hall.shape[0]
+        c1 = nbd + 1
+        A = list(A_out)
+        # one product [B^-1; PvE B^-1] [P_vb,x q_x | P_vb,y q_y]: Z = P_vv^-1 P_vb, P_vv^-1 q_v, and PvE times both
+        R = np.empty((hk, 2 * c1))
+        R[:, :nbd], R[:, nbd] = P[:hk, k:], q[:hk]
+        R[:, c1:c1 + nbd], R[:, -1] = P[hk:k, k:], q[hk:k]
+        nzc = np.flatnonzero(R.any(axis=0))                                # the d, nu, q columns (s has none)
+        if nzc.size == R.shape[1]:
+            BR = BM @ R                                                    # (hk + H, 2 (nbd + 1))
+        else:
+            BR = np.zeros((BM.shape[0], R.shape[1]))
+            BR[:, nzc] = BM @ R[:, nzc]
+        Zx, Zy = BR[:hk, :nbd], BR[:hk, c1:c1 + nbd]
+        Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :hk] @ Zx - P[k:, hk:k] @ Zy)
+        # x_u = -P^-1 q (block inversion, class docstring): w = S_b^-1 (q_b - Z'q_v), x_u = -[P_vv^-1 q_v - Z w; w]
+        w = Sb_inv @ (q[k:] - Zx.T @ q[:hk] - Zy.T @ q[hk:k])
+        xu = np.empty(n)
+        xu[:hk] = Zx @ w - BR[:hk, nbd]
+        xu[hk:k] = Zy @ w - BR[:hk, -1]
+        xu[k:] = -w
+        # the rows' border columns (G rows, then the bounds as rows sgn x_i <= sgn bound_i) and, per ZMP row, the
+        # v part through PvE: U = G_v Z - G_b, r0 = G x_u - h
+        Gb = np.zeros((mall, nbd))
+        Gb[:m] = G[:, k:]
+        if b_idx.size:
+            Gb[m + np.arange(b_idx.size), b_idx - k] = b_sgn
+        PB = BR[hk:][idx]                                                  # (nz, 2 (nbd + 1)): rows of PvE [Z q]
+        ex, ey = Es[:, 0, None], Es[:, 1, None]
+        U = -Gb
+        PZz = ex * PB[:, :nbd] + ey * PB[:, c1:c1 + nbd]                   # (G_v Z) of the ZMP rows
+        U[:nz] += PZz
+        r0 = Gb @ xu[k:] - hall
+        r0[:nz] += PZz @ w - ex[:, 0] * PB[:, nbd] - ey[:, 0] * PB[:, -1]
+        US = U @ Sb_inv
+        cap = max(2 * len(A) + 8, 32)
+        Kc = np.empty((mall, cap))                                         # the columns K[:, A], in A's order
+
+        def cols_of(J: list[int], at: int) -> None:
+            """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
+            nonlocal Kc, cap
+            if at + len(J) > cap:
+                cap = 2 * (at + len(J))
+                grown = np.empty((mall, cap))
+                grown[:, :at] = Kc[:, :at]
+                Kc = grown
+            if len(J) == 1:
+                j = J[0]
+                c = Kc[:, at]
+                np.matmul(US, U[j], out=c)
+                if j < nz:
+                    c[:nz] += (Es @ Es[j]) * Kpp[idx[j]][idx]
+                return
+            Ja = np.asarray(J, dtype=np.intp)
+            blk = Kc[:, at:at + len(J)]
+            np.matmul(US, U[Ja].T, out=blk)
+            zj = Ja < nz
+            if zj.any():
+                Jz = Ja[zj]
+                blk[:nz, zj] += (Es @ Es[Jz].T) * Kpp[idx[Jz]][:, idx].T   # K_pp symmetric
+
+        if A:
+            cols_of(A, 0)
+        # Lawson and Hanson's active-set method on the dual min_{lambda >= 0} 1/2 lambda'K lambda - r0'lambda
+        # (x = x_u - P^-1 G'lambda; its gradient is -r): lambda stays feasible, a row enters with r_j > tol, and
+        # when the solve on the working set has a negative entry the step towards it stops where the first
+        # multiplier reaches 0 and that row leaves (the dual objective decreases: the loop does not cycle).
+        # The carried rows start at lambda = 0, so a wrong one leaves at the first solve.
+        lam = np.zeros(len(A))
+        it, status = 0, "max_iter"
+        while it < self.max_iter:
+            it += 1
+            na = len(A)
+            if na:
+                KA = Kc[:, :na]
+                z, info = _solve_small(KA[A], r0[A])
+                if info != 0:
+                    A.pop()  # a dependent row entered (singular K_AA): drop it and continue
+                    lam = lam[:-1]
+                    continue
+                neg = z < 0.0
+                if neg.any():
+                    ratio = lam[neg] / (lam[neg] - z[neg])
+                    alpha = float(ratio.min())
+                    lam = lam + alpha * (z - lam)
+                    out = np.flatnonzero(neg)[ratio <= alpha]                  # the rows whose multiplier reached 0
+                    keep = np.ones(na, bool)
+                    keep[out] = False
+                    A = [a_ for a_, kp in zip(A, keep) if kp]
+                    lam = lam[keep]
+                    Kc[:, :len(A)] = Kc[:, :na][:, keep]
+                    continue
+                lam = z
+                r = r0 - KA @ lam
+            else:
+                r = r0
+            j = int(np.argmax(r))
+            if r[j] > self.tol and j not in A:
+                cols_of([j], na)
+                # exact dependence needs a row without v part (a bound, a landing row) or both sides of one ZMP
+                # edge (rows 2q, 2q + 1 of the builders' order (sample, edge, sign)); only those are tested
+                if na and (j >= nz or (j ^ 1) in A):
+                    # a row (nearly) dependent on the working set (g_j = c'G_A: e.g. both sides of a ZMP pair and
+                    # the slack bound while s < 0) makes K_AA + j singular; then, as in Goldfarb and Idnani's dual
+                    # method, move along the null direction (lambda_A - t c, lambda_j = t), which raises the dual
+                    # objective by t r_j, until the first multiplier with c_i > 0 reaches 0, and swap that row out
+                    kAj = Kc[A, na]
+                    cdir, info = _solve_small(Kc[:, :na][A], kAj)
+                    Kjj = float(Kc[j, na])
+                    if info == 0 and Kjj - float(kAj @ cdir) <= 1e-10 * max(Kjj, 1e-300):
+                        pos = cdir > 1e-12 * max(1.0, float(np.abs(cdir).max()))
+                        if not pos.any():
+                            status = "infeasible"  # no multiplier can absorb the row: the rows are inconsistent
+                            break
+                        ratio = lam[pos] / cdir[pos]
+                        t = float(ratio.min())
+                        i_out = int(np.flatnonzero(pos)[int(np.argmin(ratio))])
+                        lam = lam - t * cdir
+                        keep = np.ones(na + 1, bool)
+                        keep[i_out] = False
+                        A.append(j)
+                        lam = np.append(lam, t)[keep]
+                        A = [a_ for a_, kp in zip(A, keep) if kp]
+                        Kc[:, :na] = Kc[:, :na + 1][:, keep]
+                        continue
+                A.append(j)
+                lam = np.append(lam, 0.0)
+                continue
+            status = "solved"
+            break
+        A_out[:] = A
+        if not (A and lam.shape == (len(A),)):
+            return xu, lam, it, status
+        # x = x_u - P^-1 y, y = G_A' lambda: y_v = (Es (x) PvE)' lambda = PvE' wv per axis, so P_vv^-1 y_v =
+        # (PvE B^-1)' wv and Z'y_v = (PvE Z)' wv (both from the products above)
+        Aa = np.asarray(A, dtype=np.intp)
+        yb = Gb[Aa].T @ lam
+        wv = np.zeros((2, H))
+        za = Aa < nz
+        if za.any():
+            ia, la = idx[Aa[za]], lam[za]
+            np.add.at(wv[0], ia, la * Es[Aa[za], 0])
+            np.add.at(wv[1], ia, la * Es[Aa[za], 1])
+        PvZ = BR[hk:]                                                      # PvE [Z_x, ., Z_y, .] (H rows)
+        w2 = Sb_inv @ (yb - PvZ[:, :nbd].T @ wv[0] - PvZ[:, c1:c1 + nbd].T @ wv[1])
+        By = wv @ BM[hk:]                                                  # (2, hk): B^-1 PvE' wv per axis
+        x = xu.copy()
+        x[:hk] -= By[0] - Zx @ w2
+        x[hk:k] -= By[1] - Zy @ w2
+        x[k:] -= w2
+        return x, lam, it, status
+
+    def solve(self, problem: Problem, keys: Sequence[Hashable] | np.ndarray | None = None) -> BackendResult:
         """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
         one hashable per row of G (e.g. (sample time, edge, sign)) to carry the active set from the
         previous solve; without them the row indices are carried. The multipliers are returned in
@@ -145,18 +347,20 @@ class ActiveSetMPC:
         if keys is not None and len(keys) != m:
             raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
         # bounds as rows: -x_i <= -lb_i, x_i <= ub_i
-        b_idx, b_sgn, b_rhs = [], [], []
-        for bound, sgn in ((problem.lb, -1.0), (problem.ub, 1.0)):
-            if bound is not None:
-                for i in np.flatnonzero(np.isfinite(bound)):
-                    b_idx.append(int(i))
-                    b_sgn.append(sgn)
-                    b_rhs.append(sgn * float(bound[i]))
+        b_parts = [(np.flatnonzero(np.isfinite(bound)), sgn, bound) for bound, sgn in
+                   ((problem.lb, -1.0), (problem.ub, 1.0)) if bound is not None]
+        b_idx = [int(i) for ii, _, _ in b_parts for i in ii]
+        b_sgn = [sgn for ii, sgn, _ in b_parts for _ in ii]
+        b_rhs = [sgn * float(bound[i]) for ii, sgn, bound in b_parts for i in ii]
         nb = len(b_idx)
         b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
         hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
-        self._border(P)
-        xu = -self._apply(problem.q)
+        zr = problem.meta.get("zmp_rows") if trusted else None
+        structured = (self._Kpp is not None and zr is not None and m >= len(zr[0]) and k < n
+                      and (nb == 0 or int(b_idx_a.min()) >= k))
+        if not structured:
+            self._border(P)
+            xu = -self._apply(problem.q)
 
         def row(j: int) -> np.ndarray:
             if j < m:
@@ -176,24 +380,42 @@ class ActiveSetMPC:
         def key_of(j: int) -> Hashable:
             if j >= m:
                 return ("bound", b_idx[j - m], b_sgn[j - m])
-            return keys[j] if keys is not None else j
+            if keys is None:
+                return j
+            if isinstance(keys, np.ndarray):
+                return int(keys[j])
+            return keys[j]
 
         A: list[int] = []
-        where = dict(zip(keys, range(m))) if (keys is not None and self._active) else {}
+        coded = isinstance(keys, np.ndarray)
+        if isinstance(keys, np.ndarray) and self._active:  # integer row codes (row_codes): one vectorised match
+            kc: np.ndarray = keys
+            act = np.array([a for a in self._active if not isinstance(a, tuple)], dtype=kc.dtype)
+            if act.size and m:
+                order = np.argsort(kc, kind="stable")
+                sk = kc[order]
+                at = np.minimum(np.searchsorted(sk, act), m - 1)
+                A = order[at[sk[at] == act]].tolist()
+        where = dict(zip(keys, range(m))) if (keys is not None and self._active and not coded) else {}
         for key in self._active:  # the previous active rows that exist in this problem
             if isinstance(key, tuple) and key and key[0] == "bound":
                 j = next((m + i for i in range(nb) if (b_idx[i], b_sgn[i]) == key[1:]), None)
+            elif coded:
+                continue
             elif keys is None:
                 j = key if isinstance(key, int) and key < m else None
             else:
                 j = where.get(key)
             if j is not None and j not in A:
                 A.append(j)
+        if structured:
+            x, lam, it, status = self._dual_loop(P, problem.q, G, hall, b_idx_a, b_sgn_a, zr, A)
+        else:
+            x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
         # working set: rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j)
-        GA = [row(j) for j in A]
-        W = list(self._apply(np.array(GA).T).T) if A else []
-        x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
-        while it < self.max_iter:
+        GA = [row(j) for j in A] if not structured else []
+        W = list(self._apply(np.array(GA).T).T) if (A and not structured) else []
+        while not structured and it < self.max_iter:
             it += 1
             if A:
                 Ga, Wa = np.array(GA), np.array(W)
@@ -266,3 +488,16 @@ def row_keys(inp, t_index: int, footstep: bool = True) -> list[tuple]:
     if footstep:
         keys += [("landing", j) for j in range(4)]
     return keys
+
+
+def row_codes(inp, t_index: int, footstep: bool = True) -> np.ndarray:
+    """:func:`row_keys` as integers (one per row of G, same order), for :meth:`ActiveSetMPC.solve`'s vectorised
+    carry-over: 4 (t_index + i) + 2 r + [sign < 0] for the ZMP rows, -1 - j for the landing rows."""
+    from zmpmpc.formulations.common import SupportArrays
+
+    i = SupportArrays.of(inp.supports).i.astype(np.int64)
+    codes = (4 * (t_index + i))[:, None] + np.arange(4, dtype=np.int64)[None, :]   # (r, sign): (0,+) (0,-) (1,+) (1,-)
+    out = codes.reshape(-1)
+    if footstep:
+        out = np.concatenate([out, -1 - np.arange(4, dtype=np.int64)])
+    return out

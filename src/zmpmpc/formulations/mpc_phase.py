@@ -258,6 +258,10 @@ class PhaseMaps:
         if soft:
             G[:4 * K, L.i_s] = -1.0
         self.G0 = G
+        # the ZMP rows' structure for ActiveSetMPC's dual-space loop: row j's v part is Es[j] (x) PvE[idx[j]]
+        self.zmp_rows = (idx[rep].astype(np.intp), np.ascontiguousarray(Es))
+        for arr in self.zmp_rows:
+            arr.setflags(write=False)
         self.lb = self.ub = None
         if duration or soft:
             lb = np.full(n_var, -np.inf)
@@ -314,7 +318,7 @@ class PhaseMaps:
         pr = Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
                                name=name, meta=dict(H=self.H, nb=nb, const=0.5 * float(quad[0]),
                                                     footstep=self.footstep, duration=self.duration, soft=L.soft,
-                                                    P_vv_token=self.cm))
+                                                    P_vv_token=self.cm, zmp_rows=self.zmp_rows))
         return pr, out
 
     def first_zmp(self, x: np.ndarray, out: np.ndarray):
