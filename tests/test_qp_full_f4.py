@@ -89,22 +89,27 @@ def _sequence(n_cycles, H=160):
     return ctxs, f, w, [f.build(c) for c in ctxs]
 
 
-@pytest.mark.parametrize("dual_space", [False, True])
-def test_active_set_solver_finds_the_quadprog_optimum_on_recorded_cycles(dual_space):
+@pytest.mark.parametrize("dual_space,kernel", [(False, False), (True, False), (True, True)])
+def test_active_set_solver_finds_the_quadprog_optimum_on_recorded_cycles(dual_space, kernel):
     """The structured solver (constant P_vv^-1, range-space KKT of the active rows, warm active set)
     returns the optimum of every recorded full-f4 cycle: it passes solve_problem's residual checks,
     and d, nu, p(k_s+1) agree with quadprog's to 1e-7 (both are active-set methods that end on the
     same KKT system: the differences are rounding in a ~1e4-conditioned system). ``dual_space``: the
     solver holds the condensed maps (block token), so the loop runs on K = G P^-1 G' from K_pp and the
     border, and the active set is carried by integer row codes (the fast path); else the row-by-row
-    loop with tuple keys."""
+    loop with tuple keys. ``kernel``: the dual-space loop compiled (skipped without a C compiler)."""
+    from zmpmpc.formulations import _active_set_kernel
     from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_codes, row_keys
 
+    if kernel and _active_set_kernel.load() is None:
+        pytest.skip("no C compiler (or ZMPMPC_NO_KERNEL set): the compiled loop is not available")
     ctxs, f, w, posed = _sequence(12)
     maps = f._maps(ctxs[0].gains)
     k = 2 * maps.nb
-    ws = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps if dual_space else None)
+    ws = ActiveSetMPC(posed[0].problem.P[:k, :k], posed[0].problem.n, block_token=maps if dual_space else None,
+                      kernel=kernel)
     assert (ws._Kpp is not None) == dual_space
+    assert (ws.kernel is not None) == kernel
     iters = []
     for po, c in zip(posed, ctxs):
         ref = solve_problem(po.problem, "quadprog")
@@ -194,3 +199,27 @@ def test_row_codes_match_row_keys_one_to_one():
         for a, b in zip(kk, cc.tolist()):
             assert pairs.setdefault(a, b) == b
     assert len(set(pairs.values())) == len(pairs)
+
+
+def test_compiled_dual_loop_equals_the_python_loop_on_recorded_cycles():
+    """The compiled dual-space loop runs the Python loop's algorithm (same steps, tests, tolerances) with the
+    arithmetic in another order: on 20 recorded cycles in order it ends on the same working set, with the
+    same iteration count, and x agrees to rounding (1e-9 of |x|)."""
+    from zmpmpc.formulations import _active_set_kernel
+    from zmpmpc.formulations.mpc_active_set import ActiveSetMPC, row_codes
+
+    if _active_set_kernel.load() is None:
+        pytest.skip("no C compiler (or ZMPMPC_NO_KERNEL set)")
+    ctxs, f, w, posed = _sequence(20)
+    maps = f._maps(ctxs[0].gains)
+    k = 2 * maps.nb
+    pr0 = posed[0].problem
+    a = ActiveSetMPC(pr0.P[:k, :k], pr0.n, block_token=maps, kernel=True)
+    b = ActiveSetMPC(pr0.P[:k, :k], pr0.n, block_token=maps, kernel=False)
+    for po, c in zip(posed, ctxs):
+        kk = row_codes(po.data, int(round(c.t / c.gains.T)))
+        ra, rb = a.solve(po.problem, kk), b.solve(po.problem, kk)
+        assert ra.status == rb.status == "solved"
+        assert sorted(a._active, key=str) == sorted(b._active, key=str)
+        assert a.last_iterations == b.last_iterations
+        np.testing.assert_allclose(ra.x, rb.x, rtol=0, atol=1e-9 * max(1.0, float(np.abs(rb.x).max())))

@@ -51,7 +51,7 @@ Same iterates as the row-by-row loop in exact arithmetic; the answers agree to r
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Hashable, Sequence
+from typing import TYPE_CHECKING, Any, Hashable, Sequence
 
 import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
@@ -81,7 +81,7 @@ class ActiveSetMPC:
     """
 
     def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60,
-                 block_token: object = None) -> None:
+                 block_token: object = None, kernel: bool = True) -> None:
         P_vv = np.asarray(P_vv, dtype=float)
         k = P_vv.shape[0]
         if P_vv.shape != (k, k) or not 0 < k <= n:
@@ -112,12 +112,21 @@ class ActiveSetMPC:
         # P_vv = blockdiag(B, B) with B the maps' Pww, the v part of every ZMP row's P^-1 product is a row of
         # K_pp = PvE B^-1 PvE', computed here once
         self._Kpp = self._BM = None
+        #: the compiled dual-space loop (ctypes function) or None (the Python loop); set with ``kernel=True``
+        self.kernel: Any = None
+        self._kernel_ws: dict = {}
         PvE = getattr(block_token, "PvE", None)
         if self._half_inv is not None and isinstance(PvE, np.ndarray) and PvE.ndim == 2 and PvE.shape[1] == hk:
             self._PvE = PvE
             Mv = PvE @ self._half_inv                                      # PvE B^-1 (B^-1 symmetric)
             self._Kpp = Mv @ PvE.T
             self._BM = np.vstack([self._half_inv, Mv])
+            self._Mv = np.ascontiguousarray(self._BM[hk:])
+            self._BMT = np.ascontiguousarray(self._BM.T)                   # (hk, hk + H), for the kernel
+            if kernel:
+                from zmpmpc.formulations import _active_set_kernel
+
+                self.kernel = _active_set_kernel.load()
         self._active: list[Hashable] = []
         self._factor: BorderedFactor | None = None  # quadprog's bordered factor, built on the first fallback
         self.last_iterations = 0
@@ -157,6 +166,48 @@ class ActiveSetMPC:
         out[k:] = w
         return out
 
+    def _dual_loop_compiled(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray, b_idx: np.ndarray,
+                            b_sgn: np.ndarray, zr, A_out: list[int]):
+        """:meth:`_dual_loop` through the compiled kernel (:mod:`zmpmpc.formulations._active_set_kernel`); None
+        when the sizes are outside the kernel's (the Python loop then runs)."""
+        from zmpmpc.formulations import _active_set_kernel as ker
+
+        k, n = self.k, self.n
+        hk = k // 2
+        PvE = self._PvE
+        H = PvE.shape[0]
+        idx, Es = zr
+        nz, m, nbnd = int(idx.shape[0]), int(G.shape[0]), int(b_idx.shape[0])
+        mall = m + nbnd
+        if not 1 <= n - k <= 8 or mall == 0:
+            return None
+        key = (n, H, hk, mall)
+        ws = self._kernel_ws.get(key)
+        if ws is None:
+            nd, nl = ker.work_sizes(n, H, hk, mall)
+            arrs = (np.empty(nd), np.empty(nl, np.int64), np.empty(mall, np.int64), np.empty(mall), np.empty(n),
+                    np.zeros(2, np.int64))
+            assert self._Kpp is not None
+            ptrs = tuple(a.ctypes.data for a in arrs) + (arrs[5].ctypes.data + 8, self._Kpp.ctypes.data,
+                                                         self._BMT.ctypes.data, self._Mv.ctypes.data)
+            ws = self._kernel_ws[key] = (arrs, ptrs)
+        (work, iwork, Abuf, lam, x, io), (p_work, p_iwork, p_A, p_lam, p_x, p_io, p_it, p_K, p_BMT, p_Mv) = ws
+        na = len(A_out)
+        Abuf[:na] = A_out
+        io[0] = na
+        arg = [np.ascontiguousarray(a, dtype=t) for a, t in ((P, float), (q, float), (G, float), (hall, float),
+                                                              (b_idx, np.int64), (b_sgn, float), (idx, np.int64),
+                                                              (Es, float))]
+        pa = [a.ctypes.data for a in arg]
+        rc = self.kernel(k, n, H, nz, m, nbnd, *pa, p_K, p_BMT, p_Mv, p_A, p_io, self.max_iter, self.tol,
+                         p_x, p_lam, p_it, p_work, p_iwork)
+        if rc == 3:
+            return None
+        na = int(io[0])
+        A_out[:] = Abuf[:na].tolist()
+        status = {0: "solved", 1: "max_iter", 2: "infeasible"}[rc]
+        return x.copy(), lam[:na].copy(), int(io[1]), status
+
     def _dual_loop(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray, b_idx: np.ndarray,
                    b_sgn: np.ndarray, zr, A_out: list[int]):
         """The active-set loop of :meth:`solve` in the space of the rows (module docstring, "Rows of the
@@ -164,6 +215,10 @@ class ActiveSetMPC:
         constant K_pp and the border, and the residual of x = x_u - P^-1 G_A' lambda is
         r = (G x_u - h) - K[:, A] lambda, so an iteration costs O(m |A|) and x is formed once at the end.
         ``A`` (the carried rows) is updated in place; returns (x, lambda_A, iterations, status)."""
+        if self.kernel is not None:
+            got = self._dual_loop_compiled(P, q, G, hall, b_idx, b_sgn, zr, A_out)
+            if got is not None:
+                return got
         k, n = self.k, self.n
         hk = k // 2
         nbd = n - k
