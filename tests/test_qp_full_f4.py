@@ -187,8 +187,8 @@ def test_block_token_skips_only_the_comparison():
 
 def test_row_codes_match_row_keys_one_to_one():
     """row_codes is row_keys as integers: equal keys <-> equal codes over consecutive cycles (so the carried
-    active set is the same rows), one per row of G."""
-    from zmpmpc.formulations.mpc_active_set import row_codes, row_keys
+    active set is the same rows), one per row of G; codes_of (from the builder's meta) gives the same codes."""
+    from zmpmpc.formulations.mpc_active_set import codes_of, row_codes, row_keys
 
     ctxs, f, w, posed = _sequence(4)
     pairs = {}
@@ -196,6 +196,7 @@ def test_row_codes_match_row_keys_one_to_one():
         t_index = int(round(c.t / c.gains.T))
         kk, cc = row_keys(po.data, t_index), row_codes(po.data, t_index)
         assert len(kk) == len(cc) == po.problem.G.shape[0]
+        np.testing.assert_array_equal(codes_of(po.problem), cc)
         for a, b in zip(kk, cc.tolist()):
             assert pairs.setdefault(a, b) == b
     assert len(set(pairs.values())) == len(pairs)

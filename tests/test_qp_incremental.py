@@ -49,11 +49,15 @@ def _recorded_class(reason: str) -> str:
     return reason.split(":")[0].strip()
 
 
-@pytest.mark.parametrize("name", list(CONFIGS))
-def test_decisions_equal_the_recorded_ones(name):
+@pytest.mark.parametrize("name,solver", [(n, None) for n in CONFIGS] +
+                         [(n, "active_set") for n in ("f3", "f4", "f4_enum")])
+def test_decisions_equal_the_recorded_ones(name, solver):
+    """``solver``: None, the default of the configuration; "active_set", the project's own active-set
+    solver of the condensed MPC (mpc_active_set, the active set carried between cycles): the same
+    decisions as the recording (made with DAQP through qpsolvers)."""
     from zmpmpc.adjusters.qp import QPAdjuster
 
-    adj = QPAdjuster(time_budget_s=np.inf, **CONFIGS[name])
+    adj = QPAdjuster(time_budget_s=np.inf, **CONFIGS[name], **({} if solver is None else {"solver": solver}))
     cycles = _cycles(name)
     n_solved = 0
     for ctx, want in cycles:

@@ -222,7 +222,8 @@ def _run(args: argparse.Namespace) -> int:
             pr.to_npz(d / f"{i:04d}.npz")
     solvers = args.solvers.split(",") if args.solvers else [
         s for s in available_solvers() if s not in ("casadi:ipopt", "qpsolvers:osqp", "casadi:osqp", "casadi:proxqp",
-                                                    "proxqp_sparse", "casadi:highs", "casadi:daqp")]
+                                                    "proxqp_sparse", "casadi:highs", "casadi:daqp",
+                                                    "active_set")]  # structured MPC only (else quadprog)
     maxp = 30 if args.quick else 120
     total = sum(min(len(p), maxp) for p in problems.values()) * len(solvers) * 2
     with tqdm(total=total, desc="bench solvers", disable=args.no_progress) as bar:

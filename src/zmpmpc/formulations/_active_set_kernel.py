@@ -96,14 +96,15 @@ static int small_inv(const double *s, double *out, int n) {
 }
 
 /* Arguments: sizes k (v variables, 2 hk), n, H (rows of PvE), nz (ZMP rows), m (rows of G), nbnd (bound rows);
-   P (n x n), q (n), G (m x n), hall (m + nbnd), b_idx/b_sgn (the bounds as rows sgn x_i <= sgn bound_i),
+   Pb = P[:, k:] (n x nbd; P symmetric), q (n), Gb_in = G[:, k:] (m x nbd), hall (m + nbnd),
+   b_idx/b_sgn (the bounds as rows sgn x_i <= sgn bound_i),
    idx (nz, sample row of PvE), Es (nz x 2), Kpp (H x H), BMT (hk x (hk + H): [B^-1; PvE B^-1]'), Mv (H x hk,
    PvE B^-1);
    A (capacity m + nbnd, in: the carried rows, out: the working set), na_io (in/out its size), max_iter, tol;
    out: x (n), lam (m + nbnd), iters; work: doubles, see the Python caller's layout (work_sizes).
    Returns 0 solved, 1 max_iter, 2 infeasible (dependent row no multiplier absorbs), 3 singular S_b or bad size. */
 int dual_loop(int k, int n, int H, int nz, int m, int nbnd,
-              const double *P, const double *q, const double *G, const double *hall,
+              const double *Pb, const double *q, const double *Gb_in, const double *hall,
               const long *b_idx, const double *b_sgn, const long *idx, const double *Es,
               const double *Kpp, const double *BMT, const double *Mv,
               long *A, long *na_io, int max_iter, double tol,
@@ -134,7 +135,7 @@ int dual_loop(int k, int n, int H, int nz, int m, int nbnd,
     for (int jj = 0; jj < hk; jj++) {
         const double *restrict bm = BMT + (long)jj * L;
         for (int a = 0; a < 2; a++) for (int c = 0; c < c1; c++) {
-            double v = (c < nbd) ? P[(long)(a * hk + jj) * n + k + c] : q[a * hk + jj];
+            double v = (c < nbd) ? Pb[(long)(a * hk + jj) * nbd + c] : q[a * hk + jj];
             if (v == 0.0) continue;
             double *restrict out = BR + (long)(a * c1 + c) * L;
             for (int i = 0; i < L; i++) out[i] += bm[i] * v;
@@ -142,9 +143,9 @@ int dual_loop(int k, int n, int H, int nz, int m, int nbnd,
     }
     /* S_b = P_bb - sum_a P_b,a Z_a */
     for (int b1 = 0; b1 < nbd; b1++) for (int b2 = 0; b2 < nbd; b2++) {
-        double s = P[(long)(k + b1) * n + k + b2];
+        double s = Pb[(long)(k + b1) * nbd + b2];
         for (int a = 0; a < 2; a++)
-            for (int i = 0; i < hk; i++) s -= P[(long)(k + b1) * n + a * hk + i] * BZ(a, i, b2);
+            for (int i = 0; i < hk; i++) s -= Pb[(long)(a * hk + i) * nbd + b1] * BZ(a, i, b2);  /* P symmetric */
         Sb[b1 * nbd + b2] = s;
     }
     if (small_inv(Sb, Sbi, nbd)) return 3;
@@ -173,7 +174,7 @@ int dual_loop(int k, int n, int H, int nz, int m, int nbnd,
     /* rows: G_b, U = G_v Z - G_b, r0 = G x_u - h, US = U S_b^-1 */
     for (int j = 0; j < mall; j++) {
         double *gb = Gb + (long)j * nbd, *u = U + (long)j * nbd;
-        if (j < m) for (int b = 0; b < nbd; b++) gb[b] = G[(long)j * n + k + b];
+        if (j < m) for (int b = 0; b < nbd; b++) gb[b] = Gb_in[(long)j * nbd + b];
         else {
             for (int b = 0; b < nbd; b++) gb[b] = 0.0;
             gb[b_idx[j - m] - k] = b_sgn[j - m];

@@ -392,6 +392,7 @@ class MPCFormulation:
             return Posed(pr, inp)
         pr = build_problem_cached(inp, ctx.gains, footstep=True, duration=self.duration, weights=self.weights,
                                   blocks=self.blocks, landing=self._landing(ctx), maps=self._maps(ctx.gains))
+        pr.meta["t_index"] = int(round(ctx.t / ctx.gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
         return Posed(pr, inp)
 
     def solve(self, posed: Posed, solver: str, **settings: Any):
@@ -406,6 +407,8 @@ class MPCFormulation:
         from zmpmpc.qp.solve import check, resolve_solver, solve_problem
 
         pr = posed.problem
+        if solver == "active_set":
+            return self._solve_active_set(pr, **settings)
         nb = pr.meta.get("nb") if (self.duration and self.cached) else None
         if nb is None or pr.G is None:
             return solve_problem(pr, solver, **settings)
@@ -434,6 +437,27 @@ class MPCFormulation:
             x[i_d:i_d + 2] -= c * x[i_nu]
             raw.x = x
         return check(pr, raw, name)
+
+    def _solve_active_set(self, pr: Problem, **settings: Any):
+        """The project's active-set solver (:mod:`zmpmpc.qp.backends.active_set_backend`) with this
+        formulation's own workspace (the active set carried from this formulation's previous solve only);
+        a problem without the structure, or an answer that fails the checks, is solved by DAQP as ``solve``
+        does for the default."""
+        from zmpmpc.qp.backends import active_set_backend as asb
+        from zmpmpc.qp.solve import check
+
+        if settings:
+            raise ValueError(f"solver 'active_set' takes no settings, got {sorted(settings)}")
+        if asb.applies(pr):
+            cm = pr.meta["P_vv_token"]
+            held: dict = self.__dict__.setdefault("_aset_ws", {})
+            ws = held.get(pr.n)
+            if ws is None or ws.block_token is not cm:
+                ws = held[pr.n] = asb.workspace(cm, pr.n)
+            sol = check(pr, asb.solve_with(ws, pr), "active_set")
+            if sol.found:
+                return sol
+        return self.solve(Posed(pr, None), "daqp")
 
     def _maps(self, gains) -> "CondensedMaps":
         """The condensed maps of this formulation's (gains, H, blocks, w_du), held between cycles."""

@@ -166,41 +166,134 @@ class ActiveSetMPC:
         out[k:] = w
         return out
 
+    def _solve_fast(self, problem: Problem, keys: np.ndarray | None, t0: float) -> BackendResult | None:
+        """:meth:`solve` for a trusted problem with the ZMP rows' structure through the compiled loop, with the
+        least Python around it (the same rows, bounds, carry-over and multipliers as the general path); None
+        when the problem is not of that kind or the loop does not reach the optimum (the general path then
+        runs, with its quadprog fallback)."""
+        meta = problem.meta
+        zr = meta.get("zmp_rows")
+        P, G, h = problem.P, problem.G, problem.h
+        if (zr is None or self._Kpp is None or meta.get("P_vv_token") is not self.block_token
+                or not isinstance(P, np.ndarray) or not isinstance(G, np.ndarray) or h is None):
+            return None
+        n, k = self.n, self.k
+        m = G.shape[0]
+        if P.shape != (n, n) or G.shape[1] != n or m < zr[0].shape[0] or not 1 <= n - k <= 8:
+            return None
+        if keys is not None and len(keys) != m:
+            raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
+        lb, ub = problem.lb, problem.ub
+        b_lb = np.flatnonzero(lb > -np.inf) if lb is not None else np.zeros(0, np.intp)
+        b_ub = np.flatnonzero(ub < np.inf) if ub is not None else np.zeros(0, np.intp)
+        nlb = b_lb.shape[0]
+        b_idx = np.concatenate([b_lb, b_ub])
+        if b_idx.size and int(b_idx.min()) < k:
+            return None
+        b_sgn = np.concatenate([np.full(nlb, -1.0), np.ones(b_ub.shape[0])])
+        nbnd = b_idx.shape[0]
+        hall = np.concatenate([h, -lb[b_lb] if lb is not None else np.zeros(0),
+                               ub[b_ub] if ub is not None else np.zeros(0)])
+        A: list[int] = []
+        if self._active:
+            codes = [a for a in self._active if not isinstance(a, tuple)]
+            if codes and m:
+                if keys is None:
+                    A = [int(c) for c in codes if isinstance(c, (int, np.integer)) and 0 <= c < m]
+                else:
+                    act = np.array(codes, dtype=keys.dtype)
+                    order = np.argsort(keys, kind="stable")
+                    sk = keys[order]
+                    at = np.minimum(np.searchsorted(sk, act), m - 1)
+                    A = order[at[sk[at] == act]].tolist()
+            for key in self._active:
+                if isinstance(key, tuple) and key and key[0] == "bound":
+                    for i in range(nbnd):
+                        if int(b_idx[i]) == key[1] and float(b_sgn[i]) == key[2]:
+                            if m + i not in A:
+                                A.append(m + i)
+                            break
+        got = self._dual_loop_compiled(P, problem.q, G, hall, b_idx, b_sgn, zr, A)
+        if got is None or got[3] != "solved":
+            return None
+        x, lam, it, status = got
+        mall = m + nbnd
+        z_all = np.zeros(mall)
+        if A:
+            z_all[A] = lam
+        act_rows = [j for j in A if j < m]
+        act_codes = (keys[act_rows].tolist() if keys is not None else act_rows) if act_rows else []
+        self._active = act_codes + [("bound", int(b_idx[j - m]), float(b_sgn[j - m])) for j in A if j >= m]
+        self.last_iterations = it
+        z_box = None
+        if lb is not None or ub is not None:
+            z_box = np.zeros(n)
+            if nlb:
+                z_box[b_lb] -= z_all[m:m + nlb]
+            if b_ub.size:
+                z_box[b_ub] += z_all[m + nlb:]
+        return BackendResult(x=x, y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
+                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
+                             solve_time_s=time.perf_counter() - t0, iterations=it)
+
+    def _kernel_buffers(self, n: int, H: int, m: int, nz: int, nbnd: int):
+        """The kernel's work and argument buffers for these sizes (held) and their addresses."""
+        from zmpmpc.formulations import _active_set_kernel as ker
+
+        key = (n, H, m, nz, nbnd)
+        ws = self._kernel_ws.get(key)
+        if ws is None:
+            k = self.k
+            nbd, mall = n - k, m + nbnd
+            nd, nl = ker.work_sizes(n, H, k // 2, mall)
+            # the arguments packed: doubles [P[:, k:] (n x nbd), q (n), G[:, k:] (m x nbd), hall, b_sgn, Es (nz x 2)],
+            # longs [b_idx, idx]
+            sizes = (n * nbd, n, m * nbd, mall, nbnd, 2 * nz)
+            offs = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+            D = np.empty(int(offs[-1]))
+            Lg = np.empty(nbnd + nz, np.int64)
+            arrs = (np.empty(nd), np.empty(nl, np.int64), np.empty(mall, np.int64), np.empty(mall), np.empty(n),
+                    np.zeros(2, np.int64))
+            views = (D[offs[0]:offs[1]].reshape(n, nbd), D[offs[1]:offs[2]], D[offs[2]:offs[3]].reshape(m, nbd),
+                     D[offs[3]:offs[4]], D[offs[4]:offs[5]], D[offs[5]:offs[6]].reshape(nz, 2), Lg[:nbnd], Lg[nbnd:])
+            assert self._Kpp is not None
+            ptrs = (D.ctypes.data + 8 * int(offs[0]), D.ctypes.data + 8 * int(offs[1]),
+                    D.ctypes.data + 8 * int(offs[2]), D.ctypes.data + 8 * int(offs[3]),
+                    Lg.ctypes.data, D.ctypes.data + 8 * int(offs[4]), Lg.ctypes.data + 8 * nbnd,
+                    D.ctypes.data + 8 * int(offs[5]), self._Kpp.ctypes.data, self._BMT.ctypes.data,
+                    self._Mv.ctypes.data, arrs[2].ctypes.data, arrs[5].ctypes.data)
+            outp = (arrs[4].ctypes.data, arrs[3].ctypes.data, arrs[5].ctypes.data + 8, arrs[0].ctypes.data,
+                    arrs[1].ctypes.data)
+            if len(self._kernel_ws) > 64:
+                self._kernel_ws.clear()
+            ws = self._kernel_ws[key] = (arrs, views, ptrs, outp, D, Lg)
+        return ws
+
     def _dual_loop_compiled(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray, b_idx: np.ndarray,
                             b_sgn: np.ndarray, zr, A_out: list[int]):
         """:meth:`_dual_loop` through the compiled kernel (:mod:`zmpmpc.formulations._active_set_kernel`); None
         when the sizes are outside the kernel's (the Python loop then runs)."""
-        from zmpmpc.formulations import _active_set_kernel as ker
-
         k, n = self.k, self.n
-        hk = k // 2
-        PvE = self._PvE
-        H = PvE.shape[0]
+        H = self._PvE.shape[0]
         idx, Es = zr
         nz, m, nbnd = int(idx.shape[0]), int(G.shape[0]), int(b_idx.shape[0])
         mall = m + nbnd
         if not 1 <= n - k <= 8 or mall == 0:
             return None
-        key = (n, H, hk, mall)
-        ws = self._kernel_ws.get(key)
-        if ws is None:
-            nd, nl = ker.work_sizes(n, H, hk, mall)
-            arrs = (np.empty(nd), np.empty(nl, np.int64), np.empty(mall, np.int64), np.empty(mall), np.empty(n),
-                    np.zeros(2, np.int64))
-            assert self._Kpp is not None
-            ptrs = tuple(a.ctypes.data for a in arrs) + (arrs[5].ctypes.data + 8, self._Kpp.ctypes.data,
-                                                         self._BMT.ctypes.data, self._Mv.ctypes.data)
-            ws = self._kernel_ws[key] = (arrs, ptrs)
-        (work, iwork, Abuf, lam, x, io), (p_work, p_iwork, p_A, p_lam, p_x, p_io, p_it, p_K, p_BMT, p_Mv) = ws
+        (work, iwork, Abuf, lam, x, io), views, ptrs, outp, _, _ = self._kernel_buffers(n, H, m, nz, nbnd)
+        vP, vq, vG, vh, vs, vE, vbi, vidx = views
+        vP[:] = P[:, k:]
+        vq[:] = q
+        vG[:] = G[:, k:]
+        vh[:] = hall
+        vs[:] = b_sgn
+        vE[:] = Es
+        vbi[:] = b_idx
+        vidx[:] = idx
         na = len(A_out)
         Abuf[:na] = A_out
         io[0] = na
-        arg = [np.ascontiguousarray(a, dtype=t) for a, t in ((P, float), (q, float), (G, float), (hall, float),
-                                                              (b_idx, np.int64), (b_sgn, float), (idx, np.int64),
-                                                              (Es, float))]
-        pa = [a.ctypes.data for a in arg]
-        rc = self.kernel(k, n, H, nz, m, nbnd, *pa, p_K, p_BMT, p_Mv, p_A, p_io, self.max_iter, self.tol,
-                         p_x, p_lam, p_it, p_work, p_iwork)
+        rc = self.kernel(k, n, H, nz, m, nbnd, *ptrs, self.max_iter, self.tol, *outp)
         if rc == 3:
             return None
         na = int(io[0])
@@ -388,6 +481,10 @@ class ActiveSetMPC:
         t0 = time.perf_counter()
         if problem.A is not None:
             raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
+        if self.kernel is not None and (keys is None or isinstance(keys, np.ndarray)):
+            fast = self._solve_fast(problem, keys, t0)
+            if fast is not None:
+                return fast
         P = Problem.dense_of(problem.P)
         assert P is not None  # P is never None (Problem)
         n, k = self.n, self.k
@@ -556,3 +653,15 @@ def row_codes(inp, t_index: int, footstep: bool = True) -> np.ndarray:
     if footstep:
         out = np.concatenate([out, -1 - np.arange(4, dtype=np.int64)])
     return out
+
+
+def codes_of(problem: Problem) -> np.ndarray | None:
+    """:func:`row_codes` of a problem from its builder's meta (``zmp_rows``: the ZMP rows' samples in the
+    order (sample, edge r, sign); ``t_index``: the cycle's sample index), or None without them. The landing
+    rows (the rows of G after the ZMP rows, f3/f4's four) get -1 - j."""
+    zr, t_index, G = problem.meta.get("zmp_rows"), problem.meta.get("t_index"), problem.G
+    if zr is None or t_index is None or G is None:
+        return None
+    nz = zr[0].shape[0]
+    zc = 4 * (int(t_index) + 1 + zr[0].astype(np.int64)) + (np.arange(nz, dtype=np.int64) & 3)
+    return np.concatenate([zc, -1 - np.arange(G.shape[0] - nz, dtype=np.int64)])

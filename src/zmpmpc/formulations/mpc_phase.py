@@ -447,6 +447,7 @@ def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
     U[2 * J:2 * J + 3] = ctx.state.q
     U[2 * J + 3] = ctx.state.u_prev
     pr, out = pm.problem(U, area, weights, name)
+    pr.meta["t_index"] = int(round(t / gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
     m = int(round((plan.step_start_times()[n + 1] - t) / gains.T))
     inp = PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
                      m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
