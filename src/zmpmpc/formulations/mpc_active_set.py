@@ -77,10 +77,14 @@ class ActiveSetMPC:
         P_vv: the constant leading block (k x k, symmetric positive definite).
         n: number of variables of the problems (k + border).
         tol: primal feasibility tolerance of the stopping test [same units as h].
-        max_iter: cap on the active-set changes per solve.
+        max_iter: cap on the active-set changes per solve (then quadprog's dual method answers). The
+            Lawson-Hanson loop does not cycle; from an empty active set the recorded full-f4 cycles need
+            up to 156 changes (docs/qp.md), hence 200.
+        block_token: see the attribute of that name; the condensed maps also enable the dual-space loop.
+        kernel: use the compiled dual-space loop when it is available (:mod:`._active_set_kernel`).
     """
 
-    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 60,
+    def __init__(self, P_vv: np.ndarray, n: int, tol: float = 1e-9, max_iter: int = 200,
                  block_token: object = None, kernel: bool = True) -> None:
         P_vv = np.asarray(P_vv, dtype=float)
         k = P_vv.shape[0]

@@ -43,7 +43,7 @@ def workspace(cm: Any, n: int):
     P_vv = np.zeros((2 * nb, 2 * nb))
     P_vv[:nb, :nb] = cm.Pww
     P_vv[nb:, nb:] = cm.Pww
-    return ActiveSetMPC(P_vv, n, block_token=cm, max_iter=200)
+    return ActiveSetMPC(P_vv, n, block_token=cm)
 
 
 def solve_with(ws: Any, problem: Problem) -> BackendResult:
