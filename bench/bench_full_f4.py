@@ -16,8 +16,10 @@ update + solve for a workspace) on the same problems in one run:
   (``quadprog_backend.BorderedFactor``, ``factorized=True``);
 * condensed structured active set (``formulations.mpc_active_set.ActiveSetMPC``): P_vv^-1 once,
   P^-1 per cycle by the 4 x 4 Schur complement of the border, x = x_u - P^-1 G_A' lambda on the
-  active rows only, the previous cycle's active set carried by row keys (and the same from an empty
-  set: 'cold');
+  active rows only; with the condensed maps as its token the loop runs in the rows' space (K = G P^-1 G'
+  from the constant K_pp, Lawson-Hanson steps), compiled when a C compiler is available
+  (``ZMPMPC_NO_KERNEL=1``: numpy); the previous cycle's active set carried by integer row codes
+  (``row_codes``), and the same from an empty set: 'cold';
 * sparse (states as variables, ``zmpmpc.formulations.sparse_mpc``, 1604 variables, 1280 equality
   rows): Clarabel, OSQP, PIQP, ProxQP sparse, cold (fewer cycles and one run: they are slow here).
 
