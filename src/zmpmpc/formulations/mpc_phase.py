@@ -258,6 +258,10 @@ class PhaseMaps:
         if soft:
             G[:4 * K, L.i_s] = -1.0
         self.G0 = G
+        # the ZMP rows' structure for ActiveSetMPC's dual-space loop: row j's v part is Es[j] (x) PvE[idx[j]]
+        self.zmp_rows = (idx[rep].astype(np.intp), np.ascontiguousarray(Es))
+        for arr in self.zmp_rows:
+            arr.setflags(write=False)
         self.lb = self.ub = None
         if duration or soft:
             lb = np.full(n_var, -np.inf)
@@ -314,7 +318,7 @@ class PhaseMaps:
         pr = Problem.unchecked(P=P, q=q, G=G if m_rows else None, h=h if m_rows else None, lb=lb, ub=ub,
                                name=name, meta=dict(H=self.H, nb=nb, const=0.5 * float(quad[0]),
                                                     footstep=self.footstep, duration=self.duration, soft=L.soft,
-                                                    P_vv_token=self.cm))
+                                                    P_vv_token=self.cm, zmp_rows=self.zmp_rows))
         return pr, out
 
     def first_zmp(self, x: np.ndarray, out: np.ndarray):
@@ -443,6 +447,7 @@ def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
     U[2 * J:2 * J + 3] = ctx.state.q
     U[2 * J + 3] = ctx.state.u_prev
     pr, out = pm.problem(U, area, weights, name)
+    pr.meta["t_index"] = int(round(t / gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
     m = int(round((plan.step_start_times()[n + 1] - t) / gains.T))
     inp = PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
                      m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
