@@ -121,6 +121,19 @@ class AnalyticAdjuster:
         if n + 1 >= plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
             keep.info["reason"] = "no next step within the preview"
             return keep
+        f = plan.footsteps[n]
+        if type(f) is np.ndarray and f.shape == (3,) and p.shape == (2,):
+            # test (1) on Python floats first: the operations of Pose2.to_local and Sole.contains, so
+            # the decision is theirs bit for bit; most cycles end here (adopt p_gen)
+            fx, fy, fth = f.tolist()
+            if math.isfinite(fx + fy + fth):
+                c, si = math.cos(fth), math.sin(fth)
+                px_, py_ = p.tolist()
+                dx, dy = px_ - fx, py_ - fy
+                sole, mg = ctx.sole, s.margin
+                ha, hb = sole.length / 2.0 - mg, sole.width / 2.0 - mg
+                if ha >= 0.0 and hb >= 0.0 and abs(c * dx + si * dy) <= ha + 0.0 and abs(-si * dx + c * dy) <= hb + 0.0:
+                    return keep
         stance = Pose2.of(plan.footsteps[n])
         p_local = stance.to_local(p)
         yl = float(p_local[1])

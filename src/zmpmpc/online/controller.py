@@ -212,6 +212,14 @@ def check_adjustment(adj: Any, N: int) -> str | None:
     """Why an adjuster's answer is unusable, or None when it is a well-formed :class:`Adjustment`."""
     if not isinstance(adj, Adjustment):
         return f"returned {type(adj).__name__}, not an Adjustment"
+    d = adj.delta_next_step
+    e = adj.extension_samples
+    if (type(d) is np.ndarray and d.shape == (2,) and d.dtype == np.float64 and type(e) is int
+            and 0 <= e <= N and isinstance(adj.strategy, Strategy)):
+        # the usual answer (the same tests as below, on a float64 (2,) array and an int)
+        d0, d1 = d.tolist()
+        if d0 == 0.0 and d1 == 0.0:
+            return None
     d = np.asarray(adj.delta_next_step, dtype=float) if adj.delta_next_step is not None else None
     if d is None or d.shape != (2,):
         return f"delta_next_step has shape {None if d is None else d.shape}, expected (2,)"
@@ -236,6 +244,11 @@ def check_adjustment(adj: Any, N: int) -> str | None:
     return None
 
 
+#: support polygons by (sole length, width, the exact pose floats), shared by every SupportTracker of
+#: the process (a ConvexPolygon is immutable and a pure function of its corner points)
+_POLYGONS: dict[tuple, ConvexPolygon] = {}
+
+
 class SupportTracker:
     """Which feet carry the robot at time t (from the plan), with cached polygons."""
 
@@ -250,8 +263,16 @@ class SupportTracker:
         key = tuple(round(float(v), 12) for p in poses for v in p)
         poly = self._cache.get(key)
         if poly is None:
-            pts = np.vstack([sole_corners(p, self.sole.length, self.sole.width) for p in poses])
-            poly = ConvexPolygon(pts)
+            # across trackers (the runs of a push table, a benchmark's repeats), polygons of the same
+            # sole at exactly the same poses (every bit) are the same polygon: built once per process
+            exact = (self.sole.length, self.sole.width, *(float(v) for p in poses for v in p))
+            poly = _POLYGONS.get(exact)
+            if poly is None:
+                pts = np.vstack([sole_corners(p, self.sole.length, self.sole.width) for p in poses])
+                poly = ConvexPolygon(pts)
+                if len(_POLYGONS) > 4096:
+                    _POLYGONS.clear()
+                _POLYGONS[exact] = poly
             if len(self._cache) > 256:
                 self._cache.clear()
             self._cache[key] = poly
@@ -272,7 +293,7 @@ class SupportTracker:
             branch = 0
         elif n < last and t >= ts[n + 1] - half - eps:
             branch = 1
-        elif plan.is_double_support_step(n):
+        elif (plan.standing[n] if 0 <= n <= last else plan.is_double_support_step(n)):  # the latter raises
             branch = 2
         else:
             branch = 3
@@ -428,6 +449,7 @@ class PatternController:
         self._ts_list = [float(v) for v in self._ts]
         self._ts_arr = np.array(self._ts_list)
         self._last = self.plan.n_steps - 1
+        self._standing = self.plan.standing.tolist()  # fixed per plan (no edit changes it)
 
     # ------------------------------------------------------------------------------ 20 ms
     def start(self, state: CoMState, t_end: float) -> None:
@@ -448,7 +470,22 @@ class PatternController:
         (``acceleration_estimate='zmp'``), or the one the previous generation planned for t
         (``'generated'``); u(k_s - 1) of the pattern."""
         traj = self.trajectory
-        if self.config.pattern.acceleration_estimate == "zmp" or traj is None:
+        zmp_acc = self.config.pattern.acceleration_estimate == "zmp" or traj is None
+        c, v, p = estimate.com, estimate.vel, estimate.zmp
+        if (zmp_acc and type(c) is np.ndarray and type(v) is np.ndarray and type(p) is np.ndarray
+                and c.shape == v.shape == p.shape == (2,) and c.dtype == v.dtype == p.dtype == np.float64):
+            # the 20 ms path on Python floats: (c - p) / (h/g) per axis is the elementwise array
+            # expression below, bit for bit; the arrays' values are copied into q as they are
+            cx, cy = c.tolist()
+            vx, vy = v.tolist()
+            px, py = p.tolist()
+            h_g = self.h_g
+            ax, ay = (cx - px) / h_g, (cy - py) / h_g
+            if math.isfinite(cx + cy + vx + vy + ax + ay):  # finite only if every term is
+                # what CoMState(q, u_prev) builds (its checks pass), without repeating them; u_prev is
+                # the controller's own array, replaced (never changed in place) by every cycle
+                return CoMState.checked_by_caller(np.array([[cx, cy], [vx, vy], [ax, ay]]), self._u_prev)
+        if zmp_acc:
             acc = (estimate.com - estimate.zmp) / self.h_g
         else:
             T = self.config.pattern.T
@@ -496,8 +533,14 @@ class PatternController:
         T = cfg.pattern.T
         lim = cfg.limits
         plan, gains, gen = self.plan, self.gains, self.generator
-        m = int(round((self._ts_list[n + 1] - t) / T))  # the plan's step times, as floats (unedited here)
-        phase = single_support_phase(plan, n, t)
+        ts_l = self._ts_list
+        m = int(round((ts_l[n + 1] - t) / T))  # the plan's step times, as floats (unedited here)
+        if self._standing[n]:
+            phase = None
+        else:  # single_support_phase(plan, n, t) on the cached floats (the same operations)
+            half = plan.T_dl / 2.0
+            a, b = ts_l[n] + half, ts_l[n + 1] - half
+            phase = None if (t < a - 1e-9 or t > b + 1e-9) else float(min(max((t - a) / (b - a), 0.0), 1.0))
         p_ref = self.window.at(plan, t)
         traj = self._generate_from(state, p_ref)
         p_next = traj.p_gen[1]
@@ -519,7 +562,9 @@ class PatternController:
         applied = np.zeros(2)
         reduction = 0.0
         nu = int(round(float(adj.extension_samples)))
-        sw = swing_for_step(plan, n, self.swings, lim.swing_limits)
+        sw = self.swings.get(n)  # only swing steps are ever in it (swing_for_step)
+        if sw is None:
+            sw = swing_for_step(plan, n, self.swings, lim.swing_limits)
         if nu > 0:
             if not plan.is_double_support_step(n):
                 nu = int(min(nu, max(0, round((lim.max_step_duration - plan.durations[n]) / T))))

@@ -245,6 +245,7 @@ class LIPMAdapter:
         self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
         self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
         self._kforces: tuple = (None, None, None)
+        self._ktraj: tuple = (None, None)
         self._kernel = None
         self._kbuf = None
         if cfg.block_steps and cfg.compiled:
@@ -590,12 +591,16 @@ class LIPMAdapter:
         block's ticks); None (nothing changed) when the kernel declines a segment."""
         plant, ctl = self.plant, self.controller
         n = ts.size
-        traj = ctl.trajectory
-        q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
-        u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
-        des = ctl._des_block
-        if not des.flags.c_contiguous:
-            des = np.ascontiguousarray(des)
+        traj, des = ctl.trajectory, ctl._des_block
+        kt = self._ktraj
+        if kt[0] is not traj or kt[1] is not des:
+            # once per trajectory (every cycle online, once per run offline): C-contiguous copies
+            # and their addresses, referenced here while they are in use
+            q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
+            u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
+            dc = des if des.flags.c_contiguous else np.ascontiguousarray(des)
+            kt = self._ktraj = (traj, des, q, u, dc, _address(q), _address(u), _address(dc), u.shape[0])
+        q_ptr, u_ptr, d_ptr, n_u = kt[5], kt[6], kt[7], kt[8]
         forces = plant._forces
         fkey = (id(forces), len(forces))
         if self._kforces[0] != fkey:
@@ -608,11 +613,11 @@ class LIPMAdapter:
             self._kernel_buffers(n)
         P, I_, S, O = self._kbuf
         P[2], P[14] = ctl._traj_t0, plant.t
-        I_[2], I_[3], I_[9] = u.shape[0], F.shape[0], K
-        S[:6] = (plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1])
+        I_[2], I_[3], I_[9] = n_u, F.shape[0], K
+        S[:6] = (*plant._xs, *plant._vs, *plant._ps)
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
-        q_ptr, u_ptr, d_ptr, ts_ptr = (_address(a) for a in (q, u, des, ts))
+        ts_ptr = _address(ts)
         O_ptr = self._kptr[3]
         Lc, Lv, Ld, Lm, Lx, Ls = self._kptr[4:]
         n_sat = 0
@@ -642,11 +647,10 @@ class LIPMAdapter:
         plant._ps[0], plant._ps[1] = px, py
         plant.t = tp
         plant.saturated = bool(self.log_sat[k_last])
-        dem = (float(self.log["dem"][k_last, 0]), float(self.log["dem"][k_last, 1]))
+        dem = tuple(self.log["dem"][k_last].tolist())
         plant.demanded = dem
-        self.est_c = np.array([x, y])
-        self.est_v = np.array([vx, vy])
-        self.est_p = np.array([px, py])
+        E = np.array([x, y, vx, vy, px, py])  # the estimate (= the measurement without noise), as views
+        self.est_c, self.est_v, self.est_p = E[0:2], E[2:4], E[4:6]
         self._pd = dem
         self._support, self._region = segments[-1][3], segments[-1][4]
         return O[:, 0:2], O[:, 2:4]  # views of the reused buffer: the driver copies them at once
@@ -688,6 +692,7 @@ class LIPMAdapter:
             self._kernel_addresses()
         self._karr = {}
         self._kforces = (None, None, None)
+        self._ktraj = (None, None)
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         stance = self.controller.plan.footsteps[ref.step]
