@@ -244,9 +244,11 @@ class LoopRun:
         self.K = K = int(math.floor((t_stop - self.t0) / dt + 1e-9)) + 1
         state0 = plant.start(controller, K)
         controller.start(state0, t_stop)
-        self.log_t = np.empty(K)
         #: the loop times t0 + k dt of every tick (the same elementwise products and sums as per block)
         self.ts = self.t0 + np.arange(K) * dt
+        # the logged tick times: t0 + k dt, the value the per-tick path writes (Python's k * dt and t0 + x
+        # are numpy's elementwise ones), filled up front so that a block need not copy its times
+        self.log_t = self.ts.copy()
         self.des = np.full((K, 2), np.nan)
         self.gen = np.full((K, 2), np.nan)
         self.status, self.reason = Status.OK, ""
@@ -304,8 +306,7 @@ class LoopRun:
             if block is not None:
                 ts = self.ts[k:k_stop]
                 logged = block(k, ts, K)
-                if logged is not None:
-                    log_t[k:k_stop] = ts
+                if logged is not None:  # log_t[k:k_stop] is ts already (it starts as a copy of self.ts)
                     des[k:k_stop], gen[k:k_stop] = logged
                     k = k_done = k_stop
                     continue

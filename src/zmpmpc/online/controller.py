@@ -503,8 +503,9 @@ class PatternController:
         c_start = time.perf_counter()
         # a state built here from an estimate was checked by CoMState; one handed in may have been
         # edited since, so it goes through the generator's checks
-        self._checked_state = not isinstance(estimate, CoMState)
-        state = estimate if isinstance(estimate, CoMState) else self.initial_state(t, estimate)
+        given = isinstance(estimate, CoMState)
+        self._checked_state = not given
+        state = estimate if given else self.initial_state(t, estimate)
         n = self.step_index(t)  # the cached step times are the plan's (refreshed after every cycle)
         rec, traj, p_ref = self._generate(t, n, state)
         self.trajectory = traj
@@ -559,7 +560,9 @@ class PatternController:
             self.faults.append((t, f"adjuster {getattr(self.adjuster, 'name', '?')!r} at t = {t:.3f} s: {fault}"))
             adj = self._fallback.adjust(ctx)
         requested = np.asarray(adj.delta_next_step, dtype=float).copy()
+        r0, r1 = requested.tolist()
         applied = np.zeros(2)
+        changed = False  # the footstep moved (applied != 0)
         reduction = 0.0
         nu = int(round(float(adj.extension_samples)))
         sw = self.swings.get(n)  # only swing steps are ever in it (swing_for_step)
@@ -572,7 +575,7 @@ class PatternController:
                 plan.extend_step(n, nu * T)
                 if sw is not None:
                     sw.redesign(t, sw.target, plan.single_support_interval(n)[1])
-        if (requested[0] != 0.0 or requested[1] != 0.0) and sw is not None and n + 1 < plan.n_steps:
+        if (r0 != 0.0 or r1 != 0.0) and sw is not None and n + 1 < plan.n_steps:
             old = plan.footsteps[n + 1, :2].copy()
             target = lim.landing_area.clip(plan.footsteps[n], old + requested, plan.sides[n + 1])
             res = sw.redesign(t, target, plan.single_support_interval(n)[1])
@@ -580,13 +583,14 @@ class PatternController:
             if res.limited:
                 reduction = float(np.linalg.norm(requested) - np.linalg.norm(applied))
                 self.swing_reductions.append((t, n, float(np.linalg.norm(requested)), float(np.linalg.norm(applied))))
-            if applied[0] != 0.0 or applied[1] != 0.0:
+            changed = bool(applied[0] != 0.0 or applied[1] != 0.0)
+            if changed:
                 plan.move_step(n + 1, applied)
-        if nu > 0 or applied[0] != 0.0 or applied[1] != 0.0:
+        if nu > 0 or changed:
             p_ref = self.window.resample(plan, t)  # an edit: the whole window (it changes from t_{n+1})
             traj = self._generate_from(state, p_ref)
         record = CycleRecord(
-            t=t, step=n, m=m, phase=phase, p_gen_next=np.asarray(p_next, float).copy(),
+            t=t, step=n, m=m, phase=phase, p_gen_next=p_next.copy(),  # a float64 row of the trajectory
             strategy=(Strategy.FAULT if fault else adj.strategy), requested_delta=requested, applied_delta=applied,
             reduction=reduction, extension_samples=nu, fault=fault,
         )

@@ -185,6 +185,8 @@ class LIPMAdapter:
             out += ent
         if getattr(self, "_kernel", None) is not None:
             out.append(self._kernel)  # a ctypes function: shared, it cannot be copied
+        if getattr(self, "_kmv", None) is not None:
+            out += self._kmv  # memoryviews cannot be copied: after_copy() makes the copy's own
         if getattr(self, "plant", None) is not None and not self.noisy:
             out.append(self.plant._rng)  # never drawn from without sensor noise (LIPMPlant.measure)
         for poly in (getattr(self, "_support", None), getattr(self, "_region", None)):
@@ -574,13 +576,14 @@ class LIPMAdapter:
         return pdes, pg
 
     def _polygon_arrays(self, poly: ConvexPolygon) -> tuple:
-        """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, and the two arrays' addresses)
+        """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, the two arrays' addresses, m, ne)
         of ``poly`` for the compiled kernel, cached."""
         ent = self._karr.get(id(poly))
         if ent is None or ent[0] is not poly:
             hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
             ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
-            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data)
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data,
+                                          hp.shape[0], ed.shape[0])
         return ent
 
     def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, segments: list
@@ -611,40 +614,47 @@ class LIPMAdapter:
         ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
         if n > self._kbuf[3].shape[0]:
             self._kernel_buffers(n)
-        P, I_, S, O = self._kbuf
-        P[2], P[14] = ctl._traj_t0, plant.t
-        I_[2], I_[3], I_[9] = n_u, F.shape[0], K
-        S[:6] = (*plant._xs, *plant._vs, *plant._ps)
+        # the buffers are written through memoryviews of them (plain stores of the same doubles / ints)
+        Pm, Im, Sm = self._kmv
+        Pm[2] = ctl._traj_t0
+        Pm[14] = plant.t
+        Im[2] = n_u
+        Im[3] = F.shape[0]
+        Im[9] = K
+        xs, vs, ps = plant._xs, plant._vs, plant._ps
+        Sm[0], Sm[1], Sm[2], Sm[3], Sm[4], Sm[5] = xs[0], xs[1], vs[0], vs[1], ps[0], ps[1]
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
         ts_ptr = _address(ts)
-        O_ptr = self._kptr[3]
-        Lc, Lv, Ld, Lm, Lx, Ls = self._kptr[4:]
+        P_ptr, I_ptr, S_ptr, O_ptr, Lc, Lv, Ld, Lm, Lx, Ls = self._kptr
+        kernel = self._kernel
+        feet = ctl.plan.footsteps
+        polys = self._polygon_arrays
         n_sat = 0
         for j0, j1, n_step, sup, reg in segments:
-            _, hp, ed, v0, hp_ptr, ed_ptr = self._polygon_arrays(sup)
-            _, rhp, red, rv0, rhp_ptr, red_ptr = self._polygon_arrays(reg)
-            stance = ctl.plan.footsteps[n_step]
-            P[15], P[16], P[17], P[18] = v0[0], v0[1], rv0[0], rv0[1]
-            P[19], P[20] = float(stance[0]), float(stance[1])
-            I_[0], I_[1] = j1 - j0, k0 + j0
-            I_[4], I_[5], I_[6], I_[7] = hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0]
+            _, _, _, v0, hp_ptr, ed_ptr, m_hp, n_ed = polys(sup)
+            _, _, _, rv0, rhp_ptr, red_ptr, m_rhp, n_red = polys(reg)
+            Pm[15], Pm[16] = v0
+            Pm[17], Pm[18] = rv0
+            Pm[19], Pm[20] = feet[n_step, :2].tolist()
             kk = k0 + j0  # the logs are written in place, rows kk.. of the (K, 2) arrays and of log_sat
-            rc = self._kernel(self._kptr[0], self._kptr[1], ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr,
-                              hp_ptr, ed_ptr, rhp_ptr, red_ptr, self._kptr[2], O_ptr + 8 * 4 * j0,
-                              Lc + 16 * kk, Lv + 16 * kk, Ld + 16 * kk, Lm + 16 * kk, Lx + 16 * kk, Ls + kk)
+            Im[0], Im[1] = j1 - j0, kk
+            Im[4], Im[5], Im[6], Im[7] = m_hp, n_ed, m_rhp, n_red
+            rc = kernel(P_ptr, I_ptr, ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr, hp_ptr, ed_ptr, rhp_ptr, red_ptr,
+                        S_ptr, O_ptr + 32 * j0, Lc + 16 * kk, Lv + 16 * kk, Ld + 16 * kk, Lm + 16 * kk, Lx + 16 * kk,
+                        Ls + kk)
             if rc < 0:
                 self.block_counts["per tick"] += 1
                 return None
             n_sat += rc
-            P[14] = S[6]
+            Pm[14] = Sm[6]
         self.block_counts["saturated" if n_sat else "linear"] += 1
-        O = O[:n]
+        O = self._kbuf[3][:n]
         k_last = k0 + n - 1
-        x, y, vx, vy, px, py, tp = S.tolist()
-        plant._xs[0], plant._xs[1] = x, y
-        plant._vs[0], plant._vs[1] = vx, vy
-        plant._ps[0], plant._ps[1] = px, py
+        x, y, vx, vy, px, py, tp = Sm.tolist()
+        xs[0], xs[1] = x, y
+        vs[0], vs[1] = vx, vy
+        ps[0], ps[1] = px, py
         plant.t = tp
         plant.saturated = bool(self.log_sat[k_last])
         dem = tuple(self.log["dem"][k_last].tolist())
@@ -684,6 +694,7 @@ class LIPMAdapter:
             raise ValueError("log_sat must be a C-contiguous bool array for the kernel")
         self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data,
                       *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data)
+        self._kmv = (memoryview(P), memoryview(I_), memoryview(S))  # shared by a copy until after_copy()
 
     def after_copy(self) -> None:
         """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): the copied
