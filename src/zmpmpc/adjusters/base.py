@@ -105,6 +105,8 @@ class Adjustment:
     fallback: FallbackReason | None = None
 
     def __post_init__(self) -> None:
+        if type(self.strategy) is Strategy:  # already a member (Strategy(m) is m)
+            return
         try:
             self.strategy = Strategy(self.strategy)
         except ValueError:

@@ -170,9 +170,20 @@ int lipm_block(const double *P, const int *I, const double *TS, const double *q,
     S[0] = x; S[1] = y; S[2] = vx; S[3] = vy; S[4] = px; S[5] = py; S[6] = tp;
     return any_sat;
 }
+
+/* lipm_block with its 19 addresses in one array A (in its argument order): one argument to convert
+   per call from Python instead of 19 */
+int lipm_block_packed(const long long *A) {
+    return lipm_block((const double *)A[0], (const int *)A[1], (const double *)A[2], (const double *)A[3],
+                      (const double *)A[4], (const double *)A[5], (const double *)A[6], (const double *)A[7],
+                      (const double *)A[8], (const double *)A[9], (const double *)A[10], (double *)A[11],
+                      (double *)A[12], (double *)A[13], (double *)A[14], (double *)A[15], (double *)A[16],
+                      (double *)A[17], (unsigned char *)A[18]);
+}
 """
 
 _LIB: object = None
+_PACKED: object = None
 _TRIED = False
 
 
@@ -202,7 +213,7 @@ def _build(target: pathlib.Path) -> bool:
 def load() -> object | None:
     """The compiled ``lipm_block`` (a ctypes function), built on first use, or None when disabled
     (``ZMPMPC_NO_KERNEL=1``) or when no C compiler is available."""
-    global _LIB, _TRIED
+    global _LIB, _PACKED, _TRIED
     if _TRIED:
         return _LIB
     _TRIED = True
@@ -219,5 +230,14 @@ def load() -> object | None:
     fn = lib.lipm_block
     fn.restype = ctypes.c_int
     fn.argtypes = [ctypes.c_void_p] * 19
-    _LIB = fn
+    packed = lib.lipm_block_packed
+    packed.restype = ctypes.c_int
+    packed.argtypes = [ctypes.c_void_p]
+    _LIB, _PACKED = fn, packed
     return fn
+
+
+def load_packed() -> object | None:
+    """``lipm_block_packed`` (the addresses of :func:`load`'s function in one int64 array), or None
+    when :func:`load` gives None."""
+    return _PACKED if load() is not None else None

@@ -484,8 +484,8 @@ class PatternController:
             if math.isfinite(cx + cy + vx + vy + ax + ay):  # finite only if every term is
                 # what CoMState(q, u_prev) builds (its checks pass), without repeating them; u_prev is
                 # the controller's own array, replaced (never changed in place) by every cycle
-                return CoMState.checked_by_caller(np.array([[cx, cy], [vx, vy], [ax, ay]]), self._u_prev)
-        if zmp_acc:
+                return CoMState.checked_by_caller(np.array([cx, cy, vx, vy, ax, ay]).reshape(3, 2), self._u_prev)
+        if zmp_acc or traj is None:
             acc = (estimate.com - estimate.zmp) / self.h_g
         else:
             T = self.config.pattern.T
@@ -503,9 +503,10 @@ class PatternController:
         c_start = time.perf_counter()
         # a state built here from an estimate was checked by CoMState; one handed in may have been
         # edited since, so it goes through the generator's checks
-        given = isinstance(estimate, CoMState)
-        self._checked_state = not given
-        state = estimate if given else self.initial_state(t, estimate)
+        if isinstance(estimate, CoMState):
+            self._checked_state, state = False, estimate
+        else:
+            self._checked_state, state = True, self.initial_state(t, estimate)
         n = self.step_index(t)  # the cached step times are the plan's (refreshed after every cycle)
         rec, traj, p_ref = self._generate(t, n, state)
         self.trajectory = traj

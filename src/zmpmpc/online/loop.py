@@ -184,7 +184,7 @@ class LIPMAdapter:
         for ent in getattr(self, "_karr", {}).values():
             out += ent
         if getattr(self, "_kernel", None) is not None:
-            out.append(self._kernel)  # a ctypes function: shared, it cannot be copied
+            out += [self._kernel, self._kpacked]  # ctypes functions: shared, they cannot be copied
         if getattr(self, "_kmv", None) is not None:
             out += self._kmv  # memoryviews cannot be copied: after_copy() makes the copy's own
         if getattr(self, "plant", None) is not None and not self.noisy:
@@ -249,11 +249,13 @@ class LIPMAdapter:
         self._kforces: tuple = (None, None, None)
         self._ktraj: tuple = (None, None)
         self._kernel = None
+        self._kpacked = None
         self._kbuf = None
         if cfg.block_steps and cfg.compiled:
             from zmpmpc.online import _lipm_kernel
 
             self._kernel = _lipm_kernel.load()
+            self._kpacked = _lipm_kernel.load_packed()
             if self._kernel is not None:
                 self._kernel_buffers()
         self._last_saturated = False
@@ -347,12 +349,16 @@ class LIPMAdapter:
                 self.block_counts["per tick"] += 1
                 return None
         kernel = self._kernel is not None and not self.noisy
-        n_step = ctl.step_index(float(ts[0]))
-        n_last = ctl.step_index(float(ts[-1]))
-        sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
+        # ctl.step_index and ctl.support(t, n) = SupportTracker.at(plan, cached step times, t, n), called
+        # directly (the 20 ms path: the plan does not change inside a block)
+        step_index, at, plan, ts_l = ctl.step_index, ctl._support.at, ctl.plan, ctl._ts_list
+        t_a, t_b = float(ts[0]), float(ts[-1])
+        n_step = step_index(t_a)
+        n_last = step_index(t_b)
+        sup0, reg0, ph0 = at(plan, ts_l, t_a, n_step)
         hp = getattr(sup0, "_halfplanes", None)
         if n_last == n_step:
-            sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
+            sup1, reg1, ph1 = at(plan, ts_l, t_b, n_step)
             same = sup0 is sup1 and reg0 is reg1 and ph0 == ph1
         else:
             same = False
@@ -362,10 +368,9 @@ class LIPMAdapter:
             # the support (or the step) changes inside the block: the segments of constant support,
             # tick by tick as apply() finds them, each advanced by the kernel
             segs = []
-            for j in range(n):
-                tj = float(ts[j])
-                nj = ctl.step_index(tj)
-                sj, rj, _ = ctl.support(tj, nj)
+            for j, tj in enumerate(ts.tolist()):
+                nj = step_index(tj)
+                sj, rj, _ = at(plan, ts_l, tj, nj)
                 if segs and segs[-1][2] == nj and segs[-1][3] is sj and segs[-1][4] is rj:
                     segs[-1][1] = j + 1
                 else:
@@ -615,7 +620,7 @@ class LIPMAdapter:
         if n > self._kbuf[3].shape[0]:
             self._kernel_buffers(n)
         # the buffers are written through memoryviews of them (plain stores of the same doubles / ints)
-        Pm, Im, Sm = self._kmv
+        Pm, Im, Sm, Am = self._kmv
         Pm[2] = ctl._traj_t0
         Pm[14] = plant.t
         Im[2] = n_u
@@ -626,8 +631,10 @@ class LIPMAdapter:
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
         ts_ptr = _address(ts)
-        P_ptr, I_ptr, S_ptr, O_ptr, Lc, Lv, Ld, Lm, Lx, Ls = self._kptr
-        kernel = self._kernel
+        P_ptr, I_ptr, S_ptr, O_ptr, Lc, Lv, Ld, Lm, Lx, Ls, A_ptr = self._kptr
+        # Am: the kernel's 19 addresses (lipm_block_packed), in lipm_block's argument order
+        Am[0], Am[1], Am[3], Am[4], Am[5], Am[6], Am[11] = P_ptr, I_ptr, q_ptr, u_ptr, d_ptr, F_ptr, S_ptr
+        kernel = self._kpacked
         feet = ctl.plan.footsteps
         polys = self._polygon_arrays
         n_sat = 0
@@ -640,9 +647,11 @@ class LIPMAdapter:
             kk = k0 + j0  # the logs are written in place, rows kk.. of the (K, 2) arrays and of log_sat
             Im[0], Im[1] = j1 - j0, kk
             Im[4], Im[5], Im[6], Im[7] = m_hp, n_ed, m_rhp, n_red
-            rc = kernel(P_ptr, I_ptr, ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr, hp_ptr, ed_ptr, rhp_ptr, red_ptr,
-                        S_ptr, O_ptr + 32 * j0, Lc + 16 * kk, Lv + 16 * kk, Ld + 16 * kk, Lm + 16 * kk, Lx + 16 * kk,
-                        Ls + kk)
+            o = 16 * kk
+            Am[2], Am[12] = ts_ptr + 8 * j0, O_ptr + 32 * j0
+            Am[7], Am[8], Am[9], Am[10] = hp_ptr, ed_ptr, rhp_ptr, red_ptr
+            Am[13], Am[14], Am[15], Am[16], Am[17], Am[18] = Lc + o, Lv + o, Ld + o, Lm + o, Lx + o, Ls + kk
+            rc = kernel(A_ptr)
             if rc < 0:
                 self.block_counts["per tick"] += 1
                 return None
@@ -679,13 +688,14 @@ class LIPMAdapter:
         I_[8], I_[10] = self.fall_every, 1 if self.lag_ff else 0
         S = np.zeros(7)
         O = np.empty((rows, 4))
-        self._kbuf = (P, I_, S, O)
+        A = np.zeros(19, dtype=np.int64)  # the addresses handed to lipm_block_packed
+        self._kbuf = (P, I_, S, O, A)
         self._kernel_addresses()
 
     def _kernel_addresses(self) -> None:
         """The addresses the kernel writes to: its buffers and the logs (C-contiguous, (K, 2) float and
         (K,) bool), recomputed after a copy."""
-        P, I_, S, O = self._kbuf
+        P, I_, S, O, A = self._kbuf
         log = self.log
         for key in ("com", "vel", "dem", "meas", "xi"):
             if not (log[key].flags.c_contiguous and log[key].dtype == np.float64):
@@ -693,8 +703,10 @@ class LIPMAdapter:
         if not (self.log_sat.flags.c_contiguous and self.log_sat.dtype == np.bool_):
             raise ValueError("log_sat must be a C-contiguous bool array for the kernel")
         self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data,
-                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data)
-        self._kmv = (memoryview(P), memoryview(I_), memoryview(S))  # shared by a copy until after_copy()
+                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data,
+                      A.ctypes.data)
+        # shared by a copy until its after_copy()
+        self._kmv = (memoryview(P), memoryview(I_), memoryview(S), memoryview(A))
 
     def after_copy(self) -> None:
         """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): the copied
