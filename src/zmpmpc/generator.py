@@ -214,8 +214,12 @@ class PreviewGenerator:
             z[0, 3] = u0
             f = self.preview_term(p_ref, n)
             F, g_ref, g_f = self._F, self._g_ref, self._g_f
+            # the outer products g_ref p_ref[i]^T and g_f f[i]^T of every sample at once (np.outer is this
+            # elementwise product, a[:, None] * b[None, :]): the same numbers; the recursion stays serial
+            Gr = g_ref.ravel()[None, :, None] * p_ref[:n, None, :]
+            Gf = g_f.ravel()[None, :, None] * f[:n, None, :]
             for i in range(n):
-                z[i + 1] = F @ z[i] + np.outer(g_ref, p_ref[i]) - np.outer(g_f, f[i])
+                z[i + 1] = F @ z[i] + Gr[i] - Gf[i]
         q = z[:, :3]
         return Trajectory(q=q, u=z[1:, 3], p_gen=self._C @ q)
 
