@@ -184,7 +184,9 @@ class LIPMAdapter:
         for ent in getattr(self, "_karr", {}).values():
             out += ent
         if getattr(self, "_kernel", None) is not None:
-            out.append(self._kernel)  # a ctypes function: shared, it cannot be copied
+            out += [self._kernel, self._kpacked]  # ctypes functions: shared, they cannot be copied
+        if getattr(self, "_kmv", None) is not None:
+            out += self._kmv  # memoryviews cannot be copied: after_copy() makes the copy's own
         if getattr(self, "plant", None) is not None and not self.noisy:
             out.append(self.plant._rng)  # never drawn from without sensor noise (LIPMPlant.measure)
         for poly in (getattr(self, "_support", None), getattr(self, "_region", None)):
@@ -245,12 +247,15 @@ class LIPMAdapter:
         self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
         self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
         self._kforces: tuple = (None, None, None)
+        self._ktraj: tuple = (None, None)
         self._kernel = None
+        self._kpacked = None
         self._kbuf = None
         if cfg.block_steps and cfg.compiled:
             from zmpmpc.online import _lipm_kernel
 
             self._kernel = _lipm_kernel.load()
+            self._kpacked = _lipm_kernel.load_packed()
             if self._kernel is not None:
                 self._kernel_buffers()
         self._last_saturated = False
@@ -344,12 +349,16 @@ class LIPMAdapter:
                 self.block_counts["per tick"] += 1
                 return None
         kernel = self._kernel is not None and not self.noisy
-        n_step = ctl.step_index(float(ts[0]))
-        n_last = ctl.step_index(float(ts[-1]))
-        sup0, reg0, ph0 = ctl.support(float(ts[0]), n_step)
+        # ctl.step_index and ctl.support(t, n) = SupportTracker.at(plan, cached step times, t, n), called
+        # directly (the 20 ms path: the plan does not change inside a block)
+        step_index, at, plan, ts_l = ctl.step_index, ctl._support.at, ctl.plan, ctl._ts_list
+        t_a, t_b = float(ts[0]), float(ts[-1])
+        n_step = step_index(t_a)
+        n_last = step_index(t_b)
+        sup0, reg0, ph0 = at(plan, ts_l, t_a, n_step)
         hp = getattr(sup0, "_halfplanes", None)
         if n_last == n_step:
-            sup1, reg1, ph1 = ctl.support(float(ts[-1]), n_step)
+            sup1, reg1, ph1 = at(plan, ts_l, t_b, n_step)
             same = sup0 is sup1 and reg0 is reg1 and ph0 == ph1
         else:
             same = False
@@ -359,10 +368,9 @@ class LIPMAdapter:
             # the support (or the step) changes inside the block: the segments of constant support,
             # tick by tick as apply() finds them, each advanced by the kernel
             segs = []
-            for j in range(n):
-                tj = float(ts[j])
-                nj = ctl.step_index(tj)
-                sj, rj, _ = ctl.support(tj, nj)
+            for j, tj in enumerate(ts.tolist()):
+                nj = step_index(tj)
+                sj, rj, _ = at(plan, ts_l, tj, nj)
                 if segs and segs[-1][2] == nj and segs[-1][3] is sj and segs[-1][4] is rj:
                     segs[-1][1] = j + 1
                 else:
@@ -573,13 +581,14 @@ class LIPMAdapter:
         return pdes, pg
 
     def _polygon_arrays(self, poly: ConvexPolygon) -> tuple:
-        """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, and the two arrays' addresses)
+        """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, the two arrays' addresses, m, ne)
         of ``poly`` for the compiled kernel, cached."""
         ent = self._karr.get(id(poly))
         if ent is None or ent[0] is not poly:
             hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
             ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
-            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data)
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data,
+                                          hp.shape[0], ed.shape[0])
         return ent
 
     def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, segments: list
@@ -590,12 +599,16 @@ class LIPMAdapter:
         block's ticks); None (nothing changed) when the kernel declines a segment."""
         plant, ctl = self.plant, self.controller
         n = ts.size
-        traj = ctl.trajectory
-        q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
-        u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
-        des = ctl._des_block
-        if not des.flags.c_contiguous:
-            des = np.ascontiguousarray(des)
+        traj, des = ctl.trajectory, ctl._des_block
+        kt = self._ktraj
+        if kt[0] is not traj or kt[1] is not des:
+            # once per trajectory (every cycle online, once per run offline): C-contiguous copies
+            # and their addresses, referenced here while they are in use
+            q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
+            u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
+            dc = des if des.flags.c_contiguous else np.ascontiguousarray(des)
+            kt = self._ktraj = (traj, des, q, u, dc, _address(q), _address(u), _address(dc), u.shape[0])
+        q_ptr, u_ptr, d_ptr, n_u = kt[5], kt[6], kt[7], kt[8]
         forces = plant._forces
         fkey = (id(forces), len(forces))
         if self._kforces[0] != fkey:
@@ -606,47 +619,57 @@ class LIPMAdapter:
         ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
         if n > self._kbuf[3].shape[0]:
             self._kernel_buffers(n)
-        P, I_, S, O = self._kbuf
-        P[2], P[14] = ctl._traj_t0, plant.t
-        I_[2], I_[3], I_[9] = u.shape[0], F.shape[0], K
-        S[:6] = (plant._xs[0], plant._xs[1], plant._vs[0], plant._vs[1], plant._ps[0], plant._ps[1])
+        # the buffers are written through memoryviews of them (plain stores of the same doubles / ints)
+        Pm, Im, Sm, Am = self._kmv
+        Pm[2] = ctl._traj_t0
+        Pm[14] = plant.t
+        Im[2] = n_u
+        Im[3] = F.shape[0]
+        Im[9] = K
+        xs, vs, ps = plant._xs, plant._vs, plant._ps
+        Sm[0], Sm[1], Sm[2], Sm[3], Sm[4], Sm[5] = xs[0], xs[1], vs[0], vs[1], ps[0], ps[1]
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
-        q_ptr, u_ptr, d_ptr, ts_ptr = (_address(a) for a in (q, u, des, ts))
-        O_ptr = self._kptr[3]
-        Lc, Lv, Ld, Lm, Lx, Ls = self._kptr[4:]
+        ts_ptr = _address(ts)
+        P_ptr, I_ptr, S_ptr, O_ptr, Lc, Lv, Ld, Lm, Lx, Ls, A_ptr = self._kptr
+        # Am: the kernel's 19 addresses (lipm_block_packed), in lipm_block's argument order
+        Am[0], Am[1], Am[3], Am[4], Am[5], Am[6], Am[11] = P_ptr, I_ptr, q_ptr, u_ptr, d_ptr, F_ptr, S_ptr
+        kernel = self._kpacked
+        feet = ctl.plan.footsteps
+        polys = self._polygon_arrays
         n_sat = 0
         for j0, j1, n_step, sup, reg in segments:
-            _, hp, ed, v0, hp_ptr, ed_ptr = self._polygon_arrays(sup)
-            _, rhp, red, rv0, rhp_ptr, red_ptr = self._polygon_arrays(reg)
-            stance = ctl.plan.footsteps[n_step]
-            P[15], P[16], P[17], P[18] = v0[0], v0[1], rv0[0], rv0[1]
-            P[19], P[20] = float(stance[0]), float(stance[1])
-            I_[0], I_[1] = j1 - j0, k0 + j0
-            I_[4], I_[5], I_[6], I_[7] = hp.shape[0], ed.shape[0], rhp.shape[0], red.shape[0]
+            _, _, _, v0, hp_ptr, ed_ptr, m_hp, n_ed = polys(sup)
+            _, _, _, rv0, rhp_ptr, red_ptr, m_rhp, n_red = polys(reg)
+            Pm[15], Pm[16] = v0
+            Pm[17], Pm[18] = rv0
+            Pm[19], Pm[20] = feet[n_step, :2].tolist()
             kk = k0 + j0  # the logs are written in place, rows kk.. of the (K, 2) arrays and of log_sat
-            rc = self._kernel(self._kptr[0], self._kptr[1], ts_ptr + 8 * j0, q_ptr, u_ptr, d_ptr, F_ptr,
-                              hp_ptr, ed_ptr, rhp_ptr, red_ptr, self._kptr[2], O_ptr + 8 * 4 * j0,
-                              Lc + 16 * kk, Lv + 16 * kk, Ld + 16 * kk, Lm + 16 * kk, Lx + 16 * kk, Ls + kk)
+            Im[0], Im[1] = j1 - j0, kk
+            Im[4], Im[5], Im[6], Im[7] = m_hp, n_ed, m_rhp, n_red
+            o = 16 * kk
+            Am[2], Am[12] = ts_ptr + 8 * j0, O_ptr + 32 * j0
+            Am[7], Am[8], Am[9], Am[10] = hp_ptr, ed_ptr, rhp_ptr, red_ptr
+            Am[13], Am[14], Am[15], Am[16], Am[17], Am[18] = Lc + o, Lv + o, Ld + o, Lm + o, Lx + o, Ls + kk
+            rc = kernel(A_ptr)
             if rc < 0:
                 self.block_counts["per tick"] += 1
                 return None
             n_sat += rc
-            P[14] = S[6]
+            Pm[14] = Sm[6]
         self.block_counts["saturated" if n_sat else "linear"] += 1
-        O = O[:n]
+        O = self._kbuf[3][:n]
         k_last = k0 + n - 1
-        x, y, vx, vy, px, py, tp = S.tolist()
-        plant._xs[0], plant._xs[1] = x, y
-        plant._vs[0], plant._vs[1] = vx, vy
-        plant._ps[0], plant._ps[1] = px, py
+        x, y, vx, vy, px, py, tp = Sm.tolist()
+        xs[0], xs[1] = x, y
+        vs[0], vs[1] = vx, vy
+        ps[0], ps[1] = px, py
         plant.t = tp
         plant.saturated = bool(self.log_sat[k_last])
-        dem = (float(self.log["dem"][k_last, 0]), float(self.log["dem"][k_last, 1]))
+        dem = tuple(self.log["dem"][k_last].tolist())
         plant.demanded = dem
-        self.est_c = np.array([x, y])
-        self.est_v = np.array([vx, vy])
-        self.est_p = np.array([px, py])
+        E = np.array([x, y, vx, vy, px, py])  # the estimate (= the measurement without noise), as views
+        self.est_c, self.est_v, self.est_p = E[0:2], E[2:4], E[4:6]
         self._pd = dem
         self._support, self._region = segments[-1][3], segments[-1][4]
         return O[:, 0:2], O[:, 2:4]  # views of the reused buffer: the driver copies them at once
@@ -665,13 +688,14 @@ class LIPMAdapter:
         I_[8], I_[10] = self.fall_every, 1 if self.lag_ff else 0
         S = np.zeros(7)
         O = np.empty((rows, 4))
-        self._kbuf = (P, I_, S, O)
+        A = np.zeros(19, dtype=np.int64)  # the addresses handed to lipm_block_packed
+        self._kbuf = (P, I_, S, O, A)
         self._kernel_addresses()
 
     def _kernel_addresses(self) -> None:
         """The addresses the kernel writes to: its buffers and the logs (C-contiguous, (K, 2) float and
         (K,) bool), recomputed after a copy."""
-        P, I_, S, O = self._kbuf
+        P, I_, S, O, A = self._kbuf
         log = self.log
         for key in ("com", "vel", "dem", "meas", "xi"):
             if not (log[key].flags.c_contiguous and log[key].dtype == np.float64):
@@ -679,7 +703,10 @@ class LIPMAdapter:
         if not (self.log_sat.flags.c_contiguous and self.log_sat.dtype == np.bool_):
             raise ValueError("log_sat must be a C-contiguous bool array for the kernel")
         self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data,
-                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data)
+                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data,
+                      A.ctypes.data)
+        # shared by a copy until its after_copy()
+        self._kmv = (memoryview(P), memoryview(I_), memoryview(S), memoryview(A))
 
     def after_copy(self) -> None:
         """Called on a deep copy (:meth:`~zmpmpc.online.closed_loop.LoopRun.snapshot`): the copied
@@ -688,6 +715,7 @@ class LIPMAdapter:
             self._kernel_addresses()
         self._karr = {}
         self._kforces = (None, None, None)
+        self._ktraj = (None, None)
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         stance = self.controller.plan.footsteps[ref.step]
