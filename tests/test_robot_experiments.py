@@ -32,8 +32,8 @@ def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
 
 
 def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
-    """The documented layout: each edge (10 mm) along x under the centre line of a left sole's
-    landing, so half that sole rests on the tile (half width 0.069 m each side)."""
+    """The documented layout: each edge (the paper's 14 mm) along x under the centre line of a left
+    sole's landing, so half that sole rests on the tile (half width 0.069 m each side)."""
     from zmpmpc.sim.terrain import FIG11_EDGES, FIG11_HEIGHT
     from zmpmpc.wholebody.experiments import sideways_plan
 
@@ -42,7 +42,7 @@ def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
     left_y = [f[1] for f, s in zip(plan.footsteps, plan.sides) if s == "left"]
     for e in FIG11_EDGES:
         assert min(abs(y - e) for y in left_y) < 1e-9
-    assert [t.height for t in ter.tiles] == [FIG11_HEIGHT, FIG11_HEIGHT]
+    assert [t.height for t in ter.tiles] == [FIG11_HEIGHT, FIG11_HEIGHT] == [0.014, 0.014]
     # just inside the edge the surface is one tile higher than just outside
     for e in FIG11_EDGES:
         assert ter.height_under(0.0, e + 1e-3) - ter.height_under(0.0, e - 1e-3) == pytest.approx(FIG11_HEIGHT)
@@ -106,3 +106,27 @@ def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
     assert (tmp_path / "fig11_hrp2.png").stat().st_size > 10_000
     assert (tmp_path / "fig11_hrp2_top.png").stat().st_size > 10_000
     assert not (tmp_path / "fig11_hrp2.mp4").exists()
+
+
+def test_a_sole_that_touched_the_tile_early_is_never_aimed_below_it():
+    """The first left landing of the fig11 plan meets the 14 mm tile about 0.15 s before the plan's
+    touchdown (1.75 s) and its contact chatters on the tile's edge. For the rest of that swing and
+    the double support that follows (to 1.85 s) the sole's IK target height stays at the surface it
+    touched (>= 12 mm; the tile's top is 14 mm): before the hold, each contact loss put the target
+    back on the swing trajectory, down to 0 mm at 1.75 s, 14 mm into the tile."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.wholebody.experiments import sideways_plan
+    from zmpmpc.wholebody.walk import WalkConfig, walk
+
+    plan = sideways_plan(short=True)
+    r = walk(plan, "all", config=WalkConfig.of(settle_time=0.0, contact_log_every=0), terrain=preset("fig11_14mm"))
+    s = r.signals
+    t = np.asarray(r.t)
+    z_left_target = s["feet_target"][:, 1, 2]
+    z_left_actual = s["feet_actual"][:, 1, 2]
+    # the early touchdown: the real sole stops at the tile's top before the plan's touchdown
+    first = t[(t > 1.3) & (z_left_actual < 0.016)][0]
+    assert first < 1.70
+    w = (t >= 1.70) & (t <= 1.85)
+    assert np.min(z_left_target[w]) > 0.012

@@ -122,7 +122,11 @@ class WalkConfig(RunConfig):
             soles start at their measured heights; a foot in contact (F/T) that the plan does not
             swing, or that touches down early while descending, has its target height moved to its
             anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
-            to the anchor at once, so the servo stops pressing the sole into the ground); a swing
+            to the anchor at once, so the servo stops pressing the sole into the ground, and for the
+            rest of that swing the target never goes below the highest surface it touched, even
+            when the contact chatters on a tile's edge: before, each contact loss dropped the target
+            back onto the swing trajectory, 14 mm into the fig11 tile, and the sole bounced with up
+            to 2.2 kN; docs/experiments.md); a swing
             starts at the height it lifted off from and lands at the height of
             ``swing_landing_height``, z = z_bump(s) + (1 - s) z_liftoff + s z_land.
             The CoM target is h above the supporting ground (the f_z-weighted mean height of the
@@ -291,6 +295,7 @@ class Hrp2Adapter:
         self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
         self.z_lift = dict(self.foot_z)
         self.early = {"left": False, "right": False}
+        self.z_touch: dict[str, float | None] = {"left": None, "right": None}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
         self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
         self.land_liftoff = cfg.swing_landing_height == "liftoff"
@@ -436,7 +441,12 @@ class Hrp2Adapter:
                     s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
             if swinging and not (contact and s > 0.5):
                 land = self.z_lift[f] if self.land_liftoff else 0.0
-                self.foot_z[f] = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
+                z = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
+                # after an early touchdown in this swing the sole is never aimed below the surface it
+                # touched (the contact can chatter on an edge: pressing the sole back into the tile
+                # made it bounce, docs/experiments.md)
+                t = self.z_touch[f]
+                self.foot_z[f] = z if t is None or z >= t else t
                 self.early[f] = False
             else:
                 if contact:
@@ -445,9 +455,12 @@ class Hrp2Adapter:
                         # touched down early while descending: stop pressing the sole into the ground
                         self.early[f] = True
                         self.foot_z[f] = max(self.foot_z[f], z_a)
+                        t = self.z_touch[f]
+                        self.z_touch[f] = z_a if t is None or z_a > t else t
                     self.foot_z[f] += k * (z_a - self.foot_z[f])
                 if not swinging:
                     self.z_lift[f] = self.foot_z[f]
+                    self.z_touch[f] = None
             feet.position[f][2] = self.foot_z[f]
         # the CoM height is h above the supporting ground: z_ground low-passed (0.1 s) towards the
         # f_z-weighted mean of the target heights of the feet in contact
