@@ -135,10 +135,11 @@ def complex_layout() -> Terrain:
 
 #: sideways walking (Fig. 11): y of the two edges, each under the middle of a left landing
 FIG11_EDGES = (0.195, 0.395)
-#: their height: 10 mm, not the paper's 14 mm, over which today's loop falls with every online
-#: configuration (``fig11_14mm``); the largest of 7 / 10 / 12 mm at which `all` walked and `shift`
-#: fell on df407a7 (at 7 mm every configuration walked there; docs/experiments.md, the search)
-FIG11_HEIGHT = 0.010
+#: their height: the paper's 14 mm (one carpet tile; ``fig11_14mm`` is the same layout). It was
+#: 10 mm while every online configuration fell at 14 mm; since the early-touchdown hold of the sole
+#: target (``WalkConfig.ground_adaptation``) `all` and `qp` walk it and `shift` falls
+#: (docs/experiments.md)
+FIG11_HEIGHT = TILE
 #: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
 #: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"

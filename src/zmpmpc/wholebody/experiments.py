@@ -16,8 +16,8 @@ The online configurations regenerate from the estimated actual state (``walk()``
 ``estimator='measured'``). The experiments (layouts in :data:`zmpmpc.sim.terrain.PRESETS`):
 
 * ``fig11`` (Sec. VII-A): open/close sideways walking to the left, 0.1 m per opening, over two
-  edges aligned with the walking direction x (terrain ``fig11``: 10 mm each, below the paper's
-  14 mm, over which today's loop falls online: ``fig11_14mm``, docs/experiments.md).
+  edges aligned with the walking direction x (terrain ``fig11``: the paper's 14 mm each, the same
+  layout as ``fig11_14mm``; 10 mm until the early-touchdown hold, docs/experiments.md).
 * ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a platform edge across x under
   part of the sole (terrain ``fig13``: the paper's 28 mm, over which `all` walks and `offline` and
   `shift` fall; docs/experiments.md).
@@ -118,7 +118,7 @@ PLANS: dict[str, Callable[[bool], FootstepPlan]] = {
 
 EXPERIMENTS: dict[str, Experiment] = {
     "fig11": Experiment(
-        "fig11", "Fig. 11 (HRP-2 model): walking sideways over 10 mm edges along x (paper: 14 mm)", "fig11", (1,),
+        "fig11", "Fig. 11 (HRP-2 model): walking sideways over 14 mm edges along x (paper: 14 mm)", "fig11", (1,),
         "HRP-2 walked sideways over 14 mm edges aligned with the walking direction; the duration "
         "(1) and the next stepping position (2) were changed; the generated ZMP stayed inside the "
         "permissible region throughout."),
