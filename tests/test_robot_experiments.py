@@ -73,8 +73,8 @@ def test_bad_experiment_and_configuration_raise():
 
 
 def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
-    """One short robot run (1 sideways cycle over the fig11 tiles, ``all``, no video), through the
-    command: the JSON has the issue's fields, and they agree with the run's own logs."""
+    """One short robot run (1 sideways cycle over the fig11 tiles, 14 mm, ``all``, no video), through
+    the command: it walks, the JSON has the issue's fields, and they agree with the run's own logs."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
     from zmpmpc.cli import main
@@ -96,8 +96,10 @@ def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
     assert run["samples"] == pytest.approx(run["sim_time_s"] / 1e-3 + 1, abs=1.5)
     assert run["sim_time_s"] > 1.0
     assert run["measured_zmp_samples"] > 0.5 * run["samples"]
-    if not run["fell"]:  # walked the whole plan and the settling second
-        assert run["sim_time_s"] == pytest.approx(plan.t_end + 1.0, abs=0.01)
+    # `all` walks the paper's 14 mm edge (before the early-touchdown hold of the sole target it fell
+    # at 3.60 s in this short run: the sole, chattering on the tile's edge, was driven into the tile)
+    assert not run["fell"], run["reason"]
+    assert run["sim_time_s"] == pytest.approx(plan.t_end + 1.0, abs=0.01)  # the whole plan + 1 s settling
     # every listed change is a real difference between the planned and the final plan
     for c in run["position_changes"]:
         assert np.hypot(*np.subtract(c["final"], c["planned"])) > 0
