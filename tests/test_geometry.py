@@ -107,6 +107,27 @@ def test_sim_polygon_margin_is_the_geometry_margin():
     assert polygon_margin((0.0, 0.0), hull[:2]) == -math.inf
 
 
+def test_list_hull_and_polygon_equal_the_array_ones_bit_for_bit():
+    # the walk's contact-margin log uses the list forms: same vertices, half-planes and margins
+    # (duplicates, collinear and rounded point sets included; a differing order or arithmetic fails)
+    from zmpmpc.geometry import convex_hull_list
+
+    for i in range(300):
+        pts = RNG.normal(size=(int(RNG.integers(1, 12)), 2)) * 0.1
+        if i % 3 == 0:
+            pts = np.round(pts, 2)
+        if i % 5 == 0:
+            pts[:, 1] = 0.5 * pts[:, 0]
+        h = convex_hull(pts)
+        hl = convex_hull_list(pts.tolist())
+        assert np.array_equal(h, np.array(hl, dtype=float).reshape(-1, 2))
+        if len(h) >= 3:
+            a, b = ConvexPolygon(h), ConvexPolygon.from_points_list(hl)
+            assert a._halfplanes == b._halfplanes and np.array_equal(a.vertices, b.vertices)
+            for x, y in RNG.normal(size=(5, 2)) * 0.1:
+                assert a.margin(x, y) == b.margin(x, y)
+
+
 def test_convex_hull_drops_inner_and_collinear_points():
     h = convex_hull([[0, 0], [1, 0], [0.5, 0], [1, 1], [0, 1], [0.5, 0.5]])
     assert len(h) == 4

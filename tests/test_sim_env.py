@@ -22,7 +22,9 @@ from zmpmpc.sim import (  # noqa: E402
     leg_ik,
     measured_zmp,
     preset,
+    polygon_margin,
     step_edge,
+    support_margin,
     support_polygon,
 )
 from zmpmpc.sim.zmp import convex_hull  # noqa: E402
@@ -138,6 +140,16 @@ def test_edge_across_shrinks_support(sim):
     # on flat ground the full sole reaches x = +0.1086
     sim.reset()
     assert support_polygon(sim)[:, 0].max() == pytest.approx(L / 2, abs=1e-3)
+
+
+def test_support_margin_is_the_margin_in_the_support_polygon():
+    # the walk's log: polygon_margin(p, support_polygon(sim)), bit for bit, on a partly supported sole
+    s = Hrp2Sim(terrain=preset("edge28"))
+    s.run(0.5)
+    hull = support_polygon(s)
+    assert len(hull) >= 3
+    for x, y in ((0.0, 0.0), (0.02, 0.05), (0.05, 0.0), (-0.2, 0.3)):  # inside and outside
+        assert support_margin(s, (x, y)) == polygon_margin((x, y), hull)
 
 
 def test_edge_along_shrinks_one_foot(sim):

@@ -176,7 +176,8 @@ class FootstepPlan:
 
     def swing_foot(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """(pose_from, pose_to) of the foot that swings during step n."""
-        n = integer_in("n", n, 0, self.n_steps - 1)
+        if not (type(n) is int and 0 <= n < self.footsteps.shape[0]):  # fast path for plain ints
+            n = integer_in("n", n, 0, self.n_steps - 1)
         start = self.initial_swing if n == 0 else self.footsteps[n - 1]
         end = self.footsteps[n + 1] if n + 1 < self.n_steps else start
         return start.copy(), end.copy()
@@ -188,7 +189,8 @@ class FootstepPlan:
 
     def is_double_support_step(self, n: int) -> bool:
         """True if step n is a standing step (both feet down throughout; see ``standing``)."""
-        n = integer_in("n", n, 0, self.n_steps - 1)
+        if not (type(n) is int and 0 <= n < self.footsteps.shape[0]):  # fast path for plain ints
+            n = integer_in("n", n, 0, self.n_steps - 1)
         return bool(self.standing[n])
 
     def zmp_anchor(self, n: int, tau: np.ndarray) -> np.ndarray:

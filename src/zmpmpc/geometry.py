@@ -241,23 +241,42 @@ def convex_hull(points: Iterable[Sequence[float]] | np.ndarray, decimals: int | 
     for p in map(tuple, pts[order]):
         if not uniq or p != uniq[-1]:
             uniq.append(p)
+    return np.array(_monotone_chain(uniq), dtype=float)
+
+
+def _monotone_chain(uniq: list) -> list:
+    """Andrew's monotone chain on distinct points sorted by (x, y): the CCW hull vertices (the
+    points themselves for one or two)."""
     if len(uniq) <= 2:
-        return np.array(uniq, dtype=float)
+        return list(uniq)
 
     def cross(o, a, b) -> float:
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    lower: list[tuple[float, float]] = []
+    lower: list = []
     for p in uniq:
         while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
             lower.pop()
         lower.append(p)
-    upper: list[tuple[float, float]] = []
+    upper: list = []
     for p in reversed(uniq):
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    return lower[:-1] + upper[:-1]
+
+
+def convex_hull_list(points: list) -> list[tuple[float, float]]:
+    """:func:`convex_hull` (without ``decimals``) of finite points given as (x, y) python floats, as a
+    list of tuples: the same vertices (sorting tuples orders them as ``lexsort`` does, both stable),
+    without numpy (a few contact points every 10 ms)."""
+    uniq: list[tuple[float, float]] = []
+    for p in sorted(map(tuple, points)):
+        if not uniq or p != uniq[-1]:
+            uniq.append(p)
+    if not uniq:
+        raise ValueError("points must contain at least one point")
+    return _monotone_chain(uniq)
 
 
 def _project_segment(p: tuple[float, float], a, b) -> tuple[float, float, float]:
@@ -289,6 +308,9 @@ class ConvexPolygon:
         if len(v) >= 3:
             v = convex_hull(v)
         object.__setattr__(self, "vertices", v)
+        self._set_derived(v.tolist())
+
+    def _set_derived(self, v: list) -> None:
         # half-planes n . p <= d with outward unit normals, as python floats for the 1 ms loop
         hp = []
         if len(v) >= 3:
@@ -300,6 +322,16 @@ class ConvexPolygon:
                 hp.append((nx, ny, nx * a[0] + ny * a[1]))
         object.__setattr__(self, "_halfplanes", tuple(hp))
         object.__setattr__(self, "_verts", tuple((float(a), float(b)) for a, b in v))
+
+    @classmethod
+    def from_points_list(cls, points: list) -> "ConvexPolygon":
+        """``ConvexPolygon(np.array(points))`` for finite (x, y) python floats (three or more
+        distinct points; :func:`convex_hull_list`, the same vertices and half-planes)."""
+        v = convex_hull_list(points) if len(points) >= 3 else [tuple(p) for p in points]
+        poly = cls.__new__(cls)
+        object.__setattr__(poly, "vertices", np.array(v, dtype=float).reshape(-1, 2))
+        poly._set_derived(v)
+        return poly
 
     @property
     def has_area(self) -> bool:

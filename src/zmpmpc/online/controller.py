@@ -559,14 +559,22 @@ class PatternController:
         i = int(math.floor(tau_all / T + 1e-9))
         i = min(i, traj.u.shape[0] - 1)
         tau = tau_all - i * T
-        qi, ui = traj.q[i], traj.u[i]
-        cx, cy, vx, vy, pgx, pgy = interpolate_sample(qi, ui, tau, h_g)
+        # python floats (the same IEEE arithmetic as interpolate_sample on the arrays, without numpy scalars)
+        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
+        j0, j1 = traj.u[i].tolist()
+        cx = x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0))
+        cy = x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0))
+        vx = v0 + tau * (a0 + tau * j0 / 2.0)
+        vy = v1 + tau * (a1 + tau * j1 / 2.0)
+        pgx = cx - h_g * (a0 + tau * j0)
+        pgy = cy - h_g * (a1 + tau * j1)
         # dp/dt = q' - (h/g) q''' of the constant-jerk sample
-        dpx = qi[1, 0] + tau * (qi[2, 0] + tau * ui[0] / 2.0) - h_g * ui[0]
-        dpy = qi[1, 1] + tau * (qi[2, 1] + tau * ui[1] / 2.0) - h_g * ui[1]
+        dpx = v0 + tau * (a0 + tau * j0 / 2.0) - h_g * j0
+        dpy = v1 + tau * (a1 + tau * j1 / 2.0) - h_g * j1
         f = tau / T
-        des = self._des_block
-        pdes = (1 - f) * des[i] + f * des[i + 1]
+        (d0x, d0y), (d1x, d1y) = self._des_block[i:i + 2].tolist()
+        g = 1 - f
+        pdes = np.array([g * d0x + f * d1x, g * d0y + f * d1y])
         return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
                                zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
 
@@ -616,9 +624,9 @@ class PatternController:
         n = self.step_index(t) if n is None else n
         stance_side = plan.sides[n]
         other = "left" if stance_side == "right" else "right"
-        st = plan.footsteps[n]
-        pos = {stance_side: np.array([st[0], st[1], 0.0])}
-        yaw = {stance_side: float(st[2])}
+        sx, sy, syaw = plan.footsteps[n].tolist()  # python floats: the same values as the array's
+        pos = {stance_side: np.array([sx, sy, 0.0])}
+        yaw = {stance_side: syaw}
         start, end = plan.swing_foot(n)
         lim = self.config.limits.swing_limits
         sw = swing_for_step(plan, n, self.swings, lim)
@@ -626,7 +634,7 @@ class PatternController:
             pos[other] = np.array([start[0], start[1], 0.0])
             yaw[other] = float(start[2])
             return FeetSample(pos, yaw, None)
-        xy, _, _ = sw.state(t)
+        xy = sw.position(t)
         a, b = sw.t_liftoff, sw.t_touchdown
         s = 0.0 if t <= a else 1.0 if t >= b else (t - a) / (b - a)
         z = lim.height * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))

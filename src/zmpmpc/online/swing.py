@@ -186,6 +186,20 @@ class SwingTrajectory:
             np.array([out[0][2], out[1][2]]),
         )
 
+    def position(self, t: float) -> tuple[float, float]:
+        """``state(t)[0]`` as python floats (the same arithmetic; the 1 ms path needs only the position)."""
+        if t <= self.t_liftoff:
+            return float(self.start[0]), float(self.start[1])
+        seg = self.segments[-1]
+        for sg in reversed(self.segments):
+            if t >= sg.t0:
+                seg = sg
+                break
+        if t >= seg.t0 + seg.tau:
+            return float(self.target[0]), float(self.target[1])
+        s = (t - seg.t0) / seg.tau
+        return tuple(c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5])))) for c in seg.coeffs.tolist())
+
     def height(self, t: float) -> float:
         """Vertical foot height: a smooth bump of apex ``limits.height`` (plots only)."""
         if t <= self.t_liftoff or t >= self.t_touchdown:

@@ -23,6 +23,7 @@ from zmpmpc.sim.zmp import (  # noqa: E402
     inside_polygon,
     measured_zmp,
     polygon_margin,
+    support_margin,
     support_polygon,
     zmp_from_wrenches,
 )
@@ -30,5 +31,5 @@ from zmpmpc.sim.zmp import (  # noqa: E402
 __all__ = [
     "Hrp2Sim", "ImuReading", "Push", "Terrain", "Tile", "ZmpReading", "complex_layout",
     "contact_zmp", "convex_hull", "displace", "flat", "foot_zmp", "inside_polygon", "leg_ik",
-    "measured_zmp", "polygon_margin", "preset", "step_edge", "support_polygon", "zmp_from_wrenches",
+    "measured_zmp", "polygon_margin", "preset", "step_edge", "support_margin", "support_polygon", "zmp_from_wrenches",
 ]

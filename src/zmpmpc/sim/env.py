@@ -49,6 +49,13 @@ def leg_ik(dx: float, dz: float, thigh: float = 0.3, shank: float = 0.3) -> tupl
     return hip, knee, -(hip + knee)
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``slice(a, b)`` when the index array ``idx`` is the run a, a + 1, ..., b - 1, else ``idx``."""
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + int(idx.size))
+    return idx
+
+
 class Hrp2Sim:
     """The HRP-2-class robot in MuJoCo.
 
@@ -80,6 +87,10 @@ class Hrp2Sim:
         self._qadr = np.array([m.jnt_qposadr[j] for j in jids])
         self._vadr = np.array([m.jnt_dofadr[j] for j in jids])
         self._act = np.array([m.actuator(n).id for n in JOINT_NAMES])
+        # the 1 ms loop reads q and writes the targets every step: a slice where the layout is contiguous
+        # (the committed model's) is the same elements as the index array, without the fancy indexing
+        self._qsel = _as_slice(self._qadr)
+        self._actsel = _as_slice(self._act)
         self._trunk = m.body(TRUNK_LINK).id
         self._foot = {k: m.body(v).id for k, v in FEET.items()}
         self._sole_geoms = {
@@ -151,9 +162,11 @@ class Hrp2Sim:
     def set_targets(self, q: Sequence[float]) -> None:
         """Servo angle targets, rad (clipped to the joint ranges)."""
         qa = np.asarray(q, dtype=float)
-        if qa.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(qa)):
+        # q . q is finite when every angle is (one cheap test on the 1 ms path; the full test decides)
+        if qa.shape != (len(JOINT_NAMES),) or (not math.isfinite(float(qa @ qa)) and not np.all(np.isfinite(qa))):
             raise ValueError(f"targets: need {len(JOINT_NAMES)} finite angles, got shape {qa.shape}")
-        self.data.ctrl[self._act] = np.clip(qa, self._ctrl_lo, self._ctrl_hi)
+        # np.clip of finite values is min(max(q, lo), hi) elementwise (the same floats, cheaper)
+        self.data.ctrl[self._actsel] = np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi)
 
     def add_push(self, push: Push) -> None:
         """Schedule a push (times relative to the simulation clock)."""
@@ -198,7 +211,7 @@ class Hrp2Sim:
     @property
     def q(self) -> np.ndarray:
         """Joint angles, rad."""
-        return self.data.qpos[self._qadr].copy()
+        return self.data.qpos[self._qsel].copy()
 
     @property
     def dq(self) -> np.ndarray:

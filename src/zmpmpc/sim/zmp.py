@@ -151,6 +151,23 @@ def inside_polygon(p: Sequence[float] | np.ndarray, hull: np.ndarray, margin: fl
     return polygon_margin(p, hull) >= margin
 
 
+def support_margin(sim: "Hrp2Sim", p: Sequence[float] | np.ndarray, min_force: float = 1.0) -> float:
+    """``polygon_margin(p, support_polygon(sim, min_force))`` when that hull has three or more vertices,
+    NaN otherwise: the same rounding (1e-9 m), hulls and half-planes in python floats (the walk logs it
+    every 10 ms; :func:`zmpmpc.geometry.convex_hull_list`)."""
+    pts = [pos[:2] for _, pos, f in sim.sole_contacts() if f[2] >= min_force]
+    if not pts:
+        return math.nan
+    a = np.array(pts)
+    if not np.isfinite(a).all():
+        hull = support_polygon(sim, min_force)  # raises, naming the bad value
+        return polygon_margin(p, hull) if len(hull) >= 3 else math.nan
+    hull = geometry.convex_hull_list(np.round(a, 9).tolist())
+    if len(hull) < 3:
+        return math.nan
+    return geometry.ConvexPolygon.from_points_list(hull).margin(float(p[0]), float(p[1]))
+
+
 def support_polygon(sim: "Hrp2Sim", min_force: float = 1.0) -> np.ndarray:
     """Convex hull (x, y) of the sole contact points carrying at least ``min_force`` N."""
     pts = [pos[:2] for _, pos, f in sim.sole_contacts() if f[2] >= min_force]

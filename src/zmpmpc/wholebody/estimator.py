@@ -57,6 +57,7 @@ import numpy as np
 from zmpmpc._validate import finite_array, positive
 
 G = 9.81
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -272,6 +273,11 @@ class StateEstimator:
             raise ValueError(f"urdf {path}: joints {missing} are missing")
         self._fid = {"left": m.getFrameId("left_foot"), "right": m.getFrameId("right_foot"),
                      "imu": m.getFrameId("imu")}
+        # the joints' configuration entries as a slice when contiguous (the same elements, no fancy index)
+        q0 = int(self._qidx[0])
+        self._qsel = (slice(q0, q0 + len(self._qidx))
+                      if np.array_equal(self._qidx, np.arange(q0, q0 + len(self._qidx))) else self._qidx)
+        self._fids = (self._fid["left"], self._fid["right"], self._fid["imu"])
         self._q = pin.neutral(m)  # base at the origin, identity attitude: FK in the base frame
         cfg = self.config
         self.omega = cfg.omega
@@ -287,13 +293,14 @@ class StateEstimator:
         """c_B(q) and the base-frame homogeneous poses (4x4 nested lists) of the soles and the IMU
         frame (python floats: the 1 ms loop is dominated by per-call overhead, not arithmetic)."""
         pin = self._pin
-        self._q[self._qidx] = q_meas
+        self._q[self._qsel] = q_meas
         m, d = self.model, self.data
         c = pin.centerOfMass(m, d, self._q, False).tolist()
-        upd, fid = pin.updateFramePlacement, self._fid
-        return c, {"left": upd(m, d, fid["left"]).homogeneous.tolist(),
-                   "right": upd(m, d, fid["right"]).homogeneous.tolist(),
-                   "imu": upd(m, d, fid["imu"]).homogeneous.tolist()}
+        upd = pin.updateFramePlacement
+        fl, fr, fi = self._fids
+        return c, {"left": upd(m, d, fl).homogeneous.tolist(),
+                   "right": upd(m, d, fr).homogeneous.tolist(),
+                   "imu": upd(m, d, fi).homogeneous.tolist()}
 
     def sole_position_commanded(self, foot: str, q_cmd: np.ndarray) -> list:
         """Where the ``foot``'s sole centre would be if its leg stood at the *commanded* joint angles
@@ -393,8 +400,9 @@ class StateEstimator:
         for k, wr in (("left", wrench_left), ("right", wrench_right)):
             H = fr[k]
             R = _mm(Rwb, H)
-            fx, fy, fzl = np.asarray(wr[0], dtype=float).tolist()
-            tx, ty, tz = np.asarray(wr[1], dtype=float).tolist()
+            f3, t3 = wr
+            fx, fy, fzl = (f3 if type(f3) is np.ndarray and f3.dtype is _F64 else np.asarray(f3, dtype=float)).tolist()
+            tx, ty, tz = (t3 if type(t3) is np.ndarray and t3.dtype is _F64 else np.asarray(t3, dtype=float)).tolist()
             if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
                 wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
                 fx, fy, fzl = fx + wx, fy + wy, fzl + wz

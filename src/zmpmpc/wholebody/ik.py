@@ -68,12 +68,15 @@ def yaw_rotation(theta: float) -> np.ndarray:
 def foot_transform(p_world: np.ndarray, yaw: float = 0.0) -> np.ndarray:
     """T_world_foot (4x4) of a flat foot at ``p_world`` (3,) with heading ``yaw`` [rad]."""
     p = np.asarray(p_world, dtype=float)
-    if p.shape != (3,) or not math.isfinite(float(p.sum())) or not math.isfinite(yaw):
+    if p.shape != (3,):
         p = finite_array("p_world", p_world, (3,))
+    x, y, z = p.tolist()  # python floats: the 4x4 is built without numpy scalars (the 1 ms path)
+    if not math.isfinite(x + y + z) or not math.isfinite(yaw):
+        finite_array("p_world", p_world, (3,))
         if not math.isfinite(yaw):
             raise ValueError(f"yaw must be finite, got {yaw!r}")
     c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0, p[0]], [s, c, 0.0, p[1]], [0.0, 0.0, 1.0, p[2]], [0.0, 0.0, 0.0, 1.0]])
+    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
 
 
 class WholeBodyIK:
@@ -136,6 +139,9 @@ class WholeBodyIK:
         posture.configure("posture", "soft", w.posture)
         s.add_regularization_task(w.regularization)
         self._stance: str | None = None
+        # the trunk's target rotation R_z(yaw) of the last solve and its yaw
+        self._yaw_last = math.nan
+        self._R_yaw: np.ndarray | None = None
 
     # ---------------------------------------------------------------------------------- state
     def _set_joints(self, q: np.ndarray) -> None:
@@ -185,9 +191,11 @@ class WholeBodyIK:
         c = np.asarray(p_world_com, dtype=float)
         Tl = np.asarray(T_world_left, dtype=float)
         Tr = np.asarray(T_world_right, dtype=float)
-        # one cheap finiteness test on the 1 ms path; the full check names the culprit
+        # one cheap finiteness test on the 1 ms path (a sum is finite only if every term is); the full
+        # check names the culprit
+        add = np.add.reduce
         if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4) or not math.isfinite(
-                float(c.sum() + Tl.sum() + Tr.sum())):
+                float(add(c) + add(Tl, None) + add(Tr, None))):
             finite_array("p_world_com", p_world_com, (3,))
             finite_array("T_world_left", T_world_left, (4, 4))
             finite_array("T_world_right", T_world_right, (4, 4))
@@ -195,10 +203,16 @@ class WholeBodyIK:
             yl = math.atan2(Tl[1, 0], Tl[0, 0])
             yr = math.atan2(Tr[1, 0], Tr[0, 0])
             trunk_yaw = math.atan2(math.sin(yl) + math.sin(yr), math.cos(yl) + math.cos(yr))
+        # R_z(yaw) is rebuilt only when the yaw changes (the feet's headings rarely do); the sign is
+        # compared too, so that -0.0 gets its own matrix (its entries carry the zero's sign)
+        y = float(trunk_yaw)
+        if self._R_yaw is None or y != self._yaw_last or math.copysign(1.0, y) != math.copysign(1.0, self._yaw_last):
+            self._R_yaw = yaw_rotation(y)
+            self._yaw_last = y
         self._com.target_world = c
         self._left.T_world_frame = Tl
         self._right.T_world_frame = Tr
-        self._trunk.R_world_frame = yaw_rotation(trunk_yaw)
+        self._trunk.R_world_frame = self._R_yaw
         for _ in range(self.iterations if iterations is None else int(iterations)):
             self.robot.update_kinematics()
             self.solver.solve(True)

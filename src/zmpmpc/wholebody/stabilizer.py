@@ -213,14 +213,13 @@ def _rot_xy(a: float, b: float) -> list[list[float]]:
 
 def _corrected(T: list, d0: float, d1: float, dz: float) -> np.ndarray:
     """T Rot(-d0 e_x - d1 e_y) with the translation moved by dz in z (4x4 from nested lists)."""
-    Q = _rot_xy(-d0, -d1)
-    rows = []
-    for i in range(3):
-        r0, r1, r2 = T[i][0], T[i][1], T[i][2]
-        row = [r0 * Q[0][j] + r1 * Q[1][j] + r2 * Q[2][j] for j in range(3)]
-        rows.append(row + [T[i][3] + (dz if i == 2 else 0.0)])
-    rows.append([0.0, 0.0, 0.0, 1.0])
-    return np.array(rows)
+    (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = _rot_xy(-d0, -d1)
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = T[0], T[1], T[2]
+    return np.array([
+        [a0 * q00 + a1 * q10 + a2 * q20, a0 * q01 + a1 * q11 + a2 * q21, a0 * q02 + a1 * q12 + a2 * q22, a3 + 0.0],
+        [b0 * q00 + b1 * q10 + b2 * q20, b0 * q01 + b1 * q11 + b2 * q21, b0 * q02 + b1 * q12 + b2 * q22, b3 + 0.0],
+        [c0 * q00 + c1 * q10 + c2 * q20, c0 * q01 + c1 * q11 + c2 * q21, c0 * q02 + c1 * q12 + c2 * q22, c3 + dz],
+        [0.0, 0.0, 0.0, 1.0]])
 
 
 class Stabilizer:

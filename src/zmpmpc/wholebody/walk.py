@@ -364,6 +364,20 @@ class Hrp2Adapter:
         self.log_margin = np.full(K, np.nan)
         self.log_ss = np.zeros(K, dtype=bool)
         self.log_ikf = np.zeros(K, dtype=bool)
+        # the 1 ms path writes rows of these directly; ``com`` (= com_true x, y) and ``xi``
+        # (= com + vel / omega, elementwise: the same floats) are filled from them in signals()
+        self._log_rows = (self.log["dem"], self.log["meas"], self.log["est"], self.log["delta"],
+                          self.log3["com_target"], self.log_feet["feet_target"], self.log_ss)
+        self._body_trunk = sim._trunk
+        import mujoco
+
+        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
+        self._mj_step = mujoco.mj_step
+        self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
+        ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
+        (qa, qn), (ga, gn), _ = sim._imu_adr
+        self._sensor_slices = tuple((slice(a, a + 3), slice(b, b + 3)) for a, b in ft) + (
+            slice(qa, qa + qn), slice(ga, ga + gn))
         self._sense()
         return CoMState.at_rest(self.c0)
 
@@ -394,10 +408,12 @@ class Hrp2Adapter:
         """Read the sensors after a physics step and update the estimate (every 1 ms)."""
         t_e = time.perf_counter()
         sim, cfg = self.sim, self.cfg
-        self.ft_left, self.ft_right = sim.ft("left"), sim.ft("right")
+        # Hrp2Sim.ft() and imu() read these sensordata ranges (the wrench sign flipped)
+        sd = sim.data.sensordata
+        (lf, lt), (rf, rt), iq, ig = self._sensor_slices
+        self.ft_left, self.ft_right = (-sd[lf], -sd[lt]), (-sd[rf], -sd[rt])
         if self.estimator is not None:
-            imu = sim.imu()
-            est = self.estimator.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro,
+            est = self.estimator.update(q_meas=sim.q, imu_quat=sd[iq], gyro=sd[ig],
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
             self.est = est
             if cfg.estimate_frame == "support":
@@ -573,14 +589,14 @@ class Hrp2Adapter:
             self._ground_heights(feet, ref)
         Tl = foot_transform(feet.position["left"], feet.yaw["left"])
         Tr = foot_transform(feet.position["right"], feet.yaw["right"])
-        p_gen = np.array(ref.zmp_generated)
+        p_gen = ref.zmp_generated
         p_dem = p_gen
         if self.stabilizer is not None:
             t_s = time.perf_counter()
             support = "both" if feet.stance is None else feet.stance
             polygon = ctl.support(ref.t, ref.step)[0]
             out = self.stabilizer.update(
-                c_ref=np.array(ref.com), v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
+                c_ref=ref.com, v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
                 v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl, T_world_right=Tr,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
@@ -610,44 +626,47 @@ class Hrp2Adapter:
         try:
             self.ik.set_swing(feet.stance)
             q = self.ik.solve(c_t, Tl, Tr)
-            if not np.all(np.isfinite(q)):
-                raise FloatingPointError("non-finite joint angles")
+            sim.set_targets(q)  # raises (before q_cmd changes) on non-finite joint angles
             self.q_cmd = q
-            sim.set_targets(q)
         except Exception:  # noqa: BLE001 - an IK failure keeps the last targets, never stops the loop
             self.ik_failed += 1
             self.log_ikf[k] = True
         self.timings["ik"] += time.perf_counter() - t_ik
         t_l = time.perf_counter()
-        self.log["dem"][k] = p_dem
-        self.log["meas"][k] = self.p_raw if self.p_raw is not None else np.nan
-        self.log["est"][k] = self.c_now if self.estimator is None else self.c_world
-        self.log["delta"][k] = self.delta
-        self.log3["com_target"][k] = c_t
-        self.log_feet["feet_target"][k] = (feet.position["right"], feet.position["left"])
-        self.log_ss[k] = ctl.in_single_support(ref.t, ref.step)
+        dem, meas, est, delta, com_target, feet_target, ss = self._log_rows
+        dem[k] = p_dem
+        meas[k] = self.p_raw if self.p_raw is not None else np.nan
+        est[k] = self.c_now if self.estimator is None else self.c_world
+        delta[k] = self.delta
+        com_target[k] = c_t
+        ft = feet_target[k]
+        ft[0] = feet.position["right"]
+        ft[1] = feet.position["left"]
+        ss[k] = ctl.in_single_support(ref.t, ref.step)
         self._log_truth(k)
         self.timings["logging"] += time.perf_counter() - t_l
 
     def _log_truth(self, k: int) -> None:
-        from zmpmpc.sim import polygon_margin, support_polygon
+        from zmpmpc.sim import support_margin
 
         sim = self.sim
-        c = sim.com()
-        v = sim.com_velocity()
-        self.log3["com_true"][k] = c
-        self.log["com"][k] = c[:2]
-        self.log["vel"][k] = v[:2]
-        self.log["xi"][k] = c[:2] + v[:2] / self.omega
-        self.log_feet["feet_actual"][k] = (sim.foot_pose("right")[0], sim.foot_pose("left")[0])
+        d = sim.data
+        # Hrp2Sim.com(), com_velocity() and foot_pose() read these: the rows are copied from MuJoCo directly
+        self.log3["com_true"][k] = d.subtree_com[self._body_trunk]
+        self._subtree_vel(sim.model, d)
+        self.log["vel"][k] = d.subtree_linvel[self._body_trunk, :2]
+        self.log_feet["feet_actual"][k] = d.xpos[self._body_feet]
         every = self.cfg.contact_log_every
         if every and k % every == 0 and self.p_raw is not None:
-            hull = support_polygon(sim)
-            self.log_margin[k] = polygon_margin(self.p_raw, hull) if len(hull) >= 3 else np.nan
+            self.log_margin[k] = support_margin(sim, self.p_raw)  # NaN without a hull of 3 or more vertices
 
     def step(self, k: int) -> None:
         t_p = time.perf_counter()
-        self.sim.step()
+        sim = self.sim
+        if sim.pushes or sim._pushed_bodies:
+            sim.step()
+        else:  # Hrp2Sim.step() without pushes to apply or clear: one mj_step
+            self._mj_step(sim.model, sim.data)
         self.timings["physics"] += time.perf_counter() - t_p
         self._sense()
 
@@ -675,6 +694,11 @@ class Hrp2Adapter:
 
     def signals(self, n: int) -> dict[str, np.ndarray]:
         sl = slice(0, n)
+        # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the
+        # same floats as per tick), NaN where nothing was logged
+        com3 = self.log3["com_true"]
+        self.log["com"][:] = com3[:, :2]
+        self.log["xi"][:] = com3[:, :2] + self.log["vel"] / self.omega
         out = {"com": self.log["com"][sl], "vel": self.log["vel"][sl], "zmp_measured": self.log["meas"][sl],
                "zmp_demanded": self.log["dem"][sl], "capture_point": self.log["xi"][sl],
                "com_estimated": self.log["est"][sl], "estimate_shift": self.log["delta"][sl],
