@@ -160,8 +160,8 @@ def support_margin(sim: "Hrp2Sim", p: Sequence[float] | np.ndarray, min_force: f
         return math.nan
     a = np.array(pts)
     if not np.isfinite(a).all():
-        hull = support_polygon(sim, min_force)  # raises, naming the bad value
-        return polygon_margin(p, hull) if len(hull) >= 3 else math.nan
+        h = support_polygon(sim, min_force)  # raises, naming the bad value
+        return polygon_margin(p, h) if len(h) >= 3 else math.nan
     hull = geometry.convex_hull_list(np.round(a, 9).tolist())
     if len(hull) < 3:
         return math.nan
