@@ -152,6 +152,18 @@ def test_support_margin_is_the_margin_in_the_support_polygon():
         assert support_margin(s, (x, y)) == polygon_margin((x, y), hull)
 
 
+def test_sole_contact_points_are_the_loaded_sole_contacts():
+    # the array readout selects the same contacts (world f_z >= min_force) as sole_contacts(), same points
+    s = Hrp2Sim(terrain=preset("edge14"))
+    for _ in range(40):
+        s.step(13)
+        for min_force in (1.0, 60.0):
+            want = [pos[:2] for _, pos, f in s.sole_contacts() if f[2] >= min_force]
+            got = s.sole_contact_points(min_force)
+            assert len(got) == len(want) and all(np.array_equal(a, b) for a, b in zip(got, want))
+    assert len(s.sole_contact_points(1.0)) >= 3
+
+
 def test_edge_along_shrinks_one_foot(sim):
     s = Hrp2Sim(terrain=preset("edge14"))  # 14 mm edge along x under the left sole
     s.run(2.0)

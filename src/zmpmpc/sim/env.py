@@ -292,6 +292,33 @@ class Hrp2Sim:
                 fw = -fw
             yield foot, c.pos.copy(), fw
 
+    def sole_contact_points(self, min_force: float = 1.0) -> list:
+        """The positions [x, y] (lists) of the active sole contacts whose force on the sole has a world z
+        component >= ``min_force`` [N]: the points of :meth:`sole_contacts` with ``force[2] >= min_force``,
+        in the same order and from the same arithmetic (the contact arrays read at once instead of one
+        contact struct at a time)."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact
+        gf = self._geom_foot
+        g1s, g2s, exs, efcs = con.geom1.tolist(), con.geom2.tolist(), con.exclude.tolist(), con.efc_address.tolist()
+        frames, pos = con.frame, con.pos[:, :2].tolist()
+        f6 = np.zeros(6)
+        out = []
+        for i in range(n):
+            g1, g2 = g1s[i], g2s[i]
+            if (gf.get(g2) or gf.get(g1)) is None or exs[i] != 0 or efcs[i] < 0:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, f6)
+            fz = (frames[i].reshape(3, 3).T @ f6[:3])[2]  # force geom1 -> geom2, world frame
+            if g1 in gf and g2 not in gf:
+                fz = -fz
+            if fz >= min_force:
+                out.append(pos[i])
+        return out
+
     def fallen(self, min_height: float = 0.45, max_tilt_deg: float = 45.0) -> bool:
         """Waist below ``min_height`` above the lower sole's start height, or tilted more
         than ``max_tilt_deg``."""

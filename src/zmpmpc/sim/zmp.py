@@ -155,7 +155,7 @@ def support_margin(sim: "Hrp2Sim", p: Sequence[float] | np.ndarray, min_force: f
     """``polygon_margin(p, support_polygon(sim, min_force))`` when that hull has three or more vertices,
     NaN otherwise: the same rounding (1e-9 m), hulls and half-planes in python floats (the walk logs it
     every 10 ms; :func:`zmpmpc.geometry.convex_hull_list`)."""
-    pts = [pos[:2] for _, pos, f in sim.sole_contacts() if f[2] >= min_force]
+    pts = sim.sole_contact_points(min_force)
     if not pts:
         return math.nan
     a = np.array(pts)
@@ -170,5 +170,5 @@ def support_margin(sim: "Hrp2Sim", p: Sequence[float] | np.ndarray, min_force: f
 
 def support_polygon(sim: "Hrp2Sim", min_force: float = 1.0) -> np.ndarray:
     """Convex hull (x, y) of the sole contact points carrying at least ``min_force`` N."""
-    pts = [pos[:2] for _, pos, f in sim.sole_contacts() if f[2] >= min_force]
+    pts = sim.sole_contact_points(min_force)  # the sole_contacts() with force[2] >= min_force
     return convex_hull(np.array(pts)) if pts else np.zeros((0, 2))

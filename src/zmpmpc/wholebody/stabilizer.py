@@ -393,14 +393,14 @@ class Stabilizer:
             dz = self._dz - dt * self._dz / Tz
         self._dz = min(zl, max(-zl, dz))
         # -- corrected sole targets -----------------------------------------------------------------
-        zoff = {"left": -0.5 * self._dz, "right": 0.5 * self._dz}
-        out_T = {k: _corrected(T, self._d[k][0], self._d[k][1], zoff[k]) for k, T in (("left", Tl), ("right", Tr))}
+        zl_, zr_ = -0.5 * self._dz, 0.5 * self._dz
+        (dl0, dl1), (dr0, dr1) = self._d["left"], self._d["right"]
         return StabilizerOutput(
-            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=out_T["left"],
-            T_world_right=out_T["right"], alpha=alpha, f_desired_left=fl, f_desired_right=fr,
+            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=_corrected(Tl, dl0, dl1, zl_),
+            T_world_right=_corrected(Tr, dr0, dr1, zr_), alpha=alpha, f_desired_left=fl, f_desired_right=fr,
             tau_desired_left=tau_d["left"], tau_desired_right=tau_d["right"],
-            rotation_left=tuple(self._d["left"]), rotation_right=tuple(self._d["right"]),
-            z_offset_left=zoff["left"], z_offset_right=zoff["right"],
+            rotation_left=(dl0, dl1), rotation_right=(dr0, dr1),
+            z_offset_left=zl_, z_offset_right=zr_,
             controlled_left=ctrl["left"], controlled_right=ctrl["right"])
 
 

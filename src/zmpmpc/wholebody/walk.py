@@ -373,6 +373,7 @@ class Hrp2Adapter:
 
         self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
         self._mj_step = mujoco.mj_step
+        self._foot_transform = foot_transform
         self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
         ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
         (qa, qn), (ga, gn), _ = sim._imu_adr
@@ -418,13 +419,22 @@ class Hrp2Adapter:
             self.est = est
             if cfg.estimate_frame == "support":
                 self._support_shift(est)
-            dx, dy = self.delta
-            self.c_world = (float(est.com[0]), float(est.com[1]))
-            self.c_now = np.array([est.com[0] + dx, est.com[1] + dy])
+            # python floats: the same sums as on the arrays' elements
+            dx, dy = self.delta.tolist()
+            cx, cy = est.com[:2].tolist()
+            self.c_world = (cx, cy)
+            self.c_now = np.array([cx + dx, cy + dy])
             self.v_now = est.com_velocity[:2].copy()
-            self.p_raw = None if est.zmp is None else np.array([est.zmp[0] + dx, est.zmp[1] + dy])
-            if self.p_raw is not None:
-                self.p_filt += self.kp * (self.p_raw - self.p_filt)
+            if est.zmp is None:
+                self.p_raw = None
+            else:
+                zx, zy = est.zmp.tolist()
+                px, py = zx + dx, zy + dy
+                self.p_raw = np.array([px, py])
+                pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
+                f0, f1 = pf.tolist()
+                kp = self.kp
+                pf[0], pf[1] = f0 + kp * (px - f0), f1 + kp * (py - f1)
         else:
             c_raw, p_raw = self._raw_commanded()
             self.p_raw = None if p_raw is None else p_raw - self.bias_p
@@ -555,7 +565,7 @@ class Hrp2Adapter:
         wsum = dx = dy = 0.0
         for f in feet:
             w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
-            pe = est.sole_position(f)
+            pe = est._soles[f][1]  # est.sole_position(f)
             pr = self.feet_ref[f]
             dx += w * (pr[0] - pe[0])
             dy += w * (pr[1] - pe[1])
@@ -578,11 +588,11 @@ class Hrp2Adapter:
 
     # -------------------------------------------------------------------------- 1 ms layer
     def apply(self, k: int, ref: ReferenceSample) -> None:
-        from zmpmpc.wholebody.ik import foot_transform
-
+        foot_transform = self._foot_transform
         cfg, sim = self.cfg, self.sim
         ctl = self.controller
-        self.v_gen = np.array(ref.vel)
+        if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
+            self.v_gen = np.array(ref.vel)
         feet = ctl.feet(ref.t, ref.step)
         self.feet_ref = feet.position
         if self.adapt:
@@ -596,7 +606,7 @@ class Hrp2Adapter:
             support = "both" if feet.stance is None else feet.stance
             polygon = ctl.support(ref.t, ref.step)[0]
             out = self.stabilizer.update(
-                c_ref=ref.com, v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
+                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self.c_now,
                 v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl, T_world_right=Tr,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
@@ -611,11 +621,13 @@ class Hrp2Adapter:
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
             lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
             d = self.d_com
-            for i in (0, 1):
-                v = d[i] + dt * (K * (self.p_raw[i] - p_dem[i]) - d[i] / leak)
-                d[i] = lim if v > lim else (-lim if v < -lim else v)
-        c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1],
-                        self.h + self.z_ground])
+            out_d = []
+            for di, pm, pd in zip(d.tolist(), self.p_raw.tolist(), p_dem):  # python floats, per axis
+                v = di + dt * (K * (pm - pd) - di / leak)
+                out_d.append(lim if v > lim else (-lim if v < -lim else v))
+            d[0], d[1] = out_d
+        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), ref.com
+        c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
