@@ -179,6 +179,14 @@ def quat_wxyz_to_rot(q) -> np.ndarray:
     ])
 
 
+def _floats3(v) -> tuple | list:
+    """A 3-vector as python floats: a tuple of floats as it is, a float64 array by ``tolist``, anything
+    else through ``np.asarray(v, dtype=float)`` (the same values in every case)."""
+    if type(v) is tuple and len(v) == 3 and type(v[0]) is float and type(v[1]) is float and type(v[2]) is float:
+        return v
+    return (v if type(v) is np.ndarray and v.dtype is _F64 else np.asarray(v, dtype=float)).tolist()
+
+
 def _quat_rows(q) -> list[list[float]]:
     """:func:`quat_wxyz_to_rot` as nested python lists (the 1 ms path)."""
     w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else (float(v) for v in q)
@@ -285,6 +293,7 @@ class StateEstimator:
         self._Ad_l, self._Bd_l, self._L_l = self._Ad.tolist(), self._Bd.tolist(), self._L.tolist()
         self._ms_g = cfg.sole_plate_mass * G
         self._cs = np.asarray(cfg.sole_plate_com, dtype=float)
+        self._cs_l = tuple(self._cs.tolist())
         self._kz = min(1.0, cfg.dt / cfg.vz_tau)
         self._initialised = False
 
@@ -395,14 +404,13 @@ class StateEstimator:
         self._R_wb = Rwb
         # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
         ms_g = self._ms_g
-        csx, csy, csz = self._cs.tolist()
+        csx, csy, csz = self._cs_l
         feet = {}
         for k, wr in (("left", wrench_left), ("right", wrench_right)):
             H = fr[k]
             R = _mm(Rwb, H)
-            f3, t3 = wr
-            fx, fy, fzl = (f3 if type(f3) is np.ndarray and f3.dtype is _F64 else np.asarray(f3, dtype=float)).tolist()
-            tx, ty, tz = (t3 if type(t3) is np.ndarray and t3.dtype is _F64 else np.asarray(t3, dtype=float)).tolist()
+            fx, fy, fzl = _floats3(wr[0])
+            tx, ty, tz = _floats3(wr[1])
             if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
                 wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
                 fx, fy, fzl = fx + wx, fy + wy, fzl + wz

@@ -139,9 +139,8 @@ class WholeBodyIK:
         posture.configure("posture", "soft", w.posture)
         s.add_regularization_task(w.regularization)
         self._stance: str | None = None
-        # the trunk's target rotation R_z(yaw) of the last solve and its yaw
-        self._yaw_last = math.nan
-        self._R_yaw: np.ndarray | None = None
+        # the trunk's target rotation R_z(yaw), rewritten by every solve
+        self._R_yaw = np.eye(3)
 
     # ---------------------------------------------------------------------------------- state
     def _set_joints(self, q: np.ndarray) -> None:
@@ -191,28 +190,29 @@ class WholeBodyIK:
         c = np.asarray(p_world_com, dtype=float)
         Tl = np.asarray(T_world_left, dtype=float)
         Tr = np.asarray(T_world_right, dtype=float)
-        # one cheap finiteness test on the 1 ms path (a sum is finite only if every term is); the full
-        # check names the culprit
-        add = np.add.reduce
-        if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4) or not math.isfinite(
-                float(add(c) + add(Tl, None) + add(Tr, None))):
+        if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4):
+            finite_array("p_world_com", p_world_com, (3,))
+            finite_array("T_world_left", T_world_left, (4, 4))
+            finite_array("T_world_right", T_world_right, (4, 4))
+        # one cheap finiteness test on the 1 ms path, on python floats (a sum is finite only if every
+        # term is); the full check names the culprit
+        lf, rf = Tl.ravel().tolist(), Tr.ravel().tolist()
+        if not math.isfinite(sum(c.tolist()) + sum(lf) + sum(rf)):
             finite_array("p_world_com", p_world_com, (3,))
             finite_array("T_world_left", T_world_left, (4, 4))
             finite_array("T_world_right", T_world_right, (4, 4))
         if trunk_yaw is None:
-            yl = math.atan2(Tl[1, 0], Tl[0, 0])
-            yr = math.atan2(Tr[1, 0], Tr[0, 0])
+            yl = math.atan2(lf[4], lf[0])  # T[1, 0], T[0, 0]
+            yr = math.atan2(rf[4], rf[0])
             trunk_yaw = math.atan2(math.sin(yl) + math.sin(yr), math.cos(yl) + math.cos(yr))
-        # R_z(yaw) is rebuilt only when the yaw changes (the feet's headings rarely do); the sign is
-        # compared too, so that -0.0 gets its own matrix (its entries carry the zero's sign)
-        y = float(trunk_yaw)
-        if self._R_yaw is None or y != self._yaw_last or math.copysign(1.0, y) != math.copysign(1.0, self._yaw_last):
-            self._R_yaw = yaw_rotation(y)
-            self._yaw_last = y
+        # R_z(yaw) (yaw_rotation) written into one array (its 2x2 block), the task copies it
+        cy, sy = math.cos(trunk_yaw), math.sin(trunk_yaw)
+        R = self._R_yaw
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cy, -sy, sy, cy
         self._com.target_world = c
         self._left.T_world_frame = Tl
         self._right.T_world_frame = Tr
-        self._trunk.R_world_frame = self._R_yaw
+        self._trunk.R_world_frame = R
         for _ in range(self.iterations if iterations is None else int(iterations)):
             self.robot.update_kinematics()
             self.solver.solve(True)

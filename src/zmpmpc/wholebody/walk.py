@@ -364,10 +364,12 @@ class Hrp2Adapter:
         self.log_margin = np.full(K, np.nan)
         self.log_ss = np.zeros(K, dtype=bool)
         self.log_ikf = np.zeros(K, dtype=bool)
-        # the 1 ms path writes rows of these directly; ``com`` (= com_true x, y) and ``xi``
-        # (= com + vel / omega, elementwise: the same floats) are filled from them in signals()
-        self._log_rows = (self.log["dem"], self.log["meas"], self.log["est"], self.log["delta"],
-                          self.log3["com_target"], self.log_feet["feet_target"], self.log_ss)
+        # the 1 ms path appends its own values of tick k to ``_rows`` (one tuple: a list append is
+        # cheaper than eight array-row writes) and writes MuJoCo's rows directly; signals() moves
+        # the tuples into the arrays (the same floats) and fills ``com`` (= com_true x, y) and ``xi``
+        # (= com + vel / omega, elementwise: the same floats as per tick)
+        self._rows: list[tuple] = []
+        self._NAN2 = (np.nan, np.nan)
         self._body_trunk = sim._trunk
         import mujoco
 
@@ -377,8 +379,11 @@ class Hrp2Adapter:
         self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
         ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
         (qa, qn), (ga, gn), _ = sim._imu_adr
-        self._sensor_slices = tuple((slice(a, a + 3), slice(b, b + 3)) for a, b in ft) + (
-            slice(qa, qa + qn), slice(ga, ga + gn))
+        lo = min(a for p in ft for a in p)
+        hi = max(a for p in ft for a in p) + 3
+        # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
+        self._ft_span = (slice(lo, hi), tuple(a - lo for p in ft for a in p))
+        self._imu_slices = (slice(qa, qa + qn), slice(ga, ga + gn))
         self._sense()
         return CoMState.at_rest(self.c0)
 
@@ -411,8 +416,11 @@ class Hrp2Adapter:
         sim, cfg = self.sim, self.cfg
         # Hrp2Sim.ft() and imu() read these sensordata ranges (the wrench sign flipped)
         sd = sim.data.sensordata
-        (lf, lt), (rf, rt), iq, ig = self._sensor_slices
-        self.ft_left, self.ft_right = (-sd[lf], -sd[lt]), (-sd[rf], -sd[rt])
+        span, (lf, lt, rf, rt) = self._ft_span
+        iq, ig = self._imu_slices
+        v = sd[span].tolist()
+        self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
+        self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
         if self.estimator is not None:
             est = self.estimator.update(q_meas=sim.q, imu_quat=sd[iq], gyro=sd[ig],
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
@@ -645,16 +653,11 @@ class Hrp2Adapter:
             self.log_ikf[k] = True
         self.timings["ik"] += time.perf_counter() - t_ik
         t_l = time.perf_counter()
-        dem, meas, est, delta, com_target, feet_target, ss = self._log_rows
-        dem[k] = p_dem
-        meas[k] = self.p_raw if self.p_raw is not None else np.nan
-        est[k] = self.c_now if self.estimator is None else self.c_world
-        delta[k] = self.delta
-        com_target[k] = c_t
-        ft = feet_target[k]
-        ft[0] = feet.position["right"]
-        ft[1] = feet.position["left"]
-        ss[k] = ctl.in_single_support(ref.t, ref.step)
+        # (each of these objects is new this tick and not changed afterwards; delta is copied)
+        self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
+                           self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
+                           c_t, feet.position["right"], feet.position["left"],
+                           ctl.in_single_support(ref.t, ref.step)))
         self._log_truth(k)
         self.timings["logging"] += time.perf_counter() - t_l
 
@@ -704,8 +707,24 @@ class Hrp2Adapter:
                     f"after {self.cfg.settle_time} s of settling")
         return None
 
+    def _flush_rows(self) -> None:
+        """Move the appended per-tick values into the log arrays (the same floats)."""
+        rows = self._rows
+        if not rows:
+            return
+        ks = np.array([r[0] for r in rows], dtype=np.intp)
+        for i, arr in enumerate((self.log["dem"], self.log["meas"], self.log["est"], self.log["delta"],
+                                 self.log3["com_target"]), start=1):
+            arr[ks] = np.array([r[i] for r in rows], dtype=float)
+        ft = self.log_feet["feet_target"]
+        ft[ks, 0] = np.array([r[6] for r in rows], dtype=float)
+        ft[ks, 1] = np.array([r[7] for r in rows], dtype=float)
+        self.log_ss[ks] = np.array([r[8] for r in rows], dtype=bool)
+        self._rows = []
+
     def signals(self, n: int) -> dict[str, np.ndarray]:
         sl = slice(0, n)
+        self._flush_rows()
         # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the
         # same floats as per tick), NaN where nothing was logged
         com3 = self.log3["com_true"]
