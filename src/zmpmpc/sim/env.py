@@ -162,11 +162,16 @@ class Hrp2Sim:
     def set_targets(self, q: Sequence[float]) -> None:
         """Servo angle targets, rad (clipped to the joint ranges)."""
         qa = np.asarray(q, dtype=float)
-        # q . q is finite when every angle is (one cheap test on the 1 ms path; the full test decides)
-        if qa.shape != (len(JOINT_NAMES),) or (not math.isfinite(float(qa @ qa)) and not np.all(np.isfinite(qa))):
+        # the sum is finite when every angle is (one cheap test on the 1 ms path, on python floats;
+        # the full test decides)
+        if qa.shape != (len(JOINT_NAMES),) or (not math.isfinite(sum(qa.tolist())) and not np.all(np.isfinite(qa))):
             raise ValueError(f"targets: need {len(JOINT_NAMES)} finite angles, got shape {qa.shape}")
         # np.clip of finite values is min(max(q, lo), hi) elementwise (the same floats, cheaper)
-        self.data.ctrl[self._actsel] = np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi)
+        sel = self._actsel
+        if type(sel) is slice:  # written in place into the ctrl view
+            np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi, out=self.data.ctrl[sel])
+        else:
+            self.data.ctrl[sel] = np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi)
 
     def add_push(self, push: Push) -> None:
         """Schedule a push (times relative to the simulation clock)."""

@@ -304,7 +304,10 @@ class StateEstimator:
         pin = self._pin
         self._q[self._qsel] = q_meas
         m, d = self.model, self.data
-        c = pin.centerOfMass(m, d, self._q, False).tolist()
+        # forwardKinematics then centerOfMass on those kinematics: what centerOfMass(m, d, q, False) does
+        # (the same floats), without the slower dispatch of the overload that takes q
+        pin.forwardKinematics(m, d, self._q)
+        c = pin.centerOfMass(m, d, False).tolist()
         upd = pin.updateFramePlacement
         fl, fr, fi = self._fids
         return c, {"left": upd(m, d, fl).homogeneous.tolist(),

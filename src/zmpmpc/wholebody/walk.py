@@ -376,6 +376,9 @@ class Hrp2Adapter:
         self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
         self._mj_step = mujoco.mj_step
         self._foot_transform = foot_transform
+        from zmpmpc.sim import support_margin
+
+        self._support_margin = support_margin
         self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
         ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
         (qa, qn), (ga, gn), _ = sim._imu_adr
@@ -422,7 +425,7 @@ class Hrp2Adapter:
         self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
         self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
         if self.estimator is not None:
-            est = self.estimator.update(q_meas=sim.q, imu_quat=sd[iq], gyro=sd[ig],
+            est = self.estimator.update(q_meas=sim.data.qpos[sim._qsel], imu_quat=sd[iq], gyro=sd[ig],
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
             self.est = est
             if cfg.estimate_frame == "support":
@@ -526,9 +529,10 @@ class Hrp2Adapter:
                     c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
                 c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
             elif swinging and not contact:
-                pm = est.sole_position(f)
-                ex = feet.position[f][0] - pm[0] - self.delta[0]
-                ey = feet.position[f][1] - pm[1] - self.delta[1]
+                pm = est._soles[f][1]  # est.sole_position(f)
+                (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
+                ex = px - pm[0] - d0
+                ey = py - pm[1] - d1
                 if pred:
                     pp = self.estimator.sole_position_commanded(f, self.q_cmd)
                     dx, dy = pp[0] - pm[0], pp[1] - pm[1]
@@ -662,8 +666,6 @@ class Hrp2Adapter:
         self.timings["logging"] += time.perf_counter() - t_l
 
     def _log_truth(self, k: int) -> None:
-        from zmpmpc.sim import support_margin
-
         sim = self.sim
         d = sim.data
         # Hrp2Sim.com(), com_velocity() and foot_pose() read these: the rows are copied from MuJoCo directly
@@ -673,7 +675,7 @@ class Hrp2Adapter:
         self.log_feet["feet_actual"][k] = d.xpos[self._body_feet]
         every = self.cfg.contact_log_every
         if every and k % every == 0 and self.p_raw is not None:
-            self.log_margin[k] = support_margin(sim, self.p_raw)  # NaN without a hull of 3 or more vertices
+            self.log_margin[k] = self._support_margin(sim, self.p_raw)  # NaN without a hull of 3 or more vertices
 
     def step(self, k: int) -> None:
         t_p = time.perf_counter()
@@ -687,7 +689,8 @@ class Hrp2Adapter:
 
     # -------------------------------------------------------------------------- falls and logs
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
-        if not np.all(np.isfinite(self.sim.data.qpos)):
+        qpos = self.sim.data.qpos  # the sum is finite only if every entry is (python floats, cheap)
+        if not math.isfinite(sum(qpos.tolist())) and not np.all(np.isfinite(qpos)):
             return f"t = {ref.t:.3f} s: the simulation diverged (non-finite state)"
         if self.sim.fallen():
             return f"t = {ref.t:.3f} s: waist below 0.45 m or tilted > 45 deg"
