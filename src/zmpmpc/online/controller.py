@@ -627,7 +627,13 @@ class PatternController:
         sx, sy, syaw = plan.footsteps[n].tolist()  # python floats: the same values as the array's
         pos = {stance_side: np.array([sx, sy, 0.0])}
         yaw = {stance_side: syaw}
-        start, end = plan.swing_foot(n)
+        # plan.swing_foot(n) as python floats
+        F = plan.footsteps
+        if not (type(n) is int and 0 <= n < F.shape[0]):
+            plan.swing_foot(n)  # its check of n (raises for an invalid step index)
+        start_row = plan.initial_swing if n == 0 else F[n - 1]
+        start = start_row.tolist()
+        end = F[n + 1].tolist() if n + 1 < F.shape[0] else start
         lim = self.config.limits.swing_limits
         sw = swing_for_step(plan, n, self.swings, lim)
         if sw is None:
