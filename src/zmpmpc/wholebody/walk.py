@@ -434,14 +434,17 @@ class Hrp2Adapter:
             dx, dy = self.delta.tolist()
             cx, cy = est.com[:2].tolist()
             self.c_world = (cx, cy)
-            self.c_now = np.array([cx + dx, cy + dy])
+            self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
+            self.c_now = np.array(self._c_xy)
             self.v_now = est.com_velocity[:2].copy()
+            self._v_xy = self.v_now.tolist()
             if est.zmp is None:
-                self.p_raw = None
+                self.p_raw = self._p_xy = None
             else:
                 zx, zy = est.zmp.tolist()
                 px, py = zx + dx, zy + dy
-                self.p_raw = np.array([px, py])
+                self._p_xy = (px, py)
+                self.p_raw = np.array(self._p_xy)
                 pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
                 f0, f1 = pf.tolist()
                 kp = self.kp
@@ -617,9 +620,10 @@ class Hrp2Adapter:
             t_s = time.perf_counter()
             support = "both" if feet.stance is None else feet.stance
             polygon = ctl.support(ref.t, ref.step)[0]
+            measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
-                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self.c_now,
-                v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
+                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
+                v=self._v_xy if measured else self.v_gen, p_meas=self._p_xy if measured else self.p_raw,
                 support=support, T_world_left=Tl, T_world_right=Tr,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
             p_dem = out.p_demanded
