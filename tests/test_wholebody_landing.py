@@ -144,6 +144,10 @@ def test_diagnose_logs_agree_with_the_physics_of_a_short_run():
     omega = np.sqrt(9.81 / MODEL_COM_HEIGHT)
     for r in rows[::50]:
         np.testing.assert_allclose(r["xi_true"], r["c_true"] + r["v_true"] / omega, atol=1e-12)
+    # a record every 10 ticks holds that tick's logged demanded ZMP and CoM target, exactly
+    for i in (0, 5, len(rows) // 2, len(rows) - 1):
+        np.testing.assert_array_equal(rows[i]["p_demanded"], res.zmp_demanded[10 * i])
+        np.testing.assert_array_equal(rows[i]["com_target"], res.signals["com_target"][10 * i])
     err = max(float(np.max(np.abs(r["c_est"] - r["c_true"]))) for r in rows)
     assert err < 0.005, err
 

@@ -69,17 +69,18 @@ def diagnose(name: str, configuration: str, terrain: str | None = None, every: i
             hull = support_polygon(sim)
             hull = hull + d if len(hull) else hull
             pm = None if self.p_raw is None else np.array(self.p_raw, float)
-            pd = np.array(self.log["dem"][k], float)
+            tick = self.tick_values()  # this tick's logged values (in the arrays only after the run)
+            pd = np.array(tick["zmp_demanded"], float)
             c, v = sim.com()[:2] + d, sim.com_velocity()[:2]
             area = len(hull) >= 3
             rows.append({
                 "t": self.time, "contact": self.est.contact,
-                "c_est": np.array(self.c_now, float), "v_est": np.array(self.v_now, float),
+                "c_est": np.array(self.c_now, float), "v_est": np.array(self._v_xy, float),
                 "c_true": c, "v_true": v, "xi_true": c + v / self.omega,
                 "p_demanded": pd, "p_measured": pm, "hull": hull,
                 "margin_demanded": polygon_margin(pd, hull) if area else math.nan,
                 "margin_measured": polygon_margin(pm, hull) if area and pm is not None else math.nan,
-                "com_target": np.array(self.log3["com_target"][k], float), "delta": d,
+                "com_target": np.array(tick["com_target"], float), "delta": d,
                 "c_swing": {f: tuple(self.c_swing[f]) for f in ("left", "right")},
             })
 

@@ -436,15 +436,13 @@ class Hrp2Adapter:
             self.c_world = (cx, cy)
             self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
             self.c_now = np.array(self._c_xy)
-            self.v_now = est.com_velocity[:2].copy()
-            self._v_xy = self.v_now.tolist()
+            self._v_xy = est.com_velocity[:2].tolist()  # v_now: an array only where estimate() needs it
             if est.zmp is None:
                 self.p_raw = self._p_xy = None
             else:
                 zx, zy = est.zmp.tolist()
                 px, py = zx + dx, zy + dy
-                self._p_xy = (px, py)
-                self.p_raw = np.array(self._p_xy)
+                self.p_raw = self._p_xy = (px, py)  # the measured ZMP (x, y), python floats
                 pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
                 f0, f1 = pf.tolist()
                 kp = self.kp
@@ -592,7 +590,7 @@ class Hrp2Adapter:
         if self.controller.trajectory is None:
             return StateEstimate(com=self.c_now.copy(), vel=np.zeros(2), zmp=self.c_now.copy())
         if self.estimator is not None:
-            c, v = self.c_now.copy(), self.v_now.copy()
+            c, v = self.c_now.copy(), np.array(self._v_xy)
             b = self.cfg.state_blend
             if b < 1.0:  # q_ref + b (q_est - q_ref), the pattern's state at this cycle's start
                 ref = self.controller.sample(self.time)
@@ -638,7 +636,8 @@ class Hrp2Adapter:
             lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
             d = self.d_com
             out_d = []
-            for di, pm, pd in zip(d.tolist(), self.p_raw.tolist(), p_dem):  # python floats, per axis
+            pr = self.p_raw if type(self.p_raw) is tuple else self.p_raw.tolist()
+            for di, pm, pd in zip(d.tolist(), pr, p_dem):  # python floats, per axis
                 v = di + dt * (K * (pm - pd) - di / leak)
                 out_d.append(lim if v > lim else (-lim if v < -lim else v))
             d[0], d[1] = out_d
@@ -713,6 +712,16 @@ class Hrp2Adapter:
             return (f"did not end standing: capture point {d:.3f} m outside the final support polygon "
                     f"after {self.cfg.settle_time} s of settling")
         return None
+
+    def tick_values(self) -> dict[str, Any]:
+        """The values :meth:`apply` logged for its last tick (they reach the log arrays in
+        :meth:`signals`): ``zmp_demanded``, ``zmp_measured`` (NaN without contact), ``com_estimated``,
+        ``estimate_shift``, ``com_target``, ``feet_target`` ((right, left) positions), ``single_support``."""
+        if not self._rows:
+            raise ValueError("tick_values: no tick logged since the start (or since signals())")
+        _, dem, meas, est, delta, c_t, pr, pl, ss = self._rows[-1]
+        return {"zmp_demanded": dem, "zmp_measured": meas, "com_estimated": est, "estimate_shift": delta,
+                "com_target": c_t, "feet_target": (pr, pl), "single_support": ss}
 
     def _flush_rows(self) -> None:
         """Move the appended per-tick values into the log arrays (the same floats)."""
