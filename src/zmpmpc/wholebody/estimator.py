@@ -148,6 +148,8 @@ class StateEstimate:
     fz_left: float
     fz_right: float
     _soles: dict
+    #: com (3), com_velocity (3), dcm (2), zmp (2; 0 without contact) as python floats (the arrays' values)
+    _floats: tuple = ()
 
     def sole_position(self, foot: str) -> list:
         """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
@@ -500,11 +502,12 @@ class StateEstimator:
         contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
         w = self.omega
         # one array, four views (one allocation instead of four on the 1 ms path)
-        buf = np.array([out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
-                        out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
-                        zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0])
+        vals = (out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
+                out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
+                zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
+        buf = np.array(vals)
         return StateEstimate(
             com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
             contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
             fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
-                                                  "right": (feet["right"][0], pos["right"])})
+                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals)

@@ -67,6 +67,11 @@ def yaw_rotation(theta: float) -> np.ndarray:
 
 def foot_transform(p_world: np.ndarray, yaw: float = 0.0) -> np.ndarray:
     """T_world_foot (4x4) of a flat foot at ``p_world`` (3,) with heading ``yaw`` [rad]."""
+    return np.array(foot_rows(p_world, yaw))
+
+
+def foot_rows(p_world: np.ndarray, yaw: float = 0.0) -> list[list[float]]:
+    """:func:`foot_transform` as nested lists of python floats (what the stabiliser works on)."""
     p = np.asarray(p_world, dtype=float)
     if p.shape != (3,):
         p = finite_array("p_world", p_world, (3,))
@@ -76,7 +81,7 @@ def foot_transform(p_world: np.ndarray, yaw: float = 0.0) -> np.ndarray:
         if not math.isfinite(yaw):
             raise ValueError(f"yaw must be finite, got {yaw!r}")
     c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]])
+    return [[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]]
 
 
 class WholeBodyIK:

@@ -316,11 +316,13 @@ class Stabilizer:
         cfg = self.config
         if support not in ("both", "left", "right"):
             raise ValueError(f"support must be 'both', 'left' or 'right', got {support!r}")
-        Tl_a = np.asarray(T_world_left, dtype=float)
-        Tr_a = np.asarray(T_world_right, dtype=float)
-        if Tl_a.shape != (4, 4) or Tr_a.shape != (4, 4):
-            raise ValueError(f"T_world_left / T_world_right must be 4x4, got {Tl_a.shape} / {Tr_a.shape}")
-        Tl, Tr = Tl_a.tolist(), Tr_a.tolist()
+        Tl, Tr = _rows4(T_world_left), _rows4(T_world_right)
+        if Tl is None or Tr is None:
+            Tl_a = np.asarray(T_world_left, dtype=float)
+            Tr_a = np.asarray(T_world_right, dtype=float)
+            if Tl_a.shape != (4, 4) or Tr_a.shape != (4, 4):
+                raise ValueError(f"T_world_left / T_world_right must be 4x4, got {Tl_a.shape} / {Tr_a.shape}")
+            Tl, Tr = Tl_a.tolist(), Tr_a.tolist()
         crx, cry = _xy(c_ref)
         vrx, vry = _xy(v_ref)
         prx, pry = _xy(p_ref)
@@ -402,6 +404,21 @@ class Stabilizer:
             rotation_left=(dl0, dl1), rotation_right=(dr0, dr1),
             z_offset_left=zl_, z_offset_right=zr_,
             controlled_left=ctrl["left"], controlled_right=ctrl["right"])
+
+
+def _rows4(T) -> list | None:
+    """``T`` itself when it is a 4x4 nested list of python floats (``ik.foot_rows``: no conversion on
+    the 1 ms path), else None (the caller converts it)."""
+    if type(T) is list and len(T) == 4:
+        r0, r1, r2, r3 = T
+        if (type(r0) is list and type(r1) is list and type(r2) is list and type(r3) is list
+                and len(r0) == 4 and len(r1) == 4 and len(r2) == 4 and len(r3) == 4):
+            for r in T:
+                a, b, c, d = r
+                if not (type(a) is float and type(b) is float and type(c) is float and type(d) is float):
+                    return None
+            return T
+    return None
 
 
 def _xy(a) -> tuple[float, float]:

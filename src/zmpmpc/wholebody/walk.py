@@ -375,7 +375,9 @@ class Hrp2Adapter:
 
         self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
         self._mj_step = mujoco.mj_step
-        self._foot_transform = foot_transform
+        from zmpmpc.wholebody.ik import foot_rows
+
+        self._foot_rows = foot_rows
         from zmpmpc.sim import support_margin
 
         self._support_margin = support_margin
@@ -432,15 +434,16 @@ class Hrp2Adapter:
                 self._support_shift(est)
             # python floats: the same sums as on the arrays' elements
             dx, dy = self.delta.tolist()
-            cx, cy = est.com[:2].tolist()
+            ef = est._floats  # est.com, com_velocity, dcm, zmp as floats
+            cx, cy = ef[0], ef[1]
             self.c_world = (cx, cy)
             self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
             self.c_now = np.array(self._c_xy)
-            self._v_xy = est.com_velocity[:2].tolist()  # v_now: an array only where estimate() needs it
+            self._v_xy = [ef[3], ef[4]]  # v_now: an array only where estimate() needs it
             if est.zmp is None:
                 self.p_raw = self._p_xy = None
             else:
-                zx, zy = est.zmp.tolist()
+                zx, zy = ef[8], ef[9]
                 px, py = zx + dx, zy + dy
                 self.p_raw = self._p_xy = (px, py)  # the measured ZMP (x, y), python floats
                 pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
@@ -478,7 +481,7 @@ class Hrp2Adapter:
                 self.early[f] = False
             else:
                 if contact:
-                    z_a = est.sole_position(f)[2]
+                    z_a = est._soles[f][1][2]  # est.sole_position(f)[2]
                     if swinging and not self.early[f]:
                         # touched down early while descending: stop pressing the sole into the ground
                         self.early[f] = True
@@ -601,7 +604,7 @@ class Hrp2Adapter:
 
     # -------------------------------------------------------------------------- 1 ms layer
     def apply(self, k: int, ref: ReferenceSample) -> None:
-        foot_transform = self._foot_transform
+        foot_rows = self._foot_rows
         cfg, sim = self.cfg, self.sim
         ctl = self.controller
         if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
@@ -610,8 +613,10 @@ class Hrp2Adapter:
         self.feet_ref = feet.position
         if self.adapt:
             self._ground_heights(feet, ref)
-        Tl = foot_transform(feet.position["left"], feet.yaw["left"])
-        Tr = foot_transform(feet.position["right"], feet.yaw["right"])
+        # the sole targets as nested float lists (ik.foot_rows): the stabiliser works on those; the
+        # arrays (foot_transform's) are built only where they go to the IK unchanged
+        Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
+        Tr_r = foot_rows(feet.position["right"], feet.yaw["right"])
         p_gen = ref.zmp_generated
         p_dem = p_gen
         if self.stabilizer is not None:
@@ -622,12 +627,16 @@ class Hrp2Adapter:
             out = self.stabilizer.update(
                 c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
                 v=self._v_xy if measured else self.v_gen, p_meas=self._p_xy if measured else self.p_raw,
-                support=support, T_world_left=Tl, T_world_right=Tr,
+                support=support, T_world_left=Tl_r, T_world_right=Tr_r,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
             p_dem = out.p_demanded
             if cfg.stabilizer_feet:
                 Tl, Tr = out.T_world_left, out.T_world_right
+            else:
+                Tl, Tr = np.array(Tl_r), np.array(Tr_r)
             self.timings["stabilizer"] += time.perf_counter() - t_s
+        else:
+            Tl, Tr = np.array(Tl_r), np.array(Tr_r)
         if self.swing_fb:
             Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
         # the demanded ZMP is realised through the CoM target (CoM admittance):
