@@ -49,6 +49,13 @@ def leg_ik(dx: float, dz: float, thigh: float = 0.3, shank: float = 0.3) -> tupl
     return hip, knee, -(hip + knee)
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """``slice(a, b)`` when the index array ``idx`` is the run a, a + 1, ..., b - 1, else ``idx``."""
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + int(idx.size))
+    return idx
+
+
 class Hrp2Sim:
     """The HRP-2-class robot in MuJoCo.
 
@@ -80,6 +87,10 @@ class Hrp2Sim:
         self._qadr = np.array([m.jnt_qposadr[j] for j in jids])
         self._vadr = np.array([m.jnt_dofadr[j] for j in jids])
         self._act = np.array([m.actuator(n).id for n in JOINT_NAMES])
+        # the 1 ms loop reads q and writes the targets every step: a slice where the layout is contiguous
+        # (the committed model's) is the same elements as the index array, without the fancy indexing
+        self._qsel = _as_slice(self._qadr)
+        self._actsel = _as_slice(self._act)
         self._trunk = m.body(TRUNK_LINK).id
         self._foot = {k: m.body(v).id for k, v in FEET.items()}
         self._sole_geoms = {
@@ -151,9 +162,16 @@ class Hrp2Sim:
     def set_targets(self, q: Sequence[float]) -> None:
         """Servo angle targets, rad (clipped to the joint ranges)."""
         qa = np.asarray(q, dtype=float)
-        if qa.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(qa)):
+        # the sum is finite when every angle is (one cheap test on the 1 ms path, on python floats;
+        # the full test decides)
+        if qa.shape != (len(JOINT_NAMES),) or (not math.isfinite(sum(qa.tolist())) and not np.all(np.isfinite(qa))):
             raise ValueError(f"targets: need {len(JOINT_NAMES)} finite angles, got shape {qa.shape}")
-        self.data.ctrl[self._act] = np.clip(qa, self._ctrl_lo, self._ctrl_hi)
+        # np.clip of finite values is min(max(q, lo), hi) elementwise (the same floats, cheaper)
+        sel = self._actsel
+        if type(sel) is slice:  # written in place into the ctrl view
+            np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi, out=self.data.ctrl[sel])
+        else:
+            self.data.ctrl[sel] = np.minimum(np.maximum(qa, self._ctrl_lo), self._ctrl_hi)
 
     def add_push(self, push: Push) -> None:
         """Schedule a push (times relative to the simulation clock)."""
@@ -198,7 +216,7 @@ class Hrp2Sim:
     @property
     def q(self) -> np.ndarray:
         """Joint angles, rad."""
-        return self.data.qpos[self._qadr].copy()
+        return self.data.qpos[self._qsel].copy()
 
     @property
     def dq(self) -> np.ndarray:
@@ -278,6 +296,33 @@ class Hrp2Sim:
             if g1 in self._geom_foot and g2 not in self._geom_foot:
                 fw = -fw
             yield foot, c.pos.copy(), fw
+
+    def sole_contact_points(self, min_force: float = 1.0) -> list:
+        """The positions [x, y] (lists) of the active sole contacts whose force on the sole has a world z
+        component >= ``min_force`` [N]: the points of :meth:`sole_contacts` with ``force[2] >= min_force``,
+        in the same order and from the same arithmetic (the contact arrays read at once instead of one
+        contact struct at a time)."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return []
+        con = d.contact
+        gf = self._geom_foot
+        g1s, g2s, exs, efcs = con.geom1.tolist(), con.geom2.tolist(), con.exclude.tolist(), con.efc_address.tolist()
+        frames, pos = con.frame, con.pos[:, :2].tolist()
+        f6 = np.zeros(6)
+        out = []
+        for i in range(n):
+            g1, g2 = g1s[i], g2s[i]
+            if (gf.get(g2) or gf.get(g1)) is None or exs[i] != 0 or efcs[i] < 0:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, f6)
+            fz = (frames[i].reshape(3, 3).T @ f6[:3])[2]  # force geom1 -> geom2, world frame
+            if g1 in gf and g2 not in gf:
+                fz = -fz
+            if fz >= min_force:
+                out.append(pos[i])
+        return out
 
     def fallen(self, min_height: float = 0.45, max_tilt_deg: float = 45.0) -> bool:
         """Waist below ``min_height`` above the lower sole's start height, or tilted more

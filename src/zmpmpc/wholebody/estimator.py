@@ -57,6 +57,7 @@ import numpy as np
 from zmpmpc._validate import finite_array, positive
 
 G = 9.81
+_F64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -147,6 +148,8 @@ class StateEstimate:
     fz_left: float
     fz_right: float
     _soles: dict
+    #: com (3), com_velocity (3), dcm (2), zmp (2; 0 without contact) as python floats (the arrays' values)
+    _floats: tuple = ()
 
     def sole_position(self, foot: str) -> list:
         """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
@@ -176,6 +179,14 @@ def quat_wxyz_to_rot(q) -> np.ndarray:
         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def _floats3(v) -> tuple | list:
+    """A 3-vector as python floats: a tuple of floats as it is, a float64 array by ``tolist``, anything
+    else through ``np.asarray(v, dtype=float)`` (the same values in every case)."""
+    if type(v) is tuple and len(v) == 3 and type(v[0]) is float and type(v[1]) is float and type(v[2]) is float:
+        return v
+    return (v if type(v) is np.ndarray and v.dtype is _F64 else np.asarray(v, dtype=float)).tolist()
 
 
 def _quat_rows(q) -> list[list[float]]:
@@ -272,6 +283,11 @@ class StateEstimator:
             raise ValueError(f"urdf {path}: joints {missing} are missing")
         self._fid = {"left": m.getFrameId("left_foot"), "right": m.getFrameId("right_foot"),
                      "imu": m.getFrameId("imu")}
+        # the joints' configuration entries as a slice when contiguous (the same elements, no fancy index)
+        q0 = int(self._qidx[0])
+        self._qsel = (slice(q0, q0 + len(self._qidx))
+                      if np.array_equal(self._qidx, np.arange(q0, q0 + len(self._qidx))) else self._qidx)
+        self._fids = (self._fid["left"], self._fid["right"], self._fid["imu"])
         self._q = pin.neutral(m)  # base at the origin, identity attitude: FK in the base frame
         cfg = self.config
         self.omega = cfg.omega
@@ -279,6 +295,7 @@ class StateEstimator:
         self._Ad_l, self._Bd_l, self._L_l = self._Ad.tolist(), self._Bd.tolist(), self._L.tolist()
         self._ms_g = cfg.sole_plate_mass * G
         self._cs = np.asarray(cfg.sole_plate_com, dtype=float)
+        self._cs_l = tuple(self._cs.tolist())
         self._kz = min(1.0, cfg.dt / cfg.vz_tau)
         self._initialised = False
 
@@ -287,13 +304,17 @@ class StateEstimator:
         """c_B(q) and the base-frame homogeneous poses (4x4 nested lists) of the soles and the IMU
         frame (python floats: the 1 ms loop is dominated by per-call overhead, not arithmetic)."""
         pin = self._pin
-        self._q[self._qidx] = q_meas
+        self._q[self._qsel] = q_meas
         m, d = self.model, self.data
-        c = pin.centerOfMass(m, d, self._q, False).tolist()
-        upd, fid = pin.updateFramePlacement, self._fid
-        return c, {"left": upd(m, d, fid["left"]).homogeneous.tolist(),
-                   "right": upd(m, d, fid["right"]).homogeneous.tolist(),
-                   "imu": upd(m, d, fid["imu"]).homogeneous.tolist()}
+        # forwardKinematics then centerOfMass on those kinematics: what centerOfMass(m, d, q, False) does
+        # (the same floats), without the slower dispatch of the overload that takes q
+        pin.forwardKinematics(m, d, self._q)
+        c = pin.centerOfMass(m, d, False).tolist()
+        upd = pin.updateFramePlacement
+        fl, fr, fi = self._fids
+        return c, {"left": upd(m, d, fl).homogeneous.tolist(),
+                   "right": upd(m, d, fr).homogeneous.tolist(),
+                   "imu": upd(m, d, fi).homogeneous.tolist()}
 
     def sole_position_commanded(self, foot: str, q_cmd: np.ndarray) -> list:
         """Where the ``foot``'s sole centre would be if its leg stood at the *commanded* joint angles
@@ -388,13 +409,13 @@ class StateEstimator:
         self._R_wb = Rwb
         # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
         ms_g = self._ms_g
-        csx, csy, csz = self._cs.tolist()
+        csx, csy, csz = self._cs_l
         feet = {}
         for k, wr in (("left", wrench_left), ("right", wrench_right)):
             H = fr[k]
             R = _mm(Rwb, H)
-            fx, fy, fzl = np.asarray(wr[0], dtype=float).tolist()
-            tx, ty, tz = np.asarray(wr[1], dtype=float).tolist()
+            fx, fy, fzl = _floats3(wr[0])
+            tx, ty, tz = _floats3(wr[1])
             if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
                 wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
                 fx, fy, fzl = fx + wx, fy + wy, fzl + wz
@@ -481,11 +502,12 @@ class StateEstimator:
         contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
         w = self.omega
         # one array, four views (one allocation instead of four on the 1 ms path)
-        buf = np.array([out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
-                        out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
-                        zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0])
+        vals = (out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
+                out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
+                zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
+        buf = np.array(vals)
         return StateEstimate(
             com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
             contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
             fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
-                                                  "right": (feet["right"][0], pos["right"])})
+                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals)

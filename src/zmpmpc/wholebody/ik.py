@@ -67,13 +67,21 @@ def yaw_rotation(theta: float) -> np.ndarray:
 
 def foot_transform(p_world: np.ndarray, yaw: float = 0.0) -> np.ndarray:
     """T_world_foot (4x4) of a flat foot at ``p_world`` (3,) with heading ``yaw`` [rad]."""
+    return np.array(foot_rows(p_world, yaw))
+
+
+def foot_rows(p_world: np.ndarray, yaw: float = 0.0) -> list[list[float]]:
+    """:func:`foot_transform` as nested lists of python floats (what the stabiliser works on)."""
     p = np.asarray(p_world, dtype=float)
-    if p.shape != (3,) or not math.isfinite(float(p.sum())) or not math.isfinite(yaw):
+    if p.shape != (3,):
         p = finite_array("p_world", p_world, (3,))
+    x, y, z = p.tolist()  # python floats: the 4x4 is built without numpy scalars (the 1 ms path)
+    if not math.isfinite(x + y + z) or not math.isfinite(yaw):
+        finite_array("p_world", p_world, (3,))
         if not math.isfinite(yaw):
             raise ValueError(f"yaw must be finite, got {yaw!r}")
     c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([[c, -s, 0.0, p[0]], [s, c, 0.0, p[1]], [0.0, 0.0, 1.0, p[2]], [0.0, 0.0, 0.0, 1.0]])
+    return [[c, -s, 0.0, x], [s, c, 0.0, y], [0.0, 0.0, 1.0, z], [0.0, 0.0, 0.0, 1.0]]
 
 
 class WholeBodyIK:
@@ -136,6 +144,8 @@ class WholeBodyIK:
         posture.configure("posture", "soft", w.posture)
         s.add_regularization_task(w.regularization)
         self._stance: str | None = None
+        # the trunk's target rotation R_z(yaw), rewritten by every solve
+        self._R_yaw = np.eye(3)
 
     # ---------------------------------------------------------------------------------- state
     def _set_joints(self, q: np.ndarray) -> None:
@@ -185,20 +195,29 @@ class WholeBodyIK:
         c = np.asarray(p_world_com, dtype=float)
         Tl = np.asarray(T_world_left, dtype=float)
         Tr = np.asarray(T_world_right, dtype=float)
-        # one cheap finiteness test on the 1 ms path; the full check names the culprit
-        if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4) or not math.isfinite(
-                float(c.sum() + Tl.sum() + Tr.sum())):
+        if c.shape != (3,) or Tl.shape != (4, 4) or Tr.shape != (4, 4):
+            finite_array("p_world_com", p_world_com, (3,))
+            finite_array("T_world_left", T_world_left, (4, 4))
+            finite_array("T_world_right", T_world_right, (4, 4))
+        # one cheap finiteness test on the 1 ms path, on python floats (a sum is finite only if every
+        # term is); the full check names the culprit
+        lf, rf = Tl.ravel().tolist(), Tr.ravel().tolist()
+        if not math.isfinite(sum(c.tolist()) + sum(lf) + sum(rf)):
             finite_array("p_world_com", p_world_com, (3,))
             finite_array("T_world_left", T_world_left, (4, 4))
             finite_array("T_world_right", T_world_right, (4, 4))
         if trunk_yaw is None:
-            yl = math.atan2(Tl[1, 0], Tl[0, 0])
-            yr = math.atan2(Tr[1, 0], Tr[0, 0])
+            yl = math.atan2(lf[4], lf[0])  # T[1, 0], T[0, 0]
+            yr = math.atan2(rf[4], rf[0])
             trunk_yaw = math.atan2(math.sin(yl) + math.sin(yr), math.cos(yl) + math.cos(yr))
+        # R_z(yaw) (yaw_rotation) written into one array (its 2x2 block), the task copies it
+        cy, sy = math.cos(trunk_yaw), math.sin(trunk_yaw)
+        R = self._R_yaw
+        R[0, 0], R[0, 1], R[1, 0], R[1, 1] = cy, -sy, sy, cy
         self._com.target_world = c
         self._left.T_world_frame = Tl
         self._right.T_world_frame = Tr
-        self._trunk.R_world_frame = yaw_rotation(trunk_yaw)
+        self._trunk.R_world_frame = R
         for _ in range(self.iterations if iterations is None else int(iterations)):
             self.robot.update_kinematics()
             self.solver.solve(True)

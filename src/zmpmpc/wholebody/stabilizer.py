@@ -213,14 +213,13 @@ def _rot_xy(a: float, b: float) -> list[list[float]]:
 
 def _corrected(T: list, d0: float, d1: float, dz: float) -> np.ndarray:
     """T Rot(-d0 e_x - d1 e_y) with the translation moved by dz in z (4x4 from nested lists)."""
-    Q = _rot_xy(-d0, -d1)
-    rows = []
-    for i in range(3):
-        r0, r1, r2 = T[i][0], T[i][1], T[i][2]
-        row = [r0 * Q[0][j] + r1 * Q[1][j] + r2 * Q[2][j] for j in range(3)]
-        rows.append(row + [T[i][3] + (dz if i == 2 else 0.0)])
-    rows.append([0.0, 0.0, 0.0, 1.0])
-    return np.array(rows)
+    (q00, q01, q02), (q10, q11, q12), (q20, q21, q22) = _rot_xy(-d0, -d1)
+    (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = T[0], T[1], T[2]
+    return np.array([
+        [a0 * q00 + a1 * q10 + a2 * q20, a0 * q01 + a1 * q11 + a2 * q21, a0 * q02 + a1 * q12 + a2 * q22, a3 + 0.0],
+        [b0 * q00 + b1 * q10 + b2 * q20, b0 * q01 + b1 * q11 + b2 * q21, b0 * q02 + b1 * q12 + b2 * q22, b3 + 0.0],
+        [c0 * q00 + c1 * q10 + c2 * q20, c0 * q01 + c1 * q11 + c2 * q21, c0 * q02 + c1 * q12 + c2 * q22, c3 + dz],
+        [0.0, 0.0, 0.0, 1.0]])
 
 
 class Stabilizer:
@@ -317,11 +316,13 @@ class Stabilizer:
         cfg = self.config
         if support not in ("both", "left", "right"):
             raise ValueError(f"support must be 'both', 'left' or 'right', got {support!r}")
-        Tl_a = np.asarray(T_world_left, dtype=float)
-        Tr_a = np.asarray(T_world_right, dtype=float)
-        if Tl_a.shape != (4, 4) or Tr_a.shape != (4, 4):
-            raise ValueError(f"T_world_left / T_world_right must be 4x4, got {Tl_a.shape} / {Tr_a.shape}")
-        Tl, Tr = Tl_a.tolist(), Tr_a.tolist()
+        Tl, Tr = _rows4(T_world_left), _rows4(T_world_right)
+        if Tl is None or Tr is None:
+            Tl_a = np.asarray(T_world_left, dtype=float)
+            Tr_a = np.asarray(T_world_right, dtype=float)
+            if Tl_a.shape != (4, 4) or Tr_a.shape != (4, 4):
+                raise ValueError(f"T_world_left / T_world_right must be 4x4, got {Tl_a.shape} / {Tr_a.shape}")
+            Tl, Tr = Tl_a.tolist(), Tr_a.tolist()
         crx, cry = _xy(c_ref)
         vrx, vry = _xy(v_ref)
         prx, pry = _xy(p_ref)
@@ -394,15 +395,30 @@ class Stabilizer:
             dz = self._dz - dt * self._dz / Tz
         self._dz = min(zl, max(-zl, dz))
         # -- corrected sole targets -----------------------------------------------------------------
-        zoff = {"left": -0.5 * self._dz, "right": 0.5 * self._dz}
-        out_T = {k: _corrected(T, self._d[k][0], self._d[k][1], zoff[k]) for k, T in (("left", Tl), ("right", Tr))}
+        zl_, zr_ = -0.5 * self._dz, 0.5 * self._dz
+        (dl0, dl1), (dr0, dr1) = self._d["left"], self._d["right"]
         return StabilizerOutput(
-            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=out_T["left"],
-            T_world_right=out_T["right"], alpha=alpha, f_desired_left=fl, f_desired_right=fr,
+            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=_corrected(Tl, dl0, dl1, zl_),
+            T_world_right=_corrected(Tr, dr0, dr1, zr_), alpha=alpha, f_desired_left=fl, f_desired_right=fr,
             tau_desired_left=tau_d["left"], tau_desired_right=tau_d["right"],
-            rotation_left=tuple(self._d["left"]), rotation_right=tuple(self._d["right"]),
-            z_offset_left=zoff["left"], z_offset_right=zoff["right"],
+            rotation_left=(dl0, dl1), rotation_right=(dr0, dr1),
+            z_offset_left=zl_, z_offset_right=zr_,
             controlled_left=ctrl["left"], controlled_right=ctrl["right"])
+
+
+def _rows4(T) -> list | None:
+    """``T`` itself when it is a 4x4 nested list of python floats (``ik.foot_rows``: no conversion on
+    the 1 ms path), else None (the caller converts it)."""
+    if type(T) is list and len(T) == 4:
+        r0, r1, r2, r3 = T
+        if (type(r0) is list and type(r1) is list and type(r2) is list and type(r3) is list
+                and len(r0) == 4 and len(r1) == 4 and len(r2) == 4 and len(r3) == 4):
+            for r in T:
+                a, b, c, d = r
+                if not (type(a) is float and type(b) is float and type(c) is float and type(d) is float):
+                    return None
+            return T
+    return None
 
 
 def _xy(a) -> tuple[float, float]:

@@ -369,6 +369,31 @@ class Hrp2Adapter:
         self.log_margin = np.full(K, np.nan)
         self.log_ss = np.zeros(K, dtype=bool)
         self.log_ikf = np.zeros(K, dtype=bool)
+        # the 1 ms path appends its own values of tick k to ``_rows`` (one tuple: a list append is
+        # cheaper than eight array-row writes) and writes MuJoCo's rows directly; signals() moves
+        # the tuples into the arrays (the same floats) and fills ``com`` (= com_true x, y) and ``xi``
+        # (= com + vel / omega, elementwise: the same floats as per tick)
+        self._rows: list[tuple] = []
+        self._NAN2 = (np.nan, np.nan)
+        self._body_trunk = sim._trunk
+        import mujoco
+
+        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
+        self._mj_step = mujoco.mj_step
+        from zmpmpc.wholebody.ik import foot_rows
+
+        self._foot_rows = foot_rows
+        from zmpmpc.sim import support_margin
+
+        self._support_margin = support_margin
+        self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
+        ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
+        (qa, qn), (ga, gn), _ = sim._imu_adr
+        lo = min(a for p in ft for a in p)
+        hi = max(a for p in ft for a in p) + 3
+        # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
+        self._ft_span = (slice(lo, hi), tuple(a - lo for p in ft for a in p))
+        self._imu_slices = (slice(qa, qa + qn), slice(ga, ga + gn))
         self._sense()
         return CoMState.at_rest(self.c0)
 
@@ -399,21 +424,37 @@ class Hrp2Adapter:
         """Read the sensors after a physics step and update the estimate (every 1 ms)."""
         t_e = time.perf_counter()
         sim, cfg = self.sim, self.cfg
-        self.ft_left, self.ft_right = sim.ft("left"), sim.ft("right")
+        # Hrp2Sim.ft() and imu() read these sensordata ranges (the wrench sign flipped)
+        sd = sim.data.sensordata
+        span, (lf, lt, rf, rt) = self._ft_span
+        iq, ig = self._imu_slices
+        v = sd[span].tolist()
+        self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
+        self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
         if self.estimator is not None:
-            imu = sim.imu()
-            est = self.estimator.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro,
+            est = self.estimator.update(q_meas=sim.data.qpos[sim._qsel], imu_quat=sd[iq], gyro=sd[ig],
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
             self.est = est
             if cfg.estimate_frame == "support":
                 self._support_shift(est)
-            dx, dy = self.delta
-            self.c_world = (float(est.com[0]), float(est.com[1]))
-            self.c_now = np.array([est.com[0] + dx, est.com[1] + dy])
-            self.v_now = est.com_velocity[:2].copy()
-            self.p_raw = None if est.zmp is None else np.array([est.zmp[0] + dx, est.zmp[1] + dy])
-            if self.p_raw is not None:
-                self.p_filt += self.kp * (self.p_raw - self.p_filt)
+            # python floats: the same sums as on the arrays' elements
+            dx, dy = self.delta.tolist()
+            ef = est._floats  # est.com, com_velocity, dcm, zmp as floats
+            cx, cy = ef[0], ef[1]
+            self.c_world = (cx, cy)
+            self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
+            self.c_now = np.array(self._c_xy)
+            self._v_xy = [ef[3], ef[4]]  # v_now: an array only where estimate() needs it
+            if est.zmp is None:
+                self.p_raw = self._p_xy = None
+            else:
+                zx, zy = ef[8], ef[9]
+                px, py = zx + dx, zy + dy
+                self.p_raw = self._p_xy = (px, py)  # the measured ZMP (x, y), python floats
+                pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
+                f0, f1 = pf.tolist()
+                kp = self.kp
+                pf[0], pf[1] = f0 + kp * (px - f0), f1 + kp * (py - f1)
         else:
             c_raw, p_raw = self._raw_commanded()
             self.p_raw = None if p_raw is None else p_raw - self.bias_p
@@ -450,7 +491,7 @@ class Hrp2Adapter:
                 self.early[f] = False
             else:
                 if contact:
-                    z_a = est.sole_position(f)[2]
+                    z_a = est._soles[f][1][2]  # est.sole_position(f)[2]
                     if swinging and not self.early[f]:
                         # touched down early while descending: stop pressing the sole into the ground
                         self.early[f] = True
@@ -505,9 +546,10 @@ class Hrp2Adapter:
                     c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
                 c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
             elif swinging and not contact:
-                pm = est.sole_position(f)
-                ex = feet.position[f][0] - pm[0] - self.delta[0]
-                ey = feet.position[f][1] - pm[1] - self.delta[1]
+                pm = est._soles[f][1]  # est.sole_position(f)
+                (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
+                ex = px - pm[0] - d0
+                ey = py - pm[1] - d1
                 if pred:
                     pp = self.estimator.sole_position_commanded(f, self.q_cmd)
                     dx, dy = pp[0] - pm[0], pp[1] - pm[1]
@@ -552,7 +594,7 @@ class Hrp2Adapter:
         wsum = dx = dy = 0.0
         for f in feet:
             w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
-            pe = est.sole_position(f)
+            pe = est._soles[f][1]  # est.sole_position(f)
             pr = self.feet_ref[f]
             dx += w * (pr[0] - pe[0])
             dy += w * (pr[1] - pe[1])
@@ -564,7 +606,7 @@ class Hrp2Adapter:
         if self.controller.trajectory is None:
             return StateEstimate(com=self.c_now.copy(), vel=np.zeros(2), zmp=self.c_now.copy())
         if self.estimator is not None:
-            c, v = self.c_now.copy(), self.v_now.copy()
+            c, v = self.c_now.copy(), np.array(self._v_xy)
             b = self.cfg.state_blend
             if b < 1.0:  # q_ref + b (q_est - q_ref), the pattern's state at this cycle's start
                 ref = self.controller.sample(self.time)
@@ -575,32 +617,39 @@ class Hrp2Adapter:
 
     # -------------------------------------------------------------------------- 1 ms layer
     def apply(self, k: int, ref: ReferenceSample) -> None:
-        from zmpmpc.wholebody.ik import foot_transform
-
+        foot_rows = self._foot_rows
         cfg, sim = self.cfg, self.sim
         ctl = self.controller
-        self.v_gen = np.array(ref.vel)
+        if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
+            self.v_gen = np.array(ref.vel)
         feet = ctl.feet(ref.t, ref.step)
         self.feet_ref = feet.position
         if self.adapt:
             self._ground_heights(feet, ref)
-        Tl = foot_transform(feet.position["left"], feet.yaw["left"])
-        Tr = foot_transform(feet.position["right"], feet.yaw["right"])
-        p_gen = np.array(ref.zmp_generated)
+        # the sole targets as nested float lists (ik.foot_rows): the stabiliser works on those; the
+        # arrays (foot_transform's) are built only where they go to the IK unchanged
+        Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
+        Tr_r = foot_rows(feet.position["right"], feet.yaw["right"])
+        p_gen = ref.zmp_generated
         p_dem = p_gen
         if self.stabilizer is not None:
             t_s = time.perf_counter()
             support = "both" if feet.stance is None else feet.stance
             polygon = ctl.support(ref.t, ref.step)[0]
+            measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
-                c_ref=np.array(ref.com), v_ref=self.v_gen, p_ref=p_gen, c=self.c_now,
-                v=self.v_now if self.estimator is not None else self.v_gen, p_meas=self.p_raw,
-                support=support, T_world_left=Tl, T_world_right=Tr,
+                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
+                v=self._v_xy if measured else self.v_gen, p_meas=self._p_xy if measured else self.p_raw,
+                support=support, T_world_left=Tl_r, T_world_right=Tr_r,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
             p_dem = out.p_demanded
             if cfg.stabilizer_feet:
                 Tl, Tr = out.T_world_left, out.T_world_right
+            else:
+                Tl, Tr = np.array(Tl_r), np.array(Tr_r)
             self.timings["stabilizer"] += time.perf_counter() - t_s
+        else:
+            Tl, Tr = np.array(Tl_r), np.array(Tr_r)
         if self.swing_fb:
             Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
         # the demanded ZMP is realised through the CoM target (CoM admittance):
@@ -608,11 +657,14 @@ class Hrp2Adapter:
         if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
             lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
             d = self.d_com
-            for i in (0, 1):
-                v = d[i] + dt * (K * (self.p_raw[i] - p_dem[i]) - d[i] / leak)
-                d[i] = lim if v > lim else (-lim if v < -lim else v)
-        c_t = np.array([ref.com[0] + self.d_com[0] - self.sag[0], ref.com[1] + self.d_com[1] - self.sag[1],
-                        self.h + self.z_ground])
+            out_d = []
+            pr = self.p_raw if type(self.p_raw) is tuple else self.p_raw.tolist()
+            for di, pm, pd in zip(d.tolist(), pr, p_dem):  # python floats, per axis
+                v = di + dt * (K * (pm - pd) - di / leak)
+                out_d.append(lim if v > lim else (-lim if v < -lim else v))
+            d[0], d[1] = out_d
+        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), ref.com
+        c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
@@ -623,50 +675,47 @@ class Hrp2Adapter:
         try:
             self.ik.set_swing(feet.stance)
             q = self.ik.solve(c_t, Tl, Tr)
-            if not np.all(np.isfinite(q)):
-                raise FloatingPointError("non-finite joint angles")
+            sim.set_targets(q)  # raises (before q_cmd changes) on non-finite joint angles
             self.q_cmd = q
-            sim.set_targets(q)
         except Exception:  # noqa: BLE001 - an IK failure keeps the last targets, never stops the loop
             self.ik_failed += 1
             self.log_ikf[k] = True
         self.timings["ik"] += time.perf_counter() - t_ik
         t_l = time.perf_counter()
-        self.log["dem"][k] = p_dem
-        self.log["meas"][k] = self.p_raw if self.p_raw is not None else np.nan
-        self.log["est"][k] = self.c_now if self.estimator is None else self.c_world
-        self.log["delta"][k] = self.delta
-        self.log3["com_target"][k] = c_t
-        self.log_feet["feet_target"][k] = (feet.position["right"], feet.position["left"])
-        self.log_ss[k] = ctl.in_single_support(ref.t, ref.step)
+        # (each of these objects is new this tick and not changed afterwards; delta is copied)
+        self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
+                           self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
+                           c_t, feet.position["right"], feet.position["left"],
+                           ctl.in_single_support(ref.t, ref.step)))
         self._log_truth(k)
         self.timings["logging"] += time.perf_counter() - t_l
 
     def _log_truth(self, k: int) -> None:
-        from zmpmpc.sim import polygon_margin, support_polygon
-
         sim = self.sim
-        c = sim.com()
-        v = sim.com_velocity()
-        self.log3["com_true"][k] = c
-        self.log["com"][k] = c[:2]
-        self.log["vel"][k] = v[:2]
-        self.log["xi"][k] = c[:2] + v[:2] / self.omega
-        self.log_feet["feet_actual"][k] = (sim.foot_pose("right")[0], sim.foot_pose("left")[0])
+        d = sim.data
+        # Hrp2Sim.com(), com_velocity() and foot_pose() read these: the rows are copied from MuJoCo directly
+        self.log3["com_true"][k] = d.subtree_com[self._body_trunk]
+        self._subtree_vel(sim.model, d)
+        self.log["vel"][k] = d.subtree_linvel[self._body_trunk, :2]
+        self.log_feet["feet_actual"][k] = d.xpos[self._body_feet]
         every = self.cfg.contact_log_every
         if every and k % every == 0 and self.p_raw is not None:
-            hull = support_polygon(sim)
-            self.log_margin[k] = polygon_margin(self.p_raw, hull) if len(hull) >= 3 else np.nan
+            self.log_margin[k] = self._support_margin(sim, self.p_raw)  # NaN without a hull of 3 or more vertices
 
     def step(self, k: int) -> None:
         t_p = time.perf_counter()
-        self.sim.step()
+        sim = self.sim
+        if sim.pushes or sim._pushed_bodies:
+            sim.step()
+        else:  # Hrp2Sim.step() without pushes to apply or clear: one mj_step
+            self._mj_step(sim.model, sim.data)
         self.timings["physics"] += time.perf_counter() - t_p
         self._sense()
 
     # -------------------------------------------------------------------------- falls and logs
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
-        if not np.all(np.isfinite(self.sim.data.qpos)):
+        qpos = self.sim.data.qpos  # the sum is finite only if every entry is (python floats, cheap)
+        if not math.isfinite(sum(qpos.tolist())) and not np.all(np.isfinite(qpos)):
             return f"t = {ref.t:.3f} s: the simulation diverged (non-finite state)"
         if self.sim.fallen():
             return f"t = {ref.t:.3f} s: waist below 0.45 m or tilted > 45 deg"
@@ -686,8 +735,39 @@ class Hrp2Adapter:
                     f"after {self.cfg.settle_time} s of settling")
         return None
 
+    def tick_values(self) -> dict[str, Any]:
+        """The values :meth:`apply` logged for its last tick (they reach the log arrays in
+        :meth:`signals`): ``zmp_demanded``, ``zmp_measured`` (NaN without contact), ``com_estimated``,
+        ``estimate_shift``, ``com_target``, ``feet_target`` ((right, left) positions), ``single_support``."""
+        if not self._rows:
+            raise ValueError("tick_values: no tick logged since the start (or since signals())")
+        _, dem, meas, est, delta, c_t, pr, pl, ss = self._rows[-1]
+        return {"zmp_demanded": dem, "zmp_measured": meas, "com_estimated": est, "estimate_shift": delta,
+                "com_target": c_t, "feet_target": (pr, pl), "single_support": ss}
+
+    def _flush_rows(self) -> None:
+        """Move the appended per-tick values into the log arrays (the same floats)."""
+        rows = self._rows
+        if not rows:
+            return
+        ks = np.array([r[0] for r in rows], dtype=np.intp)
+        for i, arr in enumerate((self.log["dem"], self.log["meas"], self.log["est"], self.log["delta"],
+                                 self.log3["com_target"]), start=1):
+            arr[ks] = np.array([r[i] for r in rows], dtype=float)
+        ft = self.log_feet["feet_target"]
+        ft[ks, 0] = np.array([r[6] for r in rows], dtype=float)
+        ft[ks, 1] = np.array([r[7] for r in rows], dtype=float)
+        self.log_ss[ks] = np.array([r[8] for r in rows], dtype=bool)
+        self._rows = []
+
     def signals(self, n: int) -> dict[str, np.ndarray]:
         sl = slice(0, n)
+        self._flush_rows()
+        # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the
+        # same floats as per tick), NaN where nothing was logged
+        com3 = self.log3["com_true"]
+        self.log["com"][:] = com3[:, :2]
+        self.log["xi"][:] = com3[:, :2] + self.log["vel"] / self.omega
         out = {"com": self.log["com"][sl], "vel": self.log["vel"][sl], "zmp_measured": self.log["meas"][sl],
                "zmp_demanded": self.log["dem"][sl], "capture_point": self.log["xi"][sl],
                "com_estimated": self.log["est"][sl], "estimate_shift": self.log["delta"][sl],
