@@ -61,6 +61,40 @@ def test_fig13_edge_is_under_the_soles_stepping_in_place():
     assert [t.height for t in preset("fig13_28mm").tiles] == [0.014, 0.014]
 
 
+def test_fig15_tiles_lie_under_the_documented_parts_of_the_soles():
+    """The documented layout (terrain.fig15_layout): three tiles of the paper's 14 mm; E1 raises the
+    outer 45 % of the left sole at x = 0.4 m over its whole length, E2 the heel 55 % of the right sole
+    at x = 1.0 m over its whole width, E3 the inner half of the left sole at x = 1.2 m over 74 % of its
+    length; the other planned soles rest on the floor (sole 0.2172 m x 0.138 m)."""
+    from zmpmpc.online.config import hrp2_limits
+    from zmpmpc.sim.terrain import FIG15_HEIGHT
+    from zmpmpc.wholebody.experiments import forward_plan
+
+    sole = hrp2_limits().sole
+    hx, hy = sole.length / 2, sole.width / 2
+    ter = preset("fig15")
+    assert [t.height for t in ter.tiles] == [FIG15_HEIGHT] * 3 == [0.014] * 3
+
+    def raised(x, y, t):  # fraction of the sole rectangle at (x, y) lying on tile t
+        ox = max(0.0, min(x + hx, t.x1) - max(x - hx, t.x0)) / sole.length
+        oy = max(0.0, min(y + hy, t.y1) - max(y - hy, t.y0)) / sole.width
+        return ox * oy
+
+    plan = forward_plan()
+    e1, e2, e3 = ter.tiles
+    expected = {(0.4, 0.095): (e1, 0.0615 / 0.138), (1.0, -0.095): (e2, (1.01 - 0.8914) / 0.2172),
+                (1.2, 0.095): (e3, 0.5 * 0.16 / 0.2172)}
+    for f in plan.footsteps:
+        key = (round(float(f[0]), 3), round(float(f[1]), 3))
+        on = [raised(f[0], f[1], t) for t in ter.tiles]
+        if key in expected:
+            tile, frac = expected[key]
+            assert raised(f[0], f[1], tile) == pytest.approx(frac, abs=2e-3)
+            assert sum(v > 0 for v in on) == 1  # one tile per sole: one edge under it
+        else:
+            assert max(on) == 0.0, (key, on)
+
+
 def test_bad_experiment_and_configuration_raise():
     from zmpmpc.wholebody.experiments import experiment, run_configuration, sideways_plan
 

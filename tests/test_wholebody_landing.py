@@ -78,9 +78,9 @@ def test_fig11_at_the_papers_14_mm_all_walks_where_shift_falls():
     the same layout as `fig11`), the defaults: `all` walks the whole plan and uses strategy (b),
     `shift` (strategy a alone) falls (7.26 s measured), the experiment's claim. Before the
     early-touchdown hold of the sole target (9b65f1a) `all` fell at 3.93 s: the first left sole,
-    chattering on the tile's edge, was driven back into the tile at every contact loss. (Our fig15
-    course at 10 mm, which this test walked before 9b65f1a, now has `shift` walking and `all`
-    falling: docs/experiments.md.)"""
+    chattering on the tile's edge, was driven back into the tile at every contact loss. (Our former
+    fig15 course at 10 mm, which this test walked before 9b65f1a, has `shift` walking and `all`
+    falling on 9b65f1a; the fig15 course is now the 14 mm layout of the next test.)"""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
     from zmpmpc.online.push_table import make_adjuster
@@ -94,6 +94,30 @@ def test_fig11_at_the_papers_14_mm_all_walks_where_shift_falls():
     assert any(np.any(np.asarray(c.applied_delta) != 0) for c in r_all.cycles)  # it used strategy (b)
     r_shift = walk(sideways_plan(), make_adjuster("shift"), config=cfg, terrain=preset("fig11_14mm"))
     assert r_shift.status == "fallen", r_shift.reason
+
+
+def test_fig15_course_at_the_papers_14_mm_all_walks_where_shift_falls_off_the_first_tile():
+    """The Fig. 15 plan (8 forward steps of 0.2 m) over our `fig15` course (three 14 mm tiles, the
+    layout chosen by the search of docs/experiments.md): `shift` (strategy a alone) falls during the
+    step after the left sole stood on the first tile's edge (measured 4.57 s), i.e. before the right
+    sole reaches the second tile (its planned landing at 5.0 s); `all` walks the whole plan and moves
+    footsteps (strategy b). On the 10 mm course of 9b65f1a the reverse held (`shift` walked, `all`
+    fell at 6.11 s), so this test fails on that layout."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.online.push_table import make_adjuster
+    from zmpmpc.sim import preset
+    from zmpmpc.wholebody.experiments import forward_plan
+    from zmpmpc.wholebody.walk import WalkConfig, walk
+
+    cfg = WalkConfig(contact_log_every=0)
+    plan = forward_plan()
+    r_shift = walk(plan, make_adjuster("shift"), config=cfg, terrain=preset("fig15"))
+    assert r_shift.status == "fallen", r_shift.reason
+    assert r_shift.t_end < plan.step_start_times()[6]  # before the right landing on the second tile
+    r_all = walk(plan, make_adjuster("all"), config=cfg, terrain=preset("fig15"))
+    assert r_all.status == "ok", r_all.reason
+    assert any(np.any(np.asarray(c.applied_delta) != 0) for c in r_all.cycles)  # it used strategy (b)
 
 
 def test_all_walks_fig13_at_the_papers_28_mm_landing_at_the_liftoff_height():

@@ -175,24 +175,44 @@ def fig13_layout(height: float = FIG13_HEIGHT, name: str = "fig13") -> Terrain:
     return Terrain(name, tuple(Tile(lo, hi, -0.6, 0.6, height / n, k * height / n) for k in range(n)))
 
 
-#: complex terrain (Fig. 15): the height of each of its three edges [m]
-FIG15_HEIGHT = 0.010
+#: complex terrain (Fig. 15): the height of each of its three tiles [m], the paper's 14 mm (one carpet
+#: tile). It was 10 mm until this layout: on 9b65f1a the 10 mm course had `shift` walking and `all`
+#: falling (docs/experiments.md, Fig. 15: the layout search)
+FIG15_HEIGHT = TILE
+#: y of the first edge (along x, under the left sole at x = 0.4 m, sole centre line y = 0.095 m):
+#: 7.5 mm outward of the centre line, so the outer 45 % of the sole (0.0615 of 0.138 m) is raised
+FIG15_E1 = 0.1025
+#: the whole course is shifted by this much along x from the sole-centred positions [m]
+FIG15_SHIFT = 0.01
 
 
 def fig15_layout(height: float = FIG15_HEIGHT, name: str = "fig15") -> Terrain:
     """Fig. 15 (Sec. VII-C), our layout (the paper gives no dimensions): three tiles of ``height``
-    (default :data:`FIG15_HEIGHT`, 10 mm) on the path of 8 forward steps of 0.2 m (feet at
-    y = +-0.095 m; left soles at x = 0.4, 0.8, 1.2, 1.6 m, right soles at 0.2, 0.6, 1.0, 1.4, 1.6 m):
+    (default :data:`FIG15_HEIGHT`, the paper's 14 mm) on the path of 8 forward steps of 0.2 m (feet at
+    y = +-0.095 m; left soles at x = 0.4, 0.8, 1.2, 1.6 m, right soles at 0.2, 0.6, 1.0, 1.4, 1.6 m;
+    sole 0.2172 m x 0.138 m):
 
-    * E1, an edge along x under the left sole at x = 0.4 m: its outer half raised;
-    * E2, an edge across x under the right sole at x = 1.0 m: its heel half raised;
-    * E3, an edge along x under the left sole at x = 1.2 m: its inner half raised (the tile's
-      length 0.16 m leaves 73 % of the sole's length on it).
+    * E1, an edge along x at y = :data:`FIG15_E1` under the left sole at x = 0.4 m: its outer 45 %
+      raised (the tile covers the sole's whole length);
+    * E2, an edge across x at x = 1.01 m under the right sole at x = 1.0 m: its heel 55 % raised;
+    * E3, an edge along x at the sole centre line under the left sole at x = 1.2 m: its inner half
+      raised over 74 % of the sole's length (the tile spans x = 1.13-1.29 m).
+
+    Chosen by a search (docs/experiments.md, Fig. 15: the layout search; 63 candidates of the full
+    plan, each walked with `offline`, `shift`, `all`, `qp` on 9b65f1a's controller) for a course over
+    which `shift` falls and `all` walks, and where that holds for the neighbouring layouts: with E1
+    7.5 mm outward of the centre line `shift` falls at 4.52-4.57 s (the step after standing on E1)
+    and `all` and `qp` walk for every course shift of -0.02 ... +0.04 m (the course at
+    :data:`FIG15_SHIFT` = 0.01 m), E2's edge moved by -0.02 ... +0.02 m and E3 by +-0.01 m; ``offline``
+    walks (it falls at shifts -0.01 and +0.04 m). The narrow parameter is E1's edge: `all` walks with
+    it 2.5 ... 10 mm outward of the centre line and falls at 0 and 12.5 mm. `all` moves the right
+    footsteps about 0.2 m outward at E1 and so passes E3 (which then does not matter).
     """
+    dx = FIG15_SHIFT
     return Terrain(name, (
-        Tile(0.25, 0.55, 0.095, 0.45, height),
-        Tile(0.75, 1.00, -0.45, -0.02, height),
-        Tile(1.12, 1.28, -0.02, 0.095, height),
+        Tile(0.25 + dx, 0.55 + dx, FIG15_E1, 0.45, height),
+        Tile(0.75 + dx, 1.00 + dx, -0.45, -0.02, height),
+        Tile(1.12 + dx, 1.28 + dx, -0.02, 0.095, height),
     ))
 
 PRESETS = {

@@ -22,8 +22,9 @@ The online configurations regenerate from the estimated actual state (``walk()``
   part of the sole (terrain ``fig13``: the paper's 28 mm, over which `all` walks and `offline` and
   `shift` fall; docs/experiments.md).
 * ``fig15`` (Sec. VII-C): forward walking over a course of edges in both directions (terrain
-  ``fig15``; the paper gives no dimensions: our layout, 10 mm per tile layer, edges of 10 and
-  20 mm; with 14 mm layers, ``complex``, every configuration fails today).
+  ``fig15``; the paper gives no dimensions: our layout of three tiles of the paper's 14 mm, chosen
+  by a search so that `shift` falls and `all` walks, also for the neighbouring layouts,
+  docs/experiments.md; over the five-tile ``complex`` at 14/28 mm every configuration fails).
 
 Plots (``<name>_hrp2.png``): per configuration and axis, the generated reference ZMP p_gen and the
 measured ZMP (ankle F/T sensors, through the estimator) in the stance-foot frame during each single
@@ -128,7 +129,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         "HRP-2 walked forward, then stepped in place with a 28 mm edge under the sole; the permissible "
         "region is wide along x, so the stepping position did not need to be changed."),
     "fig15": Experiment(
-        "fig15", "Fig. 15 (HRP-2 model): forward walking over a complex terrain (our layout, 10/20 mm edges)",
+        "fig15", "Fig. 15 (HRP-2 model): forward walking over a complex terrain (our layout, 14 mm edges)",
         "fig15", (0, 1),
         "HRP-2 walked through a complex terrain of carpet tiles (no dimensions given) that required "
         "all three strategies; the duration and the stepping position were changed."),
