@@ -198,14 +198,15 @@ def fig15_layout(height: float = FIG15_HEIGHT, name: str = "fig15") -> Terrain:
     * E3, an edge along x at the sole centre line under the left sole at x = 1.2 m: its inner half
       raised over 74 % of the sole's length (the tile spans x = 1.13-1.29 m).
 
-    Chosen by a search (docs/experiments.md, Fig. 15: the layout search; 63 candidates of the full
+    Chosen by a search (docs/experiments.md, Fig. 15: the layout search; 71 candidates of the full
     plan, each walked with `offline`, `shift`, `all`, `qp` on 9b65f1a's controller) for a course over
     which `shift` falls and `all` walks, and where that holds for the neighbouring layouts: with E1
     7.5 mm outward of the centre line `shift` falls at 4.52-4.57 s (the step after standing on E1)
     and `all` and `qp` walk for every course shift of -0.02 ... +0.04 m (the course at
     :data:`FIG15_SHIFT` = 0.01 m), E2's edge moved by -0.02 ... +0.02 m and E3 by +-0.01 m; ``offline``
-    walks (it falls at shifts -0.01 and +0.04 m). The narrow parameter is E1's edge: `all` walks with
-    it 2.5 ... 10 mm outward of the centre line and falls at 0 and 12.5 mm. `all` moves the right
+    walks (it falls at shifts -0.01 and +0.04 m). The narrow parameter is E1's edge: `all` walks at
+    (nearly) every shift with it 7.5 ... 10 mm outward of the centre line, at some shifts with it
+    0 ... 5 mm outward, at none from 12.5 mm outward. `all` moves the right
     footsteps about 0.2 m outward at E1 and so passes E3 (which then does not matter).
     """
     dx = FIG15_SHIFT
