@@ -137,7 +137,7 @@ class WalkConfig(RunConfig):
             z_land = z_liftoff, the ground is assumed to continue at the height the sole left (the
             robot has no terrain map; a sole that meets a higher tile touches down early, handled
             as above; a lower floor is not searched for: the target stays at z_liftoff until the
-            sole touches, a 10 mm step down on fig15 was walked, larger ones are untested);
+            sole touches; `all` walks the 14 mm steps down off the fig15 tiles, larger ones are untested);
             ``'plan'``: z_land = 0, the
             plan's ground (the former default: standing on the fig13 platform, every swing aimed
             28 mm below the platform's top, touched down early and rolled the stance sole onto its
