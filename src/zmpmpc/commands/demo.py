@@ -12,6 +12,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("demo", help="the HRP-2 walks the embedded scenario in MuJoCo (plots, video, summary)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     from zmpmpc.commands import TERRAIN_CHOICES
+    from zmpmpc.wholebody.demo import DemoScenario  # numpy only (no MuJoCo import)
 
     p.add_argument("--out", default="out/demo", help="output folder (default: %(default)s)")
     p.add_argument("--adjuster", default="all",
@@ -20,7 +21,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="terrain preset: %(choices)s (default: %(default)s)")
     p.add_argument("--push", type=float, default=None,
-                   help="push magnitude, fraction of body weight (default 0.55; 0 = none)")
+                   help=f"push magnitude, fraction of body weight (default {DemoScenario().push_bw:g}, with "
+                        f"--short {DemoScenario.short().push_bw:g}; 0 = none)")
     p.add_argument("--push-direction", default="forward", choices=("forward", "backward", "outward", "inward"),
                    help="push direction relative to the stance foot (default: %(default)s)")
     p.add_argument("--short", action="store_true", help="a shorter scenario (3 forward steps, 1 sideways cycle)")
