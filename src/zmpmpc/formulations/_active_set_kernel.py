@@ -22,13 +22,8 @@ once per source version into ``$ZMPMPC_CACHE`` (default ``~/.cache/zmpmpc``).
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import pathlib
-import shutil
-import subprocess
-import sys
-import tempfile
+
+from zmpmpc._ckernel import compiled_library
 
 SOURCE = r"""
 #include <math.h>
@@ -344,28 +339,6 @@ _LIB: object | None = None
 _TRIED = False
 
 
-def _cache_dir() -> pathlib.Path:
-    return pathlib.Path(os.environ.get("ZMPMPC_CACHE", pathlib.Path.home() / ".cache" / "zmpmpc"))
-
-
-def _build(target: pathlib.Path) -> bool:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        return False
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as d:
-        src = pathlib.Path(d) / "active_set_kernel.c"
-        src.write_text(SOURCE)
-        out = pathlib.Path(d) / target.name
-        cmd = [cc, "-O3", "-fPIC", "-shared", "-o", str(out), str(src), "-lm"]
-        try:
-            subprocess.run(cmd, check=True, capture_output=True, timeout=120)
-        except (OSError, subprocess.SubprocessError):
-            return False
-        os.replace(out, target)  # atomic: concurrent builders never see a partial file
-    return True
-
-
 def work_sizes(n: int, H: int, hk: int, mall: int) -> tuple[int, int]:
     """(doubles, longs) of the work arrays of ``dual_loop`` (the layout in SOURCE)."""
     c1 = n - 2 * hk + 1
@@ -381,19 +354,12 @@ def load() -> object | None:
     if _TRIED:
         return _LIB
     _TRIED = True
-    if os.environ.get("ZMPMPC_NO_KERNEL", "") not in ("", "0"):
-        return None
-    tag = hashlib.sha256((SOURCE + sys.platform + sys.version).encode()).hexdigest()[:16]
-    target = _cache_dir() / f"active_set_kernel_{tag}.so"
-    try:
-        if not target.exists() and not _build(target):
-            return None
-        lib = ctypes.CDLL(str(target))
-    except OSError:
+    lib = compiled_library("active_set_kernel", SOURCE, ("-O3",))
+    if lib is None:
         return None
     fn = lib.dual_loop
     fn.restype = ctypes.c_int
-    fn.argtypes = [ctypes.c_int] * 6 + [ctypes.c_void_p] * 13 + [ctypes.c_int, ctypes.c_double] + \
-        [ctypes.c_void_p] * 5
+    argtypes: list[type] = [ctypes.c_int] * 6 + [ctypes.c_void_p] * 13 + [ctypes.c_int, ctypes.c_double]
+    fn.argtypes = argtypes + [ctypes.c_void_p] * 5
     _LIB = fn
     return fn

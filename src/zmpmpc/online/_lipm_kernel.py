@@ -33,13 +33,8 @@ once per source version into ``$ZMPMPC_CACHE`` (default ``~/.cache/zmpmpc``).
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import pathlib
-import shutil
-import subprocess
-import sys
-import tempfile
+
+from zmpmpc._ckernel import compiled_library
 
 SOURCE = r"""
 #include <math.h>
@@ -182,32 +177,12 @@ int lipm_block_packed(const long long *A) {
 }
 """
 
+#: no contraction into FMA, no fast math: the Python operations, in their order (module docstring)
+FLAGS = ("-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-unsafe-math-optimizations")
+
 _LIB: object = None
 _PACKED: object = None
 _TRIED = False
-
-
-def _cache_dir() -> pathlib.Path:
-    return pathlib.Path(os.environ.get("ZMPMPC_CACHE", pathlib.Path.home() / ".cache" / "zmpmpc"))
-
-
-def _build(target: pathlib.Path) -> bool:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        return False
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=target.parent) as d:
-        src = pathlib.Path(d) / "lipm_kernel.c"
-        src.write_text(SOURCE)
-        out = pathlib.Path(d) / target.name
-        cmd = [cc, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math", "-fno-unsafe-math-optimizations",
-               "-o", str(out), str(src), "-lm"]
-        try:
-            subprocess.run(cmd, check=True, capture_output=True, timeout=120)
-        except (OSError, subprocess.SubprocessError):
-            return False
-        os.replace(out, target)  # atomic: concurrent builders (pool workers) never see a partial file
-    return True
 
 
 def load() -> object | None:
@@ -217,15 +192,8 @@ def load() -> object | None:
     if _TRIED:
         return _LIB
     _TRIED = True
-    if os.environ.get("ZMPMPC_NO_KERNEL", "") not in ("", "0"):
-        return None
-    tag = hashlib.sha256((SOURCE + sys.platform + sys.version).encode()).hexdigest()[:16]
-    target = _cache_dir() / f"lipm_kernel_{tag}.so"
-    try:
-        if not target.exists() and not _build(target):
-            return None
-        lib = ctypes.CDLL(str(target))
-    except OSError:
+    lib = compiled_library("lipm_kernel", SOURCE, FLAGS)
+    if lib is None:
         return None
     fn = lib.lipm_block
     fn.restype = ctypes.c_int
