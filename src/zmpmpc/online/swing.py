@@ -167,15 +167,18 @@ class SwingTrajectory:
         tau = self.t_touchdown - self.t_liftoff
         return 1.875 * D / tau, 5.7735 * D / tau**2
 
+    def _segment_at(self, t: float):
+        """The latest segment started at or before ``t`` (the last one if none has started)."""
+        for sg in reversed(self.segments):
+            if t >= sg.t0:
+                return sg
+        return self.segments[-1]
+
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity, acceleration (each (2,)) of the foot at time ``t``."""
         if t <= self.t_liftoff:
             return self.start.copy(), np.zeros(2), np.zeros(2)
-        seg = self.segments[-1]
-        for sg in reversed(self.segments):
-            if t >= sg.t0:
-                seg = sg
-                break
+        seg = self._segment_at(t)
         if t >= seg.t0 + seg.tau:
             return self.target.copy(), np.zeros(2), np.zeros(2)
         s = (t - seg.t0) / seg.tau
@@ -190,11 +193,7 @@ class SwingTrajectory:
         """``state(t)[0]`` as python floats (the same arithmetic; the 1 ms path needs only the position)."""
         if t <= self.t_liftoff:
             return float(self.start[0]), float(self.start[1])
-        seg = self.segments[-1]
-        for sg in reversed(self.segments):
-            if t >= sg.t0:
-                seg = sg
-                break
+        seg = self._segment_at(t)
         if t >= seg.t0 + seg.tau:
             return float(self.target[0]), float(self.target[1])
         s = (t - seg.t0) / seg.tau
