@@ -143,3 +143,22 @@ def test_landing_area_uses_the_stance_frame():
     assert area.local(stance, p, "right") == pytest.approx((0.1, -0.25))
     far = to_world(stance, [1.0, 0.25])
     np.testing.assert_allclose(area.clip(stance, far, "left"), to_world(stance, [area.x_max, 0.25]), atol=1e-15)
+
+
+def test_polygon_vertices_are_a_read_only_copy():
+    """Polygons are shared between support trackers (online.controller): neither the caller's array
+    nor an in-place write may change one after construction."""
+    import numpy as np
+    import pytest
+
+    from zmpmpc.geometry import ConvexPolygon
+
+    pts = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    poly = ConvexPolygon(pts)
+    pts[0] = (5.0, 5.0)  # the caller's array stays the caller's
+    assert poly.contains(0.5, 0.5) and not poly.contains(3.0, 3.0)
+    with pytest.raises(ValueError):
+        poly.vertices[0, 0] = 9.0
+    listed = ConvexPolygon.from_points_list([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)])
+    with pytest.raises(ValueError):
+        listed.vertices[0, 0] = 9.0

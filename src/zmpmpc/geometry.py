@@ -294,7 +294,7 @@ class ConvexPolygon:
 
     Attributes:
         vertices: (n, 2) vertices (n >= 1; 1 = a point, 2 = a segment); three or more are
-            replaced by their convex hull, CCW.
+            replaced by their convex hull, CCW; a read-only copy (a polygon is immutable and may be shared).
     """
 
     vertices: np.ndarray
@@ -307,6 +307,8 @@ class ConvexPolygon:
             raise ValueError("vertices must hold at least one vertex")
         if len(v) >= 3:
             v = convex_hull(v)
+        v = np.array(v, dtype=float)  # own read-only copy: polygons are shared (online.controller caches them)
+        v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
         self._set_derived(v.tolist())
 
@@ -329,7 +331,9 @@ class ConvexPolygon:
         distinct points; :func:`convex_hull_list`, the same vertices and half-planes)."""
         v = convex_hull_list(points) if len(points) >= 3 else [tuple(p) for p in points]
         poly = cls.__new__(cls)
-        object.__setattr__(poly, "vertices", np.array(v, dtype=float).reshape(-1, 2))
+        verts = np.array(v, dtype=float).reshape(-1, 2)
+        verts.setflags(write=False)
+        object.__setattr__(poly, "vertices", verts)
         poly._set_derived(v)
         return poly
 
