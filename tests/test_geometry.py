@@ -162,3 +162,31 @@ def test_polygon_vertices_are_a_read_only_copy():
     listed = ConvexPolygon.from_points_list([(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)])
     with pytest.raises(ValueError):
         listed.vertices[0, 0] = 9.0
+
+
+def test_contains_world_equals_contains_of_to_local_at_the_edges():
+    """Sole.contains_world (floats, every 20 ms cycle) decides exactly as contains(to_local(...)): points on
+    the shrunk sole's edges and corners, one ulp inside and outside, under rotated poses, for arrays,
+    tuples and Pose2."""
+    import math
+
+    import numpy as np
+
+    from zmpmpc.geometry import Pose2, Sole, to_local, to_world
+
+    sole, margin = Sole(), 0.03
+    a, b = sole.length / 2 - margin, sole.width / 2 - margin
+    rng = np.random.default_rng(3)
+    n_in = n_out = 0
+    for pose in ([0.1, -0.2, 0.0], [0.4, 0.1, 0.3], [-1.0, 2.0, -1.1], [0.0, 0.0, math.pi / 2]):
+        for lx, ly in [(a, 0.0), (-a, b), (0.0, -b), (a, b)] + [tuple(rng.uniform(-1.2, 1.2, 2) * (a, b))
+                                                                for _ in range(30)]:
+            for scale in (1.0, math.nextafter(1.0, 0.0), math.nextafter(1.0, 2.0)):
+                p = to_world(pose, np.array([lx * scale, ly * scale]))
+                want = sole.contains(to_local(pose, p), margin, tol=0.0)
+                for pz in (np.array(pose), tuple(pose), Pose2.of(pose)):
+                    assert sole.contains_world(pz, p, margin, tol=0.0) == want
+                assert sole.contains_world(pose, tuple(p.tolist()), margin, tol=0.0) == want
+                n_in += want
+                n_out += not want
+    assert n_in > 40 and n_out > 40

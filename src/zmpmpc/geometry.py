@@ -184,8 +184,17 @@ class Sole:
 
     def contains_world(self, pose: PoseLike, p_world: np.ndarray | Sequence[float], margin: float = 0.0,
                        tol: float = 1e-12) -> bool:
-        """:meth:`contains` for a world point and the foot at ``pose`` (the analytic flow's test 1)."""
-        return self.contains(to_local(pose, p_world), margin, tol)
+        """:meth:`contains` for a world point and the foot at ``pose`` (the analytic flow's test 1):
+        ``contains(to_local(pose, p_world), margin, tol)`` with the same operations on Python floats (it runs
+        in every 20 ms cycle of the analytic and QP adjusters)."""
+        x, y, th = pose.tolist() if type(pose) is np.ndarray else (float(pose[0]), float(pose[1]), float(pose[2]))
+        px, py = p_world.tolist() if type(p_world) is np.ndarray else (float(p_world[0]), float(p_world[1]))
+        a, b = self.length / 2.0 - margin, self.width / 2.0 - margin
+        if a < 0.0 or b < 0.0:
+            raise ValueError(f"margin must be in [0, {min(self.length, self.width) / 2}], got {margin}")
+        c, s = math.cos(th), math.sin(th)
+        dx, dy = px - x, py - y
+        return abs(c * dx + s * dy) <= a + tol and abs(-s * dx + c * dy) <= b + tol
 
     def clamp(self, p_local: np.ndarray | Sequence[float], margin: float = 0.0) -> np.ndarray:
         """The point of the shrunk sole nearest to ``p_local`` (per axis; foot frame)."""

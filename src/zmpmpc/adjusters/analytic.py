@@ -121,25 +121,12 @@ class AnalyticAdjuster:
         if n + 1 >= plan.n_steps or ctx.m < 1 or ctx.m > ctx.gains.N:
             keep.info["reason"] = "no next step within the preview"
             return keep
-        f = plan.footsteps[n]
-        if type(f) is np.ndarray and f.shape == (3,) and p.shape == (2,):
-            # test (1) on Python floats first: the operations of Pose2.to_local and Sole.contains, so
-            # the decision is theirs bit for bit; most cycles end here (adopt p_gen)
-            fx, fy, fth = f.tolist()
-            if math.isfinite(fx + fy + fth):
-                c, si = math.cos(fth), math.sin(fth)
-                px_, py_ = p.tolist()
-                dx, dy = px_ - fx, py_ - fy
-                sole, mg = ctx.sole, s.margin
-                ha, hb = sole.length / 2.0 - mg, sole.width / 2.0 - mg
-                if ha >= 0.0 and hb >= 0.0 and abs(c * dx + si * dy) <= ha + 0.0 and abs(-si * dx + c * dy) <= hb + 0.0:
-                    return keep
+        if ctx.sole.contains_world(plan.footsteps[n], p, s.margin, tol=0.0):
+            return keep  # (1) inside the permissible region: adopt p_gen (most cycles end here)
         stance = Pose2.of(plan.footsteps[n])
         p_local = stance.to_local(p)
         yl = float(p_local[1])
         a_half, b_half = ctx.sole.half_extents(s.margin)
-        if ctx.sole.contains(p_local, s.margin, tol=0.0):
-            return keep  # (1) inside the permissible region: adopt p_gen
         next_xy = plan.footsteps[n + 1, :2]
         side_next = 1.0 if plan.sides[n + 1] == "left" else -1.0  # next step's side in local y
         # designed ZMP jump at the step change, Eq. (22), world and stance-local y
