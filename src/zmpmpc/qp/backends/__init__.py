@@ -106,6 +106,8 @@ FAMILIES: dict[str, Backend] = {
                          lambda mod, pr, name, ws, **kw: mod.solve(pr, name.split(":", 1)[1], ws, **kw)),
     "active_set": Backend("active_set", f"{_PKG}.active_set_backend", lambda n: n == "active_set",
                           lambda mod, pr, name, ws, **kw: mod.solve(pr, ws, **kw)),
+    "gi": Backend("gi", f"{_PKG}.gi_backend", lambda n: n == "gi",
+                  lambda mod, pr, name, ws, **kw: mod.solve(pr, ws, **kw)),
     "casadi": Backend("casadi", f"{_PKG}.casadi_backend", lambda n: n.startswith("casadi:"),
                       lambda mod, pr, name, ws, **kw: mod.solve(pr, name.split(":", 1)[1], ws, **kw)),
 }

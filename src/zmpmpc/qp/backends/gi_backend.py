@@ -1,0 +1,143 @@
+"""The project's compiled dense dual active-set solver (``"gi"``): Goldfarb and Idnani's method
+(:mod:`zmpmpc.qp._gi_kernel`, the algorithm quadprog implements) in C, called through ctypes.
+
+For strictly convex QPs: ``min 1/2 x'Px + q'x  s.t.  G x <= h, A x = b, lb <= x <= ub``, P positive definite
+(the QP adjusters' f3, f4 and f5 problems: 4 to 36 variables). Exact: the optimum
+is unique, so the answer is every exact solver's up to rounding (tests/test_qp_gi.py: against quadprog
+and DAQP on the recorded closed-loop problems and on random ones). No warm start (the adjusters'
+problems are solved from the unconstrained optimum in a few iterations). A P that is not positive definite, an
+infeasible problem or the iteration cap give a ``failed`` /
+``infeasible`` / ``max_iter`` result, never an exception.
+
+:func:`solve_checked` is the adjusters' path: the solve and the residual check of
+:func:`zmpmpc.qp.solve.check` (same formulas, computed in C from the problem's data) in one call, the
+:class:`~zmpmpc.qp.solution.Solution` built directly; ``solve`` is the registry's (``solve_problem``
+then checks in Python). Listed by :func:`zmpmpc.qp.available_solvers` only where the kernel compiles
+(a C compiler; not with ``ZMPMPC_NO_KERNEL=1``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from zmpmpc.qp.backends import BackendResult, WarmStart
+from zmpmpc.qp.problem import Problem
+from zmpmpc.qp.solution import Solution
+
+#: status code of the kernel -> (normalised status, text)
+_STATUS = {0: ("solved", "optimal"), 1: ("max_iter", "iteration limit"), 2: ("infeasible", "no step: infeasible rows"),
+           3: ("failed", "P is not positive definite")}
+#: stopping tolerance of the kernel: a row violated by at most this much [the rows' units] counts as satisfied
+TOL = 1e-12
+#: cap on the active-set changes per solve (the adjusters' problems need 1-20)
+MAX_ITER = 500
+
+class _Workspace:
+    """The kernel's buffers for problems of one size (n, m, which bound sides), their addresses computed once
+    (``ndarray.ctypes.data`` costs ~1.5 us a call, a copy into a held buffer ~0.5 us)."""
+
+    def __init__(self, lib: Any, n: int, m: int, me: int, has_lb: bool, has_ub: bool) -> None:
+        sizes = np.zeros(2, np.int64)
+        lib.zmpmpc_gi_work_sizes(n, m, me, sizes.ctypes.data)
+        self.P, self.q, self.G, self.h = np.empty((n, n)), np.empty(n), np.empty((m, n)), np.empty(m)
+        self.A, self.b, self.y = np.empty((me, n)), np.empty(me), np.empty(me)
+        self.lb = np.empty(n) if has_lb else None
+        self.ub = np.empty(n) if has_ub else None
+        self.work, self.iwork = np.empty(int(sizes[0])), np.empty(int(sizes[1]), np.intc)
+        self.x, self.z, self.z_box = np.empty(n), np.empty(m), np.empty(n)
+        self.res, self.io = np.empty(5), np.zeros(2, np.int64)
+        arrs = (self.P, self.q, self.G if m else None, self.h if m else None, self.A if me else None,
+                self.b if me else None, self.lb, self.ub, self.work, self.iwork, self.x, self.z, self.y if me else None,
+                self.z_box if (has_lb or has_ub) else None, self.res, self.io)
+        self.addr = np.array([0 if a is None else a.ctypes.data for a in arrs], np.int64)
+        self.addr_ptr = self.addr.ctypes.data
+        self.fn = lib.zmpmpc_gi
+
+
+_WORK: dict[tuple[int, int, int, bool, bool], _Workspace] = {}
+
+
+def available() -> list[str]:
+    from zmpmpc.qp import _gi_kernel
+
+    return ["gi"] if _gi_kernel.load() is not None else []
+
+
+def _run(problem: Problem, tol: float, max_iter: int):
+    """(rc, x, z, y, z_box, res, io, dt) of one kernel call on ``problem`` (copied into the held buffers of its
+    size; the outputs are copies)."""
+    from zmpmpc.qp import _gi_kernel
+
+    P, G, A = problem.P, problem.G, problem.A
+    n = P.shape[0]
+    m = 0 if G is None else G.shape[0]
+    me = 0 if A is None else A.shape[0]
+    lb, ub = problem.lb, problem.ub
+    key = (n, m, me, lb is not None, ub is not None)
+    ws = _WORK.get(key)
+    if ws is None:
+        lib = _gi_kernel.load()
+        if lib is None:
+            raise RuntimeError("the 'gi' kernel is not available (no C compiler, or ZMPMPC_NO_KERNEL is set)")
+        if len(_WORK) > 64:
+            _WORK.clear()
+        ws = _WORK[key] = _Workspace(lib, n, m, me, key[3], key[4])
+    ws.P[:] = Problem.dense_of(P)
+    ws.q[:] = problem.q
+    if m:
+        ws.G[:] = Problem.dense_of(G)
+        ws.h[:] = problem.h
+    if me:
+        ws.A[:] = Problem.dense_of(A)
+        ws.b[:] = problem.b
+    if ws.lb is not None:
+        ws.lb[:] = lb
+    if ws.ub is not None:
+        ws.ub[:] = ub
+    t0 = time.perf_counter()
+    rc = ws.fn(n, m, me, ws.addr_ptr, float(tol), int(max_iter))
+    dt = time.perf_counter() - t0
+    return (rc, ws.x.copy(), ws.z.copy() if m else None, ws.y.copy() if me else None,
+            ws.z_box.copy() if key[3] or key[4] else None, ws.res.tolist(), ws.io.tolist(), dt)
+
+
+def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TOL, max_iter: int = MAX_ITER,
+          **settings: Any) -> BackendResult:
+    """One solve (the registry's adapter; ``warm_start`` is ignored: the method starts from the
+    unconstrained optimum). Settings: ``tol``, ``max_iter``; any other is an error."""
+    if settings:
+        raise ValueError(f"solver 'gi' takes the settings tol and max_iter only, got {sorted(settings)}")
+    rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
+    status, text = _STATUS[rc]
+    if rc != 0:
+        return BackendResult(None, None, None, None, status, text, dt, iterations=int(io[0]))
+    return BackendResult(x=x, y=y, z=z, z_box=z_box, status=status,
+                         solver_status=f"{text} ({int(io[0])} iterations, {int(io[1])} active)", solve_time_s=dt,
+                         iterations=io[0])
+
+
+def solve_checked(problem: Problem, primal_tol: float | None = None, dual_tol: float | None = None,
+                  tol: float = TOL, max_iter: int = MAX_ITER) -> Solution:
+    """Solve and check in one kernel call: the :class:`Solution` that ``solve_problem(problem, "gi")``
+    returns (the same ``found`` test and residuals, from the same formulas; the duality gap computed, not
+    deferred)."""
+    from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
+
+    ptol = PRIMAL_TOL if primal_tol is None else primal_tol
+    dtol = DUAL_TOL if dual_tol is None else dual_tol
+    rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
+    status, text = _STATUS[rc]
+    if rc != 0:
+        return Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=int(io[0]),
+                        solver_status=text)
+    obj, pres, dres, scale, gap = res
+    rel = dres / scale
+    found = pres <= ptol and rel <= dtol
+    return Solution(solver="gi", status="solved" if found else "inaccurate", found=found, x=x, y=y, z=z, z_box=z_box,
+                    obj=obj, primal_residual=pres, dual_residual=dres,
+                    solve_time_s=dt, iterations=int(io[0]),
+                    solver_status=f"{text} ({int(io[0])} iterations, {int(io[1])} active)",
+                    info={"relative_dual_residual": rel}, _gap=gap)
