@@ -70,7 +70,12 @@ def test_decisions_equal_the_recorded_ones(name, solver):
         assert (got.fallback is not None) == want["strategy"].startswith("qp-fallback:"), where
         assert np.max(np.abs(got.delta_next_step - want["delta"])) <= TOL_M, where
         assert np.max(np.abs(got.predicted_p_gen_next - want["predicted"])) <= TOL_M, where
-        assert ("" if got.fallback is None else got.fallback.value) == _recorded_class(want["fallback"]), where
+        got_class, want_class = ("" if got.fallback is None else got.fallback.value), _recorded_class(want["fallback"])
+        if adj.solver == "gi" and want_class == "QP failed":
+            # the recording's f5 solver (quadprog through qpsolvers) reports inconsistent rows as a failure; the
+            # compiled Goldfarb-Idnani solver names them infeasible (the hard-area f5 cycles): the same fallback
+            want_class = "QP infeasible"
+        assert got_class == want_class, where
         n_solved += want["solved"]
     # the set exercises the solving path, not only the deadband
     assert n_solved >= 50, f"{name}: only {n_solved} recorded cycles solved a QP"

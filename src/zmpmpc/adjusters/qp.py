@@ -51,6 +51,21 @@ TIMINGS = ("linear", "enumerated")
 #: The native backends ("quadprog", "daqp") call the same libraries on the same arrays as the
 #: qpsolvers wrappers (same answers, tests/test_qp_registry.py) without qpsolvers' per-call conversions.
 DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp", "f6": "quadprog"}
+#: Preferred default where it is installed (a C compiler): the compiled Goldfarb-Idnani solver "gi"
+#: (:mod:`zmpmpc.qp.backends.gi_backend`), exact like quadprog and DAQP (the same decisions on the recorded
+#: cycles, tests/test_qp_incremental.py) and 3-8x cheaper per call on these small QPs; for f3/f4 on a support
+#: phase seen before, the build, solve, check and decision are one compiled call (docs/qp.md, "Fourth pass").
+PREFERRED_SOLVER = {"f5": "gi", "f3": "gi", "f4": "gi"}
+
+
+def default_solver(formulation: str) -> str:
+    """The default solver of ``formulation``: ``PREFERRED_SOLVER``'s where installed, else ``DEFAULT_SOLVER``'s."""
+    from zmpmpc.qp import available_solvers
+
+    pref = PREFERRED_SOLVER.get(formulation)
+    if pref is not None and pref in available_solvers():
+        return pref
+    return DEFAULT_SOLVER[formulation]
 
 #: the settings of the adjuster name ``"qp-2step"`` (``get_adjuster``): f6, the next two footsteps and
 #: their timing on the capture point, without the paper's 0-80 % window (docs/bound.md)
@@ -67,7 +82,7 @@ class QPAdjuster:
     Args:
         formulation: "f5" (default), "f3", "f4" or "f6".
         solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError);
-            None: ``DEFAULT_SOLVER[formulation]``.
+            None: :func:`default_solver` (``"gi"`` for f3/f4/f5 where it compiles, else ``DEFAULT_SOLVER``).
         time_budget_s: wall-time budget of one solve [s], > 0 (default 2 ms, a tenth of the
             20 ms cycle); an overrun falls back.
         horizon, n_blocks, stride: MPC size for f3/f4 (samples, move-blocking blocks, constrained
@@ -111,7 +126,7 @@ class QPAdjuster:
         if not time_budget_s > 0:
             raise ValueError(f"time_budget_s must be > 0, got {time_budget_s}")
         self.formulation = formulation
-        self.solver = resolve_solver(solver if solver is not None else DEFAULT_SOLVER[formulation])
+        self.solver = resolve_solver(solver if solver is not None else default_solver(formulation))
         self.time_budget_s = float(time_budget_s)
         self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
         self.weights = weights
@@ -198,14 +213,21 @@ class QPAdjuster:
         if self.deadband and ctx.sole.contains_world(ctx.plan.footsteps[ctx.step], p, s.margin, tol=0.0):
             return keep("p_gen inside the permissible area (deadband)")
         t0 = time.perf_counter()
+        impl = self.formulation_impl
+        fused = getattr(impl, "build_and_solve", None)  # build and solve in one compiled call, where it applies
         try:
-            posed = self.formulation_impl.build(ctx)
+            got = fused(ctx, self.solver) if (fused is not None and not self.solver_settings) else None
+            posed = got[0] if got is not None else impl.build(ctx)
         except ValueError as exc:
             return self._fallback(ctx, FallbackReason.BUILD_ERROR, f"formulation could not be built: {exc}")
-        t_build = time.perf_counter() - t0
-        solve = getattr(self.formulation_impl, "solve", None)  # a formulation may precondition its QP
-        sol = (solve(posed, self.solver, **self.solver_settings) if solve is not None
-               else solve_problem(posed.problem, self.solver, **self.solver_settings))
+        if got is not None:
+            sol = got[1]
+            t_build = time.perf_counter() - t0 - sol.solve_time_s
+        else:
+            t_build = time.perf_counter() - t0
+            solve = getattr(impl, "solve", None)  # a formulation may precondition its QP
+            sol = (solve(posed, self.solver, **self.solver_settings) if solve is not None
+                   else solve_problem(posed.problem, self.solver, **self.solver_settings))
         self.stats["solves"] += 1
         if not sol.found:
             return self._fallback(ctx, FallbackReason.of_status(sol.status), f"QP {sol.status}", sol)

@@ -369,17 +369,42 @@ class MPCFormulation:
         area = landing_area_of(ctx, self.landing_area)
         return area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
 
+    def _phase_cache(self, gains) -> tuple["CondensedMaps", PhaseCache]:
+        """The condensed maps and the process-wide phase cache of these settings (``mpc_phase.shared_cache``)."""
+        cm = self._maps(gains)
+        if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
+            from zmpmpc.formulations.mpc_phase import shared_cache
+
+            self.phases = shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
+                                            self.weights, self.duration))
+        return cm, self.phases
+
+    def build_and_solve(self, ctx, solver: str):
+        """(Posed, Solution) of the cycle in one compiled call where it applies: ``solver == "gi"``, the phase path
+        (``phase_cache``, ``cached``, ``delay_following``) and the kernel available
+        (:func:`zmpmpc.formulations.mpc_phase.solve_phase`: the same QP as ``build``, solved and checked by the
+        Goldfarb-Idnani kernel, the decision computed with it); else None (the caller builds and solves)."""
+        if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
+            return None
+        from zmpmpc.formulations.mpc_phase import solve_phase
+
+        cm, cache = self._phase_cache(ctx.gains)
+        buffers: dict = self.__dict__.setdefault("_cycle_buffers", {})
+        got = solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin, nu_max=self.nu_max,
+                          footstep=True, duration=self.duration, weights=self.weights,
+                          area=landing_area_of(ctx, self.landing_area),
+                          name=f"mpc(footstep=True, duration={self.duration})", buffers=buffers)
+        if got is None:
+            return None
+        pr, inp, sol = got
+        return Posed(pr, inp), sol
+
     def build(self, ctx) -> Posed:
         if self.cached and self.phase_cache and self.delay_following:
             from zmpmpc.formulations.mpc_phase import build_phase
 
-            cm = self._maps(ctx.gains)
-            if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
-                from zmpmpc.formulations.mpc_phase import shared_cache
-
-                self.phases = shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
-                                                self.weights, self.duration))
-            got = build_phase(self.phases, cm, ctx, self.horizon, stride=self.stride,
+            cm, cache = self._phase_cache(ctx.gains)
+            got = build_phase(cache, cm, ctx, self.horizon, stride=self.stride,
                               margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
                               weights=self.weights, area=landing_area_of(ctx, self.landing_area),
                               name=f"mpc(footstep=True, duration={self.duration})")
@@ -409,6 +434,8 @@ class MPCFormulation:
         pr = posed.problem
         if solver == "active_set":
             return self._solve_active_set(pr, **settings)
+        if solver == "gi":  # an exact dense method: no preconditioning needed (solve_problem: solve and check in C)
+            return solve_problem(pr, solver, **settings)
         nb = pr.meta.get("nb") if (self.duration and self.cached) else None
         if nb is None or pr.G is None:
             return solve_problem(pr, solver, **settings)
@@ -469,7 +496,10 @@ class MPCFormulation:
     def decode(self, ctx, posed: Posed, solution, solver: str):
         inp = posed.data
         pm = inp.meta.get("phase_maps")
-        if pm is not None:
+        fz = inp.meta.get("first_zmp")
+        if fz is not None:  # computed by the compiled cycle (mpc_phase.solve_phase) with the solution
+            d, nu, p1 = fz[0].copy(), fz[1], fz[2].copy()
+        elif pm is not None:
             d, nu, p1 = pm.first_zmp(solution.x, inp.meta["phase_out"])
         elif self.cached:
             d, nu, p1 = first_zmp(solution.x, inp, ctx.gains, footstep=True, duration=self.duration,

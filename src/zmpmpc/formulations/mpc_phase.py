@@ -280,6 +280,38 @@ class PhaseMaps:
         """Bytes of the arrays held."""
         return int(sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray)))
 
+    def kernel_args(self, weights):
+        """(layout, scalars, phase addresses) of this phase for the compiled cycle
+        (:mod:`zmpmpc.formulations._phase_kernel`), made at the first call and held (with the Cholesky factor
+        of P's constant leading block blockdiag(Pww, Pww) and its inverse), or None without the kernel."""
+        held = self.__dict__.get("_kargs")
+        if held is not None and held[0] is weights:
+            return held[1]
+        from zmpmpc.formulations import _phase_kernel as pk
+        from zmpmpc.qp.backends.gi_backend import MAX_ITER, TOL
+
+        if pk.load() is None:
+            return None
+        L, nb, R = self.L, self.nb, self.rows
+        k = 2 * nb
+        L11 = np.linalg.cholesky(self.P0[:k, :k])
+        Linv11 = np.linalg.inv(L11)
+        off = {name: (R[name].start if name in R else 0) for name in ("qw", "p1", "qd", "kg", "gnu0", "gnu1", "h0",
+                                                                    "h1", "quad")}
+        vals = dict(n=L.n, m=self.G0.shape[0], nU=self.nU, rows=self.M.shape[0], nb=nb, K4=4 * self.K,
+                    n_land=self.G0.shape[0] - 4 * self.K, footstep=int(self.footstep), duration=int(self.duration),
+                    i_d=L.i_d if self.footstep else 0, i_nu=L.i_nu if self.duration else 0, n_quad=self.n_quad,
+                    k=k, **off)
+        lay = np.array([vals[name] for name in pk.LAYOUT], np.int64)
+        sc = np.array([float(weights.w_nu) if self.duration else 0.0, self.Pr0s, TOL, float(MAX_ITER)])
+        M, PvE0 = np.ascontiguousarray(self.M), np.ascontiguousarray(self.PvE0, dtype=float)
+        arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
+                    L11=L11, Linv11=Linv11)
+        pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)
+        args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, (lay, sc, pa, arrs))  # the last: kept alive
+        self._kargs = (weights, args)
+        return args
+
     def problem(self, U: np.ndarray, area, weights, name: str) -> tuple[Problem, np.ndarray]:
         """(the QP of the cycle, out = M U) for U = [A; F; z] (module docstring) and the landing area
         ``area`` (its bounds enter h as constants)."""
@@ -411,12 +443,10 @@ class PhaseInput(MPCInput):
         return v
 
 
-def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-                duration: bool, weights, area, name: str):
-    """(Problem, PhaseInput) of the cycle ``ctx`` from the cached phase maps, or None outside the fast
-    path's phase (then the caller builds through ``mpc_input_from_plan`` / ``mpc_input_window``).
-    The PhaseInput is the cycle's :class:`MPCInput` (p_ref = W A, s_step, g_time = (D W) A and the
-    constrained samples as ``mpc_input_window`` gives them, up to rounding)."""
+def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
+              duration: bool, weights):
+    """(PhaseMaps, U, A, n, side) of the cycle ``ctx`` (the maps built at the phase's first cycle), or None outside
+    the fast path's phase."""
     plan, t, gains = ctx.plan, ctx.t, ctx.gains
     half = ctx.sole.half_extents(margin)
     n = ctx.step
@@ -446,10 +476,113 @@ def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
     U[J:2 * J] = feet[n:k_hi, :2]
     U[2 * J:2 * J + 3] = ctx.state.q
     U[2 * J + 3] = ctx.state.u_prev
+    return pm, U, A, n, side
+
+
+def _phase_input(pm: PhaseMaps, ctx, A: np.ndarray, n: int, side: str, H: int, stride: int, out: np.ndarray,
+                 **meta) -> "PhaseInput":
+    plan, t, feet = ctx.plan, ctx.t, ctx.plan.footsteps
+    m = int(round((plan.step_start_times()[n + 1] - t) / ctx.gains.T))
+    return PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
+                      m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
+                      meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm, phase_out=out, **meta))
+
+
+def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
+                duration: bool, weights, area, name: str):
+    """(Problem, PhaseInput) of the cycle ``ctx`` from the cached phase maps, or None outside the fast
+    path's phase (then the caller builds through ``mpc_input_from_plan`` / ``mpc_input_window``).
+    The PhaseInput is the cycle's :class:`MPCInput` (p_ref = W A, s_step, g_time = (D W) A and the
+    constrained samples as ``mpc_input_window`` gives them, up to rounding)."""
+    got = _phase_of(cache, cm, ctx, H, stride=stride, margin=margin, nu_max=nu_max, footstep=footstep,
+                    duration=duration, weights=weights)
+    if got is None:
+        return None
+    pm, U, A, n, side = got
     pr, out = pm.problem(U, area, weights, name)
-    pr.meta["t_index"] = int(round(t / gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
-    m = int(round((plan.step_start_times()[n + 1] - t) / gains.T))
-    inp = PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
-                     m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
-                     meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm, phase_out=out))
-    return pr, inp
+    pr.meta["t_index"] = int(round(ctx.t / ctx.gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
+    return pr, _phase_input(pm, ctx, A, n, side, H, stride, out)
+
+
+class CycleBuffers:
+    """The compiled cycle's buffers for one size (n, m, nU, rows of M), their addresses computed once (a
+    formulation object holds one per size: the buffers are overwritten by every call)."""
+
+    def __init__(self, lib, n: int, m: int, nU: int, rows: int) -> None:
+        from zmpmpc.formulations import _phase_kernel as pk
+
+        sizes = np.zeros(2, np.int64)
+        lib.zmpmpc_gi_work_sizes(n, m, 0, sizes.ctypes.data)
+        self.U, self.area, self.out = np.empty((nU, 2)), np.empty(4), np.empty((rows, 2))
+        self.P, self.q, self.G, self.h = np.empty((n, n)), np.empty(n), np.empty((m, n)), np.empty(m)
+        self.work, self.iwork = np.empty(int(sizes[0])), np.empty(int(sizes[1]), np.intc)
+        self.x, self.z, self.z_box = np.empty(n), np.empty(m), np.empty(n)
+        self.res, self.io, self.dec = np.empty(5), np.zeros(2, np.int64), np.empty(6)
+        self.wa = np.array([getattr(self, name).ctypes.data for name in pk.CYCLE_ARRAYS], np.int64)
+        self.wa_ptr = self.wa.ctypes.data
+        self.fn = lib.zmpmpc_phase_cycle
+
+
+def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
+                duration: bool, weights, area, name: str, buffers: dict):
+    """(Problem, PhaseInput, Solution) of the cycle ``ctx``: :func:`build_phase`'s QP built, solved by the
+    Goldfarb-Idnani method and checked (:mod:`zmpmpc.qp.backends.gi_backend`'s formulas) in one compiled call
+    (:mod:`zmpmpc.formulations._phase_kernel`), the decision (d, nu, p(k_s+1)) in ``PhaseInput.meta["first_zmp"]``;
+    None outside the fast path's phase or without the kernel. ``buffers``: the caller's :class:`CycleBuffers`
+    per size. ValueError as :meth:`PhaseMaps.problem` for an empty landing box."""
+    import time
+
+    from zmpmpc.formulations import _phase_kernel as pk
+    from zmpmpc.qp.backends.gi_backend import STATUS
+    from zmpmpc.qp.solution import Solution
+    from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
+
+    got = _phase_of(cache, cm, ctx, H, stride=stride, margin=margin, nu_max=nu_max, footstep=footstep,
+                    duration=duration, weights=weights)
+    if got is None:
+        return None
+    pm, U, A, n, side = got
+    args = pm.kernel_args(weights)
+    if args is None:
+        return None
+    n_var, m_rows = pm.L.n, pm.G0.shape[0]
+    key = (n_var, m_rows, pm.nU, pm.M.shape[0])
+    buf = buffers.get(key)
+    if buf is None:
+        lib = pk.load()
+        if len(buffers) > 32:
+            buffers.clear()
+        buf = buffers[key] = CycleBuffers(lib, *key)
+    buf.U[:] = U
+    if footstep:
+        buf.area[:] = (area.x_max, -area.x_min, area.lateral_max, -area.lateral_min)
+    t0 = time.perf_counter()
+    rc = buf.fn(args[0], args[1], args[2], buf.wa_ptr)
+    dt = time.perf_counter() - t0
+    if rc == 4:
+        h = buf.h[4 * pm.K:]
+        raise ValueError(f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got "
+                         f"forward = {h[0]}, back = {h[1]}, outward = {h[2]}, inward = {h[3]}")
+    dec = buf.dec.tolist()
+    pr = Problem.unchecked(P=buf.P.copy(), q=buf.q.copy(), G=buf.G.copy(), h=buf.h.copy(),
+                           lb=None if pm.lb is None else pm.lb.copy(), ub=None if pm.ub is None else pm.ub.copy(),
+                           name=name, meta=dict(H=H, nb=pm.nb, const=dec[5], footstep=footstep, duration=duration,
+                                                soft=pm.L.soft, P_vv_token=pm.cm, zmp_rows=pm.zmp_rows,
+                                                t_index=int(round(ctx.t / ctx.gains.T))))
+    io = buf.io.tolist()
+    if rc != 0:
+        status, text = STATUS[rc]
+        sol = Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=io[0],
+                       solver_status=text)
+        return pr, _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy()), sol
+    obj, pres, dres, scale, gap = buf.res.tolist()
+    rel = dres / scale
+    found = pres <= PRIMAL_TOL and rel <= DUAL_TOL
+    sol = Solution(solver="gi", status="solved" if found else "inaccurate", found=found, x=buf.x.copy(),
+                   z=buf.z.copy(), z_box=None if pm.lb is None and pm.ub is None else buf.z_box.copy(), obj=obj,
+                   primal_residual=pres, dual_residual=dres, solve_time_s=dt, iterations=io[0],
+                   solver_status=f"optimal ({io[0]} iterations, {io[1]} active)",
+                   info={"relative_dual_residual": rel}, _gap=gap)
+    inp = _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy(),
+                       first_zmp=(np.array(dec[:2]), dec[2], np.array(dec[3:5])))
+    return pr, inp, sol

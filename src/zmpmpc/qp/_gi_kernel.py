@@ -161,6 +161,7 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
         act[na] = mall + e; u[na] = t; esg[na] = sg; na++;
     }
     int neq = na;
+    long polished = -1;   /* the iteration count at the last polish */
     for (;;) {
         /* the most violated row: h_j - g_j x < -tol */
         int p = -1; double worst = -tol;
@@ -168,6 +169,29 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
             if (in_act[j]) continue;
             double sj = j < m ? h[j] - dot(G + (long)j * n, x, n) : bv[j - m] - bs[j - m] * x[bi[j - m]];
             if (sj < worst) { worst = sj; p = j; }
+        }
+        if (p < 0 && polished != it) {
+            /* polish: x and u solved again on the final active set from the factors, without the rounding the
+               steps accumulated (an ill-conditioned P lets the active rows drift off by far more than tol):
+               x = J_1 R^-T b_A - J_2 J_2' q, u = R^-1 (R^-T b_A + J_1' q) (N_A'x = b_A, P x + q = N_A u); then the
+               rows are scanned again (a row the drift hid may be violated: the loop goes on from the polished x) */
+            polished = it;
+            for (int a = 0; a < na; a++) {            /* r = R^-T b_A (forward substitution, R' lower) */
+                int j = act[a];
+                double bA = j < m ? -h[j] : (j < mall ? -bv[j - m] : esg[a] * b[j - mall]);
+                for (int c = 0; c < a; c++) bA -= R[(long)c * n + a] * r[c];
+                r[a] = bA / R[(long)a * n + a];
+            }
+            for (int i = 0; i < n; i++) x[i] = 0.0;
+            for (int a = 0; a < na; a++) axpy(x, J + (long)a * n, r[a], n);
+            for (int j = na; j < n; j++) axpy(x, J + (long)j * n, -dot(J + (long)j * n, q, n), n);
+            for (int a = 0; a < na; a++) d[a] = r[a] + dot(J + (long)a * n, q, n);
+            for (int a = na - 1; a >= 0; a--) {
+                double s = d[a];
+                for (int c = a + 1; c < na; c++) s -= R[(long)a * n + c] * u[c];
+                u[a] = s / R[(long)a * n + a];
+            }
+            continue;
         }
         if (p < 0) break;
         double uplus = 0.0;

@@ -11,6 +11,8 @@ Solver names (see :func:`available_solvers`):
 * ``"proxqp_dense"``, ``"proxqp_sparse"``: ProxSuite native,
 * ``"daqp"``, ``"quadprog"``: DAQP and quadprog native, on the arrays qpsolvers' wrappers build
   (the same answers without qpsolvers' per-call conversions),
+* ``"gi"``: the project's compiled Goldfarb-Idnani solver (dense, exact; where a C compiler exists),
+  solved and checked in one call (:mod:`~zmpmpc.qp.backends.gi_backend`),
 * ``"qpsolvers:<name>"``: each solver qpsolvers finds (daqp, quadprog, clarabel, piqp, highs,
   osqp, proxqp, ...); a bare ``"<name>"`` is accepted when it is not a native name,
 * ``"casadi:<plugin>"``: CasADi conic plugins that load, and ``"casadi:ipopt"`` (nlpsol).
@@ -172,6 +174,10 @@ def solve_problem(problem: Problem, solver: str, warm_start: Any = None, *,
     ws = as_warm_start(warm_start)
     if ws is not None and ws.x is not None and ws.x.shape != (problem.n,):
         raise ParamError(f"warm_start x must have length {problem.n}, got {ws.x.shape}")
+    if name == "gi":  # the compiled solver checks its answer in the same call, with check()'s formulas
+        from zmpmpc.qp.backends import gi_backend
+
+        return gi_backend.solve_checked(problem, primal_tol, dual_tol, **settings)
     family = family_of(name)
     assert family is not None  # resolve_solver returned a name some family owns
     raw = family.solve(problem, name, ws, **settings)

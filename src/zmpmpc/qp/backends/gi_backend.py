@@ -27,8 +27,8 @@ from zmpmpc.qp.backends import BackendResult, WarmStart
 from zmpmpc.qp.problem import Problem
 from zmpmpc.qp.solution import Solution
 
-#: status code of the kernel -> (normalised status, text)
-_STATUS = {0: ("solved", "optimal"), 1: ("max_iter", "iteration limit"), 2: ("infeasible", "no step: infeasible rows"),
+#: status code of the kernel -> (normalised status, text) (also the phase kernel's: formulations/_phase_kernel)
+STATUS = {0: ("solved", "optimal"), 1: ("max_iter", "iteration limit"), 2: ("infeasible", "no step: infeasible rows"),
            3: ("failed", "P is not positive definite")}
 #: stopping tolerance of the kernel: a row violated by at most this much [the rows' units] counts as satisfied
 TOL = 1e-12
@@ -111,7 +111,7 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TO
     if settings:
         raise ValueError(f"solver 'gi' takes the settings tol and max_iter only, got {sorted(settings)}")
     rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
-    status, text = _STATUS[rc]
+    status, text = STATUS[rc]
     if rc != 0:
         return BackendResult(None, None, None, None, status, text, dt, iterations=int(io[0]))
     return BackendResult(x=x, y=y, z=z, z_box=z_box, status=status,
@@ -120,16 +120,18 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TO
 
 
 def solve_checked(problem: Problem, primal_tol: float | None = None, dual_tol: float | None = None,
-                  tol: float = TOL, max_iter: int = MAX_ITER) -> Solution:
+                  tol: float = TOL, max_iter: int = MAX_ITER, **settings: Any) -> Solution:
     """Solve and check in one kernel call: the :class:`Solution` that ``solve_problem(problem, "gi")``
     returns (the same ``found`` test and residuals, from the same formulas; the duality gap computed, not
     deferred)."""
     from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
 
+    if settings:
+        raise ValueError(f"solver 'gi' takes the settings tol and max_iter only, got {sorted(settings)}")
     ptol = PRIMAL_TOL if primal_tol is None else primal_tol
     dtol = DUAL_TOL if dual_tol is None else dual_tol
     rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
-    status, text = _STATUS[rc]
+    status, text = STATUS[rc]
     if rc != 0:
         return Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=int(io[0]),
                         solver_status=text)
