@@ -37,6 +37,8 @@ from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
+from zmpmpc.qp.exceptions import SolveError
+from zmpmpc.qp.solve import solve_problem
 
 FORMULATIONS = ("f5", "f3", "f4", "f6")
 #: f4's treatment of the extension: "linear" (f4 (a), the chord of beta inside the QP) or
@@ -190,8 +192,6 @@ class QPAdjuster:
     # ------------------------------------------------------------------ the interface
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
         """One cycle's decision (see the module docstring)."""
-        from zmpmpc.qp import SolveError, solve_problem
-
         s = self.settings
         p = np.asarray(ctx.p_gen_next, float)
         phase = ctx.single_support_phase

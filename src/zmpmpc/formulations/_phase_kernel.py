@@ -127,7 +127,7 @@ def load() -> ctypes.CDLL | None:
     _TRIED = True
     from zmpmpc.qp import _gi_kernel
 
-    lib = compiled_library("phase_kernel", _gi_kernel.SOURCE + _PHASE_SOURCE, ("-O2", "-std=c99"))
+    lib = compiled_library("phase_kernel", _gi_kernel.SOURCE + _PHASE_SOURCE, ("-O3", "-std=c99"))
     if lib is None:
         return None
     vp = ctypes.c_void_p

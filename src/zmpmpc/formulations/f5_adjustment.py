@@ -227,6 +227,21 @@ def _timing_rows(betas: np.ndarray, nx: int, timing: str):
     return np.zeros((0, nx)), np.zeros(0), A, b
 
 
+_TABLES: dict[tuple, tuple[dict, dict]] = {}
+
+
+def _shared_tables(weights: F5Weights, timing: str) -> tuple[dict, dict]:
+    """The process-wide (templates, sensitivities) tables of :class:`F5Formulation` for these weights and timing
+    (their keys hold the gains, m, nu_max, the stance orientation, the side and the half extents)."""
+    key = (weights, timing)
+    got = _TABLES.get(key)
+    if got is None:
+        if len(_TABLES) > 16:
+            _TABLES.clear()
+        got = _TABLES[key] = ({}, {})
+    return got
+
+
 @dataclass
 class F5Formulation:
     """f5 as an adjuster formulation (:class:`zmpmpc.formulations.base.Formulation`).
@@ -255,8 +270,10 @@ class F5Formulation:
     def __post_init__(self) -> None:
         if self.timing not in ("pwl", "linear"):
             raise ValueError(f"timing must be 'pwl' or 'linear', got {self.timing!r}")
-        self._per_m: dict[tuple, tuple] = {}
-        self._per_m_sens: dict[tuple, tuple] = {}
+        # the tables are shared by every F5Formulation of the same weights and timing in the process (as the f3/f4
+        # phase maps are, mpc_phase.shared_cache): a push table makes a new adjuster per rollout, and the (m,
+        # orientation, side) of a gait recur in every rollout
+        self._per_m, self._per_m_sens = _shared_tables(self.weights, self.timing)
 
     def _landing(self, ctx) -> StepOffsetBox:
         plan, n = ctx.plan, ctx.step

@@ -298,6 +298,19 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     return out
 
 
+def _mpc_phase():
+    """:mod:`zmpmpc.formulations.mpc_phase` (imported on first use: it imports this module's Layout lazily)."""
+    global _MPC_PHASE
+    if _MPC_PHASE is None:
+        from zmpmpc.formulations import mpc_phase
+
+        _MPC_PHASE = mpc_phase
+    return _MPC_PHASE
+
+
+_MPC_PHASE: Any = None
+
+
 @dataclass
 class MPCFormulation:
     """f3 (``duration=False``) or f4 (``duration=True``) as an adjuster formulation
@@ -348,6 +361,7 @@ class MPCFormulation:
             raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
         self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
         self.phases: PhaseCache | None = None  # the process-wide PhaseCache of these settings, set at the first build
+        self._qp_name = f"mpc(footstep=True, duration={self.duration})"
 
     @property
     def name(self) -> str:
@@ -386,14 +400,10 @@ class MPCFormulation:
         Goldfarb-Idnani kernel, the decision computed with it); else None (the caller builds and solves)."""
         if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
             return None
-        from zmpmpc.formulations.mpc_phase import solve_phase
-
         cm, cache = self._phase_cache(ctx.gains)
-        buffers: dict = self.__dict__.setdefault("_cycle_buffers", {})
-        got = solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin, nu_max=self.nu_max,
-                          footstep=True, duration=self.duration, weights=self.weights,
-                          area=landing_area_of(ctx, self.landing_area),
-                          name=f"mpc(footstep=True, duration={self.duration})", buffers=buffers)
+        got = _mpc_phase().solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin,
+                                       nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights,
+                                       area=landing_area_of(ctx, self.landing_area), name=self._qp_name)
         if got is None:
             return None
         pr, inp, sol = got
@@ -407,7 +417,7 @@ class MPCFormulation:
             got = build_phase(cache, cm, ctx, self.horizon, stride=self.stride,
                               margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
                               weights=self.weights, area=landing_area_of(ctx, self.landing_area),
-                              name=f"mpc(footstep=True, duration={self.duration})")
+                              name=self._qp_name)
             if got is not None:
                 return Posed(*got)
         inp = self._input(ctx)

@@ -35,11 +35,15 @@ was seen before costs a few products with (J, 2) and (4, 2) arrays. The result i
 from __future__ import annotations
 
 import math
+import threading
+import time
 
 import numpy as np
 
 from zmpmpc.formulations.common import MPCInput, SupportArrays
 from zmpmpc.qp.problem import Problem
+from zmpmpc.qp.solution import Solution
+from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
 
 #: the sample-time tolerance of FootstepPlan.step_index / reference_zmp
 _EPS = 1e-9
@@ -60,13 +64,13 @@ def phase_key(plan, t: float, T: float, H: int, half: np.ndarray, nu_max: int, n
         return None
     ts = plan.step_start_times()
     n_steps = ts.shape[0] - 1
-    n = min(max(int(np.searchsorted(ts, t + _EPS, side="right")) - 1, 0), n_steps - 1)
+    n = min(max(int(ts.searchsorted(t + _EPS, "right")) - 1, 0), n_steps - 1)
     if n + 1 >= n_steps:
         return None
     half_dl = plan.T_dl / 2
     if not (ts[n] + half_dl - 1e-9 <= t and t + T < ts[n + 1] - half_dl):
         return None
-    k_hi = int(np.searchsorted(ts, t + H * T + plan.T_dl + _EPS, side="right"))
+    k_hi = int(ts.searchsorted(t + H * T + plan.T_dl + _EPS, "right"))
     k_hi = min(max(k_hi, n + 2), n_steps)
     rel = np.rint((ts[n + 1:k_hi + 1] - t) / _KEY_RES).astype(np.int64)  # t_n does not matter here
     th = plan.footsteps[n:k_hi, 2]
@@ -284,8 +288,9 @@ class PhaseMaps:
         """(layout, scalars, phase addresses) of this phase for the compiled cycle
         (:mod:`zmpmpc.formulations._phase_kernel`), made at the first call and held (with the Cholesky factor
         of P's constant leading block blockdiag(Pww, Pww) and its inverse), or None without the kernel."""
+        w_nu = float(weights.w_nu) if self.duration else 0.0  # the one weight the kernel reads (P0 holds the rest)
         held = self.__dict__.get("_kargs")
-        if held is not None and held[0] is weights:
+        if held is not None and held[0] == w_nu:
             return held[1]
         from zmpmpc.formulations import _phase_kernel as pk
         from zmpmpc.qp.backends.gi_backend import MAX_ITER, TOL
@@ -303,13 +308,13 @@ class PhaseMaps:
                     i_d=L.i_d if self.footstep else 0, i_nu=L.i_nu if self.duration else 0, n_quad=self.n_quad,
                     k=k, **off)
         lay = np.array([vals[name] for name in pk.LAYOUT], np.int64)
-        sc = np.array([float(weights.w_nu) if self.duration else 0.0, self.Pr0s, TOL, float(MAX_ITER)])
+        sc = np.array([w_nu, self.Pr0s, TOL, float(MAX_ITER)])
         M, PvE0 = np.ascontiguousarray(self.M), np.ascontiguousarray(self.PvE0, dtype=float)
         arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
                     L11=L11, Linv11=Linv11)
         pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)
         args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, (lay, sc, pa, arrs))  # the last: kept alive
-        self._kargs = (weights, args)
+        self._kargs = (w_nu, args)
         return args
 
     def problem(self, U: np.ndarray, area, weights, name: str) -> tuple[Problem, np.ndarray]:
@@ -410,18 +415,30 @@ def shared_cache(cm, settings: tuple) -> PhaseCache:
 
 
 class PhaseInput(MPCInput):
-    """The :class:`MPCInput` of a cycle built from phase maps, with p_ref = W A, g_time = (D W) A and
-    the constrained samples computed on first access (the fast decode needs none of them)."""
+    """The :class:`MPCInput` of a cycle built from phase maps, with p_ref = W A, g_time = (D W) A, the
+    constrained samples and the poses of feet n and n+1 computed on first access (the fast decode needs none
+    of them)."""
 
-    def __init__(self, pm: PhaseMaps, A: np.ndarray, feet: np.ndarray, n: int, state, **fields) -> None:
+    def __init__(self, pm: PhaseMaps, A: np.ndarray, feet: np.ndarray, n: int, state, t: float, T: float,
+                 ts: np.ndarray, **fields) -> None:
         self.__dict__.update(fields)
-        self._pm, self._A, self._feet, self._n, self._state = pm, A, feet, n, state
+        self._pm, self._A, self._feet, self._n, self._state, self._t, self._T, self._ts = pm, A, feet, n, state, t, \
+            T, ts
 
     def __getattr__(self, name: str):
         pm = self.__dict__.get("_pm")
         if pm is None:
             raise AttributeError(name)
-        if name == "p_ref":
+        n = self._n
+        if name == "stance":
+            v = self._feet[n].copy()
+        elif name == "next_pose":
+            v = self._feet[n + 1].copy()
+        elif name == "delta_x_next":
+            v = self._feet[n + 1, :2] - self._feet[n, :2]
+        elif name == "m":
+            v = int(round((float(self._ts[n + 1]) - self._t) / self._T))
+        elif name == "p_ref":
             v = pm.W @ self._A
         elif name == "g_time":
             v = pm.DW @ self._A
@@ -481,10 +498,9 @@ def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float,
 
 def _phase_input(pm: PhaseMaps, ctx, A: np.ndarray, n: int, side: str, H: int, stride: int, out: np.ndarray,
                  **meta) -> "PhaseInput":
-    plan, t, feet = ctx.plan, ctx.t, ctx.plan.footsteps
-    m = int(round((plan.step_start_times()[n + 1] - t) / ctx.gains.T))
-    return PhaseInput(pm, A, feet, n, ctx.state, stance=feet[n].copy(), next_pose=feet[n + 1].copy(), next_side=side,
-                      m=m, delta_x_next=feet[n + 1, :2] - feet[n, :2], nu_max=pm.nu_max,
+    plan, t = ctx.plan, ctx.t
+    return PhaseInput(pm, A, plan.footsteps, n, ctx.state, t, ctx.gains.T, plan.step_start_times(), next_side=side,
+                      nu_max=pm.nu_max,
                       meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm, phase_out=out, **meta))
 
 
@@ -505,8 +521,9 @@ def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
 
 
 class CycleBuffers:
-    """The compiled cycle's buffers for one size (n, m, nU, rows of M), their addresses computed once (a
-    formulation object holds one per size: the buffers are overwritten by every call)."""
+    """The compiled cycle's buffers for one size (n, m, nU, rows of M), their addresses computed once
+    (``ndarray.ctypes.data`` costs ~1.5 us a call). Held per thread and size (:func:`cycle_buffers`): every
+    call overwrites them, and what a cycle returns is copied out."""
 
     def __init__(self, lib, n: int, m: int, nU: int, rows: int) -> None:
         from zmpmpc.formulations import _phase_kernel as pk
@@ -523,20 +540,31 @@ class CycleBuffers:
         self.fn = lib.zmpmpc_phase_cycle
 
 
+_TLS = threading.local()
+
+
+def cycle_buffers(key: tuple[int, int, int, int]) -> CycleBuffers:
+    """This thread's :class:`CycleBuffers` of size ``key`` = (n, m, nU, rows) (made at the first use)."""
+    held: dict | None = getattr(_TLS, "buffers", None)
+    if held is None:
+        held = _TLS.buffers = {}
+    buf = held.get(key)
+    if buf is None:
+        from zmpmpc.formulations import _phase_kernel as pk
+
+        if len(held) > 64:
+            held.clear()
+        buf = held[key] = CycleBuffers(pk.load(), *key)
+    return buf
+
+
 def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-                duration: bool, weights, area, name: str, buffers: dict):
+                duration: bool, weights, area, name: str):
     """(Problem, PhaseInput, Solution) of the cycle ``ctx``: :func:`build_phase`'s QP built, solved by the
     Goldfarb-Idnani method and checked (:mod:`zmpmpc.qp.backends.gi_backend`'s formulas) in one compiled call
     (:mod:`zmpmpc.formulations._phase_kernel`), the decision (d, nu, p(k_s+1)) in ``PhaseInput.meta["first_zmp"]``;
-    None outside the fast path's phase or without the kernel. ``buffers``: the caller's :class:`CycleBuffers`
-    per size. ValueError as :meth:`PhaseMaps.problem` for an empty landing box."""
-    import time
-
-    from zmpmpc.formulations import _phase_kernel as pk
-    from zmpmpc.qp.backends.gi_backend import STATUS
-    from zmpmpc.qp.solution import Solution
-    from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
-
+    None outside the fast path's phase or without the kernel. ValueError as :meth:`PhaseMaps.problem` for an
+    empty landing box."""
     got = _phase_of(cache, cm, ctx, H, stride=stride, margin=margin, nu_max=nu_max, footstep=footstep,
                     duration=duration, weights=weights)
     if got is None:
@@ -545,14 +573,7 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
     args = pm.kernel_args(weights)
     if args is None:
         return None
-    n_var, m_rows = pm.L.n, pm.G0.shape[0]
-    key = (n_var, m_rows, pm.nU, pm.M.shape[0])
-    buf = buffers.get(key)
-    if buf is None:
-        lib = pk.load()
-        if len(buffers) > 32:
-            buffers.clear()
-        buf = buffers[key] = CycleBuffers(lib, *key)
+    buf = cycle_buffers((pm.L.n, pm.G0.shape[0], pm.nU, pm.M.shape[0]))
     buf.U[:] = U
     if footstep:
         buf.area[:] = (area.x_max, -area.x_min, area.lateral_max, -area.lateral_min)
@@ -571,6 +592,8 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
                                                 t_index=int(round(ctx.t / ctx.gains.T))))
     io = buf.io.tolist()
     if rc != 0:
+        from zmpmpc.qp.backends.gi_backend import STATUS
+
         status, text = STATUS[rc]
         sol = Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=io[0],
                        solver_status=text)

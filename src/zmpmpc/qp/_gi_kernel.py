@@ -365,7 +365,7 @@ def load() -> ctypes.CDLL | None:
     if _TRIED:
         return _LIB
     _TRIED = True
-    lib = compiled_library("gi_kernel", SOURCE, ("-O2", "-std=c99"))
+    lib = compiled_library("gi_kernel", SOURCE, ("-O3", "-std=c99"))
     if lib is None:
         return None
     vp, i = ctypes.c_void_p, ctypes.c_int

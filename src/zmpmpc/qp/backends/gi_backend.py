@@ -18,6 +18,7 @@ then checks in Python). Listed by :func:`zmpmpc.qp.available_solvers` only where
 
 from __future__ import annotations
 
+import threading
 import time
 from typing import Any
 
@@ -57,7 +58,8 @@ class _Workspace:
         self.fn = lib.zmpmpc_gi
 
 
-_WORK: dict[tuple[int, int, int, bool, bool], _Workspace] = {}
+#: the workspaces per thread (the buffers are overwritten by every call) and size
+_TLS = threading.local()
 
 
 def available() -> list[str]:
@@ -77,14 +79,17 @@ def _run(problem: Problem, tol: float, max_iter: int):
     me = 0 if A is None else A.shape[0]
     lb, ub = problem.lb, problem.ub
     key = (n, m, me, lb is not None, ub is not None)
-    ws = _WORK.get(key)
+    held: dict | None = getattr(_TLS, "work", None)
+    if held is None:
+        held = _TLS.work = {}
+    ws = held.get(key)
     if ws is None:
         lib = _gi_kernel.load()
         if lib is None:
             raise RuntimeError("the 'gi' kernel is not available (no C compiler, or ZMPMPC_NO_KERNEL is set)")
-        if len(_WORK) > 64:
-            _WORK.clear()
-        ws = _WORK[key] = _Workspace(lib, n, m, me, key[3], key[4])
+        if len(held) > 64:
+            held.clear()
+        ws = held[key] = _Workspace(lib, n, m, me, key[3], key[4])
     ws.P[:] = Problem.dense_of(P)
     ws.q[:] = problem.q
     if m:
