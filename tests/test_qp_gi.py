@@ -133,3 +133,15 @@ def test_sparse_inputs_are_densified():
     a, b = solve_problem(pr, "gi"), solve_problem(sparse, "gi")
     assert a.found and b.found
     np.testing.assert_allclose(a.x, b.x, atol=1e-12)
+
+
+def test_the_qp_adjusters_default_to_gi_where_it_is_installed(monkeypatch):
+    import zmpmpc.adjusters.qp as qpa
+    from zmpmpc.adjusters.qp import DEFAULT_SOLVER, QPAdjuster, default_solver
+
+    for f in ("f3", "f4", "f5"):
+        assert QPAdjuster(formulation=f).solver == "gi" == default_solver(f)
+    assert default_solver("f6") == DEFAULT_SOLVER["f6"]
+    monkeypatch.setattr(qpa, "_installed", lambda name: False)  # no C compiler
+    for f in ("f3", "f4", "f5"):
+        assert default_solver(f) == DEFAULT_SOLVER[f]

@@ -188,3 +188,66 @@ def test_decoupled_f4_solve_equals_the_plain_solve():
         n_active += int(act_a.sum())
         assert a.primal_residual <= 1e-6
     assert n_active > 0  # the set exercises active constraints
+
+
+@pytest.mark.parametrize("name, duration", [("f3", False), ("f4", True)])
+def test_compiled_cycle_equals_the_phase_path(name, duration):
+    """mpc_phase.solve_phase (formulations/_phase_kernel: the phase QP written in C, solved by the Goldfarb-Idnani
+    kernel, checked and decided in one call) against the Python phase path on the recorded cycles: the same QP to
+    1e-12 relative; d and nu equal to DAQP's on that QP to 1e-7 (two exact solvers, cond(P) ~ 3e9: see the
+    decoupled test above); the residuals equal to zmpmpc.qp.solve.check's on the kernel's answer; the decision
+    (d, nu, p(k_s+1)) equal to PhaseMaps.first_zmp on the kernel's x to 1e-12 m."""
+    from zmpmpc.formulations import _phase_kernel
+    from zmpmpc.qp import solve_problem
+    from zmpmpc.qp.backends import BackendResult
+    from zmpmpc.qp.solve import check
+
+    if _phase_kernel.load() is None:
+        pytest.skip("no C compiler: the compiled cycle is not built")
+    new, _ = _formulations(duration)
+    ctxs = _cycles(name)[:40]
+    for ctx in ctxs:
+        ref = new.build(ctx)                     # the Python phase path (the phase's maps are built here on a miss)
+        assert new.build_and_solve(ctx, "daqp") is None   # only the compiled solver has a fused cycle
+        posed, sol = new.build_and_solve(ctx, "gi")
+        _assert_same_problem(posed.problem, ref.problem)
+        assert sol.found and sol.solver == "gi"
+        other = solve_problem(ref.problem, "daqp")
+        i_d = 2 * posed.problem.meta["nb"]
+        k = 3 if duration else 2
+        np.testing.assert_allclose(sol.x[i_d:i_d + k], other.x[i_d:i_d + k], rtol=0, atol=1e-7)
+        py = check(posed.problem, BackendResult(x=sol.x, y=None, z=sol.z, z_box=sol.z_box, status="solved",
+                                                solver_status="", solve_time_s=0.0), "gi")
+        assert py.found == sol.found
+        for a in ("obj", "primal_residual", "dual_residual", "duality_gap"):
+            assert abs(getattr(py, a) - getattr(sol, a)) <= 1e-12 * max(1.0, abs(getattr(py, a))), a
+        pm = posed.data.meta["phase_maps"]
+        d1, nu1, p1 = pm.first_zmp(sol.x, posed.data.meta["phase_out"])
+        d2, nu2, p2 = posed.data.meta["first_zmp"]
+        np.testing.assert_array_equal(d1, d2)
+        assert nu1 == nu2
+        np.testing.assert_allclose(p2, p1, rtol=0, atol=1e-12)
+        # the lazily computed fields of the PhaseInput are the window input's
+        assert posed.data.m == ctx.m and posed.data.stance.tolist() == ctx.plan.footsteps[ctx.step].tolist()
+
+
+def test_compiled_cycle_refuses_an_empty_landing_box_as_the_python_path():
+    from types import SimpleNamespace
+
+    from zmpmpc.formulations import _phase_kernel
+    from zmpmpc.formulations.mpc_phase import build_phase, solve_phase
+
+    if _phase_kernel.load() is None:
+        pytest.skip("no C compiler: the compiled cycle is not built")
+    new, _ = _formulations(True)
+    ctx = _cycles("f4")[0]
+    new.build(ctx)
+    empty = SimpleNamespace(x_max=0.0, x_min=0.1, lateral_max=0.3, lateral_min=0.0)   # x_max < x_min
+    kw = dict(stride=new.stride, margin=new.margin, nu_max=new.nu_max, footstep=True, duration=True,
+              weights=new.weights, area=empty, name="x")
+    cm, cache = new._phase_cache(ctx.gains)
+    with pytest.raises(ValueError, match="StepOffsetBox must be non-empty") as e_py:
+        build_phase(cache, cm, ctx, new.horizon, **kw)
+    with pytest.raises(ValueError, match="StepOffsetBox must be non-empty") as e_c:
+        solve_phase(cache, cm, ctx, new.horizon, **kw)
+    assert str(e_py.value) == str(e_c.value)

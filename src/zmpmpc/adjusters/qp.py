@@ -60,12 +60,18 @@ DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp", "f6": "quadprog"
 PREFERRED_SOLVER = {"f5": "gi", "f3": "gi", "f4": "gi"}
 
 
+def _installed(name: str) -> bool:
+    """Whether the solver ``name`` is installed (only its own family is probed, not every backend)."""
+    from zmpmpc.qp.backends import family_of
+
+    fam = family_of(name)
+    return fam is not None and name in fam.names()
+
+
 def default_solver(formulation: str) -> str:
     """The default solver of ``formulation``: ``PREFERRED_SOLVER``'s where installed, else ``DEFAULT_SOLVER``'s."""
-    from zmpmpc.qp import available_solvers
-
     pref = PREFERRED_SOLVER.get(formulation)
-    if pref is not None and pref in available_solvers():
+    if pref is not None and _installed(pref):
         return pref
     return DEFAULT_SOLVER[formulation]
 
