@@ -9,6 +9,8 @@ on the same states of one pushed rollout (so all see the same machine load).
     git worktree add --detach /tmp/base <commit> && .venv/bin/python bench/bench_adjusters.py --recorded \
         --baseline-src /tmp/base/src --rounds 3 --out docs/qp_bench/bench_adjusters_vs_base.json
     .venv/bin/python bench/bench_adjusters.py --rollouts 2 --out docs/qp_bench/bench_adjusters_rollouts.json
+    .venv/bin/python bench/bench_adjusters.py --rollouts 2 --baseline-src /tmp/base/src --rounds 2 \
+        --out docs/qp_bench/bench_adjusters_rollouts_vs_base.json
 
 The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
@@ -265,25 +267,40 @@ def rollout_costs(passes: int = 2) -> dict:
     return out
 
 
-def compare_trees(baseline_src: pathlib.Path, rounds: int, repeats: int) -> dict:
-    """:func:`recorded_costs` of the library at ``baseline_src`` (a ``git worktree`` of an earlier
-    commit) and of this tree, in alternating subprocesses (``rounds`` each: base, this, base, ...), so
-    both see the same machine; per formulation the median over rounds of each variant's median and
-    p99, and per round the ratio base / this of the default ``cached`` variant."""
+def compare_trees(baseline_src: pathlib.Path, rounds: int, repeats: int, rollouts: int = 0) -> dict:
+    """:func:`recorded_costs` (or, with ``rollouts``, :func:`rollout_costs` over that many passes) of the
+    library at ``baseline_src`` (a ``git worktree`` of an earlier commit) and of this tree, in alternating
+    subprocesses (``rounds`` each: base, this, base, ...), so both see the same machine; per formulation the
+    median over rounds of each variant's median and p99, and per round the ratio base / this of the default
+    ``cached`` variant."""
     import subprocess
     import sys
 
     here = pathlib.Path(__file__).resolve()
     this_src = here.parents[1] / "src"
+    mode = ["--rollouts", str(rollouts)] if rollouts else ["--recorded", "--repeats", str(repeats)]
     runs: dict[str, list] = {"baseline": [], "this": []}
     for _ in range(rounds):
         for tag, src in (("baseline", baseline_src), ("this", this_src)):
             env = dict(os.environ, PYTHONPATH=str(src))
-            r = subprocess.run([sys.executable, str(here), "--recorded", "--repeats", str(repeats), "--quiet"],
+            r = subprocess.run([sys.executable, str(here), *mode, "--quiet"],
                                env=env, capture_output=True, text=True, check=True)
             runs[tag].append(json.loads(r.stdout))
-    out: dict = {"baseline_src": str(baseline_src), "rounds": rounds, "repeats": repeats,
+    out: dict = {"baseline_src": str(baseline_src), "rounds": rounds, "repeats": repeats, "rollouts": rollouts,
                  "machine_loads": [r["machine"] for t in runs for r in runs[t]], "runs": runs}
+    if rollouts:
+        for f in ("f5", "f3", "f4"):
+            summ = {}
+            for k in range(rollouts):
+                for tag in runs:
+                    for stat in ("median_us", "p99_us"):
+                        summ[f"{tag}/pass{k + 1}/cached/{stat}"] = float(np.median(
+                            [r[f][k]["cached"][stat] for r in runs[tag]]))
+                summ[f"ratio_baseline_over_this/pass{k + 1}/cached/median"] = [
+                    b[f][k]["cached"]["median_us"] / t[f][k]["cached"]["median_us"]
+                    for b, t in zip(runs["baseline"], runs["this"])]
+            out[f] = summ
+        return out
     for f in ("f5", "f3", "f4"):
         summ: dict = {}
         for tag in runs:
@@ -309,8 +326,8 @@ def main(argv=None) -> int:
     ap.add_argument("--recorded", action="store_true",
                     help="adjust() alone on the recorded regression cycles instead of the rollout's cycles")
     ap.add_argument("--baseline-src", type=pathlib.Path, default=None,
-                    help="with --recorded: also measure the library at this src/ directory (e.g. a git worktree of "
-                         "an earlier commit), alternating processes with this tree's")
+                    help="with --recorded or --rollouts: also measure the library at this src/ directory (e.g. a git "
+                         "worktree of an earlier commit), alternating processes with this tree's")
     ap.add_argument("--rounds", type=int, default=2, help="with --baseline-src: processes per tree")
     ap.add_argument("--rollouts", type=int, default=0,
                     help="adjust() in the closed loop: the recorded pushes, a fresh adjuster per rollout, N passes")
@@ -321,11 +338,11 @@ def main(argv=None) -> int:
     if args.rounds < 1:
         raise ValueError(f"--rounds must be >= 1, got {args.rounds}")
     if args.baseline_src is not None:
-        if not args.recorded:
-            raise ValueError("--baseline-src needs --recorded")
+        if not (args.recorded or args.rollouts):
+            raise ValueError("--baseline-src needs --recorded or --rollouts")
         if not (args.baseline_src / "zmpmpc" / "__init__.py").is_file():
             raise ValueError(f"--baseline-src must be a src/ directory holding zmpmpc/, got {args.baseline_src}")
-        res = compare_trees(args.baseline_src, args.rounds, args.repeats)
+        res = compare_trees(args.baseline_src, args.rounds, args.repeats, 0 if args.recorded else args.rollouts)
     elif args.rollouts:
         res = rollout_costs(args.rollouts)
     else:

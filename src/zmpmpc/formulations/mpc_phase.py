@@ -79,6 +79,24 @@ def phase_key(plan, t: float, T: float, H: int, half: np.ndarray, nu_max: int, n
     return key, n, k_hi
 
 
+_FACTORS: dict[int, tuple] = {}
+
+
+def _block_factor(cm, P_vv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(L, L^-1) of the Cholesky factor of P's constant leading block P_vv = blockdiag(Pww, Pww) of the condensed
+    maps ``cm`` (the same in every phase of them: computed once per ``cm`` and held)."""
+    got = _FACTORS.get(id(cm))
+    if got is None or got[0] is not cm:
+        L = np.linalg.cholesky(P_vv)
+        got = (cm, L, np.linalg.inv(L))
+        for a in got[1:]:
+            a.setflags(write=False)
+        if len(_FACTORS) > 16:
+            _FACTORS.clear()
+        _FACTORS[id(cm)] = got
+    return got[1], got[2]
+
+
 class PhaseMaps:
     """The phase matrices of one (phase key, condensed maps, layout): see the module docstring.
 
@@ -299,8 +317,7 @@ class PhaseMaps:
             return None
         L, nb, R = self.L, self.nb, self.rows
         k = 2 * nb
-        L11 = np.linalg.cholesky(self.P0[:k, :k])
-        Linv11 = np.linalg.inv(L11)
+        L11, Linv11 = _block_factor(self.cm, self.P0[:k, :k])
         off = {name: (R[name].start if name in R else 0) for name in ("qw", "p1", "qd", "kg", "gnu0", "gnu1", "h0",
                                                                     "h1", "quad")}
         vals = dict(n=L.n, m=self.G0.shape[0], nU=self.nU, rows=self.M.shape[0], nb=nb, K4=4 * self.K,
