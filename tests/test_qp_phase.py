@@ -223,7 +223,7 @@ def test_compiled_cycle_equals_the_phase_path(name, duration):
             assert abs(getattr(py, a) - getattr(sol, a)) <= 1e-12 * max(1.0, abs(getattr(py, a))), a
         pm = posed.data.meta["phase_maps"]
         d1, nu1, p1 = pm.first_zmp(sol.x, posed.data.meta["phase_out"])
-        d2, nu2, p2 = posed.data.meta["first_zmp"]
+        d2, nu2, p2 = (np.array(v) for v in posed.data.meta["first_zmp"])
         np.testing.assert_array_equal(d1, d2)
         assert nu1 == nu2
         np.testing.assert_allclose(p2, p1, rtol=0, atol=1e-12)

@@ -507,8 +507,8 @@ class MPCFormulation:
         inp = posed.data
         pm = inp.meta.get("phase_maps")
         fz = inp.meta.get("first_zmp")
-        if fz is not None:  # computed by the compiled cycle (mpc_phase.solve_phase) with the solution
-            d, nu, p1 = fz[0].copy(), fz[1], fz[2].copy()
+        if fz is not None:  # computed by the compiled cycle (mpc_phase.solve_phase) with the solution (floats)
+            d, nu, p1 = np.array(fz[0]), fz[1], np.array(fz[2])
         elif pm is not None:
             d, nu, p1 = pm.first_zmp(solution.x, inp.meta["phase_out"])
         elif self.cached:

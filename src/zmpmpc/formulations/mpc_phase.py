@@ -72,9 +72,10 @@ def phase_key(plan, t: float, T: float, H: int, half: np.ndarray, nu_max: int, n
         return None
     k_hi = int(ts.searchsorted(t + H * T + plan.T_dl + _EPS, "right"))
     k_hi = min(max(k_hi, n + 2), n_steps)
-    rel = np.rint((ts[n + 1:k_hi + 1] - t) / _KEY_RES).astype(np.int64)  # t_n does not matter here
+    # t_n does not matter here; round() is np.rint's round-half-to-even, on a handful of Python floats
+    rel = tuple([round((tk - t) / _KEY_RES) for tk in ts[n + 1:k_hi + 1].tolist()])
     th = plan.footsteps[n:k_hi, 2]
-    key = (rel.tobytes(), k_hi == n_steps, float(plan.T_dl), th.tobytes(), float(half[0]), float(half[1]),
+    key = (rel, k_hi == n_steps, float(plan.T_dl), th.tobytes(), float(half[0]), float(half[1]),
            int(nu_max), next_side)
     return key, n, k_hi
 
@@ -330,7 +331,8 @@ class PhaseMaps:
         arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
                     L11=L11, Linv11=Linv11)
         pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)
-        args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, (lay, sc, pa, arrs))  # the last: kept alive
+        size = (L.n, self.G0.shape[0], self.nU, self.M.shape[0])                  # the key of cycle_buffers
+        args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, size, (lay, sc, pa, arrs))  # the last: kept alive
         self._kargs = (w_nu, args)
         return args
 
@@ -590,7 +592,7 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
     args = pm.kernel_args(weights)
     if args is None:
         return None
-    buf = cycle_buffers((pm.L.n, pm.G0.shape[0], pm.nU, pm.M.shape[0]))
+    buf = cycle_buffers(args[3])
     buf.U[:] = U
     if footstep:
         buf.area[:] = (area.x_max, -area.x_min, area.lateral_max, -area.lateral_min)
@@ -601,7 +603,7 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
         h = buf.h[4 * pm.K:]
         raise ValueError(f"StepOffsetBox must be non-empty (forward >= -back, outward >= -inward), got "
                          f"forward = {h[0]}, back = {h[1]}, outward = {h[2]}, inward = {h[3]}")
-    dec = buf.dec.tolist()
+    dec = buf.dec.tolist()  # [d_x, d_y, nu, p1_x, p1_y, const]
     pr = Problem.unchecked(P=buf.P.copy(), q=buf.q.copy(), G=buf.G.copy(), h=buf.h.copy(),
                            lb=None if pm.lb is None else pm.lb.copy(), ub=None if pm.ub is None else pm.ub.copy(),
                            name=name, meta=dict(H=H, nb=pm.nb, const=dec[5], footstep=footstep, duration=duration,
@@ -624,5 +626,5 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
                    solver_status=f"optimal ({io[0]} iterations, {io[1]} active)",
                    info={"relative_dual_residual": rel}, _gap=gap)
     inp = _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy(),
-                       first_zmp=(np.array(dec[:2]), dec[2], np.array(dec[3:5])))
+                       first_zmp=(dec[:2], dec[2], dec[3:5]))
     return pr, inp, sol

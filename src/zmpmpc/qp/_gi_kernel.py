@@ -39,8 +39,14 @@ SOURCE = r"""
 #include <math.h>
 #include <string.h>
 
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define ZMP_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define ZMP_CLONES
+#endif
+
 /* a . b with four partial sums (breaks the add latency chain; the order differs from numpy's by rounding only) */
-static double dot(const double *a, const double *b, int n) {
+ZMP_CLONES static double dot(const double *a, const double *b, int n) {
     double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
     int i = 0;
     for (; i + 4 <= n; i += 4) {
@@ -51,7 +57,9 @@ static double dot(const double *a, const double *b, int n) {
 }
 
 /* y += a x */
-static void axpy(double *y, const double *x, double a, int n) { for (int i = 0; i < n; i++) y[i] += a * x[i]; }
+ZMP_CLONES static void axpy(double *y, const double *x, double a, int n) {
+    for (int i = 0; i < n; i++) y[i] += a * x[i];
+}
 
 /* Givens rotation (c, s) with [c s; -s c] [a; b] = [hyp; 0] */
 static void givens(double a, double b, double *c, double *s, double *hyp) {
@@ -61,7 +69,7 @@ static void givens(double a, double b, double *c, double *s, double *hyp) {
 }
 
 /* columns j, j+1 of the column-major n x n J: (J_j, J_j+1) <- (c J_j + s J_j+1, -s J_j + c J_j+1) */
-static void rot_cols(double *J, int n, int j, double c, double s) {
+ZMP_CLONES static void rot_cols(double *J, int n, int j, double c, double s) {
     double *a = J + (long)j * n, *b = a + n;
     for (int i = 0; i < n; i++) { double u = a[i], v = b[i]; a[i] = c * u + s * v; b[i] = -s * u + c * v; }
 }
