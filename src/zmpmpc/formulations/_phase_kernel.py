@@ -13,7 +13,9 @@ algebra, Eqs. 7, 9 and 12-15):
   the empty-box test of :class:`zmpmpc.landing.StepOffsetBox` (return code 4, the caller raises as
   ``PhaseMaps.problem`` does);
 * the solve, with the Cholesky factor of P's constant leading block blockdiag(Pww, Pww) (and its inverse)
-  computed once per phase: only the border rows of L and L^-1 are factored per cycle;
+  computed once per condensed maps: only the border rows of L and L^-1 are factored per cycle; the slack of a
+  ZMP row, R_f[:, r] . p(i) through PvE (``PhaseMaps.zmp_rows``), takes two dots of nb per sample instead of one
+  of n per row;
 * the check's residuals, and (d, nu, p(k_s+1)) with p(1) = Pz[0] z + Pr[0](W A + s d + D W A nu) + PvE[0] w.
 
 The problem arrays are written into the caller's buffers, so the cycle's :class:`zmpmpc.qp.Problem` is the
@@ -31,9 +33,9 @@ from zmpmpc._ckernel import compiled_library
 
 #: the layout integers passed to the kernel, in this order (PhaseMaps.kernel_args)
 LAYOUT = ("n", "m", "nU", "rows", "nb", "K4", "n_land", "footstep", "duration", "i_d", "i_nu", "n_quad",
-          "qw", "p1", "qd", "kg", "gnu0", "gnu1", "h0", "h1", "quad", "k")
+          "qw", "p1", "qd", "kg", "gnu0", "gnu1", "h0", "h1", "quad", "k", "nz")
 #: the phase's arrays, by address, in this order
-PHASE_ARRAYS = ("M", "P0", "q0", "G0", "h_half", "lb", "ub", "PvE0", "L11", "Linv11")
+PHASE_ARRAYS = ("M", "P0", "q0", "G0", "h_half", "lb", "ub", "PvE0", "L11", "Linv11", "zidx", "zE", "PvE")
 #: the cycle's buffers, by address, in this order
 CYCLE_ARRAYS = ("U", "area", "out", "P", "q", "G", "h", "work", "iwork", "x", "z", "z_box", "res", "io", "dec")
 
@@ -47,11 +49,12 @@ int zmpmpc_phase_cycle(const long *lay, const double *sc, const long *pa, const 
     const int i_d = (int)lay[9], i_nu = (int)lay[10], n_quad = (int)lay[11];
     const int o_qw = (int)lay[12], o_p1 = (int)lay[13], o_qd = (int)lay[14], o_kg = (int)lay[15];
     const int o_g0 = (int)lay[16], o_g1 = (int)lay[17], o_h0 = (int)lay[18], o_h1 = (int)lay[19];
-    const int o_quad = (int)lay[20], k = (int)lay[21];
+    const int o_quad = (int)lay[20], k = (int)lay[21], nz = (int)lay[22];
     const double *M = (const double *)pa[0], *P0 = (const double *)pa[1], *q0 = (const double *)pa[2];
     const double *G0 = (const double *)pa[3], *h_half = (const double *)pa[4];
     const double *lb = (const double *)pa[5], *ub = (const double *)pa[6], *PvE0 = (const double *)pa[7];
     const double *L11 = (const double *)pa[8], *Linv11 = (const double *)pa[9];
+    zrows_t zr = {nz, nb, (const long *)pa[10], (const double *)pa[11], (const double *)pa[12]};
     const double *U = (const double *)wa[0], *area = (const double *)wa[1];
     double *out = (double *)wa[2], *P = (double *)wa[3], *q = (double *)wa[4], *G = (double *)wa[5];
     double *h = (double *)wa[6], *work = (double *)wa[7];
@@ -98,8 +101,8 @@ int zmpmpc_phase_cycle(const long *lay, const double *sc, const long *pa, const 
         q[i_nu] = quad[2];
         for (int i = 0; i < K4; i++) G[(long)i * n + i_nu] = OUT(o_g0 + i, 0) + OUT(o_g1 + i, 1);
     }
-    int rc = gi_solve_checked(n, m, P, q, G, h, 0, 0, 0, lb, ub, k, L11, Linv11, sc[2], (int)sc[3], work, iwork,
-                              x, z, 0, zbox, res, io);
+    int rc = gi_solve_checked(n, m, P, q, G, h, 0, 0, 0, lb, ub, k, L11, Linv11, nz ? &zr : 0, sc[2], (int)sc[3],
+                              work, iwork, x, z, 0, zbox, res, io);
     dec[5] = 0.5 * quad[0];
     if (rc != 0) return rc;
     double dx = footstep ? x[i_d] : 0.0, dy = footstep ? x[i_d + 1] : 0.0, nu = duration ? x[i_nu] : 0.0;

@@ -324,12 +324,15 @@ class PhaseMaps:
         vals = dict(n=L.n, m=self.G0.shape[0], nU=self.nU, rows=self.M.shape[0], nb=nb, K4=4 * self.K,
                     n_land=self.G0.shape[0] - 4 * self.K, footstep=int(self.footstep), duration=int(self.duration),
                     i_d=L.i_d if self.footstep else 0, i_nu=L.i_nu if self.duration else 0, n_quad=self.n_quad,
-                    k=k, **off)
+                    k=k, nz=4 * self.K, **off)
         lay = np.array([vals[name] for name in pk.LAYOUT], np.int64)
         sc = np.array([w_nu, self.Pr0s, TOL, float(MAX_ITER)])
         M, PvE0 = np.ascontiguousarray(self.M), np.ascontiguousarray(self.PvE0, dtype=float)
+        zidx, zE = self.zmp_rows
+        PvE = np.ascontiguousarray(self.cm.PvE, dtype=float)
+        assert zidx.dtype == np.int64 and zE.flags.c_contiguous and PvE.shape[1] == nb  # the kernel's zrows_t
         arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
-                    L11=L11, Linv11=Linv11)
+                    L11=L11, Linv11=Linv11, zidx=zidx, zE=zE, PvE=PvE)
         pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)
         size = (L.n, self.G0.shape[0], self.nU, self.M.shape[0])                  # the key of cycle_buffers
         args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, size, (lay, sc, pa, arrs))  # the last: kept alive

@@ -74,6 +74,11 @@ ZMP_CLONES static void rot_cols(double *J, int n, int j, double c, double s) {
     for (int i = 0; i < n; i++) { double u = a[i], v = b[i]; a[i] = c * u + s * v; b[i] = -s * u + c * v; }
 }
 
+/* the structure of the first nz rows of G (the condensed MPC's ZMP rows, zmpmpc.formulations.mpc_phase): row j's
+   first 2 nbv entries are E[j, 0] PvE[idx[j]] and E[j, 1] PvE[idx[j]] (PvE: row-major, nbv columns), so its product
+   with x takes two dots of nbv per sample instead of one of n per row; NULL or nz = 0: no structure */
+typedef struct { int nz, nbv; const long *idx; const double *E; const double *PvE; } zrows_t;
+
 /* the solver (module docstring). J is column-major (J(i, j) = J[j n + i]), P and G row-major.
    k > 0: L11 (k x k, row-major) is the Cholesky factor of P[:k, :k] and Linv11 its inverse (both lower), given
    (P's leading block is constant across the calls of a caller: only the last n - k rows of L and L^-1 are computed).
@@ -85,7 +90,7 @@ ZMP_CLONES static void rot_cols(double *J, int n, int j, double c, double s) {
    Returns 0 solved, 1 max_iter, 2 infeasible, 3 P not positive definite. */
 static int gi_solve(int n, int m, const double *P, const double *q, const double *G, const double *h,
                     int me, const double *A, const double *b, const double *lb, const double *ub,
-                    int k, const double *L11, const double *Linv11,
+                    int k, const double *L11, const double *Linv11, const zrows_t *zr,
                     double tol, int max_iter, double *work, int *iwork, double *x, double *lam, long *io, int *nb_out) {
     double *J = work, *R = J + (long)n * n, *d = R + (long)n * n, *z = d + n, *r = z + n, *u = r + n;
     double *bs = u + n;               /* bound rows: their signs, then (bv) their right-hand sides */
@@ -173,9 +178,22 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
     for (;;) {
         /* the most violated row: h_j - g_j x < -tol */
         int p = -1; double worst = -tol;
+        int nz = zr ? zr->nz : 0;
+        long last = -1;
+        double ax = 0.0, ay = 0.0;
         for (int j = 0; j < mall; j++) {
             if (in_act[j]) continue;
-            double sj = j < m ? h[j] - dot(G + (long)j * n, x, n) : bv[j - m] - bs[j - m] * x[bi[j - m]];
+            double sj;
+            if (j < nz) {                   /* a structured row: E_j . (PvE_i x_v per axis) + the border */
+                int nv = zr->nbv;
+                long i = zr->idx[j];
+                if (i != last) {
+                    const double *pv = zr->PvE + i * nv;
+                    ax = dot(pv, x, nv); ay = dot(pv, x + nv, nv); last = i;
+                }
+                double gb = dot(G + (long)j * n + 2 * nv, x + 2 * nv, n - 2 * nv);
+                sj = h[j] - (zr->E[2 * j] * ax + zr->E[2 * j + 1] * ay + gb);
+            } else sj = j < m ? h[j] - dot(G + (long)j * n, x, n) : bv[j - m] - bs[j - m] * x[bi[j - m]];
             if (sj < worst) { worst = sj; p = j; }
         }
         if (p < 0 && polished != it) {
@@ -333,12 +351,12 @@ void zmpmpc_gi_work_sizes(int n, int m, int me, long *out) {
 static int gi_solve_checked(int n, int m, const double *P, const double *q, const double *G, const double *h,
                             int me, const double *A, const double *b,
                             const double *lb, const double *ub, int k, const double *L11, const double *Linv11,
-                            double tol, int max_iter, double *work, int *iwork,
+                            const zrows_t *zr, double tol, int max_iter, double *work, int *iwork,
                             double *x, double *z, double *y, double *zbox, double *res, long *io) {
     double *lam = work + 2L * n * n + 9L * n;
     double *tmp = lam + m + 2 * n + me;
     int nbnd = 0;
-    int rc = gi_solve(n, m, P, q, G, h, me, A, b, lb, ub, k, L11, Linv11, tol, max_iter, work, iwork, x, lam, io,
+    int rc = gi_solve(n, m, P, q, G, h, me, A, b, lb, ub, k, L11, Linv11, zr, tol, max_iter, work, iwork, x, lam, io,
                       &nbnd);
     if (rc != 0) return rc;
     for (int j = 0; j < m; j++) z[j] = lam[j];
@@ -356,7 +374,7 @@ static int gi_solve_checked(int n, int m, const double *P, const double *q, cons
 /* the registry's entry: a[] = addresses of P, q, G, h, A, b, lb, ub (0: absent), work, iwork, x, z, y, zbox, res, io */
 int zmpmpc_gi(int n, int m, int me, const long *a, double tol, int max_iter) {
     const double **c = (const double **)a;
-    return gi_solve_checked(n, m, c[0], c[1], c[2], c[3], me, c[4], c[5], c[6], c[7], 0, 0, 0, tol, max_iter,
+    return gi_solve_checked(n, m, c[0], c[1], c[2], c[3], me, c[4], c[5], c[6], c[7], 0, 0, 0, 0, tol, max_iter,
                             (double *)a[8], (int *)a[9], (double *)a[10], (double *)a[11], (double *)a[12],
                             (double *)a[13], (double *)a[14], (long *)a[15]);
 }
