@@ -251,3 +251,34 @@ def test_compiled_cycle_refuses_an_empty_landing_box_as_the_python_path():
     with pytest.raises(ValueError, match="StepOffsetBox must be non-empty") as e_c:
         solve_phase(cache, cm, ctx, new.horizon, **kw)
     assert str(e_py.value) == str(e_c.value)
+
+
+def test_compiled_cycle_hands_a_capped_solve_to_daqp():
+    """Where the kernel reaches its iteration cap, build_and_solve answers with DAQP on the same QP (the decision then
+    from the phase maps on DAQP's x), so a solver limit never becomes a fallback of the adjuster."""
+    from zmpmpc.formulations import _phase_kernel
+    from zmpmpc.qp import solve_problem
+
+    if _phase_kernel.load() is None:
+        pytest.skip("no C compiler: the compiled cycle is not built")
+    new, _ = _formulations(True)
+    capped = 0
+    for ctx in _cycles("f4")[:15]:
+        ref = new.build(ctx)
+        pm = ref.data.meta["phase_maps"]
+        sc = pm.kernel_args(new.weights)[4][1]          # [w_nu, Pr0s, tol, max_iter], read by every call
+        old = sc[3]
+        sc[3] = 1.0
+        try:
+            posed, sol = new.build_and_solve(ctx, "gi")
+        finally:
+            sc[3] = old
+        want = solve_problem(ref.problem, "daqp")
+        if "gi_status" in sol.info:
+            capped += 1
+            assert sol.found and sol.solver == "daqp" and "first_zmp" not in posed.data.meta
+            np.testing.assert_allclose(sol.x, want.x, rtol=0, atol=1e-7 * max(1.0, float(np.abs(want.x).max())))
+            adj = new.decode(ctx, posed, sol, "daqp")
+            d, nu, p1 = pm.first_zmp(sol.x, posed.data.meta["phase_out"])
+            np.testing.assert_allclose(adj.predicted_p_gen_next, p1, rtol=0, atol=1e-12)
+    assert capped >= 10  # one iteration does not solve these QPs (their optima have 2-10 active rows)

@@ -397,7 +397,9 @@ class MPCFormulation:
         """(Posed, Solution) of the cycle in one compiled call where it applies: ``solver == "gi"``, the phase path
         (``phase_cache``, ``cached``, ``delay_following``) and the kernel available
         (:func:`zmpmpc.formulations.mpc_phase.solve_phase`: the same QP as ``build``, solved and checked by the
-        Goldfarb-Idnani kernel, the decision computed with it); else None (the caller builds and solves)."""
+        Goldfarb-Idnani kernel, the decision computed with it); else None (the caller builds and solves). Where the
+        kernel reaches no answer (its iteration cap), DAQP solves the same QP (``solve``) and its Solution is
+        returned (``info["gi_status"]`` says why)."""
         if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
             return None
         cm, cache = self._phase_cache(ctx.gains)
@@ -407,6 +409,14 @@ class MPCFormulation:
         if got is None:
             return None
         pr, inp, sol = got
+        if sol.status in ("max_iter", "failed"):
+            # the kernel reached no answer (iteration cap, P not positive definite; an infeasible QP is an answer):
+            # DAQP solves the same QP, and decode reads the decision from the phase maps on its x
+            t_gi, why = sol.solve_time_s, sol.solver_status
+            inp.meta.pop("first_zmp", None)
+            sol = self.solve(Posed(pr, inp), "daqp")
+            sol.info["gi_status"] = why
+            sol.solve_time_s += t_gi
         return Posed(pr, inp), sol
 
     def build(self, ctx) -> Posed:
