@@ -74,6 +74,28 @@ ZMP_CLONES static void rot_cols(double *J, int n, int j, double c, double s) {
     for (int i = 0; i < n; i++) { double u = a[i], v = b[i]; a[i] = c * u + s * v; b[i] = -s * u + c * v; }
 }
 
+/* the row with d = J' n_p enters the active set at position na: rotations of J's columns zero d below na, and R
+   (row stride n) gets d[0..na] as its column na */
+static void enter(double *J, double *R, double *d, int n, int na) {
+    for (int j = n - 1; j > na; j--) {
+        if (d[j] == 0.0) continue;
+        double c, s, hyp;
+        givens(d[j - 1], d[j], &c, &s, &hyp);
+        d[j - 1] = hyp; d[j] = 0.0;
+        rot_cols(J, n, j - 1, c, s);
+    }
+    for (int a = 0; a <= na; a++) R[(long)a * n + na] = d[a];
+}
+
+/* r = R^-1 d for the na x na upper triangle of R (row stride n), by back substitution */
+static void rsolve(const double *R, const double *d, double *r, int n, int na) {
+    for (int a = na - 1; a >= 0; a--) {
+        double s = d[a];
+        for (int b = a + 1; b < na; b++) s -= R[(long)a * n + b] * r[b];
+        r[a] = s / R[(long)a * n + a];
+    }
+}
+
 /* the structure of the first nz rows of G (the condensed MPC's ZMP rows, zmpmpc.formulations.mpc_phase): row j's
    first 2 nbv entries are E[j, 0] PvE[idx[j]] and E[j, 1] PvE[idx[j]] (PvE: row-major, nbv columns), so its product
    with x takes two dots of nbv per sample instead of one of n per row; NULL or nz = 0: no structure */
@@ -155,22 +177,11 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
         it++;
         for (int i = 0; i < n; i++) z[i] = 0.0;
         for (int j = na; j < n; j++) axpy(z, J + (long)j * n, d[j], n);
-        for (int c = na - 1; c >= 0; c--) {
-            double s = d[c];
-            for (int t = c + 1; t < na; t++) s -= R[(long)c * n + t] * r[t];
-            r[c] = s / R[(long)c * n + c];
-        }
+        rsolve(R, d, r, n, na);
         double t = fabs(se) / d2;
         for (int i = 0; i < n; i++) x[i] += t * z[i];
         for (int c = 0; c < na; c++) u[c] -= t * r[c];
-        for (int j = n - 1; j > na; j--) {
-            if (d[j] == 0.0) continue;
-            double c, s, hyp;
-            givens(d[j - 1], d[j], &c, &s, &hyp);
-            d[j - 1] = hyp; d[j] = 0.0;
-            rot_cols(J, n, j - 1, c, s);
-        }
-        for (int c = 0; c <= na; c++) R[(long)c * n + na] = d[c];
+        enter(J, R, d, n, na);
         act[na] = mall + e; u[na] = t; esg[na] = sg; na++;
     }
     int neq = na;
@@ -238,11 +249,7 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
             int zero_z = !(d2 > 1e-20 * dd);
             for (int i = 0; i < n; i++) z[i] = 0.0;
             if (!zero_z) for (int j = na; j < n; j++) axpy(z, J + (long)j * n, d[j], n);
-            for (int a = na - 1; a >= 0; a--) {
-                double s = d[a];
-                for (int b = a + 1; b < na; b++) s -= R[(long)a * n + b] * r[b];
-                r[a] = s / R[(long)a * n + a];
-            }
+            rsolve(R, d, r, n, na);
             /* t1: the first active multiplier to reach 0 along -r; t2: the full step onto row p */
             double t1 = INFINITY; int l = -1;
             for (int a = neq; a < na; a++)
@@ -255,15 +262,7 @@ static int gi_solve(int n, int m, const double *P, const double *q, const double
             for (int a = 0; a < na; a++) u[a] -= t * r[a];
             uplus += t;
             if (t2 <= t1) {
-                /* p enters: zero d below position na by rotations of J's columns; R gets column na */
-                for (int j = n - 1; j > na; j--) {
-                    if (d[j] == 0.0) continue;
-                    double c, s, hyp;
-                    givens(d[j - 1], d[j], &c, &s, &hyp);
-                    d[j - 1] = hyp; d[j] = 0.0;
-                    rot_cols(J, n, j - 1, c, s);
-                }
-                for (int a = 0; a <= na; a++) R[(long)a * n + na] = d[a];
+                enter(J, R, d, n, na);   /* p enters */
                 act[na] = p; u[na] = uplus; in_act[p] = 1; na++;
                 break;
             }
