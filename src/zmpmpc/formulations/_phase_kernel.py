@@ -43,25 +43,25 @@ _PHASE_SOURCE = r"""
 /* one f3/f4 cycle on a phase seen before (module docstring). lay: LAYOUT; sc = [w_nu, Pr0s, tol, max_iter];
    pa: PHASE_ARRAYS' addresses; wa: CYCLE_ARRAYS' addresses. Returns gi_solve's status, or 4 for an empty
    landing box (h is then written). dec = [d_x, d_y, nu, p1_x, p1_y, const]. */
-int zmpmpc_phase_cycle(const long *lay, const double *sc, const long *pa, const long *wa) {
+int zmpmpc_phase_cycle(const int64_t *lay, const double *sc, const int64_t *pa, const int64_t *wa) {
     const int n = (int)lay[0], m = (int)lay[1], nU = (int)lay[2], rows = (int)lay[3], nb = (int)lay[4];
     const int K4 = (int)lay[5], n_land = (int)lay[6], footstep = (int)lay[7], duration = (int)lay[8];
     const int i_d = (int)lay[9], i_nu = (int)lay[10], n_quad = (int)lay[11];
     const int o_qw = (int)lay[12], o_p1 = (int)lay[13], o_qd = (int)lay[14], o_kg = (int)lay[15];
     const int o_g0 = (int)lay[16], o_g1 = (int)lay[17], o_h0 = (int)lay[18], o_h1 = (int)lay[19];
     const int o_quad = (int)lay[20], k = (int)lay[21], nz = (int)lay[22];
-    const double *M = (const double *)pa[0], *P0 = (const double *)pa[1], *q0 = (const double *)pa[2];
-    const double *G0 = (const double *)pa[3], *h_half = (const double *)pa[4];
-    const double *lb = (const double *)pa[5], *ub = (const double *)pa[6], *PvE0 = (const double *)pa[7];
-    const double *L11 = (const double *)pa[8], *Linv11 = (const double *)pa[9];
-    zrows_t zr = {nz, nb, (const long *)pa[10], (const double *)pa[11], (const double *)pa[12]};
-    const double *U = (const double *)wa[0], *area = (const double *)wa[1];
-    double *out = (double *)wa[2], *P = (double *)wa[3], *q = (double *)wa[4], *G = (double *)wa[5];
-    double *h = (double *)wa[6], *work = (double *)wa[7];
-    int *iwork = (int *)wa[8];
-    double *x = (double *)wa[9], *z = (double *)wa[10], *zbox = (double *)wa[11], *res = (double *)wa[12];
-    long *io = (long *)wa[13];
-    double *dec = (double *)wa[14];
+    const double *M = PTR(const double, pa[0]), *P0 = PTR(const double, pa[1]), *q0 = PTR(const double, pa[2]);
+    const double *G0 = PTR(const double, pa[3]), *h_half = PTR(const double, pa[4]);
+    const double *lb = PTR(const double, pa[5]), *ub = PTR(const double, pa[6]), *PvE0 = PTR(const double, pa[7]);
+    const double *L11 = PTR(const double, pa[8]), *Linv11 = PTR(const double, pa[9]);
+    zrows_t zr = {nz, nb, PTR(const int64_t, pa[10]), PTR(const double, pa[11]), PTR(const double, pa[12])};
+    const double *U = PTR(const double, wa[0]), *area = PTR(const double, wa[1]);
+    double *out = PTR(double, wa[2]), *P = PTR(double, wa[3]), *q = PTR(double, wa[4]), *G = PTR(double, wa[5]);
+    double *h = PTR(double, wa[6]), *work = PTR(double, wa[7]);
+    int *iwork = PTR(int, wa[8]);
+    double *x = PTR(double, wa[9]), *z = PTR(double, wa[10]), *zbox = PTR(double, wa[11]), *res = PTR(double, wa[12]);
+    int64_t *io = PTR(int64_t, wa[13]);
+    double *dec = PTR(double, wa[14]);
     /* out = M U */
     for (int r = 0; r < rows; r++) {
         const double *Mr = M + (long)r * nU;

@@ -398,8 +398,8 @@ class MPCFormulation:
         (``phase_cache``, ``cached``, ``delay_following``) and the kernel available
         (:func:`zmpmpc.formulations.mpc_phase.solve_phase`: the same QP as ``build``, solved and checked by the
         Goldfarb-Idnani kernel, the decision computed with it); else None (the caller builds and solves). Where the
-        kernel reaches no answer (its iteration cap), DAQP solves the same QP (``solve``) and its Solution is
-        returned (``info["gi_status"]`` says why)."""
+        kernel reaches no answer (its iteration cap) and DAQP is installed, DAQP solves the same QP (``solve``) and
+        its Solution is returned (``info["gi_status"]`` says why)."""
         if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
             return None
         cm, cache = self._phase_cache(ctx.gains)
@@ -411,12 +411,18 @@ class MPCFormulation:
         pr, inp, sol = got
         if sol.status in ("max_iter", "failed"):
             # the kernel reached no answer (iteration cap, P not positive definite; an infeasible QP is an answer):
-            # DAQP solves the same QP, and decode reads the decision from the phase maps on its x
+            # DAQP, where installed, solves the same QP, and decode reads the decision from the phase maps on its x
+            from zmpmpc.qp.exceptions import SolverNotFound
+
             t_gi, why = sol.solve_time_s, sol.solver_status
+            try:
+                other = self.solve(Posed(pr, inp), "daqp")
+            except SolverNotFound:
+                return Posed(pr, inp), sol
             inp.meta.pop("first_zmp", None)
-            sol = self.solve(Posed(pr, inp), "daqp")
-            sol.info["gi_status"] = why
-            sol.solve_time_s += t_gi
+            other.info["gi_status"] = why
+            other.solve_time_s += t_gi
+            sol = other
         return Posed(pr, inp), sol
 
     def build(self, ctx) -> Posed:

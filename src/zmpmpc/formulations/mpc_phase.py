@@ -330,7 +330,8 @@ class PhaseMaps:
         M, PvE0 = np.ascontiguousarray(self.M), np.ascontiguousarray(self.PvE0, dtype=float)
         zidx, zE = self.zmp_rows
         PvE = np.ascontiguousarray(self.cm.PvE, dtype=float)
-        assert zidx.dtype == np.int64 and zE.flags.c_contiguous and PvE.shape[1] == nb  # the kernel's zrows_t
+        if zidx.dtype != np.int64 or not zE.flags.c_contiguous or PvE.shape[1] != nb:  # not the kernel's zrows_t
+            return None
         arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
                     L11=L11, Linv11=Linv11, zidx=zidx, zE=zE, PvE=PvE)
         pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)

@@ -37,7 +37,11 @@ from zmpmpc._ckernel import compiled_library
 
 SOURCE = r"""
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
+
+/* an address passed in an int64 array */
+#define PTR(T, v) ((T *)(intptr_t)(v))
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define ZMP_CLONES __attribute__((target_clones("avx2", "default")))
@@ -99,7 +103,7 @@ static void rsolve(const double *R, const double *d, double *r, int n, int na) {
 /* the structure of the first nz rows of G (the condensed MPC's ZMP rows, zmpmpc.formulations.mpc_phase): row j's
    first 2 nbv entries are E[j, 0] PvE[idx[j]] and E[j, 1] PvE[idx[j]] (PvE: row-major, nbv columns), so its product
    with x takes two dots of nbv per sample instead of one of n per row; NULL or nz = 0: no structure */
-typedef struct { int nz, nbv; const long *idx; const double *E; const double *PvE; } zrows_t;
+typedef struct { int nz, nbv; const int64_t *idx; const double *E; const double *PvE; } zrows_t;
 
 /* the solver (module docstring). J is column-major (J(i, j) = J[j n + i]), P and G row-major.
    k > 0: L11 (k x k, row-major) is the Cholesky factor of P[:k, :k] and Linv11 its inverse (both lower), given
@@ -113,7 +117,8 @@ typedef struct { int nz, nbv; const long *idx; const double *E; const double *Pv
 static int gi_solve(int n, int m, const double *P, const double *q, const double *G, const double *h,
                     int me, const double *A, const double *b, const double *lb, const double *ub,
                     int k, const double *L11, const double *Linv11, const zrows_t *zr,
-                    double tol, int max_iter, double *work, int *iwork, double *x, double *lam, long *io, int *nb_out) {
+                    double tol, int max_iter, double *work, int *iwork, double *x, double *lam, int64_t *io,
+                    int *nb_out) {
     double *J = work, *R = J + (long)n * n, *d = R + (long)n * n, *z = d + n, *r = z + n, *u = r + n;
     double *bs = u + n;               /* bound rows: their signs, then (bv) their right-hand sides */
     int *act = iwork, *bi = act + n;
@@ -340,7 +345,7 @@ static void qp_check(int n, int m, const double *P, const double *q, const doubl
 }
 
 /* the work sizes of gi_solve_checked for (n, m): out[0] doubles, out[1] ints */
-void zmpmpc_gi_work_sizes(int n, int m, int me, long *out) {
+void zmpmpc_gi_work_sizes(int n, int m, int me, int64_t *out) {
     out[0] = 2L * n * n + 4L * n + 5L * n + (m + 2L * n + me) + 3L * n;
     out[1] = n + 2L * n + (m + 2L * n);
 }
@@ -351,7 +356,7 @@ static int gi_solve_checked(int n, int m, const double *P, const double *q, cons
                             int me, const double *A, const double *b,
                             const double *lb, const double *ub, int k, const double *L11, const double *Linv11,
                             const zrows_t *zr, double tol, int max_iter, double *work, int *iwork,
-                            double *x, double *z, double *y, double *zbox, double *res, long *io) {
+                            double *x, double *z, double *y, double *zbox, double *res, int64_t *io) {
     double *lam = work + 2L * n * n + 9L * n;
     double *tmp = lam + m + 2 * n + me;
     int nbnd = 0;
@@ -371,11 +376,12 @@ static int gi_solve_checked(int n, int m, const double *P, const double *q, cons
 }
 
 /* the registry's entry: a[] = addresses of P, q, G, h, A, b, lb, ub (0: absent), work, iwork, x, z, y, zbox, res, io */
-int zmpmpc_gi(int n, int m, int me, const long *a, double tol, int max_iter) {
-    const double **c = (const double **)a;
-    return gi_solve_checked(n, m, c[0], c[1], c[2], c[3], me, c[4], c[5], c[6], c[7], 0, 0, 0, 0, tol, max_iter,
-                            (double *)a[8], (int *)a[9], (double *)a[10], (double *)a[11], (double *)a[12],
-                            (double *)a[13], (double *)a[14], (long *)a[15]);
+int zmpmpc_gi(int n, int m, int me, const int64_t *a, double tol, int max_iter) {
+    return gi_solve_checked(n, m, PTR(const double, a[0]), PTR(const double, a[1]), PTR(const double, a[2]),
+                            PTR(const double, a[3]), me, PTR(const double, a[4]), PTR(const double, a[5]),
+                            PTR(const double, a[6]), PTR(const double, a[7]), 0, 0, 0, 0, tol, max_iter,
+                            PTR(double, a[8]), PTR(int, a[9]), PTR(double, a[10]), PTR(double, a[11]),
+                            PTR(double, a[12]), PTR(double, a[13]), PTR(double, a[14]), PTR(int64_t, a[15]));
 }
 """
 
