@@ -213,6 +213,15 @@ class _Pair:
         self.a, self.b = a, b
         self.rows: list[tuple[float, float, bool]] = []
 
+    def prepare(self, *args):
+        """Both adjusters prepare the plan as the pattern controller asks them (QPAdjuster.prepare); the time it
+        takes (once per walk, before it) is kept in ``prepare_ms``."""
+        t0 = time.perf_counter()
+        made = self.a.prepare(*args)
+        self.prepare_ms = 1e3 * (time.perf_counter() - t0)
+        self.b.prepare(*args)
+        return made
+
     def adjust(self, ctx):
         k0 = self.a.stats["solves"]
         t0 = time.perf_counter()
@@ -230,7 +239,8 @@ def rollout_costs(passes: int = 2) -> dict:
     ``record_qp_cycles.PUSHES`` (LIPM loop, push-table gait), a fresh QPAdjuster per rollout, the
     whole set ``passes`` times in one process; every call of the default adjuster (``cached``, the
     process-wide per-phase caches) is paired with a ``no_phase`` twin on the same context. Per pass and
-    formulation: the solving calls' median / p99 of both, and the phase-cache misses of the pass."""
+    formulation: the solving calls' median / p99 of both, the phase-cache misses so far, and the time of each
+    walk's ``prepare`` (the pattern controller's call before the walk, where the library has it)."""
     import sys
 
     sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
@@ -244,7 +254,7 @@ def rollout_costs(passes: int = 2) -> dict:
     for form in ("f5", "f3", "f4"):
         res = []
         for k in range(passes):
-            rows, misses = [], 0
+            rows, misses, prep_ms = [], 0, []
             for direction, phase, bw in PUSHES:
                 plan = push_plan()
                 a = QPAdjuster(formulation=form, time_budget_s=np.inf)
@@ -260,9 +270,10 @@ def rollout_costs(passes: int = 2) -> dict:
                     m0 = ph.misses
                 rows += pair.rows
                 misses = m0 if m0 is not None else misses
+                prep_ms.append(getattr(pair, "prepare_ms", float("nan")))
             ta, tb = np.array([r[0] for r in rows]), np.array([r[1] for r in rows])
             res.append({"pass": k + 1, "solving_calls": len(rows), "cached": _stats(ta), "no_phase": _stats(tb),
-                        "phase_misses_total": misses})
+                        "phase_misses_total": misses, "prepare_ms": prep_ms})
         out[form] = res
     return out
 

@@ -28,6 +28,7 @@ wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides;
 
 from __future__ import annotations
 
+import bisect
 import time
 from typing import Any
 
@@ -196,6 +197,47 @@ class QPAdjuster:
         return f4.F4Formulation(w, s.landing_area, timing=self.timing, **size)
 
     # ------------------------------------------------------------------ the interface
+    def prepare(self, plan: Any, gains: Any, sole: Any, times: Any,
+                adjust_window: tuple[float, float] | None = None) -> int:
+        """Before a walk: let the formulation make what its deciding cycles on ``plan`` will look up (f3/f4: the
+        phase maps, f5: the templates per m; :meth:`zmpmpc.formulations.mpc.MPCFormulation.prepare`), for the
+        generation cycles at ``times`` [s] that fall in the adjustment window (this adjuster's ``window``, else
+        ``adjust_window``, else the analytic settings'), so that the walk's first deciding cycles cost what later
+        ones do. The decisions are the same (the cached data depend on the phase alone). The pattern controller
+        calls it at the start of an online run (:meth:`zmpmpc.online.controller.PatternController.start`).
+        Returns the number of phases (templates) made."""
+        prep = getattr(self.formulation_impl, "prepare", None)
+        if prep is None or not self.cached:
+            return 0
+        s = self.settings
+        w0 = (self.window if self.window is not None else
+              (adjust_window if adjust_window is not None else (s.window_start, s.window_end)))[0]
+        ts = plan.step_start_times().tolist()
+        n_steps, standing = plan.n_steps, plan.standing.tolist()
+        half_dl = plan.T_dl / 2.0
+        times = [float(t) for t in times]
+        # an extension of nu samples delays the later steps: the keys of the extended plan at a cycle t are the
+        # designed plan's at t - nu T, on the cycle grid for even nu and between it for odd nu; f4 decides
+        # extensions itself, so its preparation covers every sample of the grid (f5's templates are made for every
+        # m instead, and f3 does not extend)
+        n_sub = max(1, int(round((times[1] - times[0]) / gains.T))) if (len(times) > 1 and self.formulation == "f4") \
+            else 1
+        cycles = []
+        for t0 in times:
+            for j in range(n_sub):
+                t = t0 + j * gains.T
+                n = min(max(bisect.bisect_right(ts, t + 1e-9) - 1, 0), n_steps - 1)   # plan.step_index(t)
+                if n + 1 >= n_steps or standing[n]:
+                    continue
+                a, b = ts[n] + half_dl, ts[n + 1] - half_dl   # the single support (Eq. 12), as the controller's phase
+                if t < a - 1e-9 or t > b + 1e-9:
+                    continue
+                # from the window's start to the end of the single support (a step the walk extends reaches a given
+                # time to its end at a smaller phase; the formulation keeps only the cycles its fast path serves)
+                if min(max((t - a) / (b - a), 0.0), 1.0) >= w0:
+                    cycles.append((t, n))
+        return int(prep(plan, gains, sole, cycles))
+
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
         """One cycle's decision (see the module docstring)."""
         s = self.settings

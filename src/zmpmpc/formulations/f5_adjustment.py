@@ -227,6 +227,13 @@ def _timing_rows(betas: np.ndarray, nx: int, timing: str):
     return np.zeros((0, nx)), np.zeros(0), A, b
 
 
+class _SharedTable(dict):
+    """A dict shared in the process: a copy of the formulation holding it (``copy.deepcopy``) shares it."""
+
+    def __deepcopy__(self, memo: dict) -> "_SharedTable":
+        return self
+
+
 _TABLES: dict[tuple, tuple[dict, dict]] = {}
 
 
@@ -238,7 +245,7 @@ def _shared_tables(weights: F5Weights, timing: str) -> tuple[dict, dict]:
     if got is None:
         if len(_TABLES) > 16:
             _TABLES.clear()
-        got = _TABLES[key] = ({}, {})
+        got = _TABLES[key] = (_SharedTable(), _SharedTable())
     return got
 
 
@@ -295,14 +302,7 @@ class F5Formulation:
         side = plan.sides[n + 1]
         half = ctx.sole.half_extents(self.margin)
         th = float(stance[2])
-        key = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, th, side, float(half[0]), float(half[1]))
-        hit = self._per_m.get(key)
-        if hit is None:
-            hit = self._template(g, m, th, side, half)
-            if len(self._per_m) > 8 * g.N:
-                self._per_m.clear()
-            self._per_m[key] = hit
-        a, betas, P, q, G0, h0, A, b, lb, ub, Es4, K = hit
+        a, betas, P, q, G0, h0, A, b, lb, ub, Es4, K = self._template_of(g, m, th, side, half)
         p0 = np.asarray(ctx.p_gen_next, float)
         dxn = nxt[:2] - stance[:2]
         inp = F5Input(p0=p0, stance=stance, half=half, alpha=a, betas=betas, delta_x_next=dxn, next_side=side, m=m)
@@ -316,6 +316,32 @@ class F5Formulation:
                                name=f"f5({self.timing}{', soft' if self.weights.w_area is not None else ''})",
                                meta=dict(m=m, nu_max=K))
         return Posed(pr, inp)
+
+    def _template_of(self, g, m: int, th: float, side: str, half: np.ndarray) -> tuple:
+        """The held :meth:`_template` of (gains, m, nu_max, stance orientation, side, half extents), made if missing."""
+        key = (g.T, g.h, g.g, g.R1, g.R2, g.N, m, self.nu_max, th, side, float(half[0]), float(half[1]))
+        hit = self._per_m.get(key)
+        if hit is None:
+            hit = self._template(g, m, th, side, half)
+            if len(self._per_m) > 8 * g.N:
+                self._per_m.clear()
+            self._per_m[key] = hit
+        return hit
+
+    def prepare(self, plan, gains, sole, cycles) -> int:
+        """Make, before a walk, the templates its deciding cycles will look up: for the (stance orientation, side of
+        foot n+1) of the steps of ``cycles`` ((t, n) pairs of ``plan``, :meth:`zmpmpc.adjusters.qp.QPAdjuster.prepare`),
+        alpha(m), beta(m, .) and the rows for every m in 1..N (an extension moves m beyond the designed plan's
+        values). Returns the number made."""
+        if not self.cached:
+            return 0
+        half = sole.half_extents(self.margin)
+        poses = {(float(plan.footsteps[n, 2]), plan.sides[n + 1]) for _, n in cycles if n + 1 < plan.n_steps}
+        k0 = len(self._per_m)
+        for th, side in sorted(poses):
+            for m in range(1, gains.N + 1):
+                self._template_of(gains, m, th, side, half)
+        return len(self._per_m) - k0
 
     def _template(self, g, m: int, theta: float, side: str, half: np.ndarray) -> tuple:
         """What the QP of :func:`build_problem` holds for (gains, m, nu_max, stance orientation, side of

@@ -393,6 +393,34 @@ class MPCFormulation:
                                             self.weights, self.duration))
         return cm, self.phases
 
+    def prepare(self, plan, gains, sole, cycles) -> int:
+        """Build, before a walk, the phase maps of the cycles ``cycles`` ((t, n) pairs: the window cycles of ``plan``,
+        :meth:`zmpmpc.adjusters.qp.QPAdjuster.prepare`), so that the walk's deciding cycles find them
+        (:mod:`zmpmpc.formulations.mpc_phase`: a phase's first cycle costs ~0.6 ms, a seen one ~0.15 ms). The maps
+        depend on the phase key only, so they are the ones the walk would build (equal to rounding); a plan already
+        prepared in this process (the same fingerprint) is skipped. Returns the number of phases built."""
+        if not (self.cached and self.phase_cache and self.delay_following):
+            return 0
+        mp = _mpc_phase()
+        cm, cache = self._phase_cache(gains)
+        prepared: set = cache.__dict__.setdefault("prepared", set())
+        cycles = list(cycles)
+        mark = (mp.plan_fingerprint(plan), float(sole.length), float(sole.width), tuple(cycles))
+        if mark in prepared:
+            return 0
+        m0 = cache.misses
+        for t, n in cycles:
+            got = mp.maps_of(cache, cm, plan, t, gains, sole, n, self.horizon, stride=self.stride, margin=self.margin,
+                             nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights)
+            if got is not None:
+                args = got[0].kernel_args(self.weights)
+                if args is not None:
+                    mp.cycle_buffers(args[3])  # this thread's buffers of the phase's size, made now
+        if len(prepared) > 256:
+            prepared.clear()
+        prepared.add(mark)
+        return cache.misses - m0
+
     def build_and_solve(self, ctx, solver: str):
         """(Posed, Solution) of the cycle in one compiled call where it applies: ``solver == "gi"``, the phase path
         (``phase_cache``, ``cached``, ``delay_following``) and the kernel available
@@ -587,6 +615,9 @@ class CondensedMaps:
         const = 1/2 sum_a ||R p_a + Z z_a||^2.
     Mw'Mw, Mw'R, Mw'Z, R'R and R'Z are stored; a cycle then costs a few (H+1)-vector products.
     """
+
+    def __deepcopy__(self, memo: dict) -> "CondensedMaps":
+        return self  # never changed after it is built, shared in the process (condensed_maps): a copy shares it
 
     def __init__(self, gains, H: int, blocks: tuple[int, ...] | None, w_du: float) -> None:
         Pz, Pr, PvE, Uz, Ur, UvE, E, Tz, Tr, TvE = _maps(gains, H, blocks)

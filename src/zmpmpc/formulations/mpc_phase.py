@@ -299,6 +299,11 @@ class PhaseMaps:
         for arr in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
             arr.setflags(write=False)
 
+    def __deepcopy__(self, memo: dict) -> "PhaseMaps":
+        # never changed after it is built (its kernel arguments hold the addresses of its own arrays: a copy
+        # would point at the original's), so a copy of whatever holds it shares it
+        return self
+
     def nbytes(self) -> int:
         """Bytes of the arrays held."""
         return int(sum(v.nbytes for v in vars(self).values() if isinstance(v, np.ndarray)))
@@ -393,7 +398,13 @@ class PhaseMaps:
 
 
 class PhaseCache:
-    """:class:`PhaseMaps` per phase key, bounded by ``max_bytes`` of held arrays (cleared when over)."""
+    """:class:`PhaseMaps` per phase key, bounded by ``max_bytes`` of held arrays (cleared when over).
+
+    A cache of a pure function of the key, shared in the process (:func:`shared_cache`): a copy of an adjuster
+    (``copy.deepcopy``, e.g. a paused run's snapshot) shares it instead of copying it (``__deepcopy__``)."""
+
+    def __deepcopy__(self, memo: dict) -> "PhaseCache":
+        return self
 
     def __init__(self, max_bytes: int = 128 * 2**20) -> None:
         self.max_bytes = int(max_bytes)
@@ -483,13 +494,18 @@ class PhaseInput(MPCInput):
         return v
 
 
-def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-              duration: bool, weights):
-    """(PhaseMaps, U, A, n, side) of the cycle ``ctx`` (the maps built at the phase's first cycle), or None outside
-    the fast path's phase."""
-    plan, t, gains = ctx.plan, ctx.t, ctx.gains
-    half = ctx.sole.half_extents(margin)
-    n = ctx.step
+def plan_fingerprint(plan) -> tuple:
+    """What the phase keys of ``plan``'s cycles depend on (step times and orientations, sides, T_dl, t0): equal
+    fingerprints, equal keys at equal cycle times."""
+    return (plan.footsteps[:, 2].tobytes(), plan.durations.tobytes(), tuple(plan.sides), float(plan.T_dl),
+            float(plan.t0), plan.zmp_local_fn is None)
+
+
+def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, H: int, *, stride: int, margin: float,
+            nu_max: int, footstep: bool, duration: bool, weights):
+    """(PhaseMaps, n, k_hi, side) of the cycle at ``t`` in step ``n`` of ``plan`` (the maps built and cached at the
+    phase's first cycle), or None outside the fast path's phase."""
+    half = sole.half_extents(margin)
     if n + 1 >= plan.n_steps:
         return None
     side = plan.sides[n + 1]
@@ -508,7 +524,20 @@ def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float,
         pm.half = np.array(half, float)
         return pm
 
-    pm = cache.get(key, make)
+    return cache.get(key, make), n, k_hi, side
+
+
+def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
+              duration: bool, weights):
+    """(PhaseMaps, U, A, n, side) of the cycle ``ctx`` (:func:`maps_of` and U = [A; F; z]), or None outside the
+    fast path's phase."""
+    plan = ctx.plan
+    got = maps_of(cache, cm, plan, ctx.t, ctx.gains, ctx.sole, ctx.step, H, stride=stride, margin=margin,
+                  nu_max=nu_max, footstep=footstep, duration=duration, weights=weights)
+    if got is None:
+        return None
+    pm, n, k_hi, side = got
+    feet = plan.footsteps
     J = k_hi - n
     U = np.empty((2 * J + 4, 2))
     A = plan.anchors()[n:k_hi]

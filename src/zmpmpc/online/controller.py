@@ -454,7 +454,20 @@ class PatternController:
     # ------------------------------------------------------------------------------ 20 ms
     def start(self, state: CoMState, t_end: float) -> None:
         """Begin at the plan's t0 from ``state``. Offline, generate the whole pattern up to
-        ``t_end`` now; online, the first :meth:`cycle` generates."""
+        ``t_end`` now; online, the first :meth:`cycle` generates, and an adjuster with a ``prepare`` method (the QP
+        adjuster) is given the plan and the generation cycles up to ``t_end`` to make what its deciding cycles will
+        look up (a failure there is logged in ``faults``, never raised)."""
+        if self.regenerates:
+            prep = getattr(self.adjuster, "prepare", None)
+            if prep is not None:
+                period = self.config.pattern.gen_period
+                t0 = self.plan.t0
+                times = [t0 + j * period for j in range(int(math.floor((t_end - t0) / period + 1e-9)) + 1)]
+                lim = self.config.limits
+                try:
+                    prep(self.plan, self.gains, lim.sole, times, lim.adjust_window)
+                except Exception as exc:  # noqa: BLE001 - a preparation never stops the walk
+                    self.faults.append((t0, f"adjuster prepare: {type(exc).__name__}: {exc}"))
         if not self.regenerates:
             T, N = self.config.pattern.T, self.gains.N
             t0 = self.plan.t0

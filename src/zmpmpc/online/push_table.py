@@ -66,6 +66,11 @@ class CountingAdjuster:
         self.fallbacks: dict[str, int] = {}
         self.examples: dict[str, str] = {}
 
+    def prepare(self, *args: Any) -> int:
+        """The inner adjuster's ``prepare`` (the pattern controller's call before a walk), where it has one."""
+        prep = getattr(self.inner, "prepare", None)
+        return int(prep(*args)) if prep is not None else 0
+
     def adjust(self, ctx: Any) -> Any:
         adj = self.inner.adjust(ctx)
         reason = getattr(adj, "fallback", None)
