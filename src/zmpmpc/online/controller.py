@@ -452,17 +452,19 @@ class PatternController:
         self._standing = self.plan.standing.tolist()  # fixed per plan (no edit changes it)
 
     # ------------------------------------------------------------------------------ 20 ms
-    def start(self, state: CoMState, t_end: float) -> None:
+    def start(self, state: CoMState, t_end: float, cycle_times: Sequence[float] | np.ndarray | None = None) -> None:
         """Begin at the plan's t0 from ``state``. Offline, generate the whole pattern up to
         ``t_end`` now; online, the first :meth:`cycle` generates, and an adjuster with a ``prepare`` method (the QP
-        adjuster) is given the plan and the generation cycles up to ``t_end`` to make what its deciding cycles will
-        look up (a failure there is logged in ``faults``, never raised)."""
+        adjuster) is given the plan and the generation cycles (``cycle_times``, the driver's; None: t0 + j
+        ``gen_period`` up to ``t_end``) to make what its deciding cycles will look up (a failure there is logged in
+        ``faults``, never raised)."""
         if self.regenerates:
             prep = getattr(self.adjuster, "prepare", None)
             if prep is not None:
                 period = self.config.pattern.gen_period
                 t0 = self.plan.t0
-                times = [t0 + j * period for j in range(int(math.floor((t_end - t0) / period + 1e-9)) + 1)]
+                times = (list(cycle_times) if cycle_times is not None else
+                         [t0 + j * period for j in range(int(math.floor((t_end - t0) / period + 1e-9)) + 1)])
                 lim = self.config.limits
                 try:
                     prep(self.plan, self.gains, lim.sole, times, lim.adjust_window)
