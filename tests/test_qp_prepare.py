@@ -107,3 +107,16 @@ def test_prepare_changes_nothing_the_walk_decides(formulation):
     assert [c.strategy for c in a.cycles] == [c.strategy for c in b.cycles]
     for name in ("com", "zmp_generated", "zmp_measured"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-9, err_msg=name)
+
+
+def test_prepare_can_be_switched_off():
+    from zmpmpc.adjusters.qp import QPAdjuster
+    from zmpmpc.footsteps import Sole
+    from zmpmpc.online.scenarios import push_plan
+    from zmpmpc.preview import preview_gains
+
+    _fresh_caches()
+    plan = push_plan()
+    times = [plan.t0 + 0.02 * j for j in range(200)]
+    assert QPAdjuster(formulation="f4", prepare_plan=False).prepare(plan, preview_gains(), Sole(), times) == 0
+    assert QPAdjuster(formulation="f4").prepare(plan, preview_gains(), Sole(), times) > 0

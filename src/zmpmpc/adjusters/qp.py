@@ -118,6 +118,10 @@ class QPAdjuster:
             None (default): the controller's ``StepLimits.adjust_window`` (Sec. VI: 0-80 %), else the
             analytic settings'. (0, 1) drops the paper's window: the swing redesign
             (:mod:`zmpmpc.online.swing`) then limits a late change to what the foot can still reach.
+        prepare_plan: let :meth:`prepare` make, before a walk, what its deciding cycles will look up (default True:
+            the first deciding cycles of a walk then cost what later ones do; ~40-200 ms once per plan and process).
+            False: the walk builds it at its deciding cycles (less work in total for many short walks on
+            different plans, e.g. a soak over random gaits).
     """
 
     name = "qp"
@@ -126,7 +130,7 @@ class QPAdjuster:
                  horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
                  weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
                  deadband: bool = True, delay_following: bool = True, timing: str = "linear",
-                 cached: bool = True, window: tuple[float, float] | None = None,
+                 cached: bool = True, window: tuple[float, float] | None = None, prepare_plan: bool = True,
                  **solver_settings: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
@@ -152,6 +156,7 @@ class QPAdjuster:
                 raise ValueError(f"window must be (start, end) with 0 <= start <= end <= 1, got {window!r}")
             window = w
         self.window = window
+        self.prepare_plan = bool(prepare_plan)
         self.solver_settings = solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
@@ -207,7 +212,7 @@ class QPAdjuster:
         calls it at the start of an online run (:meth:`zmpmpc.online.controller.PatternController.start`).
         Returns the number of phases (templates) made."""
         prep = getattr(self.formulation_impl, "prepare", None)
-        if prep is None or not self.cached:
+        if prep is None or not (self.cached and self.prepare_plan):
             return 0
         s = self.settings
         w0 = (self.window if self.window is not None else

@@ -298,6 +298,10 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     return out
 
 
+#: the most phase maps one :meth:`MPCFormulation.prepare` builds (~0.7 ms and ~70 KB each)
+PREPARE_MAX_PHASES = 1024
+
+
 def _mpc_phase():
     """:mod:`zmpmpc.formulations.mpc_phase` (imported on first use: it imports this module's Layout lazily)."""
     global _MPC_PHASE
@@ -410,6 +414,8 @@ class MPCFormulation:
             return 0
         m0 = cache.misses
         for t, n in cycles:
+            if cache.misses - m0 >= PREPARE_MAX_PHASES or cache.bytes > cache.max_bytes // 2:
+                break  # a long plan of many different steps: the rest is built by the walk (the cache stays warm)
             got = mp.maps_of(cache, cm, plan, t, gains, sole, n, self.horizon, stride=self.stride, margin=self.margin,
                              nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights)
             if got is not None:
