@@ -27,6 +27,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from _benchio import write_json  # noqa: E402 - bench/ is on sys.path for a script
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -91,9 +92,7 @@ def main(argv=None) -> int:
         raise ValueError(f"--cycles and --passes must be >= 1, got {args.cycles}, {args.passes}")
     res = run(args.base_module, args.cycles, args.passes)
     print(json.dumps(res, indent=2))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    write_json(args.out, res)
     return 0
 
 

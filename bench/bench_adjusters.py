@@ -37,6 +37,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from _benchio import write_json  # noqa: E402 - bench/ is on sys.path for a script
 
 #: name -> (QPAdjuster settings) of the QP rows; None: get_adjuster(name)
 QP_ROWS = {
@@ -359,9 +360,7 @@ def main(argv=None) -> int:
     else:
         res = recorded_costs(args.repeats) if args.recorded else cycle_costs(args.repeats)
     print(json.dumps(res, indent=None if args.quiet else 2))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    write_json(args.out, res)
     return 0
 
 

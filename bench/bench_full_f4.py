@@ -43,6 +43,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
+from _benchio import write_json  # noqa: E402 - bench/ is on sys.path for a script
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
@@ -189,9 +190,7 @@ def main(argv=None) -> int:
         raise ValueError(f"--repeats must be >= 1, got {args.repeats}")
     res = run(args.cycles, min(args.sparse_cycles, args.cycles), args.repeats)
     res["repeats"] = args.repeats
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    write_json(args.out, res)
     return 0
 
 

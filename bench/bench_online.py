@@ -13,6 +13,7 @@ import pathlib
 import time
 
 import numpy as np
+from _benchio import write_json  # bench/ is on sys.path for a script
 
 
 def cycle_costs(repeats: int = 3) -> dict:
@@ -130,9 +131,7 @@ def main(argv=None) -> int:
     res = {"load_before": os.getloadavg(), "cycle": cycle_costs(args.repeats), "realtime": realtime_ratio(args.repeats),
            "load_after": os.getloadavg()}
     print(json.dumps(res, indent=2))
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    write_json(args.out, res)
     return 0
 
 

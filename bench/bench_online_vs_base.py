@@ -23,6 +23,8 @@ import statistics
 import subprocess
 import sys
 
+from _benchio import write_json
+
 CHILD = r"""
 import json, sys, time
 t_import = time.perf_counter()
@@ -83,9 +85,7 @@ def main(argv=None) -> int:
               f"(cold first run: {res['this']['cold'][k]:6.1f}x vs "
               f"{res['baseline']['cold'][k]:6.1f}x)")
     print(f"load average before {load_before}, after {out['load_after']}")
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(out, indent=2) + "\n")
+    write_json(args.out, out)
     return 0
 
 

@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from _benchio import write_json  # bench/ is on sys.path for a script
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -80,8 +81,7 @@ def main(argv=None) -> int:
             res[f"speedup_{key}_python_block"] = best["baseline"] / best["this tree, Python block"]
     res["load_after"] = os.getloadavg()
     print(json.dumps(res, indent=2))
-    if args.out:
-        args.out.write_text(json.dumps(res, indent=2) + "\n")
+    write_json(args.out, res)
     return 0
 
 
