@@ -39,6 +39,17 @@ ZmpLocalFn = Callable[[int, np.ndarray], np.ndarray]
 _TIME_EPS = 1e-9  # samples at k T that fall a rounding error before a boundary belong after it
 
 
+def single_support_fraction(t_n: float, t_next: float, T_dl: float, t: float) -> float | None:
+    """Fraction in [0, 1] of the single support [t_n + T_dl/2, t_{n+1} - T_dl/2] of a step (Eq. 12) elapsed at
+    ``t`` [s], or None outside it (1e-9 s of tolerance at both ends). On Python floats: the pattern controller's
+    20 ms cycle and the QP adjuster's preparation call it with the plan's cached step times."""
+    half = T_dl / 2.0
+    a, b = t_n + half, t_next - half
+    if t < a - 1e-9 or t > b + 1e-9:
+        return None
+    return float(min(max((t - a) / (b - a), 0.0), 1.0))
+
+
 class FootstepPlan:
     """Stance footsteps, timing and local ZMP: the designed reference ZMP of Eqs. (12)-(14).
 

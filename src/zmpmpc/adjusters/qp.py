@@ -37,6 +37,7 @@ import numpy as np
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.adjusters.fallback import FallbackReason
 from zmpmpc.formulations.base import Formulation
+from zmpmpc.footsteps import single_support_fraction
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 from zmpmpc.qp.exceptions import SolveError
 from zmpmpc.qp.solve import solve_problem
@@ -219,7 +220,6 @@ class QPAdjuster:
               (adjust_window if adjust_window is not None else (s.window_start, s.window_end)))[0]
         ts = plan.step_start_times().tolist()
         n_steps, standing = plan.n_steps, plan.standing.tolist()
-        half_dl = plan.T_dl / 2.0
         times = [float(t) for t in times]
         # an extension of nu samples delays the later steps: the keys of the extended plan at a cycle t are the
         # designed plan's at t - nu T, on the cycle grid for even nu and between it for odd nu; f4 decides
@@ -234,12 +234,10 @@ class QPAdjuster:
                 n = min(max(bisect.bisect_right(ts, t + 1e-9) - 1, 0), n_steps - 1)   # plan.step_index(t)
                 if n + 1 >= n_steps or standing[n]:
                     continue
-                a, b = ts[n] + half_dl, ts[n + 1] - half_dl   # the single support (Eq. 12), as the controller's phase
-                if t < a - 1e-9 or t > b + 1e-9:
-                    continue
                 # from the window's start to the end of the single support (a step the walk extends reaches a given
                 # time to its end at a smaller phase; the formulation keeps only the cycles its fast path serves)
-                if min(max((t - a) / (b - a), 0.0), 1.0) >= w0:
+                phase = single_support_fraction(ts[n], ts[n + 1], plan.T_dl, t)
+                if phase is not None and phase >= w0:
                     cycles.append((t, n))
         return int(prep(plan, gains, sole, cycles))
 

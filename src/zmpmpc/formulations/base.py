@@ -23,8 +23,10 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from zmpmpc.adjusters.base import Adjustment, Strategy
+
 if TYPE_CHECKING:  # pragma: no cover
-    from zmpmpc.adjusters.base import Adjustment, AdjustmentContext
+    from zmpmpc.adjusters.base import AdjustmentContext
     from zmpmpc.qp.problem import Problem
     from zmpmpc.qp.solution import Solution
 
@@ -55,9 +57,6 @@ class Formulation(Protocol):
     def decode(self, ctx: "AdjustmentContext", posed: Posed, solution: "Solution", solver: str) -> "Adjustment": ...
 
 
-_ADJ: Any = None
-
-
 def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p_pred: np.ndarray) -> "Adjustment":
     """The plan edit of a QP decision (d [m, world], nu [samples, continuous]).
 
@@ -66,12 +65,6 @@ def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p
     beyond the preview horizon N T is not seen by Eq. 8). |d| components below ``ZERO_STEP_M``
     are zeroed. Strategy "qp" if the plan changes, else "shift" (strategy (a) alone).
     """
-    global _ADJ
-    if _ADJ is None:  # zmpmpc.adjusters imports this module's users: imported on first use, then held
-        from zmpmpc.adjusters import base as _adjusters_base
-
-        _ADJ = _adjusters_base
-    Adjustment, Strategy = _ADJ.Adjustment, _ADJ.Strategy
     dx, dy = float(d[0]), float(d[1])
     dx, dy = (0.0 if abs(dx) < ZERO_STEP_M else dx), (0.0 if abs(dy) < ZERO_STEP_M else dy)
     nu_i = int(math.ceil(nu - ZERO_NU)) if nu > ZERO_NU else 0

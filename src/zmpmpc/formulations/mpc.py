@@ -18,18 +18,17 @@ Constraints:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypedDict
+from typing import Any, TypedDict
 
 import numpy as np
 
 from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment, landing_area_of
+from zmpmpc.formulations import mpc_phase
 from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix, closed_loop
 from zmpmpc.footsteps import rotation as rot
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
-if TYPE_CHECKING:  # pragma: no cover
-    from zmpmpc.formulations.mpc_phase import PhaseCache
 
 
 class Flags(TypedDict):
@@ -302,19 +301,6 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
 PREPARE_MAX_PHASES = 1024
 
 
-def _mpc_phase():
-    """:mod:`zmpmpc.formulations.mpc_phase` (imported on first use: it imports this module's Layout lazily)."""
-    global _MPC_PHASE
-    if _MPC_PHASE is None:
-        from zmpmpc.formulations import mpc_phase
-
-        _MPC_PHASE = mpc_phase
-    return _MPC_PHASE
-
-
-_MPC_PHASE: Any = None
-
-
 @dataclass
 class MPCFormulation:
     """f3 (``duration=False``) or f4 (``duration=True``) as an adjuster formulation
@@ -364,7 +350,7 @@ class MPCFormulation:
         if self.timing == "enumerated" and not self.duration:
             raise ValueError("timing='enumerated' needs the duration variable (f4), got duration=False")
         self.blocks = geometric_blocks(self.horizon, min(self.n_blocks, self.horizon))
-        self.phases: PhaseCache | None = None  # the process-wide PhaseCache of these settings, set at the first build
+        self.phases: mpc_phase.PhaseCache | None = None  # the process-wide cache of these settings (first build)
         self._qp_name = f"mpc(footstep=True, duration={self.duration})"
 
     @property
@@ -387,13 +373,11 @@ class MPCFormulation:
         area = landing_area_of(ctx, self.landing_area)
         return area.offset_box(plan.footsteps[n], plan.footsteps[n + 1, :2], plan.sides[n + 1])
 
-    def _phase_cache(self, gains) -> tuple["CondensedMaps", PhaseCache]:
+    def _phase_cache(self, gains) -> tuple["CondensedMaps", mpc_phase.PhaseCache]:
         """The condensed maps and the process-wide phase cache of these settings (``mpc_phase.shared_cache``)."""
         cm = self._maps(gains)
         if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
-            from zmpmpc.formulations.mpc_phase import shared_cache
-
-            self.phases = shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
+            self.phases = mpc_phase.shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
                                             self.weights, self.duration))
         return cm, self.phases
 
@@ -405,9 +389,9 @@ class MPCFormulation:
         prepared in this process (the same fingerprint) is skipped. Returns the number of phases built."""
         if not (self.cached and self.phase_cache and self.delay_following):
             return 0
-        mp = _mpc_phase()
+        mp = mpc_phase
         cm, cache = self._phase_cache(gains)
-        prepared: set = cache.__dict__.setdefault("prepared", set())
+        prepared = cache.prepared
         cycles = list(cycles)
         mark = (mp.plan_fingerprint(plan), float(sole.length), float(sole.width), tuple(cycles))
         if mark in prepared:
@@ -437,7 +421,7 @@ class MPCFormulation:
         if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
             return None
         cm, cache = self._phase_cache(ctx.gains)
-        got = _mpc_phase().solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin,
+        got = mpc_phase.solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin,
                                        nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights,
                                        area=landing_area_of(ctx, self.landing_area), name=self._qp_name)
         if got is None:
@@ -461,10 +445,8 @@ class MPCFormulation:
 
     def build(self, ctx) -> Posed:
         if self.cached and self.phase_cache and self.delay_following:
-            from zmpmpc.formulations.mpc_phase import build_phase
-
             cm, cache = self._phase_cache(ctx.gains)
-            got = build_phase(cache, cm, ctx, self.horizon, stride=self.stride,
+            got = mpc_phase.build_phase(cache, cm, ctx, self.horizon, stride=self.stride,
                               margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
                               weights=self.weights, area=landing_area_of(ctx, self.landing_area),
                               name=self._qp_name)

@@ -41,8 +41,8 @@ import time
 import numpy as np
 
 from zmpmpc.formulations.common import MPCInput, SupportArrays
+from zmpmpc.qp.backends import gi_backend
 from zmpmpc.qp.problem import Problem
-from zmpmpc.qp.solution import Solution
 from zmpmpc.qp.solve import DUAL_TOL, PRIMAL_TOL
 
 #: the sample-time tolerance of FootstepPlan.step_index / reference_zmp
@@ -411,6 +411,8 @@ class PhaseCache:
         self.maps: dict = {}
         self.bytes = 0
         self.hits = self.misses = 0
+        #: the plans prepared into this cache (MPCFormulation.prepare's marks: fingerprint, sole, cycles)
+        self.prepared: set = set()
         self._cm: object = None  # the condensed maps these phases are products of (shared_cache)
 
     def get(self, key, build):
@@ -642,22 +644,11 @@ def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
                            name=name, meta=dict(H=H, nb=pm.nb, const=dec[5], footstep=footstep, duration=duration,
                                                 soft=pm.L.soft, P_vv_token=pm.cm, zmp_rows=pm.zmp_rows,
                                                 t_index=int(round(ctx.t / ctx.gains.T))))
-    io = buf.io.tolist()
+    boxed = pm.lb is not None or pm.ub is not None
+    sol = gi_backend.solution_of(rc, buf.x.copy(), buf.z.copy(), None, buf.z_box.copy() if boxed else None,
+                                 buf.res.tolist(), buf.io.tolist(), dt, PRIMAL_TOL, DUAL_TOL)
     if rc != 0:
-        from zmpmpc.qp.backends.gi_backend import STATUS
-
-        status, text = STATUS[rc]
-        sol = Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=io[0],
-                       solver_status=text)
         return pr, _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy()), sol
-    obj, pres, dres, scale, gap = buf.res.tolist()
-    rel = dres / scale
-    found = pres <= PRIMAL_TOL and rel <= DUAL_TOL
-    sol = Solution(solver="gi", status="solved" if found else "inaccurate", found=found, x=buf.x.copy(),
-                   z=buf.z.copy(), z_box=None if pm.lb is None and pm.ub is None else buf.z_box.copy(), obj=obj,
-                   primal_residual=pres, dual_residual=dres, solve_time_s=dt, iterations=io[0],
-                   solver_status=f"optimal ({io[0]} iterations, {io[1]} active)",
-                   info={"relative_dual_residual": rel}, _gap=gap)
     inp = _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy(),
                        first_zmp=(dec[:2], dec[2], dec[3:5]))
     return pr, inp, sol

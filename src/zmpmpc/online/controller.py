@@ -34,7 +34,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, Strategy
-from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole
+from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole, single_support_fraction
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.online.config import ControllerConfig
 from zmpmpc.online.reference_window import ReferenceWindow
@@ -145,10 +145,8 @@ def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
     """Fraction of step n's single-support phase elapsed at t, or None outside it / standing."""
     if plan.is_double_support_step(n):
         return None
-    a, b = plan.single_support_interval(n)
-    if t < a - 1e-9 or t > b + 1e-9:
-        return None
-    return float(min(max((t - a) / (b - a), 0.0), 1.0))
+    ts = plan.step_start_times()
+    return single_support_fraction(float(ts[n]), float(ts[n + 1]), plan.T_dl, t)
 
 
 def swing_for_step(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory],
@@ -554,10 +552,8 @@ class PatternController:
         m = int(round((ts_l[n + 1] - t) / T))  # the plan's step times, as floats (unedited here)
         if self._standing[n]:
             phase = None
-        else:  # single_support_phase(plan, n, t) on the cached floats (the same operations)
-            half = plan.T_dl / 2.0
-            a, b = ts_l[n] + half, ts_l[n + 1] - half
-            phase = None if (t < a - 1e-9 or t > b + 1e-9) else float(min(max((t - a) / (b - a), 0.0), 1.0))
+        else:  # single_support_phase(plan, n, t) on the cached floats
+            phase = single_support_fraction(ts_l[n], ts_l[n + 1], plan.T_dl, t)
         p_ref = self.window.at(plan, t)
         traj = self._generate_from(state, p_ref)
         p_next = traj.p_gen[1]

@@ -124,6 +124,24 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TO
                          iterations=io[0])
 
 
+def solution_of(rc: int, x: np.ndarray | None, z: np.ndarray | None, y: np.ndarray | None, z_box: np.ndarray | None,
+                res: list[float], io: list[int], dt: float, primal_tol: float, dual_tol: float) -> Solution:
+    """The :class:`Solution` of a kernel call (status ``rc``; ``res`` = [objective, primal residual, dual residual,
+    dual scale, duality gap], ``io`` = [iterations, active rows]) with :func:`zmpmpc.qp.solve.check`'s ``found``
+    test: solved, primal residual <= ``primal_tol`` and relative dual residual <= ``dual_tol``."""
+    status, text = STATUS[rc]
+    if rc != 0:
+        return Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=int(io[0]),
+                        solver_status=text)
+    obj, pres, dres, scale, gap = res
+    rel = dres / scale
+    found = pres <= primal_tol and rel <= dual_tol
+    return Solution(solver="gi", status="solved" if found else "inaccurate", found=found, x=x, y=y, z=z, z_box=z_box,
+                    obj=obj, primal_residual=pres, dual_residual=dres, solve_time_s=dt, iterations=int(io[0]),
+                    solver_status=f"{text} ({int(io[0])} iterations, {int(io[1])} active)",
+                    info={"relative_dual_residual": rel}, _gap=gap)
+
+
 def solve_checked(problem: Problem, primal_tol: float | None = None, dual_tol: float | None = None,
                   tol: float = TOL, max_iter: int = MAX_ITER, **settings: Any) -> Solution:
     """Solve and check in one kernel call: the :class:`Solution` that ``solve_problem(problem, "gi")``
@@ -133,18 +151,6 @@ def solve_checked(problem: Problem, primal_tol: float | None = None, dual_tol: f
 
     if settings:
         raise ValueError(f"solver 'gi' takes the settings tol and max_iter only, got {sorted(settings)}")
-    ptol = PRIMAL_TOL if primal_tol is None else primal_tol
-    dtol = DUAL_TOL if dual_tol is None else dual_tol
     rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
-    status, text = STATUS[rc]
-    if rc != 0:
-        return Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=int(io[0]),
-                        solver_status=text)
-    obj, pres, dres, scale, gap = res
-    rel = dres / scale
-    found = pres <= ptol and rel <= dtol
-    return Solution(solver="gi", status="solved" if found else "inaccurate", found=found, x=x, y=y, z=z, z_box=z_box,
-                    obj=obj, primal_residual=pres, dual_residual=dres,
-                    solve_time_s=dt, iterations=int(io[0]),
-                    solver_status=f"{text} ({int(io[0])} iterations, {int(io[1])} active)",
-                    info={"relative_dual_residual": rel}, _gap=gap)
+    return solution_of(rc, x, z, y, z_box, res, io, dt, PRIMAL_TOL if primal_tol is None else primal_tol,
+                       DUAL_TOL if dual_tol is None else dual_tol)
