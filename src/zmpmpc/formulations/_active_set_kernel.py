@@ -2,7 +2,7 @@
 
 The dual-space loop of the full f4 (module docstring of :mod:`zmpmpc.formulations.mpc_active_set`, "Rows of
 the condensed maps") spends most of its time in ~60 small numpy calls per solve and ~15 per iteration, not in
-arithmetic. This module compiles the same algorithm as one C function (``cc -O2``), called through ``ctypes``:
+arithmetic. This module compiles the same algorithm as one C function (``cc -O3``), called through ``ctypes``:
 
 * the border: [B^-1; PvE B^-1] [P_vb,a  q_a] per axis a (the zero columns skipped), Z, S_b = P_bb - P_bv Z
   (inverted by Gauss-Jordan with partial pivoting), x_u = -P^-1 q by the block inversion;
@@ -253,12 +253,9 @@ int dual_loop(int k, int n, int H, int nz, int m, int nbnd,
                     for (long b = 0; b < na; b++) KA[a * na + b] = Kc[b * mall + A[a]];
                 }
                 double kdot = 0.0;
-                double kaj[4096];
-                if (na > 4096) return 3;
-                for (long a = 0; a < na; a++) kaj[a] = cdir[a];
                 int sing = lu_solve(KA, cdir, (int)na, piv);
                 double Kjj = Kc[na * mall + j];
-                for (long a = 0; a < na; a++) kdot += kaj[a] * cdir[a];
+                for (long a = 0; a < na; a++) kdot += Kc[na * mall + A[a]] * cdir[a];   /* K_Aj . c */
                 double ref = Kjj > 1e-300 ? Kjj : 1e-300;
                 if (!sing && Kjj - kdot <= 1e-10 * ref) {
                     double cmax = 0.0;

@@ -70,6 +70,16 @@ def _solve_small(S: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     return x, int(info)
 
 
+def _rows_of_codes(keys: np.ndarray, codes: list) -> list[int]:
+    """The rows whose integer code (``keys``, one per row of G) is in ``codes``, in the order of ``codes``: the
+    carried active rows that exist in this problem (one sorted search instead of a dict)."""
+    act = np.array(codes, dtype=keys.dtype)
+    order = np.argsort(keys, kind="stable")
+    sk = keys[order]
+    at = np.minimum(np.searchsorted(sk, act), keys.shape[0] - 1)
+    return order[at[sk[at] == act]].tolist()
+
+
 class ActiveSetMPC:
     """Workspace of the solver (module docstring) for problems whose P[:k, :k] equals ``P_vv``.
 
@@ -205,11 +215,7 @@ class ActiveSetMPC:
                 if keys is None:
                     A = [int(c) for c in codes if isinstance(c, (int, np.integer)) and 0 <= c < m]
                 else:
-                    act = np.array(codes, dtype=keys.dtype)
-                    order = np.argsort(keys, kind="stable")
-                    sk = keys[order]
-                    at = np.minimum(np.searchsorted(sk, act), m - 1)
-                    A = order[at[sk[at] == act]].tolist()
+                    A = _rows_of_codes(keys, codes)
             for key in self._active:
                 if isinstance(key, tuple) and key and key[0] == "bound":
                     for i in range(nbnd):
@@ -545,13 +551,9 @@ class ActiveSetMPC:
         A: list[int] = []
         coded = isinstance(keys, np.ndarray)
         if isinstance(keys, np.ndarray) and self._active:  # integer row codes (row_codes): one vectorised match
-            kc: np.ndarray = keys
-            act = np.array([a for a in self._active if not isinstance(a, tuple)], dtype=kc.dtype)
-            if act.size and m:
-                order = np.argsort(kc, kind="stable")
-                sk = kc[order]
-                at = np.minimum(np.searchsorted(sk, act), m - 1)
-                A = order[at[sk[at] == act]].tolist()
+            codes = [a for a in self._active if not isinstance(a, tuple)]
+            if codes and m:
+                A = _rows_of_codes(keys, codes)
         where = dict(zip(keys, range(m))) if (keys is not None and self._active and not coded) else {}
         for key in self._active:  # the previous active rows that exist in this problem
             if isinstance(key, tuple) and key and key[0] == "bound":
