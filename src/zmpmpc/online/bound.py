@@ -91,7 +91,7 @@ from zmpmpc.footsteps import FootstepPlan, Sole
 from zmpmpc.landing import LandingArea
 from zmpmpc.online.plant import Force, LIPMPlant, PlantConfig
 from zmpmpc.online.scenarios import DIRECTIONS, PushSpec, direction_vector, push_plan
-from zmpmpc.online.support import ConvexPolygon, sole_corners
+from zmpmpc.online.support import ConvexPolygon, double_support_polygon, sole_corners
 from zmpmpc.online.swing import SwingLimits, SwingTrajectory, reachable_interval
 
 #: the two push-table rows this module produces
@@ -464,9 +464,7 @@ class _LP:
 
     def _hull_of_fixed(self, a: Sequence[float], b: Sequence[float]) -> ConvexPolygon:
         """Convex hull of the two soles at the fixed footholds a, b (x, y)."""
-        w, d = 2 * self.hx, 2 * self.hy
-        return ConvexPolygon(np.vstack([sole_corners(np.array([a[0], a[1], 0.0]), w, d),
-                                        sole_corners(np.array([b[0], b[1], 0.0]), w, d)]))
+        return double_support_polygon((a[0], a[1], 0.0), (b[0], b[1], 0.0), 2 * self.hx, 2 * self.hy)
 
     def support(self, ramps: dict[int, float] | None) -> None:
         """The ZMP of each block in its support: the sole in single support; in double support the
