@@ -76,7 +76,7 @@ def test_the_kernel_takes_the_linear_and_the_saturated_blocks():
         cfg = LoopConfig.of(compiled=compiled)
         ad = LIPMAdapter(cfg, PlantConfig(), dist)
         closed_loop(PatternController(plan, "none", cfg.controller), ad, plan.t_end + cfg.settle_time, "lipm")
-        assert (ad._kernel is not None) == compiled
+        assert (ad._kpacked is not None) == compiled
         counts[compiled] = dict(ad.block_counts)
     assert counts[True]["saturated"] >= 1 and counts[True]["linear"] >= 100, counts
     assert counts[True]["per tick"] < counts[False]["per tick"], counts

@@ -245,8 +245,9 @@ class LoopRun:
         #: the loop times t0 + k dt of every tick (the same elementwise products and sums as per block)
         self.ts = self.t0 + np.arange(K) * dt
         state0 = plant.start(controller, K)
-        # the generation cycles' times, t0 + k dt as advance() computes them (Python floats, the same operations)
-        controller.start(state0, t_stop, cycle_times=[self.t0 + k * dt for k in range(0, K, self.gen_every)])
+        # the generation cycles' times, t0 + k dt as advance() computes them (numpy's elementwise k * dt and t0 + x
+        # are Python's)
+        controller.start(state0, t_stop, cycle_times=self.ts[::self.gen_every].tolist())
         # the logged tick times: t0 + k dt, the value the per-tick path writes (Python's k * dt and t0 + x
         # are numpy's elementwise ones), filled up front so that a block need not copy its times
         self.log_t = self.ts.copy()

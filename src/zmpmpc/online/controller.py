@@ -153,13 +153,14 @@ def swing_for_step(plan: FootstepPlan, n: int, swings: dict[int, SwingTrajectory
                    limits: SwingLimits) -> SwingTrajectory | None:
     """The swing trajectory of step n (created on first use and kept in ``swings``), None for a
     standing step or the last one."""
+    sw = swings.get(n)  # only swing steps are ever kept (a plan's standing steps and step count never change)
+    if sw is not None:
+        return sw
     if plan.is_double_support_step(n) or n + 1 >= plan.n_steps:
         return None
-    sw = swings.get(n)
-    if sw is None:
-        start, end = plan.swing_foot(n)
-        sw = SwingTrajectory(start[:2], end[:2], *plan.single_support_interval(n), limits=limits)
-        swings[n] = sw
+    start, end = plan.swing_foot(n)
+    sw = SwingTrajectory(start[:2], end[:2], *plan.single_support_interval(n), limits=limits)
+    swings[n] = sw
     return sw
 
 
@@ -577,9 +578,7 @@ class PatternController:
         changed = False  # the footstep moved (applied != 0)
         reduction = 0.0
         nu = int(round(float(adj.extension_samples)))
-        sw = self.swings.get(n)  # only swing steps are ever in it (swing_for_step)
-        if sw is None:
-            sw = swing_for_step(plan, n, self.swings, lim.swing_limits)
+        sw = swing_for_step(plan, n, self.swings, lim.swing_limits)
         if nu > 0:
             if not plan.is_double_support_step(n):
                 nu = int(min(nu, max(0, round((lim.max_step_duration - plan.durations[n]) / T))))

@@ -183,8 +183,8 @@ class LIPMAdapter:
             out += ent
         for ent in getattr(self, "_karr", {}).values():
             out += ent
-        if getattr(self, "_kernel", None) is not None:
-            out += [self._kernel, self._kpacked]  # ctypes functions: shared, they cannot be copied
+        if getattr(self, "_kpacked", None) is not None:
+            out.append(self._kpacked)  # a ctypes function: shared, it cannot be copied
         if getattr(self, "_kmv", None) is not None:
             out += self._kmv  # memoryviews cannot be copied: after_copy() makes the copy's own
         if getattr(self, "plant", None) is not None and not self.noisy:
@@ -248,15 +248,13 @@ class LIPMAdapter:
         self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
         self._kforces: tuple = (None, None, None)
         self._ktraj: tuple = (None, None)
-        self._kernel = None
-        self._kpacked = None
+        self._kpacked = None  # the compiled block (lipm_block_packed), or None: the Python block
         self._kbuf = None
         if cfg.block_steps and cfg.compiled:
             from zmpmpc.online import _lipm_kernel
 
-            self._kernel = _lipm_kernel.load()
             self._kpacked = _lipm_kernel.load_packed()
-            if self._kernel is not None:
+            if self._kpacked is not None:
                 self._kernel_buffers()
         self._last_saturated = False
         #: generation periods advanced at once (linear / with the saturation) or stepped per tick
@@ -348,7 +346,7 @@ class LIPMAdapter:
             if plant._impulses[0].t <= t_last + 1e-9:
                 self.block_counts["per tick"] += 1
                 return None
-        kernel = self._kernel is not None and not self.noisy
+        kernel = self._kpacked is not None and not self.noisy
         # ctl.step_index and ctl.support(t, n) = SupportTracker.at(plan, cached step times, t, n), called
         # directly (the 20 ms path: the plan does not change inside a block)
         step_index, at, plan, ts_l = ctl.step_index, ctl._support.at, ctl.plan, ctl._ts_list

@@ -282,47 +282,45 @@ class Hrp2Sim:
         (qa, qn), (ga, gn), (aa, an) = self._imu_adr
         return ImuReading(d[qa:qa + qn].copy(), d[ga:ga + gn].copy(), d[aa:aa + an].copy())
 
+    def _sole_forces(self) -> Iterator[tuple[int, str, np.ndarray]]:
+        """(contact index, foot, force on the sole, world frame) of each active sole contact: the contact arrays
+        read at once, then MuJoCo's contact force per contact (geom1 -> geom2 in the contact frame, so the sign
+        is flipped when the sole is geom1)."""
+        d = self.data
+        n = d.ncon
+        if n == 0:
+            return
+        con = d.contact
+        gf = self._geom_foot
+        g1s, g2s, exs, efcs = con.geom1.tolist(), con.geom2.tolist(), con.exclude.tolist(), con.efc_address.tolist()
+        frames = con.frame
+        f6 = np.zeros(6)
+        for i in range(n):
+            g1, g2 = g1s[i], g2s[i]
+            foot = gf.get(g2) or gf.get(g1)
+            if foot is None or exs[i] != 0 or efcs[i] < 0:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, f6)
+            fw = frames[i].reshape(3, 3).T @ f6[:3]  # force geom1 -> geom2, world frame
+            if g1 in gf and g2 not in gf:
+                fw = -fw
+            yield i, foot, fw
+
     def sole_contacts(self) -> Iterator[tuple[str, np.ndarray, np.ndarray]]:
         """(foot, contact point, force on the sole) for each active sole contact, world frame."""
-        f6 = np.zeros(6)
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            foot = self._geom_foot.get(g2) or self._geom_foot.get(g1)
-            if foot is None or c.exclude != 0 or c.efc_address < 0:
-                continue
-            mujoco.mj_contactForce(self.model, self.data, i, f6)
-            fw = c.frame.reshape(3, 3).T @ f6[:3]  # force geom1 -> geom2, world frame
-            if g1 in self._geom_foot and g2 not in self._geom_foot:
-                fw = -fw
-            yield foot, c.pos.copy(), fw
+        pos = self.data.contact.pos
+        for i, foot, fw in self._sole_forces():
+            yield foot, pos[i].copy(), fw
 
     def sole_contact_points(self, min_force: float = 1.0) -> list:
         """The positions [x, y] (lists) of the active sole contacts whose force on the sole has a world z
         component >= ``min_force`` [N]: the points of :meth:`sole_contacts` with ``force[2] >= min_force``,
-        in the same order and from the same arithmetic (the contact arrays read at once instead of one
-        contact struct at a time)."""
-        d = self.data
-        n = d.ncon
-        if n == 0:
+        in the same order and from the same arithmetic."""
+        got = [(i, fw[2]) for i, _, fw in self._sole_forces()]
+        if not got:
             return []
-        con = d.contact
-        gf = self._geom_foot
-        g1s, g2s, exs, efcs = con.geom1.tolist(), con.geom2.tolist(), con.exclude.tolist(), con.efc_address.tolist()
-        frames, pos = con.frame, con.pos[:, :2].tolist()
-        f6 = np.zeros(6)
-        out = []
-        for i in range(n):
-            g1, g2 = g1s[i], g2s[i]
-            if (gf.get(g2) or gf.get(g1)) is None or exs[i] != 0 or efcs[i] < 0:
-                continue
-            mujoco.mj_contactForce(self.model, d, i, f6)
-            fz = (frames[i].reshape(3, 3).T @ f6[:3])[2]  # force geom1 -> geom2, world frame
-            if g1 in gf and g2 not in gf:
-                fz = -fz
-            if fz >= min_force:
-                out.append(pos[i])
-        return out
+        pos = self.data.contact.pos[:, :2].tolist()
+        return [pos[i] for i, fz in got if fz >= min_force]
 
     def fallen(self, min_height: float = 0.45, max_tilt_deg: float = 45.0) -> bool:
         """Waist below ``min_height`` above the lower sole's start height, or tilted more

@@ -162,10 +162,10 @@ def support_margin(sim: "Hrp2Sim", p: Sequence[float] | np.ndarray, min_force: f
     if not np.isfinite(a).all():
         h = support_polygon(sim, min_force)  # raises, naming the bad value
         return polygon_margin(p, h) if len(h) >= 3 else math.nan
-    hull = geometry.convex_hull_list(np.round(a, 9).tolist())
-    if len(hull) < 3:
+    poly = geometry.ConvexPolygon.from_points_list(np.round(a, 9).tolist())  # the hull, once
+    if not poly.has_area:
         return math.nan
-    return geometry.ConvexPolygon.from_points_list(hull).margin(float(p[0]), float(p[1]))
+    return poly.margin(float(p[0]), float(p[1]))
 
 
 def support_polygon(sim: "Hrp2Sim", min_force: float = 1.0) -> np.ndarray:

@@ -446,11 +446,11 @@ class Hrp2Adapter:
             self.c_now = np.array(self._c_xy)
             self._v_xy = [ef[3], ef[4]]  # v_now: an array only where estimate() needs it
             if est.zmp is None:
-                self.p_raw = self._p_xy = None
+                self.p_raw = None
             else:
                 zx, zy = ef[8], ef[9]
                 px, py = zx + dx, zy + dy
-                self.p_raw = self._p_xy = (px, py)  # the measured ZMP (x, y), python floats
+                self.p_raw = (px, py)  # the measured ZMP (x, y), python floats
                 pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
                 f0, f1 = pf.tolist()
                 kp = self.kp
@@ -639,7 +639,7 @@ class Hrp2Adapter:
             measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
                 c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
-                v=self._v_xy if measured else self.v_gen, p_meas=self._p_xy if measured else self.p_raw,
+                v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl_r, T_world_right=Tr_r,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
             p_dem = out.p_demanded
