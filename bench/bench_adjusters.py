@@ -12,7 +12,7 @@ on the same states of one pushed rollout (so all see the same machine load).
     .venv/bin/python bench/bench_adjusters.py --rollouts 2 --baseline-src /tmp/base/src --rounds 2 \
         --out docs/qp_bench/bench_adjusters_rollouts_vs_base.json
 
-The cycle is ``zmpmpc.online.controller.PatternController.cycle`` (context, p_gen(k_s+1),
+The cycle is ``zmpmpc.control.controller.PatternController.cycle`` (context, p_gen(k_s+1),
 adjuster, plan edit, regeneration if the plan changed) on a controller reset to the rollout's plan
 before each sample (the reset is not timed). ``adjust`` is the adjuster's call alone. The states
 are those of a forward walk (``scenarios.push_plan``) pushed inward with 0.5 BW at 50 % of step 3
@@ -85,9 +85,9 @@ def _stats(a_us: np.ndarray) -> dict:
 
 def cycle_costs(repeats: int = 3) -> dict:
     from zmpmpc.generator import CoMState
-    from zmpmpc.online.loop import run, single_support_phase
-    from zmpmpc.online.controller import PatternController
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.plants.lipm.adapter import run, single_support_phase
+    from zmpmpc.control.controller import PatternController
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
     plan = push_plan()
@@ -248,8 +248,8 @@ def rollout_costs(passes: int = 2) -> dict:
     from record_qp_cycles import PUSHES
 
     from zmpmpc.adjusters.qp import QPAdjuster
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
 
     out: dict = {"machine": f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}", "passes": passes}
     for form in ("f5", "f3", "f4"):

@@ -73,7 +73,7 @@ def main() -> None:
         bare.append(timeit_us(lambda: W @ window, args.repeats // 10))
         sampled.append(timeit_us(lambda: gen.generate(state, plan.sample(t_s, gains.N + 2, gains.T), 2),
                                  args.repeats // 10))
-    from zmpmpc.online.reference_window import ReferenceWindow
+    from zmpmpc.control.reference_window import ReferenceWindow
 
     n_ref = gains.N + 2
     times = [plan.t0 + 0.02 * k for k in range(int((plan.t_end - plan.t0) / 0.02))]

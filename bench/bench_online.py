@@ -28,9 +28,9 @@ def cycle_costs(repeats: int = 3) -> dict:
     row is for."""
     from zmpmpc.adjusters import get_adjuster
     from zmpmpc.generator import CoMState, PreviewGenerator
-    from zmpmpc.online.controller import PatternController
-    from zmpmpc.online.loop import LoopConfig, run
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.control.controller import PatternController
+    from zmpmpc.plants.lipm.adapter import LoopConfig, run
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
     from zmpmpc.preview import preview_gains
 
     plan = push_plan()
@@ -62,7 +62,7 @@ def cycle_costs(repeats: int = 3) -> dict:
     out["analytic_extra_median_us"] = out["analytic"]["median_us"] - out["none"]["median_us"]
     # the adjuster call alone (the part the analytic strategy adds)
     from zmpmpc.adjusters.base import AdjustmentContext
-    from zmpmpc.online.loop import single_support_phase
+    from zmpmpc.plants.lipm.adapter import single_support_phase
 
     adj_t = {"none": [], "analytic": []}
     for t, st in states:
@@ -86,12 +86,12 @@ def cycle_costs(repeats: int = 3) -> dict:
 def realtime_ratio(repeats: int = 3) -> dict:
     """Simulated / wall time of whole closed-loop runs (forward walk of 6 steps, and the push table's
     walk pushed at 0.5 bw), the 1 ms layer advanced per 20 ms block by the compiled kernel (default,
-    ``online/_lipm_kernel.py``), per block in Python (``compiled=False``) and per tick
+    ``plants/lipm/_block_kernel.py``), per block in Python (``compiled=False``) and per tick
     (``block_steps=False``), interleaved; per variant the fastest of ``repeats`` runs, and the CPU
     time of the process (steadier than wall time on a shared machine)."""
-    from zmpmpc.online import _lipm_kernel
-    from zmpmpc.online.loop import LoopConfig, run
-    from zmpmpc.online.scenarios import PushSpec, forward_walk, push_plan
+    from zmpmpc.plants.lipm import _block_kernel as _lipm_kernel
+    from zmpmpc.plants.lipm.adapter import LoopConfig, run
+    from zmpmpc.studies.scenarios import PushSpec, forward_walk, push_plan
 
     walk, pushed = forward_walk(6), push_plan()
     force = [PushSpec(fraction_bw=0.5).force(pushed)]

@@ -28,8 +28,8 @@ from _benchio import write_json
 CHILD = r"""
 import json, sys, time
 t_import = time.perf_counter()
-from zmpmpc.online.loop import LoopConfig, run
-from zmpmpc.online.scenarios import PushSpec, forward_walk, push_plan
+from zmpmpc.plants.lipm.adapter import LoopConfig, run
+from zmpmpc.studies.scenarios import PushSpec, forward_walk, push_plan
 walk, pp = forward_walk(6), push_plan()
 force = [PushSpec(fraction_bw=0.5).force(pp)]
 cases = {"all": (walk, "all", [], LoopConfig()), "none": (walk, "none", [], LoopConfig()),

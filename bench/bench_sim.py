@@ -21,7 +21,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
 
-from zmpmpc.sim import Hrp2Sim, measured_zmp  # noqa: E402
+from zmpmpc.plants.hrp2.sim import Hrp2Sim, measured_zmp  # noqa: E402
 
 
 def _time(fn, n: int) -> float:

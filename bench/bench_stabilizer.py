@@ -5,7 +5,7 @@ damping of the sway after a push with the stabiliser off / on, estimator error, 
     .venv/bin/python bench/bench_stabilizer.py --figure docs/img/stabilizer_push.png
 
 Everything runs in one process, side by side (same machine load for every row); the numbers go
-to docs/stabilizer.md. Harness: :func:`zmpmpc.wholebody.standing.run_standing` (feet fixed, IK
+to docs/stabilizer.md. Harness: :func:`zmpmpc.plants.hrp2.standing.run_standing` (feet fixed, IK
 holding the CoM reference, the stabiliser between the reference and the IK, servo targets into
 the sim at 1 ms).
 """
@@ -19,11 +19,11 @@ import time
 
 import numpy as np
 
-from zmpmpc.online.feedback import feedback_gains
-from zmpmpc.sim import Hrp2Sim, Push
-from zmpmpc.wholebody.ik import WholeBodyIK
-from zmpmpc.wholebody.stabilizer import StabilizerConfig
-from zmpmpc.wholebody.standing import (damping_ratio, fit_first_order_lag, lift_right_foot, log_decrement,
+from zmpmpc.plants.lipm.feedback import feedback_gains
+from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
+from zmpmpc.plants.hrp2.ik import WholeBodyIK
+from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+from zmpmpc.plants.hrp2.standing import (damping_ratio, fit_first_order_lag, lift_right_foot, log_decrement,
                                        run_standing, shift_to_left_foot, sway, zmp_step)
 
 #: hrpsys-base rtc/Stabilizer defaults (eefm_k1..3 before the 0.9 k_ratio): Kajita et al.'s HRP-2 gains.
@@ -73,8 +73,8 @@ def filter_tuning(sim) -> dict:
     """Replay one recorded push (servos only, 50 N x 0.1 s forward) through estimators with
     several sigma_acc, with and without sensor noise; beside them the velocity of walk.py's kind,
     the kinematic CoM differentiated and low-passed with 20 ms."""
-    from zmpmpc.wholebody.estimator import EstimatorConfig, StateEstimator
-    from zmpmpc.wholebody.standing import sole_pose
+    from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
+    from zmpmpc.plants.hrp2.standing import sole_pose
 
     sim.reset()
     sim.add_push(Push(direction=0.0, **PUSH))

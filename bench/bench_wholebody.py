@@ -34,8 +34,8 @@ import time
 
 import numpy as np
 
-from zmpmpc.wholebody.ik import WholeBodyIK, foot_transform
-from zmpmpc.wholebody.walk import WalkConfig, walk, walk_plan
+from zmpmpc.plants.hrp2.ik import WholeBodyIK, foot_transform
+from zmpmpc.plants.hrp2.adapter import WalkConfig, walk, walk_plan
 
 
 def _mujoco_stages(sim) -> dict:
@@ -109,7 +109,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
     if args.row is not None:
-        from zmpmpc.sim import Hrp2Sim
+        from zmpmpc.plants.hrp2.sim import Hrp2Sim
 
         sim_w = Hrp2Sim()
         walk(walk_plan(n_steps=1), _row_config(args.row)[1], config=_row_config(args.row)[0], sim=sim_w)  # warm-up
@@ -123,7 +123,7 @@ def main() -> None:
         s = i / n
         ik.solve(np.array([0.02 * s, 0.05 * s, 0.81]), foot_transform(np.array([0.1 * s, 0.095, 0.03 * s])), Tr)
     ik_ms = (time.perf_counter() - t0) / n * 1e3
-    from zmpmpc.sim import Hrp2Sim
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
 
     sim = Hrp2Sim()
     t0 = time.perf_counter()

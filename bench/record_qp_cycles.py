@@ -3,7 +3,7 @@
     .venv/bin/python bench/record_qp_cycles.py --out tests/data/qp_cycles.npz
 
 For each configuration (f5 soft, f5 hard, f3, f4 linear, f4 enumerated) and each push of
-``PUSHES`` the LIPM loop (``zmpmpc.online.loop.run``, push-table gait ``push_plan``) is run with
+``PUSHES`` the LIPM loop (``zmpmpc.plants.lipm.adapter.run``, push-table gait ``push_plan``) is run with
 that QP adjuster; every cycle inside the Sec. VI window (0-80 % of single support) in which the
 adjuster was asked stores its context (plan arrays, CoM state, t, step, m, phase, p_gen(k_s+1))
 and the decision (delta x_f^{n+1}, nu, strategy, predicted p_gen(k_s+1), fallback reason).
@@ -59,8 +59,8 @@ class _Recorder:
 
 def record() -> dict[str, list[dict]]:
     from zmpmpc.adjusters.qp import QPAdjuster
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
 
     out: dict[str, list[dict]] = {}
     for name, kw in CONFIGS:

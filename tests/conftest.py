@@ -8,8 +8,8 @@ import pytest
 def half_sitting():
     """The model's half-sitting joint angles q and the world poses of its soles (4x4, flat, from the
     builder's forward kinematics): (q, {"left": T, "right": T})."""
-    from zmpmpc.robot.hrp2_params import default_params, forward_kinematics, half_sitting_q
-    from zmpmpc.robot import LEFT_FOOT, RIGHT_FOOT
+    from zmpmpc.plants.hrp2.model.hrp2_params import default_params, forward_kinematics, half_sitting_q
+    from zmpmpc.plants.hrp2.model import LEFT_FOOT, RIGHT_FOOT
 
     q = half_sitting_q()
     poses = forward_kinematics(q, default_params())

@@ -51,7 +51,7 @@ def test_no_adjustment_answers_strategy_a():
 
 
 def test_the_controller_logs_a_strategy_and_refuses_an_unknown_one():
-    from zmpmpc.online.controller import check_adjustment
+    from zmpmpc.control.controller import check_adjustment
 
     a = Adjustment()
     a.strategy = "duration"  # assigned after construction: the check converts it

@@ -13,7 +13,7 @@ import zmpmpc
 from zmpmpc import CartTable, CoMState, PreviewGenerator, alpha, beta, extension_for, footstep_change
 from zmpmpc.finite_differences import alpha_fd, beta_fd
 from zmpmpc.landing import LandingArea, StepOffsetBox
-from zmpmpc.online.scenarios import PushSpec
+from zmpmpc.studies.scenarios import PushSpec
 
 GAINS = zmpmpc.preview_gains()
 PLAN = zmpmpc.walk_forward(4)

@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from zmpmpc.online.closed_loop import closed_loop
-from zmpmpc.online.controller import PatternController
-from zmpmpc.online.loop import LIPMAdapter, LoopConfig, run
-from zmpmpc.online.plant import CoMShift, PlantConfig, VelocityChange
-from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
+from zmpmpc.control.closed_loop import closed_loop
+from zmpmpc.control.controller import PatternController
+from zmpmpc.plants.lipm.adapter import LIPMAdapter, LoopConfig, run
+from zmpmpc.plants.lipm.plant import CoMShift, PlantConfig, VelocityChange
+from zmpmpc.studies.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
 
 LOGS = ("t", "com", "vel", "zmp_designed", "zmp_generated", "zmp_measured", "zmp_demanded", "capture_point")
 

@@ -1,4 +1,4 @@
-"""The recovery bound (zmpmpc.online.bound): exact LP dynamics, certified optimum, limits, dominance."""
+"""The recovery bound (zmpmpc.studies.bound): exact LP dynamics, certified optimum, limits, dominance."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import pathlib
 import numpy as np
 import pytest
 
-from zmpmpc.online import bound as B
-from zmpmpc.online.plant import PlantConfig, LIPMPlant
-from zmpmpc.online.scenarios import PushSpec, push_plan
-from zmpmpc.online.support import ConvexPolygon
-from zmpmpc.online.swing import reachable_interval
+from zmpmpc.studies import bound as B
+from zmpmpc.plants.lipm.plant import PlantConfig, LIPMPlant
+from zmpmpc.studies.scenarios import PushSpec, push_plan
+from zmpmpc.control.support import ConvexPolygon
+from zmpmpc.swing import reachable_interval
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PC = PlantConfig()
@@ -117,7 +117,7 @@ def test_one_step_is_a_restriction(forward):
 def test_analytic_adjuster_does_not_beat_the_bound():
     """Above the bound the paper's adjuster ('all') falls: the bound (even on a one-point timing grid)
     is an upper limit of what the loop's adjusters survive (forward @0.5)."""
-    from zmpmpc.online.push_table import Cell, survives
+    from zmpmpc.studies.push_table import Cell, survives
 
     b = B.cell_bound("forward", 0.5, "bound", grid=(0.0,), grid_later=(0.0,), polish_top=1)
     assert b.replay_status == "ok"
@@ -166,7 +166,7 @@ def test_push_table_bound_rows_and_percentages(tmp_path):
     """The push-table integration: the CLI option, the LIPM-only hook, and the percentage table
     (0.6 / 0.8 = 75.0 %; '≤' where the bound is capped) with the fraction plot."""
     from zmpmpc.cli import build_parser
-    from zmpmpc.online.push_table import CellResult, bound_markdown, plot_bound_fraction, push_table
+    from zmpmpc.studies.push_table import CellResult, bound_markdown, plot_bound_fraction, push_table
 
     args = build_parser().parse_args(["push-table", "--bound", "--quick"])
     assert args.bound is True
@@ -198,7 +198,7 @@ def test_bound_plan_in_the_loop_lands_its_footholds_and_stays_below_the_bound():
     """The bound's step plan issued to the loop (BoundPlanAdjuster, forward @0.5): the next foot lands at
     the bound's foothold (the loop lets the whole change through), and the loop with it survives no more
     than the bound (a controller of this loop cannot beat it) - here less: the loop's ZMP is not the LP's."""
-    from zmpmpc.online.loop import LoopConfig, run
+    from zmpmpc.plants.lipm.adapter import LoopConfig, run
 
     res = _committed_bound("forward", 0.5)
     plan = push_plan()

@@ -122,7 +122,7 @@ def test_help_texts_are_plain(capsys):
 
 
 def test_terrain_choices_are_listed(capsys):
-    from zmpmpc.sim.terrain import PRESETS
+    from zmpmpc.plants.hrp2.sim.terrain import PRESETS
 
     for argv in (["walk"], ["sim", "stand"]):
         text = " ".join(_help(argv, capsys).split())

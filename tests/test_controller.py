@@ -5,10 +5,10 @@ import pytest
 
 from zmpmpc.adjusters.base import Adjustment, NoAdjustment
 from zmpmpc.generator import CoMState
-from zmpmpc.online.config import ControllerConfig, StepLimits
-from zmpmpc.online.controller import PatternController
-from zmpmpc.online.scenarios import push_plan
-from zmpmpc.online.swing import SwingLimits
+from zmpmpc.control.config import ControllerConfig, StepLimits
+from zmpmpc.control.controller import PatternController
+from zmpmpc.studies.scenarios import push_plan
+from zmpmpc.swing import SwingLimits
 
 
 class Fixed(NoAdjustment):

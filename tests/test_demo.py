@@ -8,11 +8,11 @@ pytest.importorskip("placo")
 pytest.importorskip("mujoco")
 
 from zmpmpc.cli import main  # noqa: E402
-from zmpmpc.wholebody.demo import DemoScenario, demo_plan  # noqa: E402
+from zmpmpc.studies.demo import DemoScenario, demo_plan  # noqa: E402
 
 
 def test_demo_plan_opens_and_closes_sideways_never_inside_the_neutral_width():
-    from zmpmpc.online.config import hrp2_limits
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
 
     plan = demo_plan(DemoScenario())
     la = hrp2_limits().landing_area

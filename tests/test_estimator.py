@@ -1,4 +1,4 @@
-"""Tests of zmpmpc.wholebody.estimator: configuration errors, quaternion order, contact hysteresis,
+"""Tests of zmpmpc.plants.hrp2.estimator: configuration errors, quaternion order, contact hysteresis,
 the anchor logic, the LIPM Kalman filter on a synthetic pendulum, and the error against MuJoCo's
 ground truth standing and after a push (the HRP-2-class model, servos holding half-sitting)."""
 
@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from zmpmpc.wholebody.estimator import (EstimatorConfig, StateEstimator, lipm_kalman,  # noqa: E402
+from zmpmpc.plants.hrp2.estimator import (EstimatorConfig, StateEstimator, lipm_kalman,  # noqa: E402
                                         quat_wxyz_to_rot)
 
 MG = 58.0 * 9.81
@@ -81,7 +81,7 @@ def test_a_touching_down_foot_is_anchored_for_good_only_once_it_carries_half_the
     (confirmed) foot put it, and gives the base no weight: a left leg that moves while lightly loaded
     (a sole still rolling or sliding) moves that anchor, not the CoM estimate. Above half the load
     (anchor_confirm_fraction 0.5) the anchor is fixed; with 0 it is fixed at the first contact."""
-    from zmpmpc.robot import JOINT_NAMES
+    from zmpmpc.plants.hrp2.model import JOINT_NAMES
 
     q0, feet = half_sitting
     q1 = q0.copy()
@@ -156,14 +156,14 @@ def test_lipm_kalman_filter_recovers_velocity_and_bias_of_a_pendulum():
 @pytest.fixture(scope="module")
 def sim():
     pytest.importorskip("mujoco")
-    from zmpmpc.sim import Hrp2Sim
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
 
     return Hrp2Sim()
 
 
 def _run(sim, seconds, push=None, gyro_only=False):
-    from zmpmpc.sim import measured_zmp
-    from zmpmpc.wholebody.standing import sole_pose
+    from zmpmpc.plants.hrp2.sim import measured_zmp
+    from zmpmpc.plants.hrp2.standing import sole_pose
 
     sim.reset()
     if push is not None:
@@ -197,7 +197,7 @@ def test_push_error_against_mujoco_separates_the_sway(sim):
     """50 N x 0.1 s forward on the chest (the ~1.85 Hz sway, peak CoM velocity several cm/s): the
     CoM stays within 0.5 mm rms, the velocity error below 5 % of the peak sway velocity and the DCM
     within 1 mm rms (bench: docs/stabilizer.md)."""
-    from zmpmpc.sim import Push
+    from zmpmpc.plants.hrp2.sim import Push
 
     r = _run(sim, 1.5, push=Push(50.0, 0.0, 0.1, 0.1))
     rms = np.sqrt(np.mean(r ** 2, axis=0))
@@ -221,9 +221,9 @@ def test_sway_in_closed_loop_error_is_far_below_the_sway(sim):
     1 mm against a true sway of > 10 mm std; the commanded-joint CoM (the old estimator's basis)
     is off by more than the estimate (bench: 1.4 mm against 0.1 mm)."""
     pytest.importorskip("placo")
-    from zmpmpc.wholebody.ik import WholeBodyIK
-    from zmpmpc.wholebody.stabilizer import StabilizerConfig
-    from zmpmpc.wholebody.standing import run_standing, sway
+    from zmpmpc.plants.hrp2.ik import WholeBodyIK
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+    from zmpmpc.plants.hrp2.standing import run_standing, sway
 
     log = run_standing(1.5, StabilizerConfig(zmp_lag=0.037), reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5),
                        sim=sim, ik=WholeBodyIK(), warmup=0.1)
@@ -240,9 +240,9 @@ def test_lift_off_keeps_the_stance_anchor(sim):
     F/T contact becomes 'left', the right foot's anchor is dropped and the base keeps following the
     left one; the CoM error stays < 0.5 mm rms through the lift-off (bench: ~0.1 mm)."""
     pytest.importorskip("placo")
-    from zmpmpc.wholebody.ik import WholeBodyIK
-    from zmpmpc.wholebody.stabilizer import StabilizerConfig
-    from zmpmpc.wholebody.standing import lift_right_foot, run_standing, shift_to_left_foot
+    from zmpmpc.plants.hrp2.ik import WholeBodyIK
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+    from zmpmpc.plants.hrp2.standing import lift_right_foot, run_standing, shift_to_left_foot
 
     log = run_standing(1.8, StabilizerConfig(zmp_lag=0.037), reference=shift_to_left_foot(1.0),
                        feet=lift_right_foot(1.1), sim=sim, ik=WholeBodyIK(), warmup=0.1)

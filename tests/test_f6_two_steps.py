@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from zmpmpc.formulations import f6_two_steps as f6
-from zmpmpc.online.loop import LoopConfig, run
-from zmpmpc.online.scenarios import PushSpec, push_plan
+from zmpmpc.plants.lipm.adapter import LoopConfig, run
+from zmpmpc.studies.scenarios import PushSpec, push_plan
 
 
 def _pushed_context(direction="backward", fraction=1.0, phase=0.5):

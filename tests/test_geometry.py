@@ -95,7 +95,7 @@ def test_signed_distance_is_positive_outside_and_margin_its_negation():
 
 
 def test_sim_polygon_margin_is_the_geometry_margin():
-    from zmpmpc.sim.zmp import convex_hull as sim_hull, polygon_margin
+    from zmpmpc.plants.hrp2.sim.zmp import convex_hull as sim_hull, polygon_margin
 
     pts = np.array([[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]])
     jitter = pts + 1e-12 * RNG.normal(size=pts.shape)

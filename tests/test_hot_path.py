@@ -10,9 +10,9 @@ from zmpmpc.adjusters import get_adjuster
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.generator import CoMState, PreviewGenerator
 from zmpmpc.geometry import Pose2, Sole
-from zmpmpc.online.config import ControllerConfig
-from zmpmpc.online.controller import PatternController, StateEstimate, SupportTracker, check_adjustment
-from zmpmpc.online.scenarios import push_plan
+from zmpmpc.control.config import ControllerConfig
+from zmpmpc.control.controller import PatternController, StateEstimate, SupportTracker, check_adjustment
+from zmpmpc.studies.scenarios import push_plan
 from zmpmpc.preview import preview_gains
 
 
@@ -108,6 +108,6 @@ def test_support_polygons_are_shared_only_for_identical_poses():
     poly = SupportTracker(sole)._poly(near)
     assert poly is not t1._poly(pose)
     assert np.array_equal(poly.vertices, SupportTracker(sole)._poly(near).vertices)
-    from zmpmpc.online.support import ConvexPolygon, sole_corners
+    from zmpmpc.control.support import ConvexPolygon, sole_corners
 
     assert np.array_equal(poly.vertices, ConvexPolygon(sole_corners(near, sole.length, sole.width)).vertices)

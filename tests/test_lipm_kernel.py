@@ -1,4 +1,4 @@
-"""The compiled kernel of the LIPM 1 ms block (online/_lipm_kernel.py) against the Python block path.
+"""The compiled kernel of the LIPM 1 ms block (plants/lipm/_block_kernel.py) against the Python block path.
 
 The kernel runs the operations of LIPMAdapter.advance_block in their order in C (no fused
 multiply-add), so every log must be equal bit for bit (np.array_equal, no tolerance) to the Python
@@ -15,12 +15,12 @@ import shutil
 import numpy as np
 import pytest
 
-from zmpmpc.online import _lipm_kernel
-from zmpmpc.online.closed_loop import closed_loop
-from zmpmpc.online.controller import PatternController
-from zmpmpc.online.loop import LIPMAdapter, LoopConfig, run
-from zmpmpc.online.plant import CoMShift, PlantConfig, VelocityChange
-from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
+from zmpmpc.plants.lipm import _block_kernel as _lipm_kernel
+from zmpmpc.control.closed_loop import closed_loop
+from zmpmpc.control.controller import PatternController
+from zmpmpc.plants.lipm.adapter import LIPMAdapter, LoopConfig, run
+from zmpmpc.plants.lipm.plant import CoMShift, PlantConfig, VelocityChange
+from zmpmpc.studies.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
 
 LOGS = ("t", "com", "vel", "zmp_designed", "zmp_generated", "zmp_measured", "zmp_demanded", "capture_point")
 HAVE_CC = shutil.which("cc") is not None or shutil.which("gcc") is not None

@@ -15,9 +15,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 mujoco = pytest.importorskip("mujoco")
 pin = pytest.importorskip("pinocchio")
 
-import zmpmpc.robot as robot  # noqa: E402
-from zmpmpc.robot import build  # noqa: E402
-from zmpmpc.robot import hrp2_params as hp  # noqa: E402
+import zmpmpc.plants.hrp2.model as robot  # noqa: E402
+from zmpmpc.plants.hrp2.model import build  # noqa: E402
+from zmpmpc.plants.hrp2.model import hrp2_params as hp  # noqa: E402
 
 REPO_MODELS = Path(__file__).resolve().parents[1] / "models" / "hrp2"
 FRAMES = ("trunk", "right_foot", "left_foot", "CHEST_LINK1", "HEAD_LINK1", "RARM_LINK6", "LARM_LINK6")
@@ -248,7 +248,7 @@ def test_import_zmpmpc_stays_light():
     import subprocess
     import sys
 
-    code = ("import sys, zmpmpc, zmpmpc.robot, zmpmpc.robot.hrp2_params; "
+    code = ("import sys, zmpmpc, zmpmpc.plants.hrp2.model, zmpmpc.plants.hrp2.model.hrp2_params; "
             "print('mujoco' in sys.modules, 'pinocchio' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

@@ -6,9 +6,9 @@ import pytest
 from zmpmpc.adjusters import get_adjuster
 from zmpmpc.adjusters.base import Adjustment, NoAdjustment
 from zmpmpc.footsteps import walk_forward, walk_sideways
-from zmpmpc.online.loop import LoopConfig, feedback_gains, run
-from zmpmpc.online.plant import CoMShift, PlantConfig
-from zmpmpc.online.scenarios import forward_walk
+from zmpmpc.plants.lipm.adapter import LoopConfig, feedback_gains, run
+from zmpmpc.plants.lipm.plant import CoMShift, PlantConfig
+from zmpmpc.studies.scenarios import forward_walk
 
 
 class Recorder(NoAdjustment):

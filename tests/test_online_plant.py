@@ -1,15 +1,15 @@
-"""Plant, support polygons and swing redesign of zmpmpc.online."""
+"""Plant, support polygons and swing redesign of zmpmpc.control."""
 
 import math
 
 import numpy as np
 import pytest
 
-from zmpmpc.online.plant import CoMShift, Force, LIPMPlant, PlantConfig, VelocityChange, push
-from zmpmpc.online.support import (
+from zmpmpc.plants.lipm.plant import CoMShift, Force, LIPMPlant, PlantConfig, VelocityChange, push
+from zmpmpc.control.support import (
     ConvexPolygon, convex_hull, double_support_polygon, project_to_polygon, sole_corners, stance_polygon,
 )
-from zmpmpc.online.swing import SwingLimits, SwingTrajectory, reachable_interval
+from zmpmpc.swing import SwingLimits, SwingTrajectory, reachable_interval
 
 
 def test_sole_rotated_and_hull():

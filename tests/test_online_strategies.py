@@ -4,9 +4,9 @@ import csv
 
 import pytest
 
-from zmpmpc.online.loop import LoopConfig, run
-from zmpmpc.online.push_table import Cell, bisect_cell, grid, run_cells, write_outputs
-from zmpmpc.online.scenarios import PushSpec, push_plan
+from zmpmpc.plants.lipm.adapter import LoopConfig, run
+from zmpmpc.studies.push_table import Cell, bisect_cell, grid, run_cells, write_outputs
+from zmpmpc.studies.scenarios import PushSpec, push_plan
 
 
 def _push(adjuster, direction, bw, offline=False):

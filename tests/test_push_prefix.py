@@ -11,10 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from zmpmpc.online.loop import LoopConfig, run, start_run
-from zmpmpc.online.plant import CoMShift, Force, PlantConfig, VelocityChange
-from zmpmpc.online.push_table import Cell, _PREFIX, bisect_cell, lipm_rollout
-from zmpmpc.online.scenarios import PushSpec, push_plan
+from zmpmpc.plants.lipm.adapter import LoopConfig, run, start_run
+from zmpmpc.plants.lipm.plant import CoMShift, Force, PlantConfig, VelocityChange
+from zmpmpc.studies.push_table import Cell, _PREFIX, bisect_cell, lipm_rollout
+from zmpmpc.studies.scenarios import PushSpec, push_plan
 
 LOGS = ("t", "com", "vel", "zmp_designed", "zmp_generated", "zmp_measured", "zmp_demanded", "capture_point")
 

@@ -3,7 +3,7 @@ uninterrupted run."""
 
 import pytest
 
-from zmpmpc.online.push_table import CellResult, grid, load_checkpoint, run_cells
+from zmpmpc.studies.push_table import CellResult, grid, load_checkpoint, run_cells
 
 
 class Interrupt(Exception):

@@ -79,7 +79,7 @@ def test_bad_arguments():
 
 
 def test_push_table_qp_rows_count_fallbacks():
-    from zmpmpc.online.push_table import CountingAdjuster, fallback_key, grid, make_adjuster
+    from zmpmpc.studies.push_table import CountingAdjuster, fallback_key, grid, make_adjuster
 
     cells = grid(directions=("forward",), phases=(0.5,), adjusters=("none", "all", "qp", "qp-f3"))
     assert [c.adjuster for c in cells] == ["none", "all", "qp", "qp-f3"]
@@ -137,8 +137,8 @@ def test_window_option_lets_the_qp_act_after_80_percent():
     it moves it (limited by the swing redesign) and survives (table value 0.829)."""
     import math
 
-    from zmpmpc.online.loop import LoopConfig, run
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.plants.lipm.adapter import LoopConfig, run
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
 
     def go(**kw):
         plan = push_plan()

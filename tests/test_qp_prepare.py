@@ -27,8 +27,8 @@ def _fresh_caches():
 
 def _walk(formulation: str, prepare: bool):
     from zmpmpc.adjusters.qp import QPAdjuster
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import PushSpec, push_plan
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
 
     class Adjuster(QPAdjuster):
         made = -1
@@ -66,7 +66,7 @@ def test_prepare_is_memoised_per_plan_and_makes_what_build_would():
     from zmpmpc.adjusters.qp import QPAdjuster
     from zmpmpc.footsteps import Sole
     from zmpmpc.generator import CoMState
-    from zmpmpc.online.scenarios import push_plan
+    from zmpmpc.studies.scenarios import push_plan
     from zmpmpc.preview import preview_gains
 
     _fresh_caches()
@@ -112,7 +112,7 @@ def test_prepare_changes_nothing_the_walk_decides(formulation):
 def test_prepare_can_be_switched_off():
     from zmpmpc.adjusters.qp import QPAdjuster
     from zmpmpc.footsteps import Sole
-    from zmpmpc.online.scenarios import push_plan
+    from zmpmpc.studies.scenarios import push_plan
     from zmpmpc.preview import preview_gains
 
     _fresh_caches()

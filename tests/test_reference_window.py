@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 
 from zmpmpc.footsteps import FootstepPlan
-from zmpmpc.online.closed_loop import closed_loop
-from zmpmpc.online.controller import PatternController
-from zmpmpc.online.reference_window import ReferenceWindow
-from zmpmpc.online.loop import LIPMAdapter, LoopConfig
-from zmpmpc.online.plant import PlantConfig
-from zmpmpc.online.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
+from zmpmpc.control.closed_loop import closed_loop
+from zmpmpc.control.controller import PatternController
+from zmpmpc.control.reference_window import ReferenceWindow
+from zmpmpc.plants.lipm.adapter import LIPMAdapter, LoopConfig
+from zmpmpc.plants.lipm.plant import PlantConfig
+from zmpmpc.studies.scenarios import PushSpec, push_plan, sideways_walk, stepping_in_place
 
 
 class _Checked(ReferenceWindow):

@@ -7,15 +7,15 @@ import json
 import numpy as np
 import pytest
 
-from zmpmpc.sim import preset
+from zmpmpc.plants.hrp2.sim import preset
 
 
 def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
     """Eqs. (12)-(14): in single support of step n the designed ZMP is x_f^n + R(theta_n) p_l^n, so
     R^T (p_des - x_f^n) = p_l^n exactly (a LIPM run: the transform is plant-independent)."""
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import sideways_walk
-    from zmpmpc.wholebody.experiments import stance_frame
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import sideways_walk
+    from zmpmpc.studies.experiments import stance_frame
 
     res = run(sideways_walk(n_cycles=2), "none")
     local = stance_frame(res, res.zmp_designed)
@@ -34,8 +34,8 @@ def test_stance_frame_of_the_designed_zmp_is_the_local_zmp_in_single_support():
 def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
     """The documented layout: each edge (the paper's 14 mm) along x under the centre line of a left
     sole's landing, so half that sole rests on the tile (half width 0.069 m each side)."""
-    from zmpmpc.sim.terrain import FIG11_EDGES, FIG11_HEIGHT
-    from zmpmpc.wholebody.experiments import sideways_plan
+    from zmpmpc.plants.hrp2.sim.terrain import FIG11_EDGES, FIG11_HEIGHT
+    from zmpmpc.studies.experiments import sideways_plan
 
     plan = sideways_plan()
     ter = preset("fig11")
@@ -49,8 +49,8 @@ def test_fig11_edges_lie_under_the_middle_of_the_left_landings():
 
 
 def test_fig13_edge_is_under_the_soles_stepping_in_place():
-    from zmpmpc.sim.terrain import FIG13_EDGE, FIG13_HEIGHT
-    from zmpmpc.wholebody.experiments import forward_then_in_place_plan
+    from zmpmpc.plants.hrp2.sim.terrain import FIG13_EDGE, FIG13_HEIGHT
+    from zmpmpc.studies.experiments import forward_then_in_place_plan
 
     plan = forward_then_in_place_plan()
     ter = preset("fig13")
@@ -66,9 +66,9 @@ def test_fig15_tiles_lie_under_the_documented_parts_of_the_soles():
     outer 45 % of the left sole at x = 0.4 m over its whole length, E2 the heel 55 % of the right sole
     at x = 1.0 m over its whole width, E3 the inner half of the left sole at x = 1.2 m over 74 % of its
     length; the other planned soles rest on the floor (sole 0.2172 m x 0.138 m)."""
-    from zmpmpc.online.config import hrp2_limits
-    from zmpmpc.sim.terrain import FIG15_HEIGHT
-    from zmpmpc.wholebody.experiments import forward_plan
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
+    from zmpmpc.plants.hrp2.sim.terrain import FIG15_HEIGHT
+    from zmpmpc.studies.experiments import forward_plan
 
     sole = hrp2_limits().sole
     hx, hy = sole.length / 2, sole.width / 2
@@ -96,7 +96,7 @@ def test_fig15_tiles_lie_under_the_documented_parts_of_the_soles():
 
 
 def test_bad_experiment_and_configuration_raise():
-    from zmpmpc.wholebody.experiments import experiment, run_configuration, sideways_plan
+    from zmpmpc.studies.experiments import experiment, run_configuration, sideways_plan
 
     with pytest.raises(ValueError, match="experiment must be one of"):
         experiment("fig12")
@@ -112,7 +112,7 @@ def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
     from zmpmpc.cli import main
-    from zmpmpc.wholebody.experiments import sideways_plan
+    from zmpmpc.studies.experiments import sideways_plan
 
     rc = main(["reproduce", "fig11", "--short", "--no-video", "--configurations", "all", "--out", str(tmp_path)])
     assert rc == 0
@@ -152,8 +152,8 @@ def test_a_sole_that_touched_the_tile_early_is_never_aimed_below_it():
     back on the swing trajectory, down to 0 mm at 1.75 s, 14 mm into the tile."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
-    from zmpmpc.wholebody.experiments import sideways_plan
-    from zmpmpc.wholebody.walk import WalkConfig, walk
+    from zmpmpc.studies.experiments import sideways_plan
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
 
     plan = sideways_plan(short=True)
     r = walk(plan, "all", config=WalkConfig.of(settle_time=0.0, contact_log_every=0), terrain=preset("fig11_14mm"))

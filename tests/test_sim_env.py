@@ -11,8 +11,8 @@ import pytest
 os.environ.setdefault("MUJOCO_GL", "egl")
 mujoco = pytest.importorskip("mujoco")
 
-from zmpmpc.robot import hrp2_params as hp  # noqa: E402
-from zmpmpc.sim import (  # noqa: E402
+from zmpmpc.plants.hrp2.model import hrp2_params as hp  # noqa: E402
+from zmpmpc.plants.hrp2.sim import (  # noqa: E402
     Hrp2Sim,
     Push,
     contact_zmp,
@@ -27,7 +27,7 @@ from zmpmpc.sim import (  # noqa: E402
     support_margin,
     support_polygon,
 )
-from zmpmpc.sim.zmp import convex_hull  # noqa: E402
+from zmpmpc.plants.hrp2.sim.zmp import convex_hull  # noqa: E402
 
 L, W = 0.2172, 0.138
 
@@ -227,7 +227,7 @@ def test_leg_ik_reproduces_half_sitting():
 
 
 def test_render_png(sim, tmp_path):
-    from zmpmpc.sim import render
+    from zmpmpc.plants.hrp2.sim import render
 
     if not render.gl_works():
         pytest.skip("no OpenGL backend (set MUJOCO_GL=egl or osmesa)")

@@ -3,7 +3,7 @@
 import json
 
 from zmpmpc.cli import main
-from zmpmpc.online.soak import draw_case, summarize
+from zmpmpc.studies.soak import draw_case, summarize
 
 
 def test_cases_are_reproducible_and_cover_the_adjusters():

@@ -1,6 +1,6 @@
-"""Tests of zmpmpc.wholebody.stabilizer: configuration errors, the pole placement in DCM form, the
+"""Tests of zmpmpc.plants.hrp2.stabilizer: configuration errors, the pole placement in DCM form, the
 distribution and the update rules (unit), and the sign conventions and the sway damping against
-the physics of the MuJoCo HRP-2-class model (zmpmpc.wholebody.standing harness)."""
+the physics of the MuJoCo HRP-2-class model (zmpmpc.plants.hrp2.standing harness)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from zmpmpc.wholebody.stabilizer import Stabilizer, StabilizerConfig
+from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig
 
 OMEGA = math.sqrt(9.81 / 0.81)
 M = 58.0
@@ -227,8 +227,8 @@ def test_force_difference_lowers_the_foot_that_should_push_harder():
 def rig():
     pytest.importorskip("mujoco")
     pytest.importorskip("placo")
-    from zmpmpc.sim import Hrp2Sim
-    from zmpmpc.wholebody.ik import WholeBodyIK
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
+    from zmpmpc.plants.hrp2.ik import WholeBodyIK
 
     return Hrp2Sim(), WholeBodyIK()
 
@@ -238,7 +238,7 @@ def test_pitch_sign_moves_the_measured_zmp_towards_the_demand_in_mujoco(rig, ste
     """A demanded-ZMP step forward (gains 0, ankle damping only): d_pitch < 0 (toes down) on both
     feet and the F/T ZMP moves forward; backward the opposite. The measured lag is ~0.04 s (a first
     order lag reaches 78 % at 60 ms); we ask for half of the step at 70 ms after it."""
-    from zmpmpc.wholebody.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_force_difference=False)
@@ -255,7 +255,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
     """Left foot alone controlled (support='left'), p_ref at its centre then 1 cm to the side:
     the demanded torque is m g * 1 cm on a foot carrying m g / 2, i.e. 2 cm of its CoP; d_roll
     takes the sign of the step and the left foot's own F/T CoP moves that way by > 1 cm."""
-    from zmpmpc.wholebody.standing import run_standing, sole_pose
+    from zmpmpc.plants.hrp2.standing import run_standing, sole_pose
 
     sim, ik = rig
     sim.reset()
@@ -280,7 +280,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
 def test_force_difference_sign_loads_the_lowered_foot_in_mujoco(rig):
     """Ankle damping off, a demanded-ZMP step of 2 cm to the left: dz > 0 (left target lowered),
     the left foot's force grows and the F/T ZMP moves left by more than half the step."""
-    from zmpmpc.wholebody.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_ankle_damping=False)
@@ -296,8 +296,8 @@ def test_stabiliser_damps_the_sway_after_a_push(rig):
     """5 N s forward on the chest (50 N x 0.1 s). Off: the lightly damped ~1.85 Hz sway
     (the issue's probe: zeta 0.14); on (measured T_p, Kajita poles, estimator feedback): the
     dominant mode's damping ratio >= 0.3 and larger than off by > 0.2 (Prony on the true CoM)."""
-    from zmpmpc.sim import Push
-    from zmpmpc.wholebody.standing import damping_ratio, run_standing
+    from zmpmpc.plants.hrp2.sim import Push
+    from zmpmpc.plants.hrp2.standing import damping_ratio, run_standing
 
     sim, ik = rig
     push = (Push(50.0, 0.0, 0.1, 0.1),)

@@ -5,9 +5,9 @@ import pytest
 
 pytest.importorskip("placo")
 
-from zmpmpc.robot import JOINT_NAMES  # noqa: E402
-from zmpmpc.robot.hrp2_params import com, forward_kinematics, half_sitting_q  # noqa: E402
-from zmpmpc.wholebody import com_shift_for_torso_shift, torso_shift_ik  # noqa: E402
+from zmpmpc.plants.hrp2.model import JOINT_NAMES  # noqa: E402
+from zmpmpc.plants.hrp2.model.hrp2_params import com, forward_kinematics, half_sitting_q  # noqa: E402
+from zmpmpc.plants.hrp2.torso_shift import com_shift_for_torso_shift, torso_shift_ik  # noqa: E402
 
 
 def com_relative_to_left_foot(q):

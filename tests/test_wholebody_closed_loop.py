@@ -8,10 +8,10 @@ pytest.importorskip("placo")
 pytest.importorskip("mujoco")
 
 from zmpmpc.adjusters.base import NoAdjustment  # noqa: E402
-from zmpmpc.online.push_table import Cell, make_adjuster  # noqa: E402
-from zmpmpc.online.closed_loop import Status  # noqa: E402
-from zmpmpc.wholebody.push import survives_on_robot  # noqa: E402
-from zmpmpc.wholebody.walk import WalkConfig, walk, walk_plan  # noqa: E402
+from zmpmpc.studies.push_table import Cell, make_adjuster  # noqa: E402
+from zmpmpc.control.closed_loop import Status  # noqa: E402
+from zmpmpc.studies.robot_push import survives_on_robot  # noqa: E402
+from zmpmpc.plants.hrp2.adapter import WalkConfig, walk, walk_plan  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ class _FailingIK:
     """A WholeBodyIK whose solve raises on every 50th call."""
 
     def __init__(self):
-        from zmpmpc.wholebody.ik import WholeBodyIK
+        from zmpmpc.plants.hrp2.ik import WholeBodyIK
 
         self._ik = WholeBodyIK()
         self.calls = 0
@@ -99,7 +99,7 @@ def test_eight_step_forward_gait_walks_with_all_and_changes_nothing():
     integrated the frame mismatch into a 4 deg backward lean, which moved the landings further), p_gen
     reached the heel edge and the closing step was extended: a fall at 9.9 s. In the support-anchored
     frame (`estimate_frame='support'`) the walk is periodic and no step is changed."""
-    from zmpmpc.wholebody.gaits import gait
+    from zmpmpc.studies.gaits import gait
 
     plan = gait("forward_0.2")
     r = walk(plan, "all")
@@ -132,8 +132,8 @@ def test_all_walks_sideways_over_the_14_mm_edge():
     ground adaptation the IK pressed the sole resting on the tile 14 mm into it and, after early
     touchdowns, kept pressing the landing sole down: the robot fell at 4.6 s (7.3 s in the world
     frame)."""
-    from zmpmpc.sim import preset
-    from zmpmpc.wholebody.gaits import gait
+    from zmpmpc.plants.hrp2.sim import preset
+    from zmpmpc.studies.gaits import gait
 
     r = walk(gait("sideways"), "all", terrain=preset("edge14"))
     assert r.status == "ok", r.reason
@@ -147,8 +147,8 @@ def test_all_steps_in_place_on_the_28_mm_edge():
     servos' static sag landed each swing ~5 mm ahead of the stance foot, so the robot walked its
     heels off the edge and fell at 6.7 s; the swing-sole landing feedback keeps the soles on their
     footsteps (the world drift stays below 1 cm)."""
-    from zmpmpc.sim import preset
-    from zmpmpc.wholebody.gaits import gait
+    from zmpmpc.plants.hrp2.sim import preset
+    from zmpmpc.studies.gaits import gait
 
     r = walk(gait("in_place"), "all", terrain=preset("edge28"))
     assert r.status == "ok", r.reason

@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("pinocchio")
 
-from zmpmpc.wholebody.estimator import StateEstimator  # noqa: E402
+from zmpmpc.plants.hrp2.estimator import StateEstimator  # noqa: E402
 
 MG = 58.0 * 9.81
 
@@ -39,8 +39,8 @@ def test_commanded_sole_moves_only_with_its_own_legs_joints(standing):
     """p_B^f depends on the joints of the leg of f only: bending the left knee in q_cmd by 0.1 rad
     moves the predicted left sole by the kinematic difference of the builder's FK (the base fixed,
     identity attitude) and leaves the right one where it was, to round-off."""
-    from zmpmpc.robot import JOINT_NAMES, LEFT_FOOT
-    from zmpmpc.robot.hrp2_params import default_params, forward_kinematics
+    from zmpmpc.plants.hrp2.model import JOINT_NAMES, LEFT_FOOT
+    from zmpmpc.plants.hrp2.model.hrp2_params import default_params, forward_kinematics
 
     est, q, feet = standing
     q2 = q.copy()
@@ -67,7 +67,7 @@ def test_commanded_sole_bad_input_is_a_clear_error(standing):
 
 @pytest.mark.parametrize("field, value", [("swing_feedback_error", "truth"), ("swing_feedback_axes", "z")])
 def test_bad_landing_correction_settings_name_the_field(field, value):
-    from zmpmpc.wholebody.walk import WalkConfig
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
 
     with pytest.raises(ValueError, match=f"{field} must be one of .*got '{value}'"):
         WalkConfig.of(**{field: value})
@@ -83,10 +83,10 @@ def test_fig11_at_the_papers_14_mm_all_walks_where_shift_falls():
     falling on 9b65f1a; the fig15 course is now the 14 mm layout of the next test.)"""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
-    from zmpmpc.online.push_table import make_adjuster
-    from zmpmpc.sim import preset
-    from zmpmpc.wholebody.experiments import sideways_plan
-    from zmpmpc.wholebody.walk import WalkConfig, walk
+    from zmpmpc.studies.push_table import make_adjuster
+    from zmpmpc.plants.hrp2.sim import preset
+    from zmpmpc.studies.experiments import sideways_plan
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
 
     cfg = WalkConfig(contact_log_every=0)
     r_all = walk(sideways_plan(), make_adjuster("all"), config=cfg, terrain=preset("fig11_14mm"))
@@ -105,10 +105,10 @@ def test_fig15_course_at_the_papers_14_mm_all_walks_where_shift_falls_off_the_fi
     fell at 6.11 s), so this test fails on that layout."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
-    from zmpmpc.online.push_table import make_adjuster
-    from zmpmpc.sim import preset
-    from zmpmpc.wholebody.experiments import forward_plan
-    from zmpmpc.wholebody.walk import WalkConfig, walk
+    from zmpmpc.studies.push_table import make_adjuster
+    from zmpmpc.plants.hrp2.sim import preset
+    from zmpmpc.studies.experiments import forward_plan
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
 
     cfg = WalkConfig(contact_log_every=0)
     plan = forward_plan()
@@ -128,10 +128,10 @@ def test_all_walks_fig13_at_the_papers_28_mm_landing_at_the_liftoff_height():
     (the default) it walks the whole plan, and the swing targets end at the platform's height."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
-    from zmpmpc.online.push_table import make_adjuster
-    from zmpmpc.sim import preset
-    from zmpmpc.wholebody.experiments import forward_then_in_place_plan
-    from zmpmpc.wholebody.walk import WalkConfig, walk
+    from zmpmpc.studies.push_table import make_adjuster
+    from zmpmpc.plants.hrp2.sim import preset
+    from zmpmpc.studies.experiments import forward_then_in_place_plan
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
 
     assert WalkConfig().swing_landing_height == "liftoff"
     r = walk(forward_then_in_place_plan(), make_adjuster("all"), config=WalkConfig(contact_log_every=0),
@@ -156,8 +156,8 @@ def test_diagnose_logs_agree_with_the_physics_of_a_short_run():
     0.6 mm rms while walking, docs/wholebody.md)."""
     pytest.importorskip("placo")
     pytest.importorskip("mujoco")
-    from zmpmpc.wholebody.diagnose import diagnose
-    from zmpmpc.wholebody.walk import MODEL_COM_HEIGHT
+    from zmpmpc.studies.diagnose import diagnose
+    from zmpmpc.plants.hrp2.adapter import MODEL_COM_HEIGHT
 
     res, rows = diagnose("fig11", "offline", terrain="flat", short=True)
     assert res.status == "ok", res.reason
@@ -180,7 +180,7 @@ def test_diagnose_logs_agree_with_the_physics_of_a_short_run():
 
 
 def test_diagnose_bad_input_is_a_clear_error():
-    from zmpmpc.wholebody.diagnose import diagnose
+    from zmpmpc.studies.diagnose import diagnose
 
     with pytest.raises(ValueError, match="configuration must be one of"):
         diagnose("fig11", "none")

@@ -6,8 +6,8 @@ import pytest
 pytest.importorskip("placo")
 pytest.importorskip("mujoco")
 
-from zmpmpc.wholebody.ik import WholeBodyIK, foot_transform  # noqa: E402
-from zmpmpc.wholebody.walk import WalkConfig, walk, walk_plan  # noqa: E402
+from zmpmpc.plants.hrp2.ik import WholeBodyIK, foot_transform  # noqa: E402
+from zmpmpc.plants.hrp2.adapter import WalkConfig, walk, walk_plan  # noqa: E402
 
 
 def test_ik_reaches_com_and_feet_targets():

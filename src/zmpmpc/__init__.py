@@ -17,6 +17,7 @@ Example::
     zmpmpc.alpha(gains, m=30)   # d p_gen(k_s+1) / d x_f^{n+1}, step ends 0.3 s ahead
 """
 
+from zmpmpc import _moved
 from zmpmpc.cart_table import CartTable
 from zmpmpc.footsteps import (
     FootstepPlan,
@@ -31,7 +32,9 @@ from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.preview import PreviewGains, preview_gains
 from zmpmpc.sensitivity import alpha, beta, extension_for, footstep_change
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+_moved.install()  # the 0.1 module paths (zmpmpc.online.*, zmpmpc.wholebody.*, ...), deprecated
 
 __all__ = [
     "CartTable",

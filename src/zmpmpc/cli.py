@@ -33,7 +33,7 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 _RST = (
-    (re.compile(r":[a-z]+:`~?([^`]+)`"), r"\1"),  # :func:`zmpmpc.sim.preset` -> zmpmpc.sim.preset
+    (re.compile(r":[a-z]+:`~?([^`]+)`"), r"\1"),  # :func:`zmpmpc.x.f` -> zmpmpc.x.f
     (re.compile(r"``([^`]+)``"), r"\1"),  # ``--out`` -> --out
 )
 

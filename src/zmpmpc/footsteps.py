@@ -271,7 +271,7 @@ class FootstepPlan:
         k = k0 .. k0 + n_samples - 1 (Eqs. 12-14); shape (n_samples, 2). The same function as
         :meth:`sample` at other times: there sample i is at t_start + i T, whose rounding depends on
         t_start, here sample k is at k T whichever window contains it, so the windows of successive
-        generation cycles overlap exactly (:class:`zmpmpc.online.reference_window.ReferenceWindow`)."""
+        generation cycles overlap exactly (:class:`zmpmpc.control.reference_window.ReferenceWindow`)."""
         k0 = integer_in("k0", k0, -(2**53))
         n_samples = integer_in("n_samples", n_samples, 1)
         T = positive("T", T)

@@ -118,7 +118,7 @@ class QPAdjuster:
         window: (start, end) fractions of the single support in which the QP may change the plan;
             None (default): the controller's ``StepLimits.adjust_window`` (Sec. VI: 0-80 %), else the
             analytic settings'. (0, 1) drops the paper's window: the swing redesign
-            (:mod:`zmpmpc.online.swing`) then limits a late change to what the foot can still reach.
+            (:mod:`zmpmpc.swing`) then limits a late change to what the foot can still reach.
         prepare_plan: let :meth:`prepare` make, before a walk, what its deciding cycles will look up (default True:
             the first deciding cycles of a walk then cost what later ones do; ~40-200 ms once per plan and process).
             False: the walk builds it at its deciding cycles (less work in total for many short walks on
@@ -210,7 +210,7 @@ class QPAdjuster:
         generation cycles at ``times`` [s] that fall in the adjustment window (this adjuster's ``window``, else
         ``adjust_window``, else the analytic settings'), so that the walk's first deciding cycles cost what later
         ones do. The decisions are the same (the cached data depend on the phase alone). The pattern controller
-        calls it at the start of an online run (:meth:`zmpmpc.online.controller.PatternController.start`).
+        calls it at the start of an online run (:meth:`zmpmpc.control.controller.PatternController.start`).
         Returns the number of phases (templates) made."""
         prep = getattr(self.formulation_impl, "prepare", None)
         if prep is None or not (self.cached and self.prepare_plan):

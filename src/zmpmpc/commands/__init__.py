@@ -114,10 +114,10 @@ class LazyChoices:
 
 
 def _terrain_presets() -> Iterable[str]:
-    from zmpmpc.sim.terrain import PRESETS  # imports zmpmpc.sim (MuJoCo): only when needed
+    from zmpmpc.plants.hrp2.sim.terrain import PRESETS  # imports zmpmpc.plants.hrp2.sim (MuJoCo): only when needed
 
     return list(PRESETS)
 
 
-#: the names of :func:`zmpmpc.sim.preset`, for ``--terrain`` options
+#: the names of :func:`zmpmpc.plants.hrp2.sim.preset`, for ``--terrain`` options
 TERRAIN_CHOICES = LazyChoices(_terrain_presets, fallback=("flat", "edge14", "edge28", "complex"))

@@ -70,8 +70,8 @@ class _Recorder:
 
 def record(quick: bool, recorder: bool = False):
     from zmpmpc.footsteps import walk_forward
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.plant import push
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.plants.lipm.plant import push
 
     plan = walk_forward(4 if quick else 6)
     ts = plan.step_start_times()

@@ -12,7 +12,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("demo", help="the HRP-2 walks the embedded scenario in MuJoCo (plots, video, summary)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     from zmpmpc.commands import TERRAIN_CHOICES
-    from zmpmpc.wholebody.demo import DemoScenario  # numpy only (no MuJoCo import)
+    from zmpmpc.studies.demo import DemoScenario  # numpy only (no MuJoCo import)
 
     p.add_argument("--out", default="out/demo", help="output folder (default: %(default)s)")
     p.add_argument("--adjuster", default="all",
@@ -34,8 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from zmpmpc.online.push_table import CONFIGURATIONS, QP_CONFIGURATIONS
-    from zmpmpc.wholebody.demo import DemoScenario, run_demo
+    from zmpmpc.studies.push_table import CONFIGURATIONS, QP_CONFIGURATIONS
+    from zmpmpc.studies.demo import DemoScenario, run_demo
 
     if args.adjuster not in CONFIGURATIONS and args.adjuster not in QP_CONFIGURATIONS:
         raise ValueError(f"--adjuster must be one of {', '.join(CONFIGURATIONS + tuple(QP_CONFIGURATIONS))}, "

@@ -9,7 +9,7 @@ import pathlib
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     from zmpmpc.adjusters import ALIASES
-    from zmpmpc.online.push_table import QP_CONFIGURATIONS
+    from zmpmpc.studies.push_table import QP_CONFIGURATIONS
 
     p = subparsers.add_parser(
         "push-table",
@@ -36,7 +36,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         f"on mujoco also qp,qp-f4); QP rows: {', '.join(QP_CONFIGURATIONS)} (qp = qp-f5); "
                         f"aliases: {', '.join(f'{a} = {n}' for a, n in ALIASES.items())}")
     p.add_argument("--bound", action="store_true",
-                   help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.online.bound, LIPM only), "
+                   help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.studies.bound, LIPM only), "
                         "their percentages and bound_fraction.png")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.set_defaults(run=run)
@@ -45,8 +45,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from zmpmpc.online.push_table import PHASES, push_table
-    from zmpmpc.online.scenarios import DIRECTIONS
+    from zmpmpc.studies.push_table import PHASES, push_table
+    from zmpmpc.studies.scenarios import DIRECTIONS
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
     if args.adjusters is not None and not rows:
         raise ValueError(f"--adjusters must name at least one configuration, got {args.adjusters!r}")
-    from zmpmpc.online.push_table import CONFIGURATIONS, MUJOCO_CONFIGURATIONS
+    from zmpmpc.studies.push_table import CONFIGURATIONS, MUJOCO_CONFIGURATIONS
 
     n_rows = len(rows) if rows else len(MUJOCO_CONFIGURATIONS if args.plant == "mujoco" else CONFIGURATIONS)
     total = (2 if args.quick else len(DIRECTIONS) * len(PHASES)) * (n_rows + (2 if args.bound else 0))

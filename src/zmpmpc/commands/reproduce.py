@@ -1,7 +1,7 @@
 """``zmpmpc reproduce FIG... --out DIR``: regenerate the paper's figures and their key numbers.
 
 The LIPM figures (fig2 ... fig8, gaits) take seconds. The robot figures fig11, fig13, fig15 are the
-paper's HRP-2 experiments on the MuJoCo model (:mod:`zmpmpc.wholebody.experiments`): each walks its
+paper's HRP-2 experiments on the MuJoCo model (:mod:`zmpmpc.studies.experiments`): each walks its
 terrain with offline, shift, all and qp (about 10 s simulated each, about real time) and renders a
 video of the ``all`` run (30 fps offscreen, ``MUJOCO_GL=egl``; minutes without a GPU) unless
 ``--no-video``.
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"FIG must be among {', '.join(FIGURES)} or 'all'; unknown: {', '.join(unknown)}")
     confs = None
     if args.configurations is not None:
-        from zmpmpc.wholebody.experiments import CONFIGURATIONS
+        from zmpmpc.studies.experiments import CONFIGURATIONS
 
         confs = tuple(c.strip() for c in args.configurations.split(",") if c.strip())
         bad = [c for c in confs if c not in CONFIGURATIONS]

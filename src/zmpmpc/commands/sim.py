@@ -20,7 +20,7 @@ from typing import Any
 
 from zmpmpc.commands import TERRAIN_CHOICES, rounded
 
-#: the terrain presets of zmpmpc.sim.preset (listed lazily: building the parser imports no MuJoCo)
+#: the terrain presets of zmpmpc.plants.hrp2.sim.preset (listed lazily: building the parser imports no MuJoCo)
 TERRAINS = TERRAIN_CHOICES
 
 
@@ -74,7 +74,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _sim(args: argparse.Namespace) -> Any:
-    from zmpmpc.sim import Hrp2Sim, preset
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
 
     try:
         return Hrp2Sim(args.model, terrain=preset(args.terrain))
@@ -86,7 +86,7 @@ def stand_stats(sim: Any, seconds: float, every: int = 10) -> dict[str, Any]:
     """Run ``seconds`` and summarise the measured ZMP against the contact support polygon."""
     import numpy as np
 
-    from zmpmpc.sim import measured_zmp, polygon_margin, support_polygon
+    from zmpmpc.plants.hrp2.sim import measured_zmp, polygon_margin, support_polygon
 
     zs, margins, ts = [], [], []
 
@@ -142,7 +142,7 @@ def run_stand(args: argparse.Namespace) -> int:
 
 
 def _png(sim: Any, path: pathlib.Path) -> None:
-    from zmpmpc.sim.render import RenderError, render_png
+    from zmpmpc.plants.hrp2.sim.render import RenderError, render_png
 
     try:
         print(f"wrote {render_png(sim, path)}")
@@ -151,7 +151,7 @@ def _png(sim: Any, path: pathlib.Path) -> None:
 
 
 def _falls(sim: Any, force: float, args: argparse.Namespace) -> bool:
-    from zmpmpc.sim import Push
+    from zmpmpc.plants.hrp2.sim import Push
 
     sim.reset()
     sim.run(args.at)
@@ -161,7 +161,7 @@ def _falls(sim: Any, force: float, args: argparse.Namespace) -> bool:
 
 
 def run_push(args: argparse.Namespace) -> int:
-    from zmpmpc.sim import Push
+    from zmpmpc.plants.hrp2.sim import Push
 
     Push(max(args.force, 0.0), args.direction, args.duration)  # validates the arguments
     if args.force < 0:
@@ -186,8 +186,8 @@ def run_push(args: argparse.Namespace) -> int:
                       waist_final_m=[float(x) for x in sim.base_pose()[0]])
         f = _write(args.out, "push.json", result)
         if args.mp4:
-            from zmpmpc.sim import Push as P
-            from zmpmpc.sim.render import record_mp4
+            from zmpmpc.plants.hrp2.sim import Push as P
+            from zmpmpc.plants.hrp2.sim.render import record_mp4
 
             sim.reset()
             sim.add_push(P(args.force, args.direction, args.duration, start=args.at))
@@ -198,7 +198,7 @@ def run_push(args: argparse.Namespace) -> int:
 
 
 def run_render(args: argparse.Namespace) -> int:
-    from zmpmpc.sim.render import record_mp4, render_png
+    from zmpmpc.plants.hrp2.sim.render import record_mp4, render_png
 
     sim = _sim(args)
     suffix = args.out.suffix.lower()
@@ -213,7 +213,7 @@ def run_render(args: argparse.Namespace) -> int:
 
 
 def run_view(args: argparse.Namespace) -> int:
-    from zmpmpc.sim.render import RenderError, view
+    from zmpmpc.plants.hrp2.sim.render import RenderError, view
 
     try:
         view(_sim(args), seconds=args.seconds)

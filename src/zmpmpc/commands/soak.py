@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from zmpmpc.online.soak import soak
+    from zmpmpc.studies.soak import soak
 
     if args.n < 1:
         raise ValueError(f"--n must be >= 1, got {args.n}")

@@ -18,11 +18,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     from zmpmpc.commands import TERRAIN_CHOICES  # the names are listed (imported) only by walk --help / walk
 
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
-                   help="terrain preset of zmpmpc.sim.preset: %(choices)s (default: %(default)s)")
+                   help="terrain preset of zmpmpc.plants.hrp2.sim.preset: %(choices)s (default: %(default)s)")
     p.add_argument("--adjuster", default="all", help="adjuster name (online mode), default all")
     p.add_argument("--offline", action="store_true", help="generate the pattern once (no regeneration)")
     p.add_argument("--gait", default=None, choices=("forward_0.2", "forward_0.25", "sideways", "in_place", "turning"),
-                   help="a gait of zmpmpc.wholebody.gaits with 8 walking steps "
+                   help="a gait of zmpmpc.studies.gaits with 8 walking steps "
                         "(default: forward, --steps/--step-length)")
     p.add_argument("--estimator", default="measured", choices=("measured", "commanded", "truth"),
                    help="state estimate the pattern is regenerated from (default: %(default)s, the paper's loop)")
@@ -40,13 +40,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
 
-    from zmpmpc.sim import Push, preset
-    from zmpmpc.wholebody.walk import MODEL_MASS, WalkConfig, walk, walk_plan
+    from zmpmpc.plants.hrp2.sim import Push, preset
+    from zmpmpc.plants.hrp2.adapter import MODEL_MASS, WalkConfig, walk, walk_plan
 
     if args.push_bw < 0 or args.push_bw > 2:
         raise ValueError(f"--push-bw must be in [0, 2], got {args.push_bw}")
     if args.gait is not None:
-        from zmpmpc.wholebody.gaits import gait
+        from zmpmpc.studies.gaits import gait
 
         plan = gait(args.gait)
     else:
@@ -101,8 +101,8 @@ def _render(plan, args, cfg, pushes, path: Path) -> None:
     import imageio.v2 as imageio
     import mujoco
 
-    from zmpmpc.sim import Hrp2Sim, preset
-    from zmpmpc.wholebody.walk import walk
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+    from zmpmpc.plants.hrp2.adapter import walk
 
     sim = Hrp2Sim(terrain=preset(args.terrain))
     renderer = mujoco.Renderer(sim.model, 480, 640)

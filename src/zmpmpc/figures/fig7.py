@@ -6,7 +6,7 @@ import pathlib
 
 import numpy as np
 
-from zmpmpc.figures._style import pyplot, save
+from zmpmpc._style import pyplot, save
 from zmpmpc.finite_differences import beta_fd
 from zmpmpc.preview import preview_gains
 from zmpmpc.sensitivity import beta

@@ -1,7 +1,7 @@
 """Fig. 8: the torso (CoM) position suddenly shifted forward by 0.05 m in the middle of a step while
 walking forward at 0.25 m/step; designed vs generated reference ZMP (Sec. V-C).
 
-The online loop of :mod:`zmpmpc.online.loop` runs on the LIPM plant with no adjuster (strategy a
+The online loop of :mod:`zmpmpc.plants.lipm.adapter` runs on the LIPM plant with no adjuster (strategy a
 only, the preview control from the actual state). Reported: the largest divergence of the generated
 from the designed reference ZMP (paper: 0.075 m), the step timing used, the divergence for other
 step durations and for the other acceleration estimate, and the open-loop prediction of the preview
@@ -18,7 +18,7 @@ import pathlib
 
 import numpy as np
 
-from zmpmpc.figures._style import pyplot, save
+from zmpmpc._style import pyplot, save
 
 SHIFT = 0.05
 PAPER_DIVERGENCE = 0.075
@@ -32,9 +32,9 @@ def shift_time(plan, step: int = 3) -> float:
 
 def divergence_run(step_duration: float = 0.8, acceleration_estimate: str = "zmp", shift: float = SHIFT):
     """(RunResult, shift time, max |p_gen_x - p_des_x| after the shift)."""
-    from zmpmpc.online.loop import LoopConfig, run
-    from zmpmpc.online.plant import CoMShift
-    from zmpmpc.online.scenarios import forward_walk
+    from zmpmpc.plants.lipm.adapter import LoopConfig, run
+    from zmpmpc.plants.lipm.plant import CoMShift
+    from zmpmpc.studies.scenarios import forward_walk
 
     plan = forward_walk(n_walking_steps=6, step_duration=step_duration)
     t_s = shift_time(plan)
@@ -64,9 +64,9 @@ def open_loop_prediction(shift: float = SHIFT, acceleration_estimate: str = "zmp
 
 def torso_to_com_shift(shift: float = SHIFT) -> float | None:
     """The CoM shift [m] of the HRP-2-class model when its torso moves ``shift`` forward with the feet
-    fixed (whole-body IK in PlaCo, :mod:`zmpmpc.wholebody`); None without PlaCo installed."""
+    fixed (whole-body IK in PlaCo, :mod:`zmpmpc.plants.hrp2.torso_shift`); None without PlaCo installed."""
     try:
-        from zmpmpc.wholebody import com_shift_for_torso_shift
+        from zmpmpc.plants.hrp2.torso_shift import com_shift_for_torso_shift
 
         return float(com_shift_for_torso_shift(np.array([shift, 0.0, 0.0]))[0])
     except ImportError:

@@ -19,14 +19,14 @@ import pathlib
 
 import numpy as np
 
-from zmpmpc.figures._style import pyplot, save
+from zmpmpc._style import pyplot, save
 
 MARGIN = 0.03
 
 
 def sideways_case(adjuster: str = "all"):
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import PushSpec, sideways_walk
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import PushSpec, sideways_walk
 
     plan = sideways_walk(n_cycles=4)
     pushes = [PushSpec(step=2, phase=0.4, fraction_bw=0.5, direction="outward"),
@@ -35,8 +35,8 @@ def sideways_case(adjuster: str = "all"):
 
 
 def in_place_case(adjuster: str = "all"):
-    from zmpmpc.online.loop import run
-    from zmpmpc.online.scenarios import PushSpec, stepping_in_place
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.scenarios import PushSpec, stepping_in_place
 
     plan = stepping_in_place(n_walking_steps=8)
     pushes = [PushSpec(step=3, phase=0.4, fraction_bw=0.6, direction="forward"),

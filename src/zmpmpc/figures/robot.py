@@ -1,6 +1,6 @@
 """The paper's HRP-2 experiments (Sec. VII, Figs. 11, 13, 15) as reproduced figures: the MuJoCo
 HRP-2-class model walks each terrain with ``offline``, ``shift``, ``all`` and ``qp``
-(:mod:`zmpmpc.wholebody.experiments`, which carries the method). Needs mujoco, placo, matplotlib;
+(:mod:`zmpmpc.studies.experiments`, which carries the method). Needs mujoco, placo, matplotlib;
 imported only when a robot figure is asked for."""
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ def make_robot(name: str, out_dir: pathlib.Path, video: bool = True, short: bool
     """Run experiment ``name`` into ``out_dir`` (``<name>_hrp2.png``, ``<name>_hrp2_top.png``,
     ``<name>_hrp2.mp4`` unless ``video=False``); return its numbers (written as ``<name>.json``
     by the caller). ``terrain``: another terrain preset under the experiment's plan; ``walk_config``:
-    :class:`~zmpmpc.wholebody.walk.WalkConfig` fields set for every configuration (non-default loops)."""
-    from zmpmpc.wholebody.experiments import CONFIGURATIONS, run_experiment
+    :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration (non-default loops)."""
+    from zmpmpc.studies.experiments import CONFIGURATIONS, run_experiment
 
     return run_experiment(name, out_dir, CONFIGURATIONS if configurations is None else configurations,
                           video=video, short=short, progress=progress, terrain=terrain, walk_config=walk_config)

@@ -1,5 +1,5 @@
 """Fig. 11 on the MuJoCo HRP-2-class model: walking sideways over 14 mm edges along the walking direction (Sec. VII-A).
-See :mod:`zmpmpc.wholebody.experiments` (terrain, plan, configurations, plots, video)."""
+See :mod:`zmpmpc.studies.experiments` (terrain, plan, configurations, plots, video)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Fig. 13 on the MuJoCo HRP-2-class model: forward,
 then stepping in place with a 28 mm edge under the sole (Sec. VII-B).
-See :mod:`zmpmpc.wholebody.experiments` (terrain, plan, configurations, plots, video)."""
+See :mod:`zmpmpc.studies.experiments` (terrain, plan, configurations, plots, video)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Fig. 15 on the MuJoCo HRP-2-class model: forward walking over a complex terrain, our layout (Sec. VII-C).
-See :mod:`zmpmpc.wholebody.experiments` (terrain, plan, configurations, plots, video)."""
+See :mod:`zmpmpc.studies.experiments` (terrain, plan, configurations, plots, video)."""
 
 from __future__ import annotations
 

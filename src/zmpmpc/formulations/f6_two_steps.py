@@ -51,7 +51,7 @@ e_0 in one interval [e_a, e_b] of ``E0_EDGES`` per candidate (sigma_0 in [sigma_
 sigma_0n e^{omega e_b}], e_b <= e_max = max_step_duration - T_n); e_1 in {0, 0.2 s} within
 [0, max_step_duration - T_{n+1}]; the swing reach: x_f^{n+1} + d_1 inside the interval the foot in
 the air can still land in by the touchdown t_ss_end + e_a (``reachable_interval`` of
-``online/swing.py`` per world axis from the foot's state now, given by :class:`SwingReplica`, the
+``swing.py`` per world axis from the foot's state now, given by :class:`SwingReplica`, the
 controller's swing trajectory replayed; reach grows with time, so e_a's reach is inside e_0's).
 Every candidate QP is feasible (x = the plan unchanged is), so f6 never needs the analytic fallback
 for infeasibility. When foot n+2 does not exist (the last step), the terminal term is on xi_1
@@ -459,7 +459,7 @@ def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
 
 class SwingReplica:
     """The adjuster's model of the swing foot n+1: the controller's swing trajectory
-    (:class:`zmpmpc.online.swing.SwingTrajectory`, created from the plan at the first decision of
+    (:class:`zmpmpc.swing.SwingTrajectory`, created from the plan at the first decision of
     step n as ``controller.swing_for_step`` creates it at the step's first cycle) with every plan
     edit of f6's decisions applied as the controller applies them (extension: redesign to the same
     target at the later touchdown; footstep: the target clipped to the landing area, redesigned).
@@ -467,13 +467,13 @@ class SwingReplica:
     is applied as a redesign at that cycle). It gives the reach of the foot for a touchdown time."""
 
     def __init__(self, limits: Any = None) -> None:
-        from zmpmpc.online.swing import SwingLimits
+        from zmpmpc.swing import SwingLimits
 
         self.limits = limits if limits is not None else SwingLimits()
         self.swings: dict[int, Any] = {}
 
     def get(self, plan, n: int, t: float):
-        from zmpmpc.online.swing import SwingTrajectory
+        from zmpmpc.swing import SwingTrajectory
 
         t_ss0, t_ss1 = plan.single_support_interval(n)
         target = plan.footsteps[n + 1, :2]
@@ -492,7 +492,7 @@ class SwingReplica:
         """(lo, hi) per touchdown time: the landing points the foot reaches (``reachable_interval``
         per axis from its state at t, or from rest at lift-off); an axis that cannot meet the
         limits keeps its target (lo = hi = target), as ``SwingTrajectory.redesign`` does."""
-        from zmpmpc.online.swing import reachable_interval
+        from zmpmpc.swing import reachable_interval
 
         sw = self.get(plan, n, t)
         if t <= sw.t_liftoff:

@@ -1,0 +1,818 @@
+"""The MuJoCo HRP-2-class model as a plant adapter of the pattern controller, and :func:`walk`.
+
+Below the controller (:class:`~zmpmpc.control.controller.PatternController`, generation every
+20 ms), :class:`Hrp2Adapter` is the robot at 1 ms (Fig. 3):
+
+1. **Estimator** (``estimator=``): ``'measured'`` = :class:`~zmpmpc.plants.hrp2.estimator.
+   StateEstimator` (measured joint angles, chest IMU attitude, F/T contacts, stance-foot anchor,
+   LIPM Kalman filter: the actual CoM as the robot knows it, Sec. IV; handed on in the plan's
+   frame anchored at the supporting feet, ``WalkConfig.estimate_frame``); ``'commanded'`` = the CoM
+   of the IK model at the *commanded* joint angles, corrected by the feet's measured positions and
+   the IMU's attitude error, of which only the share ``estimator_gain`` of the low-passed deviation
+   enters (kappa = 0: regeneration from the commanded state); ``'truth'`` = MuJoCo's CoM.
+2. **Stabiliser** (``stabilizer=``): a :class:`~zmpmpc.plants.hrp2.stabilizer.Stabilizer` (DCM / ZMP
+   feedback p_d, its distribution onto the feet, ankle damping and foot force difference control
+   that modify the sole targets), or ``None`` with the ZMP feedback on the CoM target
+   d(dc)/dt = K (p_meas - p_gen) - dc / T_leak.
+3. **Whole-body IK** in PlaCo (:class:`~zmpmpc.plants.hrp2.ik.WholeBodyIK`): CoM at (x, y, h), trunk
+   upright, soles at the (stabilised) targets from :meth:`PatternController.feet` (at the measured
+   ground height, ``ground_adaptation``; the swing sole with its landing correction,
+   ``swing_feedback``) -> 30 joint angles -> MuJoCo position servos. An IK failure keeps the
+   previous joint targets for that tick (counted in ``signals['ik_failed']``), never stops the loop.
+4. **Falls**: waist below 0.45 m or tilted > 45 deg (every 10 ms); at the end also the capture
+   point inside the final support polygon (within ``stand_tol``).
+
+Walking-loop time is the plan's time (t0 = 0); the simulation first stands ``calibration`` s at
+the initial pose (servo sag settles; the ``commanded`` estimator calibrates its offsets) and
+pushes are scheduled in walking-loop time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from zmpmpc._validate import integer_in, nonnegative, positive
+from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
+from zmpmpc.generator import CoMState
+from zmpmpc.control.closed_loop import RunResult, closed_loop
+from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
+from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
+from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
+
+#: Lateral distance of the soles of the half-sitting model [m] (hrp2_params: 2 (0.060 + 0.035)).
+MODEL_STEP_WIDTH = round(hrp2_stance_width(), 12)
+#: Total mass of the model [kg] (hrp2_params).
+MODEL_MASS = hrp2_mass()
+#: CoM height of the cart-table model on the robot: the model's half-sitting CoM height [m].
+MODEL_COM_HEIGHT = 0.81
+#: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
+MODEL_ZMP_LAG = 0.037
+ESTIMATORS = ("measured", "commanded", "truth")
+ESTIMATE_FRAMES = ("support", "world")
+SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
+SWING_FEEDBACK_AXES = ("heading", "both")
+SWING_LANDING_HEIGHTS = ("plan", "liftoff")
+
+
+def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
+              step_width: float = MODEL_STEP_WIDTH, t_start: float = 1.0, t_final: float = 1.0,
+              first_swing: str = "right") -> FootstepPlan:
+    """Forward walking for the MuJoCo model: ``n_steps`` moves of ``step_length`` [m] (plus the
+    closing step), standing steps of ``t_start`` / ``t_final`` s at both ends."""
+    n_steps = integer_in("n_steps", n_steps, 1)
+    x = step_length * np.arange(n_steps + 1)
+    body = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
+    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+
+
+def _default_stabilizer() -> Any:
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+
+    return StabilizerConfig(zmp_lag=MODEL_ZMP_LAG)
+
+
+def _robot_controller_config() -> ControllerConfig:
+    return ControllerConfig(pattern=PatternConfig(h=MODEL_COM_HEIGHT, acceleration_estimate="generated"),
+                            limits=hrp2_limits())
+
+
+@dataclass(frozen=True)
+class WalkConfig(RunConfig):
+    """Settings of a walk of the MuJoCo HRP-2: the controller's tree plus the robot's 1 ms layer.
+
+    Attributes:
+        controller: pattern (h = the model's 0.81 m), step limits (the model's sole, landing area
+            with the model's 0.19 m neutral width, swing height 0.04 m).
+        estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
+            'commanded' or 'truth' (module docstring).
+        estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
+        vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
+        calibration: standing time before the plan starts [s].
+        stabilizer: a :class:`~zmpmpc.plants.hrp2.stabilizer.StabilizerConfig` (default: Kajita's
+            poles placed for :data:`MODEL_ZMP_LAG`), or None (p_d = p_gen). The demanded ZMP p_d is
+            realised through the CoM target, d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
+            (``zmp_feedback`` K [1/s], ``zmp_feedback_leak`` T_leak [s], ``zmp_feedback_max`` [m];
+            K = 0 switches it off), and by the stabiliser's sole corrections.
+        settle_time: simulated time after the plan's end [s]; stand_tol: final capture-point check [m].
+        ik_iterations: PlaCo QP iterations per 1 ms; swing_hard: swing foot as a hard IK task.
+        contact_log_every: log the measured ZMP's margin inside the contact polygon every this
+            many ms (0 = never; the push tables do not need it).
+        stabilizer_feet: apply the stabiliser's sole corrections (ankle damping, force difference).
+        estimate_frame: frame of the 'measured' estimate handed to the pattern and the stabiliser.
+            ``'support'`` (default): the plan's frame, anchored at the supporting feet: the estimated
+            CoM and ZMP are shifted by delta = sum_f w_f (p_plan,f - p_est,f) over the feet in
+            contact (w_f = f_z,f / sum f_z, horizontal), so that they keep their position *relative
+            to the real support* while the references (footsteps, soles, support polygon) are the
+            plan's; the velocity is not changed (the shift is a relabelling, not a motion).
+            ``'world'``: the estimator's leg-odometry world frame (the real feet land off the plan,
+            so it drifts away from the plan's frame step by step: 4 cm after 8 steps of 0.2 m).
+        ground_adaptation: with the 'measured' estimator, the sole targets take the ground height the
+            robot measured (the terrain is unknown to the plan, whose ground is z = 0): the standing
+            soles start at their measured heights; a foot in contact (F/T) that the plan does not
+            swing, or that touches down early while descending, has its target height moved to its
+            anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
+            to the anchor at once, so the servo stops pressing the sole into the ground, and for the
+            rest of that swing the target never goes below the highest surface it touched, even
+            when the contact chatters on a tile's edge: before, each contact loss dropped the target
+            back onto the swing trajectory, 14 mm into the fig11 tile, and the sole bounced with up
+            to 2.2 kN; docs/experiments.md); a swing
+            starts at the height it lifted off from and lands at the height of
+            ``swing_landing_height``, z = z_bump(s) + (1 - s) z_liftoff + s z_land.
+            The CoM target is h above the supporting ground (the f_z-weighted mean height of the
+            feet in contact, low-passed with 0.1 s). Without it a sole resting on a 14 mm tile is
+            commanded 14 mm into it.
+        ground_tau: time constant of that height adaptation [s].
+        swing_landing_height: z_land of a swing with ``ground_adaptation``: ``'liftoff'`` (default)
+            z_land = z_liftoff, the ground is assumed to continue at the height the sole left (the
+            robot has no terrain map; a sole that meets a higher tile touches down early, handled
+            as above; a lower floor is not searched for: the target stays at z_liftoff until the
+            sole touches; `all` walks the 14 mm steps down off the fig15 tiles, larger ones are untested);
+            ``'plan'``: z_land = 0, the
+            plan's ground (the former default: standing on the fig13 platform, every swing aimed
+            28 mm below the platform's top, touched down early and rolled the stance sole onto its
+            heel edge; docs/experiments.md, the diagnosis).
+        swing_feedback: with the 'measured' estimator, the swing sole's IK target is corrected
+            along its heading u by the integral of its measured error, c' = u . (x_plan - x_meas) / tau,
+            |c| <= 2 cm, x_meas its estimated position in the support-anchored frame; c is held in
+            single support and returns to 0 in dual support (0.1 s). Without it the servos' static sag (the body stands
+            0.35 deg backward of the IK model) lands every swing about 5 mm ahead relative to the
+            stance foot: harmless on flat ground in the support frame, but stepping in place on
+            edge28 it walked the heels off the edge in 8 steps. Along u only: laterally the error
+            is the swing's tracking lag, which the integral turned into an 8 mm overshoot of the
+            sideways steps (the right sole then landed on the edge of edge14's tile and the robot
+            fell with `shift`). ``swing_feedback_tau`` = tau [s].
+        swing_feedback_error: what x_meas is in that integral (docs/wholebody.md, Landings: each
+            variant on fig15, the demo, edge14/edge28 and the push cells). ``'measured'`` (default):
+            x_kin, the sole from the measured joints; forward, it carries the swing's tracking lag
+            (about v T along u), which the integral collects on every swing (fig15 `all` falls,
+            c at its 2 cm clip). ``'motion'``: x_kin + ((x_pred - x_kin) . m) m, the lag along the
+            swing's direction of motion m (start -> target; none removed below 1 cm of travel)
+            taken out, with x_pred the sole from the *commanded* joints of its leg on the measured
+            base (:meth:`~zmpmpc.plants.hrp2.estimator.StateEstimator.sole_position_commanded`: the
+            real base's lean and the stance leg's sag, not the swing leg's lag). ``'commanded_leg'``:
+            x_pred in every direction. ``'feedforward'``: no integral of the sole error; c follows
+            -u . b with first-order lag tau, b = (x_pred + delta) - x_ik the real base's offset at
+            the sole (x_ik the IK model's sole at the same commanded joints: neither the swing's lag
+            nor the IK's residual enters).
+        swing_feedback_axes: ``'heading'`` (default, the correction along u) or ``'both'`` (x and y).
+        state_blend: share b in [0, 1] of the measured error that enters the generation's initial
+            state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
+            current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
+            (default), 0 = from the reference (the stabiliser alone sees the error).
+        sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
+            pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
+            the standing calibration (the servos sag under the load: 3.4 mm backward here).
+
+    ``WalkConfig.of(regenerate=False, estimator='truth', ...)`` sets any field of the tree by name.
+    """
+
+    controller: ControllerConfig = field(default_factory=_robot_controller_config)
+    estimator: str = "measured"
+    estimator_gain: float = 0.0
+    vel_tau: float = 0.02
+    zmp_tau: float = 0.01
+    calibration: float = 0.2
+    stabilizer: Any = field(default_factory=_default_stabilizer)
+    stabilizer_feet: bool = True
+    estimate_frame: str = "support"
+    ground_adaptation: bool = True
+    ground_tau: float = 0.02
+    swing_feedback: bool = True
+    swing_feedback_tau: float = 0.05
+    swing_feedback_error: str = "measured"
+    swing_feedback_axes: str = "heading"
+    swing_landing_height: str = "liftoff"
+    state_blend: float = 1.0
+    sag_compensation: bool = False
+    zmp_feedback: float = 4.0
+    zmp_feedback_leak: float = 0.1
+    zmp_feedback_max: float = 0.03
+    settle_time: float = 1.0
+    stand_tol: float = 0.03
+    ik_iterations: int = 1
+    swing_hard: bool = True
+    contact_log_every: int = 10
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.controller, ControllerConfig):
+            raise ValueError(f"WalkConfig.controller must be a ControllerConfig, got {self.controller!r}")
+        if self.estimator not in ESTIMATORS:
+            raise ValueError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
+        if not 0.0 <= self.estimator_gain <= 1.0:
+            raise ValueError(f"estimator_gain must be in [0, 1], got {self.estimator_gain!r}")
+        if self.estimate_frame not in ESTIMATE_FRAMES:
+            raise ValueError(f"estimate_frame must be one of {ESTIMATE_FRAMES}, got {self.estimate_frame!r}")
+        positive("vel_tau", self.vel_tau)
+        positive("ground_tau", self.ground_tau)
+        if not (isinstance(self.state_blend, (int, float)) and 0.0 <= self.state_blend <= 1.0):
+            raise ValueError(f"state_blend must be in [0, 1], got {self.state_blend!r}")
+        positive("swing_feedback_tau", self.swing_feedback_tau)
+        if self.swing_feedback_error not in SWING_FEEDBACK_ERRORS:
+            raise ValueError(f"swing_feedback_error must be one of {SWING_FEEDBACK_ERRORS}, "
+                             f"got {self.swing_feedback_error!r}")
+        if self.swing_landing_height not in SWING_LANDING_HEIGHTS:
+            raise ValueError(f"swing_landing_height must be one of {SWING_LANDING_HEIGHTS}, "
+                             f"got {self.swing_landing_height!r}")
+        if self.swing_feedback_axes not in SWING_FEEDBACK_AXES:
+            raise ValueError(f"swing_feedback_axes must be one of {SWING_FEEDBACK_AXES}, "
+                             f"got {self.swing_feedback_axes!r}")
+        positive("zmp_tau", self.zmp_tau)
+        nonnegative("calibration", self.calibration)
+        if self.controller.limits.swing_limits.height > 0.2:
+            raise ValueError(f"swing height must be in (0, 0.2] m, got {self.controller.limits.swing_limits.height}")
+        nonnegative("settle_time", self.settle_time)
+        positive("stand_tol", self.stand_tol)
+        integer_in("ik_iterations", self.ik_iterations, 1, 20)
+        integer_in("contact_log_every", self.contact_log_every, 0, 1000)
+        nonnegative("zmp_feedback", self.zmp_feedback)
+        positive("zmp_feedback_leak", self.zmp_feedback_leak)
+        positive("zmp_feedback_max", self.zmp_feedback_max)
+
+
+
+class Hrp2Adapter:
+    """The MuJoCo HRP-2 with estimator, stabiliser and PlaCo IK behind the
+    :class:`~zmpmpc.control.closed_loop.Plant` interface (module docstring)."""
+
+    fall_every = 10
+
+    def __init__(self, config: WalkConfig, pushes: Sequence[Any] = (), terrain: Any = None, sim: Any = None,
+                 ik: Any = None) -> None:
+        from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
+        from zmpmpc.plants.hrp2.ik import WholeBodyIK
+
+        self.cfg = config
+        for p in pushes:
+            if not isinstance(p, Push):
+                raise ValueError(f"pushes must be zmpmpc.plants.hrp2.sim.Push objects, got {type(p).__name__}")
+        self.pushes = tuple(pushes)
+        if sim is None:
+            sim = Hrp2Sim(terrain=terrain)
+        else:
+            sim.reset()
+        self.sim = sim
+        self.ik = ik if ik is not None else WholeBodyIK(iterations=config.ik_iterations, swing_hard=config.swing_hard)
+        self.dt = sim.dt
+        if abs(self.dt - 0.001) > 1e-12:
+            raise ValueError(f"the simulation must run at dt = 1 ms, got {self.dt}")
+        self.omega = config.pattern.omega
+        self.estimator = None
+        self.stabilizer = None
+        self.timings = {"physics": 0.0, "estimator": 0.0, "stabilizer": 0.0, "ik": 0.0, "logging": 0.0}
+
+    # -------------------------------------------------------------------------- set-up
+    @property
+    def time(self) -> float:
+        """Walking-loop time [s] (the plan's time base)."""
+        return self.t0 + (self.sim.time - self.t_cal)
+
+    def start(self, controller: PatternController, n_ticks: int) -> CoMState:
+        from zmpmpc.plants.hrp2.sim import Push
+        from zmpmpc.plants.hrp2.ik import foot_transform
+
+        cfg, sim, ik = self.cfg, self.sim, self.ik
+        self.controller = controller
+        plan = controller.plan
+        self.t0 = plan.t0
+        self.h = cfg.pattern.h
+        T_waist = np.eye(4)
+        T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
+        T_waist[:3, 3] = sim.data.xpos[sim._trunk]
+        feet0 = controller.feet(plan.t0, 0)
+        self.adapt = cfg.ground_adaptation and cfg.estimator == "measured"
+        # sole target heights: the measured standing soles (the robot's kinematics at the start)
+        self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
+        self.z_lift = dict(self.foot_z)
+        self.early = {"left": False, "right": False}
+        self.z_touch: dict[str, float | None] = {"left": None, "right": None}
+        self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
+        self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
+        self.land_liftoff = cfg.swing_landing_height == "liftoff"
+        self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
+        for f in ("left", "right"):
+            feet0.position[f][2] += self.foot_z[f]
+        ik.set_state(sim.targets, T_waist)
+        c_h = np.array([*ik.p_world_com()[:2], self.h + self.z_ground])
+        Tl = foot_transform(feet0.position["left"], feet0.yaw["left"])
+        Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
+        self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
+        self.c0 = ik.p_world_com()[:2].copy()
+        if cfg.estimator == "measured":
+            from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
+
+            self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+        if cfg.stabilizer is not None:
+            from zmpmpc.plants.hrp2.stabilizer import Stabilizer
+
+            self.stabilizer = Stabilizer(cfg.stabilizer, omega=self.omega, mass=MODEL_MASS, dt=self.dt)
+        # stand at the commanded pose: the servos settle and the estimators calibrate
+        n_cal = int(round(cfg.calibration / self.dt))
+        sim.set_targets(self.q_cmd)
+        self.bias_c, self.bias_p = np.zeros(2), np.zeros(2)
+        self.sag = np.zeros(2)
+        est = self.estimator
+        if est is not None:
+            est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
+        n_p = 0
+        for _ in range(n_cal):
+            sim.step()
+            if est is not None:
+                imu = sim.imu()
+                e = est.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
+                               wrench_right=sim.ft("right"))
+                self.sag += e.com[:2] - self.c0
+                continue
+            c, p = self._raw_commanded()
+            self.bias_c += c - self.c0
+            if p is not None:
+                self.bias_p += p - self.c0
+                n_p += 1
+        if n_cal:
+            self.bias_c /= n_cal
+            self.sag /= n_cal
+        if n_p:
+            self.bias_p /= n_p
+        if cfg.estimator != "commanded":
+            self.bias_c[:], self.bias_p[:] = 0.0, 0.0
+        if not (cfg.sag_compensation and est is not None):
+            self.sag[:] = 0.0
+        self.t_cal = sim.time
+        for p in self.pushes:
+            sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
+        # estimator and filter state
+        self.dev_f = np.zeros(2)
+        self.dev_prev = np.zeros(2)
+        self.est_dev_v = np.zeros(2)
+        self.p_filt = self.c0.copy()
+        self.kv = min(1.0, self.dt / cfg.vel_tau)
+        self.kp = min(1.0, self.dt / cfg.zmp_tau)
+        self.d_com = np.zeros(2)
+        self.v_gen = np.zeros(2)
+        self.ik_failed = 0
+        self.delta = np.zeros(2)
+        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
+        K = n_ticks
+        self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi", "est", "delta")}
+        self.log3 = {k: np.full((K, 3), np.nan) for k in ("com_target", "com_true")}
+        self.log_feet = {k: np.full((K, 2, 3), np.nan) for k in ("feet_target", "feet_actual")}
+        self.log_margin = np.full(K, np.nan)
+        self.log_ss = np.zeros(K, dtype=bool)
+        self.log_ikf = np.zeros(K, dtype=bool)
+        # the 1 ms path appends its own values of tick k to ``_rows`` (one tuple: a list append is
+        # cheaper than eight array-row writes) and writes MuJoCo's rows directly; signals() moves
+        # the tuples into the arrays (the same floats) and fills ``com`` (= com_true x, y) and ``xi``
+        # (= com + vel / omega, elementwise: the same floats as per tick)
+        self._rows: list[tuple] = []
+        self._NAN2 = (np.nan, np.nan)
+        self._body_trunk = sim._trunk
+        import mujoco
+
+        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
+        self._mj_step = mujoco.mj_step
+        from zmpmpc.plants.hrp2.ik import foot_rows
+
+        self._foot_rows = foot_rows
+        from zmpmpc.plants.hrp2.sim import support_margin
+
+        self._support_margin = support_margin
+        self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
+        ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
+        (qa, qn), (ga, gn), _ = sim._imu_adr
+        lo = min(a for p in ft for a in p)
+        hi = max(a for p in ft for a in p) + 3
+        # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
+        self._ft_span = (slice(lo, hi), tuple(a - lo for p in ft for a in p))
+        self._imu_slices = (slice(qa, qa + qn), slice(ga, ga + gn))
+        self._sense()
+        return CoMState.at_rest(self.c0)
+
+    # -------------------------------------------------------------------------- sensing
+    def _raw_commanded(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """CoM of the IK model at the commanded joints, corrected by the feet's measured positions
+        (F_z-weighted) and the IMU's attitude error about the support; and the F/T ZMP."""
+        from zmpmpc.plants.hrp2.sim import measured_zmp
+
+        sim, ik = self.sim, self.ik
+        z = measured_zmp(sim)
+        if self.cfg.estimator == "truth":
+            return sim.com()[:2], z.combined
+        fzr, fzl = max(z.fz_right, 0.0), max(z.fz_left, 0.0)
+        wr = 0.5 if fzr + fzl < 1.0 else fzr / (fzr + fzl)
+        rob = ik.robot
+        p_cmd = {"right": rob.get_T_world_frame("right_foot")[:3, 3], "left": rob.get_T_world_frame("left_foot")[:3, 3]}
+        p_act = {f: sim.foot_pose(f)[0] for f in ("right", "left")}
+        shift = wr * (p_act["right"] - p_cmd["right"]) + (1 - wr) * (p_act["left"] - p_cmd["left"])
+        anchor = wr * p_cmd["right"] + (1 - wr) * p_cmd["left"]
+        from zmpmpc.plants.hrp2.estimator import quat_wxyz_to_rot
+
+        R_err = quat_wxyz_to_rot(sim.imu().quat) @ rob.get_T_world_frame("imu")[:3, :3].T
+        c_cmd3 = rob.com_world()
+        return (c_cmd3 + shift + (R_err - np.eye(3)) @ (c_cmd3 - anchor))[:2], z.combined
+
+    def _sense(self) -> None:
+        """Read the sensors after a physics step and update the estimate (every 1 ms)."""
+        t_e = time.perf_counter()
+        sim, cfg = self.sim, self.cfg
+        # Hrp2Sim.ft() and imu() read these sensordata ranges (the wrench sign flipped)
+        sd = sim.data.sensordata
+        span, (lf, lt, rf, rt) = self._ft_span
+        iq, ig = self._imu_slices
+        v = sd[span].tolist()
+        self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
+        self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
+        if self.estimator is not None:
+            est = self.estimator.update(q_meas=sim.data.qpos[sim._qsel], imu_quat=sd[iq], gyro=sd[ig],
+                                        wrench_left=self.ft_left, wrench_right=self.ft_right)
+            self.est = est
+            if cfg.estimate_frame == "support":
+                self._support_shift(est)
+            # python floats: the same sums as on the arrays' elements
+            dx, dy = self.delta.tolist()
+            ef = est._floats  # est.com, com_velocity, dcm, zmp as floats
+            cx, cy = ef[0], ef[1]
+            self.c_world = (cx, cy)
+            self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
+            self.c_now = np.array(self._c_xy)
+            self._v_xy = [ef[3], ef[4]]  # v_now: an array only where estimate() needs it
+            if est.zmp is None:
+                self.p_raw = None
+            else:
+                zx, zy = ef[8], ef[9]
+                px, py = zx + dx, zy + dy
+                self.p_raw = (px, py)  # the measured ZMP (x, y), python floats
+                pf = self.p_filt  # p_filt += kp (p_raw - p_filt), elementwise
+                f0, f1 = pf.tolist()
+                kp = self.kp
+                pf[0], pf[1] = f0 + kp * (px - f0), f1 + kp * (py - f1)
+        else:
+            c_raw, p_raw = self._raw_commanded()
+            self.p_raw = None if p_raw is None else p_raw - self.bias_p
+            ik_com = self.ik.robot.com_world()[:2]
+            dev = c_raw - self.bias_c - ik_com  # measured deviation of the robot from the commanded CoM
+            self.dev_f += self.kv * (dev - self.dev_f)
+            # the estimate in the pattern's coordinates (the CoM-target offset d_com removed)
+            self.c_now = ik_com - self.d_com + cfg.estimator_gain * self.dev_f
+            if self.p_raw is not None:
+                self.p_filt += self.kp * (self.p_raw - self.p_filt)
+        self.timings["estimator"] += time.perf_counter() - t_e
+
+    def _ground_heights(self, feet: Any, ref: ReferenceSample) -> None:
+        """Sole target heights on unknown ground (``WalkConfig.ground_adaptation``); changes
+        ``feet.position[f][2]`` in place."""
+        est = self.est
+        k = min(1.0, self.dt / self.cfg.ground_tau)
+        for f in ("left", "right"):
+            contact = est.contact == "both" or est.contact == f
+            swinging = feet.stance is not None and f != feet.stance
+            s = 0.0
+            if swinging:
+                sw = self.controller.swings.get(ref.step)
+                if sw is not None:
+                    s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
+            if swinging and not (contact and s > 0.5):
+                land = self.z_lift[f] if self.land_liftoff else 0.0
+                z = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
+                # after an early touchdown in this swing the sole is never aimed below the surface it
+                # touched (the contact can chatter on an edge: pressing the sole back into the tile
+                # made it bounce, docs/experiments.md)
+                t = self.z_touch[f]
+                self.foot_z[f] = z if t is None or z >= t else t
+                self.early[f] = False
+            else:
+                if contact:
+                    z_a = est._soles[f][1][2]  # est.sole_position(f)[2]
+                    if swinging and not self.early[f]:
+                        # touched down early while descending: stop pressing the sole into the ground
+                        self.early[f] = True
+                        self.foot_z[f] = max(self.foot_z[f], z_a)
+                        t = self.z_touch[f]
+                        self.z_touch[f] = z_a if t is None or z_a > t else t
+                    self.foot_z[f] += k * (z_a - self.foot_z[f])
+                if not swinging:
+                    self.z_lift[f] = self.foot_z[f]
+                    self.z_touch[f] = None
+            feet.position[f][2] = self.foot_z[f]
+        # the CoM height is h above the supporting ground: z_ground low-passed (0.1 s) towards the
+        # f_z-weighted mean of the target heights of the feet in contact
+        fl = est.fz_left if est.contact in ("both", "left") else 0.0
+        fr = est.fz_right if est.contact in ("both", "right") else 0.0
+        if fl + fr > 1.0:
+            z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
+            self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
+
+    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray]:
+        """Swing-sole landing feedback (``WalkConfig.swing_feedback``): the sole targets with the
+        integral correction c of the swing sole's forward error (along its heading u) added,
+        c' = u . (x_plan - x_meas) / tau while the sole swings (plan) and is out of contact (F/T),
+        held in single support and returned to 0 in dual support (both soles loaded),
+        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried). x_meas per
+        ``WalkConfig.swing_feedback_error`` (default the measured sole; ``'motion'`` without the
+        swing leg's lag along the swing's motion m, x_kin + ((x_pred - x_kin) . m) m;
+        ``'feedforward'``: c -> -u . b instead of the integral); ``swing_feedback_axes='both'``:
+        c per horizontal axis instead of along u."""
+        est, dt = self.est, self.dt
+        a = dt / self.cfg.swing_feedback_tau
+        lim = 0.02
+        out = []
+        pred = self.cfg.swing_feedback_error != "measured"
+        motion = self.cfg.swing_feedback_error == "motion"
+        ff = self.cfg.swing_feedback_error == "feedforward"
+        both = self.cfg.swing_feedback_axes == "both"
+        for f, T in (("left", Tl), ("right", Tr)):
+            c = self.c_swing[f]
+            contact = est.contact == "both" or est.contact == f
+            ux, uy = math.cos(feet.yaw[f]), math.sin(feet.yaw[f])  # the sole's forward axis
+            swinging = feet.stance is not None and f != feet.stance
+            if swinging and not contact and ff:
+                # c -> -b, b = (x_pred + delta) - x_ik: where the real base puts the commanded leg's
+                # sole minus where the IK model has it (same q_cmd: no swing lag, no IK residual)
+                pp = self.estimator.sole_position_commanded(f, self.q_cmd)
+                pk = self.ik.robot.get_T_world_frame(f + "_foot")[:3, 3]
+                bx, by = pp[0] + self.delta[0] - pk[0], pp[1] + self.delta[1] - pk[1]
+                if both:
+                    c = (c[0] + a * (-bx - c[0]), c[1] + a * (-by - c[1]))
+                else:
+                    c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
+                c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
+            elif swinging and not contact:
+                pm = est._soles[f][1]  # est.sole_position(f)
+                (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
+                ex = px - pm[0] - d0
+                ey = py - pm[1] - d1
+                if pred:
+                    pp = self.estimator.sole_position_commanded(f, self.q_cmd)
+                    dx, dy = pp[0] - pm[0], pp[1] - pm[1]
+                    if motion:
+                        sw = self.controller.swings.get(step)
+                        mx, my = (sw.target - sw.start) if sw is not None else (0.0, 0.0)
+                        n = math.hypot(mx, my)
+                        if n > 0.01:
+                            mx, my = mx / n, my / n
+                            k = dx * mx + dy * my
+                            dx, dy = k * mx, k * my
+                        else:
+                            dx = dy = 0.0
+                    ex, ey = ex - dx, ey - dy
+                if both:
+                    c = (min(lim, max(-lim, c[0] + a * ex)), min(lim, max(-lim, c[1] + a * ey)))
+                else:
+                    e = ux * ex + uy * ey
+                    c = (min(lim, max(-lim, c[0] + a * e)), 0.0)
+            elif est.contact == "both" and feet.stance is None:
+                r = self.dt / 0.1  # dual support: the sole's target returns to the plan
+                c = (c[0] - r * c[0], c[1] - r * c[1])
+            self.c_swing[f] = c
+            if c[0] != 0.0 or c[1] != 0.0:
+                T = T.copy()
+                if both:
+                    T[0, 3] += c[0]
+                    T[1, 3] += c[1]
+                else:
+                    T[0, 3] += c[0] * ux
+                    T[1, 3] += c[0] * uy
+            out.append(T)
+        return out[0], out[1]
+
+    def _support_shift(self, est: Any) -> None:
+        """delta = sum_f w_f (p_plan,f - p_est,f), w_f = f_z,f / sum f_z over the feet in contact
+        (``WalkConfig.estimate_frame``): maps the estimator's world frame onto the plan's at the
+        real support, the way hrpsys-base's stabiliser compares actual and reference CoM in the
+        frame of the (actual / reference) support feet. Without contact delta is kept."""
+        c = est.contact
+        feet = ("left", "right") if c == "both" else (c,) if c in ("left", "right") else ()
+        wsum = dx = dy = 0.0
+        for f in feet:
+            w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
+            pe = est._soles[f][1]  # est.sole_position(f)
+            pr = self.feet_ref[f]
+            dx += w * (pr[0] - pe[0])
+            dy += w * (pr[1] - pe[1])
+            wsum += w
+        if wsum > 0.0:
+            self.delta[0], self.delta[1] = dx / wsum, dy / wsum
+
+    def estimate(self) -> StateEstimate:
+        if self.controller.trajectory is None:
+            return StateEstimate(com=self.c_now.copy(), vel=np.zeros(2), zmp=self.c_now.copy())
+        if self.estimator is not None:
+            c, v = self.c_now.copy(), np.array(self._v_xy)
+            b = self.cfg.state_blend
+            if b < 1.0:  # q_ref + b (q_est - q_ref), the pattern's state at this cycle's start
+                ref = self.controller.sample(self.time)
+                c_r, v_r = np.array(ref.com), np.array(ref.vel)
+                c, v = c_r + b * (c - c_r), v_r + b * (v - v_r)
+            return StateEstimate(com=c, vel=v, zmp=self.p_filt.copy())
+        return StateEstimate(com=self.c_now.copy(), vel=self.v_gen + self.est_dev_v, zmp=self.p_filt.copy())
+
+    # -------------------------------------------------------------------------- 1 ms layer
+    def apply(self, k: int, ref: ReferenceSample) -> None:
+        foot_rows = self._foot_rows
+        cfg, sim = self.cfg, self.sim
+        ctl = self.controller
+        if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
+            self.v_gen = np.array(ref.vel)
+        feet = ctl.feet(ref.t, ref.step)
+        self.feet_ref = feet.position
+        if self.adapt:
+            self._ground_heights(feet, ref)
+        # the sole targets as nested float lists (ik.foot_rows): the stabiliser works on those; the
+        # arrays (foot_transform's) are built only where they go to the IK unchanged
+        Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
+        Tr_r = foot_rows(feet.position["right"], feet.yaw["right"])
+        p_gen = ref.zmp_generated
+        p_dem = p_gen
+        if self.stabilizer is not None:
+            t_s = time.perf_counter()
+            support = "both" if feet.stance is None else feet.stance
+            polygon = ctl.support(ref.t, ref.step)[0]
+            measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
+            out = self.stabilizer.update(
+                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
+                v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
+                support=support, T_world_left=Tl_r, T_world_right=Tr_r,
+                wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
+            p_dem = out.p_demanded
+            if cfg.stabilizer_feet:
+                Tl, Tr = out.T_world_left, out.T_world_right
+            else:
+                Tl, Tr = np.array(Tl_r), np.array(Tr_r)
+            self.timings["stabilizer"] += time.perf_counter() - t_s
+        else:
+            Tl, Tr = np.array(Tl_r), np.array(Tr_r)
+        if self.swing_fb:
+            Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
+        # the demanded ZMP is realised through the CoM target (CoM admittance):
+        # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
+        if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
+            lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
+            d = self.d_com
+            out_d = []
+            pr = self.p_raw if type(self.p_raw) is tuple else self.p_raw.tolist()
+            for di, pm, pd in zip(d.tolist(), pr, p_dem):  # python floats, per axis
+                v = di + dt * (K * (pm - pd) - di / leak)
+                out_d.append(lim if v > lim else (-lim if v < -lim else v))
+            d[0], d[1] = out_d
+        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), ref.com
+        c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
+        if self.estimator is None:
+            # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
+            if k > 0:
+                rate = cfg.estimator_gain * (self.dev_f - self.dev_prev) / self.dt
+                self.est_dev_v += self.kv * (rate - self.est_dev_v)
+            self.dev_prev = self.dev_f.copy()
+        t_ik = time.perf_counter()
+        try:
+            self.ik.set_swing(feet.stance)
+            q = self.ik.solve(c_t, Tl, Tr)
+            sim.set_targets(q)  # raises (before q_cmd changes) on non-finite joint angles
+            self.q_cmd = q
+        except Exception:  # noqa: BLE001 - an IK failure keeps the last targets, never stops the loop
+            self.ik_failed += 1
+            self.log_ikf[k] = True
+        self.timings["ik"] += time.perf_counter() - t_ik
+        t_l = time.perf_counter()
+        # (each of these objects is new this tick and not changed afterwards; delta is copied)
+        self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
+                           self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
+                           c_t, feet.position["right"], feet.position["left"],
+                           ctl.in_single_support(ref.t, ref.step)))
+        self._log_truth(k)
+        self.timings["logging"] += time.perf_counter() - t_l
+
+    def _log_truth(self, k: int) -> None:
+        sim = self.sim
+        d = sim.data
+        # Hrp2Sim.com(), com_velocity() and foot_pose() read these: the rows are copied from MuJoCo directly
+        self.log3["com_true"][k] = d.subtree_com[self._body_trunk]
+        self._subtree_vel(sim.model, d)
+        self.log["vel"][k] = d.subtree_linvel[self._body_trunk, :2]
+        self.log_feet["feet_actual"][k] = d.xpos[self._body_feet]
+        every = self.cfg.contact_log_every
+        if every and k % every == 0 and self.p_raw is not None:
+            self.log_margin[k] = self._support_margin(sim, self.p_raw)  # NaN without a hull of 3 or more vertices
+
+    def step(self, k: int) -> None:
+        t_p = time.perf_counter()
+        sim = self.sim
+        if sim.pushes or sim._pushed_bodies:
+            sim.step()
+        else:  # Hrp2Sim.step() without pushes to apply or clear: one mj_step
+            self._mj_step(sim.model, sim.data)
+        self.timings["physics"] += time.perf_counter() - t_p
+        self._sense()
+
+    # -------------------------------------------------------------------------- falls and logs
+    def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
+        qpos = self.sim.data.qpos  # the sum is finite only if every entry is (python floats, cheap)
+        if not math.isfinite(sum(qpos.tolist())) and not np.all(np.isfinite(qpos)):
+            return f"t = {ref.t:.3f} s: the simulation diverged (non-finite state)"
+        if self.sim.fallen():
+            return f"t = {ref.t:.3f} s: waist below 0.45 m or tilted > 45 deg"
+        return None
+
+    def end_reason(self) -> str | None:
+        sim = self.sim
+        if sim.fallen():
+            return "fallen at the end of the run"
+        plan = self.controller.plan
+        sup, _, _ = self.controller.support(self.time, plan.n_steps - 1)
+        c, v = sim.com(), sim.com_velocity()
+        xi = c[:2] + v[:2] / self.omega
+        d = sup.distance(float(xi[0]), float(xi[1]))
+        if d > self.cfg.stand_tol:
+            return (f"did not end standing: capture point {d:.3f} m outside the final support polygon "
+                    f"after {self.cfg.settle_time} s of settling")
+        return None
+
+    def tick_values(self) -> dict[str, Any]:
+        """The values :meth:`apply` logged for its last tick (they reach the log arrays in
+        :meth:`signals`): ``zmp_demanded``, ``zmp_measured`` (NaN without contact), ``com_estimated``,
+        ``estimate_shift``, ``com_target``, ``feet_target`` ((right, left) positions), ``single_support``."""
+        if not self._rows:
+            raise ValueError("tick_values: no tick logged since the start (or since signals())")
+        _, dem, meas, est, delta, c_t, pr, pl, ss = self._rows[-1]
+        return {"zmp_demanded": dem, "zmp_measured": meas, "com_estimated": est, "estimate_shift": delta,
+                "com_target": c_t, "feet_target": (pr, pl), "single_support": ss}
+
+    def _flush_rows(self) -> None:
+        """Move the appended per-tick values into the log arrays (the same floats)."""
+        rows = self._rows
+        if not rows:
+            return
+        ks = np.array([r[0] for r in rows], dtype=np.intp)
+        for i, arr in enumerate((self.log["dem"], self.log["meas"], self.log["est"], self.log["delta"],
+                                 self.log3["com_target"]), start=1):
+            arr[ks] = np.array([r[i] for r in rows], dtype=float)
+        ft = self.log_feet["feet_target"]
+        ft[ks, 0] = np.array([r[6] for r in rows], dtype=float)
+        ft[ks, 1] = np.array([r[7] for r in rows], dtype=float)
+        self.log_ss[ks] = np.array([r[8] for r in rows], dtype=bool)
+        self._rows = []
+
+    def signals(self, n: int) -> dict[str, np.ndarray]:
+        sl = slice(0, n)
+        self._flush_rows()
+        # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the
+        # same floats as per tick), NaN where nothing was logged
+        com3 = self.log3["com_true"]
+        self.log["com"][:] = com3[:, :2]
+        self.log["xi"][:] = com3[:, :2] + self.log["vel"] / self.omega
+        out = {"com": self.log["com"][sl], "vel": self.log["vel"][sl], "zmp_measured": self.log["meas"][sl],
+               "zmp_demanded": self.log["dem"][sl], "capture_point": self.log["xi"][sl],
+               "com_estimated": self.log["est"][sl], "estimate_shift": self.log["delta"][sl],
+               "support_margin": self.log_margin[sl],
+               "single_support": self.log_ss[sl], "ik_failed": self.log_ikf[sl],
+               "_timings": dict(self.timings)}
+        out.update({k: v[sl] for k, v in self.log3.items()})
+        out.update({k: v[sl] for k, v in self.log_feet.items()})
+        return out
+
+
+def sim_foot_T(sim: Any, foot: str) -> np.ndarray:
+    """T_world_sole (4x4) of a foot in MuJoCo."""
+    p, R = sim.foot_pose(foot)
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+def walk(
+    plan: FootstepPlan | None = None,
+    adjuster: Any = "all",
+    *,
+    config: WalkConfig | None = None,
+    pushes: Sequence[Any] = (),
+    terrain: Any = None,
+    sim: Any = None,
+    ik: Any = None,
+    on_tick: Any = None,
+) -> RunResult:
+    """Walk ``plan`` (default :func:`walk_plan`) with the MuJoCo HRP-2-class model (module docstring).
+
+    Args:
+        plan: footstep plan (copied); its times on the 10 ms grid, t0 = 0 is the start.
+        adjuster: name for :func:`zmpmpc.adjusters.get_adjuster` or an adjuster object (online only).
+        config: settings (``WalkConfig.of(regenerate=False)`` = offline).
+        pushes: :class:`zmpmpc.plants.hrp2.sim.Push` with ``start`` in walking-loop time.
+        terrain: a :class:`zmpmpc.plants.hrp2.sim.Terrain` (default flat).
+        sim, ik: an existing ``Hrp2Sim`` / :class:`~zmpmpc.plants.hrp2.ik.WholeBodyIK` to reuse (reset here).
+        on_tick: ``on_tick(k, t)`` after every 1 ms tick (progress, video frames).
+    """
+    wall0 = time.perf_counter()
+    cfg = config if config is not None else WalkConfig()
+    if not isinstance(cfg, WalkConfig):
+        raise ValueError(f"config must be a WalkConfig, got {type(cfg).__name__}")
+    plan = walk_plan() if plan is None else plan
+    controller = PatternController(plan, adjuster, cfg.controller)
+    adapter = Hrp2Adapter(cfg, pushes=pushes, terrain=terrain, sim=sim, ik=ik)
+    return closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "mujoco", wall0=wall0, on_tick=on_tick)
+
+
+#: kept for callers of the former result type: the one result type of every plant
+WalkResult = RunResult

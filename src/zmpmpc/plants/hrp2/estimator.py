@@ -1,0 +1,513 @@
+"""State estimator of the position-controlled HRP-2-class robot: the actual CoM as the robot knows it.
+
+Inputs every 1 ms are what the real robot measures: the 30 *measured* joint angles q (encoders,
+``zmpmpc.plants.hrp2.model.JOINT_NAMES`` order), the chest IMU (attitude quaternion and gyro) and the two
+ankle 6-axis F/T sensors. MuJoCo's ground truth is never read here (the bench and the tests
+compare against it). The paper's Sec. IV estimates "the actual posture of the robot in the absolute
+coordinate system ... using the attitude sensor ... and the joint angles"; this module does that
+with the *measured* angles (the commanded ones cannot see the servo deflection that makes the
+~1.85 Hz sway of this model, docs/wholebody.md), and filters the sway with a LIPM Kalman filter.
+
+1. **Kinematics** (Pinocchio, base frame B = the waist ``trunk``): from q, the sole poses
+   T_B^L(q), T_B^R(q), the IMU frame's rotation R_B^I(q) and the CoM c_B(q) (the rigid-body
+   model of ``zmpmpc.plants.hrp2.model.model_path("urdf")``; the same masses as the MJCF).
+2. **Base attitude** from the IMU: R_W^B = R_W^I (R_B^I(q))^T. Without a quaternion (``imu_quat``
+   None) the last attitude is propagated with the gyro, R_W^I <- R_W^I exp([w_I dt]x).
+3. **Contact** from the F/T vertical forces f_z (sole plate weight added back, as
+   :func:`zmpmpc.plants.hrp2.sim.measured_zmp` does), with hysteresis: a foot comes into contact when
+   f_z > ``contact_on`` (50 N, hrpsys-base's ``contact_decision_threshold``, about 9 % of the
+   570 N weight) and leaves it when f_z < ``contact_off`` (30 N).
+4. **Anchor (leg odometry).** A foot in contact keeps the world position p_W^f it had when its
+   anchor was confirmed; a foot that touches down is anchored where the kinematics put it (its z
+   taken from ``T_world_*_ref`` when the caller knows the ground height), *provisionally*: while
+   it carries less than ``anchor_confirm_fraction`` of the measured vertical load it is
+   re-anchored every update where the kinematics from the confirmed feet put it and gives the
+   base no weight (at first contact a sole is rarely flat and settled: a heel strike, a sole
+   rolling onto a tile's edge, an early touchdown still sliding; anchoring it there put its
+   centre 5-10 mm off and moved the whole estimate when its load came). The base position is the
+   f_z-weighted mean over the confirmed anchored feet in contact (all anchored feet in contact if
+   none is confirmed),
+   p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f(q)),  w_f = f_z,f / sum f_z,
+   and the kinematic CoM is c_kin = p_W^B + R_W^B c_B(q). Without any contact the base keeps
+   its last position.
+5. **Sway filter**: per horizontal axis a steady-state Kalman filter on the LIPM with the
+   measured ZMP p as input and a ZMP-offset bias b (angular momentum about the CoM, sensor
+   offsets), state x = (c, v, b):
+   c'' = omega^2 (c - p - b)   (the cart-table / LIPM relation, the paper's Eq. (1) with
+   p + b the ZMP of the point-mass model),  b' = white noise,  measurement c_kin = c + noise.
+   Discretised exactly (zero-order hold over dt), the gain from the discrete algebraic Riccati
+   equation (scipy) once at construction. Velocity and the DCM xi = c + v / omega come from
+   the filtered state, so the velocity has no differentiation lag. Vertical: c_z = c_kin,z,
+   v_z a first-order low-pass of its difference quotient (``vz_tau``).
+6. **Measured ZMP** from the F/T wrenches and the *estimated* sole poses (Kajita et al.,
+   Introduction to Humanoid Robotics, Sec. 3.2.2, the two-foot formula of
+   :mod:`zmpmpc.plants.hrp2.sim.zmp`), on the f_z-weighted sole plane.
+
+Quaternions: MuJoCo's and this interface's order is (w, x, y, z); Pinocchio/PlaCo use
+(x, y, z, w) internally (only the rotation matrix crosses the boundary here).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from zmpmpc._validate import finite_array, positive
+
+G = 9.81
+_F64 = np.dtype(np.float64)
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    """Settings of :class:`StateEstimator` (every field validated; unit in brackets).
+
+    Attributes:
+        com_height: h of the LIPM, omega = sqrt(g / h) [m]; the model's half-sitting CoM height
+            0.81 m (docs/model.md).
+        dt: update period [s] (the 1 ms servo loop).
+        contact_on, contact_off: hysteresis thresholds on a foot's vertical force [N]
+            (contact_on > contact_off >= 0; 50 N from hrpsys-base, 30 N ours).
+        sigma_meas: std of the kinematic CoM measurement [m] (model / encoder error; 0.5 mm ours).
+        sigma_acc: intensity of the white CoM-acceleration noise of the LIPM model
+            [m/s^2/sqrt(Hz)] (what c'' = omega^2 (c - p - b) does not explain: angular momentum
+            of the ~1.85 Hz sway). Ours: 1.0, the compromise of docs/stabilizer.md between the
+            noise-free error (larger for small values) and the noise gain (larger for large ones).
+        sigma_bias: intensity of the random walk of the ZMP bias b [m/sqrt(s)]; 0.1 (ours) gives
+            the bias error a time constant of 0.8 s.
+        vz_tau: low-pass time constant of the vertical CoM velocity [s].
+        sole_plate_mass: mass below each F/T sensor [kg] (0.2, ``hrp2_params.Masses.sole_plate``).
+        sole_plate_com: its CoM in the sole frame [m] ((0, 0, 0.005), the model's sole plate).
+        anchor_confirm_fraction: share of the total measured f_z above which a foot's anchor is
+            confirmed (step 4) in [0, 1); 0 = anchored for good at first contact (the former
+            behaviour). Ours: 0.5, reached in the middle of the dual-support load transfer.
+    """
+
+    com_height: float = 0.81
+    dt: float = 0.001
+    contact_on: float = 50.0
+    contact_off: float = 30.0
+    sigma_meas: float = 5e-4
+    sigma_acc: float = 1.0
+    sigma_bias: float = 0.1
+    vz_tau: float = 0.02
+    sole_plate_mass: float = 0.2
+    sole_plate_com: tuple[float, float, float] = (0.0, 0.0, 0.005)
+    anchor_confirm_fraction: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (0.3 <= float(self.com_height) <= 2.0):
+            raise ValueError(f"EstimatorConfig.com_height must be in [0.3, 2] m, got {self.com_height!r}")
+        if not (1e-4 <= float(self.dt) <= 0.02):
+            raise ValueError(f"EstimatorConfig.dt must be in [1e-4, 0.02] s, got {self.dt!r}")
+        for n in ("contact_on", "sigma_meas", "sigma_acc", "sigma_bias", "vz_tau"):
+            positive(f"EstimatorConfig.{n}", getattr(self, n))
+        if not (math.isfinite(self.contact_off) and 0.0 <= self.contact_off < self.contact_on):
+            raise ValueError(f"EstimatorConfig.contact_off must be in [0, contact_on = {self.contact_on}) N, "
+                             f"got {self.contact_off!r}")
+        if not (math.isfinite(self.sole_plate_mass) and 0.0 <= self.sole_plate_mass <= 5.0):
+            raise ValueError(f"EstimatorConfig.sole_plate_mass must be in [0, 5] kg, got {self.sole_plate_mass!r}")
+        finite_array("EstimatorConfig.sole_plate_com", self.sole_plate_com, (3,))
+        if not (math.isfinite(self.anchor_confirm_fraction) and 0.0 <= self.anchor_confirm_fraction < 1.0):
+            raise ValueError(f"EstimatorConfig.anchor_confirm_fraction must be in [0, 1), "
+                             f"got {self.anchor_confirm_fraction!r}")
+
+    @property
+    def omega(self) -> float:
+        """LIPM natural frequency sqrt(g / h) [1/s]."""
+        return math.sqrt(G / self.com_height)
+
+
+@dataclass
+class StateEstimate:
+    """One estimate, world frame.
+
+    Attributes:
+        com: (3,) CoM [m] (x, y filtered, z kinematic).
+        com_velocity: (3,) [m/s].
+        dcm: (2,) xi = c + v / omega [m], from the filtered state.
+        zmp: (2,) measured ZMP from the F/T sensors at the estimated sole poses [m]; None
+            without contact.
+        contact: 'both' | 'left' | 'right' | 'none' (F/T hysteresis, :class:`EstimatorConfig`).
+        com_kinematic: (3,) the unfiltered kinematic CoM c_kin [m] (list).
+        zmp_bias: (2,) the filter's ZMP bias b [m] (list).
+        fz_left, fz_right: vertical foot forces (world z), sole plate compensated [N].
+
+    :meth:`sole_pose` gives the estimated sole poses (built on demand: not needed every ms).
+    """
+
+    com: np.ndarray
+    com_velocity: np.ndarray
+    dcm: np.ndarray
+    zmp: np.ndarray | None
+    contact: str
+    com_kinematic: list
+    zmp_bias: list
+    fz_left: float
+    fz_right: float
+    _soles: dict
+    #: com (3), com_velocity (3), dcm (2), zmp (2; 0 without contact) as python floats (the arrays' values)
+    _floats: tuple = ()
+
+    def sole_position(self, foot: str) -> list:
+        """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
+        list, cheap on the 1 ms path)."""
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        return self._soles[foot][1]
+
+    def sole_pose(self, foot: str) -> np.ndarray:
+        """Estimated world pose (4x4) of the ``'left'`` or ``'right'`` sole (anchor position in
+        contact, kinematics otherwise; attitude from the IMU and the joints)."""
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        R, p = self._soles[foot]
+        return np.array([[*R[0], p[0]], [*R[1], p[1]], [*R[2], p[2]], [0.0, 0.0, 0.0, 1.0]])
+
+
+def quat_wxyz_to_rot(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion in (w, x, y, z) order (MuJoCo's; normalised here)."""
+    w, x, y, z = (float(v) for v in q)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not (n > 1e-9 and math.isfinite(n)):
+        raise ValueError(f"imu_quat must be a nonzero finite quaternion (w, x, y, z), got {q!r}")
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _floats3(v) -> tuple | list:
+    """A 3-vector as python floats: a tuple of floats as it is, a float64 array by ``tolist``, anything
+    else through ``np.asarray(v, dtype=float)`` (the same values in every case)."""
+    if type(v) is tuple and len(v) == 3 and type(v[0]) is float and type(v[1]) is float and type(v[2]) is float:
+        return v
+    return (v if type(v) is np.ndarray and v.dtype is _F64 else np.asarray(v, dtype=float)).tolist()
+
+
+def _quat_rows(q) -> list[list[float]]:
+    """:func:`quat_wxyz_to_rot` as nested python lists (the 1 ms path)."""
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else (float(v) for v in q)
+    n2 = w * w + x * x + y * y + z * z
+    if not (n2 > 1e-18 and math.isfinite(n2)):
+        raise ValueError(f"imu_quat must be a nonzero finite quaternion (w, x, y, z), got {q!r}")
+    s = 2.0 / n2
+    return [[1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
+            [s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)],
+            [s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)]]
+
+
+def _mm(A: list, B: list) -> list[list[float]]:
+    """A B for 3x3 nested lists (B may be the rotation block of a 4x4)."""
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A[0][:3], A[1][:3], A[2][:3]
+    b0, b1, b2 = B[0], B[1], B[2]
+    return [[a00 * b0[0] + a01 * b1[0] + a02 * b2[0], a00 * b0[1] + a01 * b1[1] + a02 * b2[1],
+             a00 * b0[2] + a01 * b1[2] + a02 * b2[2]],
+            [a10 * b0[0] + a11 * b1[0] + a12 * b2[0], a10 * b0[1] + a11 * b1[1] + a12 * b2[1],
+             a10 * b0[2] + a11 * b1[2] + a12 * b2[2]],
+            [a20 * b0[0] + a21 * b1[0] + a22 * b2[0], a20 * b0[1] + a21 * b1[1] + a22 * b2[1],
+             a20 * b0[2] + a21 * b1[2] + a22 * b2[2]]]
+
+
+def _mv(A: list, x0: float, x1: float, x2: float) -> list[float]:
+    """A x for a 3x3 nested list (or the rotation block of a 4x4)."""
+    a0, a1, a2 = A[0], A[1], A[2]
+    return [a0[0] * x0 + a0[1] * x1 + a0[2] * x2, a1[0] * x0 + a1[1] * x1 + a1[2] * x2,
+            a2[0] * x0 + a2[1] * x1 + a2[2] * x2]
+
+
+def _rodrigues(w: np.ndarray) -> np.ndarray:
+    """exp([w]x), the rotation by the vector w [rad]."""
+    th = math.sqrt(float(w @ w))
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + (math.sin(th) / th) * K + ((1 - math.cos(th)) / th**2) * (K @ K)
+
+
+def lipm_kalman(omega: float, dt: float, sigma_meas: float, sigma_acc: float,
+                sigma_bias: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A_d, B_d, L): the exact zero-order-hold discretisation of x' = A x + B p,
+    A = [[0, 1, 0], [omega^2, 0, -omega^2], [0, 0, 0]], B = (0, -omega^2, 0), x = (c, v, b),
+    and the steady-state Kalman gain L (3,) of the measurement y = c (variance sigma_meas^2),
+    process noise Q = diag(0, sigma_acc^2, sigma_bias^2) dt, from the DARE."""
+    from scipy.linalg import expm, solve_discrete_are
+
+    w2 = omega * omega
+    A = np.array([[0.0, 1.0, 0.0], [w2, 0.0, -w2], [0.0, 0.0, 0.0]])
+    B = np.array([[0.0], [-w2], [0.0]])
+    M = np.zeros((4, 4))
+    M[:3, :3], M[:3, 3:] = A * dt, B * dt
+    E = expm(M)
+    Ad, Bd = E[:3, :3], E[:3, 3]
+    H = np.array([[1.0, 0.0, 0.0]])
+    Q = np.diag([1e-14, sigma_acc**2, sigma_bias**2]) * dt
+    R = np.array([[sigma_meas**2]])
+    P = solve_discrete_are(Ad.T, H.T, Q, R)  # prior covariance
+    L = (P @ H.T @ np.linalg.inv(H @ P @ H.T + R)).ravel()
+    return Ad, Bd, L
+
+
+class StateEstimator:
+    """Measured joints + IMU + F/T -> CoM, CoM velocity, DCM, ZMP, contact (module docstring).
+
+    Args:
+        config: settings (default :class:`EstimatorConfig`).
+        urdf: URDF path (default ``zmpmpc.plants.hrp2.model.model_path("urdf")``).
+    """
+
+    def __init__(self, config: EstimatorConfig | None = None, urdf: str | None = None) -> None:
+        import pinocchio as pin
+
+        from zmpmpc.plants.hrp2.model import JOINT_NAMES, model_path
+
+        self.config = config if config is not None else EstimatorConfig()
+        if not isinstance(self.config, EstimatorConfig):
+            raise ValueError(f"config must be an EstimatorConfig, got {type(self.config).__name__}")
+        self._pin = pin
+        path = str(urdf) if urdf is not None else str(model_path("urdf"))
+        self.model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        m = self.model
+        self.joint_names = JOINT_NAMES
+        try:
+            self._qidx = np.array([m.joints[m.getJointId(n)].idx_q for n in JOINT_NAMES])
+        except Exception as exc:  # pragma: no cover - a URDF without the layout
+            raise ValueError(f"urdf {path}: does not hold the joints {JOINT_NAMES}") from exc
+        if np.any(self._qidx < 7):
+            missing = [n for n, i in zip(JOINT_NAMES, self._qidx) if i < 7]
+            raise ValueError(f"urdf {path}: joints {missing} are missing")
+        self._fid = {"left": m.getFrameId("left_foot"), "right": m.getFrameId("right_foot"),
+                     "imu": m.getFrameId("imu")}
+        # the joints' configuration entries as a slice when contiguous (the same elements, no fancy index)
+        q0 = int(self._qidx[0])
+        self._qsel = (slice(q0, q0 + len(self._qidx))
+                      if np.array_equal(self._qidx, np.arange(q0, q0 + len(self._qidx))) else self._qidx)
+        self._fids = (self._fid["left"], self._fid["right"], self._fid["imu"])
+        self._q = pin.neutral(m)  # base at the origin, identity attitude: FK in the base frame
+        cfg = self.config
+        self.omega = cfg.omega
+        self._Ad, self._Bd, self._L = lipm_kalman(self.omega, cfg.dt, cfg.sigma_meas, cfg.sigma_acc, cfg.sigma_bias)
+        self._Ad_l, self._Bd_l, self._L_l = self._Ad.tolist(), self._Bd.tolist(), self._L.tolist()
+        self._ms_g = cfg.sole_plate_mass * G
+        self._cs = np.asarray(cfg.sole_plate_com, dtype=float)
+        self._cs_l = tuple(self._cs.tolist())
+        self._kz = min(1.0, cfg.dt / cfg.vz_tau)
+        self._initialised = False
+
+    # ----------------------------------------------------------------------------- kinematics
+    def _kinematics(self, q_meas: np.ndarray) -> tuple[list, dict]:
+        """c_B(q) and the base-frame homogeneous poses (4x4 nested lists) of the soles and the IMU
+        frame (python floats: the 1 ms loop is dominated by per-call overhead, not arithmetic)."""
+        pin = self._pin
+        self._q[self._qsel] = q_meas
+        m, d = self.model, self.data
+        # forwardKinematics then centerOfMass on those kinematics: what centerOfMass(m, d, q, False) does
+        # (the same floats), without the slower dispatch of the overload that takes q
+        pin.forwardKinematics(m, d, self._q)
+        c = pin.centerOfMass(m, d, False).tolist()
+        upd = pin.updateFramePlacement
+        fl, fr, fi = self._fids
+        return c, {"left": upd(m, d, fl).homogeneous.tolist(),
+                   "right": upd(m, d, fr).homogeneous.tolist(),
+                   "imu": upd(m, d, fi).homogeneous.tolist()}
+
+    def sole_position_commanded(self, foot: str, q_cmd: np.ndarray) -> list:
+        """Where the ``foot``'s sole centre would be if its leg stood at the *commanded* joint angles
+        ``q_cmd`` (30,) while the base is where the last :meth:`update` estimated it (world frame):
+        x_pred = p_W^B + R_W^B p_B^f(q_cmd), with p_W^B and R_W^B from the measured joints, the IMU and
+        the anchored feet (step 4 of the module docstring). p_B^f depends only on that leg's joints,
+        so x_pred carries the real base's lean and the stance leg's servo deflection but not the
+        swing leg's own tracking lag (q_meas - q_cmd of the swinging leg)."""
+        if foot not in ("left", "right"):
+            raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
+        if not self._initialised:
+            raise ValueError("StateEstimator.sole_position_commanded before reset()")
+        pin = self._pin
+        qc = np.asarray(q_cmd, dtype=float)
+        if qc.shape != (len(self.joint_names),):
+            raise ValueError(f"q_cmd must have shape ({len(self.joint_names)},), got {qc.shape}")
+        if not hasattr(self, "_data_cmd"):
+            self._data_cmd = self.model.createData()
+            self._q_cmd_full = pin.neutral(self.model)
+        self._q_cmd_full[self._qidx] = qc
+        pin.framesForwardKinematics(self.model, self._data_cmd, self._q_cmd_full)
+        pf = self._data_cmd.oMf[self._fid[foot]].translation.tolist()
+        r = _mv(self._R_wb, pf[0], pf[1], pf[2])
+        pb = self._p_b
+        return [pb[0] + r[0], pb[1] + r[1], pb[2] + r[2]]
+
+    # ----------------------------------------------------------------------------- API
+    def reset(self, q_meas: np.ndarray, T_world_left: np.ndarray, T_world_right: np.ndarray,
+              imu_quat: np.ndarray | None = None) -> None:
+        """Start standing on both feet at the sole poses ``T_world_left`` / ``T_world_right``
+        (4x4, the anchors). The base attitude is taken from ``imu_quat`` (w, x, y, z) when
+        given, else from the feet (R_W^B = R_W^f (R_B^f)^T summed over both feet, projected
+        on SO(3)). The filter starts at the kinematic CoM at rest with zero bias."""
+        q = finite_array("q_meas", q_meas, (len(self.joint_names),))
+        Tl = finite_array("T_world_left", T_world_left, (4, 4))
+        Tr = finite_array("T_world_right", T_world_right, (4, 4))
+        c_b, fr = self._kinematics(q)
+        H = {k: np.array(v) for k, v in fr.items()}
+        if imu_quat is not None:
+            R_wi = quat_wxyz_to_rot(finite_array("imu_quat", imu_quat, (4,)))
+            R_wb = R_wi @ H["imu"][:3, :3].T
+        else:
+            Rm = Tl[:3, :3] @ H["left"][:3, :3].T + Tr[:3, :3] @ H["right"][:3, :3].T
+            U, _, Vt = np.linalg.svd(Rm)
+            R_wb = U @ np.diag([1.0, 1.0, np.linalg.det(U @ Vt)]) @ Vt
+        self._R_wi = (R_wb @ H["imu"][:3, :3]).tolist()
+        self._R_wb = R_wb.tolist()
+        self._anchor = {"left": Tl[:3, 3].tolist(), "right": Tr[:3, 3].tolist()}
+        self._confirmed = {"left": True, "right": True}
+        self._contact = {"left": True, "right": True}
+        p_b = 0.5 * ((Tl[:3, 3] - R_wb @ H["left"][:3, 3]) + (Tr[:3, 3] - R_wb @ H["right"][:3, 3]))
+        self._p_b = p_b.tolist()
+        c = p_b + R_wb @ np.array(c_b)
+        self._x = [[float(c[0]), float(c[1])], [0.0, 0.0], [0.0, 0.0]]
+        self._cz, self._vz = float(c[2]), 0.0
+        self._initialised = True
+
+    def update(self, *, q_meas: np.ndarray, imu_quat: np.ndarray | None, gyro: np.ndarray,
+               wrench_left: tuple[np.ndarray, np.ndarray], wrench_right: tuple[np.ndarray, np.ndarray],
+               T_world_left_ref: np.ndarray | None = None,
+               T_world_right_ref: np.ndarray | None = None) -> StateEstimate:
+        """One 1 ms estimate (module docstring, steps 1-6).
+
+        Args:
+            q_meas: (30,) measured joint angles [rad], JOINT_NAMES order.
+            imu_quat: IMU attitude (w, x, y, z) in the world, or None (gyro propagation).
+            gyro: (3,) IMU angular velocity in the IMU frame [rad/s].
+            wrench_left, wrench_right: (force (3,), torque (3,)) of the ground on the robot at
+                the ankle F/T sensor, sole frame, torque about the sole centre (``Hrp2Sim.ft``).
+            T_world_left_ref, T_world_right_ref: reference sole poses (4x4); only their height is
+                used, as the ground height of a foot that touches down.
+
+        The arithmetic runs on python floats (3-vectors and 3x3 matrices as lists): on this
+        1 ms path numpy's per-call overhead would cost more than the whole estimate.
+        """
+        if not self._initialised:
+            raise ValueError("StateEstimator.update before reset(q_meas, T_world_left, T_world_right)")
+        cfg = self.config
+        q = np.asarray(q_meas, dtype=float)
+        if q.shape != (len(self.joint_names),):
+            raise ValueError(f"q_meas must have shape ({len(self.joint_names)},), got {q.shape}")
+        c_b, fr = self._kinematics(q)
+        # -- attitude: R_W^B = R_W^I (R_B^I)^T ---------------------------------------------------
+        if imu_quat is not None:
+            Rwi = _quat_rows(imu_quat)
+        else:
+            Rwi = _mm(self._R_wi, _rodrigues(np.asarray(gyro, dtype=float) * cfg.dt).tolist())
+        self._R_wi = Rwi
+        Hi = fr["imu"]
+        Rwb = _mm(Rwi, [[Hi[0][0], Hi[1][0], Hi[2][0]], [Hi[0][1], Hi[1][1], Hi[2][1]],
+                        [Hi[0][2], Hi[1][2], Hi[2][2]]])  # R_W^I (R_B^I)^T
+        self._R_wb = Rwb
+        # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
+        ms_g = self._ms_g
+        csx, csy, csz = self._cs_l
+        feet = {}
+        for k, wr in (("left", wrench_left), ("right", wrench_right)):
+            H = fr[k]
+            R = _mm(Rwb, H)
+            fx, fy, fzl = _floats3(wr[0])
+            tx, ty, tz = _floats3(wr[1])
+            if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
+                wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
+                fx, fy, fzl = fx + wx, fy + wy, fzl + wz
+                tx, ty, tz = tx + csy * wz - csz * wy, ty + csz * wx - csx * wz, tz + csx * wy - csy * wx
+            fw = _mv(R, fx, fy, fzl)
+            tw = _mv(R, tx, ty, tz)
+            rp = _mv(Rwb, H[0][3], H[1][3], H[2][3])  # R_W^B p_B^f
+            on = self._contact[k]
+            self._contact[k] = fw[2] > (cfg.contact_off if on else cfg.contact_on)
+            feet[k] = (R, fw, tw, rp)
+        # -- anchors and base position: p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f) ------------------
+        fz_tot = max(feet["left"][1][2], 0.0) + max(feet["right"][1][2], 0.0)
+        frac = cfg.anchor_confirm_fraction
+        for k in ("left", "right"):
+            if self._contact[k] and self._anchor[k] is not None and not self._confirmed[k]:
+                self._confirmed[k] = feet[k][1][2] >= frac * fz_tot
+        anchored = [k for k in ("left", "right") if self._contact[k] and self._anchor[k] is not None]
+        base_feet = [k for k in anchored if self._confirmed[k]] or anchored
+        cx = cy = cz = wsum = 0.0
+        for k in base_feet:
+            a = self._anchor[k]
+            wk = max(feet[k][1][2], 1e-3)
+            rp = feet[k][3]
+            cx += wk * (a[0] - rp[0])
+            cy += wk * (a[1] - rp[1])
+            cz += wk * (a[2] - rp[2])
+            wsum += wk
+        if wsum > 0.0:
+            self._p_b = [cx / wsum, cy / wsum, cz / wsum]
+        pbx, pby, pbz = self._p_b
+        refs = {"left": T_world_left_ref, "right": T_world_right_ref}
+        pos = {}
+        for k in ("left", "right"):
+            rp = feet[k][3]
+            kin = [pbx + rp[0], pby + rp[1], pbz + rp[2]]
+            if self._contact[k]:
+                if self._anchor[k] is None or (not self._confirmed[k] and k not in base_feet):
+                    # touchdown, or still provisional: anchor where the kinematics put the sole
+                    if refs[k] is not None:
+                        kin[2] = float(np.asarray(refs[k])[2, 3])
+                    if self._anchor[k] is None:
+                        self._confirmed[k] = frac == 0.0
+                    self._anchor[k] = kin
+                pos[k] = self._anchor[k]
+            else:
+                self._anchor[k] = None
+                self._confirmed[k] = False
+                pos[k] = kin
+        rc = _mv(Rwb, c_b[0], c_b[1], c_b[2])
+        c_kin = [pbx + rc[0], pby + rc[1], pbz + rc[2]]
+        # -- measured ZMP: two-foot formula on the f_z-weighted sole plane ----------------------
+        zmp = None
+        if self._contact["left"] or self._contact["right"]:
+            loaded = [k for k in ("left", "right") if feet[k][1][2] > 0.0]
+            Fz = sum(feet[k][1][2] for k in loaded)
+            z0 = sum(feet[k][1][2] * pos[k][2] for k in loaded) / Fz
+            nx = ny = 0.0
+            for k in loaded:
+                _, fw, tw, _ = feet[k]
+                r = pos[k]
+                hk = r[2] - z0
+                nx += -tw[1] - hk * fw[0] + r[0] * fw[2]
+                ny += tw[0] - hk * fw[1] + r[1] * fw[2]
+            zmp = (nx / Fz, ny / Fz)
+        # -- sway filter: x <- A_d x + B_d p;  x <- x + L (c_kin - c) ------------------------------
+        A0, A1, A2 = self._Ad_l
+        B0, B1, B2 = self._Bd_l
+        L0, L1, L2 = self._L_l
+        (c0, c1), (v0, v1), (b0, b1) = self._x
+        out = []
+        for c, v, b, j in ((c0, v0, b0, 0), (c1, v1, b1, 1)):
+            u = zmp[j] if zmp is not None else c - b  # no contact: c'' = 0
+            cp = A0[0] * c + A0[1] * v + A0[2] * b + B0 * u
+            vp = A1[0] * c + A1[1] * v + A1[2] * b + B1 * u
+            bp = A2[0] * c + A2[1] * v + A2[2] * b + B2 * u
+            e = c_kin[j] - cp
+            out.append((cp + L0 * e, vp + L1 * e, bp + L2 * e))
+        out = [[out[0][0], out[1][0]], [out[0][1], out[1][1]], [out[0][2], out[1][2]]]
+        self._x = out
+        vz_raw = (c_kin[2] - self._cz) / cfg.dt
+        self._vz += self._kz * (vz_raw - self._vz)
+        self._cz = c_kin[2]
+        cl, cr = self._contact["left"], self._contact["right"]
+        contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
+        w = self.omega
+        # one array, four views (one allocation instead of four on the 1 ms path)
+        vals = (out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
+                out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
+                zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
+        buf = np.array(vals)
+        return StateEstimate(
+            com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
+            contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
+            fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
+                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals)

@@ -1,0 +1,275 @@
+"""``zmpmpc demo``: the MuJoCo HRP-2 walks an embedded scenario in the paper's closed loop.
+
+The default scenario (:class:`DemoScenario`): 4 forward steps of 0.2 m, a push of 0.45 body weight
+forward at the middle of the single support of step 3 (lasting 10 % of it), then 2 cycles of
+open/close sideways walking to the left of 0.1 m, with 0.8 s steps and T_dl = 0.1 s. The pattern
+is regenerated every 20 ms from the estimated actual state (Sec. IV) with the ``all`` adjuster
+(Sec. VI); the push is one that ``shift`` (strategy a alone) does not survive in this scenario
+(measured: ``shift`` falls at 4.97 s, ``all`` walks with 8 footstep-change cycles; docs/wholebody.md),
+so the recovery needs a footstep change.
+
+Outputs in ``out_dir``: ``demo.png`` (designed / generated / measured ZMP and CoM, x and y, the
+push and the step changes marked; footsteps seen from above, planned and as walked),
+``demo.mp4`` (30 frames per simulated second, rendered offscreen; ``video=False`` skips it) and
+``summary.json`` (``fell``, ``sim_time_s``, ``wall_time_s``, ``duration_changes``,
+``position_changes`` and more).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from zmpmpc._validate import integer_in, nonnegative, positive
+from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
+
+#: frames per simulated second of the video
+FPS = 30
+
+
+@dataclass(frozen=True)
+class DemoScenario:
+    """The demo's walk and push.
+
+    Attributes:
+        forward_steps, step_length: forward walking steps and their length [m].
+        sideways_cycles, sideways_step: open/close sideways cycles to the left and the opening [m].
+        push_bw: push magnitude as a fraction of body weight (0 = none); push_direction: one of
+            'forward', 'backward', 'outward', 'inward' (relative to the stance foot);
+            push_step, push_phase: the pushed single-support step and the phase the push starts at.
+        terrain: a :func:`zmpmpc.plants.hrp2.sim.preset` name.
+    """
+
+    forward_steps: int = 4
+    step_length: float = 0.2
+    sideways_cycles: int = 2
+    sideways_step: float = 0.1
+    push_bw: float = 0.45
+    push_direction: str = "forward"
+    push_step: int = 3
+    push_phase: float = 0.5
+    terrain: str = "flat"
+
+    def __post_init__(self) -> None:
+        integer_in("forward_steps", self.forward_steps, 1, 20)
+        integer_in("sideways_cycles", self.sideways_cycles, 0, 10)
+        if not 0.0 <= self.step_length <= 0.3:
+            raise ValueError(f"step_length must be in [0, 0.3] m, got {self.step_length!r}")
+        if not 0.0 < self.sideways_step <= 0.2:
+            raise ValueError(f"sideways_step must be in (0, 0.2] m, got {self.sideways_step!r}")
+        nonnegative("push_bw", self.push_bw)
+        if self.push_bw > 2.0:
+            raise ValueError(f"push_bw must be in [0, 2] body weights, got {self.push_bw!r}")
+        if not 0.0 <= self.push_phase < 1.0:
+            raise ValueError(f"push_phase must be in [0, 1), got {self.push_phase!r}")
+        positive("push_step", self.push_step)
+
+    @classmethod
+    def short(cls) -> "DemoScenario":
+        """A shorter scenario (3 forward steps, the push at step 2, 1 sideways cycle) for smoke tests.
+
+        Its push is 0.42 bw: pushed one step earlier, with one step less to recover before the
+        sideways walk, ``all`` falls at 0.45 bw and walks at 0.42 (5 footstep-change cycles)."""
+        return cls(forward_steps=3, sideways_cycles=1, push_step=2, push_bw=0.42)
+
+
+def demo_plan(sc: DemoScenario) -> FootstepPlan:
+    """Forward steps, then open/close sideways cycles: the body point moves by ``sideways_step``
+    on each left swing and stays on each right swing, so the left foot opens and the right closes
+    back to the neutral width (never inside it, Fig. 10)."""
+    from zmpmpc.plants.hrp2.adapter import MODEL_STEP_WIDTH
+
+    body = [np.zeros(3)]
+    for _ in range(sc.forward_steps):
+        body.append(body[-1] + (sc.step_length, 0.0, 0.0))
+    # swings alternate right, left, ... starting with the right: swing k is a left swing for even k
+    k = sc.forward_steps + 1
+    for _ in range(2 * sc.sideways_cycles + (1 if sc.sideways_cycles and k % 2 == 1 else 0)):
+        body.append(body[-1] + ((0.0, sc.sideways_step, 0.0) if k % 2 == 0 else (0.0, 0.0, 0.0)))
+        k += 1
+    return plan_from_body_path(np.array(body), "right", MODEL_STEP_WIDTH, 0.8, 0.1, 1.0, 1.0)
+
+
+def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster: str = "all",
+             video: bool = True, view: bool = False, progress: bool = True,
+             log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Walk the scenario, write the plot, the video and ``summary.json`` into ``out_dir``; return
+    the summary. ``view`` shows the MuJoCo viewer while it walks (needs a display)."""
+    from zmpmpc.studies.push_table import make_adjuster
+    from zmpmpc.studies.scenarios import PushSpec
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+    from zmpmpc.studies.robot_push import robot_push
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+
+    sc = scenario if scenario is not None else DemoScenario()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = demo_plan(sc)
+    pushes = []
+    if sc.push_bw > 0:
+        spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
+        pushes.append(robot_push(spec, plan))
+    sim = Hrp2Sim(terrain=preset(sc.terrain))
+    cfg = WalkConfig()
+    t_total = plan.t_end + cfg.settle_time
+    n_ticks = int(math.floor((t_total - plan.t0) / sim.dt + 1e-9)) + 1
+    hooks: list[Callable[[int, float], None]] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n_ticks, desc="demo", unit=" s simulated", unit_scale=sim.dt,
+                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}<{remaining}]")
+
+        def tick_bar(k: int, t: float) -> None:
+            if k % 100 == 99:
+                bar.update(100)
+
+        hooks.append(tick_bar)
+    frames: list[np.ndarray] = []
+    renderer = None
+    if video:
+        from zmpmpc.plants.hrp2.sim.render import _renderer, camera
+
+        renderer = _renderer(sim, 640, 480)
+        cam = camera(sim)
+        next_frame = [0]
+
+        def grab(k: int, t: float) -> None:
+            if k >= next_frame[0]:
+                next_frame[0] += 1000.0 / FPS
+                cam.lookat[:2] = sim.com()[:2]
+                renderer.update_scene(sim.data, camera=cam)
+                frames.append(renderer.render().copy())
+
+        hooks.append(grab)
+    viewer = None
+    if view:
+        from zmpmpc.plants.hrp2.sim.render import RenderError
+
+        import os
+
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise RenderError("--view needs a display (DISPLAY unset); "
+                              "the video and plots are written anyway without it")
+        import mujoco.viewer
+
+        viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
+        wall0 = time.perf_counter()
+
+        def show(k: int, t: float) -> None:
+            if k % 10 == 0:
+                viewer.sync()
+                lag = (k * sim.dt) - (time.perf_counter() - wall0)
+                if lag > 0:
+                    time.sleep(lag)
+
+        hooks.append(show)
+
+    def on_tick(k: int, t: float) -> None:
+        for h in hooks:
+            h(k, t)
+
+    res = walk(plan, make_adjuster(adjuster) if adjuster != "offline" else "none",
+               config=cfg if adjuster != "offline" else WalkConfig.of(regenerate=False),
+               pushes=pushes, sim=sim, on_tick=on_tick)
+    if bar is not None:
+        bar.update(bar.total - bar.n) if res.survived else None
+        bar.close()
+    if viewer is not None:
+        viewer.close()
+    paths = {"plot": str(out / "demo.png"), "summary": str(out / "summary.json")}
+    plot(res, pushes, out / "demo.png")
+    if video and frames:
+        import imageio.v2 as iio2
+
+        with iio2.get_writer(out / "demo.mp4", fps=FPS, codec="libx264", quality=7, macro_block_size=8) as w:
+            for f in frames:
+                w.append_data(f)
+        paths["video"] = str(out / "demo.mp4")
+    if renderer is not None:
+        renderer.close()
+    s = res.summary()
+    summary = {
+        "fell": not res.survived, "status": str(res.status), "reason": res.reason,
+        "sim_time_s": round(res.sim_time, 3), "wall_time_s": round(res.wall_time, 3),
+        "real_time_factor": round(res.sim_time / res.wall_time, 3) if res.wall_time > 0 else None,
+        "adjuster": adjuster, "scenario": asdict(sc),
+        "duration_changes": duration_changes(res), "position_changes": position_changes(res),
+        "strategies": s["strategies"], "faults": s["faults"],
+        "zmp_error_measured_vs_generated_m": s["zmp_error_measured_vs_generated_m"],
+        "push": [{"start_s": p.start, "duration_s": p.duration, "magnitude_N": round(p.magnitude, 2)} for p in pushes],
+        "files": paths,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
+    for k, v in paths.items():
+        log(f"wrote {k}: {v}")
+    return summary
+
+
+def duration_changes(res: Any) -> list[dict[str, float]]:
+    """Each step whose duration the adjusters changed: step, planned and final duration [s]."""
+    a, b = res.plan_initial.durations, res.plan_final.durations
+    return [{"step": int(n), "planned_s": round(float(a[n]), 3), "final_s": round(float(b[n]), 3)}
+            for n in range(min(a.size, b.size)) if abs(b[n] - a[n]) > 1e-9]
+
+
+def position_changes(res: Any) -> list[dict[str, Any]]:
+    """Each footstep the adjusters moved: index, planned and final (x, y) [m]."""
+    a, b = res.plan_initial.footsteps, res.plan_final.footsteps
+    return [{"footstep": int(n), "planned": np.round(a[n, :2], 4).tolist(), "final": np.round(b[n, :2], 4).tolist()}
+            for n in range(min(len(a), len(b))) if np.any(np.abs(b[n, :2] - a[n, :2]) > 1e-9)]
+
+
+def plot(res: Any, pushes: list, path: Path) -> None:
+    """ZMP / CoM against time (x, y) and the footsteps from above, planned and as walked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(11, 7.5))
+    gs = fig.add_gridspec(2, 2, width_ratios=(2.2, 1))
+    for row, (i, name) in enumerate(((0, "x"), (1, "y"))):
+        ax = fig.add_subplot(gs[row, 0])
+        ax.plot(res.t, res.zmp_measured[:, i], color="0.65", lw=0.6, label="measured ZMP (F/T)")
+        ax.plot(res.t, res.zmp_designed[:, i], "k--", lw=1.1, label="designed reference ZMP")
+        ax.plot(res.t, res.zmp_generated[:, i], "C3", lw=1.1, label="generated reference ZMP")
+        ax.plot(res.t, res.com[:, i], "C0", lw=1.0, label="CoM (MuJoCo)")
+        for p in pushes:
+            ax.axvspan(p.start, p.start + p.duration, color="C1", alpha=0.3, label="push" if row == 0 else None)
+        for c in res.cycles:
+            if c.strategy in ("position", "duration"):
+                ax.axvline(c.t, color="C2" if c.strategy == "position" else "C4", lw=0.5, alpha=0.6)
+        ax.set_ylabel(f"{name} [m]")
+        ax.grid(alpha=0.3)
+        if row == 0:
+            ax.legend(loc="upper left", fontsize=7)
+            ax.set_title(f"{res.adjuster}: {res.status}; green lines: footstep changes, purple: duration changes")
+        else:
+            ax.set_xlabel("t [s]")
+    ax = fig.add_subplot(gs[:, 1])
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
+    from zmpmpc.control.support import sole_corners
+
+    sole = hrp2_limits().sole
+    for plan, style, label in ((res.plan_initial, "k--", "planned"), (res.plan_final, "C2-", "walked")):
+        for n, f in enumerate(plan.footsteps):
+            c = sole_corners(f, sole.length, sole.width)
+            c = np.vstack([c, c[:1]])
+            ax.plot(c[:, 0], c[:, 1], style, lw=0.8, label=label if n == 0 else None)
+    ax.plot(res.com[:, 0], res.com[:, 1], "C0", lw=0.8, label="CoM")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,458 @@
+"""The paper's HRP-2 experiments (Sec. VII, Figs. 11, 13, 15) on the MuJoCo HRP-2-class model.
+
+Each experiment is a footstep plan over a terrain of carpet tiles (:mod:`zmpmpc.plants.hrp2.sim.terrain`) that
+the controller does **not** know (the plan is flat, z = 0, as the paper's robot had no terrain map):
+a sole that lands partly on a tile touches only the tile's top, so the real support polygon
+shrinks and the robot inclines during the step, the case the strategies are for (Sec. VII, first
+paragraph). Every experiment is walked with the configurations :data:`CONFIGURATIONS`:
+
+* ``offline``: the pattern generated once, never regenerated (``WalkConfig.of(regenerate=False)``);
+* ``shift``: regenerated every 20 ms from the estimated actual state (Eq. 8), strategy (a) only;
+* ``all``: (a) + the next-footstep change (b, alpha, Eq. 19; Eq. 26) + the step-duration change
+  (c, beta, Eq. 25), combined as in Sec. VI (Figs. 9, 10);
+* ``qp``: the QP adjuster (:mod:`zmpmpc.adjusters.qp`) in place of the analytic combination.
+
+The online configurations regenerate from the estimated actual state (``walk()``'s default
+``estimator='measured'``). The experiments (layouts in :data:`zmpmpc.plants.hrp2.sim.terrain.PRESETS`):
+
+* ``fig11`` (Sec. VII-A): open/close sideways walking to the left, 0.1 m per opening, over two
+  edges aligned with the walking direction x (terrain ``fig11``: the paper's 14 mm each, the same
+  layout as ``fig11_14mm``; 10 mm until the early-touchdown hold, docs/experiments.md).
+* ``fig13`` (Sec. VII-B): forward steps, then stepping in place with a platform edge across x under
+  part of the sole (terrain ``fig13``: the paper's 28 mm, over which `all` walks and `offline` and
+  `shift` fall; docs/experiments.md).
+* ``fig15`` (Sec. VII-C): forward walking over a course of edges in both directions (terrain
+  ``fig15``; the paper gives no dimensions: our layout of three tiles of the paper's 14 mm, chosen
+  by a search so that `shift` falls and `all` walks, also for the neighbouring layouts,
+  docs/experiments.md; over the five-tile ``complex`` at 14/28 mm every configuration fails).
+
+Plots (``<name>_hrp2.png``): per configuration and axis, the generated reference ZMP p_gen and the
+measured ZMP (ankle F/T sensors, through the estimator) in the stance-foot frame during each single
+support, against the permissible region of Fig. 10 (the sole shrunk by the adjuster's margin,
+0.03 m, grey); 1 marks the cycles that changed the step duration, 2 the cycles that changed the
+next footstep (as the paper's circled 1 and 2); a fall is marked. ``<name>_hrp2_top.png``: the
+tiles and the footsteps from above, planned and as walked by each configuration. The video
+(``<name>_hrp2.mp4``, 30 frames per simulated second, offscreen) shows the ``all`` run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
+from zmpmpc.geometry import to_local
+
+#: the configurations each experiment is walked with (the first three are the paper's comparison)
+CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "all", "qp")
+#: frames per simulated second of the videos
+FPS = 30
+#: the adjuster's margin: the permissible region is the sole shrunk by it (Fig. 10; analytic default)
+MARGIN = 0.03
+STEP_DURATION = 0.8
+T_DL = 0.1
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One of the paper's experiments: a plan over a terrain preset.
+
+    Attributes:
+        name: 'fig11', 'fig13' or 'fig15'.
+        title: one line for the plots.
+        terrain: a :func:`zmpmpc.plants.hrp2.sim.preset` name.
+        axes: the axes plotted in the stance-foot frame (0 = x forward, 1 = y left).
+        paper: what the paper reports for it (Sec. VII), for the docs and the JSON.
+    """
+
+    name: str
+    title: str
+    terrain: str
+    axes: tuple[int, ...]
+    paper: str
+
+    def plan(self, short: bool = False) -> FootstepPlan:
+        """The experiment's footstep plan (``short``: fewer steps, for CI)."""
+        return PLANS[self.name](short)
+
+
+def _width() -> float:
+    from zmpmpc.plants.hrp2.adapter import MODEL_STEP_WIDTH
+
+    return MODEL_STEP_WIDTH
+
+
+def sideways_plan(short: bool = False) -> FootstepPlan:
+    """Fig. 11: open/close sideways walking to the left, 0.1 m per opening, 3 cycles (short: 1)."""
+    from zmpmpc.footsteps import walk_sideways
+
+    return walk_sideways(1 if short else 3, step_length=0.10, step_width=_width(), step_duration=STEP_DURATION,
+                         T_dl=T_DL)
+
+
+def forward_then_in_place_plan(short: bool = False) -> FootstepPlan:
+    """Fig. 13: 2 forward steps of 0.2 m, then 4 steps in place (short: 2 and 1)."""
+    n_fwd, n_place = (2, 1) if short else (2, 4)
+    body = [np.zeros(3)]
+    for _ in range(n_fwd):
+        body.append(body[-1] + (0.2, 0.0, 0.0))
+    for _ in range(n_place):
+        body.append(body[-1].copy())
+    return plan_from_body_path(np.array(body), "right", _width(), STEP_DURATION, T_DL, 1.0, 1.0)
+
+
+def forward_plan(short: bool = False) -> FootstepPlan:
+    """Fig. 15: 8 forward steps of 0.2 m (short: 3)."""
+    from zmpmpc.footsteps import walk_forward
+
+    return walk_forward(3 if short else 8, step_length=0.2, step_width=_width(), step_duration=STEP_DURATION,
+                        T_dl=T_DL)
+
+
+PLANS: dict[str, Callable[[bool], FootstepPlan]] = {
+    "fig11": sideways_plan, "fig13": forward_then_in_place_plan, "fig15": forward_plan,
+}
+
+EXPERIMENTS: dict[str, Experiment] = {
+    "fig11": Experiment(
+        "fig11", "Fig. 11 (HRP-2 model): walking sideways over 14 mm edges along x (paper: 14 mm)", "fig11", (1,),
+        "HRP-2 walked sideways over 14 mm edges aligned with the walking direction; the duration "
+        "(1) and the next stepping position (2) were changed; the generated ZMP stayed inside the "
+        "permissible region throughout."),
+    "fig13": Experiment(
+        "fig13", "Fig. 13 (HRP-2 model): forward, then stepping in place on a 28 mm edge across x", "fig13",
+        (0, 1),
+        "HRP-2 walked forward, then stepped in place with a 28 mm edge under the sole; the permissible "
+        "region is wide along x, so the stepping position did not need to be changed."),
+    "fig15": Experiment(
+        "fig15", "Fig. 15 (HRP-2 model): forward walking over a complex terrain (our layout, 14 mm edges)",
+        "fig15", (0, 1),
+        "HRP-2 walked through a complex terrain of carpet tiles (no dimensions given) that required "
+        "all three strategies; the duration and the stepping position were changed."),
+}
+
+
+def experiment(name: str) -> Experiment:
+    """The experiment called ``name`` (:data:`EXPERIMENTS`)."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"experiment must be one of {', '.join(EXPERIMENTS)}, got {name!r}")
+    return EXPERIMENTS[name]
+
+
+# ------------------------------------------------------------------------------------------ runs
+def run_configuration(plan: FootstepPlan, terrain: Any, configuration: str, sim: Any = None,
+                      on_tick: Callable[[int, float], None] | None = None,
+                      walk_config: dict[str, Any] | None = None) -> Any:
+    """Walk ``plan`` over ``terrain`` with one configuration of :data:`CONFIGURATIONS` (module
+    docstring); returns the :class:`~zmpmpc.control.closed_loop.RunResult` and a dict with the QP
+    adjuster's fallbacks to the analytic flow by reason (``qp_fallbacks``, empty otherwise).
+    ``walk_config``: fields of :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` (``WalkConfig.of`` names)
+    set for every configuration instead of the defaults (e.g. ``{'swing_feedback_error': 'motion'}``)."""
+    from zmpmpc.studies.push_table import make_adjuster
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+
+    if configuration not in CONFIGURATIONS:
+        raise ValueError(f"configuration must be one of {', '.join(CONFIGURATIONS)}, got {configuration!r}")
+    over = dict(walk_config or {})
+    if "regenerate" in over:
+        raise ValueError(f"walk_config must not set 'regenerate' (the configuration does), got {over!r}")
+    if configuration == "offline":
+        res = walk(plan, "none", config=WalkConfig.of(regenerate=False, **over), terrain=terrain, sim=sim,
+                   on_tick=on_tick)
+        return res, {"qp_fallbacks": {}}
+    adj = make_adjuster(configuration)
+    res = walk(plan, adj, config=WalkConfig.of(**over) if over else WalkConfig(), terrain=terrain, sim=sim,
+               on_tick=on_tick)
+    return res, {"qp_fallbacks": dict(getattr(adj, "fallbacks", {}))}
+
+
+def stance_frame(res: Any, signal: np.ndarray) -> np.ndarray:
+    """``signal`` (K, 2), world frame, in the frame of the stance foot of the step each sample is
+    in, during single support only (NaN elsewhere): R(theta_n)^T (p - x_f^n), with the steps and
+    footsteps of the plan as walked (``plan_final``: extended steps and moved feet included)."""
+    plan = res.plan_final
+    t = np.asarray(res.t, float)
+    ts = plan.step_start_times()
+    n = np.clip(np.searchsorted(ts, t + 1e-9, side="right") - 1, 0, plan.n_steps - 1)
+    local = np.full((t.size, 2), np.nan)
+    f = plan.footsteps[n]
+    single = (t >= ts[n] + plan.T_dl / 2) & (t <= ts[n + 1] - plan.T_dl / 2) & ~plan.standing[n]
+    local[single] = to_local(f[single], np.asarray(signal, float)[single])
+    return local
+
+
+def permissible_half(axis: int) -> float:
+    """Half-extent of the permissible region along ``axis`` [m]: the sole's half length (x) or
+    width (y) minus :data:`MARGIN` (Fig. 10)."""
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
+
+    sole = hrp2_limits().sole
+    return (sole.length if axis == 0 else sole.width) / 2 - MARGIN
+
+
+def single_support_phase(res: Any) -> np.ndarray:
+    """(K,) the elapsed fraction of the current single support (plan as walked), NaN outside it."""
+    plan = res.plan_final
+    t = np.asarray(res.t, float)
+    ts = plan.step_start_times()
+    n = np.clip(np.searchsorted(ts, t + 1e-9, side="right") - 1, 0, plan.n_steps - 1)
+    a, b = ts[n] + plan.T_dl / 2, ts[n + 1] - plan.T_dl / 2
+    ph = (t - a) / (b - a)
+    return np.where((ph >= 0) & (ph <= 1) & ~plan.standing[n], ph, np.nan)
+
+
+def outside_permissible(res: Any) -> dict[str, float]:
+    """How far the generated ZMP leaves the permissible region in single support: the fraction of
+    single-support samples outside it (by > 1 mm) and the largest excursion [m], per axis; the
+    same within the adjustment window (``*_in_window``: 20-80 % of single support on the robot,
+    :data:`zmpmpc.plants.hrp2.limits.HRP2_ADJUST_WINDOW`), where the strategies may act."""
+    from zmpmpc.plants.hrp2.limits import HRP2_ADJUST_WINDOW
+
+    local = stance_frame(res, res.zmp_generated)
+    ph = single_support_phase(res)
+    w0, w1 = HRP2_ADJUST_WINDOW
+    out: dict[str, float] = {}
+    for axis in (0, 1):
+        for tag, keep in (("", np.isfinite(local[:, axis])),
+                          ("_in_window", np.isfinite(local[:, axis]) & (ph >= w0) & (ph <= w1))):
+            v = local[keep, axis]
+            exc = np.maximum(np.abs(v) - permissible_half(axis), 0.0) if v.size else np.zeros(1)
+            out[f"{'xy'[axis]}_fraction_outside{tag}"] = float(np.mean(exc > 1e-3)) if v.size else math.nan
+            out[f"{'xy'[axis]}_max_outside_m{tag}"] = float(exc.max())
+    return out
+
+
+def configuration_numbers(res: Any) -> dict[str, Any]:
+    """The JSON record of one run."""
+    from zmpmpc.studies.demo import duration_changes, position_changes
+
+    s = res.summary()
+    return {
+        "fell": not res.survived, "status": str(res.status), "reason": res.reason,
+        "t_end_s": round(float(res.t_end), 3), "sim_time_s": round(res.sim_time, 3),
+        "wall_time_s": round(res.wall_time, 2), "samples": int(res.t.size),
+        "duration_changes": duration_changes(res), "position_changes": position_changes(res),
+        "cycles_duration": sum(1 for c in res.cycles if c.extension_samples > 0),
+        "cycles_position": sum(1 for c in res.cycles if np.any(np.asarray(c.applied_delta) != 0)),
+        "strategies": s["strategies"], "faults": s["faults"],
+        "total_extension_s": s["total_extension_s"], "max_footstep_change_m": s["max_footstep_change_m"],
+        "zmp_error_measured_vs_generated_m": s["zmp_error_measured_vs_generated_m"],
+        "generated_zmp_outside_permissible": outside_permissible(res),
+        "measured_zmp_samples": int(np.sum(np.all(np.isfinite(res.zmp_measured), axis=1))),
+    }
+
+
+def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
+                   video: bool = True, short: bool = False, progress: bool = True,
+                   log: Callable[[str], None] = print, terrain: str | None = None,
+                   walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
+    ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
+    return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
+    the same per configuration under ``configurations``). ``terrain``: another
+    :func:`zmpmpc.plants.hrp2.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height).
+    ``walk_config``: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
+    (:func:`run_configuration`; recorded in the JSON as ``walk_config``)."""
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+
+    exp = experiment(name)
+    configurations = tuple(configurations)
+    for c in configurations:
+        if c not in CONFIGURATIONS:
+            raise ValueError(f"configurations: each must be one of {', '.join(CONFIGURATIONS)}, got {c!r}")
+    if not configurations:
+        raise ValueError("configurations must not be empty")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = exp.plan(short)
+    terrain_name = exp.terrain if terrain is None else terrain
+    terrain = preset(terrain_name)
+    sim = Hrp2Sim(terrain=terrain)
+    results: dict[str, Any] = {}
+    extra: dict[str, dict[str, Any]] = {}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(configurations), desc=name, unit="run")
+    video_conf = "all" if "all" in configurations else configurations[-1]
+    files: dict[str, str] = {}
+    for conf in configurations:
+        if bar is not None:
+            bar.set_postfix_str(conf)
+        frames: list[np.ndarray] = []
+        hook, renderer = None, None
+        if video and conf == video_conf:
+            from zmpmpc.plants.hrp2.sim.render import _renderer, camera
+
+            renderer = _renderer(sim, 640, 480)
+            cam = camera(sim, azimuth=EXPERIMENT_CAMERA.get(name, 145.0))
+            next_frame = [0.0]
+
+            def hook(k: int, t: float) -> None:
+                if k >= next_frame[0]:
+                    next_frame[0] += 1000.0 / FPS
+                    cam.lookat[:2] = sim.com()[:2]
+                    renderer.update_scene(sim.data, camera=cam)
+                    frames.append(renderer.render().copy())
+
+        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook, walk_config=walk_config)
+        results[conf] = res
+        extra[conf] = info
+        if renderer is not None:
+            renderer.close()
+            if frames:
+                import imageio.v2 as iio2
+
+                path = out / f"{name}_hrp2.mp4"
+                with iio2.get_writer(path, fps=FPS, codec="libx264", quality=7, macro_block_size=8) as w:
+                    for f in frames:
+                        w.append_data(f)
+                files["video"] = str(path)
+        if bar is not None:
+            bar.update(1)
+            bar.write(f"{name} {conf}: {'walked' if res.survived else 'fell'} "
+                      f"({res.sim_time:.1f} s simulated in {res.wall_time:.1f} s)")
+    if bar is not None:
+        bar.close()
+    files["plot"] = plot_experiment(exp, results, out / f"{name}_hrp2.png")
+    files["top"] = plot_top(exp, terrain, results, out / f"{name}_hrp2_top.png")
+    per = {c: configuration_numbers(r) | extra[c] for c, r in results.items()}
+    main = per.get("all", per[configurations[-1]])
+    numbers = {
+        "experiment": name, "title": exp.title, "paper": exp.paper, "short": short,
+        "terrain": terrain_record(terrain), "plan": plan_record(plan),
+        "fell": main["fell"], "duration_changes": main["duration_changes"],
+        "position_changes": main["position_changes"],
+        "configurations": per,
+        "files": {k: Path(v).name for k, v in files.items()},
+        "walk_config": dict(walk_config or {}),
+        "command": (f"zmpmpc reproduce {name} --out DIR" + (" --short" if short else "")
+                    + ("" if video else " --no-video")
+                    + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")),
+    }
+    if walk_config:
+        numbers["command"] = (f"zmpmpc.studies.experiments.run_experiment({name!r}, DIR, video={video}, "
+                              f"terrain={terrain_name!r}, walk_config={dict(walk_config)!r})")
+    for k, v in files.items():
+        log(f"wrote {k}: {v}")
+    return numbers
+
+
+#: camera azimuth per experiment [deg] (sideways walking is seen from the front)
+EXPERIMENT_CAMERA = {"fig11": 180.0, "fig13": 135.0, "fig15": 135.0}
+
+
+def terrain_record(terrain: Any) -> dict[str, Any]:
+    """The tiles of ``terrain`` (JSON)."""
+    return {"name": terrain.name, "tiles": [
+        {"x": [t.x0, t.x1], "y": [t.y0, t.y1], "base_m": t.base, "height_m": t.height} for t in terrain.tiles]}
+
+
+def plan_record(plan: FootstepPlan) -> dict[str, Any]:
+    """The plan's footsteps and durations (JSON)."""
+    return {"footsteps": np.round(plan.footsteps, 4).tolist(), "durations_s": np.round(plan.durations, 4).tolist(),
+            "sides": list(plan.sides) if hasattr(plan, "sides") else None}
+
+
+# ----------------------------------------------------------------------------------------- plots
+def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str:
+    """The paper-style plot (module docstring): one row per configuration, one column per axis."""
+    from zmpmpc._style import pyplot, save
+
+    plt = pyplot()
+    confs = list(results)
+    fig, axes = plt.subplots(len(confs), len(exp.axes), figsize=(6.2 * len(exp.axes), 2.1 * len(confs) + 0.6),
+                             sharex=True, squeeze=False)
+    for row, conf in enumerate(confs):
+        res = results[conf]
+        gen = stance_frame(res, res.zmp_generated)
+        meas = stance_frame(res, res.zmp_measured)
+        plan = res.plan_final
+        ts = plan.step_start_times()
+        for col, axis in enumerate(exp.axes):
+            ax = axes[row, col]
+            half = permissible_half(axis)
+            lim = 0.11 if axis == 0 else 0.075
+            for n in range(plan.n_steps):
+                if plan.standing[n] or ts[n] > res.t_end:
+                    continue
+                a, b = plan.single_support_interval(n)
+                ax.fill_between([a, min(b, res.t_end)], -half, half, color="0.82", lw=0,
+                                label="permissible region" if n == 1 else None)
+            ax.plot(res.t, meas[:, axis], color="k", lw=0.5, alpha=0.55, label="measured ZMP (ankle F/T)")
+            ax.plot(res.t, gen[:, axis], color="tab:red", lw=1.0, label="generated reference ZMP")
+            seen: set[tuple[int, str]] = set()
+            for c in res.cycles:
+                changed_position = bool(np.any(np.asarray(c.applied_delta) != 0))
+                if not (c.extension_samples > 0 or changed_position):
+                    continue
+                f = plan.footsteps[min(c.step, plan.n_steps - 1)]
+                y = to_local(f, c.p_gen_next)[axis]
+                dur = c.extension_samples > 0 and not changed_position
+                y = float(np.clip(y, -0.95 * lim, 0.95 * lim))  # beyond the axis: drawn at its edge
+                ax.plot(c.t, y, "o" if dur else "s", ms=3, color="tab:blue" if dur else "tab:orange")
+                if (c.step, c.strategy) not in seen:
+                    seen.add((c.step, c.strategy))
+                    ax.annotate("1" if dur else "2", (c.t, y), xytext=(3, 5), textcoords="offset points",
+                                fontsize=9, fontweight="bold", color="tab:blue" if dur else "tab:orange")
+            if not res.survived:
+                ax.axvline(res.t_end, color="tab:red", lw=1.5, ls=":")
+                ax.text(res.t_end, half, " fell", color="tab:red", fontsize=8, va="bottom")
+            ax.set_ylim(-lim, lim)
+            ax.set_ylabel(f"{conf}\n{'xy'[axis]} in stance foot [m]", fontsize=8)
+            if row == 0:
+                ax.set_title(f"{'forward x' if axis == 0 else 'sideways y'}", fontsize=9)
+    axes[0, 0].legend(fontsize=6.5, loc="lower left", ncol=3)
+    for col in range(len(exp.axes)):
+        axes[-1, col].set_xlabel("t [s]   1 = step duration changed, 2 = next footstep changed")
+    fig.suptitle(exp.title, fontsize=10)
+    save(fig, path)
+    return str(path)
+
+
+def plot_top(exp: Experiment, terrain: Any, results: dict[str, Any], path: Path) -> str:
+    """Tiles (shade = height) and footsteps from above: planned, and as walked by each configuration."""
+    from matplotlib.patches import Rectangle
+
+    from zmpmpc._style import pyplot, save
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
+    from zmpmpc.control.support import sole_corners
+
+    plt = pyplot()
+    sole = hrp2_limits().sole
+    fig, ax = plt.subplots(figsize=(7.5, 5.0))
+    first = next(iter(results.values()))
+    pts = np.vstack([first.plan_initial.footsteps[:, :2]] + [r.plan_final.footsteps[:, :2] for r in results.values()])
+    xmin, xmax = pts[:, 0].min() - 0.35, pts[:, 0].max() + 0.35
+    ymin, ymax = pts[:, 1].min() - 0.3, pts[:, 1].max() + 0.3
+    for t in terrain.tiles:
+        ax.add_patch(Rectangle((t.x0, t.y0), t.x1 - t.x0, t.y1 - t.y0, color="tab:brown",
+                               alpha=0.18 + 6 * t.height * (1 + t.base / max(t.height, 1e-9)) / 2, lw=0))
+        ax.text(min(t.x1, xmax) - 0.01, min(t.y1, ymax) - 0.01, f"{1000 * t.top:.0f} mm", fontsize=6, ha="right",
+                va="top", color="tab:brown", clip_on=True)
+    for n, f in enumerate(first.plan_initial.footsteps):
+        c = sole_corners(f, sole.length, sole.width)
+        c = np.vstack([c, c[:1]])
+        ax.plot(c[:, 0], c[:, 1], "k--", lw=0.8, label="planned" if n == 0 else None)
+    for i, (conf, res) in enumerate(results.items()):
+        ax.plot(res.com[:, 0], res.com[:, 1], color=f"C{i}", lw=0.9,
+                label=f"{conf}: CoM ({'walked' if res.survived else f'fell {res.t_end:.1f} s'})")
+        if conf == "all":
+            for n, f in enumerate(res.plan_final.footsteps):
+                c = sole_corners(f, sole.length, sole.width)
+                c = np.vstack([c, c[:1]])
+                ax.plot(c[:, 0], c[:, 1], color=f"C{i}", lw=0.9, label="all: walked footsteps" if n == 0 else None)
+    ax.set_xlim(xmin, xmax)
+    ax.set_ylim(ymin, ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=6.5, loc="upper left")
+    ax.set_title(f"{exp.name}: terrain '{terrain.name}' (brown: tiles, darker = higher) and footsteps", fontsize=9)
+    save(fig, path)
+    return str(path)

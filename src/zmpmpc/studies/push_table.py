@@ -1,0 +1,639 @@
+"""Push tables: the largest push survived, by bisection, per direction, phase and adjuster.
+
+Protocol (used for step adjustment on large humanoids): during the walk of
+:func:`zmpmpc.studies.scenarios.push_plan`, a push starts at a given phase of the single support
+of one step and lasts 10 % of the single-support duration; its magnitude is a fraction of the
+body weight; directions forward, backward, outward, inward (relative to the stance foot). For
+each cell the largest surviving magnitude is found by bisection on [0, ``upper``] to ``tol``
+(survival = the run ends standing, see :func:`zmpmpc.plants.lipm.adapter.run`). Bisection assumes that
+survival is monotone in the magnitude; the table reports the bracket's lower end.
+
+Configurations (rows): ``offline`` (the pattern generated once and tracked with ZMP feedback),
+``shift`` (regeneration from the actual state, strategy a alone), ``shift+duration``,
+``shift+position``, ``all``. Optional QP rows (not in the default set): ``qp`` (= ``qp-f5``, the
+small adjustment QP f5 with the analytic fallback), ``qp-f3`` / ``qp-f4`` (the MPC with footsteps /
+and timing as the adjuster, H = 160, move-blocked), ``qp-2step`` (f6: the next two footsteps and their
+timing on the capture point), ``qp-f4-nowin`` / ``qp-f5-nowin`` (without the 0-80 % window); their
+analytic fallbacks are counted per reason
+in ``strategies_at_max`` under ``fallback:<reason>``.
+
+Cells are independent: they run in a local process pool by default, or on a Dask distributed
+cluster when a scheduler address is given (same code, ``scheduler="tcp://host:8786"``).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import pathlib
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Iterable, Sequence
+
+from zmpmpc._validate import positive
+from zmpmpc.studies.scenarios import DIRECTIONS, PushSpec
+
+CONFIGURATIONS: tuple[str, ...] = ("offline", "shift", "shift+duration", "shift+position", "all")
+#: optional QP rows: name -> QPAdjuster settings
+#: QP rows (optional). No wall-time budget here: a budget makes the fallback depend on the machine's
+#: load and the table non-deterministic; the solve times are measured in bench/bench_adjusters.py.
+_NO_BUDGET = {"time_budget_s": math.inf}
+QP_CONFIGURATIONS: dict[str, dict[str, Any]] = {
+    "qp": dict(_NO_BUDGET), "qp-f5": dict(_NO_BUDGET), "qp-f5-hard": {"soft_area": False, **_NO_BUDGET},
+    "qp-f3": {"formulation": "f3", **_NO_BUDGET}, "qp-f4": {"formulation": "f4", **_NO_BUDGET},
+    # f6: the next two footsteps and their timing on the capture point, no 0-80 % window (qp.TWO_STEP_SETTINGS)
+    "qp-2step": {"formulation": "f6", "window": (0.0, 1.0), **_NO_BUDGET},
+    # the f4 MPC and f5 without the paper's window (the swing redesign limits late changes)
+    "qp-f4-nowin": {"formulation": "f4", "window": (0.0, 1.0), **_NO_BUDGET},
+    "qp-f5-nowin": {"window": (0.0, 1.0), **_NO_BUDGET},
+}
+
+
+def fallback_key(reason: Any) -> str:
+    """The push-table label of a fallback reason: the value of its
+    :class:`zmpmpc.adjusters.fallback.FallbackReason` (a ValueError for anything else)."""
+    from zmpmpc.adjusters.fallback import FallbackReason
+
+    return FallbackReason(reason).value
+
+
+class CountingAdjuster:
+    """Delegates to ``inner`` and counts its analytic fallbacks by reason (``Adjustment.fallback``)."""
+
+    def __init__(self, inner: Any, name: str) -> None:
+        self.inner, self.name = inner, name
+        self.fallbacks: dict[str, int] = {}
+        self.examples: dict[str, str] = {}
+
+    def prepare(self, *args: Any) -> int:
+        """The inner adjuster's ``prepare`` (the pattern controller's call before a walk), where it has one."""
+        prep = getattr(self.inner, "prepare", None)
+        return int(prep(*args)) if prep is not None else 0
+
+    def adjust(self, ctx: Any) -> Any:
+        adj = self.inner.adjust(ctx)
+        reason = getattr(adj, "fallback", None)
+        if reason is not None:
+            k = fallback_key(reason)
+            self.fallbacks[k] = self.fallbacks.get(k, 0) + 1
+            detail = f"{adj.info.get('fallback_detail', '')} | {adj.info.get('qp_solution', '')}"
+            self.examples.setdefault(k, detail[:300])
+        return adj
+
+
+def make_adjuster(name: str) -> Any:
+    """The adjuster of a push-table configuration (a name of ``get_adjuster`` or a QP row)."""
+    if name in QP_CONFIGURATIONS:
+        from zmpmpc.adjusters import get_adjuster
+
+        return CountingAdjuster(get_adjuster("qp", **QP_CONFIGURATIONS[name]), name)
+    return name
+PHASES: tuple[float, ...] = (0.2, 0.5, 0.8)
+#: the file in the output folder that keeps every finished cell (resume after an interruption)
+CHECKPOINT = "cells.jsonl"
+#: plants of the table: the LIPM plant, and the MuJoCo HRP-2 (:mod:`zmpmpc.studies.robot_push`)
+PLANTS: tuple[str, ...] = ("lipm", "mujoco")
+#: the robot table's default rows (the LIPM's plus the QP adjusters) and bisection
+MUJOCO_CONFIGURATIONS: tuple[str, ...] = CONFIGURATIONS + ("qp", "qp-f4")
+MUJOCO_TOL, MUJOCO_UPPER = 0.0625, 1.0  # 4 bisection steps on [0, 1] (docs/wholebody.md)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One push-table cell: a direction, a phase and a configuration."""
+
+    direction: str
+    phase: float
+    adjuster: str
+    step: int = 3
+    upper: float = 1.5
+    tol: float = 0.005
+    duration_fraction: float = 0.1
+    plant: str = "lipm"
+
+
+@dataclass
+class CellResult:
+    direction: str
+    phase: float
+    adjuster: str
+    max_push_bw: float
+    upper_failed_bw: float
+    rollouts: int
+    strategies_at_max: dict[str, int] = field(default_factory=dict)
+
+
+#: per worker process: the LIPM rollout of (adjuster, step, phase, duration) paused before its push
+_PREFIX: dict[tuple, Any] = {}
+
+
+def _lipm_prefix(cell: Cell) -> Any:
+    """The rollout of ``cell`` without a push, paused at the last generation cycle boundary before the
+    push starts (:meth:`~zmpmpc.control.closed_loop.LoopRun.tick_of`), computed once per process.
+
+    Every rollout of a cell is identical up to the push's start: the push is the only input that
+    differs, and before it starts its force acted on no tick (F = 0 there gives e = p - 0 / (M w^2) = p,
+    the same bits as no force, :meth:`~zmpmpc.plants.lipm.adapter.LIPMAdapter.add_disturbances`). The onset
+    depends on (step, phase, duration), not on the magnitude or the direction, so the cells of one
+    configuration and phase share one prefix too."""
+    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction)
+    r = _PREFIX.get(key)
+    if r is None:
+        from zmpmpc.plants.lipm.adapter import LoopConfig, start_run
+        from zmpmpc.studies.scenarios import push_plan
+
+        offline = cell.adjuster == "offline"
+        plan = push_plan()
+        onset = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                         fraction_bw=0.0, direction=cell.direction).force(plan).t
+        # the same rollout paused earlier (an earlier phase of the same row) is continued from a copy
+        base = None
+        for (a, st, _, d), cand in _PREFIX.items():
+            if (a, st, d) == key[:2] + key[3:] and not cand.ended and cand.k <= cand.tick_of(onset) and \
+                    (base is None or cand.k > base.k):
+                base = cand
+        if base is not None:
+            r = base.snapshot()
+        else:
+            r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster),
+                          loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+        r.advance(r.tick_of(onset))
+        _PREFIX[key] = r
+    return r
+
+
+def lipm_rollout(cell: Cell, fraction_bw: float, share_prefix: bool = True) -> tuple[Any, Any]:
+    """One LIPM rollout of ``cell`` pushed with ``fraction_bw``: (RunResult, the run's adjuster).
+
+    ``share_prefix``: resume a copy of the cell's pre-push prefix (:func:`_lipm_prefix`) with the push
+    added, instead of running from t0; the result is the same bit for bit (tests/test_push_prefix.py)."""
+    from zmpmpc.plants.lipm.adapter import LoopConfig, start_run
+    from zmpmpc.studies.scenarios import push_plan
+
+    if cell.plant != "lipm":
+        raise ValueError(f"plant must be 'lipm' for a LIPM rollout, got {cell.plant!r}")
+    plan = push_plan()
+    spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                    fraction_bw=fraction_bw, direction=cell.direction)
+    pushes = [spec.force(plan)] if fraction_bw > 0 else []
+    if share_prefix:
+        r = _lipm_prefix(cell).snapshot()
+        if pushes:
+            r.plant.add_disturbances(pushes)
+    else:
+        offline = cell.adjuster == "offline"
+        r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster), disturbances=pushes,
+                      loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+    r.advance()
+    return r.result(), r.controller.adjuster
+
+
+def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
+    """Run one push of ``fraction_bw`` for ``cell``; (survived, strategy counts). On the LIPM the
+    rollout resumes the cell's shared pre-push prefix (:func:`lipm_rollout`)."""
+    if cell.plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {cell.plant!r}")
+    if cell.plant == "mujoco":
+        from zmpmpc.studies.robot_push import survives_on_robot
+
+        adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
+        res = survives_on_robot(cell, fraction_bw, adjuster)
+        strat = res.strategies_used()
+        if isinstance(adjuster, CountingAdjuster):
+            strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
+        return res.survived, strat
+    res, adjuster = lipm_rollout(cell, fraction_bw)
+    strat = res.strategies_used()
+    if isinstance(adjuster, CountingAdjuster):
+        strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
+    return res.survived, strat
+
+
+#: the unpushed rollout per (plant, adjuster, step, duration): it does not depend on the push's
+#: direction or phase, so each worker process runs it once (results unchanged, rollouts still counted)
+_UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
+
+
+def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction)
+    if key not in _UNPUSHED:
+        _UNPUSHED[key] = survives(cell, 0.0)
+    ok, strat = _UNPUSHED[key]
+    return ok, dict(strat)
+
+
+def bisect_cell(cell: Cell) -> CellResult:
+    """Largest surviving push of ``cell`` (fraction of body weight) by bisection."""
+    lo, hi = 0.0, float(cell.upper)
+    n = 0
+    ok, strat = survives(cell, hi)
+    n += 1
+    if ok:
+        return CellResult(cell.direction, cell.phase, cell.adjuster, hi, math.inf, n, strat)
+    ok0, strat_lo = _survives_unpushed(cell)
+    n += 1
+    if not ok0:
+        return CellResult(cell.direction, cell.phase, cell.adjuster, 0.0, 0.0, n, strat_lo)
+    while hi - lo > cell.tol:
+        mid = 0.5 * (lo + hi)
+        ok, strat = survives(cell, mid)
+        n += 1
+        if ok:
+            lo, strat_lo = mid, strat
+        else:
+            hi = mid
+    return CellResult(cell.direction, cell.phase, cell.adjuster, lo, hi, n, strat_lo)
+
+
+def grid(
+    directions: Sequence[str] = DIRECTIONS,
+    phases: Sequence[float] = PHASES,
+    adjusters: Sequence[str] = CONFIGURATIONS,
+    tol: float = 0.005,
+    upper: float = 1.5,
+    plant: str = "lipm",
+) -> list[Cell]:
+    """All cells of a table (directions x phases x configurations) on ``plant``."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    positive("tol", tol)
+    positive("upper", upper)
+    for d in directions:
+        if d not in DIRECTIONS:
+            raise ValueError(f"direction must be among {', '.join(DIRECTIONS)}, got {d!r}")
+    for p in phases:
+        if not 0.0 <= float(p) < 1.0:
+            raise ValueError(f"phases must be in [0, 1), got {p!r}")
+    from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
+
+    for a in adjusters:
+        if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
+            raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
+                             f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
+            for a in adjusters]
+
+
+def _cell_key(c: Cell | dict) -> str:
+    """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
+    d = asdict(c) if isinstance(c, Cell) else c
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+
+
+def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
+    """The finished cells of an interrupted run: ``path`` holds one JSON line per finished cell
+    (``{"cell": ..., "result": ...}``, :mod:`zmpmpc._checkpoint`)."""
+    from zmpmpc._checkpoint import read_jsonl
+
+    done: dict[str, CellResult] = {}
+    for rec in read_jsonl(path):
+        try:
+            done[_cell_key(rec["cell"])] = CellResult(**rec["result"])
+        except (KeyError, TypeError):
+            continue
+    return done
+
+
+def _append_checkpoint(path: pathlib.Path, cell: Cell, r: CellResult) -> None:
+    from zmpmpc._checkpoint import append_jsonl
+
+    append_jsonl(path, {"cell": asdict(cell), "result": asdict(r)})
+
+
+def run_cells(
+    cells: Sequence[Cell],
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Callable[[CellResult], None] | None = None,
+    checkpoint: pathlib.Path | None = None,
+) -> list[CellResult]:
+    """Bisect every cell in parallel: a process pool of ``workers`` (default: CPU count), or the
+    Dask cluster at ``scheduler`` (an address such as ``tcp://host:8786``, or a
+    ``distributed.Client``). ``workers=1`` without a scheduler runs in this process.
+
+    ``checkpoint``: a JSON-lines file; every finished cell is appended (and flushed) as it completes,
+    and the cells already in it are not run again, so a run interrupted (Ctrl-C, a killed worker)
+    resumes where it stopped and returns what an uninterrupted run returns."""
+    out: list[CellResult] = []
+    if checkpoint is not None:
+        checkpoint = pathlib.Path(checkpoint)
+        checkpoint.parent.mkdir(parents=True, exist_ok=True)
+        done = load_checkpoint(checkpoint)
+        todo = []
+        for c in cells:
+            r = done.get(_cell_key(c))
+            if r is None:
+                todo.append(c)
+            else:
+                out.append(r)
+                if progress:
+                    progress(r)
+        by_key = {(c.direction, c.phase, c.adjuster): c for c in cells}
+        user_progress = progress
+
+        def progress(r: CellResult) -> None:  # noqa: F811 - the checkpointing wrapper
+            _append_checkpoint(checkpoint, by_key[(r.direction, r.phase, r.adjuster)], r)
+            if user_progress:
+                user_progress(r)
+
+        cells_to_run: Sequence[Cell] = todo
+    else:
+        cells_to_run = cells
+    order = {(c.direction, c.phase, c.adjuster): i for i, c in enumerate(cells)}
+    out += _run(cells_to_run, workers, scheduler, progress)
+    out.sort(key=lambda r: order[(r.direction, r.phase, r.adjuster)])
+    return out
+
+
+def _warm_up(cells: Sequence[Cell]) -> None:
+    """Before a local pool starts its workers: where they are forked from this process (the default
+    start method on Linux) they inherit its memory, so the work every worker would repeat is done here
+    once: import the LIPM loop, build the preview gains, load the compiled block kernel, and run the
+    LIPM cells' pre-push prefixes (:func:`_lipm_prefix`) and unpushed rollouts (:func:`_survives_unpushed`).
+    Results are unchanged (the same rollouts, computed in another process)."""
+    import multiprocessing
+
+    lipm = [c for c in cells if c.plant == "lipm"]
+    if not lipm or multiprocessing.get_start_method() != "fork":
+        return
+    from zmpmpc.plants.lipm import _block_kernel as _lipm_kernel
+
+    _lipm_kernel.load()
+    for c in sorted(lipm, key=lambda c: c.phase):  # each row's prefixes in order: each continues the last
+        _lipm_prefix(c)
+    for c in lipm:
+        _survives_unpushed(c)
+
+
+def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None,
+         progress: Callable[[CellResult], None] | None) -> list[CellResult]:
+    out: list[CellResult] = []
+    if not cells:
+        return out
+    if scheduler is not None:
+        try:
+            from distributed import Client, as_completed as dask_completed
+        except ImportError as exc:  # pragma: no cover - dist extra missing
+            raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
+        # a distributed.Client (or alike) handed in is the caller's to close (a str has no .submit: the
+        # isinstance only tells the type checker so)
+        if not isinstance(scheduler, str) and hasattr(scheduler, "submit"):
+            client, own = scheduler, False
+        else:  # an address (or a cluster object): a client of ours
+            client, own = Client(scheduler), True
+        try:
+            futures = client.map(bisect_cell, list(cells), pure=False)
+            for fut in dask_completed(futures):
+                r = fut.result()
+                out.append(r)
+                if progress:
+                    progress(r)
+        finally:
+            if own:
+                client.close()
+    else:
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n < 1:
+            raise ValueError(f"workers must be >= 1, got {n}")
+        if n == 1:
+            for c in cells:
+                r = bisect_cell(c)
+                out.append(r)
+                if progress:
+                    progress(r)
+        else:
+            _warm_up(cells)
+            with ProcessPoolExecutor(max_workers=n) as ex:
+                futs = [ex.submit(bisect_cell, c) for c in cells]
+                for f in as_completed(futs):
+                    r = f.result()
+                    out.append(r)
+                    if progress:
+                        progress(r)
+    return out
+
+
+def write_outputs(results: Sequence[CellResult], out_dir: pathlib.Path, meta: dict[str, Any]) -> dict[str, str]:
+    """Write push_table.csv, push_table.md, push_table.png and push_table.json into ``out_dir``."""
+    import json
+
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / "push_table.csv"
+    with csv_path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["direction", "phase", "adjuster", "max_push_bw"])
+        for r in results:
+            w.writerow([r.direction, f"{r.phase:g}", r.adjuster, f"{r.max_push_bw:.4f}"])
+    md = markdown_table(results, meta)
+    (out_dir / "push_table.md").write_text(md)
+    (out_dir / "push_table.json").write_text(
+        json.dumps({"meta": meta,
+                    "cells": [asdict(r) | {"upper_failed_bw": (None if math.isinf(r.upper_failed_bw)
+                                                               else r.upper_failed_bw)}
+                              for r in results]}, indent=2)
+        + "\n"
+    )
+    plot(results, out_dir / "push_table.png")
+    return {"csv": str(csv_path), "md": str(out_dir / "push_table.md"), "png": str(out_dir / "push_table.png")}
+
+
+def markdown_table(results: Sequence[CellResult], meta: dict[str, Any] | None = None) -> str:
+    """One row per configuration, one column per (direction, phase); largest push survived [bw]."""
+    cols = sorted({(r.direction, r.phase) for r in results}, key=lambda c: (DIRECTIONS.index(c[0]), c[1]))
+    rows = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    rows += sorted({r.adjuster for r in results} - set(rows))
+    val = {(r.adjuster, r.direction, r.phase): r for r in results}
+    head = "| configuration | " + " | ".join(f"{d} @{p:g}" for d, p in cols) + " |"
+    sep = "|---|" + "---:|" * len(cols)
+    lines = [head, sep]
+    for a in rows:
+        cells = []
+        for d, p in cols:
+            r = val.get((a, d, p))
+            if r is None:
+                cells.append("")
+            else:
+                s = f"{r.max_push_bw:.3f}"
+                cells.append(("≥" + s) if math.isinf(r.upper_failed_bw) else s)
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    text = "\n".join(lines) + "\n"
+    if meta:
+        text += (
+            f"\nLargest push survived, as a fraction of body weight, by bisection to {meta.get('tol')} bw "
+            f"on [0, {meta.get('upper')}]; push at the given phase of the single support of step "
+            f"{meta.get('step')}, lasting {meta.get('duration_fraction')} of it. Plant: {meta.get('plant')}.\n"
+        )
+    return text
+
+
+def plot(results: Sequence[CellResult], path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    phases = sorted({r.phase for r in results})
+    adjs = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)] + sorted(
+        {r.adjuster for r in results} - set(CONFIGURATIONS)
+    )
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    fig, axes = plt.subplots(1, len(phases), figsize=(3.6 * len(phases), 3.2), squeeze=False, sharey=True)
+    x = np.arange(len(DIRECTIONS))
+    wdt = 0.8 / max(1, len(adjs))
+    for ax, ph in zip(axes[0], phases):
+        for i, a in enumerate(adjs):
+            ys = [val.get((a, d, ph), np.nan) for d in DIRECTIONS]
+            ax.bar(x + (i - (len(adjs) - 1) / 2) * wdt, ys, wdt, label=a)
+        ax.set_xticks(x, DIRECTIONS)
+        ax.set_title(f"push at {ph:g} of single support")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("largest push survived [body weight]")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def push_table(
+    out_dir: pathlib.Path,
+    quick: bool = False,
+    workers: int | None = None,
+    scheduler: str | Any | None = None,
+    progress: Callable[[CellResult], None] | None = None,
+    tol: float | None = None,
+    adjusters: Sequence[str] | None = None,
+    plant: str = "lipm",
+    bound: bool = False,
+) -> tuple[list[CellResult], dict[str, str]]:
+    """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
+    to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
+    :data:`MUJOCO_CONFIGURATIONS` on the robot; QP rows from :data:`QP_CONFIGURATIONS`). The robot's
+    bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
+    Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
+    the same folder skips those cells (resume after Ctrl-C or a killed worker).
+    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    robot = plant == "mujoco"
+    rows = tuple(adjusters) if adjusters else (MUJOCO_CONFIGURATIONS if robot else CONFIGURATIONS)
+    if not rows:
+        raise ValueError("adjusters must name at least one configuration")
+    upper = MUJOCO_UPPER if robot else 1.5
+    if quick:
+        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
+                     upper=upper, plant=plant)
+    else:
+        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant)
+    gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
+            else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
+    meta = {
+        "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
+        "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
+        "gait": gait, "adjusters": list(rows),
+    }
+    if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
+        raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
+    out_dir = pathlib.Path(out_dir)
+    results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress,
+                        checkpoint=out_dir / CHECKPOINT)
+    if bound:
+        return add_bound(results, out_dir, meta, quick=quick, workers=workers, progress=progress)
+    return results, write_outputs(results, out_dir, meta)
+
+
+def iter_names(results: Iterable[CellResult]) -> list[str]:
+    return [f"{r.direction}@{r.phase:g}/{r.adjuster}" for r in results]
+
+
+# -- the recovery bound rows (zmpmpc.studies.bound) ---------------------------------------------------
+def bound_results(quick: bool = False, workers: int | None = None,
+                  progress: Callable[[CellResult], None] | None = None) -> tuple[list[CellResult], list[Any]]:
+    """The ``bound`` and ``bound-1step`` rows of the LIPM table (:mod:`zmpmpc.studies.bound`), as
+    push-table results (``rollouts`` = LPs solved), and the bound's own results."""
+    from zmpmpc.studies.bound import bound_table
+
+    def as_cell(b: Any) -> CellResult:
+        capped = b.max_push_bw >= b.upper - 1e-9
+        return CellResult(b.direction, b.phase, b.row, b.max_push_bw, math.inf if capped else b.max_push_bw,
+                          b.lp_solves, {"lp_solves": b.lp_solves, "replays": b.replays})
+
+    dirs, phases = (("forward", "inward"), (0.5,)) if quick else (DIRECTIONS, PHASES)
+    raw = bound_table(dirs, phases, workers=workers, progress=(lambda b: progress(as_cell(b))) if progress else None)
+    return [as_cell(b) for b in raw], raw
+
+
+def bound_markdown(results: Sequence[CellResult]) -> str:
+    """Each adjuster as a percentage of the ``bound`` row per cell ('≤' where the bound hit the cap)."""
+    bound = {(r.direction, r.phase): r for r in results if r.adjuster == "bound"}
+    cols = sorted(bound, key=lambda c: (DIRECTIONS.index(c[0]), c[1]))
+    rows = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    rows += sorted({r.adjuster for r in results} - set(rows) - {"bound"})
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    lines = ["| % of bound | " + " | ".join(f"{d} @{p:g}" for d, p in cols) + " |", "|---|" + "---:|" * len(cols)]
+    for a in rows:
+        cells = []
+        for c in cols:
+            v, b = val.get((a, *c)), bound[c]
+            cells.append("" if v is None or b.max_push_bw <= 0 else
+                         ("≤" if math.isinf(b.upper_failed_bw) else "") + f"{100.0 * v / b.max_push_bw:.1f}")
+        lines.append(f"| {a} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_bound_fraction(results: Sequence[CellResult], path: pathlib.Path) -> None:
+    """Bar plot of each adjuster as a fraction of the ``bound`` row, per cell."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    bound = {(r.direction, r.phase): r.max_push_bw for r in results if r.adjuster == "bound"}
+    phases = sorted({p for _, p in bound})
+    adjs = [a for a in CONFIGURATIONS if any(r.adjuster == a for r in results)]
+    adjs += sorted({r.adjuster for r in results} - set(adjs) - {"bound"})
+    val = {(r.adjuster, r.direction, r.phase): r.max_push_bw for r in results}
+    fig, axes = plt.subplots(1, len(phases), figsize=(3.8 * len(phases), 3.2), squeeze=False, sharey=True)
+    x = np.arange(len(DIRECTIONS))
+    wdt = 0.8 / max(1, len(adjs))
+    for ax, ph in zip(axes[0], phases):
+        for i, a in enumerate(adjs):
+            ys = [val.get((a, d, ph), np.nan) / bound[(d, ph)] if bound.get((d, ph)) else np.nan for d in DIRECTIONS]
+            ax.bar(x + (i - (len(adjs) - 1) / 2) * wdt, ys, wdt, label=a)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xticks(x, DIRECTIONS)
+        ax.set_title(f"push at {ph:g} of single support")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("largest push / bound")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(len(adjs), 9), fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def add_bound(results: list[CellResult], out_dir: pathlib.Path, meta: dict[str, Any], quick: bool = False,
+              workers: int | None = None, progress: Callable[[CellResult], None] | None = None,
+              ) -> tuple[list[CellResult], dict[str, str]]:
+    """Add the bound rows to ``results`` and write the table with them, the percentages
+    (appended to push_table.md), bound_fraction.png and bound.json (timing, footholds, replay)."""
+    import json
+
+    rows, raw = bound_results(quick=quick, workers=workers, progress=progress)
+    results = list(results) + rows
+    meta = dict(meta, bound="zmpmpc.studies.bound: LP per timing, push known at its start (non-causal)")
+    paths = write_outputs(results, out_dir, meta)
+    out_dir = pathlib.Path(out_dir)
+    md = pathlib.Path(paths["md"])
+    md.write_text(md.read_text() + "\nEach configuration as a percentage of `bound`:\n\n" + bound_markdown(results))
+    plot_bound_fraction(results, out_dir / "bound_fraction.png")
+    (out_dir / "bound.json").write_text(json.dumps([
+        {"direction": b.direction, "phase": b.phase, "row": b.row, "max_push_bw": b.max_push_bw,
+         "extensions_s": list(b.extensions), "footholds": b.footholds.round(4).tolist(), "lp_solves": b.lp_solves,
+         "replay": b.replay_status, "max_saturation_m": b.max_saturation, "wall_time_s": round(b.wall_time, 2),
+         **{k: v for k, v in b.info.items()}} for b in raw], indent=1) + "\n")
+    paths["bound_png"] = str(out_dir / "bound_fraction.png")
+    return results, paths

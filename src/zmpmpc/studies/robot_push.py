@@ -1,0 +1,71 @@
+"""The push-table protocol on the MuJoCo HRP-2 (``zmpmpc push-table --plant mujoco``).
+
+The same protocol as the LIPM table (:mod:`zmpmpc.studies.push_table`): the gait of
+:func:`robot_push_plan` (forward walking with the model's stance width), a push at a phase of the
+single support of step 3 lasting 10 % of it, its magnitude a fraction of the model's body weight,
+along a direction named relative to the stance foot (:func:`zmpmpc.studies.scenarios.direction_vector`),
+applied horizontally on the chest (``CHEST_LINK1``). Survival = the walk ends with status 'ok'
+(no fall criterion fired, the capture point inside the final support polygon after settling).
+
+Each worker process keeps one ``Hrp2Sim`` and one ``WholeBodyIK`` and resets them per rollout
+(building them costs more than a rollout's first second).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: the robot's walk of the push table: 4 steps of 0.2 m/step, 0.8 s steps, T_dl = 0.1 s
+ROBOT_STEP_LENGTH = 0.2
+
+_CACHE: dict[str, Any] = {}
+
+
+def robot_push_plan():
+    """The gait of the MuJoCo push table: :func:`zmpmpc.plants.hrp2.adapter.walk_plan` with 4 steps of 0.2 m."""
+    from zmpmpc.plants.hrp2.adapter import walk_plan
+
+    return walk_plan(n_steps=4, step_length=ROBOT_STEP_LENGTH)
+
+
+def robot_push(spec: Any, plan: Any) -> Any:
+    """The :class:`zmpmpc.plants.hrp2.sim.Push` of a :class:`~zmpmpc.studies.scenarios.PushSpec` on the robot."""
+    from zmpmpc.plants.hrp2.sim import Push
+    from zmpmpc.plants.hrp2.adapter import MODEL_MASS
+
+    f = spec.force(plan, mass=MODEL_MASS)
+    F = np.asarray(f.force, dtype=float)
+    mag = float(np.linalg.norm(F))
+    d = (1.0, 0.0, 0.0) if mag == 0.0 else (float(F[0] / mag), float(F[1] / mag), 0.0)
+    return Push(magnitude=mag, direction=d, duration=float(f.duration), start=float(f.t))
+
+
+def _sim_and_ik() -> tuple[Any, Any]:
+    if "sim" not in _CACHE:
+        from zmpmpc.plants.hrp2.sim import Hrp2Sim
+        from zmpmpc.plants.hrp2.ik import WholeBodyIK
+
+        _CACHE["sim"] = Hrp2Sim()
+        _CACHE["ik"] = WholeBodyIK()
+    return _CACHE["sim"], _CACHE["ik"]
+
+
+def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any = None) -> Any:
+    """One push of ``fraction_bw`` on the robot for a push-table ``cell``; the :class:`RunResult`."""
+    from zmpmpc.studies.scenarios import PushSpec
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+
+    plan = robot_push_plan()
+    spec = PushSpec(step=cell.step, phase=cell.phase, duration_fraction=cell.duration_fraction,
+                    fraction_bw=fraction_bw, direction=cell.direction)
+    offline = cell.adjuster == "offline"
+    cfg = config if config is not None else WalkConfig.of(contact_log_every=0)
+    if offline:
+        from zmpmpc.control.config import route_settings
+
+        cfg = route_settings(cfg, {"regenerate": False})
+    sim, ik = _sim_and_ik()
+    pushes = [robot_push(spec, plan)] if fraction_bw > 0 else []
+    return walk(plan, "none" if offline else adjuster, config=cfg, pushes=pushes, sim=sim, ik=ik)

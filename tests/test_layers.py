@@ -1,0 +1,69 @@
+"""The import direction of the package (docs/ARCHITECTURE.md, "Layers"), read from the source.
+
+core <- adjusters / formulations / qp / validation <- control <- plants <- studies <- figures / commands / cli.
+A module may import its own layer and the layers below it, never one above (at module level or
+inside a function: both are read here). The deprecated 0.1 names are the only exception, listed.
+"""
+
+from __future__ import annotations
+
+import ast
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1] / "src" / "zmpmpc"
+
+#: the second component of a module name -> its layer; anything else under zmpmpc is core (0)
+LAYER = {
+    "adjusters": 1, "formulations": 1, "qp": 1, "validation": 1,
+    "control": 2,
+    "plants": 3,
+    "studies": 4,
+    "figures": 5, "commands": 5, "cli": 5,
+}
+#: (importing module, imported module): the deprecated re-exports of 0.1 names (CHANGELOG.md)
+ALLOWED = {("zmpmpc.control.config", "zmpmpc.plants.hrp2")}
+
+
+def layer(module: str) -> int:
+    parts = module.split(".")
+    return LAYER.get(parts[1], 0) if len(parts) > 1 else 0
+
+
+def imports() -> list[tuple[str, str, int]]:
+    out = []
+    for f in sorted(ROOT.rglob("*.py")):
+        parts = f.relative_to(ROOT.parent).with_suffix("").parts
+        module = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            else:
+                continue
+            out += [(module, n, node.lineno) for n in names if n == "zmpmpc" or n.startswith("zmpmpc.")]
+    return out
+
+
+def test_the_layer_table_knows_every_subpackage():
+    subpackages = {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()}
+    assert subpackages - set(LAYER) == set(), "a new subpackage needs its layer in LAYER (and ARCHITECTURE.md)"
+
+
+def test_no_module_imports_a_layer_above_its_own():
+    found = imports()
+    assert len(found) > 200  # the walk saw the package's imports
+    upward = [(m, n, line) for m, n, line in found if layer(n) > layer(m) and (m, n) not in ALLOWED]
+    assert upward == []
+
+
+def test_the_controller_imports_no_plant_module():
+    assert not [(m, n) for m, n, _ in imports()
+                if m.startswith("zmpmpc.control") and n.startswith("zmpmpc.plants") and (m, n) not in ALLOWED]
+
+
+@pytest.mark.parametrize("module", ["zmpmpc.studies.push_table", "zmpmpc.plants.lipm.adapter"])
+def test_layer_of_known_modules(module):
+    assert layer(module) == {"zmpmpc.studies.push_table": 4, "zmpmpc.plants.lipm.adapter": 3}[module]
