@@ -34,6 +34,17 @@ from zmpmpc.sensitivity import alpha, beta, extension_for, footstep_change
 
 __version__ = "0.2.0"
 
+
+def compiled_kernels() -> dict:
+    """Each optional compiled kernel (``gi``, ``phase_cycle``, ``active_set``, ``lipm_block``) and whether it is
+    loaded: name -> :class:`zmpmpc._ckernel.KernelStatus` (``loaded``, ``path``, ``origin``: ``"package"``,
+    ``"cache"`` or ``"ZMPMPC_KERNEL_DIR"``, else ``reason``), as :func:`numpy.show_config` tells how numpy was
+    built. Loads the libraries on the first call (not at ``import zmpmpc``); ``zmpmpc --version`` prints it."""
+    from zmpmpc import _ckernel
+
+    return _ckernel.status()
+
+
 _moved.install()  # the 0.1 module paths (zmpmpc.online.*, zmpmpc.wholebody.*, ...), deprecated
 
 __all__ = [
@@ -46,6 +57,7 @@ __all__ = [
     "Trajectory",
     "alpha",
     "beta",
+    "compiled_kernels",
     "extension_for",
     "footstep_change",
     "plan_from_body_path",

@@ -62,6 +62,24 @@ class Parser(argparse.ArgumentParser):
         return plain_text(super().format_usage())
 
 
+def version_text() -> str:
+    """``zmpmpc --version``: the version, then each compiled kernel and where it was loaded from (or why not)."""
+    from zmpmpc import __version__, compiled_kernels
+
+    lines = [f"zmpmpc {__version__}", "compiled kernels:"]
+    for k in compiled_kernels().values():
+        lines.append(f"  {k.name}: " + (f"loaded ({k.origin}: {k.path})" if k.loaded else f"not loaded ({k.reason})"))
+    return "\n".join(lines)
+
+
+class _Version(argparse.Action):
+    """``--version``, its text made only when asked for (it loads the kernels' libraries)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="zmpmpc",
@@ -72,9 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    from zmpmpc import __version__
-
-    parser.add_argument("--version", action="version", version=f"zmpmpc {__version__}")
+    parser.add_argument("--version", action=_Version, nargs=0,
+                        help="print the version and the compiled kernels (zmpmpc.compiled_kernels()) and exit")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers)

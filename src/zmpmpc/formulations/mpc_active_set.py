@@ -56,6 +56,7 @@ from typing import TYPE_CHECKING, Any, Hashable, Sequence
 import numpy as np
 from scipy.linalg.lapack import dgesv as _dgesv
 
+from zmpmpc._ckernel import address
 from zmpmpc.qp.backends import BackendResult
 from zmpmpc.qp.problem import Problem
 
@@ -267,13 +268,16 @@ class ActiveSetMPC:
             views = (D[offs[0]:offs[1]].reshape(n, nbd), D[offs[1]:offs[2]], D[offs[2]:offs[3]].reshape(m, nbd),
                      D[offs[3]:offs[4]], D[offs[4]:offs[5]], D[offs[5]:offs[6]].reshape(nz, 2), Lg[:nbnd], Lg[nbnd:])
             assert self._Kpp is not None
-            ptrs = (D.ctypes.data + 8 * int(offs[0]), D.ctypes.data + 8 * int(offs[1]),
-                    D.ctypes.data + 8 * int(offs[2]), D.ctypes.data + 8 * int(offs[3]),
-                    Lg.ctypes.data, D.ctypes.data + 8 * int(offs[4]), Lg.ctypes.data + 8 * nbnd,
-                    D.ctypes.data + 8 * int(offs[5]), self._Kpp.ctypes.data, self._BMT.ctypes.data,
-                    self._Mv.ctypes.data, arrs[2].ctypes.data, arrs[5].ctypes.data)
-            outp = (arrs[4].ctypes.data, arrs[3].ctypes.data, arrs[5].ctypes.data + 8, arrs[0].ctypes.data,
-                    arrs[1].ctypes.data)
+            f, i8, hk = np.float64, np.int64, k // 2
+            d0, lg = address("packed doubles", D, f, (int(offs[-1]),)), address("packed longs", Lg, i8, (nbnd + nz,))
+            Kpp = address("Kpp", self._Kpp, f, (H, H))
+            BMT, Mv = address("BMT", self._BMT, f, (hk, hk + H)), address("Mv", self._Mv, f, (H, hk))
+            work, iwork = address("work", arrs[0], f, (nd,)), address("iwork", arrs[1], i8, (nl,))
+            Ab, lam = address("A", arrs[2], i8, (mall,)), address("lam", arrs[3], f, (mall,))
+            xa, io = address("x", arrs[4], f, (n,)), address("io", arrs[5], i8, (2,))
+            ptrs = (d0 + 8 * int(offs[0]), d0 + 8 * int(offs[1]), d0 + 8 * int(offs[2]), d0 + 8 * int(offs[3]),
+                    lg, d0 + 8 * int(offs[4]), lg + 8 * nbnd, d0 + 8 * int(offs[5]), Kpp, BMT, Mv, Ab, io)
+            outp = (xa, lam, io + 8, work, iwork)
             if len(self._kernel_ws) > 64:
                 self._kernel_ws.clear()
             ws = self._kernel_ws[key] = (arrs, views, ptrs, outp, D, Lg)

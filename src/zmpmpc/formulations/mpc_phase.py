@@ -40,6 +40,7 @@ import time
 
 import numpy as np
 
+from zmpmpc._ckernel import address
 from zmpmpc.formulations.common import MPCInput, SupportArrays
 from zmpmpc.qp.backends import gi_backend
 from zmpmpc.qp.problem import Problem
@@ -339,9 +340,16 @@ class PhaseMaps:
             return None
         arrs = dict(M=M, P0=self.P0, q0=self.q0, G0=self.G0, h_half=self.h_half, lb=self.lb, ub=self.ub, PvE0=PvE0,
                     L11=L11, Linv11=Linv11, zidx=zidx, zE=zE, PvE=PvE)
-        pa = np.array([0 if arrs[name] is None else arrs[name].ctypes.data for name in pk.PHASE_ARRAYS], np.int64)
+        n, m, K4, H = L.n, self.G0.shape[0], 4 * self.K, PvE.shape[0]
+        shapes = dict(M=(self.M.shape[0], self.nU), P0=(n, n), q0=(n,), G0=(m, n), h_half=(K4,), lb=(n,), ub=(n,),
+                      PvE0=(nb,), L11=(k, k), Linv11=(k, k), zidx=(K4,), zE=(K4, 2), PvE=(H, nb))
+        pa = np.array([0 if arrs[name] is None else
+                       address(name, arrs[name], np.int64 if name == "zidx" else np.float64, shapes[name])
+                       for name in pk.PHASE_ARRAYS], np.int64)
         size = (L.n, self.G0.shape[0], self.nU, self.M.shape[0])                  # the key of cycle_buffers
-        args = (lay.ctypes.data, sc.ctypes.data, pa.ctypes.data, size, (lay, sc, pa, arrs))  # the last: kept alive
+        args = (address("layout", lay, np.int64, (len(pk.LAYOUT),)), address("scalars", sc, np.float64, (4,)),
+                address("phase addresses", pa, np.int64, (len(pk.PHASE_ARRAYS),)), size,
+                (lay, sc, pa, arrs))  # the last: kept alive
         self._kargs = (w_nu, args)
         return args
 
@@ -589,8 +597,13 @@ class CycleBuffers:
         self.work, self.iwork = np.empty(int(sizes[0])), np.empty(int(sizes[1]), np.intc)
         self.x, self.z, self.z_box = np.empty(n), np.empty(m), np.empty(n)
         self.res, self.io, self.dec = np.empty(5), np.zeros(2, np.int64), np.empty(6)
-        self.wa = np.array([getattr(self, name).ctypes.data for name in pk.CYCLE_ARRAYS], np.int64)
-        self.wa_ptr = self.wa.ctypes.data
+        shapes = dict(U=(nU, 2), area=(4,), out=(rows, 2), P=(n, n), q=(n,), G=(m, n), h=(m,),
+                      work=(int(sizes[0]),), iwork=(int(sizes[1]),), x=(n,), z=(m,), z_box=(n,), res=(5,), io=(2,),
+                      dec=(6,))
+        self.wa = np.array([address(name, getattr(self, name), np.intc if name == "iwork" else
+                                    np.int64 if name == "io" else np.float64, shapes[name])
+                            for name in pk.CYCLE_ARRAYS], np.int64)
+        self.wa_ptr = address("cycle addresses", self.wa, np.int64, (len(pk.CYCLE_ARRAYS),))
         self.fn = lib.zmpmpc_phase_cycle
 
 

@@ -34,6 +34,7 @@ from typing import Sequence
 
 import numpy as np
 
+from zmpmpc._ckernel import address
 from zmpmpc._validate import finite_array, positive
 from zmpmpc.adjusters.base import Adjuster
 from zmpmpc.footsteps import FootstepPlan
@@ -62,9 +63,13 @@ __all__ = [
 ]
 
 
-def _address(a: np.ndarray) -> int:
-    """The address of a C-contiguous array's data (writable: ``ctypes.c_char.from_buffer``; else
-    ``ndarray.ctypes.data``)."""
+def _address(name: str, a: np.ndarray, dtype: type = np.float64, shape: tuple[int | None, ...] | None = None) -> int:
+    """The address of array ``a``'s data for the compiled block, after the checks of :func:`zmpmpc._ckernel.address`
+    (a C-contiguous array of ``dtype`` and ``shape``, None entries free; else a ValueError naming ``name``), taken
+    through ``ctypes.c_char.from_buffer`` when writable (3x cheaper than ``ndarray.ctypes.data``)."""
+    if not (isinstance(a, np.ndarray) and a.dtype == dtype and a.flags.c_contiguous and shape is not None
+            and a.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, a.shape))):
+        return address(name, a, dtype, shape)  # raises, naming the array, when a check fails
     try:
         return ctypes.addressof(ctypes.c_char.from_buffer(a))
     except (TypeError, ValueError):
@@ -585,8 +590,9 @@ class LIPMAdapter:
         if ent is None or ent[0] is not poly:
             hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
             ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
-            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp.ctypes.data, ed.ctypes.data,
-                                          hp.shape[0], ed.shape[0])
+            hp_ptr, ed_ptr = _address("half-planes", hp, np.float64, (None, 3)), _address("edges", ed, np.float64,
+                                                                                           (None, 5))
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp_ptr, ed_ptr, hp.shape[0], ed.shape[0])
         return ent
 
     def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, segments: list
@@ -605,14 +611,20 @@ class LIPMAdapter:
             q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
             u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
             dc = des if des.flags.c_contiguous else np.ascontiguousarray(des)
-            kt = self._ktraj = (traj, des, q, u, dc, _address(q), _address(u), _address(dc), u.shape[0])
+            n_u = u.shape[0]
+            if q.shape[0] < n_u or dc.shape[0] < n_u + 1:  # the kernel reads q[i], u[i], des[i], des[i + 1], i < n_u
+                raise ValueError(f"kernel arrays: trajectory q ({q.shape[0]} samples) and the designed ZMP "
+                                 f"({dc.shape[0]}) must cover the {n_u} jerk samples (+1 for the designed ZMP)")
+            kt = self._ktraj = (traj, des, q, u, dc, _address("trajectory q", q, np.float64, (None, 3, 2)),
+                                _address("trajectory u", u, np.float64, (n_u, 2)),
+                                _address("designed ZMP", dc, np.float64, (None, 2)), n_u)
         q_ptr, u_ptr, d_ptr, n_u = kt[5], kt[6], kt[7], kt[8]
         forces = plant._forces
         fkey = (id(forces), len(forces))
         if self._kforces[0] != fkey:
             arr = np.array([[f.t, f.t + f.duration, f.force[0], f.force[1]] for f in forces], dtype=float)
             arr = arr.reshape(-1, 4)
-            self._kforces = (fkey, arr, arr.ctypes.data)
+            self._kforces = (fkey, arr, _address("forces", arr, np.float64, (None, 4)))
         _, F, F_ptr = self._kforces
         ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
         if n > self._kbuf[3].shape[0]:
@@ -628,7 +640,9 @@ class LIPMAdapter:
         Sm[0], Sm[1], Sm[2], Sm[3], Sm[4], Sm[5] = xs[0], xs[1], vs[0], vs[1], ps[0], ps[1]
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
-        ts_ptr = _address(ts)
+        ts_ptr = _address("ts", ts, np.float64, (None,))
+        if k0 + n > self.log_sat.shape[0]:  # the kernel writes the logs' rows k0 .. k0 + n - 1
+            raise ValueError(f"kernel logs: block rows {k0}..{k0 + n - 1} past the logs' {self.log_sat.shape[0]}")
         P_ptr, I_ptr, S_ptr, O_ptr, Lc, Lv, Ld, Lm, Lx, Ls, A_ptr = self._kptr
         # Am: the kernel's 19 addresses (lipm_block_packed), in lipm_block's argument order
         Am[0], Am[1], Am[3], Am[4], Am[5], Am[6], Am[11] = P_ptr, I_ptr, q_ptr, u_ptr, d_ptr, F_ptr, S_ptr
@@ -695,14 +709,12 @@ class LIPMAdapter:
         (K,) bool), recomputed after a copy."""
         P, I_, S, O, A = self._kbuf
         log = self.log
-        for key in ("com", "vel", "dem", "meas", "xi"):
-            if not (log[key].flags.c_contiguous and log[key].dtype == np.float64):
-                raise ValueError(f"log {key!r} must be a C-contiguous float64 array for the kernel")
-        if not (self.log_sat.flags.c_contiguous and self.log_sat.dtype == np.bool_):
-            raise ValueError("log_sat must be a C-contiguous bool array for the kernel")
-        self._kptr = (P.ctypes.data, I_.ctypes.data, S.ctypes.data, O.ctypes.data,
-                      *(log[key].ctypes.data for key in ("com", "vel", "dem", "meas", "xi")), self.log_sat.ctypes.data,
-                      A.ctypes.data)
+        K = self.log_sat.shape[0]
+        self._kptr = (address("params", P, np.float64, (23,)), address("ints", I_, np.intc, (11,)),
+                      address("state", S, np.float64, (7,)), address("out", O, np.float64, (None, 4)),
+                      *(address(f"log {key!r}", log[key], np.float64, (K, 2)) for key in ("com", "vel", "dem", "meas",
+                                                                                          "xi")),
+                      address("log_sat", self.log_sat, np.bool_, (K,)), address("addresses", A, np.int64, (19,)))
         # shared by a copy until its after_copy()
         self._kmv = (memoryview(P), memoryview(I_), memoryview(S), memoryview(A))
 

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from zmpmpc._ckernel import address
 from zmpmpc.qp.backends import BackendResult, WarmStart
 from zmpmpc.qp.problem import Problem
 from zmpmpc.qp.solution import Solution
@@ -50,11 +51,17 @@ class _Workspace:
         self.work, self.iwork = np.empty(int(sizes[0])), np.empty(int(sizes[1]), np.intc)
         self.x, self.z, self.z_box = np.empty(n), np.empty(m), np.empty(n)
         self.res, self.io = np.empty(5), np.zeros(2, np.int64)
-        arrs = (self.P, self.q, self.G if m else None, self.h if m else None, self.A if me else None,
-                self.b if me else None, self.lb, self.ub, self.work, self.iwork, self.x, self.z, self.y if me else None,
-                self.z_box if (has_lb or has_ub) else None, self.res, self.io)
-        self.addr = np.array([0 if a is None else a.ctypes.data for a in arrs], np.int64)
-        self.addr_ptr = self.addr.ctypes.data
+        f, nw = np.float64, int(sizes[0])
+        # zmpmpc_gi's a[]: (name, array or None: absent, dtype, shape), each checked before its address is taken
+        arrs = (("P", self.P, f, (n, n)), ("q", self.q, f, (n,)), ("G", self.G if m else None, f, (m, n)),
+                ("h", self.h if m else None, f, (m,)), ("A", self.A if me else None, f, (me, n)),
+                ("b", self.b if me else None, f, (me,)), ("lb", self.lb, f, (n,)), ("ub", self.ub, f, (n,)),
+                ("work", self.work, f, (nw,)), ("iwork", self.iwork, np.intc, (int(sizes[1]),)), ("x", self.x, f, (n,)),
+                ("z", self.z, f, (m,)), ("y", self.y if me else None, f, (me,)),
+                ("z_box", self.z_box if (has_lb or has_ub) else None, f, (n,)), ("res", self.res, f, (5,)),
+                ("io", self.io, np.int64, (2,)))
+        self.addr = np.array([0 if a is None else address(name, a, dt, shape) for name, a, dt, shape in arrs], np.int64)
+        self.addr_ptr = address("addresses", self.addr, np.int64, (16,))
         self.fn = lib.zmpmpc_gi
 
 
