@@ -224,9 +224,9 @@ def _find(name: str) -> tuple[ctypes.CDLL | None, str | None, str | None, str | 
         return None, None, None, "ZMPMPC_NO_KERNEL is set"
     kdir = os.environ.get("ZMPMPC_KERNEL_DIR")
     if kdir:
-        p = pathlib.Path(kdir) / f"{name}.so"
+        kp = pathlib.Path(kdir) / f"{name}.so"
         try:
-            return _open(name, p), str(p), "ZMPMPC_KERNEL_DIR", None
+            return _open(name, kp), str(kp), "ZMPMPC_KERNEL_DIR", None
         except (OSError, AttributeError) as e:
             return None, None, None, f"ZMPMPC_KERNEL_DIR={kdir}: {e}"
     reasons = []
@@ -306,7 +306,7 @@ def address(name: str, a: Any, dtype: Any, shape: tuple[int | None, ...] | None 
     if not a.flags.c_contiguous:
         raise ValueError(f"kernel array {name!r} must be C-contiguous (strides {a.strides}, shape {a.shape})")
     if shape is not None and (a.ndim != len(shape) or any(s is not None and s != d for s, d in zip(shape, a.shape))):
-        want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
+        want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
         raise ValueError(f"kernel array {name!r} must have shape {want}, got {a.shape}")
     if writable and not a.flags.writeable:
         raise ValueError(f"kernel array {name!r} must be writable")
