@@ -224,3 +224,24 @@ def test_compiled_dual_loop_equals_the_python_loop_on_recorded_cycles():
         assert sorted(a._active, key=str) == sorted(b._active, key=str)
         assert a.last_iterations == b.last_iterations
         np.testing.assert_allclose(ra.x, rb.x, rtol=0, atol=1e-9 * max(1.0, float(np.abs(rb.x).max())))
+
+
+def test_bench_solvers_times_the_structured_active_set_on_the_full_f4_only():
+    """``zmpmpc bench solvers`` (commands.bench.bench): ``active_set`` gets the full-f4 rows, whose problems carry
+    its structure, and no row of problems without it (where it would be quadprog under another name); its
+    answers pass the registry's check on every problem, warm (active set carried) and cold."""
+    from zmpmpc.commands.bench import bench
+    from zmpmpc.qp.backends.active_set_backend import applies
+
+    full = [_full(H=60, k=k)[3].problem for k in range(4)]
+    assert all(applies(pr) for pr in full)
+    recorded = pathlib.Path(__file__).parents[1] / "docs" / "qp_bench" / "problems" / "f3_H80"
+    blocked = [Problem.from_npz(p) for p in sorted(recorded.glob("*.npz"))[:4]]
+    assert blocked and not any(applies(pr) for pr in blocked)
+    rows = bench({"f4_H60_full": full, "f3_H80": blocked}, ["active_set", "quadprog"], 4)
+    got = sorted((r["formulation"], r["solver"], r["warm_start"]) for r in rows)
+    assert got == sorted([("f4_full", "active_set", False), ("f4_full", "active_set", True),
+                          ("f4_full", "quadprog", False), ("f4_full", "quadprog", True),
+                          ("f3", "quadprog", False), ("f3", "quadprog", True)])
+    for r in rows:
+        assert r["success_rate"] == 1.0 and r["problems"] == len(full if r["formulation"] == "f4_full" else blocked), r

@@ -61,9 +61,12 @@ class _Recorder:
                     self.problems.setdefault(f"{key}_H{H}", []).append(
                         mpc.build_problem(inp, ctx.gains, footstep=fl[0], duration=fl[1], weights=w, blocks=bl))
                 if H == 160:
+                    # the full f4 from the cached condensed maps (build_problem's QP up to rounding) with the
+                    # structure the project's solver uses (meta: P_vv_token, zmp_rows, t_index)
                     inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=1, nu_max=40)
-                    self.problems.setdefault("f4_H160_full", []).append(
-                        mpc.build_problem(inpf, ctx.gains, footstep=True, duration=True, weights=w))
+                    pr = mpc.build_problem_cached(inpf, ctx.gains, footstep=True, duration=True, weights=w)
+                    pr.meta["t_index"] = int(round(ctx.t / ctx.gains.T))
+                    self.problems.setdefault("f4_H160_full", []).append(pr)
                     self.f4_pairs.append((inp, bl, inpf, ctx.gains))
         return self.inner.adjust(ctx)
 
@@ -133,8 +136,15 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
           checkpoint: Path | None = None) -> list[dict[str, Any]]:
     """One row per (formulation, solver, warm start). ``checkpoint``: a JSON-lines file; each finished
     row is appended as it completes and rows already in it are not measured again (an interrupted
-    bench resumes; the resumed rows keep the timings of the run that measured them)."""
+    bench resumes; the resumed rows keep the timings of the run that measured them).
+
+    ``active_set`` (the project's structured solver, :mod:`zmpmpc.formulations.mpc_active_set`) runs only on the
+    formulations whose problems all carry its structure (:func:`zmpmpc.qp.backends.active_set_backend.applies`:
+    the full f4), anywhere else it would be quadprog under another name. One workspace per row (its constant
+    P_vv^-1 and K_pp made before the timed solves, as an adjuster holds it): warm carries the previous problem's
+    active set, cold starts each solve from the unconstrained optimum (``reset``)."""
     from zmpmpc.qp import solve_problem
+    from zmpmpc.qp.backends import active_set_backend
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.backends.proxsuite_backend import ProxQPWorkspace
     from zmpmpc.qp.solve import check
@@ -149,6 +159,8 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
         for solver in solvers:
             if key == "f4_H160_full" and solver.startswith("casadi:ipopt"):
                 continue
+            if solver == "active_set" and not (probs and all(active_set_backend.applies(pr) for pr in probs)):
+                continue
             for warm in (False, True):
                 ck = f"{key}|{solver}|{warm}|{len(probs)}"
                 if ck in done:
@@ -158,8 +170,14 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
                     continue
                 times, found, pres, dres = [], [], [], []
                 prev, ws = None, None
+                if solver == "active_set":
+                    ws = active_set_backend.workspace(probs[0].meta["P_vv_token"], probs[0].n)
                 for pr in probs:
-                    if warm and solver in ("osqp", "proxqp_dense"):
+                    if solver == "active_set":
+                        if not warm:
+                            ws.reset()
+                        sol = check(pr, active_set_backend.solve_with(ws, pr), solver)
+                    elif warm and solver in ("osqp", "proxqp_dense"):
                         if ws is None:
                             ws = OSQPWorkspace(pr) if solver == "osqp" else ProxQPWorkspace(pr, "dense")
                         else:
@@ -222,10 +240,12 @@ def _run(args: argparse.Namespace) -> int:
             pr.to_npz(d / f"{i:04d}.npz")
     solvers = args.solvers.split(",") if args.solvers else [
         s for s in available_solvers() if s not in ("casadi:ipopt", "qpsolvers:osqp", "casadi:osqp", "casadi:proxqp",
-                                                    "proxqp_sparse", "casadi:highs", "casadi:daqp",
-                                                    "active_set")]  # structured MPC only (else quadprog)
+                                                    "proxqp_sparse", "casadi:highs", "casadi:daqp")]
     maxp = 30 if args.quick else 120
-    total = sum(min(len(p), maxp) for p in problems.values()) * len(solvers) * 2
+    from zmpmpc.qp.backends.active_set_backend import applies
+
+    total = sum(2 * min(len(p), maxp) for p in problems.values() for s in solvers
+                if s != "active_set" or all(applies(pr) for pr in p[:maxp]))
     with tqdm(total=total, desc="bench solvers", disable=args.no_progress) as bar:
         rows = bench(problems, solvers, maxp, bar, checkpoint=out / "solvers.partial.jsonl")
     with open(out / "solvers.csv", "w", newline="") as fh:
