@@ -134,3 +134,21 @@ def test_top_level_help_imports_no_simulator():
             "print(sorted({'mujoco', 'placo', 'casadi', 'matplotlib'} & set(sys.modules)))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize("argv, option, value", [
+    (["walk", "--push-bw", "nan"], "--push-bw", "nan"), (["walk", "--push-bw", "inf"], "--push-bw", "inf"),
+    (["walk", "--step-length=-inf"], "--step-length", "-inf"), (["push-table", "--tol", "NaN"], "--tol", "NaN"),
+    (["sim", "push", "--force", "1e999"], "--force", "1e999")])
+def test_a_non_finite_number_is_refused_naming_the_option(argv, option, value, capsys):
+    """nan and inf parse as floats; no numeric option means them (``--push-bw nan`` walked unpushed with status
+    ok): every float option of every command refuses them before anything runs."""
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"argument {option}: must be a finite number, got {value!r}" in err
+
+
+def test_every_float_option_is_checked_for_finiteness():
+    for path, sp in _subcommands(cli.build_parser()):
+        for a in sp._actions:
+            assert a.type is not float, (path, a.option_strings)  # Parser.add_argument swaps in finite_float

@@ -1,11 +1,13 @@
 """qpbenchmark test set: the QPs recorded in zmpmpc's closed loop (``docs/qp_bench/problems``).
 
-    .venv/bin/qpbenchmark bench/qpbench/zmpmpc_closed_loop.py run --settings default \
-        --results-path docs/qp_bench/qpbenchmark/zmpmpc_closed_loop.csv
-    .venv/bin/qpbenchmark bench/qpbench/zmpmpc_closed_loop.py report --author zmpmpc \
-        --results-path docs/qp_bench/qpbenchmark/zmpmpc_closed_loop.csv
+    .venv/bin/qpbenchmark --results-path docs/qp_bench/qpbenchmark/zmpmpc_closed_loop.csv \
+        bench/qpbench/zmpmpc_closed_loop.py run --settings default
+    .venv/bin/qpbenchmark --results-path docs/qp_bench/qpbenchmark/zmpmpc_closed_loop.csv \
+        bench/qpbench/zmpmpc_closed_loop.py report --author zmpmpc
 
-(``pip install zmpmpc[qpbench]``). Problems: every ``<formulation>_H<H>/NNNN.npz`` written by
+(``pip install zmpmpc[qpbench]``). ``--results-path`` is an option of qpbenchmark itself, not of its
+subcommands: it goes before the test set (after ``run`` qpbenchmark 2.7.1 stops with "unrecognized
+arguments"; checked against its argument parser). Problems: every ``<formulation>_H<H>/NNNN.npz`` written by
 ``zmpmpc bench solvers`` (``zmpmpc.qp.Problem.to_npz``: the recorded generation cycles of a pushed
 walk, one problem per formulation per cycle): f2/f3/f4 at H = 80 and 160 (move-blocked, every 5th
 sample constrained, soft ZMP constraints), the full f4 (H = 160, 324 variables), f5 (the small

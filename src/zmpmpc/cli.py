@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import math
 import os
 import re
 import sys
@@ -49,8 +50,22 @@ class UsageError(Exception):
     """A command-line usage error, reported by :func:`main` as one line."""
 
 
+def finite_float(text: str) -> float:
+    """A float option's value, refused unless finite (``nan``, ``inf`` parse as floats but no option means them)."""
+    v = float(text)
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return v
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (raised, so :func:`main` returns 2) and help without RST markup."""
+    """argparse with one-line errors (raised, so :func:`main` returns 2) and help without RST markup; every
+    ``type=float`` option is parsed by :func:`finite_float` (subcommands' parsers are of this class too)."""
+
+    def add_argument(self, *args, **kwargs):
+        if kwargs.get("type") is float:
+            kwargs["type"] = finite_float
+        return super().add_argument(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
