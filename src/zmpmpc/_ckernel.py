@@ -39,20 +39,19 @@ Standard library only (``setup.py`` imports this file by path to read :data:`LIB
 
 from __future__ import annotations
 
-import ctypes
-import hashlib
-import importlib.machinery
 import logging
 import os
 import pathlib
-import platform
-import shutil
-import subprocess
 import sys
-import tempfile
 import threading
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import ctypes
+
+# ctypes, hashlib, platform, shutil, subprocess, tempfile are imported where used: importing this module (the
+# solvers' modules do) stays cheap, and nothing is loaded before a kernel is asked for
 
 logger = logging.getLogger("zmpmpc")
 
@@ -78,15 +77,20 @@ LIBRARIES: dict[str, Library] = {
                                  ("-O2", "-ffp-contract=off", "-fno-fast-math", "-fno-unsafe-math-optimizations")),
 }
 
-_vp, _i, _d = ctypes.c_void_p, ctypes.c_int, ctypes.c_double
-#: kernel name -> (library, [(symbol, restype, argtypes)]); the first symbol is the kernel's entry
-KERNELS: dict[str, tuple[str, list[tuple[str, Any, list[Any]]]]] = {
-    "gi": ("zmpmpc_gi", [("zmpmpc_gi", _i, [_i, _i, _i, _vp, _d, _i]),
-                         ("zmpmpc_gi_work_sizes", None, [_i, _i, _i, _vp])]),
-    "phase_cycle": ("zmpmpc_gi", [("zmpmpc_phase_cycle", _i, [_vp, _vp, _vp, _vp])]),
-    "active_set": ("zmpmpc_active_set", [("dual_loop", _i, [_i] * 6 + [_vp] * 13 + [_i, _d] + [_vp] * 5)]),
-    "lipm_block": ("zmpmpc_lipm_block", [("lipm_block_packed", _i, [_vp]), ("lipm_block", _i, [_vp] * 19)]),
+#: kernel name -> (library, [(symbol, restype, argtypes)]); the first symbol is the kernel's entry. Types as
+#: letters of the C declarations: i int, d double, p a pointer (an address), "" void
+KERNELS: dict[str, tuple[str, list[tuple[str, str, str]]]] = {
+    "gi": ("zmpmpc_gi", [("zmpmpc_gi", "i", "iiipdi"), ("zmpmpc_gi_work_sizes", "", "iiip")]),
+    "phase_cycle": ("zmpmpc_gi", [("zmpmpc_phase_cycle", "i", "pppp")]),
+    "active_set": ("zmpmpc_active_set", [("dual_loop", "i", "i" * 6 + "p" * 13 + "id" + "p" * 5)]),
+    "lipm_block": ("zmpmpc_lipm_block", [("lipm_block_packed", "i", "p"), ("lipm_block", "i", "p" * 19)]),
 }
+
+
+def _ctype(letter: str) -> Any:
+    import ctypes
+
+    return {"i": ctypes.c_int, "d": ctypes.c_double, "p": ctypes.c_void_p, "": None}[letter]
 
 
 def disabled() -> bool:
@@ -102,6 +106,8 @@ def cache_dir() -> pathlib.Path:
 def source_tag(name: str) -> str:
     """The hash (16 hex digits) of library ``name``'s sources, headers and flags, as read from :data:`SOURCE_DIR`;
     compiled into the library as ``zmpmpc_tag()`` (-DZMPMPC_TAG)."""
+    import hashlib
+
     lib = LIBRARIES[name]
     h = hashlib.sha256(name.encode())
     for f in (*lib.sources, *lib.headers):
@@ -117,6 +123,8 @@ def tag_flag(name: str) -> str:
 
 def compiler() -> str | None:
     """The C compiler of run-time builds: ``$CC``, else ``cc`` or ``gcc`` on the PATH, else None."""
+    import shutil
+
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
 
 
@@ -125,6 +133,9 @@ _ID_CACHE: dict[str, str] = {}
 
 def compiler_id(cc: str) -> str:
     """The compiler's identity for the cache key: its resolved path and the first line of ``cc --version``."""
+    import shutil
+    import subprocess
+
     hit = _ID_CACHE.get(cc)
     if hit is None:
         try:
@@ -138,6 +149,8 @@ def compiler_id(cc: str) -> str:
 def machine_id() -> str:
     """The machine for the cache key: OS, architecture and CPU model (``/proc/cpuinfo``'s ``model name``
     where there is one, else :func:`platform.processor`)."""
+    import platform
+
     cpu = platform.processor()
     try:
         for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
@@ -151,6 +164,8 @@ def machine_id() -> str:
 
 def cache_key(name: str, cc: str) -> str:
     """The run-time build's file name of library ``name`` compiled by ``cc`` on this machine."""
+    import hashlib
+
     key = "\0".join((source_tag(name), compiler_id(cc), machine_id()))
     return f"{name}_{hashlib.sha256(key.encode()).hexdigest()[:16]}.so"
 
@@ -159,6 +174,9 @@ def build(name: str, target: pathlib.Path, cc: str, extra: tuple[str, ...] = ())
     """Compile library ``name`` with ``cc`` (its flags, then ``extra``) into ``target`` (atomically: a temporary
     file renamed into place). Raises :class:`subprocess.CalledProcessError` (with the compiler's output) or
     OSError on failure."""
+    import subprocess
+    import tempfile
+
     lib = LIBRARIES[name]
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as d:
@@ -171,6 +189,8 @@ def build(name: str, target: pathlib.Path, cc: str, extra: tuple[str, ...] = ())
 
 def packaged_path(name: str) -> pathlib.Path | None:
     """The library the package's build put beside the sources (``zmpmpc/_kernels/<name><EXT_SUFFIX>``), or None."""
+    import importlib.machinery
+
     for suffix in importlib.machinery.EXTENSION_SUFFIXES:
         p = SOURCE_DIR / f"{name}{suffix}"
         if p.is_file():
@@ -197,6 +217,8 @@ _LOADED: dict[str, tuple[ctypes.CDLL | None, str | None, str | None, str | None]
 
 
 def _check_tag(lib: ctypes.CDLL, name: str, path: pathlib.Path) -> None:
+    import ctypes
+
     try:
         fn = lib.zmpmpc_tag
     except AttributeError:
@@ -208,6 +230,8 @@ def _check_tag(lib: ctypes.CDLL, name: str, path: pathlib.Path) -> None:
 
 
 def _open(name: str, path: pathlib.Path) -> ctypes.CDLL:
+    import ctypes
+
     lib = ctypes.CDLL(str(path))
     _check_tag(lib, name, path)
     for kname, (lname, symbols) in KERNELS.items():
@@ -215,11 +239,13 @@ def _open(name: str, path: pathlib.Path) -> ctypes.CDLL:
             continue
         for sym, restype, argtypes in symbols:
             f = getattr(lib, sym)  # AttributeError: a symbol missing
-            f.restype, f.argtypes = restype, argtypes
+            f.restype, f.argtypes = _ctype(restype), [_ctype(c) for c in argtypes]
     return lib
 
 
 def _find(name: str) -> tuple[ctypes.CDLL | None, str | None, str | None, str | None]:
+    import subprocess
+
     if disabled():
         return None, None, None, "ZMPMPC_NO_KERNEL is set"
     kdir = os.environ.get("ZMPMPC_KERNEL_DIR")
@@ -317,6 +343,8 @@ def main(argv: list[str] | None = None) -> int:
     """``python -m zmpmpc._ckernel build DIR [FLAG ...]``: compile every library into ``DIR/<library>.so`` with
     its flags and then FLAGs (CI: ``-Wall -Werror``; ``-fsanitize=address`` for the AddressSanitizer run, loaded
     through ``ZMPMPC_KERNEL_DIR=DIR``); ``python -m zmpmpc._ckernel status``: :func:`status`."""
+    import subprocess
+
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["status"]:
         for s in status().values():

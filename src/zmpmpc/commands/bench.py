@@ -170,13 +170,13 @@ def bench(problems: dict[str, list], solvers: list[str], max_problems: int, prog
                     continue
                 times, found, pres, dres = [], [], [], []
                 prev, ws = None, None
-                if solver == "active_set":
-                    ws = active_set_backend.workspace(probs[0].meta["P_vv_token"], probs[0].n)
+                aset = (active_set_backend.workspace(probs[0].meta["P_vv_token"], probs[0].n)
+                        if solver == "active_set" else None)
                 for pr in probs:
-                    if solver == "active_set":
+                    if aset is not None:
                         if not warm:
-                            ws.reset()
-                        sol = check(pr, active_set_backend.solve_with(ws, pr), solver)
+                            aset.reset()
+                        sol = check(pr, active_set_backend.solve_with(aset, pr), solver)
                     elif warm and solver in ("osqp", "proxqp_dense"):
                         if ws is None:
                             ws = OSQPWorkspace(pr) if solver == "osqp" else ProxQPWorkspace(pr, "dense")
