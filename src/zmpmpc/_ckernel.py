@@ -42,6 +42,7 @@ from __future__ import annotations
 import logging
 import os
 import pathlib
+import shlex
 import sys
 import threading
 from dataclasses import dataclass
@@ -122,7 +123,8 @@ def tag_flag(name: str) -> str:
 
 
 def compiler() -> str | None:
-    """The C compiler of run-time builds: ``$CC``, else ``cc`` or ``gcc`` on the PATH, else None."""
+    """The C compiler of run-time builds: ``$CC`` (split as a shell would: ``ccache gcc``), else ``cc`` or ``gcc`` on
+    the PATH, else None."""
     import shutil
 
     return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
@@ -139,10 +141,11 @@ def compiler_id(cc: str) -> str:
     hit = _ID_CACHE.get(cc)
     if hit is None:
         try:
-            out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+            out = subprocess.run([*shlex.split(cc), "--version"], capture_output=True, text=True, timeout=30).stdout
         except (OSError, subprocess.SubprocessError):
             out = ""
-        hit = _ID_CACHE[cc] = f"{shutil.which(cc) or cc}|{(out.splitlines() or [''])[0]}"
+        words = shlex.split(cc) or [cc]
+        hit = _ID_CACHE[cc] = f"{shutil.which(words[0]) or cc}|{' '.join(words[1:])}|{(out.splitlines() or [''])[0]}"
     return hit
 
 
@@ -181,7 +184,7 @@ def build(name: str, target: pathlib.Path, cc: str, extra: tuple[str, ...] = ())
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent) as d:
         out = pathlib.Path(d) / target.name
-        cmd = [cc, *lib.flags, tag_flag(name), *extra, "-fPIC", "-shared", "-o", str(out),
+        cmd = [*shlex.split(cc), *lib.flags, tag_flag(name), *extra, "-fPIC", "-shared", "-o", str(out),
                *(str(SOURCE_DIR / s) for s in lib.sources), "-lm"]
         subprocess.run(cmd, check=True, capture_output=True, text=True, timeout=300)
         os.replace(out, target)  # atomic
