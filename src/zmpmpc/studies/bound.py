@@ -166,7 +166,8 @@ class BoundResult:
 
     Attributes:
         direction, phase, row: the cell ('bound' or 'bound-1step').
-        max_push_bw: largest certified push [body weight] (``upper`` if the cap was reached).
+        max_push_bw: largest certified push [body weight] (``upper`` if the cap was reached): the
+            attained value; ``upper_bound`` (property, from ``info``) the proven ceiling.
         extensions: (e_n, e_n+1, e_n+2) [s] of the best timing.
         footholds: (3, 2) positions of x_f^{n+1..n+3} of the best solution.
         lp_solves: LPs solved; replays: open-loop replays run; wall_time [s].
@@ -193,6 +194,11 @@ class BoundResult:
     xi_final: np.ndarray = field(default_factory=lambda: np.zeros(2))
     upper: float = 1.5
     info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def upper_bound(self) -> float:
+        """The proven upper bound [bw] (:mod:`zmpmpc.studies.bound_bb`): no allowed trajectory survives more."""
+        return float(self.info.get("upper_bound", math.nan))
 
 
 class _Problem:
@@ -776,12 +782,13 @@ def _ramp_of(p: np.ndarray, xa: np.ndarray, xb: np.ndarray, half: tuple[float, f
 
 
 def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fraction: float = 0.1,
-               step: int = 3, upper: float = 1.5, grid: Sequence[float] = E_GRID,
-               grid_later: Sequence[float] = E_GRID_LATER, polish_top: int = 3,
+               step: int = 3, upper: float = 1.5, gap: float = 0.01, max_nodes: int = 400,
+               max_time: float = 20.0, polish: bool = True, in_loop: bool = False,
                loop: Any = None, plant_config: PlantConfig | None = None) -> BoundResult:
-    """The bound of one push-table cell (module docstring): timing search on ``grid`` (the pushed
-    step's extension, then ``grid_later`` for the next two with ``row='bound'``, then a 10 ms
-    refinement), one LP per timing, the best solution polished and replayed.
+    """The bound of one push-table cell: the upper bound by branch and bound over the relaxation of
+    :mod:`zmpmpc.studies.bound_bb` (``upper_bound``, >= every allowed trajectory's push) and the best
+    certified trajectory (``max_push_bw``: its exact LP at a fixed timing and footholds, polished,
+    replayed on :class:`LIPMPlant`).
 
     Args:
         direction: one of :data:`~zmpmpc.studies.scenarios.DIRECTIONS`.
@@ -791,11 +798,15 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         duration_fraction: push duration as a fraction of the single support (push table: 0.1).
         step: the pushed step of :func:`~zmpmpc.studies.scenarios.push_plan`.
         upper: cap of the magnitude [bw] (the push table's bisection interval).
-        grid, grid_later: extension grids [s]; polish_top: how many of the best timings are polished.
-        loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``; the state at the push
-            is always the default loop's undisturbed walk).
+        gap: the branch and bound stops when (upper bound - attained) <= gap x upper bound;
+            max_nodes, max_time [s]: its budget (the cell then states its gap).
+        polish: polish the best candidates with free footholds (:func:`_polish`) before the replay.
+        in_loop: also bisect :func:`plan_in_loop` (the attained plan handed to the loop), in ``info``.
+        loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``).
         plant_config: the LIPM plant (default ``PlantConfig()``; only the fall criterion may differ).
     """
+    from zmpmpc.studies import bound_bb as BB
+
     if row not in ROWS:
         raise ValueError(f"row must be one of {', '.join(ROWS)}, got {row!r}")
     if direction not in DIRECTIONS:
@@ -804,6 +815,8 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         raise ValueError(f"phase must be in [0, 1), got {phase!r}")
     positive("upper", upper)
     positive("duration_fraction", duration_fraction)
+    if not 0.0 < gap < 1.0:
+        raise ValueError(f"gap must be in (0, 1), got {gap!r}")
     wall0 = time.perf_counter()
     lim = loop_limits(loop)
     pc = plant_config if plant_config is not None else PlantConfig()
@@ -811,77 +824,77 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin and "
                          f"max_com_error may differ: the state at the push comes from the default walk), got {pc!r}")
     one = row == "bound-1step"
-    cache: dict[_Ext, tuple[_Problem | None, _LPSolution | None, list]] = {}
-    n_lp = 0
-    max_e = [lim.max_step_duration - float(nominal().plan.durations[step + i]) for i in range(3)]
+    cell = BB.Cell(direction, phase, one, duration_fraction, step, lim, pc)
+    problems: dict[tuple[int, int, int], _Problem | None] = {}
 
-    def value(e_in: tuple[float, ...]) -> float:
-        nonlocal n_lp
-        e = (round(e_in[0], 3), round(e_in[1], 3), round(e_in[2], 3))  # the three extensions [s], to 1 ms
-        if any(x < -1e-12 or x > m + 1e-9 for x, m in zip(e, max_e)):
-            return -math.inf
-        if e not in cache:
+    def problem(e: tuple[int, int, int]) -> _Problem | None:
+        if e not in problems:
             try:
-                pr = _Problem(direction, phase, duration_fraction, step, e, lim, pc)
+                pr = _Problem(direction, phase, duration_fraction, step,
+                              tuple(x * BB.E_STEP_MS / 1000.0 for x in e), lim, pc)  # type: ignore[arg-type]
             except ValueError:
-                cache[e] = (None, None, [])
-                return -math.inf
-            sol, k, cuts = _solve_checked(pr, one, upper)
-            cache[e] = (pr, sol, cuts)
-            n_lp += k
-        sol = cache[e][1]
-        return -math.inf if sol is None else sol.s
+                pr = None
+            if pr is not None:  # the footholds' limits of the bound: the kinematic swing reach
+                pr.reach = [(cell.r1[e[0], 0].copy(), cell.r1[e[0], 1].copy()),
+                            (np.full(2, cell.rl[e[1], 0]), np.full(2, cell.rl[e[1], 1])),
+                            (np.full(2, cell.rl[e[2], 0]), np.full(2, cell.rl[e[2], 1]))]
+            problems[e] = pr
+        return problems[e]
 
-    best: tuple[float, ...] = max(((g, 0.0, 0.0) for g in grid), key=value)
-    if not one:
-        for pos in (1, 2):
-            cands = [tuple(g if i == pos else best[i] for i in range(3)) for g in grid_later]
-            best = max(cands + [best], key=value)
-    # 10 ms refinement of each free extension around the best
-    free = (0,) if one else (0, 1, 2)
-    for pos in free:
-        steps = (-0.04, -0.02, -0.01, 0.01, 0.02, 0.04)
-        cands = [tuple(best[i] + (d if i == pos else 0.0) for i in range(3)) for d in steps]
-        best = max(cands + [best], key=value)
-    # the best ``polish_top`` timings polished; the largest polished value that survives the replay wins
-    solved: dict[_Ext, tuple[_Problem, _LPSolution, list]] = {}  # cache's feasible LPs, in its order
-    for e_k, (pr_k, sol_k, cuts_k) in cache.items():
-        if sol_k is not None:
-            assert pr_k is not None  # a solution comes with its problem
-            solved[e_k] = (pr_k, sol_k, cuts_k)
-    ranked = sorted(solved, key=lambda k: -solved[k][1].s)
-    polished = []
-    for e in ranked[:polish_top]:
-        pr, sol, cuts = solved[e]
-        pol, k = _polish(pr, one, upper, sol, cuts)
-        n_lp += k
-        polished.append((pol.s, e, pr, pol, sol))
-    polished.sort(key=lambda c: -c[0])
-    n_rep = 0
+    def exact(e: tuple[int, int, int], feet: np.ndarray) -> float:
+        pr = problem(e)
+        if pr is None:
+            return -math.inf
+        sol, _, _ = _solve_checked(pr, one, upper, fixed_feet=np.asarray(feet, float))
+        return -math.inf if sol is None else float(sol.s)
+
+    bb = BB.branch_and_bound(cell, upper=upper, gap=gap, max_nodes=max_nodes, max_time=max_time)
+    n_lp, n_rep = bb.lps, 0
     result = None
-    for _, e, pr, pol, sol in polished:
-        status, reason, sat = replay(pr, pol)
-        n_rep += 1
-        if status != "ok" and pol is not sol:
-            status, reason, sat = replay(pr, sol)
+    for val, e, feet in bb.candidates[:3]:
+        pr = problem(e)
+        if pr is None or not math.isfinite(val):
+            continue
+        sol, k, cuts = _solve_checked(pr, one, upper, fixed_feet=np.asarray(feet, float))
+        n_lp += k
+        if sol is None:
+            continue
+        sol.feet = np.asarray(feet, float).copy()
+        cands = [sol]
+        if polish:
+            pol, k = _polish(pr, one, upper, sol, cuts)
+            n_lp += k
+            if pol.s > sol.s + 1e-9:
+                cands.insert(0, pol)
+        for c in cands:
+            status, reason, sat = replay(pr, c)
             n_rep += 1
-            pol = sol
-        if status == "ok":
-            result = (e, pr, pol, status, reason, sat)
+            if status == "ok" and (result is None or c.s > result[2].s):
+                result = (e, pr, c, status, reason, sat)
+                break
+        if result is not None and result[2].s >= bb.candidates[0][0] - 1e-9:
             break
-        if result is None:
-            result = (e, pr, pol, status, reason, sat)
-    info: dict[str, Any] = {}
+    ub = max(bb.upper, 0.0)
+    info: dict[str, Any] = {"upper_bound": ub, "nodes": bb.nodes, "bb_closed": bb.closed,
+                            "bb_wall_s": round(bb.wall_time, 2)}
+    if bb.loop_swing and bb.loop_swing[1] is not None:
+        info["attained_loop_swing_bw"] = float(bb.loop_swing[0])
+        info["loop_swing_extensions_s"] = [x * BB.E_STEP_MS / 1000.0 for x in bb.loop_swing[1]]
     if result is None:
         return BoundResult(direction, float(phase), row, 0.0, (0.0, 0.0, 0.0), np.full((3, 2), np.nan), n_lp,
-                           n_rep, time.perf_counter() - wall0, "none", "no timing gave a feasible LP", upper=upper)
+                           n_rep, time.perf_counter() - wall0, "none", "no candidate survived the replay",
+                           upper=upper, info=info)
     e, pr, sol, status, reason, sat = result
-    value_bw = sol.s if status == "ok" else 0.0
-    info["unpolished_bw"] = float(solved[e][1].s)
-    info["fall_cuts"] = len(cache[e][2])
-    return BoundResult(direction, float(phase), row, float(value_bw), (float(e[0]), float(e[1]), float(e[2])),
-                       sol.feet, n_lp, n_rep, time.perf_counter() - wall0, status, reason, float(sat), sol.p, sol.xi_s,
-                       upper, info)
+    info["gap"] = (ub - sol.s) / ub if ub > 0 else 0.0
+    info["fall_cuts"] = 0
+    ext = tuple(x * BB.E_STEP_MS / 1000.0 for x in e)
+    out = BoundResult(direction, float(phase), row, float(sol.s), (float(ext[0]), float(ext[1]), float(ext[2])),
+                      np.asarray(sol.feet, float), n_lp, n_rep, time.perf_counter() - wall0, status, reason,
+                      float(sat), sol.p, sol.xi_s, upper, info)
+    if in_loop and row == "bound":
+        out.info["plan_in_loop_bw"] = plan_in_loop(out, tol=0.01)
+    out.wall_time = time.perf_counter() - wall0
+    return out
 
 
 def _cell_task(args: tuple) -> BoundResult:
