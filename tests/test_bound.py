@@ -115,13 +115,13 @@ def test_one_step_is_a_restriction(forward):
 
 
 def test_analytic_adjuster_does_not_beat_the_bound():
-    """Above the bound the paper's adjuster ('all') falls: the bound (even on a one-point timing grid)
-    is an upper limit of what the loop's adjusters survive (forward @0.5)."""
+    """Above the upper bound the paper's adjuster ('all') falls (forward @0.5): no controller of the
+    loop survives more than ``bound``."""
     from zmpmpc.studies.push_table import Cell, survives
 
-    b = B.cell_bound("forward", 0.5, "bound", grid=(0.0,), grid_later=(0.0,), polish_top=1)
+    b = B.cell_bound("forward", 0.5, "bound", polish=False)
     assert b.replay_status == "ok"
-    ok, _ = survives(Cell("forward", 0.5, "all"), b.max_push_bw + 0.01)
+    ok, _ = survives(Cell("forward", 0.5, "all"), b.upper_bound + 0.01)
     assert not ok
 
 
@@ -132,7 +132,8 @@ def _table(path: pathlib.Path) -> dict[tuple[str, str, float], float]:
 
 def test_committed_bound_dominates_every_adjuster():
     """Over the whole committed LIPM table (docs/bound, and the QP rows of docs/adjusters): every
-    push an adjuster survived is <= the bound of its cell, and bound-1step <= bound."""
+    push an adjuster, the attained trajectories or the plan in the loop survived is <= the upper
+    bound of its cell, and bound-1step <= bound."""
     path = ROOT / "docs" / "bound" / "push_table.csv"
     if not path.exists():
         pytest.skip("docs/bound/push_table.csv not generated")
@@ -146,6 +147,27 @@ def test_committed_bound_dominates_every_adjuster():
     for (a, d, p), v in t.items():
         if a != "bound" and (d, p) in cells:
             assert v <= t[("bound", d, p)] + 1e-9, f"{a} survives {v} bw at {d}@{p} > bound {t[('bound', d, p)]}"
+    for d, p in cells:
+        assert t[("bound-1step-attained", d, p)] <= t[("bound-1step", d, p)] + 1e-9
+
+
+def test_committed_upper_bound_contains_every_attained_value_and_states_its_gap():
+    """docs/bound/bound.json: in every cell row the upper bound >= the certified attained value (a
+    relaxation that lost an allowed trajectory would fall below it somewhere), the replay
+    survived, and the gap is <= 1 % or stated as open (``bb_closed`` false)."""
+    import json
+
+    path = ROOT / "docs" / "bound" / "bound.json"
+    if not path.exists():
+        pytest.skip("docs/bound/bound.json not generated")
+    rows = json.loads(path.read_text())
+    assert len(rows) == 24
+    for b in rows:
+        assert b["replay"] == "ok"
+        assert b["upper_bound_bw"] >= b["attained_bw"] - 1e-7, b
+        gap = (b["upper_bound_bw"] - b["attained_bw"]) / b["upper_bound_bw"]
+        assert gap == pytest.approx(b["gap"], abs=1e-9)
+        assert gap <= 0.01 + 1e-9 or not b["bb_closed"], b
 
 
 def test_bad_input_names_the_field():
@@ -210,3 +232,92 @@ def test_bound_plan_in_the_loop_lands_its_footholds_and_stays_below_the_bound():
     np.testing.assert_allclose(out.plan_final.footsteps[4, :2], res.footholds[0], atol=1e-9)
     v = B.plan_in_loop(res, tol=0.02)
     assert 0.8 <= v <= res.max_push_bw
+
+
+# -- the upper bound (zmpmpc.studies.bound_bb) ------------------------------------------------------
+from zmpmpc.studies import bound_bb as BB  # noqa: E402
+
+
+def test_kinematic_reach_is_the_bang_bang_limit_and_contains_the_loops_redesigns():
+    """From rest over tau with |v| <= V, |a| <= A the farthest landing is V (tau - V / A) when the
+    velocity saturates (tau >= 2 V / A), A tau^2 / 4 otherwise (the double integrator's time-optimal
+    motion); the loop's redesign every 20 ms (loop_reach) and one quintic (reachable_interval) stay
+    inside it."""
+    lo, hi = BB.kinematic_reach(0.0, 0.0, 0.7, 2.0, 15.0)
+    assert hi == pytest.approx(2.0 * (0.7 - 2.0 / 15.0), abs=1e-5) and lo == pytest.approx(-hi, abs=1e-9)
+    lo, hi = BB.kinematic_reach(0.3, 0.0, 0.2, 2.0, 15.0)
+    assert hi - 0.3 == pytest.approx(15.0 * 0.2 ** 2 / 4.0, abs=1e-5)
+    cell = BB.Cell("backward", 0.5, False)
+    for e in (0, 5, 10, 40):
+        inner = cell.r1_loop(e)
+        assert np.all(inner[0] >= cell.r1[e, 0] - 1e-9) and np.all(inner[1] <= cell.r1[e, 1] + 1e-9)
+        q = reachable_interval(0.0, 0.0, 0.0, 0.7 + e / 100.0, B.loop_limits().swing_limits)
+        assert cell.rl[e, 0] <= q[0] and q[1] <= cell.rl[e, 1]
+    # the loop's redesigns reach the back edge only after an extension (0.425 m at e_0 = 0, 0.30 at 0.1 s)
+    sw, t_c, t1 = cell.swing_state
+    assert BB.loop_lands(sw, t_c, t1, 0.02, np.array([0.3, -0.105]))[0] > 0.42
+    assert BB.loop_lands(sw, t_c, t1 + 0.1, 0.02, np.array([0.3, -0.105]))[0] == pytest.approx(0.3, abs=1e-9)
+
+
+def test_point_relaxation_is_the_exact_lp():
+    """On a point box (one timing, fixed footholds) McCormick's envelopes are exact: the relaxation
+    equals the exact LP of bound._solve_checked up to what the latter adds (end speed, the 10 ms
+    blocks and xi(t_s) in P instead of P + stand_tol: < 2e-3 bw) and is not below it."""
+    cell = BB.Cell("backward", 0.5, False)
+    F = push_plan().footsteps[:, :2]
+    for e, feet in (((0, 0, 0), F[4:7]), ((15, 0, 0), np.array([[0.3053, -0.105], [0.1053, 0.345], [-0.0947, 0.135]])),
+                    ((8, 20, 0), np.array([[0.40, -0.2], [0.3, 0.2], [0.25, -0.1]]))):
+        rel = BB.point_value(cell, e, feet, 1.5)
+        ex = BB.exact_value(cell, e, feet, 1.5)
+        assert ex <= rel + 1e-7
+        assert rel - ex < 2e-3
+
+
+def test_relaxation_contains_random_allowed_plans_and_children_refine():
+    """Random allowed edits (timings on the 10 ms grid, footholds inside the landing areas and the
+    outer reach): each one's exact value is <= the relaxation of the whole box and of the box of a
+    split that contains it; a split never raises the relaxation (its boxes are subsets)."""
+    rng = np.random.default_rng(3)
+    cell = BB.Cell("inward", 0.5, False)
+    root = BB.initial_node(cell)
+    ub_root, sol = BB.relax(cell, root, 1.5)
+    root.ub, root.info = ub_root, sol
+    kids = BB.split(cell, root)
+    assert len(kids) == 2
+    kid_ub = []
+    for k in kids:
+        assert BB._restrict_d1(cell, k)
+        kid_ub.append(BB.relax(cell, k, 1.5)[0])
+    assert max(kid_ub) <= ub_root + 1e-7
+    for _ in range(12):
+        e = tuple(int(rng.integers(0, m + 1)) for m in cell.max_e)
+        d = rng.uniform(cell.land_lo, cell.land_hi)
+        d = BB.project_feet(cell, e, d)
+        feet = cell.F[cell.step] + np.cumsum(d, axis=0)
+        v = BB.point_value(cell, e, feet, 1.5)
+        assert v <= ub_root + 1e-7
+        inside = [k for k, u in zip(kids, kid_ub)
+                  if all(lo <= x <= hi for lo, x, hi in zip(k.e_lo, e, k.e_hi))
+                  and np.all(d >= k.d_lo - 1e-12) and np.all(d <= k.d_hi + 1e-12)]
+        assert inside and v <= max(kid_ub[kids.index(k)] for k in inside) + 1e-7
+
+
+def test_backward_05_attains_the_exact_solutions_value():
+    """backward @0.5 (issue 24): the certified attained value >= 1.35 bw (the independent exact
+    solution survives 1.355), replayed on the plant, and the upper bound is above it within 1 %."""
+    b = B.cell_bound("backward", 0.5, "bound")
+    assert b.replay_status == "ok"
+    assert b.max_push_bw >= 1.35
+    assert b.max_push_bw <= b.upper_bound + 1e-7
+    assert (b.upper_bound - b.max_push_bw) / b.upper_bound <= 0.01
+    # the next foot at the landing area's back edge (0.2 m behind the stance) within the kinematic reach
+    assert b.footholds[0, 0] == pytest.approx(0.304, abs=2e-3)
+
+
+def test_small_case_upper_and_attained_meet():
+    """forward @0.5, one step: the branch and bound closes at the root and the two values meet
+    (relative difference < 1e-4: the dropped end-speed test does not bind)."""
+    b = B.cell_bound("forward", 0.5, "bound-1step")
+    assert b.info["bb_closed"] and b.info["nodes"] <= 3
+    assert b.upper_bound - b.max_push_bw == pytest.approx(0.0, abs=1e-4 * b.upper_bound)
+    assert b.max_push_bw <= b.upper_bound + 1e-7

@@ -892,7 +892,7 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
                       np.asarray(sol.feet, float), n_lp, n_rep, time.perf_counter() - wall0, status, reason,
                       float(sat), sol.p, sol.xi_s, upper, info)
     if in_loop and row == "bound":
-        out.info["plan_in_loop_bw"] = plan_in_loop(out, tol=0.01)
+        out.info["plan_in_loop_bw"] = plan_in_loop(out, tol=0.01, lo_fraction=0.3)
     out.wall_time = time.perf_counter() - wall0
     return out
 

@@ -116,7 +116,7 @@ def kinematic_reach(x0: float, v0: float, tau: float, v_max: float, a_max: float
     out = []
     for sgn in (1.0, -1.0):
         v = np.minimum(np.minimum(v_max, sgn * v0 + a_max * t), a_max * (tau - t))
-        out.append(sgn * float(np.trapz(v, t)))
+        out.append(sgn * float(np.sum(0.5 * (v[1:] + v[:-1])) * (t[1] - t[0])))
     # trapezoid error of a piecewise-linear v with <= 4 kinks: <= 4 a_max dt^2 / 4; widen by it
     err = a_max * (tau / 4000.0) ** 2
     return x0 + out[1] - err, x0 + out[0] + err
@@ -524,14 +524,16 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
             store[:] = [val, e, feet]
         return val
 
-    def evaluate(node: _Node) -> None:
+    def evaluate(node: _Node, solved: bool = False) -> None:
         nonlocal n_lp, best_lb
-        v, sol = relax(cell, node, upper)
-        n_lp += 1
-        node.ub = v
-        if sol is None:
-            return
-        node.info = sol
+        if not solved:
+            v, sol = relax(cell, node, upper)
+            n_lp += 1
+            node.ub = v
+            if sol is None:
+                return
+            node.info = sol
+        sol = node.info
         e_mid = tuple(int(round(0.5 * (lo + hi))) for lo, hi in zip(node.e_lo, node.e_hi))
         for e in {tuple(node.e_lo), e_mid}:
             candidate(e, sol["d"], False)  # type: ignore[arg-type]
@@ -549,14 +551,13 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
         if nodes >= max_nodes or time.perf_counter() - t0 > max_time:
             break
         node = heapq.heappop(heap)
-        kids = split(cell, node)
+        kids, k_lp = strong_split(cell, node, upper)
+        n_lp += k_lp
         for kid in kids:
-            if not _restrict_d1(cell, kid):
-                continue
-            evaluate(kid)
             nodes += 1
             if not math.isfinite(kid.ub):
                 continue
+            evaluate(kid, solved=True)
             if kid.ub <= best_lb / (1.0 - gap):
                 closed_max = max(closed_max, kid.ub)
                 continue
@@ -569,6 +570,61 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
     return BBResult(min(ub_val, upper), best_lb, tuple(float(x) * E_STEP_MS / 1000.0 for x in e_best),
                     feet_best, nodes, n_lp, time.perf_counter() - t0, closed, ranked[:8],
                     tuple(loop_best))
+
+
+def strong_split(cell: Cell, node: _Node, upper: float) -> tuple[list[_Node], int]:
+    """The branching rule: every split :func:`split_options` offers is tried (both children's
+    relaxations solved) and the one whose larger child value is smallest (to 0.1 % of the parent's)
+    wins; ties go to the widest timing split, then to the smaller sum. (Without the width tie-break
+    the rule keeps splitting the later extensions to single values while a wide e_0, the looseness,
+    stays.) Returns the chosen children, solved (ub, info; -inf if empty), and the LPs spent."""
+    best: tuple[tuple[float, float, float], list[_Node]] | None = None
+    n_lp = 0
+    for kids, width in split_options(cell, node):
+        for kid in kids:
+            if not _restrict_d1(cell, kid):
+                kid.ub = -math.inf
+                continue
+            v, sol = relax(cell, kid, upper)
+            kid.ub = min(v, node.ub)  # the parent's relaxation holds for the child's box too
+            n_lp += 1
+            kid.info = sol or {}
+        top = max(k.ub for k in kids)
+        # the larger child to 0.1 %, then the wider timing split, then the smaller sum
+        score = (round(top / max(node.ub, 1e-9), 3), -width, sum(max(k.ub, 0.0) for k in kids))
+        if best is None or score < best[0]:
+            best = (score, kids)
+    return ([] if best is None else best[1]), n_lp
+
+
+def split_options(cell: Cell, node: _Node) -> list[tuple[list[_Node], float]]:
+    """Candidate splits of ``node``: each timing coordinate with more than one grid value (at its
+    midpoint), and the two offset coordinates with the largest McCormick error (at the relaxed
+    value, clipped to the middle half of the box)."""
+    out = []
+    for i in range(3):
+        if node.e_hi[i] > node.e_lo[i]:
+            mid = (node.e_lo[i] + node.e_hi[i]) // 2
+            a_hi = tuple(mid if j == i else node.e_hi[j] for j in range(3))
+            b_lo = tuple(mid + 1 if j == i else node.e_lo[j] for j in range(3))
+            out.append(([_Node(node.ub, node.e_lo, a_hi, node.d_lo.copy(), node.d_hi.copy()),  # type: ignore[arg-type]
+                         _Node(node.ub, b_lo, node.e_hi, node.d_lo.copy(), node.d_hi.copy())],  # type: ignore[arg-type]
+                        float(node.e_hi[i] - node.e_lo[i])))
+    viol = node.info.get("viol", np.zeros((3, 2)))
+    order = sorted(((float(viol[i, ax]), i, ax) for i in range(3) for ax in range(2)), reverse=True)
+    for v, i, ax in order[:2]:
+        lo, hi = node.d_lo[i, ax], node.d_hi[i, ax]
+        if v < 1e-6 or hi - lo < 1e-6 or (cell.one_step and i > 0):
+            continue
+        x = float(node.info["d"][i, ax])
+        cut = min(max(x, lo + 0.25 * (hi - lo)), hi - 0.25 * (hi - lo))
+        a_hi_d = node.d_hi.copy()
+        a_hi_d[i, ax] = cut
+        b_lo_d = node.d_lo.copy()
+        b_lo_d[i, ax] = cut
+        out.append(([_Node(node.ub, node.e_lo, node.e_hi, node.d_lo.copy(), a_hi_d),
+                     _Node(node.ub, node.e_lo, node.e_hi, b_lo_d, node.d_hi.copy())], 0.0))
+    return out
 
 
 def split(cell: Cell, node: _Node) -> list[_Node]:

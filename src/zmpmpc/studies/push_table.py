@@ -549,20 +549,39 @@ def iter_names(results: Iterable[CellResult]) -> list[str]:
 
 
 # -- the recovery bound rows (zmpmpc.studies.bound) ---------------------------------------------------
+#: the branch and bound's time budget per cell row [s] (a cell that does not close in it states its gap)
+BOUND_MAX_TIME = 10.0
+
+
 def bound_results(quick: bool = False, workers: int | None = None,
                   progress: Callable[[CellResult], None] | None = None) -> tuple[list[CellResult], list[Any]]:
-    """The ``bound`` and ``bound-1step`` rows of the LIPM table (:mod:`zmpmpc.studies.bound`), as
-    push-table results (``rollouts`` = LPs solved), and the bound's own results."""
+    """The recovery-bound rows of the LIPM table (:mod:`zmpmpc.studies.bound`) as push-table results:
+    ``bound`` / ``bound-1step`` the proven upper bounds, ``bound-attained`` / ``bound-1step-attained``
+    the best certified trajectories, ``plan_in_loop`` the attained plan handed to the loop
+    (``rollouts`` = LPs solved); and the bound's own results."""
     from zmpmpc.studies.bound import bound_table
 
-    def as_cell(b: Any) -> CellResult:
-        capped = b.max_push_bw >= b.upper - 1e-9
-        return CellResult(b.direction, b.phase, b.row, b.max_push_bw, math.inf if capped else b.max_push_bw,
-                          b.lp_solves, {"lp_solves": b.lp_solves, "replays": b.replays})
+    def cells_of(b: Any) -> list[CellResult]:
+        out = []
+        extra = {"lp_solves": b.lp_solves, "replays": b.replays, "gap": b.info.get("gap")}
+        for name, v in ((b.row, b.upper_bound), (b.row + "-attained", b.max_push_bw),
+                        ("plan_in_loop", b.info.get("plan_in_loop_bw"))):
+            if v is None or not math.isfinite(v):
+                continue
+            capped = v >= b.upper - 1e-9
+            out.append(CellResult(b.direction, b.phase, name, float(v), math.inf if capped else float(v),
+                                  b.lp_solves, extra))
+        return out
 
     dirs, phases = (("forward", "inward"), (0.5,)) if quick else (DIRECTIONS, PHASES)
-    raw = bound_table(dirs, phases, workers=workers, progress=(lambda b: progress(as_cell(b))) if progress else None)
-    return [as_cell(b) for b in raw], raw
+
+    def report(b: Any) -> None:
+        if progress:
+            for c in cells_of(b):
+                progress(c)
+
+    raw = bound_table(dirs, phases, workers=workers, progress=report, in_loop=True, max_time=BOUND_MAX_TIME)
+    return [c for b in raw for c in cells_of(b)], raw
 
 
 def bound_markdown(results: Sequence[CellResult]) -> str:
@@ -624,14 +643,23 @@ def add_bound(results: list[CellResult], out_dir: pathlib.Path, meta: dict[str, 
 
     rows, raw = bound_results(quick=quick, workers=workers, progress=progress)
     results = list(results) + rows
-    meta = dict(meta, bound="zmpmpc.studies.bound: LP per timing, push known at its start (non-causal)")
+    meta = dict(meta, bound="zmpmpc.studies.bound(_bb): bound = proven upper bound (branch and bound over a "
+                "McCormick / timing-box LP relaxation), -attained = best certified trajectory, plan_in_loop = the "
+                "attained plan in the loop; push known at its start (non-causal)")
     paths = write_outputs(results, out_dir, meta)
     out_dir = pathlib.Path(out_dir)
     md = pathlib.Path(paths["md"])
-    md.write_text(md.read_text() + "\nEach configuration as a percentage of `bound`:\n\n" + bound_markdown(results))
+    gaps = ["| cell | row | bound (upper) | attained | gap % | closed |", "|---|---|---:|---:|---:|---|"]
+    for b in raw:
+        gaps.append(f"| {b.direction} @{b.phase:g} | {b.row} | {b.upper_bound:.4f} | {b.max_push_bw:.4f} | "
+                    f"{100.0 * b.info.get('gap', float('nan')):.2f} | {'yes' if b.info.get('bb_closed') else 'no'} |")
+    md.write_text(md.read_text() + "\nThe bound rows' gaps (upper bound vs best certified trajectory):\n\n"
+                  + "\n".join(gaps) + "\n\nEach configuration as a percentage of `bound` (the upper bound):\n\n"
+                  + bound_markdown(results))
     plot_bound_fraction(results, out_dir / "bound_fraction.png")
     (out_dir / "bound.json").write_text(json.dumps([
-        {"direction": b.direction, "phase": b.phase, "row": b.row, "max_push_bw": b.max_push_bw,
+        {"direction": b.direction, "phase": b.phase, "row": b.row, "upper_bound_bw": b.upper_bound,
+         "attained_bw": b.max_push_bw, "max_push_bw": b.max_push_bw,
          "extensions_s": list(b.extensions), "footholds": b.footholds.round(4).tolist(), "lp_solves": b.lp_solves,
          "replay": b.replay_status, "max_saturation_m": b.max_saturation, "wall_time_s": round(b.wall_time, 2),
          **{k: v for k, v in b.info.items()}} for b in raw], indent=1) + "\n")
