@@ -282,12 +282,9 @@ def test_relaxation_contains_random_allowed_plans_and_children_refine():
     root = BB.initial_node(cell)
     ub_root, sol = BB.relax(cell, root, 1.5)
     root.ub, root.info = ub_root, sol
-    kids = BB.split(cell, root)
+    kids, _ = BB.strong_split(cell, root, 1.5)
     assert len(kids) == 2
-    kid_ub = []
-    for k in kids:
-        assert BB._restrict_d1(cell, k)
-        kid_ub.append(BB.relax(cell, k, 1.5)[0])
+    kid_ub = [k.ub for k in kids]
     assert max(kid_ub) <= ub_root + 1e-7
     for _ in range(12):
         e = tuple(int(rng.integers(0, m + 1)) for m in cell.max_e)

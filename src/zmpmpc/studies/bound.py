@@ -34,7 +34,7 @@ after it, on the preview grid T = 10 ms):
   later ones shifted with it as ``FootstepPlan.move_step(shift_following=True)`` does
   (``bound-1step``, whose only extension is the pushed step's own),
 * the magnitude s, maximised. Because s enters linearly there is no bisection on the magnitude:
-  one LP per timing gives its largest survivable push exactly; the timing is searched on a grid.
+  one LP per timing gives its largest survivable push exactly.
 
 Constraints (what the loop allows):
 
@@ -68,9 +68,16 @@ Constraints (what the loop allows):
   loop on :class:`~zmpmpc.plants.lipm.plant.LIPMPlant` with the loop's support polygons, fall checks and
   end check (:func:`replay`), and a timing whose optimum does not survive the replay is discarded.
 
-The values are therefore *certified* (a trajectory exists and was replayed) and limited by the
-approximations above (10 ms ZMP blocks, the ramp / overlap inner approximations of the dual
-supports, the timing grid, one swing redesign per foot); docs/bound.md measures what they cost.
+Two values per cell (:func:`cell_bound`). The **upper bound** (``BoundResult.upper_bound``):
+branch and bound over a relaxation that contains every allowed trajectory (the ZMP at 1 ms,
+extensions anywhere on the loop's 10 ms grid up to ``max_step_duration``, the dual-support hulls
+by McCormick envelopes, the swing reach of any sequence of redesigns within the swing limits),
+:mod:`zmpmpc.studies.bound_bb`. The **attained** value (``max_push_bw``): the LP above at the
+branch and bound's best timing and footholds (exact hulls, fall cuts, end speed), polished and
+replayed open loop on the plant: *certified* (a trajectory exists and was replayed). The
+footholds of both sets are limited by the kinematic swing reach (|v| <= v_max, |a| <= a_max, at
+rest at touchdown) - what the loop's own quintic redesigns reach is smaller and reported beside
+(``info['attained_loop_swing_bw']``); docs/bound.md.
 """
 
 from __future__ import annotations
@@ -105,9 +112,6 @@ SOLVER = "qpsolvers:highs"
 BLOCK_MS = 10
 #: per-axis end-speed limit used in the LP: the loop's |v| <= 0.05 m/s as a square inside the disk
 END_SPEED = 0.05 / math.sqrt(2.0) * 0.99
-#: coarse extension grid of the timing search [s] (refined around the best value at 10 ms)
-E_GRID: tuple[float, ...] = (0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.3, 1.7)
-E_GRID_LATER: tuple[float, ...] = (0.0, 0.1, 0.2, 0.4, 0.6)
 
 
 @dataclass(frozen=True)
@@ -782,7 +786,7 @@ def _ramp_of(p: np.ndarray, xa: np.ndarray, xb: np.ndarray, half: tuple[float, f
 
 
 def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fraction: float = 0.1,
-               step: int = 3, upper: float = 1.5, gap: float = 0.01, max_nodes: int = 400,
+               step: int = 3, upper: float = 1.5, gap: float = 0.007, max_nodes: int = 5000,
                max_time: float = 20.0, polish: bool = True, in_loop: bool = False,
                loop: Any = None, plant_config: PlantConfig | None = None) -> BoundResult:
     """The bound of one push-table cell: the upper bound by branch and bound over the relaxation of
@@ -798,8 +802,10 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         duration_fraction: push duration as a fraction of the single support (push table: 0.1).
         step: the pushed step of :func:`~zmpmpc.studies.scenarios.push_plan`.
         upper: cap of the magnitude [bw] (the push table's bisection interval).
-        gap: the branch and bound stops when (upper bound - attained) <= gap x upper bound;
-            max_nodes, max_time [s]: its budget (the cell then states its gap).
+        gap: the branch and bound stops when (upper bound - candidate) <= gap x upper bound (0.7 %:
+            the certified value may lose a little to the end-speed and fall tests the candidates'
+            values leave out, the table's goal is 1 %); max_nodes, max_time [s]: its budget (the
+            cell then states its gap).
         polish: polish the best candidates with free footholds (:func:`_polish`) before the replay.
         in_loop: also bisect :func:`plan_in_loop` (the attained plan handed to the loop), in ``info``.
         loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``).
@@ -851,9 +857,19 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
     bb = BB.branch_and_bound(cell, upper=upper, gap=gap, max_nodes=max_nodes, max_time=max_time)
     n_lp, n_rep = bb.lps, 0
     result = None
-    for val, e, feet in bb.candidates[:3]:
+    # the best candidates, each also with the later extensions dropped (what the value does not
+    # need only costs the loop its settling time); the largest certified value wins, within
+    # 1e-4 bw the shorter plan
+    tries: list[tuple[tuple[int, int, int], np.ndarray]] = []
+    for val, e, feet in bb.candidates[:4]:
+        if not math.isfinite(val):
+            continue
+        for e_try in ((e[0], 0, 0), (e[0], e[1], 0), e):
+            if all(e_try != t[0] or not np.allclose(feet, t[1]) for t in tries):
+                tries.append((e_try, feet))
+    for e, feet in tries:
         pr = problem(e)
-        if pr is None or not math.isfinite(val):
+        if pr is None:
             continue
         sol, k, cuts = _solve_checked(pr, one, upper, fixed_feet=np.asarray(feet, float))
         n_lp += k
@@ -867,13 +883,13 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
             if pol.s > sol.s + 1e-9:
                 cands.insert(0, pol)
         for c in cands:
+            if result is not None and c.s <= result[2].s + 1e-4:
+                continue
             status, reason, sat = replay(pr, c)
             n_rep += 1
-            if status == "ok" and (result is None or c.s > result[2].s):
+            if status == "ok":
                 result = (e, pr, c, status, reason, sat)
                 break
-        if result is not None and result[2].s >= bb.candidates[0][0] - 1e-9:
-            break
     ub = max(bb.upper, 0.0)
     info: dict[str, Any] = {"upper_bound": ub, "nodes": bb.nodes, "bb_closed": bb.closed,
                             "bb_wall_s": round(bb.wall_time, 2)}

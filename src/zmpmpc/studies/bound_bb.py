@@ -61,16 +61,18 @@ landing area relative to the moved stance, f_{n+1} in the reach of the swing red
 nominal state at that cycle, f_{n+2} - f_n and f_{n+3} - f_{n+1} in the reach from rest over their
 swings. ``bound-1step``: d_2, d_3 nominal, e_1 = e_2 = 0.
 
-Branch and bound: best-first on the relaxation value. A box is split on a timing coordinate (its
-10 ms grid midpoint) or on an offset coordinate d_i[ax] (at the relaxation's value, clipped to the
-box's middle half), whichever scores higher: timing width w_e [s] scores v_walk w_e
-(v_walk = 0.3125 m/s, the gait's speed: how far the support moves), an offset its largest
-McCormick error |z - lambda d| [m] in the relaxed solution. Every box's relaxed solution gives a
-candidate: its timing rounded to the grid, its footholds projected onto that timing's limits,
-solved exactly (fixed footholds, exact hulls, the fall cuts and end speed of
-:func:`zmpmpc.studies.bound._solve_checked`): an attained value. Boxes whose relaxation is below
-(1 + gap) x ... the incumbent are pruned; the bound returned is the largest relaxation value of any
-box not split (open or pruned), so it is >= every allowed trajectory's push.
+Branch and bound: best-first on the relaxation value. A box is split on a timing coordinate (at
+its 10 ms grid midpoint) or on one of the two offset coordinates d_i[ax] with the largest McCormick
+error |z - lambda d| of its relaxed solution (at the relaxed value, clipped to the middle half of
+the box). Strong branching: every such split is tried, both children solved, and the split whose
+larger child is smallest (to 0.1 % of the parent's value) wins, ties to the widest timing split. A
+child's value is capped by its parent's (the parent's relaxation contains the child's box). Every
+solved box gives candidates: its timing at the box's low corner and midpoint, its footholds
+projected onto that timing's limits (:func:`project_feet`), valued on the point box (where
+McCormick is exact): an attained value. Boxes whose relaxation is <= incumbent / (1 - gap) are
+closed; the bound returned is the largest relaxation of any box not split (open or closed), so it
+is >= the push of every allowed trajectory. :func:`zmpmpc.studies.bound.cell_bound` certifies the
+best candidates (exact LP with the end speed and fall cuts, polish, replay on the plant).
 """
 
 from __future__ import annotations
@@ -520,7 +522,9 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
             n_lp += 1
         val, _, feet = cands[key]
         store = loop_best if loop_swing else kin_best
-        if val > store[0]:
+        # the larger value; within 1e-5 bw the shorter plan (sum of extensions): later extensions
+        # the value does not need only cost the loop its settling time
+        if val > store[0] + 1e-5 or (val > store[0] - 1e-5 and store[1] is not None and sum(e) < sum(store[1])):
             store[:] = [val, e, feet]
         return val
 
@@ -565,7 +569,7 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
     open_max = heap[0].ub if heap else -math.inf
     ub_val = max(open_max, closed_max, best_lb)
     closed = bool(ub_val <= best_lb / (1.0 - gap) + 1e-12 or best_lb >= upper - 1e-9)
-    ranked = sorted(cands.values(), key=lambda c: -c[0])
+    ranked = sorted(cands.values(), key=lambda c: (-round(c[0], 5), sum(c[1])))
     e_best, feet_best = (kin_best[1], kin_best[2]) if kin_best[1] is not None else ((0, 0, 0), np.full((3, 2), np.nan))
     return BBResult(min(ub_val, upper), best_lb, tuple(float(x) * E_STEP_MS / 1000.0 for x in e_best),
                     feet_best, nodes, n_lp, time.perf_counter() - t0, closed, ranked[:8],
@@ -625,41 +629,6 @@ def split_options(cell: Cell, node: _Node) -> list[tuple[list[_Node], float]]:
         out.append(([_Node(node.ub, node.e_lo, node.e_hi, node.d_lo.copy(), a_hi_d),
                      _Node(node.ub, node.e_lo, node.e_hi, b_lo_d, node.d_hi.copy())], 0.0))
     return out
-
-
-def split(cell: Cell, node: _Node) -> list[_Node]:
-    """The two children of ``node`` by the branching rule (module docstring)."""
-    info = node.info
-    scores = []
-    for i in range(3):
-        w = (node.e_hi[i] - node.e_lo[i]) * E_STEP_MS / 1000.0
-        if w > 0:
-            scores.append((V_WALK * w, "e", i, 0))
-    viol = info.get("viol", np.zeros((3, 2)))
-    for i in range(3):
-        for ax in range(2):
-            if node.d_hi[i, ax] - node.d_lo[i, ax] > 1e-6:
-                scores.append((float(viol[i, ax]), "d", i, ax))
-    if not scores:
-        return []
-    _, kind, i, ax = max(scores)
-    if kind == "e":
-        mid = (node.e_lo[i] + node.e_hi[i]) // 2
-        a_hi = tuple(mid if j == i else node.e_hi[j] for j in range(3))
-        b_lo = tuple(mid + 1 if j == i else node.e_lo[j] for j in range(3))
-        return [_Node(node.ub, node.e_lo, a_hi, node.d_lo.copy(), node.d_hi.copy()),  # type: ignore[arg-type]
-                _Node(node.ub, b_lo, node.e_hi, node.d_lo.copy(), node.d_hi.copy())]  # type: ignore[arg-type]
-    lo, hi = node.d_lo[i, ax], node.d_hi[i, ax]
-    x = float(info["d"][i, ax])
-    cut = min(max(x, lo + 0.25 * (hi - lo)), hi - 0.25 * (hi - lo))
-    a_hi_d = node.d_hi.copy()
-    a_hi_d[i, ax] = cut
-    b_lo_d = node.d_lo.copy()
-    b_lo_d[i, ax] = cut
-    if cell.one_step and i > 0:
-        return []
-    return [_Node(node.ub, node.e_lo, node.e_hi, node.d_lo.copy(), a_hi_d),
-            _Node(node.ub, node.e_lo, node.e_hi, b_lo_d, node.d_hi.copy())]
 
 
 @lru_cache(maxsize=4096)

@@ -550,7 +550,7 @@ def iter_names(results: Iterable[CellResult]) -> list[str]:
 
 # -- the recovery bound rows (zmpmpc.studies.bound) ---------------------------------------------------
 #: the branch and bound's time budget per cell row [s] (a cell that does not close in it states its gap)
-BOUND_MAX_TIME = 10.0
+BOUND_MAX_TIME = 30.0
 
 
 def bound_results(quick: bool = False, workers: int | None = None,
