@@ -518,7 +518,7 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
         key = (e, tuple(np.round(dp, 5).ravel()))
         if key not in cands:
             feet = cell.F[cell.step] + np.cumsum(dp, axis=0)
-            cands[key] = (lb_fn(e, feet), e, feet)  # type: ignore[assignment]
+            cands[key] = (lb_fn(e, feet), e, feet)
             n_lp += 1
         val, _, feet = cands[key]
         store = loop_best if loop_swing else kin_best
@@ -571,7 +571,8 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
     closed = bool(ub_val <= best_lb / (1.0 - gap) + 1e-12 or best_lb >= upper - 1e-9)
     ranked = sorted(cands.values(), key=lambda c: (-round(c[0], 5), sum(c[1])))
     e_best, feet_best = (kin_best[1], kin_best[2]) if kin_best[1] is not None else ((0, 0, 0), np.full((3, 2), np.nan))
-    return BBResult(min(ub_val, upper), best_lb, tuple(float(x) * E_STEP_MS / 1000.0 for x in e_best),
+    ext = (e_best[0] * E_STEP_MS / 1000.0, e_best[1] * E_STEP_MS / 1000.0, e_best[2] * E_STEP_MS / 1000.0)
+    return BBResult(min(ub_val, upper), best_lb, ext,
                     feet_best, nodes, n_lp, time.perf_counter() - t0, closed, ranked[:8],
                     tuple(loop_best))
 
@@ -635,7 +636,7 @@ def split_options(cell: Cell, node: _Node) -> list[tuple[list[_Node], float]]:
 def _problem(direction: str, phase: float, e: tuple[int, int, int], fall_margin: float) -> Any:
     from zmpmpc.studies.bound import _Problem, loop_limits
 
-    ext = tuple(x * E_STEP_MS / 1000.0 for x in e)
+    ext = (e[0] * E_STEP_MS / 1000.0, e[1] * E_STEP_MS / 1000.0, e[2] * E_STEP_MS / 1000.0)
     try:
         return _Problem(direction, phase, 0.1, 3, ext, loop_limits(), PlantConfig(fall_margin=fall_margin))
     except ValueError:
