@@ -64,8 +64,8 @@ swings. ``bound-1step``: d_2, d_3 nominal, e_1 = e_2 = 0.
 Branch and bound: best-first on the relaxation value. A box is split on a timing coordinate (at
 its 10 ms grid midpoint) or on one of the two offset coordinates d_i[ax] with the largest McCormick
 error |z - lambda d| of its relaxed solution (at the relaxed value, clipped to the middle half of
-the box). Strong branching: every such split is tried, both children solved, and the split whose
-larger child is smallest (to 0.1 % of the parent's value) wins, ties to the widest timing split. A
+the box). Strong branching: every such split is tried, both children solved, and the split with
+the largest product of the two children's improvements over the parent wins (:func:`strong_split`). A
 child's value is capped by its parent's (the parent's relaxation contains the child's box). Every
 solved box gives candidates: its timing at the box's low corner and midpoint, its footholds
 projected onto that timing's limits (:func:`project_feet`), valued on the point box (where
@@ -96,6 +96,8 @@ from zmpmpc.swing import SwingTrajectory, reachable_interval
 BLOCK_MS = 10
 #: the gait's walking speed [m/s] (0.25 m per 0.8 s), the branching rule's timing weight
 V_WALK = 0.3125
+#: the branching score, "product" or "max" (see :func:`strong_split`)
+RULE = "product"
 #: extension grid [ms] (the loop's T = 10 ms)
 E_STEP_MS = 10
 #: the swing limits inflated by this factor in the outer reach (the loop checks its quintics on a
@@ -579,10 +581,12 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
 
 def strong_split(cell: Cell, node: _Node, upper: float) -> tuple[list[_Node], int]:
     """The branching rule: every split :func:`split_options` offers is tried (both children's
-    relaxations solved) and the one whose larger child value is smallest (to 0.1 % of the parent's)
-    wins; ties go to the widest timing split, then to the smaller sum. (Without the width tie-break
-    the rule keeps splitting the later extensions to single values while a wide e_0, the looseness,
-    stays.) Returns the chosen children, solved (ub, info; -inf if empty), and the LPs spent."""
+    relaxations solved) and the split with the largest product of the children's improvements
+    (parent - child + eps each, eps = 1e-3 x parent; the "product rule" of strong branching,
+    Achterberg et al. 2005) wins, ties to the widest timing split. ``RULE = "max"``: the smallest
+    larger child instead (to 0.1 %), which stalls where one child of every split keeps the
+    parent's value (forward @0.8: 18 % gap after 30 s, the product rule closes it in 21 nodes).
+    Returns the chosen children, solved (ub, info; -inf if empty), and the LPs spent."""
     best: tuple[tuple[float, float, float], list[_Node]] | None = None
     n_lp = 0
     for kids, width in split_options(cell, node):
@@ -596,7 +600,12 @@ def strong_split(cell: Cell, node: _Node, upper: float) -> tuple[list[_Node], in
             kid.info = sol or {}
         top = max(k.ub for k in kids)
         # the larger child to 0.1 %, then the wider timing split, then the smaller sum
-        score = (round(top / max(node.ub, 1e-9), 3), -width, sum(max(k.ub, 0.0) for k in kids))
+        if RULE == "product":
+            eps = 1e-3 * max(node.ub, 1e-9)
+            dl = [max(node.ub - max(k.ub, 0.0), 0.0) + eps for k in kids]
+            score = (-dl[0] * dl[1], -width, 0.0)
+        else:
+            score = (round(top / max(node.ub, 1e-9), 3), -width, sum(max(k.ub, 0.0) for k in kids))
         if best is None or score < best[0]:
             best = (score, kids)
     return ([] if best is None else best[1]), n_lp
