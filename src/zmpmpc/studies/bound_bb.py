@@ -57,9 +57,10 @@ xi(t_stop) in it.
 
 Footholds (the loop's plan edits, :meth:`PatternController` cycle): the next foot f_{n+1} from the
 first generation cycle at or after t_p, the later ones while they are next; each d_i in the
-landing area relative to the moved stance, f_{n+1} in the reach of the swing redesign from its
-nominal state at that cycle, f_{n+2} - f_n and f_{n+3} - f_{n+1} in the reach from rest over their
-swings. ``bound-1step``: d_2, d_3 nominal, e_1 = e_2 = 0.
+landing area relative to the moved stance, f_{n+1} in the kinematic reach (:func:`kinematic_reach`:
+any sequence of swing redesigns within the swing limits) from its nominal swing state at that cycle
+to the touchdown (which e_0 delays), f_{n+2} - f_n and f_{n+3} - f_{n+1} in the kinematic reach
+from rest over their single supports. ``bound-1step``: d_2, d_3 nominal, e_1 = e_2 = 0.
 
 Branch and bound: best-first on the relaxation value. A box is split on a timing coordinate (at
 its 10 ms grid midpoint) or on one of the two offset coordinates d_i[ax] with the largest McCormick
