@@ -2,7 +2,7 @@
 
 A plan is the sequence of stance feet x_f^n = (x, y) with heading theta_n (R_f^n = Rot(theta_n)),
 step start times t_n (each step starts in the *middle* of the dual support phase, Sec. V-A-2),
-durations T_n = t_{n+1} - t_n and the dual support duration T_dl. The designed reference ZMP is
+durations T_n = t_{n+1} - t_n and the dual support duration T_dl. The designed reference ZMP is::
 
     p_ref(t) = x_f^n + R_f^n p_l^n(t),                       t_n + T_dl/2 <= t <= t_{n+1} - T_dl/2   (12)
     p_ref(t) = (1 - r)(x_f^n + R_f^n p_l^n(t_{n+1} - T_dl/2))

@@ -1,10 +1,14 @@
 """Shared building blocks of the ZMP formulations (condensed cart-table maps, horizons, blocks).
 
-Notation (per axis, cart-table model of Eqs. (4)-(5), sample period T):
+Notation (per axis, cart-table model of Eqs. (4)-(5), sample period T)::
+
     q(i+1) = A q(i) + B u(i),   p(i) = C q(i),   u(i) = u(i-1) + du(i)         (Eqs. 4-6)
-Condensed over a horizon of H samples from the generation start k_s (i = 0):
+
+Condensed over a horizon of H samples from the generation start k_s (i = 0)::
+
     p(1..H) = p_free + D du(0..H-1),
     p_free  = Pq q(0) + Pu 1 u(-1),      D = Pu L,
+
 with Pq[i] = C A^(i+1), Pu[i, j] = C A^(i-j) B (j <= i) and L the lower-triangular ones matrix
 (u = 1 u(-1) + L du). ``D`` is lower-triangular Toeplitz. Move blocking: du = E w with E (H, n_b)
 holding one column of ones per block of consecutive samples.
@@ -330,9 +334,11 @@ def closed_loop(gains, H: int):
     """Pre-stabilised condensing around the preview law of Eq. (8) (exact reparametrisation).
 
     With du(i) = -G_x q*(i) - sum_j G_p(j) dp_ref(i+j) + v(i) (the reference held constant after
-    the horizon, so the preview sum is truncated at H), the stacked z = [q; u_prev] gives
+    the horizon, so the preview sum is truncated at H), the stacked z = [q; u_prev] gives::
+
         p(1..H)  = Pz z0 + Pr p_ref(0..H) + Pv v,
         du(0..H-1) = Uz z0 + Ur p_ref(0..H) + Uv v,
+
     with Uv lower-triangular with a unit diagonal (so v <-> du is one-to-one: the QP over v is the
     QP over du, better conditioned because v = 0 is the preview law's answer).
     and the terminal cost-to-go of Eq. (7)'s tail, V(q*(H)) = ||Tz z0 + Tr p_ref + Tv v||^2 (the
@@ -357,10 +363,14 @@ def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, m
     the transition ramp (the QP adjuster's window); None when that does not hold (or the plan has
     a time-varying local ZMP, or T_dl = 0), and the caller uses :func:`mpc_input_from_plan`.
 
-    With t_i = t + i T and r_i the ramp ratio of Eq. (14) into step n+1:
+    With t_i = t + i T and r_i the ramp ratio of Eq. (14) into step n+1::
+
         s_step(i) = clip((t_i - (t_{n+1} - T_dl/2)) / T_dl, 0, 1)
-    (moving x_f^{n+1}, n+2, ... by a unit moves Eq. (13)'s target by one, the later anchors by one);
+
+    (moving x_f^{n+1}, n+2, ... by a unit moves Eq. (13)'s target by one, the later anchors by one)::
+
         g_time(i) = p_ref(t_{i-1}) - p_ref(t_i), i >= 1,  g_time(0) = 0
+
     (extending step n by T with the later steps delayed is the reference shifted by one sample
     after t_{n+1} - T_dl/2, and the anchor of step n, = p_ref(t_0), before it). Equal to the plan
     copies of :func:`mpc_input_from_plan` up to rounding (a test compares them)."""

@@ -1,7 +1,7 @@
 """f1: the preview law of Eq. (8) as an unconstrained finite-horizon QP over the input sequence.
 
 Per axis, with the cart-table model of Eqs. (4)-(5) and the increments of Eq. (6), over a
-horizon of H samples from k (i = 0 .. H-1):
+horizon of H samples from k (i = 0 .. H-1)::
 
     variables   du(k), ..., du(k+H-1)                       (jerk increments, Eq. 6)
     dynamics    u(i) = u(i-1) + du(i),  q(i+1) = A q(i) + B u(i),  p(i) = C q(i)   (Eqs. 4-6)
@@ -14,8 +14,10 @@ problem when the reference is previewed N samples, i.e. treated as constant afte
 du(k) of this QP tends to Eq. (8)'s du(k) = -G_x q*(k) - sum_{j=1}^N G_p(j) dp_ref(k+j) as
 H -> infinity (tests/test_formulations_f1.py shows the error decreasing geometrically).
 
-Condensed form (zmpmpc.formulations.common): p(1..H) = p_free + D du, so, divided by 2 R1,
+Condensed form (zmpmpc.formulations.common): p(1..H) = p_free + D du, so, divided by 2 R1::
+
     P = D'D + (R2/R1) I,   q = D'(p_free - p_ref).
+
 Both axes are independent; one QP per axis (the problem here is one axis).
 """
 

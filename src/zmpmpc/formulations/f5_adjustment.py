@@ -1,7 +1,7 @@
 """f5: the small adjustment QP: the decision flow of Fig. 9 as one optimisation.
 
 Only the adjustment variables, with their linear effect on the next generated ZMP
-p_gen(k_s+1) through the sensitivities of Section V (``zmpmpc.sensitivity``):
+p_gen(k_s+1) through the sensitivities of Section V (``zmpmpc.sensitivity``)::
 
     variables  d = delta x_f^{n+1} (2,) [m, world],  nu in [0, nu_max] [samples, continuous],
                b = beta realised by nu (scalar)

@@ -35,7 +35,7 @@ Cost (1/2 x'Px + q'x + const), with the nominal capture-point offsets b_k = xi_r
 the reference points o_k (the foot x_f^{n+k}; for the final stand, whose designed ZMP is midway between
 its feet, that midpoint, which moves by d_1 + d_2 / 2) of the current plan's designed reference
 (xi_ref(t) = omega int_t^inf e^{-omega (s - t)} p_ref(s) ds, Eqs. 12-14 sampled at T, integrated
-backward with p_ref held over each sample):
+backward with p_ref held over each sample)::
 
     1/2 w_xi2 |xi_2 - o_2(d) - b_2|^2 + 1/2 w_xi1 |xi_1 - o_1(d) - b_1|^2 + 1/2 w_step (|d_1|^2 + |d_2|^2)
     + 1/2 w_ext (e_a + (sigma_0 - sigma_a) / (omega sigma_a))^2 + 1/2 w_ext e_1^2

@@ -1,7 +1,9 @@
 """The ZMP MPC family f2/f3/f4 (one builder with switches; each fN module documents its case).
 
-Decision vector (in this order, absent parts dropped):
+Decision vector (in this order, absent parts dropped)::
+
     x = [w_x (n_b), w_y (n_b), d (2) if footstep, nu (1) if duration, s (1) if soft]
+
 with du_axis = E w_axis (move blocking, E = I without it), d the offset of footstep n+1 [m]
 (world frame), nu the extension of step n [samples, continuous], s >= 0 the slack of the
 soft ZMP constraints.
@@ -593,14 +595,18 @@ class MPCFormulation:
 class CondensedMaps:
     """The parts of :func:`build_problem` that depend only on (gains, H, blocks, w_du), computed once.
 
-    Per axis a the residual of the cost (Eq. 7 / R1 with the DARE tail, module docstring) is
+    Per axis a the residual of the cost (Eq. 7 / R1 with the DARE tail, module docstring) is::
+
         r_a = Mw w_a + R (p_ref_a + s d_a + g_a nu) + Z z_a,
         Mw = [PvE(1..H-1); sqrt(w_du) UvE; TvE],  R = [Pr(1..H-1) - [0 I]; sqrt(w_du) Ur; Tr],
         Z = [Pz(1..H-1); sqrt(w_du) Uz; Tz]
-    (the rows of ``build_problem``'s M and r0, :func:`zmpmpc.formulations.common.closed_loop`), so
+
+    (the rows of ``build_problem``'s M and r0, :func:`zmpmpc.formulations.common.closed_loop`), so::
+
         P_ww = Mw'Mw,  P_wd = (Mw'R) s,  P_dd = s'(R'R) s,  P_wnu = (Mw'R) g_a,  P_dnu = s'(R'R) g_a,
         q_w = (Mw'Z) z_a + (Mw'R) p_a,  q_d = s'((R'Z) z_a + (R'R) p_a),  q_nu = sum_a g_a'(...),
         const = 1/2 sum_a ||R p_a + Z z_a||^2.
+
     Mw'Mw, Mw'R, Mw'Z, R'R and R'Z are stored; a cycle then costs a few (H+1)-vector products.
     """
 

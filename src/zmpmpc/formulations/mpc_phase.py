@@ -11,22 +11,28 @@ precondition as :func:`zmpmpc.formulations.common.mpc_input_window`), everything
   x_f^k of the support rectangles, the state z_a = [q(k_s); u(k_s - 1)] per axis and the landing
   offsets of the planned footstep n+1.
 
-The designed reference is linear in the anchors with weights of the phase only (Eqs. 12-14):
+The designed reference is linear in the anchors with weights of the phase only (Eqs. 12-14)::
+
     p_ref(i) = a_{n_i}                                      outside the transitions,
     p_ref(i) = (1 - r_i) a_{b-1} + r_i a_b,  r_i = clip((t_i - (t_b - T_dl/2)) / T_dl, 0, 1)  inside,
+
 so p_ref = W A with W (H+1, J) of the phase and A (J, 2) the anchors of steps n .. n+J-1. Likewise
 s_step (the ramp into step n+1, Eq. 13: d p_ref / d x_f^{n+1} with the later steps moved along,
 Eq. 15) is of the phase alone, and g_time (one sample of extension with the later steps delayed:
 the reference delayed by one sample, ``mpc_input_window``) is g = D p_ref = (D W) A, D the
 one-sample backward difference. With the condensed maps of :class:`zmpmpc.formulations.mpc.CondensedMaps`
 (residual r_a = Mw w_a + R (p_a + s d_a + g_a nu) + Z z_a, Q = R'R, K = Mw'R, Kz = Mw'Z, Qz = R'Z)
-every product of ``build_problem_cached`` factors into a phase matrix times A or z:
+every product of ``build_problem_cached`` factors into a phase matrix times A or z::
+
     q_w = Kz z + (K W) A,  q_d = s'Qz z + (s'Q W) A,  P_wd = K s,  P_dd = s'Q s + w_step,
     P_wnu = (K D W) A,  P_dnu = (s'Q D W) A,  P_nunu = sum_a A_a'(W'D'Q D W) A_a + w_nu,
     q_nu = sum_a A_a'((W'D'Qz) z_a + (W'D'Q W) A_a),
     const = 1/2 sum_a (z_a'(Z'Z) z_a + 2 A_a'(W'Qz) z_a + A_a'(W'Q W) A_a),
-and the ZMP rows -half <= R_f^T (p(i) - c_f - [moves] d) <= half + s at the constrained samples i:
+
+and the ZMP rows -half <= R_f^T (p(i) - c_f - [moves] d) <= half + s at the constrained samples i::
+
     p0(i) = Pz[i] z + (Pr[i] W) A,  nu column (Pr[i] D W) A,  the w, d and s columns of the phase.
+
 A :class:`PhaseMaps` holds these phase matrices (and the constant parts of P, G); a cycle whose phase
 was seen before costs a few products with (J, 2) and (4, 2) arrays. The result is the same QP as
 ``build_problem_cached`` on ``mpc_input_window``'s input, up to rounding (tests/test_qp_phase.py).

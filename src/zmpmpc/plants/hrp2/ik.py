@@ -8,7 +8,7 @@ the swing trajectory). :class:`WholeBodyIK` maps one sample of them onto the 30 
 
 The problem solved by PlaCo's ``KinematicsSolver`` each call is a weighted QP in the joint
 velocity dq (free-flyer included; one Gauss-Newton step per iteration, warm started from the
-previous solution):
+previous solution)::
 
     min_dq   w_com |J_com dq - (c* - c(q))|^2 + w_trunk |J_rot dq - log(R* R(q)^T)|^2
            + w_post |dq_upper - (q_upper* - q_upper)|^2 + w_reg |dq|^2

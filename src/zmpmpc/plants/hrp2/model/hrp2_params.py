@@ -45,7 +45,9 @@ JOINT_NAMES: tuple[str, ...] = (
 
 #: Frame names PlaCo needs (HumanoidRobot looks for ``trunk``, ``left_foot``, ``right_foot``).
 TRUNK_LINK = "trunk"  # the waist link is the root and is named ``trunk`` [OURS]
+#: the left sole frame (PlaCo)
 LEFT_FOOT = "left_foot"
+#: the right sole frame (PlaCo)
 RIGHT_FOOT = "right_foot"
 IMU_FRAME = "imu"
 
