@@ -33,3 +33,36 @@ def test_demo_short_no_video(tmp_path, capsys):
     assert len(s["position_changes"]) >= 1  # the push is recovered with a footstep change
     assert (tmp_path / "demo.png").stat().st_size > 10_000 and not (tmp_path / "demo.mp4").exists()
     assert "wrote summary" in capsys.readouterr().out
+    # one frame in the plot: at rest after the push the measured ZMP (plan frame, support-anchored)
+    # lies under the CoM; with MuJoCo's world-frame CoM it sat 7 cm ahead in the full demo (the feet
+    # landed behind their plan); the CoM converted by the plan-frame offset agrees within 2 cm
+    # (the standing sway is millimetres)
+    assert s["plot_frame"].startswith("plan frame")
+    gap = s["rest_zmp_minus_com"]
+    assert max(abs(v) for v in gap["plot_frame_m"]) < 0.02, gap
+    # the run's configuration beside its results, read back equal
+    from zmpmpc.control.config_file import from_table, load
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    cfg = load(tmp_path / "config.toml")
+    assert from_table(WalkConfig(), cfg["walk"]) == WalkConfig()
+    assert from_table(DemoScenario(), cfg["scenario"]) == DemoScenario.short()
+    assert cfg["adjuster"] == {"name": "all"}
+
+
+def test_demo_with_config_runs_the_files_values(tmp_path):
+    """``--config`` sets the walk, the scenario and the adjuster; the run's own config.toml holds them."""
+    from zmpmpc.control.config_file import from_table, load, save
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    walk = WalkConfig.of(settle_time=0.3, zmp_feedback=3.0, contact_log_every=0)
+    sc = DemoScenario(forward_steps=1, sideways_cycles=0, push_bw=0.0)
+    save(tmp_path / "in.toml", {"walk": walk, "adjuster": {"name": "shift"}, "scenario": sc})
+    out = tmp_path / "out"
+    assert main(["demo", "--no-video", "--config", str(tmp_path / "in.toml"), "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["adjuster"] == "shift" and s["scenario"]["forward_steps"] == 1 and s["scenario"]["push_bw"] == 0.0
+    plan = demo_plan(sc)
+    assert s["sim_time_s"] == pytest.approx(plan.t_end + 0.3, abs=2e-3)  # the file's settle_time
+    back = load(out / "config.toml")
+    assert from_table(WalkConfig(), back["walk"]) == walk and from_table(DemoScenario(), back["scenario"]) == sc

@@ -15,19 +15,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     from zmpmpc.studies.demo import DemoScenario  # numpy only (no MuJoCo import)
 
     p.add_argument("--out", default="out/demo", help="output folder (default: %(default)s)")
-    p.add_argument("--adjuster", default="all",
+    p.add_argument("--adjuster", default=None,
                    help="adjuster: offline, shift, shift+duration, shift+position, all, qp, qp-f4 "
                         "(default: %(default)s)")
-    p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
-                   help="terrain preset: %(choices)s (default: %(default)s)")
+    p.add_argument("--terrain", default=None, choices=TERRAIN_CHOICES, metavar="TERRAIN",
+                   help="terrain preset: %(choices)s (default: flat)")
     p.add_argument("--push", type=float, default=None,
                    help=f"push magnitude, fraction of body weight (default {DemoScenario().push_bw:g}, with "
                         f"--short {DemoScenario.short().push_bw:g}; 0 = none)")
-    p.add_argument("--push-direction", default="forward", choices=("forward", "backward", "outward", "inward"),
-                   help="push direction relative to the stance foot (default: %(default)s)")
+    p.add_argument("--push-direction", default=None, choices=("forward", "backward", "outward", "inward"),
+                   help="push direction relative to the stance foot (default: forward)")
     p.add_argument("--short", action="store_true", help="a shorter scenario (3 forward steps, 1 sideways cycle)")
     p.add_argument("--no-video", action="store_true", help="skip the MP4")
     p.add_argument("--view", action="store_true", help="show the MuJoCo viewer while walking (needs a display)")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p)
     p.set_defaults(run=run)
 
 
@@ -35,17 +38,25 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from zmpmpc.studies.push_table import CONFIGURATIONS, QP_CONFIGURATIONS
+    from zmpmpc.commands._config import adjuster_name, load_sections, walk_config
+    from zmpmpc.control.config_file import from_table, section
     from zmpmpc.studies.demo import DemoScenario, run_demo
 
+    sections = load_sections(args.config)
+    args.adjuster = adjuster_name(sections, args.adjuster, "all")
     if args.adjuster not in CONFIGURATIONS and args.adjuster not in QP_CONFIGURATIONS:
         raise ValueError(f"--adjuster must be one of {', '.join(CONFIGURATIONS + tuple(QP_CONFIGURATIONS))}, "
                          f"got {args.adjuster!r}")
     sc = DemoScenario.short() if args.short else DemoScenario()
-    changes = {"terrain": args.terrain, "push_direction": args.push_direction}
-    if args.push is not None:
-        changes["push_bw"] = args.push
+    try:
+        sc = from_table(sc, section(sections, "scenario", args.config))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--config {args.config}: [scenario]: {exc}") from None
+    changes = {k: v for k, v in (("terrain", args.terrain), ("push_direction", args.push_direction),
+                                 ("push_bw", args.push)) if v is not None}
     sc = replace(sc, **changes)
-    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view)
+    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view,
+                 config=walk_config(sections, args.config))
     print(f"{'fell' if s['fell'] else 'walked'}: {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s; "
           f"{len(s['position_changes'])} footstep changes, {len(s['duration_changes'])} duration changes")
     return 0

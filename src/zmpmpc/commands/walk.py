@@ -19,13 +19,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="terrain preset of zmpmpc.plants.hrp2.sim.preset: %(choices)s (default: %(default)s)")
-    p.add_argument("--adjuster", default="all", help="adjuster name (online mode), default all")
+    p.add_argument("--adjuster", default=None, help="adjuster name (online mode), default all")
     p.add_argument("--offline", action="store_true", help="generate the pattern once (no regeneration)")
     p.add_argument("--gait", default=None, choices=("forward_0.2", "forward_0.25", "sideways", "in_place", "turning"),
                    help="a gait of zmpmpc.studies.gaits with 8 walking steps "
                         "(default: forward, --steps/--step-length)")
-    p.add_argument("--estimator", default="measured", choices=("measured", "commanded", "truth"),
-                   help="state estimate the pattern is regenerated from (default: %(default)s, the paper's loop)")
+    p.add_argument("--estimator", default=None, choices=("measured", "commanded", "truth"),
+                   help="state estimate the pattern is regenerated from (default: measured, the paper's loop)")
     p.add_argument("--steps", type=int, default=4, help="walking steps (default 4)")
     p.add_argument("--step-length", type=float, default=0.2, help="m/step (default 0.2)")
     p.add_argument("--step-duration", type=float, default=0.8, help="s (default 0.8)")
@@ -35,13 +35,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--push-direction", type=float, default=0.0, help="push direction [deg], 0 = forward")
     p.add_argument("--out", default="out/walk", help="output directory")
     p.add_argument("--mp4", action="store_true", help="also render an MP4 (slow)")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
 
     from zmpmpc.plants.hrp2.sim import Push, preset
-    from zmpmpc.plants.hrp2.adapter import MODEL_MASS, WalkConfig, walk, walk_plan
+    from zmpmpc.plants.hrp2.adapter import MODEL_MASS, walk, walk_plan
 
     if args.push_bw < 0 or args.push_bw > 2:
         raise ValueError(f"--push-bw must be in [0, 2], got {args.push_bw}")
@@ -54,7 +57,12 @@ def run(args: argparse.Namespace) -> int:
     pushes: tuple[Push, ...] = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
-    cfg = WalkConfig.of(regenerate=not args.offline, estimator=args.estimator)
+    from zmpmpc.commands._config import adjuster_name, load_sections, save_run_config, walk_config
+
+    sections = load_sections(args.config)
+    args.adjuster = adjuster_name(sections, args.adjuster, "all")
+    cfg = walk_config(sections, args.config, **({"regenerate": False} if args.offline else {}),
+                      **({"estimator": args.estimator} if args.estimator else {}))
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -66,6 +74,9 @@ def run(args: argparse.Namespace) -> int:
                    command="zmpmpc walk " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in vars(args).items()
                                                       if k not in ("run", "command") and v not in (False, None)))
     stem.with_suffix(".json").write_text(json.dumps(summary, indent=2, default=float), encoding="utf-8")
+    save_run_config(stem.with_suffix(".toml"), "walk", walk=cfg, adjuster={"name": args.adjuster},
+                    scenario={k: summary[k] for k in ("terrain", "steps", "step_length", "step_duration", "push_bw",
+                                                      "push_start")} | {"gait": args.gait})
 
     import matplotlib
 

@@ -157,37 +157,99 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def route_settings(config: Any, settings: dict[str, Any]) -> Any:
-    """``dataclasses.replace`` through a configuration tree: each keyword goes to the (nested)
-    dataclass that has a field of that name (the first found, depth first), so
-    ``route_settings(LoopConfig(), {"regenerate": False})`` sets ``controller.pattern.regenerate``."""
+def route_settings(config: Any, settings: dict[str, Any], exact: bool = False) -> Any:
+    """``dataclasses.replace`` through a configuration tree.
+
+    Each keyword names a field of the tree:
+
+    * a flat name (``regenerate``) goes to the one (nested) dataclass that has a field of that name,
+      so ``route_settings(LoopConfig(), {"regenerate": False})`` sets ``controller.pattern.regenerate``;
+      a name that two branches share (``h`` of ``a.pattern`` and of ``b``) is refused (ValueError naming
+      the branches): give it in the nested form;
+    * the nested form: a dict for a dataclass field (``controller={"pattern": {"h": 0.8}}``), routed
+      inside that field's value the same way; or a dotted path (``**{"controller.pattern.h": 0.8}``);
+    * ``exact=True`` (a configuration file's tables): every name is a field of the level it is given
+      at, no routing.
+
+    A value that is not a dict replaces the field (``stabilizer=None``, ``limits=StepLimits(...)``).
+    Unknown names: ValueError listing the allowed ones."""
     own = {f.name for f in fields(config)}
-    mine = {k: v for k, v in settings.items() if k in own}
-    rest = {k: v for k, v in settings.items() if k not in own}
-    for f in fields(config):
-        if not rest:
-            break
-        sub = getattr(config, f.name)
-        if hasattr(sub, "__dataclass_fields__") and f.name not in mine:
-            sub_names = _all_field_names(sub)
-            take = {k: v for k, v in rest.items() if k in sub_names}
-            if take:
-                mine[f.name] = route_settings(sub, take)
-                rest = {k: v for k, v in rest.items() if k not in take}
-    if rest:
-        raise ValueError(f"unknown setting(s) {sorted(rest)} for {type(config).__name__}; "
+    paths = {} if exact else _field_paths(config)
+    mine: dict[str, Any] = {}
+    nested: dict[str, dict[str, Any]] = {}
+    unknown = []
+    for key, value in settings.items():
+        if "." in key:
+            head, rest = key.split(".", 1)
+            if head not in own:
+                unknown.append(key)
+                continue
+            _put(nested.setdefault(head, {}), rest, value, config)
+            continue
+        if exact or (key in own and len(paths.get(key, ())) <= 1):
+            if key not in own:
+                unknown.append(key)
+            elif isinstance(value, dict) and _is_config(getattr(config, key)):
+                for k, v in value.items():
+                    _put(nested.setdefault(key, {}), k, v, config)
+            else:
+                mine[key] = value
+            continue
+        where = paths.get(key, [])
+        if not where:
+            unknown.append(key)
+        elif len(where) > 1:
+            branches = ", ".join(".".join(p) for p in where)
+            example = where[0]
+            hint = "{".join(f"{p}=" if i == 0 else f"'{p}': " for i, p in enumerate(example[:-1]))
+            raise ValueError(
+                f"setting {key!r} of {type(config).__name__} is ambiguous: the fields {branches} share the "
+                f"name; give it in the nested form, e.g. {hint}{{'{key}': ...}}" + "}" * (len(example) - 2)
+                + f" or **{{'{'.'.join(example)}': ...}}")
+        else:
+            path = where[0]
+            if len(path) == 1:
+                mine[key] = value
+            else:
+                _put(nested.setdefault(path[0], {}), ".".join(path[1:]), value, config)
+    if unknown:
+        raise ValueError(f"unknown setting(s) {sorted(unknown)} for {type(config).__name__}; "
                          f"allowed: {sorted(_all_field_names(config))}")
+    for name, sub_settings in nested.items():
+        if name in mine:
+            raise ValueError(f"setting {name!r} of {type(config).__name__} given both whole and by its fields")
+        sub = getattr(config, name)
+        if not _is_config(sub):
+            raise ValueError(f"{type(config).__name__}.{name} is {sub!r}, not a configuration: its fields "
+                             f"{sorted(sub_settings)} cannot be set (give {name}=<a whole value>)")
+        mine[name] = route_settings(sub, sub_settings, exact=exact)
     return replace(config, **mine)
 
 
-def _all_field_names(config: Any) -> set[str]:
-    names: set[str] = set()
+def _put(into: dict[str, Any], key: str, value: Any, config: Any) -> None:
+    if key in into:
+        raise ValueError(f"setting {key!r} of {type(config).__name__} given twice (flat and nested)")
+    into[key] = value
+
+
+def _is_config(value: Any) -> bool:
+    return hasattr(value, "__dataclass_fields__") and not isinstance(value, type)
+
+
+def _field_paths(config: Any, prefix: tuple[str, ...] = ()) -> dict[str, list[tuple[str, ...]]]:
+    """Each field name of the tree -> the paths of the fields of that name (depth first)."""
+    out: dict[str, list[tuple[str, ...]]] = {}
     for f in fields(config):
-        names.add(f.name)
+        out.setdefault(f.name, []).append(prefix + (f.name,))
         sub = getattr(config, f.name)
-        if hasattr(sub, "__dataclass_fields__") and f.name in ("controller", "pattern", "limits"):
-            names |= _all_field_names(sub)
-    return names
+        if _is_config(sub):
+            for k, v in _field_paths(sub, prefix + (f.name,)).items():
+                out.setdefault(k, []).extend(v)
+    return out
+
+
+def _all_field_names(config: Any) -> set[str]:
+    return set(_field_paths(config))
 
 
 class RunConfig:
@@ -198,7 +260,8 @@ class RunConfig:
 
     @classmethod
     def of(cls, **settings: Any) -> Any:
-        """The default configuration with the named fields of the tree changed (:func:`route_settings`)."""
+        """The default configuration with the named fields of the tree changed (:func:`route_settings`:
+        a flat name goes to the one field of that name, a shared name needs the nested form)."""
         return route_settings(cls(), settings)
 
     @property

@@ -98,9 +98,12 @@ def demo_plan(sc: DemoScenario) -> FootstepPlan:
 
 def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster: str = "all",
              video: bool = True, view: bool = False, progress: bool = True,
-             log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Walk the scenario, write the plot, the video and ``summary.json`` into ``out_dir``; return
-    the summary. ``view`` shows the MuJoCo viewer while it walks (needs a display)."""
+             log: Callable[[str], None] = print, config: Any = None) -> dict[str, Any]:
+    """Walk the scenario, write the plot, the video, ``summary.json`` and ``config.toml`` (the run's
+    configuration: ``[walk]``, ``[adjuster]``, ``[scenario]``; ``zmpmpc demo --config`` reads it) into
+    ``out_dir``; return the summary. ``view`` shows the MuJoCo viewer while it walks (needs a
+    display). ``config``: the :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` (default ``WalkConfig()``;
+    ``adjuster='offline'`` sets ``regenerate=False`` on it)."""
     from zmpmpc.studies.push_table import make_adjuster
     from zmpmpc.studies.scenarios import PushSpec
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
@@ -116,7 +119,11 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
         spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
         pushes.append(robot_push(spec, plan))
     sim = Hrp2Sim(terrain=preset(sc.terrain))
-    cfg = WalkConfig()
+    from zmpmpc.control.config import route_settings
+
+    cfg = config if config is not None else WalkConfig()
+    if adjuster == "offline":
+        cfg = route_settings(cfg, {"regenerate": False})
     t_total = plan.t_end + cfg.settle_time
     n_ticks = int(math.floor((t_total - plan.t0) / sim.dt + 1e-9)) + 1
     hooks: list[Callable[[int, float], None]] = []
@@ -177,14 +184,18 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
             h(k, t)
 
     res = walk(plan, make_adjuster(adjuster) if adjuster != "offline" else "none",
-               config=cfg if adjuster != "offline" else WalkConfig.of(regenerate=False),
+               config=cfg,
                pushes=pushes, sim=sim, on_tick=on_tick)
     if bar is not None:
         bar.update(bar.total - bar.n) if res.survived else None
         bar.close()
     if viewer is not None:
         viewer.close()
-    paths = {"plot": str(out / "demo.png"), "summary": str(out / "summary.json")}
+    paths = {"plot": str(out / "demo.png"), "summary": str(out / "summary.json"), "config": str(out / "config.toml")}
+    from zmpmpc.control.config_file import save
+
+    save(out / "config.toml", {"walk": cfg, "adjuster": {"name": adjuster}, "scenario": sc},
+         header="zmpmpc demo: the configuration of this run (zmpmpc demo --config config.toml runs it again)")
     plot(res, pushes, out / "demo.png")
     if video and frames:
         import imageio.v2 as iio2
@@ -204,6 +215,7 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
         "duration_changes": duration_changes(res), "position_changes": position_changes(res),
         "strategies": s["strategies"], "faults": s["faults"],
         "zmp_error_measured_vs_generated_m": s["zmp_error_measured_vs_generated_m"],
+        "plot_frame": PLOT_FRAME, "rest_zmp_minus_com": rest_gap(res),
         "push": [{"start_s": p.start, "duration_s": p.duration, "magnitude_N": round(p.magnitude, 2)} for p in pushes],
         "files": paths,
     }
@@ -227,8 +239,62 @@ def position_changes(res: Any) -> list[dict[str, Any]]:
             for n in range(min(len(a), len(b))) if np.any(np.abs(b[n, :2] - a[n, :2]) > 1e-9)]
 
 
+#: the frame every signal of the plots is drawn in (:func:`plan_frame_offset`)
+PLOT_FRAME = "plan frame (support-anchored)"
+
+
+def plan_frame_offset(res: Any) -> np.ndarray:
+    """(K, 2) the offset o(t) from MuJoCo's world frame to the plan's frame, anchored at the
+    supporting feet as the walk's estimate is (``WalkConfig.estimate_frame = 'support'``):
+    o = sum_f w_f (x_plan,f - x_true,f) over the supporting feet, x_plan,f the plan's sole target
+    (signal ``feet_target``), x_true,f the sole in MuJoCo (``feet_actual``); w = 1 on the stance
+    foot in single support, 1/2 on each foot otherwise. A point x of the world frame (the CoM
+    from MuJoCo) is x + o in the plan frame, where the designed, generated and measured ZMP
+    (the estimate shifted by the support anchoring) and the footsteps of ``plan_final`` are.
+
+    Without it the CoM of the plots is in the world frame and the measured ZMP in the plan's:
+    after the demo's push, standing, the ZMP sat 7.1 cm ahead of the CoM (the feet landed 7.1 cm
+    behind their plan); with it the two agree to 0.2 mm (tests/test_demo.py)."""
+    sig = res.signals
+    target = np.asarray(sig["feet_target"], float)[:, :, :2]  # (K, 2 feet (right, left), 2)
+    actual = np.asarray(sig["feet_actual"], float)[:, :, :2]
+    plan = res.plan_final
+    t = np.asarray(res.t, float)
+    n = np.clip(np.searchsorted(plan.step_start_times(), t + 1e-9, side="right") - 1, 0, plan.n_steps - 1)
+    single = np.asarray(sig["single_support"], bool)
+    stance_left = np.array([plan.sides[i] == "left" for i in n])
+    w = np.full((t.size, 2), 0.5)
+    w[single] = np.column_stack([~stance_left[single], stance_left[single]]).astype(float)
+    off = np.einsum("kf,kfi->ki", w, target - actual)
+    # ticks without a log row (NaN): the previous offset held
+    bad = ~np.all(np.isfinite(off), axis=1)
+    if np.any(bad) and not np.all(bad):
+        idx = np.where(~bad, np.arange(t.size), 0)
+        np.maximum.accumulate(idx, out=idx)
+        off = off[idx]
+        off[: np.argmax(~bad)] = off[np.argmax(~bad)]
+    return off
+
+
+def com_in_plan_frame(res: Any) -> np.ndarray:
+    """(K, 2) MuJoCo's CoM in the plan frame: ``res.com + plan_frame_offset(res)``."""
+    return np.asarray(res.com, float)[:, :2] + plan_frame_offset(res)
+
+
+def rest_gap(res: Any, window: float = 0.5) -> dict[str, list[float]]:
+    """The mean measured ZMP minus CoM over the last ``window`` s of the run (standing at rest: 0 up
+    to the sway), with the CoM in the plan frame (``plot_frame_m``, as plotted) and in MuJoCo's world
+    frame (``world_com_m``, the former plot) [m]."""
+    t = np.asarray(res.t, float)
+    keep = (t >= t[-1] - window) & np.all(np.isfinite(res.zmp_measured), axis=1)
+    z = np.asarray(res.zmp_measured, float)[keep]
+    return {"plot_frame_m": np.round(np.mean(z - com_in_plan_frame(res)[keep], axis=0), 5).tolist(),
+            "world_com_m": np.round(np.mean(z - np.asarray(res.com, float)[keep, :2], axis=0), 5).tolist()}
+
+
 def plot(res: Any, pushes: list, path: Path) -> None:
-    """ZMP / CoM against time (x, y) and the footsteps from above, planned and as walked."""
+    """ZMP / CoM against time (x, y) and the footsteps from above, planned and as walked, every
+    signal in the plan frame (:data:`PLOT_FRAME`, :func:`plan_frame_offset`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -236,18 +302,19 @@ def plot(res: Any, pushes: list, path: Path) -> None:
 
     fig = plt.figure(figsize=(11, 7.5))
     gs = fig.add_gridspec(2, 2, width_ratios=(2.2, 1))
+    com = com_in_plan_frame(res)
     for row, (i, name) in enumerate(((0, "x"), (1, "y"))):
         ax = fig.add_subplot(gs[row, 0])
         ax.plot(res.t, res.zmp_measured[:, i], color="0.65", lw=0.6, label="measured ZMP (F/T)")
         ax.plot(res.t, res.zmp_designed[:, i], "k--", lw=1.1, label="designed reference ZMP")
         ax.plot(res.t, res.zmp_generated[:, i], "C3", lw=1.1, label="generated reference ZMP")
-        ax.plot(res.t, res.com[:, i], "C0", lw=1.0, label="CoM (MuJoCo)")
+        ax.plot(res.t, com[:, i], "C0", lw=1.0, label="CoM (MuJoCo, in the plan frame)")
         for p in pushes:
             ax.axvspan(p.start, p.start + p.duration, color="C1", alpha=0.3, label="push" if row == 0 else None)
         for c in res.cycles:
             if c.strategy in ("position", "duration"):
                 ax.axvline(c.t, color="C2" if c.strategy == "position" else "C4", lw=0.5, alpha=0.6)
-        ax.set_ylabel(f"{name} [m]")
+        ax.set_ylabel(f"{name} [m], {PLOT_FRAME}")
         ax.grid(alpha=0.3)
         if row == 0:
             ax.legend(loc="upper left", fontsize=7)
@@ -264,9 +331,9 @@ def plot(res: Any, pushes: list, path: Path) -> None:
             c = sole_corners(f, sole.length, sole.width)
             c = np.vstack([c, c[:1]])
             ax.plot(c[:, 0], c[:, 1], style, lw=0.8, label=label if n == 0 else None)
-    ax.plot(res.com[:, 0], res.com[:, 1], "C0", lw=0.8, label="CoM")
+    ax.plot(com[:, 0], com[:, 1], "C0", lw=0.8, label="CoM")
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
+    ax.set_xlabel(f"x [m], {PLOT_FRAME}")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)

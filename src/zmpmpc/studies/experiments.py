@@ -404,7 +404,7 @@ def plot_experiment(exp: Experiment, results: dict[str, Any], path: Path) -> str
                 ax.axvline(res.t_end, color="tab:red", lw=1.5, ls=":")
                 ax.text(res.t_end, half, " fell", color="tab:red", fontsize=8, va="bottom")
             ax.set_ylim(-lim, lim)
-            ax.set_ylabel(f"{conf}\n{'xy'[axis]} in stance foot [m]", fontsize=8)
+            ax.set_ylabel(f"{conf}\n{'xy'[axis]} in stance foot [m]\n(of the plan frame)", fontsize=8)
             if row == 0:
                 ax.set_title(f"{'forward x' if axis == 0 else 'sideways y'}", fontsize=9)
     axes[0, 0].legend(fontsize=6.5, loc="lower left", ncol=3)
@@ -439,8 +439,11 @@ def plot_top(exp: Experiment, terrain: Any, results: dict[str, Any], path: Path)
         c = sole_corners(f, sole.length, sole.width)
         c = np.vstack([c, c[:1]])
         ax.plot(c[:, 0], c[:, 1], "k--", lw=0.8, label="planned" if n == 0 else None)
+    from zmpmpc.studies.demo import PLOT_FRAME, com_in_plan_frame
+
     for i, (conf, res) in enumerate(results.items()):
-        ax.plot(res.com[:, 0], res.com[:, 1], color=f"C{i}", lw=0.9,
+        com = com_in_plan_frame(res)  # the plan's frame, as the footsteps (the tiles: MuJoCo's, = it at the start)
+        ax.plot(com[:, 0], com[:, 1], color=f"C{i}", lw=0.9,
                 label=f"{conf}: CoM ({'walked' if res.survived else f'fell {res.t_end:.1f} s'})")
         if conf == "all":
             for n, f in enumerate(res.plan_final.footsteps):
@@ -450,7 +453,7 @@ def plot_top(exp: Experiment, terrain: Any, results: dict[str, Any], path: Path)
     ax.set_xlim(xmin, xmax)
     ax.set_ylim(ymin, ymax)
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
+    ax.set_xlabel(f"x [m], {PLOT_FRAME}")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=6.5, loc="upper left")
     ax.set_title(f"{exp.name}: terrain '{terrain.name}' (brown: tiles, darker = higher) and footsteps", fontsize=9)
