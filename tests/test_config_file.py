@@ -151,3 +151,19 @@ def test_run_configs_route_every_unique_name_of_their_tree():
             cfg.settle_time) == (0.03, 0.35, False, 2.0)
     with pytest.raises(ValueError, match=r"unknown setting\(s\) \['nope'\]"):
         LoopConfig.of(nope=1)
+
+
+def test_walk_and_demo_refuse_a_bad_config_file_in_one_line(tmp_path, capsys):
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.cli import main
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[walk]\nestimator = 'psychic'\n", encoding="utf-8")
+    assert main(["walk", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml: [walk]" in err and "estimator must be one of" in err and "psychic" in err
+    other = tmp_path / "other.toml"
+    other.write_text("[robot]\nx = 1\n", encoding="utf-8")
+    assert main(["demo", "--config", str(other), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown section(s) ['robot']" in capsys.readouterr().err
