@@ -167,3 +167,46 @@ def test_walk_and_demo_refuse_a_bad_config_file_in_one_line(tmp_path, capsys):
     other.write_text("[robot]\nx = 1\n", encoding="utf-8")
     assert main(["demo", "--config", str(other), "--out", str(tmp_path / "o")]) == 2
     assert "unknown section(s) ['robot']" in capsys.readouterr().err
+
+
+def test_reproduce_refuses_a_config_that_sets_regenerate(tmp_path, capsys):
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.cli import main
+
+    f = tmp_path / "c.toml"
+    f.write_text("[walk.controller.pattern]\nregenerate = false\n", encoding="utf-8")
+    assert main(["reproduce", "fig11", "--short", "--no-video", "--config", str(f), "--out", str(tmp_path)]) == 2
+    assert "regenerate is set by each configuration" in capsys.readouterr().err
+
+
+def test_changes_is_the_nested_form_that_rebuilds_the_config():
+    from zmpmpc.control.config_file import changes
+
+    c = LoopConfig.of(h=0.7, settle_time=2.0, adjust_window=(0.1, 0.8))
+    d = changes(LoopConfig(), c)
+    assert d == {"controller": {"pattern": {"h": 0.7}, "limits": {"adjust_window": (0.1, 0.8)}}, "settle_time": 2.0}
+    assert from_table(LoopConfig(), d) == c and changes(c, c) == {}
+
+
+def test_walk_with_config_walks_the_files_values_and_saves_them(tmp_path):
+    """``zmpmpc walk --config``: the file's [walk], [adjuster] and [scenario] are used, an option given
+    on the command line wins over the file, and the run's own TOML reads back as what it walked."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    import json
+
+    from zmpmpc.cli import main
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    walk = WalkConfig.of(settle_time=0.25, contact_log_every=0, zmp_feedback=3.5)
+    save(tmp_path / "in.toml", {"walk": walk, "adjuster": {"name": "shift"},
+                                "scenario": {"steps": 1, "step_length": 0.15, "push_bw": 0.0}})
+    out = tmp_path / "out"
+    assert main(["walk", "--config", str(tmp_path / "in.toml"), "--step-length", "0.1", "--out", str(out)]) == 0
+    stem = out / "walk_flat_online_shift"
+    s = json.loads(stem.with_suffix(".json").read_text())
+    assert (s["steps"], s["step_length"]) == (1, 0.1)  # the file's steps, the command line's step length
+    back = load(stem.with_suffix(".toml"))
+    assert from_table(WalkConfig(), back["walk"]) == walk and back["adjuster"] == {"name": "shift"}
+    assert back["scenario"]["steps"] == 1 and back["scenario"]["step_length"] == 0.1

@@ -114,9 +114,17 @@ def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
     from zmpmpc.cli import main
     from zmpmpc.studies.experiments import sideways_plan
 
-    rc = main(["reproduce", "fig11", "--short", "--no-video", "--configurations", "all", "--out", str(tmp_path)])
+    # through --config: the [walk] table's changes reach every configuration and are recorded
+    (tmp_path / "in.toml").write_text("[walk]\ncontact_log_every = 20\n", encoding="utf-8")
+    rc = main(["reproduce", "fig11", "--short", "--no-video", "--configurations", "all", "--out", str(tmp_path),
+               "--config", str(tmp_path / "in.toml")])
     assert rc == 0
     d = json.loads((tmp_path / "fig11.json").read_text())
+    assert d["walk_config"] == {"contact_log_every": 20}
+    from zmpmpc.control.config_file import from_table, load
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    assert from_table(WalkConfig(), load(tmp_path / "fig11_config.toml")["walk"]) == WalkConfig.of(contact_log_every=20)
     for key in ("fell", "duration_changes", "position_changes", "configurations", "terrain", "plan"):
         assert key in d
     run = d["configurations"]["all"]

@@ -18,8 +18,28 @@ CONFIG_HELP = ("a TOML configuration ([walk] WalkConfig fields, nested tables fo
                "[adjuster] name, [scenario]); the run writes its own beside its results")
 
 
-def add_config_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", default=None, metavar="FILE", help=CONFIG_HELP)
+#: each command's option defaults (``prog`` -> dest -> default), recorded by :func:`add_config_option`
+_DEFAULTS: dict[str, dict[str, Any]] = {}
+
+
+def add_config_option(p: argparse.ArgumentParser, help: str = CONFIG_HELP) -> None:
+    """Add ``--config FILE`` (call it after the command's other options: their defaults are recorded
+    so that :func:`apply_scenario` knows which options the command line left at their defaults)."""
+    p.add_argument("--config", default=None, metavar="FILE", help=help)
+    _DEFAULTS[p.prog.split()[-1]] = {a.dest: a.default for a in p._actions}
+
+
+def apply_scenario(args: argparse.Namespace, sections: dict[str, Any], keys: tuple[str, ...]) -> None:
+    """Set each option of ``keys`` that the command line left at its default from the file's
+    ``[scenario]`` (an option given with another value wins); unknown keys: ValueError."""
+    scen = sections.get("scenario") or {}
+    unknown = sorted(set(scen) - set(keys))
+    if unknown:
+        raise ValueError(f"--config {args.config}: [scenario]: unknown key(s) {unknown}; allowed: {list(keys)}")
+    defaults = _DEFAULTS.get(args.command, {})
+    for k, v in scen.items():
+        if k in defaults and getattr(args, k) == defaults[k]:
+            setattr(args, k, v)
 
 
 def load_sections(path: str | None) -> dict[str, Any]:

@@ -38,6 +38,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--terrain", default=None, choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="robot figures: walk the experiment's plan over this terrain preset instead of its own "
                         "(e.g. fig11_14mm, fig13_28mm, complex: the paper's heights): %(choices)s")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p, help="robot figures: a TOML configuration whose [walk] table (WalkConfig fields, nested "
+                              "tables for the nested parts) every configuration walks with; each robot figure "
+                              "writes DIR/<fig>_config.toml")
     p.set_defaults(run=run)
 
 
@@ -62,13 +67,16 @@ def run(args: argparse.Namespace) -> int:
         if bad or not confs:
             raise ValueError(f"--configurations must be a comma-separated subset of {','.join(CONFIGURATIONS)}, "
                              f"got {args.configurations!r}")
+    walk_changes = _walk_changes(args.config) if any(n in ROBOT_FIGURES for n in names) else None
     for name in (bar := tqdm(names, desc="figures", unit="fig")):
         bar.set_postfix_str(name)
         if name in ROBOT_FIGURES:
             out = pathlib.Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
             numbers = importlib.import_module(FIGURES[name]).make(
-                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain)
+                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain,
+                walk_config=walk_changes or None)
+            _save_walk_config(out / f"{name}_config.toml", name, walk_changes or {})
             (out / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True, default=float) + "\n")
             bar.write(f"{name}: " + ", ".join(
                 f"{c} {'fell at %.1f s' % r['t_end_s'] if r['fell'] else 'walked'}"
@@ -77,3 +85,27 @@ def run(args: argparse.Namespace) -> int:
             make_figure(name, args.out)
     print(f"wrote {len(names)} figure(s) with their numbers to {args.out.resolve()}")
     return 0
+
+
+def _walk_changes(path: str | None) -> dict:
+    """The robot figures' ``walk_config``: the fields of ``--config``'s [walk] that differ from
+    ``WalkConfig()`` (nested form; {} without a file). ``regenerate`` is the configuration's."""
+    from zmpmpc.commands._config import load_sections, walk_config
+    from zmpmpc.control.config_file import changes
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    if path is None:
+        return {}
+    diff = changes(WalkConfig(), walk_config(load_sections(path), path))
+    if "regenerate" in diff.get("controller", {}).get("pattern", {}):
+        raise ValueError(f"--config {path}: [walk.controller.pattern] regenerate is set by each configuration "
+                         f"(offline, shift, all, qp); leave it out")
+    return diff
+
+
+def _save_walk_config(path: pathlib.Path, name: str, walk_changes: dict) -> None:
+    from zmpmpc.commands._config import save_run_config
+    from zmpmpc.control.config_file import from_table
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    save_run_config(path, "reproduce " + name, walk=from_table(WalkConfig(), walk_changes))

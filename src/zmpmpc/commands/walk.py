@@ -41,11 +41,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+#: the options a configuration file's [scenario] may set (the walk's plan and push)
+SCENARIO = ("terrain", "gait", "steps", "step_length", "step_duration", "push_bw", "push_start", "push_duration",
+            "push_direction")
+
+
 def run(args: argparse.Namespace) -> int:
 
     from zmpmpc.plants.hrp2.sim import Push, preset
     from zmpmpc.plants.hrp2.adapter import MODEL_MASS, walk, walk_plan
+    from zmpmpc.commands._config import adjuster_name, apply_scenario, load_sections, save_run_config, walk_config
 
+    sections = load_sections(args.config)
+    apply_scenario(args, sections, SCENARIO)
     if args.push_bw < 0 or args.push_bw > 2:
         raise ValueError(f"--push-bw must be in [0, 2], got {args.push_bw}")
     if args.gait is not None:
@@ -57,16 +65,14 @@ def run(args: argparse.Namespace) -> int:
     pushes: tuple[Push, ...] = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
-    from zmpmpc.commands._config import adjuster_name, load_sections, save_run_config, walk_config
-
-    sections = load_sections(args.config)
     args.adjuster = adjuster_name(sections, args.adjuster, "all")
     cfg = walk_config(sections, args.config, **({"regenerate": False} if args.offline else {}),
                       **({"estimator": args.estimator} if args.estimator else {}))
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    mode = ("offline" if args.offline else f"online_{args.adjuster}") + (f"_{args.gait}" if args.gait else "")
+    mode = (("offline" if not cfg.pattern.regenerate else f"online_{args.adjuster}")
+            + (f"_{args.gait}" if args.gait else ""))
     stem = out / f"walk_{args.terrain}_{mode}"
     summary = res.summary()
     summary.update(terrain=args.terrain, steps=args.steps, step_length=args.step_length,
@@ -75,8 +81,7 @@ def run(args: argparse.Namespace) -> int:
                                                       if k not in ("run", "command") and v not in (False, None)))
     stem.with_suffix(".json").write_text(json.dumps(summary, indent=2, default=float), encoding="utf-8")
     save_run_config(stem.with_suffix(".toml"), "walk", walk=cfg, adjuster={"name": args.adjuster},
-                    scenario={k: summary[k] for k in ("terrain", "steps", "step_length", "step_duration", "push_bw",
-                                                      "push_start")} | {"gait": args.gait})
+                    scenario={k: getattr(args, k) for k in SCENARIO})
 
     import matplotlib
 

@@ -162,6 +162,27 @@ def from_table(default: Any, table: Mapping[str, Any] | None) -> Any:
     return route_settings(default, {k: v for k, v in table.items()}, exact=True)
 
 
+def changes(default: Any, config: Any) -> dict[str, Any]:
+    """The fields of ``config`` that differ from ``default`` (same dataclass type), as the nested form
+    ``of`` / :func:`from_table` take: ``changes(WalkConfig(), WalkConfig.of(h=0.7))`` is
+    ``{'controller': {'pattern': {'h': 0.7}}}``; ``from_table(default, changes(default, c)) == c``."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(config):
+        a, b = getattr(default, f.name), getattr(config, f.name)
+        if _is_dc(a) and _is_dc(b) and type(a) is type(b):
+            sub = changes(a, b)
+            if sub:
+                out[f.name] = sub
+        elif not (a is b or a == b or (isinstance(a, float) and isinstance(b, float) and math.isnan(a)
+                                       and math.isnan(b))):
+            out[f.name] = to_table(b) if _is_dc(b) else _plain(b)
+    return out
+
+
+def _is_dc(v: Any) -> bool:
+    return dataclasses.is_dataclass(v) and not isinstance(v, type)
+
+
 def section(sections: Mapping[str, Any], name: str, path: str | Path = "") -> dict[str, Any] | None:
     """Section ``name`` of a loaded file (None when absent); ValueError if it is not a table."""
     v = sections.get(name)
