@@ -210,3 +210,40 @@ def test_walk_with_config_walks_the_files_values_and_saves_them(tmp_path):
     back = load(stem.with_suffix(".toml"))
     assert from_table(WalkConfig(), back["walk"]) == walk and back["adjuster"] == {"name": "shift"}
     assert back["scenario"]["steps"] == 1 and back["scenario"]["step_length"] == 0.1
+
+
+def test_push_table_cells_walk_the_configs_changes(tmp_path):
+    """A cell with a configuration runs exactly ``run(..., loop=base with the changes)`` (bit for bit,
+    from the shared prefix too), which differs from the default cell's rollout; ``--config`` reaches
+    every cell and DIR/config.toml reads back as the configuration walked; a default cell keeps its
+    checkpoint key."""
+    import json
+
+    import numpy as np
+
+    from zmpmpc.cli import main
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.push_table import Cell, _cell_key, lipm_rollout, run_config_text
+    from zmpmpc.studies.scenarios import PushSpec, push_plan
+
+    changes = {"controller": {"pattern": {"N": 120}}, "feedback": False}
+    cell = Cell("forward", 0.5, "all", config=run_config_text("lipm", changes))
+    res, _ = lipm_rollout(cell, 0.4)
+    plan = push_plan()
+    ref = run(plan, "all", disturbances=[PushSpec(step=3, phase=0.5, fraction_bw=0.4).force(plan)],
+              loop=LoopConfig.of(N=120, feedback=False, log_cycles=True))
+    assert np.array_equal(res.zmp_generated, ref.zmp_generated) and np.array_equal(res.com, ref.com)
+    default, _ = lipm_rollout(Cell("forward", 0.5, "all"), 0.4)
+    assert not np.array_equal(res.zmp_generated, default.zmp_generated)
+    assert "config" not in _cell_key(Cell("forward", 0.5, "all"))
+    with pytest.raises(ValueError, match="regenerate"):
+        run_config_text("lipm", {"controller": {"pattern": {"regenerate": False}}})
+
+    f = tmp_path / "in.toml"
+    save(f, {"loop": LoopConfig.of(N=120, feedback=False)})
+    out = tmp_path / "table"
+    assert main(["push-table", "--quick", "--adjusters", "shift", "--workers", "1", "--config", str(f),
+                 "--out", str(out)]) == 0
+    assert from_table(LoopConfig(), load(out / "config.toml")["loop"]) == LoopConfig.of(N=120, feedback=False)
+    cells = [json.loads(line)["cell"] for line in (out / "cells.jsonl").read_text().splitlines()]
+    assert len(cells) == 2 and all(c["config"] == cell.config for c in cells)

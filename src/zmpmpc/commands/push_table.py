@@ -39,6 +39,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.studies.bound, LIPM only), "
                         "their percentages and bound_fraction.png")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p, help="a TOML run configuration for every cell: [loop] (LoopConfig fields, nested tables "
+                              "for the nested parts) on lipm, [walk] (WalkConfig) on mujoco; the table writes "
+                              "DIR/config.toml")
     p.set_defaults(run=run)
 
 
@@ -46,6 +51,8 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from zmpmpc.studies.push_table import PHASES, push_table
+
+    _config_changes(args.config, args.plant)  # a bad file fails before any cell runs
     from zmpmpc.studies.scenarios import DIRECTIONS
 
     if args.workers is not None and args.workers < 1:
@@ -66,7 +73,33 @@ def run(args: argparse.Namespace) -> int:
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows, plant=args.plant, bound=args.bound)
+                                    adjusters=rows, plant=args.plant, bound=args.bound,
+                                    config=_config_changes(args.config, args.plant))
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0
+
+
+def _config_changes(path: str | None, plant: str) -> dict | None:
+    """The cells' configuration changes from ``--config`` ([loop] on lipm, [walk] on mujoco)."""
+    if path is None:
+        return None
+    from zmpmpc.control.config_file import changes, from_table, load, section
+
+    sections = load(path)
+    name = "walk" if plant == "mujoco" else "loop"
+    unknown = sorted(set(sections) - {name})
+    if unknown:
+        raise ValueError(f"--config {path}: --plant {plant} takes a [{name}] table, got {unknown}")
+    from zmpmpc.studies.push_table import _plant_default
+
+    base = _plant_default(plant)  # a cell's configuration without changes
+    try:
+        cfg = from_table(base, section(sections, name, path))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--config {path}: [{name}]: {exc}") from None
+    diff = changes(base, cfg)
+    if "regenerate" in diff.get("controller", {}).get("pattern", {}):
+        raise ValueError(f"--config {path}: [{name}.controller.pattern] regenerate is set by each row "
+                         f"(offline or not); leave it out")
+    return diff or None

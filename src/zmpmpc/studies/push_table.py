@@ -111,6 +111,10 @@ class Cell:
     tol: float = 0.005
     duration_fraction: float = 0.1
     plant: str = "lipm"
+    #: the run configuration's changes from a cell's default (:func:`_plant_default`: ``LoopConfig.of(
+    #: log_cycles=True)`` / ``WalkConfig.of(contact_log_every=0)``) as TOML text (:func:`run_config_text`;
+    #: ``zmpmpc push-table --config``), "" = none
+    config: str = ""
 
 
 @dataclass
@@ -137,7 +141,7 @@ def _lipm_prefix(cell: Cell) -> Any:
     the same bits as no force, :meth:`~zmpmpc.plants.lipm.adapter.LIPMAdapter.add_disturbances`). The onset
     depends on (step, phase, duration), not on the magnitude or the direction, so the cells of one
     configuration and phase share one prefix too."""
-    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction)
+    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction) + ((cell.config,) if cell.config else ())
     r = _PREFIX.get(key)
     if r is None:
         from zmpmpc.plants.lipm.adapter import LoopConfig, start_run
@@ -149,15 +153,15 @@ def _lipm_prefix(cell: Cell) -> Any:
                          fraction_bw=0.0, direction=cell.direction).force(plan).t
         # the same rollout paused earlier (an earlier phase of the same row) is continued from a copy
         base = None
-        for (a, st, _, d), cand in _PREFIX.items():
-            if (a, st, d) == key[:2] + key[3:] and not cand.ended and cand.k <= cand.tick_of(onset) and \
+        for k, cand in _PREFIX.items():
+            if k[:2] + k[3:] == key[:2] + key[3:] and not cand.ended and cand.k <= cand.tick_of(onset) and \
                     (base is None or cand.k > base.k):
                 base = cand
         if base is not None:
             r = base.snapshot()
         else:
             r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster),
-                          loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+                          loop=cell_config(cell, LoopConfig.of(regenerate=not offline, log_cycles=True)))
         r.advance(r.tick_of(onset))
         _PREFIX[key] = r
     return r
@@ -184,7 +188,7 @@ def lipm_rollout(cell: Cell, fraction_bw: float, share_prefix: bool = True) -> t
     else:
         offline = cell.adjuster == "offline"
         r = start_run(plan, "none" if offline else make_adjuster(cell.adjuster), disturbances=pushes,
-                      loop=LoopConfig.of(regenerate=not offline, log_cycles=True))
+                      loop=cell_config(cell, LoopConfig.of(regenerate=not offline, log_cycles=True)))
     r.advance()
     return r.result(), r.controller.adjuster
 
@@ -198,7 +202,7 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
         from zmpmpc.studies.robot_push import survives_on_robot
 
         adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
-        res = survives_on_robot(cell, fraction_bw, adjuster)
+        res = survives_on_robot(cell, fraction_bw, adjuster, config=_robot_config(cell))
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
             strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
@@ -216,7 +220,7 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
-    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction)
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction) + ((cell.config,) if cell.config else ())
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -246,6 +250,48 @@ def bisect_cell(cell: Cell) -> CellResult:
     return CellResult(cell.direction, cell.phase, cell.adjuster, lo, hi, n, strat_lo)
 
 
+def _plant_default(plant: str, text: str = "") -> Any:
+    """The run configuration of a cell on ``plant`` with the changes ``text`` (before its row's regenerate)."""
+    from zmpmpc.control.config_file import from_table, loads
+
+    if plant == "mujoco":
+        from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+        base: Any = WalkConfig.of(contact_log_every=0)
+    else:
+        from zmpmpc.plants.lipm.adapter import LoopConfig
+
+        base = LoopConfig.of(log_cycles=True)
+    return from_table(base, loads(text)["c"]) if text else base
+
+
+def run_config_text(plant: str, config: dict[str, Any] | None) -> str:
+    """``config`` (changes of the plant's run configuration, nested form) as a cell's TOML text, checked:
+    ValueError for an unknown field or value, or for ``regenerate`` (each row sets it)."""
+    if not config:
+        return ""
+    from zmpmpc.control.config_file import dumps
+
+    if "regenerate" in config.get("controller", {}).get("pattern", {}):
+        raise ValueError("config must not set controller.pattern.regenerate (each row sets it: offline or not)")
+    text = dumps({"c": config})
+    _plant_default(plant, text)  # every field and value checked once, here
+    return text
+
+
+def cell_config(cell: Cell, base: Any) -> Any:
+    """``base`` with the changes the cell carries (:attr:`Cell.config`)."""
+    if not cell.config:
+        return base
+    from zmpmpc.control.config_file import from_table, loads
+
+    return from_table(base, loads(cell.config)["c"])
+
+
+def _robot_config(cell: Cell) -> Any:
+    return _plant_default("mujoco", cell.config) if cell.config else None
+
+
 def grid(
     directions: Sequence[str] = DIRECTIONS,
     phases: Sequence[float] = PHASES,
@@ -253,6 +299,7 @@ def grid(
     tol: float = 0.005,
     upper: float = 1.5,
     plant: str = "lipm",
+    config: str = "",
 ) -> list[Cell]:
     """All cells of a table (directions x phases x configurations) on ``plant``."""
     if plant not in PLANTS:
@@ -271,14 +318,15 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
-            for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config) for d in directions
+            for p in phases for a in adjusters]
 
 
 def _cell_key(c: Cell | dict) -> str:
     """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
     d = asdict(c) if isinstance(c, Cell) else c
-    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+    # a cell of the default configuration keeps the key it had before cells carried one
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d) if not (k == "config" and not d[k]))
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
@@ -507,6 +555,7 @@ def push_table(
     adjusters: Sequence[str] | None = None,
     plant: str = "lipm",
     bound: bool = False,
+    config: dict[str, Any] | None = None,
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
@@ -514,7 +563,10 @@ def push_table(
     bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
     Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
     the same folder skips those cells (resume after Ctrl-C or a killed worker).
-    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
+    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only). ``config``: changes of a
+    cell's run configuration (``LoopConfig`` on the LIPM, ``WalkConfig`` on the robot, :func:`_plant_default`)
+    in the nested form (:func:`zmpmpc.control.config_file.changes`) for every cell; the configuration
+    walked is written to ``out_dir/config.toml``."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
@@ -522,11 +574,13 @@ def push_table(
     if not rows:
         raise ValueError("adjusters must name at least one configuration")
     upper = MUJOCO_UPPER if robot else 1.5
+    text = run_config_text(plant, config)
     if quick:
         cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
-                     upper=upper, plant=plant)
+                     upper=upper, plant=plant, config=text)
     else:
-        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant)
+        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant,
+                     config=text)
     gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
             else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
@@ -537,6 +591,15 @@ def push_table(
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
     out_dir = pathlib.Path(out_dir)
+    if config:
+        meta["config"] = config
+    out_dir.mkdir(parents=True, exist_ok=True)
+    from zmpmpc.control.config_file import save
+
+    name = "walk" if robot else "loop"
+    save(out_dir / "config.toml", {name: _plant_default(plant, text)},
+         header=f"zmpmpc push-table --plant {plant}: the run configuration of every cell (regenerate: "
+                f"false on the offline row); zmpmpc push-table --config config.toml uses it again")
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress,
                         checkpoint=out_dir / CHECKPOINT)
     if bound:
