@@ -58,6 +58,10 @@ suppress_warnings = ["myst.xref_missing", "myst.header",
                     "ref.python"]
 nitpicky = False
 
+# the docstrings' literal blocks are mostly plain-text equations (Eqs. 12-14, the QPs): shown as written,
+# not coloured as Python; fenced code in the guides keeps its language
+highlight_language = "text"
+
 html_theme = "alabaster"
 html_title = f"zmpmpc {release}"
 
