@@ -88,13 +88,17 @@ def run(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from zmpmpc.studies.demo import PLOT_FRAME, com_in_plan_frame
+
+    # MuJoCo's CoM in the frame of the ZMP signals (the plan's, support-anchored with the measured estimate)
+    com = com_in_plan_frame(res, anchored=cfg.estimator == "measured" and cfg.estimate_frame == "support")
     fig, axes = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
     for ax, i, name in ((axes[0], 0, "x"), (axes[1], 1, "y")):
         ax.plot(res.t, res.zmp_measured[:, i], color="0.6", lw=0.6, label="measured ZMP (F/T)")
         ax.plot(res.t, res.zmp_designed[:, i], "k--", lw=1.2, label="designed reference ZMP")
         ax.plot(res.t, res.zmp_generated[:, i], "C3", lw=1.2, label="generated reference ZMP")
-        ax.plot(res.t, res.signals['com_true'][:, i], "C0", lw=1.0, label="CoM (MuJoCo)")
-        ax.set_ylabel(f"{name} [m]")
+        ax.plot(res.t, com[:, i], "C0", lw=1.0, label="CoM (MuJoCo, in the plan frame)")
+        ax.set_ylabel(f"{name} [m], {PLOT_FRAME}")
         ax.grid(alpha=0.3)
     err = summary["zmp_error_measured_vs_generated_m"]
     axes[0].set_title(f"{mode}, {args.terrain}: {res.status}; |measured - generated| ZMP median "

@@ -243,7 +243,7 @@ def position_changes(res: Any) -> list[dict[str, Any]]:
 PLOT_FRAME = "plan frame (support-anchored)"
 
 
-def plan_frame_offset(res: Any) -> np.ndarray:
+def plan_frame_offset(res: Any, anchored: bool | None = None) -> np.ndarray:
     """(K, 2) the offset o(t) from MuJoCo's world frame to the plan's frame, anchored at the
     supporting feet as the walk's estimate is (``WalkConfig.estimate_frame = 'support'``):
     o = sum_f w_f (x_plan,f - x_true,f) over the supporting feet, x_plan,f the plan's sole target
@@ -254,8 +254,17 @@ def plan_frame_offset(res: Any) -> np.ndarray:
 
     Without it the CoM of the plots is in the world frame and the measured ZMP in the plan's:
     after the demo's push, standing, the ZMP sat 7.1 cm ahead of the CoM (the feet landed 7.1 cm
-    behind their plan); with it the two agree to 0.2 mm (tests/test_demo.py)."""
+    behind their plan); with it the two agree to 0.2 mm (tests/test_demo.py).
+
+    ``anchored``: whether the walk's measured ZMP is support-anchored (``estimator='measured'`` with
+    ``estimate_frame='support'``); otherwise the plan frame is taken as the world (the 'truth' and
+    'commanded' estimators, the 'world' frame: the offset is 0). None: anchored when the walk's
+    ``estimate_shift`` signal was ever non-zero."""
     sig = res.signals
+    if anchored is None:
+        anchored = bool(np.any(np.nan_to_num(np.asarray(sig["estimate_shift"], float)) != 0.0))
+    if not anchored:
+        return np.zeros((np.asarray(res.t).size, 2))
     target = np.asarray(sig["feet_target"], float)[:, :, :2]  # (K, 2 feet (right, left), 2)
     actual = np.asarray(sig["feet_actual"], float)[:, :, :2]
     plan = res.plan_final
@@ -276,9 +285,9 @@ def plan_frame_offset(res: Any) -> np.ndarray:
     return off
 
 
-def com_in_plan_frame(res: Any) -> np.ndarray:
-    """(K, 2) MuJoCo's CoM in the plan frame: ``res.com + plan_frame_offset(res)``."""
-    return np.asarray(res.com, float)[:, :2] + plan_frame_offset(res)
+def com_in_plan_frame(res: Any, anchored: bool | None = None) -> np.ndarray:
+    """(K, 2) MuJoCo's CoM in the plan frame: ``res.com + plan_frame_offset(res, anchored)``."""
+    return np.asarray(res.com, float)[:, :2] + plan_frame_offset(res, anchored)
 
 
 def rest_gap(res: Any, window: float = 0.5) -> dict[str, list[float]]:
