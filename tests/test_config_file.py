@@ -247,3 +247,35 @@ def test_push_table_cells_walk_the_configs_changes(tmp_path):
     assert from_table(LoopConfig(), load(out / "config.toml")["loop"]) == LoopConfig.of(N=120, feedback=False)
     cells = [json.loads(line)["cell"] for line in (out / "cells.jsonl").read_text().splitlines()]
     assert len(cells) == 2 and all(c["config"] == cell.config for c in cells)
+
+
+def test_soak_rollouts_run_the_configs_loop_and_a_resume_keeps_it(tmp_path):
+    """A soak case with a configuration runs ``run(..., loop=the configured LoopConfig)`` bit for bit;
+    ``soak --config`` writes DIR/config.toml and refuses to resume a folder run with another one."""
+    import dataclasses
+
+    import numpy as np
+
+    from zmpmpc.adjusters import get_adjuster
+    from zmpmpc.cli import main
+    from zmpmpc.plants.lipm.adapter import run
+    from zmpmpc.studies.push_table import run_config_text
+    from zmpmpc.studies.soak import _rollout, case_plan, draw_case
+
+    c = dataclasses.replace(draw_case(0), adjuster="shift", fault_rate=0.0, push_bw=0.0,
+                            config=run_config_text("lipm", {"controller": {"pattern": {"N": 120}}}))
+    plant_kw = dict(zmp_lag=c.zmp_lag)
+    r, _ = _rollout(c, case_plan(c), [], plant_kw, truth=False)
+    ref = run(case_plan(c), get_adjuster("shift"), plant_config=PlantConfig(**plant_kw), loop=LoopConfig.of(N=120),
+              seed=c.seed)
+    other = run(case_plan(c), get_adjuster("shift"), plant_config=PlantConfig(**plant_kw), seed=c.seed)
+    assert np.array_equal(r.zmp_generated, ref.zmp_generated)
+    assert not np.array_equal(r.zmp_generated, other.zmp_generated)
+
+    f = tmp_path / "in.toml"
+    save(f, {"loop": LoopConfig.of(N=120)})
+    out = tmp_path / "soak"
+    assert main(["soak", "--n", "2", "--workers", "1", "--config", str(f), "--out", str(out)]) == 0
+    assert from_table(LoopConfig(), load(out / "config.toml")["loop"]) == LoopConfig.of(N=120)
+    save(f, {"loop": LoopConfig.of(N=100)})
+    assert main(["soak", "--n", "3", "--workers", "1", "--config", str(f), "--out", str(out)]) == 2

@@ -18,6 +18,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="probability of an injected adjuster / solver failure per call (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.add_argument("--out", default="out/soak", help="output folder (default: %(default)s)")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p, help="a TOML [loop] table (LoopConfig fields, nested tables for the nested parts) for every "
+                              "rollout; the soak writes DIR/config.toml")
     p.set_defaults(run=run)
 
 
@@ -30,9 +34,12 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--n must be >= 1, got {args.n}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    from zmpmpc.commands.push_table import _config_changes
+
+    changes = _config_changes(args.config, "lipm")  # the [loop] table's changes; a bad file fails here
     with tqdm(total=args.n, desc="soak", unit="run") as bar:
         s = soak(args.out, n=args.n, seed=args.seed, fault_rate=args.fault_rate, workers=args.workers,
-                 progress=lambda row: bar.update(1))
+                 progress=lambda row: bar.update(1), config=changes)
         bar.n = args.n
         bar.refresh()
     keys = ("runs", "crashes", "nans", "undetected_falls", "false_falls", "fell", "faults_caught", "resumed")

@@ -72,6 +72,9 @@ class SoakCase:
     noise: float
     fault_rate: float
     seed: int
+    #: changes of the loop's configuration from ``LoopConfig()`` as TOML text (``zmpmpc soak --config``;
+    #: :func:`zmpmpc.studies.push_table.run_config_text`), "" = none
+    config: str = ""
 
 
 def draw_case(run: int, seed: int = 0, fault_rate: float = 0.05) -> SoakCase:
@@ -171,12 +174,18 @@ def _rollout(c: SoakCase, plan: Any, disturbances: list, plant_kw: dict, truth: 
     """One run of the case (the same adjuster, faults and noise seeds both times); ``truth``: no fall
     criteria and 4 s of settling. Returns (RunResult, injected solve failures)."""
     from zmpmpc.adjusters import get_adjuster
+    from zmpmpc.control.config import route_settings
     from zmpmpc.plants.lipm.adapter import LoopConfig, run
     from zmpmpc.plants.lipm.plant import PlantConfig
     from zmpmpc.studies.push_table import make_adjuster
 
     extra = dict(fall_margin=1e6, max_com_error=1e6) if truth else {}
-    loop = LoopConfig.of(regenerate=c.adjuster != "offline", **({"settle_time": 4.0} if truth else {}))
+    base = LoopConfig()
+    if c.config:
+        from zmpmpc.control.config_file import from_table, loads
+
+        base = from_table(base, loads(c.config)["c"])
+    loop = route_settings(base, {"regenerate": c.adjuster != "offline", **({"settle_time": 4.0} if truth else {})})
     inner = "none" if c.adjuster == "offline" else make_adjuster(c.adjuster)
     adj = FaultInjector(get_adjuster(inner) if isinstance(inner, str) else inner, c.fault_rate, c.seed)
     with _FailingSolves(c.fault_rate if c.adjuster.startswith("qp") else 0.0, c.seed) as fs:
@@ -247,8 +256,12 @@ def _done(csv_path: pathlib.Path) -> dict[int, dict[str, Any]]:
 
 
 def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: float = 0.05,
-         workers: int | None = None, progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
-    """Run the soak (module docstring); resume from ``out_dir/soak.csv``; write ``soak.json``."""
+         workers: int | None = None, progress: Callable[[dict[str, Any]], None] | None = None,
+         config: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run the soak (module docstring); resume from ``out_dir/soak.csv``; write ``soak.json``.
+    ``config``: changes of every rollout's ``LoopConfig`` from ``LoopConfig()`` (nested form; each
+    rollout still sets ``regenerate`` and the truth run's settling); written as ``out_dir/config.toml``
+    (a soak resumed with another configuration is refused)."""
     from zmpmpc._validate import integer_in
 
     n = integer_in("n", n, 1, 10**6)
@@ -262,7 +275,20 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
     if not new_file and not csv_path.read_bytes().endswith(b"\n"):
         with csv_path.open("a") as fh:  # end a torn last line, or the next row would be lost with it
             fh.write("\n")
-    cases = [draw_case(i, seed, fault_rate) for i in range(n) if i not in done]
+    from dataclasses import replace
+
+    from zmpmpc.control.config_file import dumps, from_table, loads
+    from zmpmpc.plants.lipm.adapter import LoopConfig
+    from zmpmpc.studies.push_table import run_config_text
+
+    text = run_config_text("lipm", config)
+    written = dumps({"loop": from_table(LoopConfig(), loads(text)["c"]) if text else LoopConfig()},
+                    header="zmpmpc soak: every rollout's LoopConfig before its own regenerate / settling")
+    cfg_path = out / "config.toml"
+    if done and cfg_path.exists() and cfg_path.read_text(encoding="utf-8") != written:
+        raise ValueError(f"{csv_path} was run with another configuration ({cfg_path}); use another folder")
+    cfg_path.write_text(written, encoding="utf-8")
+    cases = [replace(draw_case(i, seed, fault_rate), config=text) for i in range(n) if i not in done]
     t0 = time.perf_counter()
     rows = list(done.values())
     with csv_path.open("a", newline="") as fh:
@@ -286,8 +312,8 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
                 for f in as_completed([ex.submit(run_case, c) for c in cases]):
                     keep(f.result())
     summary = summarize(rows)
-    summary.update(seed=seed, fault_rate=fault_rate, wall_time_s=round(time.perf_counter() - t0, 2),
-                   resumed=len(done), truth_distance_m=TRUTH_DISTANCE)
+    summary.update(seed=seed, fault_rate=fault_rate, config=config or {},
+                   wall_time_s=round(time.perf_counter() - t0, 2), resumed=len(done), truth_distance_m=TRUTH_DISTANCE)
     (out / "soak.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     return summary
 
