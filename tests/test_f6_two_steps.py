@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+import formulations.f6_two_steps as ref6
 from zmpmpc.formulations import f6_two_steps as f6
 from zmpmpc.plants.lipm.adapter import LoopConfig, run
 from zmpmpc.studies.scenarios import PushSpec, push_plan
@@ -64,7 +65,7 @@ def test_qp_equals_the_casadi_oracle_of_the_bilinear_problem(ctx, iv_index, e1):
     sol = solve_problem(pr, "quadprog")
     assert sol.found
     qp = f6.unpack(inp, sol.x, e1)
-    ref = f6.solve_opti(inp, e1, f6.F6Weights(), iv)
+    ref = ref6.solve_opti(inp, e1, f6.F6Weights(), iv)
     for k, tol in (("d1", 5e-5), ("xi1", 5e-5), ("xi2", 5e-4), ("d2", 5e-4), ("p0", 5e-4), ("r1", 5e-4)):
         np.testing.assert_allclose(qp[k], ref[k], atol=tol, err_msg=k)
     assert abs(qp["e0"] - ref["e0"]) < 1e-5

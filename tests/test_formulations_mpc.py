@@ -1,8 +1,14 @@
-"""Formulations: f1 -> Eq. (8); oracle (CasADi Opti) vs fast matrices for f2-f5; f4 variants."""
+"""Formulations: f1 -> Eq. (8); the readable references (CasADi Opti, the top-level ``formulations/``)
+vs the package's fast matrices for f1-f5; f4 variants."""
 
 import numpy as np
 import pytest
 
+import formulations.f1_preview_qp as ref1
+import formulations.f2_zmp_mpc as ref2
+import formulations.f3_footsteps as ref3
+import formulations.f4_duration as ref4
+import formulations.f5_adjustment as ref5
 from zmpmpc.formulations import f1_preview_qp as f1, f2_zmp_mpc as f2, f3_footsteps as f3, f4_duration as f4
 from zmpmpc.formulations import f5_adjustment as f5
 from zmpmpc.formulations.common import eq8_du, mpc_input_from_plan, nominal_state
@@ -30,7 +36,7 @@ def test_f1_oracle_matches_condensed(gains):
     p_ref = np.where(np.arange(161) > 10, 0.05, 0.0)
     pr = f1.build_problem(gains, q0, up, p_ref, 25)
     du = np.linalg.solve(pr.P, -pr.q)
-    np.testing.assert_allclose(f1.solve_opti(gains, q0, up, p_ref, 25), du, atol=1e-8 * max(1, np.abs(du).max()))
+    np.testing.assert_allclose(ref1.solve_opti(gains, q0, up, p_ref, 25), du, atol=1e-8 * max(1, np.abs(du).max()))
 
 
 def _case(gains, push=(0.15, 0.0), H=30, nu_max=10):
@@ -42,13 +48,13 @@ def _case(gains, push=(0.15, 0.0), H=30, nu_max=10):
 
 # Tolerance: ipopt at tol 1e-12 vs an active-set solver on a strictly convex QP: the ZMP (metres)
 # agrees to ~1e-8; footstep offsets / extensions are held to 1e-5 (interior-point bounds).
-@pytest.mark.parametrize("mod", [f2, f3, f4])
-def test_mpc_oracle_matches_fast(gains, mod):
+@pytest.mark.parametrize("mod, ref", [(f2, ref2), (f3, ref3), (f4, ref4)])
+def test_mpc_oracle_matches_fast(gains, mod, ref):
     _, _, inp = _case(gains)
     pr = mod.build_problem(inp, gains)
     sol = solve_problem(pr, "qpsolvers:daqp").raise_if_failed()
     fast = mod.unpack(sol.x, inp, gains)
-    orc = mod.solve_opti(inp, gains)
+    orc = ref.solve_opti(inp, gains)
     np.testing.assert_allclose(orc["p"], fast["p"], atol=1e-6)
     np.testing.assert_allclose(orc["p_opti"], orc["p"], atol=1e-10)  # the condensed maps equal the dynamics
     np.testing.assert_allclose(orc["d"], fast["d"], atol=1e-5)
@@ -71,7 +77,7 @@ def test_f4_enumeration_and_nlp(gains):
     np.testing.assert_allclose(tab[1] - tab[0], inp.g_time, atol=1e-12)
     er = f4.solve_enumerated(inp, gains, tab)
     assert 0 <= er.nu <= inp.nu_max and np.all(np.isfinite(er.total_costs))
-    nl = f4.solve_nlp(inp, gains, plan, t)
+    nl = ref4.solve_nlp(inp, gains, plan, t)
     lin = f4.unpack(solve_problem(f4.build_problem(inp, gains), "qpsolvers:daqp").raise_if_failed().x, inp, gains)
     # the three timing treatments agree on this small case (nu rounds to the same sample)
     assert abs(nl["nu"] - lin["nu"]) < 1.0 and abs(round(nl["nu"]) - er.nu) <= 1
@@ -87,7 +93,7 @@ def test_f5_oracle_and_alpha_beta(gains):
     x = solve_problem(f5.build_problem(ia), "qpsolvers:daqp").raise_if_failed().x
     d_an = footstep_change(gains, 50, np.array([-0.01, 0.0]))
     assert abs(x[0] - d_an[0]) <= 1e-6 * abs(d_an[0]) + 1e-9
-    np.testing.assert_allclose(f5.solve_opti(ia), x, atol=1e-6)
+    np.testing.assert_allclose(ref5.solve_opti(ia), x, atol=1e-6)
     # beta: 5 mm beyond l_o, footstep frozen -> the linear search's nu
     from zmpmpc.landing import StepOffsetBox
 
@@ -113,7 +119,7 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     soft_x = solve_problem(f5.build_problem(ia, soft), "qpsolvers:daqp").raise_if_failed().x
     np.testing.assert_allclose(soft_x[:4], hard_x, atol=1e-7)
     assert abs(soft_x[4]) < 1e-8
-    oracle = f5.solve_opti(ia, soft)  # ipopt stays ~1e-4 samples off the bound nu = 0
+    oracle = ref5.solve_opti(ia, soft)  # ipopt stays ~1e-4 samples off the bound nu = 0
     np.testing.assert_allclose(oracle[[0, 1, 3, 4]], soft_x[[0, 1, 3, 4]], atol=1e-5)
     assert abs(oracle[2] - soft_x[2]) < 1e-3
     p_far = np.array([0.0786 + 0.08, -0.105])

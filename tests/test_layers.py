@@ -67,3 +67,24 @@ def test_the_controller_imports_no_plant_module():
 @pytest.mark.parametrize("module", ["zmpmpc.studies.push_table", "zmpmpc.plants.lipm.adapter"])
 def test_layer_of_known_modules(module):
     assert layer(module) == {"zmpmpc.studies.push_table": 4, "zmpmpc.plants.lipm.adapter": 3}[module]
+
+
+def test_the_package_never_imports_the_top_level_references():
+    """The repository's top-level ``formulations/`` (the readable Opti references) sits beside the package and
+    is imported by the tests only. The one exception is the deprecated 0.1 names of the references
+    (``zmpmpc.formulations._reference.moved``, reached from module ``__getattr__``), by ``importlib``."""
+    found = []
+    for f in sorted(ROOT.rglob("*.py")):
+        text = f.read_text(encoding="utf-8")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            else:
+                continue
+            found += [(f.name, n) for n in names if n == "formulations" or n.startswith("formulations.")]
+        if "import_module" in text and '"formulations.' in text:
+            found.append((f.name, "importlib"))
+    assert found == [("_reference.py", "importlib")]
+

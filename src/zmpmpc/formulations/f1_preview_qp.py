@@ -12,17 +12,21 @@ controller of Eq. (8) (Katayama et al. 1985) is the optimal solution of the *inf
 problem when the reference is previewed N samples, i.e. treated as constant after k + N
 (dp_ref(k+j) = 0 for j > N). Hence, with p_ref held at p_ref(k+N) beyond k+N, the first input
 du(k) of this QP tends to Eq. (8)'s du(k) = -G_x q*(k) - sum_{j=1}^N G_p(j) dp_ref(k+j) as
-H -> infinity (tests/test_formulations_f1.py shows the error decreasing geometrically).
+H -> infinity (tests/test_formulations_mpc.py shows the error decreasing with H).
 
 Condensed form (zmpmpc.formulations.common): p(1..H) = p_free + D du, so, divided by 2 R1,
     P = D'D + (R2/R1) I,   q = D'(p_free - p_ref).
-Both axes are independent; one QP per axis (the problem here is one axis).
+Both axes are independent; one QP per axis (the problem here is one axis). The readable Opti form
+(states as variables): ``formulations.f1_preview_qp.solve_opti`` at the repository's top level.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
+from zmpmpc.formulations import _reference
 from zmpmpc.formulations.common import condensed
 from zmpmpc.qp.problem import Problem
 
@@ -48,29 +52,14 @@ def build_problem(gains, q0: np.ndarray, u_prev: float, p_ref_k: np.ndarray, H: 
     return Problem(P=0.5 * (P + P.T), q=D.T @ r0, name=f"f1(H={H})", meta=dict(H=H, const=0.5 * float(r0 @ r0)))
 
 
-def solve_opti(gains, q0: np.ndarray, u_prev: float, p_ref_k: np.ndarray, H: int) -> np.ndarray:
-    """The same QP written readably with CasADi Opti (states as variables); returns du (H,)."""
-    import casadi as ca
-
-    cart = gains.cart
-    A, B, C = ca.DM(cart.A), ca.DM(cart.B), ca.DM(cart.C).T
-    ref = reference_window(p_ref_k, gains.N, H)
-    opti = ca.Opti()
-    du = opti.variable(H)
-    q = opti.variable(3, H + 1)
-    opti.subject_to(q[:, 0] == np.asarray(q0, float))
-    J = 0
-    u: float | ca.MX = float(u_prev)  # u(k+i) = u(k-1) + sum du: symbolic after the first step
-    for i in range(H):
-        u = u + du[i]
-        opti.subject_to(q[:, i + 1] == ca.mtimes(A, q[:, i]) + B * u)
-        J += (ref[i] - ca.mtimes(C, q[:, i + 1])) ** 2 + (gains.R2 / gains.R1) * du[i] ** 2
-    opti.minimize(0.5 * J)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-14, "sb": "yes"})
-    return np.asarray(opti.solve().value(du), float).reshape(-1)
 
 
 def first_input(gains, q0: np.ndarray, u_prev: float, p_ref_k: np.ndarray, H: int) -> float:
     """du(k) of the unconstrained QP by a direct linear solve (P du = -q)."""
     pr = build_problem(gains, q0, u_prev, p_ref_k, H)
     return float(np.linalg.solve(pr.P, -pr.q)[0])
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))

@@ -16,12 +16,16 @@ reference ramps between the feet). Hard by default; ``MPCWeights(w_slack=...)`` 
 soft with one slack s >= 0 (cost 1/2 w_slack s^2 + w_slack_l1 s, an exact penalty for large
 w_slack_l1): a push can make the hard version infeasible, the soft one never is.
 
-Fast form: dense condensed QP (zmpmpc.formulations.mpc.build_problem); oracle: CasADi Opti with the
-states as variables and the dynamics as equality constraints (zmpmpc.formulations.mpc.solve_opti).
+Fast form: dense condensed QP (zmpmpc.formulations.mpc.build_problem). The readable reference, CasADi
+Opti with the states as variables and the dynamics as equality constraints, is
+``formulations.f2_zmp_mpc.solve_opti`` at the repository's top level (``formulations.mpc``).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from zmpmpc.formulations import _reference
 from zmpmpc.formulations import mpc
 from zmpmpc.formulations.common import MPCInput
 from zmpmpc.formulations.mpc import MPCWeights
@@ -35,10 +39,12 @@ def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), bloc
     return mpc.build_problem(inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
-def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
-    """CasADi Opti oracle of f2."""
-    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
     return mpc.unpack(x, inp, gains, weights=weights, blocks=blocks, **FLAGS)
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))

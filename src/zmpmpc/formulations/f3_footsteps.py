@@ -20,11 +20,15 @@ d through the preview law by alpha(m) (Eq. 18/19) only when u follows Eq. (8); h
 optimised over the horizon, so the MPC's d is not dp/alpha in general. With v fixed at 0
 (du = Eq. 8) the map is p(k_s+1; d) = p0 + (Pr[0] s) d, and Pr[0] s is alpha(m) computed by f3's own
 model; ``zmpmpc.validation.sensitivities.alpha_mpc_decision`` poses the analytic decision in it
-(docs/qp.md, Validation).
+(docs/qp.md, Validation). The readable Opti reference: ``formulations.f3_footsteps.solve_opti`` at the
+repository's top level.
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from zmpmpc.formulations import _reference
 from zmpmpc.formulations import mpc
 from zmpmpc.formulations.common import MPCInput
 from zmpmpc.landing import StepOffsetBox
@@ -41,11 +45,6 @@ def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), bloc
                               p_ref_override=p_ref_override, **FLAGS)
 
 
-def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-               landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> dict:
-    """CasADi Opti oracle of f3."""
-    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
-                           p_ref_override=p_ref_override, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
@@ -56,3 +55,8 @@ def F3Formulation(weights: MPCWeights, landing_area, **settings) -> mpc.MPCFormu
     """f3 as an adjuster formulation: :class:`zmpmpc.formulations.mpc.MPCFormulation` without the
     duration variable (``settings``: horizon, n_blocks, stride, nu_max, margin)."""
     return mpc.MPCFormulation(duration=False, weights=weights, landing_area=landing_area, **settings)
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))

@@ -17,18 +17,22 @@ assumes). Three treatments:
     P, G; only q and h change), in one batch through one persistent OSQP workspace (or any
     solver, warm-started from the previous nu); the nu with the least total cost
     (QP objective + its constant + 1/2 w_nu nu^2) wins.
-(c) reference answer (``solve_nlp``): a CasADi NLP (ipopt) with continuous tau, the ramp of Eq.
+(c) reference answer (``formulations.f4_duration.solve_nlp`` at the repository's top level, beside
+    the Opti form of (a), ``solve_opti``): a CasADi NLP (ipopt) with continuous tau, the ramp of Eq.
     (13) written with the clipped ratio r of Eq. (14) as a function of tau (needs T_dl > 0;
     the reference is piecewise linear in tau, which ipopt handles away from the kinks).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from zmpmpc.formulations import _reference
 from zmpmpc.formulations import mpc
 from zmpmpc.formulations.common import MPCInput
 from zmpmpc.landing import StepOffsetBox
@@ -59,10 +63,6 @@ def build_problem(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), bloc
     return mpc.build_problem(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
 
-def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
-               landing: StepOffsetBox = StepOffsetBox()) -> dict:
-    """CasADi Opti oracle of (a)."""
-    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)
 
 
 def unpack(x, inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None) -> dict:
@@ -150,32 +150,6 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     return EnumeratedResult(nu=cand[best], d=d, total_costs=costs, solutions=sols, x=x, solve_time_s=total_t)
 
 
-def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWeights(), blocks=None,
-              landing: StepOffsetBox = StepOffsetBox()) -> dict:
-    """(c): continuous-timing NLP (ipopt). Returns the oracle dict with 'nu' continuous."""
-    import casadi as ca
-
-    if plan.T_dl <= 0:
-        raise ValueError("solve_nlp needs plan.T_dl > 0 (the reference must be continuous in tau)")
-    n = plan.step_index(t)
-    ts = plan.step_start_times()
-    T, H, Tdl = gains.T, inp.H, plan.T_dl
-    times = t + T * np.arange(H + 1)
-    half = Tdl / 2
-    a_anchor = plan.zmp_anchor(n, np.array([0.0]))[0]
-    b_anchor = plan.zmp_anchor(n + 1, np.array([0.0]))[0]
-    t_next_ramp = ts[n + 2] - half if n + 2 < len(ts) else np.inf
-    affected = times < t_next_ramp - 1e-9
-
-    def ref_builder(d, nu, axis):
-        out = []
-        for i in range(H + 1):
-            if affected[i]:
-                r = ca.fmin(ca.fmax((times[i] - (ts[n + 1] + nu * T - half)) / Tdl, 0.0), 1.0)  # Eq. (14)
-                out.append((1 - r) * a_anchor[axis] + r * (b_anchor[axis] + d[axis]))        # Eq. (13)
-            else:
-                out.append(inp.p_ref[i, axis] + inp.s_step[i] * d[axis])
-        return out
-
-    return mpc.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, ref_builder=ref_builder,
-                           tol=1e-9, **FLAGS)
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti', 'solve_nlp'))

@@ -29,7 +29,8 @@ minimiser is d = (proj(p0) - p0) / alpha(m), which is Eq. (26) with the paper's 
 nearest point of the permissible area" (alpha is a scalar times the identity, so the least-norm
 d moves p' to the nearest point): the QP and the analytic rule coincide to solver accuracy. With
 d fixed to 0, b lands p' on the boundary, and ceil(nu) is the linear search of Sec. V-B.
-The readable oracle (``solve_opti``) writes the same problem in CasADi Opti.
+The readable reference, ``formulations.f5_adjustment.solve_opti`` at the repository's top level, writes
+the same problem in CasADi Opti.
 """
 
 from __future__ import annotations
@@ -39,13 +40,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from zmpmpc.formulations import _reference
 from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of, landing_offsets
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
-
-if TYPE_CHECKING:  # pragma: no cover
-    from numpy.typing import ArrayLike
 
 
 @dataclass(frozen=True)
@@ -165,45 +164,6 @@ def predicted(inp: F5Input, x: np.ndarray) -> np.ndarray:
     return inp.p0 + inp.alpha * x[:2] + x[3] * inp.delta_x_next
 
 
-def solve_opti(inp: F5Input, weights: F5Weights = F5Weights(), landing: StepOffsetBox = StepOffsetBox(),
-               timing: str = "pwl") -> np.ndarray:
-    """Readable CasADi Opti version of the same QP (oracle); returns x = [d, nu, b] (+ [s])."""
-    import casadi as ca
-
-    opti = ca.Opti()
-    d = opti.variable(2)
-    nu = opti.variable()
-    bb = opti.variable()
-    soft = weights.w_area is not None
-    s = opti.variable() if soft else 0.0
-    p_new = inp.p0 + inp.alpha * d + bb * inp.delta_x_next           # Eqs. (18), (25)
-    R = rot(float(inp.stance[2]))
-    loc = ca.mtimes(ca.DM(R.T), p_new - inp.stance[:2])
-    opti.subject_to(opti.bounded(-inp.half - s, loc, inp.half + s))   # permissible area (soft: + s)
-    if soft:
-        opti.subject_to(s >= 0)
-    Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
-    opti.subject_to(ca.mtimes(ca.DM(Gd), d) <= hd)                    # landing area
-    opti.subject_to(opti.bounded(0, nu, inp.nu_max))
-    opti.subject_to(bb >= 0)
-    if timing == "pwl":
-        for k in range(inp.nu_max):
-            opti.subject_to(bb <= inp.betas[k] + (inp.betas[k + 1] - inp.betas[k]) * (nu - k))
-        if inp.nu_max == 0:
-            opti.subject_to(bb <= 0)
-    else:
-        opti.subject_to(bb == nu * (inp.betas[1] if inp.nu_max >= 1 else 0.0))
-    cost = 0.5 * weights.w_step * ca.sumsqr(d) + 0.5 * weights.w_nu * nu ** 2 + 0.5 * weights.eps_beta * bb ** 2
-    w_area = weights.w_area
-    if w_area is not None:  # = soft
-        cost += w_area * s + 0.5 * weights.eps_area * s ** 2
-    opti.minimize(cost)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-12, "sb": "yes"})
-    sol = opti.solve()
-    x: list[ArrayLike] = [np.atleast_1d(sol.value(d)).ravel(), [sol.value(nu), sol.value(bb)]]
-    if soft:
-        x.append([sol.value(s)])
-    return np.concatenate(x)
 
 
 def _timing_rows(betas: np.ndarray, nx: int, timing: str):
@@ -389,3 +349,8 @@ class F5Formulation:
         adj = decision_to_adjustment(ctx, x[:2].copy(), float(x[2]), predicted(posed.data, x))
         adj.info["nu_continuous"] = float(x[2])
         return adj
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))

@@ -62,20 +62,21 @@ Decode: d = d_1, nu = ln(sigma_0 / sigma_0n) / (omega T) samples (``decision_to_
 others with the same solver and keeps the least total cost (the e_1 term added), as f4 (b) does
 with nu, then mirrors the controller's plan edit on the replica.
 
-Readable reference: :func:`solve_opti` writes the original (bilinear, exponential) problem in
-CasADi Opti with p_0, e_0, e_1 as they are; the QP is its exact reformulation for each candidate
-(tests/test_f6_two_steps.py). :func:`rollout` integrates the piecewise-constant-ZMP LIPM exactly
-(cosh / sinh) to check the predicted xi_1, xi_2.
+Readable reference: ``formulations.f6_two_steps.solve_opti`` (the repository's top level) writes the
+original (bilinear, exponential) problem in CasADi Opti with p_0, e_0, e_1 as they are; the QP is its
+exact reformulation for each candidate (tests/test_f6_two_steps.py). :func:`rollout` integrates the
+piecewise-constant-ZMP LIPM exactly (cosh / sinh) to check the predicted xi_1, xi_2.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from zmpmpc.formulations import _reference
 from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.landing import StepOffsetBox
@@ -394,67 +395,6 @@ def rollout(omega: float, c0: np.ndarray, v0: np.ndarray, zmps: list, durations:
     return out
 
 
-def solve_opti(inp: F6Input, e1: float = 0.0, weights: F6Weights = F6Weights(),
-               e0_range: tuple[float, float] | None = None) -> dict[str, Any]:
-    """Readable oracle: the original problem in CasADi Opti (ipopt), ZMP p_0 and extension e_0 as they
-    are (xi_1 = p_0 + (xi_0 - p_0) e^{omega (T_r + e_0)}, bilinear and exponential), e_1 fixed,
-    e_0 in ``e0_range`` with the swing reach of its lower edge; returns the dict of :func:`unpack`
-    plus the cost."""
-    import casadi as ca
-
-    e0a, e0b = (0.0, inp.e_max) if e0_range is None else e0_range
-    w = weights
-    om = inp.omega
-    opti = ca.Opti()
-    p0, e0, d1 = opti.variable(2), opti.variable(), opti.variable(2)
-    s0n = math.exp(om * inp.T_r)
-    s0 = s0n * ca.exp(om * e0)
-    xi1 = p0 + (inp.xi0 - p0) * s0
-    u1 = inp.x1[:2] + d1
-    R0 = rot(float(inp.stance[2]))
-    opti.subject_to(opti.bounded(-inp.half, ca.mtimes(ca.DM(R0.T), p0 - inp.stance[:2]), inp.half))
-    opti.subject_to(opti.bounded(e0a, e0, e0b))
-    if e0a in inp.reach:
-        lo, hi = inp.reach[e0a]
-        opti.subject_to(opti.bounded(lo, u1, hi))
-    G1, h1 = inp.box1.rows(float(inp.stance[2]), inp.side1)
-    opti.subject_to(ca.mtimes(ca.DM(G1), d1) <= h1)
-    sa = s0n * math.exp(om * e0a)
-    J = 0.5 * w.w_step * ca.sumsqr(d1) + 0.5 * w.w_ext * (e0a + (s0 - sa) / (om * sa)) ** 2
-    J += 0.5 * w.eps_zmp * (s0 - 1) ** 2 * ca.sumsqr(p0 - inp.a0)
-    assert inp.base1 is not None  # f6_input sets it
-    r1 = d2 = None
-    if inp.two_steps:
-        assert inp.T1 is not None and inp.box2 is not None and inp.base2 is not None  # f6_input sets the n+2 fields
-        r1, d2 = opti.variable(2), opti.variable(2)
-        s1 = math.exp(om * (inp.T1 + e1))
-        p1 = u1 + r1
-        xi2 = p1 + (xi1 - p1) * s1
-        R1 = rot(float(inp.x1[2]))
-        opti.subject_to(opti.bounded(-inp.half, ca.mtimes(ca.DM(R1.T), r1), inp.half))
-        G2, h2 = inp.box2.rows(float(inp.x1[2]), inp.side2)
-        opti.subject_to(ca.mtimes(ca.DM(G2), d2) <= h2)
-        ref2 = inp.base2 + d1 + inp.k2 * d2
-        J += 0.5 * w.w_xi2 * ca.sumsqr(xi2 - ref2 - inp.b2)
-        J += 0.5 * w.w_xi1 * ca.sumsqr(xi1 - (inp.base1 + inp.k1 * d1) - inp.b1)
-        J += 0.5 * w.w_step * ca.sumsqr(d2) + 0.5 * w.w_ext * e1 ** 2
-        J += 0.5 * w.eps_zmp * ca.sumsqr(r1 - (inp.a1 - inp.x1[:2]))
-        opti.set_initial(r1, inp.a1 - inp.x1[:2])
-    else:
-        J += 0.5 * w.w_xi2 * ca.sumsqr(xi1 - (inp.base1 + inp.k1 * d1) - inp.b1)
-    opti.set_initial(p0, inp.a0)
-    opti.set_initial(e0, e0a)
-    opti.minimize(J)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": 1e-12, "sb": "yes"})
-    sol = opti.solve()
-    out = dict(p0=np.atleast_1d(sol.value(p0)).ravel(), e0=float(sol.value(e0)),
-               d1=np.atleast_1d(sol.value(d1)).ravel(),
-               xi1=np.atleast_1d(sol.value(xi1)).ravel(), e1=float(e1), cost=float(sol.value(J)))
-    if inp.two_steps:
-        assert r1 is not None and d2 is not None  # the step n+2 variables exist with two steps
-        out.update(r1=np.atleast_1d(sol.value(r1)).ravel(), d2=np.atleast_1d(sol.value(d2)).ravel(),
-                   xi2=np.atleast_1d(sol.value(xi2)).ravel())
-    return out
 
 
 class SwingReplica:
@@ -590,3 +530,8 @@ class F6Formulation:
                         f6_xi1=dec["xi1"].tolist(), f6_d2=(dec["d2"].tolist() if "d2" in dec else None),
                         f6_xi2=(dec["xi2"].tolist() if "xi2" in dec else None))
         return adj
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))

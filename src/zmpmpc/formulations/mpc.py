@@ -18,10 +18,11 @@ Constraints:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, TypedDict
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
 
+from zmpmpc.formulations import _reference
 from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.formulations import mpc_phase
 from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix, closed_loop
@@ -205,96 +206,6 @@ def unpack(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: boo
     p = Pz @ z0 + Pr @ ref + PvE @ W
     du = Uz @ z0 + Ur @ ref + UvE @ W
     return dict(p=p, du=du, v=E @ W, d=d, nu=nu, s=float(x[L.i_s]) if L.soft else 0.0, p_ref=ref)
-def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
-               blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
-               p_ref_override: np.ndarray | None = None, tol: float = 1e-12, ref_builder=None) -> dict:
-    """``ref_builder(d, nu, axis) -> list of H+1 expressions`` replaces the linear reference
-    model (f4 (c): the exact, nonlinear dependence on the timing).
-
-    The same MPC written readably with CasADi ``Opti``: states and inputs as variables, the
-    dynamics (Eq. 4), ZMP (Eq. 5) and the preview law of Eq. (8) plus the correction v = E w as
-    equality constraints; solved by ipopt. The test oracle. Returns :func:`unpack`'s dict + x."""
-    import casadi as ca
-
-    cart = gains.cart
-    A, B, C = ca.DM(cart.A), ca.DM(cart.B), ca.DM(cart.C).T
-    Ainv = ca.DM(np.linalg.inv(cart.A))
-    Gx, Gp, N = ca.DM(gains.Gx).T, gains.Gp, gains.N
-    H = inp.H
-    E = blocking_matrix(H, blocks)
-    nb = E.shape[1]
-    soft = weights.w_slack is not None
-    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
-    opti = ca.Opti()
-    w = [opti.variable(nb), opti.variable(nb)]
-    d = opti.variable(2) if footstep else ca.DM.zeros(2)
-    nu = opti.variable() if duration else 0.0
-    s = opti.variable() if soft else 0.0
-    J: ca.MX | float = 0
-    p = []
-    for a in range(2):
-        v = ca.mtimes(ca.DM(E), w[a])
-        if ref_builder is not None:
-            ref = ref_builder(d, nu, a)
-        else:
-            ref = [p_ref[i, a] + (inp.s_step[i] * d[a] if footstep else 0) + (inp.g_time[i, a] * nu if duration else 0)
-                   for i in range(H + 1)]                  # designed reference, Eqs. (12)-(15), (21)
-        q = opti.variable(3, H + 1)
-        du = opti.variable(H)
-        opti.subject_to(q[:, 0] == inp.q0[:, a])
-        q_prev: ca.MX | ca.DM = ca.mtimes(Ainv, ca.DM(inp.q0[:, a]) - B * float(inp.u_prev[a]))
-        u: ca.MX | float = float(inp.u_prev[a])
-        pa = []
-        for i in range(H):
-            qstar = ca.vertcat(ca.mtimes(C, q[:, i]) - ref[i], q[:, i] - q_prev)      # Eq. (6)
-            f = sum(Gp[j - 1] * (ref[i + j] - ref[i + j - 1]) for j in range(1, min(N, H - i) + 1))
-            opti.subject_to(du[i] == -ca.mtimes(Gx, qstar) - f + v[i])                # Eq. (8) + v
-            u = u + du[i]
-            opti.subject_to(q[:, i + 1] == ca.mtimes(A, q[:, i]) + B * u)              # Eq. (4)
-            pa.append(ca.mtimes(C, q[:, i + 1]))                                       # Eq. (5)
-            q_prev = q[:, i]
-            J += 0.5 * weights.w_du * du[i] ** 2                                       # Eq. (7) / R1
-            if i < H - 1:
-                J += 0.5 * (pa[i] - ref[i + 1]) ** 2
-        # tail of Eq. (7) after the horizon (reference held): the DARE cost-to-go q*' (P/R1) q*
-        qstar_H = ca.vertcat(ca.mtimes(C, q[:, H]) - ref[H], q[:, H] - q_prev)
-        J += 0.5 * ca.mtimes([qstar_H.T, ca.DM(gains.P / gains.R1), qstar_H])
-        p.append(pa)
-    if footstep:
-        J += 0.5 * weights.w_step * ca.sumsqr(d)
-        Gd, hd = landing.rows(float(inp.stance[2]), inp.next_side)
-        opti.subject_to(ca.mtimes(ca.DM(Gd), d) <= hd)
-    if duration:
-        J += 0.5 * weights.w_nu * nu ** 2
-        opti.subject_to(opti.bounded(0, nu, inp.nu_max))
-    if weights.w_slack is not None:  # = soft
-        J += 0.5 * weights.w_slack * s ** 2 + weights.w_slack_l1 * s
-        opti.subject_to(s >= 0)
-    for sr in inp.supports:
-        R = rot(sr.theta)
-        pi = ca.vertcat(p[0][sr.i - 1], p[1][sr.i - 1])
-        c = sr.center + (d if (footstep and sr.moves_with_step) else 0)
-        loc = ca.mtimes(ca.DM(R.T), pi - c)
-        opti.subject_to(opti.bounded(-sr.half - s, loc, sr.half + s))
-    opti.minimize(J)
-    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "tol": tol, "sb": "yes", "max_iter": 3000})
-    sol = opti.solve()
-    parts = [np.atleast_1d(sol.value(w[0])).reshape(-1), np.atleast_1d(sol.value(w[1])).reshape(-1)]
-    if footstep:
-        parts.append(np.atleast_1d(sol.value(d)).reshape(-1))
-    if duration:
-        parts.append(np.atleast_1d(sol.value(nu)))
-    if soft:
-        parts.append(np.atleast_1d(sol.value(s)))
-    x = np.concatenate(parts)
-    out = unpack(x, inp, gains, footstep=footstep, duration=duration, weights=weights, blocks=blocks,
-                 p_ref_override=p_ref_override)
-    out["x"] = x
-    out["stats"] = opti.stats()
-    out["p_opti"] = np.stack([np.array([float(sol.value(pp)) for pp in p[0]]),
-                              np.array([float(sol.value(pp)) for pp in p[1]])], axis=1)
-    out["cost"] = float(sol.value(J))
-    return out
 
 
 #: the most phase maps one :meth:`MPCFormulation.prepare` builds (~0.7 ms and ~70 KB each)
@@ -752,3 +663,8 @@ def first_zmp(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: 
     ref = p_ref + np.outer(inp.s_step, d) + nu * inp.g_time
     p1 = cm.Pz[0] @ _z0(inp) + cm.Pr[0] @ ref + cm.PvE[0] @ x[:2 * nb].reshape(2, nb).T
     return d, nu, p1
+
+
+if not TYPE_CHECKING:  # the 0.1 name of the Opti reference (moved to the top-level formulations/; warns)
+    def __getattr__(name: str):
+        return _reference.moved(__name__, name, ('solve_opti',))
