@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, Strategy
+from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, PreparingAdjuster, Strategy
 
 _ANALYTIC = {
     "all": {},
@@ -78,6 +78,7 @@ __all__ = [
     "Adjustment",
     "AdjustmentContext",
     "NoAdjustment",
+    "PreparingAdjuster",
     "Strategy",
     "canonical_name",
     "get_adjuster",

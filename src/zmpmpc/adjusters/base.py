@@ -127,6 +127,19 @@ class Adjuster(Protocol):
     def adjust(self, context: AdjustmentContext) -> Adjustment: ...
 
 
+@runtime_checkable
+class PreparingAdjuster(Protocol):
+    """The optional method of an :class:`Adjuster`, ``prepare`` (declared alone, so that ``isinstance`` asks
+    for it only; :class:`zmpmpc.adjusters.qp.QPAdjuster` has it): before an online
+    walk the pattern controller hands it the plan, the gains, the sole, the generation cycles' times [s] and
+    the step limits' adjustment window, so that it can make what its deciding cycles will look up; it returns
+    how many items it made. Its decisions must not depend on whether it was called
+    (:meth:`zmpmpc.control.controller.PatternController.start` calls it when ``isinstance`` holds)."""
+
+    def prepare(self, plan: FootstepPlan, gains: PreviewGains, sole: Sole, times: Any,
+                adjust_window: tuple[float, float] | None = None) -> int: ...
+
+
 class NoAdjustment:
     """Keep the plan: only strategy (a), the ZMP shift inside the sole that preview control does."""
 

@@ -29,18 +29,19 @@ wall time of the solve exceeds ``time_budget_s``, the analytic adjuster decides;
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from zmpmpc.adjusters.base import Adjustment, AdjustmentContext, Strategy
 from zmpmpc.adjusters.fallback import FallbackReason
-from zmpmpc.formulations.base import Formulation
+from zmpmpc.formulations.base import Formulation, overrides
 from zmpmpc.footsteps import single_support_fraction
 from zmpmpc.formulations.f4_duration import enumeration_candidates  # noqa: F401 - public here since f4 (b)
 from zmpmpc.qp.exceptions import SolveError
-from zmpmpc.qp.solve import solve_problem
 
 FORMULATIONS = ("f5", "f3", "f4", "f6")
 #: f4's treatment of the extension: "linear" (f4 (a), the chord of beta inside the QP) or
@@ -86,10 +87,11 @@ TWO_STEP_SETTINGS: dict[str, Any] = dict(formulation="f6", window=(0.0, 1.0))
 SOFT_AREA_WEIGHT = 100.0
 
 
-class QPAdjuster:
-    """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
+@dataclass(frozen=True)
+class QPSettings:
+    """The options of :class:`QPAdjuster`, in one object (checked here: ValueError naming the field).
 
-    Args:
+    Fields:
         formulation: "f5" (default), "f3", "f4" or "f6".
         solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError);
             None: :func:`default_solver` (``"gi"`` for f3/f4/f5 where it compiles, else ``DEFAULT_SOLVER``).
@@ -123,45 +125,96 @@ class QPAdjuster:
             the first deciding cycles of a walk then cost what later ones do; ~40-200 ms once per plan and process).
             False: the walk builds it at its deciding cycles (less work in total for many short walks on
             different plans, e.g. a soak over random gaits).
+        solver_settings: keyword settings passed to every solve (``solve_problem(..., **solver_settings)``;
+            with any, the fused build-and-solve path is not used).
+    """
+
+    formulation: str = "f5"
+    solver: str | None = None
+    time_budget_s: float = 2e-3
+    horizon: int = 160
+    n_blocks: int = 16
+    stride: int = 5
+    nu_max: int = 40
+    weights: Any = None
+    analytic_settings: Any = None
+    soft_area: bool = True
+    deadband: bool = True
+    delay_following: bool = True
+    timing: str = "linear"
+    cached: bool = True
+    window: tuple[float, float] | None = None
+    prepare_plan: bool = True
+    solver_settings: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")
+        if not self.time_budget_s > 0:
+            raise ValueError(f"time_budget_s must be > 0, got {self.time_budget_s}")
+        if self.timing not in TIMINGS:
+            raise ValueError(f"timing must be one of {TIMINGS}, got {self.timing!r}")
+        norm: dict[str, Any] = dict(time_budget_s=float(self.time_budget_s), horizon=int(self.horizon),
+                                    n_blocks=int(self.n_blocks), stride=int(self.stride), nu_max=int(self.nu_max),
+                                    soft_area=bool(self.soft_area), deadband=bool(self.deadband),
+                                    delay_following=bool(self.delay_following), cached=bool(self.cached),
+                                    prepare_plan=bool(self.prepare_plan), solver_settings=dict(self.solver_settings))
+        if self.window is not None:
+            w = tuple(float(v) for v in self.window)
+            if len(w) != 2 or not 0.0 <= w[0] <= w[1] <= 1.0:
+                raise ValueError(f"window must be (start, end) with 0 <= start <= end <= 1, got {self.window!r}")
+            norm["window"] = w
+        for k, v in norm.items():
+            object.__setattr__(self, k, v)
+
+    @classmethod
+    def of(cls, base: "QPSettings | None" = None, **options: Any) -> "QPSettings":
+        """``base`` (default: the defaults) with ``options`` set: the names of the fields set those fields, any
+        other name is a solver setting (added to ``solver_settings``), as :class:`QPAdjuster`'s keywords."""
+        base = base if base is not None else cls()
+        names = {f.name for f in dataclasses.fields(cls)}
+        known = {k: v for k, v in options.items() if k in names}
+        extra = {k: v for k, v in options.items() if k not in names}
+        if extra:
+            known["solver_settings"] = {**known.get("solver_settings", base.solver_settings), **extra}
+        return dataclasses.replace(base, **known) if known else base
+
+
+class QPAdjuster:
+    """Adjust the plan by solving a QP; fall back to the analytic flow when the QP cannot answer.
+
+    ``QPAdjuster(settings=QPSettings(...))``, or the fields of :class:`QPSettings` as keywords
+    (``QPAdjuster("f4", horizon=120)``; ``formulation`` may be the first positional argument), which set
+    those fields of ``settings`` (default :class:`QPSettings()`); any other keyword is a solver setting.
+    The resolved options are ``config`` (a :class:`QPSettings`) and, for reading, the attributes of the
+    same names (``formulation``, ``solver`` resolved to the installed default, ``horizon``, ...).
     """
 
     name = "qp"
 
-    def __init__(self, formulation: str = "f5", solver: str | None = None, time_budget_s: float = 2e-3,
-                 horizon: int = 160, n_blocks: int = 16, stride: int = 5, nu_max: int = 40,
-                 weights: Any = None, analytic_settings: Any = None, soft_area: bool = True,
-                 deadband: bool = True, delay_following: bool = True, timing: str = "linear",
-                 cached: bool = True, window: tuple[float, float] | None = None, prepare_plan: bool = True,
-                 **solver_settings: Any) -> None:
+    def __init__(self, formulation: str | None = None, *, settings: QPSettings | None = None,
+                 **options: Any) -> None:
         from zmpmpc.qp import resolve_solver
 
-        if formulation not in FORMULATIONS:
-            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-        if not time_budget_s > 0:
-            raise ValueError(f"time_budget_s must be > 0, got {time_budget_s}")
-        self.formulation = formulation
-        self.solver = resolve_solver(solver if solver is not None else default_solver(formulation))
-        self.time_budget_s = float(time_budget_s)
-        self.horizon, self.n_blocks, self.stride, self.nu_max = int(horizon), int(n_blocks), int(stride), int(nu_max)
-        self.weights = weights
-        self.soft_area = bool(soft_area)
-        self.deadband = bool(deadband)
-        self.delay_following = bool(delay_following)
-        if timing not in TIMINGS:
-            raise ValueError(f"timing must be one of {TIMINGS}, got {timing!r}")
-        self.timing = timing
-        self.cached = bool(cached)
-        if window is not None:
-            w = tuple(float(v) for v in window)
-            if len(w) != 2 or not 0.0 <= w[0] <= w[1] <= 1.0:
-                raise ValueError(f"window must be (start, end) with 0 <= start <= end <= 1, got {window!r}")
-            window = w
-        self.window = window
-        self.prepare_plan = bool(prepare_plan)
-        self.solver_settings = solver_settings
+        if formulation is not None:
+            options["formulation"] = formulation
+        cfg = self.config = QPSettings.of(settings, **options)
+        self.formulation = cfg.formulation
+        self.solver = resolve_solver(cfg.solver if cfg.solver is not None else default_solver(cfg.formulation))
+        self.time_budget_s = cfg.time_budget_s
+        self.horizon, self.n_blocks, self.stride, self.nu_max = cfg.horizon, cfg.n_blocks, cfg.stride, cfg.nu_max
+        self.weights = cfg.weights
+        self.soft_area = cfg.soft_area
+        self.deadband = cfg.deadband
+        self.delay_following = cfg.delay_following
+        self.timing = cfg.timing
+        self.cached = cfg.cached
+        self.window = cfg.window
+        self.prepare_plan = cfg.prepare_plan
+        self.solver_settings = cfg.solver_settings
         from zmpmpc.adjusters.analytic import AnalyticAdjuster, AnalyticSettings
 
-        self.settings = analytic_settings if analytic_settings is not None else AnalyticSettings()
+        self.settings = cfg.analytic_settings if cfg.analytic_settings is not None else AnalyticSettings()
         self.fallback = AnalyticAdjuster(settings=self.settings)
         self.stats = dict(solves=0, fallbacks=0)
         #: the :class:`zmpmpc.formulations.base.Formulation` that poses and decodes the QP
@@ -212,9 +265,9 @@ class QPAdjuster:
         ones do. The decisions are the same (the cached data depend on the phase alone). The pattern controller
         calls it at the start of an online run (:meth:`zmpmpc.control.controller.PatternController.start`).
         Returns the number of phases (templates) made."""
-        prep = getattr(self.formulation_impl, "prepare", None)
-        if prep is None or not (self.cached and self.prepare_plan):
-            return 0
+        impl = self.formulation_impl
+        if not (self.cached and self.prepare_plan and overrides(impl, "prepare")):
+            return 0  # nothing to make (f6 has no preparation: the Formulation default)
         s = self.settings
         w0 = (self.window if self.window is not None else
               (adjust_window if adjust_window is not None else (s.window_start, s.window_end)))[0]
@@ -239,7 +292,7 @@ class QPAdjuster:
                 phase = single_support_fraction(ts[n], ts[n + 1], plan.T_dl, t)
                 if phase is not None and phase >= w0:
                     cycles.append((t, n))
-        return int(prep(plan, gains, sole, cycles))
+        return int(impl.prepare(plan, gains, sole, cycles))
 
     def adjust(self, ctx: AdjustmentContext) -> Adjustment:
         """One cycle's decision (see the module docstring)."""
@@ -265,9 +318,8 @@ class QPAdjuster:
             return keep("p_gen inside the permissible area (deadband)")
         t0 = time.perf_counter()
         impl = self.formulation_impl
-        fused = getattr(impl, "build_and_solve", None)  # build and solve in one compiled call, where it applies
-        try:
-            got = fused(ctx, self.solver) if (fused is not None and not self.solver_settings) else None
+        try:  # build and solve in one compiled call where the formulation has one (f3/f4 with "gi"), else build
+            got = impl.build_and_solve(ctx, self.solver) if not self.solver_settings else None
             posed = got[0] if got is not None else impl.build(ctx)
         except ValueError as exc:
             return self._fallback(ctx, FallbackReason.BUILD_ERROR, f"formulation could not be built: {exc}")
@@ -276,9 +328,7 @@ class QPAdjuster:
             t_build = time.perf_counter() - t0 - sol.solve_time_s
         else:
             t_build = time.perf_counter() - t0
-            solve = getattr(impl, "solve", None)  # a formulation may precondition its QP
-            sol = (solve(posed, self.solver, **self.solver_settings) if solve is not None
-                   else solve_problem(posed.problem, self.solver, **self.solver_settings))
+            sol = impl.solve(posed, self.solver, **self.solver_settings)  # a formulation may precondition its QP
         self.stats["solves"] += 1
         if not sol.found:
             return self._fallback(ctx, FallbackReason.of_status(sol.status), f"QP {sol.status}", sol)

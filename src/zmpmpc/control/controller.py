@@ -33,7 +33,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, Strategy
+from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdjustment, PreparingAdjuster, Strategy
 from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole, single_support_fraction
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.control.config import ControllerConfig
@@ -458,15 +458,15 @@ class PatternController:
         ``gen_period`` up to ``t_end``) to make what its deciding cycles will look up (a failure there is logged in
         ``faults``, never raised)."""
         if self.regenerates:
-            prep = getattr(self.adjuster, "prepare", None)
-            if prep is not None:
+            adjuster = self.adjuster
+            if isinstance(adjuster, PreparingAdjuster):
                 period = self.config.pattern.gen_period
                 t0 = self.plan.t0
                 times = (list(cycle_times) if cycle_times is not None else
                          [t0 + j * period for j in range(int(math.floor((t_end - t0) / period + 1e-9)) + 1)])
                 lim = self.config.limits
                 try:
-                    prep(self.plan, self.gains, lim.sole, times, lim.adjust_window)
+                    adjuster.prepare(self.plan, self.gains, lim.sole, times, lim.adjust_window)
                 except Exception as exc:  # noqa: BLE001 - a preparation never stops the walk
                     self.faults.append((t0, f"adjuster prepare: {type(exc).__name__}: {exc}"))
         if not self.regenerates:

@@ -47,7 +47,13 @@ class Posed:
 
 @runtime_checkable
 class Formulation(Protocol):
-    """A QP formulation usable as an adjuster (f3, f4, f5 implement it)."""
+    """A QP formulation usable as an adjuster (f3, f4, f5, f6 implement it by subclassing it).
+
+    Required: ``name``, :meth:`build`, :meth:`decode`. Optional, declared here with their defaults
+    (a subclass inherits them and overrides what it has): :meth:`prepare` (nothing to make),
+    :meth:`solve` (``solve_problem`` on the posed QP) and :meth:`build_and_solve` (None: build, then
+    solve). :class:`zmpmpc.adjusters.qp.QPAdjuster` calls all six.
+    """
 
     @property
     def name(self) -> str: ...  # read-only: a plain attribute or a property satisfies it
@@ -55,6 +61,28 @@ class Formulation(Protocol):
     def build(self, ctx: "AdjustmentContext") -> Posed: ...
 
     def decode(self, ctx: "AdjustmentContext", posed: Posed, solution: "Solution", solver: str) -> "Adjustment": ...
+
+    def prepare(self, plan: Any, gains: Any, sole: Any, cycles: list[tuple[float, int]]) -> int:
+        """Before a walk: make what the deciding cycles ``cycles`` ((t, n) pairs of ``plan``) will look up;
+        returns how many items were made. Default: nothing (0)."""
+        return 0
+
+    def solve(self, posed: Posed, solver: str, **settings: Any) -> "Solution":
+        """The solution of the posed QP with ``solver`` (a formulation may precondition its QP here).
+        Default: :func:`zmpmpc.qp.solve.solve_problem` on ``posed.problem``."""
+        from zmpmpc.qp.solve import solve_problem
+
+        return solve_problem(posed.problem, solver, **settings)
+
+    def build_and_solve(self, ctx: "AdjustmentContext", solver: str) -> "tuple[Posed, Solution] | None":
+        """(Posed, Solution) of the cycle in one call where the formulation has a fused path for ``solver``;
+        None: the caller calls :meth:`build`, then :meth:`solve`. Default: None."""
+        return None
+
+
+def overrides(obj: Any, method: str, base: type = Formulation) -> bool:
+    """Whether ``obj``'s class replaces ``base``'s default ``method`` (a formulation with its own ``prepare``)."""
+    return getattr(type(obj), method, None) is not getattr(base, method)
 
 
 def decision_to_adjustment(ctx: "AdjustmentContext", d: np.ndarray, nu: float, p_pred: np.ndarray) -> "Adjustment":

@@ -42,7 +42,7 @@ import numpy as np
 
 from zmpmpc.formulations import _reference
 from zmpmpc.geometry import rotation as rot
-from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of, landing_offsets
+from zmpmpc.formulations.base import Formulation, Posed, decision_to_adjustment, landing_area_of, landing_offsets
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -210,7 +210,7 @@ def _shared_tables(weights: F5Weights, timing: str) -> tuple[dict, dict]:
 
 
 @dataclass
-class F5Formulation:
+class F5Formulation(Formulation):
     """f5 as an adjuster formulation (:class:`zmpmpc.formulations.base.Formulation`).
 
     ``build``: p0 = p_gen(k_s+1) of the context, the stance foot n and the planned x_f^{n+1},

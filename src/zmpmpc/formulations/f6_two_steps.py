@@ -78,7 +78,7 @@ import numpy as np
 
 from zmpmpc.formulations import _reference
 from zmpmpc.geometry import rotation as rot
-from zmpmpc.formulations.base import Posed, decision_to_adjustment, landing_area_of
+from zmpmpc.formulations.base import Formulation, Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -463,7 +463,7 @@ class SwingReplica:
 
 
 @dataclass
-class F6Formulation:
+class F6Formulation(Formulation):
     """f6 as an adjuster formulation (:class:`zmpmpc.formulations.base.Formulation`): ``build`` poses
     the first of :func:`candidates` (e_0 interval x e_1) of the cycle, with the swing reach of the
     :class:`SwingReplica` per interval; ``decode`` solves the other candidates with the same solver,

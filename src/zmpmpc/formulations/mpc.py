@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, TypedDict
 import numpy as np
 
 from zmpmpc.formulations import _reference
-from zmpmpc.formulations.base import ZERO_NU, Posed, decision_to_adjustment, landing_area_of
+from zmpmpc.formulations.base import ZERO_NU, Formulation, Posed, decision_to_adjustment, landing_area_of
 from zmpmpc.formulations import mpc_phase
 from zmpmpc.formulations.common import MPCInput, SupportArrays, blocking_matrix, closed_loop
 from zmpmpc.footsteps import rotation as rot
@@ -213,7 +213,7 @@ PREPARE_MAX_PHASES = 1024
 
 
 @dataclass
-class MPCFormulation:
+class MPCFormulation(Formulation):
     """f3 (``duration=False``) or f4 (``duration=True``) as an adjuster formulation
     (:class:`zmpmpc.formulations.base.Formulation`).
 
