@@ -88,3 +88,24 @@ def test_the_package_never_imports_the_top_level_references():
             found.append((f.name, "importlib"))
     assert found == [("_reference.py", "importlib")]
 
+
+def test_one_name_per_class():
+    """No two classes of the package share a name (the controller's StateEstimate and the robot estimator's
+    RobotStateEstimate were one name in 0.1)."""
+    where: dict[str, list[str]] = {}
+    for f in sorted(ROOT.rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ClassDef):
+                where.setdefault(node.name, []).append(str(f.relative_to(ROOT)))
+    assert len(where) > 100  # the walk saw the package's classes
+    assert {k: v for k, v in where.items() if len(v) > 1} == {}
+
+
+
+def test_the_robot_estimate_keeps_its_01_name_for_one_release():
+    from zmpmpc.plants.hrp2 import estimator
+
+    with pytest.warns(DeprecationWarning, match="RobotStateEstimate"):
+        assert estimator.StateEstimate is estimator.RobotStateEstimate
+    with pytest.raises(AttributeError):
+        estimator.NotAName  # noqa: B018 - the attribute access is the test

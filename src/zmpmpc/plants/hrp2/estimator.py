@@ -121,8 +121,9 @@ class EstimatorConfig:
 
 
 @dataclass
-class StateEstimate:
-    """One estimate, world frame.
+class RobotStateEstimate:
+    """One estimate of the robot's state, world frame (the controller's plan-frame estimate is
+    :class:`zmpmpc.control.controller.StateEstimate`).
 
     Attributes:
         com: (3,) CoM [m] (x, y filtered, z kinematic).
@@ -375,7 +376,7 @@ class StateEstimator:
     def update(self, *, q_meas: np.ndarray, imu_quat: np.ndarray | None, gyro: np.ndarray,
                wrench_left: tuple[np.ndarray, np.ndarray], wrench_right: tuple[np.ndarray, np.ndarray],
                T_world_left_ref: np.ndarray | None = None,
-               T_world_right_ref: np.ndarray | None = None) -> StateEstimate:
+               T_world_right_ref: np.ndarray | None = None) -> RobotStateEstimate:
         """One 1 ms estimate (module docstring, steps 1-6).
 
         Args:
@@ -506,8 +507,21 @@ class StateEstimator:
                 out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
                 zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
         buf = np.array(vals)
-        return StateEstimate(
+        return RobotStateEstimate(
             com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
             contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
             fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
                                                   "right": (feet["right"][0], pos["right"])}, _floats=vals)
+
+
+def __getattr__(name: str):
+    """``StateEstimate``, the 0.1 name of :class:`RobotStateEstimate` (a DeprecationWarning; goes in 0.3)."""
+    if name == "StateEstimate":
+        import warnings
+
+        warnings.warn("zmpmpc.plants.hrp2.estimator.StateEstimate is now RobotStateEstimate (one name per class: "
+                      "zmpmpc.control.controller.StateEstimate is the controller's); the old name goes in 0.3",
+                      DeprecationWarning, stacklevel=2)
+        return RobotStateEstimate
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
