@@ -50,16 +50,15 @@ FORMULATIONS = ("f5", "f3", "f4", "f6")
 TIMINGS = ("linear", "enumerated")
 
 
-#: Default solver per formulation. On the push tables DAQP reported 65 of ~470 soft f5 solves as
-#: failed or inaccurate (primal residual ~4e-6 > 1e-6); quadprog (dual active set, exact) none, at
-#: the same speed for 5 variables. For f3/f4 DAQP is the fastest and never failed there.
-#: The native backends ("quadprog", "daqp") call the same libraries on the same arrays as the
-#: qpsolvers wrappers (same answers, tests/test_qp_registry.py) without qpsolvers' per-call conversions.
+#: Default solver per formulation where "gi" is not installed: quadprog (dual active set, exact) for the
+#: small soft f5 and f6 QPs, DAQP for f3/f4 (why: docs/qp.md, "History"). The native backends ("quadprog",
+#: "daqp") call the same libraries on the same arrays as the qpsolvers wrappers (same answers,
+#: tests/test_qp_registry.py) without qpsolvers' per-call conversions.
 DEFAULT_SOLVER = {"f5": "quadprog", "f3": "daqp", "f4": "daqp", "f6": "quadprog"}
 #: Preferred default where it is installed (a C compiler): the compiled Goldfarb-Idnani solver "gi"
 #: (:mod:`zmpmpc.qp.backends.gi_backend`), exact like quadprog and DAQP (the same decisions on the recorded
-#: cycles, tests/test_qp_incremental.py) and 3-8x cheaper per call on these small QPs; for f3/f4 on a support
-#: phase seen before, the build, solve, check and decision are one compiled call (docs/qp.md, "Fourth pass").
+#: cycles, tests/test_qp_incremental.py) and cheaper per call on these small QPs (docs/qp.md, "History"); for
+#: f3/f4 on a support phase seen before, the build, solve, check and decision are one compiled call.
 PREFERRED_SOLVER = {"f5": "gi", "f3": "gi", "f4": "gi"}
 
 
@@ -122,7 +121,7 @@ class QPSettings:
             analytic settings'. (0, 1) drops the paper's window: the swing redesign
             (:mod:`zmpmpc.swing`) then limits a late change to what the foot can still reach.
         prepare_plan: let :meth:`prepare` make, before a walk, what its deciding cycles will look up (default True:
-            the first deciding cycles of a walk then cost what later ones do; ~40-200 ms once per plan and process).
+            the first deciding cycles of a walk then cost what later ones do; once per plan and process).
             False: the walk builds it at its deciding cycles (less work in total for many short walks on
             different plans, e.g. a soak over random gaits).
         solver_settings: keyword settings passed to every solve (``solve_problem(..., **solver_settings)``;

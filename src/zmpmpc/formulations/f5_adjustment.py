@@ -51,7 +51,7 @@ from zmpmpc.qp.problem import Problem
 class F5Weights:
     """Named cost weights of f5: w_step per m^2 of footstep offset, w_nu per sample^2, eps_beta
     (regularises b), w_area per m of slack (None: hard permissible area), eps_area (regularises the
-    slack; 1e-9 there made DAQP fail on soft problems, 1e-6 does not change the answers)."""
+    slack; its value: docs/qp.md, "History")."""
 
     w_step: float = 1.0
     w_nu: float = 1e-4

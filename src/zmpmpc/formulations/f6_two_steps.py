@@ -95,8 +95,8 @@ TAIL_S = 3.0
 class F6Weights:
     """Cost weights of f6: w_xi2 / w_xi1 per m^2 of capture-point offset error at the second / first
     touchdown, w_step per m^2 of footstep offset, w_ext per s^2 of extension, eps_zmp per m^2
-    (regularises the ZMP inside the soles). Defaults measured on the push table (docs/bound.md):
-    w_xi1 = 1, w_step = 1 gave 1-2 % less at backward @0.2 / @0.5, w_ext = 0.01 13 % less at backward @0.2."""
+    (regularises the ZMP inside the soles). The defaults were chosen on the push table (docs/bound.md,
+    "History")."""
 
     w_xi2: float = 100.0
     w_xi1: float = 0.01

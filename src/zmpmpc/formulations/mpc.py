@@ -208,7 +208,7 @@ def unpack(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: boo
     return dict(p=p, du=du, v=E @ W, d=d, nu=nu, s=float(x[L.i_s]) if L.soft else 0.0, p_ref=ref)
 
 
-#: the most phase maps one :meth:`MPCFormulation.prepare` builds (~0.7 ms and ~70 KB each)
+#: the most phase maps one :meth:`MPCFormulation.prepare` builds (their cost: docs/qp.md, "History")
 PREPARE_MAX_PHASES = 1024
 
 
@@ -237,7 +237,7 @@ class MPCFormulation(Formulation):
     W times the anchors, every product of the condensed maps with the phase's vectors computed once
     per phase and held in ``phases``, one cache per settings shared in the process); False:
     ``mpc_input_window`` and ``build_problem_cached`` each
-    cycle (the previous path; the same QP up to rounding, tests/test_qp_phase.py).
+    cycle (the path without phase maps; the same QP up to rounding, tests/test_qp_phase.py).
     """
 
     duration: bool
@@ -295,7 +295,7 @@ class MPCFormulation(Formulation):
     def prepare(self, plan, gains, sole, cycles) -> int:
         """Build, before a walk, the phase maps of the cycles ``cycles`` ((t, n) pairs: the window cycles of ``plan``,
         :meth:`zmpmpc.adjusters.qp.QPAdjuster.prepare`), so that the walk's deciding cycles find them
-        (:mod:`zmpmpc.formulations.mpc_phase`: a phase's first cycle costs ~0.6 ms, a seen one ~0.15 ms). The maps
+        (:mod:`zmpmpc.formulations.mpc_phase`: a phase seen before is the cheap cycle). The maps
         depend on the phase key only, so they are the ones the walk would build (equal to rounding); a plan already
         prepared in this process (the same fingerprint) is skipped. Returns the number of phases built."""
         if not (self.cached and self.phase_cache and self.delay_following):
@@ -377,8 +377,8 @@ class MPCFormulation(Formulation):
         """``solve_problem(posed.problem, solver)`` through an exact change of variables for f4: with
         c = P_dd^-1 P_d,nu (P_dd = (s'Q s + w_step) I, the two footstep axes are uncoupled), d = d' - c nu
         removes the d-nu coupling of P (P' = T'P T, q' = T'q, G' = G T; the bounds are on nu and s only, so
-        they and every multiplier are unchanged: T'z_box = z_box). DAQP's setup is ~4x faster on the
-        decoupled P (measured: 46 against 135 us per f4 solve; docs/qp.md). x = T x' is checked against the
+        they and every multiplier are unchanged: T'z_box = z_box); DAQP's setup is cheaper on the
+        decoupled P (docs/qp.md, "History"). x = T x' is checked against the
         original problem (:func:`zmpmpc.qp.solve.check`), so ``found`` and the residuals are the original's.
         f3, ``cached=False`` (the reference path), or a P_dd that is not a multiple of I: ``solve_problem``."""
         from zmpmpc.qp.backends import family_of

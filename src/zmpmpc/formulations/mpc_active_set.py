@@ -65,7 +65,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 def _solve_small(S: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     """(x, info) of S x = b by LAPACK's dgesv (LU with partial pivoting, as np.linalg.solve, without its
-    per-call wrapping: ~2 against ~8 us at the working-set sizes here); info != 0: S is singular."""
+    per-call wrapping, which dominates at the working-set sizes here); info != 0: S is singular."""
     _, _, x, info = _dgesv(S, b, overwrite_a=1, overwrite_b=0)
     return x, int(info)
 
@@ -88,8 +88,8 @@ class ActiveSetMPC:
         n: number of variables of the problems (k + border).
         tol: primal feasibility tolerance of the stopping test [same units as h].
         max_iter: cap on the active-set changes per solve (then quadprog's dual method answers). The
-            Lawson-Hanson loop does not cycle; from an empty active set the recorded full-f4 cycles need
-            up to 156 changes (docs/qp.md), hence 200.
+            Lawson-Hanson loop does not cycle; 200 is above what the recorded full-f4 cycles need from an
+            empty active set (docs/qp.md, "History").
         block_token: see the attribute of that name; the condensed maps also enable the dual-space loop.
         kernel: use the compiled dual-space loop when it is available (:mod:`._active_set_kernel`).
     """
@@ -109,7 +109,7 @@ class ActiveSetMPC:
         self.P_vv = P_vv.copy()
         #: a problem whose ``meta["P_vv_token"]`` is this object has P[:k, :k] = P_vv by construction (the
         #: condensed maps whose constant block the builders copy there), so the per-solve comparison of the
-        #: k x k block (~0.2 ms at k = 320) is skipped for it; any other problem is compared entry by entry
+        #: k x k block is skipped for it; any other problem is compared entry by entry
         self.block_token = block_token
         self.P_vv_inv = Linv.T @ Linv
         # P_vv = blockdiag(B, B) (the two axes of the MPC share the v block, Eq. 7 per axis): P_vv^-1 y_v is

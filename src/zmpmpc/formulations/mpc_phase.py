@@ -576,8 +576,8 @@ def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: floa
 
 class CycleBuffers:
     """The compiled cycle's buffers for one size (n, m, nU, rows of M), their addresses computed once
-    (``ndarray.ctypes.data`` costs ~1.5 us a call). Held per thread and size (:func:`cycle_buffers`): every
-    call overwrites them, and what a cycle returns is copied out."""
+    (``ndarray.ctypes.data`` is a costly call; docs/qp.md, "History"). Held per thread and size
+    (:func:`cycle_buffers`): every call overwrites them, and what a cycle returns is copied out."""
 
     def __init__(self, lib, n: int, m: int, nU: int, rows: int) -> None:
         from zmpmpc.formulations import _phase_kernel as pk

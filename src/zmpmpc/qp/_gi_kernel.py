@@ -18,8 +18,8 @@ KKT conditions, i.e. x is *the* optimum (unique: P is positive definite), the sa
 (DAQP, quadprog) up to rounding.
 
 Why compiled: for the adjusters' QPs (5 to 36 variables, 8 to ~100 rows) the arithmetic is ~10-40 kflop,
-a few microseconds in C, while a call through a Python binding with its array conversions and the
-residual check in numpy costs 50-130 us (docs/qp.md, "Fourth pass"). The check (objective, primal
+a few microseconds in C, far less than a call through a Python binding with its array conversions and the
+residual check in numpy (docs/qp.md, "History"). The check (objective, primal
 residual, stationarity residual and its scale, duality gap) uses the formulas of
 :func:`zmpmpc.qp.solve.check` on the problem's data, not the solver's internal state.
 

@@ -38,7 +38,7 @@ MAX_ITER = 500
 
 class _Workspace:
     """The kernel's buffers for problems of one size (n, m, which bound sides), their addresses computed once
-    (``ndarray.ctypes.data`` costs ~1.5 us a call, a copy into a held buffer ~0.5 us)."""
+    (``ndarray.ctypes.data`` costs more per call than a copy into a held buffer; docs/qp.md, "History")."""
 
     def __init__(self, lib: Any, n: int, m: int, me: int, has_lb: bool, has_ub: bool) -> None:
         sizes = np.zeros(2, np.int64)
