@@ -501,53 +501,37 @@ class ActiveSetMPC:
         trusted = self.block_token is not None and problem.meta.get("P_vv_token") is self.block_token
         if P.shape != (n, n) or not (trusted or np.array_equal(P[:k, :k], self.P_vv)):
             raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
-        G_or_none, h_or_none = Problem.dense_of(problem.G), problem.h
-        # no rows: G (0, n), h (0,) (G and h come together; neither is read then: m = 0)
-        G = np.zeros((0, n)) if G_or_none is None else G_or_none
-        h = np.zeros(0) if h_or_none is None else h_or_none
-        m = G.shape[0]
-        if keys is not None and len(keys) != m:
-            raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
-        # bounds as rows: -x_i <= -lb_i, x_i <= ub_i
-        b_parts = [(np.flatnonzero(np.isfinite(bound)), sgn, bound) for bound, sgn in
-                   ((problem.lb, -1.0), (problem.ub, 1.0)) if bound is not None]
-        b_idx = [int(i) for ii, _, _ in b_parts for i in ii]
-        b_sgn = [sgn for ii, sgn, _ in b_parts for _ in ii]
-        b_rhs = [sgn * float(bound[i]) for ii, sgn, bound in b_parts for i in ii]
-        nb = len(b_idx)
-        b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
-        hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
+        rows = _RowSet(problem, n, keys)
+        m, nb = rows.m, rows.nb
         zr = problem.meta.get("zmp_rows") if trusted else None
         structured = (self._Kpp is not None and zr is not None and m >= len(zr[0]) and k < n
-                      and (nb == 0 or int(b_idx_a.min()) >= k))
-        if not structured:
+                      and (nb == 0 or int(rows.b_idx_a.min()) >= k))
+        A = self._carried(rows, keys)
+        if structured:
+            x, lam, it, status = self._dual_loop(P, problem.q, rows.G, rows.hall, rows.b_idx_a, rows.b_sgn_a, zr, A)
+        else:
             self._border(P)
-            xu = -self._apply(problem.q)
-
-        def row(j: int) -> np.ndarray:
-            if j < m:
-                return G[j]
-            g = np.zeros(n)
-            g[b_idx[j - m]] = b_sgn[j - m]
-            return g
-
-        def residual(x: np.ndarray) -> np.ndarray:
-            r = np.empty(m + nb)
-            if m:
-                np.subtract(G @ x, h, out=r[:m])
+            x, lam, it, status = self._primal_loop(rows, -self._apply(problem.q), A)
+        if status != "solved":
+            return self._quadprog(problem, rows, it, t0)
+        self._active = [rows.key_of(j) for j in A]
+        self.last_iterations = it
+        z_all = np.zeros(m + nb)
+        if A and lam.shape == (len(A),):
+            z_all[A] = lam
+        z_box = None
+        if problem.lb is not None or problem.ub is not None:
+            z_box = np.zeros(n)
             if nb:
-                r[m:] = b_sgn_a * x[b_idx_a] - b_rhs_a
-            return r
+                np.add.at(z_box, rows.b_idx, np.asarray(rows.b_sgn) * z_all[m:])
+        return BackendResult(x=np.array(x), y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
+                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
+                             solve_time_s=time.perf_counter() - t0, iterations=it)
 
-        def key_of(j: int) -> Hashable:
-            if j >= m:
-                return ("bound", b_idx[j - m], b_sgn[j - m])
-            if keys is None:
-                return j
-            if isinstance(keys, np.ndarray):
-                return int(keys[j])
-            return keys[j]
-
+    def _carried(self, rows: "_RowSet", keys: Sequence[Hashable] | np.ndarray | None) -> list[int]:
+        """The rows of this problem that the previous solve left active (by key, code or index; bounds by
+        (index, sign)), in the order they were active."""
+        m, nb = rows.m, rows.nb
         A: list[int] = []
         coded = isinstance(keys, np.ndarray)
         if isinstance(keys, np.ndarray) and self._active:  # integer row codes (row_codes): one vectorised match
@@ -557,7 +541,7 @@ class ActiveSetMPC:
         where = dict(zip(keys, range(m))) if (keys is not None and self._active and not coded) else {}
         for key in self._active:  # the previous active rows that exist in this problem
             if isinstance(key, tuple) and key and key[0] == "bound":
-                j = next((m + i for i in range(nb) if (b_idx[i], b_sgn[i]) == key[1:]), None)
+                j = next((m + i for i in range(nb) if (rows.b_idx[i], rows.b_sgn[i]) == key[1:]), None)
             elif coded:
                 continue
             elif keys is None:
@@ -566,14 +550,18 @@ class ActiveSetMPC:
                 j = where.get(key)
             if j is not None and j not in A:
                 A.append(j)
-        if structured:
-            x, lam, it, status = self._dual_loop(P, problem.q, G, hall, b_idx_a, b_sgn_a, zr, A)
-        else:
-            x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
-        # working set: rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j)
-        GA = [row(j) for j in A] if not structured else []
-        W = list(self._apply(np.array(GA).T).T) if (A and not structured) else []
-        while not structured and it < self.max_iter:
+        return A
+
+    def _primal_loop(self, rows: "_RowSet", xu: np.ndarray, A: list[int]) -> tuple:
+        """The row-by-row active-set loop (module docstring, "Iteration") from the unconstrained optimum ``xu``
+        and the carried rows ``A`` (updated in place), for a problem without the ZMP rows' structure; the
+        working set's rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j). Returns (x, lambda_A,
+        iterations, status)."""
+        x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
+        hall = rows.hall
+        GA = [rows.row(j) for j in A]
+        W = list(self._apply(np.array(GA).T).T) if A else []
+        while it < self.max_iter:
             it += 1
             if A:
                 Ga, Wa = np.array(GA), np.array(W)
@@ -590,49 +578,89 @@ class ActiveSetMPC:
                 x = xu - Wa.T @ lam
             else:
                 x, lam = xu, np.zeros(0)
-            r = residual(x)
+            r = rows.residual(x)
             j = int(np.argmax(r))
             if r[j] > self.tol and j not in A:
-                g = row(j)
+                g = rows.row(j)
                 A.append(j)
                 GA.append(g)
                 W.append(self._apply(g))
                 continue
             status = "solved"
             break
-        if status != "solved":
-            # the loop cycles (it can from a poor start; the carried active set is rarely poor): the
-            # dual method of Goldfarb and Idnani (quadprog), which terminates, on the same P with the
-            # constant-block factor; its active rows (|G x - h| <= 1e-9) start the next cycle
-            from zmpmpc.qp.backends import quadprog_backend
+        return x, lam, it, status
 
-            if self._factor is None:
-                self._factor = quadprog_backend.BorderedFactor(self.P_vv, n)
-            raw = quadprog_backend.solve_factorized(problem, self._factor)
-            if raw.x is not None:
-                r = residual(raw.x)
-                self._active = [key_of(j) for j in np.flatnonzero(np.abs(r) <= 1e-9).tolist()]
-            else:
-                self._active = []
-            self.last_iterations = it
-            self.fallbacks += 1
-            raw.solve_time_s = time.perf_counter() - t0
-            raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
-            return raw
-        self._active = [key_of(j) for j in A]
+    def _quadprog(self, problem: Problem, rows: "_RowSet", it: int, t0: float) -> BackendResult:
+        """When the loop did not reach the optimum (it can cycle from a poor start; the carried active set is
+        rarely poor): the dual method of Goldfarb and Idnani (quadprog), which terminates, on the same P with
+        the constant-block factor; its active rows (|G x - h| <= 1e-9) start the next cycle."""
+        from zmpmpc.qp.backends import quadprog_backend
+
+        if self._factor is None:
+            self._factor = quadprog_backend.BorderedFactor(self.P_vv, self.n)
+        raw = quadprog_backend.solve_factorized(problem, self._factor)
+        if raw.x is not None:
+            r = rows.residual(raw.x)
+            self._active = [rows.key_of(j) for j in np.flatnonzero(np.abs(r) <= 1e-9).tolist()]
+        else:
+            self._active = []
         self.last_iterations = it
-        z_all = np.zeros(m + nb)
-        if A and lam.shape == (len(A),):
-            z_all[A] = lam
-        z_box = None
-        if problem.lb is not None or problem.ub is not None:
-            z_box = np.zeros(n)
-            if nb:
-                np.add.at(z_box, b_idx, np.asarray(b_sgn) * z_all[m:])
-        return BackendResult(x=np.array(x), y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
-                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
-                             solve_time_s=time.perf_counter() - t0, iterations=it)
+        self.fallbacks += 1
+        raw.solve_time_s = time.perf_counter() - t0
+        raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
+        return raw
 
+
+class _RowSet:
+    """The rows of one problem for :meth:`ActiveSetMPC.solve`: G x <= h, then the finite bounds as rows
+    -x_i <= -lb_i, x_i <= ub_i (``hall`` their right-hand sides); ``row(j)``, the residuals G x - h of every
+    row and the carry-over key of row j."""
+
+    def __init__(self, problem: Problem, n: int, keys: Sequence[Hashable] | np.ndarray | None) -> None:
+        G_or_none, h_or_none = Problem.dense_of(problem.G), problem.h
+        # no rows: G (0, n), h (0,) (G and h come together; neither is read then: m = 0)
+        self.G = G = np.zeros((0, n)) if G_or_none is None else G_or_none
+        self.h = h = np.zeros(0) if h_or_none is None else h_or_none
+        m = G.shape[0]
+        self.n, self.m, self.keys = n, m, keys
+        if keys is not None and len(keys) != m:
+            raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
+        b_parts = [(np.flatnonzero(np.isfinite(bound)), sgn, bound) for bound, sgn in
+                   ((problem.lb, -1.0), (problem.ub, 1.0)) if bound is not None]
+        self.b_idx = [int(i) for ii, _, _ in b_parts for i in ii]
+        self.b_sgn = [sgn for ii, sgn, _ in b_parts for _ in ii]
+        b_rhs = [sgn * float(bound[i]) for ii, sgn, bound in b_parts for i in ii]
+        self.nb = len(self.b_idx)
+        self.b_idx_a = np.asarray(self.b_idx, int)
+        self.b_sgn_a = np.asarray(self.b_sgn)
+        self.b_rhs_a = np.asarray(b_rhs, float)
+        self.hall = np.concatenate([h if m else np.zeros(0), self.b_rhs_a])
+
+    def row(self, j: int) -> np.ndarray:
+        if j < self.m:
+            return self.G[j]
+        g = np.zeros(self.n)
+        g[self.b_idx[j - self.m]] = self.b_sgn[j - self.m]
+        return g
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        m, nb = self.m, self.nb
+        r = np.empty(m + nb)
+        if m:
+            np.subtract(self.G @ x, self.h, out=r[:m])
+        if nb:
+            r[m:] = self.b_sgn_a * x[self.b_idx_a] - self.b_rhs_a
+        return r
+
+    def key_of(self, j: int) -> Hashable:
+        m, keys = self.m, self.keys
+        if j >= m:
+            return ("bound", self.b_idx[j - m], self.b_sgn[j - m])
+        if keys is None:
+            return j
+        if isinstance(keys, np.ndarray):
+            return int(keys[j])
+        return keys[j]
 
 def row_keys(inp, t_index: int, footstep: bool = True) -> list[tuple]:
     """Row keys of :func:`zmpmpc.formulations.mpc.build_problem`'s G for the active-set carry-over:

@@ -37,6 +37,8 @@ from __future__ import annotations
 import math
 import threading
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -98,16 +100,48 @@ def _block_factor(cm, P_vv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return got[1], got[2]
 
 
+@dataclass(frozen=True)
+class PhaseSpec:
+    """What a phase's maps depend on besides the plan and the condensed maps: the horizon ``H`` [samples], the
+    constrained-sample ``stride``, the sole's ``half`` extents shrunk by the margin (2,) [m], the largest
+    extension ``nu_max`` [samples], the decision layout (``footstep``, ``duration``) and the cost ``weights``
+    (:class:`zmpmpc.formulations.mpc.MPCWeights`)."""
+
+    H: int
+    stride: int
+    half: np.ndarray
+    nu_max: int
+    footstep: bool
+    duration: bool
+    weights: Any
+
+
 class PhaseMaps:
     """The phase matrices of one (phase key, condensed maps, layout): see the module docstring.
 
     Built from the plan at the first cycle of this phase: ``n`` the current step, ``k_hi`` the last
-    start time in the key (steps n .. k_hi - 1 are the J columns of W)."""
+    start time in the key (steps n .. k_hi - 1 are the J columns of W); ``spec`` the settings
+    (:class:`PhaseSpec`); ``landing_rows_G`` (4, 2) the landing rows' G_d of the stance orientation and side.
+    The stages: the reference as W A (:meth:`_reference`), the constrained samples (:meth:`_samples`),
+    the stacked products M (:meth:`_products`, :meth:`_products_h`), the constant parts of P, q, G and the
+    bounds (:meth:`_constants`)."""
 
-    def __init__(self, cm, plan, t: float, gains, H: int, n: int, k_hi: int, *, stride: int, half: np.ndarray,
-                 nu_max: int, footstep: bool, duration: bool, weights, landing_rows_G: np.ndarray) -> None:
-        from zmpmpc.formulations.mpc import Layout
+    def __init__(self, cm, plan, t: float, gains, n: int, k_hi: int, spec: PhaseSpec,
+                 landing_rows_G: np.ndarray) -> None:
+        grid = self._reference(plan, t, gains, spec, n, k_hi)
+        theta = self._samples(plan, grid, n, k_hi, spec.stride, spec.H)
+        work = self._products(cm, plan, n, theta, spec)
+        self._constants(cm, spec, work, landing_rows_G)
+        self.footstep, self.duration, self.H = spec.footstep, spec.duration, spec.H
+        self.cm = cm  # P[:2nb, :2nb] = blockdiag(cm.Pww, cm.Pww) in every problem of this phase (P_vv_token)
+        for arr in (self.W, self.s, self.DW, self.si, self.krel, self.moves):  # handed out through PhaseInput:
+            arr.setflags(write=False)                                            # shared, read-only
 
+    def _reference(self, plan, t: float, gains, spec: PhaseSpec, n: int, k_hi: int) -> tuple:
+        """W (p_ref = W A over the horizon, Eqs. 12-14 as ``FootstepPlan.reference_zmp`` evaluates them), the
+        ramp s into step n+1 (the window is before step n's own ramp), D W (the one-sample delay, f4) and the
+        effective nu_max; returns (times, ts, n_steps, half_dl, T) for the later stages."""
+        H = spec.H
         T = gains.T
         ts = plan.step_start_times()
         n_steps = ts.shape[0] - 1
@@ -115,7 +149,6 @@ class PhaseMaps:
         J = k_hi - n
         self.n_steps_rel = J
         times = t + T * np.arange(H + 1)
-        # W: p_ref = W A, Eqs. (12)-(14) as FootstepPlan.reference_zmp evaluates them
         te = times + _EPS
         ni = np.clip(np.searchsorted(ts, te, side="right") - 1, 0, last)
         half_dl = plan.T_dl / 2.0
@@ -131,21 +164,25 @@ class PhaseMaps:
         W[rows[blend], b - n] = r
         if W.shape[1] and (W[:, :].sum(axis=1).min() < 1 - 1e-12 or (ni - n).min() < 0):
             raise ValueError(f"phase maps: the horizon reaches before step {n} or past step {k_hi - 1}")
-        # s_step: the ramp into step n+1 (the window is before step n's own ramp)
         s = np.minimum(np.maximum((times - (ts[n + 1] - half_dl)) / plan.T_dl, 0.0), 1.0)
         room = int(np.floor((plan.durations[n + 1] - plan.T_dl) / T + 1e-9))
-        self.nu_max = nu_max_eff = max(0, min(int(nu_max), room, gains.N))
+        self.nu_max = nu_max_eff = max(0, min(int(spec.nu_max), room, gains.N))
         DW = np.zeros_like(W)
         if nu_max_eff >= 1:
             DW[1:] = W[:-1] - W[1:]
         self.W, self.s, self.DW = W, s, DW
-        # constrained samples (mpc_input_window's rule)
+        return times, ts, n_steps, half_dl, T
+
+    def _samples(self, plan, grid: tuple, n: int, k_hi: int, stride: int, H: int) -> np.ndarray:
+        """The constrained samples (``mpc_input_window``'s rule): ``si``, their step relative to n (``krel``),
+        whether their foot moves with d (``moves``), ``K``; returns the feet's orientations theta (K,)."""
+        times, ts, n_steps, half_dl, T = grid
         i_all = np.arange(stride, H + 1, stride)
         ti = times[i_all]
         k = np.minimum(np.maximum(np.searchsorted(ts, ti + _EPS, side="right") - 1, 0), n_steps - 1)
         lo, hi = ts[k] + half_dl, ts[k + 1] - half_dl
         keep = (lo - 1e-9 <= ti) & (ti <= hi + 1e-9) & (k >= n)
-        keep &= ~((k == n + 1) & (ti < ts[n + 1] + half_dl + nu_max_eff * T + 1e-9))
+        keep &= ~((k == n + 1) & (ti < ts[n + 1] + half_dl + self.nu_max * T + 1e-9))
         kk = k[keep]
         if kk.size and kk.max() >= k_hi:
             raise ValueError(f"phase maps: a constrained sample lies in step {kk.max()} >= {k_hi}")
@@ -153,24 +190,30 @@ class PhaseMaps:
         self.krel = kk - n
         self.moves = kk >= n + 1
         theta = plan.footsteps[kk, 2].astype(float)
-        K = kk.size
-        self.K = K
-        # the products (module docstring), stacked into one matrix M so that a cycle computes
-        # out = M U once, U = [A; F; z] ((2J + 4) x 2: anchors, feet positions x_f^k, state, one column
-        # per axis); rows whose quantity mixes the axes (R_f^T (...), the landing frame) come twice,
-        # once with the x weights and once with the y weights, and the cycle adds column x of the one
-        # to column y of the other
+        self.K = kk.size
+        return theta
+
+    def _products(self, cm, plan, n: int, theta: np.ndarray, spec: PhaseSpec) -> dict[str, Any]:
+        """The products of the module docstring, stacked into one matrix M so that a cycle computes out = M U
+        once, U = [A; F; z] ((2J + 4) x 2: anchors, feet positions x_f^k, state, one column per axis); rows whose
+        quantity mixes the axes (R_f^T (...), the landing frame) come twice, once with the x weights and once
+        with the y weights, and the cycle adds column x of the one to column y of the other. Returns the
+        intermediate products the constant parts use."""
+        from zmpmpc.formulations.mpc import Layout
+
+        footstep, duration = spec.footstep, spec.duration
+        J, K = self.n_steps_rel, self.K
         nb = cm.nb
-        soft = weights.w_slack is not None
+        soft = spec.weights.w_slack is not None
         L = Layout(nb, footstep, duration, soft)
         self.L, self.nb, self.J, self.K = L, nb, J, K
         nU = 2 * J + 4
-        cA, cF, cz = slice(0, J), slice(J, 2 * J), slice(2 * J, nU)
+        cA, cz = slice(0, J), slice(2 * J, nU)
         Q, Kq, Qz = cm.Q, cm.K, cm.Qz
         idx = self.si - 1
         # every product in five: X = [W, s, D W] ((H+1) x (2J+1)) against Q, K, the rows of Pr and Q X, Qz
-        X = np.empty((H + 1, 2 * J + 1))
-        X[:, :J], X[:, J], X[:, J + 1:] = W, s, DW
+        X = np.empty((spec.H + 1, 2 * J + 1))
+        X[:, :J], X[:, J], X[:, J + 1:] = self.W, self.s, self.DW
         cW, cs, cD = slice(0, J), J, slice(J + 1, 2 * J + 1)
         QX = Q @ X
         KX = Kq @ X
@@ -186,38 +229,46 @@ class PhaseMaps:
         Es = Es.reshape(4 * K, 2)                                            # rows (k, r, sign)
         rep = np.repeat(np.arange(K), 4)                                     # row -> constrained sample
         blocks: dict[str, np.ndarray] = {}
-
-        def block(name, rows):
-            blocks[name] = rows
-
         Mqw = np.zeros((nb, nU))
         Mqw[:, cA], Mqw[:, cz] = KX[:, cW], cm.Kz
-        block("qw", Mqw)                                                     # q_w = Kz z + (K W) A
+        blocks["qw"] = Mqw                                                   # q_w = Kz z + (K W) A
         Mp1 = np.zeros((2, nU))
         Mp1[0, cA], Mp1[0, cz] = PrX[0, cW], cm.Pz[0]                        # p(1) of the preview law
         Mp1[1, cA] = PrX[0, cD]                                              # d p(1) / d nu
-        block("p1", Mp1)
+        blocks["p1"] = Mp1
         self.Pr0s = float(PrX[0, cs])
         self.PvE0 = cm.PvE[0]
         if footstep:
             Mqd = np.zeros((1, nU))
             Mqd[0, cA], Mqd[0, cz] = XQX[cs, cW], XQz[cs]                    # q_d = s'Qz z + (s'Q W) A
-            block("qd", Mqd)
+            blocks["qd"] = Mqd
         if duration:
             Mkg = np.zeros((nb + 1, nU))
             Mkg[:nb, cA] = KX[:, cD]                                         # P_wnu = (K D W) A
             Mkg[nb, cA] = XQX[cs, cD]                                        # P_dnu = (s'Q D W) A
-            block("kg", Mkg)
+            blocks["kg"] = Mkg
             PrDW = PrXi[:, cD][rep]
             for a in range(2):                                               # G_nu = Es . (Pr_i D W) A
                 Mg = np.zeros((4 * K, nU))
                 Mg[:, cA] = Es[:, a, None] * PrDW
-                block(f"gnu{a}", Mg)
-        # h: ZMP rows half - Es . (Pz_i z + (Pr_i W) A - F[k]), landing rows (Fig. 10 right) const +- (x0, l0)
-        PrW, Pz_i = PrXi[:, cW][rep], cm.Pz[idx][rep]
+                blocks[f"gnu{a}"] = Mg
+        work = dict(KX=KX, XQX=XQX, XQz=XQz, PrXi=PrXi, Es=Es, rep=rep, idx=idx, cs=cs, cW=cW, cD=cD)
+        self._products_h(cm, plan, n, spec, blocks, work)
+        return work
+
+    def _products_h(self, cm, plan, n: int, spec: PhaseSpec, blocks: dict[str, np.ndarray],
+                    work: dict[str, Any]) -> None:
+        """The rows of h (ZMP rows half - Es . (Pz_i z + (Pr_i W) A - F[k]); the landing rows of Fig. 10 right,
+        const +- (x0, l0)) and the quadratic forms sum_a U_a' C U_a (the constant, P_nunu - w_nu, q_nu) appended
+        to ``blocks``; then M, its row slices ``rows`` and ``h_half``."""
+        J, K, nU = self.J, self.K, 2 * self.J + 4
+        cA, cF, cz = slice(0, J), slice(J, 2 * J), slice(2 * J, nU)
+        Es, rep, idx, XQX, XQz = work["Es"], work["rep"], work["idx"], work["XQX"], work["XQz"]
+        cW, cD = work["cW"], work["cD"]
+        PrW, Pz_i = work["PrXi"][:, cW][rep], cm.Pz[idx][rep]
         sel = np.zeros((4 * K, J))
         sel[np.arange(4 * K), self.krel[rep]] = 1.0
-        n_land = 4 if footstep else 0
+        n_land = 4 if spec.footstep else 0
         ct, st = math.cos(float(plan.footsteps[n, 2])), math.sin(float(plan.footsteps[n, 2]))
         side = 1.0 if plan.sides[n + 1] == "left" else -1.0
         # x0 = R_n^T (x_f^{n+1} - x_f^n) . e_x, l0 = side * (...) . e_y, per world axis a
@@ -227,25 +278,24 @@ class PhaseMaps:
             Mh[:4 * K, cA] = -Es[:, a, None] * PrW
             Mh[:4 * K, cz] = -Es[:, a, None] * Pz_i
             Mh[:4 * K, cF] = Es[:, a, None] * sel
-            if footstep:
+            if spec.footstep:
                 dF = np.zeros(J)
                 dF[0], dF[1] = -1.0, 1.0                                     # x_f^{n+1} - x_f^n
                 for j, (ax, sg) in enumerate(((0, -1.0), (0, 1.0), (1, -1.0), (1, 1.0))):
                     Mh[4 * K + j, cF] = sg * loc[ax, a] * dF
-            block(f"h{a}", Mh)
-        half = np.asarray(half, float)
+            blocks[f"h{a}"] = Mh
+        half = np.asarray(spec.half, float)
         self.h_half = np.repeat(half, 2)[None, :].repeat(K, axis=0).reshape(4 * K)
-        # quadratic forms sum_a U_a' C U_a: the constant, P_nunu - w_nu, q_nu
         Cc = np.zeros((nU, nU))
         Cc[cA, cA], Cc[cA, cz], Cc[cz, cA], Cc[cz, cz] = XQX[cW, cW], XQz[cW], XQz[cW].T, cm.ZZ
         quads = [Cc]
-        if duration:
+        if spec.duration:
             Cn = np.zeros((nU, nU))
             Cn[cA, cA] = XQX[cD, cD]
             Cq = np.zeros((nU, nU))
             Cq[cA, cA], Cq[cA, cz] = XQX[cD, cW], XQz[cD]
             quads += [Cn, Cq]
-        block("quad", np.vstack(quads))
+        blocks["quad"] = np.vstack(quads)
         self.n_quad = len(quads)
         self.rows: dict[str, slice] = {}
         o = 0
@@ -254,13 +304,20 @@ class PhaseMaps:
             o += v.shape[0]
         self.M = np.vstack(list(blocks.values()))
         self.nU = nU
-        # the constant parts of P, q and G, in build_problem_cached's layout and row order
+        work["n_land"] = n_land
+
+    def _constants(self, cm, spec: PhaseSpec, work: dict[str, Any], landing_rows_G: np.ndarray) -> None:
+        """The constant parts of P, q and G and the bounds, in ``build_problem_cached``'s layout and row order,
+        and the ZMP rows' structure for ActiveSetMPC's dual-space loop (row j's v part is Es[j] (x) PvE[idx[j]])."""
+        L, nb, K, weights = self.L, self.nb, self.K, spec.weights
+        KX, XQX, PrXi, Es, rep, idx, cs = (work[k] for k in ("KX", "XQX", "PrXi", "Es", "rep", "idx", "cs"))
+        n_land, soft = work["n_land"], L.soft
         n_var = L.n
         P = np.zeros((n_var, n_var))
         q = np.zeros(n_var)
         P[:nb, :nb] = cm.Pww
         P[nb:2 * nb, nb:2 * nb] = cm.Pww
-        if footstep:
+        if spec.footstep:
             i_d = L.i_d
             Ks = KX[:, cs]
             P[:nb, i_d] = P[i_d, :nb] = Ks
@@ -274,30 +331,25 @@ class PhaseMaps:
         Pv_i = cm.PvE[idx][rep]
         np.multiply(Es[:, 0, None], Pv_i, out=G[:4 * K, :nb])                # no temporaries (full f4: 520 x 160)
         np.multiply(Es[:, 1, None], Pv_i, out=G[:4 * K, nb:2 * nb])
-        if footstep:
+        if spec.footstep:
             Prs = (PrXi[:, cs] - self.moves)[rep]
             G[:4 * K, L.i_d:L.i_d + 2] = Es * Prs[:, None]
             G[4 * K:, L.i_d:L.i_d + 2] = landing_rows_G
         if soft:
             G[:4 * K, L.i_s] = -1.0
         self.G0 = G
-        # the ZMP rows' structure for ActiveSetMPC's dual-space loop: row j's v part is Es[j] (x) PvE[idx[j]]
         self.zmp_rows = (idx[rep].astype(np.intp), np.ascontiguousarray(Es))
         for arr in self.zmp_rows:
             arr.setflags(write=False)
         self.lb = self.ub = None
-        if duration or soft:
+        if spec.duration or soft:
             lb = np.full(n_var, -np.inf)
             ub = np.full(n_var, np.inf)
-            if duration:
-                lb[L.i_nu], ub[L.i_nu] = 0.0, float(nu_max_eff)
+            if spec.duration:
+                lb[L.i_nu], ub[L.i_nu] = 0.0, float(self.nu_max)
             if soft:
                 lb[L.i_s] = 0.0
             self.lb, self.ub = lb, ub
-        self.footstep, self.duration, self.H = footstep, duration, H
-        self.cm = cm  # P[:2nb, :2nb] = blockdiag(cm.Pww, cm.Pww) in every problem of this phase (P_vv_token)
-        for arr in (W, s, DW, self.si, self.krel, self.moves):  # handed out through PhaseInput: shared, read-only
-            arr.setflags(write=False)
 
     def __deepcopy__(self, memo: dict) -> "PhaseMaps":
         # never changed after it is built (its kernel arguments hold the addresses of its own arrays: a copy
@@ -521,8 +573,9 @@ def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, H: int, 
         c, sn = math.cos(float(feet[n, 2])), math.sin(float(feet[n, 2]))
         sign = 1.0 if side == "left" else -1.0
         Gd = np.array([[c, sn], [-c, -sn], [-sn * sign, c * sign], [sn * sign, -c * sign]])
-        pm = PhaseMaps(cm, plan, t, gains, H, n, k_hi, stride=stride, half=half, nu_max=nu_max,
-                       footstep=footstep, duration=duration, weights=weights, landing_rows_G=Gd)
+        spec = PhaseSpec(H=H, stride=stride, half=half, nu_max=nu_max, footstep=footstep, duration=duration,
+                         weights=weights)
+        pm = PhaseMaps(cm, plan, t, gains, n, k_hi, spec, landing_rows_G=Gd)
         pm.half = np.array(half, float)
         return pm
 
