@@ -322,90 +322,31 @@ class ActiveSetMPC:
             got = self._dual_loop_compiled(P, q, G, hall, b_idx, b_sgn, zr, A_out)
             if got is not None:
                 return got
-        k, n = self.k, self.n
-        hk = k // 2
-        nbd = n - k
-        PvE, Kpp, BM = self._PvE, self._Kpp, self._BM
-        assert Kpp is not None and BM is not None
-        H = PvE.shape[0]
-        idx, Es = zr
-        nz = idx.shape[0]
-        m = G.shape[0]
-        mall = hall.shape[0]
-        c1 = nbd + 1
         A = list(A_out)
-        # one product [B^-1; PvE B^-1] [P_vb,x q_x | P_vb,y q_y]: Z = P_vv^-1 P_vb, P_vv^-1 q_v, and PvE times both
-        R = np.empty((hk, 2 * c1))
-        R[:, :nbd], R[:, nbd] = P[:hk, k:], q[:hk]
-        R[:, c1:c1 + nbd], R[:, -1] = P[hk:k, k:], q[hk:k]
-        nzc = np.flatnonzero(R.any(axis=0))                                # the d, nu, q columns (s has none)
-        if nzc.size == R.shape[1]:
-            BR = BM @ R                                                    # (hk + H, 2 (nbd + 1))
-        else:
-            BR = np.zeros((BM.shape[0], R.shape[1]))
-            BR[:, nzc] = BM @ R[:, nzc]
-        Zx, Zy = BR[:hk, :nbd], BR[:hk, c1:c1 + nbd]
-        Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :hk] @ Zx - P[k:, hk:k] @ Zy)
-        # x_u = -P^-1 q (block inversion, class docstring): w = S_b^-1 (q_b - Z'q_v), x_u = -[P_vv^-1 q_v - Z w; w]
-        w = Sb_inv @ (q[k:] - Zx.T @ q[:hk] - Zy.T @ q[hk:k])
-        xu = np.empty(n)
-        xu[:hk] = Zx @ w - BR[:hk, nbd]
-        xu[hk:k] = Zy @ w - BR[:hk, -1]
-        xu[k:] = -w
-        # the rows' border columns (G rows, then the bounds as rows sgn x_i <= sgn bound_i) and, per ZMP row, the
-        # v part through PvE: U = G_v Z - G_b, r0 = G x_u - h
-        Gb = np.zeros((mall, nbd))
-        Gb[:m] = G[:, k:]
-        if b_idx.size:
-            Gb[m + np.arange(b_idx.size), b_idx - k] = b_sgn
-        PB = BR[hk:][idx]                                                  # (nz, 2 (nbd + 1)): rows of PvE [Z q]
-        ex, ey = Es[:, 0, None], Es[:, 1, None]
-        U = -Gb
-        PZz = ex * PB[:, :nbd] + ey * PB[:, c1:c1 + nbd]                   # (G_v Z) of the ZMP rows
-        U[:nz] += PZz
-        r0 = Gb @ xu[k:] - hall
-        r0[:nz] += PZz @ w - ex[:, 0] * PB[:, nbd] - ey[:, 0] * PB[:, -1]
-        US = U @ Sb_inv
-        cap = max(2 * len(A) + 8, 32)
-        Kc = np.empty((mall, cap))                                         # the columns K[:, A], in A's order
-
-        def cols_of(J: list[int], at: int) -> None:
-            """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
-            nonlocal Kc, cap
-            if at + len(J) > cap:
-                cap = 2 * (at + len(J))
-                grown = np.empty((mall, cap))
-                grown[:, :at] = Kc[:, :at]
-                Kc = grown
-            if len(J) == 1:
-                j = J[0]
-                c = Kc[:, at]
-                np.matmul(US, U[j], out=c)
-                if j < nz:
-                    c[:nz] += (Es @ Es[j]) * Kpp[idx[j]][idx]
-                return
-            Ja = np.asarray(J, dtype=np.intp)
-            blk = Kc[:, at:at + len(J)]
-            np.matmul(US, U[Ja].T, out=blk)
-            zj = Ja < nz
-            if zj.any():
-                Jz = Ja[zj]
-                blk[:nz, zj] += (Es @ Es[Jz].T) * Kpp[idx[Jz]][:, idx].T   # K_pp symmetric
-
+        dual = _DualSystem(self, P, q, G, hall, b_idx, b_sgn, zr, len(A))
         if A:
-            cols_of(A, 0)
-        # Lawson and Hanson's active-set method on the dual min_{lambda >= 0} 1/2 lambda'K lambda - r0'lambda
-        # (x = x_u - P^-1 G'lambda; its gradient is -r): lambda stays feasible, a row enters with r_j > tol, and
-        # when the solve on the working set has a negative entry the step towards it stops where the first
-        # multiplier reaches 0 and that row leaves (the dual objective decreases: the loop does not cycle).
-        # The carried rows start at lambda = 0, so a wrong one leaves at the first solve.
+            dual.cols_of(A, 0)
+        A, lam, it, status = self._lawson_hanson(dual, A)
+        A_out[:] = A
+        if not (A and lam.shape == (len(A),)):
+            return dual.xu, lam, it, status
+        return dual.x_of(A, lam), lam, it, status
+
+    def _lawson_hanson(self, dual: "_DualSystem", A: list[int]) -> tuple[list[int], np.ndarray, int, str]:
+        """Lawson and Hanson's active-set method on the dual min_{lambda >= 0} 1/2 lambda'K lambda - r0'lambda
+        (x = x_u - P^-1 G'lambda; its gradient is -r): lambda stays feasible, a row enters with r_j > tol, and
+        when the solve on the working set has a negative entry the step towards it stops where the first
+        multiplier reaches 0 and that row leaves (the dual objective decreases: the loop does not cycle).
+        The carried rows ``A`` (their columns in ``dual.Kc``) start at lambda = 0, so a wrong one leaves at the
+        first solve. Returns (A, lambda_A, iterations, status)."""
+        r0, nz = dual.r0, dual.nz
         lam = np.zeros(len(A))
         it, status = 0, "max_iter"
         while it < self.max_iter:
             it += 1
             na = len(A)
             if na:
-                KA = Kc[:, :na]
+                KA = dual.Kc[:, :na]
                 z, info = _solve_small(KA[A], r0[A])
                 if info != 0:
                     A.pop()  # a dependent row entered (singular K_AA): drop it and continue
@@ -421,7 +362,7 @@ class ActiveSetMPC:
                     keep[out] = False
                     A = [a_ for a_, kp in zip(A, keep) if kp]
                     lam = lam[keep]
-                    Kc[:, :len(A)] = Kc[:, :na][:, keep]
+                    dual.Kc[:, :len(A)] = dual.Kc[:, :na][:, keep]
                     continue
                 lam = z
                 r = r0 - KA @ lam
@@ -429,59 +370,51 @@ class ActiveSetMPC:
                 r = r0
             j = int(np.argmax(r))
             if r[j] > self.tol and j not in A:
-                cols_of([j], na)
+                dual.cols_of([j], na)
                 # exact dependence needs a row without v part (a bound, a landing row) or both sides of one ZMP
                 # edge (rows 2q, 2q + 1 of the builders' order (sample, edge, sign)); only those are tested
                 if na and (j >= nz or (j ^ 1) in A):
-                    # a row (nearly) dependent on the working set (g_j = c'G_A: e.g. both sides of a ZMP pair and
-                    # the slack bound while s < 0) makes K_AA + j singular; then, as in Goldfarb and Idnani's dual
-                    # method, move along the null direction (lambda_A - t c, lambda_j = t), which raises the dual
-                    # objective by t r_j, until the first multiplier with c_i > 0 reaches 0, and swap that row out
-                    kAj = Kc[A, na]
-                    cdir, info = _solve_small(Kc[:, :na][A], kAj)
-                    Kjj = float(Kc[j, na])
-                    if info == 0 and Kjj - float(kAj @ cdir) <= 1e-10 * max(Kjj, 1e-300):
-                        pos = cdir > 1e-12 * max(1.0, float(np.abs(cdir).max()))
-                        if not pos.any():
+                    got = self._swap_dependent(dual, A, lam, j, na)
+                    if got is not None:
+                        if got == "infeasible":
                             status = "infeasible"  # no multiplier can absorb the row: the rows are inconsistent
                             break
-                        ratio = lam[pos] / cdir[pos]
-                        t = float(ratio.min())
-                        i_out = int(np.flatnonzero(pos)[int(np.argmin(ratio))])
-                        lam = lam - t * cdir
-                        keep = np.ones(na + 1, bool)
-                        keep[i_out] = False
-                        A.append(j)
-                        lam = np.append(lam, t)[keep]
-                        A = [a_ for a_, kp in zip(A, keep) if kp]
-                        Kc[:, :na] = Kc[:, :na + 1][:, keep]
+                        A, lam = got
                         continue
                 A.append(j)
                 lam = np.append(lam, 0.0)
                 continue
             status = "solved"
             break
-        A_out[:] = A
-        if not (A and lam.shape == (len(A),)):
-            return xu, lam, it, status
-        # x = x_u - P^-1 y, y = G_A' lambda: y_v = (Es (x) PvE)' lambda = PvE' wv per axis, so P_vv^-1 y_v =
-        # (PvE B^-1)' wv and Z'y_v = (PvE Z)' wv (both from the products above)
-        Aa = np.asarray(A, dtype=np.intp)
-        yb = Gb[Aa].T @ lam
-        wv = np.zeros((2, H))
-        za = Aa < nz
-        if za.any():
-            ia, la = idx[Aa[za]], lam[za]
-            np.add.at(wv[0], ia, la * Es[Aa[za], 0])
-            np.add.at(wv[1], ia, la * Es[Aa[za], 1])
-        PvZ = BR[hk:]                                                      # PvE [Z_x, ., Z_y, .] (H rows)
-        w2 = Sb_inv @ (yb - PvZ[:, :nbd].T @ wv[0] - PvZ[:, c1:c1 + nbd].T @ wv[1])
-        By = wv @ BM[hk:]                                                  # (2, hk): B^-1 PvE' wv per axis
-        x = xu.copy()
-        x[:hk] -= By[0] - Zx @ w2
-        x[hk:k] -= By[1] - Zy @ w2
-        x[k:] -= w2
-        return x, lam, it, status
+        return A, lam, it, status
+
+    @staticmethod
+    def _swap_dependent(dual: "_DualSystem", A: list[int], lam: np.ndarray, j: int, na: int):
+        """A row j (nearly) dependent on the working set (g_j = c'G_A: e.g. both sides of a ZMP pair and the slack
+        bound while s < 0) makes K_AA + j singular; then, as in Goldfarb and Idnani's dual method, move along the
+        null direction (lambda_A - t c, lambda_j = t), which raises the dual objective by t r_j, until the first
+        multiplier with c_i > 0 reaches 0, and swap that row out: (A, lambda), "infeasible" when no multiplier
+        can absorb the row, None when j is not dependent (it enters as usual)."""
+        Kc = dual.Kc
+        kAj = Kc[A, na]
+        cdir, info = _solve_small(Kc[:, :na][A], kAj)
+        Kjj = float(Kc[j, na])
+        if not (info == 0 and Kjj - float(kAj @ cdir) <= 1e-10 * max(Kjj, 1e-300)):
+            return None
+        pos = cdir > 1e-12 * max(1.0, float(np.abs(cdir).max()))
+        if not pos.any():
+            return "infeasible"
+        ratio = lam[pos] / cdir[pos]
+        t = float(ratio.min())
+        i_out = int(np.flatnonzero(pos)[int(np.argmin(ratio))])
+        lam = lam - t * cdir
+        keep = np.ones(na + 1, bool)
+        keep[i_out] = False
+        A.append(j)
+        lam = np.append(lam, t)[keep]
+        A = [a_ for a_, kp in zip(A, keep) if kp]
+        Kc[:, :na] = Kc[:, :na + 1][:, keep]
+        return A, lam
 
     def solve(self, problem: Problem, keys: Sequence[Hashable] | np.ndarray | None = None) -> BackendResult:
         """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
@@ -610,6 +543,106 @@ class ActiveSetMPC:
         raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
         return raw
 
+
+
+class _DualSystem:
+    """The rows' space of :meth:`ActiveSetMPC._dual_loop` for one problem: the border products, x_u, the rows'
+    border columns U = G_v Z - G_b, r0 = G x_u - h, and the columns K[:, A] of the working set (``Kc``)."""
+
+    def __init__(self, ws: ActiveSetMPC, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray,
+                 b_idx: np.ndarray, b_sgn: np.ndarray, zr, n_carried: int) -> None:
+        k, n = ws.k, ws.n
+        hk = k // 2
+        nbd = n - k
+        PvE, Kpp, BM = ws._PvE, ws._Kpp, ws._BM
+        assert Kpp is not None and BM is not None
+        self.H = PvE.shape[0]
+        idx, Es = zr
+        nz = idx.shape[0]
+        m = G.shape[0]
+        mall = hall.shape[0]
+        c1 = nbd + 1
+        # one product [B^-1; PvE B^-1] [P_vb,x q_x | P_vb,y q_y]: Z = P_vv^-1 P_vb, P_vv^-1 q_v, and PvE times both
+        R = np.empty((hk, 2 * c1))
+        R[:, :nbd], R[:, nbd] = P[:hk, k:], q[:hk]
+        R[:, c1:c1 + nbd], R[:, -1] = P[hk:k, k:], q[hk:k]
+        nzc = np.flatnonzero(R.any(axis=0))                                # the d, nu, q columns (s has none)
+        if nzc.size == R.shape[1]:
+            BR = BM @ R                                                    # (hk + H, 2 (nbd + 1))
+        else:
+            BR = np.zeros((BM.shape[0], R.shape[1]))
+            BR[:, nzc] = BM @ R[:, nzc]
+        Zx, Zy = BR[:hk, :nbd], BR[:hk, c1:c1 + nbd]
+        Sb_inv = np.linalg.inv(P[k:, k:] - P[k:, :hk] @ Zx - P[k:, hk:k] @ Zy)
+        # x_u = -P^-1 q (block inversion, class docstring): w = S_b^-1 (q_b - Z'q_v), x_u = -[P_vv^-1 q_v - Z w; w]
+        w = Sb_inv @ (q[k:] - Zx.T @ q[:hk] - Zy.T @ q[hk:k])
+        xu = np.empty(n)
+        xu[:hk] = Zx @ w - BR[:hk, nbd]
+        xu[hk:k] = Zy @ w - BR[:hk, -1]
+        xu[k:] = -w
+        # the rows' border columns (G rows, then the bounds as rows sgn x_i <= sgn bound_i) and, per ZMP row, the
+        # v part through PvE: U = G_v Z - G_b, r0 = G x_u - h
+        Gb = np.zeros((mall, nbd))
+        Gb[:m] = G[:, k:]
+        if b_idx.size:
+            Gb[m + np.arange(b_idx.size), b_idx - k] = b_sgn
+        PB = BR[hk:][idx]                                                  # (nz, 2 (nbd + 1)): rows of PvE [Z q]
+        ex, ey = Es[:, 0, None], Es[:, 1, None]
+        U = -Gb
+        PZz = ex * PB[:, :nbd] + ey * PB[:, c1:c1 + nbd]                   # (G_v Z) of the ZMP rows
+        U[:nz] += PZz
+        r0 = Gb @ xu[k:] - hall
+        r0[:nz] += PZz @ w - ex[:, 0] * PB[:, nbd] - ey[:, 0] * PB[:, -1]
+        self.k, self.hk, self.nbd, self.c1, self.nz, self.mall = k, hk, nbd, c1, nz, mall
+        self.idx, self.Es, self.Kpp, self.BM, self.BR = idx, Es, Kpp, BM, BR
+        self.Zx, self.Zy, self.Sb_inv, self.xu, self.Gb, self.U, self.r0 = Zx, Zy, Sb_inv, xu, Gb, U, r0
+        self.US = U @ Sb_inv
+        self.cap = max(2 * n_carried + 8, 32)
+        self.Kc = np.empty((mall, self.cap))                               # the columns K[:, A], in A's order
+
+    def cols_of(self, J: list[int], at: int) -> None:
+        """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
+        if at + len(J) > self.cap:
+            self.cap = 2 * (at + len(J))
+            grown = np.empty((self.mall, self.cap))
+            grown[:, :at] = self.Kc[:, :at]
+            self.Kc = grown
+        Kc, US, U, Es, Kpp, idx, nz = self.Kc, self.US, self.U, self.Es, self.Kpp, self.idx, self.nz
+        if len(J) == 1:
+            j = J[0]
+            c = Kc[:, at]
+            np.matmul(US, U[j], out=c)
+            if j < nz:
+                c[:nz] += (Es @ Es[j]) * Kpp[idx[j]][idx]
+            return
+        Ja = np.asarray(J, dtype=np.intp)
+        blk = Kc[:, at:at + len(J)]
+        np.matmul(US, U[Ja].T, out=blk)
+        zj = Ja < nz
+        if zj.any():
+            Jz = Ja[zj]
+            blk[:nz, zj] += (Es @ Es[Jz].T) * Kpp[idx[Jz]][:, idx].T   # K_pp symmetric
+
+    def x_of(self, A: list[int], lam: np.ndarray) -> np.ndarray:
+        """x = x_u - P^-1 y, y = G_A' lambda: y_v = (Es (x) PvE)' lambda = PvE' wv per axis, so P_vv^-1 y_v =
+        (PvE B^-1)' wv and Z'y_v = (PvE Z)' wv (both from the products of the setup)."""
+        hk, k, nbd, c1, nz, idx, Es = self.hk, self.k, self.nbd, self.c1, self.nz, self.idx, self.Es
+        Aa = np.asarray(A, dtype=np.intp)
+        yb = self.Gb[Aa].T @ lam
+        wv = np.zeros((2, self.H))
+        za = Aa < nz
+        if za.any():
+            ia, la = idx[Aa[za]], lam[za]
+            np.add.at(wv[0], ia, la * Es[Aa[za], 0])
+            np.add.at(wv[1], ia, la * Es[Aa[za], 1])
+        PvZ = self.BR[hk:]                                                 # PvE [Z_x, ., Z_y, .] (H rows)
+        w2 = self.Sb_inv @ (yb - PvZ[:, :nbd].T @ wv[0] - PvZ[:, c1:c1 + nbd].T @ wv[1])
+        By = wv @ self.BM[hk:]                                             # (2, hk): B^-1 PvE' wv per axis
+        x = self.xu.copy()
+        x[:hk] -= By[0] - self.Zx @ w2
+        x[hk:k] -= By[1] - self.Zy @ w2
+        x[k:] -= w2
+        return x
 
 class _RowSet:
     """The rows of one problem for :meth:`ActiveSetMPC.solve`: G x <= h, then the finite bounds as rows
