@@ -235,7 +235,7 @@ def test_compiled_cycle_refuses_an_empty_landing_box_as_the_python_path():
     from types import SimpleNamespace
 
     from zmpmpc.formulations import _phase_kernel
-    from zmpmpc.formulations.mpc_phase import build_phase, solve_phase
+    from zmpmpc.formulations.mpc_phase import PhaseSettings, build_phase, solve_phase
 
     if _phase_kernel.load() is None:
         pytest.skip("no C compiler: the compiled cycle is not built")
@@ -243,13 +243,13 @@ def test_compiled_cycle_refuses_an_empty_landing_box_as_the_python_path():
     ctx = _cycles("f4")[0]
     new.build(ctx)
     empty = SimpleNamespace(x_max=0.0, x_min=0.1, lateral_max=0.3, lateral_min=0.0)   # x_max < x_min
-    kw = dict(stride=new.stride, margin=new.margin, nu_max=new.nu_max, footstep=True, duration=True,
-              weights=new.weights, area=empty, name="x")
+    settings = PhaseSettings(H=new.horizon, stride=new.stride, margin=new.margin, nu_max=new.nu_max, footstep=True,
+                             duration=True, weights=new.weights)
     cm, cache = new._phase_cache(ctx.gains)
     with pytest.raises(ValueError, match="StepOffsetBox must be non-empty") as e_py:
-        build_phase(cache, cm, ctx, new.horizon, **kw)
+        build_phase(cache, cm, ctx, settings, empty, "x")
     with pytest.raises(ValueError, match="StepOffsetBox must be non-empty") as e_c:
-        solve_phase(cache, cm, ctx, new.horizon, **kw)
+        solve_phase(cache, cm, ctx, settings, empty, "x")
     assert str(e_py.value) == str(e_c.value)
 
 

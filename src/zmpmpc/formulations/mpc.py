@@ -290,6 +290,9 @@ class MPCFormulation(Formulation):
         if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
             self.phases = mpc_phase.shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
                                             self.weights, self.duration))
+            self._phase_settings = mpc_phase.PhaseSettings(H=self.horizon, stride=self.stride, margin=self.margin,
+                                                           nu_max=self.nu_max, footstep=True, duration=self.duration,
+                                                           weights=self.weights)
         return cm, self.phases
 
     def prepare(self, plan, gains, sole, cycles) -> int:
@@ -311,8 +314,7 @@ class MPCFormulation(Formulation):
         for t, n in cycles:
             if cache.misses - m0 >= PREPARE_MAX_PHASES or cache.bytes > cache.max_bytes // 2:
                 break  # a long plan of many different steps: the rest is built by the walk (the cache stays warm)
-            got = mp.maps_of(cache, cm, plan, t, gains, sole, n, self.horizon, stride=self.stride, margin=self.margin,
-                             nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights)
+            got = mp.maps_of(cache, cm, plan, t, gains, sole, n, self._phase_settings)
             if got is not None:
                 args = got[0].kernel_args(self.weights)
                 if args is not None:
@@ -332,9 +334,8 @@ class MPCFormulation(Formulation):
         if solver != "gi" or not (self.cached and self.phase_cache and self.delay_following):
             return None
         cm, cache = self._phase_cache(ctx.gains)
-        got = mpc_phase.solve_phase(cache, cm, ctx, self.horizon, stride=self.stride, margin=self.margin,
-                                       nu_max=self.nu_max, footstep=True, duration=self.duration, weights=self.weights,
-                                       area=landing_area_of(ctx, self.landing_area), name=self._qp_name)
+        got = mpc_phase.solve_phase(cache, cm, ctx, self._phase_settings, landing_area_of(ctx, self.landing_area),
+                                    self._qp_name)
         if got is None:
             return None
         pr, inp, sol = got
@@ -357,10 +358,8 @@ class MPCFormulation(Formulation):
     def build(self, ctx) -> Posed:
         if self.cached and self.phase_cache and self.delay_following:
             cm, cache = self._phase_cache(ctx.gains)
-            got = mpc_phase.build_phase(cache, cm, ctx, self.horizon, stride=self.stride,
-                              margin=self.margin, nu_max=self.nu_max, footstep=True, duration=self.duration,
-                              weights=self.weights, area=landing_area_of(ctx, self.landing_area),
-                              name=self._qp_name)
+            got = mpc_phase.build_phase(cache, cm, ctx, self._phase_settings, landing_area_of(ctx, self.landing_area),
+                                        self._qp_name)
             if got is not None:
                 return Posed(*got)
         inp = self._input(ctx)

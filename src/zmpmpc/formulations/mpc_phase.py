@@ -101,6 +101,21 @@ def _block_factor(cm, P_vv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass(frozen=True)
+class PhaseSettings:
+    """The settings of a formulation's phase path (one per :class:`zmpmpc.formulations.mpc.MPCFormulation`): the
+    horizon ``H`` [samples], the constrained-sample ``stride``, the sole ``margin`` of the ZMP rows [m], the largest
+    extension ``nu_max`` [samples], the decision layout (``footstep``, ``duration``) and the cost ``weights``."""
+
+    H: int
+    stride: int
+    margin: float
+    nu_max: int
+    footstep: bool
+    duration: bool
+    weights: Any
+
+
+@dataclass(frozen=True)
 class PhaseSpec:
     """What a phase's maps depend on besides the plan and the condensed maps: the horizon ``H`` [samples], the
     constrained-sample ``stride``, the sole's ``half`` extents shrunk by the margin (2,) [m], the largest
@@ -555,11 +570,11 @@ def plan_fingerprint(plan) -> tuple:
             float(plan.t0), plan.zmp_local_fn is None)
 
 
-def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, H: int, *, stride: int, margin: float,
-            nu_max: int, footstep: bool, duration: bool, weights):
+def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, settings: PhaseSettings):
     """(PhaseMaps, n, k_hi, side) of the cycle at ``t`` in step ``n`` of ``plan`` (the maps built and cached at the
     phase's first cycle), or None outside the fast path's phase."""
-    half = sole.half_extents(margin)
+    H, nu_max = settings.H, settings.nu_max
+    half = sole.half_extents(settings.margin)
     if n + 1 >= plan.n_steps:
         return None
     side = plan.sides[n + 1]
@@ -573,8 +588,8 @@ def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, H: int, 
         c, sn = math.cos(float(feet[n, 2])), math.sin(float(feet[n, 2]))
         sign = 1.0 if side == "left" else -1.0
         Gd = np.array([[c, sn], [-c, -sn], [-sn * sign, c * sign], [sn * sign, -c * sign]])
-        spec = PhaseSpec(H=H, stride=stride, half=half, nu_max=nu_max, footstep=footstep, duration=duration,
-                         weights=weights)
+        spec = PhaseSpec(H=H, stride=settings.stride, half=half, nu_max=nu_max, footstep=settings.footstep,
+                         duration=settings.duration, weights=settings.weights)
         pm = PhaseMaps(cm, plan, t, gains, n, k_hi, spec, landing_rows_G=Gd)
         pm.half = np.array(half, float)
         return pm
@@ -582,13 +597,11 @@ def maps_of(cache: PhaseCache, cm, plan, t: float, gains, sole, n: int, H: int, 
     return cache.get(key, make), n, k_hi, side
 
 
-def _phase_of(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-              duration: bool, weights):
+def _phase_of(cache: PhaseCache, cm, ctx, settings: PhaseSettings):
     """(PhaseMaps, U, A, n, side) of the cycle ``ctx`` (:func:`maps_of` and U = [A; F; z]), or None outside the
     fast path's phase."""
     plan = ctx.plan
-    got = maps_of(cache, cm, plan, ctx.t, ctx.gains, ctx.sole, ctx.step, H, stride=stride, margin=margin,
-                  nu_max=nu_max, footstep=footstep, duration=duration, weights=weights)
+    got = maps_of(cache, cm, plan, ctx.t, ctx.gains, ctx.sole, ctx.step, settings)
     if got is None:
         return None
     pm, n, k_hi, side = got
@@ -611,20 +624,18 @@ def _phase_input(pm: PhaseMaps, ctx, A: np.ndarray, n: int, side: str, H: int, s
                       meta=dict(t=t, step=n, H=H, stride=stride, phase_maps=pm, phase_out=out, **meta))
 
 
-def build_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-                duration: bool, weights, area, name: str):
+def build_phase(cache: PhaseCache, cm, ctx, settings: PhaseSettings, area, name: str):
     """(Problem, PhaseInput) of the cycle ``ctx`` from the cached phase maps, or None outside the fast
     path's phase (then the caller builds through ``mpc_input_from_plan`` / ``mpc_input_window``).
     The PhaseInput is the cycle's :class:`MPCInput` (p_ref = W A, s_step, g_time = (D W) A and the
     constrained samples as ``mpc_input_window`` gives them, up to rounding)."""
-    got = _phase_of(cache, cm, ctx, H, stride=stride, margin=margin, nu_max=nu_max, footstep=footstep,
-                    duration=duration, weights=weights)
+    got = _phase_of(cache, cm, ctx, settings)
     if got is None:
         return None
     pm, U, A, n, side = got
-    pr, out = pm.problem(U, area, weights, name)
+    pr, out = pm.problem(U, area, settings.weights, name)
     pr.meta["t_index"] = int(round(ctx.t / ctx.gains.T))  # the cycle's sample index (mpc_active_set.codes_of)
-    return pr, _phase_input(pm, ctx, A, n, side, H, stride, out)
+    return pr, _phase_input(pm, ctx, A, n, side, settings.H, settings.stride, out)
 
 
 class CycleBuffers:
@@ -665,19 +676,18 @@ def cycle_buffers(key: tuple[int, int, int, int]) -> CycleBuffers:
     return buf
 
 
-def solve_phase(cache: PhaseCache, cm, ctx, H: int, *, stride: int, margin: float, nu_max: int, footstep: bool,
-                duration: bool, weights, area, name: str):
+def solve_phase(cache: PhaseCache, cm, ctx, settings: PhaseSettings, area, name: str):
     """(Problem, PhaseInput, Solution) of the cycle ``ctx``: :func:`build_phase`'s QP built, solved by the
     Goldfarb-Idnani method and checked (:mod:`zmpmpc.qp.backends.gi_backend`'s formulas) in one compiled call
     (:mod:`zmpmpc.formulations._phase_kernel`), the decision (d, nu, p(k_s+1)) in ``PhaseInput.meta["first_zmp"]``;
     None outside the fast path's phase or without the kernel. ValueError as :meth:`PhaseMaps.problem` for an
     empty landing box."""
-    got = _phase_of(cache, cm, ctx, H, stride=stride, margin=margin, nu_max=nu_max, footstep=footstep,
-                    duration=duration, weights=weights)
+    got = _phase_of(cache, cm, ctx, settings)
     if got is None:
         return None
     pm, U, A, n, side = got
-    args = pm.kernel_args(weights)
+    H, stride, footstep, duration = settings.H, settings.stride, settings.footstep, settings.duration
+    args = pm.kernel_args(settings.weights)
     if args is None:
         return None
     buf = cycle_buffers(args[3])
