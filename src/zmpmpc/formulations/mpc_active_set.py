@@ -323,9 +323,8 @@ class ActiveSetMPC:
             if got is not None:
                 return got
         A = list(A_out)
-        dual = _DualSystem(self, P, q, G, hall, b_idx, b_sgn, zr, len(A))
-        if A:
-            dual.cols_of(A, 0)
+        dual = _DualSystem(self, P, q, G, hall, b_idx, b_sgn, zr)
+        dual.start(A)
         A, lam, it, status = self._lawson_hanson(dual, A)
         A_out[:] = A
         if not (A and lam.shape == (len(A),)):
@@ -550,7 +549,7 @@ class _DualSystem:
     border columns U = G_v Z - G_b, r0 = G x_u - h, and the columns K[:, A] of the working set (``Kc``)."""
 
     def __init__(self, ws: ActiveSetMPC, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray,
-                 b_idx: np.ndarray, b_sgn: np.ndarray, zr, n_carried: int) -> None:
+                 b_idx: np.ndarray, b_sgn: np.ndarray, zr) -> None:
         k, n = ws.k, ws.n
         hk = k // 2
         nbd = n - k
@@ -597,8 +596,13 @@ class _DualSystem:
         self.idx, self.Es, self.Kpp, self.BM, self.BR = idx, Es, Kpp, BM, BR
         self.Zx, self.Zy, self.Sb_inv, self.xu, self.Gb, self.U, self.r0 = Zx, Zy, Sb_inv, xu, Gb, U, r0
         self.US = U @ Sb_inv
-        self.cap = max(2 * n_carried + 8, 32)
-        self.Kc = np.empty((mall, self.cap))                               # the columns K[:, A], in A's order
+
+    def start(self, A: list[int]) -> None:
+        """The columns K[:, A] of the carried rows ``A`` (``Kc``, in A's order, with room for more)."""
+        self.cap = max(2 * len(A) + 8, 32)
+        self.Kc = np.empty((self.mall, self.cap))
+        if A:
+            self.cols_of(A, 0)
 
     def cols_of(self, J: list[int], at: int) -> None:
         """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
