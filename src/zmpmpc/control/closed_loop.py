@@ -81,6 +81,28 @@ class Plant(Protocol):
         the ``Any`` values)."""
 
 
+@runtime_checkable
+class SharesOnCopy(Protocol):
+    """The optional copy hints of a controller or plant for :meth:`LoopRun.snapshot` (each one alone: ``isinstance``
+    asks for the one method): the objects never changed after their creation, which a copy shares."""
+
+    def immutable_parts(self) -> list: ...
+
+
+@runtime_checkable
+class CopiesShallow(Protocol):
+    """Optional copy hint: the lists whose items are shared objects, which a copy copies shallowly."""
+
+    def shallow_parts(self) -> list: ...
+
+
+@runtime_checkable
+class AfterCopy(Protocol):
+    """Optional copy hook: called on the copy after :meth:`LoopRun.snapshot` (rebuild views, caches)."""
+
+    def after_copy(self) -> None: ...
+
+
 #: the signals every plant logs (moved from ``signals`` into the :class:`RunResult` fields)
 COMMON_SIGNALS = ("com", "vel", "zmp_measured", "zmp_demanded", "capture_point")
 
@@ -282,13 +304,13 @@ class LoopRun:
         # and lists whose items are such objects (``shallow_parts()``) are copied shallowly
         memo: dict[int, Any] = {id(self.ts): self.ts}
         for part in (self.controller, self.plant):
-            for obj in (part.immutable_parts() if hasattr(part, "immutable_parts") else ()):
+            for obj in (part.immutable_parts() if isinstance(part, SharesOnCopy) else ()):
                 memo[id(obj)] = obj
-            for obj in (part.shallow_parts() if hasattr(part, "shallow_parts") else ()):
+            for obj in (part.shallow_parts() if isinstance(part, CopiesShallow) else ()):
                 memo[id(obj)] = copy.copy(obj)
         twin = copy.deepcopy(self, memo)
         for part in (twin.controller, twin.plant):
-            if hasattr(part, "after_copy"):
+            if isinstance(part, AfterCopy):
                 part.after_copy()
         return twin
 
