@@ -67,3 +67,45 @@ def test_the_controller_imports_no_plant_module():
 @pytest.mark.parametrize("module", ["zmpmpc.studies.push_table", "zmpmpc.plants.lipm.adapter"])
 def test_layer_of_known_modules(module):
     assert layer(module) == {"zmpmpc.studies.push_table": 4, "zmpmpc.plants.lipm.adapter": 3}[module]
+
+
+def test_the_package_never_imports_the_top_level_references():
+    """The repository's top-level ``formulations/`` (the readable Opti references) sits beside the package and
+    is imported by the tests only. The one exception is the deprecated 0.1 names of the references
+    (``zmpmpc.formulations._reference.moved``, reached from module ``__getattr__``), by ``importlib``."""
+    found = []
+    for f in sorted(ROOT.rglob("*.py")):
+        text = f.read_text(encoding="utf-8")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                names = [node.module]
+            else:
+                continue
+            found += [(f.name, n) for n in names if n == "formulations" or n.startswith("formulations.")]
+        if "import_module" in text and '"formulations.' in text:
+            found.append((f.name, "importlib"))
+    assert found == [("_reference.py", "importlib")]
+
+
+def test_one_name_per_class():
+    """No two classes of the package share a name (the controller's StateEstimate and the robot estimator's
+    RobotStateEstimate were one name in 0.1)."""
+    where: dict[str, list[str]] = {}
+    for f in sorted(ROOT.rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ClassDef):
+                where.setdefault(node.name, []).append(str(f.relative_to(ROOT)))
+    assert len(where) > 100  # the walk saw the package's classes
+    assert {k: v for k, v in where.items() if len(v) > 1} == {}
+
+
+
+def test_the_robot_estimate_keeps_its_01_name_for_one_release():
+    from zmpmpc.plants.hrp2 import estimator
+
+    with pytest.warns(DeprecationWarning, match="RobotStateEstimate"):
+        assert estimator.StateEstimate is estimator.RobotStateEstimate
+    with pytest.raises(AttributeError):
+        estimator.NotAName  # noqa: B018 - the attribute access is the test

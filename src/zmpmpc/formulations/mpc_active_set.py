@@ -66,7 +66,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 def _solve_small(S: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     """(x, info) of S x = b by LAPACK's dgesv (LU with partial pivoting, as np.linalg.solve, without its
-    per-call wrapping: ~2 against ~8 us at the working-set sizes here); info != 0: S is singular."""
+    per-call wrapping, which dominates at the working-set sizes here); info != 0: S is singular."""
     _, _, x, info = _dgesv(S, b, overwrite_a=1, overwrite_b=0)
     return x, int(info)
 
@@ -89,8 +89,8 @@ class ActiveSetMPC:
         n: number of variables of the problems (k + border).
         tol: primal feasibility tolerance of the stopping test [same units as h].
         max_iter: cap on the active-set changes per solve (then quadprog's dual method answers). The
-            Lawson-Hanson loop does not cycle; from an empty active set the recorded full-f4 cycles need
-            up to 156 changes (docs/qp.md), hence 200.
+            Lawson-Hanson loop does not cycle; 200 is above what the recorded full-f4 cycles need from an
+            empty active set (docs/qp.md, "History").
         block_token: see the attribute of that name; the condensed maps also enable the dual-space loop.
         kernel: use the compiled dual-space loop when it is available (:mod:`._active_set_kernel`).
     """
@@ -110,7 +110,7 @@ class ActiveSetMPC:
         self.P_vv = P_vv.copy()
         #: a problem whose ``meta["P_vv_token"]`` is this object has P[:k, :k] = P_vv by construction (the
         #: condensed maps whose constant block the builders copy there), so the per-solve comparison of the
-        #: k x k block (~0.2 ms at k = 320) is skipped for it; any other problem is compared entry by entry
+        #: k x k block is skipped for it; any other problem is compared entry by entry
         self.block_token = block_token
         self.P_vv_inv = Linv.T @ Linv
         # P_vv = blockdiag(B, B) (the two axes of the MPC share the v block, Eq. 7 per axis): P_vv^-1 y_v is
@@ -326,18 +326,245 @@ class ActiveSetMPC:
             got = self._dual_loop_compiled(P, q, G, hall, b_idx, b_sgn, zr, A_out)
             if got is not None:
                 return got
-        k, n = self.k, self.n
+        A = list(A_out)
+        dual = _DualSystem(self, P, q, G, hall, b_idx, b_sgn, zr)
+        dual.start(A)
+        A, lam, it, status = self._lawson_hanson(dual, A)
+        A_out[:] = A
+        if not (A and lam.shape == (len(A),)):
+            return dual.xu, lam, it, status
+        return dual.x_of(A, lam), lam, it, status
+
+    def _lawson_hanson(self, dual: "_DualSystem", A: list[int]) -> tuple[list[int], np.ndarray, int, str]:
+        """Lawson and Hanson's active-set method on the dual min_{lambda >= 0} 1/2 lambda'K lambda - r0'lambda
+        (x = x_u - P^-1 G'lambda; its gradient is -r): lambda stays feasible, a row enters with r_j > tol, and
+        when the solve on the working set has a negative entry the step towards it stops where the first
+        multiplier reaches 0 and that row leaves (the dual objective decreases: the loop does not cycle).
+        The carried rows ``A`` (their columns in ``dual.Kc``) start at lambda = 0, so a wrong one leaves at the
+        first solve. Returns (A, lambda_A, iterations, status)."""
+        r0, nz = dual.r0, dual.nz
+        lam = np.zeros(len(A))
+        it, status = 0, "max_iter"
+        while it < self.max_iter:
+            it += 1
+            na = len(A)
+            if na:
+                KA = dual.Kc[:, :na]
+                z, info = _solve_small(KA[A], r0[A])
+                if info != 0:
+                    A.pop()  # a dependent row entered (singular K_AA): drop it and continue
+                    lam = lam[:-1]
+                    continue
+                neg = z < 0.0
+                if neg.any():
+                    ratio = lam[neg] / (lam[neg] - z[neg])
+                    alpha = float(ratio.min())
+                    lam = lam + alpha * (z - lam)
+                    out = np.flatnonzero(neg)[ratio <= alpha]                  # the rows whose multiplier reached 0
+                    keep = np.ones(na, bool)
+                    keep[out] = False
+                    A = [a_ for a_, kp in zip(A, keep) if kp]
+                    lam = lam[keep]
+                    dual.Kc[:, :len(A)] = dual.Kc[:, :na][:, keep]
+                    continue
+                lam = z
+                r = r0 - KA @ lam
+            else:
+                r = r0
+            j = int(np.argmax(r))
+            if r[j] > self.tol and j not in A:
+                dual.cols_of([j], na)
+                # exact dependence needs a row without v part (a bound, a landing row) or both sides of one ZMP
+                # edge (rows 2q, 2q + 1 of the builders' order (sample, edge, sign)); only those are tested
+                if na and (j >= nz or (j ^ 1) in A):
+                    got = self._swap_dependent(dual, A, lam, j, na)
+                    if got is not None:
+                        if got == "infeasible":
+                            status = "infeasible"  # no multiplier can absorb the row: the rows are inconsistent
+                            break
+                        A, lam = got
+                        continue
+                A.append(j)
+                lam = np.append(lam, 0.0)
+                continue
+            status = "solved"
+            break
+        return A, lam, it, status
+
+    @staticmethod
+    def _swap_dependent(dual: "_DualSystem", A: list[int], lam: np.ndarray, j: int, na: int):
+        """A row j (nearly) dependent on the working set (g_j = c'G_A: e.g. both sides of a ZMP pair and the slack
+        bound while s < 0) makes K_AA + j singular; then, as in Goldfarb and Idnani's dual method, move along the
+        null direction (lambda_A - t c, lambda_j = t), which raises the dual objective by t r_j, until the first
+        multiplier with c_i > 0 reaches 0, and swap that row out: (A, lambda), "infeasible" when no multiplier
+        can absorb the row, None when j is not dependent (it enters as usual)."""
+        Kc = dual.Kc
+        kAj = Kc[A, na]
+        cdir, info = _solve_small(Kc[:, :na][A], kAj)
+        Kjj = float(Kc[j, na])
+        if not (info == 0 and Kjj - float(kAj @ cdir) <= 1e-10 * max(Kjj, 1e-300)):
+            return None
+        pos = cdir > 1e-12 * max(1.0, float(np.abs(cdir).max()))
+        if not pos.any():
+            return "infeasible"
+        ratio = lam[pos] / cdir[pos]
+        t = float(ratio.min())
+        i_out = int(np.flatnonzero(pos)[int(np.argmin(ratio))])
+        lam = lam - t * cdir
+        keep = np.ones(na + 1, bool)
+        keep[i_out] = False
+        A.append(j)
+        lam = np.append(lam, t)[keep]
+        A = [a_ for a_, kp in zip(A, keep) if kp]
+        Kc[:, :na] = Kc[:, :na + 1][:, keep]
+        return A, lam
+
+    def solve(self, problem: Problem, keys: Sequence[Hashable] | np.ndarray | None = None) -> BackendResult:
+        """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
+        one hashable per row of G (e.g. (sample time, edge, sign)) to carry the active set from the
+        previous solve; without them the row indices are carried. The multipliers are returned in
+        qpsolvers' convention (z >= 0 for G x <= h; z_box = z_ub - z_lb)."""
+        t0 = time.perf_counter()
+        if problem.A is not None:
+            raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
+        if self.kernel is not None and (keys is None or isinstance(keys, np.ndarray)):
+            fast = self._solve_fast(problem, keys, t0)
+            if fast is not None:
+                return fast
+        P = Problem.dense_of(problem.P)
+        assert P is not None  # P is never None (Problem)
+        n, k = self.n, self.k
+        trusted = self.block_token is not None and problem.meta.get("P_vv_token") is self.block_token
+        if P.shape != (n, n) or not (trusted or np.array_equal(P[:k, :k], self.P_vv)):
+            raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
+        rows = _RowSet(problem, n, keys)
+        m, nb = rows.m, rows.nb
+        zr = problem.meta.get("zmp_rows") if trusted else None
+        structured = (self._Kpp is not None and zr is not None and m >= len(zr[0]) and k < n
+                      and (nb == 0 or int(rows.b_idx_a.min()) >= k))
+        A = self._carried(rows, keys)
+        if structured:
+            x, lam, it, status = self._dual_loop(P, problem.q, rows.G, rows.hall, rows.b_idx_a, rows.b_sgn_a, zr, A)
+        else:
+            self._border(P)
+            x, lam, it, status = self._primal_loop(rows, -self._apply(problem.q), A)
+        if status != "solved":
+            return self._quadprog(problem, rows, it, t0)
+        self._active = [rows.key_of(j) for j in A]
+        self.last_iterations = it
+        z_all = np.zeros(m + nb)
+        if A and lam.shape == (len(A),):
+            z_all[A] = lam
+        z_box = None
+        if problem.lb is not None or problem.ub is not None:
+            z_box = np.zeros(n)
+            if nb:
+                np.add.at(z_box, rows.b_idx, np.asarray(rows.b_sgn) * z_all[m:])
+        return BackendResult(x=np.array(x), y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
+                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
+                             solve_time_s=time.perf_counter() - t0, iterations=it)
+
+    def _carried(self, rows: "_RowSet", keys: Sequence[Hashable] | np.ndarray | None) -> list[int]:
+        """The rows of this problem that the previous solve left active (by key, code or index; bounds by
+        (index, sign)), in the order they were active."""
+        m, nb = rows.m, rows.nb
+        A: list[int] = []
+        coded = isinstance(keys, np.ndarray)
+        if isinstance(keys, np.ndarray) and self._active:  # integer row codes (row_codes): one vectorised match
+            codes = [a for a in self._active if not isinstance(a, tuple)]
+            if codes and m:
+                A = _rows_of_codes(keys, codes)
+        where = dict(zip(keys, range(m))) if (keys is not None and self._active and not coded) else {}
+        for key in self._active:  # the previous active rows that exist in this problem
+            if isinstance(key, tuple) and key and key[0] == "bound":
+                j = next((m + i for i in range(nb) if (rows.b_idx[i], rows.b_sgn[i]) == key[1:]), None)
+            elif coded:
+                continue
+            elif keys is None:
+                j = key if isinstance(key, int) and key < m else None
+            else:
+                j = where.get(key)
+            if j is not None and j not in A:
+                A.append(j)
+        return A
+
+    def _primal_loop(self, rows: "_RowSet", xu: np.ndarray, A: list[int]) -> tuple:
+        """The row-by-row active-set loop (module docstring, "Iteration") from the unconstrained optimum ``xu``
+        and the carried rows ``A`` (updated in place), for a problem without the ZMP rows' structure; the
+        working set's rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j). Returns (x, lambda_A,
+        iterations, status)."""
+        x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
+        hall = rows.hall
+        GA = [rows.row(j) for j in A]
+        W = list(self._apply(np.array(GA).T).T) if A else []
+        while it < self.max_iter:
+            it += 1
+            if A:
+                Ga, Wa = np.array(GA), np.array(W)
+                S = Wa @ Ga.T
+                try:
+                    lam = np.linalg.solve(S, Ga @ xu - hall[A])
+                except np.linalg.LinAlgError:
+                    A.pop(), GA.pop(), W.pop()  # a dependent row entered: drop it and continue
+                    continue
+                j = int(np.argmin(lam))
+                if lam[j] < 0.0:
+                    A.pop(j), GA.pop(j), W.pop(j)
+                    continue
+                x = xu - Wa.T @ lam
+            else:
+                x, lam = xu, np.zeros(0)
+            r = rows.residual(x)
+            j = int(np.argmax(r))
+            if r[j] > self.tol and j not in A:
+                g = rows.row(j)
+                A.append(j)
+                GA.append(g)
+                W.append(self._apply(g))
+                continue
+            status = "solved"
+            break
+        return x, lam, it, status
+
+    def _quadprog(self, problem: Problem, rows: "_RowSet", it: int, t0: float) -> BackendResult:
+        """When the loop did not reach the optimum (it can cycle from a poor start; the carried active set is
+        rarely poor): the dual method of Goldfarb and Idnani (quadprog), which terminates, on the same P with
+        the constant-block factor; its active rows (|G x - h| <= 1e-9) start the next cycle."""
+        from zmpmpc.qp.backends import quadprog_backend
+
+        if self._factor is None:
+            self._factor = quadprog_backend.BorderedFactor(self.P_vv, self.n)
+        raw = quadprog_backend.solve_factorized(problem, self._factor)
+        if raw.x is not None:
+            r = rows.residual(raw.x)
+            self._active = [rows.key_of(j) for j in np.flatnonzero(np.abs(r) <= 1e-9).tolist()]
+        else:
+            self._active = []
+        self.last_iterations = it
+        self.fallbacks += 1
+        raw.solve_time_s = time.perf_counter() - t0
+        raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
+        return raw
+
+
+
+class _DualSystem:
+    """The rows' space of :meth:`ActiveSetMPC._dual_loop` for one problem: the border products, x_u, the rows'
+    border columns U = G_v Z - G_b, r0 = G x_u - h, and the columns K[:, A] of the working set (``Kc``)."""
+
+    def __init__(self, ws: ActiveSetMPC, P: np.ndarray, q: np.ndarray, G: np.ndarray, hall: np.ndarray,
+                 b_idx: np.ndarray, b_sgn: np.ndarray, zr) -> None:
+        k, n = ws.k, ws.n
         hk = k // 2
         nbd = n - k
-        PvE, Kpp, BM = self._PvE, self._Kpp, self._BM
+        PvE, Kpp, BM = ws._PvE, ws._Kpp, ws._BM
         assert Kpp is not None and BM is not None
-        H = PvE.shape[0]
+        self.H = PvE.shape[0]
         idx, Es = zr
         nz = idx.shape[0]
         m = G.shape[0]
         mall = hall.shape[0]
         c1 = nbd + 1
-        A = list(A_out)
         # one product [B^-1; PvE B^-1] [P_vb,x q_x | P_vb,y q_y]: Z = P_vv^-1 P_vb, P_vv^-1 q_v, and PvE times both
         R = np.empty((hk, 2 * c1))
         R[:, :nbd], R[:, nbd] = P[:hk, k:], q[:hk]
@@ -369,274 +596,112 @@ class ActiveSetMPC:
         U[:nz] += PZz
         r0 = Gb @ xu[k:] - hall
         r0[:nz] += PZz @ w - ex[:, 0] * PB[:, nbd] - ey[:, 0] * PB[:, -1]
-        US = U @ Sb_inv
-        cap = max(2 * len(A) + 8, 32)
-        Kc = np.empty((mall, cap))                                         # the columns K[:, A], in A's order
+        self.k, self.hk, self.nbd, self.c1, self.nz, self.mall = k, hk, nbd, c1, nz, mall
+        self.idx, self.Es, self.Kpp, self.BM, self.BR = idx, Es, Kpp, BM, BR
+        self.Zx, self.Zy, self.Sb_inv, self.xu, self.Gb, self.U, self.r0 = Zx, Zy, Sb_inv, xu, Gb, U, r0
+        self.US = U @ Sb_inv
 
-        def cols_of(J: list[int], at: int) -> None:
-            """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
-            nonlocal Kc, cap
-            if at + len(J) > cap:
-                cap = 2 * (at + len(J))
-                grown = np.empty((mall, cap))
-                grown[:, :at] = Kc[:, :at]
-                Kc = grown
-            if len(J) == 1:
-                j = J[0]
-                c = Kc[:, at]
-                np.matmul(US, U[j], out=c)
-                if j < nz:
-                    c[:nz] += (Es @ Es[j]) * Kpp[idx[j]][idx]
-                return
-            Ja = np.asarray(J, dtype=np.intp)
-            blk = Kc[:, at:at + len(J)]
-            np.matmul(US, U[Ja].T, out=blk)
-            zj = Ja < nz
-            if zj.any():
-                Jz = Ja[zj]
-                blk[:nz, zj] += (Es @ Es[Jz].T) * Kpp[idx[Jz]][:, idx].T   # K_pp symmetric
-
+    def start(self, A: list[int]) -> None:
+        """The columns K[:, A] of the carried rows ``A`` (``Kc``, in A's order, with room for more)."""
+        self.cap = max(2 * len(A) + 8, 32)
+        self.Kc = np.empty((self.mall, self.cap))
         if A:
-            cols_of(A, 0)
-        # Lawson and Hanson's active-set method on the dual min_{lambda >= 0} 1/2 lambda'K lambda - r0'lambda
-        # (x = x_u - P^-1 G'lambda; its gradient is -r): lambda stays feasible, a row enters with r_j > tol, and
-        # when the solve on the working set has a negative entry the step towards it stops where the first
-        # multiplier reaches 0 and that row leaves (the dual objective decreases: the loop does not cycle).
-        # The carried rows start at lambda = 0, so a wrong one leaves at the first solve.
-        lam = np.zeros(len(A))
-        it, status = 0, "max_iter"
-        while it < self.max_iter:
-            it += 1
-            na = len(A)
-            if na:
-                KA = Kc[:, :na]
-                z, info = _solve_small(KA[A], r0[A])
-                if info != 0:
-                    A.pop()  # a dependent row entered (singular K_AA): drop it and continue
-                    lam = lam[:-1]
-                    continue
-                neg = z < 0.0
-                if neg.any():
-                    ratio = lam[neg] / (lam[neg] - z[neg])
-                    alpha = float(ratio.min())
-                    lam = lam + alpha * (z - lam)
-                    out = np.flatnonzero(neg)[ratio <= alpha]                  # the rows whose multiplier reached 0
-                    keep = np.ones(na, bool)
-                    keep[out] = False
-                    A = [a_ for a_, kp in zip(A, keep) if kp]
-                    lam = lam[keep]
-                    Kc[:, :len(A)] = Kc[:, :na][:, keep]
-                    continue
-                lam = z
-                r = r0 - KA @ lam
-            else:
-                r = r0
-            j = int(np.argmax(r))
-            if r[j] > self.tol and j not in A:
-                cols_of([j], na)
-                # exact dependence needs a row without v part (a bound, a landing row) or both sides of one ZMP
-                # edge (rows 2q, 2q + 1 of the builders' order (sample, edge, sign)); only those are tested
-                if na and (j >= nz or (j ^ 1) in A):
-                    # a row (nearly) dependent on the working set (g_j = c'G_A: e.g. both sides of a ZMP pair and
-                    # the slack bound while s < 0) makes K_AA + j singular; then, as in Goldfarb and Idnani's dual
-                    # method, move along the null direction (lambda_A - t c, lambda_j = t), which raises the dual
-                    # objective by t r_j, until the first multiplier with c_i > 0 reaches 0, and swap that row out
-                    kAj = Kc[A, na]
-                    cdir, info = _solve_small(Kc[:, :na][A], kAj)
-                    Kjj = float(Kc[j, na])
-                    if info == 0 and Kjj - float(kAj @ cdir) <= 1e-10 * max(Kjj, 1e-300):
-                        pos = cdir > 1e-12 * max(1.0, float(np.abs(cdir).max()))
-                        if not pos.any():
-                            status = "infeasible"  # no multiplier can absorb the row: the rows are inconsistent
-                            break
-                        ratio = lam[pos] / cdir[pos]
-                        t = float(ratio.min())
-                        i_out = int(np.flatnonzero(pos)[int(np.argmin(ratio))])
-                        lam = lam - t * cdir
-                        keep = np.ones(na + 1, bool)
-                        keep[i_out] = False
-                        A.append(j)
-                        lam = np.append(lam, t)[keep]
-                        A = [a_ for a_, kp in zip(A, keep) if kp]
-                        Kc[:, :na] = Kc[:, :na + 1][:, keep]
-                        continue
-                A.append(j)
-                lam = np.append(lam, 0.0)
-                continue
-            status = "solved"
-            break
-        A_out[:] = A
-        if not (A and lam.shape == (len(A),)):
-            return xu, lam, it, status
-        # x = x_u - P^-1 y, y = G_A' lambda: y_v = (Es (x) PvE)' lambda = PvE' wv per axis, so P_vv^-1 y_v =
-        # (PvE B^-1)' wv and Z'y_v = (PvE Z)' wv (both from the products above)
+            self.cols_of(A, 0)
+
+    def cols_of(self, J: list[int], at: int) -> None:
+        """K[:, J] into Kc[:, at:at + len(J)]: U S_b^-1 U_J' plus (Es Es_J') * K_pp[i, i_J] on the ZMP rows."""
+        if at + len(J) > self.cap:
+            self.cap = 2 * (at + len(J))
+            grown = np.empty((self.mall, self.cap))
+            grown[:, :at] = self.Kc[:, :at]
+            self.Kc = grown
+        Kc, US, U, Es, Kpp, idx, nz = self.Kc, self.US, self.U, self.Es, self.Kpp, self.idx, self.nz
+        if len(J) == 1:
+            j = J[0]
+            c = Kc[:, at]
+            np.matmul(US, U[j], out=c)
+            if j < nz:
+                c[:nz] += (Es @ Es[j]) * Kpp[idx[j]][idx]
+            return
+        Ja = np.asarray(J, dtype=np.intp)
+        blk = Kc[:, at:at + len(J)]
+        np.matmul(US, U[Ja].T, out=blk)
+        zj = Ja < nz
+        if zj.any():
+            Jz = Ja[zj]
+            blk[:nz, zj] += (Es @ Es[Jz].T) * Kpp[idx[Jz]][:, idx].T   # K_pp symmetric
+
+    def x_of(self, A: list[int], lam: np.ndarray) -> np.ndarray:
+        """x = x_u - P^-1 y, y = G_A' lambda: y_v = (Es (x) PvE)' lambda = PvE' wv per axis, so P_vv^-1 y_v =
+        (PvE B^-1)' wv and Z'y_v = (PvE Z)' wv (both from the products of the setup)."""
+        hk, k, nbd, c1, nz, idx, Es = self.hk, self.k, self.nbd, self.c1, self.nz, self.idx, self.Es
         Aa = np.asarray(A, dtype=np.intp)
-        yb = Gb[Aa].T @ lam
-        wv = np.zeros((2, H))
+        yb = self.Gb[Aa].T @ lam
+        wv = np.zeros((2, self.H))
         za = Aa < nz
         if za.any():
             ia, la = idx[Aa[za]], lam[za]
             np.add.at(wv[0], ia, la * Es[Aa[za], 0])
             np.add.at(wv[1], ia, la * Es[Aa[za], 1])
-        PvZ = BR[hk:]                                                      # PvE [Z_x, ., Z_y, .] (H rows)
-        w2 = Sb_inv @ (yb - PvZ[:, :nbd].T @ wv[0] - PvZ[:, c1:c1 + nbd].T @ wv[1])
-        By = wv @ BM[hk:]                                                  # (2, hk): B^-1 PvE' wv per axis
-        x = xu.copy()
-        x[:hk] -= By[0] - Zx @ w2
-        x[hk:k] -= By[1] - Zy @ w2
+        PvZ = self.BR[hk:]                                                 # PvE [Z_x, ., Z_y, .] (H rows)
+        w2 = self.Sb_inv @ (yb - PvZ[:, :nbd].T @ wv[0] - PvZ[:, c1:c1 + nbd].T @ wv[1])
+        By = wv @ self.BM[hk:]                                             # (2, hk): B^-1 PvE' wv per axis
+        x = self.xu.copy()
+        x[:hk] -= By[0] - self.Zx @ w2
+        x[hk:k] -= By[1] - self.Zy @ w2
         x[k:] -= w2
-        return x, lam, it, status
+        return x
 
-    def solve(self, problem: Problem, keys: Sequence[Hashable] | np.ndarray | None = None) -> BackendResult:
-        """Solve ``problem`` (no equality rows; P[:k, :k] must equal ``P_vv``, checked). ``keys``:
-        one hashable per row of G (e.g. (sample time, edge, sign)) to carry the active set from the
-        previous solve; without them the row indices are carried. The multipliers are returned in
-        qpsolvers' convention (z >= 0 for G x <= h; z_box = z_ub - z_lb)."""
-        t0 = time.perf_counter()
-        if problem.A is not None:
-            raise ValueError("ActiveSetMPC handles inequality-constrained problems only (problem.A must be None)")
-        if self.kernel is not None and (keys is None or isinstance(keys, np.ndarray)):
-            fast = self._solve_fast(problem, keys, t0)
-            if fast is not None:
-                return fast
-        P = Problem.dense_of(problem.P)
-        assert P is not None  # P is never None (Problem)
-        n, k = self.n, self.k
-        trusted = self.block_token is not None and problem.meta.get("P_vv_token") is self.block_token
-        if P.shape != (n, n) or not (trusted or np.array_equal(P[:k, :k], self.P_vv)):
-            raise ValueError("ActiveSetMPC: problem.P[:k, :k] differs from the factored block P_vv")
+class _RowSet:
+    """The rows of one problem for :meth:`ActiveSetMPC.solve`: G x <= h, then the finite bounds as rows
+    -x_i <= -lb_i, x_i <= ub_i (``hall`` their right-hand sides); ``row(j)``, the residuals G x - h of every
+    row and the carry-over key of row j."""
+
+    def __init__(self, problem: Problem, n: int, keys: Sequence[Hashable] | np.ndarray | None) -> None:
         G_or_none, h_or_none = Problem.dense_of(problem.G), problem.h
         # no rows: G (0, n), h (0,) (G and h come together; neither is read then: m = 0)
-        G = np.zeros((0, n)) if G_or_none is None else G_or_none
-        h = np.zeros(0) if h_or_none is None else h_or_none
+        self.G = G = np.zeros((0, n)) if G_or_none is None else G_or_none
+        self.h = h = np.zeros(0) if h_or_none is None else h_or_none
         m = G.shape[0]
+        self.n, self.m, self.keys = n, m, keys
         if keys is not None and len(keys) != m:
             raise ValueError(f"keys must hold one entry per row of G ({m}), got {len(keys)}")
-        # bounds as rows: -x_i <= -lb_i, x_i <= ub_i
         b_parts = [(np.flatnonzero(np.isfinite(bound)), sgn, bound) for bound, sgn in
                    ((problem.lb, -1.0), (problem.ub, 1.0)) if bound is not None]
-        b_idx = [int(i) for ii, _, _ in b_parts for i in ii]
-        b_sgn = [sgn for ii, sgn, _ in b_parts for _ in ii]
+        self.b_idx = [int(i) for ii, _, _ in b_parts for i in ii]
+        self.b_sgn = [sgn for ii, sgn, _ in b_parts for _ in ii]
         b_rhs = [sgn * float(bound[i]) for ii, sgn, bound in b_parts for i in ii]
-        nb = len(b_idx)
-        b_idx_a, b_sgn_a, b_rhs_a = np.asarray(b_idx, int), np.asarray(b_sgn), np.asarray(b_rhs, float)
-        hall = np.concatenate([h if m else np.zeros(0), b_rhs_a])
-        zr = problem.meta.get("zmp_rows") if trusted else None
-        structured = (self._Kpp is not None and zr is not None and m >= len(zr[0]) and k < n
-                      and (nb == 0 or int(b_idx_a.min()) >= k))
-        if not structured:
-            self._border(P)
-            xu = -self._apply(problem.q)
+        self.nb = len(self.b_idx)
+        self.b_idx_a = np.asarray(self.b_idx, int)
+        self.b_sgn_a = np.asarray(self.b_sgn)
+        self.b_rhs_a = np.asarray(b_rhs, float)
+        self.hall = np.concatenate([h if m else np.zeros(0), self.b_rhs_a])
 
-        def row(j: int) -> np.ndarray:
-            if j < m:
-                return G[j]
-            g = np.zeros(n)
-            g[b_idx[j - m]] = b_sgn[j - m]
-            return g
+    def row(self, j: int) -> np.ndarray:
+        if j < self.m:
+            return self.G[j]
+        g = np.zeros(self.n)
+        g[self.b_idx[j - self.m]] = self.b_sgn[j - self.m]
+        return g
 
-        def residual(x: np.ndarray) -> np.ndarray:
-            r = np.empty(m + nb)
-            if m:
-                np.subtract(G @ x, h, out=r[:m])
-            if nb:
-                r[m:] = b_sgn_a * x[b_idx_a] - b_rhs_a
-            return r
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        m, nb = self.m, self.nb
+        r = np.empty(m + nb)
+        if m:
+            np.subtract(self.G @ x, self.h, out=r[:m])
+        if nb:
+            r[m:] = self.b_sgn_a * x[self.b_idx_a] - self.b_rhs_a
+        return r
 
-        def key_of(j: int) -> Hashable:
-            if j >= m:
-                return ("bound", b_idx[j - m], b_sgn[j - m])
-            if keys is None:
-                return j
-            if isinstance(keys, np.ndarray):
-                return int(keys[j])
-            return keys[j]
-
-        A: list[int] = []
-        coded = isinstance(keys, np.ndarray)
-        if isinstance(keys, np.ndarray) and self._active:  # integer row codes (row_codes): one vectorised match
-            codes = [a for a in self._active if not isinstance(a, tuple)]
-            if codes and m:
-                A = _rows_of_codes(keys, codes)
-        where = dict(zip(keys, range(m))) if (keys is not None and self._active and not coded) else {}
-        for key in self._active:  # the previous active rows that exist in this problem
-            if isinstance(key, tuple) and key and key[0] == "bound":
-                j = next((m + i for i in range(nb) if (b_idx[i], b_sgn[i]) == key[1:]), None)
-            elif coded:
-                continue
-            elif keys is None:
-                j = key if isinstance(key, int) and key < m else None
-            else:
-                j = where.get(key)
-            if j is not None and j not in A:
-                A.append(j)
-        if structured:
-            x, lam, it, status = self._dual_loop(P, problem.q, G, hall, b_idx_a, b_sgn_a, zr, A)
-        else:
-            x, lam, it, status = xu, np.zeros(0), 0, "max_iter"
-        # working set: rows GA and W = GA P^-1 (P^-1 symmetric: the rows P^-1 g_j)
-        GA = [row(j) for j in A] if not structured else []
-        W = list(self._apply(np.array(GA).T).T) if (A and not structured) else []
-        while not structured and it < self.max_iter:
-            it += 1
-            if A:
-                Ga, Wa = np.array(GA), np.array(W)
-                S = Wa @ Ga.T
-                try:
-                    lam = np.linalg.solve(S, Ga @ xu - hall[A])
-                except np.linalg.LinAlgError:
-                    A.pop(), GA.pop(), W.pop()  # a dependent row entered: drop it and continue
-                    continue
-                j = int(np.argmin(lam))
-                if lam[j] < 0.0:
-                    A.pop(j), GA.pop(j), W.pop(j)
-                    continue
-                x = xu - Wa.T @ lam
-            else:
-                x, lam = xu, np.zeros(0)
-            r = residual(x)
-            j = int(np.argmax(r))
-            if r[j] > self.tol and j not in A:
-                g = row(j)
-                A.append(j)
-                GA.append(g)
-                W.append(self._apply(g))
-                continue
-            status = "solved"
-            break
-        if status != "solved":
-            # the loop cycles (it can from a poor start; the carried active set is rarely poor): the
-            # dual method of Goldfarb and Idnani (quadprog), which terminates, on the same P with the
-            # constant-block factor; its active rows (|G x - h| <= 1e-9) start the next cycle
-            from zmpmpc.qp.backends import quadprog_backend
-
-            if self._factor is None:
-                self._factor = quadprog_backend.BorderedFactor(self.P_vv, n)
-            raw = quadprog_backend.solve_factorized(problem, self._factor)
-            if raw.x is not None:
-                r = residual(raw.x)
-                self._active = [key_of(j) for j in np.flatnonzero(np.abs(r) <= 1e-9).tolist()]
-            else:
-                self._active = []
-            self.last_iterations = it
-            self.fallbacks += 1
-            raw.solve_time_s = time.perf_counter() - t0
-            raw.solver_status = f"{raw.solver_status} after {it} active-set iterations"
-            return raw
-        self._active = [key_of(j) for j in A]
-        self.last_iterations = it
-        z_all = np.zeros(m + nb)
-        if A and lam.shape == (len(A),):
-            z_all[A] = lam
-        z_box = None
-        if problem.lb is not None or problem.ub is not None:
-            z_box = np.zeros(n)
-            if nb:
-                np.add.at(z_box, b_idx, np.asarray(b_sgn) * z_all[m:])
-        return BackendResult(x=np.array(x), y=None, z=z_all[:m] if m else None, z_box=z_box, status=status,
-                             solver_status=f"{status} ({it} iterations, {len(A)} active)",
-                             solve_time_s=time.perf_counter() - t0, iterations=it)
-
+    def key_of(self, j: int) -> Hashable:
+        m, keys = self.m, self.keys
+        if j >= m:
+            return ("bound", self.b_idx[j - m], self.b_sgn[j - m])
+        if keys is None:
+            return j
+        if isinstance(keys, np.ndarray):
+            return int(keys[j])
+        return keys[j]
 
 def row_keys(inp, t_index: int, footstep: bool = True) -> list[tuple]:
     """Row keys of :func:`zmpmpc.formulations.mpc.build_problem`'s G for the active-set carry-over:
