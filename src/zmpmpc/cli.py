@@ -30,6 +30,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "zmpmpc.commands.validate",
     "zmpmpc.commands.bench",
     "zmpmpc.commands.walk",
+    "zmpmpc.commands.model",
 )
 
 _RST = (

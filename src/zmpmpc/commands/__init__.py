@@ -119,5 +119,18 @@ def _terrain_presets() -> Iterable[str]:
     return list(PRESETS)
 
 
+def add_foot_arguments(p: Any, note: str = "") -> None:
+    """``--foot`` and ``--contact``: the MuJoCo robot's foot and contact presets
+    (``WalkConfig.foot``, ``WalkConfig.contact``; :mod:`zmpmpc.plants.hrp2.model.hrp2_params`, numpy only)."""
+    from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+
+    p.add_argument("--foot", default="rigid", choices=tuple(FOOT_PRESETS),
+                   help=f"foot of the MuJoCo robot: rigid, the JSK-like stiff bush or the LAAS HRP-2 compliant "
+                        f"bush{note} (default: %(default)s; docs/model.md)")
+    p.add_argument("--contact", default="rigid", choices=tuple(CONTACT_PRESETS),
+                   help=f"sole-ground contact of the MuJoCo robot: rigid, rubber (~1 mm) or carpet (~3 mm){note} "
+                        f"(default: %(default)s)")
+
+
 #: the names of :func:`zmpmpc.plants.hrp2.sim.preset`, for ``--terrain`` options
 TERRAIN_CHOICES = LazyChoices(_terrain_presets, fallback=("flat", "edge14", "edge28", "complex"))

@@ -25,6 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         f"--short {DemoScenario.short().push_bw:g}; 0 = none)")
     p.add_argument("--push-direction", default="forward", choices=("forward", "backward", "outward", "inward"),
                    help="push direction relative to the stance foot (default: %(default)s)")
+    from zmpmpc.commands import add_foot_arguments
+
+    add_foot_arguments(p)
     p.add_argument("--short", action="store_true", help="a shorter scenario (3 forward steps, 1 sideways cycle)")
     p.add_argument("--no-video", action="store_true", help="skip the MP4")
     p.add_argument("--view", action="store_true", help="show the MuJoCo viewer while walking (needs a display)")
@@ -45,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     if args.push is not None:
         changes["push_bw"] = args.push
     sc = replace(sc, **changes)
-    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view)
+    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view,
+                 foot=args.foot, contact=args.contact)
     print(f"{'fell' if s['fell'] else 'walked'}: {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s; "
           f"{len(s['position_changes'])} footstep changes, {len(s['duration_changes'])} duration changes")
     return 0

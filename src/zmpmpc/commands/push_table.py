@@ -39,6 +39,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.studies.bound, LIPM only), "
                         "their percentages and bound_fraction.png")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    from zmpmpc.commands import add_foot_arguments
+
+    add_foot_arguments(p, note=", --plant mujoco only")
     p.set_defaults(run=run)
 
 
@@ -50,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.plant != "mujoco" and (args.foot, args.contact) != ("rigid", "rigid"):
+        raise ValueError(f"--foot {args.foot} --contact {args.contact}: only with --plant mujoco")
     if args.tol is not None and not args.tol > 0:
         raise ValueError(f"--tol must be > 0, got {args.tol}")
     rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
@@ -66,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows, plant=args.plant, bound=args.bound)
+                                    adjusters=rows, plant=args.plant, bound=args.bound,
+                                    foot=args.foot, contact=args.contact)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

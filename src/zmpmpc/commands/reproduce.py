@@ -38,6 +38,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--terrain", default=None, choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="robot figures: walk the experiment's plan over this terrain preset instead of its own "
                         "(e.g. fig11_14mm, fig13_28mm, complex: the paper's heights): %(choices)s")
+    from zmpmpc.commands import add_foot_arguments
+
+    add_foot_arguments(p, note=", robot figures only")
     p.set_defaults(run=run)
 
 
@@ -67,8 +70,10 @@ def run(args: argparse.Namespace) -> int:
         if name in ROBOT_FIGURES:
             out = pathlib.Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
+            wc = {} if (args.foot, args.contact) == ("rigid", "rigid") else {"foot": args.foot, "contact": args.contact}
             numbers = importlib.import_module(FIGURES[name]).make(
-                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain)
+                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain,
+                walk_config=wc or None)
             (out / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True, default=float) + "\n")
             bar.write(f"{name}: " + ", ".join(
                 f"{c} {'fell at %.1f s' % r['t_end_s'] if r['fell'] else 'walked'}"

@@ -15,7 +15,7 @@ from pathlib import Path
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("walk", help="walk the HRP-2-class model in MuJoCo (pattern -> PlaCo IK -> servos)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    from zmpmpc.commands import TERRAIN_CHOICES  # the names are listed (imported) only by walk --help / walk
+    from zmpmpc.commands import TERRAIN_CHOICES, add_foot_arguments  # the names are imported only by walk --help / walk
 
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="terrain preset of zmpmpc.plants.hrp2.sim.preset: %(choices)s (default: %(default)s)")
@@ -33,6 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--push-start", type=float, default=2.65, help="push start, walking-loop time [s]")
     p.add_argument("--push-duration", type=float, default=0.1, help="push duration [s]")
     p.add_argument("--push-direction", type=float, default=0.0, help="push direction [deg], 0 = forward")
+    add_foot_arguments(p)
     p.add_argument("--out", default="out/walk", help="output directory")
     p.add_argument("--mp4", action="store_true", help="also render an MP4 (slow)")
     p.set_defaults(run=run)
@@ -54,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     pushes: tuple[Push, ...] = ()
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
-    cfg = WalkConfig.of(regenerate=not args.offline, estimator=args.estimator)
+    cfg = WalkConfig.of(regenerate=not args.offline, estimator=args.estimator, foot=args.foot, contact=args.contact)
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -104,7 +105,7 @@ def _render(plan, args, cfg, pushes, path: Path) -> None:
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
     from zmpmpc.plants.hrp2.adapter import walk
 
-    sim = Hrp2Sim(terrain=preset(args.terrain))
+    sim = Hrp2Sim(terrain=preset(args.terrain), foot=cfg.foot, contact=cfg.contact)
     renderer = mujoco.Renderer(sim.model, 480, 640)
     frames = []
     orig_step = sim.step

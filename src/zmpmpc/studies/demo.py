@@ -98,9 +98,10 @@ def demo_plan(sc: DemoScenario) -> FootstepPlan:
 
 def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster: str = "all",
              video: bool = True, view: bool = False, progress: bool = True,
-             log: Callable[[str], None] = print) -> dict[str, Any]:
+             log: Callable[[str], None] = print, foot: str = "rigid", contact: str = "rigid") -> dict[str, Any]:
     """Walk the scenario, write the plot, the video and ``summary.json`` into ``out_dir``; return
-    the summary. ``view`` shows the MuJoCo viewer while it walks (needs a display)."""
+    the summary. ``view`` shows the MuJoCo viewer while it walks (needs a display). ``foot``,
+    ``contact``: the robot's foot and contact presets (``WalkConfig.foot``, ``WalkConfig.contact``)."""
     from zmpmpc.studies.push_table import make_adjuster
     from zmpmpc.studies.scenarios import PushSpec
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
@@ -115,8 +116,8 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
     if sc.push_bw > 0:
         spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
         pushes.append(robot_push(spec, plan))
-    sim = Hrp2Sim(terrain=preset(sc.terrain))
-    cfg = WalkConfig()
+    cfg = WalkConfig() if (foot, contact) == ("rigid", "rigid") else WalkConfig.of(foot=foot, contact=contact)
+    sim = Hrp2Sim(terrain=preset(sc.terrain), foot=cfg.foot, contact=cfg.contact)
     t_total = plan.t_end + cfg.settle_time
     n_ticks = int(math.floor((t_total - plan.t0) / sim.dt + 1e-9)) + 1
     hooks: list[Callable[[int, float], None]] = []
@@ -177,7 +178,7 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
             h(k, t)
 
     res = walk(plan, make_adjuster(adjuster) if adjuster != "offline" else "none",
-               config=cfg if adjuster != "offline" else WalkConfig.of(regenerate=False),
+               config=cfg if adjuster != "offline" else WalkConfig.of(regenerate=False, foot=foot, contact=contact),
                pushes=pushes, sim=sim, on_tick=on_tick)
     if bar is not None:
         bar.update(bar.total - bar.n) if res.survived else None

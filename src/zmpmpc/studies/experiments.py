@@ -271,7 +271,8 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     plan = exp.plan(short)
     terrain_name = exp.terrain if terrain is None else terrain
     terrain = preset(terrain_name)
-    sim = Hrp2Sim(terrain=terrain)
+    wc = dict(walk_config or {})
+    sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
     bar = None

@@ -111,6 +111,9 @@ class Cell:
     tol: float = 0.005
     duration_fraction: float = 0.1
     plant: str = "lipm"
+    #: the MuJoCo robot's foot and contact presets (``WalkConfig.foot``, ``.contact``; rigid on the LIPM)
+    foot: str = "rigid"
+    contact: str = "rigid"
 
 
 @dataclass
@@ -198,7 +201,12 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
         from zmpmpc.studies.robot_push import survives_on_robot
 
         adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
-        res = survives_on_robot(cell, fraction_bw, adjuster)
+        config = None
+        if (cell.foot, cell.contact) != ("rigid", "rigid"):
+            from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+            config = WalkConfig.of(contact_log_every=0, foot=cell.foot, contact=cell.contact)
+        res = survives_on_robot(cell, fraction_bw, adjuster, config=config)
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
             strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
@@ -216,7 +224,7 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
-    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction)
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.foot, cell.contact)
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -253,10 +261,21 @@ def grid(
     tol: float = 0.005,
     upper: float = 1.5,
     plant: str = "lipm",
+    foot: str = "rigid",
+    contact: str = "rigid",
 ) -> list[Cell]:
-    """All cells of a table (directions x phases x configurations) on ``plant``."""
+    """All cells of a table (directions x phases x configurations) on ``plant`` (``foot``, ``contact``:
+    the MuJoCo robot's presets, only with ``plant='mujoco'``)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+
+    if foot not in FOOT_PRESETS or contact not in CONTACT_PRESETS:
+        raise ValueError(f"foot must be one of {', '.join(FOOT_PRESETS)} and contact one of "
+                         f"{', '.join(CONTACT_PRESETS)}, got foot={foot!r}, contact={contact!r}")
+    if plant != "mujoco" and (foot, contact) != ("rigid", "rigid"):
+        raise ValueError(f"foot={foot!r}, contact={contact!r}: the foot and contact presets need plant 'mujoco', "
+                         f"got {plant!r}")
     positive("tol", tol)
     positive("upper", upper)
     for d in directions:
@@ -271,13 +290,15 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
-            for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, foot=foot, contact=contact)
+            for d in directions for p in phases for a in adjusters]
 
 
 def _cell_key(c: Cell | dict) -> str:
-    """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
+    """One cell's identity in a checkpoint (every field of :class:`Cell`; ``foot`` and ``contact`` only
+    when not ``'rigid'``, so checkpoints written before those fields existed still resume)."""
     d = asdict(c) if isinstance(c, Cell) else c
+    d = {k: v for k, v in d.items() if not (k in ("foot", "contact") and v == "rigid")}
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
 
 
@@ -507,6 +528,8 @@ def push_table(
     adjusters: Sequence[str] | None = None,
     plant: str = "lipm",
     bound: bool = False,
+    foot: str = "rigid",
+    contact: str = "rigid",
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
@@ -514,7 +537,8 @@ def push_table(
     bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
     Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
     the same folder skips those cells (resume after Ctrl-C or a killed worker).
-    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
+    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only). ``foot``, ``contact``: the
+    MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
@@ -524,9 +548,10 @@ def push_table(
     upper = MUJOCO_UPPER if robot else 1.5
     if quick:
         cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
-                     upper=upper, plant=plant)
+                     upper=upper, plant=plant, foot=foot, contact=contact)
     else:
-        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant)
+        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant,
+                     foot=foot, contact=contact)
     gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
             else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
@@ -534,6 +559,8 @@ def push_table(
         "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
         "gait": gait, "adjusters": list(rows),
     }
+    if (foot, contact) != ("rigid", "rigid"):
+        meta.update(foot=foot, contact=contact)
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
     out_dir = pathlib.Path(out_dir)

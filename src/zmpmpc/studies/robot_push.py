@@ -42,14 +42,17 @@ def robot_push(spec: Any, plan: Any) -> Any:
     return Push(magnitude=mag, direction=d, duration=float(f.duration), start=float(f.t))
 
 
-def _sim_and_ik() -> tuple[Any, Any]:
-    if "sim" not in _CACHE:
-        from zmpmpc.plants.hrp2.sim import Hrp2Sim
+def _sim_and_ik(foot: str = "rigid", contact: str = "rigid") -> tuple[Any, Any]:
+    key = "sim" if (foot, contact) == ("rigid", "rigid") else f"sim_{foot}_{contact}"
+    if "ik" not in _CACHE:
         from zmpmpc.plants.hrp2.ik import WholeBodyIK
 
-        _CACHE["sim"] = Hrp2Sim()
         _CACHE["ik"] = WholeBodyIK()
-    return _CACHE["sim"], _CACHE["ik"]
+    if key not in _CACHE:
+        from zmpmpc.plants.hrp2.sim import Hrp2Sim
+
+        _CACHE[key] = Hrp2Sim(foot=foot, contact=contact)
+    return _CACHE[key], _CACHE["ik"]
 
 
 def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any = None) -> Any:
@@ -66,6 +69,6 @@ def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any 
         from zmpmpc.control.config import route_settings
 
         cfg = route_settings(cfg, {"regenerate": False})
-    sim, ik = _sim_and_ik()
+    sim, ik = _sim_and_ik(cfg.foot, cfg.contact)
     pushes = [robot_push(spec, plan)] if fraction_bw > 0 else []
     return walk(plan, "none" if offline else adjuster, config=cfg, pushes=pushes, sim=sim, ik=ik)

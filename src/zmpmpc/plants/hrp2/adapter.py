@@ -164,6 +164,11 @@ class WalkConfig(RunConfig):
             state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
             current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
             (default), 0 = from the reference (the stabiliser alone sees the error).
+        foot: the foot preset of the simulated robot (``zmpmpc.plants.hrp2.model.hrp2_params.FOOT_PRESETS``):
+            ``'rigid'`` (default, the committed model), ``'stiff'`` (JSK's bush), ``'compliant'`` (the
+            HRP-2 bush of LAAS's estimator); docs/model.md.
+        contact: the sole-ground contact preset (``CONTACT_PRESETS``): ``'rigid'`` (default),
+            ``'rubber'`` (a rubber sole pad, about 1 mm of give), ``'carpet'`` (carpet tiles, about 3 mm).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -197,10 +202,18 @@ class WalkConfig(RunConfig):
     ik_iterations: int = 1
     swing_hard: bool = True
     contact_log_every: int = 10
+    foot: str = "rigid"
+    contact: str = "rigid"
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
             raise ValueError(f"WalkConfig.controller must be a ControllerConfig, got {self.controller!r}")
+        from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+
+        if self.foot not in FOOT_PRESETS:
+            raise ValueError(f"WalkConfig.foot must be one of {', '.join(FOOT_PRESETS)}, got {self.foot!r}")
+        if self.contact not in CONTACT_PRESETS:
+            raise ValueError(f"WalkConfig.contact must be one of {', '.join(CONTACT_PRESETS)}, got {self.contact!r}")
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         if not 0.0 <= self.estimator_gain <= 1.0:
@@ -252,8 +265,12 @@ class Hrp2Adapter:
                 raise ValueError(f"pushes must be zmpmpc.plants.hrp2.sim.Push objects, got {type(p).__name__}")
         self.pushes = tuple(pushes)
         if sim is None:
-            sim = Hrp2Sim(terrain=terrain)
+            sim = Hrp2Sim(terrain=terrain, foot=config.foot, contact=config.contact)
         else:
+            got = (getattr(sim, "foot", "rigid"), getattr(sim, "contact", "rigid"))
+            if got != (config.foot, config.contact):
+                raise ValueError(f"sim: built with foot={got[0]!r}, contact={got[1]!r}, but the config has "
+                                 f"foot={config.foot!r}, contact={config.contact!r}")
             sim.reset()
         self.sim = sim
         self.ik = ik if ik is not None else WholeBodyIK(iterations=config.ik_iterations, swing_hard=config.swing_hard)

@@ -15,6 +15,7 @@ Pure python + numpy + :mod:`xml.etree.ElementTree`; the output is deterministic.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 import xml.etree.ElementTree as ET
@@ -91,9 +92,35 @@ def half_sitting_qpos(p: Hrp2Params) -> np.ndarray:
     return np.concatenate([-mid, [1.0, 0.0, 0.0, 0.0], q])
 
 
-def mjcf_string(p: Hrp2Params | None = None) -> str:
-    """The MJCF document."""
+#: the bush joints of a foot (``foot != "rigid"``), in the order MuJoCo applies them: a slide along
+#: the sensor frame's z, then roll about x, then pitch about y, anchored at the sole centre
+BUSH_AXES = (("Z", "slide", (0.0, 0.0, 1.0)), ("R", "hinge", (1.0, 0.0, 0.0)), ("P", "hinge", (0.0, 1.0, 0.0)))
+
+
+def bush_joint_names(side: str) -> tuple[str, str, str]:
+    """The bush joint names of the ``"R"`` or ``"L"`` foot: ``RLEG_BUSH_Z``, ``_R``, ``_P``."""
+    return tuple(f"{side}LEG_BUSH_{a}" for a, _, _ in BUSH_AXES)  # type: ignore[return-value]
+
+
+def ft_body_name(side: str) -> str:
+    """The massless body of the F/T sensor above the bush (``foot != "rigid"``): ``RLEG_FT``, ``LLEG_FT``."""
+    return f"{side}LEG_FT"
+
+
+def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str = "rigid") -> str:
+    """The MJCF document. ``foot`` (:data:`~zmpmpc.plants.hrp2.model.hrp2_params.FOOT_PRESETS`):
+    ``"rigid"`` is the committed model; otherwise each sole body hangs below a massless F/T body
+    (``RLEG_FT``, at the rigid model's sole frame, holding the ``rf_ft`` site: the sensor sits above
+    the bush as on HRP-2) through the three bush joints (:data:`BUSH_AXES`, MuJoCo joint stiffness,
+    damping, springref 0 and armature). ``contact``
+    (:data:`~zmpmpc.plants.hrp2.model.hrp2_params.CONTACT_PRESETS`) sets the soles' and the ground's
+    solref/solimp. With both ``"rigid"`` the text is the committed ``hrp2.xml``."""
+    bush = hp.foot_bush(foot)
     p = (p or hp.default_params()).validate()
+    if contact != "rigid":
+        p = dataclasses.replace(p, contact=hp.contact_params(contact, p.contact)).validate()
+    else:
+        hp.contact_params(contact)  # validates the name
     lk = hp.links(p)
     c = p.contact
     root = ET.Element("mujoco", model=p.name)
@@ -148,6 +175,7 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
     straight = hp.forward_kinematics(np.zeros(len(hp.JOINT_NAMES)), p)
     trunk_z = -straight[hp.RIGHT_FOOT][0][2]  # standing straight on the floor at q = 0
     for link in lk:
+        sites = link.sites
         if link.parent is None:
             b = ET.SubElement(world, "body", name=link.name, pos=_v((0.0, 0.0, trunk_z)))
             ET.SubElement(b, "freejoint", name="root")
@@ -155,6 +183,17 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
             ET.SubElement(bodies[link.parent], "site", name=link.name, pos=_v(link.origin),
                           size="0.01", rgba="1 0.2 0.2 1", group="3")
             continue
+        elif bush is not None and link.name in (hp.RIGHT_FOOT, hp.LEFT_FOOT):  # the sole below the bush
+            side = "R" if link.name == hp.RIGHT_FOOT else "L"
+            ftb = ET.SubElement(bodies[link.parent], "body", name=ft_body_name(side), pos=_v(link.origin))
+            for name, pos in link.sites:  # the F/T site above the bush
+                ET.SubElement(ftb, "site", name=name, pos=_v(pos), size="0.01", rgba="1 0.6 0 1", group="3")
+            b = ET.SubElement(ftb, "body", name=link.name)
+            for jn, (_, kind, axis), k, dmp, arm in zip(bush_joint_names(side), BUSH_AXES, bush.stiffness,
+                                                        bush.damping, bush.armature):
+                ET.SubElement(b, "joint", name=jn, type=kind, axis=_v(axis), limited="false", stiffness=_f(k),
+                              damping=_f(dmp), springref="0", armature=_f(arm))
+            sites = ()
         else:
             b = ET.SubElement(bodies[link.parent], "body", name=link.name)
             if any(link.origin):
@@ -169,7 +208,7 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
                           range=_v((link.lower, link.upper)), armature=_f(link.servo.armature))
         for i, s in enumerate(link.shapes):
             _mj_geom(b, s, f"{link.name}_{s.role}{i}")
-        for name, pos in link.sites:
+        for name, pos in sites:
             ET.SubElement(b, "site", name=name, pos=_v(pos), size="0.01", rgba="1 0.6 0 1", group="3")
 
     act = ET.SubElement(root, "actuator")
@@ -194,8 +233,13 @@ def mjcf_string(p: Hrp2Params | None = None) -> str:
         ET.SubElement(sen, "jointvel", name=f"dq_{j}", joint=j)
 
     qpos = half_sitting_qpos(p)
+    key_qpos = qpos
+    if bush is not None:  # the bush joints at rest after each leg's joints (MuJoCo's depth-first order)
+        n_leg = 6
+        key_qpos = np.concatenate([qpos[:7 + n_leg], np.zeros(3), qpos[7 + n_leg:7 + 2 * n_leg], np.zeros(3),
+                                   qpos[7 + 2 * n_leg:]])
     kf = ET.SubElement(root, "keyframe")
-    ET.SubElement(kf, "key", name="half_sitting", qpos=_v(qpos), ctrl=_v(qpos[7:]))
+    ET.SubElement(kf, "key", name="half_sitting", qpos=_v(key_qpos), ctrl=_v(qpos[7:]))
     return _finish(root)
 
 

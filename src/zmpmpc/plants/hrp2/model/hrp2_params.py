@@ -231,6 +231,83 @@ class Contact:
 
 
 @dataclass(frozen=True)
+class FootBush:
+    """The rubber bush between the ankle and the sole, as three passive MJCF joints of the sole
+    body (a vertical slide, then roll about x, then pitch about y, all anchored at the sole centre
+    on the ground, in the sensor frame above the bush), each a spring-damper
+    tau_i = -k_i q_i - b_i q_i' (MuJoCo joint ``stiffness``, ``damping``, ``springref = 0``).
+
+    Attributes (each a (vertical, roll, pitch) triple):
+        stiffness: k [N/m, N m/rad, N m/rad].
+        damping: b [N s/m, N m s/rad, N m s/rad].
+        armature: added inertia of the bush's own degrees of freedom [kg, kg m^2, kg m^2] [OURS].
+            The sole plate alone (0.2 kg, 3.2e-4 / 7.9e-4 kg m^2 about the joint) would put the sole's
+            own mode on the bush, omega = sqrt(k / (m + armature)), at omega dt = 0.45 (vertical) and
+            0.87-1.37 (roll, pitch) for ``compliant`` at 1 ms, and 2.2 / 1.8-2.8 for ``stiff``. Measured
+            (docs/model.md, the standing robot at 1 ms): ``compliant`` with omega dt = 0.21 still
+            rocks the sole at 25 Hz (a numerical limit cycle, +-70 mm of ZMP, which 0.5 ms steps do
+            not show); omega dt <= 0.15 is quiet, so (1.0 kg, 0.03, 0.03 kg m^2) gives 0.18, 0.14, 0.14.
+            ``stiff`` (little damping) is quiet at (11 kg, 0.028, 0.028): 0.30, 0.29, 0.29.
+            The armature acts only on the relative motion of the sole and the ankle (a diagonal entry
+            of the mass matrix), not on the robot's weight or the static deflection; against the
+            robot on its bush (58 kg, about 38 kg m^2 about the sole) it is small.
+    """
+
+    stiffness: tuple[float, float, float]
+    damping: tuple[float, float, float]
+    armature: tuple[float, float, float]
+
+    def omega_dt(self, sole_mass: float, sole_inertia: tuple[float, float], dt: float) -> tuple[float, ...]:
+        """omega_i dt of the sole's own bush modes, omega_i = sqrt(k_i / (m_i + armature_i)),
+        with m_i = (sole mass, roll and pitch inertia of the sole about the joint anchor)."""
+        ms = (sole_mass, sole_inertia[0], sole_inertia[1])
+        return tuple(math.sqrt(k / (m + a)) * dt for k, m, a in zip(self.stiffness, ms, self.armature))
+
+
+#: The foot presets (``WalkConfig.foot``, ``--foot``): ``rigid`` = no bush (the committed model);
+#: ``stiff`` = JSK's Choreonoid bushes (about 1e6 N/m, 2.5e3 N m/rad, 1e3 N s/m, 2.5 N m s/rad,
+#: start-jsk/rtmros_choreonoid JAXONCustomizer.cpp) [PUB "Foot compliance"]; ``compliant`` = the HRP-2
+#: flexibility of LAAS's state-observation estimator (40 kN/m, 600 N m/rad, 600 N s/m,
+#: 60 N m s/rad, tools/hrp2.hpp) [PUB "Foot compliance"]. Armatures [OURS], see :class:`FootBush`.
+FOOT_PRESETS: dict[str, FootBush | None] = {
+    "rigid": None,
+    "stiff": FootBush(stiffness=(1.0e6, 2.5e3, 2.5e3), damping=(1.0e3, 2.5, 2.5), armature=(11.0, 0.028, 0.028)),
+    "compliant": FootBush(stiffness=(4.0e4, 600.0, 600.0), damping=(600.0, 60.0, 60.0),
+                          armature=(1.0, 0.03, 0.03)),
+}
+
+#: The contact presets (``WalkConfig.contact``, ``--contact``): MuJoCo soft-contact parameters of the
+#: soles and the ground (floor and tiles) [OURS]. ``rigid`` = the committed model's (about 0.02 mm
+#: of sinking standing on both feet); ``rubber`` = a rubber sole pad on a hard floor (about 0.5 mm),
+#: ``carpet`` = the paper's carpet tiles (about 2 mm); measured and checked in docs/model.md and
+#: tests/test_foot_bush.py. MuJoCo's soft contact at rest is a linear spring per contact point:
+#: f_i = K d^2 r_i / ((1 - d) A_ii) for solref (T, zeta) (K = 1 / (d^2 T^2 zeta^2)), impedance d
+#: (solimp with d0 = dwidth) and A_ii the inverse inertia the contact sees, so the sinking r grows
+#: with the load and with T^2 (1 - d).
+CONTACT_PRESETS: dict[str, tuple[tuple[float, float], tuple[float, float, float]]] = {
+    "rigid": ((0.005, 1.0), (0.95, 0.99, 0.001)),
+    "rubber": ((0.011, 1.0), (0.7, 0.7, 0.001)),
+    "carpet": ((0.0185, 1.0), (0.6, 0.6, 0.001)),
+}
+
+
+def foot_bush(foot: str) -> FootBush | None:
+    """The :data:`FOOT_PRESETS` entry ``foot`` (``None`` = rigid); ValueError naming the field."""
+    if foot not in FOOT_PRESETS:
+        raise ValueError(f"foot={foot!r}: must be one of {', '.join(FOOT_PRESETS)}")
+    return FOOT_PRESETS[foot]
+
+
+def contact_params(contact: str, base: "Contact | None" = None) -> "Contact":
+    """The :class:`Contact` of preset ``contact`` (``base``'s friction and thickness, the preset's
+    solref and solimp); ValueError naming the field."""
+    if contact not in CONTACT_PRESETS:
+        raise ValueError(f"contact={contact!r}: must be one of {', '.join(CONTACT_PRESETS)}")
+    solref, solimp = CONTACT_PRESETS[contact]
+    return dataclasses.replace(base if base is not None else Contact(), solref=solref, solimp=solimp)
+
+
+@dataclass(frozen=True)
 class SimOptions:
     """MuJoCo options [OURS]: the paper's 1 ms control cycle for the stabiliser."""
 

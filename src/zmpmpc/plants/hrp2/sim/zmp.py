@@ -96,7 +96,7 @@ def measured_zmp(sim: "Hrp2Sim", z0: float | None = None, compensate_sole: bool 
     fz = {}
     for foot in ("right", "left"):
         f_s, t_s = sim.ft(foot)
-        pos, rot = sim.foot_pose(foot)
+        pos, rot = sim.ft_pose(foot)  # the wrench's frame (above the bush, if any)
         if compensate_sole:
             m_s, c_s = sim.sole_plate(foot)
             w = rot.T @ np.array([0.0, 0.0, m_s * 9.81])  # plate weight (reversed), sole frame
