@@ -194,3 +194,46 @@ def test_model_check_command(capsys, monkeypatch):
     assert main(["model", "--foot", "compliant", "--check", "--no-standing"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert out["vertical"]["measured_m"] == pytest.approx(0.5 * out["vertical"]["expected_m"], rel=0.01)
+
+
+def test_estimator_models_the_bush_from_the_wrench():
+    """StateEstimator step 7: the deflection from the F/T wrench tracks MuJoCo's bush joints, and the CoM
+    height is right (the rigid estimator puts it 7 mm too high: the bushes' compression it cannot see)."""
+    from zmpmpc.plants.hrp2.adapter import sim_foot_T
+    from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
+
+    sim = Hrp2Sim(foot="compliant")
+    b = hp.FOOT_PRESETS["compliant"]
+    aware = StateEstimator(EstimatorConfig(foot_stiffness=b.stiffness, foot_damping=b.damping))
+    rigid = StateEstimator(EstimatorConfig())
+    Tl, Tr = sim_foot_T(sim, "left"), sim_foot_T(sim, "right")
+    aware.reset(sim.q, Tl, Tr, sim.imu().quat, wrench_left=sim.ft("left"), wrench_right=sim.ft("right"))
+    rigid.reset(sim.q, Tl, Tr, sim.imu().quat)
+    sim.add_push(Push(60.0, direction=0.0, duration=0.2, start=0.3))
+    worst = np.zeros(3)
+    for _ in range(1500):
+        sim.step()
+        imu = sim.imu()
+        kw = dict(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
+                  wrench_right=sim.ft("right"))
+        ea, er = aware.update(**kw), rigid.update(**kw)
+        worst = np.maximum(worst, np.abs(np.array(aware.deflection["right"]) - sim.bush_deflection("right")))
+    assert worst[0] < 2e-4 and worst[1] < 2e-3 and worst[2] < 2e-3  # the push tilts the bush by 50 mrad
+    c = sim.com()
+    assert abs(ea.com[2] - c[2]) < 5e-4
+    assert er.com[2] - c[2] > 5e-3
+    assert np.linalg.norm(ea.com[:2] - c[:2]) < 2e-3
+
+
+def test_estimator_bush_without_damping_is_hooke():
+    from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
+
+    est = StateEstimator(EstimatorConfig(foot_stiffness=(4.0e4, 600.0, 500.0)))
+    d = est._bush_step([0.0, 0.0, 0.0], (3.0, -2.0, 400.0), (12.0, -30.0, 0.0))
+    dz = 400.0 / 4.0e4
+    assert d == pytest.approx([dz, (12.0 + dz * -2.0) / 600.0, (-30.0 - dz * 3.0) / 500.0], rel=1e-12)
+    with pytest.raises(ValueError, match="foot_stiffness"):
+        EstimatorConfig(foot_stiffness=(4.0e4, 0.0, 600.0))
+    with pytest.raises(ValueError, match="foot_damping"):
+        EstimatorConfig(foot_damping=(1.0, 1.0, 1.0))

@@ -52,6 +52,15 @@ MODEL_MASS = hrp2_mass()
 MODEL_COM_HEIGHT = 0.81
 #: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
 MODEL_ZMP_LAG = 0.037
+#: the stabiliser re-tuned per foot bush (docs/wholebody.md, the foot bush): the ankle damping D
+#: (and for the compliant bush the force difference D_z) lowered until the demanded -> F/T ZMP lag of
+#: the bushed plant is about the rigid model's again, and the poles placed for that re-identified lag
+#: (sagittal fit, ``fit_first_order_lag``): with the rigid tuning (D = 100, D_z = 3500) the
+#: compliant foot's lag is 0.166 s (x) and 0.128 s (y), the stiff one's 0.086 s (x).
+FOOT_STABILIZERS: dict[str, dict[str, Any]] = {
+    "stiff": {"zmp_lag": 0.040, "ankle_damping": (50.0, 50.0)},
+    "compliant": {"zmp_lag": 0.033, "ankle_damping": (25.0, 25.0), "force_difference_damping": 800.0},
+}
 ESTIMATORS = ("measured", "commanded", "truth")
 ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
@@ -169,6 +178,10 @@ class WalkConfig(RunConfig):
             HRP-2 bush of LAAS's estimator); docs/model.md.
         contact: the sole-ground contact preset (``CONTACT_PRESETS``): ``'rigid'`` (default),
             ``'rubber'`` (a rubber sole pad, about 1 mm of give), ``'carpet'`` (carpet tiles, about 3 mm).
+        bush_aware: the loop knows the foot bush (``foot`` not rigid): the 'measured' estimator models
+            its deflection from the F/T wrenches (``EstimatorConfig.foot_stiffness``) and the default
+            stabiliser is replaced by the foot's re-tuned one (:data:`FOOT_STABILIZERS`; a stabiliser
+            given explicitly is kept). False: the rigid loop on the bushed robot (the issue's probe).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -204,6 +217,7 @@ class WalkConfig(RunConfig):
     contact_log_every: int = 10
     foot: str = "rigid"
     contact: str = "rigid"
+    bush_aware: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
@@ -319,14 +333,21 @@ class Hrp2Adapter:
         Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
         self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
         self.c0 = ik.p_world_com()[:2].copy()
+        from zmpmpc.plants.hrp2.model.hrp2_params import foot_bush
+
+        bush = foot_bush(cfg.foot) if cfg.bush_aware else None
         if cfg.estimator == "measured":
             from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
 
-            self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+            if bush is None:
+                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+            else:
+                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
+                                                                foot_damping=bush.damping))
         if cfg.stabilizer is not None:
             from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
-            self.stabilizer = Stabilizer(cfg.stabilizer, omega=self.omega, mass=MODEL_MASS, dt=self.dt)
+            self.stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
         # stand at the commanded pose: the servos settle and the estimators calibrate
         n_cal = int(round(cfg.calibration / self.dt))
         sim.set_targets(self.q_cmd)
@@ -334,7 +355,11 @@ class Hrp2Adapter:
         self.sag = np.zeros(2)
         est = self.estimator
         if est is not None:
-            est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
+            if bush is None:
+                est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
+            else:
+                est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat,
+                          wrench_left=sim.ft("left"), wrench_right=sim.ft("right"))
         n_p = 0
         for _ in range(n_cal):
             sim.step()
@@ -788,6 +813,18 @@ class Hrp2Adapter:
         out.update({k: v[sl] for k, v in self.log3.items()})
         out.update({k: v[sl] for k, v in self.log_feet.items()})
         return out
+
+
+def stabilizer_config(cfg: WalkConfig) -> Any:
+    """The stabiliser settings a walk runs with: ``cfg.stabilizer``, except that the default one (the
+    rigid model's) becomes the foot's re-tuned one (:data:`FOOT_STABILIZERS`) when the loop knows a
+    foot bush (``cfg.bush_aware``, ``cfg.foot`` not rigid)."""
+    st = cfg.stabilizer
+    if st is None or not cfg.bush_aware or cfg.foot not in FOOT_STABILIZERS or st != _default_stabilizer():
+        return st
+    from dataclasses import replace
+
+    return replace(st, **FOOT_STABILIZERS[cfg.foot])
 
 
 def sim_foot_T(sim: Any, foot: str) -> np.ndarray:

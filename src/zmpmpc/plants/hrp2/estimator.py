@@ -43,6 +43,20 @@ with the *measured* angles (the commanded ones cannot see the servo deflection t
    Introduction to Humanoid Robotics, Sec. 3.2.2, the two-foot formula of
    :mod:`zmpmpc.plants.hrp2.sim.zmp`), on the f_z-weighted sole plane.
 
+7. **Foot bush** (``EstimatorConfig.foot_stiffness``; None = a rigid foot, the steps above unchanged).
+   The F/T sensor sits above a rubber bush (docs/model.md): the kinematics give the sensor frame F,
+   the sole S is below it by the bush's deflection delta = (delta_z, delta_r, delta_p), the model of
+   the MJCF's bush joints, T_F^S = Trans(0, 0, delta_z) Rx(delta_r) Ry(delta_p) at the sole centre.
+   The joint angles do not see it, the wrench does (LAAS's flexibility estimator,
+   stack-of-tasks/state-observation, models the contact the same way as a spring-damper per axis):
+   per axis b_i delta_i' + k_i delta_i = w_i with w = (f_z, tau_x + delta_z f_y, tau_y - delta_z f_x),
+   the sensor's raw wrench (above the bush the sensor reads the bush's force) and its moment moved to
+   the sole centre; integrated exactly over dt with w held (delta <- w/k + (delta - w/k) e^(-k dt/b);
+   b = 0: delta = w/k, Hooke). Then the sole position used for the anchors and the base is
+   p_B^S = p_B^F + R_B^F (0, 0, delta_z), the sole attitude R_W^F Rx(delta_r) Ry(delta_p), and the
+   ZMP's moments are taken about the sole centre (tau_S = tau_F - d x f, d = R_W^F (0, 0, delta_z)):
+   the anchor is the real sole on the ground, the kinematic sole F moves with the bush.
+
 Quaternions: MuJoCo's and this interface's order is (w, x, y, z); Pinocchio/PlaCo use
 (x, y, z, w) internally (only the rotation matrix crosses the boundary here).
 """
@@ -83,6 +97,10 @@ class EstimatorConfig:
         anchor_confirm_fraction: share of the total measured f_z above which a foot's anchor is
             confirmed (step 4) in [0, 1); 0 = anchored for good at first contact (the former
             behaviour). Ours: 0.5, reached in the middle of the dual-support load transfer.
+        foot_stiffness: (k_z [N/m], k_roll, k_pitch [N m/rad]) of the foot bush below the F/T sensor
+            (step 7), each > 0; None = a rigid foot (default). ``FootBush.stiffness`` of the model.
+        foot_damping: (b_z [N s/m], b_roll, b_pitch [N m s/rad]), each >= 0 (0 = the static
+            deflection w / k); None = no damping. Only with ``foot_stiffness``.
     """
 
     com_height: float = 0.81
@@ -96,6 +114,8 @@ class EstimatorConfig:
     sole_plate_mass: float = 0.2
     sole_plate_com: tuple[float, float, float] = (0.0, 0.0, 0.005)
     anchor_confirm_fraction: float = 0.5
+    foot_stiffness: tuple[float, float, float] | None = None
+    foot_damping: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         if not (0.3 <= float(self.com_height) <= 2.0):
@@ -110,6 +130,16 @@ class EstimatorConfig:
         if not (math.isfinite(self.sole_plate_mass) and 0.0 <= self.sole_plate_mass <= 5.0):
             raise ValueError(f"EstimatorConfig.sole_plate_mass must be in [0, 5] kg, got {self.sole_plate_mass!r}")
         finite_array("EstimatorConfig.sole_plate_com", self.sole_plate_com, (3,))
+        if self.foot_stiffness is not None:
+            k = finite_array("EstimatorConfig.foot_stiffness", self.foot_stiffness, (3,))
+            if not np.all(k > 0):
+                raise ValueError(f"EstimatorConfig.foot_stiffness must be 3 values > 0, got {self.foot_stiffness!r}")
+        if self.foot_damping is not None:
+            if self.foot_stiffness is None:
+                raise ValueError("EstimatorConfig.foot_damping needs foot_stiffness (a rigid foot has no bush)")
+            b = finite_array("EstimatorConfig.foot_damping", self.foot_damping, (3,))
+            if not np.all(b >= 0):
+                raise ValueError(f"EstimatorConfig.foot_damping must be 3 values >= 0, got {self.foot_damping!r}")
         if not (math.isfinite(self.anchor_confirm_fraction) and 0.0 <= self.anchor_confirm_fraction < 1.0):
             raise ValueError(f"EstimatorConfig.anchor_confirm_fraction must be in [0, 1), "
                              f"got {self.anchor_confirm_fraction!r}")
@@ -297,6 +327,14 @@ class StateEstimator:
         self._cs = np.asarray(cfg.sole_plate_com, dtype=float)
         self._cs_l = tuple(self._cs.tolist())
         self._kz = min(1.0, cfg.dt / cfg.vz_tau)
+        # the foot bush (step 7): stiffness and the per-axis decay e^(-k dt / b) (0 without damping)
+        self._bush: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        if cfg.foot_stiffness is not None:
+            kb = tuple(float(v) for v in cfg.foot_stiffness)
+            bb = tuple(float(v) for v in cfg.foot_damping) if cfg.foot_damping is not None else (0.0, 0.0, 0.0)
+            self._bush = (kb, tuple(math.exp(-k * cfg.dt / b) if b > 0 else 0.0 for k, b in zip(kb, bb)))
+        #: the bush deflection per foot (delta_z [m], delta_r, delta_p [rad]); zeros for a rigid foot
+        self.deflection = {"left": [0.0, 0.0, 0.0], "right": [0.0, 0.0, 0.0]}
         self._initialised = False
 
     # ----------------------------------------------------------------------------- kinematics
@@ -322,7 +360,8 @@ class StateEstimator:
         x_pred = p_W^B + R_W^B p_B^f(q_cmd), with p_W^B and R_W^B from the measured joints, the IMU and
         the anchored feet (step 4 of the module docstring). p_B^f depends only on that leg's joints,
         so x_pred carries the real base's lean and the stance leg's servo deflection but not the
-        swing leg's own tracking lag (q_meas - q_cmd of the swinging leg)."""
+        swing leg's own tracking lag (q_meas - q_cmd of the swinging leg). With a foot bush (step 7)
+        the sole is below the sensor frame by the foot's current deflection delta_z."""
         if foot not in ("left", "right"):
             raise ValueError(f"foot must be 'left' or 'right', got {foot!r}")
         if not self._initialised:
@@ -336,18 +375,39 @@ class StateEstimator:
             self._q_cmd_full = pin.neutral(self.model)
         self._q_cmd_full[self._qidx] = qc
         pin.framesForwardKinematics(self.model, self._data_cmd, self._q_cmd_full)
-        pf = self._data_cmd.oMf[self._fid[foot]].translation.tolist()
+        oMf = self._data_cmd.oMf[self._fid[foot]]
+        pf = oMf.translation.tolist()
+        if self._bush is not None:  # the real sole below the bush (step 7): + R_B^F(q_cmd) (0, 0, delta_z)
+            dz = self.deflection[foot][0]
+            ez = oMf.rotation[:, 2].tolist()
+            pf = [pf[0] + ez[0] * dz, pf[1] + ez[1] * dz, pf[2] + ez[2] * dz]
         r = _mv(self._R_wb, pf[0], pf[1], pf[2])
         pb = self._p_b
         return [pb[0] + r[0], pb[1] + r[1], pb[2] + r[2]]
 
+    def _bush_step(self, d: list, f: tuple | list, t: tuple | list, static: bool = False) -> list[float]:
+        """One update of a foot's bush deflection d = (delta_z, delta_r, delta_p) from the sensor's raw
+        wrench (f, t) (module docstring, step 7): delta_i <- u_i + (delta_i - u_i) e_i, u = w / k."""
+        assert self._bush is not None
+        (kz, kr, kp), (ez, er, ep) = self._bush
+        if static:
+            ez = er = ep = 0.0
+        uz = f[2] / kz
+        dz = uz + (d[0] - uz) * ez
+        ur = (t[0] + dz * f[1]) / kr
+        up = (t[1] - dz * f[0]) / kp
+        return [dz, ur + (d[1] - ur) * er, up + (d[2] - up) * ep]
+
     # ----------------------------------------------------------------------------- API
     def reset(self, q_meas: np.ndarray, T_world_left: np.ndarray, T_world_right: np.ndarray,
-              imu_quat: np.ndarray | None = None) -> None:
+              imu_quat: np.ndarray | None = None, wrench_left: tuple | None = None,
+              wrench_right: tuple | None = None) -> None:
         """Start standing on both feet at the sole poses ``T_world_left`` / ``T_world_right``
         (4x4, the anchors). The base attitude is taken from ``imu_quat`` (w, x, y, z) when
         given, else from the feet (R_W^B = R_W^f (R_B^f)^T summed over both feet, projected
-        on SO(3)). The filter starts at the kinematic CoM at rest with zero bias."""
+        on SO(3)). The filter starts at the kinematic CoM at rest with zero bias. With a foot bush
+        (step 7) the wrenches (as :meth:`update` takes them) set the bushes' initial deflection to
+        the static w / k (zero without them) and the soles are taken as below it."""
         q = finite_array("q_meas", q_meas, (len(self.joint_names),))
         Tl = finite_array("T_world_left", T_world_left, (4, 4))
         Tr = finite_array("T_world_right", T_world_right, (4, 4))
@@ -363,6 +423,15 @@ class StateEstimator:
         self._R_wi = (R_wb @ H["imu"][:3, :3]).tolist()
         self._R_wb = R_wb.tolist()
         self._anchor = {"left": Tl[:3, 3].tolist(), "right": Tr[:3, 3].tolist()}
+        self.deflection = {"left": [0.0, 0.0, 0.0], "right": [0.0, 0.0, 0.0]}
+        if self._bush is not None:
+            for k, wr in (("left", wrench_left), ("right", wrench_right)):
+                if wr is not None:
+                    f, t = (_floats3(v) for v in wr)
+                    self.deflection[k] = self._bush_step(self.deflection[k], f, t, static=True)
+                # the real sole: the sensor frame's position plus R_B^F (0, 0, delta_z)
+                H[k] = H[k].copy()
+                H[k][:3, 3] = H[k][:3, 3] + H[k][:3, 2] * self.deflection[k][0]
         self._confirmed = {"left": True, "right": True}
         self._contact = {"left": True, "right": True}
         p_b = 0.5 * ((Tl[:3, 3] - R_wb @ H["left"][:3, 3]) + (Tr[:3, 3] - R_wb @ H["right"][:3, 3]))
@@ -416,6 +485,8 @@ class StateEstimator:
             R = _mm(Rwb, H)
             fx, fy, fzl = _floats3(wr[0])
             tx, ty, tz = _floats3(wr[1])
+            if self._bush is not None:  # step 7: the deflection from the raw wrench (the bush's force)
+                self.deflection[k] = self._bush_step(self.deflection[k], (fx, fy, fzl), (tx, ty, tz))
             if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
                 wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
                 fx, fy, fzl = fx + wx, fy + wy, fzl + wz
@@ -425,6 +496,14 @@ class StateEstimator:
             rp = _mv(Rwb, H[0][3], H[1][3], H[2][3])  # R_W^B p_B^f
             on = self._contact[k]
             self._contact[k] = fw[2] > (cfg.contact_off if on else cfg.contact_on)
+            if self._bush is not None:
+                dz, dr, dp = self.deflection[k]
+                dw = (R[0][2] * dz, R[1][2] * dz, R[2][2] * dz)  # d = R_W^F (0, 0, delta_z)
+                rp = [rp[0] + dw[0], rp[1] + dw[1], rp[2] + dw[2]]  # R_W^B p_B^S, the real sole
+                tw = [tw[0] - (dw[1] * fw[2] - dw[2] * fw[1]), tw[1] - (dw[2] * fw[0] - dw[0] * fw[2]),
+                      tw[2] - (dw[0] * fw[1] - dw[1] * fw[0])]  # tau_S = tau_F - d x f
+                cr, sr, cp, sp = math.cos(dr), math.sin(dr), math.cos(dp), math.sin(dp)
+                R = _mm(R, [[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])  # R Rx Ry
             feet[k] = (R, fw, tw, rp)
         # -- anchors and base position: p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f) ------------------
         fz_tot = max(feet["left"][1][2], 0.0) + max(feet["right"][1][2], 0.0)

@@ -1,0 +1,131 @@
+"""The foot presets on the MuJoCo HRP-2 (issue 22, section 1): flat gaits and the push-free paper layouts.
+
+For each foot preset (``rigid``, ``stiff``, ``compliant``; ``--contact`` for the contact) and each case,
+the configurations ``offline``, ``shift`` and ``all`` (``zmpmpc.studies.experiments.run_configuration``):
+
+- the flat gaits of :mod:`zmpmpc.studies.gaits` (``forward_0.2``, ``sideways``, ``in_place``, 8 steps);
+- the experiments ``fig11``, ``fig13``, ``fig15`` over their own terrain presets (no push).
+
+One JSON line per run into ``--out`` (resumable: a rerun skips the keys it holds): walked or fell, the
+median measured-vs-generated ZMP error, the largest footstep change, and the estimate's CoM error
+against MuJoCo's truth (|c_est - c_true| in the estimator's world frame, median and p95, single and
+double support). ``--summary`` prints the Markdown tables of docs/wholebody.md from the file.
+
+    PYTHONPATH=src python bench/bench_foot.py --out docs/foot/foot_presets.jsonl --tag aware
+    PYTHONPATH=src python bench/bench_foot.py --out docs/foot/foot_presets.jsonl --summary
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+CASES = ("forward_0.2", "sideways", "in_place", "fig11", "fig13", "fig15")
+CONFIGS = ("offline", "shift", "all")
+FEET = ("rigid", "stiff", "compliant")
+
+
+def _key(rec: dict) -> str:
+    return "|".join(str(rec[k]) for k in ("tag", "foot", "contact", "case", "config"))
+
+
+def run_one(case: str, config: str, foot: str, contact: str, sims: dict) -> dict:
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+    from zmpmpc.studies.experiments import EXPERIMENTS, run_configuration
+    from zmpmpc.studies.gaits import gait
+
+    if case in EXPERIMENTS:
+        exp = EXPERIMENTS[case]
+        plan, terrain_name = exp.plan(False), exp.terrain
+    else:
+        plan, terrain_name = gait(case), "flat"
+    key = (terrain_name, foot, contact)
+    if key not in sims:
+        sims[key] = Hrp2Sim(terrain=preset(terrain_name), foot=foot, contact=contact)
+    wc = {} if (foot, contact) == ("rigid", "rigid") else {"foot": foot, "contact": contact}
+    t0 = time.perf_counter()
+    res, _ = run_configuration(plan, sims[key].terrain, config, sim=sims[key], walk_config=wc or None)
+    s = res.summary()
+    est, true = res.signals["com_estimated"], res.signals["com_true"][:, :2]
+    e = np.linalg.norm(est - true, axis=1)
+    ok = np.isfinite(e)
+    return {
+        "walked": bool(res.survived), "t_end_s": round(float(res.t_end), 3), "reason": res.reason,
+        "zmp_err_median_m": s["zmp_error_measured_vs_generated_m"]["median"],
+        "zmp_err_p95_m": s["zmp_error_measured_vs_generated_m"]["p95"],
+        "max_footstep_change_m": s["max_footstep_change_m"], "total_extension_s": s["total_extension_s"],
+        "com_est_err_median_m": float(np.median(e[ok])) if ok.any() else math.nan,
+        "com_est_err_p95_m": float(np.percentile(e[ok], 95)) if ok.any() else math.nan,
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
+
+
+def summary(path: Path) -> str:
+    recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    lines = []
+    for tag in dict.fromkeys(r["tag"] for r in recs):
+        for contact in dict.fromkeys(r["contact"] for r in recs if r["tag"] == tag):
+            for foot in FEET:
+                rows = [r for r in recs if r["tag"] == tag and r["foot"] == foot and r["contact"] == contact]
+                if not rows:
+                    continue
+                lines += [f"**{tag}, foot `{foot}`, contact `{contact}`**", "",
+                          "| case | " + " | ".join(CONFIGS) + " |", "|---|" + "---|" * len(CONFIGS)]
+                for case in CASES:
+                    cells = []
+                    for c in CONFIGS:
+                        r = next((x for x in rows if x["case"] == case and x["config"] == c), None)
+                        if r is None:
+                            cells.append("")
+                            continue
+                        st = "walked" if r["walked"] else f"fell {r['t_end_s']:.1f} s"
+                        cells.append(f"{st}; ZMP err {1e3 * r['zmp_err_median_m']:.1f} mm; "
+                                     f"step change {r['max_footstep_change_m']:.3f} m; "
+                                     f"CoM est err {1e3 * r['com_est_err_median_m']:.1f} mm")
+                    lines.append(f"| {case} | " + " | ".join(cells) + " |")
+                lines.append("")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--out", type=Path, required=True, help="JSON-lines file (appended, resumable)")
+    ap.add_argument("--tag", default="default", help="label of the loop variant measured")
+    ap.add_argument("--feet", default=",".join(FEET))
+    ap.add_argument("--contact", default="rigid")
+    ap.add_argument("--cases", default=",".join(CASES))
+    ap.add_argument("--configs", default=",".join(CONFIGS))
+    ap.add_argument("--summary", action="store_true", help="print the tables of --out and exit")
+    a = ap.parse_args(argv)
+    if a.summary:
+        print(summary(a.out))
+        return 0
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    done = set()
+    if a.out.exists():
+        done = {_key(json.loads(line)) for line in a.out.read_text().splitlines() if line.strip()}
+    sims: dict = {}
+    for foot in a.feet.split(","):
+        for case in a.cases.split(","):
+            for config in a.configs.split(","):
+                rec = {"tag": a.tag, "foot": foot, "contact": a.contact, "case": case, "config": config}
+                if _key(rec) in done:
+                    continue
+                try:
+                    rec.update(run_one(case, config, foot, a.contact, sims))
+                except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the table goes on
+                    rec.update(walked=False, error=f"{type(exc).__name__}: {exc}")
+                with a.out.open("a") as f:
+                    f.write(json.dumps(rec) + "\n")
+                print(json.dumps(rec), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
