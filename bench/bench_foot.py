@@ -13,6 +13,16 @@ double support). ``--summary`` prints the Markdown tables of docs/wholebody.md f
 
     PYTHONPATH=src python bench/bench_foot.py --out docs/foot/foot_presets.jsonl --tag aware
     PYTHONPATH=src python bench/bench_foot.py --out docs/foot/foot_presets.jsonl --summary
+    PYTHONPATH=src python bench/bench_foot.py --lag compliant 100:3500 50:3500   # demanded -> F/T ZMP lag
+    PYTHONPATH=src python bench/bench_foot.py --estimate compliant --case forward_0.2 [--unaware]
+
+``--lag FOOT D:DZ ...``: the first-order lag from the demanded to the measured ZMP of the standing robot
+(steps of +-2 cm of p_d, feedback gains 0, ankle damping D and force difference D_z as given;
+``zmpmpc.plants.hrp2.standing.fit_first_order_lag``, as ``bench/bench_stabilizer.py`` measures the
+rigid model's). ``--estimate FOOT``: one ``all`` walk with the estimate's error against MuJoCo's
+truth every 1 ms in contact: the CoM in the world frame (leg odometry drifts with the soles' slip),
+the CoM relative to the supporting soles (f_z-weighted; what the support-anchored frame hands on),
+its height above them, and (bush-aware) the bush deflection.
 """
 
 from __future__ import annotations
@@ -66,6 +76,74 @@ def run_one(case: str, config: str, foot: str, contact: str, sims: dict) -> dict
     }
 
 
+def lag(foot: str, specs: list[str]) -> list[dict]:
+    from zmpmpc.plants.hrp2.ik import WholeBodyIK
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+    from zmpmpc.plants.hrp2.standing import fit_first_order_lag, run_standing, zmp_step
+
+    ik, sim, out = WholeBodyIK(), Hrp2Sim(foot=foot), []
+    for spec in specs:
+        D, Dz = (float(v) for v in spec.split(":"))
+        rec: dict = {"foot": foot, "ankle_damping": D, "force_difference_damping": Dz}
+        for axis, name in ((0, "x"), (1, "y")):
+            rows = []
+            for size in (0.02, -0.02):
+                cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), ankle_damping=(D, D),
+                                       force_difference_damping=Dz)
+                log = run_standing(0.4, cfg, reference=zmp_step(axis, size), sim=sim, ik=ik)
+                rows.append(fit_first_order_lag(log.t, log.zmp_true[:, axis], 0.1, size))
+            rec[name] = {k: round(float(np.mean([r[k] for r in rows])), 4) for k in ("T_p", "peak", "t_peak")}
+        out.append(rec)
+        print(json.dumps(rec), flush=True)
+    return out
+
+
+def estimate_error(foot: str, case: str, aware: bool = True) -> dict:
+    from zmpmpc.control.closed_loop import closed_loop
+    from zmpmpc.control.controller import PatternController
+    from zmpmpc.plants.hrp2.adapter import Hrp2Adapter, WalkConfig
+    from zmpmpc.studies.gaits import gait
+    from zmpmpc.studies.push_table import make_adjuster
+
+    cfg = WalkConfig.of(foot=foot, bush_aware=aware)
+    plan = gait(case)
+    ctl = PatternController(plan, make_adjuster("all"), cfg.controller)
+    ad = Hrp2Adapter(cfg)
+    rows: dict[str, list] = {"com_world_mm": [], "com_rel_support_mm": [], "height_rel_support_mm": [],
+                             "deflection_z_mm": [], "deflection_rot_mrad": []}
+
+    def tick(k: int, t: float) -> None:
+        e = getattr(ad, "est", None)
+        if e is None or e.contact == "none":
+            return
+        sim = ad.sim
+        c = sim.com()
+        feet = [f for f in ("left", "right") if e.contact in ("both", f)]
+        w = np.array([max(e.fz_left if f == "left" else e.fz_right, 1e-3) for f in feet])
+        w = w / w.sum()
+        pe = sum(wi * np.array(e.sole_position(f)) for wi, f in zip(w, feet))
+        pt = sum(wi * sim.foot_pose(f)[0] for wi, f in zip(w, feet))
+        rows["com_world_mm"].append(np.linalg.norm(e.com[:2] - c[:2]))
+        rows["com_rel_support_mm"].append(np.linalg.norm((e.com[:2] - pe[:2]) - (c[:2] - pt[:2])))
+        rows["height_rel_support_mm"].append(abs((e.com[2] - pe[2]) - (c[2] - pt[2])))
+        if ad.estimator._bush is not None:
+            for f in feet:
+                d = np.array(ad.estimator.deflection[f]) - sim.bush_deflection(f)
+                rows["deflection_z_mm"].append(abs(d[0]))
+                rows["deflection_rot_mrad"].append(float(np.max(np.abs(d[1:]))))
+
+    res = closed_loop(ctl, ad, plan.t_end + cfg.settle_time, "mujoco", on_tick=tick)
+    out: dict = {"foot": foot, "bush_aware": aware, "case": case, "status": str(res.status),
+                 "t_end_s": round(float(res.t_end), 2)}
+    for k, v in rows.items():
+        if v:
+            a = 1e3 * np.array(v)
+            out[k] = {"median": round(float(np.median(a)), 2), "p95": round(float(np.percentile(a, 95)), 2)}
+    print(json.dumps(out), flush=True)
+    return out
+
+
 def summary(path: Path) -> str:
     recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
     lines = []
@@ -95,7 +173,11 @@ def summary(path: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, required=True, help="JSON-lines file (appended, resumable)")
+    ap.add_argument("--out", type=Path, default=None, help="JSON-lines file (appended, resumable)")
+    ap.add_argument("--lag", nargs="+", default=None, metavar="ARG", help="FOOT D:DZ ...: the ZMP lag")
+    ap.add_argument("--estimate", default=None, metavar="FOOT", help="the estimate's error on one walk")
+    ap.add_argument("--case", default="forward_0.2", help="gait of --estimate")
+    ap.add_argument("--unaware", action="store_true", help="--estimate with bush_aware=False")
     ap.add_argument("--tag", default="default", help="label of the loop variant measured")
     ap.add_argument("--feet", default=",".join(FEET))
     ap.add_argument("--contact", default="rigid")
@@ -103,6 +185,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--configs", default=",".join(CONFIGS))
     ap.add_argument("--summary", action="store_true", help="print the tables of --out and exit")
     a = ap.parse_args(argv)
+    if a.lag:
+        lag(a.lag[0], a.lag[1:])
+        return 0
+    if a.estimate:
+        estimate_error(a.estimate, a.case, aware=not a.unaware)
+        return 0
+    if a.out is None:
+        ap.error("--out is required")
     if a.summary:
         print(summary(a.out))
         return 0

@@ -237,3 +237,18 @@ def test_estimator_bush_without_damping_is_hooke():
         EstimatorConfig(foot_stiffness=(4.0e4, 0.0, 600.0))
     with pytest.raises(ValueError, match="foot_damping"):
         EstimatorConfig(foot_damping=(1.0, 1.0, 1.0))
+
+
+def test_stabilizer_follows_the_foot_when_the_loop_knows_the_bush():
+    from zmpmpc.plants.hrp2.adapter import FOOT_STABILIZERS, MODEL_ZMP_LAG, WalkConfig, stabilizer_config
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+
+    assert stabilizer_config(WalkConfig()).zmp_lag == MODEL_ZMP_LAG
+    for foot in ("stiff", "compliant"):
+        st = stabilizer_config(WalkConfig.of(foot=foot))
+        for k, v in FOOT_STABILIZERS[foot].items():
+            assert getattr(st, k) == v
+        assert stabilizer_config(WalkConfig.of(foot=foot, bush_aware=False)).zmp_lag == MODEL_ZMP_LAG
+        mine = StabilizerConfig(zmp_lag=0.05)
+        assert stabilizer_config(WalkConfig.of(foot=foot, stabilizer=mine)) is mine
+    assert stabilizer_config(WalkConfig.of(foot="compliant", stabilizer=None)) is None

@@ -52,14 +52,16 @@ MODEL_MASS = hrp2_mass()
 MODEL_COM_HEIGHT = 0.81
 #: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
 MODEL_ZMP_LAG = 0.037
-#: the stabiliser re-tuned per foot bush (docs/wholebody.md, the foot bush): the ankle damping D
-#: (and for the compliant bush the force difference D_z) lowered until the demanded -> F/T ZMP lag of
-#: the bushed plant is about the rigid model's again, and the poles placed for that re-identified lag
-#: (sagittal fit, ``fit_first_order_lag``): with the rigid tuning (D = 100, D_z = 3500) the
-#: compliant foot's lag is 0.166 s (x) and 0.128 s (y), the stiff one's 0.086 s (x).
+#: the stabiliser per foot bush (docs/wholebody.md, the foot bush): with the rigid model's tuning
+#: (ankle damping D = 100, force difference D_z = 3500) the demanded -> F/T ZMP lag of the bushed plant
+#: is 0.166 s (x) / 0.128 s (y) for the compliant bush and 0.086 s (x) / 0.016 s (y) for the stiff one,
+#: against the rigid model's 0.037 / 0.009 s. The poles (-13, -4, -omega) are placed for the lag
+#: re-identified on that plant (sagittal fit, ``fit_first_order_lag``); for the compliant bush D is
+#: halved first (the bush in series with the ankle servo slows the torque loop, time constant about
+#: D / k), which brings its lag to 0.080 s (x). Chosen on the flat gaits (docs/wholebody.md).
 FOOT_STABILIZERS: dict[str, dict[str, Any]] = {
-    "stiff": {"zmp_lag": 0.040, "ankle_damping": (50.0, 50.0)},
-    "compliant": {"zmp_lag": 0.033, "ankle_damping": (25.0, 25.0), "force_difference_damping": 800.0},
+    "stiff": {"zmp_lag": 0.086},
+    "compliant": {"zmp_lag": 0.080, "ankle_damping": (50.0, 50.0)},
 }
 ESTIMATORS = ("measured", "commanded", "truth")
 ESTIMATE_FRAMES = ("support", "world")
