@@ -45,7 +45,7 @@ def _key(rec: dict) -> str:
     return "|".join(str(rec[k]) for k in ("tag", "foot", "contact", "case", "config"))
 
 
-def run_one(case: str, config: str, foot: str, contact: str, sims: dict) -> dict:
+def run_one(case: str, config: str, foot: str, contact: str, sims: dict, aware: bool = True) -> dict:
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
     from zmpmpc.studies.experiments import EXPERIMENTS, run_configuration
     from zmpmpc.studies.gaits import gait
@@ -58,7 +58,9 @@ def run_one(case: str, config: str, foot: str, contact: str, sims: dict) -> dict
     key = (terrain_name, foot, contact)
     if key not in sims:
         sims[key] = Hrp2Sim(terrain=preset(terrain_name), foot=foot, contact=contact)
-    wc = {} if (foot, contact) == ("rigid", "rigid") else {"foot": foot, "contact": contact}
+    wc: dict = {} if (foot, contact) == ("rigid", "rigid") else {"foot": foot, "contact": contact}
+    if not aware:
+        wc["bush_aware"] = False
     t0 = time.perf_counter()
     res, _ = run_configuration(plan, sims[key].terrain, config, sim=sims[key], walk_config=wc or None)
     s = res.summary()
@@ -177,7 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lag", nargs="+", default=None, metavar="ARG", help="FOOT D:DZ ...: the ZMP lag")
     ap.add_argument("--estimate", default=None, metavar="FOOT", help="the estimate's error on one walk")
     ap.add_argument("--case", default="forward_0.2", help="gait of --estimate")
-    ap.add_argument("--unaware", action="store_true", help="--estimate with bush_aware=False")
+    ap.add_argument("--unaware", action="store_true", help="the loop left rigid (WalkConfig.bush_aware=False)")
     ap.add_argument("--tag", default="default", help="label of the loop variant measured")
     ap.add_argument("--feet", default=",".join(FEET))
     ap.add_argument("--contact", default="rigid")
@@ -208,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
                 if _key(rec) in done:
                     continue
                 try:
-                    rec.update(run_one(case, config, foot, a.contact, sims))
+                    rec.update(run_one(case, config, foot, a.contact, sims, aware=not a.unaware))
                 except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the table goes on
                     rec.update(walked=False, error=f"{type(exc).__name__}: {exc}")
                 with a.out.open("a") as f:
