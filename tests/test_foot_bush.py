@@ -252,3 +252,26 @@ def test_stabilizer_follows_the_foot_when_the_loop_knows_the_bush():
         mine = StabilizerConfig(zmp_lag=0.05)
         assert stabilizer_config(WalkConfig.of(foot=foot, stabilizer=mine)) is mine
     assert stabilizer_config(WalkConfig.of(foot="compliant", stabilizer=None)) is None
+
+
+def test_foot_options_on_the_commands(capsys):
+    from zmpmpc.cli import build_parser, main
+
+    p = build_parser()
+    for cmd in (["walk"], ["demo"], ["reproduce", "fig11"], ["push-table", "--plant", "mujoco"], ["model"]):
+        a = p.parse_args(cmd + ["--foot", "compliant", "--contact", "carpet"])
+        assert (a.foot, a.contact) == ("compliant", "carpet")
+        assert (p.parse_args(cmd).foot, p.parse_args(cmd).contact) == ("rigid", "rigid")
+    assert main(["push-table", "--plant", "lipm", "--foot", "stiff", "--out", "unused_dir"]) == 2
+    assert "only with --plant mujoco" in capsys.readouterr().err
+
+
+def test_push_cells_keep_their_checkpoint_keys_when_rigid():
+    from zmpmpc.studies.push_table import Cell, _cell_key, grid
+
+    assert "foot" not in _cell_key(Cell("forward", 0.5, "all", plant="mujoco"))
+    k = _cell_key(Cell("forward", 0.5, "all", plant="mujoco", foot="compliant"))
+    assert "foot='compliant'" in k and "contact" not in k
+    assert {c.foot for c in grid(adjusters=("all",), plant="mujoco", foot="stiff")} == {"stiff"}
+    with pytest.raises(ValueError, match="plant 'mujoco'"):
+        grid(adjusters=("all",), plant="lipm", foot="stiff")
