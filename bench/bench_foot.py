@@ -15,6 +15,7 @@ double support). ``--summary`` prints the Markdown tables of docs/wholebody.md f
     PYTHONPATH=src python bench/bench_foot.py --out docs/foot/foot_presets.jsonl --summary
     PYTHONPATH=src python bench/bench_foot.py --lag compliant 100:3500 50:3500   # demanded -> F/T ZMP lag
     PYTHONPATH=src python bench/bench_foot.py --estimate compliant --case forward_0.2 [--unaware]
+    PYTHONPATH=src python bench/bench_foot.py --tune compliant forward_0.2 0.08:50:3500 0.033:25:800
 
 ``--lag FOOT D:DZ ...``: the first-order lag from the demanded to the measured ZMP of the standing robot
 (steps of +-2 cm of p_d, feedback gains 0, ankle damping D and force difference D_z as given;
@@ -22,7 +23,9 @@ double support). ``--summary`` prints the Markdown tables of docs/wholebody.md f
 rigid model's). ``--estimate FOOT``: one ``all`` walk with the estimate's error against MuJoCo's
 truth every 1 ms in contact: the CoM in the world frame (leg odometry drifts with the soles' slip),
 the CoM relative to the supporting soles (f_z-weighted; what the support-anchored frame hands on),
-its height above them, and (bush-aware) the bush deflection.
+its height above them, and (bush-aware) the bush deflection. ``--tune FOOT CASE LAG:D:DZ ...``: one
+``all`` walk of the gait per stabiliser (``StabilizerConfig(zmp_lag=LAG, ankle_damping=(D, D),
+force_difference_damping=DZ)`` given explicitly, so it is used as it is), the bush-aware estimator.
 """
 
 from __future__ import annotations
@@ -146,6 +149,22 @@ def estimate_error(foot: str, case: str, aware: bool = True) -> dict:
     return out
 
 
+def tune(foot: str, case: str, specs: list[str]) -> None:
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+    from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
+    from zmpmpc.studies.gaits import gait
+    from zmpmpc.studies.push_table import make_adjuster
+
+    for spec in specs:
+        lag_s, D, Dz = (float(v) for v in spec.split(":"))
+        st = StabilizerConfig(zmp_lag=lag_s, ankle_damping=(D, D), force_difference_damping=Dz)
+        r = walk(gait(case), make_adjuster("all"), config=WalkConfig.of(foot=foot, stabilizer=st))
+        e = np.linalg.norm(r.zmp_measured - r.zmp_generated, axis=1)
+        print(json.dumps({"foot": foot, "case": case, "stabilizer": spec, "walked": bool(r.survived),
+                          "t_end_s": round(float(r.t_end), 3), "zmp_err_median_m": float(np.nanmedian(e)),
+                          "max_footstep_change_m": r.summary()["max_footstep_change_m"]}), flush=True)
+
+
 def summary(path: Path) -> str:
     recs = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
     lines = []
@@ -179,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lag", nargs="+", default=None, metavar="ARG", help="FOOT D:DZ ...: the ZMP lag")
     ap.add_argument("--estimate", default=None, metavar="FOOT", help="the estimate's error on one walk")
     ap.add_argument("--case", default="forward_0.2", help="gait of --estimate")
+    ap.add_argument("--tune", nargs="+", default=None, metavar="ARG", help="FOOT CASE LAG:D:DZ ...")
     ap.add_argument("--unaware", action="store_true", help="the loop left rigid (WalkConfig.bush_aware=False)")
     ap.add_argument("--tag", default="default", help="label of the loop variant measured")
     ap.add_argument("--feet", default=",".join(FEET))
@@ -189,6 +209,9 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if a.lag:
         lag(a.lag[0], a.lag[1:])
+        return 0
+    if a.tune:
+        tune(a.tune[0], a.tune[1], a.tune[2:])
         return 0
     if a.estimate:
         estimate_error(a.estimate, a.case, aware=not a.unaware)
