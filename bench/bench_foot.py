@@ -48,7 +48,8 @@ def _key(rec: dict) -> str:
     return "|".join(str(rec[k]) for k in ("tag", "foot", "contact", "case", "config"))
 
 
-def run_one(case: str, config: str, foot: str, contact: str, sims: dict, aware: bool = True) -> dict:
+def run_one(case: str, config: str, foot: str, contact: str, sims: dict, aware: bool = True,
+            offset: float = 0.0) -> dict:
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
     from zmpmpc.studies.experiments import EXPERIMENTS, run_configuration
     from zmpmpc.studies.gaits import gait
@@ -61,6 +62,10 @@ def run_one(case: str, config: str, foot: str, contact: str, sims: dict, aware: 
     key = (terrain_name, foot, contact)
     if key not in sims:
         sims[key] = Hrp2Sim(terrain=preset(terrain_name), foot=foot, contact=contact)
+        if offset:  # every walk starts offset by this much along x on its terrain (a last-bit perturbation)
+            import functools
+
+            sims[key].reset = functools.partial(sims[key].reset, base_xy=(offset, 0.0))
     wc: dict = {} if (foot, contact) == ("rigid", "rigid") else {"foot": foot, "contact": contact}
     if not aware:
         wc["bush_aware"] = False
@@ -199,6 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--estimate", default=None, metavar="FOOT", help="the estimate's error on one walk")
     ap.add_argument("--case", default="forward_0.2", help="gait of --estimate")
     ap.add_argument("--tune", nargs="+", default=None, metavar="ARG", help="FOOT CASE LAG:D:DZ ...")
+    ap.add_argument("--offset", type=float, default=0.0, help="start every walk offset by this along x [m]")
     ap.add_argument("--unaware", action="store_true", help="the loop left rigid (WalkConfig.bush_aware=False)")
     ap.add_argument("--tag", default="default", help="label of the loop variant measured")
     ap.add_argument("--feet", default=",".join(FEET))
@@ -233,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
                 if _key(rec) in done:
                     continue
                 try:
-                    rec.update(run_one(case, config, foot, a.contact, sims, aware=not a.unaware))
+                    rec.update(run_one(case, config, foot, a.contact, sims, aware=not a.unaware, offset=a.offset))
                 except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the table goes on
                     rec.update(walked=False, error=f"{type(exc).__name__}: {exc}")
                 with a.out.open("a") as f:
