@@ -44,6 +44,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_config_option(p, help="a TOML run configuration for every cell: [loop] (LoopConfig fields, nested tables "
                               "for the nested parts) on lipm, [walk] (WalkConfig) on mujoco; the table writes "
                               "DIR/config.toml")
+    from zmpmpc.commands import add_foot_arguments
+
+    add_foot_arguments(p, note=", --plant mujoco only")
     p.set_defaults(run=run)
 
 
@@ -57,6 +60,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.plant != "mujoco" and (args.foot or "rigid", args.contact or "rigid") != ("rigid", "rigid"):
+        raise ValueError(f"--foot {args.foot} --contact {args.contact}: only with --plant mujoco")
     if args.tol is not None and not args.tol > 0:
         raise ValueError(f"--tol must be > 0, got {args.tol}")
     rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
@@ -74,7 +79,8 @@ def run(args: argparse.Namespace) -> int:
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
                                     adjusters=rows, plant=args.plant, bound=args.bound,
-                                    config=_config_changes(args.config, args.plant))
+                                    config=_config_changes(args.config, args.plant),
+                                    foot=args.foot or "rigid", contact=args.contact or "rigid")
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

@@ -43,6 +43,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_config_option(p, help="robot figures: a TOML configuration whose [walk] table (WalkConfig fields, nested "
                               "tables for the nested parts) every configuration walks with; each robot figure "
                               "writes DIR/<fig>_config.toml")
+    from zmpmpc.commands import add_foot_arguments
+
+    add_foot_arguments(p, note=", robot figures only")
     p.set_defaults(run=run)
 
 
@@ -73,6 +76,9 @@ def run(args: argparse.Namespace) -> int:
         if name in ROBOT_FIGURES:
             out = pathlib.Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
+            from zmpmpc.commands import foot_flags
+
+            walk_changes = {**(walk_changes or {}), **foot_flags(args)}
             numbers = importlib.import_module(FIGURES[name]).make(
                 out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain,
                 walk_config=walk_changes or None)

@@ -15,7 +15,7 @@ from pathlib import Path
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("walk", help="walk the HRP-2-class model in MuJoCo (pattern -> PlaCo IK -> servos)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    from zmpmpc.commands import TERRAIN_CHOICES  # the names are listed (imported) only by walk --help / walk
+    from zmpmpc.commands import TERRAIN_CHOICES, add_foot_arguments  # the names are imported only by walk --help / walk
 
     p.add_argument("--terrain", default="flat", choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="terrain preset of zmpmpc.plants.hrp2.sim.preset: %(choices)s (default: %(default)s)")
@@ -33,6 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--push-start", type=float, default=2.65, help="push start, walking-loop time [s]")
     p.add_argument("--push-duration", type=float, default=0.1, help="push duration [s]")
     p.add_argument("--push-direction", type=float, default=0.0, help="push direction [deg], 0 = forward")
+    add_foot_arguments(p)
     p.add_argument("--out", default="out/walk", help="output directory")
     p.add_argument("--mp4", action="store_true", help="also render an MP4 (slow)")
     from zmpmpc.commands._config import add_config_option
@@ -66,8 +67,10 @@ def run(args: argparse.Namespace) -> int:
     if args.push_bw > 0:
         pushes = (Push(args.push_bw * MODEL_MASS * 9.81, args.push_direction, args.push_duration, args.push_start),)
     args.adjuster = adjuster_name(sections, args.adjuster, "all")
+    from zmpmpc.commands import foot_flags
+
     cfg = walk_config(sections, args.config, **({"regenerate": False} if args.offline else {}),
-                      **({"estimator": args.estimator} if args.estimator else {}))
+                      **({"estimator": args.estimator} if args.estimator else {}), **foot_flags(args))
     res = walk(plan, args.adjuster, config=cfg, pushes=pushes, terrain=preset(args.terrain))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -124,7 +127,7 @@ def _render(plan, args, cfg, pushes, path: Path) -> None:
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
     from zmpmpc.plants.hrp2.adapter import walk
 
-    sim = Hrp2Sim(terrain=preset(args.terrain))
+    sim = Hrp2Sim(terrain=preset(args.terrain), foot=cfg.foot, contact=cfg.contact)
     renderer = mujoco.Renderer(sim.model, 480, 640)
     frames = []
     orig_step = sim.step

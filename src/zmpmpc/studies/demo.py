@@ -98,12 +98,14 @@ def demo_plan(sc: DemoScenario) -> FootstepPlan:
 
 def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster: str = "all",
              video: bool = True, view: bool = False, progress: bool = True,
-             log: Callable[[str], None] = print, config: Any = None) -> dict[str, Any]:
+             log: Callable[[str], None] = print, config: Any = None, foot: str | None = None,
+             contact: str | None = None) -> dict[str, Any]:
     """Walk the scenario, write the plot, the video, ``summary.json`` and ``config.toml`` (the run's
     configuration: ``[walk]``, ``[adjuster]``, ``[scenario]``; ``zmpmpc demo --config`` reads it) into
     ``out_dir``; return the summary. ``view`` shows the MuJoCo viewer while it walks (needs a
     display). ``config``: the :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` (default ``WalkConfig()``;
-    ``adjuster='offline'`` sets ``regenerate=False`` on it)."""
+    ``adjuster='offline'`` sets ``regenerate=False`` on it). ``foot``, ``contact``: the robot's foot and
+    contact presets set on it (``WalkConfig.foot``, ``WalkConfig.contact``; None keeps the config's)."""
     from zmpmpc.studies.push_table import make_adjuster
     from zmpmpc.studies.scenarios import PushSpec
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
@@ -118,12 +120,15 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
     if sc.push_bw > 0:
         spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
         pushes.append(robot_push(spec, plan))
-    sim = Hrp2Sim(terrain=preset(sc.terrain))
     from zmpmpc.control.config import route_settings
 
     cfg = config if config is not None else WalkConfig()
+    presets = {k: v for k, v in (("foot", foot), ("contact", contact)) if v is not None}
+    if presets:
+        cfg = route_settings(cfg, presets)
     if adjuster == "offline":
         cfg = route_settings(cfg, {"regenerate": False})
+    sim = Hrp2Sim(terrain=preset(sc.terrain), foot=cfg.foot, contact=cfg.contact)
     t_total = plan.t_end + cfg.settle_time
     n_ticks = int(math.floor((t_total - plan.t0) / sim.dt + 1e-9)) + 1
     hooks: list[Callable[[int, float], None]] = []

@@ -115,6 +115,9 @@ class Cell:
     #: log_cycles=True)`` / ``WalkConfig.of(contact_log_every=0)``) as TOML text (:func:`run_config_text`;
     #: ``zmpmpc push-table --config``), "" = none
     config: str = ""
+    #: the MuJoCo robot's foot and contact presets (``WalkConfig.foot``, ``.contact``; rigid on the LIPM)
+    foot: str = "rigid"
+    contact: str = "rigid"
 
 
 @dataclass
@@ -202,7 +205,14 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
         from zmpmpc.studies.robot_push import survives_on_robot
 
         adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
-        res = survives_on_robot(cell, fraction_bw, adjuster, config=_robot_config(cell))
+        config = _robot_config(cell)
+        if (cell.foot, cell.contact) != ("rigid", "rigid"):
+            from zmpmpc.control.config import route_settings
+            from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+            base = config if config is not None else WalkConfig.of(contact_log_every=0)
+            config = route_settings(base, {"foot": cell.foot, "contact": cell.contact})
+        res = survives_on_robot(cell, fraction_bw, adjuster, config=config)
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
             strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
@@ -220,7 +230,8 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
-    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction) + ((cell.config,) if cell.config else ())
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.foot, cell.contact) + (
+        (cell.config,) if cell.config else ())
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -300,10 +311,21 @@ def grid(
     upper: float = 1.5,
     plant: str = "lipm",
     config: str = "",
+    foot: str = "rigid",
+    contact: str = "rigid",
 ) -> list[Cell]:
-    """All cells of a table (directions x phases x configurations) on ``plant``."""
+    """All cells of a table (directions x phases x configurations) on ``plant`` (``foot``, ``contact``:
+    the MuJoCo robot's presets, only with ``plant='mujoco'``)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+
+    if foot not in FOOT_PRESETS or contact not in CONTACT_PRESETS:
+        raise ValueError(f"foot must be one of {', '.join(FOOT_PRESETS)} and contact one of "
+                         f"{', '.join(CONTACT_PRESETS)}, got foot={foot!r}, contact={contact!r}")
+    if plant != "mujoco" and (foot, contact) != ("rigid", "rigid"):
+        raise ValueError(f"foot={foot!r}, contact={contact!r}: the foot and contact presets need plant 'mujoco', "
+                         f"got {plant!r}")
     positive("tol", tol)
     positive("upper", upper)
     for d in directions:
@@ -318,15 +340,18 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config) for d in directions
-            for p in phases for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config, foot=foot, contact=contact)
+            for d in directions for p in phases for a in adjusters]
 
 
 def _cell_key(c: Cell | dict) -> str:
-    """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
+    """One cell's identity in a checkpoint (every field of :class:`Cell`; ``foot`` and ``contact`` only
+    when not ``'rigid'``, so checkpoints written before those fields existed still resume)."""
     d = asdict(c) if isinstance(c, Cell) else c
-    # a cell of the default configuration keeps the key it had before cells carried one
-    return "|".join(f"{k}={d[k]!r}" for k in sorted(d) if not (k == "config" and not d[k]))
+    # a cell of the default configuration, foot and contact keeps the key it had before cells carried them
+    d = {k: v for k, v in d.items()
+         if not (k == "config" and not v) and not (k in ("foot", "contact") and v == "rigid")}
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
@@ -556,6 +581,8 @@ def push_table(
     plant: str = "lipm",
     bound: bool = False,
     config: dict[str, Any] | None = None,
+    foot: str = "rigid",
+    contact: str = "rigid",
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
@@ -566,7 +593,8 @@ def push_table(
     ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only). ``config``: changes of a
     cell's run configuration (``LoopConfig`` on the LIPM, ``WalkConfig`` on the robot, :func:`_plant_default`)
     in the nested form (:func:`zmpmpc.control.config_file.changes`) for every cell; the configuration
-    walked is written to ``out_dir/config.toml``."""
+    walked is written to ``out_dir/config.toml``. ``foot``, ``contact``: the
+    MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
@@ -577,10 +605,10 @@ def push_table(
     text = run_config_text(plant, config)
     if quick:
         cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
-                     upper=upper, plant=plant, config=text)
+                     upper=upper, plant=plant, config=text, foot=foot, contact=contact)
     else:
         cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant,
-                     config=text)
+                     config=text, foot=foot, contact=contact)
     gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
             else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
@@ -588,6 +616,8 @@ def push_table(
         "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
         "gait": gait, "adjusters": list(rows),
     }
+    if (foot, contact) != ("rigid", "rigid"):
+        meta.update(foot=foot, contact=contact)
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
     out_dir = pathlib.Path(out_dir)

@@ -52,6 +52,17 @@ MODEL_MASS = hrp2_mass()
 MODEL_COM_HEIGHT = 0.81
 #: ZMP lag T_p of the model, demanded -> F/T ZMP with the torque loops closed, sagittal fit [s] (docs/stabilizer.md)
 MODEL_ZMP_LAG = 0.037
+#: the stabiliser per foot bush (docs/wholebody.md, the foot bush): with the rigid model's tuning
+#: (ankle damping D = 100, force difference D_z = 3500) the demanded -> F/T ZMP lag of the bushed plant
+#: is 0.166 s (x) / 0.128 s (y) for the compliant bush and 0.086 s (x) / 0.016 s (y) for the stiff one,
+#: against the rigid model's 0.037 / 0.009 s. The poles (-13, -4, -omega) are placed for the lag
+#: re-identified on that plant (sagittal fit, ``fit_first_order_lag``); for the compliant bush D is
+#: halved first (the bush in series with the ankle servo slows the torque loop, time constant about
+#: D / k), which brings its lag to 0.080 s (x). Chosen on the flat gaits (docs/wholebody.md).
+FOOT_STABILIZERS: dict[str, dict[str, Any]] = {
+    "stiff": {"zmp_lag": 0.086},
+    "compliant": {"zmp_lag": 0.080, "ankle_damping": (50.0, 50.0)},
+}
 ESTIMATORS = ("measured", "commanded", "truth")
 ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
@@ -164,6 +175,15 @@ class WalkConfig(RunConfig):
             state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
             current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
             (default), 0 = from the reference (the stabiliser alone sees the error).
+        foot: the foot preset of the simulated robot (``zmpmpc.plants.hrp2.model.hrp2_params.FOOT_PRESETS``):
+            ``'rigid'`` (default, the committed model), ``'stiff'`` (JSK's bush), ``'compliant'`` (the
+            HRP-2 bush of LAAS's estimator); docs/model.md.
+        contact: the sole-ground contact preset (``CONTACT_PRESETS``): ``'rigid'`` (default),
+            ``'rubber'`` (a rubber sole pad, about 1 mm of give), ``'carpet'`` (carpet tiles, about 3 mm).
+        bush_aware: the loop knows the foot bush (``foot`` not rigid): the 'measured' estimator models
+            its deflection from the F/T wrenches (``EstimatorConfig.foot_stiffness``) and the default
+            stabiliser is replaced by the foot's re-tuned one (:data:`FOOT_STABILIZERS`; a stabiliser
+            given explicitly is kept). False: the rigid loop on the bushed robot (the issue's probe).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -197,10 +217,19 @@ class WalkConfig(RunConfig):
     ik_iterations: int = 1
     swing_hard: bool = True
     contact_log_every: int = 10
+    foot: str = "rigid"
+    contact: str = "rigid"
+    bush_aware: bool = True
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerConfig):
             raise ValueError(f"WalkConfig.controller must be a ControllerConfig, got {self.controller!r}")
+        from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+
+        if self.foot not in FOOT_PRESETS:
+            raise ValueError(f"WalkConfig.foot must be one of {', '.join(FOOT_PRESETS)}, got {self.foot!r}")
+        if self.contact not in CONTACT_PRESETS:
+            raise ValueError(f"WalkConfig.contact must be one of {', '.join(CONTACT_PRESETS)}, got {self.contact!r}")
         if self.estimator not in ESTIMATORS:
             raise ValueError(f"estimator must be one of {ESTIMATORS}, got {self.estimator!r}")
         if not 0.0 <= self.estimator_gain <= 1.0:
@@ -252,8 +281,12 @@ class Hrp2Adapter:
                 raise ValueError(f"pushes must be zmpmpc.plants.hrp2.sim.Push objects, got {type(p).__name__}")
         self.pushes = tuple(pushes)
         if sim is None:
-            sim = Hrp2Sim(terrain=terrain)
+            sim = Hrp2Sim(terrain=terrain, foot=config.foot, contact=config.contact)
         else:
+            got = (getattr(sim, "foot", "rigid"), getattr(sim, "contact", "rigid"))
+            if got != (config.foot, config.contact):
+                raise ValueError(f"sim: built with foot={got[0]!r}, contact={got[1]!r}, but the config has "
+                                 f"foot={config.foot!r}, contact={config.contact!r}")
             sim.reset()
         self.sim = sim
         self.ik = ik if ik is not None else WholeBodyIK(iterations=config.ik_iterations, swing_hard=config.swing_hard)
@@ -302,14 +335,21 @@ class Hrp2Adapter:
         Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
         self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
         self.c0 = ik.p_world_com()[:2].copy()
+        from zmpmpc.plants.hrp2.model.hrp2_params import foot_bush
+
+        bush = foot_bush(cfg.foot) if cfg.bush_aware else None
         if cfg.estimator == "measured":
             from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
 
-            self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+            if bush is None:
+                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+            else:
+                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
+                                                                foot_damping=bush.damping))
         if cfg.stabilizer is not None:
             from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
-            self.stabilizer = Stabilizer(cfg.stabilizer, omega=self.omega, mass=MODEL_MASS, dt=self.dt)
+            self.stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
         # stand at the commanded pose: the servos settle and the estimators calibrate
         n_cal = int(round(cfg.calibration / self.dt))
         sim.set_targets(self.q_cmd)
@@ -317,7 +357,11 @@ class Hrp2Adapter:
         self.sag = np.zeros(2)
         est = self.estimator
         if est is not None:
-            est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
+            if bush is None:
+                est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
+            else:
+                est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat,
+                          wrench_left=sim.ft("left"), wrench_right=sim.ft("right"))
         n_p = 0
         for _ in range(n_cal):
             sim.step()
@@ -771,6 +815,18 @@ class Hrp2Adapter:
         out.update({k: v[sl] for k, v in self.log3.items()})
         out.update({k: v[sl] for k, v in self.log_feet.items()})
         return out
+
+
+def stabilizer_config(cfg: WalkConfig) -> Any:
+    """The stabiliser settings a walk runs with: ``cfg.stabilizer``, except that the default one (the
+    rigid model's) becomes the foot's re-tuned one (:data:`FOOT_STABILIZERS`) when the loop knows a
+    foot bush (``cfg.bush_aware``, ``cfg.foot`` not rigid)."""
+    st = cfg.stabilizer
+    if st is None or not cfg.bush_aware or cfg.foot not in FOOT_STABILIZERS or st != _default_stabilizer():
+        return st
+    from dataclasses import replace
+
+    return replace(st, **FOOT_STABILIZERS[cfg.foot])
 
 
 def sim_foot_T(sim: Any, foot: str) -> np.ndarray:
