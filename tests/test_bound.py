@@ -247,7 +247,7 @@ def test_kinematic_reach_is_the_bang_bang_limit_and_contains_the_loops_redesigns
     assert hi == pytest.approx(2.0 * (0.7 - 2.0 / 15.0), abs=1e-5) and lo == pytest.approx(-hi, abs=1e-9)
     lo, hi = BB.kinematic_reach(0.3, 0.0, 0.2, 2.0, 15.0)
     assert hi - 0.3 == pytest.approx(15.0 * 0.2 ** 2 / 4.0, abs=1e-5)
-    cell = BB.Cell("backward", 0.5, False)
+    cell = BB.BoundCell("backward", 0.5, False)
     for e in (0, 5, 10, 40):
         inner = cell.r1_loop(e)
         assert np.all(inner[0] >= cell.r1[e, 0] - 1e-9) and np.all(inner[1] <= cell.r1[e, 1] + 1e-9)
@@ -263,7 +263,7 @@ def test_point_relaxation_is_the_exact_lp():
     """On a point box (one timing, fixed footholds) McCormick's envelopes are exact: the relaxation
     equals the exact LP of bound._solve_checked up to what the latter adds (end speed, the 10 ms
     blocks and xi(t_s) in P instead of P + stand_tol: < 2e-3 bw) and is not below it."""
-    cell = BB.Cell("backward", 0.5, False)
+    cell = BB.BoundCell("backward", 0.5, False)
     F = push_plan().footsteps[:, :2]
     for e, feet in (((0, 0, 0), F[4:7]), ((15, 0, 0), np.array([[0.3053, -0.105], [0.1053, 0.345], [-0.0947, 0.135]])),
                     ((8, 20, 0), np.array([[0.40, -0.2], [0.3, 0.2], [0.25, -0.1]]))):
@@ -278,7 +278,7 @@ def test_relaxation_contains_random_allowed_plans_and_children_refine():
     outer reach): each one's exact value is <= the relaxation of the whole box and of the box of a
     split that contains it; a split never raises the relaxation (its boxes are subsets)."""
     rng = np.random.default_rng(3)
-    cell = BB.Cell("inward", 0.5, False)
+    cell = BB.BoundCell("inward", 0.5, False)
     root = BB.initial_node(cell)
     ub_root, sol = BB.relax(cell, root, 1.5)
     root.ub, root.info = ub_root, sol

@@ -830,7 +830,7 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin and "
                          f"max_com_error may differ: the state at the push comes from the default walk), got {pc!r}")
     one = row == "bound-1step"
-    cell = BB.Cell(direction, phase, one, duration_fraction, step, lim, pc)
+    cell = BB.BoundCell(direction, phase, one, duration_fraction, step, lim, pc)
     problems: dict[tuple[int, int, int], _Problem | None] = {}
 
     def problem(e: tuple[int, int, int]) -> _Problem | None:

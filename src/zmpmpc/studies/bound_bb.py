@@ -177,7 +177,7 @@ class _Node:
         return self.ub > other.ub
 
 
-class Cell:
+class BoundCell:
     """Cell data shared by all boxes: dynamics on the absolute block grid, limits, reach tables."""
 
     def __init__(self, direction: str, phase: float, one_step: bool, duration_fraction: float = 0.1,
@@ -300,7 +300,7 @@ class Cell:
         return n, n
 
 
-def _tn(cell: Cell, e: tuple[int, int, int]) -> np.ndarray:
+def _tn(cell: BoundCell, e: tuple[int, int, int]) -> np.ndarray:
     T = cell.Tn0.copy()
     n = cell.step
     ext = np.cumsum(np.array(e) * E_STEP_MS)
@@ -333,7 +333,7 @@ class _Builder:
         self.le({j: -v for j, v in coefs.items()}, -lo)
 
 
-def relax(cell: Cell, node: _Node, upper: float) -> tuple[float, dict[str, Any] | None]:
+def relax(cell: BoundCell, node: _Node, upper: float) -> tuple[float, dict[str, Any] | None]:
     """The relaxation of ``node`` (module docstring): (its largest s, the solution) or (-inf, None)
     if the box holds no trajectory."""
     n = cell.step
@@ -436,7 +436,7 @@ def relax(cell: Cell, node: _Node, upper: float) -> tuple[float, dict[str, Any] 
     return float(x[i_s]), {"d": d.copy(), "viol": viol, "groups": ng, "n_mc": len(mc)}
 
 
-def initial_node(cell: Cell) -> _Node:
+def initial_node(cell: BoundCell) -> _Node:
     """The whole allowed box: every extension in [0, max], offsets in the landing areas and reach."""
     d_lo, d_hi = cell.land_lo.copy(), cell.land_hi.copy()
     e_hi = tuple(cell.max_e) if not cell.one_step else (cell.max_e[0], 0, 0)
@@ -449,7 +449,7 @@ def initial_node(cell: Cell) -> _Node:
     return _Node(math.inf, (0, 0, 0), e_hi, d_lo, d_hi)  # type: ignore[arg-type]
 
 
-def _restrict_d1(cell: Cell, node: _Node) -> bool:
+def _restrict_d1(cell: BoundCell, node: _Node) -> bool:
     """Tighten d_1's box to the reach over the node's e_0 range; False if empty."""
     e0, e1 = node.e_lo[0], node.e_hi[0]
     r1lo = cell.r1[e0:e1 + 1, 0].min(axis=0) - cell.F[cell.step]
@@ -459,11 +459,11 @@ def _restrict_d1(cell: Cell, node: _Node) -> bool:
     return bool(np.all(node.d_lo[0] <= node.d_hi[0] + 1e-12))
 
 
-def project_feet(cell: Cell, e: tuple[int, int, int], d: np.ndarray, loop_swing: bool = False) -> np.ndarray:
+def project_feet(cell: BoundCell, e: tuple[int, int, int], d: np.ndarray, loop_swing: bool = False) -> np.ndarray:
     """Offsets d (3, 2) moved into the footholds' limits at the point timing e, by interval clipping
     in order: the landing areas and the swing reach, either the kinematic one of the upper bound
-    (``Cell.r1``, ``Cell.rl``) or, with ``loop_swing``, what the loop's own redesigns reach
-    (:meth:`Cell.r1_loop` for f_{n+1}, one quintic from rest for the later feet)."""
+    (``BoundCell.r1``, ``BoundCell.rl``) or, with ``loop_swing``, what the loop's own redesigns reach
+    (:meth:`BoundCell.r1_loop` for f_{n+1}, one quintic from rest for the later feet)."""
     d = np.array(d, float)
     r1 = cell.r1_loop(e[0]) if loop_swing else cell.r1[e[0]]
     rl = cell.rl_loop if loop_swing else cell.rl
@@ -497,7 +497,7 @@ class BBResult:
     loop_swing: tuple[Any, ...] = ()  # (value, timing, footholds) within the loop's own swing redesign
 
 
-def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_nodes: int = 600,
+def branch_and_bound(cell: BoundCell, upper: float = 1.5, gap: float = 0.01, max_nodes: int = 600,
                      max_time: float = 60.0, incumbent: float = 0.0,
                      lb_fn: Any = None) -> BBResult:
     """Best-first spatial branch and bound (module docstring) until the largest open relaxation is
@@ -580,7 +580,7 @@ def branch_and_bound(cell: Cell, upper: float = 1.5, gap: float = 0.01, max_node
                     tuple(loop_best))
 
 
-def strong_split(cell: Cell, node: _Node, upper: float) -> tuple[list[_Node], int]:
+def strong_split(cell: BoundCell, node: _Node, upper: float) -> tuple[list[_Node], int]:
     """The branching rule: every split :func:`split_options` offers is tried (both children's
     relaxations solved) and the split with the largest product of the children's improvements
     (parent - child + eps each, eps = 1e-3 x parent; the "product rule" of strong branching,
@@ -612,7 +612,7 @@ def strong_split(cell: Cell, node: _Node, upper: float) -> tuple[list[_Node], in
     return ([] if best is None else best[1]), n_lp
 
 
-def split_options(cell: Cell, node: _Node) -> list[tuple[list[_Node], float]]:
+def split_options(cell: BoundCell, node: _Node) -> list[tuple[list[_Node], float]]:
     """Candidate splits of ``node``: each timing coordinate with more than one grid value (at its
     midpoint), and the two offset coordinates with the largest McCormick error (at the relaxed
     value, clipped to the middle half of the box)."""
@@ -653,7 +653,7 @@ def _problem(direction: str, phase: float, e: tuple[int, int, int], fall_margin:
         return None
 
 
-def exact_value(cell: Cell, e: tuple[int, int, int], feet: np.ndarray, upper: float) -> float:
+def exact_value(cell: BoundCell, e: tuple[int, int, int], feet: np.ndarray, upper: float) -> float:
     """The exact LP (:func:`zmpmpc.studies.bound._solve_checked`) at timing e with footholds fixed."""
     from zmpmpc.studies.bound import _solve_checked
 
@@ -664,7 +664,7 @@ def exact_value(cell: Cell, e: tuple[int, int, int], feet: np.ndarray, upper: fl
     return -math.inf if sol is None else float(sol.s)
 
 
-def point_value(cell: Cell, e: tuple[int, int, int], feet: np.ndarray, upper: float) -> float:
+def point_value(cell: BoundCell, e: tuple[int, int, int], feet: np.ndarray, upper: float) -> float:
     """The relaxation at the point timing e and footholds ``feet`` (McCormick is exact on a point
     box): the largest push of the trajectories with these edits, without the end-speed and fall
     tests (the certified value, :func:`exact_value`, adds them)."""
