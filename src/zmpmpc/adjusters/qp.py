@@ -90,7 +90,7 @@ SOFT_AREA_WEIGHT = 100.0
 class QPSettings:
     """The options of :class:`QPAdjuster`, in one object (checked here: ValueError naming the field).
 
-    Fields:
+    Attributes:
         formulation: "f5" (default), "f3", "f4" or "f6".
         solver: any name of :func:`zmpmpc.qp.available_solvers` (checked here: ValueError);
             None: :func:`default_solver` (``"gi"`` for f3/f4/f5 where it compiles, else ``DEFAULT_SOLVER``).

@@ -238,8 +238,9 @@ class FootBush:
     body (a vertical slide, then roll about x, then pitch about y, all anchored at the sole centre
     on the ground, in the sensor frame above the bush), each a spring-damper
     tau_i = -k_i q_i - b_i q_i' (MuJoCo joint ``stiffness``, ``damping``, ``springref = 0``).
+    Each attribute is a (vertical, roll, pitch) triple.
 
-    Attributes (each a (vertical, roll, pitch) triple):
+    Attributes:
         stiffness: k [N/m, N m/rad, N m/rad].
         damping: b [N s/m, N m s/rad, N m s/rad].
         armature: added inertia of the bush's own degrees of freedom [kg, kg m^2, kg m^2] [OURS].
