@@ -261,7 +261,8 @@ def test_foot_options_on_the_commands(capsys):
     for cmd in (["walk"], ["demo"], ["reproduce", "fig11"], ["push-table", "--plant", "mujoco"], ["model"]):
         a = p.parse_args(cmd + ["--foot", "compliant", "--contact", "carpet"])
         assert (a.foot, a.contact) == ("compliant", "carpet")
-        assert (p.parse_args(cmd).foot, p.parse_args(cmd).contact) == ("rigid", "rigid")
+        # not given: None, i.e. the --config file's preset, else WalkConfig's default (rigid)
+        assert (p.parse_args(cmd).foot, p.parse_args(cmd).contact) == (None, None)
     assert main(["push-table", "--plant", "lipm", "--foot", "stiff", "--out", "unused_dir"]) == 2
     assert "only with --plant mujoco" in capsys.readouterr().err
 
