@@ -98,6 +98,7 @@ class Hrp2Sim:
                 tuple(f"sole{i}" for i in range(4)))}
             for k, b in self._foot.items()}
         self._geom_foot = {g: k for k, gs in self._sole_geoms.items() for g in gs}
+        self._f6 = np.zeros(6)  # mj_contactForce's output buffer (sole_contact_points)
         # sensor addresses, resolved once (the 1 ms loop reads them every step)
         def adr(name: str) -> tuple[int, int]:
             sid = m.sensor(name).id
@@ -316,11 +317,35 @@ class Hrp2Sim:
         """The positions [x, y] (lists) of the active sole contacts whose force on the sole has a world z
         component >= ``min_force`` [N]: the points of :meth:`sole_contacts` with ``force[2] >= min_force``,
         in the same order and from the same arithmetic."""
-        got = [(i, fw[2]) for i, _, fw in self._sole_forces()]
-        if not got:
+        d = self.data
+        n = d.ncon
+        if n == 0:
             return []
-        pos = self.data.contact.pos[:, :2].tolist()
-        return [pos[i] for i, fz in got if fz >= min_force]
+        # _sole_forces' selection, and only the world z of its force: (frame^T f)_z = sum_k frame[k, 2] f_k,
+        # the same three products summed in the same order as the 3x3 matrix-vector product, on python floats
+        con = d.contact
+        gf = self._geom_foot
+        g1s, g2s, exs, efcs = con.geom1.tolist(), con.geom2.tolist(), con.exclude.tolist(), con.efc_address.tolist()
+        frames = con.frame
+        f6 = self._f6
+        contact_force = mujoco.mj_contactForce
+        out = []
+        pos = None
+        for i in range(n):
+            g1, g2 = g1s[i], g2s[i]
+            if (g2 not in gf and g1 not in gf) or exs[i] != 0 or efcs[i] < 0:
+                continue
+            contact_force(self.model, d, i, f6)
+            f0, f1, f2 = f6[:3].tolist()
+            fr = frames[i].tolist()
+            fz = f0 * fr[2] + f1 * fr[5] + f2 * fr[8]
+            if g1 in gf and g2 not in gf:
+                fz = -fz
+            if fz >= min_force:
+                if pos is None:
+                    pos = con.pos[:, :2].tolist()
+                out.append(pos[i])
+        return out
 
     def fallen(self, min_height: float = 0.45, max_tilt_deg: float = 45.0) -> bool:
         """Waist below ``min_height`` above the lower sole's start height, or tilted more
