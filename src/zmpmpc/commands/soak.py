@@ -1,7 +1,11 @@
 """``zmpmpc soak --n 1000 --out DIR``: randomized rollouts of the closed loop on the LIPM plant (random plans,
 pushes, plant lag and noise, every adjuster, injected adjuster and solver failures), each checked against a
 ground-truth rerun without fall criteria. Writes DIR/soak.csv (one line per rollout, resumable) and
-DIR/soak.json (runs, crashes, nans, undetected_falls, false_falls, faults caught, decision times)."""
+DIR/soak.json (runs, crashes, nans, undetected_falls, false_falls, faults caught, decision times).
+
+``--plant mujoco``: the robot loop on the MuJoCo HRP-2 (zmpmpc.studies.robot_soak): random gaits, pushes and
+terrains, one injected sensor / IK / adjuster / QP fault per rollout, each checked against MuJoCo's truth in
+the same run continued without the loop's fall criteria (default --n 300)."""
 
 from __future__ import annotations
 
@@ -12,11 +16,14 @@ import json
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("soak", help="randomized soak of the closed loop (crashes, NaNs, undetected falls)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--n", type=int, default=1000, help="rollouts (default: %(default)s)")
+    p.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm", help="the plant (default: %(default)s)")
+    p.add_argument("--n", type=int, default=None, help="rollouts (default: 1000 on the LIPM, 300 on the robot)")
     p.add_argument("--seed", type=int, default=0, help="base seed (default: %(default)s)")
     p.add_argument("--fault-rate", type=float, default=0.05,
                    help="probability of an injected adjuster / solver failure per call (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", default=None,
+                   help="a Dask scheduler address (tcp://host:8786) to run the rollouts on (--plant mujoco)")
     p.add_argument("--out", default="out/soak", help="output folder (default: %(default)s)")
     p.set_defaults(run=run)
 
@@ -26,16 +33,30 @@ def run(args: argparse.Namespace) -> int:
 
     from zmpmpc.studies.soak import soak
 
+    robot = args.plant == "mujoco"
+    if args.n is None:
+        args.n = 300 if robot else 1000
     if args.n < 1:
         raise ValueError(f"--n must be >= 1, got {args.n}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.scheduler is not None and not robot:
+        raise ValueError("--scheduler: only with --plant mujoco (the LIPM soak runs on local processes)")
     with tqdm(total=args.n, desc="soak", unit="run") as bar:
-        s = soak(args.out, n=args.n, seed=args.seed, fault_rate=args.fault_rate, workers=args.workers,
-                 progress=lambda row: bar.update(1))
+        if robot:
+            from zmpmpc.studies.robot_soak import soak_robot
+
+            s = soak_robot(args.out, n=args.n, seed=args.seed, workers=args.workers, scheduler=args.scheduler,
+                           progress=lambda row: bar.update(1))
+        else:
+            s = soak(args.out, n=args.n, seed=args.seed, fault_rate=args.fault_rate, workers=args.workers,
+                     progress=lambda row: bar.update(1))
         bar.n = args.n
         bar.refresh()
-    keys = ("runs", "crashes", "nans", "undetected_falls", "false_falls", "fell", "faults_caught", "resumed")
+    keys: tuple[str, ...] = ("runs", "crashes", "nans", "undetected_falls", "false_falls", "fell", "faults_caught",
+                             "resumed")
+    if robot:
+        keys += ("errors", "truth_fallen", "injected")
     print(json.dumps({k: s[k] for k in keys}))
     print(f"wrote {args.out}/soak.csv, {args.out}/soak.json")
     return 0

@@ -230,14 +230,15 @@ def run_case(c: SoakCase) -> dict[str, Any]:
     return row
 
 
-def _done(csv_path: pathlib.Path) -> dict[int, dict[str, Any]]:
+def _done(csv_path: pathlib.Path, fields: tuple[str, ...] = FIELDS) -> dict[int, dict[str, Any]]:
+    """The finished rollouts of a soak's CSV by run index (torn or unfinished lines left out)."""
     if not csv_path.exists():
         return {}
     out: dict[int, dict[str, Any]] = {}
     with csv_path.open(newline="") as fh:
         for rec in csv.DictReader(fh):
             # a torn line (the soak was killed while writing) lacks fields: run it again
-            if any(rec.get(k) is None for k in FIELDS) or not (rec["status"] or rec["crash"]):
+            if any(rec.get(k) is None for k in fields) or not (rec["status"] or rec["crash"]):
                 continue
             try:
                 out[int(rec["run"])] = rec

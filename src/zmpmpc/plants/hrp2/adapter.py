@@ -264,6 +264,9 @@ class Hrp2Adapter:
         self.estimator = None
         self.stabilizer = None
         self.timings = {"physics": 0.0, "estimator": 0.0, "stabilizer": 0.0, "ik": 0.0, "logging": 0.0}
+        #: ``sensor_fault(t, q, imu_quat, gyro, wrench_left, wrench_right)`` -> the same five, corrupted: the
+        #: measured estimator's inputs after each physics step (fault injection; None = the sensors as they are)
+        self.sensor_fault: Any = None
 
     # -------------------------------------------------------------------------- set-up
     @property
@@ -305,7 +308,7 @@ class Hrp2Adapter:
         if cfg.estimator == "measured":
             from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
 
-            self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+            self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, ft_zero_is_dropout=True))
         if cfg.stabilizer is not None:
             from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
@@ -391,6 +394,55 @@ class Hrp2Adapter:
         self._sense()
         return CoMState.at_rest(self.c0)
 
+    # -------------------------------------------------------------------------- snapshots
+    def immutable_parts(self) -> list:
+        """What a copy of this adapter shares (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`): the
+        configuration, and the simulation and the IK (MuJoCo's and PlaCo's objects cannot be deep-copied:
+        their state is saved and restored instead, :meth:`save_state`), the estimator's rigid-body model."""
+        out: list = [self.cfg, self.sim, self.ik]
+        if self.estimator is not None:
+            out += [self.estimator.model, self.estimator._pin]
+        return out
+
+    def shallow_parts(self) -> list:
+        """The per-tick rows (``_rows``: tuples never changed after their tick): a copy continues its own
+        list of the same items."""
+        return [self._rows]
+
+    def save_state(self) -> tuple:
+        """The physics and IK state a copy of a paused run needs (its shared ``sim`` and ``ik``): MuJoCo's
+        ``MjData`` (copied), the pushes scheduled, and PlaCo's state (q, qd, qdd) with the declared stance."""
+        import copy
+
+        rs = self.ik.robot.state
+        return (copy.copy(self.sim.data), list(self.sim.pushes), set(self.sim._pushed_bodies),
+                rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik._stance)
+
+    def restore_state(self, saved: tuple) -> None:
+        """Put the shared ``sim`` and ``ik`` back into the state of :meth:`save_state` (the same bits:
+        ``mj_copyData`` copies every buffer, warm start and contacts included; PlaCo's kinematics are
+        recomputed from the restored state)."""
+        import mujoco
+
+        data, pushes, pushed, q, qd, qdd, stance = saved
+        sim, rob = self.sim, self.ik.robot
+        mujoco.mj_copyData(sim.data, sim.model, data)
+        sim.pushes, sim._pushed_bodies = list(pushes), set(pushed)
+        rob.state.q, rob.state.qd, rob.state.qdd = q.copy(), qd.copy(), qdd.copy()
+        rob.update_kinematics()
+        self.ik._stance = stance
+
+    def add_push(self, push: Any) -> None:
+        """Schedule a :class:`~zmpmpc.plants.hrp2.sim.Push` (``start`` in walking-loop time) on a started run,
+        as ``walk(pushes=...)`` schedules it at the start."""
+        from zmpmpc.plants.hrp2.sim import Push
+
+        if not isinstance(push, Push):
+            raise ValueError(f"push must be a zmpmpc.plants.hrp2.sim.Push, got {type(push).__name__}")
+        self.pushes = self.pushes + (push,)
+        self.sim.add_push(Push(push.magnitude, push.direction, push.duration, push.start - self.t0 + self.t_cal,
+                               push.body))
+
     # -------------------------------------------------------------------------- sensing
     def _raw_commanded(self) -> tuple[np.ndarray, np.ndarray | None]:
         """CoM of the IK model at the commanded joints, corrected by the feet's measured positions
@@ -426,8 +478,14 @@ class Hrp2Adapter:
         self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
         self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
         if self.estimator is not None:
-            est = self.estimator.update(q_meas=sim.data.qpos[sim._qsel], imu_quat=sd[iq], gyro=sd[ig],
+            q_m, quat, gyro = sim.data.qpos[sim._qsel], sd[iq], sd[ig]
+            if self.sensor_fault is not None:  # injected sensor faults (zmpmpc.studies.robot_soak)
+                q_m, quat, gyro, self.ft_left, self.ft_right = self.sensor_fault(
+                    self.time, q_m, quat, gyro, self.ft_left, self.ft_right)
+            est = self.estimator.update(q_meas=q_m, imu_quat=quat, gyro=gyro,
                                         wrench_left=self.ft_left, wrench_right=self.ft_right)
+            if est.sanitized:  # a faulty sensor sample: the stabiliser gets the held wrenches too
+                self.ft_left, self.ft_right = est.wrenches
             self.est = est
             if cfg.estimate_frame == "support":
                 self._support_shift(est)

@@ -43,6 +43,15 @@ with the *measured* angles (the commanded ones cannot see the servo deflection t
    Introduction to Humanoid Robotics, Sec. 3.2.2, the two-foot formula of
    :mod:`zmpmpc.plants.hrp2.sim.zmp`), on the f_z-weighted sole plane.
 
+7. **Sensor faults** (sanitised, never propagated): a sample whose joint angles give a non-finite
+   kinematic CoM (a NaN encoder) reuses the last good kinematics; a non-finite or zero IMU
+   quaternion falls back to the gyro propagation of step 2 (with a non-finite gyro too, the last
+   attitude is held); an F/T wrench with a non-finite component, or (``ft_zero_is_dropout``) exactly
+   zero on all six axes (a working sensor always reads the plate weight and noise), is replaced by that
+   foot's last good wrench. Each replaced sample is counted in :attr:`StateEstimator.sanitized`
+   (``q``, ``imu``, ``ft_left``, ``ft_right``) and flagged in ``StateEstimate.sanitized``; the held
+   wrenches are ``StateEstimate.wrenches`` (what a stabiliser should use instead of the raw ones).
+
 Quaternions: MuJoCo's and this interface's order is (w, x, y, z); Pinocchio/PlaCo use
 (x, y, z, w) internally (only the rotation matrix crosses the boundary here).
 """
@@ -83,6 +92,9 @@ class EstimatorConfig:
         anchor_confirm_fraction: share of the total measured f_z above which a foot's anchor is
             confirmed (step 4) in [0, 1); 0 = anchored for good at first contact (the former
             behaviour). Ours: 0.5, reached in the middle of the dual-support load transfer.
+        ft_zero_is_dropout: an F/T wrench of exactly zero on all six axes is a sensor dropout (held,
+            step 7) instead of an unloaded foot. True on the simulated robot (its sensors always
+            carry the sole plate's weight and contact noise); False (default) for synthetic inputs.
     """
 
     com_height: float = 0.81
@@ -96,6 +108,7 @@ class EstimatorConfig:
     sole_plate_mass: float = 0.2
     sole_plate_com: tuple[float, float, float] = (0.0, 0.0, 0.005)
     anchor_confirm_fraction: float = 0.5
+    ft_zero_is_dropout: bool = False
 
     def __post_init__(self) -> None:
         if not (0.3 <= float(self.com_height) <= 2.0):
@@ -113,6 +126,8 @@ class EstimatorConfig:
         if not (math.isfinite(self.anchor_confirm_fraction) and 0.0 <= self.anchor_confirm_fraction < 1.0):
             raise ValueError(f"EstimatorConfig.anchor_confirm_fraction must be in [0, 1), "
                              f"got {self.anchor_confirm_fraction!r}")
+        if not isinstance(self.ft_zero_is_dropout, bool):
+            raise ValueError(f"EstimatorConfig.ft_zero_is_dropout must be a bool, got {self.ft_zero_is_dropout!r}")
 
     @property
     def omega(self) -> float:
@@ -150,6 +165,10 @@ class StateEstimate:
     _soles: dict
     #: com (3), com_velocity (3), dcm (2), zmp (2; 0 without contact) as python floats (the arrays' values)
     _floats: tuple = ()
+    #: the sensor inputs replaced in this update (module docstring, step 7): () when none was
+    sanitized: tuple = ()
+    #: with ``sanitized``: the (left, right) wrenches the estimate used, ((f), (tau)) float tuples; else None
+    wrenches: tuple | None = None
 
     def sole_position(self, foot: str) -> list:
         """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
@@ -298,6 +317,10 @@ class StateEstimator:
         self._cs_l = tuple(self._cs.tolist())
         self._kz = min(1.0, cfg.dt / cfg.vz_tau)
         self._initialised = False
+        #: samples replaced by a last good value per input (module docstring, step 7)
+        self.sanitized = {"q": 0, "imu": 0, "ft_left": 0, "ft_right": 0}
+        self._last_kin: tuple | None = None
+        self._last_wrench: dict = {}
 
     # ----------------------------------------------------------------------------- kinematics
     def _kinematics(self, q_meas: np.ndarray) -> tuple[list, dict]:
@@ -352,6 +375,8 @@ class StateEstimator:
         Tl = finite_array("T_world_left", T_world_left, (4, 4))
         Tr = finite_array("T_world_right", T_world_right, (4, 4))
         c_b, fr = self._kinematics(q)
+        self._last_kin = (c_b, fr)
+        self._last_wrench = {}
         H = {k: np.array(v) for k, v in fr.items()}
         if imu_quat is not None:
             R_wi = quat_wxyz_to_rot(finite_array("imu_quat", imu_quat, (4,)))
@@ -396,12 +421,33 @@ class StateEstimator:
         q = np.asarray(q_meas, dtype=float)
         if q.shape != (len(self.joint_names),):
             raise ValueError(f"q_meas must have shape ({len(self.joint_names)},), got {q.shape}")
+        bad: tuple = ()
         c_b, fr = self._kinematics(q)
-        # -- attitude: R_W^B = R_W^I (R_B^I)^T ---------------------------------------------------
-        if imu_quat is not None:
-            Rwi = _quat_rows(imu_quat)
+        if not math.isfinite(c_b[0] + c_b[1] + c_b[2]):  # a non-finite encoder: the last good kinematics
+            if self._last_kin is None:
+                raise ValueError("q_meas must be finite (no earlier good sample to hold)")
+            c_b, fr = self._last_kin
+            self.sanitized["q"] += 1
+            bad += ("q",)
         else:
-            Rwi = _mm(self._R_wi, _rodrigues(np.asarray(gyro, dtype=float) * cfg.dt).tolist())
+            self._last_kin = (c_b, fr)
+        # -- attitude: R_W^B = R_W^I (R_B^I)^T ---------------------------------------------------
+        Rwi = None
+        if imu_quat is not None:
+            try:
+                Rwi = _quat_rows(imu_quat)
+            except ValueError:  # a non-finite or zero quaternion: the gyro propagation below (step 7)
+                self.sanitized["imu"] += 1
+                bad += ("imu",)
+        if Rwi is None:
+            g = np.asarray(gyro, dtype=float)
+            if g.shape == (3,) and math.isfinite(float(g[0]) + float(g[1]) + float(g[2])):
+                Rwi = _mm(self._R_wi, _rodrigues(g * cfg.dt).tolist())
+            else:  # no usable attitude input: hold the last attitude
+                if "imu" not in bad:
+                    self.sanitized["imu"] += 1
+                    bad += ("imu",)
+                Rwi = self._R_wi
         self._R_wi = Rwi
         Hi = fr["imu"]
         Rwb = _mm(Rwi, [[Hi[0][0], Hi[1][0], Hi[2][0]], [Hi[0][1], Hi[1][1], Hi[2][1]],
@@ -410,12 +456,22 @@ class StateEstimator:
         # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
         ms_g = self._ms_g
         csx, csy, csz = self._cs_l
+        zero_drop = cfg.ft_zero_is_dropout
         feet = {}
         for k, wr in (("left", wrench_left), ("right", wrench_right)):
             H = fr[k]
             R = _mm(Rwb, H)
             fx, fy, fzl = _floats3(wr[0])
             tx, ty, tz = _floats3(wr[1])
+            if not math.isfinite(fx + fy + fzl + tx + ty + tz) or (
+                    zero_drop and not (fx or fy or fzl or tx or ty or tz)):
+                # a dropout (non-finite, or exactly zero on every axis): the foot's last good wrench
+                last = self._last_wrench.get(k)
+                fx, fy, fzl, tx, ty, tz = last if last is not None else (0.0,) * 6
+                self.sanitized["ft_" + k] += 1
+                bad += ("ft_" + k,)
+            else:
+                self._last_wrench[k] = (fx, fy, fzl, tx, ty, tz)
             if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
                 wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
                 fx, fy, fzl = fx + wx, fy + wy, fzl + wz
@@ -510,4 +566,7 @@ class StateEstimator:
             com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
             contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
             fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
-                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals)
+                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals,
+            sanitized=bad, wrenches=None if not bad else tuple(
+                (self._last_wrench.get(k, (0.0,) * 6)[:3], self._last_wrench.get(k, (0.0,) * 6)[3:])
+                for k in ("left", "right")))
