@@ -9,10 +9,21 @@ applied horizontally on the chest (``CHEST_LINK1``). Survival = the walk ends wi
 
 Each worker process keeps one ``Hrp2Sim`` and one ``WholeBodyIK`` and resets them per rollout
 (building them costs more than a rollout's first second).
+
+**Shared prefixes** (:data:`SHARE_PREFIX`). Up to the push every rollout of a bisection, and of every
+direction of the same (configuration, phase), is the same walk: the reset, the calibration and the
+steps before the push do not depend on the push's magnitude or direction. Each worker runs that
+prefix once per (configuration, step, phase, duration), paused at the last generation cycle before
+the push (:meth:`~zmpmpc.control.closed_loop.LoopRun.tick_of`), and runs every pushed rollout from a
+copy of it (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`, MuJoCo's and PlaCo's state saved
+and restored by :meth:`~zmpmpc.plants.hrp2.adapter.Hrp2Adapter.save_state`). A rollout from a prefix
+performs the same operations as a fresh one and its logs are equal bit for bit
+(``tests/test_robot_push_prefix.py``); its ``wall_time`` counts from the prefix's start.
 """
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -21,6 +32,10 @@ import numpy as np
 ROBOT_STEP_LENGTH = 0.2
 
 _CACHE: dict[str, Any] = {}
+#: run the pushed rollouts of the table from a shared prefix (module docstring); False: each from the start
+SHARE_PREFIX = True
+#: the paused prefixes of this process: (configuration, step, phase, duration) -> (LoopRun, saved state)
+_PREFIXES: dict[tuple, tuple[Any, tuple]] = {}
 
 
 def robot_push_plan():
@@ -68,4 +83,42 @@ def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any 
         cfg = route_settings(cfg, {"regenerate": False})
     sim, ik = _sim_and_ik()
     pushes = [robot_push(spec, plan)] if fraction_bw > 0 else []
+    if SHARE_PREFIX and config is None and pushes:
+        return _from_prefix(cell, plan, cfg, "none" if offline else adjuster, pushes[0], sim, ik)
     return walk(plan, "none" if offline else adjuster, config=cfg, pushes=pushes, sim=sim, ik=ik)
+
+
+def _from_prefix(cell: Any, plan: Any, cfg: Any, adjuster: Any, push: Any, sim: Any, ik: Any) -> Any:
+    """The pushed rollout of ``cell`` from this process's paused prefix of its (configuration, step, phase,
+    duration), made on first use with ``adjuster`` (module docstring). A :class:`~zmpmpc.studies.push_table.
+    CountingAdjuster` handed in gets the counts of the rollout's own copy of the prefix's adjuster."""
+    from zmpmpc.control.closed_loop import LoopRun
+    from zmpmpc.control.controller import PatternController
+    from zmpmpc.plants.hrp2.adapter import Hrp2Adapter
+
+    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction)
+    got = _PREFIXES.get(key)
+    if got is None:
+        import copy
+
+        wall0 = time.perf_counter()
+        own = adjuster if isinstance(adjuster, str) else copy.deepcopy(adjuster)  # the caller's stays unused
+        run = LoopRun(PatternController(plan, own, cfg.controller), Hrp2Adapter(cfg, sim=sim, ik=ik),
+                      plan.t_end + cfg.settle_time, "mujoco", wall0=wall0)
+        run.advance(run.tick_of(push.start))
+        if len(_PREFIXES) >= 32:
+            _PREFIXES.clear()
+        got = _PREFIXES[key] = (run, run.plant.save_state())
+    base, saved = got
+    twin = base.snapshot()
+    if not base.ended:  # (a prefix that fell before the push ends every rollout alike)
+        twin.plant.restore_state(saved)
+        twin.plant.add_push(push)
+        twin.advance()
+    counted = twin.controller.adjuster
+    if hasattr(adjuster, "fallbacks") and hasattr(counted, "fallbacks"):
+        adjuster.fallbacks.clear()
+        adjuster.fallbacks.update(counted.fallbacks)
+        adjuster.examples.clear()
+        adjuster.examples.update(counted.examples)
+    return twin.result()
