@@ -145,3 +145,20 @@ def test_summary_counts_disagreements_and_errors():
     s = summarize_robot(rows)
     assert (s["undetected_falls"], s["false_falls"], s["errors"], s["crashes"], s["runs"]) == (1, 1, 1, 1, 4)
     assert s["faults_caught"] == 3 and s["by_fault"]["ft_nan"]["runs"] == 3
+
+
+def test_attribution_reruns_only_the_fallen_faulty_rollouts(tmp_path):
+    """Of three rows (a fallen one with a fault, a fallen one without, a standing one with a fault) only the
+    first is run again, without its fault; its fall is either the fault's or happens without it too."""
+    from zmpmpc.studies.robot_soak import attribute_falls
+
+    rows = [dict(run="2", truth="fallen", fault="ft_zero", crash=""),
+            dict(run="5", truth="fallen", fault="none", crash=""),
+            dict(run="7", truth="standing", fault="ik_raise", crash="")]
+    with (tmp_path / "soak.csv").open("w") as fh:
+        fh.write("run,truth,fault,crash\n" + "".join(f"{r['run']},{r['truth']},{r['fault']},\n" for r in rows))
+    a = attribute_falls(tmp_path, workers=1)
+    assert a["rollouts_rerun"] == 1 and list(a["by_fault"]) == ["ft_zero"]
+    d = a["by_fault"]["ft_zero"]
+    assert d["falls"] == 1 and d["crashed"] == 0 and d["also_without_fault"] + len(d["caused_by_fault"]) == 1
+    assert json.loads((tmp_path / "attribution.json").read_text()) == a

@@ -22,6 +22,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fault-rate", type=float, default=0.05,
                    help="probability of an injected adjuster / solver failure per call (default: %(default)s)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--attribute", action="store_true",
+                   help="(--plant mujoco) after the soak, rerun every fallen rollout that had a fault without it: "
+                        "DIR/attribution.json, the falls the fault caused")
     p.add_argument("--scheduler", default=None,
                    help="a Dask scheduler address (tcp://host:8786) to run the rollouts on (--plant mujoco)")
     p.add_argument("--out", default="out/soak", help="output folder (default: %(default)s)")
@@ -58,5 +61,12 @@ def run(args: argparse.Namespace) -> int:
     if robot:
         keys += ("errors", "truth_fallen", "injected")
     print(json.dumps({k: s[k] for k in keys}))
+    if robot and args.attribute:
+        from zmpmpc.studies.robot_soak import attribute_falls
+
+        a = attribute_falls(args.out, seed=args.seed, workers=args.workers)
+        print(json.dumps({k: {"falls": v["falls"], "caused_by_fault": len(v["caused_by_fault"])}
+                          for k, v in a["by_fault"].items()}))
+        print(f"wrote {args.out}/attribution.json")
     print(f"wrote {args.out}/soak.csv, {args.out}/soak.json")
     return 0

@@ -533,3 +533,39 @@ def summarize_robot(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "error_examples": [r["reason"] for r in ok if r["status"] == "error"][:5],
         "crash_examples": [r["crash"] for r in crashes[:5]],
     }
+
+
+def attribute_falls(out_dir: str | pathlib.Path, seed: int = 0, workers: int | None = None) -> dict[str, Any]:
+    """Which falls did the injected fault cause? Every rollout of ``out_dir/soak.csv`` that fell (truth)
+    with a fault is run again without it (the same case, ``fault='none'``); a fall that does not happen
+    without the fault is the fault's. Writes ``out_dir/attribution.json``: per fault kind the falls, those
+    that also happen without the fault (the push or the terrain), and those the fault caused (run indices)."""
+    import csv
+    import dataclasses
+    import json
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = pathlib.Path(out_dir)
+    rows = list(csv.DictReader((out / "soak.csv").open(newline="")))
+    fell = [r for r in rows if not r.get("crash") and r["truth"] == "fallen" and r["fault"] != "none"]
+    cases = [dataclasses.replace(draw_robot_case(int(r["run"]), seed), fault="none") for r in fell]
+    nw = workers if workers is not None else (os.cpu_count() or 1)
+    if nw <= 1:
+        again = [run_robot_case(c) for c in cases]
+    else:
+        with ProcessPoolExecutor(max_workers=nw) as ex:
+            again = list(ex.map(run_robot_case, cases))
+    res: dict[str, Any] = {}
+    for r, a in zip(fell, again):
+        d = res.setdefault(r["fault"], {"falls": 0, "also_without_fault": 0, "caused_by_fault": [], "crashed": 0})
+        d["falls"] += 1
+        if a.get("crash"):
+            d["crashed"] += 1
+        elif a["truth"] == "fallen":
+            d["also_without_fault"] += 1
+        else:
+            d["caused_by_fault"].append(int(r["run"]))
+    summary = {"seed": seed, "rollouts_rerun": len(cases), "by_fault": dict(sorted(res.items()))}
+    (out / "attribution.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    return summary
