@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "zmpmpc.commands.reproduce",
     "zmpmpc.commands.sim",
     "zmpmpc.commands.push_table",
+    "zmpmpc.commands.terrain_table",
     "zmpmpc.commands.soak",
     "zmpmpc.commands.validate",
     "zmpmpc.commands.bench",

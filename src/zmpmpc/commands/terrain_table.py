@@ -1,0 +1,94 @@
+"""``zmpmpc terrain-table --plant mujoco --out DIR``: the paper's edge experiments over seeded random tile
+layouts (:mod:`zmpmpc.studies.terrain_table`), per family, edge height and configuration, written as
+DIR/terrain_table.csv, .md, .json and .png; every finished run kept in DIR/layouts.jsonl (a rerun resumes)."""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import shlex
+import sys
+
+
+def _list(text: str | None, option: str, kind: type = str) -> list | None:
+    if text is None:
+        return None
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise ValueError(f"{option} must name at least one value, got {text!r}")
+    if kind is float:
+        try:
+            return [float(t) for t in items]
+        except ValueError:
+            raise ValueError(f"{option} must be comma-separated numbers [mm], got {text!r}") from None
+    return items
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "terrain-table",
+        help="terrain table: share of random edge layouts walked per family / height / adjuster",
+        description=(
+            "Walk the paper's three edge experiments (sideways over edges along x: fig11; forward then in "
+            "place with an edge across the sole: fig13; forward over several tiles: fig15) over tile layouts "
+            "drawn from a seeded distribution (never searched), at several edge heights, with each "
+            "configuration; report the share walked (Wilson 95 %% interval), the footstep and duration changes "
+            "and the generated ZMP outside the permissible region. Runs go to a local process pool, or a Dask "
+            "cluster with --scheduler; DIR/layouts.jsonl keeps every finished run and a rerun resumes."),
+    )
+    p.add_argument("--plant", choices=("mujoco",), default="mujoco",
+                   help="plant: the MuJoCo HRP-2 (the only one with terrain; default: %(default)s)")
+    p.add_argument("--out", type=pathlib.Path, default=pathlib.Path("out/terrain_table"),
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--quick", action="store_true",
+                   help="5 layouts per (family, height), heights 14 and 28 mm only")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
+    p.add_argument("--scheduler", default=None,
+                   help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
+    p.add_argument("--adjusters", default=None,
+                   help="comma-separated rows (default: offline,shift,all,qp); any push-table row by name")
+    p.add_argument("--families", default=None, help="comma-separated subset of sideways,in_place,forward (default: all)")
+    p.add_argument("--heights", default=None,
+                   help="comma-separated edge heights [mm] (default: 7,14,21,28,35; --quick: 14,28)")
+    p.add_argument("--layouts", type=int, default=None, help="layouts per (family, height) (default 20; --quick 5)")
+    p.add_argument("--foot", choices=("rigid", "stiff", "compliant"), default="rigid",
+                   help="foot preset (the ankle bush; default: %(default)s)")
+    p.add_argument("--contact", default="rigid", help="contact preset (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="first layout seed; layouts use seed .. seed+N-1 (default 0)")
+    p.add_argument("--short", action="store_true", help="the experiments' short plans (smoke tests)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from zmpmpc.studies.terrain_table import (
+        ADJUSTERS, FAMILIES, HEIGHTS_MM, LAYOUTS, QUICK_HEIGHTS_MM, QUICK_LAYOUTS, tasks, terrain_table)
+
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.layouts is not None and args.layouts < 1:
+        raise ValueError(f"--layouts must be >= 1, got {args.layouts}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    adjusters = _list(args.adjusters, "--adjusters")
+    families = _list(args.families, "--families")
+    heights = _list(args.heights, "--heights", float)
+    n = args.layouts if args.layouts is not None else (QUICK_LAYOUTS if args.quick else LAYOUTS)
+    todo = tasks(families or FAMILIES, heights or (QUICK_HEIGHTS_MM if args.quick else HEIGHTS_MM),
+                 adjusters or ADJUSTERS, n, args.seed, args.short, args.foot, args.contact)  # validates first
+    command = "zmpmpc " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["terrain-table"] else ""
+    with tqdm(total=len(todo), desc="terrain table", unit="run") as bar:
+        def progress(o):
+            t = o.task
+            bar.set_postfix_str(f"{t['family']} {t['height_mm']:g} mm s{t['seed']} {t['adjuster']}: "
+                                f"{'walked' if o.walked else o.status}")
+            bar.update(1)
+
+        _, paths = terrain_table(args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
+                                 adjusters=adjusters, families=families, heights_mm=heights, layouts=args.layouts,
+                                 foot=args.foot, contact=args.contact, seed=args.seed, short=args.short,
+                                 progress=progress, command=command)
+    print(open(paths["md"]).read())
+    print(f"wrote {paths['csv']}, {paths['md']}, {paths['json']}, {paths['png']}")
+    return 0

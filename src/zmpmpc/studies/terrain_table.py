@@ -1,0 +1,679 @@
+"""Terrain tables: the paper's edge experiments (Sec. VII) over random tile layouts, per height and adjuster.
+
+The robot experiments of :mod:`zmpmpc.studies.experiments` walk one layout each, chosen by hand or by a
+search (docs/experiments.md). This table walks the same three footstep plans over layouts **drawn from
+a seeded distribution**, never searched for an outcome, and reports per (family, edge height,
+configuration) the share of layouts walked with its Wilson 95 % interval and what the strategies did.
+
+Families (one per experiment; the plan is the experiment's, flat, z = 0: the controller does not know
+the terrain). Sole L x W = 0.2172 m x 0.138 m, stance width 0.19 m, 0.8 s steps. Every position below
+is drawn independently by ``numpy.random.default_rng((family code, seed))``; a layout is named by
+(family, seed) and its geometry does not depend on the height (the heights of a family walk the same
+layouts: paired comparisons across heights).
+
+* ``sideways`` (Fig. 11, :func:`~zmpmpc.studies.experiments.sideways_plan`: 3 open/close cycles of
+  0.1 m to the left; left soles land at y_k = 0.195, 0.295, 0.395 m). Two edges along x, stepping up to
+  the left, the second tile stacked on the first (as ``fig11``: ``Tile(-0.5, 0.5, e1, 0.9, h)``,
+  ``Tile(-0.5, 0.5, e2, 0.9, h, h)``). Which left landings meet the edges: a pair k1 < k2 drawn
+  uniformly from the three pairs (``fig11`` is (1, 3)); edge i at e_i = y_ki + u_i, u_i uniform over
+  the part of the sole's width [-W/2, W/2] that no starting sole stands on (the starting left sole
+  covers y <= 0.164 m; 2 mm clearance), i.e. uniform over where that landing can meet it (``fig11``:
+  u = 0). Redrawn until e2 - e1 >= 0.02 m (two distinct edges). The tiles' sizes do not enter: they
+  run past the path (x in [-0.5, 0.5] m, y up to 0.9 m). With the short plan (1 cycle): one edge.
+* ``in_place`` (Fig. 13, :func:`~zmpmpc.studies.experiments.forward_then_in_place_plan`: 2 forward
+  steps of 0.2 m, 4 steps in place at x = 0.4 m). One platform whose edge runs across x at
+  e = 0.4 + u, u uniform on [-L/2, L/2] (the edge anywhere under the soles stepping in place;
+  ``fig13``: u = 0, the heel half on it), its raised side the heel side (the robot starts on the
+  platform, ``fig13``) or the toe side (a raised step ahead, the search's "toe on a raised step"),
+  each with probability 1/2; 1 m deep, 1.2 m wide (as ``fig13``).
+* ``forward`` (Fig. 15 and ``complex``, :func:`~zmpmpc.studies.experiments.forward_plan`: 8 forward
+  steps of 0.2 m). Three tiles (``fig15``'s count), each under a distinct landing drawn uniformly
+  from the seven landings at x = 0.4 ... 1.6 m (the first landing, x = 0.2 m, is left out: a tile
+  there would reach under the starting soles; so is the closing step; ``fig15`` uses 0.4, 1.0,
+  1.2 m). Per tile: the edge
+  along x (p = 1/2; ``fig15`` E1, E3, ``complex`` tiles 1, 2, 5) at y = y_k + u, u uniform on
+  [-W/2, W/2], the raised side outer or inner of the sole (p = 1/2 each; E1 outer, E3 inner); or
+  across x (E2, ``complex`` 3, 4) at x = x_k + u, u uniform on [-L/2, L/2], the heel or the toe side
+  raised. The tile's side lengths are uniform on [0.25, 0.5] m (``fig15``'s E1, E2: 0.3 and
+  0.25-0.43 m; ``complex``'s carpet tiles: 0.5 m); along its edge it is placed at a uniform offset
+  that keeps the sole's centre on it (so it covers between half and all of that sole's extent along
+  the edge, E3: 74 %); it never reaches under the starting soles (x0 >= 0.111 m). Tiles may overlap
+  (one surface, the same height) and may lie under other soles of the path too (a course). With the
+  short plan (3 steps): two tiles, under the landings at x = 0.4 and 0.6 m.
+
+Heights: each tile is ``h`` high (stacked layers of at most 14 mm, as the paper's carpet tiles:
+``h`` = 21 mm is two layers of 10.5 mm); in ``sideways`` the second edge stands on the first (2h).
+
+Rows (configurations): ``offline`` (the pattern generated once), ``shift``, ``all``, ``qp`` (as
+:data:`zmpmpc.studies.experiments.CONFIGURATIONS`) and any adjuster of the push table by name
+(:func:`zmpmpc.studies.push_table.make_adjuster`). Every run is a :func:`~zmpmpc.plants.hrp2.adapter.walk`
+with the defaults, as :func:`~zmpmpc.studies.experiments.run_configuration`.
+
+Per (family, height, configuration): ``walked`` of ``layouts`` (the run ends standing,
+``RunResult.survived``), the success rate with its Wilson score 95 % interval (:func:`wilson`), and over
+the **walked** layouts: the median and 90th percentile of the largest footstep change (the norm of the
+largest change of a footstep's final position from the plan, carried changes included), the median total
+step extension, how many walked layouts changed a step's duration / a footstep's position, and
+``zmp_outside_share``: of all single-support samples in the adjustment window (20-80 % of the single
+support, :data:`zmpmpc.plants.hrp2.limits.HRP2_ADJUST_WINDOW`) of the walked layouts, the share where the
+generated ZMP in the stance-foot frame lies more than 1 mm outside the permissible region (the sole shrunk
+by 0.03 m, Fig. 10) along x or y (:func:`window_outside`). A fall's last samples are the fall itself
+(metres outside), so the falls are left out of these columns; the JSON keeps every run's numbers.
+
+Runs are independent: a local process pool, or a Dask cluster (``scheduler``), as the push table; every
+finished run is appended to ``DIR/layouts.jsonl`` and a rerun into the same folder resumes.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import pathlib
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+FAMILIES: tuple[str, ...] = ("sideways", "in_place", "forward")
+#: the experiment (``zmpmpc reproduce``) each family is drawn from, and back
+FAMILY_OF_EXPERIMENT: dict[str, str] = {"fig11": "sideways", "fig13": "in_place", "fig15": "forward"}
+#: the paper's heights per family [mm] (Sec. VII: 14 mm along x, 28 mm across, the course 14 and 28 mm)
+PAPER_HEIGHTS_MM: dict[str, tuple[int, ...]] = {"sideways": (14,), "in_place": (28,), "forward": (14, 28)}
+HEIGHTS_MM: tuple[int, ...] = (7, 14, 21, 28, 35)
+QUICK_HEIGHTS_MM: tuple[int, ...] = (14, 28)
+LAYOUTS, QUICK_LAYOUTS = 20, 5
+ADJUSTERS: tuple[str, ...] = ("offline", "shift", "all", "qp")
+#: the foot presets of the model (issue 22, section 1); only 'rigid' exists on this tree
+FOOT_PRESETS: tuple[str, ...] = ("rigid", "stiff", "compliant")
+#: the file in the output folder that keeps every finished run
+CHECKPOINT = "layouts.jsonl"
+#: a sample is outside the permissible region when beyond it by more than this [m]
+OUTSIDE_TOL = 1e-3
+#: two-sided 95 % normal quantile
+Z95 = 1.959963984540054
+CSV_COLUMNS: tuple[str, ...] = (
+    "family", "height_mm", "adjuster", "layouts", "walked", "success_rate", "ci_low", "ci_high",
+    "median_max_footstep_change_m", "p90_max_footstep_change_m", "median_total_extension_s",
+    "layouts_with_duration_change", "layouts_with_position_change", "zmp_outside_share")
+
+_FAMILY_CODE = {"sideways": 11, "in_place": 13, "forward": 15}
+#: distribution constants (module docstring)
+_START_CLEAR = 0.002  # clearance of a tile from a starting sole [m]
+_MIN_EDGE_GAP = 0.02  # sideways: the second edge at least this far beyond the first [m]
+_TILE_SIDE = (0.25, 0.5)  # forward: tile side lengths [m]
+_FORWARD_TILES = 3
+
+
+# ------------------------------------------------------------------------------------- statistics
+def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (Wilson 1927): with p = k/n,
+
+        centre = (p + z^2/(2n)) / (1 + z^2/n),  half = z/(1 + z^2/n) sqrt(p(1-p)/n + z^2/(4n^2)),
+
+    (centre - half, centre + half); z = 1.96 for 95 %. Unlike p +- z sqrt(p(1-p)/n) it stays in [0, 1]
+    and is not empty at k = 0 or k = n (4 of 5: 0.376-0.964). n = 0 gives (0, 1)."""
+    if not (isinstance(n, (int, np.integer)) and isinstance(k, (int, np.integer))) or n < 0 or not 0 <= k <= n:
+        raise ValueError(f"wilson: need integers 0 <= k <= n, got k={k!r}, n={n!r}")
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    z2 = z * z
+    den = 1.0 + z2 / n
+    centre = (p + z2 / (2 * n)) / den
+    half = z / den * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+# ---------------------------------------------------------------------------------------- layouts
+def _plan(family: str, short: bool) -> Any:
+    from zmpmpc.studies.experiments import forward_plan, forward_then_in_place_plan, sideways_plan
+
+    return {"sideways": sideways_plan, "in_place": forward_then_in_place_plan, "forward": forward_plan}[family](short)
+
+
+def _sole() -> tuple[float, float]:
+    from zmpmpc.plants.hrp2.limits import hrp2_limits
+
+    s = hrp2_limits().sole
+    return float(s.length), float(s.width)
+
+
+def _landings(plan: Any) -> list[tuple[int, str, float, float]]:
+    """(footstep index, side, x, y) of every footstep that moves a sole (the first two are the stance)."""
+    out, last = [], {}
+    for n, (f, s) in enumerate(zip(plan.footsteps, plan.sides)):
+        if n >= 2 and np.any(np.abs(f[:2] - last[s]) > 1e-9):
+            out.append((n, s, float(f[0]), float(f[1])))
+        last[s] = np.asarray(f[:2], float)
+    return out
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One drawn layout: its family, seed, the drawn parameters (JSON) and the tiles' footprints
+    (x0, x1, y0, y1, level) with ``level`` 0 on the floor, 1 stacked on a level-0 tile (sideways)."""
+
+    family: str
+    seed: int
+    short: bool
+    params: dict[str, Any]
+    footprints: tuple[tuple[float, float, float, float, int], ...]
+
+    def terrain(self, height_m: float) -> Any:
+        """The :class:`~zmpmpc.plants.hrp2.sim.Terrain` at tile height ``height_m`` (layers of <= 14 mm)."""
+        from zmpmpc.plants.hrp2.sim.terrain import TILE, Terrain, Tile
+
+        if not (0.0 < height_m <= 0.1):
+            raise ValueError(f"height must be in (0, 100] mm, got {1000 * height_m!r} mm")
+        n = max(1, int(math.ceil(height_m / TILE - 1e-9)))
+        layer = height_m / n
+        tiles = []
+        for x0, x1, y0, y1, level in self.footprints:
+            base = level * height_m
+            tiles += [Tile(x0, x1, y0, y1, layer, base + j * layer) for j in range(n)]
+        return Terrain(f"{self.family}_s{self.seed}_{1000 * height_m:.0f}mm", tuple(tiles))
+
+
+def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
+    """The layout of ``family`` named by ``seed`` (module docstring: the distributions). Deterministic:
+    the same (family, seed, short) gives the same layout on every machine (NumPy's PCG64)."""
+    if family not in FAMILIES:
+        raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {family!r}")
+    if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    rng = np.random.default_rng((_FAMILY_CODE[family], int(seed)))
+    L, W = _sole()
+    plan = _plan(family, short)
+    land = _landings(plan)
+    if family == "sideways":
+        left = [y for _, s, _, y in land if s == "left"]
+        start_top = float(plan.footsteps[1][1] if plan.sides[1] == "left" else plan.footsteps[0][1]) + W / 2
+        lo = [max(y - W / 2, start_top + _START_CLEAR) for y in left]
+        hi = [y + W / 2 for y in left]
+        if len(left) >= 2:
+            pairs = [(a, b) for a in range(len(left)) for b in range(a + 1, len(left))]
+            while True:
+                k1, k2 = pairs[int(rng.integers(len(pairs)))]
+                e1, e2 = rng.uniform(lo[k1], hi[k1]), rng.uniform(lo[k2], hi[k2])
+                if e2 - e1 >= _MIN_EDGE_GAP:
+                    break
+            ks, es = [k1, k2], [float(e1), float(e2)]
+        else:
+            ks, es = [0], [float(rng.uniform(lo[0], hi[0]))]
+        fps = tuple((-0.5, 0.5, e, 0.9, i) for i, e in enumerate(es))
+        params = {"left_landings_y": [round(left[k], 4) for k in ks], "edges_y": es,
+                  "offsets_from_sole_centre": [e - left[k] for k, e in zip(ks, es)]}
+        return Layout(family, int(seed), short, params, fps)
+    if family == "in_place":
+        x_place = float(plan.footsteps[-1][0])
+        u = float(rng.uniform(-L / 2, L / 2))
+        raised = "heel" if rng.random() < 0.5 else "toe"
+        e = x_place + u
+        x0, x1 = (e - 1.0, e) if raised == "heel" else (e, e + 1.0)
+        # the fraction of the in-place sole's length on the platform
+        on = (e - (x_place - L / 2)) / L if raised == "heel" else ((x_place + L / 2) - e) / L
+        params = {"edge_x": e, "offset_from_sole_centre": u, "raised": raised, "sole_fraction_raised": on}
+        return Layout(family, int(seed), short, params, ((x0, x1, -0.6, 0.6, 0),))
+    # forward
+    start_front = max(float(plan.footsteps[0][0]), float(plan.footsteps[1][0])) + L / 2
+    cand = [(n, s, x, y) for n, s, x, y in land if x - L / 2 > start_front + 1e-9 and n < len(plan.footsteps) - 1]
+    k = min(_FORWARD_TILES, len(cand))
+    picks = sorted(int(i) for i in rng.choice(len(cand), size=k, replace=False))
+    tiles, fps = [], []
+    x_min = start_front + _START_CLEAR
+    for i in picks:
+        n, side, xc, yc = cand[i]
+        orient = "along" if rng.random() < 0.5 else "across"
+        sx, sy = (float(v) for v in rng.uniform(*_TILE_SIDE, size=2))
+        if orient == "along":
+            u = float(rng.uniform(-W / 2, W / 2))
+            raised = "outer" if rng.random() < 0.5 else "inner"
+            e = yc + u
+            outward = 1.0 if side == "left" else -1.0
+            up = (raised == "outer") == (outward > 0)  # the raised part has y > e
+            y0, y1 = (e, e + sy) if up else (e - sy, e)
+            v = float(rng.uniform(-sx / 2, sx / 2))
+            x0, x1 = xc + v - sx / 2, xc + v + sx / 2
+        else:
+            u = float(rng.uniform(-L / 2, L / 2))
+            raised = "heel" if rng.random() < 0.5 else "toe"
+            e = xc + u
+            x0, x1 = (e - sx, e) if raised == "heel" else (e, e + sx)
+            v = float(rng.uniform(-sy / 2, sy / 2))
+            y0, y1 = yc + v - sy / 2, yc + v + sy / 2
+        x0 = max(x0, x_min)
+        fps.append((float(x0), float(x1), float(y0), float(y1), 0))
+        tiles.append({"footstep": n, "side": side, "sole_x": xc, "sole_y": yc, "edge": orient, "edge_at": e,
+                      "offset_from_sole_centre": u, "raised": raised, "size_m": [sx, sy]})
+    return Layout(family, int(seed), short, {"tiles": tiles}, tuple(fps))
+
+
+def layout_seeds(n: int, seed: int = 0) -> list[int]:
+    """The seeds of the ``n`` layouts of a table: seed, seed + 1, ..., seed + n - 1."""
+    if not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"layouts must be an integer >= 1, got {n!r}")
+    if not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    return [int(seed) + i for i in range(int(n))]
+
+
+# --------------------------------------------------------------------------------- foot / contact
+def model_overrides(foot: str = "rigid", contact: str = "rigid") -> dict[str, Any]:
+    """The :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields of ``--foot`` / ``--contact``: none for
+    the rigid foot and contact (today's model), ``{'foot': .., 'contact': ..}`` otherwise, for
+    ``WalkConfig.of``. A preset the model does not have is a ValueError naming it."""
+    from dataclasses import fields
+
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    if foot not in FOOT_PRESETS:
+        raise ValueError(f"foot must be one of {', '.join(FOOT_PRESETS)}, got {foot!r}")
+    if not isinstance(contact, str) or not contact:
+        raise ValueError(f"contact must name a contact preset, got {contact!r}")
+    have = {f.name for f in fields(WalkConfig)}
+    out: dict[str, Any] = {}
+    for name, value in (("foot", foot), ("contact", contact)):
+        if value == "rigid":
+            continue
+        if name not in have:
+            raise ValueError(f"{name}={value!r}: this model has no {name} presets (WalkConfig has no "
+                             f"'{name}' field); only 'rigid' is available")
+        out[name] = value
+    return out
+
+
+# ------------------------------------------------------------------------------------------- runs
+@dataclass(frozen=True)
+class Task:
+    """One run of the table: a layout (family, seed) at a height, walked with one configuration."""
+
+    family: str
+    height_mm: float
+    seed: int
+    adjuster: str
+    short: bool = False
+    foot: str = "rigid"
+    contact: str = "rigid"
+
+
+@dataclass
+class Outcome:
+    """What one run did (the JSON line of :data:`CHECKPOINT`)."""
+
+    task: dict[str, Any]
+    walked: bool
+    status: str
+    t_end_s: float
+    max_footstep_change_m: float
+    total_extension_s: float
+    duration_change: bool
+    position_change: bool
+    window_samples: int
+    window_outside: int
+    cycles_duration: int = 0
+    cycles_position: int = 0
+    wall_time_s: float = 0.0
+    error: str = ""
+    layout: dict[str, Any] = field(default_factory=dict)
+
+
+def _key(task: Task | dict[str, Any]) -> str:
+    d = asdict(task) if isinstance(task, Task) else task
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+
+
+def window_outside(res: Any) -> tuple[int, int]:
+    """(samples, samples outside): the single-support samples within the adjustment window
+    (:data:`~zmpmpc.plants.hrp2.limits.HRP2_ADJUST_WINDOW`, 20-80 % of the single support of the plan as
+    walked) and those whose generated ZMP in the stance-foot frame is more than :data:`OUTSIDE_TOL` beyond
+    the permissible half-extent along x or y (:func:`~zmpmpc.studies.experiments.permissible_half`)."""
+    from zmpmpc.plants.hrp2.limits import HRP2_ADJUST_WINDOW
+    from zmpmpc.studies.experiments import permissible_half, single_support_phase, stance_frame
+
+    local = stance_frame(res, res.zmp_generated)
+    ph = single_support_phase(res)
+    w0, w1 = HRP2_ADJUST_WINDOW
+    keep = np.all(np.isfinite(local), axis=1) & (ph >= w0) & (ph <= w1)
+    v = local[keep]
+    half = np.array([permissible_half(0), permissible_half(1)])
+    out = np.any(np.abs(v) - half > OUTSIDE_TOL, axis=1)
+    return int(keep.sum()), int(out.sum())
+
+
+def layout_record(layout: Layout, height_mm: float) -> dict[str, Any]:
+    """The layout's parameters and tiles (JSON)."""
+    from zmpmpc.studies.experiments import terrain_record
+
+    return {"params": layout.params, **terrain_record(layout.terrain(height_mm / 1000.0))}
+
+
+def run_task(task: Task) -> Outcome:
+    """Walk ``task``'s layout with its configuration (as :func:`~zmpmpc.studies.experiments.run_configuration`);
+    an exception of the loop (a solver, the IK) is recorded as a run that did not walk (``error``)."""
+    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+    from zmpmpc.studies.push_table import make_adjuster
+
+    layout = draw_layout(task.family, task.seed, task.short)
+    terrain = layout.terrain(task.height_mm / 1000.0)
+    plan = _plan(task.family, task.short)
+    over = model_overrides(task.foot, task.contact)
+    rec = layout_record(layout, task.height_mm)
+    wall0 = time.perf_counter()
+    try:
+        if task.adjuster == "offline":
+            res = walk(plan, "none", config=WalkConfig.of(regenerate=False, **over), terrain=terrain)
+        else:
+            res = walk(plan, make_adjuster(task.adjuster), config=WalkConfig.of(**over) if over else WalkConfig(),
+                       terrain=terrain)
+    except Exception as exc:  # noqa: BLE001 - a failing run never stops the table
+        return Outcome(asdict(task), False, "error", math.nan, math.nan, math.nan, False, False, 0, 0,
+                       wall_time_s=round(time.perf_counter() - wall0, 2),
+                       error=f"{type(exc).__name__}: {exc}"[:300], layout=rec)
+    s = res.summary()
+    a, b = res.plan_initial, res.plan_final
+    m = min(a.durations.size, b.durations.size)
+    dur = bool(np.any(np.abs(b.durations[:m] - a.durations[:m]) > 1e-9))
+    m = min(len(a.footsteps), len(b.footsteps))
+    pos = bool(np.any(np.abs(b.footsteps[:m, :2] - a.footsteps[:m, :2]) > 1e-9))
+    n_win, n_out = window_outside(res)
+    return Outcome(
+        asdict(task), bool(res.survived), str(res.status), round(float(res.t_end), 3),
+        float(s["max_footstep_change_m"]), float(s["total_extension_s"]), dur, pos, n_win, n_out,
+        cycles_duration=sum(1 for c in res.cycles if c.extension_samples > 0),
+        cycles_position=sum(1 for c in res.cycles if np.any(np.asarray(c.applied_delta) != 0)),
+        wall_time_s=round(float(res.wall_time), 2), layout=rec)
+
+
+def tasks(families: Sequence[str] = FAMILIES, heights_mm: Sequence[float] = HEIGHTS_MM,
+          adjusters: Sequence[str] = ADJUSTERS, layouts: int = LAYOUTS, seed: int = 0, short: bool = False,
+          foot: str = "rigid", contact: str = "rigid") -> list[Task]:
+    """Every run of a table, validated (a ValueError names the bad value and the allowed ones)."""
+    from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
+    from zmpmpc.studies.push_table import QP_CONFIGURATIONS
+
+    families, heights_mm, adjusters = tuple(families), tuple(heights_mm), tuple(adjusters)
+    if not families or not heights_mm or not adjusters:
+        raise ValueError(f"families, heights and adjusters must not be empty, got {families!r}, {heights_mm!r}, "
+                         f"{adjusters!r}")
+    for f in families:
+        if f not in FAMILIES:
+            raise ValueError(f"family must be one of {', '.join(FAMILIES)}, got {f!r}")
+    for h in heights_mm:
+        if not (isinstance(h, (int, float)) and 0 < h <= 100):
+            raise ValueError(f"height must be in (0, 100] mm, got {h!r}")
+    for a in adjusters:
+        if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
+            raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
+                             f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
+    for dup, what in ((families, "families"), (heights_mm, "heights"), (adjusters, "adjusters")):
+        if len(set(dup)) != len(dup):
+            raise ValueError(f"{what} must not repeat, got {dup!r}")
+    model_overrides(foot, contact)
+    seeds = layout_seeds(layouts, seed)
+    return [Task(f, float(h), s, a, short, foot, contact) for f in families for h in heights_mm for s in seeds
+            for a in adjusters]
+
+
+def load_checkpoint(path: pathlib.Path) -> dict[str, Outcome]:
+    """The finished runs in ``path`` by task (torn lines and foreign records skipped)."""
+    from zmpmpc._checkpoint import read_jsonl
+
+    done: dict[str, Outcome] = {}
+    for rec in read_jsonl(path):
+        try:
+            o = Outcome(**rec)
+            done[_key(Task(**o.task))] = o
+        except (KeyError, TypeError):
+            continue
+    return done
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    raise TypeError(f"not JSON: {type(v).__name__}")
+
+
+def run_tasks(todo: Sequence[Task], workers: int | None = None, scheduler: str | Any | None = None,
+              progress: Callable[[Outcome], None] | None = None,
+              checkpoint: pathlib.Path | None = None) -> list[Outcome]:
+    """Run every task: in this process (``workers=1``), a process pool of ``workers`` (default: CPU count),
+    or the Dask cluster at ``scheduler`` (an address, or a ``distributed.Client``). ``checkpoint``: every
+    finished run is appended (and flushed) to this JSON-lines file and the runs already in it are not run
+    again. Returns the outcomes in the order of ``todo``."""
+    from zmpmpc._checkpoint import append_jsonl
+
+    done = load_checkpoint(pathlib.Path(checkpoint)) if checkpoint is not None else {}
+    result: dict[str, Outcome] = {}
+    rest = []
+    for t in todo:
+        o = done.get(_key(t))
+        if o is None:
+            rest.append(t)
+        else:
+            result[_key(t)] = o
+            if progress:
+                progress(o)
+
+    def finished(o: Outcome) -> None:
+        result[_key(Task(**o.task))] = o
+        if checkpoint is not None:
+            append_jsonl(checkpoint, asdict(o), default=_json_default)
+        if progress:
+            progress(o)
+
+    if rest:
+        if scheduler is not None:
+            try:
+                from distributed import Client, as_completed as dask_completed
+            except ImportError as exc:  # pragma: no cover - dist extra missing
+                raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
+            if not isinstance(scheduler, str) and hasattr(scheduler, "submit"):
+                client, own = scheduler, False
+            else:
+                client, own = Client(scheduler), True
+            try:
+                for fut in dask_completed(client.map(run_task, list(rest), pure=False)):
+                    finished(fut.result())
+            finally:
+                if own:
+                    client.close()
+        else:
+            n = workers if workers is not None else (os.cpu_count() or 1)
+            if n < 1:
+                raise ValueError(f"workers must be >= 1, got {n}")
+            if n == 1:
+                for t in rest:
+                    finished(run_task(t))
+            else:
+                with ProcessPoolExecutor(max_workers=n) as ex:
+                    for f in as_completed([ex.submit(run_task, t) for t in rest]):
+                        finished(f.result())
+    return [result[_key(t)] for t in todo]
+
+
+# ------------------------------------------------------------------------------------------ table
+def _pct(v: Sequence[float], q: float) -> float:
+    return float(np.percentile(np.asarray(v, float), q)) if len(v) else math.nan
+
+
+def summarise(outcomes: Sequence[Outcome]) -> list[dict[str, Any]]:
+    """One row per (family, height_mm, adjuster) in the order first met (module docstring: the columns)."""
+    groups: dict[tuple[str, float, str], list[Outcome]] = {}
+    for o in outcomes:
+        t = o.task
+        groups.setdefault((t["family"], float(t["height_mm"]), t["adjuster"]), []).append(o)
+    rows = []
+    for (fam, h, adj), os_ in groups.items():
+        w = [o for o in os_ if o.walked]
+        lo, hi = wilson(len(w), len(os_))
+        n_win = sum(o.window_samples for o in w)
+        rows.append({
+            "family": fam, "height_mm": h, "adjuster": adj, "layouts": len(os_), "walked": len(w),
+            "success_rate": len(w) / len(os_), "ci_low": lo, "ci_high": hi,
+            "median_max_footstep_change_m": _pct([o.max_footstep_change_m for o in w], 50),
+            "p90_max_footstep_change_m": _pct([o.max_footstep_change_m for o in w], 90),
+            "median_total_extension_s": _pct([o.total_extension_s for o in w], 50),
+            "layouts_with_duration_change": sum(o.duration_change for o in w),
+            "layouts_with_position_change": sum(o.position_change for o in w),
+            "zmp_outside_share": (sum(o.window_outside for o in w) / n_win) if n_win else math.nan,
+        })
+    return rows
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return str(int(v))
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return str(v)
+
+
+def _share(v: float) -> str:
+    return "" if math.isnan(v) else f"{100 * v:.2f} %"
+
+
+def _height(h: float) -> str:
+    return f"{h:g}"
+
+
+def write_csv(rows: Sequence[dict[str, Any]], path: pathlib.Path) -> None:
+    with pathlib.Path(path).open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(CSV_COLUMNS)
+        for r in rows:
+            w.writerow([_height(r[c]) if c == "height_mm" else _fmt(r[c]) for c in CSV_COLUMNS])
+
+
+def markdown_table(rows: Sequence[dict[str, Any]], meta: dict[str, Any] | None = None) -> str:
+    head = ("| family | h [mm] | configuration | walked | rate (95 % CI) | largest footstep change median / p90 [m] "
+            "| extension median [s] | walked with duration / position change | generated ZMP outside (window) |")
+    lines = [head, "|---|---:|---|---:|---|---|---:|---|---:|"]
+    for r in rows:
+        def m(v: float, d: int = 3) -> str:
+            return "" if math.isnan(v) else f"{v:.{d}f}"
+
+        lines.append(
+            f"| {r['family']} | {_height(r['height_mm'])} | {r['adjuster']} | {r['walked']}/{r['layouts']} | "
+            f"{100 * r['success_rate']:.0f} % ({100 * r['ci_low']:.0f}-{100 * r['ci_high']:.0f}) | "
+            f"{m(r['median_max_footstep_change_m'])} / {m(r['p90_max_footstep_change_m'])} | "
+            f"{m(r['median_total_extension_s'], 2)} | {r['layouts_with_duration_change']} / "
+            f"{r['layouts_with_position_change']} | "
+            f"{_share(r['zmp_outside_share'])} |")
+    text = "\n".join(lines) + "\n"
+    if meta:
+        text += (f"\nLayouts drawn from the seeded distributions of zmpmpc.studies.terrain_table (seeds "
+                 f"{meta['seeds'][0]}-{meta['seeds'][-1]}, never searched), the experiments' flat plans"
+                 f"{' (short)' if meta.get('short') else ''}; foot {meta.get('foot')}, contact "
+                 f"{meta.get('contact')}. Rate: share of layouts walked (ended standing), Wilson 95 % interval. "
+                 "The change and ZMP columns are over the walked layouts; ZMP outside: share of the 20-80 % "
+                 "single-support samples with the generated ZMP > 1 mm outside the permissible region.\n")
+    return text
+
+
+def plot(rows: Sequence[dict[str, Any]], path: pathlib.Path) -> None:
+    """Success rate (with the Wilson interval) against height, one panel per family, a line per configuration."""
+    from zmpmpc._style import pyplot, save
+
+    plt = pyplot()
+    fams = [f for f in FAMILIES if any(r["family"] == f for r in rows)]
+    adjs = list(dict.fromkeys(r["adjuster"] for r in rows))
+    fig, axes = plt.subplots(1, len(fams), figsize=(4.2 * len(fams), 3.4), squeeze=False, sharey=True)
+    for ax, fam in zip(axes[0], fams):
+        for i, a in enumerate(adjs):
+            rs = sorted((r for r in rows if r["family"] == fam and r["adjuster"] == a), key=lambda r: r["height_mm"])
+            if not rs:
+                continue
+            h = np.array([r["height_mm"] for r in rs]) + (i - (len(adjs) - 1) / 2) * 0.4
+            y = np.array([r["success_rate"] for r in rs])
+            err = np.array([[r["success_rate"] - r["ci_low"] for r in rs], [r["ci_high"] - r["success_rate"] for r in rs]])
+            ax.errorbar(h, 100 * y, yerr=100 * err, marker="o", ms=4, lw=1.2, capsize=2, label=a, color=f"C{i}")
+        for hp in PAPER_HEIGHTS_MM.get(fam, ()):
+            ax.axvline(hp, color="0.7", lw=0.8, ls=":")
+        ax.set_title(f"{fam} (dotted: the paper's height)", fontsize=9)
+        ax.set_xlabel("edge height [mm]")
+        ax.set_ylim(-5, 105)
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("layouts walked [%] (Wilson 95 %)")
+    axes[0][-1].legend(fontsize=7, loc="lower left")
+    save(fig, path)
+
+
+def write_outputs(outcomes: Sequence[Outcome], out_dir: pathlib.Path, meta: dict[str, Any]) -> dict[str, str]:
+    """``terrain_table.csv``, ``.md``, ``.json`` (meta, rows, every run with its seed, layout and outcome)
+    and ``.png`` into ``out_dir``."""
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = summarise(outcomes)
+    paths = {k: str(out_dir / f"terrain_table.{k}") for k in ("csv", "md", "json", "png")}
+    write_csv(rows, pathlib.Path(paths["csv"]))
+    pathlib.Path(paths["md"]).write_text(markdown_table(rows, meta))
+
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    pathlib.Path(paths["json"]).write_text(json.dumps(clean({
+        "meta": meta, "rows": rows, "runs": [asdict(o) for o in outcomes]}), indent=1, default=_json_default) + "\n")
+    plot(rows, pathlib.Path(paths["png"]))
+    return paths
+
+
+def terrain_table(out_dir: pathlib.Path, quick: bool = False, workers: int | None = None,
+                  scheduler: str | Any | None = None, adjusters: Sequence[str] | None = None,
+                  families: Sequence[str] | None = None, heights_mm: Sequence[float] | None = None,
+                  layouts: int | None = None, foot: str = "rigid", contact: str = "rigid", seed: int = 0,
+                  short: bool = False, progress: Callable[[Outcome], None] | None = None,
+                  command: str = "") -> tuple[list[Outcome], dict[str, str]]:
+    """The table (module docstring) into ``out_dir``: defaults :data:`FAMILIES`, :data:`HEIGHTS_MM`,
+    :data:`ADJUSTERS`, :data:`LAYOUTS` layouts (``quick``: :data:`QUICK_HEIGHTS_MM`, :data:`QUICK_LAYOUTS`);
+    ``short``: the experiments' short plans (tests). Resumes from ``out_dir/layouts.jsonl``."""
+    heights = tuple(heights_mm) if heights_mm else (QUICK_HEIGHTS_MM if quick else HEIGHTS_MM)
+    n = layouts if layouts is not None else (QUICK_LAYOUTS if quick else LAYOUTS)
+    todo = tasks(families or FAMILIES, heights, adjusters or ADJUSTERS, n, seed, short, foot, contact)
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    wall0 = time.perf_counter()
+    outcomes = run_tasks(todo, workers=workers, scheduler=scheduler, progress=progress,
+                         checkpoint=out_dir / CHECKPOINT)
+    meta = {
+        "command": command, "quick": quick, "short": short, "families": list(dict.fromkeys(t.family for t in todo)),
+        "heights_mm": list(heights), "adjusters": list(dict.fromkeys(t.adjuster for t in todo)),
+        "seeds": layout_seeds(n, seed), "foot": foot, "contact": contact,
+        "runs": len(outcomes), "errors": sum(o.status == "error" for o in outcomes),
+        "wall_time_this_invocation_s": round(time.perf_counter() - wall0, 1),
+        "run_wall_time_sum_s": round(sum(o.wall_time_s for o in outcomes), 1),
+        "workers": workers, "scheduler": None if scheduler is None else str(scheduler),
+        "distribution": "zmpmpc.studies.terrain_table module docstring (docs/experiments.md, The terrain table)",
+    }
+    return outcomes, write_outputs(outcomes, out_dir, meta)
+
+
+def find_in_table(table: dict[str, Any], family: str, height_mm: float, seed: int) -> dict[str, Any]:
+    """Where the layout (family, seed) at ``height_mm`` sits in a table's JSON: per configuration that
+    layout's outcome in the table (or None if the table did not run it) and the row's walked / layouts and
+    interval."""
+    out: dict[str, Any] = {}
+    for r in table.get("rows", []):
+        if r["family"] != family or abs(float(r["height_mm"]) - float(height_mm)) > 1e-9:
+            continue
+        run = next((o for o in table.get("runs", []) if o["task"]["family"] == family
+                    and abs(float(o["task"]["height_mm"]) - float(height_mm)) < 1e-9
+                    and int(o["task"]["seed"]) == int(seed) and o["task"]["adjuster"] == r["adjuster"]), None)
+        out[r["adjuster"]] = {
+            "table_row": {k: r[k] for k in ("walked", "layouts", "success_rate", "ci_low", "ci_high")},
+            "this_layout_in_table": None if run is None else {
+                k: run[k] for k in ("walked", "status", "t_end_s", "max_footstep_change_m", "total_extension_s")},
+        }
+    return out
