@@ -38,7 +38,44 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--terrain", default=None, choices=TERRAIN_CHOICES, metavar="TERRAIN",
                    help="robot figures: walk the experiment's plan over this terrain preset instead of its own "
                         "(e.g. fig11_14mm, fig13_28mm, complex: the paper's heights): %(choices)s")
+    p.add_argument("--layout-seed", type=int, default=None, metavar="S",
+                   help="robot figures: walk the experiment's plan over the terrain-table layout named by seed S "
+                        "(fig11: sideways, fig13: in_place, fig15: forward; zmpmpc.studies.terrain_table) instead "
+                        "of the searched preset, and say where its outcome sits in the table")
+    p.add_argument("--layout-height", type=float, default=None, metavar="MM",
+                   help="with --layout-seed: the edge height [mm] (default: the paper's, fig11 14, fig13 28, fig15 14)")
+    p.add_argument("--table", type=pathlib.Path, default=None, metavar="JSON",
+                   help="with --layout-seed: the terrain_table.json to place the outcome in (default: DIR/"
+                        "terrain_table.json, else docs/terrain_table/terrain_table.json if found)")
     p.set_defaults(run=run)
+
+
+def _table_json(args: argparse.Namespace) -> pathlib.Path | None:
+    """The terrain table to place a seeded layout in: --table, else DIR/terrain_table.json, else the
+    committed docs/terrain_table/terrain_table.json (from the working folder or the source tree)."""
+    if args.table is not None:
+        if not args.table.is_file():
+            raise ValueError(f"--table={args.table}: no such file")
+        return args.table
+    here = pathlib.Path(__file__).resolve().parents[3]
+    for cand in (pathlib.Path(args.out) / "terrain_table.json", pathlib.Path("docs/terrain_table/terrain_table.json"),
+                 here / "docs" / "terrain_table" / "terrain_table.json"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _seeded_layout(name: str, args: argparse.Namespace) -> tuple[object, dict]:
+    """The terrain of ``--layout-seed`` for robot figure ``name`` and its record (family, seed, height)."""
+    from zmpmpc.studies.terrain_table import FAMILY_OF_EXPERIMENT, PAPER_HEIGHTS_MM, draw_layout, layout_record
+
+    family = FAMILY_OF_EXPERIMENT[name]
+    h = args.layout_height if args.layout_height is not None else float(PAPER_HEIGHTS_MM[family][0])
+    if not 0 < h <= 100:
+        raise ValueError(f"--layout-height must be in (0, 100] mm, got {h!r}")
+    layout = draw_layout(family, args.layout_seed, short=args.short)
+    return layout.terrain(h / 1000.0), {"family": family, "seed": args.layout_seed, "height_mm": h,
+                                         "short": args.short, "layout": layout_record(layout, h)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,13 +99,49 @@ def run(args: argparse.Namespace) -> int:
         if bad or not confs:
             raise ValueError(f"--configurations must be a comma-separated subset of {','.join(CONFIGURATIONS)}, "
                              f"got {args.configurations!r}")
+    if args.layout_seed is not None:
+        if args.layout_seed < 0:
+            raise ValueError(f"--layout-seed must be >= 0, got {args.layout_seed}")
+        if args.terrain is not None:
+            raise ValueError("--layout-seed and --terrain exclude each other (both name the terrain)")
+        not_robot = [n for n in names if n not in ROBOT_FIGURES]
+        if not_robot:
+            raise ValueError(f"--layout-seed applies to the robot figures {', '.join(ROBOT_FIGURES)} only; "
+                             f"got {', '.join(not_robot)}")
+    elif args.layout_height is not None or args.table is not None:
+        raise ValueError("--layout-height and --table need --layout-seed")
     for name in (bar := tqdm(names, desc="figures", unit="fig")):
         bar.set_postfix_str(name)
         if name in ROBOT_FIGURES:
             out = pathlib.Path(args.out)
             out.mkdir(parents=True, exist_ok=True)
+            terrain, seeded = (args.terrain, None) if args.layout_seed is None else _seeded_layout(name, args)
             numbers = importlib.import_module(FIGURES[name]).make(
-                out, video=not args.no_video, short=args.short, configurations=confs, terrain=args.terrain)
+                out, video=not args.no_video, short=args.short, configurations=confs, terrain=terrain)
+            if seeded is not None:
+                numbers["terrain_layout"] = seeded
+                numbers["command"] = (f"zmpmpc reproduce {name} --out DIR --layout-seed {args.layout_seed} "
+                                      f"--layout-height {seeded['height_mm']:g}" + (" --short" if args.short else "")
+                                      + ("" if not args.no_video else " --no-video"))
+                table = _table_json(args)
+                if table is not None:
+                    from zmpmpc.studies.terrain_table import find_in_table
+
+                    where = find_in_table(json.loads(table.read_text()), seeded["family"], seeded["height_mm"],
+                                          args.layout_seed)
+                    numbers["terrain_table"] = {"table": str(table), "configurations": where}
+                    for conf, w in where.items():
+                        row, mine = w["table_row"], w["this_layout_in_table"]
+                        here = numbers["configurations"].get(conf)
+                        bar.write(
+                            f"{name} seed {args.layout_seed} {conf}: "
+                            + ("not run here" if here is None else ("fell" if here["fell"] else "walked"))
+                            + "; in the table: "
+                            + ("layout not in it" if mine is None else ("walked" if mine["walked"] else "fell"))
+                            + f", its row {row['walked']}/{row['layouts']} walked "
+                              f"({100 * row['ci_low']:.0f}-{100 * row['ci_high']:.0f} %)")
+                else:
+                    bar.write(f"{name}: no terrain_table.json found (--table) to place seed {args.layout_seed} in")
             (out / f"{name}.json").write_text(json.dumps(numbers, indent=2, sort_keys=True, default=float) + "\n")
             bar.write(f"{name}: " + ", ".join(
                 f"{c} {'fell at %.1f s' % r['t_end_s'] if r['fell'] else 'walked'}"

@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "Walk the paper's three edge experiments (sideways over edges along x: fig11; forward then in "
             "place with an edge across the sole: fig13; forward over several tiles: fig15) over tile layouts "
             "drawn from a seeded distribution (never searched), at several edge heights, with each "
-            "configuration; report the share walked (Wilson 95 %% interval), the footstep and duration changes "
+            "configuration; report the share walked (Wilson 95 % interval), the footstep and duration changes "
             "and the generated ZMP outside the permissible region. Runs go to a local process pool, or a Dask "
             "cluster with --scheduler; DIR/layouts.jsonl keeps every finished run and a rerun resumes."),
     )
@@ -47,7 +47,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="Dask scheduler address, e.g. tcp://host:8786 (default: local process pool)")
     p.add_argument("--adjusters", default=None,
                    help="comma-separated rows (default: offline,shift,all,qp); any push-table row by name")
-    p.add_argument("--families", default=None, help="comma-separated subset of sideways,in_place,forward (default: all)")
+    p.add_argument("--families", default=None,
+                   help="comma-separated subset of sideways,in_place,forward (default: all)")
     p.add_argument("--heights", default=None,
                    help="comma-separated edge heights [mm] (default: 7,14,21,28,35; --quick: 14,28)")
     p.add_argument("--layouts", type=int, default=None, help="layouts per (family, height) (default 20; --quick 5)")

@@ -248,18 +248,22 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
 
 def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
                    video: bool = True, short: bool = False, progress: bool = True,
-                   log: Callable[[str], None] = print, terrain: str | None = None,
+                   log: Callable[[str], None] = print, terrain: Any = None,
                    walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
     ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
     return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
     the same per configuration under ``configurations``). ``terrain``: another
-    :func:`zmpmpc.plants.hrp2.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height).
+    :func:`zmpmpc.plants.hrp2.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height),
+    or a :class:`~zmpmpc.plants.hrp2.sim.Terrain` (a terrain-table layout, :mod:`zmpmpc.studies.terrain_table`).
     ``walk_config``: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
     (:func:`run_configuration`; recorded in the JSON as ``walk_config``)."""
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
 
     exp = experiment(name)
+    given = None if terrain is None or isinstance(terrain, str) else terrain  # a Terrain object (terrain table)
+    if given is not None:
+        terrain = None
     configurations = tuple(configurations)
     for c in configurations:
         if c not in CONFIGURATIONS:
@@ -270,7 +274,9 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     out.mkdir(parents=True, exist_ok=True)
     plan = exp.plan(short)
     terrain_name = exp.terrain if terrain is None else terrain
-    terrain = preset(terrain_name)
+    terrain = preset(terrain_name) if given is None else given
+    if given is not None:
+        terrain_name = given.name
     sim = Hrp2Sim(terrain=terrain)
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}

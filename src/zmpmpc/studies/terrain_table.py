@@ -144,7 +144,8 @@ def _sole() -> tuple[float, float]:
 
 def _landings(plan: Any) -> list[tuple[int, str, float, float]]:
     """(footstep index, side, x, y) of every footstep that moves a sole (the first two are the stance)."""
-    out, last = [], {}
+    out: list[tuple[int, str, float, float]] = []
+    last: dict[str, np.ndarray] = {}
     for n, (f, s) in enumerate(zip(plan.footsteps, plan.sides)):
         if n >= 2 and np.any(np.abs(f[:2] - last[s]) > 1e-9):
             out.append((n, s, float(f[0]), float(f[1])))
@@ -204,10 +205,10 @@ def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
             ks, es = [k1, k2], [float(e1), float(e2)]
         else:
             ks, es = [0], [float(rng.uniform(lo[0], hi[0]))]
-        fps = tuple((-0.5, 0.5, e, 0.9, i) for i, e in enumerate(es))
-        params = {"left_landings_y": [round(left[k], 4) for k in ks], "edges_y": es,
+        side_fps = tuple((-0.5, 0.5, e, 0.9, i) for i, e in enumerate(es))
+        params: dict[str, Any] = {"left_landings_y": [round(left[k], 4) for k in ks], "edges_y": es,
                   "offsets_from_sole_centre": [e - left[k] for k, e in zip(ks, es)]}
-        return Layout(family, int(seed), short, params, fps)
+        return Layout(family, int(seed), short, params, side_fps)
     if family == "in_place":
         x_place = float(plan.footsteps[-1][0])
         u = float(rng.uniform(-L / 2, L / 2))
@@ -223,7 +224,8 @@ def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
     cand = [(n, s, x, y) for n, s, x, y in land if x - L / 2 > start_front + 1e-9 and n < len(plan.footsteps) - 1]
     k = min(_FORWARD_TILES, len(cand))
     picks = sorted(int(i) for i in rng.choice(len(cand), size=k, replace=False))
-    tiles, fps = [], []
+    tiles: list[dict[str, Any]] = []
+    fps: list[tuple[float, float, float, float, int]] = []
     x_min = start_front + _START_CLEAR
     for i in picks:
         n, side, xc, yc = cand[i]
@@ -592,7 +594,8 @@ def plot(rows: Sequence[dict[str, Any]], path: pathlib.Path) -> None:
                 continue
             h = np.array([r["height_mm"] for r in rs]) + (i - (len(adjs) - 1) / 2) * 0.4
             y = np.array([r["success_rate"] for r in rs])
-            err = np.array([[r["success_rate"] - r["ci_low"] for r in rs], [r["ci_high"] - r["success_rate"] for r in rs]])
+            err = np.array([[r["success_rate"] - r["ci_low"] for r in rs],
+                            [r["ci_high"] - r["success_rate"] for r in rs]])
             ax.errorbar(h, 100 * y, yerr=100 * err, marker="o", ms=4, lw=1.2, capsize=2, label=a, color=f"C{i}")
         for hp in PAPER_HEIGHTS_MM.get(fam, ()):
             ax.axvline(hp, color="0.7", lw=0.8, ls=":")
