@@ -30,11 +30,12 @@ import numpy as np
 from zmpmpc._validate import integer_in
 
 
-def diagnose(name: str, configuration: str, terrain: str | None = None, every: int = 10,
+def diagnose(name: str, configuration: str, terrain: Any = None, every: int = 10,
              walk_config: dict[str, Any] | None = None, short: bool = False) -> tuple[Any, list[dict[str, Any]]]:
     """Walk experiment ``name`` ('fig11', 'fig13', 'fig15') with ``configuration`` ('offline',
     'shift', 'all', 'qp') over ``terrain`` (a :func:`zmpmpc.plants.hrp2.sim.preset` name, default the
-    experiment's) and return the :class:`~zmpmpc.control.closed_loop.RunResult` and one record per
+    experiment's, or a :class:`~zmpmpc.plants.hrp2.sim.Terrain`, e.g. a terrain-table layout) and return
+    the :class:`~zmpmpc.control.closed_loop.RunResult` and one record per
     ``every`` ms (module docstring; keys ``t``, ``contact``, ``c_est``, ``v_est``, ``c_true``,
     ``v_true``, ``xi_true``, ``p_demanded``, ``p_measured`` (None without contact), ``hull`` (n, 2),
     ``margin_demanded``, ``margin_measured`` (NaN without a polygon of area), ``com_target``,
@@ -88,6 +89,7 @@ def diagnose(name: str, configuration: str, terrain: str | None = None, every: i
         raise ValueError(f"walk_config: diagnose needs estimator='measured', got {cfg.estimator!r}")
     plan = exp.plan(short)
     controller = PatternController(plan, adjuster, cfg.controller)
-    adapter = _Logged(cfg, terrain=preset(exp.terrain if terrain is None else terrain))
+    adapter = _Logged(cfg, terrain=preset(exp.terrain if terrain is None else terrain) if not hasattr(terrain, "tiles")
+                      else terrain)
     res = closed_loop(controller, adapter, plan.t_end + cfg.settle_time, "mujoco")
     return res, rows
