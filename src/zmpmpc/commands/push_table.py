@@ -35,11 +35,63 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="comma-separated rows (default: offline,shift,shift+duration,shift+position,all; "
                         f"on mujoco also qp,qp-f4); QP rows: {', '.join(QP_CONFIGURATIONS)} (qp = qp-f5); "
                         f"aliases: {', '.join(f'{a} = {n}' for a, n in ALIASES.items())}")
+    p.add_argument("--directions", default=None,
+                   help="comma-separated columns' push directions (default: all of forward,backward,outward,inward; "
+                        "--quick: forward,inward)")
+    p.add_argument("--phases", default=None,
+                   help="comma-separated phases of the single support, each in [0, 1) (default: 0.2,0.5,0.8; "
+                        "--quick: 0.5)")
+    p.add_argument("--estimator", default="measured", choices=("measured", "truth"),
+                   help="the robot's state estimator (mujoco only; 'truth': MuJoCo's CoM in the controller's "
+                        "frame, the perfect estimate; default: %(default)s)")
     p.add_argument("--bound", action="store_true",
                    help="add the recovery-bound rows 'bound' and 'bound-1step' (zmpmpc.studies.bound, LIPM only), "
                         "their percentages and bound_fraction.png")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: CPU count)")
     p.set_defaults(run=run)
+
+
+def parse_directions(text: str | None) -> tuple[str, ...] | None:
+    """``--directions``: comma-separated names of :data:`zmpmpc.studies.scenarios.DIRECTIONS`, or None.
+    A ValueError names the value and the allowed set (an empty list, an unknown or a repeated name)."""
+    from zmpmpc.studies.scenarios import DIRECTIONS
+
+    if text is None:
+        return None
+    items = [a.strip() for a in text.split(",") if a.strip()]
+    if not items:
+        raise ValueError(f"--directions must name at least one of {', '.join(DIRECTIONS)}, got {text!r}")
+    for d in items:
+        if d not in DIRECTIONS:
+            raise ValueError(f"--directions: {d!r} is not a direction; allowed: {', '.join(DIRECTIONS)}")
+    if len(set(items)) != len(items):
+        raise ValueError(f"--directions names a direction twice: {text!r}")
+    return tuple(items)
+
+
+def parse_phases(text: str | None) -> tuple[float, ...] | None:
+    """``--phases``: comma-separated fractions of the single support, each a finite number in [0, 1),
+    or None. A ValueError names the value and the allowed range (empty, not a number, out of range,
+    repeated)."""
+    import math
+
+    if text is None:
+        return None
+    items = [a.strip() for a in text.split(",") if a.strip()]
+    if not items:
+        raise ValueError(f"--phases must give at least one phase in [0, 1), got {text!r}")
+    out = []
+    for a in items:
+        try:
+            v = float(a)
+        except ValueError:
+            raise ValueError(f"--phases: {a!r} is not a number; each phase must be in [0, 1)") from None
+        if not (math.isfinite(v) and 0.0 <= v < 1.0):
+            raise ValueError(f"--phases: {a!r} is outside [0, 1) (a fraction of the single support)")
+        out.append(v)
+    if len(set(out)) != len(out):
+        raise ValueError(f"--phases names a phase twice: {text!r}")
+    return tuple(out)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -55,10 +107,15 @@ def run(args: argparse.Namespace) -> int:
     rows = [a.strip() for a in args.adjusters.split(",") if a.strip()] if args.adjusters else None
     if args.adjusters is not None and not rows:
         raise ValueError(f"--adjusters must name at least one configuration, got {args.adjusters!r}")
+    directions, phases = parse_directions(args.directions), parse_phases(args.phases)
+    if args.estimator != "measured" and args.plant != "mujoco":
+        raise ValueError(f"--estimator {args.estimator} needs --plant mujoco (the LIPM plant has no estimator)")
     from zmpmpc.studies.push_table import CONFIGURATIONS, MUJOCO_CONFIGURATIONS
 
+    n_cols = ((len(directions) if directions else 2 if args.quick else len(DIRECTIONS))
+              * (len(phases) if phases else 1 if args.quick else len(PHASES)))
     n_rows = len(rows) if rows else len(MUJOCO_CONFIGURATIONS if args.plant == "mujoco" else CONFIGURATIONS)
-    total = (2 if args.quick else len(DIRECTIONS) * len(PHASES)) * (n_rows + (2 if args.bound else 0))
+    total = n_cols * (n_rows + (2 if args.bound else 0))
     with tqdm(total=total, desc="push table", unit="cell") as bar:
         def progress(r):
             bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
@@ -66,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
 
         results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
                                     scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows, plant=args.plant, bound=args.bound)
+                                    adjusters=rows, plant=args.plant, bound=args.bound,
+                                    directions=directions, phases=phases, estimator=args.estimator)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
     return 0

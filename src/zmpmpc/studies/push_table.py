@@ -111,6 +111,12 @@ class Cell:
     tol: float = 0.005
     duration_fraction: float = 0.1
     plant: str = "lipm"
+    #: the robot's estimator (``WalkConfig.estimator``: 'measured' or 'truth'; mujoco only)
+    estimator: str = "measured"
+
+
+#: the estimators a robot push table can run with (``WalkConfig.estimator``)
+TABLE_ESTIMATORS: tuple[str, ...] = ("measured", "truth")
 
 
 @dataclass
@@ -198,7 +204,12 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
         from zmpmpc.studies.robot_push import survives_on_robot
 
         adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
-        res = survives_on_robot(cell, fraction_bw, adjuster)
+        config = None
+        if cell.estimator != "measured":
+            from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+            config = WalkConfig.of(contact_log_every=0, estimator=cell.estimator)
+        res = survives_on_robot(cell, fraction_bw, adjuster, config=config)
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
             strat.update({f"fallback:{k}": v for k, v in adjuster.fallbacks.items()})
@@ -216,7 +227,7 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
-    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction)
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.estimator)
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -253,10 +264,17 @@ def grid(
     tol: float = 0.005,
     upper: float = 1.5,
     plant: str = "lipm",
+    estimator: str = "measured",
 ) -> list[Cell]:
-    """All cells of a table (directions x phases x configurations) on ``plant``."""
+    """All cells of a table (directions x phases x configurations) on ``plant`` (``estimator``: the
+    robot's, :data:`TABLE_ESTIMATORS`; the LIPM plant has none)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    if estimator not in TABLE_ESTIMATORS:
+        raise ValueError(f"estimator must be one of {', '.join(TABLE_ESTIMATORS)}, got {estimator!r}")
+    if estimator != "measured" and plant != "mujoco":
+        raise ValueError(f"estimator {estimator!r} needs plant 'mujoco' (the LIPM plant has no estimator), "
+                         f"got plant {plant!r}")
     positive("tol", tol)
     positive("upper", upper)
     for d in directions:
@@ -271,14 +289,18 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant) for d in directions for p in phases
-            for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, estimator=estimator) for d in directions
+            for p in phases for a in adjusters]
 
 
 def _cell_key(c: Cell | dict) -> str:
-    """One cell's identity in a checkpoint (every field of :class:`Cell`)."""
-    d = asdict(c) if isinstance(c, Cell) else c
+    """One cell's identity in a checkpoint (every field of :class:`Cell`; a field missing from an older
+    checkpoint's record takes its default, so those records still resume)."""
+    d = asdict(c) if isinstance(c, Cell) else {**_CELL_DEFAULTS, **c}
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+
+
+_CELL_DEFAULTS = {"estimator": "measured"}
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
@@ -507,6 +529,9 @@ def push_table(
     adjusters: Sequence[str] | None = None,
     plant: str = "lipm",
     bound: bool = False,
+    directions: Sequence[str] | None = None,
+    phases: Sequence[float] | None = None,
+    estimator: str = "measured",
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
@@ -514,7 +539,9 @@ def push_table(
     bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
     Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
     the same folder skips those cells (resume after Ctrl-C or a killed worker).
-    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only)."""
+    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only). ``directions`` / ``phases``:
+    the columns (default: all of :data:`~zmpmpc.studies.scenarios.DIRECTIONS` and :data:`PHASES`; quick:
+    forward, inward at 0.5); ``estimator``: the robot's (:data:`TABLE_ESTIMATORS`)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
@@ -522,20 +549,27 @@ def push_table(
     if not rows:
         raise ValueError("adjusters must name at least one configuration")
     upper = MUJOCO_UPPER if robot else 1.5
+    dirs = tuple(directions) if directions else (("forward", "inward") if quick else DIRECTIONS)
+    phs = tuple(phases) if phases else ((0.5,) if quick else PHASES)
     if quick:
-        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
-                     upper=upper, plant=plant)
+        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or 0.05, upper=upper, plant=plant,
+                     estimator=estimator)
     else:
-        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant)
+        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005),
+                     upper=upper, plant=plant, estimator=estimator)
     gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
             else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
         "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
         "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
-        "gait": gait, "adjusters": list(rows),
+        "gait": gait, "adjusters": list(rows), "directions": list(dirs), "phases": list(phs),
     }
+    if robot:
+        meta["estimator"] = estimator
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
+    if bound and (directions or phases):  # the bound rows cover the default (or quick) columns
+        raise ValueError("bound rows cover the default (or quick) columns: not with directions / phases")
     out_dir = pathlib.Path(out_dir)
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress,
                         checkpoint=out_dir / CHECKPOINT)
