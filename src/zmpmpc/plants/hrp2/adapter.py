@@ -9,7 +9,10 @@ Below the controller (:class:`~zmpmpc.control.controller.PatternController`, gen
    frame anchored at the supporting feet, ``WalkConfig.estimate_frame``); ``'commanded'`` = the CoM
    of the IK model at the *commanded* joint angles, corrected by the feet's measured positions and
    the IMU's attitude error, of which only the share ``estimator_gain`` of the low-passed deviation
-   enters (kappa = 0: regeneration from the commanded state); ``'truth'`` = MuJoCo's CoM.
+   enters (kappa = 0: regeneration from the commanded state); ``'truth'`` =
+   :class:`~zmpmpc.plants.hrp2.truth.TruthEstimator`, MuJoCo's CoM, velocity, soles and ZMP, handed on
+   like the measured estimate (in the plan's frame anchored at the supporting feet): the perfect
+   estimate, to split the estimator's share of a result from the loop's.
 2. **Stabiliser** (``stabilizer=``): a :class:`~zmpmpc.plants.hrp2.stabilizer.Stabilizer` (DCM / ZMP
    feedback p_d, its distribution onto the feet, ankle damping and foot force difference control
    that modify the sole targets), or ``None`` with the ZMP feedback on the CoM target
@@ -89,7 +92,10 @@ class WalkConfig(RunConfig):
         controller: pattern (h = the model's 0.81 m), step limits (the model's sole, landing area
             with the model's 0.19 m neutral width, swing height 0.04 m).
         estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
-            'commanded' or 'truth' (module docstring).
+            'commanded' or 'truth' (module docstring). 'truth' runs every part that 'measured'
+            runs (support frame, ground adaptation, landing correction) on MuJoCo's state; before
+            0.2.1 it handed MuJoCo's world-frame CoM to a controller working in the plan's frame
+            (and with ``estimator_gain`` 0 only the commanded CoM at all) and fell unpushed at 3.1 s.
         estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
         vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
         calibration: standing time before the plan starts [s].
@@ -284,14 +290,15 @@ class Hrp2Adapter:
         T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim._trunk]
         feet0 = controller.feet(plan.t0, 0)
-        self.adapt = cfg.ground_adaptation and cfg.estimator == "measured"
+        measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
+        self.adapt = cfg.ground_adaptation and measured
         # sole target heights: the measured standing soles (the robot's kinematics at the start)
         self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
         self.z_lift = dict(self.foot_z)
         self.early = {"left": False, "right": False}
         self.z_touch: dict[str, float | None] = {"left": None, "right": None}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
-        self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
+        self.swing_fb = cfg.swing_feedback and measured
         self.land_liftoff = cfg.swing_landing_height == "liftoff"
         self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
         for f in ("left", "right"):
@@ -306,6 +313,11 @@ class Hrp2Adapter:
             from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
 
             self.estimator = StateEstimator(EstimatorConfig(com_height=self.h))
+        elif cfg.estimator == "truth":
+            from zmpmpc.plants.hrp2.estimator import EstimatorConfig
+            from zmpmpc.plants.hrp2.truth import TruthEstimator
+
+            self.estimator = TruthEstimator(sim, EstimatorConfig(com_height=self.h))
         if cfg.stabilizer is not None:
             from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
@@ -399,8 +411,6 @@ class Hrp2Adapter:
 
         sim, ik = self.sim, self.ik
         z = measured_zmp(sim)
-        if self.cfg.estimator == "truth":
-            return sim.com()[:2], z.combined
         fzr, fzl = max(z.fz_right, 0.0), max(z.fz_left, 0.0)
         wr = 0.5 if fzr + fzl < 1.0 else fzr / (fzr + fzl)
         rob = ik.robot
