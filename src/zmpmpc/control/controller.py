@@ -383,6 +383,9 @@ class PatternController:
         self.swing_reductions: list[tuple[float, int, float, float]] = []
         self.cycle_times: list[float] = []
         self.trajectory: Trajectory | None = None
+        #: the un-reset reference pattern (:meth:`keep_reference`), None when not kept
+        self.reference_trajectory: Trajectory | None = None
+        self._ref_t0 = plan.t0
         self._refresh_times()
         self._traj_t0 = plan.t0
         # p_d over the pattern's samples, set with ``trajectory`` (empty, not None, before the first one, so the
@@ -391,7 +394,18 @@ class PatternController:
         self._u_prev = np.zeros(2)
         self.window = ReferenceWindow(self.n_gen + self.gains.N, self.config.pattern.T)
         self._checked_state = False
+        self._keep_ref = getattr(self, "_keep_ref", False)
 
+    def keep_reference(self, on: bool = True) -> None:
+        """Also keep the *un-reset reference pattern* (online only; call before :meth:`start`): every
+        cycle the preview law (Eq. 8) is run a second time, from the reference pattern's own state at
+        k_s T instead of the estimate, on the same designed reference ZMP (after this cycle's plan
+        edits). It is the pattern an offline generation with the same plan edits would give (the
+        preview law is a causal state feedback plus preview, so generating it in 20 ms pieces from its
+        own state equals generating it at once), and it never sees the estimate: the error of the
+        actual state against it is the whole deviation since the start, which the regeneration of
+        :attr:`trajectory` removes every cycle. :meth:`sample_reference` gives it at 1 ms."""
+        self._keep_ref = bool(on)
     def immutable_parts(self) -> list:
         """What a copy of this controller may share (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`):
         the objects the controller never changes after creating them: configuration, gains, generator,
@@ -523,6 +537,15 @@ class PatternController:
             self._checked_state, state = True, self.initial_state(t, estimate)
         n = self.step_index(t)  # the cached step times are the plan's (refreshed after every cycle)
         rec, traj, p_ref = self._generate(t, n, state)
+        if self._keep_ref:
+            rt = self.reference_trajectory
+            if rt is None:  # the first cycle: the pattern's own start is the estimate
+                r_state = state
+            else:
+                i = int(round((t - self._ref_t0) / self.config.pattern.T))
+                r_state = CoMState(q=rt.q[i].copy(), u_prev=rt.u[i - 1].copy())
+            self.reference_trajectory = self.generator.generate(r_state, p_ref, self.n_gen)
+            self._ref_t0 = t
         self.trajectory = traj
         self._traj_t0 = t
         self._des_block = p_ref[: self.n_gen + 1].copy()  # the window is a view of a ring
@@ -637,6 +660,24 @@ class PatternController:
         pdes = np.array([g * d0x + f * d1x, g * d0y + f * d1y])
         return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
                                zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
+
+    def sample_reference(self, t: float) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
+        """(CoM, velocity, ZMP) of the un-reset reference pattern at t (:meth:`keep_reference`; the
+        constant-jerk interpolation of :meth:`sample`, p = c - (h/g) c''); offline the pattern itself."""
+        traj, t0 = (self.reference_trajectory, self._ref_t0) if self.regenerates else (self.trajectory, self._traj_t0)
+        if traj is None:
+            raise RuntimeError("no reference pattern: keep_reference() before start(), and a cycle() first")
+        T, h_g = self.config.pattern.T, self.h_g
+        tau_all = t - t0
+        i = min(int(math.floor(tau_all / T + 1e-9)), traj.u.shape[0] - 1)
+        tau = tau_all - i * T
+        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
+        j0, j1 = traj.u[i].tolist()
+        cx = x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0))
+        cy = x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0))
+        vx = v0 + tau * (a0 + tau * j0 / 2.0)
+        vy = v1 + tau * (a1 + tau * j1 / 2.0)
+        return (cx, cy), (vx, vy), (cx - h_g * (a0 + tau * j0), cy - h_g * (a1 + tau * j1))
 
     def sample_block(self, ts: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:

@@ -60,6 +60,7 @@ ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
 SWING_FEEDBACK_AXES = ("heading", "both")
 SWING_LANDING_HEIGHTS = ("plan", "liftoff")
+TRACKING_REFERENCES = ("pattern", "dcm", "all", "com")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -194,6 +195,7 @@ class WalkConfig(RunConfig):
     swing_feedback_axes: str = "heading"
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
+    tracking_reference: str = "pattern"
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -224,6 +226,9 @@ class WalkConfig(RunConfig):
         if self.swing_landing_height not in SWING_LANDING_HEIGHTS:
             raise ValueError(f"swing_landing_height must be one of {SWING_LANDING_HEIGHTS}, "
                              f"got {self.swing_landing_height!r}")
+        if self.tracking_reference not in TRACKING_REFERENCES:
+            raise ValueError(f"tracking_reference must be one of {TRACKING_REFERENCES}, "
+                             f"got {self.tracking_reference!r}")
         if self.swing_feedback_axes not in SWING_FEEDBACK_AXES:
             raise ValueError(f"swing_feedback_axes must be one of {SWING_FEEDBACK_AXES}, "
                              f"got {self.swing_feedback_axes!r}")
@@ -283,6 +288,9 @@ class Hrp2Adapter:
 
         cfg, sim, ik = self.cfg, self.sim, self.ik
         self.controller = controller
+        self.track = cfg.tracking_reference if controller.regenerates else "pattern"
+        if self.track != "pattern":
+            controller.keep_reference(True)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
@@ -635,6 +643,16 @@ class Hrp2Adapter:
         Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
         Tr_r = foot_rows(feet.position["right"], feet.yaw["right"])
         p_gen = ref.zmp_generated
+        c_ref, v_ref, c_tgt = ref.com, ref.vel, ref.com
+        track = self.track
+        if track != "pattern":  # the un-reset reference pattern (WalkConfig.tracking_reference)
+            rc, rv, rp = ctl.sample_reference(ref.t)
+            if track == "dcm" or track == "all":
+                c_ref, v_ref = rc, rv
+            if track == "all":
+                p_gen = rp
+            if track == "com" or track == "all":
+                c_tgt = rc
         p_dem = p_gen
         if self.stabilizer is not None:
             t_s = time.perf_counter()
@@ -642,7 +660,7 @@ class Hrp2Adapter:
             polygon = ctl.support(ref.t, ref.step)[0]
             measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
-                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
+                c_ref=c_ref, v_ref=v_ref, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
                 v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl_r, T_world_right=Tr_r,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
@@ -667,7 +685,7 @@ class Hrp2Adapter:
                 v = di + dt * (K * (pm - pd) - di / leak)
                 out_d.append(lim if v > lim else (-lim if v < -lim else v))
             d[0], d[1] = out_d
-        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), ref.com
+        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), c_tgt
         c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
