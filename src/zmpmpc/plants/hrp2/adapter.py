@@ -60,7 +60,7 @@ ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
 SWING_FEEDBACK_AXES = ("heading", "both")
 SWING_LANDING_HEIGHTS = ("plan", "liftoff")
-TRACKING_REFERENCES = ("pattern", "dcm", "all", "com")
+TRACKING_REFERENCES = ("pattern", "dcm", "all", "com", "com_dcm")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -196,6 +196,7 @@ class WalkConfig(RunConfig):
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
     tracking_reference: str = "pattern"
+    reference_leak: float = 0.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -290,7 +291,7 @@ class Hrp2Adapter:
         self.controller = controller
         self.track = cfg.tracking_reference if controller.regenerates else "pattern"
         if self.track != "pattern":
-            controller.keep_reference(True)
+            controller.keep_reference(True, cfg.reference_leak)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
@@ -647,11 +648,11 @@ class Hrp2Adapter:
         track = self.track
         if track != "pattern":  # the un-reset reference pattern (WalkConfig.tracking_reference)
             rc, rv, rp = ctl.sample_reference(ref.t)
-            if track == "dcm" or track == "all":
+            if track == "dcm" or track == "all" or track == "com_dcm":
                 c_ref, v_ref = rc, rv
             if track == "all":
                 p_gen = rp
-            if track == "com" or track == "all":
+            if track == "com" or track == "all" or track == "com_dcm":
                 c_tgt = rc
         p_dem = p_gen
         if self.stabilizer is not None:
