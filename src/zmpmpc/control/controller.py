@@ -396,8 +396,9 @@ class PatternController:
         self._checked_state = False
         self._keep_ref = getattr(self, "_keep_ref", False)
         self._ref_leak = getattr(self, "_ref_leak", 0.0)
+        self._ref_rebase = getattr(self, "_ref_rebase", False)
 
-    def keep_reference(self, on: bool = True, leak: float = 0.0) -> None:
+    def keep_reference(self, on: bool = True, leak: float = 0.0, rebase_on_edit: bool = False) -> None:
         """Also keep the *un-reset reference pattern* (online only; call before :meth:`start`): every
         cycle the preview law (Eq. 8) is run a second time, from the reference pattern's own state at
         k_s T instead of the estimate, on the same designed reference ZMP (after this cycle's plan
@@ -410,6 +411,7 @@ class PatternController:
         if not (math.isfinite(leak) and 0.0 <= leak <= 1.0):
             raise ValueError(f"keep_reference: leak must be in [0, 1], got {leak!r}")
         self._ref_leak = float(leak)
+        self._ref_rebase = bool(rebase_on_edit)
     def immutable_parts(self) -> list:
         """What a copy of this controller may share (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`):
         the objects the controller never changes after creating them: configuration, gains, generator,
@@ -543,7 +545,8 @@ class PatternController:
         rec, traj, p_ref = self._generate(t, n, state)
         if self._keep_ref:
             rt = self.reference_trajectory
-            if rt is None:  # the first cycle: the pattern's own start is the estimate
+            edited = rec.extension_samples > 0 or bool(rec.applied_delta[0] != 0.0 or rec.applied_delta[1] != 0.0)
+            if rt is None or (edited and self._ref_rebase):  # the first cycle, or re-based on the estimate
                 r_state = state
             else:
                 i = int(round((t - self._ref_t0) / self.config.pattern.T))

@@ -197,6 +197,7 @@ class WalkConfig(RunConfig):
     state_blend: float = 1.0
     tracking_reference: str = "pattern"
     reference_leak: float = 0.0
+    reference_rebase: bool = False
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -291,7 +292,7 @@ class Hrp2Adapter:
         self.controller = controller
         self.track = cfg.tracking_reference if controller.regenerates else "pattern"
         if self.track != "pattern":
-            controller.keep_reference(True, cfg.reference_leak)
+            controller.keep_reference(True, cfg.reference_leak, cfg.reference_rebase)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
