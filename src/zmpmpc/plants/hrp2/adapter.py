@@ -195,9 +195,8 @@ class WalkConfig(RunConfig):
     swing_feedback_axes: str = "heading"
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
-    tracking_reference: str = "pattern"
-    reference_leak: float = 0.0
-    reference_rebase: bool = False
+    tracking_reference: str = "com"
+    reference_rebase: bool = True
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -292,7 +291,7 @@ class Hrp2Adapter:
         self.controller = controller
         self.track = cfg.tracking_reference if controller.regenerates else "pattern"
         if self.track != "pattern":
-            controller.keep_reference(True, cfg.reference_leak, cfg.reference_rebase)
+            controller.keep_reference(True, cfg.reference_rebase)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
