@@ -57,7 +57,8 @@ def test_reference_pattern_is_the_offline_pattern_despite_the_estimates():
     np.testing.assert_allclose(np.array([r[2] for r in ref]), p_off, atol=1e-8)
     assert np.max(np.abs(c_gen - c_off)) > 1e-3  # the regenerated pattern does follow the estimates
     # offline, sample_reference is the pattern itself
-    assert off.sample_reference(ts[7]) == (off.sample(ts[7]).com, off.sample(ts[7]).vel, off.sample(ts[7]).zmp_generated)
+    s7 = off.sample(ts[7])
+    assert off.sample_reference(ts[7]) == (s7.com, s7.vel, s7.zmp_generated)
 
 
 class EditOnce(NoAdjustment):

@@ -171,6 +171,19 @@ class WalkConfig(RunConfig):
             state, q(k_s) = q_ref + b (q_est - q_ref) for the CoM position and velocity (q_ref the
             current pattern at k_s T): 1 = the paper's regeneration from the estimated actual state
             (default), 0 = from the reference (the stabiliser alone sees the error).
+        tracking_reference: what the 1 ms layer takes from the *un-reset reference pattern*
+            (:meth:`~zmpmpc.control.controller.PatternController.keep_reference`: the preview law run
+            every cycle from its own state on the same edited window, the offline pattern when the
+            plan is not edited) instead of the pattern regenerated from the estimate (online only).
+            ``'pattern'`` (default): nothing, the former loop. ``'com'``: the IK's CoM target (the
+            position-controlled body is pulled towards the unpushed motion, as offline, while the
+            stabiliser tracks the regenerated p_gen); ``'dcm'``: the stabiliser's c_ref, v_ref (its
+            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target.
+            Measured on the push table (docs/wholebody.md, issue 23): ``'com'`` lifts `shift` to
+            `offline` in 11 of 12 cells, but `all` falls on fig13; hence not the default.
+        reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
+            pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
+            has put the error into the plan; without it `all` lost forward, 0.500 -> 0.312 bw).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -195,7 +208,7 @@ class WalkConfig(RunConfig):
     swing_feedback_axes: str = "heading"
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
-    tracking_reference: str = "com"
+    tracking_reference: str = "pattern"
     reference_rebase: bool = True
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
