@@ -396,8 +396,9 @@ class PatternController:
         self._checked_state = False
         self._keep_ref = getattr(self, "_keep_ref", False)
         self._ref_rebase = getattr(self, "_ref_rebase", True)
+        self._ref_leak = getattr(self, "_ref_leak", 0.0)
 
-    def keep_reference(self, on: bool = True, rebase_on_edit: bool = True) -> None:
+    def keep_reference(self, on: bool = True, rebase_on_edit: bool = True, leak: float = 0.0) -> None:
         """Also keep the *un-reset reference pattern* (online only; call before :meth:`start`): every
         cycle the preview law (Eq. 8) is run a second time, from the reference pattern's own state at
         k_s T instead of the estimate, on the same designed reference ZMP (after this cycle's plan
@@ -408,6 +409,9 @@ class PatternController:
         :attr:`trajectory` removes every cycle. :meth:`sample_reference` gives it at 1 ms."""
         self._keep_ref = bool(on)
         self._ref_rebase = bool(rebase_on_edit)
+        if not (math.isfinite(leak) and 0.0 <= leak <= 1.0):
+            raise ValueError(f"keep_reference: leak must be in [0, 1], got {leak!r}")
+        self._ref_leak = float(leak)
     def immutable_parts(self) -> list:
         """What a copy of this controller may share (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`):
         the objects the controller never changes after creating them: configuration, gains, generator,
@@ -546,7 +550,10 @@ class PatternController:
                 r_state = state
             else:
                 i = int(round((t - self._ref_t0) / self.config.pattern.T))
-                r_state = CoMState(q=rt.q[i].copy(), u_prev=rt.u[i - 1].copy())
+                q_r = rt.q[i].copy()
+                if self._ref_leak > 0.0:  # q_r <- q_r + leak (q_est - q_r), position and velocity
+                    q_r[:2] += self._ref_leak * (state.q[:2] - q_r[:2])
+                r_state = CoMState(q=q_r, u_prev=rt.u[i - 1].copy())
             self.reference_trajectory = self.generator.generate(r_state, p_ref, self.n_gen)
             self._ref_t0 = t
         self.trajectory = traj

@@ -184,6 +184,8 @@ class WalkConfig(RunConfig):
         reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
             pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
             has put the error into the plan; without it `all` lost forward, 0.500 -> 0.312 bw).
+        reference_leak: lambda in [0, 1]: every cycle the reference pattern's start state is pulled
+            towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -210,6 +212,7 @@ class WalkConfig(RunConfig):
     state_blend: float = 1.0
     tracking_reference: str = "pattern"
     reference_rebase: bool = True
+    reference_leak: float = 0.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -304,7 +307,7 @@ class Hrp2Adapter:
         self.controller = controller
         self.track = cfg.tracking_reference if controller.regenerates else "pattern"
         if self.track != "pattern":
-            controller.keep_reference(True, cfg.reference_rebase)
+            controller.keep_reference(True, cfg.reference_rebase, cfg.reference_leak)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
