@@ -29,8 +29,8 @@ def _pushed(tracking):
 
 def test_the_un_reset_com_target_keeps_the_pushs_error_and_the_regenerated_one_drops_it():
     """A 0.4 bw backward push at mid single support. The regenerated pattern's CoM target stays
-    within the CoM admittance's few millimetres of the estimate (measured 1-6 mm); the un-reset
-    reference's stays where the unpushed walk would be, 17-70 mm ahead of the pushed body (against
+    within the CoM admittance's few millimetres of the estimate (measured 1-5 mm); the un-reset
+    reference's stays where the unpushed walk would be, 16-64 mm ahead of the pushed body (against
     the push: negative along it), which the position servos pull towards; that run keeps walking."""
     res_p, lead_p = _pushed("pattern")
     res_c, lead_c = _pushed("com")
