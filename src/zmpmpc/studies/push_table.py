@@ -118,6 +118,12 @@ class Cell:
     #: the MuJoCo robot's foot and contact presets (``WalkConfig.foot``, ``.contact``; rigid on the LIPM)
     foot: str = "rigid"
     contact: str = "rigid"
+    #: the robot's estimator (``WalkConfig.estimator``: 'measured' or 'truth'; mujoco only)
+    estimator: str = "measured"
+
+
+#: the estimators a robot push table can run with (``WalkConfig.estimator``)
+TABLE_ESTIMATORS: tuple[str, ...] = ("measured", "truth")
 
 
 @dataclass
@@ -206,12 +212,15 @@ def survives(cell: Cell, fraction_bw: float) -> tuple[bool, dict[str, int]]:
 
         adjuster = "none" if cell.adjuster == "offline" else make_adjuster(cell.adjuster)
         config = _robot_config(cell)
-        if (cell.foot, cell.contact) != ("rigid", "rigid"):
+        presets = {k: v for k, v in (("foot", cell.foot), ("contact", cell.contact)) if v != "rigid"}
+        if cell.estimator != "measured":
+            presets["estimator"] = cell.estimator
+        if presets:
             from zmpmpc.control.config import route_settings
             from zmpmpc.plants.hrp2.adapter import WalkConfig
 
             base = config if config is not None else WalkConfig.of(contact_log_every=0)
-            config = route_settings(base, {"foot": cell.foot, "contact": cell.contact})
+            config = route_settings(base, presets)
         res = survives_on_robot(cell, fraction_bw, adjuster, config=config)
         strat = res.strategies_used()
         if isinstance(adjuster, CountingAdjuster):
@@ -230,8 +239,8 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
-    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.foot, cell.contact) + (
-        (cell.config,) if cell.config else ())
+    key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.foot, cell.contact,
+           cell.estimator) + ((cell.config,) if cell.config else ())
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -313,9 +322,11 @@ def grid(
     config: str = "",
     foot: str = "rigid",
     contact: str = "rigid",
+    estimator: str = "measured",
 ) -> list[Cell]:
     """All cells of a table (directions x phases x configurations) on ``plant`` (``foot``, ``contact``:
-    the MuJoCo robot's presets, only with ``plant='mujoco'``)."""
+    the MuJoCo robot's presets, only with ``plant='mujoco'``; ``estimator``: the robot's,
+    :data:`TABLE_ESTIMATORS`; the LIPM plant has none)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
@@ -326,6 +337,11 @@ def grid(
     if plant != "mujoco" and (foot, contact) != ("rigid", "rigid"):
         raise ValueError(f"foot={foot!r}, contact={contact!r}: the foot and contact presets need plant 'mujoco', "
                          f"got {plant!r}")
+    if estimator not in TABLE_ESTIMATORS:
+        raise ValueError(f"estimator must be one of {', '.join(TABLE_ESTIMATORS)}, got {estimator!r}")
+    if estimator != "measured" and plant != "mujoco":
+        raise ValueError(f"estimator {estimator!r} needs plant 'mujoco' (the LIPM plant has no estimator), "
+                         f"got plant {plant!r}")
     positive("tol", tol)
     positive("upper", upper)
     for d in directions:
@@ -340,18 +356,18 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config, foot=foot, contact=contact)
-            for d in directions for p in phases for a in adjusters]
+    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config, foot=foot,
+                 contact=contact, estimator=estimator) for d in directions for p in phases for a in adjusters]
 
 
 def _cell_key(c: Cell | dict) -> str:
-    """One cell's identity in a checkpoint (every field of :class:`Cell`; ``foot`` and ``contact`` only
-    when not ``'rigid'``, so checkpoints written before those fields existed still resume)."""
-    d = asdict(c) if isinstance(c, Cell) else c
-    # a cell of the default configuration, foot and contact keeps the key it had before cells carried them
-    d = {k: v for k, v in d.items()
-         if not (k == "config" and not v) and not (k in ("foot", "contact") and v == "rigid")}
+    """One cell's identity in a checkpoint (every field of :class:`Cell`; a field missing from an older
+    checkpoint's record takes its default, so those records still resume)."""
+    d = asdict(c) if isinstance(c, Cell) else {**_CELL_DEFAULTS, **c}
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+
+
+_CELL_DEFAULTS = {"estimator": "measured", "config": "", "foot": "rigid", "contact": "rigid"}
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
@@ -583,6 +599,9 @@ def push_table(
     config: dict[str, Any] | None = None,
     foot: str = "rigid",
     contact: str = "rigid",
+    directions: Sequence[str] | None = None,
+    phases: Sequence[float] | None = None,
+    estimator: str = "measured",
 ) -> tuple[list[CellResult], dict[str, str]]:
     """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
     to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
@@ -594,7 +613,9 @@ def push_table(
     cell's run configuration (``LoopConfig`` on the LIPM, ``WalkConfig`` on the robot, :func:`_plant_default`)
     in the nested form (:func:`zmpmpc.control.config_file.changes`) for every cell; the configuration
     walked is written to ``out_dir/config.toml``. ``foot``, ``contact``: the
-    MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only)."""
+    MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only).
+    ``directions`` / ``phases``: the columns (default: all of
+    :data:`~zmpmpc.studies.scenarios.DIRECTIONS` and :data:`PHASES`; quick: forward, inward at 0.5); ``estimator``: the robot's (:data:`TABLE_ESTIMATORS`)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
@@ -603,23 +624,29 @@ def push_table(
         raise ValueError("adjusters must name at least one configuration")
     upper = MUJOCO_UPPER if robot else 1.5
     text = run_config_text(plant, config)
+    dirs = tuple(directions) if directions else (("forward", "inward") if quick else DIRECTIONS)
+    phs = tuple(phases) if phases else ((0.5,) if quick else PHASES)
     if quick:
-        cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=rows, tol=tol or 0.05,
-                     upper=upper, plant=plant, config=text, foot=foot, contact=contact)
+        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or 0.05, upper=upper, plant=plant,
+                     config=text, foot=foot, contact=contact, estimator=estimator)
     else:
-        cells = grid(adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005), upper=upper, plant=plant,
-                     config=text, foot=foot, contact=contact)
+        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005),
+                     upper=upper, plant=plant, config=text, foot=foot, contact=contact, estimator=estimator)
     gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
             else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
     meta = {
         "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
         "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
-        "gait": gait, "adjusters": list(rows),
+        "gait": gait, "adjusters": list(rows), "directions": list(dirs), "phases": list(phs),
     }
     if (foot, contact) != ("rigid", "rigid"):
         meta.update(foot=foot, contact=contact)
+    if robot:
+        meta["estimator"] = estimator
     if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
         raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
+    if bound and (directions or phases):  # the bound rows cover the default (or quick) columns
+        raise ValueError("bound rows cover the default (or quick) columns: not with directions / phases")
     out_dir = pathlib.Path(out_dir)
     if config:
         meta["config"] = config

@@ -9,7 +9,10 @@ Below the controller (:class:`~zmpmpc.control.controller.PatternController`, gen
    frame anchored at the supporting feet, ``WalkConfig.estimate_frame``); ``'commanded'`` = the CoM
    of the IK model at the *commanded* joint angles, corrected by the feet's measured positions and
    the IMU's attitude error, of which only the share ``estimator_gain`` of the low-passed deviation
-   enters (kappa = 0: regeneration from the commanded state); ``'truth'`` = MuJoCo's CoM.
+   enters (kappa = 0: regeneration from the commanded state); ``'truth'`` =
+   :class:`~zmpmpc.plants.hrp2.truth.TruthEstimator`, MuJoCo's CoM, velocity, soles and ZMP, handed on
+   like the measured estimate (in the plan's frame anchored at the supporting feet): the perfect
+   estimate, to split the estimator's share of a result from the loop's.
 2. **Stabiliser** (``stabilizer=``): a :class:`~zmpmpc.plants.hrp2.stabilizer.Stabilizer` (DCM / ZMP
    feedback p_d, its distribution onto the feet, ankle damping and foot force difference control
    that modify the sole targets), or ``None`` with the ZMP feedback on the CoM target
@@ -68,6 +71,7 @@ ESTIMATE_FRAMES = ("support", "world")
 SWING_FEEDBACK_ERRORS = ("measured", "commanded_leg", "motion", "feedforward")
 SWING_FEEDBACK_AXES = ("heading", "both")
 SWING_LANDING_HEIGHTS = ("plan", "liftoff")
+TRACKING_REFERENCES = ("pattern", "dcm", "all", "com", "com_dcm")
 
 
 def walk_plan(n_steps: int = 4, step_length: float = 0.2, step_duration: float = 0.8, T_dl: float = 0.1,
@@ -100,7 +104,10 @@ class WalkConfig(RunConfig):
         controller: pattern (h = the model's 0.81 m), step limits (the model's sole, landing area
             with the model's 0.19 m neutral width, swing height 0.04 m).
         estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
-            'commanded' or 'truth' (module docstring).
+            'commanded' or 'truth' (module docstring). 'truth' runs every part that 'measured'
+            runs (support frame, ground adaptation, landing correction) on MuJoCo's state; before
+            0.2.1 it handed MuJoCo's world-frame CoM to a controller working in the plan's frame
+            (and with ``estimator_gain`` 0 only the commanded CoM at all) and fell unpushed at 3.1 s.
         estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
         vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
         calibration: standing time before the plan starts [s].
@@ -184,6 +191,21 @@ class WalkConfig(RunConfig):
             its deflection from the F/T wrenches (``EstimatorConfig.foot_stiffness``) and the default
             stabiliser is replaced by the foot's re-tuned one (:data:`FOOT_STABILIZERS`; a stabiliser
             given explicitly is kept). False: the rigid loop on the bushed robot (the issue's probe).
+        tracking_reference: what the 1 ms layer takes from the *un-reset reference pattern*
+            (:meth:`~zmpmpc.control.controller.PatternController.keep_reference`: the preview law run
+            every cycle from its own state on the same edited window, the offline pattern when the
+            plan is not edited) instead of the pattern regenerated from the estimate (online only).
+            ``'pattern'`` (default): nothing, the former loop. ``'com'``: the IK's CoM target (the
+            position-controlled body is pulled towards the unpushed motion, as offline, while the
+            stabiliser tracks the regenerated p_gen); ``'dcm'``: the stabiliser's c_ref, v_ref (its
+            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target.
+            Measured on the push table (docs/wholebody.md, issue 23): ``'com'`` lifts `shift` to
+            `offline` in 11 of 12 cells, but `all` falls on fig13; hence not the default.
+        reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
+            pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
+            has put the error into the plan; without it `all` lost forward, 0.500 -> 0.312 bw).
+        reference_leak: lambda in [0, 1]: every cycle the reference pattern's start state is pulled
+            towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -208,6 +230,9 @@ class WalkConfig(RunConfig):
     swing_feedback_axes: str = "heading"
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
+    tracking_reference: str = "pattern"
+    reference_rebase: bool = True
+    reference_leak: float = 0.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -247,6 +272,9 @@ class WalkConfig(RunConfig):
         if self.swing_landing_height not in SWING_LANDING_HEIGHTS:
             raise ValueError(f"swing_landing_height must be one of {SWING_LANDING_HEIGHTS}, "
                              f"got {self.swing_landing_height!r}")
+        if self.tracking_reference not in TRACKING_REFERENCES:
+            raise ValueError(f"tracking_reference must be one of {TRACKING_REFERENCES}, "
+                             f"got {self.tracking_reference!r}")
         if self.swing_feedback_axes not in SWING_FEEDBACK_AXES:
             raise ValueError(f"swing_feedback_axes must be one of {SWING_FEEDBACK_AXES}, "
                              f"got {self.swing_feedback_axes!r}")
@@ -313,6 +341,9 @@ class Hrp2Adapter:
 
         cfg, sim, ik = self.cfg, self.sim, self.ik
         self.controller = controller
+        self.track = cfg.tracking_reference if controller.regenerates else "pattern"
+        if self.track != "pattern":
+            controller.keep_reference(True, cfg.reference_rebase, cfg.reference_leak)
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
@@ -320,14 +351,15 @@ class Hrp2Adapter:
         T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim._trunk]
         feet0 = controller.feet(plan.t0, 0)
-        self.adapt = cfg.ground_adaptation and cfg.estimator == "measured"
+        measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
+        self.adapt = cfg.ground_adaptation and measured
         # sole target heights: the measured standing soles (the robot's kinematics at the start)
         self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
         self.z_lift = dict(self.foot_z)
         self.early = {"left": False, "right": False}
         self.z_touch: dict[str, float | None] = {"left": None, "right": None}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
-        self.swing_fb = cfg.swing_feedback and cfg.estimator == "measured"
+        self.swing_fb = cfg.swing_feedback and measured
         self.land_liftoff = cfg.swing_landing_height == "liftoff"
         self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
         for f in ("left", "right"):
@@ -349,6 +381,11 @@ class Hrp2Adapter:
             else:
                 self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
                                                                 foot_damping=bush.damping, ft_zero_is_dropout=True))
+        elif cfg.estimator == "truth":
+            from zmpmpc.plants.hrp2.estimator import EstimatorConfig
+            from zmpmpc.plants.hrp2.truth import TruthEstimator
+
+            self.estimator = TruthEstimator(sim, EstimatorConfig(com_height=self.h))
         if cfg.stabilizer is not None:
             from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
@@ -495,8 +532,6 @@ class Hrp2Adapter:
 
         sim, ik = self.sim, self.ik
         z = measured_zmp(sim)
-        if self.cfg.estimator == "truth":
-            return sim.com()[:2], z.combined
         fzr, fzl = max(z.fz_right, 0.0), max(z.fz_left, 0.0)
         wr = 0.5 if fzr + fzl < 1.0 else fzr / (fzr + fzl)
         rob = ik.robot
@@ -727,6 +762,16 @@ class Hrp2Adapter:
         Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
         Tr_r = foot_rows(feet.position["right"], feet.yaw["right"])
         p_gen = ref.zmp_generated
+        c_ref, v_ref, c_tgt = ref.com, ref.vel, ref.com
+        track = self.track
+        if track != "pattern":  # the un-reset reference pattern (WalkConfig.tracking_reference)
+            rc, rv, rp = ctl.sample_reference(ref.t)
+            if track == "dcm" or track == "all" or track == "com_dcm":
+                c_ref, v_ref = rc, rv
+            if track == "all":
+                p_gen = rp
+            if track == "com" or track == "all" or track == "com_dcm":
+                c_tgt = rc
         p_dem = p_gen
         if self.stabilizer is not None:
             t_s = time.perf_counter()
@@ -734,7 +779,7 @@ class Hrp2Adapter:
             polygon = ctl.support(ref.t, ref.step)[0]
             measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
-                c_ref=ref.com, v_ref=ref.vel, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
+                c_ref=c_ref, v_ref=v_ref, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
                 v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
                 support=support, T_world_left=Tl_r, T_world_right=Tr_r,
                 wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
@@ -759,7 +804,7 @@ class Hrp2Adapter:
                 v = di + dt * (K * (pm - pd) - di / leak)
                 out_d.append(lim if v > lim else (-lim if v < -lim else v))
             d[0], d[1] = out_d
-        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), ref.com
+        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), c_tgt
         c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
         if self.estimator is None:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
