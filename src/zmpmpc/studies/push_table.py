@@ -615,7 +615,8 @@ def push_table(
     walked is written to ``out_dir/config.toml``. ``foot``, ``contact``: the
     MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only).
     ``directions`` / ``phases``: the columns (default: all of
-    :data:`~zmpmpc.studies.scenarios.DIRECTIONS` and :data:`PHASES`; quick: forward, inward at 0.5); ``estimator``: the robot's (:data:`TABLE_ESTIMATORS`)."""
+    :data:`~zmpmpc.studies.scenarios.DIRECTIONS` and :data:`PHASES`; quick: forward, inward at 0.5);
+    ``estimator``: the robot's (:data:`TABLE_ESTIMATORS`)."""
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     robot = plant == "mujoco"
