@@ -364,6 +364,8 @@ def _cell_key(c: Cell | dict) -> str:
     """One cell's identity in a checkpoint (every field of :class:`Cell`; a field missing from an older
     checkpoint's record takes its default, so those records still resume)."""
     d = asdict(c) if isinstance(c, Cell) else {**_CELL_DEFAULTS, **c}
+    # the fields added since 0.1 leave the key at their defaults: a default cell keeps the key it had
+    d = {k: v for k, v in d.items() if not (k in _CELL_DEFAULTS and v == _CELL_DEFAULTS[k])}
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
 
 

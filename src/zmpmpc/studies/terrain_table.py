@@ -154,7 +154,7 @@ def _landings(plan: Any) -> list[tuple[int, str, float, float]]:
 
 
 @dataclass(frozen=True)
-class Layout:
+class TileLayout:
     """One drawn layout: its family, seed, the drawn parameters (JSON) and the tiles' footprints
     (x0, x1, y0, y1, level) with ``level`` 0 on the floor, 1 stacked on a level-0 tile (sideways)."""
 
@@ -179,7 +179,7 @@ class Layout:
         return Terrain(f"{self.family}_s{self.seed}_{1000 * height_m:.0f}mm", tuple(tiles))
 
 
-def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
+def draw_layout(family: str, seed: int, short: bool = False) -> TileLayout:
     """The layout of ``family`` named by ``seed`` (module docstring: the distributions). Deterministic:
     the same (family, seed, short) gives the same layout on every machine (NumPy's PCG64)."""
     if family not in FAMILIES:
@@ -208,7 +208,7 @@ def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
         side_fps = tuple((-0.5, 0.5, e, 0.9, i) for i, e in enumerate(es))
         params: dict[str, Any] = {"left_landings_y": [round(left[k], 4) for k in ks], "edges_y": es,
                   "offsets_from_sole_centre": [e - left[k] for k, e in zip(ks, es)]}
-        return Layout(family, int(seed), short, params, side_fps)
+        return TileLayout(family, int(seed), short, params, side_fps)
     if family == "in_place":
         x_place = float(plan.footsteps[-1][0])
         u = float(rng.uniform(-L / 2, L / 2))
@@ -218,7 +218,7 @@ def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
         # the fraction of the in-place sole's length on the platform
         on = (e - (x_place - L / 2)) / L if raised == "heel" else ((x_place + L / 2) - e) / L
         params = {"edge_x": e, "offset_from_sole_centre": u, "raised": raised, "sole_fraction_raised": on}
-        return Layout(family, int(seed), short, params, ((x0, x1, -0.6, 0.6, 0),))
+        return TileLayout(family, int(seed), short, params, ((x0, x1, -0.6, 0.6, 0),))
     # forward
     start_front = max(float(plan.footsteps[0][0]), float(plan.footsteps[1][0])) + L / 2
     cand = [(n, s, x, y) for n, s, x, y in land if x - L / 2 > start_front + 1e-9 and n < len(plan.footsteps) - 1]
@@ -251,7 +251,7 @@ def draw_layout(family: str, seed: int, short: bool = False) -> Layout:
         fps.append((float(x0), float(x1), float(y0), float(y1), 0))
         tiles.append({"footstep": n, "side": side, "sole_x": xc, "sole_y": yc, "edge": orient, "edge_at": e,
                       "offset_from_sole_centre": u, "raised": raised, "size_m": [sx, sy]})
-    return Layout(family, int(seed), short, {"tiles": tiles}, tuple(fps))
+    return TileLayout(family, int(seed), short, {"tiles": tiles}, tuple(fps))
 
 
 def layout_seeds(n: int, seed: int = 0) -> list[int]:
@@ -336,7 +336,7 @@ def window_outside(res: Any) -> tuple[int, int]:
     return int(keep.sum()), int(out.sum())
 
 
-def layout_record(layout: Layout, height_mm: float) -> dict[str, Any]:
+def layout_record(layout: TileLayout, height_mm: float) -> dict[str, Any]:
     """The layout's parameters and tiles (JSON)."""
     from zmpmpc.studies.experiments import terrain_record
 
