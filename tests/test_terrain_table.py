@@ -247,3 +247,17 @@ def test_reproduce_runs_a_table_layout_by_its_seed_and_places_it_in_the_table(ti
                       (["--layout-height", "14"], "need --layout-seed")):
         assert cli.main(["reproduce", "fig13", "--out", str(out), *bad]) == 2
     assert cli.main(["reproduce", "fig2", "--out", str(out), "--layout-seed", "1"]) == 2
+
+
+def test_a_config_file_reaches_every_run_and_keeps_default_keys(tmp_path):
+    from zmpmpc.control.config_file import loads
+    from zmpmpc.studies.push_table import run_config_text
+
+    text = run_config_text("mujoco", {"settle_time": 0.7})
+    t = tt.tasks(families=["sideways"], heights_mm=[14], adjusters=["offline", "all"], layouts=1, config=text)
+    assert [tt.walk_config(x).settle_time for x in t] == [0.7, 0.7]
+    assert [tt.walk_config(x).controller.pattern.regenerate for x in t] == [False, True]
+    plain = tt.tasks(families=["sideways"], heights_mm=[14], adjusters=["all"], layouts=1)[0]
+    assert "config" not in tt._key(plain) and "config" in tt._key(t[1])  # old checkpoints keep their keys
+    assert tt.walk_config(plain) == tt.walk_config(tt.Task(**{**plain.__dict__}))
+    assert loads(text)["c"] == {"settle_time": 0.7}

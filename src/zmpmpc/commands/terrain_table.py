@@ -58,6 +58,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="sole-ground contact preset (default: %(default)s; docs/model.md)")
     p.add_argument("--seed", type=int, default=0, help="first layout seed; layouts use seed .. seed+N-1 (default 0)")
     p.add_argument("--short", action="store_true", help="the experiments' short plans (smoke tests)")
+    from zmpmpc.commands._config import add_config_option
+
+    add_config_option(p, help="a TOML run configuration for every run: a [walk] table (WalkConfig fields, nested "
+                              "tables for the nested parts); the table writes DIR/config.toml")
     p.set_defaults(run=run)
 
 
@@ -77,8 +81,13 @@ def run(args: argparse.Namespace) -> int:
     families = _list(args.families, "--families")
     heights = _list(args.heights, "--heights", float)
     n = args.layouts if args.layouts is not None else (QUICK_LAYOUTS if args.quick else LAYOUTS)
+    from zmpmpc.commands.push_table import _config_changes
+    from zmpmpc.studies.push_table import run_config_text
+
+    changes = _config_changes(args.config, "mujoco")  # the [walk] table's changes; a bad file fails here
     todo = tasks(families or FAMILIES, heights or (QUICK_HEIGHTS_MM if args.quick else HEIGHTS_MM),
-                 adjusters or ADJUSTERS, n, args.seed, args.short, args.foot, args.contact)  # validates first
+                 adjusters or ADJUSTERS, n, args.seed, args.short, args.foot, args.contact,
+                 run_config_text("mujoco", changes))  # validates first
     command = "zmpmpc " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["terrain-table"] else ""
     with tqdm(total=len(todo), desc="terrain table", unit="run") as bar:
         def progress(o):
@@ -90,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         _, paths = terrain_table(args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
                                  adjusters=adjusters, families=families, heights_mm=heights, layouts=args.layouts,
                                  foot=args.foot, contact=args.contact, seed=args.seed, short=args.short,
-                                 progress=progress, command=command)
+                                 progress=progress, command=command, config=changes)
     print(open(paths["md"]).read())
     print(f"wrote {paths['csv']}, {paths['md']}, {paths['json']}, {paths['png']}")
     return 0

@@ -290,6 +290,9 @@ class Task:
     short: bool = False
     foot: str = "rigid"
     contact: str = "rigid"
+    #: the run configuration's changes from ``WalkConfig()`` as TOML text
+    #: (:func:`zmpmpc.studies.push_table.run_config_text`; ``zmpmpc terrain-table --config``), "" = none
+    config: str = ""
 
 
 @dataclass
@@ -315,7 +318,23 @@ class Outcome:
 
 def _key(task: Task | dict[str, Any]) -> str:
     d = asdict(task) if isinstance(task, Task) else task
-    return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
+    # a task without configuration changes keeps the key it had before tasks carried them
+    return "|".join(f"{k}={d[k]!r}" for k in sorted(d) if not (k == "config" and not d[k]))
+
+
+def walk_config(task: Task) -> Any:
+    """The :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` ``task`` walks with: ``WalkConfig()`` with
+    the task's configuration changes, its foot and contact presets (:func:`model_overrides`) and, on the
+    ``offline`` row, ``regenerate=False``."""
+    from zmpmpc.control.config import route_settings
+    from zmpmpc.control.config_file import from_table, loads
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+    cfg = from_table(WalkConfig(), loads(task.config)["c"]) if task.config else WalkConfig()
+    over = model_overrides(task.foot, task.contact)
+    if task.adjuster == "offline":
+        over["regenerate"] = False
+    return route_settings(cfg, over) if over else cfg
 
 
 def window_outside(res: Any) -> tuple[int, int]:
@@ -346,21 +365,18 @@ def layout_record(layout: TileLayout, height_mm: float) -> dict[str, Any]:
 def run_task(task: Task) -> Outcome:
     """Walk ``task``'s layout with its configuration (as :func:`~zmpmpc.studies.experiments.run_configuration`);
     an exception of the loop (a solver, the IK) is recorded as a run that did not walk (``error``)."""
-    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+    from zmpmpc.plants.hrp2.adapter import walk
     from zmpmpc.studies.push_table import make_adjuster
 
     layout = draw_layout(task.family, task.seed, task.short)
     terrain = layout.terrain(task.height_mm / 1000.0)
     plan = _plan(task.family, task.short)
-    over = model_overrides(task.foot, task.contact)
+    cfg = walk_config(task)
     rec = layout_record(layout, task.height_mm)
     wall0 = time.perf_counter()
     try:
-        if task.adjuster == "offline":
-            res = walk(plan, "none", config=WalkConfig.of(regenerate=False, **over), terrain=terrain)
-        else:
-            res = walk(plan, make_adjuster(task.adjuster), config=WalkConfig.of(**over) if over else WalkConfig(),
-                       terrain=terrain)
+        adjuster = "none" if task.adjuster == "offline" else make_adjuster(task.adjuster)
+        res = walk(plan, adjuster, config=cfg, terrain=terrain)
     except Exception as exc:  # noqa: BLE001 - a failing run never stops the table
         return Outcome(asdict(task), False, "error", math.nan, math.nan, math.nan, False, False, 0, 0,
                        wall_time_s=round(time.perf_counter() - wall0, 2),
@@ -382,8 +398,9 @@ def run_task(task: Task) -> Outcome:
 
 def tasks(families: Sequence[str] = FAMILIES, heights_mm: Sequence[float] = HEIGHTS_MM,
           adjusters: Sequence[str] = ADJUSTERS, layouts: int = LAYOUTS, seed: int = 0, short: bool = False,
-          foot: str = "rigid", contact: str = "rigid") -> list[Task]:
-    """Every run of a table, validated (a ValueError names the bad value and the allowed ones)."""
+          foot: str = "rigid", contact: str = "rigid", config: str = "") -> list[Task]:
+    """Every run of a table, validated (a ValueError names the bad value and the allowed ones);
+    ``config``: the runs' configuration changes as TOML text (:func:`zmpmpc.studies.push_table.run_config_text`)."""
     from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
     from zmpmpc.studies.push_table import QP_CONFIGURATIONS
 
@@ -406,7 +423,7 @@ def tasks(families: Sequence[str] = FAMILIES, heights_mm: Sequence[float] = HEIG
             raise ValueError(f"{what} must not repeat, got {dup!r}")
     model_overrides(foot, contact)
     seeds = layout_seeds(layouts, seed)
-    return [Task(f, float(h), s, a, short, foot, contact) for f in families for h in heights_mm for s in seeds
+    return [Task(f, float(h), s, a, short, foot, contact, config) for f in families for h in heights_mm for s in seeds
             for a in adjusters]
 
 
@@ -628,22 +645,32 @@ def terrain_table(out_dir: pathlib.Path, quick: bool = False, workers: int | Non
                   families: Sequence[str] | None = None, heights_mm: Sequence[float] | None = None,
                   layouts: int | None = None, foot: str = "rigid", contact: str = "rigid", seed: int = 0,
                   short: bool = False, progress: Callable[[Outcome], None] | None = None,
-                  command: str = "") -> tuple[list[Outcome], dict[str, str]]:
+                  command: str = "", config: dict[str, Any] | None = None) -> tuple[list[Outcome], dict[str, str]]:
     """The table (module docstring) into ``out_dir``: defaults :data:`FAMILIES`, :data:`HEIGHTS_MM`,
     :data:`ADJUSTERS`, :data:`LAYOUTS` layouts (``quick``: :data:`QUICK_HEIGHTS_MM`, :data:`QUICK_LAYOUTS`);
-    ``short``: the experiments' short plans (tests). Resumes from ``out_dir/layouts.jsonl``."""
+    ``short``: the experiments' short plans (tests). ``config``: changes of every run's ``WalkConfig``
+    (nested form, ``zmpmpc.control.config_file.changes``); the configuration walked is written to
+    ``out_dir/config.toml``. Resumes from ``out_dir/layouts.jsonl``."""
     heights = tuple(heights_mm) if heights_mm else (QUICK_HEIGHTS_MM if quick else HEIGHTS_MM)
     n = layouts if layouts is not None else (QUICK_LAYOUTS if quick else LAYOUTS)
-    todo = tasks(families or FAMILIES, heights, adjusters or ADJUSTERS, n, seed, short, foot, contact)
+    from zmpmpc.studies.push_table import run_config_text
+
+    text = run_config_text("mujoco", config)
+    todo = tasks(families or FAMILIES, heights, adjusters or ADJUSTERS, n, seed, short, foot, contact, text)
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    from zmpmpc.control.config_file import save
+
+    save(out_dir / "config.toml", {"walk": walk_config(Task("forward", 14.0, 0, "all", config=text))},
+         header="zmpmpc terrain-table: the run configuration of every run (regenerate: false on the offline row; "
+                "--foot/--contact set on it); zmpmpc terrain-table --config config.toml uses it again")
     wall0 = time.perf_counter()
     outcomes = run_tasks(todo, workers=workers, scheduler=scheduler, progress=progress,
                          checkpoint=out_dir / CHECKPOINT)
     meta = {
         "command": command, "quick": quick, "short": short, "families": list(dict.fromkeys(t.family for t in todo)),
         "heights_mm": list(heights), "adjusters": list(dict.fromkeys(t.adjuster for t in todo)),
-        "seeds": layout_seeds(n, seed), "foot": foot, "contact": contact,
+        "seeds": layout_seeds(n, seed), "foot": foot, "contact": contact, **({"config": config} if config else {}),
         "runs": len(outcomes), "errors": sum(o.status == "error" for o in outcomes),
         "wall_time_this_invocation_s": round(time.perf_counter() - wall0, 1),
         "run_wall_time_sum_s": round(sum(o.wall_time_s for o in outcomes), 1),
