@@ -25,9 +25,7 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import pathlib
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Iterable, Sequence
 
@@ -459,49 +457,17 @@ def _warm_up(cells: Sequence[Cell]) -> None:
 
 def _run(cells: Sequence[Cell], workers: int | None, scheduler: str | Any | None,
          progress: Callable[[CellResult], None] | None) -> list[CellResult]:
+    from zmpmpc.studies._parallel import run_each
+
     out: list[CellResult] = []
-    if not cells:
-        return out
-    if scheduler is not None:
-        try:
-            from distributed import Client, as_completed as dask_completed
-        except ImportError as exc:  # pragma: no cover - dist extra missing
-            raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
-        # a distributed.Client (or alike) handed in is the caller's to close (a str has no .submit: the
-        # isinstance only tells the type checker so)
-        if not isinstance(scheduler, str) and hasattr(scheduler, "submit"):
-            client, own = scheduler, False
-        else:  # an address (or a cluster object): a client of ours
-            client, own = Client(scheduler), True
-        try:
-            futures = client.map(bisect_cell, list(cells), pure=False)
-            for fut in dask_completed(futures):
-                r = fut.result()
-                out.append(r)
-                if progress:
-                    progress(r)
-        finally:
-            if own:
-                client.close()
-    else:
-        n = workers if workers is not None else (os.cpu_count() or 1)
-        if n < 1:
-            raise ValueError(f"workers must be >= 1, got {n}")
-        if n == 1:
-            for c in cells:
-                r = bisect_cell(c)
-                out.append(r)
-                if progress:
-                    progress(r)
-        else:
-            _warm_up(cells)
-            with ProcessPoolExecutor(max_workers=n) as ex:
-                futs = [ex.submit(bisect_cell, c) for c in cells]
-                for f in as_completed(futs):
-                    r = f.result()
-                    out.append(r)
-                    if progress:
-                        progress(r)
+
+    def finished(r: CellResult) -> None:
+        out.append(r)
+        if progress:
+            progress(r)
+
+    run_each(bisect_cell, cells, finished, workers=workers, scheduler=scheduler,
+             before_pool=lambda: _warm_up(cells))
     return out
 
 

@@ -428,8 +428,6 @@ def soak_robot(out_dir: str | pathlib.Path, n: int = 300, seed: int = 0, workers
     such as ``tcp://host:8786`` or a ``distributed.Client``)."""
     import csv
     import json
-    import os
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     from zmpmpc._validate import integer_in
     from zmpmpc.studies.soak import _done
@@ -462,30 +460,9 @@ def soak_robot(out_dir: str | pathlib.Path, n: int = 300, seed: int = 0, workers
             if progress:
                 progress(row)
 
-        if scheduler is not None:
-            try:
-                from distributed import Client, as_completed as dask_completed
-            except ImportError as exc:  # pragma: no cover - dist extra missing
-                raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
-            own = isinstance(scheduler, str) or not hasattr(scheduler, "submit")
-            client = Client(scheduler) if own else scheduler
-            try:
-                for fut in dask_completed(client.map(run_robot_case, cases, pure=False)):
-                    keep(fut.result())
-            finally:
-                if own:
-                    client.close()
-        else:
-            nw = workers if workers is not None else (os.cpu_count() or 1)
-            if nw < 1:
-                raise ValueError(f"workers must be >= 1, got {nw}")
-            if nw == 1:
-                for c in cases:
-                    keep(run_robot_case(c))
-            else:
-                with ProcessPoolExecutor(max_workers=nw) as ex:
-                    for f in as_completed([ex.submit(run_robot_case, c) for c in cases]):
-                        keep(f.result())
+        from zmpmpc.studies._parallel import run_each
+
+        run_each(run_robot_case, cases, keep, workers=workers, scheduler=scheduler)
     summary = summarize_robot(rows)
     summary.update(seed=seed, wall_time_s=round(time.perf_counter() - t0, 2), resumed=len(done), plant="mujoco",
                    run_on_s=RUN_ON, truth={"min_height_m": TRUTH_MIN_HEIGHT, "end_height_m": TRUTH_END_HEIGHT,

@@ -69,10 +69,8 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import pathlib
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from typing import Any, Callable, Sequence
 
@@ -475,33 +473,9 @@ def run_tasks(todo: Sequence[Task], workers: int | None = None, scheduler: str |
         if progress:
             progress(o)
 
-    if rest:
-        if scheduler is not None:
-            try:
-                from distributed import Client, as_completed as dask_completed
-            except ImportError as exc:  # pragma: no cover - dist extra missing
-                raise ValueError(f"--scheduler needs the 'dist' extra (dask, distributed): {exc}") from None
-            if not isinstance(scheduler, str) and hasattr(scheduler, "submit"):
-                client, own = scheduler, False
-            else:
-                client, own = Client(scheduler), True
-            try:
-                for fut in dask_completed(client.map(run_task, list(rest), pure=False)):
-                    finished(fut.result())
-            finally:
-                if own:
-                    client.close()
-        else:
-            n = workers if workers is not None else (os.cpu_count() or 1)
-            if n < 1:
-                raise ValueError(f"workers must be >= 1, got {n}")
-            if n == 1:
-                for t in rest:
-                    finished(run_task(t))
-            else:
-                with ProcessPoolExecutor(max_workers=n) as ex:
-                    for f in as_completed([ex.submit(run_task, t) for t in rest]):
-                        finished(f.result())
+    from zmpmpc.studies._parallel import run_each
+
+    run_each(run_task, rest, finished, workers=workers, scheduler=scheduler)
     return [result[_key(t)] for t in todo]
 
 
