@@ -52,5 +52,11 @@ def test_run_result_saturated_warns_and_reads_the_signal():
 
 
 def test_the_version_is_one_number():
+    """pyproject.toml takes the version from zmpmpc.__version__ (one place), and the installed metadata agrees."""
+    from importlib.metadata import version
+
     text = (Path(__file__).resolve().parents[1] / "pyproject.toml").read_text(encoding="utf-8")
-    assert re.search(r'^version = "([^"]+)"', text, re.M).group(1) == zmpmpc.__version__
+    assert re.search(r'^version\s*=\s*"', text, re.M) is None  # no second, literal version
+    assert re.search(r'^dynamic = \["version"\]', text, re.M)
+    assert re.search(r'^version = \{ attr = "zmpmpc.__version__" \}', text, re.M)
+    assert version("zmpmpc") == zmpmpc.__version__
