@@ -13,7 +13,7 @@ import zmpmpc
 from zmpmpc._moved import MOVED
 
 
-@pytest.mark.parametrize("old", sorted(n for n in MOVED if not n.startswith(("zmpmpc.sim", "zmpmpc.wholebody"))))
+@pytest.mark.parametrize("old", sorted(MOVED))
 def test_an_old_module_name_is_the_new_module_and_warns(old):
     sys.modules.pop(old, None)
     with pytest.warns(DeprecationWarning, match=re.escape(MOVED[old])):
