@@ -348,8 +348,8 @@ class Hrp2Adapter:
         self.t0 = plan.t0
         self.h = cfg.pattern.h
         T_waist = np.eye(4)
-        T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
-        T_waist[:3, 3] = sim.data.xpos[sim._trunk]
+        T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
+        T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
         feet0 = controller.feet(plan.t0, 0)
         measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
         self.adapt = cfg.ground_adaptation and measured
@@ -453,7 +453,7 @@ class Hrp2Adapter:
         # (= com + vel / omega, elementwise: the same floats as per tick)
         self._rows: list[tuple] = []
         self._NAN2 = (np.nan, np.nan)
-        self._body_trunk = sim._trunk
+        self._body_trunk = sim.trunk_id
         import mujoco
 
         self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
@@ -464,9 +464,9 @@ class Hrp2Adapter:
         from zmpmpc.plants.hrp2.sim import support_margin
 
         self._support_margin = support_margin
-        self._body_feet = np.array([sim._foot["right"], sim._foot["left"]])
-        ft = [sim._ft_adr[sim._foot[f]] for f in ("left", "right")]
-        (qa, qn), (ga, gn), _ = sim._imu_adr
+        self._body_feet = np.array([sim.foot_body_id("right"), sim.foot_body_id("left")])
+        ft = [sim.ft_addresses(f) for f in ("left", "right")]
+        (qa, qn), (ga, gn), _ = sim.imu_addresses
         lo = min(a for p in ft for a in p)
         hi = max(a for p in ft for a in p) + 3
         # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
@@ -496,7 +496,7 @@ class Hrp2Adapter:
         import copy
 
         rs = self.ik.robot.state
-        return (copy.copy(self.sim.data), list(self.sim.pushes), set(self.sim._pushed_bodies),
+        return (copy.copy(self.sim.data), *self.sim.push_state(),
                 rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik._stance)
 
     def restore_state(self, saved: tuple) -> None:
@@ -508,7 +508,7 @@ class Hrp2Adapter:
         data, pushes, pushed, q, qd, qdd, stance = saved
         sim, rob = self.sim, self.ik.robot
         mujoco.mj_copyData(sim.data, sim.model, data)
-        sim.pushes, sim._pushed_bodies = list(pushes), set(pushed)
+        sim.restore_push_state((pushes, pushed))
         rob.state.q, rob.state.qd, rob.state.qdd = q.copy(), qd.copy(), qdd.copy()
         rob.update_kinematics()
         self.ik._stance = stance
@@ -557,7 +557,7 @@ class Hrp2Adapter:
         self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
         self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
         if self.estimator is not None:
-            q_m, quat, gyro = sim.data.qpos[sim._qsel], sd[iq], sd[ig]
+            q_m, quat, gyro = sim.data.qpos[sim.joint_qpos_index], sd[iq], sd[ig]
             if self.sensor_fault is not None:  # injected sensor faults (zmpmpc.studies.robot_soak)
                 q_m, quat, gyro, self.ft_left, self.ft_right = self.sensor_fault(
                     self.time, q_m, quat, gyro, self.ft_left, self.ft_right)
@@ -846,7 +846,7 @@ class Hrp2Adapter:
     def step(self, k: int) -> None:
         t_p = time.perf_counter()
         sim = self.sim
-        if sim.pushes or sim._pushed_bodies:
+        if sim.push_pending:
             sim.step()
         else:  # Hrp2Sim.step() without pushes to apply or clear: one mj_step
             self._mj_step(sim.model, sim.data)

@@ -226,7 +226,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
     Tl0, Tr0 = sole_pose(sim, "left"), sole_pose(sim, "right")
     T_waist = np.eye(4)
     pos, quat = sim.base_pose()
-    T_waist[:3, :3] = sim.data.xmat[sim._trunk].reshape(3, 3)
+    T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
     T_waist[:3, 3] = pos
     ik.set_state(sim.targets, T_waist)
     c_ik0 = ik.p_world_com().copy()

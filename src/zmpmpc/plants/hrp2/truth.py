@@ -49,7 +49,7 @@ class TruthEstimator(StateEstimator):
         super().__init__(config)
         self.sim = sim
         self._subtree_vel = mujoco.mj_subtreeVel
-        self._root = sim._trunk
+        self._root = sim.trunk_id
 
     def update(self, **sensors: Any) -> RobotStateEstimate:  # type: ignore[override]
         """The measured estimator's update on the same sensors, then MuJoCo's state (module docstring)."""

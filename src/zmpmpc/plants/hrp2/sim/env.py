@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from os import PathLike
-from typing import Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import mujoco
 import numpy as np
@@ -292,6 +292,45 @@ class Hrp2Sim:
         if foot not in self._foot:
             raise ValueError(f"foot={foot!r}: must be 'right' or 'left'")
         return self._foot[foot]
+
+    # -- what a plant adapter reads of the model's layout (ids and addresses; fixed after __init__)
+    @property
+    def trunk_id(self) -> int:
+        """MuJoCo body id of the trunk (the free-flyer root: its ``xpos``/``xmat`` are the waist)."""
+        return self._trunk
+
+    def foot_body_id(self, foot: str) -> int:
+        """MuJoCo body id of the ``"right"`` or ``"left"`` sole (ValueError otherwise)."""
+        return self._foot_id(foot)
+
+    def ft_addresses(self, foot: str) -> tuple[int, int]:
+        """``sensordata`` addresses of the foot's F/T force and torque (3 values each)."""
+        return self._ft_adr[self._foot_id(foot)]
+
+    @property
+    def imu_addresses(self) -> tuple[tuple[int, int], tuple[int, int], tuple[int, int]]:
+        """(address, size) in ``sensordata`` of the IMU's quaternion, gyro and accelerometer."""
+        return self._imu_adr
+
+    @property
+    def joint_qpos_index(self) -> Any:
+        """Index (a slice where contiguous) of the actuated joints' ``qpos`` entries, in JOINT_NAMES order."""
+        return self._qsel
+
+    @property
+    def push_pending(self) -> bool:
+        """True while a push is scheduled or a pushed body still carries its force (``step`` must apply or
+        clear it); False: a step is one ``mj_step``."""
+        return bool(self.pushes or self._pushed_bodies)
+
+    def push_state(self) -> tuple[list, set]:
+        """(pushes scheduled, bodies carrying a push force) as copies, for :meth:`restore_push_state`."""
+        return list(self.pushes), set(self._pushed_bodies)
+
+    def restore_push_state(self, state: tuple[list, set]) -> None:
+        """Put back what :meth:`push_state` returned."""
+        pushes, pushed = state
+        self.pushes, self._pushed_bodies = list(pushes), set(pushed)
 
     def ft_pose(self, foot: str) -> tuple[np.ndarray, np.ndarray]:
         """Frame of the foot's F/T sensor (position, rotation matrix), in which :meth:`ft` is expressed:
