@@ -341,6 +341,20 @@ def resolve_adjuster(adjuster: Adjuster | str | None) -> Adjuster:
     return adjuster
 
 
+def _constant_jerk(traj: Trajectory, tau_all: float, T: float) -> tuple:
+    """The pattern ``tau_all`` after its first sample, inside its sample i (constant jerk j = u(i),
+    exact): (i, tau, c_x, c_y, v_x, v_y, a_x, a_y, j_x, j_y), c = x + tau (v + tau (a/2 + tau j/6)),
+    v = v + tau (a + tau j/2), as python floats (the IEEE arithmetic of ``interpolate_sample`` on the
+    arrays, without numpy scalars); past the last sample, the last one extrapolated."""
+    i = min(int(math.floor(tau_all / T + 1e-9)), traj.u.shape[0] - 1)
+    tau = tau_all - i * T
+    (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
+    j0, j1 = traj.u[i].tolist()
+    return (i, tau, x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0)),
+            x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0)),
+            v0 + tau * (a0 + tau * j0 / 2.0), v1 + tau * (a1 + tau * j1 / 2.0), a0, a1, j0, j1)
+
+
 class PatternController:
     """Walking pattern generation of Section IV (module docstring).
 
@@ -648,22 +662,12 @@ class PatternController:
             raise RuntimeError("no pattern yet: call start() and, online, cycle() first")
         T = self.config.pattern.T
         h_g = self.h_g
-        tau_all = t - self._traj_t0
-        i = int(math.floor(tau_all / T + 1e-9))
-        i = min(i, traj.u.shape[0] - 1)
-        tau = tau_all - i * T
-        # python floats (the same IEEE arithmetic as interpolate_sample on the arrays, without numpy scalars)
-        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
-        j0, j1 = traj.u[i].tolist()
-        cx = x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0))
-        cy = x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0))
-        vx = v0 + tau * (a0 + tau * j0 / 2.0)
-        vy = v1 + tau * (a1 + tau * j1 / 2.0)
+        i, tau, cx, cy, vx, vy, a0, a1, j0, j1 = _constant_jerk(traj, t - self._traj_t0, T)
         pgx = cx - h_g * (a0 + tau * j0)
         pgy = cy - h_g * (a1 + tau * j1)
-        # dp/dt = q' - (h/g) q''' of the constant-jerk sample
-        dpx = v0 + tau * (a0 + tau * j0 / 2.0) - h_g * j0
-        dpy = v1 + tau * (a1 + tau * j1 / 2.0) - h_g * j1
+        # dp/dt = q' - (h/g) q''' of the constant-jerk sample (v is q' at tau)
+        dpx = vx - h_g * j0
+        dpy = vy - h_g * j1
         f = tau / T
         (d0x, d0y), (d1x, d1y) = self._des_block[i:i + 2].tolist()
         g = 1 - f
@@ -677,16 +681,8 @@ class PatternController:
         traj, t0 = (self.reference_trajectory, self._ref_t0) if self.regenerates else (self.trajectory, self._traj_t0)
         if traj is None:
             raise RuntimeError("no reference pattern: keep_reference() before start(), and a cycle() first")
-        T, h_g = self.config.pattern.T, self.h_g
-        tau_all = t - t0
-        i = min(int(math.floor(tau_all / T + 1e-9)), traj.u.shape[0] - 1)
-        tau = tau_all - i * T
-        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
-        j0, j1 = traj.u[i].tolist()
-        cx = x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0))
-        cy = x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0))
-        vx = v0 + tau * (a0 + tau * j0 / 2.0)
-        vy = v1 + tau * (a1 + tau * j1 / 2.0)
+        h_g = self.h_g
+        _, tau, cx, cy, vx, vy, a0, a1, j0, j1 = _constant_jerk(traj, t - t0, self.config.pattern.T)
         return (cx, cy), (vx, vy), (cx - h_g * (a0 + tau * j0), cy - h_g * (a1 + tau * j1))
 
     def sample_block(self, ts: np.ndarray
