@@ -426,40 +426,23 @@ def soak_robot(out_dir: str | pathlib.Path, n: int = 300, seed: int = 0, workers
     """Run the robot soak (module docstring); resume from ``out_dir/soak.csv``; write ``soak.json``.
     ``workers`` local processes (default: the CPU count), or a Dask cluster at ``scheduler`` (an address
     such as ``tcp://host:8786`` or a ``distributed.Client``)."""
-    import csv
     import json
 
     from zmpmpc._validate import integer_in
-    from zmpmpc.studies.soak import _done
+    from zmpmpc.studies.soak import _done, csv_sink
 
     n = integer_in("n", n, 1, 10**6)
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "soak.csv"
     done = _done(csv_path, FIELDS)
-    new_file = not csv_path.exists() or csv_path.stat().st_size == 0
-    if not new_file:
+    if csv_path.exists() and csv_path.stat().st_size > 0:
         head = csv_path.read_text(encoding="utf-8").split("\n", 1)[0]
         if head.split(",") != list(FIELDS):
             raise ValueError(f"{csv_path}: its columns are not the robot soak's {FIELDS} (another soak's file?)")
-        if not csv_path.read_bytes().endswith(b"\n"):
-            with csv_path.open("a") as fh:  # end a torn last line, or the next row would be lost with it
-                fh.write("\n")
     cases = [draw_robot_case(i, seed) for i in range(n) if i not in done]
     t0 = time.perf_counter()
-    rows = list(done.values())
-    with csv_path.open("a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
-        if new_file:
-            w.writeheader()
-
-        def keep(row: dict[str, Any]) -> None:
-            w.writerow(row)
-            fh.flush()
-            rows.append(row)
-            if progress:
-                progress(row)
-
+    with csv_sink(csv_path, FIELDS, done, progress) as (rows, keep):
         from zmpmpc.studies._parallel import run_each
 
         run_each(run_robot_case, cases, keep, workers=workers, scheduler=scheduler)

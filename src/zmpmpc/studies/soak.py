@@ -24,6 +24,7 @@ resumes from it), ``DIR/soak.json`` (``runs``, ``crashes``, ``nans``, ``undetect
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
@@ -33,7 +34,7 @@ import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Callable, TypedDict
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Sequence, TypedDict
 
 import numpy as np
 
@@ -239,6 +240,34 @@ def run_case(c: SoakCase) -> dict[str, Any]:
     return row
 
 
+@contextlib.contextmanager
+def csv_sink(csv_path: pathlib.Path, fields: Sequence[str], done: dict[int, dict[str, Any]],
+             progress: Callable[[dict[str, Any]], None] | None = None
+             ) -> Iterator[tuple[list[dict[str, Any]], Callable[[dict[str, Any]], None]]]:
+    """The resumable rows of a soak: ``(rows, keep)``, ``rows`` starting with ``done`` (the rows
+    already in ``csv_path``), ``keep(row)`` appending a finished rollout to the file (flushed at once,
+    so a killed run keeps it), to ``rows`` and to ``progress``. A torn last line of an interrupted run
+    is ended first, and a new file gets the header."""
+    new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    if not new_file and not csv_path.read_bytes().endswith(b"\n"):
+        with csv_path.open("a") as fh:  # end a torn last line, or the next row would be lost with it
+            fh.write("\n")
+    rows = list(done.values())
+    with csv_path.open("a", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(fields))
+        if new_file:
+            w.writeheader()
+
+        def keep(row: dict[str, Any]) -> None:
+            w.writerow(row)
+            fh.flush()
+            rows.append(row)
+            if progress:
+                progress(row)
+
+        yield rows, keep
+
+
 def _done(csv_path: pathlib.Path, fields: tuple[str, ...] = FIELDS) -> dict[int, dict[str, Any]]:
     """The finished rollouts of a soak's CSV by run index (torn or unfinished lines left out)."""
     if not csv_path.exists():
@@ -272,10 +301,6 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "soak.csv"
     done = _done(csv_path)
-    new_file = not csv_path.exists() or csv_path.stat().st_size == 0
-    if not new_file and not csv_path.read_bytes().endswith(b"\n"):
-        with csv_path.open("a") as fh:  # end a torn last line, or the next row would be lost with it
-            fh.write("\n")
     from dataclasses import replace
 
     from zmpmpc.control.config_file import dumps, from_table, loads
@@ -291,19 +316,7 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
     cfg_path.write_text(written, encoding="utf-8")
     cases = [replace(draw_case(i, seed, fault_rate), config=text) for i in range(n) if i not in done]
     t0 = time.perf_counter()
-    rows = list(done.values())
-    with csv_path.open("a", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=FIELDS)
-        if new_file:
-            w.writeheader()
-
-        def keep(row: dict[str, Any]) -> None:
-            w.writerow(row)
-            fh.flush()
-            rows.append(row)
-            if progress:
-                progress(row)
-
+    with csv_sink(csv_path, FIELDS, done, progress) as (rows, keep):
         nw = workers if workers is not None else (os.cpu_count() or 1)
         if nw <= 1:
             for c in cases:
