@@ -7,7 +7,8 @@ Four parts, each can be switched off (:class:`StabilizerConfig`); every vector i
 unless it says "sole frame" (x forward, y left, z up; a sole frame has its origin at the sole
 centre on the ground).
 
-1. **ZMP feedback** (Kajita 2010 Eq. (26), :func:`zmpmpc.plants.lipm.feedback.feedback_gains`):
+1. **ZMP feedback** (Kajita 2010 Eq. (26), :func:`zmpmpc.zmp_feedback.zmp_demand`, gains by
+   :func:`zmpmpc.zmp_feedback.feedback_gains`):
 
        p_d = p_ref + k1 (c_ref - c) + k2 (v_ref - v) + k3 (p_ref - p),
 
@@ -70,7 +71,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from zmpmpc._validate import finite_array
-from zmpmpc.plants.lipm.feedback import feedback_gains
+from zmpmpc.zmp_feedback import feedback_gains, zmp_demand
 
 G = 9.81
 
@@ -329,14 +330,10 @@ class Stabilizer:
         cx, cy = _xy(c)
         vx, vy = _xy(v)
         # -- 1. ZMP feedback (Kajita 2010 Eq. 26) ------------------------------------------------
-        k1, k2, k3 = self.gains
         if cfg.enable_zmp_feedback:
-            pdx = prx + k1 * (crx - cx) + k2 * (vrx - vx)
-            pdy = pry + k1 * (cry - cy) + k2 * (vry - vy)
-            if p_meas is not None:
-                pmx, pmy = _xy(p_meas)
-                pdx += k3 * (prx - pmx)
-                pdy += k3 * (pry - pmy)
+            pmx, pmy = _xy(p_meas) if p_meas is not None else (None, None)
+            pdx = zmp_demand(prx, crx, vrx, cx, vx, self.gains, pmx)
+            pdy = zmp_demand(pry, cry, vry, cy, vy, self.gains, pmy)
         else:
             pdx, pdy = prx, pry
         if not (math.isfinite(pdx) and math.isfinite(pdy)):

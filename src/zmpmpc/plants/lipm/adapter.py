@@ -9,7 +9,7 @@ the *estimated* state; this module's :class:`LIPMAdapter` is the robot below it 
       p_d = p_gen + k1 (c_gen - c) + k2 (v_gen - v) + k3 (p_gen - p),
 
   whose gains place the closed-loop poles of the LIPM (+ ZMP lag) error dynamics
-  (:func:`~zmpmpc.plants.lipm.feedback.feedback_gains`; with h = 0.8 m, lag 0.04 s, poles -13, -3.5,
+  (:func:`~zmpmpc.zmp_feedback.feedback_gains`; with h = 0.8 m, lag 0.04 s, poles -13, -3.5,
   -4 1/s this reproduces the published k1 = -1.414, k2 = -0.404, k3 = -0.18). With a ZMP lag tau the
   demand also carries the feedforward tau dp_gen/dt so that the lagged ZMP follows p_gen.
 * **The plant**: :class:`~zmpmpc.plants.lipm.plant.LIPMPlant` (ZMP saturated on the plan's support
@@ -52,7 +52,7 @@ from zmpmpc.control.controller import (
     swing_for_step,
     validate_plan,
 )
-from zmpmpc.plants.lipm.feedback import feedback_gains
+from zmpmpc.zmp_feedback import feedback_gains, zmp_demand
 from zmpmpc.plants.lipm.plant import CoMShift, Disturbance, Force, LIPMPlant, PlantConfig, VelocityChange
 from zmpmpc.control.support import ConvexPolygon
 
@@ -123,7 +123,7 @@ class LoopConfig(RunConfig):
             step limits (sole, landing area, swing limits, duration range) and cycle logging.
         feedback: enable the 1 ms ZMP / CoM feedback.
         feedback_poles: closed-loop poles of the feedback (None = Kajita 2010, see
-            :func:`~zmpmpc.plants.lipm.feedback.feedback_gains`).
+            :func:`~zmpmpc.zmp_feedback.feedback_gains`).
         lag_feedforward: with a ZMP lag tau, demand p_gen + tau dp_gen/dt.
         estimator_tau: time constant of the complementary state estimator [s], used when the
             plant has sensor noise (without noise the estimate is the measurement).
@@ -283,10 +283,10 @@ class LIPMAdapter:
         else:
             fx = fy = 0.0
         est_c, est_v, est_p = self.est_c, self.est_v, self.est_p
-        k1, k2, k3 = self.k1, self.k2, self.k3
+        gains = (self.k1, self.k2, self.k3)
         mx, my = est_c
-        self._pd = (pgx + fx + k1 * (cx - mx) + k2 * (vx - est_v[0]) + k3 * (pgx - est_p[0]),
-                    pgy + fy + k1 * (cy - my) + k2 * (vy - est_v[1]) + k3 * (pgy - est_p[1]))
+        self._pd = (zmp_demand(pgx, cx, vx, mx, est_v[0], gains, est_p[0], fx),
+                    zmp_demand(pgy, cy, vy, my, est_v[1], gains, est_p[1], fy))
         sup, region, _phase = self.controller.support(ref.t, ref.step)
         self._support, self._region = sup, region
         self.log["com"][k] = self.plant._xs
