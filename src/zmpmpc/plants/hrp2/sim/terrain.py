@@ -143,9 +143,8 @@ FIG11_HEIGHT = TILE
 #: stepping in place (Fig. 13): x of the edge across the walking direction (under the middle of the
 #: soles stepping in place at x = 0.4 m), and its raised side ('-': the heel side)
 FIG13_EDGE, FIG13_RAISED = 0.4, "-"
-#: its height: the paper's 28 mm (two stacked 14 mm tiles), over which `all` and `qp` walk and
-#: `offline` and `shift` fall since df407a7 (it was 20 mm before, when every online configuration
-#: fell at 28 mm; docs/experiments.md); ``fig13_28mm`` is the same platform
+#: its height: the paper's 28 mm (two stacked 14 mm tiles); ``fig13_28mm`` is the same platform (the outcomes
+#: per configuration, and how the height was chosen, in docs/experiments.md)
 FIG13_HEIGHT = 2 * TILE
 
 
@@ -176,8 +175,7 @@ def fig13_layout(height: float = FIG13_HEIGHT, name: str = "fig13") -> Terrain:
 
 
 #: complex terrain (Fig. 15): the height of each of its three tiles [m], the paper's 14 mm (one carpet
-#: tile). It was 10 mm until this layout: on 9b65f1a the 10 mm course had `shift` walking and `all`
-#: falling (docs/experiments.md, Fig. 15: the layout search)
+#: tile; the layout's history in docs/experiments.md, Fig. 15: the layout search)
 FIG15_HEIGHT = TILE
 #: y of the first edge (along x, under the left sole at x = 0.4 m, sole centre line y = 0.095 m):
 #: 7.5 mm outward of the centre line, so the outer 45 % of the sole (0.0615 of 0.138 m) is raised
@@ -198,16 +196,10 @@ def fig15_layout(height: float = FIG15_HEIGHT, name: str = "fig15") -> Terrain:
     * E3, an edge along x at the sole centre line under the left sole at x = 1.2 m: its inner half
       raised over 74 % of the sole's length (the tile spans x = 1.13-1.29 m).
 
-    Chosen by a search (docs/experiments.md, Fig. 15: the layout search; 71 candidates of the full
-    plan, each walked with `offline`, `shift`, `all`, `qp` on 9b65f1a's controller) for a course over
-    which `shift` falls and `all` walks, and where that holds for the neighbouring layouts: with E1
-    7.5 mm outward of the centre line `shift` falls at 4.52-4.57 s (the step after standing on E1)
-    and `all` and `qp` walk for every course shift of -0.02 ... +0.04 m (the course at
-    :data:`FIG15_SHIFT` = 0.01 m), E2's edge moved by -0.02 ... +0.02 m and E3 by +-0.01 m; ``offline``
-    walks (it falls at shifts -0.01 and +0.04 m). The narrow parameter is E1's edge: `all` walks at
-    (nearly) every shift with it 7.5 ... 10 mm outward of the centre line, at some shifts with it
-    0 ... 5 mm outward, at none from 12.5 mm outward. `all` moves the right
-    footsteps about 0.2 m outward at E1 and so passes E3 (which then does not matter).
+    A searched layout (a course over which `shift` falls and `all` walks, kept as a named preset; the search,
+    its 71 candidates and the neighbouring layouts' outcomes are in docs/experiments.md, Fig. 15: the layout
+    search). The terrain table's `forward` family draws such courses from a distribution instead
+    (:mod:`zmpmpc.studies.terrain_table`).
     """
     dx = FIG15_SHIFT
     return Terrain(name, (
