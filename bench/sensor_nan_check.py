@@ -18,8 +18,8 @@ _start = A.Hrp2Adapter.start
 count = [0]
 
 
-def start(self, controller, n):
-    out = _start(self, controller, n)
+def start(self, setup, n):
+    out = _start(self, setup, n)
     sim = self.sim
     fa, ta = sim._ft_adr[sim._foot["left"]]
     qa = sim._imu_adr[0][0]

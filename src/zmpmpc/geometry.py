@@ -347,7 +347,19 @@ class ConvexPolygon:
         return poly
 
     @property
+    def halfplanes(self) -> tuple[tuple[float, float, float], ...]:
+        """The half-planes n . p <= d (outward unit normal n, offset d) of a polygon with area, as float
+        triples (CCW edge order; none for a point or a segment)."""
+        return self._halfplanes
+
+    @property
+    def vertex_list(self) -> tuple[tuple[float, float], ...]:
+        """The vertices as (x, y) float pairs (the values of :attr:`vertices`)."""
+        return self._verts
+
+    @property
     def has_area(self) -> bool:
+
         """True for three or more hull vertices (a point or a segment has no inside)."""
         return bool(self._halfplanes)
 

@@ -1,12 +1,19 @@
 """The closed loop of Fig. 3 for any plant: the pattern controller over a plant adapter.
 
 A plant adapter is the robot as the controller sees it, with one small interface
-(:class:`Plant`): ``start`` (reset, and the initial CoM state), ``estimate`` (the estimated actual
-state for the 20 ms generation), ``apply`` (the 1 ms reactive layer: the reference sample ->
-the actuation command: a demanded ZMP on the LIPM plant; stabiliser and whole-body IK on the MuJoCo
-HRP-2), ``step`` (advance the physics by dt, read the sensors, update the estimator), the fall
-checks and the plant's own logs. :func:`closed_loop` drives a :class:`PatternController` and a
-:class:`Plant` and returns one :class:`RunResult` with one status vocabulary (:class:`Status`).
+(:class:`Plant`): ``start`` (reset from a :class:`PlantSetup`, and the initial CoM state), ``estimate``
+(the estimated actual state for the 20 ms generation), ``apply`` (the 1 ms reactive layer: the
+reference sample -> the actuation command: a demanded ZMP on the LIPM plant; stabiliser and whole-body
+IK on the MuJoCo HRP-2), ``step`` (advance the physics by dt, read the sensors, update the estimator),
+the fall checks and the plant's own logs. :func:`closed_loop` drives a :class:`PatternController` and
+a :class:`Plant` and returns one :class:`RunResult` with one status vocabulary (:class:`Status`).
+
+The adapter never sees the controller (generation apart from execution, as PlaCo's ``Trajectory``):
+the driver hands it a :class:`PlantSetup` at the start, a
+:class:`~zmpmpc.control.controller.ReferenceSample` every tick (the pattern, the support polygon and
+phase, the feet, the un-reset reference), a :class:`~zmpmpc.control.reference_block.ReferenceBlock`
+per generation period to a plant that advances blocks (:class:`AdvancesBlocks`) and the final support
+polygon at the end. What a plant wants in its samples it declares (:class:`DeclaresSampleNeeds`).
 
 Adding a plant (a different robot model) means writing one adapter; see docs/ARCHITECTURE.md.
 """
@@ -17,13 +24,17 @@ import math
 import time
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, cast, runtime_checkable
+
 
 import numpy as np
 
 from zmpmpc.footsteps import FootstepPlan
 from zmpmpc.generator import CoMState
-from zmpmpc.control.controller import CycleRecord, PatternController, ReferenceSample, StateEstimate
+from zmpmpc.control.controller import CycleRecord, FeetSample, PatternController, ReferenceSample, StateEstimate
+from zmpmpc.control.config import PatternConfig
+from zmpmpc.control.reference_block import ReferenceBlock
+from zmpmpc.control.support import ConvexPolygon
 
 
 class Status(str, Enum):
@@ -37,6 +48,97 @@ class Status(str, Enum):
 
     def __str__(self) -> str:
         return self.value
+
+
+@dataclass(frozen=True)
+class PlantSetup:
+    """What a plant is given at the start of a run (:meth:`Plant.start`) instead of the controller.
+
+    Attributes:
+        plan: the designed footstep plan (the controller's copy of it, never changed; the current
+            plan's data reach the plant through the samples).
+        pattern: the pattern settings (T, h, g, gen_period, ...).
+        regenerates: whether the controller regenerates online (False: the offline pattern).
+        feet: the sole targets at the plan's t0 in step 0 (a new object the plant may change), or None
+            when the plant declared it needs no feet (:class:`SampleNeeds`).
+    """
+
+    plan: FootstepPlan
+    pattern: PatternConfig
+    regenerates: bool
+    feet: FeetSample | None
+
+    @classmethod
+    def of(cls, controller: PatternController, feet: bool = True) -> "PlantSetup":
+        """The setup of a run of ``controller`` (the feet at t0 when ``feet``)."""
+        plan = controller.plan_initial
+        return cls(plan=plan, pattern=controller.config.pattern, regenerates=controller.regenerates,
+                   feet=controller.feet(plan.t0, 0) if feet else None)
+
+
+@dataclass(frozen=True)
+class SampleNeeds:
+    """What a plant asks of the reference samples (:class:`DeclaresSampleNeeds`).
+
+    Attributes:
+        feet: the sole targets in every sample (:attr:`ReferenceSample.feet`; False: None, cheaper).
+        reference: keep the un-reset reference pattern (:meth:`PatternController.keep_reference`) and put
+            it in every sample (:attr:`ReferenceSample.reference`), with ``reference_rebase``
+            (``rebase_on_edit``) and ``reference_leak`` (``leak``).
+        estimate_sample: the driver calls ``plant.estimate(ref)`` with the sample at the plant's time
+            (None before the first pattern) instead of ``plant.estimate()``.
+    """
+
+    feet: bool = True
+    reference: bool = False
+    reference_rebase: bool = True
+    reference_leak: float = 0.0
+    estimate_sample: bool = False
+
+
+@runtime_checkable
+class DeclaresSampleNeeds(Protocol):
+    """Optional: a plant that declares what its samples must carry (default: ``SampleNeeds()``, the feet and
+    no reference). :class:`LoopRun` asks it before :meth:`Plant.start` and configures the controller."""
+
+    def sample_needs(self, regenerates: bool) -> SampleNeeds: ...
+
+
+@runtime_checkable
+class AdvancesBlocks(Protocol):
+    """Optional: a plant that can advance a whole generation period at once where its 1 ms layer is linear
+    (the LIPM adapter). ``advance_block(k, block, K)`` advances ticks k .. k + n - 1 of ``K`` (``block.ts``)
+    and returns the (designed, generated) ZMP (n, 2) for the driver's logs, or None without changing
+    anything (the driver then steps the block per tick). An ``advance_block`` attribute set to None
+    declines every block."""
+
+    def advance_block(self, k: int, block: ReferenceBlock, K: int) -> tuple[np.ndarray, np.ndarray] | None: ...
+
+
+def configure_for(controller: PatternController, plant: Any) -> PlantSetup:
+    """Configure ``controller`` for what ``plant`` declares (:class:`DeclaresSampleNeeds`: the feet in the
+    samples, the un-reset reference) and return the plant's :class:`PlantSetup`."""
+    needs = plant.sample_needs(controller.regenerates) if isinstance(plant, DeclaresSampleNeeds) else SampleNeeds()
+    controller.configure_samples(feet=needs.feet)
+    if needs.reference:
+        controller.keep_reference(True, needs.reference_rebase, needs.reference_leak)
+    return PlantSetup.of(controller, feet=needs.feet)
+
+
+def _old_forms(plant: Any) -> tuple[bool, bool]:
+    """(start takes the controller, end_reason takes no argument): the plant protocol of 0.2.0's
+    first form (deprecated), told by ``start``'s first parameter name and ``end_reason``'s arity."""
+    import inspect
+
+    try:
+        first = next(iter(inspect.signature(plant.start).parameters), "")
+    except (TypeError, ValueError):
+        first = ""
+    try:
+        no_arg = len(inspect.signature(plant.end_reason).parameters) == 0
+    except (TypeError, ValueError):
+        no_arg = False
+    return first in ("controller", "ctl"), no_arg
 
 
 @runtime_checkable
@@ -56,14 +158,18 @@ class Plant(Protocol):
     def time(self) -> float:
         """The plant's clock [s] (the plan's time base)."""
 
-    def start(self, controller: PatternController, n_ticks: int) -> CoMState:
-        """Reset for a run of ``n_ticks`` ticks from the plan's t0; return the initial CoM state."""
+    def start(self, setup: PlantSetup, n_ticks: int) -> CoMState:
+        """Reset for a run of ``n_ticks`` ticks from the plan's t0 (``setup``: the designed plan, the pattern
+        settings, the feet at t0); return the initial CoM state. (A ``start(controller, n_ticks)``, the
+        first form, still runs for one release, with a DeprecationWarning.)"""
 
     def estimate(self) -> StateEstimate:
-        """The estimated actual state now (for :meth:`PatternController.cycle`)."""
+        """The estimated actual state now (for :meth:`PatternController.cycle`); with
+        ``SampleNeeds.estimate_sample``, ``estimate(ref)``: ref the sample at the plant's time, or None."""
 
     def apply(self, k: int, ref: ReferenceSample) -> None:
-        """The 1 ms layer at tick k: turn the reference sample into the actuation command."""
+        """The 1 ms layer at tick k: turn the reference sample (the pattern, the support polygon and fall
+        region, the phase, the feet and the un-reset reference as declared) into the actuation command."""
 
     def step(self, k: int) -> None:
         """Advance the physics by dt, read the sensors, update the estimator, log tick k."""
@@ -71,8 +177,9 @@ class Plant(Protocol):
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
         """Why the robot is falling now (a full sentence with the time), or None."""
 
-    def end_reason(self) -> str | None:
-        """At the end of the run: why it did not end standing, or None."""
+    def end_reason(self, final_support: ConvexPolygon) -> str | None:
+        """At the end of the run: why it did not end standing (``final_support``: the support polygon of
+        the final plan's last step at the plant's time), or None."""
 
     def signals(self, n: int) -> dict[str, Any]:
         """The plant's logs of the first ``n`` ticks: at least ``com``, ``vel``, ``zmp_measured``,
@@ -275,7 +382,20 @@ class LoopRun:
         self.K = K = int(math.floor((t_stop - self.t0) / dt + 1e-9)) + 1
         #: the loop times t0 + k dt of every tick (the same elementwise products and sums as per block)
         self.ts = self.t0 + np.arange(K) * dt
-        state0 = plant.start(controller, K)
+        old_start, self._old_end = _old_forms(plant)
+        self._estimate_sample = False
+        if old_start:
+            import warnings
+
+            warnings.warn(f"{type(plant).__name__}.start(controller, n_ticks) is deprecated: a plant's start takes "
+                          "a PlantSetup (zmpmpc.control.closed_loop.PlantSetup) and reads the controller's data "
+                          "in the reference samples; the old form goes in 0.3", DeprecationWarning, stacklevel=3)
+            state0 = cast(Any, plant).start(controller, K)
+
+        else:
+            if isinstance(plant, DeclaresSampleNeeds):
+                self._estimate_sample = plant.sample_needs(controller.regenerates).estimate_sample
+            state0 = plant.start(configure_for(controller, plant), K)
         # the generation cycles' times, t0 + k dt as advance() computes them (numpy's elementwise k * dt and t0 + x
         # are Python's)
         controller.start(state0, t_stop, cycle_times=self.ts[::self.gen_every].tolist())
@@ -329,16 +449,15 @@ class LoopRun:
         # a plant that can advance a whole generation period at once (``advance_block``, e.g. the LIPM
         # adapter) is asked to, block by block; it declines (None) when the block is not linear and the
         # block is then stepped per tick below, exactly as without it
-        block = getattr(plant, "advance_block", None) if on_tick is None else None
+        block = plant.advance_block if on_tick is None and isinstance(plant, AdvancesBlocks) else None
         k = self.k
         while k < k_end:
             t = t0 + k * dt
             if regen and k % gen_every == 0:
-                controller.cycle(t, plant.estimate())
+                controller.cycle(t, self._estimate(controller, plant))
             k_stop = min(K, k + gen_every - k % gen_every)
             if block is not None:
-                ts = self.ts[k:k_stop]
-                logged = block(k, ts, K)
+                logged = block(k, controller.block(self.ts[k:k_stop]), K)
                 if logged is not None:  # log_t[k:k_stop] is ts already (it starts as a copy of self.ts)
                     des[k:k_stop], gen[k:k_stop] = logged
                     k = k_done = k_stop
@@ -372,13 +491,24 @@ class LoopRun:
         self.ended = status != Status.OK or k >= K
         return self.ended
 
+    def _estimate(self, controller: PatternController, plant: Plant) -> StateEstimate:
+        """The plant's estimate for the cycle (with the sample at its time when it declared
+        ``estimate_sample``)."""
+        if not self._estimate_sample:
+            return plant.estimate()
+        ref = controller.sample(plant.time) if controller.trajectory is not None else None
+        return cast(Any, plant).estimate(ref)
+
     def result(self) -> RunResult:
         """The :class:`RunResult` of the ended run (after the end criterion); a ValueError before the end."""
         if not self.ended:
             raise ValueError(f"the run has not ended: tick {self.k} of {self.K} (call advance() first)")
         plant, controller = self.plant, self.controller
         if self.status == Status.OK:
-            why = plant.end_reason()
+            if self._old_end:
+                why = cast(Any, plant).end_reason()
+            else:
+                why = plant.end_reason(controller.support(plant.time, controller.plan.n_steps - 1)[0])
             if why is not None:
                 self.status, self.reason = Status.FALLEN, why
         k_done = self.k_done

@@ -37,6 +37,7 @@ from zmpmpc.adjusters.base import Adjuster, Adjustment, AdjustmentContext, NoAdj
 from zmpmpc.footsteps import _TIME_EPS, FootstepPlan, Sole, single_support_fraction
 from zmpmpc.generator import CoMState, PreviewGenerator, Trajectory
 from zmpmpc.control.config import ControllerConfig
+from zmpmpc.control.reference_block import ReferenceBlock, constant_jerk, designed_between, sample_index
 from zmpmpc.control.reference_window import ReferenceWindow
 from zmpmpc.control.support import ConvexPolygon, sole_corners
 from zmpmpc.swing import SwingLimits, SwingTrajectory
@@ -97,15 +98,38 @@ class StateEstimate:
 
 
 @dataclass(frozen=True)
+class FeetSample:
+    """Sole targets at one instant: positions (3,) and headings [rad] by side, the stance side
+    (None while both feet support) and the swing foot's trajectory of the current step (None for a
+    standing step or the last one; the controller's :class:`~zmpmpc.swing.SwingTrajectory`, current at
+    the sample's time: read it, never change it)."""
+
+    position: dict[str, np.ndarray]
+    yaw: dict[str, float]
+    stance: str | None
+    swing: SwingTrajectory | None = None
+
+
+@dataclass(frozen=True)
 class ReferenceSample:
-    """The pattern at one instant (what the 1 ms layer tracks), world frame.
+    """The pattern at one instant: everything the 1 ms layer of a plant reads (world frame), as
+    PlaCo's ``Trajectory`` is queried by time (:meth:`PatternController.sample`).
 
     Attributes:
-        t: time [s]; step: index of the current step.
+        t: time [s]; step: index n of the current step.
         com, vel: (2,) CoM position [m] and velocity [m/s] of the generated trajectory.
         zmp_generated: (2,) generated reference ZMP p = c - (h/g) c'' (Eq. 3).
         zmp_generated_rate: (2,) its time derivative dp/dt = c' - (h/g) c''' [m/s].
         zmp_designed: (2,) designed reference ZMP (Eqs. 12-14), linear between 10 ms samples.
+        support, region, phase: the support polygon, the fall region and the phase ('dual', 'single',
+            'standing') of the plan at t in step n (:meth:`SupportTracker.at`).
+        single_support: t lies in the single support of step n (Eq. 12's interval; never standing).
+        footstep: (3,) the footstep (x, y, yaw) of step n [m, rad] (a read-only row of the plan).
+        feet: the sole targets (:meth:`PatternController.feet`), or None when the plant did not ask for
+            them (``SampleNeeds.feet`` of :mod:`zmpmpc.control.closed_loop`).
+        reference: (CoM, velocity, ZMP) of the un-reset reference pattern at t
+            (:meth:`PatternController.sample_reference`) when the controller keeps it
+            (:meth:`PatternController.keep_reference`), else None.
     """
 
     t: float
@@ -115,30 +139,22 @@ class ReferenceSample:
     zmp_generated: tuple[float, float]
     zmp_generated_rate: tuple[float, float]
     zmp_designed: np.ndarray
-
-
-@dataclass(frozen=True)
-class FeetSample:
-    """Sole targets at one instant: positions (3,) and headings [rad] by side, and the stance side
-    (None while both feet support)."""
-
-    position: dict[str, np.ndarray]
-    yaw: dict[str, float]
-    stance: str | None
+    support: ConvexPolygon
+    region: ConvexPolygon
+    phase: str
+    single_support: bool
+    footstep: np.ndarray
+    feet: FeetSample | None = None
+    reference: tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None = None
 
 
 def interpolate_sample(q0: np.ndarray, u: np.ndarray, tau: float, h_g: float) -> tuple[float, ...]:
     """(c_x, c_y, v_x, v_y, p_x, p_y): CoM position, velocity and generated ZMP tau seconds into a
-    sample of constant jerk u from the state q0 (3, 2) (Eq. 4 in continuous time, p = c - (h/g) c'')."""
-    out = []
-    for i in range(2):
-        x, v, a = q0[0, i], q0[1, i], q0[2, i]
-        j = u[i]
-        xi = x + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
-        vi = v + tau * (a + tau * j / 2.0)
-        ai = a + tau * j
-        out.append((xi, vi, xi - h_g * ai))
-    return out[0][0], out[1][0], out[0][1], out[1][1], out[0][2], out[1][2]
+    sample of constant jerk u from the state q0 (3, 2) (Eq. 4 in continuous time, p = c - (h/g) c'';
+    :func:`~zmpmpc.control.reference_block.constant_jerk` per axis)."""
+    cx, vx, px, _ = constant_jerk(q0[0, 0], q0[1, 0], q0[2, 0], u[0], tau, h_g)
+    cy, vy, py, _ = constant_jerk(q0[0, 1], q0[1, 1], q0[2, 1], u[1], tau, h_g)
+    return cx, cy, vx, vy, px, py
 
 
 def single_support_phase(plan: FootstepPlan, n: int, t: float) -> float | None:
@@ -258,6 +274,15 @@ class SupportTracker:
         self._memo_plan: FootstepPlan | None = None
         self._memo_F: np.ndarray | None = None
 
+    def immutable_parts(self) -> list:
+        """What a copy of a controller may share (:meth:`PatternController.immutable_parts`): the polygon
+        cache (poses -> the polygon they define, a pure function) as a whole, its polygons and the memoised
+        support polygons and fall regions."""
+        out: list = [self._cache, *self._cache.values()]
+        for polys in self._memo.values():
+            out += polys[:2]
+        return out
+
     def _poly(self, *poses: np.ndarray) -> ConvexPolygon:
         key = tuple(round(float(v), 12) for p in poses for v in p)
         poly = self._cache.get(key)
@@ -341,20 +366,6 @@ def resolve_adjuster(adjuster: Adjuster | str | None) -> Adjuster:
     return adjuster
 
 
-def _constant_jerk(traj: Trajectory, tau_all: float, T: float) -> tuple:
-    """The pattern ``tau_all`` after its first sample, inside its sample i (constant jerk j = u(i),
-    exact): (i, tau, c_x, c_y, v_x, v_y, a_x, a_y, j_x, j_y), c = x + tau (v + tau (a/2 + tau j/6)),
-    v = v + tau (a + tau j/2), as python floats (the IEEE arithmetic of ``interpolate_sample`` on the
-    arrays, without numpy scalars); past the last sample, the last one extrapolated."""
-    i = min(int(math.floor(tau_all / T + 1e-9)), traj.u.shape[0] - 1)
-    tau = tau_all - i * T
-    (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
-    j0, j1 = traj.u[i].tolist()
-    return (i, tau, x0 + tau * (v0 + tau * (a0 / 2.0 + tau * j0 / 6.0)),
-            x1 + tau * (v1 + tau * (a1 / 2.0 + tau * j1 / 6.0)),
-            v0 + tau * (a0 + tau * j0 / 2.0), v1 + tau * (a1 + tau * j1 / 2.0), a0, a1, j0, j1)
-
-
 class PatternController:
     """Walking pattern generation of Section IV (module docstring).
 
@@ -411,6 +422,12 @@ class PatternController:
         self._keep_ref = getattr(self, "_keep_ref", False)
         self._ref_rebase = getattr(self, "_ref_rebase", True)
         self._ref_leak = getattr(self, "_ref_leak", 0.0)
+        self._sample_feet = getattr(self, "_sample_feet", True)
+
+    def configure_samples(self, feet: bool = True) -> None:
+        """Whether :meth:`sample` adds the sole targets (:attr:`ReferenceSample.feet`, default True); a plant
+        that never reads them (the LIPM) saves their computation every tick. Kept across :meth:`reset`."""
+        self._sample_feet = bool(feet)
 
     def keep_reference(self, on: bool = True, rebase_on_edit: bool = True, leak: float = 0.0) -> None:
         """Also keep the *un-reset reference pattern* (online only; call before :meth:`start`): every
@@ -433,10 +450,7 @@ class PatternController:
         shared: its work buffer is refilled in place through views, which a deep copy would separate."""
         out: list = [self.config, self.gains, self.generator, self.plan_initial, self._fallback]
         out += self.cycles
-        # the polygon cache maps poses to the polygon they define (a pure function): shared as a whole
-        out += [self._support._cache, *self._support._cache.values()]
-        for polys in self._support._memo.values():
-            out += polys[:2]
+        out += self._support.immutable_parts()
         return out
 
     def shallow_parts(self) -> list:
@@ -656,24 +670,33 @@ class PatternController:
 
     # ------------------------------------------------------------------------------ 1 ms
     def sample(self, t: float) -> ReferenceSample:
-        """The pattern at t (constant jerk within a 10 ms sample, exact)."""
+        """The pattern at t (constant jerk within a 10 ms sample, exact:
+        :func:`~zmpmpc.control.reference_block.constant_jerk`), with the support, the phase, the footstep of
+        the current step, the sole targets (:meth:`configure_samples`) and the un-reset reference
+        (:meth:`keep_reference`): a :class:`ReferenceSample`."""
         traj = self.trajectory
         if traj is None:
             raise RuntimeError("no pattern yet: call start() and, online, cycle() first")
         T = self.config.pattern.T
         h_g = self.h_g
-        i, tau, cx, cy, vx, vy, a0, a1, j0, j1 = _constant_jerk(traj, t - self._traj_t0, T)
-        pgx = cx - h_g * (a0 + tau * j0)
-        pgy = cy - h_g * (a1 + tau * j1)
-        # dp/dt = q' - (h/g) q''' of the constant-jerk sample (v is q' at tau)
-        dpx = vx - h_g * j0
-        dpy = vy - h_g * j1
+        tau_all = t - self._traj_t0
+        i = sample_index(tau_all, T, traj.u.shape[0])
+        tau = tau_all - i * T
+        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()  # python floats: the arrays' values
+        j0, j1 = traj.u[i].tolist()
+        cx, vx, pgx, dpx = constant_jerk(x0, v0, a0, j0, tau, h_g)
+        cy, vy, pgy, dpy = constant_jerk(x1, v1, a1, j1, tau, h_g)
         f = tau / T
         (d0x, d0y), (d1x, d1y) = self._des_block[i:i + 2].tolist()
-        g = 1 - f
-        pdes = np.array([g * d0x + f * d1x, g * d0y + f * d1y])
-        return ReferenceSample(t=t, step=self.step_index(t), com=(cx, cy), vel=(vx, vy),
-                               zmp_generated=(pgx, pgy), zmp_generated_rate=(dpx, dpy), zmp_designed=pdes)
+        pdes = np.array([designed_between(d0x, d1x, f), designed_between(d0y, d1y, f)])
+        n = self.step_index(t)
+        plan = self.plan
+        sup, region, phase = self._support.at(plan, self._ts_list, t, n)
+        return ReferenceSample(t=t, step=n, com=(cx, cy), vel=(vx, vy), zmp_generated=(pgx, pgy),
+                               zmp_generated_rate=(dpx, dpy), zmp_designed=pdes, support=sup, region=region,
+                               phase=phase, single_support=self.in_single_support(t, n), footstep=plan.footsteps[n],
+                               feet=self.feet(t, n) if self._sample_feet else None,
+                               reference=self.sample_reference(t) if self._keep_ref else None)
 
     def sample_reference(self, t: float) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """(CoM, velocity, ZMP) of the un-reset reference pattern at t (:meth:`keep_reference`; the
@@ -681,42 +704,36 @@ class PatternController:
         traj, t0 = (self.reference_trajectory, self._ref_t0) if self.regenerates else (self.trajectory, self._traj_t0)
         if traj is None:
             raise RuntimeError("no reference pattern: keep_reference() before start(), and a cycle() first")
+        T = self.config.pattern.T
         h_g = self.h_g
-        _, tau, cx, cy, vx, vy, a0, a1, j0, j1 = _constant_jerk(traj, t - t0, self.config.pattern.T)
-        return (cx, cy), (vx, vy), (cx - h_g * (a0 + tau * j0), cy - h_g * (a1 + tau * j1))
+        i = sample_index(t - t0, T, traj.u.shape[0])
+        tau = (t - t0) - i * T
+        (x0, x1), (v0, v1), (a0, a1) = traj.q[i].tolist()
+        j0, j1 = traj.u[i].tolist()
+        cx, vx, px, _ = constant_jerk(x0, v0, a0, j0, tau, h_g)
+        cy, vy, py, _ = constant_jerk(x1, v1, a1, j1, tau, h_g)
+        return (cx, cy), (vx, vy), (px, py)
 
-    def sample_block(self, ts: np.ndarray
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
-        """:meth:`sample` at every time of ``ts`` (n,) at once, for a plant that advances a whole
-        generation period per call: (com, vel, zmp_generated, zmp_generated_rate, zmp_designed),
-        each (n, 2), and the step indices (first, last) of the block's first and last tick.
-
-        Same constant-jerk interpolation as :meth:`sample` (Eq. 4 in continuous time,
-        p = c - (h/g) c'', dp/dt = c' - (h/g) c'''), written with the same operations in the same
-        order, so each element equals the scalar path bit for bit (IEEE elementwise arithmetic)."""
+    def block(self, ts: np.ndarray) -> ReferenceBlock:
+        """The reference over the ticks ``ts`` (n,) of one generation period (after its :meth:`cycle`), for a
+        plant that advances the period at once: a :class:`~zmpmpc.control.reference_block.ReferenceBlock` of
+        the current pattern and plan (valid until the next :meth:`cycle`)."""
         traj = self.trajectory
         if traj is None:
             raise RuntimeError("no pattern yet: call start() and, online, cycle() first")
-        T = self.config.pattern.T
-        h_g = self.h_g
-        tau_all = ts - self._traj_t0
-        i = np.floor(tau_all / T + 1e-9).astype(np.intp)
-        np.minimum(i, traj.u.shape[0] - 1, out=i)
-        tau = (tau_all - i * T)[:, None]
-        qi, j = traj.q[i], traj.u[i]
-        x, v, a = qi[:, 0], qi[:, 1], qi[:, 2]
-        tj = tau * j  # the scalar path's tau * u / 6.0 and tau * u / 2.0 are (tau * u) / 6.0, / 2.0
-        com = x + tau * (v + tau * (a / 2.0 + tj / 6.0))
-        vel = v + tau * (a + tj / 2.0)
-        pg = com - h_g * (a + tj)
-        dp = vel - h_g * j  # = v + tau (a + tau u / 2) - (h/g) u evaluated left to right
-        f = tau / T
-        des = self._des_block
-        pdes = (1 - f) * des[i] + f * des[i + 1]
+        return ReferenceBlock(ts, (traj.q, traj.u, self._des_block, self._traj_t0, self.config.pattern.T, self.h_g),
+                              self.plan.footsteps, self.step_index, self.support)
+
+    def sample_block(self, ts: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, tuple[int, int]]:
+        """:meth:`sample` at every time of ``ts`` (n,) at once: (com, vel, zmp_generated,
+        zmp_generated_rate, zmp_designed), each (n, 2) (:meth:`ReferenceBlock.samples
+        <zmpmpc.control.reference_block.ReferenceBlock.samples>`: the same constant-jerk interpolation on arrays,
+        each element equal to :meth:`sample`'s bit for bit), and the step indices (first, last) of the first
+        and the last tick."""
+        com, vel, pg, dp, pdes = self.block(ts).samples()
         # the step index is monotone in t: the first and the last tick tell whether it changes
-        first, last = self.step_index(float(ts[0])), self.step_index(float(ts[-1]))
-        steps = (first, last)
-        return com, vel, pg, dp, pdes, steps
+        return com, vel, pg, dp, pdes, (self.step_index(float(ts[0])), self.step_index(float(ts[-1])))
 
     def support(self, t: float, n: int | None = None) -> tuple[ConvexPolygon, ConvexPolygon, str]:
         """(support polygon, fall region, phase) of the plan at t (see :class:`SupportTracker`)."""
@@ -746,11 +763,12 @@ class PatternController:
         if sw is None:
             pos[other] = np.array([start[0], start[1], 0.0])
             yaw[other] = float(start[2])
-            return FeetSample(pos, yaw, None)
+            return FeetSample(pos, yaw, None, None)
         xy = sw.position(t)
         a, b = sw.t_liftoff, sw.t_touchdown
         s = 0.0 if t <= a else 1.0 if t >= b else (t - a) / (b - a)
         z = lim.height * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
         pos[other] = np.array([xy[0], xy[1], z])
         yaw[other] = float(start[2] + (end[2] - start[2]) * (0.5 - 0.5 * math.cos(math.pi * s)))
-        return FeetSample(pos, yaw, stance_side if 0.0 < s < 1.0 else None)
+        return FeetSample(pos, yaw, stance_side if 0.0 < s < 1.0 else None, sw)
+

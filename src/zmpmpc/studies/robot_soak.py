@@ -244,11 +244,12 @@ class _At:
         self.t = t
 
 
-def _observed_adapter(config: Any, pushes: Any, sim: Any, ik: Any, k_verdict: int) -> Any:
+def _observed_adapter(config: Any, pushes: Any, sim: Any, ik: Any, k_verdict: int, final_support: Any) -> Any:
     """An :class:`~zmpmpc.plants.hrp2.adapter.Hrp2Adapter` that runs on past the loop's fall criteria:
     ``claim`` = (t, reason) of the first fall criterion that fired up to tick ``k_verdict`` (the normal
-    run's last; there also the end criterion, as :meth:`LoopRun.result` would ask it), the truth's
-    waist height tracked every 10 ms (``waist_min``). Only a non-finite state still ends the run."""
+    run's last; there also the end criterion, as :meth:`LoopRun.result` would ask it, with
+    ``final_support(t)`` the final support polygon at t), the truth's waist height tracked every 10 ms
+    (``waist_min``). Only a non-finite state still ends the run."""
     from zmpmpc.plants.hrp2.adapter import Hrp2Adapter
 
     class Observed(Hrp2Adapter):
@@ -269,11 +270,12 @@ def _observed_adapter(config: Any, pushes: Any, sim: Any, ik: Any, k_verdict: in
         def step(self, k: int) -> None:
             super().step(k)
             if k == k_verdict and self.claim is None:  # the normal run's last tick: its fall and end checks
-                why = Hrp2Adapter.fall_reason(self, k, _At(self.time)) or Hrp2Adapter.end_reason(self)
+                why = (Hrp2Adapter.fall_reason(self, k, _At(self.time))
+                       or Hrp2Adapter.end_reason(self, final_support(self.time)))
                 if why is not None:
                     self.claim = (self.time, why)
 
-        def end_reason(self) -> str | None:
+        def end_reason(self, final_support: Any) -> str | None:
             return None
 
     return Observed(config, pushes=pushes, sim=sim, ik=ik)
@@ -338,7 +340,9 @@ def run_robot_case(c: RobotSoakCase) -> dict[str, Any]:
         dt = sim.dt
         k_verdict = int(math.floor((plan.t_end + cfg.settle_time - plan.t0) / dt + 1e-9))
         controller = PatternController(plan, adj, cfg.controller)
-        adapter = _observed_adapter(cfg, pushes, sim, ik, k_verdict)
+        adapter = _observed_adapter(cfg, pushes, sim, ik, k_verdict,
+                                    lambda t: controller.support(t, controller.plan.n_steps - 1)[0])
+
         faults = None
         if c.fault in ("ft_nan", "ft_zero", "encoder_noise"):
             faults = SensorFaults(c, t_a, t_a + c.fault_len)

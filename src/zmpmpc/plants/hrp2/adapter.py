@@ -42,7 +42,7 @@ import numpy as np
 from zmpmpc._validate import integer_in, nonnegative, positive
 from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
 from zmpmpc.generator import CoMState
-from zmpmpc.control.closed_loop import RunResult, closed_loop
+from zmpmpc.control.closed_loop import PlantSetup, RunResult, SampleNeeds, closed_loop
 from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
 from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
 from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
@@ -335,22 +335,26 @@ class Hrp2Adapter:
         """Walking-loop time [s] (the plan's time base)."""
         return self.t0 + (self.sim.time - self.t_cal)
 
-    def start(self, controller: PatternController, n_ticks: int) -> CoMState:
+    def sample_needs(self, regenerates: bool) -> SampleNeeds:
+        """The sole targets in every sample, the un-reset reference when tracked (``tracking_reference``,
+        online only), and the sample at the cycle's start for :meth:`estimate` (``state_blend``)."""
+        track = self.cfg.tracking_reference if regenerates else "pattern"
+        return SampleNeeds(feet=True, reference=track != "pattern", reference_rebase=self.cfg.reference_rebase,
+                           reference_leak=self.cfg.reference_leak, estimate_sample=True)
+
+    def start(self, setup: PlantSetup, n_ticks: int) -> CoMState:
         from zmpmpc.plants.hrp2.sim import Push
         from zmpmpc.plants.hrp2.ik import foot_transform
 
         cfg, sim, ik = self.cfg, self.sim, self.ik
-        self.controller = controller
-        self.track = cfg.tracking_reference if controller.regenerates else "pattern"
-        if self.track != "pattern":
-            controller.keep_reference(True, cfg.reference_rebase, cfg.reference_leak)
-        plan = controller.plan
+        self.track = cfg.tracking_reference if setup.regenerates else "pattern"
+        plan = setup.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
         T_waist = np.eye(4)
         T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
-        feet0 = controller.feet(plan.t0, 0)
+        feet0 = setup.feet
         measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
         self.adapt = cfg.ground_adaptation and measured
         # sole target heights: the measured standing soles (the robot's kinematics at the start)
@@ -608,7 +612,7 @@ class Hrp2Adapter:
             swinging = feet.stance is not None and f != feet.stance
             s = 0.0
             if swinging:
-                sw = self.controller.swings.get(ref.step)
+                sw = feet.swing
                 if sw is not None:
                     s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
             if swinging and not (contact and s > 0.5):
@@ -685,7 +689,7 @@ class Hrp2Adapter:
                     pp = self.estimator.sole_position_commanded(f, self.q_cmd)
                     dx, dy = pp[0] - pm[0], pp[1] - pm[1]
                     if motion:
-                        sw = self.controller.swings.get(step)
+                        sw = feet.swing
                         mx, my = (sw.target - sw.start) if sw is not None else (0.0, 0.0)
                         n = math.hypot(mx, my)
                         if n > 0.01:
@@ -733,14 +737,14 @@ class Hrp2Adapter:
         if wsum > 0.0:
             self.delta[0], self.delta[1] = dx / wsum, dy / wsum
 
-    def estimate(self) -> StateEstimate:
-        if self.controller.trajectory is None:
+    def estimate(self, pattern: ReferenceSample | None = None) -> StateEstimate:
+        if pattern is None:
             return StateEstimate(com=self.c_now.copy(), vel=np.zeros(2), zmp=self.c_now.copy())
         if self.estimator is not None:
             c, v = self.c_now.copy(), np.array(self._v_xy)
             b = self.cfg.state_blend
             if b < 1.0:  # q_ref + b (q_est - q_ref), the pattern's state at this cycle's start
-                ref = self.controller.sample(self.time)
+                ref = pattern
                 c_r, v_r = np.array(ref.com), np.array(ref.vel)
                 c, v = c_r + b * (c - c_r), v_r + b * (v - v_r)
             return StateEstimate(com=c, vel=v, zmp=self.p_filt.copy())
@@ -750,10 +754,9 @@ class Hrp2Adapter:
     def apply(self, k: int, ref: ReferenceSample) -> None:
         foot_rows = self._foot_rows
         cfg, sim = self.cfg, self.sim
-        ctl = self.controller
         if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
             self.v_gen = np.array(ref.vel)
-        feet = ctl.feet(ref.t, ref.step)
+        feet = ref.feet
         self.feet_ref = feet.position
         if self.adapt:
             self._ground_heights(feet, ref)
@@ -765,7 +768,7 @@ class Hrp2Adapter:
         c_ref, v_ref, c_tgt = ref.com, ref.vel, ref.com
         track = self.track
         if track != "pattern":  # the un-reset reference pattern (WalkConfig.tracking_reference)
-            rc, rv, rp = ctl.sample_reference(ref.t)
+            rc, rv, rp = ref.reference
             if track == "dcm" or track == "all" or track == "com_dcm":
                 c_ref, v_ref = rc, rv
             if track == "all":
@@ -776,7 +779,7 @@ class Hrp2Adapter:
         if self.stabilizer is not None:
             t_s = time.perf_counter()
             support = "both" if feet.stance is None else feet.stance
-            polygon = ctl.support(ref.t, ref.step)[0]
+            polygon = ref.support
             measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
             out = self.stabilizer.update(
                 c_ref=c_ref, v_ref=v_ref, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
@@ -827,7 +830,7 @@ class Hrp2Adapter:
         self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
                            self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
                            c_t, feet.position["right"], feet.position["left"],
-                           ctl.in_single_support(ref.t, ref.step)))
+                           ref.single_support))
         self._log_truth(k)
         self.timings["logging"] += time.perf_counter() - t_l
 
@@ -862,12 +865,12 @@ class Hrp2Adapter:
             return f"t = {ref.t:.3f} s: waist below 0.45 m or tilted > 45 deg"
         return None
 
-    def end_reason(self) -> str | None:
+    def end_reason(self, final_support: Any) -> str | None:
         sim = self.sim
         if sim.fallen():
             return "fallen at the end of the run"
-        plan = self.controller.plan
-        sup, _, _ = self.controller.support(self.time, plan.n_steps - 1)
+        sup = final_support
+
         c, v = sim.com(), sim.com_velocity()
         xi = c[:2] + v[:2] / self.omega
         d = sup.distance(float(xi[0]), float(xi[1]))

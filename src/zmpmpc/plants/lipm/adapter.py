@@ -30,7 +30,8 @@ import ctypes
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Callable, Sequence, cast
+
 
 import numpy as np
 
@@ -39,7 +40,7 @@ from zmpmpc._validate import finite_array, positive
 from zmpmpc.adjusters.base import Adjuster
 from zmpmpc.footsteps import FootstepPlan
 from zmpmpc.generator import CoMState
-from zmpmpc.control.closed_loop import LoopRun, RunResult, Status
+from zmpmpc.control.closed_loop import LoopRun, PlantSetup, RunResult, SampleNeeds, Status, configure_for
 from zmpmpc.control.config import ControllerConfig, RunConfig
 from zmpmpc.control.controller import (
     MAX_DELTA_PER_CYCLE,
@@ -54,6 +55,7 @@ from zmpmpc.control.controller import (
 )
 from zmpmpc.zmp_feedback import feedback_gains, zmp_demand
 from zmpmpc.plants.lipm.plant import CoMShift, Disturbance, Force, LIPMPlant, PlantConfig, VelocityChange
+from zmpmpc.control.reference_block import ReferenceBlock
 from zmpmpc.control.support import ConvexPolygon
 
 __all__ = [
@@ -71,7 +73,7 @@ def _address(name: str, a: np.ndarray, dtype: type = np.float64, shape: tuple[in
             and a.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, a.shape))):
         return address(name, a, dtype, shape)  # raises, naming the array, when a check fails
     try:
-        return ctypes.addressof(ctypes.c_char.from_buffer(a))
+        return ctypes.addressof(ctypes.c_char.from_buffer(cast(Any, a)))
     except (TypeError, ValueError):
         return a.ctypes.data
 
@@ -80,7 +82,7 @@ def polygon_edges(poly: ConvexPolygon) -> tuple[tuple[float, float, float, float
     """The segments that :meth:`ConvexPolygon.project` projects on, as (a_x, a_y, d_x, d_y, |d|^2)
     with d = b - a, computed as there: every edge of a polygon with area, the one segment of two
     vertices, none for a point."""
-    V = poly._verts
+    V = poly.vertex_list
     n = len(V)
     out = []
     for i in (range(n) if n >= 3 else range(1 if n == 2 else 0)):
@@ -161,7 +163,9 @@ class LoopConfig(RunConfig):
 
 class LIPMAdapter:
     """The LIPM plant, its estimator and its 1 ms feedback behind the :class:`~zmpmpc.control.
-    closed_loop.Plant` interface (module docstring)."""
+    closed_loop.Plant` interface (module docstring). It holds no controller: the driver hands it a
+    :class:`~zmpmpc.control.closed_loop.PlantSetup` at the start, a reference sample every tick and a
+    :class:`~zmpmpc.control.reference_block.ReferenceBlock` per generation period."""
 
     fall_every = 5
 
@@ -173,12 +177,19 @@ class LIPMAdapter:
         self.disturbances = tuple(disturbances)
         self.seed = seed
         self.initial_com = None if initial_com is None else finite_array("initial_com", initial_com, (2,))
+        #: the final support of a run started by the deprecated ``start(controller, n_ticks)`` (else None)
+        self._legacy_final_support: Callable[[], ConvexPolygon] | None = None
         if not loop.block_steps:
-            self.advance_block = None  # closed_loop then steps every tick
+            self.advance_block = None  # type: ignore[assignment]  # closed_loop then steps every tick
 
     @property
     def time(self) -> float:
         return float(self.plant.t)
+
+    def sample_needs(self, regenerates: bool) -> SampleNeeds:
+        """The LIPM's 1 ms layer reads the pattern, the support polygon and fall region and the footstep of
+        the step: no sole targets, no un-reset reference (:class:`~zmpmpc.control.closed_loop.SampleNeeds`)."""
+        return SampleNeeds(feet=False)
 
     def immutable_parts(self) -> list:
         """What a copy of this adapter may share (:meth:`~zmpmpc.control.closed_loop.LoopRun.snapshot`):
@@ -193,7 +204,7 @@ class LIPMAdapter:
         if getattr(self, "_kmv", None) is not None:
             out += self._kmv  # memoryviews cannot be copied: after_copy() makes the copy's own
         if getattr(self, "plant", None) is not None and not self.noisy:
-            out.append(self.plant._rng)  # never drawn from without sensor noise (LIPMPlant.measure)
+            out.append(self.plant.rng)  # never drawn from without sensor noise (LIPMPlant.measure)
         for poly in (getattr(self, "_support", None), getattr(self, "_region", None)):
             if poly is not None:
                 out.append(poly)
@@ -219,18 +230,26 @@ class LIPMAdapter:
             if not d.t > t_min:
                 raise ValueError(f"disturbance time must be > {t_min:.6f} s (after the ticks already run), "
                                  f"got {d.t!r}")
-        for d in disturbances:
-            if isinstance(d, Force):
-                plant._forces.append(d)
-            else:
-                plant._impulses = sorted(plant._impulses + [d], key=lambda e: e.t)
-        plant.disturbances = tuple(plant.disturbances) + tuple(disturbances)
+        plant.add_disturbances(disturbances)
         self.disturbances = self.disturbances + tuple(disturbances)
 
-    def start(self, controller: PatternController, n_ticks: int) -> CoMState:
+    def start(self, setup: PlantSetup, n_ticks: int) -> CoMState:
+        """Reset for ``n_ticks`` ticks from the plan's t0: the plant above the designed ZMP at t0 (or at
+        ``initial_com``), at rest, the feedback gains, the logs and the compiled block. (The first form,
+        ``start(controller, n_ticks)``, is deprecated: it configures the controller as
+        :class:`~zmpmpc.control.closed_loop.LoopRun` does and warns.)"""
+        if isinstance(setup, PatternController):
+            import warnings
+
+            warnings.warn("LIPMAdapter.start(controller, n_ticks) is deprecated: pass a PlantSetup "
+                          "(zmpmpc.control.closed_loop.configure_for(controller, adapter)); the old form goes in 0.3",
+                          DeprecationWarning, stacklevel=2)
+            ctl = setup
+            self._legacy_final_support = lambda: ctl.support(self.plant.t, ctl.plan.n_steps - 1)[0]
+            setup = configure_for(ctl, self)
         pc, cfg = self.pc, self.loop
-        plan = controller.plan
-        self.controller = controller
+        plan = setup.plan
+        self.T = setup.pattern.T
         self.h_g = pc.h / pc.g
         self.omega = pc.omega
         p0 = plan.reference_zmp(np.array([plan.t0]))[0]
@@ -248,13 +267,13 @@ class LIPMAdapter:
         K = n_ticks
         self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi")}
         self.log_sat = np.zeros(K, dtype=bool)
-        self._region = None
+        self._region: Any = None  # a ConvexPolygon after the first tick
         self._edges: dict[int, tuple] = {}  # id(polygon) -> (polygon, polygon_edges)
         self._karr: dict[int, tuple] = {}  # id(polygon) -> (polygon, arrays for the compiled kernel)
         self._kforces: tuple = (None, None, None)
         self._ktraj: tuple = (None, None)
-        self._kpacked = None  # the compiled block (lipm_block_packed), or None: the Python block
-        self._kbuf = None
+        self._kpacked: Any = None  # the compiled block (lipm_block_packed), or None: the Python block
+        self._kbuf: Any = None
         if cfg.block_steps and cfg.compiled:
             from zmpmpc.plants.lipm import _block_kernel as _lipm_kernel
 
@@ -272,7 +291,8 @@ class LIPMAdapter:
         return StateEstimate(com=self.est_c, vel=self.est_v, zmp=self.est_p)
 
     def apply(self, k: int, ref: ReferenceSample) -> None:
-        """p_d = p_gen + tau dp_gen/dt + k1 (c_gen - c) + k2 (v_gen - v) + k3 (p_gen - p) from the estimate."""
+        """p_d = p_gen + tau dp_gen/dt + k1 (c_gen - c) + k2 (v_gen - v) + k3 (p_gen - p) from the estimate
+        (:func:`~zmpmpc.zmp_feedback.zmp_demand`); the sample's support polygon and fall region for the step."""
         cx, cy = ref.com
         vx, vy = ref.vel
         pgx, pgy = ref.zmp_generated
@@ -287,10 +307,10 @@ class LIPMAdapter:
         mx, my = est_c
         self._pd = (zmp_demand(pgx, cx, vx, mx, est_v[0], gains, est_p[0], fx),
                     zmp_demand(pgy, cy, vy, my, est_v[1], gains, est_p[1], fy))
-        sup, region, _phase = self.controller.support(ref.t, ref.step)
-        self._support, self._region = sup, region
-        self.log["com"][k] = self.plant._xs
-        self.log["vel"][k] = self.plant._vs
+        self._support, self._region = ref.support, ref.region
+        plant = self.plant
+        self.log["com"][k] = plant.com_xy
+        self.log["vel"][k] = plant.vel_xy
 
     def step(self, k: int) -> None:
         plant, dt, w = self.plant, self.dt, self.omega
@@ -299,7 +319,7 @@ class LIPMAdapter:
         self.log_sat[k] = plant.saturated
         meas = plant.measure()
         self.log["meas"][k] = meas.zmp
-        self.log["xi"][k] = (plant._xs[0] + plant._vs[0] / w, plant._xs[1] + plant._vs[1] / w)
+        self.log["xi"][k] = plant.capture_xy()
         if self.noisy:
             # predict with the LIPM and the measured ZMP, blend with the measurements
             est_c, est_v, est_p = self.est_c, self.est_v, self.est_p
@@ -316,328 +336,321 @@ class LIPMAdapter:
             self.est_v = meas.vel
             self.est_p = meas.zmp
 
-    def advance_block(self, k0: int, ts: np.ndarray, K: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """Advance ticks k0 .. k0 + n - 1 (loop times ``ts`` (n,), one generation period) at once,
-        or return None without changing anything when the block is not linear.
+    def advance_block(self, k0: int, block: ReferenceBlock, K: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Advance ticks k0 .. k0 + n - 1 of ``K`` (the loop times ``block.ts`` (n,), one generation period) at
+        once, or return None without changing anything when the block is not linear.
 
         Between two generation cycles the 1 ms layer is linear: the reference is the exact
-        constant-jerk interpolation of a fixed trajectory (:meth:`PatternController.sample_block`,
-        vectorised), the external force and the sensor noise are known inputs (drawn from the same
-        generator in the same order: per tick CoM, velocity, ZMP, two values each), and per tick
+        constant-jerk interpolation of a fixed trajectory (:meth:`ReferenceBlock.samples
+        <zmpmpc.control.reference_block.ReferenceBlock.samples>`, vectorised), the external force and the
+        sensor noise are known inputs (drawn from the same generator in the same order: per tick CoM,
+        velocity, ZMP, two values each), and per tick
 
             p_d = p_gen + tau dp_gen/dt + k1 (c_gen - c^) + k2 (v_gen - v^) + k3 (p_gen - p^),
             p  <- p + k_lag (p_d - p)             (first-order lag, k_lag = 1 - exp(-dt / tau)),
             c  <- e + (c - e) cosh(w dt) + v / w sinh(w dt),  v <- (c - e) w sinh(w dt) + v cosh(w dt),
             e  = p - F / (M w^2)                  (the LIPM c'' = w^2 (c - p) + F / M, exact over dt),
 
-        as long as neither projection onto the support polygon S acts (p_d and the lagged p inside
-        S). The recursion is run as one scalar loop on Python floats, with the operations in the
-        order of :meth:`apply`, :meth:`LIPMPlant.step` and :meth:`step`, so every logged value equals
-        the per-millisecond path bit for bit (the numpy parts are elementwise, hence identical too).
-        When a p_d or a lagged p of the block lies outside S (checked after the loop with the
-        half-planes of ``ConvexPolygon.contains``), the block is integrated again with both
-        projections of :meth:`LIPMPlant.step` in the loop (p_d -> proj_S(p_d), lag, proj_S again;
-        S is fixed inside the block): the saturation, still exact.
+        (p_d by :func:`~zmpmpc.zmp_feedback.zmp_demand`, Kajita 2010 Eq. (26)) as long as neither projection
+        onto the support polygon S acts (p_d and the lagged p inside S). The recursion is run as one scalar
+        loop on Python floats, with the operations in the order of :meth:`apply`, :meth:`LIPMPlant.step` and
+        :meth:`step`, so every logged value equals the per-millisecond path bit for bit (the numpy parts are
+        elementwise, hence identical too). When a p_d or a lagged p of the block lies outside S (checked
+        after the loop with the half-planes of ``ConvexPolygon.contains``), the block is integrated again
+        with both projections of :meth:`LIPMPlant.step` in the loop (p_d -> proj_S(p_d), lag, proj_S again;
+        S is fixed inside the block): the saturation, still exact. Without sensor noise the compiled kernel
+        (:mod:`zmpmpc.plants.lipm._block_kernel`) runs the same operations, one call per segment of constant
+        support.
 
         It returns None (the caller then steps the block per millisecond, exactly) when: the support
-        polygon, fall region or step changes inside the block, an impulse (CoM shift, velocity change)
-        falls inside it, a value is not finite, or a fall check inside the block fires. Otherwise it
-        returns (designed, generated) ZMP (n, 2) for the driver's logs."""
-        plant, ctl, pc = self.plant, self.controller, self.pc
-        n = ts.size
-        k_end = k0 + n
-        if plant._impulses:  # an impulse due before the block's last plant time: step per ms
-            t_last = plant.t + n * pc.dt
-            if plant._impulses[0].t <= t_last + 1e-9:
-                self.block_counts["per tick"] += 1
-                return None
-        kernel = self._kpacked is not None and not self.noisy
-        # ctl.step_index and ctl.support(t, n) = SupportTracker.at(plan, cached step times, t, n), called
-        # directly (the 20 ms path: the plan does not change inside a block)
-        step_index, at, plan, ts_l = ctl.step_index, ctl._support.at, ctl.plan, ctl._ts_list
+        polygon, fall region or step changes inside the block (the Python form), an impulse (CoM shift,
+        velocity change) falls inside it, a value is not finite, or a fall check inside the block fires.
+        Otherwise it returns (designed, generated) ZMP (n, 2) for the driver's logs."""
+        n = block.ts.size
+        if self.plant.impulse_due(n):  # an impulse due before the block's last plant time: step per ms
+            return self._declined()
+        ts = block.ts
         t_a, t_b = float(ts[0]), float(ts[-1])
-        n_step = step_index(t_a)
-        n_last = step_index(t_b)
-        sup0, reg0, ph0 = at(plan, ts_l, t_a, n_step)
-        hp = getattr(sup0, "_halfplanes", None)
-        if n_last == n_step:
-            sup1, reg1, ph1 = at(plan, ts_l, t_b, n_step)
+        n_step = block.step_index(t_a)
+        sup0, reg0, ph0 = block.support(t_a, n_step)
+        same = False
+        if block.step_index(t_b) == n_step:
+            sup1, reg1, ph1 = block.support(t_b, n_step)
             same = sup0 is sup1 and reg0 is reg1 and ph0 == ph1
-        else:
-            same = False
-        if same and hp and kernel:
-            return self._advance_block_compiled(k0, ts, K, [(0, n, n_step, sup0, reg0)])
-        if not same and kernel:
-            # the support (or the step) changes inside the block: the segments of constant support,
-            # tick by tick as apply() finds them, each advanced by the kernel
-            segs = []
-            for j, tj in enumerate(ts.tolist()):
-                nj = step_index(tj)
-                sj, rj, _ = at(plan, ts_l, tj, nj)
-                if segs and segs[-1][2] == nj and segs[-1][3] is sj and segs[-1][4] is rj:
-                    segs[-1][1] = j + 1
-                else:
-                    if not getattr(sj, "_halfplanes", None):
-                        self.block_counts["per tick"] += 1
-                        return None
-                    segs.append([j, j + 1, nj, sj, rj])
-            return self._advance_block_compiled(k0, ts, K, segs)
-        if not same or not hp:
-            self.block_counts["per tick"] += 1
-            return None
-        com, vel, pg, dp, pdes, _steps = ctl.sample_block(ts)
-        # plant times, as the plant accumulates them (t <- t + dt, sequential sums)
-        dt_ = pc.dt
-        t_ = plant.t
-        tl = [t_]
-        for _ in range(n):
-            t_ = t_ + dt_
-            tl.append(t_)
-        w = self.omega
-        mw2 = pc.mass * w * w
-        eqx = eqy = [0.0] * n  # 0 / (M w^2) = 0.0 exactly: no force on the block's ticks
-        fxl = fyl = None
-        for f in plant._forces:  # LIPMPlant.external_force per tick: f.t <= t + 1e-12 < f.t + duration
-            f_end = f.t + f.duration
-            if f.t > tl[n - 1] + 1e-12 or f_end <= tl[0] + 1e-12:
-                continue  # the tick times increase: not on at any tick of the block
-            if fxl is None:
-                fxl, fyl = [0.0] * n, [0.0] * n
-            for j in range(n):
-                tj = tl[j] + 1e-12
-                if f.t <= tj < f_end:
-                    fxl[j] += f.force[0]
-                    fyl[j] += f.force[1]
-        if fxl is not None:
-            eqx = [v / mw2 for v in fxl]
-            eqy = [v / mw2 for v in fyl]
-        if self.lag_ff:
-            ax_ = (pg + self.lag_ff * dp)
-        else:
-            ax_ = pg + 0.0
-        Ax, Ay = ax_[:, 0].tolist(), ax_[:, 1].tolist()
-        cxl, cyl = com[:, 0].tolist(), com[:, 1].tolist()
-        vxl, vyl = vel[:, 0].tolist(), vel[:, 1].tolist()
-        pxl, pyl = pg[:, 0].tolist(), pg[:, 1].tolist()
-        k1, k2, k3 = self.k1, self.k2, self.k3
-        lk, ch, sh = plant._lag_k, plant._ch, plant._sh
-        rng_state = None
-        if self.noisy:
-            cfg = pc
-            scales = [s for s in (cfg.noise_com, cfg.noise_vel, cfg.noise_zmp) if s > 0.0]
-            rng = plant._rng
-            rng_state = rng.bit_generator.state
-            z = rng.standard_normal((n, 2 * len(scales)))
-            noise = 0.0 + np.repeat(np.array(scales), 2) * z  # Generator.normal(0, s) = 0 + s z
-            cols = iter(range(0, 2 * len(scales), 2))
-            zero = np.zeros((n, 2))
-            nc = noise[:, next(cols):][:, :2] if cfg.noise_com > 0.0 else zero
-            nv = noise[:, next(cols):][:, :2] if cfg.noise_vel > 0.0 else zero
-            npz = noise[:, next(cols):][:, :2] if cfg.noise_zmp > 0.0 else zero
-            ncl, nvl, npl = nc.ravel().tolist(), nv.ravel().tolist(), npz.ravel().tolist()
-            has_c, has_v, has_p = cfg.noise_com > 0.0, cfg.noise_vel > 0.0, cfg.noise_zmp > 0.0
-            dt = pc.dt
-            w2 = w * w
-            hdd = 0.5 * dt * dt
-            kf = self.kf
+        if self._kpacked is not None and not self.noisy:
+            if same:
+                segs = [(0, n, n_step, sup0, reg0)] if sup0.halfplanes else None
+            else:
+                segs = self._segments(block)
+            return self._declined() if segs is None else self._advance_block_compiled(k0, block, K, segs)
+        if not same or not sup0.halfplanes:
+            return self._declined()
+        return self._advance_block_python(k0, block, K, n_step)
+
+    def _declined(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Count a generation period stepped per tick (``advance_block`` declines it)."""
+        self.block_counts["per tick"] += 1
+        return None
+
+    @staticmethod
+    def _segments(block: ReferenceBlock) -> list | None:
+        """The segments [j0, j1, step, support, region] of constant support covering the block's ticks, tick by
+        tick as :meth:`apply` finds them, or None when a support polygon has no area (no half-planes)."""
+        segs: list[list] = []
+        step_index, support = block.step_index, block.support
+        for j, tj in enumerate(block.ts.tolist()):
+            nj = step_index(tj)
+            sj, rj, _ = support(tj, nj)
+            if segs and segs[-1][2] == nj and segs[-1][3] is sj and segs[-1][4] is rj:
+                segs[-1][1] = j + 1
+            else:
+                if not sj.halfplanes:
+                    return None
+                segs.append([j, j + 1, nj, sj, rj])
+        return segs
+
+    def _advance_block_python(self, k0: int, block: ReferenceBlock, K: int, n_step: int
+                              ) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`advance_block` in Python (one support polygon and fall region over the block, step
+        ``n_step``): the inputs, the integration (:meth:`_integrate`, again with the projections when S is
+        left), the fall checks (:meth:`_falls_inside`), then the commit (:meth:`_commit`)."""
+        plant = self.plant
+        n = block.ts.size
+        sup0, reg0, _ = block.support(float(block.ts[0]), n_step)
+        com, vel, pg, dp, pdes = block.samples()
+        tl = plant.tick_times(n)
+        eqx, eqy = plant.force_offsets(tl)
+        ff = (self.lag_ff * dp).T.tolist() if self.lag_ff else [[0.0] * n, [0.0] * n]
+        inputs = (pg[:, 0].tolist(), pg[:, 1].tolist(), com[:, 0].tolist(), com[:, 1].tolist(),
+                  vel[:, 0].tolist(), vel[:, 1].tolist(), ff[0], ff[1], eqx, eqy)
+        noise = plant.block_noise(n) if self.noisy else None
         edges = self._edges.get(id(sup0))
         if edges is None or edges[0] is not sup0:
-            H = np.array(hp, dtype=float)
+            H = np.array(sup0.halfplanes, dtype=float)
             edges = self._edges[id(sup0)] = (sup0, polygon_edges(sup0), H[:, 0:1], H[:, 1:2], H[:, 2:3])
-        _, e_sup, hn, hy, hd = edges
-        v0 = sup0._verts[0]
-        # per tick: demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats)
         # a block after a saturated one usually saturates too: integrate it with the projections at once
         # (the same result when none acts: project returns a point inside unchanged)
         for saturate in ((True,) if self._last_saturated else (False, True)):
-            x, y = plant._xs
-            vx, vy = plant._vs
-            px, py = plant._ps
-            ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
-            evx, evy = float(self.est_v[0]), float(self.est_v[1])
-            epx, epy = float(self.est_p[0]), float(self.est_p[1])
-            out: list[float] = []
-            put = out.extend
-            sat = [False] * n
-            if rng_state is not None:
-                L_m = [0.0] * (2 * n)  # measured ZMP
-            for j in range(n):
-                dx = Ax[j] + k1 * (cxl[j] - ecx) + k2 * (vxl[j] - evx) + k3 * (pxl[j] - epx)
-                dy = Ay[j] + k1 * (cyl[j] - ecy) + k2 * (vyl[j] - evy) + k3 * (pyl[j] - epy)
-                if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
-                    sx, sy = project_fast(dx, dy, hp, e_sup, v0)
-                    px = px + lk * (sx - px)
-                    py = py + lk * (sy - py)
-                    px, py = project_fast(px, py, hp, e_sup, v0)
-                    if (sx - dx) ** 2 + (sy - dy) ** 2 > 1e-14:
-                        sat[j] = True
-                else:  # both projections are the identity (checked after the loop)
-                    px = px + lk * (dx - px)
-                    py = py + lk * (dy - py)
-                e = px - eqx[j]
-                y0 = x - e
-                x = e + y0 * ch + vx / w * sh
-                vx = y0 * w * sh + vx * ch
-                e = py - eqy[j]
-                y0 = y - e
-                y = e + y0 * ch + vy / w * sh
-                vy = y0 * w * sh + vy * ch
-                put((dx, dy, px, py, x, y, vx, vy))
-                if rng_state is None:
-                    ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
-                else:
-                    i0 = 2 * j
-                    i1 = i0 + 1
-                    mcx, mcy = (x + ncl[i0], y + ncl[i1]) if has_c else (x, y)
-                    mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if has_v else (vx, vy)
-                    mpx, mpy = (px + npl[i0], py + npl[i1]) if has_p else (px, py)
-                    L_m[i0] = mpx
-                    L_m[i1] = mpy
-                    acc = w2 * (ecx - epx)
-                    ecx += dt * evx + hdd * acc
-                    evx += dt * acc
-                    acc = w2 * (ecy - epy)
-                    ecy += dt * evy + hdd * acc
-                    evy += dt * acc
-                    ecx += kf * (mcx - ecx)
-                    ecy += kf * (mcy - ecy)
-                    evx += kf * (mvx - evx)
-                    evy += kf * (mvy - evy)
-                    epx += kf * (mpx - epx)
-                    epy += kf * (mpy - epy)
+            out, sat, L_m, est = self._integrate(inputs, noise, saturate, sup0)
             O = np.array(out).reshape(n, 8)
-            D, Pa, X, V = O[:, 0:2], O[:, 2:4], O[:, 4:6], O[:, 6:8]
             ok = bool(np.isfinite(O).all())
             if ok and not saturate:
                 # neither projection acts: the points pass ConvexPolygon.contains (same arithmetic)
                 # all half-planes against all 2 n points at once: n_x x + n_y y - d elementwise, as there
+                _, _, hn, hy, hd = edges
                 P = O[:, 0:4].reshape(2 * n, 2)
                 if ((hn * P[:, 0] + hy * P[:, 1] - hd) > 1e-12).any():
-                    ok = False
-                if not ok and bool(np.isfinite(O).all()):
                     continue  # saturation inside the block: integrate it again with the projections
             break
-        XI = X + V / w
         if ok:
-            # the fall checks of the ticks inside the block (every fall_every ticks and the last one)
-            stance = ctl.plan.footsteps[n_step]
-            sx_, sy_ = float(stance[0]), float(stance[1])
-            margin, max_e = pc.fall_margin, pc.max_com_error
-            fe = self.fall_every
-            checks = list(range(k0 + (-k0) % fe, k_end, fe))
-            if k0 <= K - 1 < k_end and (K - 1) % fe != 0:
-                checks.append(K - 1)
-            hr = getattr(reg0, "_halfplanes", None)
-            for k in checks:
-                o = 8 * (k - k0)
-                xx, yy = out[o + 4], out[o + 5]
-                xix, xiy = xx + out[o + 6] / w, yy + out[o + 7] / w  # = XI[k - k0], elementwise the same
-                outside = True
-                if hr:  # a capture point inside the region (ConvexPolygon.contains) is at distance 0
-                    outside = False
-                    for nx_, ny_, d_ in hr:
-                        if nx_ * xix + ny_ * xiy - d_ > 1e-12:
-                            outside = True
-                            break
-                if outside and reg0.distance(xix, xiy) > margin:
-                    ok = False
-                    break
-                err = math.hypot(xx - sx_, yy - sy_)
-                if err > max_e or not math.isfinite(err):
-                    ok = False
-                    break
+            stance = block.footsteps[n_step]
+            ok = self._falls_inside(k0, K, O, reg0, (float(stance[0]), float(stance[1])))
         if not ok:
-            if rng_state is not None:
-                plant._rng.bit_generator.state = rng_state
-            self.block_counts["per tick"] += 1
-            return None
+            if noise is not None:
+                plant.restore_noise(noise[0])
+            return self._declined()
         self.block_counts["saturated" if saturate else "linear"] += 1
         self._last_saturated = saturate and any(sat)
-        # commit: plant state, estimator, logs
+        self._commit(k0, O, sat, None if noise is None else L_m, est, tl[n])
+        self._support, self._region = sup0, reg0
+        return pdes, pg
+
+    def _integrate(self, inputs: tuple, noise: tuple | None, saturate: bool, sup: ConvexPolygon
+                   ) -> tuple[list[float], list[bool], list[float], tuple[float, ...]]:
+        """One pass of the block's recursion (:meth:`advance_block`) from the plant's state and the estimate:
+        per tick demanded ZMP, actual (lagged) ZMP, CoM and velocity after the step (8 floats in ``out``),
+        the saturation flags, the measured ZMP (with noise) and the final estimate (c, v, p by axis)."""
+        Px, Py, Cx, Cy, Vx, Vy, FFx, FFy, eqx, eqy = inputs
+        n = len(Px)
+        x, y, vx, vy, px, py = self.plant.state()
+        ecx, ecy = float(self.est_c[0]), float(self.est_c[1])
+        evx, evy = float(self.est_v[0]), float(self.est_v[1])
+        epx, epy = float(self.est_p[0]), float(self.est_p[1])
+        gains = (self.k1, self.k2, self.k3)
+        lk, ch, sh = self.plant.step_constants
+        w = self.omega
+        hp, e_sup, v0 = sup.halfplanes, self._edges[id(sup)][1], sup.vertex_list[0]
+        if noise is not None:
+            _, ncl, nvl, npl = noise
+            dt = self.pc.dt
+            w2 = w * w
+            hdd = 0.5 * dt * dt
+            kf = self.kf
+        out: list[float] = []
+        put = out.extend
+        sat = [False] * n
+        L_m = [0.0] * (2 * n) if noise is not None else []  # measured ZMP
+        for j in range(n):
+            dx = zmp_demand(Px[j], Cx[j], Vx[j], ecx, evx, gains, epx, FFx[j])
+            dy = zmp_demand(Py[j], Cy[j], Vy[j], ecy, evy, gains, epy, FFy[j])
+            if saturate:  # LIPMPlant.step: project the demand, lag, project the lagged ZMP
+                sx, sy = project_fast(dx, dy, hp, e_sup, v0)
+                px = px + lk * (sx - px)
+                py = py + lk * (sy - py)
+                px, py = project_fast(px, py, hp, e_sup, v0)
+                if (sx - dx) ** 2 + (sy - dy) ** 2 > 1e-14:
+                    sat[j] = True
+            else:  # both projections are the identity (checked after the loop)
+                px = px + lk * (dx - px)
+                py = py + lk * (dy - py)
+            e = px - eqx[j]
+            y0 = x - e
+            x = e + y0 * ch + vx / w * sh
+            vx = y0 * w * sh + vx * ch
+            e = py - eqy[j]
+            y0 = y - e
+            y = e + y0 * ch + vy / w * sh
+            vy = y0 * w * sh + vy * ch
+            put((dx, dy, px, py, x, y, vx, vy))
+            if noise is None:
+                ecx, ecy, evx, evy, epx, epy = x, y, vx, vy, px, py
+            else:
+                i0 = 2 * j
+                i1 = i0 + 1
+                mcx, mcy = (x + ncl[i0], y + ncl[i1]) if ncl is not None else (x, y)
+                mvx, mvy = (vx + nvl[i0], vy + nvl[i1]) if nvl is not None else (vx, vy)
+                mpx, mpy = (px + npl[i0], py + npl[i1]) if npl is not None else (px, py)
+                L_m[i0] = mpx
+                L_m[i1] = mpy
+                acc = w2 * (ecx - epx)
+                ecx += dt * evx + hdd * acc
+                evx += dt * acc
+                acc = w2 * (ecy - epy)
+                ecy += dt * evy + hdd * acc
+                evy += dt * acc
+                ecx += kf * (mcx - ecx)
+                ecy += kf * (mcy - ecy)
+                evx += kf * (mvx - evx)
+                evy += kf * (mvy - evy)
+                epx += kf * (mpx - epx)
+                epy += kf * (mpy - epy)
+        return out, sat, L_m, (ecx, ecy, evx, evy, epx, epy)
+
+    def _falls_inside(self, k0: int, K: int, O: np.ndarray, reg: ConvexPolygon, stance: tuple[float, float]) -> bool:
+        """The fall checks of the block's ticks (every ``fall_every`` ticks and the last one of the run, as
+        :meth:`LIPMPlant.fallen` makes them) on the block's rows ``O`` (n, 8): True when none fires."""
+        pc, w = self.pc, self.omega
+        k_end = k0 + O.shape[0]
+        out = O.ravel().tolist()
+        sx_, sy_ = stance
+        margin, max_e = pc.fall_margin, pc.max_com_error
+        fe = self.fall_every
+        checks = list(range(k0 + (-k0) % fe, k_end, fe))
+        if k0 <= K - 1 < k_end and (K - 1) % fe != 0:
+            checks.append(K - 1)
+        hr = reg.halfplanes
+        for k in checks:
+            o = 8 * (k - k0)
+            xx, yy = out[o + 4], out[o + 5]
+            xix, xiy = xx + out[o + 6] / w, yy + out[o + 7] / w  # = XI[k - k0], elementwise the same
+            outside = True
+            if hr:  # a capture point inside the region (ConvexPolygon.contains) is at distance 0
+                outside = False
+                for nx_, ny_, d_ in hr:
+                    if nx_ * xix + ny_ * xiy - d_ > 1e-12:
+                        outside = True
+                        break
+            if outside and reg.distance(xix, xiy) > margin:
+                return False
+            err = math.hypot(xx - sx_, yy - sy_)
+            if err > max_e or not math.isfinite(err):
+                return False
+        return True
+
+    def _commit(self, k0: int, O: np.ndarray, sat: list[bool], L_m: list[float] | None, est: tuple[float, ...],
+                t_end: float) -> None:
+        """Write an integrated block (rows ``O`` (n, 8): demand, actual ZMP, CoM, velocity after each step) into
+        the logs, the plant (at time ``t_end``) and the estimate (``est``; the measurement itself without noise,
+        ``L_m`` None)."""
+        n = O.shape[0]
+        k_end = k0 + n
+        plant = self.plant
+        D, Pa, X, V = O[:, 0:2], O[:, 2:4], O[:, 4:6], O[:, 6:8]
         sl = slice(k0, k_end)
         log = self.log
         # apply logs the plant's CoM / velocity before each step: the block's start, then X, V shifted
-        log["com"][k0] = plant._xs
-        log["vel"][k0] = plant._vs
+        log["com"][k0] = plant.com_xy
+        log["vel"][k0] = plant.vel_xy
         log["com"][k0 + 1:k_end] = X[:-1]
         log["vel"][k0 + 1:k_end] = V[:-1]
         log["dem"][sl] = D
         self.log_sat[sl] = sat
-        log["meas"][sl] = Pa if rng_state is None else np.array(L_m).reshape(n, 2)
-        log["xi"][sl] = XI
-        plant._xs[0], plant._xs[1] = x, y
-        plant._vs[0], plant._vs[1] = vx, vy
-        plant._ps[0], plant._ps[1] = px, py
-        plant.t = tl[n]
-        plant.saturated = sat[-1]
-        plant.demanded = (out[-8], out[-7])
-        if rng_state is None:
+        log["meas"][sl] = Pa if L_m is None else np.array(L_m).reshape(n, 2)
+        log["xi"][sl] = X + V / self.omega
+        dx, dy, px, py, x, y, vx, vy = O[-1].tolist()
+        plant.set_state((x, y, vx, vy, px, py), t_end, sat[-1], (dx, dy))
+        if L_m is None:
             self.est_c = np.array([x, y])
             self.est_v = np.array([vx, vy])
             self.est_p = np.array([px, py])
         else:
+            ecx, ecy, evx, evy, epx, epy = est
             self.est_c[0], self.est_c[1] = ecx, ecy
             self.est_v[0], self.est_v[1] = evx, evy
             self.est_p[0], self.est_p[1] = epx, epy
-        self._pd = (out[-8], out[-7])
-        self._support, self._region = sup0, reg0
-        return pdes, pg
+        self._pd = (dx, dy)
 
     def _polygon_arrays(self, poly: ConvexPolygon) -> tuple:
         """(polygon, half-planes (m, 3), segments (ne, 5), first vertex, the two arrays' addresses, m, ne)
         of ``poly`` for the compiled kernel, cached."""
         ent = self._karr.get(id(poly))
         if ent is None or ent[0] is not poly:
-            hp = np.array(poly._halfplanes, dtype=float).reshape(-1, 3)
+            hp = np.array(poly.halfplanes, dtype=float).reshape(-1, 3)
             ed = np.array(polygon_edges(poly), dtype=float).reshape(-1, 5)
             hp_ptr, ed_ptr = _address("half-planes", hp, np.float64, (None, 3)), _address("edges", ed, np.float64,
                                                                                            (None, 5))
-            ent = self._karr[id(poly)] = (poly, hp, ed, poly._verts[0], hp_ptr, ed_ptr, hp.shape[0], ed.shape[0])
+            ent = self._karr[id(poly)] = (poly, hp, ed, poly.vertex_list[0], hp_ptr, ed_ptr, hp.shape[0], ed.shape[0])
         return ent
 
-    def _advance_block_compiled(self, k0: int, ts: np.ndarray, K: int, segments: list
-                                ) -> tuple[np.ndarray, np.ndarray] | None:
-        """:meth:`advance_block` without sensor noise through the compiled kernel
-        (:mod:`zmpmpc.plants.lipm._block_kernel`: the same operations in the same order, one C call per
-        segment of constant support: ``segments`` = [(j0, j1, step, support, region)] covering the
-        block's ticks); None (nothing changed) when the kernel declines a segment."""
-        plant, ctl = self.plant, self.controller
-        n = ts.size
-        traj, des = ctl.trajectory, ctl._des_block
+    def _pattern_addresses(self, block: ReferenceBlock) -> tuple[int, int, int, int]:
+        """(q, u, designed ZMP addresses, n_u) of the block's pattern for the kernel: C-contiguous copies made
+        once per pattern (every cycle online, once per run offline) and referenced here while in use."""
         kt = self._ktraj
-        if kt[0] is not traj or kt[1] is not des:
-            # once per trajectory (every cycle online, once per run offline): C-contiguous copies
-            # and their addresses, referenced here while they are in use
-            q = traj.q if traj.q.flags.c_contiguous else np.ascontiguousarray(traj.q)
-            u = traj.u if traj.u.flags.c_contiguous else np.ascontiguousarray(traj.u)
+        if kt[0] is not block.q or kt[1] is not block.designed:
+            q = block.q if block.q.flags.c_contiguous else np.ascontiguousarray(block.q)
+            u = block.u if block.u.flags.c_contiguous else np.ascontiguousarray(block.u)
+            des = block.designed
             dc = des if des.flags.c_contiguous else np.ascontiguousarray(des)
             n_u = u.shape[0]
             if q.shape[0] < n_u or dc.shape[0] < n_u + 1:  # the kernel reads q[i], u[i], des[i], des[i + 1], i < n_u
                 raise ValueError(f"kernel arrays: trajectory q ({q.shape[0]} samples) and the designed ZMP "
                                  f"({dc.shape[0]}) must cover the {n_u} jerk samples (+1 for the designed ZMP)")
-            kt = self._ktraj = (traj, des, q, u, dc, _address("trajectory q", q, np.float64, (None, 3, 2)),
+            kt = self._ktraj = (block.q, des, q, u, dc, _address("trajectory q", q, np.float64, (None, 3, 2)),
                                 _address("trajectory u", u, np.float64, (n_u, 2)),
                                 _address("designed ZMP", dc, np.float64, (None, 2)), n_u)
-        q_ptr, u_ptr, d_ptr, n_u = kt[5], kt[6], kt[7], kt[8]
-        forces = plant._forces
-        fkey = (id(forces), len(forces))
+        return kt[5], kt[6], kt[7], kt[8]
+
+    def _force_address(self) -> tuple[int, int]:
+        """(address, count) of the plant's force table for the kernel, rebuilt when a force was added."""
+        plant = self.plant
+        fkey = plant.force_key()
         if self._kforces[0] != fkey:
-            arr = np.array([[f.t, f.t + f.duration, f.force[0], f.force[1]] for f in forces], dtype=float)
-            arr = arr.reshape(-1, 4)
+            arr = plant.force_table()
             self._kforces = (fkey, arr, _address("forces", arr, np.float64, (None, 4)))
-        _, F, F_ptr = self._kforces
+        return self._kforces[2], self._kforces[1].shape[0]
+
+    def _advance_block_compiled(self, k0: int, block: ReferenceBlock, K: int, segments: list
+                                ) -> tuple[np.ndarray, np.ndarray] | None:
+        """:meth:`advance_block` without sensor noise through the compiled kernel
+        (:mod:`zmpmpc.plants.lipm._block_kernel`: the same operations in the same order, one C call per
+        segment of constant support: ``segments`` = [(j0, j1, step, support, region)] covering the
+        block's ticks); None (nothing changed) when the kernel declines a segment."""
+        plant = self.plant
+        ts = block.ts
+        n = ts.size
+        q_ptr, u_ptr, d_ptr, n_u = self._pattern_addresses(block)
+        F_ptr, n_f = self._force_address()
         ts = ts if ts.flags.c_contiguous and ts.dtype == np.float64 else np.ascontiguousarray(ts, dtype=float)
         if n > self._kbuf[3].shape[0]:
             self._kernel_buffers(n)
         # the buffers are written through memoryviews of them (plain stores of the same doubles / ints)
-        Pm, Im, Sm, Am = self._kmv
-        Pm[2] = ctl._traj_t0
+        Pm, Im, Sm, Am = cast(Any, self._kmv)
+        Pm[2] = block.t_start
         Pm[14] = plant.t
         Im[2] = n_u
-        Im[3] = F.shape[0]
+        Im[3] = n_f
         Im[9] = K
-        xs, vs, ps = plant._xs, plant._vs, plant._ps
-        Sm[0], Sm[1], Sm[2], Sm[3], Sm[4], Sm[5] = xs[0], xs[1], vs[0], vs[1], ps[0], ps[1]
+        Sm[0], Sm[1], Sm[2], Sm[3], Sm[4], Sm[5] = plant.state()
         # addresses through the buffer protocol (3x cheaper than ndarray.ctypes.data); the arrays stay
         # referenced here during the calls
         ts_ptr = _address("ts", ts, np.float64, (None,))
@@ -647,7 +660,7 @@ class LIPMAdapter:
         # Am: the kernel's 19 addresses (lipm_block_packed), in lipm_block's argument order
         Am[0], Am[1], Am[3], Am[4], Am[5], Am[6], Am[11] = P_ptr, I_ptr, q_ptr, u_ptr, d_ptr, F_ptr, S_ptr
         kernel = self._kpacked
-        feet = ctl.plan.footsteps
+        feet = block.footsteps
         polys = self._polygon_arrays
         n_sat = 0
         for j0, j1, n_step, sup, reg in segments:
@@ -665,21 +678,15 @@ class LIPMAdapter:
             Am[13], Am[14], Am[15], Am[16], Am[17], Am[18] = Lc + o, Lv + o, Ld + o, Lm + o, Lx + o, Ls + kk
             rc = kernel(A_ptr)
             if rc < 0:
-                self.block_counts["per tick"] += 1
-                return None
+                return self._declined()
             n_sat += rc
             Pm[14] = Sm[6]
         self.block_counts["saturated" if n_sat else "linear"] += 1
         O = self._kbuf[3][:n]
         k_last = k0 + n - 1
         x, y, vx, vy, px, py, tp = Sm.tolist()
-        xs[0], xs[1] = x, y
-        vs[0], vs[1] = vx, vy
-        ps[0], ps[1] = px, py
-        plant.t = tp
-        plant.saturated = bool(self.log_sat[k_last])
         dem = tuple(self.log["dem"][k_last].tolist())
-        plant.demanded = dem
+        plant.set_state((x, y, vx, vy, px, py), tp, bool(self.log_sat[k_last]), dem)
         E = np.array([x, y, vx, vy, px, py])  # the estimate (= the measurement without noise), as views
         self.est_c, self.est_v, self.est_p = E[0:2], E[2:4], E[4:6]
         self._pd = dem
@@ -692,8 +699,10 @@ class LIPMAdapter:
         pc, plant = self.pc, self.plant
         w = self.omega
         P = np.zeros(23)
-        P[1], P[3], P[4], P[5] = pc.dt, self.controller.config.pattern.T, self.h_g, self.lag_ff
-        P[6], P[7], P[8], P[9], P[10], P[11], P[12] = self.k1, self.k2, self.k3, plant._lag_k, plant._ch, plant._sh, w
+        P[1], P[3], P[4], P[5] = pc.dt, self.T, self.h_g, self.lag_ff
+        P[6], P[7], P[8] = self.k1, self.k2, self.k3
+        P[9], P[10], P[11] = plant.step_constants
+        P[12] = w
         P[13] = pc.mass * w * w
         P[21], P[22] = pc.fall_margin, pc.max_com_error
         I_ = np.zeros(11, dtype=np.intc)
@@ -728,17 +737,21 @@ class LIPMAdapter:
         self._ktraj = (None, None)
 
     def fall_reason(self, k: int, ref: ReferenceSample) -> str | None:
-        stance = self.controller.plan.footsteps[ref.step]
+        stance = ref.footstep
         why = self.plant.fallen(self._region, (float(stance[0]), float(stance[1])))
         return None if why is None else f"t = {self.plant.t:.3f} s: {why}"
 
-    def end_reason(self) -> str | None:
-        """The capture point inside the final support polygon and |v| <= 0.05 m/s."""
-        plan = self.controller.plan
-        sup, _, _ = self.controller.support(self.plant.t, plan.n_steps - 1)
+    def end_reason(self, final_support: ConvexPolygon | None = None) -> str | None:
+        """The capture point inside the final support polygon (``final_support``, from the driver) and
+        |v| <= 0.05 m/s."""
+        if final_support is None:  # a run started by the deprecated start(controller, n_ticks)
+            if self._legacy_final_support is None:
+                raise ValueError("end_reason needs the final support polygon (final_support)")
+            final_support = self._legacy_final_support()
         xi = self.plant.capture_point
-        d = sup.distance(float(xi[0]), float(xi[1]))
-        v = float(np.hypot(*self.plant._vs))
+        d = final_support.distance(float(xi[0]), float(xi[1]))
+        vx, vy = self.plant.vel_xy
+        v = float(np.hypot(vx, vy))
         if d > self.loop.stand_tol or v > 0.05:
             return (f"did not end standing: capture point {d:.3f} m outside the final support polygon, "
                     f"|v| = {v:.3f} m/s after {self.loop.settle_time} s of settling")

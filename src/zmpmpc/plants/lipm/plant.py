@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence, Union
+from typing import Any, Sequence, Union
+
 
 import numpy as np
 
@@ -226,6 +227,126 @@ class LIPMPlant:
         if c.noise_zmp > 0.0:
             zmp = zmp + self._rng.normal(0.0, c.noise_zmp, 2)
         return Measurement(com, vel, zmp)
+
+    @property
+    def com_xy(self) -> list[float]:
+        """The CoM position [x, y] [m] now (the plant's own list, current after every step: read, don't change)."""
+        return self._xs
+
+    @property
+    def vel_xy(self) -> list[float]:
+        """The CoM velocity [v_x, v_y] [m/s] now (the plant's own list: read, don't change)."""
+        return self._vs
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The sensor-noise generator (drawn from only with sensor noise)."""
+        return self._rng
+
+    @property
+    def step_constants(self) -> tuple[float, float, float]:
+        """(k_lag, cosh(w dt), sinh(w dt)) of :meth:`step`: the lag's 1 - exp(-dt / tau) (1 without lag) and
+        the exact LIPM transition over dt."""
+        return self._lag_k, self._ch, self._sh
+
+    def capture_xy(self) -> tuple[float, float]:
+        """xi = c + c'/omega as two floats (the arithmetic of :attr:`capture_point`)."""
+        w = self._w
+        return self._xs[0] + self._vs[0] / w, self._xs[1] + self._vs[1] / w
+
+    def state(self) -> list[float]:
+        """[x, y, v_x, v_y, p_x, p_y]: CoM position, velocity and actual ZMP now (a new list)."""
+        return [*self._xs, *self._vs, *self._ps]
+
+    def set_state(self, state: Sequence[float], t: float, saturated: bool, demanded: tuple[float, float]) -> None:
+        """Put the plant where a block of steps advanced it (:meth:`state`'s order: position, velocity,
+        actual ZMP), at time ``t``, with the last step's saturation flag and demand."""
+        self._xs[0], self._xs[1], self._vs[0], self._vs[1], self._ps[0], self._ps[1] = state
+        self.t = t
+        self.saturated = saturated
+        self.demanded = demanded
+
+    def add_disturbances(self, disturbances: Sequence[Disturbance]) -> None:
+        """Add disturbances to a running plant: forces act from their time on, impulses are merged into the
+        pending ones by time. (Whether they come late is the caller's check.)"""
+        for d in disturbances:
+            if not isinstance(d, (CoMShift, VelocityChange, Force)):
+                raise ValueError(f"disturbances must be CoMShift, VelocityChange or Force, got {d!r}")
+        for d in disturbances:
+            if isinstance(d, Force):
+                self._forces.append(d)
+            else:
+                self._impulses = sorted(self._impulses + [d], key=lambda e: e.t)
+        self.disturbances = tuple(self.disturbances) + tuple(disturbances)
+
+    def impulse_due(self, n: int) -> bool:
+        """Whether an impulse (CoM shift, velocity change) is due within the next ``n`` steps (its time <= the
+        plant time after them + 1e-9)."""
+        return bool(self._impulses) and self._impulses[0].t <= self.t + n * self.config.dt + 1e-9
+
+    def tick_times(self, n: int) -> list[float]:
+        """The plant times of the next ``n`` steps and the one after, accumulated as :meth:`step` does
+        (t <- t + dt, sequential sums)."""
+        dt, t = self.config.dt, self.t
+        out = [t]
+        for _ in range(n):
+            t = t + dt
+            out.append(t)
+        return out
+
+    def force_offsets(self, tl: Sequence[float]) -> tuple[list[float], list[float]]:
+        """Per tick of plant times ``tl`` (all but the last), the shift F / (M w^2) of the LIPM's equilibrium
+        e = p - F / (M w^2) by the forces acting then (:meth:`external_force`: f.t <= t + 1e-12 < f.t + duration);
+        0.0 without force."""
+        n = len(tl) - 1
+        fxl = fyl = None
+        for f in self._forces:
+            f_end = f.t + f.duration
+            if f.t > tl[n - 1] + 1e-12 or f_end <= tl[0] + 1e-12:
+                continue  # the tick times increase: not on at any tick
+            if fxl is None or fyl is None:
+                fxl, fyl = [0.0] * n, [0.0] * n
+            for j in range(n):
+                tj = tl[j] + 1e-12
+                if f.t <= tj < f_end:
+                    fxl[j] += f.force[0]
+                    fyl[j] += f.force[1]
+        if fxl is None or fyl is None:
+            zero = [0.0] * n  # 0 / (M w^2) = 0.0 exactly
+            return zero, zero
+        w = self._w
+        mw2 = self.config.mass * w * w
+        return [v / mw2 for v in fxl], [v / mw2 for v in fyl]
+
+    def force_key(self) -> tuple[int, int]:
+        """Changes whenever a force is added (the force list's identity and length)."""
+        return id(self._forces), len(self._forces)
+
+    def force_table(self) -> np.ndarray:
+        """(n_forces, 4) rows (t_start, t_end, F_x, F_y) [s, N] of the forces."""
+        return np.array([[f.t, f.t + f.duration, f.force[0], f.force[1]] for f in self._forces],
+                        dtype=float).reshape(-1, 4)
+
+    def block_noise(self, n: int) -> tuple[Any, list[float] | None, list[float] | None, list[float] | None]:
+        """The sensor noise of the next ``n`` measurements drawn at once, as :meth:`measure` draws it per
+        tick (the same generator, the same order: CoM, velocity, ZMP, two values each, only those with a
+        positive scale; ``Generator.normal(0, s) = 0 + s z``): (the generator's state before, then the
+        CoM, velocity and ZMP noise as flat lists x0, y0, x1, ... or None when off). Undo with
+        :meth:`restore_noise`."""
+        c = self.config
+        scales = [s for s in (c.noise_com, c.noise_vel, c.noise_zmp) if s > 0.0]
+        state = self._rng.bit_generator.state
+        z = self._rng.standard_normal((n, 2 * len(scales)))
+        noise = 0.0 + np.repeat(np.array(scales), 2) * z
+        cols = iter(range(0, 2 * len(scales), 2))
+        out: list[list[float] | None] = []
+        for s in (c.noise_com, c.noise_vel, c.noise_zmp):
+            out.append(noise[:, next(cols):][:, :2].ravel().tolist() if s > 0.0 else None)
+        return state, out[0], out[1], out[2]
+
+    def restore_noise(self, state: Any) -> None:
+        """Put the noise generator back into ``state`` (:meth:`block_noise`)."""
+        self._rng.bit_generator.state = state
 
     def sync_arrays(self) -> None:
         self.com = np.array(self._xs)
