@@ -11,9 +11,13 @@ adapter (:mod:`zmpmpc.control.closed_loop`) calls it at two rates (Fig. 3):
   redesigned under its limits (which may reduce the footstep change), the plan is edited and the
   trajectory regenerated from the estimated state when the plan changed.
 * :meth:`PatternController.sample`, every 1 ms: the pattern at t (:class:`ReferenceSample`: CoM,
-  velocity, generated ZMP and its rate, designed ZMP), exact within a 10 ms sample (constant jerk).
-  :meth:`PatternController.feet` adds the sole targets and :meth:`PatternController.support` the
-  support polygon, for the plants that need them.
+  velocity, generated ZMP and its rate, designed ZMP, exact within a 10 ms sample: constant jerk), with
+  the support polygon, fall region and phase (:meth:`PatternController.support`), the footstep of the
+  step, the sole targets (:meth:`PatternController.feet`, unless :meth:`configure_samples` turned them
+  off) and the un-reset reference (:meth:`keep_reference`): all a plant's 1 ms layer reads.
+  :meth:`PatternController.block` gives one 20 ms period at once
+  (:class:`~zmpmpc.control.reference_block.ReferenceBlock`).
+
 
 ``offline`` (``PatternConfig(regenerate=False)``): :meth:`PatternController.start` generates the
 whole pattern once from the initial state; :meth:`cycle` is then never called.
