@@ -206,3 +206,28 @@ def test_plant_setup_is_what_the_controller_starts_from():
     f0 = ctl.feet(plan.t0, 0)
     assert with_feet.feet is not None
     assert _bits(with_feet.feet.position["left"]) == _bits(f0.position["left"])
+
+
+def test_a_users_own_driver_calling_start_with_the_controller_still_walks():
+    """LIPMAdapter.start(controller, n_ticks), the first form a user's own driver may call: it warns,
+    configures the controller itself, and the run (per tick, end_reason() without argument) logs what
+    closed_loop's run does, bit for bit."""
+    plan = push_plan()
+    cfg = LoopConfig.of(block_steps=False)
+    t_stop = plan.t_end + cfg.settle_time
+    ref = closed_loop(PatternController(plan, "all", cfg.controller), LIPMAdapter(cfg, PlantConfig()), t_stop, "lipm")
+    ctl = PatternController(plan, "all", cfg.controller)
+    ad = LIPMAdapter(cfg, PlantConfig())
+    K = ref.t.size
+    with pytest.warns(DeprecationWarning, match="LIPMAdapter.start"):
+        state0 = ad.start(ctl, K)
+    ts = plan.t0 + np.arange(K) * ad.dt
+    ctl.start(state0, t_stop, cycle_times=ts[::20].tolist())
+    for k, t in enumerate(ts.tolist()):
+        if k % 20 == 0:
+            ctl.cycle(t, ad.estimate())
+        s = ctl.sample(t)
+        ad.apply(k, s)
+        ad.step(k)
+    assert ad.end_reason() is None and ref.survived
+    assert np.array_equal(ad.signals(K)["com"], ref.com)

@@ -870,7 +870,6 @@ class Hrp2Adapter:
         if sim.fallen():
             return "fallen at the end of the run"
         sup = final_support
-
         c, v = sim.com(), sim.com_velocity()
         xi = c[:2] + v[:2] / self.omega
         d = sup.distance(float(xi[0]), float(xi[1]))

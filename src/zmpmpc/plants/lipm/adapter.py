@@ -177,8 +177,9 @@ class LIPMAdapter:
         self.disturbances = tuple(disturbances)
         self.seed = seed
         self.initial_com = None if initial_com is None else finite_array("initial_com", initial_com, (2,))
-        #: the final support of a run started by the deprecated ``start(controller, n_ticks)`` (else None)
-        self._legacy_final_support: Callable[[], ConvexPolygon] | None = None
+        #: (the controller's ``support``, the last step) of a run started by the deprecated
+        #: ``start(controller, n_ticks)`` for ``end_reason()`` without its argument (else None)
+        self._legacy_final_support: tuple[Callable[[float, int], tuple], int] | None = None
         if not loop.block_steps:
             self.advance_block = None  # type: ignore[assignment]  # closed_loop then steps every tick
 
@@ -245,7 +246,7 @@ class LIPMAdapter:
                           "(zmpmpc.control.closed_loop.configure_for(controller, adapter)); the old form goes in 0.3",
                           DeprecationWarning, stacklevel=2)
             ctl = setup
-            self._legacy_final_support = lambda: ctl.support(self.plant.t, ctl.plan.n_steps - 1)[0]
+            self._legacy_final_support = (ctl.support, ctl.plan.n_steps - 1)  # a plan's step count never changes
             setup = configure_for(ctl, self)
         pc, cfg = self.pc, self.loop
         plan = setup.plan
@@ -747,7 +748,9 @@ class LIPMAdapter:
         if final_support is None:  # a run started by the deprecated start(controller, n_ticks)
             if self._legacy_final_support is None:
                 raise ValueError("end_reason needs the final support polygon (final_support)")
-            final_support = self._legacy_final_support()
+            support, n_last = self._legacy_final_support
+            final_support = support(self.plant.t, n_last)[0]
+
         xi = self.plant.capture_point
         d = final_support.distance(float(xi[0]), float(xi[1]))
         vx, vy = self.plant.vel_xy
