@@ -231,3 +231,19 @@ def test_a_users_own_driver_calling_start_with_the_controller_still_walks():
         ad.step(k)
     assert ad.end_reason() is None and ref.survived
     assert np.array_equal(ad.signals(K)["com"], ref.com)
+
+
+def test_sample_is_the_frozen_dataclass_its_fields_give():
+    """sample() sets the fields at once (the 1 ms path): the object equals ReferenceSample built from its
+    fields by the dataclass's own __init__, and stays frozen."""
+    import dataclasses
+
+    from zmpmpc.control.controller import ReferenceSample
+
+    r = _paused(3.0)
+    s = r.controller.sample(float(r.ts[r.k]) + 0.004)
+    fields = {f.name: getattr(s, f.name) for f in dataclasses.fields(ReferenceSample)}
+    assert set(vars(s)) == set(fields)
+    assert s == ReferenceSample(**fields)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        s.t = 0.0  # type: ignore[misc]

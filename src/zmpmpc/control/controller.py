@@ -47,7 +47,11 @@ from zmpmpc.control.support import ConvexPolygon, sole_corners
 from zmpmpc.swing import SwingLimits, SwingTrajectory
 from zmpmpc.preview import PreviewGains, preview_gains
 
+#: an instance of a class without running its __init__ (ReferenceSample's fast construction in sample())
+_new_sample = object.__new__
+
 #: Largest footstep change per cycle an adjuster may return before it is called nonsense [m].
+
 MAX_DELTA_PER_CYCLE = 0.5
 
 
@@ -695,12 +699,22 @@ class PatternController:
         pdes = np.array([designed_between(d0x, d1x, f), designed_between(d0y, d1y, f)])
         n = self.step_index(t)
         plan = self.plan
-        sup, region, phase = self._support.at(plan, self._ts_list, t, n)
-        return ReferenceSample(t=t, step=n, com=(cx, cy), vel=(vx, vy), zmp_generated=(pgx, pgy),
-                               zmp_generated_rate=(dpx, dpy), zmp_designed=pdes, support=sup, region=region,
-                               phase=phase, single_support=self.in_single_support(t, n), footstep=plan.footsteps[n],
-                               feet=self.feet(t, n) if self._sample_feet else None,
-                               reference=self.sample_reference(t) if self._keep_ref else None)
+        ts_l = self._ts_list
+        sup, region, phase = self._support.at(plan, ts_l, t, n)
+        if self._standing[n]:  # in_single_support(t, n) on the cached step times
+            single = False
+        else:
+            half = plan.T_dl / 2.0
+            single = ts_l[n] + half <= t <= ts_l[n + 1] - half
+        # the frozen dataclass's fields set at once (its __init__ sets them one by one through object.__setattr__,
+        # twice as slow for the 1 ms path); the same object
+        s = _new_sample(ReferenceSample)
+        s.__dict__.update(t=t, step=n, com=(cx, cy), vel=(vx, vy), zmp_generated=(pgx, pgy),
+                          zmp_generated_rate=(dpx, dpy), zmp_designed=pdes, support=sup, region=region, phase=phase,
+                          single_support=single, footstep=plan.footsteps[n],
+                          feet=self.feet(t, n) if self._sample_feet else None,
+                          reference=self.sample_reference(t) if self._keep_ref else None)
+        return s
 
     def sample_reference(self, t: float) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]]:
         """(CoM, velocity, ZMP) of the un-reset reference pattern at t (:meth:`keep_reference`; the
