@@ -21,6 +21,7 @@ from zmpmpc import _moved
 from zmpmpc.cart_table import CartTable
 from zmpmpc.footsteps import (
     FootstepPlan,
+    GaitTiming,
     Sole,
     plan_from_body_path,
     step_in_place,
@@ -51,6 +52,7 @@ __all__ = [
     "CartTable",
     "CoMState",
     "FootstepPlan",
+    "GaitTiming",
     "PreviewGains",
     "PreviewGenerator",
     "Sole",

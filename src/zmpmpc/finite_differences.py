@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from zmpmpc._validate import finite, integer_in, positive
-from zmpmpc.footsteps import FootstepPlan, walk_forward
+from zmpmpc.footsteps import FootstepPlan, GaitTiming, walk_forward
 from zmpmpc.generator import CoMState, PreviewGenerator
 from zmpmpc.preview import PreviewGains
 
@@ -27,7 +27,8 @@ def probe_plan(
     ``step_duration`` (e.g. 0.8 s) to see the later transitions too."""
     step_length = finite("step_length", step_length)
     duration = gains.N * gains.T + 2 * T_dl + 0.1 if step_duration is None else positive("step_duration", step_duration)
-    return walk_forward(n_walking_steps=8, step_length=step_length, step_duration=duration, T_dl=T_dl, t_start=duration)
+    return walk_forward(n_walking_steps=8, step_length=step_length,
+                        timing=GaitTiming(step_duration=duration, T_dl=T_dl, t_start=duration))
 
 
 def next_generated_zmp(gains: PreviewGains, plan: FootstepPlan, t_s: float) -> np.ndarray:

@@ -21,17 +21,18 @@ built here put the ZMP between the feet during it).
 
 from __future__ import annotations
 
-import warnings
-from typing import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from zmpmpc._deprecated import legacy_arguments, warn
 from zmpmpc._validate import finite, finite_array, integer_in, nonnegative, positive
 from zmpmpc.geometry import Sole, rotation, to_local, to_world
 
 # Sole, rotation, to_local, to_world live in zmpmpc.geometry; re-exported here, where the plan uses them.
-__all__ = ["FootstepPlan", "Sole", "ZmpLocalFn", "plan_from_body_path", "rotation", "step_in_place", "to_local",
-           "to_world", "walk_forward", "walk_sideways", "walk_turning"]
+__all__ = ["FootstepPlan", "GaitTiming", "Sole", "ZmpLocalFn", "plan_from_body_path", "rotation", "step_in_place",
+           "to_local", "to_world", "walk_forward", "walk_sideways", "walk_turning"]
 
 ZmpLocalFn = Callable[[int, np.ndarray], np.ndarray]
 """p_l^n(tau): (step index n, times since t_n of shape (k,)) -> (k, 2) local ZMP."""
@@ -59,12 +60,16 @@ class FootstepPlan:
         durations: (n_steps,) T_n [s], each > 0 and >= T_dl.
         T_dl: dual leg support duration [s], >= 0.
         t0: start time t_0 of step 0 [s].
-        zmp_local: (n_steps, 2) constant p_l^n in the stance frame [m]; default zeros (ankle).
-        zmp_local_fn: optional time-varying p_l^n(tau), overrides ``zmp_local``.
-        initial_swing: (3,) pose of the other foot at t_0; default footsteps[1] (standing start).
+        zmp_local: (n_steps, 2) constant p_l^n in the stance frame [m]; default zeros (ankle). Or a
+            function p_l^n(tau) (:data:`ZmpLocalFn`), a time-varying local ZMP; then the attribute
+            ``zmp_local`` holds zeros and ``zmp_local_fn`` the function.
+        initial_swing: (3,) pose of the other foot at t_0; default footsteps[1] (standing start). Keyword only.
         standing: (n_steps,) bools, True for double-support steps in which no foot swings. Default:
             the first and the last step, if their swing foot does not move (a plan starts and ends
-            standing); every other step swings, stepping in place included.
+            standing); every other step swings, stepping in place included. Keyword only.
+
+    The 0.1 forms ``FootstepPlan(..., zmp_local_fn=fn)`` and ``initial_swing`` / ``standing`` by position
+    (``FootstepPlan(f, s, d, T_dl, t0, zl, fn, init, standing)``) still work and warn (deprecated in 0.2).
 
     The plan is edited in place by the online loop through :meth:`move_step` and
     :meth:`extend_step`; its arrays are read-only otherwise (so that the cached step times and
@@ -78,11 +83,23 @@ class FootstepPlan:
         durations: np.ndarray,
         T_dl: float,
         t0: float = 0.0,
-        zmp_local: np.ndarray | None = None,
-        zmp_local_fn: ZmpLocalFn | None = None,
+        zmp_local: np.ndarray | ZmpLocalFn | None = None,
+        *legacy: Any,
         initial_swing: np.ndarray | None = None,
         standing: Sequence[bool] | np.ndarray | None = None,
+        **legacy_kw: Any,
     ) -> None:
+        zmp_local_fn: ZmpLocalFn | None = None
+        if callable(zmp_local):
+            zmp_local_fn, zmp_local = zmp_local, None
+        if legacy or legacy_kw:
+            old = legacy_arguments("FootstepPlan", ("zmp_local_fn", "initial_swing", "standing"), legacy, legacy_kw,
+                                   "FootstepPlan(..., zmp_local=fn) for a time-varying local ZMP, and initial_swing= "
+                                   "and standing= by keyword")
+            if "zmp_local_fn" in old and old["zmp_local_fn"] is not None:
+                zmp_local_fn = old["zmp_local_fn"]
+            initial_swing = old.get("initial_swing", initial_swing)
+            standing = old.get("standing", standing)
         self.footsteps = finite_array("footsteps", footsteps, (None, 3)).copy()
         n = self.footsteps.shape[0]
         if n < 1:
@@ -324,10 +341,11 @@ class FootstepPlan:
         self._freeze()
 
     def copy(self) -> "FootstepPlan":
-        return FootstepPlan(
-            self.footsteps, self.sides, self.durations, self.T_dl, self.t0,
-            self.zmp_local, self.zmp_local_fn, self.initial_swing, self.standing,
-        )
+        plan = FootstepPlan(self.footsteps, self.sides, self.durations, self.T_dl, self.t0, self.zmp_local,
+                            initial_swing=self.initial_swing, standing=self.standing)
+        if self.zmp_local_fn is not None:  # the function beside the stored constant local ZMP, as the original
+            plan.zmp_local_fn = self.zmp_local_fn
+        return plan
 
     def __repr__(self) -> str:
         return (
@@ -393,54 +411,121 @@ def plan_from_body_path(
     return FootstepPlan(feet_arr, sides, durations, T_dl, t0=t0, zmp_local=zmp_local, initial_swing=feet_arr[1])
 
 
+@dataclass(frozen=True)
+class GaitTiming:
+    """The timing of a gait builder's plan [s] (one parameter object for :func:`walk_forward`,
+    :func:`walk_sideways`, :func:`step_in_place`, :func:`walk_turning`).
+
+    Attributes:
+        step_duration: T_n of every walking step, > 0 (Fig. 8: 0.8 s).
+        T_dl: the dual support duration of Eqs. (12)-(14), in [0, step_duration].
+        t_start: the standing step at the start, >= T_dl and > 0.
+        t_final: the standing step at the end, >= T_dl and > 0.
+
+    ValueError naming the field, its value and the allowed range otherwise (the plan's own rule: every
+    step lasts at least T_dl, :class:`FootstepPlan`)."""
+
+    step_duration: float = 0.8
+    T_dl: float = 0.1
+    t_start: float = 1.0
+    t_final: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("step_duration", "t_start", "t_final"):
+            object.__setattr__(self, name, positive(f"GaitTiming.{name}", getattr(self, name)))
+        object.__setattr__(self, "T_dl", nonnegative("GaitTiming.T_dl", self.T_dl))
+        for name in ("step_duration", "t_start", "t_final"):
+            if getattr(self, name) < self.T_dl:
+                raise ValueError(f"GaitTiming.{name} must be >= T_dl = {self.T_dl} (a step lasts at least its dual "
+                                 f"support), got {getattr(self, name)!r}")
+
+
+#: the timing fields, in the order the 0.1 builders took them by position after their geometry
+_TIMING = ("step_duration", "T_dl", "t_start", "t_final")
+
+
+def _gait_arguments(fn: str, names: tuple[str, ...], legacy: tuple, legacy_kw: dict, timing: GaitTiming | None,
+                    n_walking_steps: int | None, default: int) -> tuple[GaitTiming, dict[str, Any]]:
+    """(timing, the other deprecated arguments) of a gait builder's call: the 0.1 positional and keyword forms
+    (``names``: the old parameters after the ones kept; ``n_steps``: the deprecated name of ``n_walking_steps``)
+    mapped onto :class:`GaitTiming` (one DeprecationWarning, :mod:`zmpmpc._deprecated`)."""
+    n_steps = legacy_kw.pop("n_steps", None)
+    old = legacy_arguments(fn, names, legacy, legacy_kw, f"{fn}(..., timing=GaitTiming(...))") \
+        if legacy or legacy_kw else {}
+    flat = {k: old.pop(k) for k in _TIMING if k in old}
+    if flat:
+        if timing is not None:
+            raise ValueError(f"{fn}: give timing= or the deprecated {', '.join(flat)}, not both")
+        timing = GaitTiming(**flat)
+    old["n_walking_steps"] = _walking_steps(fn, n_walking_steps, n_steps, default)
+    return timing or GaitTiming(), old
+
+
 def _walking_steps(fn: str, n_walking_steps: int | None, n_steps: int | None, default: int) -> int:
     """The count of walking steps, accepting the deprecated keyword ``n_steps`` with a warning."""
     if n_steps is not None:
         if n_walking_steps is not None:
             raise ValueError(f"{fn}: give n_walking_steps only (n_steps is its deprecated name), got both "
                              f"n_walking_steps={n_walking_steps!r} and n_steps={n_steps!r}")
-        warnings.warn(
-            f"{fn}(n_steps=...) is deprecated: it counts walking steps, not the plan's steps "
-            f"(plan.n_steps = n_walking_steps + 3: a standing step at each end and the step that closes "
-            f"the feet); use {fn}(n_walking_steps=...)", DeprecationWarning, stacklevel=3)
+        warn(f"{fn}(n_steps=...) is deprecated: it counts walking steps, not the plan's steps "
+             f"(plan.n_steps = n_walking_steps + 3: a standing step at each end and the step that closes "
+             f"the feet); use {fn}(n_walking_steps=...)")
         n_walking_steps = n_steps
     return integer_in("n_walking_steps", default if n_walking_steps is None else n_walking_steps, 1)
 
 
+def _from_body(body: np.ndarray, first_swing: str, step_width: float, timing: GaitTiming) -> FootstepPlan:
+    return plan_from_body_path(body, first_swing, step_width, timing.step_duration, timing.T_dl, timing.t_start,
+                               timing.t_final)
+
+
 def walk_forward(
-    n_walking_steps: int | None = None, step_length: float = 0.25, step_width: float = 0.21,
-    step_duration: float = 0.8, T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0,
-    t_final: float = 1.0, *, n_steps: int | None = None,
+    n_walking_steps: int | None = None, step_length: float = 0.25, step_width: float = 0.21, *legacy: Any,
+    timing: GaitTiming | None = None, first_swing: str = "right", **legacy_kw: Any,
 ) -> FootstepPlan:
-    """Forward walking, ``step_length`` [m/step] between consecutive footholds (Fig. 8: 0.25 m/step).
+    """Forward walking, ``step_length`` [m/step] between consecutive footholds (Fig. 8: 0.25 m/step),
+    the feet ``step_width`` [m] apart, the step times of ``timing`` (default :class:`GaitTiming`: 0.8 s
+    steps, 0.1 s dual support, 1 s standing at each end), the first swing foot ``first_swing``.
 
     ``n_walking_steps`` (default 8) counts the swings that advance the body (the first lands at
     ``step_length``, the last at ``n_walking_steps * step_length``). The plan adds a standing step
     at the start, the step that brings the feet together and a standing step at the end, so
     ``plan.n_steps == n_walking_steps + 3``. ``n_steps=`` is the deprecated name of
     ``n_walking_steps`` (a DeprecationWarning; it never meant the plan's step count).
-    """
-    n = _walking_steps("walk_forward", n_walking_steps, n_steps, 8)
+
+    The 0.1 forms, the timing as flat keywords (``walk_forward(..., step_duration=0.6, T_dl=0.2)``) or by
+    position after the geometry, still work and warn (deprecated in 0.2)."""
+    timing, old = _gait_arguments("walk_forward", ("step_duration", "T_dl", "first_swing", "t_start", "t_final"),
+                                  legacy, legacy_kw, timing, n_walking_steps, 8)
+    first_swing = old.get("first_swing", first_swing)
+    n = old["n_walking_steps"]
     step_length = finite("step_length", step_length)
     x = step_length * np.arange(n + 1)
     body = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
-    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+    return _from_body(body, first_swing, step_width, timing)
 
 
 def walk_sideways(
-    n_cycles: int = 4, step_length: float = 0.10, step_width: float = 0.21, step_duration: float = 0.8,
-    T_dl: float = 0.1, direction: str = "left", t_start: float = 1.0, t_final: float = 1.0,
+    n_cycles: int = 4, step_length: float = 0.10, step_width: float = 0.21, *legacy: Any,
+    timing: GaitTiming | None = None, direction: str = "left", **legacy_kw: Any,
 ) -> FootstepPlan:
     """Sideways walking (Sec. VII-A), open/close: in each cycle the leading foot (on the side of
     ``direction``) opens by ``step_length`` [m], then the other foot closes to ``step_width``, so the
     feet never come closer than the neutral width. 2 ``n_cycles`` swings plus a standing step at
-    each end."""
+    each end, the step times of ``timing`` (default :class:`GaitTiming`).
+
+    The 0.1 forms, the timing as flat keywords (``walk_sideways(..., step_duration=0.6, T_dl=0.2)``) or by
+    position after the geometry, still work and warn (deprecated in 0.2)."""
+    if "n_steps" in legacy_kw:
+        raise TypeError("walk_sideways() got an unexpected keyword argument 'n_steps'")
+    timing, old = _gait_arguments("walk_sideways", ("step_duration", "T_dl", "direction", "t_start", "t_final"),
+                                  legacy, legacy_kw, timing, None, 1)
+    direction = old.get("direction", direction)
     if direction not in ("left", "right"):
         raise ValueError(f"direction must be 'left' or 'right', got {direction!r}")
     n_cycles = integer_in("n_cycles", n_cycles, 1)
     step_length = positive("step_length", step_length)
     w = positive("step_width", step_width) / 2.0
-    positive("step_duration", step_duration)
     s = 1.0 if direction == "left" else -1.0
     lead, trail = direction, _other(direction)
     feet = [[0.0, s * w, 0.0], [0.0, -s * w, 0.0]]  # step 0 stands; the lead foot swings first
@@ -454,40 +539,53 @@ def walk_sideways(
     sides.append(lead)
     F = np.array(feet)
     n = F.shape[0]
-    durations = np.full(n, float(step_duration))
-    durations[0], durations[-1] = t_start, t_final
+    durations = np.full(n, float(timing.step_duration))
+    durations[0], durations[-1] = timing.t_start, timing.t_final
     zmp_local = np.zeros((n, 2))
     zmp_local[0] = to_local(F[0], 0.5 * (F[0, :2] + F[1, :2]))
     zmp_local[-1] = to_local(F[-1], 0.5 * (F[-1, :2] + F[-2, :2]))
-    return FootstepPlan(F, sides, durations, T_dl, zmp_local=zmp_local, initial_swing=F[1])
+    return FootstepPlan(F, sides, durations, timing.T_dl, zmp_local=zmp_local, initial_swing=F[1])
 
 
 def step_in_place(
-    n_walking_steps: int | None = None, step_width: float = 0.21, step_duration: float = 0.8,
-    T_dl: float = 0.1, first_swing: str = "right", t_start: float = 1.0, t_final: float = 1.0,
-    *, n_steps: int | None = None,
+    n_walking_steps: int | None = None, step_width: float = 0.21, *legacy: Any, timing: GaitTiming | None = None,
+    first_swing: str = "right", **legacy_kw: Any,
 ) -> FootstepPlan:
     """Stepping in place (Sec. VII-B): ``n_walking_steps`` (default 8) swings that land where they
     started, plus the closing step and a standing step at each end (``plan.n_steps ==
-    n_walking_steps + 3``, as :func:`walk_forward`; ``n_steps=`` is deprecated)."""
-    n = _walking_steps("step_in_place", n_walking_steps, n_steps, 8)
-    body = np.zeros((n + 1, 3))
-    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+    n_walking_steps + 3``, as :func:`walk_forward`; ``n_steps=`` is deprecated), the step times of
+    ``timing`` (default :class:`GaitTiming`).
+
+    The 0.1 forms, the timing as flat keywords (``step_in_place(..., step_duration=0.6, T_dl=0.2)``) or by
+    position after the geometry, still work and warn (deprecated in 0.2)."""
+    timing, old = _gait_arguments("step_in_place", ("step_duration", "T_dl", "first_swing", "t_start", "t_final"),
+                                  legacy, legacy_kw, timing, n_walking_steps, 8)
+    first_swing = old.get("first_swing", first_swing)
+    body = np.zeros((old["n_walking_steps"] + 1, 3))
+    return _from_body(body, first_swing, step_width, timing)
 
 
 def walk_turning(
     n_walking_steps: int | None = None, step_length: float = 0.15, turn_per_step: float = np.deg2rad(10.0),
-    step_width: float = 0.21, step_duration: float = 0.8, T_dl: float = 0.1, first_swing: str = "right",
-    t_start: float = 1.0, t_final: float = 1.0, *, n_steps: int | None = None,
+    step_width: float = 0.21, *legacy: Any, timing: GaitTiming | None = None, first_swing: str = "right",
+    **legacy_kw: Any,
 ) -> FootstepPlan:
     """Walking along an arc: each of ``n_walking_steps`` (default 8) walking steps advances
     ``step_length`` [m] and turns ``turn_per_step`` [rad]; ``plan.n_steps == n_walking_steps + 3``
-    as :func:`walk_forward` (``n_steps=`` is deprecated)."""
-    n = _walking_steps("walk_turning", n_walking_steps, n_steps, 8)
+    as :func:`walk_forward` (``n_steps=`` is deprecated), the step times of ``timing`` (default
+    :class:`GaitTiming`).
+
+    The 0.1 forms, the timing as flat keywords (``walk_turning(..., step_duration=0.6, T_dl=0.2)``) or by
+    position after the geometry, still work and warn (deprecated in 0.2)."""
+    timing, old = _gait_arguments("walk_turning", ("step_duration", "T_dl", "first_swing", "t_start", "t_final"),
+                                  legacy, legacy_kw, timing, n_walking_steps, 8)
+    first_swing = old.get("first_swing", first_swing)
+    n = old["n_walking_steps"]
     step_length = finite("step_length", step_length)
     turn_per_step = finite("turn_per_step", turn_per_step)
     body = np.zeros((n + 1, 3))
     for k in range(1, n + 1):
         th = body[k - 1, 2]
         body[k] = body[k - 1] + [step_length * np.cos(th), step_length * np.sin(th), turn_per_step]
-    return plan_from_body_path(body, first_swing, step_width, step_duration, T_dl, t_start, t_final)
+    return _from_body(body, first_swing, step_width, timing)
+
