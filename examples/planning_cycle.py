@@ -10,7 +10,8 @@ import numpy as np
 import zmpmpc
 
 gains = zmpmpc.preview_gains(T=0.01, h=0.8, R1=1e6, R2=1.0, N=160)   # cached
-plan = zmpmpc.walk_forward(n_walking_steps=6, step_length=0.25, step_duration=0.8, T_dl=0.1)
+plan = zmpmpc.walk_forward(n_walking_steps=6, step_length=0.25,
+                           timing=zmpmpc.GaitTiming(step_duration=0.8, T_dl=0.1))
 gen = zmpmpc.PreviewGenerator(gains)
 
 # walk the pattern from rest between the feet up to t_s (on the robot: the estimated state)

@@ -39,5 +39,6 @@ __all__ = ["FLAGS", "F3Formulation", "build_problem", "unpack", "solve_opti"]
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
                landing: StepOffsetBox = StepOffsetBox(), p_ref_override=None) -> dict:
     """f3 in CasADi Opti (:func:`formulations.mpc.solve_opti` with d, without nu)."""
-    return _opti.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
-                            p_ref_override=p_ref_override, **FLAGS)
+    if p_ref_override is not None:
+        inp = inp.with_reference(p_ref_override)
+    return _opti.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, **FLAGS)

@@ -34,15 +34,16 @@ import numpy as np
 from formulations import mpc as _opti
 from zmpmpc.formulations.common import MPCInput
 from zmpmpc.formulations.f4_duration import (
-    FLAGS, EnumeratedResult, F4Formulation, build_problem, enumeration_candidates, shifted_table,
+    FLAGS, EnumeratedResult, EnumerationSettings, F4Formulation, build_problem, enumeration_candidates, shifted_table,
     solve_enumerated, timing_table, unpack,
 )
 from zmpmpc.formulations.mpc import MPCWeights
 from zmpmpc.landing import StepOffsetBox
 
 #: the package's fast forms (re-exported for code written against the 0.1 layout) and the references
-__all__ = ["FLAGS", "EnumeratedResult", "F4Formulation", "build_problem", "enumeration_candidates", "shifted_table",
-           "solve_enumerated", "timing_table", "unpack", "solve_opti", "solve_nlp"]
+__all__ = ["FLAGS", "EnumeratedResult", "EnumerationSettings", "F4Formulation", "build_problem",
+           "enumeration_candidates",
+           "shifted_table", "solve_enumerated", "timing_table", "unpack", "solve_opti", "solve_nlp"]
 
 
 def solve_opti(inp: MPCInput, gains, weights: MPCWeights = MPCWeights(), blocks=None,
@@ -79,5 +80,5 @@ def solve_nlp(inp: MPCInput, gains, plan, t: float, weights: MPCWeights = MPCWei
                 out.append(inp.p_ref[i, axis] + inp.s_step[i] * d[axis])
         return out
 
-    return _opti.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing, ref_builder=ref_builder,
-                            tol=1e-9, **FLAGS)
+    return _opti.solve_opti(inp, gains, weights=weights, blocks=blocks, landing=landing,
+                            settings=_opti.OptiSettings(tol=1e-9, ref_builder=ref_builder), **FLAGS)

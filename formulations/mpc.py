@@ -49,6 +49,7 @@ optimal controller for a discrete-time system subject to previewable demand", In
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -63,22 +64,52 @@ from zmpmpc.landing import StepOffsetBox
 
 #: the package's fast forms (re-exported for code written against the 0.1 layout) and the oracle
 __all__ = ["PREPARE_MAX_PHASES", "CondensedMaps", "Flags", "Layout", "MPCFormulation", "MPCWeights", "build_problem",
-           "build_problem_cached", "condensed_maps", "first_zmp", "unpack", "RefBuilder", "solve_opti"]
+           "build_problem_cached", "condensed_maps", "first_zmp", "unpack", "OptiSettings", "RefBuilder",
+           "solve_opti"]
 
 #: ``ref_builder(d, nu, axis) -> H + 1 expressions p_ref(k_s + i; d, nu)`` (f4 (c): the exact timing)
 RefBuilder = Callable[[Any, Any, int], list]
 
 
+@dataclass(frozen=True)
+class OptiSettings:
+    """What :func:`solve_opti` adds to the package's ``build_problem`` keywords: ipopt's tolerance ``tol`` (> 0)
+    and ``ref_builder`` (:data:`RefBuilder`), which replaces the linear reference model p_ref + s d + g nu
+    (f4 (c): the exact timing); None keeps it."""
+
+    tol: float = 1e-12
+    ref_builder: RefBuilder | None = None
+
+    def __post_init__(self) -> None:
+        from zmpmpc._validate import positive
+
+        positive("OptiSettings.tol", self.tol)
+        if self.ref_builder is not None and not callable(self.ref_builder):
+            raise ValueError(f"OptiSettings.ref_builder must be callable or None, got {self.ref_builder!r}")
+
+
 def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
                blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
-               p_ref_override: np.ndarray | None = None, tol: float = 1e-12,
-               ref_builder: RefBuilder | None = None) -> dict:
+               settings: OptiSettings = OptiSettings(), **legacy: Any) -> dict:
     """The MPC of the module docstring in CasADi ``Opti``: states q(0..H), inputs du and the correction
     v = E w as variables, the dynamics (Eq. 4), the ZMP (Eq. 5) and the preview law (Eq. 8) + v as
-    equality constraints; solved by ipopt at ``tol``. ``p_ref_override`` (H+1, 2) replaces
-    ``inp.p_ref``; ``ref_builder`` replaces the linear reference model p_ref + s d + g nu (f4 (c)).
+    equality constraints; solved by ipopt at ``settings.tol``; ``settings.ref_builder`` replaces the linear
+    reference model p_ref + s d + g nu (f4 (c)); another designed reference: ``inp.with_reference(p_ref)``.
     Returns :func:`zmpmpc.formulations.mpc.unpack`'s dict of x plus ``x``, ``stats`` (ipopt's),
-    ``p_opti`` (the ZMP of the Opti states, (H, 2)) and ``cost`` (J at the optimum)."""
+    ``p_opti`` (the ZMP of the Opti states, (H, 2)) and ``cost`` (J at the optimum).
+
+    The 0.1 keywords ``p_ref_override``, ``tol`` and ``ref_builder`` still work and warn (deprecated in 0.2)."""
+    if legacy:
+        from zmpmpc._deprecated import legacy_arguments
+
+        old = legacy_arguments("solve_opti", ("p_ref_override", "tol", "ref_builder"), (), legacy,
+                               "solve_opti(inp.with_reference(p_ref), ..., settings=OptiSettings(tol=, ref_builder=))")
+        p_over = old.pop("p_ref_override", None)
+        if p_over is not None:
+            inp = inp.with_reference(p_over)
+        if old:
+            settings = OptiSettings(**{"tol": settings.tol, "ref_builder": settings.ref_builder, **old})
+    tol, ref_builder = settings.tol, settings.ref_builder
     import casadi as ca
 
     cart = gains.cart
@@ -89,7 +120,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     E = blocking_matrix(H, blocks)
     nb = E.shape[1]
     soft = weights.w_slack is not None
-    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    p_ref = inp.p_ref
     opti = ca.Opti()
     w = [opti.variable(nb), opti.variable(nb)]
     d = opti.variable(2) if footstep else ca.DM.zeros(2)
@@ -152,8 +183,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
     if soft:
         parts.append(np.atleast_1d(sol.value(s)))
     x = np.concatenate(parts)
-    out = unpack(x, inp, gains, footstep=footstep, duration=duration, weights=weights, blocks=blocks,
-                 p_ref_override=p_ref_override)
+    out = unpack(x, inp, gains, footstep=footstep, duration=duration, weights=weights, blocks=blocks)
     out["x"] = x
     out["stats"] = opti.stats()
     out["p_opti"] = np.stack([np.array([float(sol.value(pp)) for pp in p[0]]),

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zmpmpc import FootstepPlan, Sole, step_in_place, walk_forward, walk_sideways, walk_turning
+from zmpmpc import FootstepPlan, GaitTiming, Sole, step_in_place, walk_forward, walk_sideways, walk_turning
 from zmpmpc.footsteps import rotation, to_local, to_world
 
 
@@ -22,7 +22,7 @@ def test_forward_plan_layout():
 
 
 def test_reference_is_eq12_in_single_support_and_eq13_in_dual_support():
-    plan = walk_forward(n_walking_steps=4, step_duration=0.8, T_dl=0.2)
+    plan = walk_forward(n_walking_steps=4, timing=GaitTiming(step_duration=0.8, T_dl=0.2))
     ts = plan.step_start_times()
     n = 2
     lo, hi = plan.single_support_interval(n)
@@ -52,7 +52,7 @@ def test_time_varying_local_zmp():
     def heel_to_toe(n, tau):
         return np.column_stack([-0.03 + 0.06 * np.clip(tau / 0.8, 0, 1), np.zeros_like(tau)])
 
-    plan = walk_forward(n_walking_steps=3, T_dl=0.0)
+    plan = walk_forward(n_walking_steps=3, timing=GaitTiming(T_dl=0.0))
     plan.zmp_local_fn = heel_to_toe
     t0 = plan.step_start_times()[2]
     p = plan.reference_zmp(np.array([t0 + 0.2, t0 + 0.6]))

@@ -11,7 +11,7 @@ import formulations.f4_duration as ref4
 import formulations.f5_adjustment as ref5
 from zmpmpc.formulations import f1_preview_qp as f1, f2_zmp_mpc as f2, f3_footsteps as f3, f4_duration as f4
 from zmpmpc.formulations import f5_adjustment as f5
-from zmpmpc.formulations.common import eq8_du, mpc_input_from_plan, nominal_state
+from zmpmpc.formulations.common import InputSettings, eq8_du, mpc_input_from_plan, nominal_state
 from zmpmpc.footsteps import walk_forward
 from zmpmpc.preview import preview_gains
 from zmpmpc.qp import solve_problem
@@ -43,7 +43,7 @@ def _case(gains, push=(0.15, 0.0), H=30, nu_max=10):
     plan = walk_forward(4)
     t = plan.step_start_times()[2] + 0.3
     st = nominal_state(plan, gains, t, push)
-    return plan, t, mpc_input_from_plan(plan, st, t, gains, H, stride=2, nu_max=nu_max)
+    return plan, t, mpc_input_from_plan(plan, st, t, gains, H, InputSettings(stride=2, nu_max=nu_max))
 
 
 # Tolerance: ipopt at tol 1e-12 vs an active-set solver on a strictly convex QP: the ZMP (metres)
@@ -89,7 +89,7 @@ def test_f5_oracle_and_alpha_beta(gains):
     stance, nxt = np.array([0.0, -0.105, 0.0]), np.array([0.25, 0.105, 0.0])
     # alpha: 1 cm beyond the front edge, duration off -> Eq. (26)
     p0 = np.array([0.0786 + 0.01, -0.105])
-    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=0)
+    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, settings=InputSettings(nu_max=0))
     x = solve_problem(f5.build_problem(ia), "qpsolvers:daqp").raise_if_failed().x
     d_an = footstep_change(gains, 50, np.array([-0.01, 0.0]))
     assert abs(x[0] - d_an[0]) <= 1e-6 * abs(d_an[0]) + 1e-9
@@ -98,7 +98,7 @@ def test_f5_oracle_and_alpha_beta(gains):
     from zmpmpc.landing import StepOffsetBox
 
     p0 = np.array([0.0, -0.105 - 0.039 - 0.005])
-    ib = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=gains.N - 50)
+    ib = f5.f5_input(gains, p0, stance, nxt, "left", 50, settings=InputSettings(nu_max=gains.N - 50))
     xb = solve_problem(f5.build_problem(ib, landing=StepOffsetBox(0, 0, 0, 0)), "qpsolvers:daqp").raise_if_failed().x
     b_des = 0.005 / 0.21
     assert abs(xb[3] - b_des) < 1e-6
@@ -114,7 +114,7 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     stance, nxt = np.array([0.0, -0.105, 0.0]), np.array([0.25, 0.105, 0.0])
     soft = f5.F5Weights(w_area=100.0)
     p0 = np.array([0.0786 + 0.01, -0.105])
-    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, nu_max=20)
+    ia = f5.f5_input(gains, p0, stance, nxt, "left", 50, settings=InputSettings(nu_max=20))
     hard_x = solve_problem(f5.build_problem(ia), "qpsolvers:daqp").raise_if_failed().x
     soft_x = solve_problem(f5.build_problem(ia, soft), "qpsolvers:daqp").raise_if_failed().x
     np.testing.assert_allclose(soft_x[:4], hard_x, atol=1e-7)
@@ -123,7 +123,7 @@ def test_f5_soft_area_is_an_exact_penalty(gains):
     np.testing.assert_allclose(oracle[[0, 1, 3, 4]], soft_x[[0, 1, 3, 4]], atol=1e-5)
     assert abs(oracle[2] - soft_x[2]) < 1e-3
     p_far = np.array([0.0786 + 0.08, -0.105])
-    i_far = f5.f5_input(gains, p_far, stance, nxt, "left", 50, nu_max=0)
+    i_far = f5.f5_input(gains, p_far, stance, nxt, "left", 50, settings=InputSettings(nu_max=0))
     frozen = StepOffsetBox(0.0, 0.0, 0.0, 0.0)
     assert not solve_problem(f5.build_problem(i_far, landing=frozen), "qpsolvers:clarabel").found
     x = solve_problem(f5.build_problem(i_far, soft, landing=frozen), "qpsolvers:daqp").raise_if_failed().x
@@ -141,7 +141,8 @@ def test_f4_enumerated_over_candidates_matches_the_full_batch():
     g = preview_gains()
     plan = walk_forward(4)
     t = plan.step_start_times()[2] + 0.3
-    inp = mpc_input_from_plan(plan, nominal_state(plan, g, t, (0.0, -0.3)), t, g, 60, stride=5, nu_max=12)
+    inp = mpc_input_from_plan(plan, nominal_state(plan, g, t, (0.0, -0.3)), t, g, 60,
+                              InputSettings(stride=5, nu_max=12))
     full = f4_.timing_table(plan, t, g, inp.H, inp.nu_max)
     cand = [0, 3, 7, 12]
     sub = f4_.timing_table(plan, t, g, inp.H, inp.nu_max, candidates=cand)

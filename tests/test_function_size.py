@@ -1,6 +1,6 @@
 """Function size in the core, the QP layers and the top-level references: at most 100 lines and 8 parameters
 (self / cls not counted, nor *args / **kwargs), read from the source (issue 21's goal). What remains above the
-limits is listed with its reason; an entry that no longer exceeds them must leave the list."""
+limits is listed with its reason (nothing, now); an entry that no longer exceeds them must leave the list."""
 
 from __future__ import annotations
 
@@ -11,28 +11,17 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 PKG = ROOT / "src" / "zmpmpc"
 MAX_LINES, MAX_PARAMS = 100, 8
 
-#: "path::qualname" -> why it stays (public entry points whose keyword settings are their interface)
-ALLOWED = {
-    "src/zmpmpc/footsteps.py::FootstepPlan.__init__": "the plan's public constructor (9 keyword fields)",
-    "src/zmpmpc/footsteps.py::walk_forward": "public gait builder, keyword settings",
-    "src/zmpmpc/footsteps.py::walk_turning": "public gait builder, keyword settings",
-    "src/zmpmpc/formulations/common.py::mpc_input_from_plan": "public MPC input builder, keyword settings",
-    "src/zmpmpc/formulations/common.py::mpc_input_window": "the cached form of mpc_input_from_plan, same keywords",
-    "src/zmpmpc/formulations/f4_duration.py::solve_enumerated": "f4 (b)'s public entry, keyword settings",
-    "src/zmpmpc/formulations/f5_adjustment.py::f5_input": "f5's public input builder, keyword settings",
-    "src/zmpmpc/formulations/mpc.py::build_problem_cached": "build_problem's keywords plus the held maps",
-    "src/zmpmpc/formulations/mpc.py::first_zmp": "unpack's keywords plus the held maps",
-    "src/zmpmpc/qp/backends/gi_backend.py::solution_of": "the compiled kernel's outputs, one argument each",
-    "src/zmpmpc/qp/problem.py::Problem.unchecked": "the Problem's fields (P, q, G, h, A, b, lb, ub, name, meta)",
-    "formulations/mpc.py::solve_opti": "the package's build_problem keywords plus the Opti tolerance and reference",
-}
+#: "path::qualname" -> why it stays; empty: every function in scope is within the limits (the public entry points
+#: that took their settings as flat keywords take parameter objects: GaitTiming, InputSettings, EnumerationSettings,
+#: OptiSettings, ProblemParts, KernelRun; CHANGELOG.md, "Deprecated")
+ALLOWED: dict[str, str] = {}
 
 
 def scope() -> list[pathlib.Path]:
-    """The core modules (src/zmpmpc/*.py but the front, cli.py), adjusters/, formulations/, qp/, and the top-level
-    formulations/."""
+    """The core modules (src/zmpmpc/*.py but the front, cli.py), adjusters/, formulations/, qp/, validation/, and
+    the top-level formulations/."""
     files = [f for f in sorted(PKG.glob("*.py")) if f.name != "cli.py"]
-    for sub in ("adjusters", "formulations", "qp"):
+    for sub in ("adjusters", "formulations", "qp", "validation"):
         files += sorted((PKG / sub).rglob("*.py"))
     return files + sorted((ROOT / "formulations").glob("*.py"))
 

@@ -5,7 +5,7 @@ import pytest
 
 from zmpmpc.adjusters import get_adjuster
 from zmpmpc.adjusters.base import Adjustment, NoAdjustment
-from zmpmpc.footsteps import walk_forward, walk_sideways
+from zmpmpc.footsteps import GaitTiming, walk_forward, walk_sideways
 from zmpmpc.plants.lipm.adapter import LoopConfig, feedback_gains, run
 from zmpmpc.plants.lipm.plant import CoMShift, PlantConfig
 from zmpmpc.studies.scenarios import forward_walk
@@ -107,13 +107,13 @@ def test_deterministic_for_a_seed():
 
 def test_bad_input_is_rejected_clearly():
     with pytest.raises(ValueError, match="landing area"):
-        run(walk_forward(3, step_length=0.6, step_duration=1.2), "none")
+        run(walk_forward(3, step_length=0.6, timing=GaitTiming(step_duration=1.2)), "none")
     with pytest.raises(ValueError, match="out of range"):
-        run(walk_forward(3, step_duration=0.3), "none")
+        run(walk_forward(3, timing=GaitTiming(step_duration=0.3)), "none")
     with pytest.raises(ValueError, match="initial_com"):
         run(forward_walk(2), "none", initial_com=np.array([np.nan, 0.0]))
     with pytest.raises(ValueError, match="multiple of T"):
-        run(walk_forward(3, step_duration=0.805), "none")
+        run(walk_forward(3, timing=GaitTiming(step_duration=0.805)), "none")
     with pytest.raises(ValueError, match="gen_period"):
         LoopConfig.of(gen_period=0.015)
     with pytest.raises(ValueError, match="unknown adjuster"):

@@ -90,11 +90,12 @@ def test_window_input_equals_the_plan_copies():
     the same constrained samples, p_ref bitwise, s_step and g_time to 1e-13 m (rounding of
     coordinates ~1 m), and f4 (b)'s shifted table equal to the plan-copy timing_table."""
     from zmpmpc.formulations import f4_duration as f4
-    from zmpmpc.formulations.common import mpc_input_from_plan, mpc_input_window
+    from zmpmpc.formulations.common import InputSettings, mpc_input_from_plan, mpc_input_window
 
+    cfg = InputSettings(stride=5, nu_max=40, delay_following=True)
     for ctx in _window_cycles("f4"):
-        a = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40, delay_following=True)
-        b = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40)
+        a = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, cfg)
+        b = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, cfg)
         assert b is not None
         assert [s.i for s in a.supports] == [s.i for s in b.supports]
         assert [s.moves_with_step for s in a.supports] == [s.moves_with_step for s in b.supports]
@@ -112,12 +113,12 @@ def test_cached_problem_equals_the_rebuilt_one(duration):
     """build_problem_cached against build_problem on the same input: P, q, G, h to 1e-12 relative
     (the same rows in the same order; products associated differently), the constant too."""
     from zmpmpc.formulations import mpc
-    from zmpmpc.formulations.common import geometric_blocks, mpc_input_from_plan
+    from zmpmpc.formulations.common import InputSettings, geometric_blocks, mpc_input_from_plan
     from zmpmpc.landing import StepOffsetBox
 
     w, bl = mpc.MPCWeights(w_slack=1e4), geometric_blocks(160, 16)
     for ctx in _window_cycles("f4", 10):
-        inp = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, stride=5, nu_max=40)
+        inp = mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, 160, InputSettings(stride=5, nu_max=40))
         kw = dict(footstep=True, duration=duration, weights=w, blocks=bl, landing=StepOffsetBox(0.1, 0.05, 0.08, 0.0))
         A, B = mpc.build_problem(inp, ctx.gains, **kw), mpc.build_problem_cached(inp, ctx.gains, **kw)
         for x, y in ((A.P, B.P), (A.q, B.q), (A.G, B.G), (A.h, B.h), (A.lb, B.lb), (A.ub, B.ub)):

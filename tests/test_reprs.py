@@ -29,7 +29,7 @@ def test_trajectory_repr_is_short_with_shapes_and_end_values():
 
 
 def test_plan_repr_rounds_times():
-    plan = zmpmpc.walk_forward(4, step_duration=0.80001)
+    plan = zmpmpc.walk_forward(4, timing=zmpmpc.GaitTiming(step_duration=0.80001))
     r = repr(plan)
     assert "t_end=6.000," in r and "T_dl=0.100," in r  # 6.00005 -> 6.000: no 16-digit floats
 

@@ -297,6 +297,21 @@ def _project_segment(p: tuple[float, float], a, b) -> tuple[float, float, float]
     return qx, qy, (p[0] - qx) ** 2 + (p[1] - qy) ** 2
 
 
+def _set_derived(poly: "ConvexPolygon", v: list) -> None:
+    """The derived fields of a polygon of hull vertices ``v``: the half-planes n . p <= d with outward unit normals
+    (``_halfplanes``) and the vertices (``_verts``), as python floats for the 1 ms loop."""
+    hp = []
+    if len(v) >= 3:
+        for i in range(len(v)):
+            a, b = v[i], v[(i + 1) % len(v)]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            L = math.hypot(ex, ey)
+            nx, ny = ey / L, -ex / L
+            hp.append((nx, ny, nx * a[0] + ny * a[1]))
+    object.__setattr__(poly, "_halfplanes", tuple(hp))
+    object.__setattr__(poly, "_verts", tuple((float(a), float(b)) for a, b in v))
+
+
 @dataclass(frozen=True)
 class ConvexPolygon:
     """A convex polygon with containment, signed distance (> 0 outside) and projection.
@@ -319,20 +334,7 @@ class ConvexPolygon:
         v = np.array(v, dtype=float)  # own read-only copy: polygons are shared (online.controller caches them)
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
-        self._set_derived(v.tolist())
-
-    def _set_derived(self, v: list) -> None:
-        # half-planes n . p <= d with outward unit normals, as python floats for the 1 ms loop
-        hp = []
-        if len(v) >= 3:
-            for i in range(len(v)):
-                a, b = v[i], v[(i + 1) % len(v)]
-                ex, ey = b[0] - a[0], b[1] - a[1]
-                L = math.hypot(ex, ey)
-                nx, ny = ey / L, -ex / L
-                hp.append((nx, ny, nx * a[0] + ny * a[1]))
-        object.__setattr__(self, "_halfplanes", tuple(hp))
-        object.__setattr__(self, "_verts", tuple((float(a), float(b)) for a, b in v))
+        _set_derived(self, v.tolist())
 
     @classmethod
     def from_points_list(cls, points: list) -> "ConvexPolygon":
@@ -343,7 +345,7 @@ class ConvexPolygon:
         verts = np.array(v, dtype=float).reshape(-1, 2)
         verts.setflags(write=False)
         object.__setattr__(poly, "vertices", verts)
-        poly._set_derived(v)
+        _set_derived(poly, v)
         return poly
 
     @property

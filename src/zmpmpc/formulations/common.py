@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -195,28 +196,106 @@ class MPCInput:
     def H(self) -> int:
         return int(self.p_ref.shape[0]) - 1
 
+    def with_reference(self, p_ref: np.ndarray) -> "MPCInput":
+        """This input with the designed reference replaced by ``p_ref`` (H + 1, 2) (f4 (b)'s exact extended
+        references, :func:`zmpmpc.formulations.f4_duration.solve_enumerated`); a plain :class:`MPCInput` sharing
+        every other array (and ``meta``) with this one."""
+        p = np.asarray(p_ref, float)
+        if p.shape != (self.H + 1, 2):
+            raise ValueError(f"p_ref must have shape (H + 1, 2) = ({self.H + 1}, 2), got {p.shape}")
+        return MPCInput(q0=self.q0, u_prev=self.u_prev, p_ref=p, s_step=self.s_step, g_time=self.g_time,
+                        supports=self.supports, stance=self.stance, next_pose=self.next_pose, next_side=self.next_side,
+                        m=self.m, delta_x_next=self.delta_x_next, nu_max=self.nu_max, meta=self.meta)
 
-def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1, margin: float = 0.03,
-                        sole=None, nu_max: int = 40, constrain_dual_support: bool = False,
-                        shift_following: bool = True, delay_following: bool = False) -> MPCInput:
-    """Build an :class:`MPCInput` from a core ``FootstepPlan`` and ``CoMState`` at time t.
 
-    ``shift_following`` (default True, Eq. 15's assumption): s_step moves footsteps n+2, ... with
+@dataclass(frozen=True)
+class InputSettings:
+    """How the MPC input of a cycle is built (one parameter object for :func:`mpc_input_from_plan`,
+    :func:`mpc_input_window` and :func:`zmpmpc.formulations.f5_adjustment.f5_input`).
+
+    Attributes:
+        stride: every ``stride``-th horizon sample is constrained (an integer >= 1).
+        margin: the sole shrunk by ``margin`` [m] on every side is the support rectangle (0.03 m: Sec. VI's
+            permissible area; ``Sole.half_extents`` bounds it by the sole).
+        sole: the sole (:class:`zmpmpc.geometry.Sole`; None: the default HRP-2 sole).
+        nu_max: the largest admissible extension of step n [samples], an integer >= 0 (the plan and the
+            preview length N bound it further).
+        constrain_dual_support: constrain the samples of the dual support phases too (default: single support only).
+        shift_following: s_step moves footsteps n+2, ... with x_f^{n+1} (Eq. 15's assumption, default); False
+            moves x_f^{n+1} alone.
+        delay_following: g_time delays every later step by the extension (what extending a step on a robot
+            does); False (default) keeps t_{n+2} (Eq. 21's assumption).
+
+    ValueError naming the field, its value and the allowed range otherwise."""
+
+    stride: int = 1
+    margin: float = 0.03
+    sole: Any = None
+    nu_max: int = 40
+    constrain_dual_support: bool = False
+    shift_following: bool = True
+    delay_following: bool = False
+
+    def __post_init__(self) -> None:
+        from zmpmpc._validate import finite, integer_in
+
+        object.__setattr__(self, "stride", integer_in("InputSettings.stride", self.stride, 1))
+        finite("InputSettings.margin", self.margin)
+        object.__setattr__(self, "nu_max", integer_in("InputSettings.nu_max", self.nu_max, 0))
+        if self.sole is not None and not callable(getattr(self.sole, "half_extents", None)):
+            raise ValueError(f"InputSettings.sole must be a Sole or None, got {self.sole!r}")
+        for name in ("constrain_dual_support", "shift_following", "delay_following"):
+            object.__setattr__(self, name, bool(getattr(self, name)))
+
+    def half_extents(self) -> np.ndarray:
+        """(a, b): the half extents of the support rectangle, the sole shrunk by ``margin``."""
+        from zmpmpc.geometry import Sole
+
+        return (self.sole or Sole()).half_extents(self.margin)
+
+
+#: the 0.1 keywords of the input builders, in InputSettings' field order
+_INPUT_KEYWORDS = ("stride", "margin", "sole", "nu_max", "constrain_dual_support", "shift_following",
+                   "delay_following")
+
+
+def input_settings(fn: str, settings: InputSettings | None, legacy: dict[str, Any],
+                   names: tuple[str, ...] = _INPUT_KEYWORDS) -> InputSettings:
+    """``settings`` (default :class:`InputSettings`), or the deprecated flat keywords ``legacy`` of ``fn``'s 0.1 form
+    (``names``) as one (a DeprecationWarning, :mod:`zmpmpc._deprecated`)."""
+    if not legacy:
+        return InputSettings() if settings is None else settings
+    from zmpmpc._deprecated import legacy_arguments
+
+    old = legacy_arguments(fn, names, (), legacy, f"{fn}(..., settings=InputSettings(...))")
+    if settings is not None:
+        raise ValueError(f"{fn}: give settings= or the deprecated {', '.join(old)}, not both")
+    return InputSettings(**old)
+
+
+def mpc_input_from_plan(plan, state, t: float, gains, H: int, settings: InputSettings | None = None,
+                        **legacy: Any) -> MPCInput:
+    """Build an :class:`MPCInput` from a core ``FootstepPlan`` and ``CoMState`` at time t, over H samples, as
+    ``settings`` says (:class:`InputSettings`; default its defaults).
+
+    ``settings.shift_following`` (default True, Eq. 15's assumption): s_step moves footsteps n+2, ... with
     x_f^{n+1}; False moves x_f^{n+1} alone (the transfer into step n+2 then changes too).
-    ``delay_following`` (default False, Eq. 21's assumption): g_time keeps t_{n+2}; True delays
+    ``settings.delay_following`` (default False, Eq. 21's assumption): g_time keeps t_{n+2}; True delays
     every later step by the extension (what extending a step on a robot does).
 
     Constrained samples: every ``stride``-th sample i = stride, 2 stride, ... <= H that lies in a
     single-support phase, except, for footstep n+1, those closer than ``nu_max`` samples after the
     nominal transition (so the assignment stays right for any extension in [0, nu_max]).
     The support rectangle is the sole shrunk by ``margin`` (0.03 m: Sec. VI's permissible area).
-    """
-    from zmpmpc.footsteps import Sole
 
-    sole = sole or Sole()
+    The 0.1 form, the settings as flat keywords (``mpc_input_from_plan(plan, st, t, gains, H, stride=5,
+    nu_max=40)``), still works and warns (deprecated in 0.2).
+    """
+    cfg = input_settings("mpc_input_from_plan", settings, legacy)
+    stride, nu_max = cfg.stride, cfg.nu_max
+    constrain_dual_support, shift_following, delay_following = (cfg.constrain_dual_support, cfg.shift_following,
+                                                                cfg.delay_following)
     T = gains.T
-    if int(stride) != stride or stride < 1:
-        raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
     n = plan.step_index(t)
     if n + 1 >= plan.n_steps:
         raise ValueError(f"no next footstep after step {n} (plan has {plan.n_steps} steps)")
@@ -237,7 +316,7 @@ def mpc_input_from_plan(plan, state, t: float, gains, H: int, *, stride: int = 1
         g_time = ext.reference_zmp(times) - p_ref
     else:
         g_time = np.zeros_like(p_ref)
-    half = sole.half_extents(margin)
+    half = cfg.half_extents()
     supports: list[SupportRow] = []
     for i in range(stride, H + 1, stride):
         ti = times[i]
@@ -356,12 +435,12 @@ def closed_loop(gains, H: int):
 _STEP_EPS = 1e-9
 
 
-def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, margin: float = 0.03,
-                     sole=None, nu_max: int = 40) -> MPCInput | None:
-    """:func:`mpc_input_from_plan` with ``shift_following=True, delay_following=True`` from ONE
+def mpc_input_window(plan, state, t: float, gains, H: int, settings: InputSettings) -> MPCInput | None:
+    """:func:`mpc_input_from_plan` with ``settings`` (``shift_following`` and ``delay_following`` True,
+    ``constrain_dual_support`` False) from ONE
     evaluation of the designed reference, for a cycle inside the single support of step n before
     the transition ramp (the QP adjuster's window); None when that does not hold (or the plan has
-    a time-varying local ZMP, or T_dl = 0), and the caller uses :func:`mpc_input_from_plan`.
+    a time-varying local ZMP, or T_dl = 0, or other settings), and the caller uses :func:`mpc_input_from_plan`.
 
     With t_i = t + i T and r_i the ramp ratio of Eq. (14) into step n+1::
 
@@ -374,11 +453,11 @@ def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, m
     (extending step n by T with the later steps delayed is the reference shifted by one sample
     after t_{n+1} - T_dl/2, and the anchor of step n, = p_ref(t_0), before it). Equal to the plan
     copies of :func:`mpc_input_from_plan` up to rounding (a test compares them)."""
-    from zmpmpc.footsteps import Sole
-
     if plan.zmp_local_fn is not None or not plan.T_dl > 0:
         return None
-    sole = sole or Sole()
+    if settings.constrain_dual_support or not (settings.shift_following and settings.delay_following):
+        return None
+    stride = settings.stride
     T = gains.T
     ts = plan.step_start_times()
     n_steps = ts.shape[0] - 1
@@ -393,11 +472,11 @@ def mpc_input_window(plan, state, t: float, gains, H: int, *, stride: int = 1, m
     p_ref = plan.reference_zmp(times)
     s_step = np.minimum(np.maximum((times - (ts[n + 1] - half_dl)) / plan.T_dl, 0.0), 1.0)
     room = int(np.floor((plan.durations[n + 1] - plan.T_dl) / T + 1e-9))
-    nu_max = max(0, min(int(nu_max), room, gains.N))
+    nu_max = max(0, min(settings.nu_max, room, gains.N))
     g_time = np.zeros_like(p_ref)
     if nu_max >= 1:
         g_time[1:] = p_ref[:-1] - p_ref[1:]
-    half = sole.half_extents(margin)
+    half = settings.half_extents()
     i_all = np.arange(stride, H + 1, stride)
     ti = times[i_all]
     k = np.minimum(np.maximum(np.searchsorted(ts, ti + _STEP_EPS, side="right") - 1, 0), n_steps - 1)

@@ -25,7 +25,7 @@ assumes). Three treatments:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable
 
 import math
 from dataclasses import dataclass
@@ -108,12 +108,59 @@ class EnumeratedResult:
     solve_time_s: float       # sum of the backend times of the batch
 
 
-def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp",
-                     weights: MPCWeights = MPCWeights(), blocks=None,
-                     landing: StepOffsetBox = StepOffsetBox(), candidates=None, build=None) -> EnumeratedResult:
-    """(b): solve f3 with the exact reference for each integer nu (warm-started batch).
+@dataclass(frozen=True)
+class EnumerationSettings:
+    """How (b) builds the f3 QP of each candidate (one parameter object for :func:`solve_enumerated`).
+
+    Attributes:
+        weights: the cost weights (:class:`zmpmpc.formulations.mpc.MPCWeights`; ``w_nu`` also prices each
+            candidate's extension, 1/2 w_nu nu^2).
+        blocks: the move blocking of v (block lengths summing to H), None for none.
+        landing: the offset box of footstep n+1 (:class:`zmpmpc.landing.StepOffsetBox`).
+        build: the f3 builder, called as ``build(inp, gains, footstep=True, duration=False, weights=, blocks=,
+            landing=)`` (default :func:`zmpmpc.formulations.mpc.build_problem`; the QP adjuster passes its cached
+            one)."""
+
+    weights: MPCWeights = MPCWeights()
+    blocks: tuple[int, ...] | None = None
+    landing: StepOffsetBox = StepOffsetBox()
+    build: Callable[..., Problem] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.weights, MPCWeights):
+            raise ValueError(f"EnumerationSettings.weights must be an MPCWeights, got {self.weights!r}")
+        if self.blocks is not None:
+            object.__setattr__(self, "blocks", tuple(int(b) for b in self.blocks))
+            if any(b < 1 for b in self.blocks):
+                raise ValueError(f"EnumerationSettings.blocks must be positive block lengths, got {self.blocks!r}")
+        if not isinstance(self.landing, StepOffsetBox):
+            raise ValueError(f"EnumerationSettings.landing must be a StepOffsetBox, got {self.landing!r}")
+        if self.build is not None and not callable(self.build):
+            raise ValueError(f"EnumerationSettings.build must be callable or None, got {self.build!r}")
+
+
+def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osqp", *legacy: Any,
+                     settings: EnumerationSettings | None = None, candidates=None,
+                     **legacy_kw: Any) -> EnumeratedResult:
+    """(b): solve f3 with the exact reference for each integer nu (warm-started batch), each QP built as
+    ``settings`` says (:class:`EnumerationSettings`, default its defaults).
     ``candidates``: the nu of each row of ``table`` (default 0, 1, ..., len(table) - 1).
-    ``build``: the f3 builder (default ``mpc.build_problem``; the QP adjuster passes its cached one)."""
+
+    The 0.1 form, ``weights``, ``blocks``, ``landing`` and ``build`` as keywords or by position after ``solver``,
+    still works and warns (deprecated in 0.2)."""
+    if legacy or legacy_kw:
+        from zmpmpc._deprecated import legacy_arguments
+
+        old = legacy_arguments("solve_enumerated", ("weights", "blocks", "landing", "candidates", "build"), legacy,
+                               legacy_kw, "solve_enumerated(..., settings=EnumerationSettings(...))")
+        candidates = old.pop("candidates", candidates)
+        if old:
+            if settings is not None:
+                raise ValueError(f"solve_enumerated: give settings= or the deprecated {', '.join(old)}, not both")
+            settings = EnumerationSettings(**old)
+    cfg = EnumerationSettings() if settings is None else settings
+    weights, blocks, landing = cfg.weights, cfg.blocks, cfg.landing
+    build = cfg.build or mpc.build_problem
     from zmpmpc.qp import SolveError, solve_problem
     from zmpmpc.qp.backends.osqp_backend import OSQPWorkspace
     from zmpmpc.qp.solve import check
@@ -125,8 +172,8 @@ def solve_enumerated(inp: MPCInput, gains, table: np.ndarray, solver: str = "osq
     ws = None
     prev = None
     for j, nu in enumerate(cand):
-        pr = (build or mpc.build_problem)(inp, gains, footstep=True, duration=False, weights=weights, blocks=blocks,
-                                          landing=landing, p_ref_override=table[j])
+        pr = build(inp.with_reference(table[j]), gains, footstep=True, duration=False, weights=weights, blocks=blocks,
+                   landing=landing)
         if solver == "osqp":
             if ws is None:
                 ws = OSQPWorkspace(pr)

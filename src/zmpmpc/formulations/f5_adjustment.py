@@ -43,6 +43,7 @@ import numpy as np
 from zmpmpc.formulations import _reference
 from zmpmpc.geometry import rotation as rot
 from zmpmpc.formulations.base import Formulation, Posed, decision_to_adjustment, landing_area_of, landing_offsets
+from zmpmpc.formulations.common import InputSettings, input_settings
 from zmpmpc.landing import StepOffsetBox
 from zmpmpc.qp.problem import Problem
 
@@ -87,18 +88,22 @@ class F5Input:
         return int(len(self.betas) - 1)
 
 
-def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, margin: float = 0.03, sole=None,
-             nu_max: int = 40) -> F5Input:
-    """Build an F5Input with the core's alpha(m) (Eq. 19) and beta(m, nu) (Eq. 25)."""
-    from zmpmpc.footsteps import Sole
+def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, settings: InputSettings | None = None,
+             **legacy: Any) -> F5Input:
+    """Build an F5Input with the core's alpha(m) (Eq. 19) and beta(m, nu) (Eq. 25); from ``settings``
+    (:class:`zmpmpc.formulations.common.InputSettings`, default its defaults) the support rectangle (the sole
+    shrunk by ``margin``) and the largest extension ``nu_max`` (bounded by N - m).
+
+    The 0.1 form, ``margin``, ``sole`` and ``nu_max`` as keywords (``f5_input(..., m, nu_max=0)``), still works
+    and warns (deprecated in 0.2)."""
     from zmpmpc.sensitivity import alpha, beta
 
-    sole = sole or Sole()
+    cfg = input_settings("f5_input", settings, legacy, ("margin", "sole", "nu_max"))
     if not 1 <= int(m) <= gains.N:
         raise ValueError(f"m must be in [1, N = {gains.N}] for alpha(m), got {m}")
-    nu_max = int(max(0, min(nu_max, gains.N - m)))
+    nu_max = int(max(0, min(cfg.nu_max, gains.N - m)))
     betas = np.atleast_1d(beta(gains, int(m), np.arange(nu_max + 1)))
-    return F5Input(p0=np.asarray(p0, float), stance=np.asarray(stance, float), half=sole.half_extents(margin),
+    return F5Input(p0=np.asarray(p0, float), stance=np.asarray(stance, float), half=cfg.half_extents(),
                    alpha=alpha(gains, int(m)), betas=np.asarray(betas, float),
                    delta_x_next=np.asarray(next_pose, float)[:2] - np.asarray(stance, float)[:2],
                    next_side=next_side, m=int(m))
@@ -252,8 +257,8 @@ class F5Formulation(Formulation):
         stance, nxt = plan.footsteps[n], plan.footsteps[n + 1]
         if not self.cached:
             landing = self._landing(ctx)
-            inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m, margin=self.margin,
-                           sole=ctx.sole, nu_max=self.nu_max)
+            inp = f5_input(ctx.gains, ctx.p_gen_next, stance, nxt, plan.sides[n + 1], ctx.m,
+                           settings=InputSettings(margin=self.margin, sole=ctx.sole, nu_max=self.nu_max))
             return Posed(build_problem(inp, self.weights, landing, self.timing), inp)
         g = ctx.gains
         m = int(ctx.m)

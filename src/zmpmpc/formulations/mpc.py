@@ -271,15 +271,17 @@ class MPCFormulation(Formulation):
         return "f4" if self.duration else "f3"
 
     def _input(self, ctx) -> MPCInput:
-        from zmpmpc.formulations.common import mpc_input_from_plan, mpc_input_window
+        from zmpmpc.formulations.common import InputSettings, mpc_input_from_plan, mpc_input_window
 
-        kw = dict(stride=self.stride, margin=self.margin, sole=ctx.sole, nu_max=self.nu_max)
+        cfg: InputSettings | None = self.__dict__.get("_input_settings")
+        if cfg is None or cfg.sole is not ctx.sole:  # held while the cycle's sole stays the same object
+            cfg = self._input_settings = InputSettings(stride=self.stride, margin=self.margin, sole=ctx.sole,
+                                                       nu_max=self.nu_max, delay_following=self.delay_following)
         if self.cached and self.delay_following:
-            inp = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, **kw)
+            inp = mpc_input_window(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, cfg)
             if inp is not None:
                 return inp
-        return mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon,
-                                   delay_following=self.delay_following, **kw)
+        return mpc_input_from_plan(ctx.plan, ctx.state, ctx.t, ctx.gains, self.horizon, cfg)
 
     def _landing(self, ctx) -> StepOffsetBox:
         plan, n = ctx.plan, ctx.step
@@ -289,7 +291,7 @@ class MPCFormulation(Formulation):
     def _phase_cache(self, gains) -> tuple["CondensedMaps", mpc_phase.PhaseCache]:
         """The condensed maps and the process-wide phase cache of these settings (``mpc_phase.shared_cache``)."""
         cm = self._maps(gains)
-        if self.phases is None or getattr(self.phases, "_cm", None) is not cm:
+        if self.phases is None or self.phases.cm is not cm:
             self.phases = mpc_phase.shared_cache(cm, (self.horizon, self.stride, float(self.margin), int(self.nu_max),
                                             self.weights, self.duration))
             self._phase_settings = mpc_phase.PhaseSettings(H=self.horizon, stride=self.stride, margin=self.margin,
@@ -490,12 +492,12 @@ class MPCFormulation(Formulation):
 
             def build(*a, **kw):
                 return build_problem_cached(*a, maps=maps, **kw)
-        er = f4.solve_enumerated(inp, ctx.gains, table, solver=solver, weights=self.weights, blocks=self.blocks,
-                                 landing=landing, candidates=cand, build=build)
+        er = f4.solve_enumerated(inp, ctx.gains, table, solver, candidates=cand,
+                                 settings=f4.EnumerationSettings(self.weights, self.blocks, landing, build))
         j = cand.index(er.nu)
         if self.cached:
-            d, _, p1 = first_zmp(er.x, inp, ctx.gains, footstep=True, duration=False, weights=self.weights,
-                                 blocks=self.blocks, p_ref_override=table[j], maps=self._maps(ctx.gains))
+            d, _, p1 = first_zmp(er.x, inp.with_reference(table[j]), ctx.gains, footstep=True, duration=False,
+                                 weights=self.weights, blocks=self.blocks, maps=self._maps(ctx.gains))
             return d, er.nu, p1, er.solutions[j], er.solve_time_s, cand
         u = unpack(er.x, inp, ctx.gains, footstep=True, duration=False, weights=self.weights, blocks=self.blocks,
                    p_ref_override=table[j])
@@ -558,19 +560,20 @@ def condensed_maps(gains, H: int, blocks: tuple[int, ...] | None, w_du: float) -
 
 def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
                          blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
-                         p_ref_override: np.ndarray | None = None, maps: CondensedMaps | None = None) -> Problem:
+                         maps: CondensedMaps | None = None) -> Problem:
     """The QP of :func:`build_problem` (same variables, rows and order; equal up to rounding) from
     the cached :class:`CondensedMaps`: the cost by (H+1)-vector products, the ZMP rows
     -half <= R_f^T (p(i) - c_f - [moves] d) <= half + s vectorised over the constrained samples.
     The result is an unchecked :class:`Problem` (its parts were validated when the maps were built).
-    ``maps``: the :func:`condensed_maps` of (gains, H, blocks, w_du) if the caller holds them."""
+    ``maps``: the :func:`condensed_maps` of (gains, H, blocks, w_du) if the caller holds them. Another
+    reference than ``inp.p_ref`` (``build_problem``'s ``p_ref_override``): ``inp.with_reference(p_ref)``."""
     H = inp.H
     cm = maps if maps is not None else condensed_maps(gains, H, blocks, weights.w_du)
     nb = cm.nb
     soft = weights.w_slack is not None
     L = Layout(nb, footstep, duration, soft)
     n = L.n
-    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
+    p_ref = inp.p_ref
     z = _z0(inp)
     s_step, g_time = inp.s_step, inp.g_time
     P = np.zeros((n, n))
@@ -655,17 +658,16 @@ def build_problem_cached(inp: MPCInput, gains, *, footstep: bool, duration: bool
 
 
 def first_zmp(x: np.ndarray, inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights,
-              blocks: tuple[int, ...] | None = None, p_ref_override: np.ndarray | None = None,
-              maps: CondensedMaps | None = None):
+              blocks: tuple[int, ...] | None = None, maps: CondensedMaps | None = None):
     """(d, nu, p(k_s+1)) of a solution x: :func:`unpack` restricted to what a decision needs,
-    p(1) = Pz[0] z0 + Pr[0] (p_ref + s d + g nu) + PvE[0] W (Eq. 9 with the optimised u(k_s))."""
+    p(1) = Pz[0] z0 + Pr[0] (p_ref + s d + g nu) + PvE[0] W (Eq. 9 with the optimised u(k_s)). Another
+    reference than ``inp.p_ref`` (``unpack``'s ``p_ref_override``): ``inp.with_reference(p_ref)``."""
     cm = maps if maps is not None else condensed_maps(gains, inp.H, blocks, weights.w_du)
     nb = cm.nb
     L = Layout(nb, footstep, duration, weights.w_slack is not None)
     d = x[L.i_d:L.i_d + 2].copy() if footstep else np.zeros(2)
     nu = float(x[L.i_nu]) if duration else 0.0
-    p_ref = inp.p_ref if p_ref_override is None else np.asarray(p_ref_override, float)
-    ref = p_ref + np.outer(inp.s_step, d) + nu * inp.g_time
+    ref = inp.p_ref + np.outer(inp.s_step, d) + nu * inp.g_time
     p1 = cm.Pz[0] @ _z0(inp) + cm.Pr[0] @ ref + cm.PvE[0] @ x[:2 * nb].reshape(2, nb).T
     return d, nu, p1
 

@@ -147,6 +147,15 @@ class ActiveSetMPC:
         self.last_iterations = 0
         self.fallbacks = 0  # solves handed to quadprog (the loop reached max_iter)
 
+    def dual_blocks(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(PvE (H, hk), K_pp = PvE B^-1 PvE' (H, H), [B^-1; PvE B^-1] (hk + H, hk)): the condensed-map blocks of
+        the dual-space loop (module docstring, "Rows of the condensed maps"), computed once at construction.
+        RuntimeError if this workspace has none (its P_vv is not blockdiag(B, B) over the token's PvE)."""
+        if self._Kpp is None or self._BM is None:
+            raise RuntimeError("this ActiveSetMPC has no dual-space blocks (P_vv is not blockdiag(B, B) over the "
+                               "block token's PvE)")
+        return self._PvE, self._Kpp, self._BM
+
     def reset(self) -> None:
         """Forget the previous active set (the next solve starts from the unconstrained optimum)."""
         self._active = []
@@ -557,8 +566,7 @@ class _DualSystem:
         k, n = ws.k, ws.n
         hk = k // 2
         nbd = n - k
-        PvE, Kpp, BM = ws._PvE, ws._Kpp, ws._BM
-        assert Kpp is not None and BM is not None
+        PvE, Kpp, BM = ws.dual_blocks()
         self.H = PvE.shape[0]
         idx, Es = zr
         nz = idx.shape[0]

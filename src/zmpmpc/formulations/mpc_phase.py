@@ -487,14 +487,15 @@ class PhaseCache:
     def __deepcopy__(self, memo: dict) -> "PhaseCache":
         return self
 
-    def __init__(self, max_bytes: int = 128 * 2**20) -> None:
+    def __init__(self, max_bytes: int = 128 * 2**20, cm: object = None) -> None:
         self.max_bytes = int(max_bytes)
         self.maps: dict = {}
         self.bytes = 0
         self.hits = self.misses = 0
         #: the plans prepared into this cache (MPCFormulation.prepare's marks: fingerprint, sole, cycles)
         self.prepared: set = set()
-        self._cm: object = None  # the condensed maps these phases are products of (shared_cache)
+        #: the condensed maps these phases are products of (:func:`shared_cache`; None: not tied to any)
+        self.cm: object = cm
 
     def get(self, key, build):
         pm = self.maps.get(key)
@@ -523,11 +524,10 @@ def shared_cache(cm, settings: tuple) -> PhaseCache:
     stride, margin, nu_max, weights, flags)."""
     key = (id(cm), settings)
     c = _SHARED.get(key)
-    if c is None or getattr(c, "_cm", None) is not cm:
+    if c is None or c.cm is not cm:
         if len(_SHARED) > 16:
             _SHARED.clear()
-        c = _SHARED[key] = PhaseCache()
-        c._cm = cm
+        c = _SHARED[key] = PhaseCache(cm=cm)
     return c
 
 
@@ -727,8 +727,9 @@ def solve_phase(cache: PhaseCache, cm, ctx, settings: PhaseSettings, area, name:
                                                 soft=pm.L.soft, P_vv_token=pm.cm, zmp_rows=pm.zmp_rows,
                                                 t_index=int(round(ctx.t / ctx.gains.T))))
     boxed = pm.lb is not None or pm.ub is not None
-    sol = gi_backend.solution_of(rc, buf.x.copy(), buf.z.copy(), None, buf.z_box.copy() if boxed else None,
-                                 buf.res.tolist(), buf.io.tolist(), dt, PRIMAL_TOL, DUAL_TOL)
+    run = gi_backend.KernelRun(rc, buf.x.copy(), buf.z.copy(), None, buf.z_box.copy() if boxed else None,
+                               buf.res.tolist(), buf.io.tolist(), dt)
+    sol = gi_backend.solution_of(run, PRIMAL_TOL, DUAL_TOL)
     if rc != 0:
         return pr, _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy()), sol
     inp = _phase_input(pm, ctx, A, n, side, H, stride, buf.out.copy(),

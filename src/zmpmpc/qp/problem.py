@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, overload
+from typing import TYPE_CHECKING, Any, TypedDict, overload
 
 import numpy as np
 import scipy.sparse as sp
@@ -22,6 +22,7 @@ from zmpmpc.qp.exceptions import ProblemError
 
 if TYPE_CHECKING:  # pragma: no cover
     from numpy.typing import ArrayLike
+    from typing_extensions import Unpack
 
 Matrix = Any  # np.ndarray | scipy.sparse matrix
 
@@ -76,6 +77,22 @@ def _finite(name: str, M: Matrix | None, allow_inf: int = 0) -> None:
 def _short(v: Any) -> str:
     """A scalar for a repr: floats to 4 significant digits."""
     return f"{v:.4g}" if isinstance(v, (float, np.floating)) else repr(v)
+
+
+class ProblemParts(TypedDict, total=False):
+    """The fields of a :class:`Problem` besides P and q, as :meth:`Problem.unchecked` takes them by keyword."""
+
+    G: Matrix | None
+    h: np.ndarray | None
+    A: Matrix | None
+    b: np.ndarray | None
+    lb: np.ndarray | None
+    ub: np.ndarray | None
+    name: str
+    meta: dict[str, Any] | None
+
+
+_PARTS = frozenset(ProblemParts.__annotations__)
 
 
 @dataclass(repr=False)
@@ -154,16 +171,20 @@ class Problem:
             raise ProblemError(f"lb must be <= ub elementwise (index {i}: {self.lb[i]} > {self.ub[i]})")
 
     @classmethod
-    def unchecked(cls, P: np.ndarray, q: np.ndarray, G: np.ndarray | None = None, h: np.ndarray | None = None,
-                  A: np.ndarray | None = None, b: np.ndarray | None = None, lb: np.ndarray | None = None,
-                  ub: np.ndarray | None = None, name: str = "", meta: dict[str, Any] | None = None) -> "Problem":
+    def unchecked(cls, P: np.ndarray, q: np.ndarray, **parts: Unpack[ProblemParts]) -> "Problem":
         """A Problem from arrays already in canonical form (dense float arrays of consistent sizes,
         P symmetric, vectors 1-D), without the checks of the constructor. For builders that update
         cached, once-validated data every control cycle (the checks cost more than the solve there);
-        everyone else uses ``Problem(...)``."""
+        everyone else uses ``Problem(...)``. The other fields by keyword (:class:`ProblemParts`: G, h, A, b, lb,
+        ub default None, name "", meta {}); any other keyword is a TypeError."""
+        if not parts.keys() <= _PARTS:
+            raise TypeError(f"Problem.unchecked() got unexpected keyword arguments {sorted(parts.keys() - _PARTS)} "
+                            f"(the fields are P, q, {', '.join(sorted(_PARTS))})")
         obj = cls.__new__(cls)
-        obj.P, obj.q, obj.G, obj.h, obj.A, obj.b, obj.lb, obj.ub = P, q, G, h, A, b, lb, ub
-        obj.name, obj.meta = name, {} if meta is None else meta
+        obj.P, obj.q, obj.G, obj.h = P, q, parts.get("G"), parts.get("h")
+        obj.A, obj.b, obj.lb, obj.ub = parts.get("A"), parts.get("b"), parts.get("lb"), parts.get("ub")
+        meta = parts.get("meta")
+        obj.name, obj.meta = parts.get("name", ""), {} if meta is None else meta
         return obj
 
     # ---------------------------------------------------------------- sizes

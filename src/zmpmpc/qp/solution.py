@@ -8,7 +8,7 @@ iterate (or None) for diagnosis only. Callers must test ``found`` (or call
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -69,6 +69,11 @@ class Solution:
     @duality_gap.setter
     def duality_gap(self, value: float) -> None:
         self._gap = value
+
+    def defer_duality_gap(self, compute: Callable[[], float]) -> None:
+        """Compute the duality gap with ``compute()`` on the first read of :attr:`duality_gap` (a diagnostic, not part
+        of the ``found`` test: :func:`zmpmpc.qp.solve.check` defers it)."""
+        self._gap = compute
 
     def __getstate__(self) -> dict:
         _ = self.duality_gap  # a pickled Solution carries the number, not the deferred function

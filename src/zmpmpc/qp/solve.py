@@ -139,7 +139,7 @@ def check(problem: Problem, raw: BackendResult, solver: str, primal_tol: float =
                 g += float(lb[fl] @ zn[fl] + ub[fu] @ zp[fu])
             return abs(g)
 
-        sol._gap = gap  # Solution.duality_gap calls it on first access
+        sol.defer_duality_gap(gap)  # Solution.duality_gap calls it on first access
         sol.dual_residual = float(np.abs(r).max())
         scale = max(1.0, float(np.abs(np.concatenate(scaled)).max()))
         rel_dual = sol.dual_residual / scale

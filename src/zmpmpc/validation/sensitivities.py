@@ -74,6 +74,7 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
     (optional) is called after each (m, delta) cell."""
     from zmpmpc.landing import StepOffsetBox
     from zmpmpc.formulations import f5_adjustment as f5
+    from zmpmpc.formulations.common import InputSettings
     from zmpmpc.qp import solve_problem
     from zmpmpc.sensitivity import extension_for, footstep_change
 
@@ -85,12 +86,12 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
     half = None
     rows_a, rows_b = [], []
     for m in ms:
-        inp0 = f5.f5_input(gains, stance[:2], stance, nxt, "left", m, nu_max=gains.N - m)
+        inp0 = f5.f5_input(gains, stance[:2], stance, nxt, "left", m, settings=InputSettings(nu_max=gains.N - m))
         half = inp0.half
         for dl in deltas:
             # alpha case: p0 beyond the front edge (local +x), duration off
             p0 = stance[:2] + np.array([half[0] + dl, 0.0])
-            ia = f5.f5_input(gains, p0, stance, nxt, "left", m, nu_max=0)
+            ia = f5.f5_input(gains, p0, stance, nxt, "left", m, settings=InputSettings(nu_max=0))
             sa = solve_problem(f5.build_problem(ia, landing=wide), solver)
             d_an = footstep_change(gains, m, np.array([-dl, 0.0]))
             assert isinstance(d_an, np.ndarray)  # an array dp_desired gives an array
@@ -102,7 +103,7 @@ def qp_sweep(gains, solver: str = "qpsolvers:daqp", ms=(20, 40, 60, 80, 100, 130
                                rel_err=float(abs(d_qp[0] - d_an[0]) / abs(d_an[0])) if sa.found else float("nan")))
             # beta case: p0 beyond l_o (local -y, away from the next step), footstep frozen
             p0 = stance[:2] + np.array([0.0, -(half[1] + dl)])
-            ib = f5.f5_input(gains, p0, stance, nxt, "left", m, nu_max=gains.N - m)
+            ib = f5.f5_input(gains, p0, stance, nxt, "left", m, settings=InputSettings(nu_max=gains.N - m))
             beta_des = dl / ib.delta_x_next[1]
             feasible = beta_des <= ib.betas[-1]
             out = dict(m=m, delta=float(dl), beta_des=float(beta_des), feasible_analytic=bool(feasible))
@@ -213,7 +214,7 @@ def _mpc_case(gains, m: int, setting: str, H: int = 160, nu_max: int = 40):
     """(plan, n, t_s, MPCInput, maps) for a generation m samples before the end of the probe
     step (``zmpmpc.finite_differences.probe_plan`` with 0.8 s steps), CoM at rest over the stance
     foot (the problem is linear: the state only places p0)."""
-    from zmpmpc.formulations.common import closed_loop, mpc_input_from_plan
+    from zmpmpc.formulations.common import InputSettings, closed_loop, mpc_input_from_plan
     from zmpmpc.finite_differences import PROBE_STEP, probe_plan
     from zmpmpc.generator import CoMState
 
@@ -227,8 +228,9 @@ def _mpc_case(gains, m: int, setting: str, H: int = 160, nu_max: int = 40):
     n = PROBE_STEP
     t = float(plan.step_start_times()[n + 1] - int(m) * gains.T)
     st = CoMState.at_rest(plan.footsteps[n, :2])
-    inp = mpc_input_from_plan(plan, st, t, gains, H, stride=5, nu_max=nu_max,
-                              shift_following=cfg["shift_following"], delay_following=cfg["delay_following"])
+    inp = mpc_input_from_plan(plan, st, t, gains, H, InputSettings(stride=5, nu_max=nu_max,
+                                                                   shift_following=cfg["shift_following"],
+                                                                   delay_following=cfg["delay_following"]))
     return plan, n, t, inp, closed_loop(gains, H)
 
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -75,9 +75,25 @@ def available() -> list[str]:
     return ["gi"] if _gi_kernel.load() is not None else []
 
 
-def _run(problem: Problem, tol: float, max_iter: int):
-    """(rc, x, z, y, z_box, res, io, dt) of one kernel call on ``problem`` (copied into the held buffers of its
-    size; the outputs are copies)."""
+class KernelRun(NamedTuple):
+    """The outputs of one kernel call: the status code ``rc`` (:data:`STATUS`), the primal ``x`` (n,), the
+    multipliers of G (``z``, (m,) or None), of A (``y``, (me,) or None) and of the bounds (``z_box``, (n,) or None),
+    ``res`` = [objective, primal residual, dual residual, dual scale, duality gap], ``io`` = [iterations, active
+    rows] and the call's wall time ``dt`` [s]."""
+
+    rc: int
+    x: np.ndarray | None
+    z: np.ndarray | None
+    y: np.ndarray | None
+    z_box: np.ndarray | None
+    res: list[float]
+    io: list[int]
+    dt: float
+
+
+def _run(problem: Problem, tol: float, max_iter: int) -> KernelRun:
+    """The :class:`KernelRun` of one kernel call on ``problem`` (copied into the held buffers of its size; the
+    outputs are copies)."""
     from zmpmpc.qp import _gi_kernel
 
     P, G, A = problem.P, problem.G, problem.A
@@ -112,8 +128,8 @@ def _run(problem: Problem, tol: float, max_iter: int):
     t0 = time.perf_counter()
     rc = ws.fn(n, m, me, ws.addr_ptr, float(tol), int(max_iter))
     dt = time.perf_counter() - t0
-    return (rc, ws.x.copy(), ws.z.copy() if m else None, ws.y.copy() if me else None,
-            ws.z_box.copy() if key[3] or key[4] else None, ws.res.tolist(), ws.io.tolist(), dt)
+    return KernelRun(rc, ws.x.copy(), ws.z.copy() if m else None, ws.y.copy() if me else None,
+                     ws.z_box.copy() if key[3] or key[4] else None, ws.res.tolist(), ws.io.tolist(), dt)
 
 
 def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TOL, max_iter: int = MAX_ITER,
@@ -131,11 +147,10 @@ def solve(problem: Problem, warm_start: WarmStart | None = None, tol: float = TO
                          iterations=io[0])
 
 
-def solution_of(rc: int, x: np.ndarray | None, z: np.ndarray | None, y: np.ndarray | None, z_box: np.ndarray | None,
-                res: list[float], io: list[int], dt: float, primal_tol: float, dual_tol: float) -> Solution:
-    """The :class:`Solution` of a kernel call (status ``rc``; ``res`` = [objective, primal residual, dual residual,
-    dual scale, duality gap], ``io`` = [iterations, active rows]) with :func:`zmpmpc.qp.solve.check`'s ``found``
-    test: solved, primal residual <= ``primal_tol`` and relative dual residual <= ``dual_tol``."""
+def solution_of(run: KernelRun, primal_tol: float, dual_tol: float) -> Solution:
+    """The :class:`Solution` of a kernel call ``run`` (:class:`KernelRun`) with :func:`zmpmpc.qp.solve.check`'s
+    ``found`` test: solved, primal residual <= ``primal_tol`` and relative dual residual <= ``dual_tol``."""
+    rc, x, z, y, z_box, res, io, dt = run
     status, text = STATUS[rc]
     if rc != 0:
         return Solution(solver="gi", status=status, found=False, x=None, solve_time_s=dt, iterations=int(io[0]),
@@ -158,6 +173,5 @@ def solve_checked(problem: Problem, primal_tol: float | None = None, dual_tol: f
 
     if settings:
         raise ValueError(f"solver 'gi' takes the settings tol and max_iter only, got {sorted(settings)}")
-    rc, x, z, y, z_box, res, io, dt = _run(problem, tol, max_iter)
-    return solution_of(rc, x, z, y, z_box, res, io, dt, PRIMAL_TOL if primal_tol is None else primal_tol,
+    return solution_of(_run(problem, tol, max_iter), PRIMAL_TOL if primal_tol is None else primal_tol,
                        DUAL_TOL if dual_tol is None else dual_tol)
