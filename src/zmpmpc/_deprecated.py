@@ -22,15 +22,19 @@ def _in_package(module: str) -> bool:
     return module == "zmpmpc" or module.startswith("zmpmpc.")
 
 
-def warn(message: str) -> None:
+def warn(message: str, home: str | None = None) -> None:
     """One :class:`DeprecationWarning` with ``message``, attributed to the first frame outside this module and
-    the module of the function that called in; nothing when that frame is in the ``zmpmpc`` package."""
+    ``home``, the module of the deprecated function (default: the module that called in; a helper in another
+    module names it); nothing when that frame is in the ``zmpmpc`` package."""
     frame = inspect.currentframe()
     here = __name__
     level = 1
     while frame is not None and frame.f_globals.get("__name__") == here:
         frame, level = frame.f_back, level + 1
-    home = None if frame is None else frame.f_globals.get("__name__")
+    if home is None:
+        home = None if frame is None else frame.f_globals.get("__name__")
+    while frame is not None and frame.f_globals.get("__name__") != home:  # a helper between: to the function
+        frame, level = frame.f_back, level + 1
     while frame is not None and frame.f_globals.get("__name__") == home:
         frame, level = frame.f_back, level + 1
     caller = "" if frame is None else str(frame.f_globals.get("__name__", ""))
@@ -41,12 +45,13 @@ def warn(message: str) -> None:
 
 
 def legacy_arguments(fn: str, names: tuple[str, ...], args: tuple[Any, ...], kwargs: dict[str, Any],
-                     instead: str) -> dict[str, Any]:
+                     instead: str, home: str | None = None) -> dict[str, Any]:
     """The deprecated arguments of a call to ``fn``: ``args`` by position in the order ``names`` (the old
     signature's parameters after the ones the new signature keeps), ``kwargs`` by name (each in ``names``).
 
     Raises TypeError as Python does for too many positional arguments, an unexpected keyword, or a name given
-    both ways. Warns once (:func:`warn`) naming what was given and ``instead``, the new form, when anything was.
+    both ways. Warns once (:func:`warn`; ``home``: the module of ``fn`` when a helper elsewhere calls in) naming
+    what was given and ``instead``, the new form, when anything was.
     """
     if len(args) > len(names):
         raise TypeError(f"{fn}() takes at most {len(names)} deprecated positional arguments after the current "
@@ -60,5 +65,5 @@ def legacy_arguments(fn: str, names: tuple[str, ...], args: tuple[Any, ...], kwa
         got[k] = v
     if got:
         warn(f"{fn}({', '.join(f'{k}=...' for k in got)}) is deprecated (zmpmpc 0.2; the old form goes in 0.3): "
-             f"use {instead}")
+             f"use {instead}", home)
     return got

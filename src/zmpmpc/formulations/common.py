@@ -260,14 +260,15 @@ _INPUT_KEYWORDS = ("stride", "margin", "sole", "nu_max", "constrain_dual_support
 
 
 def input_settings(fn: str, settings: InputSettings | None, legacy: dict[str, Any],
-                   names: tuple[str, ...] = _INPUT_KEYWORDS) -> InputSettings:
+                   names: tuple[str, ...] = _INPUT_KEYWORDS, home: str = __name__) -> InputSettings:
     """``settings`` (default :class:`InputSettings`), or the deprecated flat keywords ``legacy`` of ``fn``'s 0.1 form
-    (``names``) as one (a DeprecationWarning, :mod:`zmpmpc._deprecated`)."""
+    (``names``) as one (a DeprecationWarning to the caller of ``fn``, defined in the module ``home``;
+    :mod:`zmpmpc._deprecated`)."""
     if not legacy:
         return InputSettings() if settings is None else settings
     from zmpmpc._deprecated import legacy_arguments
 
-    old = legacy_arguments(fn, names, (), legacy, f"{fn}(..., settings=InputSettings(...))")
+    old = legacy_arguments(fn, names, (), legacy, f"{fn}(..., settings=InputSettings(...))", home)
     if settings is not None:
         raise ValueError(f"{fn}: give settings= or the deprecated {', '.join(old)}, not both")
     return InputSettings(**old)

@@ -98,7 +98,7 @@ def f5_input(gains, p0, stance, next_pose, next_side: str, m: int, *, settings: 
     and warns (deprecated in 0.2)."""
     from zmpmpc.sensitivity import alpha, beta
 
-    cfg = input_settings("f5_input", settings, legacy, ("margin", "sole", "nu_max"))
+    cfg = input_settings("f5_input", settings, legacy, ("margin", "sole", "nu_max"), __name__)
     if not 1 <= int(m) <= gains.N:
         raise ValueError(f"m must be in [1, N = {gains.N}] for alpha(m), got {m}")
     nu_max = int(max(0, min(cfg.nu_max, gains.N - m)))
