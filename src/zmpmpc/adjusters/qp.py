@@ -107,7 +107,7 @@ class QPSettings:
             the permissible area (the sole shrunk by ``analytic_settings.margin``), as the first
             test of Fig. 9 does (default True). Without it the MPC (f3/f4) re-decides the step
             and the timing every window cycle, also on an undisturbed walk.
-        delay_following: f4's model of the extension (``mpc_input_from_plan(delay_following)``
+        delay_following: f4's model of the extension (``InputSettings.delay_following`` of ``mpc_input_from_plan``
             and the enumerated table): True (default) delays every later step by nu, which is
             what the online loop's plan edit (``FootstepPlan.extend_step``) does; False keeps
             t_{n+2} (Eq. 21's assumption, T_{n+1} shrinks).
