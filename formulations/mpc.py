@@ -88,6 +88,21 @@ class OptiSettings:
             raise ValueError(f"OptiSettings.ref_builder must be callable or None, got {self.ref_builder!r}")
 
 
+def _legacy_opti(inp: MPCInput, settings: OptiSettings, legacy: dict[str, Any]) -> tuple[MPCInput, OptiSettings]:
+    """:func:`solve_opti`'s 0.1 keywords (``p_ref_override``, ``tol``, ``ref_builder``) as its input and settings
+    (a DeprecationWarning, :mod:`zmpmpc._deprecated`)."""
+    from zmpmpc._deprecated import legacy_arguments
+
+    old = legacy_arguments("solve_opti", ("p_ref_override", "tol", "ref_builder"), (), legacy,
+                           "solve_opti(inp.with_reference(p_ref), ..., settings=OptiSettings(tol=, ref_builder=))")
+    p_over = old.pop("p_ref_override", None)
+    if p_over is not None:
+        inp = inp.with_reference(p_over)
+    if old:
+        settings = OptiSettings(**{"tol": settings.tol, "ref_builder": settings.ref_builder, **old})
+    return inp, settings
+
+
 def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights: MPCWeights = MPCWeights(),
                blocks: tuple[int, ...] | None = None, landing: StepOffsetBox = StepOffsetBox(),
                settings: OptiSettings = OptiSettings(), **legacy: Any) -> dict:
@@ -100,15 +115,7 @@ def solve_opti(inp: MPCInput, gains, *, footstep: bool, duration: bool, weights:
 
     The 0.1 keywords ``p_ref_override``, ``tol`` and ``ref_builder`` still work and warn (deprecated in 0.2)."""
     if legacy:
-        from zmpmpc._deprecated import legacy_arguments
-
-        old = legacy_arguments("solve_opti", ("p_ref_override", "tol", "ref_builder"), (), legacy,
-                               "solve_opti(inp.with_reference(p_ref), ..., settings=OptiSettings(tol=, ref_builder=))")
-        p_over = old.pop("p_ref_override", None)
-        if p_over is not None:
-            inp = inp.with_reference(p_over)
-        if old:
-            settings = OptiSettings(**{"tol": settings.tol, "ref_builder": settings.ref_builder, **old})
+        inp, settings = _legacy_opti(inp, settings, legacy)
     tol, ref_builder = settings.tol, settings.ref_builder
     import casadi as ca
 
