@@ -1,18 +1,29 @@
 """Subcommands of the ``zmpmpc`` command line, one module each (see :mod:`zmpmpc.cli`).
 
 Shared helpers: :func:`check_out_dir` / :func:`check_out_file` (is ``--out`` writable, checked by
-:func:`zmpmpc.cli.main` before any command computes) and :class:`LazyChoices` (argparse choices
-whose list needs a heavy import, made only when the list is shown or checked).
+:func:`zmpmpc.cli.main` before any command computes), :class:`LazyChoices` (argparse choices
+whose list needs a heavy import, made only when the list is shown or checked) and
+:class:`Subcommands` (what a command's ``register(subparsers)`` uses of argparse's subparsers).
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import tempfile
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator
+from typing import Any, Callable, Iterable, Iterator, Protocol
 
 import numpy as np
+
+
+class Subcommands(Protocol):
+    """What a command's ``register(subparsers)`` needs of the object ``ArgumentParser.add_subparsers()``
+    returns: ``add_parser(name, **kwargs)``, which makes the command's parser (of the class
+    :class:`zmpmpc.cli.Parser`) and returns it. Typed as a protocol so that the commands do not name
+    argparse's private action class."""
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser: ...
 
 
 def rounded(obj: Any, digits: int = 6) -> Any:

@@ -18,15 +18,16 @@ CONFIG_HELP = ("a TOML configuration ([walk] WalkConfig fields, nested tables fo
                "[adjuster] name, [scenario]); the run writes its own beside its results")
 
 
-#: each command's option defaults (``prog`` -> dest -> default), recorded by :func:`add_config_option`
-_DEFAULTS: dict[str, dict[str, Any]] = {}
+#: each command's parser (``prog`` -> parser), recorded by :func:`add_config_option`: its options'
+#: defaults (``ArgumentParser.get_default``) tell :func:`apply_scenario` what the command line left alone
+_PARSERS: dict[str, argparse.ArgumentParser] = {}
 
 
 def add_config_option(p: argparse.ArgumentParser, help: str = CONFIG_HELP) -> None:
-    """Add ``--config FILE`` (call it after the command's other options: their defaults are recorded
-    so that :func:`apply_scenario` knows which options the command line left at their defaults)."""
+    """Add ``--config FILE`` and record the command's parser, so that :func:`apply_scenario` knows
+    which options the command line left at their defaults."""
     p.add_argument("--config", default=None, metavar="FILE", help=help)
-    _DEFAULTS[p.prog.split()[-1]] = {a.dest: a.default for a in p._actions}
+    _PARSERS[p.prog.split()[-1]] = p
 
 
 def apply_scenario(args: argparse.Namespace, sections: dict[str, Any], keys: tuple[str, ...]) -> None:
@@ -36,9 +37,11 @@ def apply_scenario(args: argparse.Namespace, sections: dict[str, Any], keys: tup
     unknown = sorted(set(scen) - set(keys))
     if unknown:
         raise ValueError(f"--config {args.config}: [scenario]: unknown key(s) {unknown}; allowed: {list(keys)}")
-    defaults = _DEFAULTS.get(args.command, {})
+    parser = _PARSERS.get(args.command)
+    if parser is None:
+        return
     for k, v in scen.items():
-        if k in defaults and getattr(args, k) == defaults[k]:
+        if hasattr(args, k) and getattr(args, k) == parser.get_default(k):
             setattr(args, k, v)
 
 

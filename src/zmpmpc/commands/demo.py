@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import argparse
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser("demo", help="the HRP-2 walks the embedded scenario in MuJoCo (plots, video, summary)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     from zmpmpc.commands import TERRAIN_CHOICES

@@ -15,8 +15,10 @@ from __future__ import annotations
 import argparse
 import json
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser("model", help="the HRP-2 model with a foot/contact preset: check its bush (JSON), "
                                             "write its MJCF", description=__doc__,
                               formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -6,8 +6,10 @@ from __future__ import annotations
 import argparse
 import pathlib
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     from zmpmpc.adjusters import ALIASES
     from zmpmpc.studies.push_table import QP_CONFIGURATIONS
 

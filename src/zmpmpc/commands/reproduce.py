@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import pathlib
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     from zmpmpc.figures import FIGURES
 
     p = subparsers.add_parser(

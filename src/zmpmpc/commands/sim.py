@@ -18,13 +18,13 @@ import pathlib
 import time
 from typing import Any
 
-from zmpmpc.commands import TERRAIN_CHOICES, rounded
+from zmpmpc.commands import Subcommands, TERRAIN_CHOICES, rounded
 
 #: the terrain presets of zmpmpc.plants.hrp2.sim.preset (listed lazily: building the parser imports no MuJoCo)
 TERRAINS = TERRAIN_CHOICES
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser(
         "sim",
         help="simulate the HRP-2-class model in MuJoCo (stand, push, render, view)",
@@ -70,7 +70,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("--seconds", type=float, default=None)
     v.set_defaults(run=run_view)
 
-    p.set_defaults(run=lambda args: (p.print_help(), 0)[1])
+    def print_help(args: argparse.Namespace) -> int:  # ``zmpmpc sim`` without a subcommand
+        p.print_help()
+        return 0
+
+    p.set_defaults(run=print_help)
 
 
 def _sim(args: argparse.Namespace) -> Any:

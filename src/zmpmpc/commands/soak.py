@@ -12,8 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser("soak", help="randomized soak of the closed loop (crashes, NaNs, undetected falls)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--plant", choices=("lipm", "mujoco"), default="lipm", help="the plant (default: %(default)s)")

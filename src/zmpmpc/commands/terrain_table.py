@@ -9,6 +9,8 @@ import pathlib
 import shlex
 import sys
 
+from zmpmpc.commands import Subcommands
+
 
 def _list(text: str | None, option: str, kind: type = str) -> list | None:
     if text is None:
@@ -24,7 +26,7 @@ def _list(text: str | None, option: str, kind: type = str) -> list | None:
     return items
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser(
         "terrain-table",
         help="terrain table: share of random edge layouts walked per family / height / adjuster",

@@ -11,8 +11,10 @@ import argparse
 import json
 from pathlib import Path
 
+from zmpmpc.commands import Subcommands
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: Subcommands) -> None:
     p = subparsers.add_parser("walk", help="walk the HRP-2-class model in MuJoCo (pattern -> PlaCo IK -> servos)",
                               description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     from zmpmpc.commands import TERRAIN_CHOICES, add_foot_arguments  # the names are imported only by walk --help / walk
