@@ -119,7 +119,7 @@ def test_analytic_adjuster_does_not_beat_the_bound():
     loop survives more than ``bound``."""
     from zmpmpc.studies.push_table import Cell, survives
 
-    b = B.cell_bound("forward", 0.5, "bound", polish=False)
+    b = B.cell_bound("forward", 0.5, "bound", B.BoundSettings(polish=False))
     assert b.replay_status == "ok"
     ok, _ = survives(Cell("forward", 0.5, "all"), b.upper_bound + 0.01)
     assert not ok
@@ -181,6 +181,27 @@ def test_bad_input_names_the_field():
         B._Problem("forward", 0.5, 0.1, 3, (2.0, 0.0, 0.0), B.loop_limits(), PC)
     with pytest.raises(ValueError, match="workers must be >= 1"):
         B.bound_table(workers=0)
+    for kw, words in (({"gap": 1.0}, r"gap must be in \(0, 1\), got 1.0"), ({"upper": 0.0}, "upper must be"),
+                      ({"duration_fraction": -0.1}, "duration_fraction must be"),
+                      ({"plant_config": PlantConfig(dt=0.002)}, "plant_config must be the push table's LIPM")):
+        with pytest.raises(ValueError, match=words):
+            B.BoundSettings(**kw)
+
+
+def test_deprecated_keyword_form_warns_and_means_the_settings():
+    """0.1's ``cell_bound(..., max_nodes=..., polish=...)`` still works for one release: a
+    DeprecationWarning naming the keywords, and the same cell as the settings object (the branch and
+    bound's node count and the attained value agree exactly); an unknown keyword is a TypeError;
+    settings and keywords at once are refused."""
+    new = B.cell_bound("forward", 0.5, "bound-1step", B.BoundSettings(polish=False, max_nodes=3))
+    with pytest.warns(DeprecationWarning, match=r"cell_bound\(polish=\.\.\., max_nodes=\.\.\.\) is deprecated"):
+        old = B.cell_bound("forward", 0.5, "bound-1step", polish=False, max_nodes=3)
+    assert (old.max_push_bw, old.info["nodes"], old.upper_bound) == (new.max_push_bw, new.info["nodes"],
+                                                                     new.upper_bound)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'grid'"):
+        B.cell_bound("forward", 0.5, grid=3)
+    with pytest.raises(TypeError, match="not both"):
+        B.cell_bound("forward", 0.5, "bound", B.BoundSettings(), polish=False)
     assert math.isfinite(B.END_SPEED) and B.END_SPEED < 0.05 / math.sqrt(2)
 
 
@@ -188,12 +209,12 @@ def test_push_table_bound_rows_and_percentages(tmp_path):
     """The push-table integration: the CLI option, the LIPM-only hook, and the percentage table
     (0.6 / 0.8 = 75.0 %; '≤' where the bound is capped) with the fraction plot."""
     from zmpmpc.cli import build_parser
-    from zmpmpc.studies.push_table import CellResult, bound_markdown, plot_bound_fraction, push_table
+    from zmpmpc.studies.push_table import CellResult, PushTableSpec, bound_markdown, plot_bound_fraction
 
     args = build_parser().parse_args(["push-table", "--bound", "--quick"])
     assert args.bound is True
     with pytest.raises(ValueError, match="bound needs plant 'lipm'"):
-        push_table(tmp_path, quick=True, bound=True, plant="mujoco")
+        PushTableSpec(quick=True, bound=True, plant="mujoco")
     res = [CellResult("forward", 0.5, "bound", 0.8, 0.8, 30), CellResult("forward", 0.5, "all", 0.6, 0.605, 9),
            CellResult("inward", 0.5, "bound", 1.5, math.inf, 30), CellResult("inward", 0.5, "all", 0.75, 0.755, 9)]
     md = bound_markdown(res)
@@ -318,3 +339,20 @@ def test_small_case_upper_and_attained_meet():
     assert b.info["bb_closed"] and b.info["nodes"] <= 3
     assert b.upper_bound - b.max_push_bw == pytest.approx(0.0, abs=1e-4 * b.upper_bound)
     assert b.max_push_bw <= b.upper_bound + 1e-7
+
+
+def test_halfplanes_are_the_polygons_own():
+    """The LP's half-planes of a support polygon (:func:`bound.halfplanes`, from its public vertices)
+    are bit for bit the ones the polygon tests containment with: dual supports of two soles at random
+    poses, and a triangle; fewer than three vertices give none."""
+    from zmpmpc.control.support import double_support_polygon
+
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        a = (*rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.5, 0.5))
+        b = (*rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.5, 0.5))
+        poly = double_support_polygon(a, b, 0.22, 0.14)
+        assert B.halfplanes(poly) == list(poly._halfplanes)
+    tri = ConvexPolygon(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]))
+    assert B.halfplanes(tri) == list(tri._halfplanes) and len(B.halfplanes(tri)) == 3
+    assert B.halfplanes(ConvexPolygon(np.array([[0.0, 0.0], [0.1, 0.0]]))) == []

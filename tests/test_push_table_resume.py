@@ -3,7 +3,7 @@ uninterrupted run."""
 
 import pytest
 
-from zmpmpc.studies.push_table import CellResult, grid, load_checkpoint, run_cells
+from zmpmpc.studies.push_table import CellResult, PushTableSpec, load_checkpoint, run_cells
 
 
 class Interrupt(Exception):
@@ -11,7 +11,8 @@ class Interrupt(Exception):
 
 
 def test_interrupted_table_resumes_to_the_same_result(tmp_path):
-    cells = grid(directions=("forward", "inward"), phases=(0.5,), adjusters=("offline", "all"), tol=0.2)
+    cells = PushTableSpec(directions=("forward", "inward"), phases=(0.5,), adjusters=("offline", "all"),
+                          tol=0.2).cells()
     full = run_cells(cells, workers=1)
     ck = tmp_path / "cells.jsonl"
     seen: list[CellResult] = []

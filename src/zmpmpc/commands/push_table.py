@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import argparse
 import pathlib
+from typing import TYPE_CHECKING
 
 from zmpmpc.commands import Subcommands
+
+if TYPE_CHECKING:
+    from zmpmpc.studies.push_table import PushTableSpec
 
 
 def register(subparsers: Subcommands) -> None:
@@ -107,11 +111,30 @@ def parse_phases(text: str | None) -> tuple[float, ...] | None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from zmpmpc.studies.push_table import PHASES, push_table
+    from zmpmpc.studies.push_table import push_table
 
-    _config_changes(args.config, args.plant)  # a bad file fails before any cell runs
-    from zmpmpc.studies.scenarios import DIRECTIONS
+    spec = table_spec(args)
+    dirs, phases = spec.columns()
+    total = len(dirs) * len(phases) * (len(spec.rows()) + (2 if spec.bound else 0))
+    with tqdm(total=total, desc="push table", unit="cell") as bar:
+        def progress(r):
+            bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
+            bar.update(1)
 
+        results, paths = push_table(args.out, spec, workers=args.workers, scheduler=args.scheduler,
+                                    progress=progress)
+    print(open(paths["md"]).read())
+    print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
+    return 0
+
+
+def table_spec(args: argparse.Namespace) -> "PushTableSpec":
+    """The :class:`~zmpmpc.studies.push_table.PushTableSpec` of the command line, its options checked
+    first (a ValueError names the option, its value and what is allowed; a bad ``--config`` file fails
+    before any cell runs)."""
+    from zmpmpc.studies.push_table import PushTableSpec
+
+    config = config_changes(args.config, args.plant)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.plant != "mujoco" and (args.foot or "rigid", args.contact or "rigid") != ("rigid", "rigid"):
@@ -124,29 +147,12 @@ def run(args: argparse.Namespace) -> int:
     directions, phases = parse_directions(args.directions), parse_phases(args.phases)
     if args.estimator != "measured" and args.plant != "mujoco":
         raise ValueError(f"--estimator {args.estimator} needs --plant mujoco (the LIPM plant has no estimator)")
-    from zmpmpc.studies.push_table import CONFIGURATIONS, MUJOCO_CONFIGURATIONS
-
-    n_cols = ((len(directions) if directions else 2 if args.quick else len(DIRECTIONS))
-              * (len(phases) if phases else 1 if args.quick else len(PHASES)))
-    n_rows = len(rows) if rows else len(MUJOCO_CONFIGURATIONS if args.plant == "mujoco" else CONFIGURATIONS)
-    total = n_cols * (n_rows + (2 if args.bound else 0))
-    with tqdm(total=total, desc="push table", unit="cell") as bar:
-        def progress(r):
-            bar.set_postfix_str(f"{r.direction}@{r.phase:g} {r.adjuster}: {r.max_push_bw:.3f} bw")
-            bar.update(1)
-
-        results, paths = push_table(args.out, quick=args.quick, workers=args.workers,
-                                    scheduler=args.scheduler, progress=progress, tol=args.tol,
-                                    adjusters=rows, plant=args.plant, bound=args.bound,
-                                    config=_config_changes(args.config, args.plant),
-                                    foot=args.foot or "rigid", contact=args.contact or "rigid",
-                                    directions=directions, phases=phases, estimator=args.estimator)
-    print(open(paths["md"]).read())
-    print(f"wrote {paths['csv']}, {paths['md']}, {paths['png']}")
-    return 0
+    return PushTableSpec(plant=args.plant, quick=args.quick, adjusters=rows, directions=directions, phases=phases,
+                         tol=args.tol, bound=args.bound, config=config, foot=args.foot or "rigid",
+                         contact=args.contact or "rigid", estimator=args.estimator)
 
 
-def _config_changes(path: str | None, plant: str) -> dict | None:
+def config_changes(path: str | None, plant: str) -> dict | None:
     """The cells' configuration changes from ``--config`` ([loop] on lipm, [walk] on mujoco)."""
     if path is None:
         return None
@@ -157,9 +163,9 @@ def _config_changes(path: str | None, plant: str) -> dict | None:
     unknown = sorted(set(sections) - {name})
     if unknown:
         raise ValueError(f"--config {path}: --plant {plant} takes a [{name}] table, got {unknown}")
-    from zmpmpc.studies.push_table import _plant_default
+    from zmpmpc.studies.push_table import plant_default
 
-    base = _plant_default(plant)  # a cell's configuration without changes
+    base = plant_default(plant)  # a cell's configuration without changes
     try:
         cfg = from_table(base, section(sections, name, path))
     except (TypeError, ValueError) as exc:

@@ -51,11 +51,11 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.scheduler is not None and not robot:
         raise ValueError("--scheduler: only with --plant mujoco (the LIPM soak runs on local processes)")
-    from zmpmpc.commands.push_table import _config_changes
+    from zmpmpc.commands.push_table import config_changes
 
     if robot and args.config is not None:
         raise ValueError("--config: the robot soak draws each rollout's configuration (only with --plant lipm)")
-    changes = None if robot else _config_changes(args.config, "lipm")  # the [loop] table's changes
+    changes = None if robot else config_changes(args.config, "lipm")  # the [loop] table's changes
     with tqdm(total=args.n, desc="soak", unit="run") as bar:
         if robot:
             from zmpmpc.studies.robot_soak import soak_robot

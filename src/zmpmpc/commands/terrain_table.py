@@ -83,10 +83,10 @@ def run(args: argparse.Namespace) -> int:
     families = _list(args.families, "--families")
     heights = _list(args.heights, "--heights", float)
     n = args.layouts if args.layouts is not None else (QUICK_LAYOUTS if args.quick else LAYOUTS)
-    from zmpmpc.commands.push_table import _config_changes
+    from zmpmpc.commands.push_table import config_changes
     from zmpmpc.studies.push_table import run_config_text
 
-    changes = _config_changes(args.config, "mujoco")  # the [walk] table's changes; a bad file fails here
+    changes = config_changes(args.config, "mujoco")  # the [walk] table's changes; a bad file fails here
     todo = tasks(families or FAMILIES, heights or (QUICK_HEIGHTS_MM if args.quick else HEIGHTS_MM),
                  adjusters or ADJUSTERS, n, args.seed, args.short, args.foot, args.contact,
                  run_config_text("mujoco", changes))  # validates first

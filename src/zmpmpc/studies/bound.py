@@ -356,6 +356,23 @@ class _Problem:
         return out
 
 
+def halfplanes(poly: ConvexPolygon) -> list[tuple[float, float, float]]:
+    """The polygon's edges as half-planes n . p <= d, n the outward unit normal of each edge of the CCW
+    vertices (a, b): n = (e_y, -e_x) / |e|, e = b - a, d = n . a; none below three vertices. The same
+    floats as the polygon's own containment test (:class:`zmpmpc.geometry.ConvexPolygon`), read from
+    its public vertices."""
+    v = poly.vertices.tolist()
+    hp = []
+    if len(v) >= 3:
+        for i in range(len(v)):
+            a, b = v[i], v[(i + 1) % len(v)]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            L = math.hypot(ex, ey)
+            nx, ny = ey / L, -ex / L
+            hp.append((nx, ny, nx * a[0] + ny * a[1]))
+    return hp
+
+
 class _Rows:
     """Sparse inequality rows G x <= h built one at a time."""
 
@@ -489,7 +506,7 @@ class _LP:
             if self.fixed_feet is not None:
                 poly = self._hull_of_fixed((self.foot(fa, 0)[1], self.foot(fa, 1)[1]),
                                            (self.foot(fb, 0)[1], self.foot(fb, 1)[1]))
-                for nx, ny, d in poly._halfplanes:
+                for nx, ny, d in halfplanes(poly):
                     self.rows.le({self.ipx(k, 0): nx, self.ipx(k, 1): ny}, d)
             else:
                 rk = r if ramps is None or k not in ramps else ramps[k]
@@ -503,7 +520,7 @@ class _LP:
         fa, fb = n + 2, n + 3
         if self.fixed_feet is not None:
             poly = self._hull_of_fixed(self.fixed_feet[1], self.fixed_feet[2])
-            for nx, ny, d in poly._halfplanes:
+            for nx, ny, d in halfplanes(poly):
                 co: dict[int, float] = {}
                 for ax, nn in ((0, nx), (1, ny)):
                     for j, v in xi_exp[ax][0].items():
@@ -730,7 +747,8 @@ def replay(pr: _Problem, sol: _LPSolution) -> tuple[str, str, float]:
     sup, _, _ = support.at(plan1, ts1, plant.t, plan1.n_steps - 1)
     xi = plant.capture_point
     d = sup.distance(float(xi[0]), float(xi[1]))
-    v = float(np.hypot(plant._vs[0], plant._vs[1]))
+    plant.sync_arrays()  # plant.vel: the integrated velocity (the same floats)
+    v = float(np.hypot(plant.vel[0], plant.vel[1]))
     if d > lim.stand_tol or v > 0.05:
         return "fallen", f"did not end standing: capture point {d:.4f} m outside, |v| = {v:.4f} m/s", sat
     return "ok", "", sat
@@ -785,10 +803,55 @@ def _ramp_of(p: np.ndarray, xa: np.ndarray, xb: np.ndarray, half: tuple[float, f
     return float(0.5 * (lo + hi))
 
 
-def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fraction: float = 0.1,
-               step: int = 3, upper: float = 1.5, gap: float = 0.007, max_nodes: int = 5000,
-               max_time: float = 20.0, polish: bool = True, in_loop: bool = False,
-               loop: Any = None, plant_config: PlantConfig | None = None) -> BoundResult:
+@dataclass(frozen=True)
+class BoundSettings:
+    """How :func:`cell_bound` bounds a cell: the push, the cap, the branch and bound's budget, the
+    certification.
+
+    Attributes:
+        duration_fraction: push duration as a fraction of the single support (push table: 0.1), > 0.
+        step: the pushed step of :func:`~zmpmpc.studies.scenarios.push_plan`.
+        upper: cap of the magnitude [bw] (the push table's bisection interval), > 0.
+        gap: the branch and bound stops when (upper bound - candidate) <= gap x upper bound, in (0, 1)
+            (0.7 %: the certified value may lose a little to the end-speed and fall tests the
+            candidates' values leave out, the table's goal is 1 %); max_nodes, max_time [s]: its
+            budget (the cell then states its gap).
+        polish: polish the best candidates with free footholds (:func:`_polish`) before the replay.
+        in_loop: also bisect :func:`plan_in_loop` (the attained plan handed to the loop), in ``info``.
+        loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``).
+        plant_config: the LIPM plant (default ``PlantConfig()``; only the fall criterion may differ:
+            the state at the push comes from the default walk).
+    """
+
+    duration_fraction: float = 0.1
+    step: int = 3
+    upper: float = 1.5
+    gap: float = 0.007
+    max_nodes: int = 5000
+    max_time: float = 20.0
+    polish: bool = True
+    in_loop: bool = False
+    loop: Any = None
+    plant_config: PlantConfig | None = None
+
+    def __post_init__(self) -> None:
+        positive("upper", self.upper)
+        positive("duration_fraction", self.duration_fraction)
+        if not 0.0 < self.gap < 1.0:
+            raise ValueError(f"gap must be in (0, 1), got {self.gap!r}")
+        pc = self.plant()
+        if pc != PlantConfig(fall_margin=pc.fall_margin, max_com_error=pc.max_com_error):
+            raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin "
+                             f"and max_com_error may differ: the state at the push comes from the default walk), "
+                             f"got {pc!r}")
+
+    def plant(self) -> PlantConfig:
+        """The LIPM plant's configuration (:attr:`plant_config`, default ``PlantConfig()``)."""
+        return self.plant_config if self.plant_config is not None else PlantConfig()
+
+
+def cell_bound(direction: str, phase: float, row: str = "bound", settings: BoundSettings | None = None,
+               **legacy: Any) -> BoundResult:
     """The bound of one push-table cell: the upper bound by branch and bound over the relaxation of
     :mod:`zmpmpc.studies.bound_bb` (``upper_bound``, >= every allowed trajectory's push) and the best
     certified trajectory (``max_push_bw``: its exact LP at a fixed timing and footholds, polished,
@@ -799,67 +862,88 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         phase: push start as a fraction of the single support, in [0, 1).
         row: 'bound' (three footholds, three extensions) or 'bound-1step' (the next foothold, the
             pushed step's extension).
-        duration_fraction: push duration as a fraction of the single support (push table: 0.1).
-        step: the pushed step of :func:`~zmpmpc.studies.scenarios.push_plan`.
-        upper: cap of the magnitude [bw] (the push table's bisection interval).
-        gap: the branch and bound stops when (upper bound - candidate) <= gap x upper bound (0.7 %:
-            the certified value may lose a little to the end-speed and fall tests the candidates'
-            values leave out, the table's goal is 1 %); max_nodes, max_time [s]: its budget (the
-            cell then states its gap).
-        polish: polish the best candidates with free footholds (:func:`_polish`) before the replay.
-        in_loop: also bisect :func:`plan_in_loop` (the attained plan handed to the loop), in ``info``.
-        loop: the ``LoopConfig`` whose limits apply (default ``LoopConfig()``).
-        plant_config: the LIPM plant (default ``PlantConfig()``; only the fall criterion may differ).
+        settings: the push, the cap, the budget, the certification (:class:`BoundSettings`).
+
+    Deprecated form (0.1, goes in 0.3; it warns): the fields of :class:`BoundSettings` as keywords,
+    ``cell_bound(direction, phase, row, polish=False, ...)``.
     """
     from zmpmpc.studies import bound_bb as BB
 
+    s = _bound_settings("cell_bound", settings, legacy)
     if row not in ROWS:
         raise ValueError(f"row must be one of {', '.join(ROWS)}, got {row!r}")
     if direction not in DIRECTIONS:
         raise ValueError(f"direction must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
     if not 0.0 <= phase < 1.0:
         raise ValueError(f"phase must be in [0, 1), got {phase!r}")
-    positive("upper", upper)
-    positive("duration_fraction", duration_fraction)
-    if not 0.0 < gap < 1.0:
-        raise ValueError(f"gap must be in (0, 1), got {gap!r}")
     wall0 = time.perf_counter()
-    lim = loop_limits(loop)
-    pc = plant_config if plant_config is not None else PlantConfig()
-    if pc != PlantConfig(fall_margin=pc.fall_margin, max_com_error=pc.max_com_error):
-        raise ValueError(f"plant_config must be the push table's LIPM (default PlantConfig, only fall_margin and "
-                         f"max_com_error may differ: the state at the push comes from the default walk), got {pc!r}")
     one = row == "bound-1step"
-    cell = BB.BoundCell(direction, phase, one, duration_fraction, step, lim, pc)
-    problems: dict[tuple[int, int, int], _Problem | None] = {}
+    cell = BB.BoundCell(direction, phase, one, s.duration_fraction, s.step, loop_limits(s.loop), s.plant())
+    problem = _TimingProblems(cell, direction, phase, s)
+    bb = BB.branch_and_bound(cell, upper=s.upper, gap=s.gap, max_nodes=s.max_nodes, max_time=s.max_time)
+    best, n_lp, n_rep = _certify(_candidate_timings(bb), problem, one, s)
+    n_lp += bb.lps
+    info = _bb_info(bb)
+    if best is None:
+        return BoundResult(direction, float(phase), row, 0.0, (0.0, 0.0, 0.0), np.full((3, 2), np.nan), n_lp,
+                           n_rep, time.perf_counter() - wall0, "none", "no candidate survived the replay",
+                           upper=s.upper, info=info)
+    e, pr, sol, status, reason, sat = best
+    ub = info["upper_bound"]
+    info["gap"] = (ub - sol.s) / ub if ub > 0 else 0.0
+    info["fall_cuts"] = 0
+    ext = tuple(x * BB.E_STEP_MS / 1000.0 for x in e)
+    out = BoundResult(direction, float(phase), row, float(sol.s), (float(ext[0]), float(ext[1]), float(ext[2])),
+                      np.asarray(sol.feet, float), n_lp, n_rep, time.perf_counter() - wall0, status, reason,
+                      float(sat), sol.p, sol.xi_s, s.upper, info)
+    if s.in_loop and row == "bound":
+        out.info["plan_in_loop_bw"] = plan_in_loop(out, tol=0.01, lo_fraction=0.3)
+    out.wall_time = time.perf_counter() - wall0
+    return out
 
-    def problem(e: tuple[int, int, int]) -> _Problem | None:
-        if e not in problems:
+
+def _bound_settings(func: str, settings: BoundSettings | None, legacy: dict[str, Any]) -> BoundSettings:
+    """The given settings, the default, or (deprecated, it warns) the settings of the keywords."""
+    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+
+    no_mixing(func, settings, legacy)
+    if legacy:
+        return spec_from_keywords(BoundSettings, func, legacy, stacklevel=3)
+    return settings if settings is not None else BoundSettings()
+
+
+class _TimingProblems:
+    """The LP geometry (:class:`_Problem`) of a cell per timing candidate e (extensions in units of
+    :data:`~zmpmpc.studies.bound_bb.E_STEP_MS`), made once each; None for a timing that has no plan.
+    The footholds' limits are the bound cell's kinematic swing reach."""
+
+    def __init__(self, cell: Any, direction: str, phase: float, settings: BoundSettings) -> None:
+        self.cell, self.direction, self.phase, self.settings = cell, direction, phase, settings
+        self.lim, self.pc = loop_limits(settings.loop), settings.plant()
+        self.made: dict[tuple[int, int, int], _Problem | None] = {}
+
+    def __call__(self, e: tuple[int, int, int]) -> _Problem | None:
+        from zmpmpc.studies.bound_bb import E_STEP_MS
+
+        if e not in self.made:
+            s, cell = self.settings, self.cell
             try:
-                pr = _Problem(direction, phase, duration_fraction, step,
-                              tuple(x * BB.E_STEP_MS / 1000.0 for x in e), lim, pc)  # type: ignore[arg-type]
+                pr = _Problem(self.direction, self.phase, s.duration_fraction, s.step,
+                              tuple(x * E_STEP_MS / 1000.0 for x in e), self.lim, self.pc)  # type: ignore[arg-type]
             except ValueError:
                 pr = None
             if pr is not None:  # the footholds' limits of the bound: the kinematic swing reach
                 pr.reach = [(cell.r1[e[0], 0].copy(), cell.r1[e[0], 1].copy()),
                             (np.full(2, cell.rl[e[1], 0]), np.full(2, cell.rl[e[1], 1])),
                             (np.full(2, cell.rl[e[2], 0]), np.full(2, cell.rl[e[2], 1]))]
-            problems[e] = pr
-        return problems[e]
+            self.made[e] = pr
+        return self.made[e]
 
-    def exact(e: tuple[int, int, int], feet: np.ndarray) -> float:
-        pr = problem(e)
-        if pr is None:
-            return -math.inf
-        sol, _, _ = _solve_checked(pr, one, upper, fixed_feet=np.asarray(feet, float))
-        return -math.inf if sol is None else float(sol.s)
 
-    bb = BB.branch_and_bound(cell, upper=upper, gap=gap, max_nodes=max_nodes, max_time=max_time)
-    n_lp, n_rep = bb.lps, 0
-    result = None
-    # the best candidates, each also with the later extensions dropped (what the value does not
-    # need only costs the loop its settling time); the largest certified value wins, within
-    # 1e-4 bw the shorter plan
+def _candidate_timings(bb: Any) -> list[tuple[tuple[int, int, int], np.ndarray]]:
+    """The (timing, footholds) to certify: the branch and bound's best four candidates, each also with
+    the later extensions dropped (what the value does not need only costs the loop its settling time),
+    without repeats."""
     tries: list[tuple[tuple[int, int, int], np.ndarray]] = []
     for val, e, feet in bb.candidates[:4]:
         if not math.isfinite(val):
@@ -867,18 +951,29 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
         for e_try in ((e[0], 0, 0), (e[0], e[1], 0), e):
             if all(e_try != t[0] or not np.allclose(feet, t[1]) for t in tries):
                 tries.append((e_try, feet))
+    return tries
+
+
+def _certify(tries: Sequence[tuple[tuple[int, int, int], np.ndarray]], problem: Callable[..., _Problem | None],
+             one: bool, s: BoundSettings) -> tuple[tuple | None, int, int]:
+    """Certify the candidates: per (timing, footholds) the exact LP with the footholds fixed and the fall
+    cuts (:func:`_solve_checked`), optionally polished (:func:`_polish`), replayed (:func:`replay`); the
+    largest value that replays standing wins, within 1e-4 bw the earlier (shorter) plan. Returns
+    ((timing, problem, solution, status, reason, saturation) or None, LPs solved, replays run)."""
+    n_lp, n_rep = 0, 0
+    result: tuple | None = None
     for e, feet in tries:
         pr = problem(e)
         if pr is None:
             continue
-        sol, k, cuts = _solve_checked(pr, one, upper, fixed_feet=np.asarray(feet, float))
+        sol, k, cuts = _solve_checked(pr, one, s.upper, fixed_feet=np.asarray(feet, float))
         n_lp += k
         if sol is None:
             continue
         sol.feet = np.asarray(feet, float).copy()
         cands = [sol]
-        if polish:
-            pol, k = _polish(pr, one, upper, sol, cuts)
+        if s.polish:
+            pol, k = _polish(pr, one, s.upper, sol, cuts)
             n_lp += k
             if pol.s > sol.s + 1e-9:
                 cands.insert(0, pol)
@@ -890,40 +985,36 @@ def cell_bound(direction: str, phase: float, row: str = "bound", *, duration_fra
             if status == "ok":
                 result = (e, pr, c, status, reason, sat)
                 break
-    ub = max(bb.upper, 0.0)
-    info: dict[str, Any] = {"upper_bound": ub, "nodes": bb.nodes, "bb_closed": bb.closed,
+    return result, n_lp, n_rep
+
+
+def _bb_info(bb: Any) -> dict[str, Any]:
+    """The branch and bound's diagnostics for ``BoundResult.info``: the proven upper bound (>= 0), the
+    nodes, whether it closed, its wall time and the best loop-swing candidate (value, extensions [s])."""
+    from zmpmpc.studies.bound_bb import E_STEP_MS
+
+    info: dict[str, Any] = {"upper_bound": max(bb.upper, 0.0), "nodes": bb.nodes, "bb_closed": bb.closed,
                             "bb_wall_s": round(bb.wall_time, 2)}
     if bb.loop_swing and bb.loop_swing[1] is not None:
         info["attained_loop_swing_bw"] = float(bb.loop_swing[0])
-        info["loop_swing_extensions_s"] = [x * BB.E_STEP_MS / 1000.0 for x in bb.loop_swing[1]]
-    if result is None:
-        return BoundResult(direction, float(phase), row, 0.0, (0.0, 0.0, 0.0), np.full((3, 2), np.nan), n_lp,
-                           n_rep, time.perf_counter() - wall0, "none", "no candidate survived the replay",
-                           upper=upper, info=info)
-    e, pr, sol, status, reason, sat = result
-    info["gap"] = (ub - sol.s) / ub if ub > 0 else 0.0
-    info["fall_cuts"] = 0
-    ext = tuple(x * BB.E_STEP_MS / 1000.0 for x in e)
-    out = BoundResult(direction, float(phase), row, float(sol.s), (float(ext[0]), float(ext[1]), float(ext[2])),
-                      np.asarray(sol.feet, float), n_lp, n_rep, time.perf_counter() - wall0, status, reason,
-                      float(sat), sol.p, sol.xi_s, upper, info)
-    if in_loop and row == "bound":
-        out.info["plan_in_loop_bw"] = plan_in_loop(out, tol=0.01, lo_fraction=0.3)
-    out.wall_time = time.perf_counter() - wall0
-    return out
+        info["loop_swing_extensions_s"] = [x * E_STEP_MS / 1000.0 for x in bb.loop_swing[1]]
+    return info
 
 
 def _cell_task(args: tuple) -> BoundResult:
-    direction, phase, row, kwargs = args
-    return cell_bound(direction, phase, row, **kwargs)
+    direction, phase, row, settings = args
+    return cell_bound(direction, phase, row, settings)
 
 
 def bound_table(directions: Sequence[str] = DIRECTIONS, phases: Sequence[float] = (0.2, 0.5, 0.8),
                 rows: Sequence[str] = ROWS, workers: int | None = None,
-                progress: Callable[[BoundResult], None] | None = None, **kwargs: Any) -> list[BoundResult]:
-    """:func:`cell_bound` for every (direction, phase, row), in a process pool of ``workers``
-    (default: CPU count; 1 = in this process). Results in the order of the arguments."""
-    tasks = [(d, float(p), r, kwargs) for d in directions for p in phases for r in rows]
+                progress: Callable[[BoundResult], None] | None = None, settings: BoundSettings | None = None,
+                **legacy: Any) -> list[BoundResult]:
+    """:func:`cell_bound` with ``settings`` for every (direction, phase, row), in a process pool of
+    ``workers`` (default: CPU count; 1 = in this process). Results in the order of the arguments.
+    Deprecated form (0.1, goes in 0.3; it warns): the fields of :class:`BoundSettings` as keywords."""
+    settings = _bound_settings("bound_table", settings, legacy)
+    tasks = [(d, float(p), r, settings) for d in directions for p in phases for r in rows]
     for r in rows:
         if r not in ROWS:
             raise ValueError(f"rows must be among {', '.join(ROWS)}, got {r!r}")

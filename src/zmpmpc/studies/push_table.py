@@ -26,7 +26,7 @@ from __future__ import annotations
 import csv
 import math
 import pathlib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Callable, Iterable, Sequence
 
 from zmpmpc._validate import positive
@@ -109,7 +109,7 @@ class Cell:
     tol: float = 0.005
     duration_fraction: float = 0.1
     plant: str = "lipm"
-    #: the run configuration's changes from a cell's default (:func:`_plant_default`: ``LoopConfig.of(
+    #: the run configuration's changes from a cell's default (:func:`plant_default`: ``LoopConfig.of(
     #: log_cycles=True)`` / ``WalkConfig.of(contact_log_every=0)``) as TOML text (:func:`run_config_text`;
     #: ``zmpmpc push-table --config``), "" = none
     config: str = ""
@@ -268,7 +268,7 @@ def bisect_cell(cell: Cell) -> CellResult:
     return CellResult(cell.direction, cell.phase, cell.adjuster, lo, hi, n, strat_lo)
 
 
-def _plant_default(plant: str, text: str = "") -> Any:
+def plant_default(plant: str, text: str = "") -> Any:
     """The run configuration of a cell on ``plant`` with the changes ``text`` (before its row's regenerate)."""
     from zmpmpc.control.config_file import from_table, loads
 
@@ -293,7 +293,7 @@ def run_config_text(plant: str, config: dict[str, Any] | None) -> str:
     if "regenerate" in config.get("controller", {}).get("pattern", {}):
         raise ValueError("config must not set controller.pattern.regenerate (each row sets it: offline or not)")
     text = dumps({"c": config})
-    _plant_default(plant, text)  # every field and value checked once, here
+    plant_default(plant, text)  # every field and value checked once, here
     return text
 
 
@@ -307,24 +307,120 @@ def cell_config(cell: Cell, base: Any) -> Any:
 
 
 def _robot_config(cell: Cell) -> Any:
-    return _plant_default("mujoco", cell.config) if cell.config else None
+    return plant_default("mujoco", cell.config) if cell.config else None
 
 
-def grid(
-    directions: Sequence[str] = DIRECTIONS,
-    phases: Sequence[float] = PHASES,
-    adjusters: Sequence[str] = CONFIGURATIONS,
-    tol: float = 0.005,
-    upper: float = 1.5,
-    plant: str = "lipm",
-    config: str = "",
-    foot: str = "rigid",
-    contact: str = "rigid",
-    estimator: str = "measured",
-) -> list[Cell]:
-    """All cells of a table (directions x phases x configurations) on ``plant`` (``foot``, ``contact``:
-    the MuJoCo robot's presets, only with ``plant='mujoco'``; ``estimator``: the robot's,
-    :data:`TABLE_ESTIMATORS`; the LIPM plant has none)."""
+@dataclass(frozen=True)
+class PushTableSpec:
+    """What a push table computes (:func:`push_table`): its rows, columns, bisection and plant.
+
+    Attributes:
+        plant: one of :data:`PLANTS` ('lipm' or 'mujoco').
+        quick: the small coarse table (columns forward, inward at 0.5; tol 0.05 bw) unless the fields
+            below say otherwise.
+        adjusters: the rows (default :data:`CONFIGURATIONS` on the LIPM, :data:`MUJOCO_CONFIGURATIONS`
+            on the robot): 'offline', a name of :func:`zmpmpc.adjusters.get_adjuster` or a QP row
+            (:data:`QP_CONFIGURATIONS`).
+        directions, phases: the columns (default all of :data:`~zmpmpc.studies.scenarios.DIRECTIONS`
+            and :data:`PHASES`; quick: forward, inward at 0.5); each phase in [0, 1).
+        tol, upper: the bisection's tolerance and interval [0, upper] [bw] (default tol 0.005 on the
+            LIPM, :data:`MUJOCO_TOL` on the robot, 0.05 quick; upper 1.5 on the LIPM,
+            :data:`MUJOCO_UPPER` on the robot); each > 0.
+        bound: add the recovery-bound rows (:func:`add_bound`; LIPM only, default or quick columns).
+        config: changes of every cell's run configuration (``LoopConfig`` on the LIPM, ``WalkConfig``
+            on the robot, :func:`plant_default`) in the nested form of
+            :func:`zmpmpc.control.config_file.changes` (not ``regenerate``: each row sets it).
+        foot, contact: the MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; rigid on the LIPM).
+        estimator: the robot's (:data:`TABLE_ESTIMATORS`; 'measured' on the LIPM, which has none).
+
+    Every value is checked when the spec is made: a ValueError names the field, its value and what
+    is allowed.
+    """
+
+    plant: str = "lipm"
+    quick: bool = False
+    adjusters: Sequence[str] | None = None
+    directions: Sequence[str] | None = None
+    phases: Sequence[float] | None = None
+    tol: float | None = None
+    upper: float | None = None
+    bound: bool = False
+    config: dict[str, Any] | None = None
+    foot: str = "rigid"
+    contact: str = "rigid"
+    estimator: str = "measured"
+
+    def __post_init__(self) -> None:
+        for name in ("adjusters", "directions", "phases"):
+            v = getattr(self, name)
+            if isinstance(v, str):
+                raise ValueError(f"{name} must be a sequence of names, got the string {v!r}")
+            if v is not None:
+                object.__setattr__(self, name, tuple(v))
+        if self.plant not in PLANTS:
+            raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {self.plant!r}")
+        if self.bound and self.plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
+            raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {self.plant!r}")
+        if self.bound and (self.directions or self.phases):  # the bound rows cover the default (or quick) columns
+            raise ValueError("bound rows cover the default (or quick) columns: not with directions / phases")
+        self.cells()  # every cell's value and the configuration checked here
+
+    @property
+    def robot(self) -> bool:
+        return self.plant == "mujoco"
+
+    def rows(self) -> tuple[str, ...]:
+        """The table's rows (:attr:`adjusters` or the plant's default)."""
+        return tuple(self.adjusters) if self.adjusters else (MUJOCO_CONFIGURATIONS if self.robot else CONFIGURATIONS)
+
+    def columns(self) -> tuple[tuple[str, ...], tuple[float, ...]]:
+        """The table's directions and phases (given, else the default or quick ones)."""
+        dirs = tuple(self.directions) if self.directions else (("forward", "inward") if self.quick else DIRECTIONS)
+        phs = tuple(self.phases) if self.phases else ((0.5,) if self.quick else PHASES)
+        return dirs, phs
+
+    def bisection(self) -> tuple[float, float]:
+        """(tol, upper) of every cell's bisection (given, else the plant's and quick's defaults)."""
+        upper = self.upper if self.upper is not None else (MUJOCO_UPPER if self.robot else 1.5)
+        tol = self.tol or (0.05 if self.quick else (MUJOCO_TOL if self.robot else 0.005))
+        return tol, upper
+
+    def cells(self) -> list[Cell]:
+        """All cells of the table (directions x phases x rows), checked (:func:`check_cells`)."""
+        tol, upper = self.bisection()
+        template = Cell("", 0.0, "", tol=tol, upper=upper, plant=self.plant,
+                        config=run_config_text(self.plant, self.config), foot=self.foot, contact=self.contact,
+                        estimator=self.estimator)
+        dirs, phs = self.columns()
+        return check_cells(dirs, phs, self.rows(), template)
+
+    def meta(self, cells: Sequence[Cell]) -> dict[str, Any]:
+        """The table's description in its JSON and Markdown (bisection, push, plant, rows, columns)."""
+        gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)"
+                if self.robot else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
+        dirs, phs = self.columns()
+        meta: dict[str, Any] = {
+            "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
+            "duration_fraction": cells[0].duration_fraction, "plant": self.plant, "quick": self.quick,
+            "gait": gait, "adjusters": list(self.rows()), "directions": list(dirs), "phases": list(phs),
+        }
+        if (self.foot, self.contact) != ("rigid", "rigid"):
+            meta.update(foot=self.foot, contact=self.contact)
+        if self.robot:
+            meta["estimator"] = self.estimator
+        if self.config:
+            meta["config"] = self.config
+        return meta
+
+
+def check_cells(directions: Sequence[str], phases: Sequence[float], adjusters: Sequence[str],
+                template: Cell) -> list[Cell]:
+    """The cells directions x phases x adjusters, each ``template`` with its direction, phase and
+    adjuster, after checking every value (a ValueError names the field, the value and what is
+    allowed): the plant (:data:`PLANTS`), the foot and contact presets (only with 'mujoco'), the
+    estimator (:data:`TABLE_ESTIMATORS`, only with 'mujoco'), tol and upper > 0, the directions, the
+    phases in [0, 1) and the adjusters."""
+    plant, foot, contact, estimator = template.plant, template.foot, template.contact, template.estimator
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
     from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
@@ -340,8 +436,8 @@ def grid(
     if estimator != "measured" and plant != "mujoco":
         raise ValueError(f"estimator {estimator!r} needs plant 'mujoco' (the LIPM plant has no estimator), "
                          f"got plant {plant!r}")
-    positive("tol", tol)
-    positive("upper", upper)
+    positive("tol", template.tol)
+    positive("upper", template.upper)
     for d in directions:
         if d not in DIRECTIONS:
             raise ValueError(f"direction must be among {', '.join(DIRECTIONS)}, got {d!r}")
@@ -354,8 +450,36 @@ def grid(
         if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
             raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
                              f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
-    return [Cell(d, float(p), a, tol=tol, upper=upper, plant=plant, config=config, foot=foot,
-                 contact=contact, estimator=estimator) for d in directions for p in phases for a in adjusters]
+    return [replace(template, direction=d, phase=float(p), adjuster=a)
+            for d in directions for p in phases for a in adjusters]
+
+
+def grid(spec: PushTableSpec | None = None, **legacy: Any) -> list[Cell]:
+    """All cells of the table ``spec`` describes (:meth:`PushTableSpec.cells`; default: the full LIPM table).
+
+    Deprecated form (0.1, goes in 0.3; it warns): ``grid(directions=..., phases=..., adjusters=...,
+    tol=0.005, upper=1.5, plant='lipm', config='', foot='rigid', contact='rigid', estimator='measured')``
+    with its defaults (tol and upper not the plant's) and ``config`` as a cell's TOML text
+    (:func:`run_config_text`)."""
+    from zmpmpc.studies._deprecated import no_mixing, warn_keywords
+
+    if spec is not None and not isinstance(spec, PushTableSpec):  # the 0.1 positional directions
+        legacy, spec = {"directions": spec, **legacy}, None
+    no_mixing("grid", spec, legacy)
+    if spec is not None or not legacy:
+        return (spec or PushTableSpec()).cells()
+    warn_keywords(PushTableSpec, "grid", legacy)
+    kw: dict[str, Any] = {"directions": DIRECTIONS, "phases": PHASES, "adjusters": CONFIGURATIONS, "tol": 0.005,
+                          "upper": 1.5, **legacy}
+    positive("tol", kw["tol"])  # 0.1: a tolerance of 0 was refused, not the default
+    if isinstance(kw.get("config"), str):
+        from zmpmpc.control.config_file import loads
+
+        kw["config"] = loads(kw["config"])["c"] if kw["config"] else None
+    cells = PushTableSpec(**kw).cells()
+    return cells if all(len(kw[k]) for k in ("directions", "phases", "adjusters")) else []
+
+
 
 
 def _cell_key(c: Cell | dict) -> str:
@@ -554,83 +678,55 @@ def plot(results: Sequence[CellResult], path: pathlib.Path) -> None:
     plt.close(fig)
 
 
-def push_table(
-    out_dir: pathlib.Path,
-    quick: bool = False,
-    workers: int | None = None,
-    scheduler: str | Any | None = None,
-    progress: Callable[[CellResult], None] | None = None,
-    tol: float | None = None,
-    adjusters: Sequence[str] | None = None,
-    plant: str = "lipm",
-    bound: bool = False,
-    config: dict[str, Any] | None = None,
-    foot: str = "rigid",
-    contact: str = "rigid",
-    directions: Sequence[str] | None = None,
-    phases: Sequence[float] | None = None,
-    estimator: str = "measured",
-) -> tuple[list[CellResult], dict[str, str]]:
-    """The full default table (or a quick 2-direction, 1-phase, coarse one) on ``plant`` written
-    to ``out_dir``. ``adjusters``: the rows (default :data:`CONFIGURATIONS` on the LIPM,
-    :data:`MUJOCO_CONFIGURATIONS` on the robot; QP rows from :data:`QP_CONFIGURATIONS`). The robot's
-    bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not milliseconds).
-    Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running again into
-    the same folder skips those cells (resume after Ctrl-C or a killed worker).
-    ``bound``: add the recovery-bound rows (:func:`add_bound`, LIPM only). ``config``: changes of a
-    cell's run configuration (``LoopConfig`` on the LIPM, ``WalkConfig`` on the robot, :func:`_plant_default`)
-    in the nested form (:func:`zmpmpc.control.config_file.changes`) for every cell; the configuration
-    walked is written to ``out_dir/config.toml``. ``foot``, ``contact``: the
-    MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; ``plant='mujoco'`` only).
-    ``directions`` / ``phases``: the columns (default: all of
-    :data:`~zmpmpc.studies.scenarios.DIRECTIONS` and :data:`PHASES`; quick: forward, inward at 0.5);
-    ``estimator``: the robot's (:data:`TABLE_ESTIMATORS`)."""
-    if plant not in PLANTS:
-        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-    robot = plant == "mujoco"
-    rows = tuple(adjusters) if adjusters else (MUJOCO_CONFIGURATIONS if robot else CONFIGURATIONS)
-    if not rows:
-        raise ValueError("adjusters must name at least one configuration")
-    upper = MUJOCO_UPPER if robot else 1.5
-    text = run_config_text(plant, config)
-    dirs = tuple(directions) if directions else (("forward", "inward") if quick else DIRECTIONS)
-    phs = tuple(phases) if phases else ((0.5,) if quick else PHASES)
-    if quick:
-        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or 0.05, upper=upper, plant=plant,
-                     config=text, foot=foot, contact=contact, estimator=estimator)
-    else:
-        cells = grid(directions=dirs, phases=phs, adjusters=rows, tol=tol or (MUJOCO_TOL if robot else 0.005),
-                     upper=upper, plant=plant, config=text, foot=foot, contact=contact, estimator=estimator)
-    gait = ("forward walk, 0.2 m/step, 0.8 s steps, T_dl = 0.1 s, stance width 0.19 m (wholebody.push)" if robot
-            else "forward walk, 0.25 m/step, 0.8 s steps, T_dl = 0.1 s (scenarios.push_plan)")
-    meta = {
-        "tol": cells[0].tol, "upper": cells[0].upper, "step": cells[0].step,
-        "duration_fraction": cells[0].duration_fraction, "plant": plant, "quick": quick,
-        "gait": gait, "adjusters": list(rows), "directions": list(dirs), "phases": list(phs),
-    }
-    if (foot, contact) != ("rigid", "rigid"):
-        meta.update(foot=foot, contact=contact)
-    if robot:
-        meta["estimator"] = estimator
-    if bound and plant != "lipm":  # the recovery bound rows (add_bound) are LIPM-only
-        raise ValueError(f"bound needs plant 'lipm' (the bound is computed on the LIPM plant), got {plant!r}")
-    if bound and (directions or phases):  # the bound rows cover the default (or quick) columns
-        raise ValueError("bound rows cover the default (or quick) columns: not with directions / phases")
-    out_dir = pathlib.Path(out_dir)
-    if config:
-        meta["config"] = config
-    out_dir.mkdir(parents=True, exist_ok=True)
-    from zmpmpc.control.config_file import save
+def push_table(out_dir: pathlib.Path, spec: PushTableSpec | None = None, *, workers: int | None = None,
+               scheduler: str | Any | None = None, progress: Callable[[CellResult], None] | None = None,
+               **legacy: Any) -> tuple[list[CellResult], dict[str, str]]:
+    """The table ``spec`` describes (:class:`PushTableSpec`; default: the full LIPM table) written to
+    ``out_dir``: push_table.csv, .md, .png, .json, and ``config.toml`` (the configuration every cell
+    walks). The robot's bisection defaults to tol 0.0625 bw on [0, 1] (a rollout costs seconds, not
+    milliseconds). Every finished cell is appended to ``out_dir/cells.jsonl`` as it completes; running
+    again into the same folder skips those cells (resume after Ctrl-C or a killed worker).
+    Execution: ``workers`` (local processes, default the CPU count), ``scheduler`` (a Dask address or
+    client), ``progress`` (called with each finished cell). With ``spec.bound`` the recovery-bound rows
+    are added (:func:`add_bound`).
 
-    name = "walk" if robot else "loop"
-    save(out_dir / "config.toml", {name: _plant_default(plant, text)},
-         header=f"zmpmpc push-table --plant {plant}: the run configuration of every cell (regenerate: "
-                f"false on the offline row); zmpmpc push-table --config config.toml uses it again")
+    Deprecated form (0.1, goes in 0.3; it warns): the fields of :class:`PushTableSpec` as keywords,
+    ``push_table(out_dir, quick=True, adjusters=[...], plant=..., ...)``."""
+    spec = _push_table_spec(spec, legacy)
+    cells = spec.cells()
+    meta = spec.meta(cells)
+    out_dir = pathlib.Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    save_cell_config(out_dir / "config.toml", spec)
     results = run_cells(cells, workers=workers, scheduler=scheduler, progress=progress,
                         checkpoint=out_dir / CHECKPOINT)
-    if bound:
-        return add_bound(results, out_dir, meta, quick=quick, workers=workers, progress=progress)
+    if spec.bound:
+        return add_bound(results, out_dir, meta, quick=spec.quick, workers=workers, progress=progress)
     return results, write_outputs(results, out_dir, meta)
+
+
+def _push_table_spec(spec: Any, legacy: dict[str, Any]) -> PushTableSpec:
+    """:func:`push_table`'s spec: the given one, the default, or the deprecated keywords' (a bool in
+    its place is 0.1's positional ``quick``)."""
+    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+
+    if isinstance(spec, bool):
+        legacy, spec = {"quick": spec, **legacy}, None
+    no_mixing("push_table", spec, legacy)
+    if legacy:
+        return spec_from_keywords(PushTableSpec, "push_table", legacy, stacklevel=3)
+    return spec if spec is not None else PushTableSpec()
+
+
+def save_cell_config(path: pathlib.Path, spec: PushTableSpec) -> None:
+    """Write the run configuration every cell of ``spec`` walks (``[loop]`` on the LIPM, ``[walk]`` on
+    the robot; ``zmpmpc push-table --config`` reads it back)."""
+    from zmpmpc.control.config_file import save
+
+    name = "walk" if spec.robot else "loop"
+    save(path, {name: plant_default(spec.plant, run_config_text(spec.plant, spec.config))},
+         header=f"zmpmpc push-table --plant {spec.plant}: the run configuration of every cell (regenerate: "
+                f"false on the offline row); zmpmpc push-table --config config.toml uses it again")
 
 
 def iter_names(results: Iterable[CellResult]) -> list[str]:
@@ -648,7 +744,7 @@ def bound_results(quick: bool = False, workers: int | None = None,
     ``bound`` / ``bound-1step`` the proven upper bounds, ``bound-attained`` / ``bound-1step-attained``
     the best certified trajectories, ``plan_in_loop`` the attained plan handed to the loop
     (``rollouts`` = LPs solved); and the bound's own results."""
-    from zmpmpc.studies.bound import bound_table
+    from zmpmpc.studies.bound import BoundSettings, bound_table
 
     def cells_of(b: Any) -> list[CellResult]:
         out = []
@@ -669,7 +765,8 @@ def bound_results(quick: bool = False, workers: int | None = None,
             for c in cells_of(b):
                 progress(c)
 
-    raw = bound_table(dirs, phases, workers=workers, progress=report, in_loop=True, max_time=BOUND_MAX_TIME)
+    raw = bound_table(dirs, phases, workers=workers, progress=report,
+                      settings=BoundSettings(in_loop=True, max_time=BOUND_MAX_TIME))
     return [c for b in raw for c in cells_of(b)], raw
 
 

@@ -1,0 +1,42 @@
+"""The studies' deprecated keyword forms (0.2: they work, warn, and go in 0.3; CHANGELOG.md).
+
+Each study's entry point takes one parameter object (a frozen dataclass such as
+:class:`~zmpmpc.studies.push_table.PushTableSpec`) beside its execution settings (output folder,
+workers, progress). Its 0.1 form, the object's fields as keyword arguments, is still accepted:
+:func:`spec_from_keywords` builds the object from them and warns with a DeprecationWarning.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from typing import Any, Mapping, TypeVar
+
+T = TypeVar("T")
+
+
+def spec_from_keywords(cls: type[T], func: str, keywords: Mapping[str, Any], *, stacklevel: int = 2) -> T:
+    """``cls(**keywords)`` for the deprecated keyword form of ``func`` (its fields as keywords), with a
+    DeprecationWarning naming the keywords and the new form (:func:`warn_keywords`)."""
+    warn_keywords(cls, func, keywords, stacklevel=stacklevel + 1)
+    return cls(**keywords)
+
+
+def warn_keywords(cls: type, func: str, keywords: Mapping[str, Any], *, stacklevel: int = 2) -> None:
+    """The DeprecationWarning of ``func``'s keyword form: ``keywords`` are fields of the parameter
+    object ``cls`` given one by one (an unknown keyword is a TypeError, as for any function).
+    ``stacklevel``: as :func:`warnings.warn`'s, were the caller of this function to call it (2: its caller)."""
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(keywords) - fields)
+    if unknown:
+        raise TypeError(f"{func}() got an unexpected keyword argument {unknown[0]!r}")
+    named = ", ".join(f"{k}=..." for k in keywords)
+    warnings.warn(f"{func}({named}) is deprecated since 0.2 and goes in 0.3: pass the parameter object "
+                  f"{cls.__name__}({named})", DeprecationWarning, stacklevel=stacklevel + 1)
+
+
+def no_mixing(func: str, spec: Any, keywords: Mapping[str, Any]) -> None:
+    """A TypeError when ``func`` is given its parameter object and deprecated keywords at once."""
+    if spec is not None and keywords:
+        raise TypeError(f"{func}(): give the parameter object {type(spec).__name__} or the deprecated keywords "
+                        f"({', '.join(sorted(keywords))}), not both")
