@@ -15,7 +15,8 @@ import time
 from zmpmpc.studies import terrain_table as tt
 
 OUT = os.environ.get("TERRAIN_BENCH_DIR", os.path.join(tempfile.gettempdir(), "terrain_bench"))
-KW = dict(families=["sideways"], heights_mm=[14], adjusters=["offline", "shift", "all", "qp"], layouts=3)
+SPEC = tt.TerrainTableSpec(families=["sideways"], heights_mm=[14], adjusters=["offline", "shift", "all", "qp"],
+                           layouts=3)
 
 
 def key(outcomes):
@@ -28,13 +29,13 @@ if __name__ == "__main__":
     for d in ("cost_pool", "cost_dask"):
         shutil.rmtree(os.path.join(OUT, d), ignore_errors=True)
     t = time.perf_counter()
-    a, _ = tt.terrain_table(os.path.join(OUT, "cost_pool"), workers=2, **KW)
+    a, _ = tt.terrain_table(os.path.join(OUT, "cost_pool"), SPEC, workers=2)
     pool = time.perf_counter() - t
     t = time.perf_counter()
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl, \
             Client(cl) as client:
         t1 = time.perf_counter()
-        b, _ = tt.terrain_table(os.path.join(OUT, "cost_dask"), scheduler=client, **KW)
+        b, _ = tt.terrain_table(os.path.join(OUT, "cost_dask"), SPEC, scheduler=client)
         runs = time.perf_counter() - t1
     dask = time.perf_counter() - t
     print(json.dumps({"runs": len(a), "pool_wall_s": round(pool, 1), "dask_wall_s_with_cluster_start": round(dask, 1),

@@ -122,13 +122,19 @@ def test_window_count_of_a_lipm_walk():
 
 def test_bad_values_are_clear_errors():
     with pytest.raises(ValueError, match="family must be one of sideways, in_place, forward, got 'uphill'"):
-        tt.tasks(families=["uphill"])
+        tt.TerrainTableSpec(families=["uphill"])
     with pytest.raises(ValueError, match=r"height must be in \(0, 100\] mm, got 0"):
-        tt.tasks(heights_mm=[0])
+        tt.TerrainTableSpec(heights_mm=[0])
     with pytest.raises(ValueError, match="adjuster must be 'offline'.*got 'nope'"):
-        tt.tasks(adjusters=["nope"])
+        tt.TerrainTableSpec(adjusters=["nope"])
     with pytest.raises(ValueError, match="layouts must be an integer >= 1, got 0"):
-        tt.tasks(layouts=0)
+        tt.TerrainTableSpec(layouts=0)
+    with pytest.raises(ValueError, match="heights must not repeat"):
+        tt.TerrainTableSpec(heights_mm=[14, 14.0])
+    with pytest.raises(ValueError, match="families must be a sequence, got the string 'forward'"):
+        tt.TerrainTableSpec(families="forward")
+    with pytest.raises(ValueError, match="regenerate"):
+        tt.TerrainTableSpec(config={"controller": {"pattern": {"regenerate": False}}})
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):
         tt.draw_layout("forward", -1)
     with pytest.raises(ValueError, match="foot must be one of rigid, stiff, compliant, got 'soft'"):
@@ -163,14 +169,16 @@ class Interrupt(Exception):
     pass
 
 
-TINY = dict(families=["in_place"], heights_mm=[14], adjusters=["offline", "all"], layouts=1, short=True, workers=1)
+TINY_SPEC = tt.TerrainTableSpec(families=["in_place"], heights_mm=[14], adjusters=["offline", "all"], layouts=1,
+                                short=True)
+TINY = dict(workers=1)
 
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
     """An uninterrupted tiny table: (its folder, its outcomes)."""
     d = tmp_path_factory.mktemp("tiny") / "a"
-    full, _ = tt.terrain_table(d, **TINY)
+    full, _ = tt.terrain_table(d, TINY_SPEC, **TINY)
     return d, full
 
 
@@ -188,13 +196,13 @@ def test_tiny_robot_table_resumes_and_writes_the_columns(tmp_path, tiny):
         raise Interrupt  # like Ctrl-C after the first finished run
 
     with pytest.raises(Interrupt):
-        tt.terrain_table(tmp_path / "b", progress=stop_after_one, **kw)
+        tt.terrain_table(tmp_path / "b", TINY_SPEC, progress=stop_after_one, **kw)
     ck = tmp_path / "b" / tt.CHECKPOINT
     assert len(tt.load_checkpoint(ck)) == 1
     with ck.open("a") as fh:  # a line torn by a kill is skipped
         fh.write('{"task": {"family": "in_pl')
     ran = []
-    resumed, paths = tt.terrain_table(tmp_path / "b", progress=ran.append, **kw)
+    resumed, paths = tt.terrain_table(tmp_path / "b", TINY_SPEC, progress=ran.append, **kw)
 
     def strip(o):
         return {k: v for k, v in dataclasses.asdict(o).items() if k != "wall_time_s"}
@@ -254,10 +262,36 @@ def test_a_config_file_reaches_every_run_and_keeps_default_keys(tmp_path):
     from zmpmpc.studies.push_table import run_config_text
 
     text = run_config_text("mujoco", {"settle_time": 0.7})
-    t = tt.tasks(families=["sideways"], heights_mm=[14], adjusters=["offline", "all"], layouts=1, config=text)
+    t = tt.TerrainTableSpec(families=["sideways"], heights_mm=[14], adjusters=["offline", "all"], layouts=1,
+                            config={"settle_time": 0.7}).tasks()
+    assert [x.config for x in t] == [text, text]
     assert [tt.walk_config(x).settle_time for x in t] == [0.7, 0.7]
     assert [tt.walk_config(x).controller.pattern.regenerate for x in t] == [False, True]
-    plain = tt.tasks(families=["sideways"], heights_mm=[14], adjusters=["all"], layouts=1)[0]
+    plain = tt.TerrainTableSpec(families=["sideways"], heights_mm=[14], adjusters=["all"], layouts=1).tasks()[0]
     assert "config" not in tt._key(plain) and "config" in tt._key(t[1])  # old checkpoints keep their keys
     assert tt.walk_config(plain) == tt.walk_config(tt.Task(**{**plain.__dict__}))
     assert loads(text)["c"] == {"settle_time": 0.7}
+
+
+def test_deprecated_keyword_forms_warn_and_give_the_same_tasks(tmp_path):
+    """0.1's ``tasks(families=..., config=TOML text)`` and ``terrain_table(out, quick=..., families=...)``
+    work for one release: a DeprecationWarning naming the keywords, and the same tasks as the spec
+    (the config text carried unchanged); 0.1's refusal of an empty sequence kept; an unknown keyword is
+    a TypeError; a spec and keywords at once are refused."""
+    from zmpmpc.studies.push_table import run_config_text
+
+    text = run_config_text("mujoco", {"settle_time": 0.7})
+    spec = tt.TerrainTableSpec(families=["sideways"], heights_mm=[14], adjusters=["offline", "all"], layouts=2,
+                               seed=3, config={"settle_time": 0.7})
+    with pytest.warns(DeprecationWarning, match=r"tasks\(families=\.\.\., heights_mm=\.\.\."):
+        old = tt.tasks(families=["sideways"], heights_mm=[14], adjusters=["offline", "all"], layouts=2, seed=3,
+                       config=text)
+    assert old == spec.tasks() == tt.tasks(spec) and len(old) == 4
+    with pytest.raises(ValueError, match="must not be empty"), pytest.warns(DeprecationWarning):
+        tt.tasks(families=[])
+    with pytest.raises(TypeError, match="unexpected keyword argument 'heights'"):
+        tt.terrain_table(tmp_path, heights=[14])
+    with pytest.raises(TypeError, match="not both"):
+        tt.terrain_table(tmp_path, spec, quick=True)
+    assert tt.TerrainTableSpec(quick=True).heights() == tt.QUICK_HEIGHTS_MM
+    assert tt.TerrainTableSpec(quick=True).n_layouts() == tt.QUICK_LAYOUTS

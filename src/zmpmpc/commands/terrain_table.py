@@ -8,8 +8,12 @@ import argparse
 import pathlib
 import shlex
 import sys
+from typing import TYPE_CHECKING
 
 from zmpmpc.commands import Subcommands
+
+if TYPE_CHECKING:
+    from zmpmpc.studies.terrain_table import TerrainTableSpec
 
 
 def _list(text: str | None, option: str, kind: type = str) -> list | None:
@@ -70,8 +74,31 @@ def register(subparsers: Subcommands) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from zmpmpc.studies.terrain_table import (
-        ADJUSTERS, FAMILIES, HEIGHTS_MM, LAYOUTS, QUICK_HEIGHTS_MM, QUICK_LAYOUTS, tasks, terrain_table)
+    from zmpmpc.studies.terrain_table import terrain_table
+
+    spec = table_spec(args)  # validates first
+    todo = spec.tasks()
+    command = "zmpmpc " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["terrain-table"] else ""
+    with tqdm(total=len(todo), desc="terrain table", unit="run") as bar:
+        def progress(o):
+            t = o.task
+            bar.set_postfix_str(f"{t['family']} {t['height_mm']:g} mm s{t['seed']} {t['adjuster']}: "
+                                f"{'walked' if o.walked else o.status}")
+            bar.update(1)
+
+        _, paths = terrain_table(args.out, spec, workers=args.workers, scheduler=args.scheduler,
+                                 progress=progress, command=command)
+    print(open(paths["md"]).read())
+    print(f"wrote {paths['csv']}, {paths['md']}, {paths['json']}, {paths['png']}")
+    return 0
+
+
+def table_spec(args: argparse.Namespace) -> "TerrainTableSpec":
+    """The :class:`~zmpmpc.studies.terrain_table.TerrainTableSpec` of the command line, its options
+    checked (a ValueError names the option, its value and what is allowed; a bad ``--config`` file
+    fails before any run)."""
+    from zmpmpc.commands.push_table import config_changes
+    from zmpmpc.studies.terrain_table import TerrainTableSpec
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
@@ -82,26 +109,7 @@ def run(args: argparse.Namespace) -> int:
     adjusters = _list(args.adjusters, "--adjusters")
     families = _list(args.families, "--families")
     heights = _list(args.heights, "--heights", float)
-    n = args.layouts if args.layouts is not None else (QUICK_LAYOUTS if args.quick else LAYOUTS)
-    from zmpmpc.commands.push_table import config_changes
-    from zmpmpc.studies.push_table import run_config_text
-
     changes = config_changes(args.config, "mujoco")  # the [walk] table's changes; a bad file fails here
-    todo = tasks(families or FAMILIES, heights or (QUICK_HEIGHTS_MM if args.quick else HEIGHTS_MM),
-                 adjusters or ADJUSTERS, n, args.seed, args.short, args.foot, args.contact,
-                 run_config_text("mujoco", changes))  # validates first
-    command = "zmpmpc " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:2] == ["terrain-table"] else ""
-    with tqdm(total=len(todo), desc="terrain table", unit="run") as bar:
-        def progress(o):
-            t = o.task
-            bar.set_postfix_str(f"{t['family']} {t['height_mm']:g} mm s{t['seed']} {t['adjuster']}: "
-                                f"{'walked' if o.walked else o.status}")
-            bar.update(1)
-
-        _, paths = terrain_table(args.out, quick=args.quick, workers=args.workers, scheduler=args.scheduler,
-                                 adjusters=adjusters, families=families, heights_mm=heights, layouts=args.layouts,
-                                 foot=args.foot, contact=args.contact, seed=args.seed, short=args.short,
-                                 progress=progress, command=command, config=changes)
-    print(open(paths["md"]).read())
-    print(f"wrote {paths['csv']}, {paths['md']}, {paths['json']}, {paths['png']}")
-    return 0
+    return TerrainTableSpec(quick=args.quick, families=families, heights_mm=heights, adjusters=adjusters,
+                            layouts=args.layouts, seed=args.seed, short=args.short, foot=args.foot,
+                            contact=args.contact, config=changes)

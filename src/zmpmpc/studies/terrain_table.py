@@ -71,7 +71,7 @@ import json
 import math
 import pathlib
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -394,11 +394,75 @@ def run_task(task: Task) -> Outcome:
         wall_time_s=round(float(res.wall_time), 2), layout=rec)
 
 
-def tasks(families: Sequence[str] = FAMILIES, heights_mm: Sequence[float] = HEIGHTS_MM,
-          adjusters: Sequence[str] = ADJUSTERS, layouts: int = LAYOUTS, seed: int = 0, short: bool = False,
-          foot: str = "rigid", contact: str = "rigid", config: str = "") -> list[Task]:
-    """Every run of a table, validated (a ValueError names the bad value and the allowed ones);
-    ``config``: the runs' configuration changes as TOML text (:func:`zmpmpc.studies.push_table.run_config_text`)."""
+@dataclass(frozen=True)
+class TerrainTableSpec:
+    """What a terrain table walks (:func:`terrain_table`): its families, heights, rows, layouts, plans,
+    model presets and run configuration.
+
+    Attributes:
+        quick: the quick table (:data:`QUICK_HEIGHTS_MM`, :data:`QUICK_LAYOUTS` layouts) unless
+            ``heights_mm`` / ``layouts`` say otherwise.
+        families: a subset of :data:`FAMILIES` (default all), no repeats.
+        heights_mm: edge heights, each in (0, 100] mm (default :data:`HEIGHTS_MM`; quick
+            :data:`QUICK_HEIGHTS_MM`), no repeats.
+        adjusters: the rows (default :data:`ADJUSTERS`): 'offline', a name of
+            :func:`zmpmpc.adjusters.get_adjuster` or a push-table QP row, no repeats.
+        layouts: layouts per (family, height), >= 1 (default :data:`LAYOUTS`; quick :data:`QUICK_LAYOUTS`).
+        seed: the first layout seed, >= 0 (the layouts are seed .. seed + layouts - 1).
+        short: the experiments' short plans (smoke tests).
+        foot, contact: the model's presets (:func:`model_overrides`).
+        config: changes of every run's ``WalkConfig`` (nested form, ``zmpmpc.control.config_file.changes``;
+            not ``regenerate``: the offline row sets it).
+
+    Every value is checked when the spec is made: a ValueError names the field, its value and what
+    is allowed.
+    """
+
+    quick: bool = False
+    families: Sequence[str] | None = None
+    heights_mm: Sequence[float] | None = None
+    adjusters: Sequence[str] | None = None
+    layouts: int | None = None
+    seed: int = 0
+    short: bool = False
+    foot: str = "rigid"
+    contact: str = "rigid"
+    config: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("families", "heights_mm", "adjusters"):
+            v = getattr(self, name)
+            if isinstance(v, str):
+                raise ValueError(f"{name} must be a sequence, got the string {v!r}")
+            if v is not None:
+                object.__setattr__(self, name, tuple(v))
+        self.tasks()  # every value checked here
+
+    def heights(self) -> tuple[float, ...]:
+        """The edge heights [mm] (given, else the default or the quick ones)."""
+        return tuple(self.heights_mm) if self.heights_mm else (QUICK_HEIGHTS_MM if self.quick else HEIGHTS_MM)
+
+    def n_layouts(self) -> int:
+        """Layouts per (family, height) (given, else the default or the quick count)."""
+        return self.layouts if self.layouts is not None else (QUICK_LAYOUTS if self.quick else LAYOUTS)
+
+    def config_text(self) -> str:
+        """:attr:`config` as the tasks' TOML text (:func:`zmpmpc.studies.push_table.run_config_text`, checked)."""
+        from zmpmpc.studies.push_table import run_config_text
+
+        return run_config_text("mujoco", self.config)
+
+    def tasks(self) -> list[Task]:
+        """Every run of the table (families x heights x seeds x rows), validated (:func:`check_tasks`)."""
+        return check_tasks(self.families or FAMILIES, self.heights(), self.adjusters or ADJUSTERS,
+                           layout_seeds(self.n_layouts(), self.seed),
+                           Task("", 0.0, 0, "", self.short, self.foot, self.contact, self.config_text()))
+
+
+def check_tasks(families: Sequence[str], heights_mm: Sequence[float], adjusters: Sequence[str],
+                seeds: Sequence[int], template: Task) -> list[Task]:
+    """The tasks families x heights x seeds x adjusters, each ``template`` with its family, height, seed
+    and adjuster, after checking every value (a ValueError names the bad value and the allowed ones)."""
     from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
     from zmpmpc.studies.push_table import QP_CONFIGURATIONS
 
@@ -419,10 +483,35 @@ def tasks(families: Sequence[str] = FAMILIES, heights_mm: Sequence[float] = HEIG
     for dup, what in ((families, "families"), (heights_mm, "heights"), (adjusters, "adjusters")):
         if len(set(dup)) != len(dup):
             raise ValueError(f"{what} must not repeat, got {dup!r}")
-    model_overrides(foot, contact)
-    seeds = layout_seeds(layouts, seed)
-    return [Task(f, float(h), s, a, short, foot, contact, config) for f in families for h in heights_mm for s in seeds
-            for a in adjusters]
+    model_overrides(template.foot, template.contact)
+    return [replace(template, family=f, height_mm=float(h), seed=s, adjuster=a)
+            for f in families for h in heights_mm for s in seeds for a in adjusters]
+
+
+def tasks(spec: TerrainTableSpec | None = None, **legacy: Any) -> list[Task]:
+    """Every run of the table ``spec`` describes (:meth:`TerrainTableSpec.tasks`; default the full table).
+
+    Deprecated form (0.1, goes in 0.3; it warns): ``tasks(families=FAMILIES, heights_mm=HEIGHTS_MM,
+    adjusters=ADJUSTERS, layouts=LAYOUTS, seed=0, short=False, foot='rigid', contact='rigid', config='')``
+    (positional too) with ``config`` the runs' configuration changes as TOML text
+    (:func:`zmpmpc.studies.push_table.run_config_text`) and an empty sequence an error."""
+    from zmpmpc.studies._deprecated import no_mixing, warn_keywords
+
+    if spec is not None and not isinstance(spec, TerrainTableSpec):  # the 0.1 positional families
+        legacy, spec = {"families": spec, **legacy}, None
+    no_mixing("tasks", spec, legacy)
+    if spec is not None or not legacy:
+        return (spec or TerrainTableSpec()).tasks()
+    warn_keywords(TerrainTableSpec, "tasks", legacy)
+    kw = dict(legacy)
+    for name in ("families", "heights_mm", "adjusters"):
+        if name in kw and not tuple(kw[name]):  # 0.1: an empty sequence was refused, not the default
+            raise ValueError(f"families, heights and adjusters must not be empty, got {name}={kw[name]!r}")
+    if isinstance(kw.get("config"), str):
+        from zmpmpc.control.config_file import loads
+
+        kw["config"] = loads(kw["config"])["c"] if kw["config"] else None
+    return TerrainTableSpec(**kw).tasks()
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, Outcome]:
@@ -614,37 +703,34 @@ def write_outputs(outcomes: Sequence[Outcome], out_dir: pathlib.Path, meta: dict
     return paths
 
 
-def terrain_table(out_dir: pathlib.Path, quick: bool = False, workers: int | None = None,
-                  scheduler: str | Any | None = None, adjusters: Sequence[str] | None = None,
-                  families: Sequence[str] | None = None, heights_mm: Sequence[float] | None = None,
-                  layouts: int | None = None, foot: str = "rigid", contact: str = "rigid", seed: int = 0,
-                  short: bool = False, progress: Callable[[Outcome], None] | None = None,
-                  command: str = "", config: dict[str, Any] | None = None) -> tuple[list[Outcome], dict[str, str]]:
-    """The table (module docstring) into ``out_dir``: defaults :data:`FAMILIES`, :data:`HEIGHTS_MM`,
-    :data:`ADJUSTERS`, :data:`LAYOUTS` layouts (``quick``: :data:`QUICK_HEIGHTS_MM`, :data:`QUICK_LAYOUTS`);
-    ``short``: the experiments' short plans (tests). ``config``: changes of every run's ``WalkConfig``
-    (nested form, ``zmpmpc.control.config_file.changes``); the configuration walked is written to
-    ``out_dir/config.toml``. Resumes from ``out_dir/layouts.jsonl``."""
-    heights = tuple(heights_mm) if heights_mm else (QUICK_HEIGHTS_MM if quick else HEIGHTS_MM)
-    n = layouts if layouts is not None else (QUICK_LAYOUTS if quick else LAYOUTS)
-    from zmpmpc.studies.push_table import run_config_text
+def terrain_table(out_dir: pathlib.Path, spec: TerrainTableSpec | None = None, *, workers: int | None = None,
+                  scheduler: str | Any | None = None, progress: Callable[[Outcome], None] | None = None,
+                  command: str = "", **legacy: Any) -> tuple[list[Outcome], dict[str, str]]:
+    """The table ``spec`` describes (:class:`TerrainTableSpec`, module docstring; default the full
+    table) into ``out_dir``, with ``config.toml`` (the configuration walked). Resumes from
+    ``out_dir/layouts.jsonl``. Execution: ``workers`` (local processes, default the CPU count),
+    ``scheduler`` (a Dask address or client), ``progress`` (called with each finished run),
+    ``command`` (the command line, recorded in the JSON).
 
-    text = run_config_text("mujoco", config)
-    todo = tasks(families or FAMILIES, heights, adjusters or ADJUSTERS, n, seed, short, foot, contact, text)
+    Deprecated form (0.1, goes in 0.3; it warns): the fields of :class:`TerrainTableSpec` as keywords,
+    ``terrain_table(out_dir, quick=True, families=[...], heights_mm=[...], ...)``."""
+    spec = _terrain_table_spec(spec, legacy)
+    todo = spec.tasks()
     out_dir = pathlib.Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     from zmpmpc.control.config_file import save
 
-    save(out_dir / "config.toml", {"walk": walk_config(Task("forward", 14.0, 0, "all", config=text))},
+    save(out_dir / "config.toml", {"walk": walk_config(Task("forward", 14.0, 0, "all", config=spec.config_text()))},
          header="zmpmpc terrain-table: the run configuration of every run (regenerate: false on the offline row; "
                 "--foot/--contact set on it); zmpmpc terrain-table --config config.toml uses it again")
     wall0 = time.perf_counter()
     outcomes = run_tasks(todo, workers=workers, scheduler=scheduler, progress=progress,
                          checkpoint=out_dir / CHECKPOINT)
     meta = {
-        "command": command, "quick": quick, "short": short, "families": list(dict.fromkeys(t.family for t in todo)),
-        "heights_mm": list(heights), "adjusters": list(dict.fromkeys(t.adjuster for t in todo)),
-        "seeds": layout_seeds(n, seed), "foot": foot, "contact": contact, **({"config": config} if config else {}),
+        "command": command, "quick": spec.quick, "short": spec.short,
+        "families": list(dict.fromkeys(t.family for t in todo)), "heights_mm": list(spec.heights()),
+        "adjusters": list(dict.fromkeys(t.adjuster for t in todo)), "seeds": layout_seeds(spec.n_layouts(), spec.seed),
+        "foot": spec.foot, "contact": spec.contact, **({"config": spec.config} if spec.config else {}),
         "runs": len(outcomes), "errors": sum(o.status == "error" for o in outcomes),
         "wall_time_this_invocation_s": round(time.perf_counter() - wall0, 1),
         "run_wall_time_sum_s": round(sum(o.wall_time_s for o in outcomes), 1),
@@ -652,6 +738,19 @@ def terrain_table(out_dir: pathlib.Path, quick: bool = False, workers: int | Non
         "distribution": "zmpmpc.studies.terrain_table module docstring (docs/experiments.md, The terrain table)",
     }
     return outcomes, write_outputs(outcomes, out_dir, meta)
+
+
+def _terrain_table_spec(spec: Any, legacy: dict[str, Any]) -> TerrainTableSpec:
+    """:func:`terrain_table`'s spec: the given one, the default, or the deprecated keywords' (a bool in
+    its place is 0.1's positional ``quick``)."""
+    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+
+    if isinstance(spec, bool):
+        legacy, spec = {"quick": spec, **legacy}, None
+    no_mixing("terrain_table", spec, legacy)
+    if legacy:
+        return spec_from_keywords(TerrainTableSpec, "terrain_table", legacy, stacklevel=3)
+    return spec if spec is not None else TerrainTableSpec()
 
 
 def find_in_table(table: dict[str, Any], family: str, height_mm: float, seed: int) -> dict[str, Any]:
