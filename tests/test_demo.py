@@ -66,3 +66,40 @@ def test_demo_with_config_runs_the_files_values(tmp_path):
     assert s["sim_time_s"] == pytest.approx(plan.t_end + 0.3, abs=2e-3)  # the file's settle_time
     back = load(out / "config.toml")
     assert from_table(WalkConfig(), back["walk"]) == walk and from_table(DemoScenario(), back["scenario"]) == sc
+
+
+def test_demo_run_checks_its_fields():
+    from zmpmpc.studies.demo import DemoRun
+
+    for kw, words in (({"adjuster": "nope"}, ["adjuster", "'nope'", "offline"]),
+                      ({"foot": "soft"}, ["foot", "'soft'", "compliant"]),
+                      ({"contact": "ice"}, ["contact", "'ice'", "carpet"]),
+                      ({"scenario": "short"}, ["scenario", "DemoScenario"])):
+        with pytest.raises(ValueError) as e:
+            DemoRun(**kw)
+        assert all(w in str(e.value) for w in words), str(e.value)
+    assert DemoRun(adjuster="offline").walk_config().controller.pattern.regenerate is False
+    assert DemoRun(foot="stiff").walk_config().foot == "stiff"
+
+
+def test_deprecated_run_demo_form_warns_and_walks_the_same(tmp_path):
+    """0.1's ``run_demo(out, scenario, adjuster=..., config=...)`` works for one release: a
+    DeprecationWarning, and the same walk as :class:`DemoRun` (the summaries equal but for the wall
+    time and the paths); a DemoRun and keywords at once are refused."""
+    from zmpmpc.plants.hrp2.adapter import WalkConfig
+    from zmpmpc.studies.demo import DemoRun, run_demo
+
+    sc = DemoScenario(forward_steps=1, sideways_cycles=0, push_bw=0.0)
+    cfg = WalkConfig.of(settle_time=0.3, contact_log_every=0)
+    new = run_demo(tmp_path / "new", DemoRun(sc, adjuster="shift", config=cfg), video=False, progress=False,
+                   log=lambda s: None)
+    with pytest.warns(DeprecationWarning, match=r"run_demo\(scenario=\.\.\., adjuster=\.\.\., config=\.\.\.\)"):
+        old = run_demo(tmp_path / "old", sc, adjuster="shift", config=cfg, video=False, progress=False,
+                       log=lambda s: None)
+
+    def strip(s):
+        return {k: v for k, v in s.items() if k not in ("wall_time_s", "real_time_factor", "files")}
+
+    assert strip(old) == strip(new) and old["sim_time_s"] > 1.0
+    with pytest.raises(TypeError, match="not both"):
+        run_demo(tmp_path / "x", DemoRun(sc), adjuster="all")

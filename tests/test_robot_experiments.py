@@ -174,3 +174,41 @@ def test_a_sole_that_touched_the_tile_early_is_never_aimed_below_it():
     assert first < 1.70
     w = (t >= 1.70) & (t <= 1.85)
     assert np.min(z_left_target[w]) > 0.012
+
+
+def test_experiment_run_checks_its_fields():
+    from zmpmpc.studies.experiments import ExperimentRun
+
+    for kw, words in (({"name": "fig12"}, ["experiment", "'fig12'", "fig11, fig13, fig15"]),
+                      ({"name": "fig11", "configurations": ["all", "nope"]}, ["configurations", "'nope'", "qp"]),
+                      ({"name": "fig11", "configurations": ()}, ["configurations", "empty"]),
+                      ({"name": "fig11", "configurations": "all"}, ["configurations", "string"])):
+        with pytest.raises(ValueError) as e:
+            ExperimentRun(**kw)
+        assert all(w in str(e.value) for w in words), str(e.value)
+    assert ExperimentRun("fig13").terrain_walked()[1] == "fig13"
+    assert ExperimentRun("fig13", terrain="fig13_28mm").terrain_walked()[1] == "fig13_28mm"
+
+
+def test_deprecated_run_experiment_form_warns_and_walks_the_same(tmp_path):
+    """0.1's ``run_experiment(name, out_dir, configurations, short=..., video=...)`` works for one
+    release: a DeprecationWarning, and the same numbers as :class:`ExperimentRun` (but the wall times)."""
+    pytest.importorskip("placo")
+    pytest.importorskip("mujoco")
+    from zmpmpc.studies.experiments import ExperimentRun, run_experiment
+
+    quiet = {"progress": False, "log": lambda s: None}
+    new = run_experiment(ExperimentRun("fig13", ("offline",), short=True), tmp_path / "new", video=False, **quiet)
+    with pytest.warns(DeprecationWarning, match=r"run_experiment\(name=\.\.\., configurations=\.\.\., short"):
+        old = run_experiment("fig13", tmp_path / "old", ("offline",), short=True, video=False, **quiet)
+
+    def strip(o):
+        if isinstance(o, dict):
+            return {k: strip(v) for k, v in o.items() if "wall" not in k}
+        return o
+
+    assert strip(old) == strip(new) and old["configurations"]["offline"]["samples"] > 1000
+    with pytest.raises(TypeError, match="not both"):
+        run_experiment(ExperimentRun("fig13"), tmp_path, short=True)
+    with pytest.raises(TypeError, match="multiple values for argument 'configurations'"):
+        run_experiment("fig13", tmp_path, ("all",), configurations=("all",))

@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     from zmpmpc.studies.push_table import CONFIGURATIONS, QP_CONFIGURATIONS
     from zmpmpc.commands._config import adjuster_name, load_sections, walk_config
     from zmpmpc.control.config_file import from_table, section
-    from zmpmpc.studies.demo import DemoScenario, run_demo
+    from zmpmpc.studies.demo import DemoRun, DemoScenario, run_demo
 
     sections = load_sections(args.config)
     args.adjuster = adjuster_name(sections, args.adjuster, "all")
@@ -60,8 +60,9 @@ def run(args: argparse.Namespace) -> int:
     changes = {k: v for k, v in (("terrain", args.terrain), ("push_direction", args.push_direction),
                                  ("push_bw", args.push)) if v is not None}
     sc = replace(sc, **changes)
-    s = run_demo(args.out, sc, adjuster=args.adjuster, video=not args.no_video, view=args.view,
-                 config=walk_config(sections, args.config), foot=args.foot, contact=args.contact)
+    run = DemoRun(sc, adjuster=args.adjuster, config=walk_config(sections, args.config), foot=args.foot,
+                  contact=args.contact)
+    s = run_demo(args.out, run, video=not args.no_video, view=args.view)
     print(f"{'fell' if s['fell'] else 'walked'}: {s['sim_time_s']:.1f} s simulated in {s['wall_time_s']:.1f} s; "
           f"{len(s['position_changes'])} footstep changes, {len(s['duration_changes'])} duration changes")
     return 0

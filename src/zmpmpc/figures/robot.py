@@ -16,7 +16,8 @@ def make_robot(name: str, out_dir: pathlib.Path, video: bool = True, short: bool
     ``<name>_hrp2.mp4`` unless ``video=False``); return its numbers (written as ``<name>.json``
     by the caller). ``terrain``: another terrain preset (or a Terrain) under the experiment's plan; ``walk_config``:
     :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration (non-default loops)."""
-    from zmpmpc.studies.experiments import CONFIGURATIONS, run_experiment
+    from zmpmpc.studies.experiments import CONFIGURATIONS, ExperimentRun, run_experiment
 
-    return run_experiment(name, out_dir, CONFIGURATIONS if configurations is None else configurations,
-                          video=video, short=short, progress=progress, terrain=terrain, walk_config=walk_config)
+    run = ExperimentRun(name, CONFIGURATIONS if configurations is None else configurations, short=short,
+                        terrain=terrain, walk_config=walk_config)
+    return run_experiment(run, out_dir, video=video, progress=progress)

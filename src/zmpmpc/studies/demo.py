@@ -96,99 +96,103 @@ def demo_plan(sc: DemoScenario) -> FootstepPlan:
     return plan_from_body_path(np.array(body), "right", MODEL_STEP_WIDTH, 0.8, 0.1, 1.0, 1.0)
 
 
-def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster: str = "all",
-             video: bool = True, view: bool = False, progress: bool = True,
-             log: Callable[[str], None] = print, config: Any = None, foot: str | None = None,
-             contact: str | None = None) -> dict[str, Any]:
-    """Walk the scenario, write the plot, the video, ``summary.json`` and ``config.toml`` (the run's
-    configuration: ``[walk]``, ``[adjuster]``, ``[scenario]``; ``zmpmpc demo --config`` reads it) into
-    ``out_dir``; return the summary. ``view`` shows the MuJoCo viewer while it walks (needs a
-    display). ``config``: the :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` (default ``WalkConfig()``;
-    ``adjuster='offline'`` sets ``regenerate=False`` on it). ``foot``, ``contact``: the robot's foot and
-    contact presets set on it (``WalkConfig.foot``, ``WalkConfig.contact``; None keeps the config's)."""
-    from zmpmpc.studies.push_table import make_adjuster
-    from zmpmpc.studies.scenarios import PushSpec
-    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
-    from zmpmpc.studies.robot_push import robot_push
-    from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
+@dataclass(frozen=True)
+class DemoRun:
+    """What :func:`run_demo` walks: the scenario, the adjuster and the robot's configuration.
 
-    sc = scenario if scenario is not None else DemoScenario()
+    Attributes:
+        scenario: the walk and the push (:class:`DemoScenario`).
+        adjuster: 'offline' (the pattern generated once: ``regenerate=False``), a name of
+            :func:`zmpmpc.adjusters.get_adjuster` or a push-table QP row
+            (:data:`zmpmpc.studies.push_table.QP_CONFIGURATIONS`).
+        config: the :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` (None: ``WalkConfig()``).
+        foot, contact: the robot's foot and contact presets set on it (``WalkConfig.foot``,
+            ``WalkConfig.contact``; None keeps the config's).
+
+    Checked when made: a ValueError names the field, its value and what is allowed.
+    """
+
+    scenario: DemoScenario = DemoScenario()
+    adjuster: str = "all"
+    config: Any = None
+    foot: str | None = None
+    contact: str | None = None
+
+    def __post_init__(self) -> None:
+        from zmpmpc.adjusters import ADJUSTER_NAMES, canonical_name
+        from zmpmpc.plants.hrp2.model.hrp2_params import CONTACT_PRESETS, FOOT_PRESETS
+        from zmpmpc.studies.push_table import QP_CONFIGURATIONS
+
+        if not isinstance(self.scenario, DemoScenario):
+            raise ValueError(f"scenario must be a DemoScenario, got {self.scenario!r}")
+        a = self.adjuster
+        if a != "offline" and canonical_name(a) not in ADJUSTER_NAMES and a not in QP_CONFIGURATIONS:
+            raise ValueError(f"adjuster must be 'offline', one of {', '.join(ADJUSTER_NAMES)} or a QP row "
+                             f"({', '.join(QP_CONFIGURATIONS)}), got {a!r}")
+        if self.foot is not None and self.foot not in FOOT_PRESETS:
+            raise ValueError(f"foot must be None or one of {', '.join(FOOT_PRESETS)}, got {self.foot!r}")
+        if self.contact is not None and self.contact not in CONTACT_PRESETS:
+            raise ValueError(f"contact must be None or one of {', '.join(CONTACT_PRESETS)}, got {self.contact!r}")
+
+    def walk_config(self) -> Any:
+        """The configuration walked: :attr:`config` (default ``WalkConfig()``) with the foot and contact
+        presets set and, for 'offline', ``regenerate=False``."""
+        from zmpmpc.control.config import route_settings
+        from zmpmpc.plants.hrp2.adapter import WalkConfig
+
+        cfg = self.config if self.config is not None else WalkConfig()
+        presets = {k: v for k, v in (("foot", self.foot), ("contact", self.contact)) if v is not None}
+        if presets:
+            cfg = route_settings(cfg, presets)
+        if self.adjuster == "offline":
+            cfg = route_settings(cfg, {"regenerate": False})
+        return cfg
+
+
+#: a per-tick hook of the walk: ``hook(k, t)`` after every 1 ms tick
+TickHook = Callable[[int, float], None]
+
+
+def run_demo(out_dir: str | Path, run: DemoRun | None = None, *, video: bool = True, view: bool = False,
+             progress: bool = True, log: Callable[[str], None] = print, **legacy: Any) -> dict[str, Any]:
+    """Walk ``run`` (:class:`DemoRun`; default the demo scenario with ``all``), write the plot, the video
+    (``video``), ``summary.json`` and ``config.toml`` (the run's configuration: ``[walk]``,
+    ``[adjuster]``, ``[scenario]``; ``zmpmpc demo --config`` reads it) into ``out_dir``; return the
+    summary. ``view`` shows the MuJoCo viewer while it walks (needs a display); ``progress`` a
+    progress bar; ``log`` gets a line per file written.
+
+    Deprecated form (0.1, goes in 0.3; it warns): ``run_demo(out_dir, scenario, adjuster=..., config=...,
+    foot=..., contact=...)``, the fields of :class:`DemoRun` (the scenario also positional)."""
+    from zmpmpc.plants.hrp2.adapter import walk
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+    from zmpmpc.studies.push_table import make_adjuster
+
+    run = _demo_run(run, legacy)
+    sc = run.scenario
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plan = demo_plan(sc)
-    pushes = []
-    if sc.push_bw > 0:
-        spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
-        pushes.append(robot_push(spec, plan))
-    from zmpmpc.control.config import route_settings
-
-    cfg = config if config is not None else WalkConfig()
-    presets = {k: v for k, v in (("foot", foot), ("contact", contact)) if v is not None}
-    if presets:
-        cfg = route_settings(cfg, presets)
-    if adjuster == "offline":
-        cfg = route_settings(cfg, {"regenerate": False})
+    pushes = demo_pushes(sc, plan)
+    cfg = run.walk_config()
     sim = Hrp2Sim(terrain=preset(sc.terrain), foot=cfg.foot, contact=cfg.contact)
     t_total = plan.t_end + cfg.settle_time
     n_ticks = int(math.floor((t_total - plan.t0) / sim.dt + 1e-9)) + 1
-    hooks: list[Callable[[int, float], None]] = []
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=n_ticks, desc="demo", unit=" s simulated", unit_scale=sim.dt,
-                   bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}<{remaining}]")
-
-        def tick_bar(k: int, t: float) -> None:
-            if k % 100 == 99:
-                bar.update(100)
-
-        hooks.append(tick_bar)
-    frames: list[np.ndarray] = []
-    renderer = None
-    if video:
-        from zmpmpc.plants.hrp2.sim.render import _renderer, camera
-
-        renderer = _renderer(sim, 640, 480)
-        cam = camera(sim)
-        next_frame = [0]
-
-        def grab(k: int, t: float) -> None:
-            if k >= next_frame[0]:
-                next_frame[0] += 1000.0 / FPS
-                cam.lookat[:2] = sim.com()[:2]
-                renderer.update_scene(sim.data, camera=cam)
-                frames.append(renderer.render().copy())
-
-        hooks.append(grab)
-    viewer = None
-    if view:
-        from zmpmpc.plants.hrp2.sim.render import RenderError
-
-        import os
-
-        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-            raise RenderError("--view needs a display (DISPLAY unset); "
-                              "the video and plots are written anyway without it")
-        import mujoco.viewer
-
-        viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
-        wall0 = time.perf_counter()
-
-        def show(k: int, t: float) -> None:
-            if k % 10 == 0:
-                viewer.sync()
-                lag = (k * sim.dt) - (time.perf_counter() - wall0)
-                if lag > 0:
-                    time.sleep(lag)
-
-        hooks.append(show)
+    bar = _progress_bar(n_ticks, sim.dt) if progress else None
+    recorder = VideoRecorder(sim) if video else None
+    viewer = _Viewer(sim) if view else None
+    hooks: list[TickHook] = []
+    if bar is not None:
+        hooks.append(_bar_hook(bar))
+    if recorder is not None:
+        hooks.append(recorder.grab)
+    if viewer is not None:
+        hooks.append(viewer.show)
 
     def on_tick(k: int, t: float) -> None:
         for h in hooks:
             h(k, t)
 
-    res = walk(plan, make_adjuster(adjuster) if adjuster != "offline" else "none",
+    res = walk(plan, make_adjuster(run.adjuster) if run.adjuster != "offline" else "none",
                config=cfg,
                pushes=pushes, sim=sim, on_tick=on_tick)
     if bar is not None:
@@ -196,27 +200,149 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
         bar.close()
     if viewer is not None:
         viewer.close()
-    paths = {"plot": str(out / "demo.png"), "summary": str(out / "summary.json"), "config": str(out / "config.toml")}
-    from zmpmpc.control.config_file import save
+    paths = write_demo_files(out, res, pushes, run, cfg, recorder)
+    summary = demo_summary(res, run, pushes, paths)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
+    for k, v in paths.items():
+        log(f"wrote {k}: {v}")
+    return summary
 
-    save(out / "config.toml", {"walk": cfg, "adjuster": {"name": adjuster}, "scenario": sc},
-         header="zmpmpc demo: the configuration of this run (zmpmpc demo --config config.toml runs it again)")
-    plot(res, pushes, out / "demo.png")
-    if video and frames:
+
+def _demo_run(run: Any, legacy: dict[str, Any]) -> DemoRun:
+    """:func:`run_demo`'s run: the given one, the default, or the deprecated keywords' (a
+    :class:`DemoScenario` in its place is 0.1's positional scenario)."""
+    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+
+    if isinstance(run, DemoScenario) or (run is None and "scenario" in legacy):
+        legacy, run = {"scenario": run, **legacy}, None
+        if legacy["scenario"] is None:
+            legacy["scenario"] = DemoScenario()
+    no_mixing("run_demo", run, legacy)
+    if legacy:
+        return spec_from_keywords(DemoRun, "run_demo", legacy, stacklevel=3)
+    return run if run is not None else DemoRun()
+
+
+def demo_pushes(sc: DemoScenario, plan: FootstepPlan) -> list[Any]:
+    """The scenario's push as the robot's :class:`~zmpmpc.plants.hrp2.sim.Push` (none for ``push_bw`` 0):
+    at ``push_phase`` of the single support of ``push_step``, a fraction ``push_bw`` of body weight
+    (:func:`zmpmpc.studies.robot_push.robot_push`)."""
+    from zmpmpc.studies.robot_push import robot_push
+    from zmpmpc.studies.scenarios import PushSpec
+
+    if sc.push_bw <= 0:
+        return []
+    spec = PushSpec(step=sc.push_step, phase=sc.push_phase, fraction_bw=sc.push_bw, direction=sc.push_direction)
+    return [robot_push(spec, plan)]
+
+
+def _progress_bar(n_ticks: int, dt: float) -> Any:
+    """A tqdm bar over the simulated seconds."""
+    from tqdm import tqdm
+
+    return tqdm(total=n_ticks, desc="demo", unit=" s simulated", unit_scale=dt,
+                bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s simulated [{elapsed}<{remaining}]")
+
+
+def _bar_hook(bar: Any) -> TickHook:
+    """Advance ``bar`` by 100 ticks every 100 ms simulated."""
+    def tick_bar(k: int, t: float) -> None:
+        if k % 100 == 99:
+            bar.update(100)
+
+    return tick_bar
+
+
+class VideoRecorder:
+    """Offscreen frames of a walk, :data:`FPS` per simulated second (640 x 480), the camera
+    (:func:`zmpmpc.plants.hrp2.sim.render.camera` with ``camera_args``) following the CoM; ``grab`` is
+    the walk's per-tick hook."""
+
+    def __init__(self, sim: Any, **camera_args: Any) -> None:
+        from zmpmpc.plants.hrp2.sim.render import _renderer, camera
+
+        self.sim = sim
+        self.renderer = _renderer(sim, 640, 480)
+        self.cam = camera(sim, **camera_args)
+        self.next_frame = 0.0
+        self.frames: list[np.ndarray] = []
+
+    def grab(self, k: int, t: float) -> None:
+        if k >= self.next_frame:
+            self.next_frame += 1000.0 / FPS
+            self.cam.lookat[:2] = self.sim.com()[:2]
+            self.renderer.update_scene(self.sim.data, camera=self.cam)
+            self.frames.append(self.renderer.render().copy())
+
+    def write(self, path: Path) -> bool:
+        """Write the frames as an MP4 (H.264); False if there are none."""
+        if not self.frames:
+            return False
         import imageio.v2 as iio2
 
-        with iio2.get_writer(out / "demo.mp4", fps=FPS, codec="libx264", quality=7, macro_block_size=8) as w:
-            for f in frames:
+        with iio2.get_writer(path, fps=FPS, codec="libx264", quality=7, macro_block_size=8) as w:
+            for f in self.frames:
                 w.append_data(f)
-        paths["video"] = str(out / "demo.mp4")
-    if renderer is not None:
-        renderer.close()
+        return True
+
+    def close(self) -> None:
+        self.renderer.close()
+
+
+class _Viewer:
+    """MuJoCo's passive viewer, synced every 10 ms and held to real time (needs a display)."""
+
+    def __init__(self, sim: Any) -> None:
+        import os
+
+        from zmpmpc.plants.hrp2.sim.render import RenderError
+
+        if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+            raise RenderError("--view needs a display (DISPLAY unset); "
+                              "the video and plots are written anyway without it")
+        import mujoco.viewer
+
+        self.sim = sim
+        self.viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
+        self.wall0 = time.perf_counter()
+
+    def show(self, k: int, t: float) -> None:
+        if k % 10 == 0:
+            self.viewer.sync()
+            lag = (k * self.sim.dt) - (time.perf_counter() - self.wall0)
+            if lag > 0:
+                time.sleep(lag)
+
+    def close(self) -> None:
+        self.viewer.close()
+
+
+def write_demo_files(out: Path, res: Any, pushes: list[Any], run: DemoRun, cfg: Any,
+                     recorder: VideoRecorder | None) -> dict[str, str]:
+    """Write ``config.toml`` (``[walk]`` ``cfg``, ``[adjuster]``, ``[scenario]``), ``demo.png`` and, with
+    frames, ``demo.mp4`` into ``out``; return the paths (``summary.json`` included, written by the caller)."""
+    from zmpmpc.control.config_file import save
+
+    paths = {"plot": str(out / "demo.png"), "summary": str(out / "summary.json"), "config": str(out / "config.toml")}
+    save(out / "config.toml", {"walk": cfg, "adjuster": {"name": run.adjuster}, "scenario": run.scenario},
+         header="zmpmpc demo: the configuration of this run (zmpmpc demo --config config.toml runs it again)")
+    plot(res, pushes, out / "demo.png")
+    if recorder is not None:
+        if recorder.write(out / "demo.mp4"):
+            paths["video"] = str(out / "demo.mp4")
+        recorder.close()
+    return paths
+
+
+def demo_summary(res: Any, run: DemoRun, pushes: list[Any], paths: dict[str, str]) -> dict[str, Any]:
+    """The run's ``summary.json``: fell, status, times, the adjuster and scenario, the duration and
+    footstep changes, strategies, faults, the ZMP tracking error, the rest gap, the push, the files."""
     s = res.summary()
-    summary = {
+    return {
         "fell": not res.survived, "status": str(res.status), "reason": res.reason,
         "sim_time_s": round(res.sim_time, 3), "wall_time_s": round(res.wall_time, 3),
         "real_time_factor": round(res.sim_time / res.wall_time, 3) if res.wall_time > 0 else None,
-        "adjuster": adjuster, "scenario": asdict(sc),
+        "adjuster": run.adjuster, "scenario": asdict(run.scenario),
         "duration_changes": duration_changes(res), "position_changes": position_changes(res),
         "strategies": s["strategies"], "faults": s["faults"],
         "zmp_error_measured_vs_generated_m": s["zmp_error_measured_vs_generated_m"],
@@ -224,10 +350,6 @@ def run_demo(out_dir: str | Path, scenario: DemoScenario | None = None, adjuster
         "push": [{"start_s": p.start, "duration_s": p.duration, "magnitude_N": round(p.magnitude, 2)} for p in pushes],
         "files": paths,
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float) + "\n", encoding="utf-8")
-    for k, v in paths.items():
-        log(f"wrote {k}: {v}")
-    return summary
 
 
 def duration_changes(res: Any) -> list[dict[str, float]]:
@@ -302,8 +424,9 @@ def rest_gap(res: Any, window: float = 0.5) -> dict[str, list[float]]:
     t = np.asarray(res.t, float)
     keep = (t >= t[-1] - window) & np.all(np.isfinite(res.zmp_measured), axis=1)
     z = np.asarray(res.zmp_measured, float)[keep]
-    return {"plot_frame_m": np.round(np.mean(z - com_in_plan_frame(res)[keep], axis=0), 5).tolist(),
-            "world_com_m": np.round(np.mean(z - np.asarray(res.com, float)[keep, :2], axis=0), 5).tolist()}
+    plan_gap = np.round(np.asarray(np.mean(z - com_in_plan_frame(res)[keep], axis=0)), 5)
+    world_gap = np.round(np.asarray(np.mean(z - np.asarray(res.com, float)[keep, :2], axis=0)), 5)
+    return {"plot_frame_m": [float(v) for v in plan_gap], "world_com_m": [float(v) for v in world_gap]}
 
 
 def plot(res: Any, pushes: list, path: Path) -> None:

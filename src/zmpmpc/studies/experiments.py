@@ -246,38 +246,76 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
     }
 
 
-def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
-                   video: bool = True, short: bool = False, progress: bool = True,
-                   log: Callable[[str], None] = print, terrain: Any = None,
-                   walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
-    ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
-    return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
-    the same per configuration under ``configurations``). ``terrain``: another
-    :func:`zmpmpc.plants.hrp2.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height),
-    or a :class:`~zmpmpc.plants.hrp2.sim.Terrain` (a terrain-table layout, :mod:`zmpmpc.studies.terrain_table`).
-    ``walk_config``: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
-    (:func:`run_configuration`; recorded in the JSON as ``walk_config``)."""
-    from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+@dataclass(frozen=True)
+class ExperimentRun:
+    """What :func:`run_experiment` walks: an experiment, its configurations, plan, terrain and loop.
 
-    exp = experiment(name)
-    given = None if terrain is None or isinstance(terrain, str) else terrain  # a Terrain object (terrain table)
-    if given is not None:
-        terrain = None
-    configurations = tuple(configurations)
-    for c in configurations:
-        if c not in CONFIGURATIONS:
-            raise ValueError(f"configurations: each must be one of {', '.join(CONFIGURATIONS)}, got {c!r}")
-    if not configurations:
-        raise ValueError("configurations must not be empty")
+    Attributes:
+        name: the experiment (:data:`EXPERIMENTS`: 'fig11', 'fig13', 'fig15').
+        configurations: a non-empty subset of :data:`CONFIGURATIONS`, walked in this order.
+        short: the experiment's short plan (smoke tests).
+        terrain: another :func:`zmpmpc.plants.hrp2.sim.preset` name under the experiment's plan (e.g.
+            ``fig11_14mm``, the paper's height), or a :class:`~zmpmpc.plants.hrp2.sim.Terrain` (a
+            terrain-table layout, :mod:`zmpmpc.studies.terrain_table`); None: the experiment's own.
+        walk_config: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
+            (:func:`run_configuration`; recorded in the JSON as ``walk_config``).
+
+    Checked when made: a ValueError names the field, its value and what is allowed.
+    """
+
+    name: str
+    configurations: Sequence[str] = CONFIGURATIONS
+    short: bool = False
+    terrain: Any = None
+    walk_config: dict[str, Any] | None = None
+
+    def __post_init__(self) -> None:
+        experiment(self.name)
+        if isinstance(self.configurations, str):
+            raise ValueError(f"configurations must be a sequence of names, got the string {self.configurations!r}")
+        confs = tuple(self.configurations)
+        for c in confs:
+            if c not in CONFIGURATIONS:
+                raise ValueError(f"configurations: each must be one of {', '.join(CONFIGURATIONS)}, got {c!r}")
+        if not confs:
+            raise ValueError("configurations must not be empty")
+        object.__setattr__(self, "configurations", confs)
+
+    def terrain_walked(self) -> tuple[Any, str]:
+        """The terrain under the plan and its name: :attr:`terrain` as a preset name or a Terrain, else the
+        experiment's preset."""
+        from zmpmpc.plants.hrp2.sim import preset
+
+        exp = experiment(self.name)
+        if self.terrain is not None and not isinstance(self.terrain, str):  # a Terrain object (terrain table)
+            return self.terrain, self.terrain.name
+        name = exp.terrain if self.terrain is None else self.terrain
+        return preset(name), name
+
+
+#: run_experiment's 0.1 positional parameters after ``out_dir``
+_POSITIONAL_01 = ("configurations", "video", "short", "progress", "log", "terrain", "walk_config")
+
+
+def run_experiment(run: ExperimentRun | str, out_dir: str | Path, *legacy_args: Any, video: bool = True,
+                   progress: bool = True, log: Callable[[str], None] = print, **legacy: Any) -> dict[str, Any]:
+    """Walk ``run`` (:class:`ExperimentRun`) with each of its configurations, write ``<name>_hrp2.png``,
+    ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run (else the last) into
+    ``out_dir``; return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all``
+    run and the same per configuration under ``configurations``). ``progress``: a bar over the
+    configurations; ``log`` gets a line per file written.
+
+    Deprecated form (0.1, goes in 0.3; it warns): ``run_experiment(name, out_dir, configurations,
+    video=..., short=..., terrain=..., walk_config=...)``, the experiment's name in place of the run."""
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
+
+    run, video, progress, log = _experiment_run(run, legacy_args, legacy, (video, progress, log))
+    exp = experiment(run.name)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    plan = exp.plan(short)
-    terrain_name = exp.terrain if terrain is None else terrain
-    terrain = preset(terrain_name) if given is None else given
-    if given is not None:
-        terrain_name = given.name
-    wc = dict(walk_config or {})
+    plan = exp.plan(run.short)
+    terrain, terrain_name = run.terrain_walked()
+    wc = dict(run.walk_config or {})
     sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
@@ -285,69 +323,94 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(configurations), desc=name, unit="run")
-    video_conf = "all" if "all" in configurations else configurations[-1]
+        bar = tqdm(total=len(run.configurations), desc=run.name, unit="run")
+    confs = tuple(run.configurations)
+    video_conf = "all" if "all" in confs else confs[-1]
     files: dict[str, str] = {}
-    for conf in configurations:
+    for conf in confs:
         if bar is not None:
             bar.set_postfix_str(conf)
-        frames: list[np.ndarray] = []
-        hook, renderer = None, None
-        if video and conf == video_conf:
-            from zmpmpc.plants.hrp2.sim.render import _renderer, camera
-
-            renderer = _renderer(sim, 640, 480)
-            cam = camera(sim, azimuth=EXPERIMENT_CAMERA.get(name, 145.0))
-            next_frame = [0.0]
-
-            def hook(k: int, t: float) -> None:
-                if k >= next_frame[0]:
-                    next_frame[0] += 1000.0 / FPS
-                    cam.lookat[:2] = sim.com()[:2]
-                    renderer.update_scene(sim.data, camera=cam)
-                    frames.append(renderer.render().copy())
-
-        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=hook, walk_config=walk_config)
-        results[conf] = res
-        extra[conf] = info
-        if renderer is not None:
-            renderer.close()
-            if frames:
-                import imageio.v2 as iio2
-
-                path = out / f"{name}_hrp2.mp4"
-                with iio2.get_writer(path, fps=FPS, codec="libx264", quality=7, macro_block_size=8) as w:
-                    for f in frames:
-                        w.append_data(f)
-                files["video"] = str(path)
+        recorder = _recorder(sim, run.name) if video and conf == video_conf else None
+        res, info = run_configuration(plan, terrain, conf, sim=sim, on_tick=recorder.grab if recorder else None,
+                                      walk_config=run.walk_config)
+        results[conf], extra[conf] = res, info
+        if recorder is not None:
+            recorder.close()
+            if recorder.write(out / f"{run.name}_hrp2.mp4"):
+                files["video"] = str(out / f"{run.name}_hrp2.mp4")
         if bar is not None:
             bar.update(1)
-            bar.write(f"{name} {conf}: {'walked' if res.survived else 'fell'} "
+            bar.write(f"{run.name} {conf}: {'walked' if res.survived else 'fell'} "
                       f"({res.sim_time:.1f} s simulated in {res.wall_time:.1f} s)")
     if bar is not None:
         bar.close()
-    files["plot"] = plot_experiment(exp, results, out / f"{name}_hrp2.png")
-    files["top"] = plot_top(exp, terrain, results, out / f"{name}_hrp2_top.png")
-    per = {c: configuration_numbers(r) | extra[c] for c, r in results.items()}
-    main = per.get("all", per[configurations[-1]])
-    numbers = {
-        "experiment": name, "title": exp.title, "paper": exp.paper, "short": short,
+    files["plot"] = plot_experiment(exp, results, out / f"{run.name}_hrp2.png")
+    files["top"] = plot_top(exp, terrain, results, out / f"{run.name}_hrp2_top.png")
+    numbers = experiment_numbers(run, plan, terrain, {c: configuration_numbers(r) | extra[c]
+                                                      for c, r in results.items()})
+    numbers["files"] = {k: Path(v).name for k, v in files.items()}
+    numbers["command"] = _command(run, terrain_name, video)
+    for k, v in files.items():
+        log(f"wrote {k}: {v}")
+    return numbers
+
+
+def _experiment_run(run: Any, args: tuple, legacy: dict[str, Any],
+                    execution: tuple[bool, bool, Callable[[str], None]]) -> tuple[ExperimentRun, bool, bool, Any]:
+    """:func:`run_experiment`'s run and execution settings: the given run, or (deprecated, it warns) the
+    run of 0.1's name, positional parameters and keywords."""
+    from zmpmpc.studies._deprecated import spec_from_keywords
+
+    if isinstance(run, ExperimentRun):
+        if args or legacy:
+            raise TypeError("run_experiment(): give the parameter object ExperimentRun or the deprecated "
+                            f"name and keywords ({', '.join(sorted(legacy)) or 'positional'}), not both")
+        return (run, *execution)
+    if len(args) > len(_POSITIONAL_01):
+        raise TypeError(f"run_experiment() takes at most {2 + len(_POSITIONAL_01)} positional arguments")
+    given = dict(zip(_POSITIONAL_01, args))
+    twice = sorted(set(given) & set(legacy))
+    if twice:
+        raise TypeError(f"run_experiment() got multiple values for argument {twice[0]!r}")
+    kw = {**given, **legacy}
+    video, progress, log = (kw.pop(k, d) for k, d in zip(("video", "progress", "log"), execution))
+    return spec_from_keywords(ExperimentRun, "run_experiment", {"name": run, **kw}, stacklevel=3), video, progress, log
+
+
+def _recorder(sim: Any, name: str) -> Any:
+    """The video of experiment ``name`` (:class:`zmpmpc.studies.demo.VideoRecorder`, its camera azimuth
+    :data:`EXPERIMENT_CAMERA`)."""
+    from zmpmpc.studies.demo import VideoRecorder
+
+    return VideoRecorder(sim, azimuth=EXPERIMENT_CAMERA.get(name, 145.0))
+
+
+def experiment_numbers(run: ExperimentRun, plan: FootstepPlan, terrain: Any,
+                       per: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """The experiment's JSON record: its name, title, the paper's account, the terrain and plan, the
+    ``all`` run's (else the last one's) fall and changes, and ``per`` (each configuration's numbers)."""
+    exp = experiment(run.name)
+    main = per.get("all", per[tuple(run.configurations)[-1]])
+    return {
+        "experiment": run.name, "title": exp.title, "paper": exp.paper, "short": run.short,
         "terrain": terrain_record(terrain), "plan": plan_record(plan),
         "fell": main["fell"], "duration_changes": main["duration_changes"],
         "position_changes": main["position_changes"],
         "configurations": per,
-        "files": {k: Path(v).name for k, v in files.items()},
-        "walk_config": dict(walk_config or {}),
-        "command": (f"zmpmpc reproduce {name} --out DIR" + (" --short" if short else "")
-                    + ("" if video else " --no-video")
-                    + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")),
+        "files": {},
+        "walk_config": dict(run.walk_config or {}),
     }
-    if walk_config:
-        numbers["command"] = (f"zmpmpc.studies.experiments.run_experiment({name!r}, DIR, video={video}, "
-                              f"terrain={terrain_name!r}, walk_config={dict(walk_config)!r})")
-    for k, v in files.items():
-        log(f"wrote {k}: {v}")
-    return numbers
+
+
+def _command(run: ExperimentRun, terrain_name: str, video: bool) -> str:
+    """The command that reproduces the record (``zmpmpc reproduce``, or the Python call with a walk_config)."""
+    exp = experiment(run.name)
+    if run.walk_config:
+        return (f"zmpmpc.studies.experiments.run_experiment({run.name!r}, DIR, video={video}, "
+                f"terrain={terrain_name!r}, walk_config={dict(run.walk_config)!r})")
+    return (f"zmpmpc reproduce {run.name} --out DIR" + (" --short" if run.short else "")
+            + ("" if video else " --no-video")
+            + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}"))
 
 
 #: camera azimuth per experiment [deg] (sideways walking is seen from the front)
