@@ -62,8 +62,9 @@ def diagnose(name: str, configuration: str, terrain: Any = None, every: int = 10
     rows: list[dict[str, Any]] = []
 
     class _Logged(Hrp2Adapter):
-        def _log_truth(self, k: int) -> None:
-            super()._log_truth(k)
+        def apply(self, k: int, ref: Any) -> None:
+            # after the tick's control step (estimate, stabiliser, IK, its logs), before the physics step
+            super().apply(k, ref)
             if k % every:
                 return
             sim, d = self.sim, np.array(self.delta, float)
