@@ -333,107 +333,142 @@ class _Builder:
         self.le({j: -v for j, v in coefs.items()}, -lo)
 
 
-def relax(cell: BoundCell, node: _Node, upper: float) -> tuple[float, dict[str, Any] | None]:
-    """The relaxation of ``node`` (module docstring): (its largest s, the solution) or (-inf, None)
-    if the box holds no trajectory."""
-    n = cell.step
+def end_groups(cell: BoundCell, node: _Node) -> tuple[int, np.ndarray, dict[tuple[int, int], float]]:
+    """The blocks before the final support in ``node``'s box, aggregated: xi(t_f) = a^cum xi0 + sum_k
+    w_k pbar_k + sigma s u; blocks with the same feet range [a, b] are one point q_g with weight
+    W_g = sum w_k (the only constraint on the pbar_k is this sum and their common convex set, so the
+    aggregation loses nothing). Returns (m_f, the blocks' decay factors a^(cum_m_f - cum_k), the
+    groups (a, b) -> W_g)."""
     T_lo, T_hi = _tn(cell, node.e_lo), _tn(cell, node.e_hi)
     ts_hi = T_hi[cell.last] - cell.half  # latest start of the final support
     edges = cell.edges
     m_f = min(int(np.searchsorted(edges, ts_hi, side="left")), cell.nb)
-    # xi(t_f) = a^cum xi0 + sum_k w_k pbar_k + sigma s u; blocks with the same feet range [a, b] are
-    # one point q_g with weight W_g = sum w_k (the only constraint on the pbar_k is this sum and
-    # their common convex set, so the aggregation loses nothing)
     pw = cell.a ** (cell.cum[m_f] - cell.cum[1:m_f + 1])
     wk = cell.blkB[:m_f] * pw
     groups: dict[tuple[int, int], float] = {}
     for k in range(m_f):
         key = (cell.feet_at(int(edges[k]), T_hi)[0], cell.feet_at(int(edges[k + 1]) - 1, T_lo)[1])
         groups[key] = groups.get(key, 0.0) + float(wk[k])
-    keys = sorted(groups)
-    ng = len(keys)
-    iP = lambda g, ax: ax * ng + g  # noqa: E731
-    iD = lambda i, ax: 2 * ng + 2 * i + ax  # noqa: E731
-    i_s = 2 * ng + 6
-    nv = i_s + 1
-    lb: list[float] = [-np.inf] * nv
-    ub: list[float] = [np.inf] * nv
-    for i in range(3):
-        for ax in range(2):
-            lb[iD(i, ax)], ub[iD(i, ax)] = float(node.d_lo[i, ax]), float(node.d_hi[i, ax])
-    lb[i_s], ub[i_s] = 0.0, float(upper)
-    G = _Builder()
-    half = (cell.hx, cell.hy)
-    mc: list[tuple[int, int, int, int]] = []  # (lambda index, z index, segment i, ax)
+    return m_f, pw, groups
 
-    def new_var(lo: float, hi: float) -> int:
-        lb.append(lo)
-        ub.append(hi)
-        return len(lb) - 1
 
-    def foot(m: int, ax: int) -> tuple[dict[int, float], float]:
+class _RelaxLP:
+    """The LP of :func:`relax` as it is built: the variables (the groups' points q_g per axis, the
+    offsets d_i per axis, s, then the lambdas and McCormick z's as they come) with their bounds, the rows
+    (:class:`_Builder`) and the McCormick pairs (lambda, z, segment i, axis)."""
+
+    def __init__(self, cell: BoundCell, node: _Node, ng: int, upper: float) -> None:
+        self.cell, self.node, self.ng = cell, node, ng
+        self.i_s = 2 * ng + 6
+        nv = self.i_s + 1
+        self.lb: list[float] = [-np.inf] * nv
+        self.ub: list[float] = [np.inf] * nv
+        for i in range(3):
+            for ax in range(2):
+                self.lb[self.iD(i, ax)], self.ub[self.iD(i, ax)] = float(node.d_lo[i, ax]), float(node.d_hi[i, ax])
+        self.lb[self.i_s], self.ub[self.i_s] = 0.0, float(upper)
+        self.G = _Builder()
+        self.mc: list[tuple[int, int, int, int]] = []  # (lambda index, z index, segment i, ax)
+
+    def iP(self, g: int, ax: int) -> int:
+        return ax * self.ng + g
+
+    def iD(self, i: int, ax: int) -> int:
+        return 2 * self.ng + 2 * i + ax
+
+    def new_var(self, lo: float, hi: float) -> int:
+        self.lb.append(lo)
+        self.ub.append(hi)
+        return len(self.lb) - 1
+
+    def foot(self, m: int, ax: int) -> tuple[dict[int, float], float]:
         """Foot m on axis ax: constant + sum of offsets."""
+        n = self.cell.step
         if m <= n:
-            return {}, float(cell.F[m, ax])
-        return {iD(i, ax): 1.0 for i in range(m - n)}, float(cell.F[n, ax])
+            return {}, float(self.cell.F[m, ax])
+        return {self.iD(i, ax): 1.0 for i in range(m - n)}, float(self.cell.F[n, ax])
 
-    def in_hull(point: list[tuple[dict[int, float], float]], a: int, b: int, grow: float) -> None:
+    def in_hull(self, point: list[tuple[dict[int, float], float]], a: int, b: int, grow: float) -> None:
         """point (per axis: coefs, const) in K + conv(f_a..f_b) (+ [-grow, grow]^2): the lambda
         chain (one lambda per segment, shared by both axes) and McCormick's z = lambda d."""
+        n, half = self.cell.step, (self.cell.hx, self.cell.hy)
         if a < n:
             raise ValueError("a support before the pushed step's stance in the relaxation")
-        lam = [new_var(0.0, 1.0) for _ in range(a, b)]
+        lam = [self.new_var(0.0, 1.0) for _ in range(a, b)]
         for l0, l1 in zip(lam[:-1], lam[1:]):
-            G.le({l1: 1.0, l0: -1.0}, 0.0)
+            self.G.le({l1: 1.0, l0: -1.0}, 0.0)
         for ax in range(2):
             co, c = dict(point[ax][0]), point[ax][1]
-            fc, fk = foot(a, ax)
+            fc, fk = self.foot(a, ax)
             for j, v in fc.items():
                 co[j] = co.get(j, 0.0) - v
             c -= fk
             for li, m in zip(lam, range(a, b)):
-                z = new_var(-np.inf, np.inf)
+                z = self.new_var(-np.inf, np.inf)
                 co[z] = co.get(z, 0.0) - 1.0
-                mc.append((li, z, m - n, ax))
-            G.between(co, -half[ax] - grow - c, half[ax] + grow - c)
+                self.mc.append((li, z, m - n, ax))
+            self.G.between(co, -half[ax] - grow - c, half[ax] + grow - c)
 
+    def mccormick(self) -> None:
+        """McCormick's envelope of each z = lambda d on lambda in [0, 1], d in [d_lo, d_hi]."""
+        for li, z, i, ax in self.mc:
+            dj = self.iD(i, ax)
+            lo, hi = float(self.node.d_lo[i, ax]), float(self.node.d_hi[i, ax])
+            self.G.le({z: -1.0, li: lo}, 0.0)
+            self.G.le({z: -1.0, dj: 1.0, li: hi}, hi)
+            self.G.le({z: 1.0, dj: -1.0, li: -lo}, -lo)
+            self.G.le({z: 1.0, li: -hi}, 0.0)
+
+    def swing_reach(self) -> None:
+        """The swing reach of the later feet: f_{n+2} - f_n = d1 + d2, f_{n+3} - f_{n+1} = d2 + d3, within
+        the reach over the node's extensions."""
+        cell, node = self.cell, self.node
+        r2 = cell.rl[node.e_lo[1]:node.e_hi[1] + 1]
+        r3 = cell.rl[node.e_lo[2]:node.e_hi[2] + 1]
+        for (i0, i1), rr in (((0, 1), r2), ((1, 2), r3)):
+            for ax in range(2):
+                self.G.between({self.iD(i0, ax): 1.0, self.iD(i1, ax): 1.0}, float(rr[:, 0].min()),
+                               float(rr[:, 1].max()))
+
+    def solve(self) -> tuple[float, dict[str, Any] | None]:
+        """max s (HiGHS): (s, the offsets d, the McCormick violations |z - lambda d| per (i, ax), the
+        groups, the McCormick pairs) or (-inf, None) if infeasible."""
+        G, nv, i_s = self.G, len(self.lb), self.i_s
+        A = sp.csr_matrix((G.v, (G.r, G.c)), shape=(len(G.b), nv))
+        c = np.zeros(nv)
+        c[i_s] = -1.0
+        res = linprog(c, A_ub=A, b_ub=np.array(G.b), bounds=list(zip(self.lb, self.ub)), method="highs")
+        if res.status != 0 or res.x is None:
+            return -math.inf, None
+        x = res.x
+        d = x[2 * self.ng:2 * self.ng + 6].reshape(3, 2)
+        viol = np.zeros((3, 2))
+        for li, z, i, ax in self.mc:
+            viol[i, ax] = max(viol[i, ax], abs(x[z] - x[li] * d[i, ax]))
+        return float(x[i_s]), {"d": d.copy(), "viol": viol, "groups": self.ng, "n_mc": len(self.mc)}
+
+
+def relax(cell: BoundCell, node: _Node, upper: float) -> tuple[float, dict[str, Any] | None]:
+    """The relaxation of ``node`` (module docstring): (its largest s, the solution) or (-inf, None)
+    if the box holds no trajectory. The aggregated blocks (:func:`end_groups`) each in their feet's
+    hull, the end point xi(t_f) in P + tol box (P = K + conv(f_{last-1}, f_last)), McCormick's rows and
+    the swing reach (:class:`_RelaxLP`)."""
+    m_f, pw, groups = end_groups(cell, node)
+    keys = sorted(groups)
+    lp = _RelaxLP(cell, node, len(keys), upper)
     for g, (a, b) in enumerate(keys):
-        in_hull([({iP(g, 0): 1.0}, 0.0), ({iP(g, 1): 1.0}, 0.0)], a, b, 0.0)
-    # end: xi(t_f) in P + tol box, P = K + conv(f_{last-1}, f_last)
+        lp.in_hull([({lp.iP(g, 0): 1.0}, 0.0), ({lp.iP(g, 1): 1.0}, 0.0)], a, b, 0.0)
+    # end: xi(t_f) in P + tol box
     sig = float(np.dot(cell.blkS[:m_f], pw))
     xi_rows = []
     for ax in range(2):
-        co = {iP(g, ax): groups[key] for g, key in enumerate(keys)}
-        co[i_s] = sig * float(cell.u[ax])
+        co = {lp.iP(g, ax): groups[key] for g, key in enumerate(keys)}
+        co[lp.i_s] = sig * float(cell.u[ax])
         xi_rows.append((co, float(cell.a ** cell.cum[m_f] * cell.xi0[ax])))
-    in_hull(xi_rows, cell.last - 1, cell.last, cell.lim.stand_tol)
-    # McCormick rows
-    for li, z, i, ax in mc:
-        dj = iD(i, ax)
-        lo, hi = float(node.d_lo[i, ax]), float(node.d_hi[i, ax])
-        G.le({z: -1.0, li: lo}, 0.0)
-        G.le({z: -1.0, dj: 1.0, li: hi}, hi)
-        G.le({z: 1.0, dj: -1.0, li: -lo}, -lo)
-        G.le({z: 1.0, li: -hi}, 0.0)
-    # swing reach of the later feet: f_{n+2} - f_n = d1 + d2, f_{n+3} - f_{n+1} = d2 + d3
-    r2 = cell.rl[node.e_lo[1]:node.e_hi[1] + 1]
-    r3 = cell.rl[node.e_lo[2]:node.e_hi[2] + 1]
-    for (i0, i1), rr in (((0, 1), r2), ((1, 2), r3)):
-        for ax in range(2):
-            G.between({iD(i0, ax): 1.0, iD(i1, ax): 1.0}, float(rr[:, 0].min()), float(rr[:, 1].max()))
-    nv = len(lb)
-    A = sp.csr_matrix((G.v, (G.r, G.c)), shape=(len(G.b), nv))
-    c = np.zeros(nv)
-    c[i_s] = -1.0
-    res = linprog(c, A_ub=A, b_ub=np.array(G.b), bounds=list(zip(lb, ub)), method="highs")
-    if res.status != 0 or res.x is None:
-        return -math.inf, None
-    x = res.x
-    d = x[2 * ng:2 * ng + 6].reshape(3, 2)
-    viol = np.zeros((3, 2))
-    for li, z, i, ax in mc:
-        viol[i, ax] = max(viol[i, ax], abs(x[z] - x[li] * d[i, ax]))
-    return float(x[i_s]), {"d": d.copy(), "viol": viol, "groups": ng, "n_mc": len(mc)}
+    lp.in_hull(xi_rows, cell.last - 1, cell.last, cell.lim.stand_tol)
+    lp.mccormick()
+    lp.swing_reach()
+    return lp.solve()
 
 
 def initial_node(cell: BoundCell) -> _Node:
