@@ -1,6 +1,7 @@
-"""Function size in the core, the QP layers and the top-level references: at most 100 lines and 8 parameters
-(self / cls not counted, nor *args / **kwargs), read from the source (issue 21's goal). What remains above the
-limits is listed with its reason; an entry that no longer exceeds them must leave the list."""
+"""Function size in the core, the QP layers, the studies and the front, the robot model's builder and the top-level
+references: at most 100 lines and 8 parameters (self / cls not counted, nor *args / **kwargs), read from the source
+(issue 21's goal). What remains above the limits is listed with its reason; an entry that no longer exceeds them
+must leave the list."""
 
 from __future__ import annotations
 
@@ -29,10 +30,10 @@ ALLOWED = {
 
 
 def scope() -> list[pathlib.Path]:
-    """The core modules (src/zmpmpc/*.py but the front, cli.py), adjusters/, formulations/, qp/, and the top-level
-    formulations/."""
-    files = [f for f in sorted(PKG.glob("*.py")) if f.name != "cli.py"]
-    for sub in ("adjusters", "formulations", "qp"):
+    """The core modules and the front (src/zmpmpc/*.py, cli.py included), adjusters/, formulations/, qp/, the
+    studies, commands and figures, the robot model's builder, and the top-level formulations/."""
+    files = sorted(PKG.glob("*.py"))
+    for sub in ("adjusters", "formulations", "qp", "studies", "commands", "figures", "plants/hrp2/model"):
         files += sorted((PKG / sub).rglob("*.py"))
     return files + sorted((ROOT / "formulations").glob("*.py"))
 

@@ -114,7 +114,12 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     the bush as on HRP-2) through the three bush joints (:data:`BUSH_AXES`, MuJoCo joint stiffness,
     damping, springref 0 and armature). ``contact``
     (:data:`~zmpmpc.plants.hrp2.model.hrp2_params.CONTACT_PRESETS`) sets the soles' and the ground's
-    solref/solimp. With both ``"rigid"`` the text is the committed ``hrp2.xml``."""
+    solref/solimp. With both ``"rigid"`` the text is the committed ``hrp2.xml``.
+
+    The document, in order: the header (compiler, option, visual, statistic), the default classes
+    (:func:`_mj_defaults`), the assets (:func:`_mj_assets`), the world and the robot's bodies
+    (:func:`_mj_world`, :func:`_mj_bodies`), the position actuators (:func:`_mj_actuators`), the
+    sensors (:func:`_mj_sensors`) and the half-sitting keyframe (:func:`_mj_keyframe`)."""
     bush = hp.foot_bush(foot)
     p = (p or hp.default_params()).validate()
     if contact != "rigid":
@@ -122,7 +127,6 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     else:
         hp.contact_params(contact)  # validates the name
     lk = hp.links(p)
-    c = p.contact
     root = ET.Element("mujoco", model=p.name)
     root.append(ET.Comment(HEADER))
     ET.SubElement(root, "compiler", angle="radian", autolimits="true", inertiafromgeom="false")
@@ -132,7 +136,18 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     ET.SubElement(vis, "quality", shadowsize="4096")
     ET.SubElement(vis, "headlight", ambient="0.35 0.35 0.35", diffuse="0.5 0.5 0.5")
     ET.SubElement(root, "statistic", center="0 0 0.75", extent="1.8")
+    _mj_defaults(root, p.contact)
+    _mj_assets(root, p)
+    _mj_bodies(_mj_world(root), lk, p, bush)
+    _mj_actuators(root, lk)
+    _mj_sensors(root)
+    _mj_keyframe(root, p, bush)
+    return _finish(root)
 
+
+def _mj_defaults(root: ET.Element, c: hp.Contact) -> None:
+    """The default classes: joints and position servos, ``visual`` (no contact), ``body`` (links hit the
+    ground, not each other), ``sole`` and ``ground`` (the contact preset's solref, solimp, friction)."""
     default = ET.SubElement(root, "default")
     ET.SubElement(default, "joint", damping="0", limited="true")
     ET.SubElement(default, "position", ctrllimited="true", forcelimited="true")
@@ -152,6 +167,10 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     ET.SubElement(d, "geom", contype="3", conaffinity="1", group="0", condim="3",
                   solref=_v(c.solref), solimp=_v(c.solimp), friction=f"{_f(c.friction)} 0.005 0.0001")
 
+
+def _mj_assets(root: ET.Element, p: Hrp2Params) -> None:
+    """Sky and floor textures, the floor and tile materials, and the sole's box as a convex mesh (its
+    eight corners: half length, half width, half the contact preset's thickness)."""
     asset = ET.SubElement(root, "asset")
     ET.SubElement(asset, "texture", name="sky", type="skybox", builtin="gradient",
                   rgb1="0.55 0.65 0.8", rgb2="0.1 0.12 0.18", width="256", height="256")
@@ -159,10 +178,13 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
                   rgb2="0.52 0.50 0.47", width="512", height="512", mark="edge", markrgb="0.4 0.4 0.4")
     ET.SubElement(asset, "material", name="grid", texture="grid", texrepeat="8 8", reflectance="0.05")
     ET.SubElement(asset, "material", name="tile", rgba="0.55 0.35 0.30 1")
-    hx, hy, hz = p.leg.sole_length / 2, p.leg.sole_width / 2, c.sole_thickness / 2
+    hx, hy, hz = p.leg.sole_length / 2, p.leg.sole_width / 2, p.contact.sole_thickness / 2
     verts = [(sx * hx, sy * hy, sz * hz) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
     ET.SubElement(asset, "mesh", name=SOLE_MESH, vertex=" ".join(_v(vv) for vv in verts))
 
+
+def _mj_world(root: ET.Element) -> ET.Element:
+    """The world body with the light, the floor and the side camera; returned for the robot's bodies."""
     world = ET.SubElement(root, "worldbody")
     ET.SubElement(world, "light", name="sun", pos="1.5 -1.5 4", dir="-0.3 0.3 -1", directional="true",
                   castshadow="true", diffuse="0.6 0.6 0.6")
@@ -170,7 +192,13 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     fl.set("class", "ground")
     ET.SubElement(world, "camera", name="side", mode="trackcom", pos="0.6 -2.6 1.1",
                   xyaxes="0.974 0.225 0 -0.05 0.22 0.974")
+    return world
 
+
+def _mj_bodies(world: ET.Element, lk: Sequence[hp.Link], p: Hrp2Params, bush: hp.FootBush | None) -> None:
+    """The kinematic tree under ``world``: the trunk on a free joint, standing straight on the floor at
+    q = 0; each link a body with its inertial, joint, geoms and sites; a pure frame a site of its parent;
+    with a bush, each sole body below its F/T body (:func:`_mj_bushed_sole`)."""
     bodies: dict[str, ET.Element] = {}
     straight = hp.forward_kinematics(np.zeros(len(hp.JOINT_NAMES)), p)
     trunk_z = -straight[hp.RIGHT_FOOT][0][2]  # standing straight on the floor at q = 0
@@ -184,15 +212,7 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
                           size="0.01", rgba="1 0.2 0.2 1", group="3")
             continue
         elif bush is not None and link.name in (hp.RIGHT_FOOT, hp.LEFT_FOOT):  # the sole below the bush
-            side = "R" if link.name == hp.RIGHT_FOOT else "L"
-            ftb = ET.SubElement(bodies[link.parent], "body", name=ft_body_name(side), pos=_v(link.origin))
-            for name, pos in link.sites:  # the F/T site above the bush
-                ET.SubElement(ftb, "site", name=name, pos=_v(pos), size="0.01", rgba="1 0.6 0 1", group="3")
-            b = ET.SubElement(ftb, "body", name=link.name)
-            for jn, (_, kind, axis), k, dmp, arm in zip(bush_joint_names(side), BUSH_AXES, bush.stiffness,
-                                                        bush.damping, bush.armature):
-                ET.SubElement(b, "joint", name=jn, type=kind, axis=_v(axis), limited="false", stiffness=_f(k),
-                              damping=_f(dmp), springref="0", armature=_f(arm))
+            b = _mj_bushed_sole(bodies[link.parent], link, bush)
             sites = ()
         else:
             b = ET.SubElement(bodies[link.parent], "body", name=link.name)
@@ -211,6 +231,26 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
         for name, pos in sites:
             ET.SubElement(b, "site", name=name, pos=_v(pos), size="0.01", rgba="1 0.6 0 1", group="3")
 
+
+def _mj_bushed_sole(parent: ET.Element, link: hp.Link, bush: hp.FootBush) -> ET.Element:
+    """The sole ``link`` below a massless F/T body (at the rigid sole frame, holding the F/T site) through
+    the three bush joints (:data:`BUSH_AXES`: stiffness, damping, springref 0, armature); returns the sole
+    body."""
+    side = "R" if link.name == hp.RIGHT_FOOT else "L"
+    ftb = ET.SubElement(parent, "body", name=ft_body_name(side), pos=_v(link.origin))
+    for name, pos in link.sites:  # the F/T site above the bush
+        ET.SubElement(ftb, "site", name=name, pos=_v(pos), size="0.01", rgba="1 0.6 0 1", group="3")
+    b = ET.SubElement(ftb, "body", name=link.name)
+    for jn, (_, kind, axis), k, dmp, arm in zip(bush_joint_names(side), BUSH_AXES, bush.stiffness,
+                                                bush.damping, bush.armature):
+        ET.SubElement(b, "joint", name=jn, type=kind, axis=_v(axis), limited="false", stiffness=_f(k),
+                      damping=_f(dmp), springref="0", armature=_f(arm))
+    return b
+
+
+def _mj_actuators(root: ET.Element, lk: Sequence[hp.Link]) -> None:
+    """One position servo per joint, in :data:`~zmpmpc.plants.hrp2.model.hrp2_params.JOINT_NAMES` order
+    (kp, kv, the joint range as control range, +-effort as force range)."""
     act = ET.SubElement(root, "actuator")
     joints = [lnk for lnk in lk if lnk.joint is not None]
     assert tuple(lnk.joint for lnk in joints) == hp.JOINT_NAMES
@@ -220,6 +260,10 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
                       kv=_f(lnk.servo.kv), ctrlrange=_v((lnk.lower, lnk.upper)),
                       forcerange=_v((-lnk.servo.effort, lnk.servo.effort)))
 
+
+def _mj_sensors(root: ET.Element) -> None:
+    """The 6-axis F/T sensors at the ankles (sole frame), the IMU (orientation, gyro, accelerometer),
+    the joint positions and velocities."""
     sen = ET.SubElement(root, "sensor")
     for side in ("rf", "lf"):  # 6-axis F/T at the ankle, in the sole frame
         ET.SubElement(sen, "force", name=f"{side}_force", site=f"{side}_ft")
@@ -232,6 +276,10 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
     for j in hp.JOINT_NAMES:
         ET.SubElement(sen, "jointvel", name=f"dq_{j}", joint=j)
 
+
+def _mj_keyframe(root: ET.Element, p: Hrp2Params, bush: hp.FootBush | None) -> None:
+    """The ``half_sitting`` keyframe (:func:`half_sitting_qpos`; with a bush, its joints at rest after
+    each leg's joints, MuJoCo's depth-first order) and the servos' targets at it."""
     qpos = half_sitting_qpos(p)
     key_qpos = qpos
     if bush is not None:  # the bush joints at rest after each leg's joints (MuJoCo's depth-first order)
@@ -240,7 +288,6 @@ def mjcf_string(p: Hrp2Params | None = None, foot: str = "rigid", contact: str =
                                    qpos[7 + 2 * n_leg:]])
     kf = ET.SubElement(root, "keyframe")
     ET.SubElement(kf, "key", name="half_sitting", qpos=_v(key_qpos), ctrl=_v(qpos[7:]))
-    return _finish(root)
 
 
 # ----------------------------------------------------------------------------- URDF

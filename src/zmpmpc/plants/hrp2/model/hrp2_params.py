@@ -508,132 +508,160 @@ DARK = (0.25, 0.25, 0.28, 1.0)
 
 
 def links(p: Hrp2Params | None = None) -> tuple[Link, ...]:
-    """The kinematic tree, parents before children, joints in :data:`JOINT_NAMES` order."""
+    """The kinematic tree, parents before children, joints in :data:`JOINT_NAMES` order: the waist
+    (root link ``trunk``), the right and left legs down to the soles (:func:`_leg_links`), the chest
+    and head (:func:`_torso_links`), the right and left arms (:func:`_arm_links`), then the pure frames
+    (:func:`_frame_links`)."""
     p = p or default_params()
-    lg, ub, m, pl, rg, sv = p.leg, p.upper, p.mass, p.placement, p.ranges, p.servos
-    d2r = math.pi / 180.0
-    X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
-    out: list[Link] = []
-
-    def rng(r: tuple[float, float], mirror: bool) -> tuple[float, float]:
-        lo, hi = (-r[1], -r[0]) if mirror else r
-        return lo * d2r, hi * d2r
-
-    def inert_box(mass: float, com: Vec3, size: Vec3) -> Inertial:
-        return Inertial(mass, _round(com), _round(box_inertia(mass, *size)))
-
-    def inert_cyl(mass: float, com: Vec3, r: float, length: float) -> Inertial:
-        return Inertial(mass, _round(com), _round(cylinder_inertia(mass, r, length)))
-
-    # waist = root link "trunk"
-    out.append(Link(
+    m, pl = p.mass, p.placement
+    out: list[Link] = [Link(
         TRUNK_LINK, None, (0.0, 0.0, 0.0), None,
-        inertial=inert_box(m.waist, pl.waist_com, (0.20, 0.26, 0.22)),
+        inertial=_inertial_box(m.waist, pl.waist_com, (0.20, 0.26, 0.22)),
         shapes=(Shape("box", (0.20, 0.26, 0.16), (-0.01, 0.0, 0.06), rgba=SKIN),
                 Shape("box", (0.14, 0.18, 0.14), (0.01, 0.0, 0.22), rgba=DARK)),
-    ))
-
+    )]
     for side, sgn in (("R", -1.0), ("L", 1.0)):
-        mir = side == "L"
-        pre = f"{side}LEG"
-        foot = RIGHT_FOOT if side == "R" else LEFT_FOOT
-        out += [
-            Link(f"{pre}_LINK0", TRUNK_LINK, (0.0, sgn * lg.hip_y_from_waist, 0.0), f"{pre}_HIP_Y",
-                 Z, *rng(rg.hip_y, mir), rg.hip_yaw_speed, sv.hip_yaw,
-                 inert_cyl(m.hip_yaw, (0.0, 0.0, 0.0), 0.05, 0.08),
-                 (Shape("cylinder", (0.05, 0.04), (0.0, 0.0, 0.0), "z", rgba=DARK),)),
-            Link(f"{pre}_LINK1", f"{pre}_LINK0", (0.0, sgn * lg.hip_y_offset, 0.0), f"{pre}_HIP_R",
-                 X, *rng(rg.hip_r, mir), rg.default_speed, sv.leg,
-                 inert_box(m.hip_roll, (0.0, 0.0, 0.0), (0.10, 0.08, 0.10)),
-                 (Shape("cylinder", (0.05, 0.05), (0.0, 0.0, 0.0), "x", rgba=DARK),)),
-            Link(f"{pre}_LINK2", f"{pre}_LINK1", (0.0, 0.0, 0.0), f"{pre}_HIP_P",
-                 Y, *rng(rg.hip_p, False), rg.default_speed, sv.leg,
-                 inert_cyl(m.thigh, pl.thigh_com, 0.06, lg.thigh),
-                 (Shape("capsule", (0.06, lg.thigh / 2 - 0.03), (0.0, 0.0, -lg.thigh / 2), rgba=SKIN),)),
-            Link(f"{pre}_LINK3", f"{pre}_LINK2", (0.0, 0.0, -lg.thigh), f"{pre}_KNEE",
-                 Y, *rng(rg.knee, False), rg.default_speed, sv.leg,
-                 inert_cyl(m.shank, pl.shank_com, 0.055, lg.shank),
-                 (Shape("capsule", (0.055, lg.shank / 2 - 0.03), (0.0, 0.0, -lg.shank / 2), rgba=BLUE),)),
-            Link(f"{pre}_LINK4", f"{pre}_LINK3", (0.0, 0.0, -lg.shank), f"{pre}_ANKLE_P",
-                 Y, *rng(rg.ankle_p, False), rg.default_speed, sv.ankle,
-                 inert_box(m.ankle, (0.0, 0.0, 0.0), (0.08, 0.08, 0.08)),
-                 (Shape("cylinder", (0.04, 0.045), (0.0, 0.0, 0.0), "y", role="visual", rgba=DARK),)),
-            Link(f"{pre}_LINK5", f"{pre}_LINK4", (0.0, 0.0, 0.0), f"{pre}_ANKLE_R",
-                 X, *rng(rg.ankle_r, mir), rg.default_speed, sv.ankle,
-                 inert_box(m.foot, pl.foot_com, (lg.sole_length, lg.sole_width, 0.06)),
-                 (Shape("box", (0.12, 0.09, 0.07), (0.0, 0.0, -0.045), role="visual", rgba=SKIN),
-                  Shape("box", (lg.sole_length, lg.sole_width, 0.02),
-                        (0.0, 0.0, -lg.ankle_height + p.contact.sole_thickness + 0.01),
-                        role="visual", rgba=BLUE))),
-            # the sole plate below the 6-axis F/T sensor: its frame is the sole frame
-            Link(foot, f"{pre}_LINK5", (0.0, 0.0, -lg.ankle_height), None,
-                 inertial=inert_box(m.sole_plate, (0.0, 0.0, 0.005), (lg.sole_length, lg.sole_width, 0.01)),
-                 shapes=(Shape("box", (lg.sole_length, lg.sole_width, p.contact.sole_thickness),
-                               (0.0, 0.0, p.contact.sole_thickness / 2), role="sole", rgba=DARK),),
-                 sites=((f"{side.lower()}f_ft", (0.0, 0.0, 0.0)),)),
-        ]
+        out += _leg_links(p, side, sgn)
+    out += _torso_links(p)
+    for side, sgn in (("R", -1.0), ("L", 1.0)):
+        out += _arm_links(p, side, sgn)
+    out += _frame_links(p)
+    return tuple(out)
 
-    out += [
-        Link("CHEST_LINK0", TRUNK_LINK, ub.chest_from_waist, "CHEST_Y", Z, *rng(rg.chest_y, False),
-             rg.default_speed, sv.chest, inert_cyl(m.chest_yaw_link, (0.0, 0.0, 0.0), 0.06, 0.06),
+
+_X, _Y, _Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+
+
+def _range_rad(r: tuple[float, float], mirror: bool) -> tuple[float, float]:
+    """A joint range [deg] in rad; ``mirror``: the left side's of a roll/yaw joint, (-hi, -lo)."""
+    d2r = math.pi / 180.0
+    lo, hi = (-r[1], -r[0]) if mirror else r
+    return lo * d2r, hi * d2r
+
+
+def _inertial_box(mass: float, com: Vec3, size: Vec3) -> Inertial:
+    """The inertial of a solid box of ``size`` (:func:`box_inertia`) at ``com``, rounded."""
+    return Inertial(mass, _round(com), _round(box_inertia(mass, *size)))
+
+
+def _inertial_cyl(mass: float, com: Vec3, r: float, length: float) -> Inertial:
+    """The inertial of a solid cylinder along z (:func:`cylinder_inertia`) at ``com``, rounded."""
+    return Inertial(mass, _round(com), _round(cylinder_inertia(mass, r, length)))
+
+
+def _leg_links(p: Hrp2Params, side: str, sgn: float) -> list[Link]:
+    """The ``side`` ('R' or 'L', y sign ``sgn``) leg: hip yaw, roll, pitch, knee, ankle pitch, roll,
+    and the sole plate below the 6-axis F/T sensor (its frame the sole frame, the F/T site at it)."""
+    lg, m, pl, rg, sv = p.leg, p.mass, p.placement, p.ranges, p.servos
+    mir = side == "L"
+    pre = f"{side}LEG"
+    foot = RIGHT_FOOT if side == "R" else LEFT_FOOT
+    return [
+        Link(f"{pre}_LINK0", TRUNK_LINK, (0.0, sgn * lg.hip_y_from_waist, 0.0), f"{pre}_HIP_Y",
+             _Z, *_range_rad(rg.hip_y, mir), rg.hip_yaw_speed, sv.hip_yaw,
+             _inertial_cyl(m.hip_yaw, (0.0, 0.0, 0.0), 0.05, 0.08),
+             (Shape("cylinder", (0.05, 0.04), (0.0, 0.0, 0.0), "z", rgba=DARK),)),
+        Link(f"{pre}_LINK1", f"{pre}_LINK0", (0.0, sgn * lg.hip_y_offset, 0.0), f"{pre}_HIP_R",
+             _X, *_range_rad(rg.hip_r, mir), rg.default_speed, sv.leg,
+             _inertial_box(m.hip_roll, (0.0, 0.0, 0.0), (0.10, 0.08, 0.10)),
+             (Shape("cylinder", (0.05, 0.05), (0.0, 0.0, 0.0), "x", rgba=DARK),)),
+        Link(f"{pre}_LINK2", f"{pre}_LINK1", (0.0, 0.0, 0.0), f"{pre}_HIP_P",
+             _Y, *_range_rad(rg.hip_p, False), rg.default_speed, sv.leg,
+             _inertial_cyl(m.thigh, pl.thigh_com, 0.06, lg.thigh),
+             (Shape("capsule", (0.06, lg.thigh / 2 - 0.03), (0.0, 0.0, -lg.thigh / 2), rgba=SKIN),)),
+        Link(f"{pre}_LINK3", f"{pre}_LINK2", (0.0, 0.0, -lg.thigh), f"{pre}_KNEE",
+             _Y, *_range_rad(rg.knee, False), rg.default_speed, sv.leg,
+             _inertial_cyl(m.shank, pl.shank_com, 0.055, lg.shank),
+             (Shape("capsule", (0.055, lg.shank / 2 - 0.03), (0.0, 0.0, -lg.shank / 2), rgba=BLUE),)),
+        Link(f"{pre}_LINK4", f"{pre}_LINK3", (0.0, 0.0, -lg.shank), f"{pre}_ANKLE_P",
+             _Y, *_range_rad(rg.ankle_p, False), rg.default_speed, sv.ankle,
+             _inertial_box(m.ankle, (0.0, 0.0, 0.0), (0.08, 0.08, 0.08)),
+             (Shape("cylinder", (0.04, 0.045), (0.0, 0.0, 0.0), "y", role="visual", rgba=DARK),)),
+        Link(f"{pre}_LINK5", f"{pre}_LINK4", (0.0, 0.0, 0.0), f"{pre}_ANKLE_R",
+             _X, *_range_rad(rg.ankle_r, mir), rg.default_speed, sv.ankle,
+             _inertial_box(m.foot, pl.foot_com, (lg.sole_length, lg.sole_width, 0.06)),
+             (Shape("box", (0.12, 0.09, 0.07), (0.0, 0.0, -0.045), role="visual", rgba=SKIN),
+              Shape("box", (lg.sole_length, lg.sole_width, 0.02),
+                    (0.0, 0.0, -lg.ankle_height + p.contact.sole_thickness + 0.01),
+                    role="visual", rgba=BLUE))),
+        # the sole plate below the 6-axis F/T sensor: its frame is the sole frame
+        Link(foot, f"{pre}_LINK5", (0.0, 0.0, -lg.ankle_height), None,
+             inertial=_inertial_box(m.sole_plate, (0.0, 0.0, 0.005), (lg.sole_length, lg.sole_width, 0.01)),
+             shapes=(Shape("box", (lg.sole_length, lg.sole_width, p.contact.sole_thickness),
+                           (0.0, 0.0, p.contact.sole_thickness / 2), role="sole", rgba=DARK),),
+             sites=((f"{side.lower()}f_ft", (0.0, 0.0, 0.0)),)),
+    ]
+
+
+def _torso_links(p: Hrp2Params) -> list[Link]:
+    """The chest (yaw, pitch) on the waist and the head (yaw, pitch) on the chest."""
+    ub, m, pl, rg, sv = p.upper, p.mass, p.placement, p.ranges, p.servos
+    return [
+        Link("CHEST_LINK0", TRUNK_LINK, ub.chest_from_waist, "CHEST_Y", _Z, *_range_rad(rg.chest_y, False),
+             rg.default_speed, sv.chest, _inertial_cyl(m.chest_yaw_link, (0.0, 0.0, 0.0), 0.06, 0.06),
              (Shape("cylinder", (0.07, 0.03), rgba=DARK),)),
-        Link("CHEST_LINK1", "CHEST_LINK0", (0.0, 0.0, 0.0), "CHEST_P", Y, *rng(rg.chest_p, False),
-             rg.default_speed, sv.chest, inert_box(m.chest, pl.chest_com, (0.26, 0.36, 0.30)),
+        Link("CHEST_LINK1", "CHEST_LINK0", (0.0, 0.0, 0.0), "CHEST_P", _Y, *_range_rad(rg.chest_p, False),
+             rg.default_speed, sv.chest, _inertial_box(m.chest, pl.chest_com, (0.26, 0.36, 0.30)),
              (Shape("box", (0.26, 0.36, 0.28), (-0.02, 0.0, 0.16), rgba=SKIN),
               Shape("box", (0.12, 0.30, 0.22), (-0.18, 0.0, 0.15), rgba=DARK))),
-        Link("HEAD_LINK0", "CHEST_LINK1", ub.head_from_chest, "HEAD_Y", Z, *rng(rg.head_y, False),
-             rg.default_speed, sv.head, inert_cyl(m.head_yaw_link, (0.0, 0.0, 0.0), 0.03, 0.05),
+        Link("HEAD_LINK0", "CHEST_LINK1", ub.head_from_chest, "HEAD_Y", _Z, *_range_rad(rg.head_y, False),
+             rg.default_speed, sv.head, _inertial_cyl(m.head_yaw_link, (0.0, 0.0, 0.0), 0.03, 0.05),
              (Shape("cylinder", (0.03, 0.03), rgba=DARK),)),
-        Link("HEAD_LINK1", "HEAD_LINK0", (0.0, 0.0, 0.0), "HEAD_P", Y, *rng(rg.head_p, False),
-             rg.default_speed, sv.head, inert_box(m.head, pl.head_com, (0.18, 0.16, 0.20)),
+        Link("HEAD_LINK1", "HEAD_LINK0", (0.0, 0.0, 0.0), "HEAD_P", _Y, *_range_rad(rg.head_p, False),
+             rg.default_speed, sv.head, _inertial_box(m.head, pl.head_com, (0.18, 0.16, 0.20)),
              (Shape("box", (0.18, 0.17, 0.19), (0.005, 0.0, 0.11), rgba=SKIN),
               Shape("box", (0.02, 0.14, 0.06), (0.10, 0.0, 0.12), role="visual", rgba=DARK))),
     ]
 
-    for side, sgn in (("R", -1.0), ("L", 1.0)):
-        mir = side == "L"
-        pre = f"{side}ARM"
-        sh = (ub.shoulder_from_chest[0], sgn * ub.shoulder_from_chest[1], ub.shoulder_from_chest[2])
-        out += [
-            Link(f"{pre}_LINK0", "CHEST_LINK1", sh, f"{pre}_SHOULDER_P", Y, *rng(rg.shoulder_p, False),
-                 rg.default_speed, sv.shoulder, inert_cyl(m.shoulder_pitch_link, (0.0, 0.0, 0.0), 0.05, 0.08),
-                 (Shape("cylinder", (0.055, 0.045), (0.0, 0.0, 0.0), "y", rgba=DARK),)),
-            Link(f"{pre}_LINK1", f"{pre}_LINK0", (0.0, 0.0, 0.0), f"{pre}_SHOULDER_R", X,
-                 *rng(rg.shoulder_r, mir), rg.default_speed, sv.shoulder,
-                 inert_box(m.shoulder_roll_link, (0.0, 0.0, 0.0), (0.08, 0.08, 0.08)), ()),
-            Link(f"{pre}_LINK2", f"{pre}_LINK1", (0.0, 0.0, 0.0), f"{pre}_SHOULDER_Y", Z,
-                 *rng(rg.shoulder_y, mir), rg.default_speed, sv.shoulder,
-                 inert_cyl(m.upper_arm, pl.upper_arm_com, 0.045, ub.upper_arm),
-                 (Shape("capsule", (0.045, ub.upper_arm / 2 - 0.03), (0.0, 0.0, -ub.upper_arm / 2), rgba=SKIN),)),
-            Link(f"{pre}_LINK3", f"{pre}_LINK2", (0.0, 0.0, -ub.upper_arm), f"{pre}_ELBOW", Y,
-                 *rng(rg.elbow, False), rg.default_speed, sv.elbow,
-                 inert_cyl(m.forearm, pl.forearm_com, 0.04, ub.forearm),
-                 (Shape("capsule", (0.04, ub.forearm / 2 - 0.03), (0.0, 0.0, -ub.forearm / 2), rgba=BLUE),)),
-            Link(f"{pre}_LINK4", f"{pre}_LINK3", (0.0, 0.0, -ub.forearm), f"{pre}_WRIST_Y", Z,
-                 *rng(rg.wrist_y, mir), rg.default_speed, sv.wrist,
-                 inert_cyl(m.wrist_yaw_link, (0.0, 0.0, 0.0), 0.035, 0.05),
-                 (Shape("cylinder", (0.035, 0.025), rgba=DARK),)),
-            Link(f"{pre}_LINK5", f"{pre}_LINK4", (0.0, 0.0, 0.0), f"{pre}_WRIST_P", Y,
-                 *rng(rg.wrist_p, False), rg.default_speed, sv.wrist,
-                 inert_box(m.wrist_pitch_link, pl.wrist_pitch_com, (0.05, 0.07, 0.10)),
-                 (Shape("box", (0.05, 0.07, 0.10), (0.0, 0.0, -0.05), rgba=SKIN),)),
-            Link(f"{pre}_LINK6", f"{pre}_LINK5", ub.gripper_from_wrist, f"{side}HAND", Y,
-                 *rng(rg.hand, False), rg.default_speed, sv.hand,
-                 inert_box(m.gripper, pl.gripper_com, (0.03, 0.05, 0.08)),
-                 (Shape("box", (0.03, 0.05, 0.08), (0.0, 0.0, -0.04), rgba=DARK),)),
-        ]
 
-    # pure frames (URDF fixed links, MJCF sites): the IMU [PUB position], and the frames PlaCo's
-    # HumanoidRobot measures (trunk -> left_hip_yaw; head_base, head_pitch, camera) [OURS]
-    out += [
-        Link(IMU_FRAME, "CHEST_LINK1", ub.imu_in_chest, None),
+def _arm_links(p: Hrp2Params, side: str, sgn: float) -> list[Link]:
+    """The ``side`` ('R' or 'L', y sign ``sgn``) arm on the chest: shoulder pitch, roll, yaw, elbow,
+    wrist yaw, pitch and the gripper."""
+    ub, m, pl, rg, sv = p.upper, p.mass, p.placement, p.ranges, p.servos
+    mir = side == "L"
+    pre = f"{side}ARM"
+    sh = (ub.shoulder_from_chest[0], sgn * ub.shoulder_from_chest[1], ub.shoulder_from_chest[2])
+    return [
+        Link(f"{pre}_LINK0", "CHEST_LINK1", sh, f"{pre}_SHOULDER_P", _Y, *_range_rad(rg.shoulder_p, False),
+             rg.default_speed, sv.shoulder, _inertial_cyl(m.shoulder_pitch_link, (0.0, 0.0, 0.0), 0.05, 0.08),
+             (Shape("cylinder", (0.055, 0.045), (0.0, 0.0, 0.0), "y", rgba=DARK),)),
+        Link(f"{pre}_LINK1", f"{pre}_LINK0", (0.0, 0.0, 0.0), f"{pre}_SHOULDER_R", _X,
+             *_range_rad(rg.shoulder_r, mir), rg.default_speed, sv.shoulder,
+             _inertial_box(m.shoulder_roll_link, (0.0, 0.0, 0.0), (0.08, 0.08, 0.08)), ()),
+        Link(f"{pre}_LINK2", f"{pre}_LINK1", (0.0, 0.0, 0.0), f"{pre}_SHOULDER_Y", _Z,
+             *_range_rad(rg.shoulder_y, mir), rg.default_speed, sv.shoulder,
+             _inertial_cyl(m.upper_arm, pl.upper_arm_com, 0.045, ub.upper_arm),
+             (Shape("capsule", (0.045, ub.upper_arm / 2 - 0.03), (0.0, 0.0, -ub.upper_arm / 2), rgba=SKIN),)),
+        Link(f"{pre}_LINK3", f"{pre}_LINK2", (0.0, 0.0, -ub.upper_arm), f"{pre}_ELBOW", _Y,
+             *_range_rad(rg.elbow, False), rg.default_speed, sv.elbow,
+             _inertial_cyl(m.forearm, pl.forearm_com, 0.04, ub.forearm),
+             (Shape("capsule", (0.04, ub.forearm / 2 - 0.03), (0.0, 0.0, -ub.forearm / 2), rgba=BLUE),)),
+        Link(f"{pre}_LINK4", f"{pre}_LINK3", (0.0, 0.0, -ub.forearm), f"{pre}_WRIST_Y", _Z,
+             *_range_rad(rg.wrist_y, mir), rg.default_speed, sv.wrist,
+             _inertial_cyl(m.wrist_yaw_link, (0.0, 0.0, 0.0), 0.035, 0.05),
+             (Shape("cylinder", (0.035, 0.025), rgba=DARK),)),
+        Link(f"{pre}_LINK5", f"{pre}_LINK4", (0.0, 0.0, 0.0), f"{pre}_WRIST_P", _Y,
+             *_range_rad(rg.wrist_p, False), rg.default_speed, sv.wrist,
+             _inertial_box(m.wrist_pitch_link, pl.wrist_pitch_com, (0.05, 0.07, 0.10)),
+             (Shape("box", (0.05, 0.07, 0.10), (0.0, 0.0, -0.05), rgba=SKIN),)),
+        Link(f"{pre}_LINK6", f"{pre}_LINK5", ub.gripper_from_wrist, f"{side}HAND", _Y,
+             *_range_rad(rg.hand, False), rg.default_speed, sv.hand,
+             _inertial_box(m.gripper, pl.gripper_com, (0.03, 0.05, 0.08)),
+             (Shape("box", (0.03, 0.05, 0.08), (0.0, 0.0, -0.04), rgba=DARK),)),
+    ]
+
+
+def _frame_links(p: Hrp2Params) -> list[Link]:
+    """Pure frames (URDF fixed links, MJCF sites): the IMU [PUB position], and the frames PlaCo's
+    HumanoidRobot measures (trunk -> left_hip_yaw; head_base, head_pitch, camera) [OURS]."""
+    return [
+        Link(IMU_FRAME, "CHEST_LINK1", p.upper.imu_in_chest, None),
         Link("right_hip_yaw", "RLEG_LINK0", (0.0, 0.0, 0.0), None),
         Link("left_hip_yaw", "LLEG_LINK0", (0.0, 0.0, 0.0), None),
         Link("head_base", "HEAD_LINK0", (0.0, 0.0, 0.0), None),
         Link("head_pitch", "HEAD_LINK1", (0.0, 0.0, 0.0), None),
         Link("camera", "HEAD_LINK1", (0.09, 0.0, 0.12), None),
     ]
-    return tuple(out)
 
 
 def _rot(axis: Vec3, angle: float) -> np.ndarray:
