@@ -70,14 +70,15 @@ def diagnose(name: str, configuration: str, terrain: Any = None, every: int = 10
             sim, d = self.sim, np.array(self.delta, float)
             hull = support_polygon(sim)
             hull = hull + d if len(hull) else hull
-            pm = None if self.p_raw is None else np.array(self.p_raw, float)
+            raw: Any = self.p_raw  # type: ignore[has-type]  # (the adapter's per-tick state, set in its methods)
+            pm = None if raw is None else np.array(raw, float)
             tick = self.tick_values()  # this tick's logged values (in the arrays only after the run)
             pd = np.array(tick["zmp_demanded"], float)
             c, v = sim.com()[:2] + d, sim.com_velocity()[:2]
             area = len(hull) >= 3
             rows.append({
-                "t": self.time, "contact": self.est.contact,
-                "c_est": np.array(self.c_now, float), "v_est": np.array(self._v_xy, float),
+                "t": self.time, "contact": self.est.contact,  # type: ignore[has-type]
+                "c_est": np.array(self.c_now, float), "v_est": np.array(self._v_xy, float),  # type: ignore[has-type]
                 "c_true": c, "v_true": v, "xi_true": c + v / self.omega,
                 "p_demanded": pd, "p_measured": pm, "hull": hull,
                 "margin_demanded": polygon_margin(pd, hull) if area else math.nan,

@@ -106,19 +106,21 @@ def _from_prefix(cell: Any, plan: Any, cfg: Any, adjuster: Any, push: Any, sim: 
 
         wall0 = time.perf_counter()
         own = adjuster if isinstance(adjuster, str) else copy.deepcopy(adjuster)  # the caller's stays unused
-        run = LoopRun(PatternController(plan, own, cfg.controller), Hrp2Adapter(cfg, sim=sim, ik=ik),
+        adapter = Hrp2Adapter(cfg, sim=sim, ik=ik)
+        run = LoopRun(PatternController(plan, own, cfg.controller), adapter,
                       plan.t_end + cfg.settle_time, "mujoco", wall0=wall0)
         run.advance(run.tick_of(push.start))
         if len(_PREFIXES) >= 32:
             _PREFIXES.clear()
-        got = _PREFIXES[key] = (run, run.plant.save_state())
+        got = _PREFIXES[key] = (run, adapter.save_state())
     base, saved = got
     twin = base.snapshot()
     if not base.ended:  # (a prefix that fell before the push ends every rollout alike)
-        twin.plant.restore_state(saved)
-        twin.plant.add_push(push)
+        plant: Any = twin.plant  # the snapshot's copy of the Hrp2Adapter
+        plant.restore_state(saved)
+        plant.add_push(push)
         twin.advance()
-    counted = twin.controller.adjuster
+    counted: Any = twin.controller.adjuster
     if hasattr(adjuster, "fallbacks") and hasattr(counted, "fallbacks"):
         adjuster.fallbacks.clear()
         adjuster.fallbacks.update(counted.fallbacks)

@@ -269,7 +269,8 @@ def _observed_adapter(config: Any, pushes: Any, sim: Any, ik: Any, k_verdict: in
         def step(self, k: int) -> None:
             super().step(k)
             if k == k_verdict and self.claim is None:  # the normal run's last tick: its fall and end checks
-                why = Hrp2Adapter.fall_reason(self, k, _At(self.time)) or Hrp2Adapter.end_reason(self)
+                at: Any = _At(self.time)  # fall_reason reads only the sample's t
+                why = Hrp2Adapter.fall_reason(self, k, at) or Hrp2Adapter.end_reason(self)
                 if why is not None:
                     self.claim = (self.time, why)
 
