@@ -268,11 +268,11 @@ def test_foot_options_on_the_commands(capsys):
 
 
 def test_push_cells_keep_their_checkpoint_keys_when_rigid():
-    from zmpmpc.studies.push_table import Cell, _cell_key, grid
+    from zmpmpc.studies.push_table import Cell, PushTableSpec, _cell_key
 
     assert "foot" not in _cell_key(Cell("forward", 0.5, "all", plant="mujoco"))
     k = _cell_key(Cell("forward", 0.5, "all", plant="mujoco", foot="compliant"))
     assert "foot='compliant'" in k and "contact" not in k
-    assert {c.foot for c in grid(adjusters=("all",), plant="mujoco", foot="stiff")} == {"stiff"}
+    assert {c.foot for c in PushTableSpec(adjusters=("all",), plant="mujoco", foot="stiff").cells()} == {"stiff"}
     with pytest.raises(ValueError, match="plant 'mujoco'"):
-        grid(adjusters=("all",), plant="lipm", foot="stiff")
+        PushTableSpec(adjusters=("all",), plant="lipm", foot="stiff")

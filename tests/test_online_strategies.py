@@ -5,7 +5,7 @@ import csv
 import pytest
 
 from zmpmpc.plants.lipm.adapter import LoopConfig, run
-from zmpmpc.studies.push_table import Cell, bisect_cell, grid, run_cells, write_outputs
+from zmpmpc.studies.push_table import Cell, PushTableSpec, bisect_cell, run_cells, write_outputs
 from zmpmpc.studies.scenarios import PushSpec, push_plan
 
 
@@ -61,7 +61,7 @@ def test_bisection_and_outputs(tmp_path):
     assert (tmp_path / "push_table.md").read_text().startswith("| configuration |")
     assert (tmp_path / "push_table.png").stat().st_size > 0
     with pytest.raises(ValueError, match="direction"):
-        grid(directions=("up",))
+        PushTableSpec(directions=("up",))
 
 
 def test_dask_path_matches_local():

@@ -79,12 +79,12 @@ def test_bad_arguments():
 
 
 def test_push_table_qp_rows_count_fallbacks():
-    from zmpmpc.studies.push_table import CountingAdjuster, fallback_key, grid, make_adjuster
+    from zmpmpc.studies.push_table import CountingAdjuster, PushTableSpec, fallback_key, make_adjuster
 
-    cells = grid(directions=("forward",), phases=(0.5,), adjusters=("none", "all", "qp", "qp-f3"))
+    cells = PushTableSpec(directions=("forward",), phases=(0.5,), adjusters=("none", "all", "qp", "qp-f3")).cells()
     assert [c.adjuster for c in cells] == ["none", "all", "qp", "qp-f3"]
     with pytest.raises(ValueError, match="QP row"):
-        grid(adjusters=("qp-f9",))
+        PushTableSpec(adjusters=("qp-f9",))
     ad = make_adjuster("qp-f5-hard")
     assert isinstance(ad, CountingAdjuster) and make_adjuster("all") == "all"
     ad.adjust(_ctx(shift=(0.0, -2.0)))          # infeasible: falls back, counted by reason

@@ -35,8 +35,11 @@ def warn_keywords(cls: type, func: str, keywords: Mapping[str, Any], *, stacklev
                   f"{cls.__name__}({named})", DeprecationWarning, stacklevel=stacklevel + 1)
 
 
-def no_mixing(func: str, spec: Any, keywords: Mapping[str, Any]) -> None:
-    """A TypeError when ``func`` is given its parameter object and deprecated keywords at once."""
+def no_mixing(func: str, spec: Any, keywords: Mapping[str, Any], cls: type | None = None) -> None:
+    """A TypeError when ``func`` is given its parameter object and deprecated keywords at once, or (with
+    ``cls``) a parameter object that is not a ``cls``."""
+    if cls is not None and spec is not None and not isinstance(spec, cls):
+        raise TypeError(f"{func}(): expected a {cls.__name__}, got {type(spec).__name__} {spec!r}")
     if spec is not None and keywords:
         raise TypeError(f"{func}(): give the parameter object {type(spec).__name__} or the deprecated keywords "
                         f"({', '.join(sorted(keywords))}), not both")

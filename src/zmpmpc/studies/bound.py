@@ -906,7 +906,7 @@ def _bound_settings(func: str, settings: BoundSettings | None, legacy: dict[str,
     """The given settings, the default, or (deprecated, it warns) the settings of the keywords."""
     from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
 
-    no_mixing(func, settings, legacy)
+    no_mixing(func, settings, legacy, BoundSettings)
     if legacy:
         return spec_from_keywords(BoundSettings, func, legacy, stacklevel=3)
     return settings if settings is not None else BoundSettings()

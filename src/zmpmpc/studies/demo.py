@@ -217,7 +217,7 @@ def _demo_run(run: Any, legacy: dict[str, Any]) -> DemoRun:
         legacy, run = {"scenario": run, **legacy}, None
         if legacy["scenario"] is None:
             legacy["scenario"] = DemoScenario()
-    no_mixing("run_demo", run, legacy)
+    no_mixing("run_demo", run, legacy, DemoRun)
     if legacy:
         return spec_from_keywords(DemoRun, "run_demo", legacy, stacklevel=3)
     return run if run is not None else DemoRun()

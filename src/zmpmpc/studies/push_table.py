@@ -712,7 +712,7 @@ def _push_table_spec(spec: Any, legacy: dict[str, Any]) -> PushTableSpec:
 
     if isinstance(spec, bool):
         legacy, spec = {"quick": spec, **legacy}, None
-    no_mixing("push_table", spec, legacy)
+    no_mixing("push_table", spec, legacy, PushTableSpec)
     if legacy:
         return spec_from_keywords(PushTableSpec, "push_table", legacy, stacklevel=3)
     return spec if spec is not None else PushTableSpec()

@@ -747,7 +747,7 @@ def _terrain_table_spec(spec: Any, legacy: dict[str, Any]) -> TerrainTableSpec:
 
     if isinstance(spec, bool):
         legacy, spec = {"quick": spec, **legacy}, None
-    no_mixing("terrain_table", spec, legacy)
+    no_mixing("terrain_table", spec, legacy, TerrainTableSpec)
     if legacy:
         return spec_from_keywords(TerrainTableSpec, "terrain_table", legacy, stacklevel=3)
     return spec if spec is not None else TerrainTableSpec()
