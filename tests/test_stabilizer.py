@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig
+from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig, StabilizerInput
 
 OMEGA = math.sqrt(9.81 / 0.81)
 M = 58.0
@@ -32,7 +32,7 @@ def _update(st: Stabilizer, **kw):
     args = dict(c_ref=np.zeros(2), v_ref=np.zeros(2), p_ref=np.zeros(2), c=np.zeros(3), v=np.zeros(3), p_meas=None,
                 support="both", T_world_left=TL, T_world_right=TR, wrench_left=W_HALF, wrench_right=W_HALF)
     args.update(kw)
-    return st.update(**args)
+    return st.update(StabilizerInput(**args))
 
 
 # --------------------------------------------------------------------------------------- config
@@ -312,3 +312,19 @@ def test_stabiliser_damps_the_sway_after_a_push(rig):
     assert z["on"]["zeta"] >= 0.3
     assert z["on"]["zeta_least"] >= 0.3
     assert z["on"]["zeta"] > z["off"]["zeta"] + 0.2
+
+
+def test_keyword_update_is_deprecated_and_equal_to_the_input_object():
+    """The 0.2 keyword form builds the same StabilizerInput: the same output bits, with a warning."""
+    kw = dict(c_ref=np.zeros(2), v_ref=np.zeros(2), p_ref=np.array([0.01, 0.02]), c=np.array([0.005, -0.003]),
+              v=np.array([0.02, 0.01]), p_meas=np.array([0.002, 0.001]), support="both", T_world_left=TL,
+              T_world_right=TR, wrench_left=W_HALF, wrench_right=(np.array([1.0, 0.0, MG / 3]), np.zeros(3)))
+    a, b = Stabilizer(StabilizerConfig(zmp_lag=0.037), OMEGA, M), Stabilizer(StabilizerConfig(zmp_lag=0.037), OMEGA, M)
+    with pytest.warns(DeprecationWarning, match="StabilizerInput"):
+        old = a.update(**kw)
+    new = b.update(StabilizerInput(**kw))
+    assert np.array_equal(old.p_demanded, new.p_demanded)
+    assert np.array_equal(old.T_world_left, new.T_world_left) and np.array_equal(old.T_world_right, new.T_world_right)
+    assert old.rotation_left == new.rotation_left and old.z_offset_right == new.z_offset_right
+    with pytest.raises(ValueError, match="not both"):
+        b.update(StabilizerInput(**kw), support="left")

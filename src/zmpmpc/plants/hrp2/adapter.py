@@ -46,6 +46,7 @@ from zmpmpc.control.closed_loop import RunResult, closed_loop
 from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
 from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
 from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
+from zmpmpc.plants.hrp2.stabilizer import StabilizerInput
 
 #: Lateral distance of the soles of the half-sitting model [m] (hrp2_params: 2 (0.060 + 0.035)).
 MODEL_STEP_WIDTH = round(hrp2_stance_width(), 12)
@@ -778,11 +779,9 @@ class Hrp2Adapter:
             support = "both" if feet.stance is None else feet.stance
             polygon = ctl.support(ref.t, ref.step)[0]
             measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
-            out = self.stabilizer.update(
-                c_ref=c_ref, v_ref=v_ref, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
-                v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
-                support=support, T_world_left=Tl_r, T_world_right=Tr_r,
-                wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
+            out = self.stabilizer.update(StabilizerInput(
+                c_ref, v_ref, p_gen, self._c_xy if measured else self.c_now, self._v_xy if measured else self.v_gen,
+                self.p_raw, support, Tl_r, Tr_r, self.ft_left, self.ft_right, polygon))
             p_dem = out.p_demanded
             if cfg.stabilizer_feet:
                 Tl, Tr = out.T_world_left, out.T_world_right

@@ -67,6 +67,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -163,6 +164,37 @@ class StabilizerConfig:
                 raise ValueError(f"StabilizerConfig.{n} must be a bool, got {getattr(self, n)!r}")
 
 
+class StabilizerInput(NamedTuple):
+    """What :meth:`Stabilizer.update` reads in one tick (immutable; a named tuple: cheap on the 1 ms path).
+
+    Attributes:
+        c_ref, v_ref, p_ref: reference CoM, CoM velocity and ZMP [m, m/s, m] (x, y; a z component is
+            ignored).
+        c, v: estimated CoM and CoM velocity (x, y used).
+        p_meas: measured ZMP (2,) or None (then the k3 term is dropped).
+        support: 'both' | 'left' | 'right', the reference contact state.
+        T_world_left, T_world_right: reference sole poses (4x4 arrays, or nested lists of python
+            floats as :func:`zmpmpc.plants.hrp2.ik.foot_rows` builds them).
+        wrench_left, wrench_right: (force (3,), torque (3,)) of the ground on the foot, sole frame,
+            torque about the sole centre (``Hrp2Sim.ft``).
+        support_polygon: optional CCW (n, 2) vertices or a ``ConvexPolygon`` to clip p_d to
+            (default: the supporting sole rectangles shrunk by ``zmp_margin``).
+    """
+
+    c_ref: Any
+    v_ref: Any
+    p_ref: Any
+    c: Any
+    v: Any
+    p_meas: Any
+    support: str
+    T_world_left: Any
+    T_world_right: Any
+    wrench_left: Any
+    wrench_right: Any
+    support_polygon: Any = None
+
+
 @dataclass
 class StabilizerOutput:
     """One stabiliser step.
@@ -247,8 +279,10 @@ class Stabilizer:
         self.omega = float(omega)
         self.mass = float(mass)
         self.dt = float(dt)
+        self.gains: tuple[float, float, float]
         if config.gains is not None:
-            self.gains = tuple(float(k) for k in config.gains)
+            k1, k2, k3 = (float(k) for k in config.gains)
+            self.gains = (k1, k2, k3)
         else:
             poles = tuple(-self.omega if p is None else float(p) for p in config.poles)
             self.gains = feedback_gains(self.omega, config.zmp_lag, poles)
@@ -295,59 +329,85 @@ class Stabilizer:
         return poly
 
     # --------------------------------------------------------------------------- update
-    def update(self, *, c_ref, v_ref, p_ref, c, v, p_meas, support: str, T_world_left, T_world_right,
-               wrench_left, wrench_right, support_polygon=None) -> StabilizerOutput:
-        """One control step (module docstring, parts 1-4).
+    def update(self, inp: StabilizerInput | None = None, /, **keywords: Any) -> StabilizerOutput:
+        """One control step (module docstring, parts 1-4) on ``inp`` (:class:`StabilizerInput`: the
+        reference, the estimate and the measurements of this tick).
 
-        Args:
-            c_ref, v_ref, p_ref: reference CoM, CoM velocity and ZMP [m, m/s, m] (x, y; a z
-                component is ignored).
-            c, v: estimated CoM and CoM velocity (x, y used).
-            p_meas: measured ZMP (2,) or None (then the k3 term is dropped).
-            support: 'both' | 'left' | 'right', the reference contact state.
-            T_world_left, T_world_right: reference sole poses (4x4).
-            wrench_left, wrench_right: (force (3,), torque (3,)) of the ground on the foot, sole
-                frame, torque about the sole centre (``Hrp2Sim.ft``).
-            support_polygon: optional CCW (n, 2) vertices or a ``ConvexPolygon`` to clip p_d to
-                (default: the supporting sole rectangles shrunk by ``zmp_margin``).
+        The keyword form ``update(c_ref=..., ..., wrench_right=...)`` of 0.2 still works (it builds the
+        :class:`StabilizerInput`) with a DeprecationWarning; it goes in 0.3.
 
         The arithmetic runs on python floats (inputs converted once): numpy's per-call overhead
         on 2- and 3-vectors would dominate this 1 ms path.
         """
-        cfg = self.config
+        if inp is None:
+            import warnings
+
+            warnings.warn("Stabilizer.update(c_ref=..., ...) is now Stabilizer.update(StabilizerInput(...)); "
+                          "the keyword form goes in 0.3", DeprecationWarning, stacklevel=2)
+            inp = StabilizerInput(**keywords)
+        elif keywords:
+            raise ValueError(f"Stabilizer.update takes a StabilizerInput or keywords, not both, got {sorted(keywords)}")
+        support = inp.support
         if support not in ("both", "left", "right"):
             raise ValueError(f"support must be 'both', 'left' or 'right', got {support!r}")
-        Tl, Tr = _rows4(T_world_left), _rows4(T_world_right)
+        Tl, Tr = _rows4(inp.T_world_left), _rows4(inp.T_world_right)
         if Tl is None or Tr is None:
-            Tl_a = np.asarray(T_world_left, dtype=float)
-            Tr_a = np.asarray(T_world_right, dtype=float)
+            Tl_a = np.asarray(inp.T_world_left, dtype=float)
+            Tr_a = np.asarray(inp.T_world_right, dtype=float)
             if Tl_a.shape != (4, 4) or Tr_a.shape != (4, 4):
                 raise ValueError(f"T_world_left / T_world_right must be 4x4, got {Tl_a.shape} / {Tr_a.shape}")
             Tl, Tr = Tl_a.tolist(), Tr_a.tolist()
-        crx, cry = _xy(c_ref)
-        vrx, vry = _xy(v_ref)
-        prx, pry = _xy(p_ref)
-        cx, cy = _xy(c)
-        vx, vy = _xy(v)
-        # -- 1. ZMP feedback (Kajita 2010 Eq. 26) ------------------------------------------------
-        if cfg.enable_zmp_feedback:
-            pmx, pmy = _xy(p_meas) if p_meas is not None else (None, None)
+        pdx, pdy = self._demand(inp)
+        px, py = self._clip_polygon(inp.support_polygon, support, Tl, Tr).project(pdx, pdy)
+        alpha, fl, fr, tau_d = self._distribute(support, Tl, Tr, px, py)
+        ctrl, fz_meas = self._ankle_damping(support, tau_d, inp.wrench_left, inp.wrench_right)
+        self._force_difference(support, ctrl, fl - fr, fz_meas[0] - fz_meas[1])
+        # -- corrected sole targets -----------------------------------------------------------------
+        zl_, zr_ = -0.5 * self._dz, 0.5 * self._dz
+        (dl0, dl1), (dr0, dr1) = self._d["left"], self._d["right"]
+        return StabilizerOutput(
+            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=_corrected(Tl, dl0, dl1, zl_),
+            T_world_right=_corrected(Tr, dr0, dr1, zr_), alpha=alpha, f_desired_left=fl, f_desired_right=fr,
+            tau_desired_left=tau_d[0], tau_desired_right=tau_d[1],
+            rotation_left=(dl0, dl1), rotation_right=(dr0, dr1),
+            z_offset_left=zl_, z_offset_right=zr_,
+            controlled_left=ctrl[0], controlled_right=ctrl[1])
+
+    def _demand(self, inp: StabilizerInput) -> tuple[float, float]:
+        """Part 1, Kajita 2010 Eq. (26) per horizontal axis (:func:`~zmpmpc.zmp_feedback.zmp_demand`):
+        p_d = p_ref + k1 (c_ref - c) + k2 (v_ref - v) + k3 (p_ref - p) (the k3 term dropped without a
+        measured ZMP); p_d = p_ref with the feedback switched off."""
+        prx, pry = _xy(inp.p_ref)
+        if self.config.enable_zmp_feedback:
+            crx, cry = _xy(inp.c_ref)
+            vrx, vry = _xy(inp.v_ref)
+            cx, cy = _xy(inp.c)
+            vx, vy = _xy(inp.v)
+            pmx, pmy = _xy(inp.p_meas) if inp.p_meas is not None else (None, None)
             pdx = zmp_demand(prx, crx, vrx, cx, vx, self.gains, pmx)
             pdy = zmp_demand(pry, cry, vry, cy, vy, self.gains, pmy)
         else:
             pdx, pdy = prx, pry
         if not (math.isfinite(pdx) and math.isfinite(pdy)):
             raise ValueError("stabiliser inputs must be finite (p_d is not)")
-        if support_polygon is None:
-            poly = self._polygon(support, Tl, Tr)
-        elif hasattr(support_polygon, "project"):
-            poly = support_polygon
-        else:
-            from zmpmpc.control.support import ConvexPolygon
+        return pdx, pdy
 
-            poly = ConvexPolygon(finite_array("support_polygon", support_polygon, (None, 2)))
-        px, py = poly.project(pdx, pdy)
-        # -- 2. distribution ----------------------------------------------------------------------
+    def _clip_polygon(self, given: Any, support: str, Tl: list, Tr: list) -> Any:
+        """The polygon p_d is clipped to: ``given`` (a ``ConvexPolygon`` or CCW (n, 2) vertices), or the
+        supporting sole rectangles shrunk by ``zmp_margin``."""
+        if given is None:
+            return self._polygon(support, Tl, Tr)
+        if hasattr(given, "project"):
+            return given
+        from zmpmpc.control.support import ConvexPolygon
+
+        return ConvexPolygon(finite_array("support_polygon", given, (None, 2)))
+
+    def _distribute(self, support: str, Tl: list, Tr: list, px: float,
+                    py: float) -> tuple[float, float, float, tuple[tuple[float, float], tuple[float, float]]]:
+        """Part 2 (Kajita 2010 Sec. III-C, hrpsys ``ZMPDistributor``): alpha, the vertical forces
+        f_L = alpha m g, f_R = (1 - alpha) m g, and the sole-frame (roll, pitch) torques (left, right)
+        tau_f = R_f^T w_f tau_0, tau_0 = -sum_i (p_i - p_d) x f_i, w_L = alpha, w_R = 1 - alpha."""
         mg = self.mass * G
         plx, ply, rx, ry = Tl[0][3], Tl[1][3], Tr[0][3], Tr[1][3]
         if support == "both":
@@ -361,46 +421,47 @@ class Stabilizer:
         # tau_0 = -sum (p_i - p_d) x f_i,  (r x (0, 0, F)) = (r_y F, -r_x F)
         t0x = (py - ply) * fl + (py - ry) * fr
         t0y = -(px - plx) * fl - (px - rx) * fr
-        tau_d = {}
-        for k, T, w in (("left", Tl, alpha), ("right", Tr, 1.0 - alpha)):
-            tx, ty = w * t0x, w * t0y  # world; sole frame = R^T (tx, ty, 0)
-            tau_d[k] = (T[0][0] * tx + T[1][0] * ty, T[0][1] * tx + T[1][1] * ty)
-        # -- 3. ankle damping control (Kajita 2010 Eqs. 16-17) -----------------------------------
-        dt = self.dt
+        txl, tyl = alpha * t0x, alpha * t0y  # world; sole frame = R^T (tx, ty, 0)
+        txr, tyr = (1.0 - alpha) * t0x, (1.0 - alpha) * t0y
+        return alpha, fl, fr, ((Tl[0][0] * txl + Tl[1][0] * tyl, Tl[0][1] * txl + Tl[1][1] * tyl),
+                               (Tr[0][0] * txr + Tr[1][0] * tyr, Tr[0][1] * txr + Tr[1][1] * tyr))
+
+    def _ankle_damping(self, support: str, tau_d: tuple, wrench_left: Any,
+                       wrench_right: Any) -> tuple[tuple[bool, bool], tuple[float, float]]:
+        """Part 3, Kajita 2010 Eqs. (16)-(17) per foot: d' = (tau_d - tau) / D - d / T for a foot in
+        the reference support with f_z > ``contact_threshold`` (else d' = -d / T), |d| <= ankle_limit
+        (explicit Euler over dt). Returns (controlled, measured f_z), each (left, right)."""
+        cfg, dt = self.config, self.dt
         Dr, Dp = self._D
         Ta, lim = cfg.ankle_time_constant, cfg.ankle_limit
-        ctrl, fz_meas = {}, {}
-        for k, wr in (("left", wrench_left), ("right", wrench_right)):
+        ctrl, fz_meas = [], []
+        for k, wr, td in (("left", wrench_left, tau_d[0]), ("right", wrench_right, tau_d[1])):
             f, tq = wr
-            fz_meas[k] = float(f[2])
-            ctrl[k] = (support == "both" or support == k) and fz_meas[k] > cfg.contact_threshold
+            fz = float(f[2])
+            on = (support == "both" or support == k) and fz > cfg.contact_threshold
             d0, d1 = self._d[k]
-            if cfg.enable_ankle_damping and ctrl[k]:
-                d0 += dt * ((tau_d[k][0] - float(tq[0])) / Dr - d0 / Ta)
-                d1 += dt * ((tau_d[k][1] - float(tq[1])) / Dp - d1 / Ta)
+            if cfg.enable_ankle_damping and on:
+                d0 += dt * ((td[0] - float(tq[0])) / Dr - d0 / Ta)
+                d1 += dt * ((td[1] - float(tq[1])) / Dp - d1 / Ta)
             else:
                 d0 -= dt * d0 / Ta
                 d1 -= dt * d1 / Ta
             self._d[k] = [min(lim, max(-lim, d0)), min(lim, max(-lim, d1))]
-        # -- 4. foot force difference control (Kajita 2010 Eq. 18) -------------------------------
+            ctrl.append(on)
+            fz_meas.append(fz)
+        return (ctrl[0], ctrl[1]), (fz_meas[0], fz_meas[1])
+
+    def _force_difference(self, support: str, ctrl: tuple[bool, bool], df_d: float, df: float) -> None:
+        """Part 4, Kajita 2010 Eq. (18), double support with both feet controlled:
+        dz' = (df_d - df) / D_z - dz / T_z (else dz' = -dz / T_z), |dz| <= force_difference_limit,
+        df_d = f_L,d - f_R,d, df = f_L - f_R measured."""
+        cfg, dt = self.config, self.dt
         Tz, Dz, zl = cfg.force_difference_time_constant, cfg.force_difference_damping, cfg.force_difference_limit
-        if cfg.enable_force_difference and support == "both" and ctrl["left"] and ctrl["right"]:
-            df_d = fl - fr
-            df = fz_meas["left"] - fz_meas["right"]
+        if cfg.enable_force_difference and support == "both" and ctrl[0] and ctrl[1]:
             dz = self._dz + dt * ((df_d - df) / Dz - self._dz / Tz)
         else:
             dz = self._dz - dt * self._dz / Tz
         self._dz = min(zl, max(-zl, dz))
-        # -- corrected sole targets -----------------------------------------------------------------
-        zl_, zr_ = -0.5 * self._dz, 0.5 * self._dz
-        (dl0, dl1), (dr0, dr1) = self._d["left"], self._d["right"]
-        return StabilizerOutput(
-            p_demanded=np.array([px, py]), p_unclipped=(pdx, pdy), T_world_left=_corrected(Tl, dl0, dl1, zl_),
-            T_world_right=_corrected(Tr, dr0, dr1, zr_), alpha=alpha, f_desired_left=fl, f_desired_right=fr,
-            tau_desired_left=tau_d["left"], tau_desired_right=tau_d["right"],
-            rotation_left=(dl0, dl1), rotation_right=(dr0, dr1),
-            z_offset_left=zl_, z_offset_right=zr_,
-            controlled_left=ctrl["left"], controlled_right=ctrl["right"])
 
 
 def _rows4(T) -> list | None:

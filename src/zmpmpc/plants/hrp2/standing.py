@@ -27,7 +27,7 @@ from typing import Callable
 import numpy as np
 
 from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
-from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig
+from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig, StabilizerInput
 
 #: Total mass of the model [kg] (docs/model.md).
 MODEL_MASS = 58.0
@@ -287,8 +287,7 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
         out = None
         t2 = time.perf_counter()
         if stab is not None:
-            out = stab.update(c_ref=c_ref, v_ref=v_ref, p_ref=p_ref, c=c_fb, v=v_fb, p_meas=e.zmp, support=sup,
-                              T_world_left=Tl_ref, T_world_right=Tr_ref, wrench_left=w_l, wrench_right=w_r)
+            out = stab.update(StabilizerInput(c_ref, v_ref, p_ref, c_fb, v_fb, e.zmp, sup, Tl_ref, Tr_ref, w_l, w_r))
             Tl, Tr = out.T_world_left, out.T_world_right
         t3 = time.perf_counter()
         c_t = c_ik0.copy()
