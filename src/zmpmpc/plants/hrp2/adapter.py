@@ -571,7 +571,7 @@ class Hrp2Adapter:
                 self._support_shift(est)
             # python floats: the same sums as on the arrays' elements
             dx, dy = self.delta.tolist()
-            ef = est._floats  # est.com, com_velocity, dcm, zmp as floats
+            ef = est.floats  # est.com, com_velocity, dcm, zmp as floats
             cx, cy = ef[0], ef[1]
             self.c_world = (cx, cy)
             self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)

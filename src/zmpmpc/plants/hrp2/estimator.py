@@ -73,6 +73,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -194,11 +195,16 @@ class RobotStateEstimate:
     fz_right: float
     _soles: dict
     #: com (3), com_velocity (3), dcm (2), zmp (2; 0 without contact) as python floats (the arrays' values)
-    _floats: tuple = ()
+    floats: tuple = ()
     #: the sensor inputs replaced in this update (module docstring, step 8): () when none was
     sanitized: tuple = ()
     #: with ``sanitized``: the (left, right) wrenches the estimate used, ((f), (tau)) float tuples; else None
     wrenches: tuple | None = None
+
+    @property
+    def _floats(self) -> tuple:
+        """The 0.2 name of :attr:`floats`."""
+        return self.floats
 
     def sole_position(self, foot: str) -> list:
         """Estimated world position [x, y, z] of a sole centre (its anchor while in contact; a
@@ -470,7 +476,7 @@ class StateEstimator:
                wrench_left: tuple[np.ndarray, np.ndarray], wrench_right: tuple[np.ndarray, np.ndarray],
                T_world_left_ref: np.ndarray | None = None,
                T_world_right_ref: np.ndarray | None = None) -> RobotStateEstimate:
-        """One 1 ms estimate (module docstring, steps 1-6).
+        """One 1 ms estimate (module docstring, steps 1-8).
 
         Args:
             q_meas: (30,) measured joint angles [rad], JOINT_NAMES order.
@@ -486,84 +492,124 @@ class StateEstimator:
         """
         if not self._initialised:
             raise ValueError("StateEstimator.update before reset(q_meas, T_world_left, T_world_right)")
-        cfg = self.config
         q = np.asarray(q_meas, dtype=float)
         if q.shape != (len(self.joint_names),):
             raise ValueError(f"q_meas must have shape ({len(self.joint_names)},), got {q.shape}")
-        bad: tuple = ()
+        bad: list[str] = []
+        c_b, fr = self._checked_kinematics(q, bad)  # step 1 (step 8: a non-finite encoder)
+        Rwb = self._attitude(imu_quat, gyro, fr["imu"], bad)  # step 2
+        feet = {k: self._foot(k, wr, fr[k], Rwb, bad)  # steps 3, 7
+                for k, wr in (("left", wrench_left), ("right", wrench_right))}
+        pos = self._anchor_soles(feet, T_world_left_ref, T_world_right_ref)  # step 4
+        pbx, pby, pbz = self._p_b
+        rc = _mv(Rwb, c_b[0], c_b[1], c_b[2])
+        c_kin = [pbx + rc[0], pby + rc[1], pbz + rc[2]]
+        zmp = self._zmp(feet, pos)  # step 6
+        out = self._filter(c_kin, zmp)  # step 5
+        cl, cr = self._contact["left"], self._contact["right"]
+        contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
+        w = self.omega
+        # one array, four views (one allocation instead of four on the 1 ms path)
+        vals = (out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
+                out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
+                zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
+        buf = np.array(vals)
+        held = tuple(bad)
+        return RobotStateEstimate(
+            com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
+            contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
+            fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
+                                                  "right": (feet["right"][0], pos["right"])}, floats=vals,
+            sanitized=held, wrenches=None if not held else tuple(
+                (self._last_wrench.get(k, (0.0,) * 6)[:3], self._last_wrench.get(k, (0.0,) * 6)[3:])
+                for k in ("left", "right")))
+
+    def _checked_kinematics(self, q: np.ndarray, bad: list[str]) -> tuple[list, dict]:
+        """Step 1 on q, or the last good kinematics when q gives a non-finite CoM (step 8, ``bad``
+        gets ``'q'``)."""
         c_b, fr = self._kinematics(q)
         if not math.isfinite(c_b[0] + c_b[1] + c_b[2]):  # a non-finite encoder: the last good kinematics
             if self._last_kin is None:
                 raise ValueError("q_meas must be finite (no earlier good sample to hold)")
             c_b, fr = self._last_kin
             self.sanitized["q"] += 1
-            bad += ("q",)
+            bad.append("q")
         else:
             self._last_kin = (c_b, fr)
-        # -- attitude: R_W^B = R_W^I (R_B^I)^T ---------------------------------------------------
+        return c_b, fr
+
+    def _attitude(self, imu_quat: Any, gyro: Any, Hi: list, bad: list[str]) -> list[list[float]]:
+        """Step 2: R_W^I from the quaternion, else propagated with the gyro, R_W^I exp([w_I dt]x), else
+        held (step 8); returns R_W^B = R_W^I (R_B^I)^T (and keeps both)."""
         Rwi = None
         if imu_quat is not None:
             try:
                 Rwi = _quat_rows(imu_quat)
             except ValueError:  # a non-finite or zero quaternion: the gyro propagation below (step 8)
                 self.sanitized["imu"] += 1
-                bad += ("imu",)
+                bad.append("imu")
         if Rwi is None:
             g = np.asarray(gyro, dtype=float)
             if g.shape == (3,) and math.isfinite(float(g[0]) + float(g[1]) + float(g[2])):
-                Rwi = _mm(self._R_wi, _rodrigues(g * cfg.dt).tolist())
+                Rwi = _mm(self._R_wi, _rodrigues(g * self.config.dt).tolist())
             else:  # no usable attitude input: hold the last attitude
                 if "imu" not in bad:
                     self.sanitized["imu"] += 1
-                    bad += ("imu",)
+                    bad.append("imu")
                 Rwi = self._R_wi
         self._R_wi = Rwi
-        Hi = fr["imu"]
         Rwb = _mm(Rwi, [[Hi[0][0], Hi[1][0], Hi[2][0]], [Hi[0][1], Hi[1][1], Hi[2][1]],
                         [Hi[0][2], Hi[1][2], Hi[2][2]]])  # R_W^I (R_B^I)^T
         self._R_wb = Rwb
-        # -- per foot: sole attitude, plate-compensated wrench, vertical force, contact ----------
+        return Rwb
+
+    def _foot(self, k: str, wr: Any, H: list, Rwb: list, bad: list[str]) -> tuple[list, list, list, list]:
+        """Steps 3 and 7 for foot ``k``: (R_W^S, world force, world torque about the sole centre,
+        R_W^B p_B^S) from its wrench ``wr`` (a dropout held, step 8), the sole plate's weight added back
+        (m g R^T e_z at the plate's CoM), and the contact hysteresis updated."""
+        cfg = self.config
+        R = _mm(Rwb, H)
+        fx, fy, fzl = _floats3(wr[0])
+        tx, ty, tz = _floats3(wr[1])
+        if not math.isfinite(fx + fy + fzl + tx + ty + tz) or (
+                cfg.ft_zero_is_dropout and not (fx or fy or fzl or tx or ty or tz)):
+            # a dropout (non-finite, or exactly zero on every axis): the foot's last good wrench
+            last = self._last_wrench.get(k)
+            fx, fy, fzl, tx, ty, tz = last if last is not None else (0.0,) * 6
+            self.sanitized["ft_" + k] += 1
+            bad.append("ft_" + k)
+        else:
+            self._last_wrench[k] = (fx, fy, fzl, tx, ty, tz)
+        if self._bush is not None:  # step 7: the deflection from the (held) wrench (the bush's force)
+            self.deflection[k] = self._bush_step(self.deflection[k], (fx, fy, fzl), (tx, ty, tz))
         ms_g = self._ms_g
-        csx, csy, csz = self._cs_l
-        zero_drop = cfg.ft_zero_is_dropout
-        feet = {}
-        for k, wr in (("left", wrench_left), ("right", wrench_right)):
-            H = fr[k]
-            R = _mm(Rwb, H)
-            fx, fy, fzl = _floats3(wr[0])
-            tx, ty, tz = _floats3(wr[1])
-            if not math.isfinite(fx + fy + fzl + tx + ty + tz) or (
-                    zero_drop and not (fx or fy or fzl or tx or ty or tz)):
-                # a dropout (non-finite, or exactly zero on every axis): the foot's last good wrench
-                last = self._last_wrench.get(k)
-                fx, fy, fzl, tx, ty, tz = last if last is not None else (0.0,) * 6
-                self.sanitized["ft_" + k] += 1
-                bad += ("ft_" + k,)
-            else:
-                self._last_wrench[k] = (fx, fy, fzl, tx, ty, tz)
-            if self._bush is not None:  # step 7: the deflection from the (held) wrench (the bush's force)
-                self.deflection[k] = self._bush_step(self.deflection[k], (fx, fy, fzl), (tx, ty, tz))
-            if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
-                wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
-                fx, fy, fzl = fx + wx, fy + wy, fzl + wz
-                tx, ty, tz = tx + csy * wz - csz * wy, ty + csz * wx - csx * wz, tz + csx * wy - csy * wx
-            fw = _mv(R, fx, fy, fzl)
-            tw = _mv(R, tx, ty, tz)
-            rp = _mv(Rwb, H[0][3], H[1][3], H[2][3])  # R_W^B p_B^f
-            on = self._contact[k]
-            self._contact[k] = fw[2] > (cfg.contact_off if on else cfg.contact_on)
-            if self._bush is not None:
-                dz, dr, dp = self.deflection[k]
-                dw = (R[0][2] * dz, R[1][2] * dz, R[2][2] * dz)  # d = R_W^F (0, 0, delta_z)
-                rp = [rp[0] + dw[0], rp[1] + dw[1], rp[2] + dw[2]]  # R_W^B p_B^S, the real sole
-                tw = [tw[0] - (dw[1] * fw[2] - dw[2] * fw[1]), tw[1] - (dw[2] * fw[0] - dw[0] * fw[2]),
-                      tw[2] - (dw[0] * fw[1] - dw[1] * fw[0])]  # tau_S = tau_F - d x f
-                cr, sr, cp, sp = math.cos(dr), math.sin(dr), math.cos(dp), math.sin(dp)
-                R = _mm(R, [[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])  # R Rx Ry
-            feet[k] = (R, fw, tw, rp)
-        # -- anchors and base position: p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f) ------------------
+        if ms_g > 0.0:  # plate weight reversed, sole frame: R^T (0, 0, m g) = m g R[2, :]
+            csx, csy, csz = self._cs_l
+            wx, wy, wz = ms_g * R[2][0], ms_g * R[2][1], ms_g * R[2][2]
+            fx, fy, fzl = fx + wx, fy + wy, fzl + wz
+            tx, ty, tz = tx + csy * wz - csz * wy, ty + csz * wx - csx * wz, tz + csx * wy - csy * wx
+        fw = _mv(R, fx, fy, fzl)
+        tw = _mv(R, tx, ty, tz)
+        rp = _mv(Rwb, H[0][3], H[1][3], H[2][3])  # R_W^B p_B^f
+        on = self._contact[k]
+        self._contact[k] = fw[2] > (cfg.contact_off if on else cfg.contact_on)
+        if self._bush is not None:
+            dz, dr, dp = self.deflection[k]
+            dw = (R[0][2] * dz, R[1][2] * dz, R[2][2] * dz)  # d = R_W^F (0, 0, delta_z)
+            rp = [rp[0] + dw[0], rp[1] + dw[1], rp[2] + dw[2]]  # R_W^B p_B^S, the real sole
+            tw = [tw[0] - (dw[1] * fw[2] - dw[2] * fw[1]), tw[1] - (dw[2] * fw[0] - dw[0] * fw[2]),
+                  tw[2] - (dw[0] * fw[1] - dw[1] * fw[0])]  # tau_S = tau_F - d x f
+            cr, sr, cp, sp = math.cos(dr), math.sin(dr), math.cos(dp), math.sin(dp)
+            R = _mm(R, [[cp, 0.0, sp], [sr * sp, cr, -sr * cp], [-cr * sp, sr, cr * cp]])  # R Rx Ry
+        return R, fw, tw, rp
+
+    def _anchor_soles(self, feet: dict, ref_left: Any, ref_right: Any) -> dict[str, list]:
+        """Step 4: confirm the provisional anchors, the base position
+        p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f), w_f = f_z,f / sum f_z over the confirmed anchored feet
+        in contact (all anchored ones if none is confirmed; kept without contact), then anchor the feet
+        that touch down (their z from the reference pose when given). Returns each sole's world position."""
+        frac = self.config.anchor_confirm_fraction
         fz_tot = max(feet["left"][1][2], 0.0) + max(feet["right"][1][2], 0.0)
-        frac = cfg.anchor_confirm_fraction
         for k in ("left", "right"):
             if self._contact[k] and self._anchor[k] is not None and not self._confirmed[k]:
                 self._confirmed[k] = feet[k][1][2] >= frac * fz_tot
@@ -581,7 +627,7 @@ class StateEstimator:
         if wsum > 0.0:
             self._p_b = [cx / wsum, cy / wsum, cz / wsum]
         pbx, pby, pbz = self._p_b
-        refs = {"left": T_world_left_ref, "right": T_world_right_ref}
+        refs = {"left": ref_left, "right": ref_right}
         pos = {}
         for k in ("left", "right"):
             rp = feet[k][3]
@@ -599,23 +645,31 @@ class StateEstimator:
                 self._anchor[k] = None
                 self._confirmed[k] = False
                 pos[k] = kin
-        rc = _mv(Rwb, c_b[0], c_b[1], c_b[2])
-        c_kin = [pbx + rc[0], pby + rc[1], pbz + rc[2]]
-        # -- measured ZMP: two-foot formula on the f_z-weighted sole plane ----------------------
-        zmp = None
-        if self._contact["left"] or self._contact["right"]:
-            loaded = [k for k in ("left", "right") if feet[k][1][2] > 0.0]
-            Fz = sum(feet[k][1][2] for k in loaded)
-            z0 = sum(feet[k][1][2] * pos[k][2] for k in loaded) / Fz
-            nx = ny = 0.0
-            for k in loaded:
-                _, fw, tw, _ = feet[k]
-                r = pos[k]
-                hk = r[2] - z0
-                nx += -tw[1] - hk * fw[0] + r[0] * fw[2]
-                ny += tw[0] - hk * fw[1] + r[1] * fw[2]
-            zmp = (nx / Fz, ny / Fz)
-        # -- sway filter: x <- A_d x + B_d p;  x <- x + L (c_kin - c) ------------------------------
+        return pos
+
+    def _zmp(self, feet: dict, pos: dict) -> tuple[float, float] | None:
+        """Step 6: the two-foot ZMP (Kajita et al., Introduction to Humanoid Robotics, Sec. 3.2.2) on
+        the plane z0 = sum f_z,f z_f / sum f_z over the loaded feet,
+        p_x = sum (-tau_y,f - (z_f - z0) f_x,f + x_f f_z,f) / sum f_z (p_y likewise with tau_x, f_y);
+        None without contact."""
+        if not (self._contact["left"] or self._contact["right"]):
+            return None
+        loaded = [k for k in ("left", "right") if feet[k][1][2] > 0.0]
+        Fz = sum(feet[k][1][2] for k in loaded)
+        z0 = sum(feet[k][1][2] * pos[k][2] for k in loaded) / Fz
+        nx = ny = 0.0
+        for k in loaded:
+            _, fw, tw, _ = feet[k]
+            r = pos[k]
+            hk = r[2] - z0
+            nx += -tw[1] - hk * fw[0] + r[0] * fw[2]
+            ny += tw[0] - hk * fw[1] + r[1] * fw[2]
+        return (nx / Fz, ny / Fz)
+
+    def _filter(self, c_kin: list, zmp: tuple[float, float] | None) -> list[list[float]]:
+        """Step 5 per horizontal axis: x <- A_d x + B_d p (p = c - b without contact: c'' = 0), then
+        x <- x + L (c_kin - c) (:func:`lipm_kalman`); c_z = c_kin,z, v_z low-passed. Returns the state
+        as [[c_x, c_y], [v_x, v_y], [b_x, b_y]] (also kept)."""
         A0, A1, A2 = self._Ad_l
         B0, B1, B2 = self._Bd_l
         L0, L1, L2 = self._L_l
@@ -628,27 +682,12 @@ class StateEstimator:
             bp = A2[0] * c + A2[1] * v + A2[2] * b + B2 * u
             e = c_kin[j] - cp
             out.append((cp + L0 * e, vp + L1 * e, bp + L2 * e))
-        out = [[out[0][0], out[1][0]], [out[0][1], out[1][1]], [out[0][2], out[1][2]]]
-        self._x = out
-        vz_raw = (c_kin[2] - self._cz) / cfg.dt
+        x = [[out[0][0], out[1][0]], [out[0][1], out[1][1]], [out[0][2], out[1][2]]]
+        self._x = x
+        vz_raw = (c_kin[2] - self._cz) / self.config.dt
         self._vz += self._kz * (vz_raw - self._vz)
         self._cz = c_kin[2]
-        cl, cr = self._contact["left"], self._contact["right"]
-        contact = "both" if cl and cr else "left" if cl else "right" if cr else "none"
-        w = self.omega
-        # one array, four views (one allocation instead of four on the 1 ms path)
-        vals = (out[0][0], out[0][1], c_kin[2], out[1][0], out[1][1], self._vz,
-                out[0][0] + out[1][0] / w, out[0][1] + out[1][1] / w,
-                zmp[0] if zmp is not None else 0.0, zmp[1] if zmp is not None else 0.0)
-        buf = np.array(vals)
-        return RobotStateEstimate(
-            com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
-            contact=contact, com_kinematic=c_kin, zmp_bias=out[2], fz_left=feet["left"][1][2],
-            fz_right=feet["right"][1][2], _soles={"left": (feet["left"][0], pos["left"]),
-                                                  "right": (feet["right"][0], pos["right"])}, _floats=vals,
-            sanitized=bad, wrenches=None if not bad else tuple(
-                (self._last_wrench.get(k, (0.0,) * 6)[:3], self._last_wrench.get(k, (0.0,) * 6)[3:])
-                for k in ("left", "right")))
+        return x
 
 
 def __getattr__(name: str):

@@ -76,4 +76,4 @@ class TruthEstimator(StateEstimator):
         return RobotStateEstimate(
             com=buf[0:3], com_velocity=buf[3:6], dcm=buf[6:8], zmp=None if zmp is None else buf[8:10],
             contact=est.contact, com_kinematic=list(c), zmp_bias=[0.0, 0.0], fz_left=est.fz_left,
-            fz_right=est.fz_right, _soles=soles, _floats=vals)
+            fz_right=est.fz_right, _soles=soles, floats=vals)
