@@ -90,7 +90,7 @@ def lag(foot: str, specs: list[str]) -> list[dict]:
     from zmpmpc.plants.hrp2.ik import WholeBodyIK
     from zmpmpc.plants.hrp2.sim import Hrp2Sim
     from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
-    from zmpmpc.plants.hrp2.standing import fit_first_order_lag, run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import StandingSetup, fit_first_order_lag, run_standing, zmp_step
 
     ik, sim, out = WholeBodyIK(), Hrp2Sim(foot=foot), []
     for spec in specs:
@@ -101,7 +101,7 @@ def lag(foot: str, specs: list[str]) -> list[dict]:
             for size in (0.02, -0.02):
                 cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), ankle_damping=(D, D),
                                        force_difference_damping=Dz)
-                log = run_standing(0.4, cfg, reference=zmp_step(axis, size), sim=sim, ik=ik)
+                log = run_standing(0.4, cfg, StandingSetup(reference=zmp_step(axis, size)), sim=sim, ik=ik)
                 rows.append(fit_first_order_lag(log.t, log.zmp_true[:, axis], 0.1, size))
             rec[name] = {k: round(float(np.mean([r[k] for r in rows])), 4) for k in ("T_p", "peak", "t_peak")}
         out.append(rec)

@@ -24,7 +24,7 @@ from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
 from zmpmpc.plants.hrp2.ik import WholeBodyIK
 from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
 from zmpmpc.plants.hrp2.standing import (damping_ratio, fit_first_order_lag, lift_right_foot, log_decrement,
-                                       run_standing, shift_to_left_foot, sway, zmp_step)
+                                       StandingSetup, run_standing, shift_to_left_foot, sway, zmp_step)
 
 #: hrpsys-base rtc/Stabilizer defaults (eefm_k1..3 before the 0.9 k_ratio): Kajita et al.'s HRP-2 gains.
 KAJITA_GAINS = (-1.41429, -0.404082, -0.18)
@@ -41,7 +41,7 @@ def lag(sim, ik, size: float = 0.02) -> dict:
         rows = []
         for s in (size, -size):
             cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0))
-            log = run_standing(0.4, cfg, reference=zmp_step(axis, s), sim=sim, ik=ik)
+            log = run_standing(0.4, cfg, StandingSetup(reference=zmp_step(axis, s)), sim=sim, ik=ik)
             rows.append(fit_first_order_lag(log.t, log.zmp_true[:, axis], 0.1, s))
         out[name] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
         out[name]["T_p_each"] = [r["T_p"] for r in rows]
@@ -51,8 +51,8 @@ def lag(sim, ik, size: float = 0.02) -> dict:
 def push_case(sim, ik, cfg, direction: float, seconds: float, feedback_from: str = "estimate",
               noise=None) -> dict:
     axis = 0 if direction == 0.0 else 1
-    log = run_standing(seconds, cfg, pushes=(Push(direction=direction, **PUSH),), sim=sim, ik=ik,
-                       feedback_from=feedback_from, sensor_noise=noise)
+    log = run_standing(seconds, cfg, StandingSetup(pushes=(Push(direction=direction, **PUSH),),
+                                                  feedback_from=feedback_from, sensor_noise=noise), sim=sim, ik=ik)
     m = log.t >= PUSH["start"] + PUSH["duration"]
     c, z = log.com_true[m, axis], log.zmp_true[m, axis]
     base = log.com_true[0, axis]
@@ -125,7 +125,7 @@ def figure(path: str, seconds: float = 3.0) -> None:
     for col, (d, dn) in enumerate(((0.0, "forward"), (90.0, "lateral"))):
         axis = 0 if d == 0.0 else 1
         for name, cfg in (("off", None), ("on", StabilizerConfig(zmp_lag=0.037))):
-            log = run_standing(seconds, cfg, pushes=(Push(direction=d, **PUSH),), sim=sim, ik=ik)
+            log = run_standing(seconds, cfg, StandingSetup(pushes=(Push(direction=d, **PUSH),)), sim=sim, ik=ik)
             ax[0, col].plot(log.t, 1e3 * (log.com_true[:, axis] - log.com_true[0, axis]), label=f"stabiliser {name}")
             ax[1, col].plot(log.t, 1e3 * (log.zmp_true[:, axis] - log.zmp_true[0, axis]), label=f"stabiliser {name}")
         ax[0, col].set_title(f"50 N x 0.1 s {dn} push at t = {PUSH['start']} s")
@@ -198,8 +198,8 @@ def main() -> None:
     for name, cfg in (("off (IK + servos only)", None), ("stabiliser (all parts)", base)):
         for d, dn in ((0.0, "forward"), (90.0, "lateral")):
             axis = 0 if d == 0.0 else 1
-            log = run_standing(4.5, cfg, reference=shift_to_left_foot(1.5), feet=lift_right_foot(1.7),
-                               pushes=(Push(30.0, d, 0.1, 2.5),), sim=sim, ik=ik)
+            log = run_standing(4.5, cfg, StandingSetup(reference=shift_to_left_foot(1.5), feet=lift_right_foot(1.7),
+                                                     pushes=(Push(30.0, d, 0.1, 2.5),)), sim=sim, ik=ik)
             m = log.t >= 2.6
             r = {"fallen": log.fallen, "com": damping_ratio(log.com_true[m, axis], 0.001),
                  "zmp": damping_ratio(log.zmp_true[m, axis], 0.001),
@@ -228,8 +228,9 @@ def main() -> None:
     timing = None
     for name, kw in runs.items():
         secs = seconds + (2.0 if "sway" in name and not args.quick else 0.0)
-        log = run_standing(secs, kw["cfg"], pushes=kw.get("pushes", ()), reference=kw.get("reference"), sim=sim, ik=ik,
-                           timing=(name == "sway +-3 cm 0.5 Hz lateral (on)"), sensor_noise=kw.get("noise"))
+        log = run_standing(secs, kw["cfg"], StandingSetup(
+            pushes=kw.get("pushes", ()), reference=kw.get("reference"),
+            timing=(name == "sway +-3 cm 0.5 Hz lateral (on)"), sensor_noise=kw.get("noise")), sim=sim, ik=ik)
         e = log.estimation_error()
         e["fallen"] = log.fallen
         e["zmp_vs_truth_rms"] = float(np.sqrt(np.nanmean(np.sum((log.zmp_est - log.zmp_true) ** 2, axis=1))))

@@ -16,8 +16,8 @@ import numpy as np
 from zmpmpc.plants.hrp2.ik import WholeBodyIK
 from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
 from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
-from zmpmpc.plants.hrp2.standing import (lift_right_foot, run_standing, shift_to_left_foot, sway,
-                                         zmp_step)
+from zmpmpc.plants.hrp2.standing import (StandingSetup, lift_right_foot, run_standing, shift_to_left_foot,
+                                         sway, zmp_step)
 
 
 def digest(log) -> str:
@@ -38,16 +38,15 @@ def main() -> None:
     sim, ik = Hrp2Sim(), WholeBodyIK()
     cfg = StabilizerConfig(zmp_lag=0.037)
     runs = {
-        "still": dict(seconds=0.5, stabilizer=cfg),
-        "sway_noise": dict(seconds=0.8, stabilizer=cfg, reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5),
-                           sensor_noise=(1e-4, 2.0, 0.2), seed=3),
-        "lift": dict(seconds=1.6, stabilizer=cfg, reference=shift_to_left_foot(1.0), feet=lift_right_foot(1.2)),
-        "zmp_step": dict(seconds=0.3, stabilizer=cfg, reference=zmp_step(0, 0.02, 0.05), warmup=0.2),
-        "push_truth": dict(seconds=0.6, stabilizer=cfg, pushes=(Push(40.0, 90.0, 0.1, 0.1),),
-                           feedback_from="truth"),
-        "ik_only_left": dict(seconds=0.3, stabilizer=None, support="left"),
+        "still": (0.5, cfg, StandingSetup()),
+        "sway_noise": (0.8, cfg, StandingSetup(reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5),
+                                               sensor_noise=(1e-4, 2.0, 0.2), seed=3)),
+        "lift": (1.6, cfg, StandingSetup(reference=shift_to_left_foot(1.0), feet=lift_right_foot(1.2))),
+        "zmp_step": (0.3, cfg, StandingSetup(reference=zmp_step(0, 0.02, 0.05), warmup=0.2)),
+        "push_truth": (0.6, cfg, StandingSetup(pushes=(Push(40.0, 90.0, 0.1, 0.1),), feedback_from="truth")),
+        "ik_only_left": (0.3, None, StandingSetup(support="left")),
     }
-    out = {name: digest(run_standing(sim=sim, ik=ik, **kw)) for name, kw in runs.items()}
+    out = {name: digest(run_standing(*args, sim=sim, ik=ik)) for name, args in runs.items()}
     with open(sys.argv[1], "w", encoding="utf-8") as f:
         json.dump(out, f, indent=1)
     print(out)

@@ -223,10 +223,11 @@ def test_sway_in_closed_loop_error_is_far_below_the_sway(sim):
     pytest.importorskip("placo")
     from zmpmpc.plants.hrp2.ik import WholeBodyIK
     from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
-    from zmpmpc.plants.hrp2.standing import run_standing, sway
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, sway
 
-    log = run_standing(1.5, StabilizerConfig(zmp_lag=0.037), reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5),
-                       sim=sim, ik=WholeBodyIK(), warmup=0.1)
+    log = run_standing(1.5, StabilizerConfig(zmp_lag=0.037),
+                       StandingSetup(reference=lambda c0: sway(c0, 0.03, 0.5, ramp=0.5), warmup=0.1),
+                       sim=sim, ik=WholeBodyIK())
     assert not log.fallen
     e = log.estimation_error()
     assert e["sway_std"] > 0.01
@@ -242,10 +243,11 @@ def test_lift_off_keeps_the_stance_anchor(sim):
     pytest.importorskip("placo")
     from zmpmpc.plants.hrp2.ik import WholeBodyIK
     from zmpmpc.plants.hrp2.stabilizer import StabilizerConfig
-    from zmpmpc.plants.hrp2.standing import lift_right_foot, run_standing, shift_to_left_foot
+    from zmpmpc.plants.hrp2.standing import StandingSetup, lift_right_foot, run_standing, shift_to_left_foot
 
-    log = run_standing(1.8, StabilizerConfig(zmp_lag=0.037), reference=shift_to_left_foot(1.0),
-                       feet=lift_right_foot(1.1), sim=sim, ik=WholeBodyIK(), warmup=0.1)
+    log = run_standing(1.8, StabilizerConfig(zmp_lag=0.037),
+                       StandingSetup(reference=shift_to_left_foot(1.0), feet=lift_right_foot(1.1), warmup=0.1),
+                       sim=sim, ik=WholeBodyIK())
     assert not log.fallen
     assert log.contact[0] == "both" and log.contact[-1] == "left"
     assert log.fz_true[-1, 1] < 1.0  # the right foot is really in the air

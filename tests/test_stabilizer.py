@@ -238,11 +238,11 @@ def test_pitch_sign_moves_the_measured_zmp_towards_the_demand_in_mujoco(rig, ste
     """A demanded-ZMP step forward (gains 0, ankle damping only): d_pitch < 0 (toes down) on both
     feet and the F/T ZMP moves forward; backward the opposite. The measured lag is ~0.04 s (a first
     order lag reaches 78 % at 60 ms); we ask for half of the step at 70 ms after it."""
-    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_force_difference=False)
-    log = run_standing(0.12, cfg, reference=zmp_step(0, step, 0.05), sim=sim, ik=ik, warmup=0.2)
+    log = run_standing(0.12, cfg, StandingSetup(reference=zmp_step(0, step, 0.05), warmup=0.2), sim=sim, ik=ik)
     before = log.t < 0.05
     moved = log.zmp_true[-1, 0] - log.zmp_true[before, 0].mean()
     assert moved / step > 0.5
@@ -255,7 +255,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
     """Left foot alone controlled (support='left'), p_ref at its centre then 1 cm to the side:
     the demanded torque is m g * 1 cm on a foot carrying m g / 2, i.e. 2 cm of its CoP; d_roll
     takes the sign of the step and the left foot's own F/T CoP moves that way by > 1 cm."""
-    from zmpmpc.plants.hrp2.standing import run_standing, sole_pose
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, sole_pose
 
     sim, ik = rig
     sim.reset()
@@ -270,7 +270,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
         return ref
 
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_force_difference=False)
-    log = run_standing(0.12, cfg, reference=factory, sim=sim, ik=ik, warmup=0.3, support="left")
+    log = run_standing(0.12, cfg, StandingSetup(reference=factory, warmup=0.3, support="left"), sim=sim, ik=ik)
     before = log.t < 0.05
     y = log.zmp_feet_true[:, 0, 1]
     assert (y[-1] - y[before].mean()) / step > 1.0
@@ -280,11 +280,11 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
 def test_force_difference_sign_loads_the_lowered_foot_in_mujoco(rig):
     """Ankle damping off, a demanded-ZMP step of 2 cm to the left: dz > 0 (left target lowered),
     the left foot's force grows and the F/T ZMP moves left by more than half the step."""
-    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_ankle_damping=False)
-    log = run_standing(0.12, cfg, reference=zmp_step(1, 0.02, 0.05), sim=sim, ik=ik, warmup=0.2)
+    log = run_standing(0.12, cfg, StandingSetup(reference=zmp_step(1, 0.02, 0.05), warmup=0.2), sim=sim, ik=ik)
     before = log.t < 0.05
     assert log.dz[-1] > 0.0  # right - left offset: left lowered
     df = log.fz_true[:, 0] - log.fz_true[:, 1]
@@ -297,13 +297,13 @@ def test_stabiliser_damps_the_sway_after_a_push(rig):
     (the issue's probe: zeta 0.14); on (measured T_p, Kajita poles, estimator feedback): the
     dominant mode's damping ratio >= 0.3 and larger than off by > 0.2 (Prony on the true CoM)."""
     from zmpmpc.plants.hrp2.sim import Push
-    from zmpmpc.plants.hrp2.standing import damping_ratio, run_standing
+    from zmpmpc.plants.hrp2.standing import StandingSetup, damping_ratio, run_standing
 
     sim, ik = rig
     push = (Push(50.0, 0.0, 0.1, 0.1),)
     z = {}
     for name, cfg in (("off", None), ("on", StabilizerConfig(zmp_lag=0.037))):
-        log = run_standing(1.5, cfg, pushes=push, sim=sim, ik=ik, warmup=0.1)
+        log = run_standing(1.5, cfg, StandingSetup(pushes=push, warmup=0.1), sim=sim, ik=ik)
         assert not log.fallen
         m = log.t >= 0.2
         z[name] = damping_ratio(log.com_true[m, 0], 0.001)

@@ -46,6 +46,7 @@ from zmpmpc.control.closed_loop import RunResult, closed_loop
 from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
 from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
 from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
+from zmpmpc.plants.hrp2.reactive import ComAdmittance, ReactiveLayer, Sensors
 from zmpmpc.plants.hrp2.stabilizer import StabilizerInput
 
 #: Lateral distance of the soles of the half-sitting model [m] (hrp2_params: 2 (0.060 + 0.035)).
@@ -323,8 +324,8 @@ class Hrp2Adapter:
         if abs(self.dt - 0.001) > 1e-12:
             raise ValueError(f"the simulation must run at dt = 1 ms, got {self.dt}")
         self.omega = config.pattern.omega
-        self.estimator = None
-        self.stabilizer = None
+        self.layer = ReactiveLayer(sim, self.ik)
+        self._measured = False
         self.timings = {"physics": 0.0, "estimator": 0.0, "stabilizer": 0.0, "ik": 0.0, "logging": 0.0}
         #: ``sensor_fault(t, q, imu_quat, gyro, wrench_left, wrench_right)`` -> the same five, corrupted: the
         #: measured estimator's inputs after each physics step (fault injection; None = the sensors as they are)
@@ -337,10 +338,10 @@ class Hrp2Adapter:
         return self.t0 + (self.sim.time - self.t_cal)
 
     def start(self, controller: PatternController, n_ticks: int) -> CoMState:
+        """Calibrate standing at the commanded initial pose, build the 1 ms layer, schedule the pushes."""
         from zmpmpc.plants.hrp2.sim import Push
-        from zmpmpc.plants.hrp2.ik import foot_transform
 
-        cfg, sim, ik = self.cfg, self.sim, self.ik
+        cfg, sim = self.cfg, self.sim
         self.controller = controller
         self.track = cfg.tracking_reference if controller.regenerates else "pattern"
         if self.track != "pattern":
@@ -348,57 +349,102 @@ class Hrp2Adapter:
         plan = controller.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
-        T_waist = np.eye(4)
-        T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
-        T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
         feet0 = controller.feet(plan.t0, 0)
-        measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
-        self.adapt = cfg.ground_adaptation and measured
-        # sole target heights: the measured standing soles (the robot's kinematics at the start)
+        self._measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
+        self._init_sole_heights(feet0.position)
+        q0 = self._initial_pose(feet0.position, feet0.yaw)
+        self.layer = self._build_layer()
+        self.layer.q_cmd = q0
+        self._calibrate(int(round(cfg.calibration / self.dt)))
+        self.t_cal = sim.time
+        for p in self.pushes:
+            sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
+        # estimator and filter state
+        self.dev_f = np.zeros(2)
+        self.dev_prev = np.zeros(2)
+        self.est_dev_v = np.zeros(2)
+        self.p_filt = self.c0.copy()
+        self.kv = min(1.0, self.dt / cfg.vel_tau)
+        self.kp = min(1.0, self.dt / cfg.zmp_tau)
+        self.v_gen = np.zeros(2)
+        self.delta = np.zeros(2)
+        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
+        self._init_logs(n_ticks)
+        self._init_fast_paths()
+        self._sense()
+        return CoMState.at_rest(self.c0)
+
+    def _init_sole_heights(self, position: dict) -> None:
+        """Sole target heights (``WalkConfig.ground_adaptation``): the measured standing soles (the robot's
+        kinematics at the start), added to ``position[f][2]`` in place; the CoM's ground is their mean."""
+        cfg, sim = self.cfg, self.sim
+        self.adapt = cfg.ground_adaptation and self._measured
         self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
         self.z_lift = dict(self.foot_z)
         self.early = {"left": False, "right": False}
         self.z_touch: dict[str, float | None] = {"left": None, "right": None}
         self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
-        self.swing_fb = cfg.swing_feedback and measured
+        self.swing_fb = cfg.swing_feedback and self._measured
         self.land_liftoff = cfg.swing_landing_height == "liftoff"
         self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
         for f in ("left", "right"):
-            feet0.position[f][2] += self.foot_z[f]
+            position[f][2] += self.foot_z[f]
+
+    def _initial_pose(self, position: dict, yaw: dict) -> np.ndarray:
+        """The IK placed at MuJoCo's settled waist, then solved (5 iterations) for the CoM at height h above
+        the ground and the initial soles; sends those joint angles to the servos and returns them."""
+        from zmpmpc.plants.hrp2.ik import foot_transform
+
+        sim, ik = self.sim, self.ik
+        T_waist = np.eye(4)
+        T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
+        T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
         ik.set_state(sim.targets, T_waist)
         c_h = np.array([*ik.p_world_com()[:2], self.h + self.z_ground])
-        Tl = foot_transform(feet0.position["left"], feet0.yaw["left"])
-        Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
-        self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
+        Tl = foot_transform(position["left"], yaw["left"])
+        Tr = foot_transform(position["right"], yaw["right"])
+        q = ik.solve(c_h, Tl, Tr, iterations=5)
         self.c0 = ik.p_world_com()[:2].copy()
+        sim.set_targets(q)
+        return q
+
+    def _build_layer(self) -> ReactiveLayer:
+        """The 1 ms layer of this configuration: the estimator (``WalkConfig.estimator``; with the foot bush
+        modelled when ``bush_aware``), the stabiliser (:func:`stabilizer_config`), the CoM admittance."""
+        from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
         from zmpmpc.plants.hrp2.model.hrp2_params import foot_bush
+        from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
-        bush = foot_bush(cfg.foot) if cfg.bush_aware else None
+        cfg = self.cfg
+        self._bush = foot_bush(cfg.foot) if cfg.bush_aware else None
+        estimator: Any = None
         if cfg.estimator == "measured":
-            from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
-
+            bush = self._bush
             if bush is None:
-                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, ft_zero_is_dropout=True))
+                estimator = StateEstimator(EstimatorConfig(com_height=self.h, ft_zero_is_dropout=True))
             else:
-                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
-                                                                foot_damping=bush.damping, ft_zero_is_dropout=True))
+                estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
+                                                           foot_damping=bush.damping, ft_zero_is_dropout=True))
         elif cfg.estimator == "truth":
-            from zmpmpc.plants.hrp2.estimator import EstimatorConfig
             from zmpmpc.plants.hrp2.truth import TruthEstimator
 
-            self.estimator = TruthEstimator(sim, EstimatorConfig(com_height=self.h))
+            estimator = TruthEstimator(self.sim, EstimatorConfig(com_height=self.h))
+        stabilizer = None
         if cfg.stabilizer is not None:
-            from zmpmpc.plants.hrp2.stabilizer import Stabilizer
+            stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
+        admittance = ComAdmittance(cfg.zmp_feedback, cfg.zmp_feedback_leak, cfg.zmp_feedback_max, self.dt)
+        return ReactiveLayer(self.sim, self.ik, estimator, stabilizer, admittance, cfg.stabilizer_feet)
 
-            self.stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
-        # stand at the commanded pose: the servos settle and the estimators calibrate
-        n_cal = int(round(cfg.calibration / self.dt))
-        sim.set_targets(self.q_cmd)
+    def _calibrate(self, n_cal: int) -> None:
+        """Stand ``n_cal`` ms at the commanded pose (the servos settle): the measured estimator starts at the
+        MuJoCo soles and the layer's sag offset is the mean c_est - c_cmd (``sag_compensation``); the
+        'commanded' estimator's offsets ``bias_c``, ``bias_p`` are the mean errors of its raw CoM and ZMP."""
+        cfg, sim, layer = self.cfg, self.sim, self.layer
         self.bias_c, self.bias_p = np.zeros(2), np.zeros(2)
-        self.sag = np.zeros(2)
-        est = self.estimator
+        sag = np.zeros(2)
+        est = layer.estimator
         if est is not None:
-            if bush is None:
+            if self._bush is None:
                 est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
             else:
                 est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat,
@@ -410,7 +456,7 @@ class Hrp2Adapter:
                 imu = sim.imu()
                 e = est.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
                                wrench_right=sim.ft("right"))
-                self.sag += e.com[:2] - self.c0
+                sag += e.com[:2] - self.c0
                 continue
             c, p = self._raw_commanded()
             self.bias_c += c - self.c0
@@ -419,28 +465,17 @@ class Hrp2Adapter:
                 n_p += 1
         if n_cal:
             self.bias_c /= n_cal
-            self.sag /= n_cal
+            sag /= n_cal
         if n_p:
             self.bias_p /= n_p
         if cfg.estimator != "commanded":
             self.bias_c[:], self.bias_p[:] = 0.0, 0.0
         if not (cfg.sag_compensation and est is not None):
-            self.sag[:] = 0.0
-        self.t_cal = sim.time
-        for p in self.pushes:
-            sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
-        # estimator and filter state
-        self.dev_f = np.zeros(2)
-        self.dev_prev = np.zeros(2)
-        self.est_dev_v = np.zeros(2)
-        self.p_filt = self.c0.copy()
-        self.kv = min(1.0, self.dt / cfg.vel_tau)
-        self.kp = min(1.0, self.dt / cfg.zmp_tau)
-        self.d_com = np.zeros(2)
-        self.v_gen = np.zeros(2)
-        self.ik_failed = 0
-        self.delta = np.zeros(2)
-        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
+            sag[:] = 0.0
+        layer.sag = sag
+
+    def _init_logs(self, n_ticks: int) -> None:
+        """The log arrays of ``n_ticks`` ticks (NaN / False where nothing is logged)."""
         K = n_ticks
         self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi", "est", "delta")}
         self.log3 = {k: np.full((K, 3), np.nan) for k in ("com_target", "com_true")}
@@ -454,16 +489,20 @@ class Hrp2Adapter:
         # (= com + vel / omega, elementwise: the same floats as per tick)
         self._rows: list[tuple] = []
         self._NAN2 = (np.nan, np.nan)
-        self._body_trunk = sim.trunk_id
+
+    def _init_fast_paths(self) -> None:
+        """What the 1 ms path reads without the accessors' per-call cost: MuJoCo's functions, the body ids,
+        the F/T and IMU ranges of ``sensordata`` (the same values ``Hrp2Sim.ft`` / ``imu`` return)."""
         import mujoco
 
-        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
-        self._mj_step = mujoco.mj_step
         from zmpmpc.plants.hrp2.ik import foot_rows
-
-        self._foot_rows = foot_rows
         from zmpmpc.plants.hrp2.sim import support_margin
 
+        sim = self.sim
+        self._body_trunk = sim.trunk_id
+        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
+        self._mj_step = mujoco.mj_step
+        self._foot_rows = foot_rows
         self._support_margin = support_margin
         self._body_feet = np.array([sim.foot_body_id("right"), sim.foot_body_id("left")])
         ft = [sim.ft_addresses(f) for f in ("left", "right")]
@@ -473,8 +512,37 @@ class Hrp2Adapter:
         # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
         self._ft_span = (slice(lo, hi), tuple(a - lo for p in ft for a in p))
         self._imu_slices = (slice(qa, qa + qn), slice(ga, ga + gn))
-        self._sense()
-        return CoMState.at_rest(self.c0)
+
+    # the layer's state, as the adapter's users read it
+    @property
+    def estimator(self) -> Any:
+        """The layer's state estimator (None with the 'commanded' estimate)."""
+        return self.layer.estimator
+
+    @property
+    def stabilizer(self) -> Any:
+        """The layer's stabiliser (None without one)."""
+        return self.layer.stabilizer
+
+    @property
+    def est(self) -> Any:
+        """The layer's last estimate (:class:`~zmpmpc.plants.hrp2.estimator.RobotStateEstimate`)."""
+        return self.layer.estimate
+
+    @property
+    def q_cmd(self) -> np.ndarray | None:
+        """The joint angles last sent to the servos."""
+        return self.layer.q_cmd
+
+    @property
+    def ik_failed(self) -> int:
+        """IK solves that failed (the previous joint targets were kept)."""
+        return self.layer.ik_failed
+
+    @property
+    def d_com(self) -> np.ndarray:
+        """The CoM admittance's offset dc (x, y) [m] (a copy)."""
+        return self.layer.com_offset
 
     # -------------------------------------------------------------------------- snapshots
     def immutable_parts(self) -> list:
@@ -483,7 +551,7 @@ class Hrp2Adapter:
         their state is saved and restored instead, :meth:`save_state`), the estimator's rigid-body model."""
         out: list = [self.cfg, self.sim, self.ik]
         if self.estimator is not None:
-            out += [self.estimator.model, self.estimator._pin]
+            out += self.estimator.shared_parts()
         return out
 
     def shallow_parts(self) -> list:
@@ -498,7 +566,7 @@ class Hrp2Adapter:
 
         rs = self.ik.robot.state
         return (copy.copy(self.sim.data), *self.sim.push_state(),
-                rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik._stance)
+                rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik.stance)
 
     def restore_state(self, saved: tuple) -> None:
         """Put the shared ``sim`` and ``ik`` back into the state of :meth:`save_state` (the same bits:
@@ -512,7 +580,7 @@ class Hrp2Adapter:
         sim.restore_push_state((pushes, pushed))
         rob.state.q, rob.state.qd, rob.state.qdd = q.copy(), qd.copy(), qdd.copy()
         rob.update_kinematics()
-        self.ik._stance = stance
+        self.ik.set_swing(stance)
 
     def add_push(self, push: Any) -> None:
         """Schedule a :class:`~zmpmpc.plants.hrp2.sim.Push` (``start`` in walking-loop time) on a started run,
@@ -557,16 +625,12 @@ class Hrp2Adapter:
         v = sd[span].tolist()
         self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
         self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
-        if self.estimator is not None:
-            q_m, quat, gyro = sim.data.qpos[sim.joint_qpos_index], sd[iq], sd[ig]
+        if self._measured:
+            sensors = Sensors(sim.data.qpos[sim.joint_qpos_index], sd[iq], sd[ig], self.ft_left, self.ft_right)
             if self.sensor_fault is not None:  # injected sensor faults (zmpmpc.studies.robot_soak)
-                q_m, quat, gyro, self.ft_left, self.ft_right = self.sensor_fault(
-                    self.time, q_m, quat, gyro, self.ft_left, self.ft_right)
-            est = self.estimator.update(q_meas=q_m, imu_quat=quat, gyro=gyro,
-                                        wrench_left=self.ft_left, wrench_right=self.ft_right)
-            if est.sanitized:  # a faulty sensor sample: the stabiliser gets the held wrenches too
-                self.ft_left, self.ft_right = est.wrenches
-            self.est = est
+                sensors = Sensors(*self.sensor_fault(self.time, *sensors))
+            est = self.layer.sense(sensors)
+            self.ft_left, self.ft_right = self.layer.wrenches  # the held ones after a faulty sample
             if cfg.estimate_frame == "support":
                 self._support_shift(est)
             # python floats: the same sums as on the arrays' elements
@@ -594,7 +658,7 @@ class Hrp2Adapter:
             dev = c_raw - self.bias_c - ik_com  # measured deviation of the robot from the commanded CoM
             self.dev_f += self.kv * (dev - self.dev_f)
             # the estimate in the pattern's coordinates (the CoM-target offset d_com removed)
-            self.c_now = ik_com - self.d_com + cfg.estimator_gain * self.dev_f
+            self.c_now = ik_com - self.layer.com_offset + cfg.estimator_gain * self.dev_f
             if self.p_raw is not None:
                 self.p_filt += self.kp * (self.p_raw - self.p_filt)
         self.timings["estimator"] += time.perf_counter() - t_e
@@ -623,7 +687,7 @@ class Hrp2Adapter:
                 self.early[f] = False
             else:
                 if contact:
-                    z_a = est._soles[f][1][2]  # est.sole_position(f)[2]
+                    z_a = est.sole_position(f)[2]
                     if swinging and not self.early[f]:
                         # touched down early while descending: stop pressing the sole into the ground
                         self.early[f] = True
@@ -678,7 +742,7 @@ class Hrp2Adapter:
                     c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
                 c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
             elif swinging and not contact:
-                pm = est._soles[f][1]  # est.sole_position(f)
+                pm = est.sole_position(f)
                 (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
                 ex = px - pm[0] - d0
                 ey = py - pm[1] - d1
@@ -726,7 +790,7 @@ class Hrp2Adapter:
         wsum = dx = dy = 0.0
         for f in feet:
             w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
-            pe = est._soles[f][1]  # est.sole_position(f)
+            pe = est.sole_position(f)
             pr = self.feet_ref[f]
             dx += w * (pr[0] - pe[0])
             dy += w * (pr[1] - pe[1])
@@ -750,9 +814,9 @@ class Hrp2Adapter:
     # -------------------------------------------------------------------------- 1 ms layer
     def apply(self, k: int, ref: ReferenceSample) -> None:
         foot_rows = self._foot_rows
-        cfg, sim = self.cfg, self.sim
+        cfg = self.cfg
         ctl = self.controller
-        if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
+        if not self._measured:  # the generated velocity is the 'commanded' estimate's
             self.v_gen = np.array(ref.vel)
         feet = ctl.feet(ref.t, ref.step)
         self.feet_ref = feet.position
@@ -773,58 +837,31 @@ class Hrp2Adapter:
                 p_gen = rp
             if track == "com" or track == "all" or track == "com_dcm":
                 c_tgt = rc
-        p_dem = p_gen
-        if self.stabilizer is not None:
-            t_s = time.perf_counter()
-            support = "both" if feet.stance is None else feet.stance
-            polygon = ctl.support(ref.t, ref.step)[0]
-            measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
-            out = self.stabilizer.update(StabilizerInput(
-                c_ref, v_ref, p_gen, self._c_xy if measured else self.c_now, self._v_xy if measured else self.v_gen,
-                self.p_raw, support, Tl_r, Tr_r, self.ft_left, self.ft_right, polygon))
-            p_dem = out.p_demanded
-            if cfg.stabilizer_feet:
-                Tl, Tr = out.T_world_left, out.T_world_right
-            else:
-                Tl, Tr = np.array(Tl_r), np.array(Tr_r)
-            self.timings["stabilizer"] += time.perf_counter() - t_s
-        else:
-            Tl, Tr = np.array(Tl_r), np.array(Tr_r)
+        t_s = time.perf_counter()
+        measured = self._measured  # the same values as floats (c_now, v_now, p_raw)
+        bal = self.layer.balance(StabilizerInput(
+            c_ref, v_ref, p_gen, self._c_xy if measured else self.c_now, self._v_xy if measured else self.v_gen,
+            self.p_raw, "both" if feet.stance is None else feet.stance, Tl_r, Tr_r, self.ft_left, self.ft_right,
+            ctl.support(ref.t, ref.step)[0] if self.layer.stabilizer is not None else None))
+        self.timings["stabilizer"] += time.perf_counter() - t_s
+        p_dem, Tl, Tr = bal.p_demanded, bal.T_world_left, bal.T_world_right
         if self.swing_fb:
             Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
-        # the demanded ZMP is realised through the CoM target (CoM admittance):
-        # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
-        if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
-            lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
-            d = self.d_com
-            out_d = []
-            pr = self.p_raw if type(self.p_raw) is tuple else self.p_raw.tolist()
-            for di, pm, pd in zip(d.tolist(), pr, p_dem):  # python floats, per axis
-                v = di + dt * (K * (pm - pd) - di / leak)
-                out_d.append(lim if v > lim else (-lim if v < -lim else v))
-            d[0], d[1] = out_d
-        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), c_tgt
-        c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
-        if self.estimator is None:
+        c_t = self.layer.com_target(c_tgt[0], c_tgt[1], self.h + self.z_ground)
+        if not measured:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
                 rate = cfg.estimator_gain * (self.dev_f - self.dev_prev) / self.dt
                 self.est_dev_v += self.kv * (rate - self.est_dev_v)
             self.dev_prev = self.dev_f.copy()
         t_ik = time.perf_counter()
-        try:
-            self.ik.set_swing(feet.stance)
-            q = self.ik.solve(c_t, Tl, Tr)
-            sim.set_targets(q)  # raises (before q_cmd changes) on non-finite joint angles
-            self.q_cmd = q
-        except Exception:  # noqa: BLE001 - an IK failure keeps the last targets, never stops the loop
-            self.ik_failed += 1
+        if not self.layer.track(c_t, Tl, Tr, feet.stance):
             self.log_ikf[k] = True
         self.timings["ik"] += time.perf_counter() - t_ik
         t_l = time.perf_counter()
         # (each of these objects is new this tick and not changed afterwards; delta is copied)
         self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
-                           self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
+                           self.c_world if self._measured else self.c_now, tuple(self.delta.tolist()),
                            c_t, feet.position["right"], feet.position["left"],
                            ctl.in_single_support(ref.t, ref.step)))
         self._log_truth(k)

@@ -366,6 +366,11 @@ class StateEstimator:
         self._last_kin: tuple | None = None
         self._last_wrench: dict = {}
 
+    def shared_parts(self) -> list:
+        """What a copy of this estimator may share with it (``copy.deepcopy`` memo): the rigid-body model
+        and the Pinocchio module (neither changes after construction; the module cannot be copied)."""
+        return [self.model, self._pin]
+
     # ----------------------------------------------------------------------------- kinematics
     def _kinematics(self, q_meas: np.ndarray) -> tuple[list, dict]:
         """c_B(q) and the base-frame homogeneous poses (4x4 nested lists) of the soles and the IMU

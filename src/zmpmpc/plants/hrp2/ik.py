@@ -171,6 +171,11 @@ class WholeBodyIK:
         """World pose of a model frame (e.g. 'left_foot', 'right_foot', 'trunk', 'imu')."""
         return self.robot.get_T_world_frame(frame).copy()
 
+    @property
+    def stance(self) -> str | None:
+        """The declared stance foot ('left' / 'right'; None = both feet support), :meth:`set_swing`."""
+        return self._stance
+
     def set_swing(self, stance: str | None) -> None:
         """Declare the stance foot ('left' / 'right'; None = both feet support). With
         ``swing_hard=False`` the other foot's task becomes soft."""

@@ -22,11 +22,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
 from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
+from zmpmpc.plants.hrp2.reactive import ReactiveLayer, Sensors
 from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig, StabilizerInput
 
 #: Total mass of the model [kg] (docs/model.md).
@@ -182,50 +183,126 @@ def sole_pose(sim, foot: str) -> np.ndarray:
     return foot_transform(np.array([p[0], p[1], 0.0]), math.atan2(R[1, 0], R[0, 0]))
 
 
-def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, reference: ReferenceFactory | None = None,
-                 pushes: tuple = (), warmup: float = 0.5, feedback_from: str = "estimate",
-                 estimator_config: EstimatorConfig | None = None, sim=None, ik=None, timing: bool = False,
-                 support: str = "both", sensor_noise: tuple[float, float, float] | None = None,
-                 seed: int = 0, feet: FeetFactory | None = None) -> StandingLog:
-    """Stand (or sway) for ``seconds`` with the stabiliser ``stabilizer`` (None = IK holds the CoM
-    reference alone, the servos do the rest).
+@dataclass(frozen=True)
+class StandingSetup:
+    """What a :func:`run_standing` run stands with, besides its length and its stabiliser.
 
-    Args:
+    Attributes:
         reference: c0 -> (t -> (c_ref, v_ref, p_ref)), called once with the estimated CoM of the
             settled robot (2-vectors, t = 0 after the warm-up, the reference at t = 0 during it);
             default :func:`still`. E.g. ``lambda c0: sway(c0, 0.03, 0.5)``.
         pushes: :class:`zmpmpc.plants.hrp2.sim.Push` with ``start`` relative to t = 0.
-        warmup: seconds run with the same controller (and the reference frozen at t = 0) before
-            t = 0, so the IK's first solution and the stabiliser's offsets settle.
+        warmup: seconds in [0, 5] run with the same controller (and the reference frozen at t = 0)
+            before t = 0, so the IK's first solution and the stabiliser's offsets settle.
         feedback_from: 'estimate' (the robot's own estimate) or 'truth' (MuJoCo's CoM; to separate
             estimator and stabiliser effects).
-        sim, ik: an ``Hrp2Sim`` / ``WholeBodyIK`` to reuse (the sim is reset).
+        estimator_config: the :class:`EstimatorConfig` (default: its defaults).
         timing: record the wall time of every estimator / stabiliser / IK call.
         support: the reference contact state given to the stabiliser (the robot stands on both
             feet; 'left' / 'right' make the stabiliser control that foot alone, for sign tests).
         sensor_noise: (joint angle [rad], force [N], torque [N m]) standard deviations of white
             noise added to what the estimator and the stabiliser read (``seed`` seeds it); None =
             the simulator's exact readings.
+        seed: the noise's seed.
         feet: (T_left0, T_right0) -> (t -> (T_left, T_right, support)): reference sole poses and
             contact phase over time (e.g. :func:`lift_right_foot`); default: both fixed, ``support``.
     """
-    from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push, measured_zmp
-    from zmpmpc.plants.hrp2.ik import WholeBodyIK
 
-    if feedback_from not in ("estimate", "truth"):
-        raise ValueError(f"feedback_from must be 'estimate' or 'truth', got {feedback_from!r}")
-    if not (0.0 <= warmup <= 5.0):
-        raise ValueError(f"warmup must be in [0, 5] s, got {warmup!r}")
-    if sim is None:
-        sim = Hrp2Sim()
-    else:
-        sim.reset()
-    if ik is None:
-        ik = WholeBodyIK()
-    dt = sim.dt
+    reference: ReferenceFactory | None = None
+    pushes: tuple = ()
+    warmup: float = 0.5
+    feedback_from: str = "estimate"
+    estimator_config: EstimatorConfig | None = None
+    timing: bool = False
+    support: str = "both"
+    sensor_noise: tuple[float, float, float] | None = None
+    seed: int = 0
+    feet: FeetFactory | None = None
+
+    def __post_init__(self) -> None:
+        if self.feedback_from not in ("estimate", "truth"):
+            raise ValueError(f"feedback_from must be 'estimate' or 'truth', got {self.feedback_from!r}")
+        if not (0.0 <= self.warmup <= 5.0):
+            raise ValueError(f"warmup must be in [0, 5] s, got {self.warmup!r}")
+
+
+class _StandingRows:
+    """The per-ms rows of a :class:`StandingLog` (NaN where nothing was logged)."""
+
+    def __init__(self, K: int) -> None:
+        self.L = {k: np.full((K, 3), np.nan) for k in ("com_true", "vel_true", "com_est", "vel_est", "com_cmd")}
+        self.L2 = {k: np.full((K, 2), np.nan) for k in ("dcm_true", "dcm_est", "zmp_true", "zmp_est", "p_ref",
+                                                          "p_demanded", "c_ref", "rot_l", "rot_r")}
+        self.dz = np.full(K, np.nan)
+        self.zfeet = np.full((K, 2, 2), np.nan)
+        self.fzs = np.full((K, 2), np.nan)
+        self.contact: list = []
+        self.tlog: dict[str, list] = {"est": [], "stab": [], "ik": []}
+
+    def row(self, k: int, sim: Any, layer: ReactiveLayer, refs: tuple, out: Any) -> None:
+        """Tick k: MuJoCo's truth, the layer's estimate and commanded CoM, the reference (c_ref, p_ref),
+        the stabiliser's output ``out`` (None without one)."""
+        from zmpmpc.plants.hrp2.sim import measured_zmp
+
+        L, L2, e = self.L, self.L2, layer.estimate
+        c_ref, p_ref = refs
+        ct, vt = sim.com(), sim.com_velocity()
+        L["com_true"][k], L["vel_true"][k] = ct, vt
+        L["com_est"][k], L["vel_est"][k] = e.com, e.com_velocity
+        L["com_cmd"][k] = layer.ik.p_world_com()
+        L2["dcm_true"][k] = ct[:2] + vt[:2] / layer.estimator.omega
+        L2["dcm_est"][k] = e.dcm
+        zr = measured_zmp(sim)
+        z = zr.combined
+        if z is not None:
+            L2["zmp_true"][k] = z
+        for i, zf in enumerate((zr.left, zr.right)):
+            if zf is not None:
+                self.zfeet[k, i] = zf
+        self.fzs[k] = (zr.fz_left, zr.fz_right)
+        if e.zmp is not None:
+            L2["zmp_est"][k] = e.zmp
+        L2["p_ref"][k] = p_ref
+        L2["c_ref"][k] = c_ref
+        if out is not None:
+            L2["p_demanded"][k] = out.p_demanded
+            L2["rot_l"][k] = out.rotation_left
+            L2["rot_r"][k] = out.rotation_right
+            self.dz[k] = out.z_offset_right - out.z_offset_left
+        self.contact.append(e.contact)
+
+    def log(self, dt: float, fallen: bool) -> StandingLog:
+        L, L2, tlog = self.L, self.L2, self.tlog
+        return StandingLog(
+            t=np.arange(len(self.dz)) * dt, com_true=L["com_true"], vel_true=L["vel_true"], com_est=L["com_est"],
+            vel_est=L["vel_est"], dcm_true=L2["dcm_true"], dcm_est=L2["dcm_est"], zmp_true=L2["zmp_true"],
+            zmp_est=L2["zmp_est"], p_ref=L2["p_ref"], p_demanded=L2["p_demanded"], c_ref=L2["c_ref"],
+            rotation_left=L2["rot_l"], rotation_right=L2["rot_r"], dz=self.dz, contact=self.contact,
+            fallen=fallen, com_commanded=L["com_cmd"], zmp_feet_true=self.zfeet, fz_true=self.fzs,
+            est_time=tlog["est"], stab_time=tlog["stab"], ik_time=tlog["ik"])
+
+
+def _noisy(sensors: Sensors, noise: tuple[float, float, float] | None, rng: np.random.Generator) -> Sensors:
+    """``sensors`` with white noise of std (joint angle, force, torque) on the joints and the wrenches."""
+    if noise is None:
+        return sensors
+    sq, sf, st_ = noise
+    q_m, w_l, w_r = sensors.q, sensors.wrench_left, sensors.wrench_right
+    q_m = q_m + rng.normal(0.0, sq, q_m.shape)
+    w_l = (w_l[0] + rng.normal(0.0, sf, 3), w_l[1] + rng.normal(0.0, st_, 3))
+    w_r = (w_r[0] + rng.normal(0.0, sf, 3), w_r[1] + rng.normal(0.0, st_, 3))
+    return Sensors(q_m, sensors.imu_quat, sensors.gyro, w_l, w_r)
+
+
+def standing_layer(sim: Any, ik: Any, stabilizer: StabilizerConfig | None,
+                   estimator_config: EstimatorConfig | None = None) -> tuple[ReactiveLayer, np.ndarray, tuple]:
+    """The settled start of :func:`run_standing`: the IK placed at MuJoCo's waist and solved (5 iterations)
+    for its own CoM at the model's height over the MuJoCo soles (flattened), those joint targets sent, and
+    the :class:`~zmpmpc.plants.hrp2.reactive.ReactiveLayer` (estimator reset on the soles, the stabiliser,
+    no CoM admittance). Returns (layer, the commanded CoM c_ik0 (3,), (T_left0, T_right0))."""
     Tl0, Tr0 = sole_pose(sim, "left"), sole_pose(sim, "right")
     T_waist = np.eye(4)
-    pos, quat = sim.base_pose()
+    pos, _ = sim.base_pose()
     T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
     T_waist[:3, 3] = pos
     ik.set_state(sim.targets, T_waist)
@@ -235,106 +312,87 @@ def run_standing(seconds: float, stabilizer: StabilizerConfig | None, *, referen
     sim.set_targets(q_cmd)
     est = StateEstimator(estimator_config)
     est.reset(sim.q, Tl0, Tr0, sim.imu().quat)
-    stab = Stabilizer(stabilizer, est.omega, MODEL_MASS, dt) if stabilizer is not None else None
-    n_warm = int(round(warmup / dt))
-    n = int(round(seconds / dt))
-    ref = None
+    stab = Stabilizer(stabilizer, est.omega, MODEL_MASS, sim.dt) if stabilizer is not None else None
+    layer = ReactiveLayer(sim, ik, est, stab)
+    layer.q_cmd = q_cmd
+    return layer, c_ik0, (Tl0, Tr0)
+
+
+def run_standing(seconds: float, stabilizer: StabilizerConfig | None, setup: StandingSetup | None = None, *,
+                 sim: Any = None, ik: Any = None, **keywords: Any) -> StandingLog:
+    """Stand (or sway) for ``seconds`` with the stabiliser ``stabilizer`` (None = IK holds the CoM
+    reference alone, the servos do the rest), as :class:`StandingSetup` ``setup`` says (default: still,
+    both feet, 0.5 s warm-up), on the :class:`~zmpmpc.plants.hrp2.reactive.ReactiveLayer` the walking
+    adapter uses (module docstring; no CoM admittance here). ``sim``, ``ik``: an ``Hrp2Sim`` /
+    ``WholeBodyIK`` to reuse (the sim is reset).
+
+    The 0.2 keywords (``reference=``, ``pushes=``, ... the fields of :class:`StandingSetup`) still work
+    with a DeprecationWarning; they go in 0.3.
+    """
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim, Push
+    from zmpmpc.plants.hrp2.ik import WholeBodyIK
+
+    if keywords:
+        if setup is not None:
+            raise ValueError(f"run_standing takes a StandingSetup or its fields as keywords, not both, "
+                             f"got {sorted(keywords)}")
+        import warnings
+
+        warnings.warn("run_standing(..., reference=..., ...) is now run_standing(..., StandingSetup(...)); "
+                      "the keywords go in 0.3", DeprecationWarning, stacklevel=2)
+        setup = StandingSetup(**keywords)
+    su = setup if setup is not None else StandingSetup()
+    if sim is None:
+        sim = Hrp2Sim()
+    else:
+        sim.reset()
+    ik = ik if ik is not None else WholeBodyIK()
+    dt = sim.dt
+    layer, c_ik0, (Tl0, Tr0) = standing_layer(sim, ik, stabilizer, su.estimator_config)
+    n_warm, n = int(round(su.warmup / dt)), int(round(seconds / dt))
+    ref: Reference | None = None
     c_ref0 = None
-    K = n
-    L = {k: np.full((K, 3), np.nan) for k in ("com_true", "vel_true", "com_est", "vel_est", "com_cmd")}
-    L2 = {k: np.full((K, 2), np.nan) for k in ("dcm_true", "dcm_est", "zmp_true", "zmp_est", "p_ref",
-                                                 "p_demanded", "c_ref", "rot_l", "rot_r")}
-    dz = np.full(K, np.nan)
-    zfeet = np.full((K, 2, 2), np.nan)
-    fzs = np.full((K, 2), np.nan)
-    contact: list = []
-    tlog: dict[str, list] = {"est": [], "stab": [], "ik": []}
+    rec = _StandingRows(n)
     fallen = False
-    t_push0 = None
-    rng = np.random.default_rng(seed)
-    feet_at = feet(Tl0, Tr0) if feet is not None else None
+    rng = np.random.default_rng(su.seed)
+    feet_at = su.feet(Tl0, Tr0) if su.feet is not None else None
     for k in range(-n_warm, n):
         t = k * dt
         if k == 0:
             t_push0 = sim.time
-            for p in pushes:
+            for p in su.pushes:
                 sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start + t_push0, p.body))
         imu = sim.imu()
-        q_m, w_l, w_r = sim.q, sim.ft("left"), sim.ft("right")
-        if sensor_noise is not None:
-            sq, sf, st_ = sensor_noise
-            q_m = q_m + rng.normal(0.0, sq, q_m.shape)
-            w_l = (w_l[0] + rng.normal(0.0, sf, 3), w_l[1] + rng.normal(0.0, st_, 3))
-            w_r = (w_r[0] + rng.normal(0.0, sf, 3), w_r[1] + rng.normal(0.0, st_, 3))
+        sensors = _noisy(Sensors(sim.q, imu.quat, imu.gyro, sim.ft("left"), sim.ft("right")), su.sensor_noise, rng)
         t0 = time.perf_counter()
-        e = est.update(q_meas=q_m, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=w_l, wrench_right=w_r,
-                       T_world_left_ref=Tl0, T_world_right_ref=Tr0)
+        e = layer.sense(sensors, Tl0, Tr0)
         t1 = time.perf_counter()
         if ref is None:  # the reference starts at the estimated CoM of the settled robot
-            ref = (reference if reference is not None else still)(e.com[:2].copy())
+            ref = (su.reference if su.reference is not None else still)(e.com[:2].copy())
         c_ref, v_ref, p_ref = ref(max(t, 0.0))
         if c_ref0 is None:
             c_ref0 = np.asarray(c_ref, dtype=float).copy()
-        if feedback_from == "truth":
-            c_fb, v_fb = sim.com(), sim.com_velocity()
-        else:
-            c_fb, v_fb = e.com, e.com_velocity
-        if feet_at is not None:
-            Tl_ref, Tr_ref, sup = feet_at(max(t, 0.0))
-        else:
-            Tl_ref, Tr_ref, sup = Tl0, Tr0, support
-        Tl, Tr = Tl_ref, Tr_ref
-        out = None
+        c_fb, v_fb = (sim.com(), sim.com_velocity()) if su.feedback_from == "truth" else (e.com, e.com_velocity)
+        Tl_ref, Tr_ref, sup = feet_at(max(t, 0.0)) if feet_at is not None else (Tl0, Tr0, su.support)
+        w_l, w_r = layer.wrenches
         t2 = time.perf_counter()
-        if stab is not None:
-            out = stab.update(StabilizerInput(c_ref, v_ref, p_ref, c_fb, v_fb, e.zmp, sup, Tl_ref, Tr_ref, w_l, w_r))
-            Tl, Tr = out.T_world_left, out.T_world_right
+        bal = layer.balance(StabilizerInput(c_ref, v_ref, p_ref, c_fb, v_fb, e.zmp, sup, Tl_ref, Tr_ref, w_l, w_r))
         t3 = time.perf_counter()
         c_t = c_ik0.copy()
         c_t[:2] += np.asarray(c_ref, dtype=float)[:2] - c_ref0[:2]
-        q_cmd = ik.solve(c_t, Tl, Tr)
+        layer.track(c_t, bal.T_world_left, bal.T_world_right)
         t4 = time.perf_counter()
-        sim.set_targets(q_cmd)
         if k >= 0:
-            if timing:
-                tlog["est"].append(t1 - t0)
-                tlog["stab"].append(t3 - t2)
-                tlog["ik"].append(t4 - t3)
-            ct, vt = sim.com(), sim.com_velocity()
-            L["com_true"][k], L["vel_true"][k] = ct, vt
-            L["com_est"][k], L["vel_est"][k] = e.com, e.com_velocity
-            L["com_cmd"][k] = ik.p_world_com()
-            L2["dcm_true"][k] = ct[:2] + vt[:2] / est.omega
-            L2["dcm_est"][k] = e.dcm
-            zr = measured_zmp(sim)
-            z = zr.combined
-            if z is not None:
-                L2["zmp_true"][k] = z
-            for i, zf in enumerate((zr.left, zr.right)):
-                if zf is not None:
-                    zfeet[k, i] = zf
-            fzs[k] = (zr.fz_left, zr.fz_right)
-            if e.zmp is not None:
-                L2["zmp_est"][k] = e.zmp
-            L2["p_ref"][k] = p_ref
-            L2["c_ref"][k] = c_ref
-            if out is not None:
-                L2["p_demanded"][k] = out.p_demanded
-                L2["rot_l"][k] = out.rotation_left
-                L2["rot_r"][k] = out.rotation_right
-                dz[k] = out.z_offset_right - out.z_offset_left
-            contact.append(e.contact)
+            if su.timing:
+                rec.tlog["est"].append(t1 - t0)
+                rec.tlog["stab"].append(t3 - t2)
+                rec.tlog["ik"].append(t4 - t3)
+            rec.row(k, sim, layer, (c_ref, p_ref), bal.stabilizer)
         sim.step()
         if k % 20 == 0 and sim.fallen():
             fallen = True
             break
-    return StandingLog(
-        t=np.arange(K) * dt, com_true=L["com_true"], vel_true=L["vel_true"], com_est=L["com_est"],
-        vel_est=L["vel_est"], dcm_true=L2["dcm_true"], dcm_est=L2["dcm_est"], zmp_true=L2["zmp_true"],
-        zmp_est=L2["zmp_est"], p_ref=L2["p_ref"], p_demanded=L2["p_demanded"], c_ref=L2["c_ref"],
-        rotation_left=L2["rot_l"], rotation_right=L2["rot_r"], dz=dz, contact=contact, fallen=fallen,
-        com_commanded=L["com_cmd"], zmp_feet_true=zfeet, fz_true=fzs,
-        est_time=tlog["est"], stab_time=tlog["stab"], ik_time=tlog["ik"])
+    return rec.log(dt, fallen)
 
 
 def damping_ratio(signal: np.ndarray, dt: float, order: int = 6, decimate: int = 10) -> dict[str, float]:
