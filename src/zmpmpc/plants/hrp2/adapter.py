@@ -937,7 +937,7 @@ class Hrp2Adapter:
         self.log_ss[ks] = np.array([r[8] for r in rows], dtype=bool)
         self._rows = []
 
-    def signals(self, n: int) -> dict[str, np.ndarray]:
+    def signals(self, n: int) -> dict[str, Any]:
         sl = slice(0, n)
         self._flush_rows()
         # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the

@@ -51,7 +51,7 @@ class TruthEstimator(StateEstimator):
         self._subtree_vel = mujoco.mj_subtreeVel
         self._root = sim.trunk_id
 
-    def update(self, **sensors: Any) -> RobotStateEstimate:  # type: ignore[override]
+    def update(self, **sensors: Any) -> RobotStateEstimate:
         """The measured estimator's update on the same sensors, then MuJoCo's state (module docstring)."""
         from zmpmpc.plants.hrp2.sim import measured_zmp
 
