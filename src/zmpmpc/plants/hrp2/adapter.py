@@ -107,9 +107,7 @@ class WalkConfig(RunConfig):
             with the model's 0.19 m neutral width, swing height 0.04 m).
         estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
             'commanded' or 'truth' (module docstring). 'truth' runs every part that 'measured'
-            runs (support frame, ground adaptation, landing correction) on MuJoCo's state; before
-            0.2.1 it handed MuJoCo's world-frame CoM to a controller working in the plan's frame
-            (and with ``estimator_gain`` 0 only the commanded CoM at all) and fell unpushed at 3.1 s.
+            runs (support frame, ground adaptation, landing correction) on MuJoCo's state.
         estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
         vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
         calibration: standing time before the plan starts [s].
@@ -138,9 +136,7 @@ class WalkConfig(RunConfig):
             anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
             to the anchor at once, so the servo stops pressing the sole into the ground, and for the
             rest of that swing the target never goes below the highest surface it touched, even
-            when the contact chatters on a tile's edge: before, each contact loss dropped the target
-            back onto the swing trajectory, 14 mm into the fig11 tile, and the sole bounced with up
-            to 2.2 kN; docs/experiments.md); a swing
+            when the contact chatters on a tile's edge); a swing
             starts at the height it lifted off from and lands at the height of
             ``swing_landing_height``, z = z_bump(s) + (1 - s) z_liftoff + s z_land.
             The CoM target is h above the supporting ground (the f_z-weighted mean height of the
@@ -151,26 +147,21 @@ class WalkConfig(RunConfig):
             z_land = z_liftoff, the ground is assumed to continue at the height the sole left (the
             robot has no terrain map; a sole that meets a higher tile touches down early, handled
             as above; a lower floor is not searched for: the target stays at z_liftoff until the
-            sole touches; `all` walks the 14 mm steps down off the fig15 tiles, larger ones are untested);
-            ``'plan'``: z_land = 0, the
-            plan's ground (the former default: standing on the fig13 platform, every swing aimed
-            28 mm below the platform's top, touched down early and rolled the stance sole onto its
-            heel edge; docs/experiments.md, the diagnosis).
+            sole touches); ``'plan'``: z_land = 0, the plan's ground. Why (docs/wholebody.md,
+            "Why the walk's defaults").
         swing_feedback: with the 'measured' estimator, the swing sole's IK target is corrected
             along its heading u by the integral of its measured error, c' = u . (x_plan - x_meas) / tau,
             |c| <= 2 cm, x_meas its estimated position in the support-anchored frame; c is held in
-            single support and returns to 0 in dual support (0.1 s). Without it the servos' static sag (the body stands
-            0.35 deg backward of the IK model) lands every swing about 5 mm ahead relative to the
-            stance foot: harmless on flat ground in the support frame, but stepping in place on
-            edge28 it walked the heels off the edge in 8 steps. Along u only: laterally the error
-            is the swing's tracking lag, which the integral turned into an 8 mm overshoot of the
-            sideways steps (the right sole then landed on the edge of edge14's tile and the robot
-            fell with `shift`). ``swing_feedback_tau`` = tau [s].
+            single support and returns to 0 in dual support (0.1 s): it takes out the servos'
+            static sag (the body stands 0.35 deg backward of the IK model, about 5 mm of landing
+            error per swing relative to the stance foot). Along u only: laterally the error is the
+            swing's tracking lag (docs/wholebody.md, "Why the walk's defaults").
+            ``swing_feedback_tau`` = tau [s].
         swing_feedback_error: what x_meas is in that integral (docs/wholebody.md, Landings: each
             variant on fig15, the demo, edge14/edge28 and the push cells). ``'measured'`` (default):
             x_kin, the sole from the measured joints; forward, it carries the swing's tracking lag
-            (about v T along u), which the integral collects on every swing (fig15 `all` falls,
-            c at its 2 cm clip). ``'motion'``: x_kin + ((x_pred - x_kin) . m) m, the lag along the
+            (about v T along u), which the integral collects on every swing. ``'motion'``:
+            x_kin + ((x_pred - x_kin) . m) m, the lag along the
             swing's direction of motion m (start -> target; none removed below 1 cm of travel)
             taken out, with x_pred the sole from the *commanded* joints of its leg on the measured
             base (:meth:`~zmpmpc.plants.hrp2.estimator.StateEstimator.sole_position_commanded`: the
@@ -197,15 +188,14 @@ class WalkConfig(RunConfig):
             (:meth:`~zmpmpc.control.controller.PatternController.keep_reference`: the preview law run
             every cycle from its own state on the same edited window, the offline pattern when the
             plan is not edited) instead of the pattern regenerated from the estimate (online only).
-            ``'pattern'`` (default): nothing, the former loop. ``'com'``: the IK's CoM target (the
+            ``'pattern'`` (default): nothing. ``'com'``: the IK's CoM target (the
             position-controlled body is pulled towards the unpushed motion, as offline, while the
             stabiliser tracks the regenerated p_gen); ``'dcm'``: the stabiliser's c_ref, v_ref (its
-            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target.
-            Measured on the push table (docs/wholebody.md, issue 23): ``'com'`` lifts `shift` to
-            `offline` in 11 of 12 cells, but `all` falls on fig13; hence not the default.
+            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target
+            (the push table's measurements of each: docs/wholebody.md).
         reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
             pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
-            has put the error into the plan; without it `all` lost forward, 0.500 -> 0.312 bw).
+            has put the error into the plan).
         reference_leak: lambda in [0, 1]: every cycle the reference pattern's start state is pulled
             towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the

@@ -23,8 +23,7 @@ with the *measured* angles (the commanded ones cannot see the servo deflection t
    it carries less than ``anchor_confirm_fraction`` of the measured vertical load it is
    re-anchored every update where the kinematics from the confirmed feet put it and gives the
    base no weight (at first contact a sole is rarely flat and settled: a heel strike, a sole
-   rolling onto a tile's edge, an early touchdown still sliding; anchoring it there put its
-   centre 5-10 mm off and moved the whole estimate when its load came). The base position is the
+   rolling onto a tile's edge, an early touchdown still sliding). The base position is the
    f_z-weighted mean over the confirmed anchored feet in contact (all anchored feet in contact if
    none is confirmed),
    p_W^B = sum_f w_f (p_W^f - R_W^B p_B^f(q)),  w_f = f_z,f / sum f_z,
@@ -104,8 +103,8 @@ class EstimatorConfig:
         sole_plate_mass: mass below each F/T sensor [kg] (0.2, ``hrp2_params.Masses.sole_plate``).
         sole_plate_com: its CoM in the sole frame [m] ((0, 0, 0.005), the model's sole plate).
         anchor_confirm_fraction: share of the total measured f_z above which a foot's anchor is
-            confirmed (step 4) in [0, 1); 0 = anchored for good at first contact (the former
-            behaviour). Ours: 0.5, reached in the middle of the dual-support load transfer.
+            confirmed (step 4) in [0, 1); 0 = anchored for good at first contact. Ours: 0.5,
+            reached in the middle of the dual-support load transfer.
         foot_stiffness: (k_z [N/m], k_roll, k_pitch [N m/rad]) of the foot bush below the F/T sensor
             (step 7), each > 0; None = a rigid foot (default). ``FootBush.stiffness`` of the model.
         foot_damping: (b_z [N s/m], b_roll, b_pitch [N m s/rad]), each >= 0 (0 = the static

@@ -100,7 +100,7 @@ class StabilizerConfig:
             feedback is in DCM form).
         gains: explicit (k1, k2, k3) instead of the pole placement (benches, comparisons).
         ankle_damping: D (roll, pitch) of the ankle damping control [N m s/rad] in [1, 1e5]
-            (hrpsys-base default 100, 100; the earlier probe of this model walked with 50-100).
+            (hrpsys-base default 100, 100).
         ankle_time_constant: T of its leak back to the reference [s] in [0.01, 100] (hrpsys 1.5).
         ankle_limit: |d| limit per axis [rad] in (0, 0.5] (hrpsys 10 deg).
         force_difference_damping: D_z [N s/m] in [10, 1e7] (hrpsys-base z gain 3500).

@@ -51,7 +51,7 @@ class StandingLog:
         c_ref: (K, 2). rotation_left, rotation_right: (K, 2) ankle damping states [rad].
         dz: (K,) force-difference offset [m]. contact: (K,) the estimator's contact string.
         fallen: the robot fell. com_commanded: (K, 3) the IK model's CoM at the *commanded* joint
-        angles (what the old kinematic estimator of ``walk.py`` starts from). zmp_feet_true:
+        angles (what the adapter's 'commanded' estimate starts from). zmp_feet_true:
         (K, 2, 2) each foot's own F/T ZMP (left, right), world. fz_true: (K, 2) f_z (left, right)
         [N]. est_time, stab_time, ik_time: wall time per call [s] (lists).
     """
