@@ -47,6 +47,7 @@ from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
 from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
 from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
 from zmpmpc.plants.hrp2.reactive import ComAdmittance, ReactiveLayer, Sensors
+from zmpmpc.plants.hrp2.sole_targets import GroundHeights, SwingFeedback
 from zmpmpc.plants.hrp2.stabilizer import StabilizerInput
 
 #: Lateral distance of the soles of the half-sitting model [m] (hrp2_params: 2 (0.060 + 0.035)).
@@ -345,6 +346,8 @@ class Hrp2Adapter:
         q0 = self._initial_pose(feet0.position, feet0.yaw)
         self.layer = self._build_layer()
         self.layer.q_cmd = q0
+        self.swing_fb = (SwingFeedback(self.layer, self.dt, cfg.swing_feedback_tau, cfg.swing_feedback_error,
+                                       cfg.swing_feedback_axes) if cfg.swing_feedback and self._measured else None)
         self._calibrate(int(round(cfg.calibration / self.dt)))
         self.t_cal = sim.time
         for p in self.pushes:
@@ -369,16 +372,10 @@ class Hrp2Adapter:
         kinematics at the start), added to ``position[f][2]`` in place; the CoM's ground is their mean."""
         cfg, sim = self.cfg, self.sim
         self.adapt = cfg.ground_adaptation and self._measured
-        self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
-        self.z_lift = dict(self.foot_z)
-        self.early = {"left": False, "right": False}
-        self.z_touch: dict[str, float | None] = {"left": None, "right": None}
-        self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
-        self.swing_fb = cfg.swing_feedback and self._measured
-        self.land_liftoff = cfg.swing_landing_height == "liftoff"
-        self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
+        z0 = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
+        self.ground = GroundHeights(z0, self.dt, cfg.ground_tau, cfg.swing_landing_height == "liftoff")
         for f in ("left", "right"):
-            position[f][2] += self.foot_z[f]
+            position[f][2] += z0[f]
 
     def _initial_pose(self, position: dict, yaw: dict) -> np.ndarray:
         """The IK placed at MuJoCo's settled waist, then solved (5 iterations) for the CoM at height h above
@@ -390,7 +387,7 @@ class Hrp2Adapter:
         T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
         ik.set_state(sim.targets, T_waist)
-        c_h = np.array([*ik.p_world_com()[:2], self.h + self.z_ground])
+        c_h = np.array([*ik.p_world_com()[:2], self.h + self.ground.z_ground])
         Tl = foot_transform(position["left"], yaw["left"])
         Tr = foot_transform(position["right"], yaw["right"])
         q = ik.solve(c_h, Tl, Tr, iterations=5)
@@ -530,6 +527,12 @@ class Hrp2Adapter:
         return self.layer.ik_failed
 
     @property
+    def c_swing(self) -> dict:
+        """The swing-sole corrections c per foot (:class:`~zmpmpc.plants.hrp2.sole_targets.SwingFeedback`;
+        zeros without it)."""
+        return self.swing_fb.c if self.swing_fb is not None else {"left": (0.0, 0.0), "right": (0.0, 0.0)}
+
+    @property
     def d_com(self) -> np.ndarray:
         """The CoM admittance's offset dc (x, y) [m] (a copy)."""
         return self.layer.com_offset
@@ -653,123 +656,6 @@ class Hrp2Adapter:
                 self.p_filt += self.kp * (self.p_raw - self.p_filt)
         self.timings["estimator"] += time.perf_counter() - t_e
 
-    def _ground_heights(self, feet: Any, ref: ReferenceSample) -> None:
-        """Sole target heights on unknown ground (``WalkConfig.ground_adaptation``); changes
-        ``feet.position[f][2]`` in place."""
-        est = self.est
-        k = min(1.0, self.dt / self.cfg.ground_tau)
-        for f in ("left", "right"):
-            contact = est.contact == "both" or est.contact == f
-            swinging = feet.stance is not None and f != feet.stance
-            s = 0.0
-            if swinging:
-                sw = self.controller.swings.get(ref.step)
-                if sw is not None:
-                    s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
-            if swinging and not (contact and s > 0.5):
-                land = self.z_lift[f] if self.land_liftoff else 0.0
-                z = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
-                # after an early touchdown in this swing the sole is never aimed below the surface it
-                # touched (the contact can chatter on an edge: pressing the sole back into the tile
-                # made it bounce, docs/experiments.md)
-                t = self.z_touch[f]
-                self.foot_z[f] = z if t is None or z >= t else t
-                self.early[f] = False
-            else:
-                if contact:
-                    z_a = est.sole_position(f)[2]
-                    if swinging and not self.early[f]:
-                        # touched down early while descending: stop pressing the sole into the ground
-                        self.early[f] = True
-                        self.foot_z[f] = max(self.foot_z[f], z_a)
-                        t = self.z_touch[f]
-                        self.z_touch[f] = z_a if t is None or z_a > t else t
-                    self.foot_z[f] += k * (z_a - self.foot_z[f])
-                if not swinging:
-                    self.z_lift[f] = self.foot_z[f]
-                    self.z_touch[f] = None
-            feet.position[f][2] = self.foot_z[f]
-        # the CoM height is h above the supporting ground: z_ground low-passed (0.1 s) towards the
-        # f_z-weighted mean of the target heights of the feet in contact
-        fl = est.fz_left if est.contact in ("both", "left") else 0.0
-        fr = est.fz_right if est.contact in ("both", "right") else 0.0
-        if fl + fr > 1.0:
-            z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
-            self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
-
-    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray]:
-        """Swing-sole landing feedback (``WalkConfig.swing_feedback``): the sole targets with the
-        integral correction c of the swing sole's forward error (along its heading u) added,
-        c' = u . (x_plan - x_meas) / tau while the sole swings (plan) and is out of contact (F/T),
-        held in single support and returned to 0 in dual support (both soles loaded),
-        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried). x_meas per
-        ``WalkConfig.swing_feedback_error`` (default the measured sole; ``'motion'`` without the
-        swing leg's lag along the swing's motion m, x_kin + ((x_pred - x_kin) . m) m;
-        ``'feedforward'``: c -> -u . b instead of the integral); ``swing_feedback_axes='both'``:
-        c per horizontal axis instead of along u."""
-        est, dt = self.est, self.dt
-        a = dt / self.cfg.swing_feedback_tau
-        lim = 0.02
-        out = []
-        pred = self.cfg.swing_feedback_error != "measured"
-        motion = self.cfg.swing_feedback_error == "motion"
-        ff = self.cfg.swing_feedback_error == "feedforward"
-        both = self.cfg.swing_feedback_axes == "both"
-        for f, T in (("left", Tl), ("right", Tr)):
-            c = self.c_swing[f]
-            contact = est.contact == "both" or est.contact == f
-            ux, uy = math.cos(feet.yaw[f]), math.sin(feet.yaw[f])  # the sole's forward axis
-            swinging = feet.stance is not None and f != feet.stance
-            if swinging and not contact and ff:
-                # c -> -b, b = (x_pred + delta) - x_ik: where the real base puts the commanded leg's
-                # sole minus where the IK model has it (same q_cmd: no swing lag, no IK residual)
-                pp = self.estimator.sole_position_commanded(f, self.q_cmd)
-                pk = self.ik.robot.get_T_world_frame(f + "_foot")[:3, 3]
-                bx, by = pp[0] + self.delta[0] - pk[0], pp[1] + self.delta[1] - pk[1]
-                if both:
-                    c = (c[0] + a * (-bx - c[0]), c[1] + a * (-by - c[1]))
-                else:
-                    c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
-                c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
-            elif swinging and not contact:
-                pm = est.sole_position(f)
-                (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
-                ex = px - pm[0] - d0
-                ey = py - pm[1] - d1
-                if pred:
-                    pp = self.estimator.sole_position_commanded(f, self.q_cmd)
-                    dx, dy = pp[0] - pm[0], pp[1] - pm[1]
-                    if motion:
-                        sw = self.controller.swings.get(step)
-                        mx, my = (sw.target - sw.start) if sw is not None else (0.0, 0.0)
-                        n = math.hypot(mx, my)
-                        if n > 0.01:
-                            mx, my = mx / n, my / n
-                            k = dx * mx + dy * my
-                            dx, dy = k * mx, k * my
-                        else:
-                            dx = dy = 0.0
-                    ex, ey = ex - dx, ey - dy
-                if both:
-                    c = (min(lim, max(-lim, c[0] + a * ex)), min(lim, max(-lim, c[1] + a * ey)))
-                else:
-                    e = ux * ex + uy * ey
-                    c = (min(lim, max(-lim, c[0] + a * e)), 0.0)
-            elif est.contact == "both" and feet.stance is None:
-                r = self.dt / 0.1  # dual support: the sole's target returns to the plan
-                c = (c[0] - r * c[0], c[1] - r * c[1])
-            self.c_swing[f] = c
-            if c[0] != 0.0 or c[1] != 0.0:
-                T = T.copy()
-                if both:
-                    T[0, 3] += c[0]
-                    T[1, 3] += c[1]
-                else:
-                    T[0, 3] += c[0] * ux
-                    T[1, 3] += c[0] * uy
-            out.append(T)
-        return out[0], out[1]
-
     def _support_shift(self, est: Any) -> None:
         """delta = sum_f w_f (p_plan,f - p_est,f), w_f = f_z,f / sum f_z over the feet in contact
         (``WalkConfig.estimate_frame``): maps the estimator's world frame onto the plan's at the
@@ -809,9 +695,10 @@ class Hrp2Adapter:
         if not self._measured:  # the generated velocity is the 'commanded' estimate's
             self.v_gen = np.array(ref.vel)
         feet = ctl.feet(ref.t, ref.step)
+        swing = ctl.swings.get(ref.step) if feet.stance is not None else None
         self.feet_ref = feet.position
         if self.adapt:
-            self._ground_heights(feet, ref)
+            self.ground.update(self.est, feet, ref.t, swing)
         # the sole targets as nested float lists (ik.foot_rows): the stabiliser works on those; the
         # arrays (foot_transform's) are built only where they go to the IK unchanged
         Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
@@ -835,9 +722,9 @@ class Hrp2Adapter:
             ctl.support(ref.t, ref.step)[0] if self.layer.stabilizer is not None else None))
         self.timings["stabilizer"] += time.perf_counter() - t_s
         p_dem, Tl, Tr = bal.p_demanded, bal.T_world_left, bal.T_world_right
-        if self.swing_fb:
-            Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
-        c_t = self.layer.com_target(c_tgt[0], c_tgt[1], self.h + self.z_ground)
+        if self.swing_fb is not None:
+            Tl, Tr = self.swing_fb.correct(feet, swing, self.delta, Tl, Tr)
+        c_t = self.layer.com_target(c_tgt[0], c_tgt[1], self.h + self.ground.z_ground)
         if not measured:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
