@@ -4,8 +4,12 @@
 - :mod:`~zmpmpc.plants.hrp2.sim`: the MuJoCo environment (sensors, pushes, terrain, rendering).
 - :mod:`~zmpmpc.plants.hrp2.estimator`, :mod:`~zmpmpc.plants.hrp2.stabilizer`,
   :mod:`~zmpmpc.plants.hrp2.ik`: state estimator, stabiliser, PlaCo whole-body IK.
+- :mod:`~zmpmpc.plants.hrp2.reactive`: ``ReactiveLayer``, the 1 ms layer as one object (estimator ->
+  stabiliser -> CoM admittance -> IK), which the adapter and the standing harness both drive.
+- :mod:`~zmpmpc.plants.hrp2.sole_targets`: the sole target heights on unknown ground and the swing
+  sole's landing feedback.
 - :mod:`~zmpmpc.plants.hrp2.adapter`: ``Hrp2Adapter``, ``WalkConfig``, ``walk()``.
-- :mod:`~zmpmpc.plants.hrp2.standing`: standing balance with the same layer.
+- :mod:`~zmpmpc.plants.hrp2.standing`: standing balance on the same layer.
 - :mod:`~zmpmpc.plants.hrp2.limits`: the robot's step limits for the controller.
 - :mod:`~zmpmpc.plants.hrp2.torso_shift`: CoM shift of a trunk translation by IK (Fig. 8's question).
 
