@@ -137,7 +137,7 @@ def estimate_error(foot: str, case: str, aware: bool = True) -> dict:
         rows["com_world_mm"].append(np.linalg.norm(e.com[:2] - c[:2]))
         rows["com_rel_support_mm"].append(np.linalg.norm((e.com[:2] - pe[:2]) - (c[:2] - pt[:2])))
         rows["height_rel_support_mm"].append(abs((e.com[2] - pe[2]) - (c[2] - pt[2])))
-        if ad.estimator._bush is not None:
+        if ad.estimator.models_bush:
             for f in feet:
                 d = np.array(ad.estimator.deflection[f]) - sim.bush_deflection(f)
                 rows["deflection_z_mm"].append(abs(d[0]))

@@ -365,6 +365,11 @@ class StateEstimator:
         self._last_kin: tuple | None = None
         self._last_wrench: dict = {}
 
+    @property
+    def models_bush(self) -> bool:
+        """The estimator models a foot bush (``EstimatorConfig.foot_stiffness`` given, step 7)."""
+        return self._bush is not None
+
     def shared_parts(self) -> list:
         """What a copy of this estimator may share with it (``copy.deepcopy`` memo): the rigid-body model
         and the Pinocchio module (neither changes after construction; the module cannot be copied)."""

@@ -159,6 +159,8 @@ class ReactiveLayer:
         """Step 1: the estimator's update on ``sensors`` (the reference soles' heights are the ground
         height of a touchdown, :meth:`~zmpmpc.plants.hrp2.estimator.StateEstimator.update`); returns
         and keeps the estimate. After a sanitised sample :attr:`wrenches` are the held ones."""
+        if self.estimator is None:
+            raise ValueError("ReactiveLayer.sense: this layer has no estimator (its caller estimates)")
         est = self.estimator.update(q_meas=sensors.q, imu_quat=sensors.imu_quat, gyro=sensors.gyro,
                                     wrench_left=sensors.wrench_left, wrench_right=sensors.wrench_right,
                                     T_world_left_ref=T_world_left_ref, T_world_right_ref=T_world_right_ref)
