@@ -1,6 +1,6 @@
-"""Function size in the core, the QP layers and the top-level references: at most 100 lines and 8 parameters
-(self / cls not counted, nor *args / **kwargs), read from the source (issue 21's goal). What remains above the
-limits is listed with its reason; an entry that no longer exceeds them must leave the list."""
+"""Function size in the core, the QP layers, the robot's 1 ms layer and the top-level references: at most 100 lines
+and 8 parameters (self / cls not counted, nor *args / **kwargs), read from the source (issue 21's goal). What remains
+above the limits is listed with its reason; an entry that no longer exceeds them must leave the list."""
 
 from __future__ import annotations
 
@@ -29,11 +29,12 @@ ALLOWED = {
 
 
 def scope() -> list[pathlib.Path]:
-    """The core modules (src/zmpmpc/*.py but the front, cli.py), adjusters/, formulations/, qp/, and the top-level
-    formulations/."""
+    """The core modules (src/zmpmpc/*.py but the front, cli.py), adjusters/, formulations/, qp/, plants/hrp2/ but
+    its model/, and the top-level formulations/."""
     files = [f for f in sorted(PKG.glob("*.py")) if f.name != "cli.py"]
-    for sub in ("adjusters", "formulations", "qp"):
+    for sub in ("adjusters", "formulations", "qp", "plants/hrp2/sim"):
         files += sorted((PKG / sub).rglob("*.py"))
+    files += sorted((PKG / "plants" / "hrp2").glob("*.py"))  # the robot's 1 ms layer (model/ not yet)
     return files + sorted((ROOT / "formulations").glob("*.py"))
 
 
