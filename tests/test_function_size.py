@@ -1,7 +1,7 @@
 """Function size, issue 21's goal: at most 100 lines and 8 parameters (self / cls not counted, nor *args /
-**kwargs), read from the source, in the core, the QP layers, the studies and the front, the robot model's builder
-and the top-level references. What remains above the limits is listed with its reason (nothing, now); an entry
-that no longer exceeds them must leave the list."""
+**kwargs), read from the source, in every module of the package (the C sources aside) and the top-level
+references. What remains above the limits is listed with its reason (nothing, now); an entry that no longer
+exceeds them must leave the list."""
 
 from __future__ import annotations
 
@@ -19,12 +19,8 @@ ALLOWED: dict[str, str] = {}
 
 
 def scope() -> list[pathlib.Path]:
-    """The core modules and the front (src/zmpmpc/*.py, cli.py included), adjusters/, formulations/, qp/, the
-    studies, commands and figures, the robot model's builder, and the top-level formulations/."""
-    files = sorted(PKG.glob("*.py"))
-    for sub in ("adjusters", "formulations", "qp", "validation", "studies", "commands", "figures", "plants/hrp2/model"):
-        files += sorted((PKG / sub).rglob("*.py"))
-    return files + sorted((ROOT / "formulations").glob("*.py"))
+    """Every Python module of the package (src/zmpmpc, all layers) and the top-level formulations/."""
+    return sorted(PKG.rglob("*.py")) + sorted((ROOT / "formulations").glob("*.py"))
 
 
 def oversized() -> dict[str, tuple[int, int]]:
@@ -52,7 +48,7 @@ def oversized() -> dict[str, tuple[int, int]]:
 
 def test_no_function_over_the_limits_outside_the_list():
     found = oversized()
-    assert len(scope()) > 40  # the walk saw the modules
+    assert len(scope()) > 120  # the walk saw the modules
     assert {k: v for k, v in found.items() if k not in ALLOWED} == {}
 
 

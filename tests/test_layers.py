@@ -109,3 +109,47 @@ def test_the_robot_estimate_keeps_its_01_name_for_one_release():
         assert estimator.StateEstimate is estimator.RobotStateEstimate
     with pytest.raises(AttributeError):
         estimator.NotAName  # noqa: B018 - the attribute access is the test
+
+
+def picture() -> dict[str, tuple[int, set[str]]]:
+    """docs/ARCHITECTURE.md's "Layers" block: package -> (its layer, the public modules listed under it; empty when
+    the package is named whole). A package is a word ending in '/' and not followed by a comma (or core, cli); the
+    comma-separated words after it are its modules (a subpackage among them ends in '/'); [brackets] are comments."""
+    import re
+
+    text = (ROOT.parents[1] / "docs" / "ARCHITECTURE.md").read_text(encoding="utf-8")
+    block = text.split("## Layers", 1)[1].split("```", 2)[1]
+    out: dict[str, tuple[int, set[str]]] = {}
+    current_layer, current_pkg = -1, None
+    for line in block.splitlines():
+        line = re.sub(r"\[.*?\]|`.*?`", "", line)
+        m = re.match(r"\s*layer (\d)\s+(.*)", line)
+        if m:
+            current_layer, line = int(m.group(1)), m.group(2)
+        for token, comma in re.findall(r"([a-z_0-9/]+)(,?)", line):
+            if token in ("core", "cli") or (token.endswith("/") and not comma):
+                current_pkg = token.rstrip("/")
+                out[current_pkg] = (current_layer, set())
+            elif current_pkg is not None and out[current_pkg][0] in (0, 2, 3, 4):
+                out[current_pkg][1].add(token)
+    return out
+
+
+def public_modules(pkg: str) -> set[str]:
+    folder = ROOT if pkg == "core" else ROOT / pkg
+    mods = {f.stem for f in folder.glob("*.py") if not f.stem.startswith("_")}
+    mods |= {d.name + "/" for d in folder.iterdir() if (d / "__init__.py").is_file() and pkg != "core"}
+    return mods - ({"cli"} if pkg == "core" else set())
+
+
+def test_the_architecture_picture_is_the_code():
+    pic = picture()
+    assert {"core", "control", "plants/lipm", "plants/hrp2", "studies", "adjusters", "qp", "cli"} <= set(pic)
+    for pkg, (lay, names) in pic.items():
+        module = "zmpmpc" if pkg == "core" else "zmpmpc." + pkg.replace("/", ".")
+        assert lay == layer(module if pkg != "core" else "zmpmpc.geometry"), (pkg, lay)
+        if names:
+            assert names == public_modules(pkg), (pkg, names ^ public_modules(pkg))
+    # every subpackage with modules of its own is in the picture, listed whole or module by module
+    listed = {p.split("/")[0] for p in pic} | set(pic)
+    assert {p.name for p in ROOT.iterdir() if (p / "__init__.py").is_file()} - listed == set()

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig
+from zmpmpc.plants.hrp2.stabilizer import Stabilizer, StabilizerConfig, StabilizerInput
 
 OMEGA = math.sqrt(9.81 / 0.81)
 M = 58.0
@@ -32,7 +32,7 @@ def _update(st: Stabilizer, **kw):
     args = dict(c_ref=np.zeros(2), v_ref=np.zeros(2), p_ref=np.zeros(2), c=np.zeros(3), v=np.zeros(3), p_meas=None,
                 support="both", T_world_left=TL, T_world_right=TR, wrench_left=W_HALF, wrench_right=W_HALF)
     args.update(kw)
-    return st.update(**args)
+    return st.update(StabilizerInput(**args))
 
 
 # --------------------------------------------------------------------------------------- config
@@ -238,11 +238,11 @@ def test_pitch_sign_moves_the_measured_zmp_towards_the_demand_in_mujoco(rig, ste
     """A demanded-ZMP step forward (gains 0, ankle damping only): d_pitch < 0 (toes down) on both
     feet and the F/T ZMP moves forward; backward the opposite. The measured lag is ~0.04 s (a first
     order lag reaches 78 % at 60 ms); we ask for half of the step at 70 ms after it."""
-    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_force_difference=False)
-    log = run_standing(0.12, cfg, reference=zmp_step(0, step, 0.05), sim=sim, ik=ik, warmup=0.2)
+    log = run_standing(0.12, cfg, StandingSetup(reference=zmp_step(0, step, 0.05), warmup=0.2), sim=sim, ik=ik)
     before = log.t < 0.05
     moved = log.zmp_true[-1, 0] - log.zmp_true[before, 0].mean()
     assert moved / step > 0.5
@@ -255,7 +255,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
     """Left foot alone controlled (support='left'), p_ref at its centre then 1 cm to the side:
     the demanded torque is m g * 1 cm on a foot carrying m g / 2, i.e. 2 cm of its CoP; d_roll
     takes the sign of the step and the left foot's own F/T CoP moves that way by > 1 cm."""
-    from zmpmpc.plants.hrp2.standing import run_standing, sole_pose
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, sole_pose
 
     sim, ik = rig
     sim.reset()
@@ -270,7 +270,7 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
         return ref
 
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_force_difference=False)
-    log = run_standing(0.12, cfg, reference=factory, sim=sim, ik=ik, warmup=0.3, support="left")
+    log = run_standing(0.12, cfg, StandingSetup(reference=factory, warmup=0.3, support="left"), sim=sim, ik=ik)
     before = log.t < 0.05
     y = log.zmp_feet_true[:, 0, 1]
     assert (y[-1] - y[before].mean()) / step > 1.0
@@ -280,11 +280,11 @@ def test_roll_sign_moves_the_foot_cop_towards_the_demand_in_mujoco(rig, step):
 def test_force_difference_sign_loads_the_lowered_foot_in_mujoco(rig):
     """Ankle damping off, a demanded-ZMP step of 2 cm to the left: dz > 0 (left target lowered),
     the left foot's force grows and the F/T ZMP moves left by more than half the step."""
-    from zmpmpc.plants.hrp2.standing import run_standing, zmp_step
+    from zmpmpc.plants.hrp2.standing import StandingSetup, run_standing, zmp_step
 
     sim, ik = rig
     cfg = StabilizerConfig(zmp_lag=0.04, gains=(0.0, 0.0, 0.0), enable_ankle_damping=False)
-    log = run_standing(0.12, cfg, reference=zmp_step(1, 0.02, 0.05), sim=sim, ik=ik, warmup=0.2)
+    log = run_standing(0.12, cfg, StandingSetup(reference=zmp_step(1, 0.02, 0.05), warmup=0.2), sim=sim, ik=ik)
     before = log.t < 0.05
     assert log.dz[-1] > 0.0  # right - left offset: left lowered
     df = log.fz_true[:, 0] - log.fz_true[:, 1]
@@ -297,13 +297,13 @@ def test_stabiliser_damps_the_sway_after_a_push(rig):
     (the issue's probe: zeta 0.14); on (measured T_p, Kajita poles, estimator feedback): the
     dominant mode's damping ratio >= 0.3 and larger than off by > 0.2 (Prony on the true CoM)."""
     from zmpmpc.plants.hrp2.sim import Push
-    from zmpmpc.plants.hrp2.standing import damping_ratio, run_standing
+    from zmpmpc.plants.hrp2.standing import StandingSetup, damping_ratio, run_standing
 
     sim, ik = rig
     push = (Push(50.0, 0.0, 0.1, 0.1),)
     z = {}
     for name, cfg in (("off", None), ("on", StabilizerConfig(zmp_lag=0.037))):
-        log = run_standing(1.5, cfg, pushes=push, sim=sim, ik=ik, warmup=0.1)
+        log = run_standing(1.5, cfg, StandingSetup(pushes=push, warmup=0.1), sim=sim, ik=ik)
         assert not log.fallen
         m = log.t >= 0.2
         z[name] = damping_ratio(log.com_true[m, 0], 0.001)
@@ -312,3 +312,19 @@ def test_stabiliser_damps_the_sway_after_a_push(rig):
     assert z["on"]["zeta"] >= 0.3
     assert z["on"]["zeta_least"] >= 0.3
     assert z["on"]["zeta"] > z["off"]["zeta"] + 0.2
+
+
+def test_keyword_update_is_deprecated_and_equal_to_the_input_object():
+    """The 0.2 keyword form builds the same StabilizerInput: the same output bits, with a warning."""
+    kw = dict(c_ref=np.zeros(2), v_ref=np.zeros(2), p_ref=np.array([0.01, 0.02]), c=np.array([0.005, -0.003]),
+              v=np.array([0.02, 0.01]), p_meas=np.array([0.002, 0.001]), support="both", T_world_left=TL,
+              T_world_right=TR, wrench_left=W_HALF, wrench_right=(np.array([1.0, 0.0, MG / 3]), np.zeros(3)))
+    a, b = Stabilizer(StabilizerConfig(zmp_lag=0.037), OMEGA, M), Stabilizer(StabilizerConfig(zmp_lag=0.037), OMEGA, M)
+    with pytest.warns(DeprecationWarning, match="StabilizerInput"):
+        old = a.update(**kw)
+    new = b.update(StabilizerInput(**kw))
+    assert np.array_equal(old.p_demanded, new.p_demanded)
+    assert np.array_equal(old.T_world_left, new.T_world_left) and np.array_equal(old.T_world_right, new.T_world_right)
+    assert old.rotation_left == new.rotation_left and old.z_offset_right == new.z_offset_right
+    with pytest.raises(ValueError, match="not both"):
+        b.update(StabilizerInput(**kw), support="left")

@@ -46,6 +46,9 @@ from zmpmpc.control.closed_loop import PlantSetup, RunResult, SampleNeeds, close
 from zmpmpc.control.config import ControllerConfig, PatternConfig, RunConfig
 from zmpmpc.control.controller import PatternController, ReferenceSample, StateEstimate
 from zmpmpc.plants.hrp2.limits import hrp2_limits, hrp2_mass, hrp2_stance_width
+from zmpmpc.plants.hrp2.reactive import ComAdmittance, ReactiveLayer, Sensors
+from zmpmpc.plants.hrp2.sole_targets import GroundHeights, SwingFeedback
+from zmpmpc.plants.hrp2.stabilizer import StabilizerInput
 
 #: Lateral distance of the soles of the half-sitting model [m] (hrp2_params: 2 (0.060 + 0.035)).
 MODEL_STEP_WIDTH = round(hrp2_stance_width(), 12)
@@ -105,9 +108,7 @@ class WalkConfig(RunConfig):
             with the model's 0.19 m neutral width, swing height 0.04 m).
         estimator: 'measured' (default: regeneration from the estimated actual state, Sec. IV),
             'commanded' or 'truth' (module docstring). 'truth' runs every part that 'measured'
-            runs (support frame, ground adaptation, landing correction) on MuJoCo's state; before
-            0.2.1 it handed MuJoCo's world-frame CoM to a controller working in the plan's frame
-            (and with ``estimator_gain`` 0 only the commanded CoM at all) and fell unpushed at 3.1 s.
+            runs (support frame, ground adaptation, landing correction) on MuJoCo's state.
         estimator_gain: kappa in [0, 1] of the 'commanded' estimator.
         vel_tau, zmp_tau: low-pass time constants of the 'commanded' estimator [s].
         calibration: standing time before the plan starts [s].
@@ -136,9 +137,7 @@ class WalkConfig(RunConfig):
             anchor's height (first order, ``ground_tau``; an early touchdown first raises the target
             to the anchor at once, so the servo stops pressing the sole into the ground, and for the
             rest of that swing the target never goes below the highest surface it touched, even
-            when the contact chatters on a tile's edge: before, each contact loss dropped the target
-            back onto the swing trajectory, 14 mm into the fig11 tile, and the sole bounced with up
-            to 2.2 kN; docs/experiments.md); a swing
+            when the contact chatters on a tile's edge); a swing
             starts at the height it lifted off from and lands at the height of
             ``swing_landing_height``, z = z_bump(s) + (1 - s) z_liftoff + s z_land.
             The CoM target is h above the supporting ground (the f_z-weighted mean height of the
@@ -149,26 +148,21 @@ class WalkConfig(RunConfig):
             z_land = z_liftoff, the ground is assumed to continue at the height the sole left (the
             robot has no terrain map; a sole that meets a higher tile touches down early, handled
             as above; a lower floor is not searched for: the target stays at z_liftoff until the
-            sole touches; `all` walks the 14 mm steps down off the fig15 tiles, larger ones are untested);
-            ``'plan'``: z_land = 0, the
-            plan's ground (the former default: standing on the fig13 platform, every swing aimed
-            28 mm below the platform's top, touched down early and rolled the stance sole onto its
-            heel edge; docs/experiments.md, the diagnosis).
+            sole touches); ``'plan'``: z_land = 0, the plan's ground. Why (docs/wholebody.md,
+            "Why the walk's defaults").
         swing_feedback: with the 'measured' estimator, the swing sole's IK target is corrected
             along its heading u by the integral of its measured error, c' = u . (x_plan - x_meas) / tau,
             |c| <= 2 cm, x_meas its estimated position in the support-anchored frame; c is held in
-            single support and returns to 0 in dual support (0.1 s). Without it the servos' static sag (the body stands
-            0.35 deg backward of the IK model) lands every swing about 5 mm ahead relative to the
-            stance foot: harmless on flat ground in the support frame, but stepping in place on
-            edge28 it walked the heels off the edge in 8 steps. Along u only: laterally the error
-            is the swing's tracking lag, which the integral turned into an 8 mm overshoot of the
-            sideways steps (the right sole then landed on the edge of edge14's tile and the robot
-            fell with `shift`). ``swing_feedback_tau`` = tau [s].
+            single support and returns to 0 in dual support (0.1 s): it takes out the servos'
+            static sag (the body stands 0.35 deg backward of the IK model, about 5 mm of landing
+            error per swing relative to the stance foot). Along u only: laterally the error is the
+            swing's tracking lag (docs/wholebody.md, "Why the walk's defaults").
+            ``swing_feedback_tau`` = tau [s].
         swing_feedback_error: what x_meas is in that integral (docs/wholebody.md, Landings: each
             variant on fig15, the demo, edge14/edge28 and the push cells). ``'measured'`` (default):
             x_kin, the sole from the measured joints; forward, it carries the swing's tracking lag
-            (about v T along u), which the integral collects on every swing (fig15 `all` falls,
-            c at its 2 cm clip). ``'motion'``: x_kin + ((x_pred - x_kin) . m) m, the lag along the
+            (about v T along u), which the integral collects on every swing. ``'motion'``:
+            x_kin + ((x_pred - x_kin) . m) m, the lag along the
             swing's direction of motion m (start -> target; none removed below 1 cm of travel)
             taken out, with x_pred the sole from the *commanded* joints of its leg on the measured
             base (:meth:`~zmpmpc.plants.hrp2.estimator.StateEstimator.sole_position_commanded`: the
@@ -195,15 +189,14 @@ class WalkConfig(RunConfig):
             (:meth:`~zmpmpc.control.controller.PatternController.keep_reference`: the preview law run
             every cycle from its own state on the same edited window, the offline pattern when the
             plan is not edited) instead of the pattern regenerated from the estimate (online only).
-            ``'pattern'`` (default): nothing, the former loop. ``'com'``: the IK's CoM target (the
+            ``'pattern'`` (default): nothing. ``'com'``: the IK's CoM target (the
             position-controlled body is pulled towards the unpushed motion, as offline, while the
             stabiliser tracks the regenerated p_gen); ``'dcm'``: the stabiliser's c_ref, v_ref (its
-            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target.
-            Measured on the push table (docs/wholebody.md, issue 23): ``'com'`` lifts `shift` to
-            `offline` in 11 of 12 cells, but `all` falls on fig13; hence not the default.
+            DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target
+            (the push table's measurements of each: docs/wholebody.md).
         reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
             pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
-            has put the error into the plan; without it `all` lost forward, 0.500 -> 0.312 bw).
+            has put the error into the plan).
         reference_leak: lambda in [0, 1]: every cycle the reference pattern's start state is pulled
             towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
@@ -322,8 +315,8 @@ class Hrp2Adapter:
         if abs(self.dt - 0.001) > 1e-12:
             raise ValueError(f"the simulation must run at dt = 1 ms, got {self.dt}")
         self.omega = config.pattern.omega
-        self.estimator = None
-        self.stabilizer = None
+        self.layer = ReactiveLayer(sim, self.ik)
+        self._measured = False
         self.timings = {"physics": 0.0, "estimator": 0.0, "stabilizer": 0.0, "ik": 0.0, "logging": 0.0}
         #: ``sensor_fault(t, q, imu_quat, gyro, wrench_left, wrench_right)`` -> the same five, corrupted: the
         #: measured estimator's inputs after each physics step (fault injection; None = the sensors as they are)
@@ -343,65 +336,108 @@ class Hrp2Adapter:
                            reference_leak=self.cfg.reference_leak, estimate_sample=True)
 
     def start(self, setup: PlantSetup, n_ticks: int) -> CoMState:
+        """Calibrate standing at the commanded initial pose, build the 1 ms layer, schedule the pushes."""
         from zmpmpc.plants.hrp2.sim import Push
-        from zmpmpc.plants.hrp2.ik import foot_transform
 
-        cfg, sim, ik = self.cfg, self.sim, self.ik
+        cfg, sim = self.cfg, self.sim
         self.track = cfg.tracking_reference if setup.regenerates else "pattern"
         plan = setup.plan
         self.t0 = plan.t0
         self.h = cfg.pattern.h
+        feet0 = setup.feet
+        if feet0 is None:
+            raise ValueError("the HRP-2 adapter needs the feet at t0 (PlantSetup.of(controller, feet=True))")
+        self._measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
+        self._init_sole_heights(feet0.position)
+        q0 = self._initial_pose(feet0.position, feet0.yaw)
+        self.layer = self._build_layer()
+        self.layer.q_cmd = q0
+        self.swing_fb = (SwingFeedback(self.layer, self.dt, cfg.swing_feedback_tau, cfg.swing_feedback_error,
+                                       cfg.swing_feedback_axes) if cfg.swing_feedback and self._measured else None)
+        self._calibrate(int(round(cfg.calibration / self.dt)))
+        self.t_cal = sim.time
+        for p in self.pushes:
+            sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
+        # estimator and filter state
+        self.dev_f = np.zeros(2)
+        self.dev_prev = np.zeros(2)
+        self.est_dev_v = np.zeros(2)
+        self.p_filt = self.c0.copy()
+        self.kv = min(1.0, self.dt / cfg.vel_tau)
+        self.kp = min(1.0, self.dt / cfg.zmp_tau)
+        self.v_gen = np.zeros(2)
+        self.delta = np.zeros(2)
+        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
+        self._init_logs(n_ticks)
+        self._init_fast_paths()
+        self._sense()
+        return CoMState.at_rest(self.c0)
+
+    def _init_sole_heights(self, position: dict) -> None:
+        """Sole target heights (``WalkConfig.ground_adaptation``): the measured standing soles (the robot's
+        kinematics at the start), added to ``position[f][2]`` in place; the CoM's ground is their mean."""
+        cfg, sim = self.cfg, self.sim
+        self.adapt = cfg.ground_adaptation and self._measured
+        z0 = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
+        self.ground = GroundHeights(z0, self.dt, cfg.ground_tau, cfg.swing_landing_height == "liftoff")
+        for f in ("left", "right"):
+            position[f][2] += z0[f]
+
+    def _initial_pose(self, position: dict, yaw: dict) -> np.ndarray:
+        """The IK placed at MuJoCo's settled waist, then solved (5 iterations) for the CoM at height h above
+        the ground and the initial soles; sends those joint angles to the servos and returns them."""
+        from zmpmpc.plants.hrp2.ik import foot_transform
+
+        sim, ik = self.sim, self.ik
         T_waist = np.eye(4)
         T_waist[:3, :3] = sim.data.xmat[sim.trunk_id].reshape(3, 3)
         T_waist[:3, 3] = sim.data.xpos[sim.trunk_id]
-        feet0 = setup.feet
-        measured = cfg.estimator in ("measured", "truth")  # a StateEstimator (truth: MuJoCo's values)
-        self.adapt = cfg.ground_adaptation and measured
-        # sole target heights: the measured standing soles (the robot's kinematics at the start)
-        self.foot_z = {f: float(sim_foot_T(sim, f)[2, 3]) if self.adapt else 0.0 for f in ("left", "right")}
-        self.z_lift = dict(self.foot_z)
-        self.early = {"left": False, "right": False}
-        self.z_touch: dict[str, float | None] = {"left": None, "right": None}
-        self.z_ground = 0.5 * (self.foot_z["left"] + self.foot_z["right"])
-        self.swing_fb = cfg.swing_feedback and measured
-        self.land_liftoff = cfg.swing_landing_height == "liftoff"
-        self.c_swing = {"left": (0.0, 0.0), "right": (0.0, 0.0)}
-        for f in ("left", "right"):
-            feet0.position[f][2] += self.foot_z[f]
         ik.set_state(sim.targets, T_waist)
-        c_h = np.array([*ik.p_world_com()[:2], self.h + self.z_ground])
-        Tl = foot_transform(feet0.position["left"], feet0.yaw["left"])
-        Tr = foot_transform(feet0.position["right"], feet0.yaw["right"])
-        self.q_cmd = ik.solve(c_h, Tl, Tr, iterations=5)
+        c_h = np.array([*ik.p_world_com()[:2], self.h + self.ground.z_ground])
+        Tl = foot_transform(position["left"], yaw["left"])
+        Tr = foot_transform(position["right"], yaw["right"])
+        q = ik.solve(c_h, Tl, Tr, iterations=5)
         self.c0 = ik.p_world_com()[:2].copy()
+        sim.set_targets(q)
+        return q
+
+    def _build_layer(self) -> ReactiveLayer:
+        """The 1 ms layer of this configuration: the estimator (``WalkConfig.estimator``; with the foot bush
+        modelled when ``bush_aware``), the stabiliser (:func:`stabilizer_config`), the CoM admittance."""
+        from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
         from zmpmpc.plants.hrp2.model.hrp2_params import foot_bush
+        from zmpmpc.plants.hrp2.stabilizer import Stabilizer
 
-        bush = foot_bush(cfg.foot) if cfg.bush_aware else None
+        cfg = self.cfg
+        self._bush = foot_bush(cfg.foot) if cfg.bush_aware else None
+        estimator: Any = None
         if cfg.estimator == "measured":
-            from zmpmpc.plants.hrp2.estimator import EstimatorConfig, StateEstimator
-
+            bush = self._bush
             if bush is None:
-                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, ft_zero_is_dropout=True))
+                estimator = StateEstimator(EstimatorConfig(com_height=self.h, ft_zero_is_dropout=True))
             else:
-                self.estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
-                                                                foot_damping=bush.damping, ft_zero_is_dropout=True))
+                estimator = StateEstimator(EstimatorConfig(com_height=self.h, foot_stiffness=bush.stiffness,
+                                                           foot_damping=bush.damping, ft_zero_is_dropout=True))
         elif cfg.estimator == "truth":
-            from zmpmpc.plants.hrp2.estimator import EstimatorConfig
             from zmpmpc.plants.hrp2.truth import TruthEstimator
 
-            self.estimator = TruthEstimator(sim, EstimatorConfig(com_height=self.h))
+            estimator = TruthEstimator(self.sim, EstimatorConfig(com_height=self.h))
+        stabilizer = None
         if cfg.stabilizer is not None:
-            from zmpmpc.plants.hrp2.stabilizer import Stabilizer
+            stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
+        admittance = ComAdmittance(cfg.zmp_feedback, cfg.zmp_feedback_leak, cfg.zmp_feedback_max, self.dt)
+        return ReactiveLayer(self.sim, self.ik, estimator, stabilizer, admittance, cfg.stabilizer_feet)
 
-            self.stabilizer = Stabilizer(stabilizer_config(cfg), omega=self.omega, mass=MODEL_MASS, dt=self.dt)
-        # stand at the commanded pose: the servos settle and the estimators calibrate
-        n_cal = int(round(cfg.calibration / self.dt))
-        sim.set_targets(self.q_cmd)
+    def _calibrate(self, n_cal: int) -> None:
+        """Stand ``n_cal`` ms at the commanded pose (the servos settle): the measured estimator starts at the
+        MuJoCo soles and the layer's sag offset is the mean c_est - c_cmd (``sag_compensation``); the
+        'commanded' estimator's offsets ``bias_c``, ``bias_p`` are the mean errors of its raw CoM and ZMP."""
+        cfg, sim, layer = self.cfg, self.sim, self.layer
         self.bias_c, self.bias_p = np.zeros(2), np.zeros(2)
-        self.sag = np.zeros(2)
-        est = self.estimator
+        sag = np.zeros(2)
+        est = layer.estimator
         if est is not None:
-            if bush is None:
+            if self._bush is None:
                 est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat)
             else:
                 est.reset(sim.q, sim_foot_T(sim, "left"), sim_foot_T(sim, "right"), sim.imu().quat,
@@ -413,7 +449,7 @@ class Hrp2Adapter:
                 imu = sim.imu()
                 e = est.update(q_meas=sim.q, imu_quat=imu.quat, gyro=imu.gyro, wrench_left=sim.ft("left"),
                                wrench_right=sim.ft("right"))
-                self.sag += e.com[:2] - self.c0
+                sag += e.com[:2] - self.c0
                 continue
             c, p = self._raw_commanded()
             self.bias_c += c - self.c0
@@ -422,28 +458,17 @@ class Hrp2Adapter:
                 n_p += 1
         if n_cal:
             self.bias_c /= n_cal
-            self.sag /= n_cal
+            sag /= n_cal
         if n_p:
             self.bias_p /= n_p
         if cfg.estimator != "commanded":
             self.bias_c[:], self.bias_p[:] = 0.0, 0.0
         if not (cfg.sag_compensation and est is not None):
-            self.sag[:] = 0.0
-        self.t_cal = sim.time
-        for p in self.pushes:
-            sim.add_push(Push(p.magnitude, p.direction, p.duration, p.start - self.t0 + self.t_cal, p.body))
-        # estimator and filter state
-        self.dev_f = np.zeros(2)
-        self.dev_prev = np.zeros(2)
-        self.est_dev_v = np.zeros(2)
-        self.p_filt = self.c0.copy()
-        self.kv = min(1.0, self.dt / cfg.vel_tau)
-        self.kp = min(1.0, self.dt / cfg.zmp_tau)
-        self.d_com = np.zeros(2)
-        self.v_gen = np.zeros(2)
-        self.ik_failed = 0
-        self.delta = np.zeros(2)
-        self.feet_ref = {f: np.array(feet0.position[f][:2], float) for f in ("left", "right")}
+            sag[:] = 0.0
+        layer.sag = sag
+
+    def _init_logs(self, n_ticks: int) -> None:
+        """The log arrays of ``n_ticks`` ticks (NaN / False where nothing is logged)."""
         K = n_ticks
         self.log = {k: np.full((K, 2), np.nan) for k in ("com", "vel", "meas", "dem", "xi", "est", "delta")}
         self.log3 = {k: np.full((K, 3), np.nan) for k in ("com_target", "com_true")}
@@ -457,16 +482,20 @@ class Hrp2Adapter:
         # (= com + vel / omega, elementwise: the same floats as per tick)
         self._rows: list[tuple] = []
         self._NAN2 = (np.nan, np.nan)
-        self._body_trunk = sim.trunk_id
+
+    def _init_fast_paths(self) -> None:
+        """What the 1 ms path reads without the accessors' per-call cost: MuJoCo's functions, the body ids,
+        the F/T and IMU ranges of ``sensordata`` (the same values ``Hrp2Sim.ft`` / ``imu`` return)."""
         import mujoco
 
-        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
-        self._mj_step = mujoco.mj_step
         from zmpmpc.plants.hrp2.ik import foot_rows
-
-        self._foot_rows = foot_rows
         from zmpmpc.plants.hrp2.sim import support_margin
 
+        sim = self.sim
+        self._body_trunk = sim.trunk_id
+        self._subtree_vel = mujoco.mj_subtreeVel  # what Hrp2Sim.com_velocity() calls
+        self._mj_step = mujoco.mj_step
+        self._foot_rows = foot_rows
         self._support_margin = support_margin
         self._body_feet = np.array([sim.foot_body_id("right"), sim.foot_body_id("left")])
         ft = [sim.ft_addresses(f) for f in ("left", "right")]
@@ -476,8 +505,43 @@ class Hrp2Adapter:
         # the F/T sensors' span of sensordata (read as floats at once) and each range's offset in it
         self._ft_span = (slice(lo, hi), tuple(a - lo for p in ft for a in p))
         self._imu_slices = (slice(qa, qa + qn), slice(ga, ga + gn))
-        self._sense()
-        return CoMState.at_rest(self.c0)
+
+    # the layer's state, as the adapter's users read it
+    @property
+    def estimator(self) -> Any:
+        """The layer's state estimator (None with the 'commanded' estimate)."""
+        return self.layer.estimator
+
+    @property
+    def stabilizer(self) -> Any:
+        """The layer's stabiliser (None without one)."""
+        return self.layer.stabilizer
+
+    @property
+    def est(self) -> Any:
+        """The layer's last estimate (:class:`~zmpmpc.plants.hrp2.estimator.RobotStateEstimate`)."""
+        return self.layer.estimate
+
+    @property
+    def q_cmd(self) -> np.ndarray | None:
+        """The joint angles last sent to the servos."""
+        return self.layer.q_cmd
+
+    @property
+    def ik_failed(self) -> int:
+        """IK solves that failed (the previous joint targets were kept)."""
+        return self.layer.ik_failed
+
+    @property
+    def c_swing(self) -> dict:
+        """The swing-sole corrections c per foot (:class:`~zmpmpc.plants.hrp2.sole_targets.SwingFeedback`;
+        zeros without it)."""
+        return self.swing_fb.c if self.swing_fb is not None else {"left": (0.0, 0.0), "right": (0.0, 0.0)}
+
+    @property
+    def d_com(self) -> np.ndarray:
+        """The CoM admittance's offset dc (x, y) [m] (a copy)."""
+        return self.layer.com_offset
 
     # -------------------------------------------------------------------------- snapshots
     def immutable_parts(self) -> list:
@@ -486,7 +550,7 @@ class Hrp2Adapter:
         their state is saved and restored instead, :meth:`save_state`), the estimator's rigid-body model."""
         out: list = [self.cfg, self.sim, self.ik]
         if self.estimator is not None:
-            out += [self.estimator.model, self.estimator._pin]
+            out += self.estimator.shared_parts()
         return out
 
     def shallow_parts(self) -> list:
@@ -501,7 +565,7 @@ class Hrp2Adapter:
 
         rs = self.ik.robot.state
         return (copy.copy(self.sim.data), *self.sim.push_state(),
-                rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik._stance)
+                rs.q.copy(), rs.qd.copy(), rs.qdd.copy(), self.ik.stance)
 
     def restore_state(self, saved: tuple) -> None:
         """Put the shared ``sim`` and ``ik`` back into the state of :meth:`save_state` (the same bits:
@@ -515,7 +579,7 @@ class Hrp2Adapter:
         sim.restore_push_state((pushes, pushed))
         rob.state.q, rob.state.qd, rob.state.qdd = q.copy(), qd.copy(), qdd.copy()
         rob.update_kinematics()
-        self.ik._stance = stance
+        self.ik.set_swing(stance)
 
     def add_push(self, push: Any) -> None:
         """Schedule a :class:`~zmpmpc.plants.hrp2.sim.Push` (``start`` in walking-loop time) on a started run,
@@ -560,21 +624,17 @@ class Hrp2Adapter:
         v = sd[span].tolist()
         self.ft_left = ((-v[lf], -v[lf + 1], -v[lf + 2]), (-v[lt], -v[lt + 1], -v[lt + 2]))
         self.ft_right = ((-v[rf], -v[rf + 1], -v[rf + 2]), (-v[rt], -v[rt + 1], -v[rt + 2]))
-        if self.estimator is not None:
-            q_m, quat, gyro = sim.data.qpos[sim.joint_qpos_index], sd[iq], sd[ig]
+        if self._measured:
+            sensors = Sensors(sim.data.qpos[sim.joint_qpos_index], sd[iq], sd[ig], self.ft_left, self.ft_right)
             if self.sensor_fault is not None:  # injected sensor faults (zmpmpc.studies.robot_soak)
-                q_m, quat, gyro, self.ft_left, self.ft_right = self.sensor_fault(
-                    self.time, q_m, quat, gyro, self.ft_left, self.ft_right)
-            est = self.estimator.update(q_meas=q_m, imu_quat=quat, gyro=gyro,
-                                        wrench_left=self.ft_left, wrench_right=self.ft_right)
-            if est.sanitized:  # a faulty sensor sample: the stabiliser gets the held wrenches too
-                self.ft_left, self.ft_right = est.wrenches
-            self.est = est
+                sensors = Sensors(*self.sensor_fault(self.time, *sensors))
+            est = self.layer.sense(sensors)
+            self.ft_left, self.ft_right = self.layer.wrenches  # the held ones after a faulty sample
             if cfg.estimate_frame == "support":
                 self._support_shift(est)
             # python floats: the same sums as on the arrays' elements
             dx, dy = self.delta.tolist()
-            ef = est._floats  # est.com, com_velocity, dcm, zmp as floats
+            ef = est.floats  # est.com, com_velocity, dcm, zmp as floats
             cx, cy = ef[0], ef[1]
             self.c_world = (cx, cy)
             self._c_xy = (cx + dx, cy + dy)  # c_now, p_raw and v_now as floats too (the stabiliser's inputs)
@@ -597,127 +657,10 @@ class Hrp2Adapter:
             dev = c_raw - self.bias_c - ik_com  # measured deviation of the robot from the commanded CoM
             self.dev_f += self.kv * (dev - self.dev_f)
             # the estimate in the pattern's coordinates (the CoM-target offset d_com removed)
-            self.c_now = ik_com - self.d_com + cfg.estimator_gain * self.dev_f
+            self.c_now = ik_com - self.layer.com_offset + cfg.estimator_gain * self.dev_f
             if self.p_raw is not None:
                 self.p_filt += self.kp * (self.p_raw - self.p_filt)
         self.timings["estimator"] += time.perf_counter() - t_e
-
-    def _ground_heights(self, feet: Any, ref: ReferenceSample) -> None:
-        """Sole target heights on unknown ground (``WalkConfig.ground_adaptation``); changes
-        ``feet.position[f][2]`` in place."""
-        est = self.est
-        k = min(1.0, self.dt / self.cfg.ground_tau)
-        for f in ("left", "right"):
-            contact = est.contact == "both" or est.contact == f
-            swinging = feet.stance is not None and f != feet.stance
-            s = 0.0
-            if swinging:
-                sw = feet.swing
-                if sw is not None:
-                    s = min(1.0, max(0.0, (ref.t - sw.t_liftoff) / (sw.t_touchdown - sw.t_liftoff)))
-            if swinging and not (contact and s > 0.5):
-                land = self.z_lift[f] if self.land_liftoff else 0.0
-                z = feet.position[f][2] + (1.0 - s) * self.z_lift[f] + s * land
-                # after an early touchdown in this swing the sole is never aimed below the surface it
-                # touched (the contact can chatter on an edge: pressing the sole back into the tile
-                # made it bounce, docs/experiments.md)
-                t = self.z_touch[f]
-                self.foot_z[f] = z if t is None or z >= t else t
-                self.early[f] = False
-            else:
-                if contact:
-                    z_a = est._soles[f][1][2]  # est.sole_position(f)[2]
-                    if swinging and not self.early[f]:
-                        # touched down early while descending: stop pressing the sole into the ground
-                        self.early[f] = True
-                        self.foot_z[f] = max(self.foot_z[f], z_a)
-                        t = self.z_touch[f]
-                        self.z_touch[f] = z_a if t is None or z_a > t else t
-                    self.foot_z[f] += k * (z_a - self.foot_z[f])
-                if not swinging:
-                    self.z_lift[f] = self.foot_z[f]
-                    self.z_touch[f] = None
-            feet.position[f][2] = self.foot_z[f]
-        # the CoM height is h above the supporting ground: z_ground low-passed (0.1 s) towards the
-        # f_z-weighted mean of the target heights of the feet in contact
-        fl = est.fz_left if est.contact in ("both", "left") else 0.0
-        fr = est.fz_right if est.contact in ("both", "right") else 0.0
-        if fl + fr > 1.0:
-            z = (fl * self.foot_z["left"] + fr * self.foot_z["right"]) / (fl + fr)
-            self.z_ground += min(1.0, self.dt / 0.1) * (z - self.z_ground)
-
-    def _swing_feedback(self, feet: Any, Tl: np.ndarray, Tr: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray]:
-        """Swing-sole landing feedback (``WalkConfig.swing_feedback``): the sole targets with the
-        integral correction c of the swing sole's forward error (along its heading u) added,
-        c' = u . (x_plan - x_meas) / tau while the sole swings (plan) and is out of contact (F/T),
-        held in single support and returned to 0 in dual support (both soles loaded),
-        c' = -c / 0.1 s, |c| <= 2 cm (docs/wholebody.md: the variants tried). x_meas per
-        ``WalkConfig.swing_feedback_error`` (default the measured sole; ``'motion'`` without the
-        swing leg's lag along the swing's motion m, x_kin + ((x_pred - x_kin) . m) m;
-        ``'feedforward'``: c -> -u . b instead of the integral); ``swing_feedback_axes='both'``:
-        c per horizontal axis instead of along u."""
-        est, dt = self.est, self.dt
-        a = dt / self.cfg.swing_feedback_tau
-        lim = 0.02
-        out = []
-        pred = self.cfg.swing_feedback_error != "measured"
-        motion = self.cfg.swing_feedback_error == "motion"
-        ff = self.cfg.swing_feedback_error == "feedforward"
-        both = self.cfg.swing_feedback_axes == "both"
-        for f, T in (("left", Tl), ("right", Tr)):
-            c = self.c_swing[f]
-            contact = est.contact == "both" or est.contact == f
-            ux, uy = math.cos(feet.yaw[f]), math.sin(feet.yaw[f])  # the sole's forward axis
-            swinging = feet.stance is not None and f != feet.stance
-            if swinging and not contact and ff:
-                # c -> -b, b = (x_pred + delta) - x_ik: where the real base puts the commanded leg's
-                # sole minus where the IK model has it (same q_cmd: no swing lag, no IK residual)
-                pp = self.estimator.sole_position_commanded(f, self.q_cmd)
-                pk = self.ik.robot.get_T_world_frame(f + "_foot")[:3, 3]
-                bx, by = pp[0] + self.delta[0] - pk[0], pp[1] + self.delta[1] - pk[1]
-                if both:
-                    c = (c[0] + a * (-bx - c[0]), c[1] + a * (-by - c[1]))
-                else:
-                    c = (c[0] + a * (-(ux * bx + uy * by) - c[0]), 0.0)
-                c = (min(lim, max(-lim, c[0])), min(lim, max(-lim, c[1])))
-            elif swinging and not contact:
-                pm = est._soles[f][1]  # est.sole_position(f)
-                (px, py, _), (d0, d1) = feet.position[f].tolist(), self.delta.tolist()
-                ex = px - pm[0] - d0
-                ey = py - pm[1] - d1
-                if pred:
-                    pp = self.estimator.sole_position_commanded(f, self.q_cmd)
-                    dx, dy = pp[0] - pm[0], pp[1] - pm[1]
-                    if motion:
-                        sw = feet.swing
-                        mx, my = (sw.target - sw.start) if sw is not None else (0.0, 0.0)
-                        n = math.hypot(mx, my)
-                        if n > 0.01:
-                            mx, my = mx / n, my / n
-                            k = dx * mx + dy * my
-                            dx, dy = k * mx, k * my
-                        else:
-                            dx = dy = 0.0
-                    ex, ey = ex - dx, ey - dy
-                if both:
-                    c = (min(lim, max(-lim, c[0] + a * ex)), min(lim, max(-lim, c[1] + a * ey)))
-                else:
-                    e = ux * ex + uy * ey
-                    c = (min(lim, max(-lim, c[0] + a * e)), 0.0)
-            elif est.contact == "both" and feet.stance is None:
-                r = self.dt / 0.1  # dual support: the sole's target returns to the plan
-                c = (c[0] - r * c[0], c[1] - r * c[1])
-            self.c_swing[f] = c
-            if c[0] != 0.0 or c[1] != 0.0:
-                T = T.copy()
-                if both:
-                    T[0, 3] += c[0]
-                    T[1, 3] += c[1]
-                else:
-                    T[0, 3] += c[0] * ux
-                    T[1, 3] += c[0] * uy
-            out.append(T)
-        return out[0], out[1]
 
     def _support_shift(self, est: Any) -> None:
         """delta = sum_f w_f (p_plan,f - p_est,f), w_f = f_z,f / sum f_z over the feet in contact
@@ -729,7 +672,7 @@ class Hrp2Adapter:
         wsum = dx = dy = 0.0
         for f in feet:
             w = max(est.fz_left if f == "left" else est.fz_right, 1e-3)
-            pe = est._soles[f][1]  # est.sole_position(f)
+            pe = est.sole_position(f)
             pr = self.feet_ref[f]
             dx += w * (pr[0] - pe[0])
             dy += w * (pr[1] - pe[1])
@@ -753,13 +696,16 @@ class Hrp2Adapter:
     # -------------------------------------------------------------------------- 1 ms layer
     def apply(self, k: int, ref: ReferenceSample) -> None:
         foot_rows = self._foot_rows
-        cfg, sim = self.cfg, self.sim
-        if self.estimator is None:  # the generated velocity is the 'commanded' estimate's
+        cfg = self.cfg
+        if not self._measured:  # the generated velocity is the 'commanded' estimate's
             self.v_gen = np.array(ref.vel)
         feet = ref.feet
+        if feet is None:
+            raise ValueError("the HRP-2 adapter needs samples with the feet (its sample_needs asks for them)")
+        swing = feet.swing if feet.stance is not None else None
         self.feet_ref = feet.position
         if self.adapt:
-            self._ground_heights(feet, ref)
+            self.ground.update(self.est, feet, ref.t, swing)
         # the sole targets as nested float lists (ik.foot_rows): the stabiliser works on those; the
         # arrays (foot_transform's) are built only where they go to the IK unchanged
         Tl_r = foot_rows(feet.position["left"], feet.yaw["left"])
@@ -768,6 +714,8 @@ class Hrp2Adapter:
         c_ref, v_ref, c_tgt = ref.com, ref.vel, ref.com
         track = self.track
         if track != "pattern":  # the un-reset reference pattern (WalkConfig.tracking_reference)
+            if ref.reference is None:
+                raise ValueError(f"tracking_reference={track!r} needs the un-reset reference in the samples")
             rc, rv, rp = ref.reference
             if track == "dcm" or track == "all" or track == "com_dcm":
                 c_ref, v_ref = rc, rv
@@ -775,60 +723,31 @@ class Hrp2Adapter:
                 p_gen = rp
             if track == "com" or track == "all" or track == "com_dcm":
                 c_tgt = rc
-        p_dem = p_gen
-        if self.stabilizer is not None:
-            t_s = time.perf_counter()
-            support = "both" if feet.stance is None else feet.stance
-            polygon = ref.support
-            measured = self.estimator is not None  # the same values as floats (c_now, v_now, p_raw)
-            out = self.stabilizer.update(
-                c_ref=c_ref, v_ref=v_ref, p_ref=p_gen, c=self._c_xy if measured else self.c_now,
-                v=self._v_xy if measured else self.v_gen, p_meas=self.p_raw,
-                support=support, T_world_left=Tl_r, T_world_right=Tr_r,
-                wrench_left=self.ft_left, wrench_right=self.ft_right, support_polygon=polygon)
-            p_dem = out.p_demanded
-            if cfg.stabilizer_feet:
-                Tl, Tr = out.T_world_left, out.T_world_right
-            else:
-                Tl, Tr = np.array(Tl_r), np.array(Tr_r)
-            self.timings["stabilizer"] += time.perf_counter() - t_s
-        else:
-            Tl, Tr = np.array(Tl_r), np.array(Tr_r)
-        if self.swing_fb:
-            Tl, Tr = self._swing_feedback(feet, Tl, Tr, ref.step)
-        # the demanded ZMP is realised through the CoM target (CoM admittance):
-        # d(dc)/dt = K (p_meas - p_d) - dc / T_leak, |dc| <= max
-        if cfg.zmp_feedback > 0.0 and self.p_raw is not None:
-            lim, K, leak, dt = cfg.zmp_feedback_max, cfg.zmp_feedback, cfg.zmp_feedback_leak, self.dt
-            d = self.d_com
-            out_d = []
-            pr = self.p_raw if type(self.p_raw) is tuple else self.p_raw.tolist()
-            for di, pm, pd in zip(d.tolist(), pr, p_dem):  # python floats, per axis
-                v = di + dt * (K * (pm - pd) - di / leak)
-                out_d.append(lim if v > lim else (-lim if v < -lim else v))
-            d[0], d[1] = out_d
-        (dc0, dc1), (s0, s1), (rc0, rc1) = self.d_com.tolist(), self.sag.tolist(), c_tgt
-        c_t = np.array([rc0 + dc0 - s0, rc1 + dc1 - s1, self.h + self.z_ground])
-        if self.estimator is None:
+        t_s = time.perf_counter()
+        measured = self._measured  # the same values as floats (c_now, v_now, p_raw)
+        bal = self.layer.balance(StabilizerInput(
+            c_ref, v_ref, p_gen, self._c_xy if measured else self.c_now, self._v_xy if measured else self.v_gen,
+            self.p_raw, "both" if feet.stance is None else feet.stance, Tl_r, Tr_r, self.ft_left, self.ft_right,
+            ref.support if self.layer.stabilizer is not None else None))
+        self.timings["stabilizer"] += time.perf_counter() - t_s
+        p_dem, Tl, Tr = bal.p_demanded, bal.T_world_left, bal.T_world_right
+        if self.swing_fb is not None:
+            Tl, Tr = self.swing_fb.correct(feet, swing, self.delta, Tl, Tr)
+        c_t = self.layer.com_target(c_tgt[0], c_tgt[1], self.h + self.ground.z_ground)
+        if not measured:
             # velocity of the 'commanded' estimate: v_gen + d/dt (c_est - c_cmd), low-passed
             if k > 0:
                 rate = cfg.estimator_gain * (self.dev_f - self.dev_prev) / self.dt
                 self.est_dev_v += self.kv * (rate - self.est_dev_v)
             self.dev_prev = self.dev_f.copy()
         t_ik = time.perf_counter()
-        try:
-            self.ik.set_swing(feet.stance)
-            q = self.ik.solve(c_t, Tl, Tr)
-            sim.set_targets(q)  # raises (before q_cmd changes) on non-finite joint angles
-            self.q_cmd = q
-        except Exception:  # noqa: BLE001 - an IK failure keeps the last targets, never stops the loop
-            self.ik_failed += 1
+        if not self.layer.track(c_t, Tl, Tr, feet.stance):
             self.log_ikf[k] = True
         self.timings["ik"] += time.perf_counter() - t_ik
         t_l = time.perf_counter()
         # (each of these objects is new this tick and not changed afterwards; delta is copied)
         self._rows.append((k, p_dem, self.p_raw if self.p_raw is not None else self._NAN2,
-                           self.c_now if self.estimator is None else self.c_world, tuple(self.delta.tolist()),
+                           self.c_world if self._measured else self.c_now, tuple(self.delta.tolist()),
                            c_t, feet.position["right"], feet.position["left"],
                            ref.single_support))
         self._log_truth(k)
@@ -903,7 +822,7 @@ class Hrp2Adapter:
         self.log_ss[ks] = np.array([r[8] for r in rows], dtype=bool)
         self._rows = []
 
-    def signals(self, n: int) -> dict[str, np.ndarray]:
+    def signals(self, n: int) -> dict[str, Any]:
         sl = slice(0, n)
         self._flush_rows()
         # the CoM and the capture point xi = c + v / omega of the logged ticks (elementwise: the
