@@ -341,10 +341,10 @@ def test_small_case_upper_and_attained_meet():
     assert b.max_push_bw <= b.upper_bound + 1e-7
 
 
-def test_halfplanes_are_the_polygons_own():
-    """The LP's half-planes of a support polygon (:func:`bound.halfplanes`, from its public vertices)
-    are bit for bit the ones the polygon tests containment with: dual supports of two soles at random
-    poses, and a triangle; fewer than three vertices give none."""
+def test_halfplanes_bound_the_support_polygon():
+    """The LP's half-planes of a support polygon (``ConvexPolygon.halfplanes``, what the polygon tests containment
+    with): unit outward normals with every vertex on or inside each (n . v <= d to rounding), the centroid strictly
+    inside by its distance to the nearest edge; a triangle gives three, a segment none."""
     from zmpmpc.control.support import double_support_polygon
 
     rng = np.random.default_rng(7)
@@ -352,7 +352,11 @@ def test_halfplanes_are_the_polygons_own():
         a = (*rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.5, 0.5))
         b = (*rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.5, 0.5))
         poly = double_support_polygon(a, b, 0.22, 0.14)
-        assert B.halfplanes(poly) == list(poly._halfplanes)
+        H = np.array(poly.halfplanes)
+        assert np.allclose(np.hypot(H[:, 0], H[:, 1]), 1.0, atol=1e-15)
+        assert (poly.vertices @ H[:, :2].T - H[:, 2]).max() <= 1e-15
+        c = poly.vertices.mean(axis=0)
+        assert (H[:, :2] @ c - H[:, 2]).max() == pytest.approx(-poly.margin(*c), abs=1e-12)
     tri = ConvexPolygon(np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]]))
-    assert B.halfplanes(tri) == list(tri._halfplanes) and len(B.halfplanes(tri)) == 3
-    assert B.halfplanes(ConvexPolygon(np.array([[0.0, 0.0], [0.1, 0.0]]))) == []
+    assert len(tri.halfplanes) == 3
+    assert ConvexPolygon(np.array([[0.0, 0.0], [0.1, 0.0]])).halfplanes == ()

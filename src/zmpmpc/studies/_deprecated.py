@@ -45,3 +45,14 @@ def no_mixing(func: str, spec: Any, keywords: Mapping[str, Any], cls: type | Non
     if spec is not None and keywords:
         raise TypeError(f"{func}(): give the parameter object {type(spec).__name__} or the deprecated keywords "
                         f"({', '.join(sorted(keywords))}), not both")
+
+
+def resolve_spec(cls: type[T], func: str, spec: Any, legacy: dict[str, Any]) -> T:
+    """The parameter object of a table's entry point ``func``: the given ``spec``, the default ``cls()``, or the
+    deprecated keywords' (:func:`spec_from_keywords`); a bool in the spec's place is 0.1's positional ``quick``."""
+    if isinstance(spec, bool):
+        legacy, spec = {"quick": spec, **legacy}, None
+    no_mixing(func, spec, legacy, cls)
+    if legacy:
+        return spec_from_keywords(cls, func, legacy)
+    return spec if spec is not None else cls()

@@ -356,23 +356,6 @@ class _Problem:
         return out
 
 
-def halfplanes(poly: ConvexPolygon) -> list[tuple[float, float, float]]:
-    """The polygon's edges as half-planes n . p <= d, n the outward unit normal of each edge of the CCW
-    vertices (a, b): n = (e_y, -e_x) / |e|, e = b - a, d = n . a; none below three vertices. The same
-    floats as the polygon's own containment test (:class:`zmpmpc.geometry.ConvexPolygon`), read from
-    its public vertices."""
-    v = poly.vertices.tolist()
-    hp = []
-    if len(v) >= 3:
-        for i in range(len(v)):
-            a, b = v[i], v[(i + 1) % len(v)]
-            ex, ey = b[0] - a[0], b[1] - a[1]
-            L = math.hypot(ex, ey)
-            nx, ny = ey / L, -ex / L
-            hp.append((nx, ny, nx * a[0] + ny * a[1]))
-    return hp
-
-
 class _Rows:
     """Sparse inequality rows G x <= h built one at a time."""
 
@@ -506,7 +489,7 @@ class _LP:
             if self.fixed_feet is not None:
                 poly = self._hull_of_fixed((self.foot(fa, 0)[1], self.foot(fa, 1)[1]),
                                            (self.foot(fb, 0)[1], self.foot(fb, 1)[1]))
-                for nx, ny, d in halfplanes(poly):
+                for nx, ny, d in poly.halfplanes:
                     self.rows.le({self.ipx(k, 0): nx, self.ipx(k, 1): ny}, d)
             else:
                 rk = r if ramps is None or k not in ramps else ramps[k]
@@ -520,7 +503,7 @@ class _LP:
         fa, fb = n + 2, n + 3
         if self.fixed_feet is not None:
             poly = self._hull_of_fixed(self.fixed_feet[1], self.fixed_feet[2])
-            for nx, ny, d in halfplanes(poly):
+            for nx, ny, d in poly.halfplanes:
                 co: dict[int, float] = {}
                 for ax, nn in ((0, nx), (1, ny)):
                     for j, v in xi_exp[ax][0].items():

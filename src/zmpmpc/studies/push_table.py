@@ -706,16 +706,11 @@ def push_table(out_dir: pathlib.Path, spec: PushTableSpec | None = None, *, work
 
 
 def _push_table_spec(spec: Any, legacy: dict[str, Any]) -> PushTableSpec:
-    """:func:`push_table`'s spec: the given one, the default, or the deprecated keywords' (a bool in
-    its place is 0.1's positional ``quick``)."""
-    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+    """:func:`push_table`'s spec: the given one, the default, or the deprecated keywords'
+    (:func:`zmpmpc.studies._deprecated.resolve_spec`)."""
+    from zmpmpc.studies._deprecated import resolve_spec
 
-    if isinstance(spec, bool):
-        legacy, spec = {"quick": spec, **legacy}, None
-    no_mixing("push_table", spec, legacy, PushTableSpec)
-    if legacy:
-        return spec_from_keywords(PushTableSpec, "push_table", legacy)
-    return spec if spec is not None else PushTableSpec()
+    return resolve_spec(PushTableSpec, "push_table", spec, legacy)
 
 
 def save_cell_config(path: pathlib.Path, spec: PushTableSpec) -> None:

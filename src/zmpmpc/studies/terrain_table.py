@@ -741,16 +741,11 @@ def terrain_table(out_dir: pathlib.Path, spec: TerrainTableSpec | None = None, *
 
 
 def _terrain_table_spec(spec: Any, legacy: dict[str, Any]) -> TerrainTableSpec:
-    """:func:`terrain_table`'s spec: the given one, the default, or the deprecated keywords' (a bool in
-    its place is 0.1's positional ``quick``)."""
-    from zmpmpc.studies._deprecated import no_mixing, spec_from_keywords
+    """:func:`terrain_table`'s spec: the given one, the default, or the deprecated keywords'
+    (:func:`zmpmpc.studies._deprecated.resolve_spec`)."""
+    from zmpmpc.studies._deprecated import resolve_spec
 
-    if isinstance(spec, bool):
-        legacy, spec = {"quick": spec, **legacy}, None
-    no_mixing("terrain_table", spec, legacy, TerrainTableSpec)
-    if legacy:
-        return spec_from_keywords(TerrainTableSpec, "terrain_table", legacy)
-    return spec if spec is not None else TerrainTableSpec()
+    return resolve_spec(TerrainTableSpec, "terrain_table", spec, legacy)
 
 
 def find_in_table(table: dict[str, Any], family: str, height_mm: float, seed: int) -> dict[str, Any]:
