@@ -44,18 +44,18 @@ class _Recorder:
 
     def adjust(self, ctx):
         from zmpmpc.formulations import mpc, f5_adjustment as f5
-        from zmpmpc.formulations.common import geometric_blocks, mpc_input_from_plan
+        from zmpmpc.formulations.common import InputSettings, geometric_blocks, mpc_input_from_plan
 
         phase = ctx.single_support_phase
         n = ctx.step
         if phase is not None and phase <= 0.8 and n + 1 < ctx.plan.n_steps and 1 <= ctx.m <= ctx.gains.N:
             plan = ctx.plan
             fi = f5.f5_input(ctx.gains, ctx.p_gen_next, plan.footsteps[n], plan.footsteps[n + 1],
-                             plan.sides[n + 1], ctx.m, nu_max=40)
+                             plan.sides[n + 1], ctx.m, settings=InputSettings(nu_max=40))
             self.problems.setdefault("f5", []).append(f5.build_problem(fi))
             w = mpc.MPCWeights(w_slack=1e4)
             for H in self.horizons:
-                inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=5, nu_max=40)
+                inp = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, InputSettings(stride=5, nu_max=40))
                 bl = geometric_blocks(H, 16)
                 for key, fl in (("f2", (False, False)), ("f3", (True, False)), ("f4", (True, True))):
                     self.problems.setdefault(f"{key}_H{H}", []).append(
@@ -63,7 +63,7 @@ class _Recorder:
                 if H == 160:
                     # the full f4 from the cached condensed maps (build_problem's QP up to rounding) with the
                     # structure the project's solver uses (meta: P_vv_token, zmp_rows, t_index)
-                    inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, stride=1, nu_max=40)
+                    inpf = mpc_input_from_plan(plan, ctx.state, ctx.t, ctx.gains, H, InputSettings(stride=1, nu_max=40))
                     pr = mpc.build_problem_cached(inpf, ctx.gains, footstep=True, duration=True, weights=w)
                     pr.meta["t_index"] = int(round(ctx.t / ctx.gains.T))
                     self.problems.setdefault("f4_H160_full", []).append(pr)

@@ -44,7 +44,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from zmpmpc.footsteps import FootstepPlan, plan_from_body_path
+from zmpmpc.footsteps import FootstepPlan, GaitTiming, plan_from_body_path
 from zmpmpc.geometry import to_local
 
 #: the configurations each experiment is walked with (the first three are the paper's comparison)
@@ -90,8 +90,8 @@ def sideways_plan(short: bool = False) -> FootstepPlan:
     """Fig. 11: open/close sideways walking to the left, 0.1 m per opening, 3 cycles (short: 1)."""
     from zmpmpc.footsteps import walk_sideways
 
-    return walk_sideways(1 if short else 3, step_length=0.10, step_width=_width(), step_duration=STEP_DURATION,
-                         T_dl=T_DL)
+    return walk_sideways(1 if short else 3, step_length=0.10, step_width=_width(),
+                         timing=GaitTiming(step_duration=STEP_DURATION, T_dl=T_DL))
 
 
 def forward_then_in_place_plan(short: bool = False) -> FootstepPlan:
@@ -109,8 +109,8 @@ def forward_plan(short: bool = False) -> FootstepPlan:
     """Fig. 15: 8 forward steps of 0.2 m (short: 3)."""
     from zmpmpc.footsteps import walk_forward
 
-    return walk_forward(3 if short else 8, step_length=0.2, step_width=_width(), step_duration=STEP_DURATION,
-                        T_dl=T_DL)
+    return walk_forward(3 if short else 8, step_length=0.2, step_width=_width(),
+                        timing=GaitTiming(step_duration=STEP_DURATION, T_dl=T_DL))
 
 
 PLANS: dict[str, Callable[[bool], FootstepPlan]] = {

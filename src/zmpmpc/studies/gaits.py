@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from zmpmpc.footsteps import FootstepPlan, step_in_place, walk_forward, walk_sideways, walk_turning
+from zmpmpc.footsteps import FootstepPlan, GaitTiming, step_in_place, walk_forward, walk_sideways, walk_turning
 
 STEP_DURATION = 0.8
 T_DL = 0.1
@@ -27,21 +27,25 @@ def _width() -> float:
     return MODEL_STEP_WIDTH
 
 
+#: the step timing of every gait
+TIMING = GaitTiming(step_duration=STEP_DURATION, T_dl=T_DL)
+
+
 def gait(name: str, n: int = 8) -> FootstepPlan:
     """The plan of the gait called ``name`` (:data:`GAITS`) with ``n`` walking steps (cycles x 2 sideways)."""
     w = _width()
     if name == "forward_0.2":
-        return walk_forward(n, step_length=0.2, step_width=w, step_duration=STEP_DURATION, T_dl=T_DL)
+        return walk_forward(n, step_length=0.2, step_width=w, timing=TIMING)
     if name == "forward_0.25":
-        return walk_forward(n, step_length=0.25, step_width=w, step_duration=STEP_DURATION, T_dl=T_DL)
+        return walk_forward(n, step_length=0.25, step_width=w, timing=TIMING)
     if name == "sideways":
-        return walk_sideways(max(1, n // 2), step_length=0.10, step_width=w, step_duration=STEP_DURATION, T_dl=T_DL)
+        return walk_sideways(max(1, n // 2), step_length=0.10, step_width=w, timing=TIMING)
     if name == "in_place":
-        return step_in_place(n, step_width=w, step_duration=STEP_DURATION, T_dl=T_DL)
+        return step_in_place(n, step_width=w, timing=TIMING)
     if name == "turning":
         # 1 cm wider: turning steps land slightly inside the straight neutral width (landing area)
         return walk_turning(n, step_length=0.15, turn_per_step=np.deg2rad(10.0), step_width=w + 0.01,
-                            step_duration=STEP_DURATION, T_dl=T_DL)
+                            timing=TIMING)
     raise ValueError(f"gait must be one of {', '.join(GAITS)}, got {name!r}")
 
 

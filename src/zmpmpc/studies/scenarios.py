@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from zmpmpc._validate import integer_in, nonnegative, positive, real
-from zmpmpc.footsteps import FootstepPlan, step_in_place, walk_forward, walk_sideways
+from zmpmpc.footsteps import FootstepPlan, GaitTiming, step_in_place, walk_forward, walk_sideways
 from zmpmpc.plants.lipm.plant import Force, push
 
 STEP_DURATION = 0.8
@@ -52,14 +52,15 @@ def forward_walk(
     """Forward walking at ``step_length`` m/step (Fig. 8: 0.25), ``n_walking_steps`` (default 6)
     walking steps: :func:`zmpmpc.footsteps.walk_forward` (``plan.n_steps == n_walking_steps + 3``)."""
     n = _walking_steps("forward_walk", n_walking_steps, n_steps, 6)
-    return walk_forward(n, step_length=step_length, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
+    return walk_forward(n, step_length=step_length, step_width=STEP_WIDTH,
+                        timing=GaitTiming(step_duration=step_duration, T_dl=T_DL))
 
 
 def sideways_walk(n_cycles: int = 4, step: float = 0.10, direction: str = "left",
                   step_duration: float = STEP_DURATION) -> FootstepPlan:
     """Sideways walking, open/close (Sec. VII-A): :func:`zmpmpc.footsteps.walk_sideways`."""
-    return walk_sideways(n_cycles, step_length=step, step_width=STEP_WIDTH, step_duration=step_duration,
-                         T_dl=T_DL, direction=direction)
+    return walk_sideways(n_cycles, step_length=step, step_width=STEP_WIDTH,
+                         timing=GaitTiming(step_duration=step_duration, T_dl=T_DL), direction=direction)
 
 
 def stepping_in_place(
@@ -67,7 +68,7 @@ def stepping_in_place(
 ) -> FootstepPlan:
     """Stepping in place (Sec. VII-B), ``n_walking_steps`` (default 8) swings."""
     n = _walking_steps("stepping_in_place", n_walking_steps, n_steps, 8)
-    return step_in_place(n, step_width=STEP_WIDTH, step_duration=step_duration, T_dl=T_DL)
+    return step_in_place(n, step_width=STEP_WIDTH, timing=GaitTiming(step_duration=step_duration, T_dl=T_DL))
 
 
 def direction_vector(plan: FootstepPlan, step: int, direction: str) -> np.ndarray:

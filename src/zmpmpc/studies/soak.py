@@ -112,15 +112,14 @@ class _GaitKw(TypedDict):
     """The keywords every gait builder of :mod:`zmpmpc.footsteps` takes from a case."""
 
     step_width: float
-    step_duration: float
-    T_dl: float
+    timing: Any
 
 
 def case_plan(c: SoakCase):
     """The footstep plan of a case."""
-    from zmpmpc.footsteps import step_in_place, walk_forward, walk_sideways, walk_turning
+    from zmpmpc.footsteps import GaitTiming, step_in_place, walk_forward, walk_sideways, walk_turning
 
-    kw = _GaitKw(step_width=c.step_width, step_duration=c.step_duration, T_dl=c.T_dl)
+    kw = _GaitKw(step_width=c.step_width, timing=GaitTiming(step_duration=c.step_duration, T_dl=c.T_dl))
     if c.gait == "forward":
         return walk_forward(c.n_walking_steps, step_length=c.step_length, **kw)
     if c.gait == "sideways":
