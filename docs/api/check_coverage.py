@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src"))  # this tre
 COVERED = ("zmpmpc", "zmpmpc.adjusters", "zmpmpc.qp", "zmpmpc.formulations", "zmpmpc.control",
            "zmpmpc.plants.lipm", "zmpmpc.plants.hrp2")
 CORE = ("cart_table", "preview", "generator", "footsteps", "sensitivity", "finite_differences", "geometry",
-        "landing", "swing")
+        "landing", "swing", "zmp_feedback")
 
 
 def modules() -> list[str]:

@@ -51,7 +51,6 @@ from zmpmpc.preview import PreviewGains, preview_gains
 _new_sample = object.__new__
 
 #: Largest footstep change per cycle an adjuster may return before it is called nonsense [m].
-
 MAX_DELTA_PER_CYCLE = 0.5
 
 

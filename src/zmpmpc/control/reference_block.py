@@ -54,8 +54,9 @@ class ReferenceBlock:
     """The reference over one generation period (the ticks ``ts``), made by
     :meth:`PatternController.block <zmpmpc.control.controller.PatternController.block>` between two cycles
     (neither the pattern nor the plan changes inside it) and read by a plant that advances the block at once.
+    Its attributes are read only.
 
-    Attributes (read only):
+    Attributes:
         ts: (n,) the loop times of the block's ticks [s].
         q: (n_u + 1, 3, 2) the generated pattern's states (x, v, a) per sample; u: (n_u, 2) its jerks.
         designed: (>= n_u + 1, 2) the designed ZMP at the pattern's samples.

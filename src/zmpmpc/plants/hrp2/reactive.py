@@ -130,7 +130,9 @@ class ReactiveLayer:
         sole_corrections: apply the stabiliser's sole corrections (ankle damping, force difference);
             False: the IK gets the reference soles (p_d is still the stabiliser's).
 
-    Attributes (read them; the layer changes them):
+    The attributes below are the layer's to change; others read them.
+
+    Attributes:
         estimate: the last :class:`~zmpmpc.plants.hrp2.estimator.RobotStateEstimate` (None before
             the first :meth:`sense`).
         wrenches: (left, right) wrenches of the last sample as the stabiliser should read them.
