@@ -92,7 +92,9 @@ def test_fig11_at_the_papers_14_mm_all_walks_where_shift_falls():
     r_all = walk(sideways_plan(), make_adjuster("all"), config=cfg, terrain=preset("fig11_14mm"))
     assert r_all.status == "ok", r_all.reason
     assert any(np.any(np.asarray(c.applied_delta) != 0) for c in r_all.cycles)  # it used strategy (b)
-    r_shift = walk(sideways_plan(), make_adjuster("shift"), config=cfg, terrain=preset("fig11_14mm"))
+    # the former loop's `shift` (with the default un-reset CoM reference `shift` walks here: docs/wholebody.md)
+    former = WalkConfig.of(contact_log_every=0, tracking_reference="pattern")
+    r_shift = walk(sideways_plan(), make_adjuster("shift"), config=former, terrain=preset("fig11_14mm"))
     assert r_shift.status == "fallen", r_shift.reason
 
 
@@ -112,7 +114,9 @@ def test_fig15_course_at_the_papers_14_mm_all_walks_where_shift_falls_off_the_fi
 
     cfg = WalkConfig(contact_log_every=0)
     plan = forward_plan()
-    r_shift = walk(plan, make_adjuster("shift"), config=cfg, terrain=preset("fig15"))
+    # the former loop's `shift` (with the default un-reset CoM reference `shift` walks here: docs/wholebody.md)
+    former = WalkConfig.of(contact_log_every=0, tracking_reference="pattern")
+    r_shift = walk(plan, make_adjuster("shift"), config=former, terrain=preset("fig15"))
     assert r_shift.status == "fallen", r_shift.reason
     assert r_shift.t_end < plan.step_start_times()[6]  # before the right landing on the second tile
     r_all = walk(plan, make_adjuster("all"), config=cfg, terrain=preset("fig15"))

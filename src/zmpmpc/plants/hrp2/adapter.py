@@ -189,16 +189,25 @@ class WalkConfig(RunConfig):
             (:meth:`~zmpmpc.control.controller.PatternController.keep_reference`: the preview law run
             every cycle from its own state on the same edited window, the offline pattern when the
             plan is not edited) instead of the pattern regenerated from the estimate (online only).
-            ``'pattern'`` (default): nothing. ``'com'``: the IK's CoM target (the
+            ``'pattern'``: nothing (the loop regenerated every 20 ms is all the 1 ms layer sees).
+            ``'com'`` (default, with the ramped ``reference_deadband``): the IK's CoM target (the
             position-controlled body is pulled towards the unpushed motion, as offline, while the
             stabiliser tracks the regenerated p_gen); ``'dcm'``: the stabiliser's c_ref, v_ref (its
             DCM error); ``'com_dcm'``: both; ``'all'``: c_ref, v_ref, p_ref and the CoM target
-            (the push table's measurements of each: docs/wholebody.md).
+            (the push table's measurements of each: docs/wholebody.md, "Regeneration that adds to
+            the stabiliser").
         reference_rebase: with a ``tracking_reference`` other than ``'pattern'``, the reference
             pattern starts from the estimate in a cycle whose adjuster edited the plan (the strategy
             has put the error into the plan).
         reference_leak: lambda in [0, 1]: every cycle the reference pattern's start state is pulled
             towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
+        reference_deadband: D [m] (default 0.02): the IK's CoM target takes of e = c_ref - c_gen (the
+            un-reset reference's CoM minus the regenerated one, per axis) only what lies beyond D
+            (:func:`reference_com_target`): the position-controlled body lags its pattern by up to
+            ~12 mm unpushed, a lag the regenerated pattern restarts from every cycle and the reference
+            does not; pulling on it overshoots where the support cannot follow (fig13). 0: all of e.
+        reference_ramp: (default True) with D > 0 the target takes e s(|e|), s = clip(|e| / D - 1, 0, 1)
+            (nothing up to D, all of e from 2 D); False: sign(e) max(0, |e| - D).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -223,9 +232,11 @@ class WalkConfig(RunConfig):
     swing_feedback_axes: str = "heading"
     swing_landing_height: str = "liftoff"
     state_blend: float = 1.0
-    tracking_reference: str = "pattern"
+    tracking_reference: str = "com"
     reference_rebase: bool = True
     reference_leak: float = 0.0
+    reference_deadband: float = 0.02
+    reference_ramp: bool = True
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -273,6 +284,7 @@ class WalkConfig(RunConfig):
                              f"got {self.swing_feedback_axes!r}")
         positive("zmp_tau", self.zmp_tau)
         nonnegative("calibration", self.calibration)
+        nonnegative("reference_deadband", self.reference_deadband)
         if self.controller.limits.swing_limits.height > 0.2:
             raise ValueError(f"swing height must be in (0, 0.2] m, got {self.controller.limits.swing_limits.height}")
         nonnegative("settle_time", self.settle_time)
@@ -722,7 +734,7 @@ class Hrp2Adapter:
             if track == "all":
                 p_gen = rp
             if track == "com" or track == "all" or track == "com_dcm":
-                c_tgt = rc
+                c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp)
         t_s = time.perf_counter()
         measured = self._measured  # the same values as floats (c_now, v_now, p_raw)
         bal = self.layer.balance(StabilizerInput(
@@ -839,6 +851,30 @@ class Hrp2Adapter:
         out.update({k: v[sl] for k, v in self.log3.items()})
         out.update({k: v[sl] for k, v in self.log_feet.items()})
         return out
+
+
+def reference_com_target(c_gen: Sequence[float], c_ref: Sequence[float], deadband: float, ramp: bool = True
+                         ) -> tuple[float, float]:
+    """The IK's CoM target from the un-reset reference (``WalkConfig.tracking_reference='com'``): per axis,
+    e = c_ref - c_gen (reference minus regenerated CoM) and the target
+
+        c_gen + e s(|e|),  s = clip(|e| / D - 1, 0, 1)     (ramp; D = ``deadband``)
+        c_gen + sign(e) max(0, |e| - D)                    (no ramp)
+
+    so a deviation below D (the body's lag behind its pattern, unpushed) leaves the regenerated CoM as the
+    target, and a push's deviation beyond 2 D (ramp) pulls the body back to the unpushed motion as the offline
+    pattern would. D = 0: c_ref itself. Continuous in e (both forms); docs/wholebody.md, "Regeneration that adds
+    to the stabiliser", has the measurements that chose D = 20 mm with the ramp."""
+    if deadband <= 0.0:
+        return float(c_ref[0]), float(c_ref[1])
+    out = []
+    for g, r in ((c_gen[0], c_ref[0]), (c_gen[1], c_ref[1])):
+        e = r - g
+        if ramp:
+            out.append(g + e * min(1.0, max(0.0, abs(e) / deadband - 1.0)))
+        else:
+            out.append(g + math.copysign(max(0.0, abs(e) - deadband), e))
+    return out[0], out[1]
 
 
 def stabilizer_config(cfg: WalkConfig) -> Any:
