@@ -106,6 +106,24 @@ def test_bad_experiment_and_configuration_raise():
         run_configuration(sideways_plan(short=True), preset("flat"), "all", walk_config={"regenerate": False})
 
 
+def test_a_start_offset_beyond_5_cm_or_malformed_is_a_clear_error(tmp_path):
+    """``run_experiment(start_offset=...)`` / ``reproduce --perturb``: the perturbed start is checked
+    before any robot is built (|dx|, |dy| <= 0.05 m; DX or DX,DY)."""
+    import argparse
+
+    from zmpmpc.commands.reproduce import _offset
+    from zmpmpc.studies.experiments import run_experiment
+
+    with pytest.raises(ValueError, match=r"start_offset .*within \+-0.05 m, got 0.06"):
+        run_experiment("fig13", tmp_path, start_offset=0.06)
+    with pytest.raises(ValueError, match=r"start_offset .*got \(0.0, 0.0, 0.0\)"):
+        run_experiment("fig13", tmp_path, start_offset=(0.0, 0.0, 0.0))
+    assert _offset("1e-9") == (1e-9, 0.0) and _offset("-0.002,0.001") == (-0.002, 0.001)
+    for bad in ("0.051", "nan", "1,2,3", "x"):
+        with pytest.raises(argparse.ArgumentTypeError, match=f"--perturb .*got {bad!r}"):
+            _offset(bad)
+
+
 def test_reproduce_fig11_short_writes_the_numbers_of_a_real_run(tmp_path):
     """One short robot run (1 sideways cycle over the fig11 tiles, 14 mm, ``all``, no video), through
     the command: it walks, the JSON has the issue's fields, and they agree with the run's own logs."""

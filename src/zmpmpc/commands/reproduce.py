@@ -55,7 +55,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", type=pathlib.Path, default=None, metavar="JSON",
                    help="with --layout-seed: the terrain_table.json to place the outcome in (default: DIR/"
                         "terrain_table.json, else docs/terrain_table/terrain_table.json if found)")
+    p.add_argument("--perturb", type=_offset, default=(0.0, 0.0), metavar="DX[,DY]",
+                   help="robot figures: start every walk at (DX, DY) metres from the plan's origin on the terrain "
+                        "(a perturbed run: 1e-9 changes a walk's last bits, millimetres move the tiles under the "
+                        "soles; each within +-0.05; default 0)")
     p.set_defaults(run=run)
+
+
+def _offset(text: str) -> tuple[float, float]:
+    """``--perturb DX[,DY]``: the start offset [m], each component finite and within +-0.05 m."""
+    try:
+        v = [float(s) for s in text.split(",")]
+    except ValueError:
+        v = []
+    if len(v) not in (1, 2) or not all(abs(x) <= 0.05 for x in v):  # abs(nan) <= 0.05 is False
+        raise argparse.ArgumentTypeError(f"--perturb must be DX or DX,DY in metres, each within +-0.05, got {text!r}")
+    return (v[0], v[1] if len(v) == 2 else 0.0)
 
 
 def _table_json(args: argparse.Namespace) -> pathlib.Path | None:
@@ -130,13 +145,15 @@ def run(args: argparse.Namespace) -> int:
             walk_changes = {**(walk_changes or {}), **foot_flags(args)}
             numbers = importlib.import_module(FIGURES[name]).make(
                 out, video=not args.no_video, short=args.short, configurations=confs, terrain=terrain,
-                walk_config=walk_changes or None)
+                walk_config=walk_changes or None, **({"start_offset": args.perturb} if any(args.perturb) else {}))
             _save_walk_config(out / f"{name}_config.toml", name, walk_changes or {})
             if seeded is not None:
                 numbers["terrain_layout"] = seeded
                 numbers["command"] = (f"zmpmpc reproduce {name} --out DIR --layout-seed {args.layout_seed} "
                                       f"--layout-height {seeded['height_mm']:g}" + (" --short" if args.short else "")
-                                      + ("" if not args.no_video else " --no-video"))
+                                      + ("" if not args.no_video else " --no-video")
+                                      + (f" --perturb={args.perturb[0]!r},{args.perturb[1]!r}"
+                                         if any(args.perturb) else ""))
                 table = _table_json(args)
                 if table is not None:
                     from zmpmpc.studies.terrain_table import find_in_table

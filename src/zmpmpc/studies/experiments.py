@@ -249,7 +249,8 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
 def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
                    video: bool = True, short: bool = False, progress: bool = True,
                    log: Callable[[str], None] = print, terrain: Any = None,
-                   walk_config: dict[str, Any] | None = None) -> dict[str, Any]:
+                   walk_config: dict[str, Any] | None = None,
+                   start_offset: float | Sequence[float] = 0.0) -> dict[str, Any]:
     """Walk experiment ``name`` with each configuration, write ``<name>_hrp2.png``,
     ``<name>_hrp2_top.png`` and (``video``) ``<name>_hrp2.mp4`` of the ``all`` run into ``out_dir``;
     return the numbers (``fell``, ``duration_changes``, ``position_changes`` of the ``all`` run and
@@ -257,8 +258,16 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     :func:`zmpmpc.plants.hrp2.sim.preset` under the experiment's plan (e.g. ``fig11_14mm``, the paper's height),
     or a :class:`~zmpmpc.plants.hrp2.sim.Terrain` (a terrain-table layout, :mod:`zmpmpc.studies.terrain_table`).
     ``walk_config``: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
-    (:func:`run_configuration`; recorded in the JSON as ``walk_config``)."""
+    (:func:`run_configuration`; recorded in the JSON as ``walk_config``). ``start_offset`` [m]: dx or (dx, dy),
+    every walk starts with the soles' midpoint there instead of at the plan's origin on the terrain
+    (``Hrp2Sim.reset(base_xy=(dx, dy))``; the plan is in the support-anchored frame, so the tiles move
+    by (-dx, -dy) under it): a perturbed run (1e-9 m changes a walk's last bits; millimetres move the
+    tiles under the soles); recorded in the JSON as ``start_offset_m`` = [dx, dy], each within +-0.05 m."""
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
+
+    off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
+    if len(off) != 2 or not all(np.isfinite(v) and abs(v) <= 0.05 for v in off):
+        raise ValueError(f"start_offset must be dx or (dx, dy), each finite and within +-0.05 m, got {start_offset!r}")
 
     exp = experiment(name)
     given = None if terrain is None or isinstance(terrain, str) else terrain  # a Terrain object (terrain table)
@@ -279,6 +288,10 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
         terrain_name = given.name
     wc = dict(walk_config or {})
     sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
+    if any(off):  # walk() resets the sim: every configuration starts at the offset
+        import functools
+
+        sim.reset = functools.partial(sim.reset, base_xy=off)  # type: ignore[method-assign]
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
     bar = None
@@ -338,13 +351,15 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
         "configurations": per,
         "files": {k: Path(v).name for k, v in files.items()},
         "walk_config": dict(walk_config or {}),
+        "start_offset_m": list(off),
         "command": (f"zmpmpc reproduce {name} --out DIR" + (" --short" if short else "")
                     + ("" if video else " --no-video")
-                    + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")),
+                    + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")
+                    + (f" --perturb={off[0]!r},{off[1]!r}" if any(off) else "")),
     }
     if walk_config:
         numbers["command"] = (f"zmpmpc.studies.experiments.run_experiment({name!r}, DIR, video={video}, "
-                              f"terrain={terrain_name!r}, walk_config={dict(walk_config)!r})")
+                              f"terrain={terrain_name!r}, walk_config={dict(walk_config)!r}, start_offset={off!r})")
     for k, v in files.items():
         log(f"wrote {k}: {v}")
     return numbers
