@@ -86,7 +86,9 @@ def draws_markdown(s: dict) -> str:
                     continue
                 cells.append(f"{v['walked']}/{v['draws']} ({100 * v['ci_low']:.0f}-{100 * v['ci_high']:.0f} %)")
                 if v["falls_t_s"]:
-                    falls.append(f"{c} " + ", ".join(f"{t:.2f}" for t in v["falls_t_s"]))
+                    ts = [f"{t:.2f}" for t in v["falls_t_s"]]
+                    falls.append(f"{c} " + ", ".join(f"{t}" + (f" x{ts.count(t)}" if ts.count(t) > 1 else "")
+                                                     for t in dict.fromkeys(ts)))
             a = s.get(f"{foot}|{fig}|all")
             ch = "" if a is None or a["median_max_footstep_change_m"] is None else (
                 f"{a['median_max_footstep_change_m']:.3f} ({a['min_max_footstep_change_m']:.3f}-"
