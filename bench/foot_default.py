@@ -73,11 +73,13 @@ def draws(root: pathlib.Path) -> dict:
 
 def draws_markdown(s: dict) -> str:
     lines = ["| figure | foot | " + " | ".join(f"`{c}` walked (95 % CI)" for c in CONFIGS)
-             + " | `all` largest footstep change, median (range) [m] | falls [s] |",
+             + " | `all` largest footstep change, median (range) [m] | falls: time range [s] (count) |",
              "|---|---|" + "---|" * len(CONFIGS) + "---|---|"]
     feet = sorted({v["foot"] for v in s.values()}, key=lambda f: (f != "rigid", f))
     for fig in FIGURES:
         for foot in feet:
+            if not any(f"{foot}|{fig}|{c}" in s for c in CONFIGS):
+                continue
             cells, falls = [], []
             for c in CONFIGS:
                 v = s.get(f"{foot}|{fig}|{c}")
@@ -86,9 +88,9 @@ def draws_markdown(s: dict) -> str:
                     continue
                 cells.append(f"{v['walked']}/{v['draws']} ({100 * v['ci_low']:.0f}-{100 * v['ci_high']:.0f} %)")
                 if v["falls_t_s"]:
-                    ts = [f"{t:.2f}" for t in v["falls_t_s"]]
-                    falls.append(f"{c} " + ", ".join(f"{t}" + (f" x{ts.count(t)}" if ts.count(t) > 1 else "")
-                                                     for t in dict.fromkeys(ts)))
+                    ts = v["falls_t_s"]
+                    falls.append(f"{c} {ts[0]:.2f}" + (f"-{ts[-1]:.2f}" if ts[-1] != ts[0] else "")
+                                 + f" ({len(ts)})")
             a = s.get(f"{foot}|{fig}|all")
             ch = "" if a is None or a["median_max_footstep_change_m"] is None else (
                 f"{a['median_max_footstep_change_m']:.3f} ({a['min_max_footstep_change_m']:.3f}-"
