@@ -11,15 +11,15 @@ from typing import Any, Sequence
 
 def make_robot(name: str, out_dir: pathlib.Path, video: bool = True, short: bool = False,
                configurations: Sequence[str] | None = None, progress: bool = True,
-               terrain: Any = None, walk_config: dict[str, Any] | None = None,
-               start_offset: float | Sequence[float] = 0.0) -> dict[str, Any]:
+               terrain: Any = None, walk_config: dict[str, Any] | None = None, **options: Any) -> dict[str, Any]:
     """Run experiment ``name`` into ``out_dir`` (``<name>_hrp2.png``, ``<name>_hrp2_top.png``,
     ``<name>_hrp2.mp4`` unless ``video=False``); return its numbers (written as ``<name>.json``
     by the caller). ``terrain``: another terrain preset (or a Terrain) under the experiment's plan; ``walk_config``:
     :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration (non-default loops);
-    ``start_offset`` [m]: the perturbed start of :func:`zmpmpc.studies.experiments.run_experiment`."""
+    ``options``: further :func:`zmpmpc.studies.experiments.run_experiment` arguments (``start_offset``: the
+    perturbed start)."""
     from zmpmpc.studies.experiments import CONFIGURATIONS, run_experiment
 
     return run_experiment(name, out_dir, CONFIGURATIONS if configurations is None else configurations,
                           video=video, short=short, progress=progress, terrain=terrain, walk_config=walk_config,
-                          start_offset=start_offset)
+                          **options)

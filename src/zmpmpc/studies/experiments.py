@@ -37,6 +37,7 @@ tiles and the footsteps from above, planned and as walked by each configuration.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -246,6 +247,15 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
     }
 
 
+def start_offset_xy(start_offset: float | Sequence[float]) -> tuple[float, float]:
+    """:func:`run_experiment`'s ``start_offset``, dx or (dx, dy) [m], as (dx, dy); each component finite and
+    within +-0.05 m (ValueError otherwise)."""
+    off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
+    if len(off) != 2 or not all(np.isfinite(v) and abs(v) <= 0.05 for v in off):
+        raise ValueError(f"start_offset must be dx or (dx, dy), each finite and within +-0.05 m, got {start_offset!r}")
+    return off
+
+
 def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str] = CONFIGURATIONS,
                    video: bool = True, short: bool = False, progress: bool = True,
                    log: Callable[[str], None] = print, terrain: Any = None,
@@ -265,10 +275,7 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     tiles under the soles); recorded in the JSON as ``start_offset_m`` = [dx, dy], each within +-0.05 m."""
     from zmpmpc.plants.hrp2.sim import Hrp2Sim, preset
 
-    off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
-    if len(off) != 2 or not all(np.isfinite(v) and abs(v) <= 0.05 for v in off):
-        raise ValueError(f"start_offset must be dx or (dx, dy), each finite and within +-0.05 m, got {start_offset!r}")
-
+    off = start_offset_xy(start_offset)
     exp = experiment(name)
     given = None if terrain is None or isinstance(terrain, str) else terrain  # a Terrain object (terrain table)
     if given is not None:
@@ -289,8 +296,6 @@ def run_experiment(name: str, out_dir: str | Path, configurations: Sequence[str]
     wc = dict(walk_config or {})
     sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
     if any(off):  # walk() resets the sim: every configuration starts at the offset
-        import functools
-
         sim.reset = functools.partial(sim.reset, base_xy=off)  # type: ignore[method-assign]
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
