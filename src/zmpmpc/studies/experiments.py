@@ -37,6 +37,7 @@ tiles and the footsteps from above, planned and as walked by each configuration.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -246,6 +247,15 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
     }
 
 
+def start_offset_xy(start_offset: float | Sequence[float]) -> tuple[float, float]:
+    """:func:`run_experiment`'s ``start_offset``, dx or (dx, dy) [m], as (dx, dy); each component finite and
+    within +-0.05 m (ValueError otherwise)."""
+    off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
+    if len(off) != 2 or not all(np.isfinite(v) and abs(v) <= 0.05 for v in off):
+        raise ValueError(f"start_offset must be dx or (dx, dy), each finite and within +-0.05 m, got {start_offset!r}")
+    return off
+
+
 @dataclass(frozen=True)
 class ExperimentRun:
     """What :func:`run_experiment` walks: an experiment, its configurations, plan, terrain and loop.
@@ -259,6 +269,11 @@ class ExperimentRun:
             terrain-table layout, :mod:`zmpmpc.studies.terrain_table`); None: the experiment's own.
         walk_config: :class:`~zmpmpc.plants.hrp2.adapter.WalkConfig` fields set for every configuration
             (:func:`run_configuration`; recorded in the JSON as ``walk_config``).
+        start_offset: dx or (dx, dy) [m], each within +-0.05 m: every walk starts with the soles' midpoint
+            there instead of at the plan's origin on the terrain (``Hrp2Sim.reset(base_xy=(dx, dy))``; the plan
+            is in the support-anchored frame, so the tiles move by (-dx, -dy) under it): a perturbed run
+            (1e-9 m changes a walk's last bits; millimetres move the tiles under the soles); recorded in the
+            JSON as ``start_offset_m`` (:func:`start_offset_xy`).
 
     Checked when made: a ValueError names the field, its value and what is allowed.
     """
@@ -268,9 +283,11 @@ class ExperimentRun:
     short: bool = False
     terrain: Any = None
     walk_config: dict[str, Any] | None = None
+    start_offset: Any = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         experiment(self.name)
+        object.__setattr__(self, "start_offset", start_offset_xy(self.start_offset))
         if isinstance(self.configurations, str):
             raise ValueError(f"configurations must be a sequence of names, got the string {self.configurations!r}")
         confs = tuple(self.configurations)
@@ -311,12 +328,15 @@ def run_experiment(run: ExperimentRun | str, out_dir: str | Path, *legacy_args: 
 
     run, video, progress, log = _experiment_run(run, legacy_args, legacy, (video, progress, log))
     exp = experiment(run.name)
+    off = run.start_offset
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plan = exp.plan(run.short)
     terrain, terrain_name = run.terrain_walked()
     wc = dict(run.walk_config or {})
     sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
+    if any(off):  # walk() resets the sim: every configuration starts at the offset
+        sim.reset = functools.partial(sim.reset, base_xy=off)  # type: ignore[method-assign]
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
     bar = None
@@ -399,6 +419,7 @@ def experiment_numbers(run: ExperimentRun, plan: FootstepPlan, terrain: Any,
         "configurations": per,
         "files": {},
         "walk_config": dict(run.walk_config or {}),
+        "start_offset_m": list(run.start_offset),
     }
 
 
@@ -406,11 +427,13 @@ def _command(run: ExperimentRun, terrain_name: str, video: bool) -> str:
     """The command that reproduces the record (``zmpmpc reproduce``, or the Python call with a walk_config)."""
     exp = experiment(run.name)
     if run.walk_config:
-        return (f"zmpmpc.studies.experiments.run_experiment({run.name!r}, DIR, video={video}, "
-                f"terrain={terrain_name!r}, walk_config={dict(run.walk_config)!r})")
+        return (f"zmpmpc.studies.experiments.run_experiment(ExperimentRun({run.name!r}, terrain={terrain_name!r}, "
+                f"walk_config={dict(run.walk_config)!r}, start_offset={run.start_offset!r}), DIR, video={video})")
+    off = run.start_offset
     return (f"zmpmpc reproduce {run.name} --out DIR" + (" --short" if run.short else "")
             + ("" if video else " --no-video")
-            + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}"))
+            + ("" if terrain_name == exp.terrain else f" --terrain {terrain_name}")
+            + (f" --perturb={off[0]!r},{off[1]!r}" if any(off) else ""))
 
 
 #: camera azimuth per experiment [deg] (sideways walking is seen from the front)
