@@ -203,9 +203,10 @@ class WalkConfig(RunConfig):
             towards the estimate, q_r <- q_r + lambda (q_est - q_r) (position, velocity; 0 = never).
         reference_deadband: D [m] (default 0.02): the IK's CoM target takes of e = c_ref - c_gen (the
             un-reset reference's CoM minus the regenerated one, per axis) only what lies beyond D
-            (:func:`reference_com_target`): the position-controlled body lags its pattern by up to
-            ~12 mm unpushed, a lag the regenerated pattern restarts from every cycle and the reference
-            does not; pulling on it overshoots where the support cannot follow (fig13). 0: all of e.
+            (:func:`reference_com_target`): the position-controlled body lags its pattern unpushed (up to
+            12.5 mm on the push table's gait, 25 mm on the 8-step gaits), a lag the regenerated pattern
+            restarts from every cycle and the reference does not; pulling on it overshoots where the
+            support cannot follow (fig13). 0: all of e.
         reference_ramp: (default True) with D > 0 the target takes e s(|e|), s = clip(|e| / D - 1, 0, 1)
             (nothing up to D, all of e from 2 D); False: sign(e) max(0, |e| - D).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
