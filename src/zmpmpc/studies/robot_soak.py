@@ -461,14 +461,7 @@ def soak_robot(out_dir: str | pathlib.Path, n: int = 300, seed: int = 0, workers
 def summarize_robot(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The LIPM soak's counts (:func:`zmpmpc.studies.soak.summarize`) over robot rollouts, plus ``errors``
     (runs the loop ended with status 'error', with their reasons) and the counts per injected fault."""
-    def b(v: Any) -> bool:
-        return v is True or str(v) == "True"
-
-    def f(v: Any) -> float:
-        try:
-            return float(v)
-        except (TypeError, ValueError):
-            return math.nan
+    from zmpmpc.studies.soak import csv_bool as b, csv_float as f
 
     crashes = [r for r in rows if r.get("crash")]
     ok = [r for r in rows if not r.get("crash")]

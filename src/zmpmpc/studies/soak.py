@@ -331,17 +331,22 @@ def soak(out_dir: str | pathlib.Path, n: int = 1000, seed: int = 0, fault_rate: 
     return summary
 
 
+def csv_bool(v: Any) -> bool:
+    """A rollout row's boolean, as run_case returns it (True) or as the CSV holds it ('True')."""
+    return v is True or str(v) == "True"
+
+
+def csv_float(v: Any) -> float:
+    """A rollout row's number, from the row or the CSV ('' or None: nan)."""
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
 def summarize(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """Counts and decision-time percentiles over the rollouts (rows from run_case or the CSV)."""
-    def b(v: Any) -> bool:
-        return v is True or str(v) == "True"
-
-    def f(v: Any) -> float:
-        try:
-            return float(v)
-        except (TypeError, ValueError):
-            return math.nan
-
+    b, f = csv_bool, csv_float
     crashes = [r for r in rows if r.get("crash")]
     ok = [r for r in rows if not r.get("crash")]
     times: dict[str, list[float]] = {}
