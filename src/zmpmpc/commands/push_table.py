@@ -62,6 +62,12 @@ def register(subparsers: Subcommands) -> None:
     from zmpmpc.commands import add_foot_arguments
 
     add_foot_arguments(p, note=", --plant mujoco only")
+    from zmpmpc.commands.reproduce import perturb_offset
+
+    p.add_argument("--perturb", type=perturb_offset, default=(0.0, 0.0), metavar="DX[,DY]",
+                   help="--plant mujoco: start every rollout at (DX, DY) metres from the plan's origin (a perturbed "
+                        "copy of the table: 1e-9 changes a walk's last bits; each within +-0.05; default 0; "
+                        "bench/table_draws.py runs several)")
     p.set_defaults(run=run)
 
 
@@ -147,9 +153,13 @@ def table_spec(args: argparse.Namespace) -> "PushTableSpec":
     directions, phases = parse_directions(args.directions), parse_phases(args.phases)
     if args.estimator != "measured" and args.plant != "mujoco":
         raise ValueError(f"--estimator {args.estimator} needs --plant mujoco (the LIPM plant has no estimator)")
+    perturb = getattr(args, "perturb", (0.0, 0.0))
+    if any(perturb) and args.plant != "mujoco":
+        raise ValueError(f"--perturb {perturb[0]!r},{perturb[1]!r} needs --plant mujoco (the LIPM plant starts "
+                         f"from its state, not on a terrain)")
     return PushTableSpec(plant=args.plant, quick=args.quick, adjusters=rows, directions=directions, phases=phases,
                          tol=args.tol, bound=args.bound, config=config, foot=args.foot or "rigid",
-                         contact=args.contact or "rigid", estimator=args.estimator)
+                         contact=args.contact or "rigid", estimator=args.estimator, start_offset=perturb)
 
 
 def config_changes(path: str | None, plant: str) -> dict | None:

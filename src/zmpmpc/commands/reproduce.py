@@ -57,15 +57,17 @@ def register(subparsers: Subcommands) -> None:
     p.add_argument("--table", type=pathlib.Path, default=None, metavar="JSON",
                    help="with --layout-seed: the terrain_table.json to place the outcome in (default: DIR/"
                         "terrain_table.json, else docs/terrain_table/terrain_table.json if found)")
-    p.add_argument("--perturb", type=_offset, default=(0.0, 0.0), metavar="DX[,DY]",
+    p.add_argument("--perturb", type=perturb_offset, default=(0.0, 0.0), metavar="DX[,DY]",
                    help="robot figures: start every walk at (DX, DY) metres from the plan's origin on the terrain "
                         "(a perturbed run: 1e-9 changes a walk's last bits, millimetres move the tiles under the "
                         "soles; each within +-0.05; default 0)")
     p.set_defaults(run=run)
 
 
-def _offset(text: str) -> tuple[float, float]:
-    """``--perturb DX[,DY]``: the start offset [m], each component finite and within +-0.05 m."""
+def perturb_offset(text: str) -> tuple[float, float]:
+    """``--perturb DX[,DY]``: the start offset [m], each component finite and within +-0.05 m (an
+    ``argparse.ArgumentTypeError`` naming the flag, the value and the range otherwise; also the parser of
+    ``zmpmpc terrain-table`` / ``push-table --perturb``)."""
     try:
         v = [float(s) for s in text.split(",")]
     except ValueError:
@@ -73,6 +75,9 @@ def _offset(text: str) -> tuple[float, float]:
     if len(v) not in (1, 2) or not all(abs(x) <= 0.05 for x in v):  # abs(nan) <= 0.05 is False
         raise argparse.ArgumentTypeError(f"--perturb must be DX or DX,DY in metres, each within +-0.05, got {text!r}")
     return (v[0], v[1] if len(v) == 2 else 0.0)
+
+
+_offset = perturb_offset  # the former name (tests/test_robot_experiments.py)
 
 
 def _table_json(args: argparse.Namespace) -> pathlib.Path | None:

@@ -64,6 +64,12 @@ def register(subparsers: Subcommands) -> None:
                    help="sole-ground contact preset (default: %(default)s; docs/model.md)")
     p.add_argument("--seed", type=int, default=0, help="first layout seed; layouts use seed .. seed+N-1 (default 0)")
     p.add_argument("--short", action="store_true", help="the experiments' short plans (smoke tests)")
+    from zmpmpc.commands.reproduce import perturb_offset
+
+    p.add_argument("--perturb", type=perturb_offset, default=(0.0, 0.0), metavar="DX[,DY]",
+                   help="start every walk at (DX, DY) metres from the plan's origin on the terrain (a perturbed "
+                        "copy of the table: 1e-9 changes a walk's last bits; each within +-0.05; default 0; "
+                        "bench/table_draws.py runs several)")
     from zmpmpc.commands._config import add_config_option
 
     add_config_option(p, help="a TOML run configuration for every run: a [walk] table (WalkConfig fields, nested "
@@ -112,4 +118,4 @@ def table_spec(args: argparse.Namespace) -> "TerrainTableSpec":
     changes = config_changes(args.config, "mujoco")  # the [walk] table's changes; a bad file fails here
     return TerrainTableSpec(quick=args.quick, families=families, heights_mm=heights, adjusters=adjusters,
                             layouts=args.layouts, seed=args.seed, short=args.short, foot=args.foot,
-                            contact=args.contact, config=changes)
+                            contact=args.contact, config=changes, start_offset=getattr(args, "perturb", (0.0, 0.0)))

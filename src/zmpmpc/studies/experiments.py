@@ -250,10 +250,28 @@ def configuration_numbers(res: Any) -> dict[str, Any]:
 def start_offset_xy(start_offset: float | Sequence[float]) -> tuple[float, float]:
     """:func:`run_experiment`'s ``start_offset``, dx or (dx, dy) [m], as (dx, dy); each component finite and
     within +-0.05 m (ValueError otherwise)."""
-    off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
+    try:  # a string, a bool or a sequence of anything but two numbers is refused by name below
+        if isinstance(start_offset, (str, bytes, bool, np.bool_)):
+            raise TypeError
+        off = (float(start_offset), 0.0) if isinstance(start_offset, (int, float)) else tuple(map(float, start_offset))
+    except (TypeError, ValueError):
+        off = ()
     if len(off) != 2 or not all(np.isfinite(v) and abs(v) <= 0.05 for v in off):
         raise ValueError(f"start_offset must be dx or (dx, dy), each finite and within +-0.05 m, got {start_offset!r}")
     return off
+
+
+def offset_start(sim: Any, start_offset: float | Sequence[float]) -> Any:
+    """``sim`` (an :class:`~zmpmpc.plants.hrp2.sim.Hrp2Sim`) with every later ``reset()`` starting the soles'
+    midpoint at ``start_offset`` = dx or (dx, dy) [m] (:func:`start_offset_xy`) on the terrain instead of at
+    the plan's origin: ``reset`` bound to ``base_xy=(dx, dy)`` with ``functools.partial``
+    (:func:`~zmpmpc.plants.hrp2.adapter.walk` resets the sim it is given). The plan is in the
+    support-anchored frame, so the tiles move by (-dx, -dy) under it: a perturbed run. (0, 0) leaves
+    ``sim`` untouched. Returns ``sim``."""
+    off = start_offset_xy(start_offset)
+    if any(off):
+        sim.reset = functools.partial(sim.reset, base_xy=off)
+    return sim
 
 
 @dataclass(frozen=True)
@@ -335,8 +353,7 @@ def run_experiment(run: ExperimentRun | str, out_dir: str | Path, *legacy_args: 
     terrain, terrain_name = run.terrain_walked()
     wc = dict(run.walk_config or {})
     sim = Hrp2Sim(terrain=terrain, foot=wc.get("foot", "rigid"), contact=wc.get("contact", "rigid"))
-    if any(off):  # walk() resets the sim: every configuration starts at the offset
-        sim.reset = functools.partial(sim.reset, base_xy=off)  # type: ignore[method-assign]
+    offset_start(sim, off)  # walk() resets the sim: every configuration starts at the offset
     results: dict[str, Any] = {}
     extra: dict[str, dict[str, Any]] = {}
     bar = None

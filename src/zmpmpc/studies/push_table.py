@@ -118,6 +118,15 @@ class Cell:
     contact: str = "rigid"
     #: the robot's estimator (``WalkConfig.estimator``: 'measured' or 'truth'; mujoco only)
     estimator: str = "measured"
+    #: (dx, dy) [m]: every rollout of the cell starts with the soles' midpoint there instead of at the plan's
+    #: origin (a perturbed run, :func:`~zmpmpc.studies.experiments.offset_start`; mujoco only); dx or
+    #: (dx, dy) given, each within +-0.05 m (:func:`~zmpmpc.studies.experiments.start_offset_xy`)
+    start_offset: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        from zmpmpc.studies.experiments import start_offset_xy
+
+        object.__setattr__(self, "start_offset", start_offset_xy(self.start_offset))
 
 
 #: the estimators a robot push table can run with (``WalkConfig.estimator``)
@@ -238,7 +247,7 @@ _UNPUSHED: dict[tuple, tuple[bool, dict[str, int]]] = {}
 
 def _survives_unpushed(cell: Cell) -> tuple[bool, dict[str, int]]:
     key = (cell.plant, cell.adjuster, cell.step, cell.duration_fraction, cell.foot, cell.contact,
-           cell.estimator) + ((cell.config,) if cell.config else ())
+           cell.estimator, cell.start_offset) + ((cell.config,) if cell.config else ())
     if key not in _UNPUSHED:
         _UNPUSHED[key] = survives(cell, 0.0)
     ok, strat = _UNPUSHED[key]
@@ -332,6 +341,12 @@ class PushTableSpec:
             :func:`zmpmpc.control.config_file.changes` (not ``regenerate``: each row sets it).
         foot, contact: the MuJoCo robot's presets (``WalkConfig.foot``, ``.contact``; rigid on the LIPM).
         estimator: the robot's (:data:`TABLE_ESTIMATORS`; 'measured' on the LIPM, which has none).
+        start_offset: dx or (dx, dy) [m], each finite and within +-0.05 m (default (0, 0); mujoco only):
+            every rollout starts with the soles' midpoint there (:attr:`Cell.start_offset`; a perturbed
+            copy of the table, ``--perturb``, bench/table_draws.py). When not (0, 0) it is recorded in
+            every cell of cells.jsonl, the JSON's ``meta.start_offset_m``, config.toml's header and the
+            Markdown's caption (an unperturbed table's files are the ones it wrote before). Part of a
+            cell's checkpoint key: a folder's lines of another offset are not resumed (they run again).
 
     Every value is checked when the spec is made: a ValueError names the field, its value and what
     is allowed.
@@ -349,8 +364,12 @@ class PushTableSpec:
     foot: str = "rigid"
     contact: str = "rigid"
     estimator: str = "measured"
+    start_offset: Any = (0.0, 0.0)
 
     def __post_init__(self) -> None:
+        from zmpmpc.studies.experiments import start_offset_xy
+
+        object.__setattr__(self, "start_offset", start_offset_xy(self.start_offset))
         for name in ("adjusters", "directions", "phases"):
             v = getattr(self, name)
             if isinstance(v, str):
@@ -390,7 +409,7 @@ class PushTableSpec:
         tol, upper = self.bisection()
         template = Cell("", 0.0, "", tol=tol, upper=upper, plant=self.plant,
                         config=run_config_text(self.plant, self.config), foot=self.foot, contact=self.contact,
-                        estimator=self.estimator)
+                        estimator=self.estimator, start_offset=self.start_offset)
         dirs, phs = self.columns()
         return check_cells(dirs, phs, self.rows(), template)
 
@@ -408,6 +427,8 @@ class PushTableSpec:
             meta.update(foot=self.foot, contact=self.contact)
         if self.robot:
             meta["estimator"] = self.estimator
+        if any(self.start_offset):  # absent: (0, 0), the JSON of an unperturbed table as before
+            meta["start_offset_m"] = list(self.start_offset)
         if self.config:
             meta["config"] = self.config
         return meta
@@ -436,6 +457,9 @@ def check_cells(directions: Sequence[str], phases: Sequence[float], adjusters: S
     if estimator != "measured" and plant != "mujoco":
         raise ValueError(f"estimator {estimator!r} needs plant 'mujoco' (the LIPM plant has no estimator), "
                          f"got plant {plant!r}")
+    if any(template.start_offset) and plant != "mujoco":
+        raise ValueError(f"start_offset {template.start_offset!r} needs plant 'mujoco' (the LIPM plant starts "
+                         f"from its state, not on a terrain), got plant {plant!r}")
     positive("tol", template.tol)
     positive("upper", template.upper)
     for d in directions:
@@ -486,12 +510,26 @@ def _cell_key(c: Cell | dict) -> str:
     """One cell's identity in a checkpoint (every field of :class:`Cell`; a field missing from an older
     checkpoint's record takes its default, so those records still resume)."""
     d = asdict(c) if isinstance(c, Cell) else {**_CELL_DEFAULTS, **c}
-    # the fields added since 0.1 leave the key at their defaults: a default cell keeps the key it had
+    d["start_offset"] = tuple(float(v) for v in d["start_offset"])  # a Cell's tuple, a record's list
+    # the fields added since 0.1 leave the key at their defaults: a default cell keeps the key it had;
+    # the start offset is in the key otherwise, so a line of another offset is not this run's (it runs again)
     d = {k: v for k, v in d.items() if not (k in _CELL_DEFAULTS and v == _CELL_DEFAULTS[k])}
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d))
 
 
-_CELL_DEFAULTS = {"estimator": "measured", "config": "", "foot": "rigid", "contact": "rigid"}
+_CELL_DEFAULTS = {"estimator": "measured", "config": "", "foot": "rigid", "contact": "rigid",
+                  "start_offset": (0.0, 0.0)}
+
+
+def cell_record(cell: Cell) -> dict[str, Any]:
+    """``cell`` as its record in :data:`CHECKPOINT`: every field, the start offset as [dx, dy] and only
+    when it is not (0, 0) (an unperturbed cell's record is the one it had before cells carried an offset)."""
+    d = asdict(cell)
+    if any(cell.start_offset):
+        d["start_offset"] = list(cell.start_offset)
+    else:
+        del d["start_offset"]
+    return d
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
@@ -511,7 +549,7 @@ def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:
 def _append_checkpoint(path: pathlib.Path, cell: Cell, r: CellResult) -> None:
     from zmpmpc._checkpoint import append_jsonl
 
-    append_jsonl(path, {"cell": asdict(cell), "result": asdict(r)})
+    append_jsonl(path, {"cell": cell_record(cell), "result": asdict(r)})
 
 
 def run_cells(
@@ -646,6 +684,10 @@ def markdown_table(results: Sequence[CellResult], meta: dict[str, Any] | None = 
             f"on [0, {meta.get('upper')}]; push at the given phase of the single support of step "
             f"{meta.get('step')}, lasting {meta.get('duration_fraction')} of it. Plant: {meta.get('plant')}.\n"
         )
+        off = meta.get("start_offset_m") or (0.0, 0.0)
+        if any(off):
+            text += (f"\nA perturbed copy of the table: every rollout started with the soles' midpoint at "
+                     f"(dx, dy) = ({off[0]!r}, {off[1]!r}) m from the plan's origin (--perturb).\n")
     return text
 
 
@@ -719,9 +761,12 @@ def save_cell_config(path: pathlib.Path, spec: PushTableSpec) -> None:
     from zmpmpc.control.config_file import save
 
     name = "walk" if spec.robot else "loop"
+    off = spec.start_offset
     save(path, {name: plant_default(spec.plant, run_config_text(spec.plant, spec.config))},
          header=f"zmpmpc push-table --plant {spec.plant}: the run configuration of every cell (regenerate: "
-                f"false on the offline row); zmpmpc push-table --config config.toml uses it again")
+                f"false on the offline row); zmpmpc push-table --config config.toml uses it again"
+                + (f"; every rollout started at (dx, dy) = ({off[0]!r}, {off[1]!r}) m (--perturb={off[0]!r},"
+                   f"{off[1]!r}, not a configuration field)" if any(off) else ""))
 
 
 def iter_names(results: Iterable[CellResult]) -> list[str]:

@@ -8,7 +8,8 @@ applied horizontally on the chest (``CHEST_LINK1``). Survival = the walk ends wi
 (no fall criterion fired, the capture point inside the final support polygon after settling).
 
 Each worker process keeps one ``Hrp2Sim`` and one ``WholeBodyIK`` and resets them per rollout
-(building them costs more than a rollout's first second).
+(building them costs more than a rollout's first second). A cell's ``start_offset`` (dx, dy) [m] (a
+perturbed table, ``zmpmpc push-table --plant mujoco --perturb``) gets its own sim whose resets start there.
 
 **Shared prefixes** (:data:`SHARE_PREFIX`). Up to the push every rollout of a bisection, and of every
 direction of the same (configuration, phase), is the same walk: the reset, the calibration and the
@@ -57,21 +58,28 @@ def robot_push(spec: Any, plan: Any) -> Any:
     return Push(magnitude=mag, direction=d, duration=float(f.duration), start=float(f.t))
 
 
-def _sim_and_ik(foot: str = "rigid", contact: str = "rigid") -> tuple[Any, Any]:
+def _sim_and_ik(foot: str = "rigid", contact: str = "rigid",
+                start_offset: tuple[float, ...] = (0.0, 0.0)) -> tuple[Any, Any]:
+    """This process's sim of (foot, contact, start offset) and its IK; a sim with an offset starts every
+    reset there (:func:`~zmpmpc.studies.experiments.offset_start`)."""
     key = "sim" if (foot, contact) == ("rigid", "rigid") else f"sim_{foot}_{contact}"
+    if any(start_offset):
+        key += f"_at_{start_offset[0]!r}_{start_offset[1]!r}"
     if "ik" not in _CACHE:
         from zmpmpc.plants.hrp2.ik import WholeBodyIK
 
         _CACHE["ik"] = WholeBodyIK()
     if key not in _CACHE:
         from zmpmpc.plants.hrp2.sim import Hrp2Sim
+        from zmpmpc.studies.experiments import offset_start
 
-        _CACHE[key] = Hrp2Sim(foot=foot, contact=contact)
+        _CACHE[key] = offset_start(Hrp2Sim(foot=foot, contact=contact), start_offset)
     return _CACHE[key], _CACHE["ik"]
 
 
 def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any = None) -> Any:
-    """One push of ``fraction_bw`` on the robot for a push-table ``cell``; the :class:`RunResult`."""
+    """One push of ``fraction_bw`` on the robot for a push-table ``cell``; the :class:`RunResult`. The walk
+    starts at the cell's ``start_offset`` (dx, dy) [m] (a perturbed run; (0, 0) for a cell without one)."""
     from zmpmpc.studies.scenarios import PushSpec
     from zmpmpc.plants.hrp2.adapter import WalkConfig, walk
 
@@ -84,7 +92,7 @@ def survives_on_robot(cell: Any, fraction_bw: float, adjuster: Any, config: Any 
         from zmpmpc.control.config import route_settings
 
         cfg = route_settings(cfg, {"regenerate": False})
-    sim, ik = _sim_and_ik(cfg.foot, cfg.contact)
+    sim, ik = _sim_and_ik(cfg.foot, cfg.contact, tuple(getattr(cell, "start_offset", (0.0, 0.0))))
     pushes = [robot_push(spec, plan)] if fraction_bw > 0 else []
     if SHARE_PREFIX and config is None and pushes:
         return _from_prefix(cell, plan, cfg, "none" if offline else adjuster, pushes[0], sim, ik)
@@ -99,7 +107,8 @@ def _from_prefix(cell: Any, plan: Any, cfg: Any, adjuster: Any, push: Any, sim: 
     from zmpmpc.control.controller import PatternController
     from zmpmpc.plants.hrp2.adapter import Hrp2Adapter
 
-    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction)
+    key = (cell.adjuster, cell.step, cell.phase, cell.duration_fraction,
+           tuple(getattr(cell, "start_offset", (0.0, 0.0))))
     got = _PREFIXES.get(key)
     if got is None:
         import copy

@@ -291,6 +291,15 @@ class Task:
     #: the run configuration's changes from ``WalkConfig()`` as TOML text
     #: (:func:`zmpmpc.studies.push_table.run_config_text`; ``zmpmpc terrain-table --config``), "" = none
     config: str = ""
+    #: (dx, dy) [m]: the walk starts with the soles' midpoint there instead of at the plan's origin on the
+    #: terrain (a perturbed run, :func:`~zmpmpc.studies.experiments.offset_start`; ``--perturb``); dx or
+    #: (dx, dy) given, each within +-0.05 m (:func:`~zmpmpc.studies.experiments.start_offset_xy`)
+    start_offset: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        from zmpmpc.studies.experiments import start_offset_xy
+
+        object.__setattr__(self, "start_offset", start_offset_xy(self.start_offset))
 
 
 @dataclass
@@ -314,9 +323,26 @@ class Outcome:
     layout: dict[str, Any] = field(default_factory=dict)
 
 
+def task_record(task: Task) -> dict[str, Any]:
+    """``task`` as its JSON record (``Outcome.task``, a line of :data:`CHECKPOINT`): every field, the start
+    offset as [dx, dy] and only when it is not (0, 0) (an unperturbed task's record is the one it had
+    before tasks carried an offset); ``Task(**record)`` gives ``task`` back."""
+    d = asdict(task)
+    if any(task.start_offset):
+        d["start_offset"] = list(task.start_offset)
+    else:
+        del d["start_offset"]
+    return d
+
+
 def _key(task: Task | dict[str, Any]) -> str:
-    d = asdict(task) if isinstance(task, Task) else task
-    # a task without configuration changes keeps the key it had before tasks carried them
+    d = task_record(task) if isinstance(task, Task) else dict(task)
+    if "start_offset" in d:  # the same key from a Task and from its JSON record (a list)
+        d["start_offset"] = tuple(float(v) for v in d["start_offset"])
+        if not any(d["start_offset"]):
+            del d["start_offset"]
+    # a task without configuration changes or start offset keeps the key it had before tasks carried them;
+    # the offset is part of the key: a checkpoint line of another offset is not this run's (it runs again)
     return "|".join(f"{k}={d[k]!r}" for k in sorted(d) if not (k == "config" and not d[k]))
 
 
@@ -374,9 +400,9 @@ def run_task(task: Task) -> Outcome:
     wall0 = time.perf_counter()
     try:
         adjuster = "none" if task.adjuster == "offline" else make_adjuster(task.adjuster)
-        res = walk(plan, adjuster, config=cfg, terrain=terrain)
+        res = walk(plan, adjuster, config=cfg, terrain=terrain, sim=_perturbed_sim(task, terrain, cfg))
     except Exception as exc:  # noqa: BLE001 - a failing run never stops the table
-        return Outcome(asdict(task), False, "error", math.nan, math.nan, math.nan, False, False, 0, 0,
+        return Outcome(task_record(task), False, "error", math.nan, math.nan, math.nan, False, False, 0, 0,
                        wall_time_s=round(time.perf_counter() - wall0, 2),
                        error=f"{type(exc).__name__}: {exc}"[:300], layout=rec)
     s = res.summary()
@@ -387,11 +413,24 @@ def run_task(task: Task) -> Outcome:
     pos = bool(np.any(np.abs(b.footsteps[:m, :2] - a.footsteps[:m, :2]) > 1e-9))
     n_win, n_out = window_outside(res)
     return Outcome(
-        asdict(task), bool(res.survived), str(res.status), round(float(res.t_end), 3),
+        task_record(task), bool(res.survived), str(res.status), round(float(res.t_end), 3),
         float(s["max_footstep_change_m"]), float(s["total_extension_s"]), dur, pos, n_win, n_out,
         cycles_duration=sum(1 for c in res.cycles if c.extension_samples > 0),
         cycles_position=sum(1 for c in res.cycles if np.any(np.asarray(c.applied_delta) != 0)),
         wall_time_s=round(float(res.wall_time), 2), layout=rec)
+
+
+def _perturbed_sim(task: Task, terrain: Any, cfg: Any) -> Any:
+    """The sim of a perturbed task (:attr:`Task.start_offset` not (0, 0)): an ``Hrp2Sim`` of ``terrain`` and
+    the config's foot and contact whose resets start at the offset
+    (:func:`~zmpmpc.studies.experiments.offset_start`); None for an unperturbed task (``walk`` builds its
+    own sim, as before tasks carried an offset)."""
+    if not any(task.start_offset):
+        return None
+    from zmpmpc.plants.hrp2.sim import Hrp2Sim
+    from zmpmpc.studies.experiments import offset_start
+
+    return offset_start(Hrp2Sim(terrain=terrain, foot=cfg.foot, contact=cfg.contact), task.start_offset)
 
 
 @dataclass(frozen=True)
@@ -413,6 +452,12 @@ class TerrainTableSpec:
         foot, contact: the model's presets (:func:`model_overrides`).
         config: changes of every run's ``WalkConfig`` (nested form, ``zmpmpc.control.config_file.changes``;
             not ``regenerate``: the offline row sets it).
+        start_offset: dx or (dx, dy) [m], each finite and within +-0.05 m (default (0, 0)): every walk of the
+            table starts with the soles' midpoint there on the terrain (:attr:`Task.start_offset`; a
+            perturbed copy of the table, ``--perturb``, bench/table_draws.py). When not (0, 0) it is recorded
+            in every run's task, the JSON's ``meta.start_offset_m``, config.toml's header and the
+            Markdown's caption (an unperturbed table's files are the ones it wrote before). Part of a
+            run's checkpoint key: a folder's lines of another offset are not resumed (they run again).
 
     Every value is checked when the spec is made: a ValueError names the field, its value and what
     is allowed.
@@ -428,8 +473,12 @@ class TerrainTableSpec:
     foot: str = "rigid"
     contact: str = "rigid"
     config: dict[str, Any] | None = None
+    start_offset: Any = (0.0, 0.0)
 
     def __post_init__(self) -> None:
+        from zmpmpc.studies.experiments import start_offset_xy
+
+        object.__setattr__(self, "start_offset", start_offset_xy(self.start_offset))
         for name in ("families", "heights_mm", "adjusters"):
             v = getattr(self, name)
             if isinstance(v, str):
@@ -456,7 +505,8 @@ class TerrainTableSpec:
         """Every run of the table (families x heights x seeds x rows), validated (:func:`check_tasks`)."""
         return check_tasks(self.families or FAMILIES, self.heights(), self.adjusters or ADJUSTERS,
                            layout_seeds(self.n_layouts(), self.seed),
-                           Task("", 0.0, 0, "", self.short, self.foot, self.contact, self.config_text()))
+                           Task("", 0.0, 0, "", self.short, self.foot, self.contact, self.config_text(),
+                                self.start_offset))
 
 
 def check_tasks(families: Sequence[str], heights_mm: Sequence[float], adjusters: Sequence[str],
@@ -640,12 +690,17 @@ def markdown_table(rows: Sequence[dict[str, Any]], meta: dict[str, Any] | None =
             f"{_share(r['zmp_outside_share'])} |")
     text = "\n".join(lines) + "\n"
     if meta:
+        off = meta.get("start_offset_m") or (0.0, 0.0)
         text += (f"\nLayouts drawn from the seeded distributions of zmpmpc.studies.terrain_table (seeds "
                  f"{meta['seeds'][0]}-{meta['seeds'][-1]}, never searched), the experiments' flat plans"
                  f"{' (short)' if meta.get('short') else ''}; foot {meta.get('foot')}, contact "
                  f"{meta.get('contact')}. Rate: share of layouts walked (ended standing), Wilson 95 % interval. "
                  "The change and ZMP columns are over the walked layouts; ZMP outside: share of the 20-80 % "
                  "single-support samples with the generated ZMP > 1 mm outside the permissible region.\n")
+        if any(off):
+            text += (f"\nA perturbed copy of the table: every walk started with the soles' midpoint at "
+                     f"(dx, dy) = ({off[0]!r}, {off[1]!r}) m from the plan's origin on the terrain "
+                     f"(--perturb).\n")
     return text
 
 
@@ -720,9 +775,12 @@ def terrain_table(out_dir: pathlib.Path, spec: TerrainTableSpec | None = None, *
     out_dir.mkdir(parents=True, exist_ok=True)
     from zmpmpc.control.config_file import save
 
+    off = spec.start_offset
     save(out_dir / "config.toml", {"walk": walk_config(Task("forward", 14.0, 0, "all", config=spec.config_text()))},
          header="zmpmpc terrain-table: the run configuration of every run (regenerate: false on the offline row; "
-                "--foot/--contact set on it); zmpmpc terrain-table --config config.toml uses it again")
+                "--foot/--contact set on it); zmpmpc terrain-table --config config.toml uses it again"
+                + (f"; every walk started at (dx, dy) = ({off[0]!r}, {off[1]!r}) m (--perturb={off[0]!r},"
+                   f"{off[1]!r}, not a configuration field)" if any(off) else ""))
     wall0 = time.perf_counter()
     outcomes = run_tasks(todo, workers=workers, scheduler=scheduler, progress=progress,
                          checkpoint=out_dir / CHECKPOINT)
@@ -731,6 +789,7 @@ def terrain_table(out_dir: pathlib.Path, spec: TerrainTableSpec | None = None, *
         "families": list(dict.fromkeys(t.family for t in todo)), "heights_mm": list(spec.heights()),
         "adjusters": list(dict.fromkeys(t.adjuster for t in todo)), "seeds": layout_seeds(spec.n_layouts(), spec.seed),
         "foot": spec.foot, "contact": spec.contact, **({"config": spec.config} if spec.config else {}),
+        **({"start_offset_m": list(spec.start_offset)} if any(spec.start_offset) else {}),
         "runs": len(outcomes), "errors": sum(o.status == "error" for o in outcomes),
         "wall_time_this_invocation_s": round(time.perf_counter() - wall0, 1),
         "run_wall_time_sum_s": round(sum(o.wall_time_s for o in outcomes), 1),
