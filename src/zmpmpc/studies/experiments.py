@@ -274,6 +274,20 @@ def offset_start(sim: Any, start_offset: float | Sequence[float]) -> Any:
     return sim
 
 
+def offset_record(obj: Any) -> dict[str, Any]:
+    """``obj`` (a dataclass with a ``start_offset`` (dx, dy) field: a terrain-table task, a push-table cell)
+    as its JSON record: every field, the start offset as [dx, dy] and only when it is not (0, 0), so that an
+    unperturbed run's record is the one it had before runs carried an offset."""
+    from dataclasses import asdict
+
+    d = asdict(obj)
+    if any(obj.start_offset):
+        d["start_offset"] = list(obj.start_offset)
+    else:
+        del d["start_offset"]
+    return d
+
+
 @dataclass(frozen=True)
 class ExperimentRun:
     """What :func:`run_experiment` walks: an experiment, its configurations, plan, terrain and loop.

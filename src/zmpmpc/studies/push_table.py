@@ -524,12 +524,9 @@ _CELL_DEFAULTS = {"estimator": "measured", "config": "", "foot": "rigid", "conta
 def cell_record(cell: Cell) -> dict[str, Any]:
     """``cell`` as its record in :data:`CHECKPOINT`: every field, the start offset as [dx, dy] and only
     when it is not (0, 0) (an unperturbed cell's record is the one it had before cells carried an offset)."""
-    d = asdict(cell)
-    if any(cell.start_offset):
-        d["start_offset"] = list(cell.start_offset)
-    else:
-        del d["start_offset"]
-    return d
+    from zmpmpc.studies.experiments import offset_record
+
+    return offset_record(cell)
 
 
 def load_checkpoint(path: pathlib.Path) -> dict[str, CellResult]:

@@ -327,12 +327,9 @@ def task_record(task: Task) -> dict[str, Any]:
     """``task`` as its JSON record (``Outcome.task``, a line of :data:`CHECKPOINT`): every field, the start
     offset as [dx, dy] and only when it is not (0, 0) (an unperturbed task's record is the one it had
     before tasks carried an offset); ``Task(**record)`` gives ``task`` back."""
-    d = asdict(task)
-    if any(task.start_offset):
-        d["start_offset"] = list(task.start_offset)
-    else:
-        del d["start_offset"]
-    return d
+    from zmpmpc.studies.experiments import offset_record
+
+    return offset_record(task)
 
 
 def _key(task: Task | dict[str, Any]) -> str:
