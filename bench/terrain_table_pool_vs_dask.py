@@ -4,6 +4,8 @@ and a Dask LocalCluster (2 worker processes, 1 thread each), fresh folders, one 
 the wall times and whether the outcomes are the same run for run.
 
     PYTHONPATH=src MUJOCO_GL=egl python bench/terrain_table_pool_vs_dask.py   # TERRAIN_BENCH_DIR: scratch
+
+TERRAIN_BENCH_LAYOUTS (default 3) sets the layouts per row, so the table has 4 x that many runs.
 """
 
 import json
@@ -16,7 +18,7 @@ from zmpmpc.studies import terrain_table as tt
 
 OUT = os.environ.get("TERRAIN_BENCH_DIR", os.path.join(tempfile.gettempdir(), "terrain_bench"))
 SPEC = tt.TerrainTableSpec(families=["sideways"], heights_mm=[14], adjusters=["offline", "shift", "all", "qp"],
-                           layouts=3)
+                           layouts=int(os.environ.get("TERRAIN_BENCH_LAYOUTS", "3")))
 
 
 def key(outcomes):
