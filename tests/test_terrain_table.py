@@ -32,6 +32,17 @@ def test_wilson_interval_matches_the_hand_computation():
             tt.wilson(*bad)
 
 
+def test_wilson_interval_contains_the_rate_to_the_last_bit():
+    """The Wilson interval always contains p = k/n; at k = 0 and k = n its rounded ends missed it by 1e-16
+    (10 of 10 gave 0.9999999999999999), which made the table's plot (error bars p - lo, hi - p) refuse
+    negative lengths and lose the outputs of a finished table."""
+    for n in range(1, 201):
+        for k in range(n + 1):
+            lo, hi = tt.wilson(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0, (k, n, lo, hi)
+    assert tt.wilson(10, 10)[1] == 1.0 and tt.wilson(0, 7)[0] == 0.0
+
+
 @pytest.mark.parametrize("family", tt.FAMILIES)
 def test_layouts_are_reproducible_and_differ_across_seeds(family):
     a = [tt.draw_layout(family, s) for s in range(12)]

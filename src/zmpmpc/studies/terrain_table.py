@@ -113,7 +113,9 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
         centre = (p + z^2/(2n)) / (1 + z^2/n),  half = z/(1 + z^2/n) sqrt(p(1-p)/n + z^2/(4n^2)),
 
     (centre - half, centre + half); z = 1.96 for 95 %. Unlike p +- z sqrt(p(1-p)/n) it stays in [0, 1]
-    and is not empty at k = 0 or k = n (4 of 5: 0.376-0.964). n = 0 gives (0, 1)."""
+    and is not empty at k = 0 or k = n (4 of 5: 0.376-0.964). n = 0 gives (0, 1). The interval contains p
+    (exactly: at k = 0 and k = n the rounded centre -+ half would miss it by 1e-16, e.g. 10 of 10 gave an upper
+    end of 0.9999999999999999, so the ends are taken at p there)."""
     if not (isinstance(n, (int, np.integer)) and isinstance(k, (int, np.integer))) or n < 0 or not 0 <= k <= n:
         raise ValueError(f"wilson: need integers 0 <= k <= n, got k={k!r}, n={n!r}")
     if n == 0:
@@ -123,7 +125,7 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     den = 1.0 + z2 / n
     centre = (p + z2 / (2 * n)) / den
     half = z / den * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    return min(p, max(0.0, centre - half)), max(p, min(1.0, centre + half))
 
 
 # ---------------------------------------------------------------------------------------- layouts
