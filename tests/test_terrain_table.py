@@ -34,8 +34,8 @@ def test_wilson_interval_matches_the_hand_computation():
 
 def test_wilson_interval_contains_the_rate_to_the_last_bit():
     """The Wilson interval always contains p = k/n; at k = 0 and k = n its rounded ends missed it by 1e-16
-    (10 of 10 gave 0.9999999999999999), which made the table's plot (error bars p - lo, hi - p) refuse
-    negative lengths and lose the outputs of a finished table."""
+    (10 of 10 gave 0.9999999999999999), which made the table's plot (error bars p - lo, hi - p) refuse a
+    negative length: a finished table ended with a traceback and no plot (its CSV, Markdown and JSON written)."""
     for n in range(1, 201):
         for k in range(n + 1):
             lo, hi = tt.wilson(k, n)
