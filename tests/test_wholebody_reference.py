@@ -98,3 +98,30 @@ def test_the_reference_com_target_is_continuous_and_takes_the_push_beyond_two_de
         out = np.array([reference_com_target((0.0, 0.0), (e, 0.0), D, ramp)[0] for e in es])
         assert np.max(np.abs(np.diff(out))) <= 2.0 * (es[1] - es[0]) * (1.0 + 1e-9) * (3.0 if ramp else 1.0)
     assert reference_com_target(g, (0.5, 0.5), 0.0) == (0.5, 0.5)
+
+
+def test_the_velocity_gate_takes_a_fast_deviation_whole_and_leaves_a_slow_one_to_the_deadband():
+    """reference_com_target with velocity = (v_gen, v_ref, V0): weight max(s(|e|), clip(|e_v|/V0 - 1, 0, 1)).
+    A 5 mm deviation (inside D = 20 mm: weight 0 by position) growing at 0.3 m/s (>= 2 V0 = 0.16) is taken
+    whole; the same 5 mm at 0.05 m/s (below V0 = 0.08, the unpushed lag's rate) is not; at 0.12 m/s the
+    weight is 0.12 / 0.08 - 1 = 0.5; beyond 2 D the position alone takes it whole (the gate never lowers it)."""
+    from zmpmpc.plants.hrp2.adapter import reference_com_target
+
+    D, V0, g = 0.02, 0.08, (0.3, -0.1)
+    ref = (g[0] + 0.005, g[1] - 0.005)
+    fast = reference_com_target(g, ref, D, True, velocity=((0.0, 0.0), (0.3, -0.3), V0))
+    assert fast == pytest.approx(ref, abs=1e-15)
+    slow = reference_com_target(g, ref, D, True, velocity=((0.0, 0.0), (0.05, -0.05), V0))
+    assert slow == pytest.approx(g, abs=1e-15)
+    half = reference_com_target(g, ref, D, True, velocity=((0.0, 0.0), (0.12, 0.0), V0))
+    assert half[0] - g[0] == pytest.approx(0.0025, abs=1e-12) and half[1] == pytest.approx(g[1], abs=1e-15)
+    far = (g[0] + 0.05, g[1])
+    assert reference_com_target(g, far, D, True, velocity=((0.0, 0.0), (0.0, 0.0), V0)) == pytest.approx(far)
+
+
+@pytest.mark.parametrize("over", [{"reference_velocity_gate": -0.1}, {"reference_velocity_gate": float("nan")},
+                                  {"reference_velocity_gate": 0.08, "reference_ramp": False},
+                                  {"reference_velocity_gate": 0.08, "reference_deadband": 0.0}])
+def test_bad_velocity_gates_name_the_field(over):
+    with pytest.raises(ValueError, match="reference_velocity_gate"):
+        WalkConfig.of(**over)

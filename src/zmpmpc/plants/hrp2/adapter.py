@@ -209,6 +209,11 @@ class WalkConfig(RunConfig):
             support cannot follow (fig13). 0: all of e.
         reference_ramp: (default True) with D > 0 the target takes e s(|e|), s = clip(|e| / D - 1, 0, 1)
             (nothing up to D, all of e from 2 D); False: sign(e) max(0, |e| - D).
+        reference_velocity_gate: V0 [m/s] (default 0 = off; needs the ramp): the ramp's weight becomes
+            max(s(|e|), clip(|e_v| / V0 - 1, 0, 1)) with e_v = v_ref - v_gen, so that a fast deviation (a
+            push: |e_v| 0.25-0.29 m/s within 0.1-0.3 s) is pulled back from its first millimetres while the
+            unpushed lag (|e_v| <= 0.06-0.07 m/s) stays below the gate (:func:`reference_com_target`; an
+            option measured in docs/wholebody.md, not the default).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -238,6 +243,7 @@ class WalkConfig(RunConfig):
     reference_leak: float = 0.0
     reference_deadband: float = 0.02
     reference_ramp: bool = True
+    reference_velocity_gate: float = 0.0
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -286,6 +292,11 @@ class WalkConfig(RunConfig):
         positive("zmp_tau", self.zmp_tau)
         nonnegative("calibration", self.calibration)
         nonnegative("reference_deadband", self.reference_deadband)
+        nonnegative("reference_velocity_gate", self.reference_velocity_gate)
+        if self.reference_velocity_gate > 0.0 and not (self.reference_ramp and self.reference_deadband > 0.0):
+            raise ValueError(f"reference_velocity_gate {self.reference_velocity_gate!r} needs reference_ramp = True "
+                             f"and reference_deadband > 0, got reference_ramp={self.reference_ramp!r}, "
+                             f"reference_deadband={self.reference_deadband!r}")
         if self.controller.limits.swing_limits.height > 0.2:
             raise ValueError(f"swing height must be in (0, 0.2] m, got {self.controller.limits.swing_limits.height}")
         nonnegative("settle_time", self.settle_time)
@@ -735,7 +746,11 @@ class Hrp2Adapter:
             if track == "all":
                 p_gen = rp
             if track == "com" or track == "all" or track == "com_dcm":
-                c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp)
+                if cfg.reference_velocity_gate > 0.0:
+                    c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp,
+                                                 velocity=(ref.vel, rv, cfg.reference_velocity_gate))
+                else:
+                    c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp)
         t_s = time.perf_counter()
         measured = self._measured  # the same values as floats (c_now, v_now, p_raw)
         bal = self.layer.balance(StabilizerInput(
@@ -854,7 +869,8 @@ class Hrp2Adapter:
         return out
 
 
-def reference_com_target(c_gen: Sequence[float], c_ref: Sequence[float], deadband: float, ramp: bool = True
+def reference_com_target(c_gen: Sequence[float], c_ref: Sequence[float], deadband: float, ramp: bool = True,
+                         velocity: tuple[Sequence[float], Sequence[float], float] | None = None
                          ) -> tuple[float, float]:
     """The IK's CoM target from the un-reset reference (``WalkConfig.tracking_reference='com'``): per axis,
     e = c_ref - c_gen (reference minus regenerated CoM) and the target
@@ -865,9 +881,21 @@ def reference_com_target(c_gen: Sequence[float], c_ref: Sequence[float], deadban
     so a deviation below D (the body's lag behind its pattern, unpushed) leaves the regenerated CoM as the
     target, and a push's deviation beyond 2 D (ramp) pulls the body back to the unpushed motion as the offline
     pattern would. D = 0: c_ref itself. Continuous in e (both forms); docs/wholebody.md, "Regeneration that adds
-    to the stabiliser", has the measurements that chose D = 20 mm with the ramp."""
+    to the stabiliser", has the measurements that chose D = 20 mm with the ramp.
+
+    ``velocity`` = (v_gen, v_ref, V0) (``WalkConfig.reference_velocity_gate``; ramp only): the weight is
+    max(s(|e|), clip(|e_v| / V0 - 1, 0, 1)) with e_v = v_ref - v_gen per axis, so a deviation that grows fast
+    (a push) is taken whole once |e_v| >= 2 V0, however small |e| still is."""
     if deadband <= 0.0:
         return float(c_ref[0]), float(c_ref[1])
+    if velocity is not None:
+        v_gen, v_ref, v0 = velocity
+        out = []
+        for g, r, a, b in ((c_gen[0], c_ref[0], v_ref[0], v_gen[0]), (c_gen[1], c_ref[1], v_ref[1], v_gen[1])):
+            e = r - g
+            w = max(min(1.0, max(0.0, abs(e) / deadband - 1.0)), min(1.0, max(0.0, abs(a - b) / v0 - 1.0)))
+            out.append(g + e * w)
+        return out[0], out[1]
     out = []
     for g, r in ((c_gen[0], c_ref[0]), (c_gen[1], c_ref[1])):
         e = r - g
