@@ -211,9 +211,9 @@ class WalkConfig(RunConfig):
             (nothing up to D, all of e from 2 D); False: sign(e) max(0, |e| - D).
         reference_velocity_gate: V0 [m/s] (default 0 = off; needs the ramp): the ramp's weight becomes
             max(s(|e|), clip(|e_v| / V0 - 1, 0, 1)) with e_v = v_ref - v_gen, so that a fast deviation (a
-            push: |e_v| 0.25-0.29 m/s within 0.1-0.3 s) is pulled back from its first millimetres while the
-            unpushed lag (|e_v| <= 0.06-0.07 m/s) stays below the gate (:func:`reference_com_target`; an
-            option measured in docs/wholebody.md, not the default).
+            push: |e_v| 0.25-0.29 m/s in its first half second) is pulled back from its first millimetres
+            while the unpushed lag (|e_v| <= 0.06-0.085 m/s, but for fig13's step-off) stays below the gate
+            (:func:`reference_com_target`; an option measured in docs/wholebody.md, not the default).
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
