@@ -1,59 +1,52 @@
 """Two terrain tables of the same layouts side by side (issue 22: does a perturbed copy agree within the
-intervals?): per row whether the second table's rate lies in the first one's Wilson 95 % interval, the runs
-whose outcome (walked / fell) flipped, and the paper's heights' rows.
+intervals?): per row whether the second table's rate lies in the first one's Wilson 95 % interval and the runs
+whose outcome (walked / fell) flipped (``bench/table_draws.py``'s terrain summary, for two folders of any
+names), the runs that kept their outcome with another footstep change, and the paper's heights' rows.
 
-    python bench/compare_terrain_tables.py BASE OTHER      # folders of zmpmpc terrain-table (layouts.jsonl[.gz])
+    python bench/compare_terrain_tables.py BASE OTHER      # folders of zmpmpc terrain-table (terrain_table.json[.gz])
 """
-import collections
-import csv
 import gzip
 import json
 import pathlib
 import sys
 
-
-def rows(d: pathlib.Path) -> dict:
-    table = csv.DictReader(open(d / "terrain_table.csv"))
-    return {(r["family"], int(float(r["height_mm"])), r["adjuster"]): r for r in table}
+from table_draws import terrain_summary
 
 
-def outcomes(d: pathlib.Path) -> dict:
-    p = d / "layouts.jsonl"
-    lines = open(p) if p.exists() else gzip.open(d / "layouts.jsonl.gz", "rt")
-    out = {}
-    for line in lines:
-        r = json.loads(line)
-        t = r["task"]
-        out[(t["family"], int(t["height_mm"]), t["adjuster"], t["seed"])] = (r["walked"], r["max_footstep_change_m"])
-    return out
+def load(d: pathlib.Path) -> dict:
+    """The table's JSON (``terrain_table.json``, or gzipped as the committed tables keep it)."""
+    p = d / "terrain_table.json"
+    return json.loads(p.read_text() if p.exists() else gzip.open(d / "terrain_table.json.gz", "rt").read())
 
 
-def fmt(x: str) -> str:
-    return f"{float(x):.3f}" if x not in ("", None) else "-"
+def fmt(x) -> str:
+    return "-" if x is None else f"{float(x):.3f}"
 
 
 def main(base: str, other: str) -> None:
-    b, o = pathlib.Path(base), pathlib.Path(other)
-    B, P = rows(b), rows(o)
-    inside = 0
-    for k, r in B.items():
-        q = P[k]
-        if float(r["ci_low"]) - 1e-9 <= float(q["success_rate"]) <= float(r["ci_high"]) + 1e-9:
-            inside += 1
-        else:
-            print(f"outside the interval: {k}: {r['walked']} -> {q['walked']} of {r['layouts']}")
-    ob, op = outcomes(b), outcomes(o)
-    flips = collections.Counter(k[:3] for k in ob if k in op and ob[k][0] != op[k][0])
-    renum = sum(1 for k in ob if k in op and ob[k][0] == op[k][0] and abs(ob[k][1] - op[k][1]) > 1e-9)
-    print(f"rows {len(B)}: the second table's rate inside the first one's interval in {inside}")
-    print(f"runs {len(ob)}: outcome flipped in {sum(flips.values())}, "
+    tables = [load(pathlib.Path(base)), load(pathlib.Path(other))]
+    rows = terrain_summary(tables)
+    for r in rows:
+        if not r["inside_k0_ci"][1]:
+            print(f"outside the interval: {(r['family'], int(r['height_mm']), r['adjuster'])}: "
+                  f"{r['walked'][0]} -> {r['walked'][1]} of {r['layouts']}")
+    flips = {(r["family"], int(r["height_mm"]), r["adjuster"]): r["layouts_changed_from_k0"][1]
+             for r in rows if r["layouts_changed_from_k0"][1]}
+    runs = [{(o["task"]["family"], o["task"]["height_mm"], o["task"]["adjuster"], o["task"]["seed"]): o
+             for o in js["runs"]} for js in tables]
+    renum = sum(1 for k, o in runs[0].items() if k in runs[1] and o["walked"] == runs[1][k]["walked"]
+                and abs(o["max_footstep_change_m"] - runs[1][k]["max_footstep_change_m"]) > 1e-9)
+    print(f"rows {len(rows)}: the second table's rate inside the first one's interval in "
+          f"{sum(r['inside_k0_ci'][1] for r in rows)}")
+    print(f"runs {len(runs[0])}: outcome flipped in {sum(flips.values())}, "
           f"same outcome with another footstep change in {renum}")
-    print("flips per row:", dict(flips))
+    print("flips per row:", flips)
     print("\n| family, height | row | walked | walked (other) | median change [m] | (other) | ZMP outside | (other) |")
     print("|---|---|---|---|---|---|---|---|")
+    by = [{(r["family"], int(r["height_mm"]), r["adjuster"]): r for r in js["rows"]} for js in tables]
     for fam, h in (("sideways", 14), ("in_place", 28), ("forward", 14), ("forward", 28)):
-        for a in sorted({k[2] for k in B if k[:2] == (fam, h)}):
-            r, q = B[(fam, h, a)], P[(fam, h, a)]
+        for a in sorted({k[2] for k in by[0] if k[:2] == (fam, h)}):
+            r, q = by[0][(fam, h, a)], by[1][(fam, h, a)]
             print(f"| {fam} {h} mm | {a} | {r['walked']}/{r['layouts']} | {q['walked']}/{q['layouts']} | "
                   f"{fmt(r['median_max_footstep_change_m'])} | {fmt(q['median_max_footstep_change_m'])} | "
                   f"{fmt(r['zmp_outside_share'])} | {fmt(q['zmp_outside_share'])} |")
