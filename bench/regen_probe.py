@@ -60,10 +60,8 @@ def main(argv=None) -> int:
 
     def apply(self, k, ref):
         orig_apply(self, k, ref)
-        ctl = self.controller
-        rc = (np.nan, np.nan)
-        if ctl.regenerates and ctl.reference_trajectory is not None:
-            rc = ctl.sample_reference(ref.t)[0]
+        # the un-reset reference pattern as the sample carries it (None without one)
+        rc = ref.reference[0] if ref.reference is not None else (np.nan, np.nan)
         rows.append((ref.t, *ref.com, *rc, *self._c_xy, *self.delta.tolist(), *ref.zmp_generated,
                      *self.d_com.tolist()))
 
