@@ -10,7 +10,7 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("placo")
 
-from zmpmpc.plants.hrp2.adapter import WalkConfig, walk  # noqa: E402
+from zmpmpc.plants.hrp2.adapter import WalkConfig, reference_com_target, walk  # noqa: E402
 from zmpmpc.studies.robot_push import robot_push, robot_push_plan  # noqa: E402
 from zmpmpc.studies.scenarios import PushSpec  # noqa: E402
 
@@ -46,9 +46,10 @@ def _arrays(res):
     return out
 
 
-def test_default_is_the_ramped_deadband_on_the_com_reference():
+def test_default_is_the_ramped_deadband_on_the_com_reference_with_the_velocity_gate():
     cfg = WalkConfig()
-    assert (cfg.tracking_reference, cfg.reference_deadband, cfg.reference_ramp) == ("com", 0.02, True)
+    assert (cfg.tracking_reference, cfg.reference_deadband, cfg.reference_ramp,
+            cfg.reference_velocity_gate) == ("com", 0.02, True, 0.08)
 
 
 def test_the_deadband_leaves_the_unpushed_walk_to_the_regenerated_pattern_bit_for_bit():
@@ -61,7 +62,8 @@ def test_the_deadband_leaves_the_unpushed_walk_to_the_regenerated_pattern_bit_fo
     plan = robot_push_plan()
     variants = {"pattern": {"tracking_reference": "pattern"},
                 "com": {"tracking_reference": "com", "reference_deadband": 0.0},
-                "deadband": {"tracking_reference": "com", "reference_deadband": 0.02, "reference_ramp": False},
+                "deadband": {"tracking_reference": "com", "reference_deadband": 0.02, "reference_ramp": False,
+                             "reference_velocity_gate": 0.0},
                 "ramp": {"tracking_reference": "com", "reference_deadband": 0.02, "reference_ramp": True}}
     runs = {name: walk(plan, "shift", config=WalkConfig.of(contact_log_every=0, **over))
             for name, over in variants.items()}
@@ -120,8 +122,16 @@ def test_the_velocity_gate_takes_a_fast_deviation_whole_and_leaves_a_slow_one_to
 
 
 @pytest.mark.parametrize("over", [{"reference_velocity_gate": -0.1}, {"reference_velocity_gate": float("nan")},
-                                  {"reference_velocity_gate": 0.08, "reference_ramp": False},
-                                  {"reference_velocity_gate": 0.08, "reference_deadband": 0.0}])
+                                  {"reference_velocity_gate": 0.08, "reference_ramp": False}])
 def test_bad_velocity_gates_name_the_field(over):
     with pytest.raises(ValueError, match="reference_velocity_gate"):
         WalkConfig.of(**over)
+
+
+def test_the_gate_has_no_effect_without_a_deadband_and_is_off_for_the_unramped_form():
+    """With D = 0 the whole e is taken whatever the gate says (the default gate is kept); the unramped
+    deadband needs the gate off, and takes it."""
+    assert WalkConfig.of(reference_deadband=0.0).reference_velocity_gate == 0.08
+    assert reference_com_target((0.0, 0.0), (0.01, -0.02), 0.0, True,
+                                velocity=((0.0, 0.0), (0.0, 0.0), 0.08)) == (0.01, -0.02)
+    assert WalkConfig.of(reference_ramp=False, reference_velocity_gate=0.0).reference_velocity_gate == 0.0

@@ -209,11 +209,14 @@ class WalkConfig(RunConfig):
             support cannot follow (fig13). 0: all of e.
         reference_ramp: (default True) with D > 0 the target takes e s(|e|), s = clip(|e| / D - 1, 0, 1)
             (nothing up to D, all of e from 2 D); False: sign(e) max(0, |e| - D).
-        reference_velocity_gate: V0 [m/s] (default 0 = off; needs the ramp): the ramp's weight becomes
-            max(s(|e|), clip(|e_v| / V0 - 1, 0, 1)) with e_v = v_ref - v_gen, so that a fast deviation (a
-            push: |e_v| 0.25-0.29 m/s in its first half second) is pulled back from its first millimetres
-            while the unpushed lag (|e_v| <= 0.06-0.085 m/s, but for fig13's step-off) stays below the gate
-            (:func:`reference_com_target`; an option measured in docs/wholebody.md, not the default).
+        reference_velocity_gate: V0 [m/s] (default 0.08; 0 = off, the loop of sessions 3-4): the ramp's
+            weight becomes max(s(|e|), clip(|e_v| / V0 - 1, 0, 1)) with e_v = v_ref - v_gen, so that a fast
+            deviation (a push: |e_v| 0.25-0.29 m/s in its first half second) is pulled back from its first
+            millimetres while the unpushed lag (|e_v| <= 0.06-0.085 m/s, but for fig13's step-off) stays
+            below the gate (:func:`reference_com_target`). Defined on the ramp: with
+            ``reference_ramp=False`` it must be 0; with D = 0 it has no effect (all of e is taken).
+            V0 = 0.05 / 0.08 / 0.12 measured on the push table and fig13 (docs/wholebody.md, "A velocity
+            gate on the un-reset reference").
         sag_compensation: with the 'measured' estimator, command the IK's CoM that far from the
             pattern's that the *actual* CoM is where the pattern says: the offset c_est - c_cmd of
             the standing calibration (the servos sag under the load: 3.4 mm backward here).
@@ -243,7 +246,7 @@ class WalkConfig(RunConfig):
     reference_leak: float = 0.0
     reference_deadband: float = 0.02
     reference_ramp: bool = True
-    reference_velocity_gate: float = 0.0
+    reference_velocity_gate: float = 0.08
     sag_compensation: bool = False
     zmp_feedback: float = 4.0
     zmp_feedback_leak: float = 0.1
@@ -293,10 +296,10 @@ class WalkConfig(RunConfig):
         nonnegative("calibration", self.calibration)
         nonnegative("reference_deadband", self.reference_deadband)
         nonnegative("reference_velocity_gate", self.reference_velocity_gate)
-        if self.reference_velocity_gate > 0.0 and not (self.reference_ramp and self.reference_deadband > 0.0):
-            raise ValueError(f"reference_velocity_gate {self.reference_velocity_gate!r} needs reference_ramp = True "
-                             f"and reference_deadband > 0, got reference_ramp={self.reference_ramp!r}, "
-                             f"reference_deadband={self.reference_deadband!r}")
+        if self.reference_velocity_gate > 0.0 and not self.reference_ramp and self.reference_deadband > 0.0:
+            raise ValueError(f"reference_velocity_gate {self.reference_velocity_gate!r} is defined on the ramp: "
+                             f"with reference_ramp=False set reference_velocity_gate = 0 (allowed: 0 here, > 0 "
+                             f"with reference_ramp=True)")
         if self.controller.limits.swing_limits.height > 0.2:
             raise ValueError(f"swing height must be in (0, 0.2] m, got {self.controller.limits.swing_limits.height}")
         nonnegative("settle_time", self.settle_time)
