@@ -57,7 +57,8 @@ def test_the_deadband_leaves_the_unpushed_walk_to_the_regenerated_pattern_bit_fo
     (``reference_ramp``: e clip(|e| / D - 1, 0, 1), nothing below D). Unpushed, the un-reset reference
     leads the (servo-lagging) body by at most 12.5 mm along x and 6.1 mm along y on the push table's
     gait (measured, docs/wholebody.md), so with D = 20 mm every logged array of the walk equals the
-    former loop's ('pattern') bit for bit in both forms, while without the deadband ('com') the target
+    former loop's ('pattern') bit for bit in both forms (the ramp with the default velocity gate, which stays
+    shut unpushed on this gait: |e_v| < V0 = 0.08 m/s), while without the deadband ('com') the target
     and the walk differ (that lead is what made `all` fall on fig13)."""
     plan = robot_push_plan()
     variants = {"pattern": {"tracking_reference": "pattern"},
