@@ -749,11 +749,9 @@ class Hrp2Adapter:
             if track == "all":
                 p_gen = rp
             if track == "com" or track == "all" or track == "com_dcm":
-                if cfg.reference_velocity_gate > 0.0:
-                    c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp,
-                                                 velocity=(ref.vel, rv, cfg.reference_velocity_gate))
-                else:
-                    c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp)
+                v0 = cfg.reference_velocity_gate
+                c_tgt = reference_com_target(ref.com, rc, cfg.reference_deadband, cfg.reference_ramp,
+                                             velocity=(ref.vel, rv, v0) if v0 > 0.0 else None)
         t_s = time.perf_counter()
         measured = self._measured  # the same values as floats (c_now, v_now, p_raw)
         bal = self.layer.balance(StabilizerInput(
@@ -891,21 +889,18 @@ def reference_com_target(c_gen: Sequence[float], c_ref: Sequence[float], deadban
     (a push) is taken whole once |e_v| >= 2 V0, however small |e| still is."""
     if deadband <= 0.0:
         return float(c_ref[0]), float(c_ref[1])
-    if velocity is not None:
-        v_gen, v_ref, v0 = velocity
-        out = []
-        for g, r, a, b in ((c_gen[0], c_ref[0], v_ref[0], v_gen[0]), (c_gen[1], c_ref[1], v_ref[1], v_gen[1])):
-            e = r - g
-            w = max(min(1.0, max(0.0, abs(e) / deadband - 1.0)), min(1.0, max(0.0, abs(a - b) / v0 - 1.0)))
-            out.append(g + e * w)
-        return out[0], out[1]
     out = []
-    for g, r in ((c_gen[0], c_ref[0]), (c_gen[1], c_ref[1])):
-        e = r - g
-        if ramp:
-            out.append(g + e * min(1.0, max(0.0, abs(e) / deadband - 1.0)))
-        else:
+    for j in (0, 1):
+        g = c_gen[j]
+        e = c_ref[j] - g
+        if not ramp:
             out.append(g + math.copysign(max(0.0, abs(e) - deadband), e))
+            continue
+        w = min(1.0, max(0.0, abs(e) / deadband - 1.0))
+        if velocity is not None:  # the gate: max(s(|e|), clip(|e_v| / V0 - 1, 0, 1))
+            v_gen, v_ref, v0 = velocity
+            w = max(w, min(1.0, max(0.0, abs(v_ref[j] - v_gen[j]) / v0 - 1.0)))
+        out.append(g + e * w)
     return out[0], out[1]
 
 
